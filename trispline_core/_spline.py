@@ -1,0 +1,279 @@
+"""The public object: :class:`TriSpline`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels, _patches
+from ._boundary import resolve_boundary
+from ._recursion import ORDERS, march
+from ._validation import as_axis, as_float_array, as_values, check_choice
+
+__all__ = ["TriSpline", "METHODS", "DERIVATIVES"]
+
+METHODS = ("recursion", "global")
+DERIVATIVES = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
+
+
+def _is_uniform(t: np.ndarray) -> bool:
+    steps = np.diff(t)
+    return bool(np.ptp(steps) <= 1e-12 * abs(steps.mean()))
+
+
+class TriSpline:
+    """C¹ piecewise-cubic interpolant on the diagonal triangulation of a rectangular grid.
+
+    Every cell ``[x_i, x_{i+1}] × [y_j, y_{j+1}]`` is cut by its diagonal from
+    ``(x_i, y_j)`` to ``(x_{i+1}, y_{j+1})`` into triangle I (above) and triangle II
+    (below); each carries the cubic patch of Li & Wang (2001), written with the
+    ten basis functions φ1 … φ10.  The node parameters ∂S/∂x, ∂S/∂y and the twist
+    ∂²S/∂x∂y follow from the paper's recursion, which needs boundary data on the
+    bottom and left lines only, and make S globally C¹ without solving equations.
+
+    Parameters
+    ----------
+    x : (m+1,) array_like
+        Strictly increasing node abscissae; spacing may vary.  ``m >= 1``.
+    y : (n+1,) array_like
+        Strictly increasing node ordinates.  ``n >= 1``.
+    z : (m+1, n+1) array_like
+        Data, ``z[i, j] = f(x[i], y[j])`` (the convention of scipy's
+        ``RectBivariateSpline``).
+    boundary : 'auto', mapping or callable, optional
+        The recursion's initial data.
+
+        * a mapping with exactly the keys ``sx_bottom`` and ``sxy_bottom``
+          (∂S/∂x and the twist on ``y = y[0]``, shape ``(m+1,)``) and ``sy_left``
+          and ``sxy_left`` (∂S/∂y and the twist on ``x = x[0]``, shape ``(n+1,)``);
+          the two twists at the corner must agree;
+        * a callable ``(X, Y) -> (fx, fy, fxy)`` giving exact derivatives; it is
+          called on the nodes of the bottom line and of the left line;
+        * ``'auto'`` (default): estimated from the data by high-order 1-D splines
+          near the two sides (see Notes).
+    method : {'recursion'}, optional
+        ``'recursion'``: the paper's scheme, exactly.
+    order : {'columns', 'rows'}, optional
+        Marching order of the recursion: column by column (left to right) or row
+        by row (bottom to top).  Both perform the same arithmetic and give
+        identical numbers.
+
+    Attributes
+    ----------
+    x, y, z : ndarray
+        The validated grid and data (float64 copies).
+    sx, sy, sxy : (m+1, n+1) ndarray
+        Node parameters S10 = ∂S/∂x, S01 = ∂S/∂y and S11 (the twist).  The twist of
+        cell ``(i, j)`` is ``sxy[i, j]``; twists on the last row and column belong to
+        no cell and are the recursion's own values (they fix ``sy[m, :]`` and
+        ``sx[:, n]``).
+    boundary : dict of ndarray
+        The boundary data actually used.
+
+    Notes
+    -----
+    The recursion (theorem of the paper), for i = 1…m, j = 1…n::
+
+        S11(i,j) = 3 (f_ij − f_{i−1,j} + f_{i−1,j−1} − f_{i,j−1}) / (h_i k_j)
+                   − S11(i−1,j−1) − ½ S11(i,j−1) − ½ S11(i−1,j)
+        S01(i,j) = S01(i−1,j) + ½ h_i [S11(i,j) + S11(i−1,j)]
+        S10(i,j) = S10(i,j−1) + ½ k_j [S11(i,j) + S11(i,j−1)]
+
+    With exact boundary data the interpolant reproduces every polynomial of
+    total degree ≤ 3 and converges at third order.  The recursion is only
+    marginally stable (its characteristic polynomial ``1 + a/2 + b/2 + ab``
+    vanishes on the unit torus): errors in the boundary data and noise in ``z``
+    are carried across the grid without decay.  Use it on smooth data.
+
+    The ``'auto'`` boundary estimate differentiates, at the nodes, the
+    not-a-knot interpolating spline of degree ``min(5, nodes − 1)`` along the
+    bottom and left lines; the normal derivative is that of the same kind of
+    spline through the first ``min(8, nodes)`` rows (columns), and the twist is
+    its derivative along the line.
+
+    References
+    ----------
+    Li Xuanping, Wang Suming, "Interpolation spline function over triangles
+    with C¹ continuity", J. Air Force Engineering University (Natural
+    Science), 2001(4): 86–88.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from trispline_core import TriSpline
+    >>> x = np.linspace(0, 1, 5); y = np.linspace(0, 2, 9)
+    >>> z = x[:, None] ** 2 + x[:, None] * y[None, :]
+    >>> s = TriSpline(x, y, z, boundary=lambda X, Y: (2 * X + Y, X, np.ones_like(X)))
+    >>> float(s(0.3, 1.1))                               # 0.09 + 0.33, reproduced exactly
+    0.42
+    >>> round(float(s(0.3, 1.1, nu=(1, 0))), 12)         # 2x + y
+    1.7
+    """
+
+    def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
+                 order: str = "columns", smoothing=None, slopes=None):
+        self.x = as_axis(x, "x")
+        self.y = as_axis(y, "y")
+        self.z = as_values(z, "z", (self.x.size, self.y.size))
+        self.method = check_choice(method, "method", METHODS)
+        self.order = check_choice(order, "order", ORDERS)
+        # --- method dispatch (the global method lives in _global.py) ---
+        if self.method == "recursion":
+            for name, value in (("smoothing", smoothing), ("slopes", slopes)):
+                if value is not None:
+                    raise ValueError(f"`{name}` needs method='global'; the recursion "
+                                     "interpolates and takes its slopes from `boundary`")
+            self.boundary = resolve_boundary(boundary, self.x, self.y, self.z)
+            b = self.boundary
+            self.sx, self.sy, self.sxy = march(self.x, self.y, self.z, b["sx_bottom"], b["sxy_bottom"],
+                                               b["sy_left"], b["sxy_left"], self.order)
+        else:
+            from ._global import fit_global
+            self._fit_global(fit_global, boundary, smoothing, slopes)
+        # --- end of method dispatch ---
+        self._init_lookup()
+
+    def _fit_global(self, fit_global, boundary, smoothing, slopes):
+        """Filled in by the global method (issue 4): sets z, sx, sy, sxy and its report."""
+        raise NotImplementedError("method='global' is not implemented yet")
+
+    def _init_lookup(self):
+        self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
+
+    # ------------------------------------------------------------------ shape
+    @property
+    def cells(self) -> tuple[int, int]:
+        """``(m, n)``: the number of cells along x and along y."""
+        return self.x.size - 1, self.y.size - 1
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(x_min, x_max, y_min, y_max)`` of the grid."""
+        return float(self.x[0]), float(self.x[-1]), float(self.y[0]), float(self.y[-1])
+
+    def __repr__(self) -> str:
+        m, n = self.cells
+        x0, x1, y0, y1 = self.bounds
+        return (f"TriSpline({m}×{n} cells, {2 * m * n} triangles, x in [{x0:g}, {x1:g}], "
+                f"y in [{y0:g}, {y1:g}], method={self.method!r})")
+
+    def __getstate__(self):
+        return self.__dict__.copy()
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    # ------------------------------------------------------------------ evaluation
+    def _points(self, xq, yq, extrapolate: bool):
+        xq = as_float_array(xq, "xq")
+        yq = as_float_array(yq, "yq")
+        try:
+            xq, yq = np.broadcast_arrays(xq, yq)
+        except ValueError:
+            raise ValueError(f"`xq` and `yq` must broadcast together; got shapes "
+                             f"{xq.shape} and {yq.shape}") from None
+        shape = xq.shape
+        xf = np.ascontiguousarray(xq).ravel()
+        yf = np.ascontiguousarray(yq).ravel()
+        if not extrapolate:
+            for name, q, nodes in (("xq", xf, self.x), ("yq", yf, self.y)):
+                outside = (q < nodes[0]) | (q > nodes[-1])
+                if outside.any():
+                    p = int(np.flatnonzero(outside)[0])
+                    where = np.unravel_index(p, shape) if shape else ()
+                    raise ValueError(f"`{name}` has a point outside the grid: {name}"
+                                     f"[{', '.join(map(str, where))}] = {q[p]!r} is not in "
+                                     f"[{nodes[0]!r}, {nodes[-1]!r}]; pass extrapolate=True "
+                                     "to use the nearest cell's patch")
+        return xf, yf, shape
+
+    def __call__(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
+        """Values (or a derivative) of S at the points ``(xq, yq)``.
+
+        Parameters
+        ----------
+        xq, yq : array_like
+            Coordinates; they broadcast together like numpy arrays.
+        nu : tuple of int, optional
+            Derivative orders ``(in x, in y)``, one of ``(0, 0), (1, 0), (0, 1),
+            (2, 0), (1, 1), (0, 2)``.  Second derivatives are piecewise (S is C¹):
+            on an edge the triangle I side (``v >= u``) is used.
+        extrapolate : bool, optional
+            If False (default) a point outside the grid raises ValueError; if
+            True the nearest cell's patch is used.
+
+        Returns
+        -------
+        ndarray of the broadcast shape.  NaN coordinates give NaN.
+        """
+        try:
+            nu_t = tuple(int(a) for a in nu)
+            if nu_t != tuple(nu):
+                raise ValueError
+        except (TypeError, ValueError):
+            nu_t = None
+        if nu_t not in DERIVATIVES:
+            raise ValueError(f"unsupported `nu` {nu!r}; choose one of "
+                             + ", ".join(map(str, DERIVATIVES)))
+        xf, yf, shape = self._points(xq, yq, extrapolate)
+        out = np.empty(xf.shape)
+        _kernels.evaluate(self.x, self.y, self.z, self.sx, self.sy, self.sxy, xf, yf,
+                          nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
+        return out.reshape(shape)
+
+    def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
+        """``S, ∂S/∂x, ∂S/∂y`` in one pass, stacked: shape ``(3,) + broadcast shape``."""
+        xf, yf, shape = self._points(xq, yq, extrapolate)
+        out = np.empty((3, xf.size))
+        _kernels.evaluate_with_gradient(self.x, self.y, self.z, self.sx, self.sy, self.sxy,
+                                        xf, yf, self._uniform[0], self._uniform[1], out)
+        return out.reshape((3,) + shape)
+
+    def grid(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
+        """S on the tensor grid ``xq × yq`` (1-D each): shape ``(len(xq), len(yq))``.
+
+        Like ``RectBivariateSpline.__call__(xq, yq, grid=True)``.
+        """
+        xq = as_float_array(xq, "xq")
+        yq = as_float_array(yq, "yq")
+        if xq.ndim != 1 or yq.ndim != 1:
+            raise ValueError(f"`xq` and `yq` must be 1-D for grid(); got shapes {xq.shape} and {yq.shape}")
+        return self(xq[:, None], yq[None, :], nu=nu, extrapolate=extrapolate)
+
+    # ------------------------------------------------------------------ exact polynomials
+    def _params(self):
+        return self.x, self.y, self.z, self.sx, self.sy, self.sxy
+
+    def bezier_ordinates(self) -> np.ndarray:
+        """Bernstein–Bézier ordinates of every triangle's cubic, shape ``(m, n, 2, 10)``.
+
+        ``[i, j, 0]`` is triangle I of cell ``(i, j)``, with nodes
+        ``(i, j), (i, j+1), (i+1, j+1)``; ``[i, j, 1]`` is triangle II, with nodes
+        ``(i, j), (i+1, j), (i+1, j+1)``.  Ordinate ``r`` is ``b_abc`` with
+        ``(a, b, c) = BB_INDICES[r]`` the powers of the barycentric coordinates of
+        those three nodes: ``S = Σ b_abc 3!/(a! b! c!) λ0^a λ1^b λ2^c``.  Since x and
+        y are linear in the cell coordinates, these ordinates are exact.
+        """
+        return _patches.bezier_ordinates(*self._params())
+
+    def monomial_coefficients(self) -> np.ndarray:
+        """Coefficients of ``P(s, t) = Σ c s^a t^b`` per triangle, shape ``(m, n, 2, 10)``.
+
+        ``(s, t) = (u, v)`` on triangle I and ``(v, u)`` on triangle II; the powers
+        are ``MONOMIAL_POWERS`` in order.
+        """
+        return _patches.monomial_coefficients(*self._params())
+
+    def bicubic_control_points(self) -> np.ndarray:
+        """Each triangle's cubic as a bicubic Bézier over its cell, ``(m, n, 2, 4, 4)``.
+
+        ``[i, j, tri, p, q]`` is the z control point of ``B_p(u) B_q(v)``; the x, y
+        control coordinates are ``x_i + h p / 3`` and ``y_j + k q / 3``.  This is
+        what the CAD side turns into exact, trimmed OCC faces.
+        """
+        return _patches.bicubic_control_points(*self._params())
+
+    def integral(self) -> float:
+        """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its
+        area times the mean of its ten Bézier ordinates)."""
+        area = 0.5 * np.outer(np.diff(self.x), np.diff(self.y))
+        return float(np.sum(area * self.bezier_ordinates().mean(axis=-1).sum(axis=-1)))

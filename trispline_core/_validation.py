@@ -1,0 +1,82 @@
+"""Argument checks shared by the public API: validate once, then compute.
+
+Every check raises ValueError or TypeError naming the argument and the bad
+value, so that a user sees what to fix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["as_axis", "as_values", "as_float_array", "check_choice"]
+
+
+def as_float_array(value, name: str) -> np.ndarray:
+    """``value`` as a float64 array; TypeError if it is not numeric."""
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"`{name}` must be numeric, got a {type(value).__name__}")
+    try:
+        arr = np.asarray(value)
+    except Exception as exc:  # ragged nested sequences and the like
+        raise ValueError(f"`{name}` could not be read as an array: {exc}") from None
+    if arr.dtype == object:
+        try:
+            arr = arr.astype(float)
+        except (TypeError, ValueError):
+            raise TypeError(f"`{name}` must be numeric; it holds non-numeric objects") from None
+    if arr.dtype.kind in "USV" or arr.dtype.kind == "M" or arr.dtype.kind == "m":
+        raise TypeError(f"`{name}` must be numeric, got dtype {arr.dtype}")
+    if arr.dtype.kind == "c":
+        raise TypeError(f"`{name}` must be real, got complex dtype {arr.dtype}")
+    return np.asarray(arr, dtype=np.float64)
+
+
+def as_axis(value, name: str) -> np.ndarray:
+    """A strictly increasing, finite, 1-D axis of at least two nodes."""
+    arr = as_float_array(value, name)
+    if arr.ndim != 1:
+        raise ValueError(f"`{name}` must be 1-D, got shape {arr.shape}")
+    if arr.size < 2:
+        raise ValueError(f"`{name}` needs at least 2 nodes (one cell), got {arr.size}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {arr[bad[0]]}")
+    steps = np.diff(arr)
+    bad = np.flatnonzero(~(steps > 0))
+    if bad.size:
+        b = bad[0]
+        raise ValueError(f"`{name}` must be strictly increasing; {name}[{b + 1}] = {arr[b + 1]!r} "
+                         f"is not greater than {name}[{b}] = {arr[b]!r}")
+    scale = max(abs(arr[0]), abs(arr[-1]))
+    if steps.min() <= 64 * np.finfo(float).eps * scale:
+        b = int(np.argmin(steps))
+        raise ValueError(f"`{name}` has nodes too close to tell apart in float64: "
+                         f"{name}[{b + 1}] - {name}[{b}] = {steps[b]!r} at magnitude {scale:g}")
+    return arr
+
+
+def as_values(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    """A finite float64 array of exactly ``shape``."""
+    arr = as_float_array(value, name)
+    if arr.shape != shape:
+        hint = ""
+        if arr.ndim == 2 and arr.shape == shape[::-1]:
+            hint = (" (it looks transposed: the convention is z[i, j] = f(x[i], y[j]), "
+                    "as in scipy's RectBivariateSpline)")
+        raise ValueError(f"`{name}` must have shape {shape}, got {arr.shape}{hint}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        idx = tuple(int(a[0]) for a in np.nonzero(bad))
+        idx_txt = ", ".join(map(str, idx))
+        raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}")
+    return np.array(arr, order="C")
+
+
+def check_choice(value, name: str, allowed: Sequence[str]) -> str:
+    """``value`` if it is one of ``allowed`` (strings), else a ValueError listing them."""
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"unknown `{name}` {value!r}; choose one of "
+                         + ", ".join(repr(a) for a in allowed))
+    return value
