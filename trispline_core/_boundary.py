@@ -124,6 +124,6 @@ def resolve_boundary(boundary, x, y, z) -> dict[str, np.ndarray]:
     a, b = out["sxy_bottom"][0], out["sxy_left"][0]
     if not np.isclose(a, b, rtol=1e-9, atol=1e-12 * max(1.0, abs(a), abs(b))):
         raise ValueError("the corner twists must agree: boundary['sxy_bottom'][0] = "
-                         f"{a!r} but boundary['sxy_left'][0] = {b!r}")
+                         f"{float(a)!r} but boundary['sxy_left'][0] = {float(b)!r}")
     out["sxy_left"][0] = out["sxy_bottom"][0]
     return out

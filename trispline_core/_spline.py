@@ -181,8 +181,8 @@ class TriSpline:
                     p = int(np.flatnonzero(outside)[0])
                     where = np.unravel_index(p, shape) if shape else ()
                     raise ValueError(f"`{name}` has a point outside the grid: {name}"
-                                     f"[{', '.join(map(str, where))}] = {q[p]!r} is not in "
-                                     f"[{nodes[0]!r}, {nodes[-1]!r}]; pass extrapolate=True "
+                                     f"[{', '.join(map(str, where))}] = {float(q[p])!r} is not in "
+                                     f"[{float(nodes[0])!r}, {float(nodes[-1])!r}]; pass extrapolate=True "
                                      "to use the nearest cell's patch")
         return xf, yf, shape
 

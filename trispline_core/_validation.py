@@ -42,18 +42,18 @@ def as_axis(value, name: str) -> np.ndarray:
         raise ValueError(f"`{name}` needs at least 2 nodes (one cell), got {arr.size}")
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
-        raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {arr[bad[0]]}")
+        raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {float(arr[bad[0]])}")
     steps = np.diff(arr)
     bad = np.flatnonzero(~(steps > 0))
     if bad.size:
         b = bad[0]
-        raise ValueError(f"`{name}` must be strictly increasing; {name}[{b + 1}] = {arr[b + 1]!r} "
-                         f"is not greater than {name}[{b}] = {arr[b]!r}")
+        raise ValueError(f"`{name}` must be strictly increasing; {name}[{b + 1}] = {float(arr[b + 1])!r} "
+                         f"is not greater than {name}[{b}] = {float(arr[b])!r}")
     scale = max(abs(arr[0]), abs(arr[-1]))
     if steps.min() <= 64 * np.finfo(float).eps * scale:
         b = int(np.argmin(steps))
         raise ValueError(f"`{name}` has nodes too close to tell apart in float64: "
-                         f"{name}[{b + 1}] - {name}[{b}] = {steps[b]!r} at magnitude {scale:g}")
+                         f"{name}[{b + 1}] - {name}[{b}] = {float(steps[b])!r} at magnitude {scale:g}")
     return arr
 
 

@@ -1,0 +1,76 @@
+"""The recursion: compiled marching vs. the theorem as a plain loop; both orders agree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline
+from trispline_core._recursion import march, march_reference
+
+from .conftest import random_axis
+
+
+def _case(rng, m, n, scale=1.0):
+    x = random_axis(rng, m, start=rng.uniform(-5, 5), span=rng.uniform(0.5, 3))
+    y = random_axis(rng, n, start=rng.uniform(-5, 5), span=rng.uniform(0.5, 3))
+    z = scale * rng.normal(size=(m + 1, n + 1))
+    b = dict(sx_bottom=rng.normal(size=m + 1), sxy_bottom=rng.normal(size=m + 1),
+             sy_left=rng.normal(size=n + 1), sxy_left=rng.normal(size=n + 1))
+    b["sxy_left"][0] = b["sxy_bottom"][0]
+    return x, y, z, b
+
+
+@pytest.mark.parametrize("m,n", [(1, 1), (1, 7), (6, 1), (9, 13), (20, 5)])
+@pytest.mark.parametrize("order", ["columns", "rows"])
+def test_fast_march_matches_reference_loop(rng, m, n, order):
+    x, y, z, b = _case(rng, m, n)
+    args = (b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"])
+    fast = march(x, y, z, *args, order=order)
+    ref = march_reference(x, y, z, *args)
+    for got, want in zip(fast, ref):
+        scale = np.abs(want).max()
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * scale)
+
+
+def test_marching_orders_give_identical_numbers(rng):
+    x, y, z, b = _case(rng, 17, 11)
+    by_columns = TriSpline(x, y, z, boundary=b, order="columns")
+    by_rows = TriSpline(x, y, z, boundary=b, order="rows")
+    for name in ("sx", "sy", "sxy"):
+        np.testing.assert_array_equal(getattr(by_columns, name), getattr(by_rows, name))
+
+
+def test_boundary_data_are_kept(rng):
+    x, y, z, b = _case(rng, 5, 4)
+    s = TriSpline(x, y, z, boundary=b)
+    np.testing.assert_array_equal(s.sx[:, 0], b["sx_bottom"])
+    np.testing.assert_array_equal(s.sxy[:, 0], b["sxy_bottom"])
+    np.testing.assert_array_equal(s.sy[0, :], b["sy_left"])
+    np.testing.assert_array_equal(s.sxy[0, :], b["sxy_left"])
+
+
+def test_conditions_5_6_7_hold_on_the_parameters(rng):
+    """The C¹ conditions of the paper, evaluated on the recursion's output."""
+    x, y, z, b = _case(rng, 8, 9)
+    s = TriSpline(x, y, z, boundary=b)
+    h, k = np.diff(x), np.diff(y)
+    sx, sy, t = s.sx, s.sy, s.sxy
+    r5 = 2 * (sy[1:-1, :-1] - sy[:-2, :-1]) / h[:-1, None] - t[1:-1, :-1] - t[:-2, :-1]
+    r6 = 2 * (sx[:-1, 1:-1] - sx[:-1, :-2]) / k[None, :-1] - t[:-1, :-2] - t[:-1, 1:-1]
+    r7 = (3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / np.outer(h, k)
+          + (sx[1:, :-1] - sx[1:, 1:]) / k[None, :] + (sy[:-1, 1:] - sy[1:, 1:]) / h[:, None] - t[:-1, :-1])
+    scale = np.abs(t).max()
+    for r in (r5, r6, r7):
+        assert np.abs(r).max() <= 1e-11 * scale
+
+
+def test_marginal_stability_is_real(rng):
+    """A twist error on the boundary neither grows nor decays (the paper's weak point)."""
+    x = y = np.linspace(0, 1, 65)
+    z = np.zeros((65, 65))
+    b = dict(sx_bottom=np.zeros(65), sxy_bottom=np.zeros(65), sy_left=np.zeros(65), sxy_left=np.zeros(65))
+    b["sxy_bottom"][10] = 1.0
+    t = TriSpline(x, y, z, boundary=b).sxy
+    # the disturbance is still of order one far away from where it entered
+    assert 0.1 < np.abs(t[:, -1]).max() < 10

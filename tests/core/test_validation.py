@@ -1,0 +1,111 @@
+"""Every bad input raises ValueError/TypeError naming the argument."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline
+
+X = np.linspace(0, 1, 4)
+Y = np.linspace(0, 2, 3)
+Z = np.zeros((4, 3))
+
+
+def _boundary(**changes):
+    b = dict(sx_bottom=np.zeros(4), sxy_bottom=np.zeros(4), sy_left=np.zeros(3), sxy_left=np.zeros(3))
+    b.update(changes)
+    return b
+
+
+@pytest.mark.parametrize("x,match", [
+    ([0, 0.5, 0.5, 1], r"`x` must be strictly increasing; x\[2\] = 0.5 is not greater than x\[1\] = 0.5"),
+    ([0, 0.6, 0.5, 1], r"`x` must be strictly increasing; x\[2\]"),
+    ([1, 0.6, 0.5, 0], r"`x` must be strictly increasing"),
+    ([0, np.nan, 0.5, 1], r"`x` must be finite; x\[1\] = nan"),
+    ([0, 0.2, 0.5, np.inf], r"`x` must be finite; x\[3\] = inf"),
+    ([[0, 1], [2, 3]], r"`x` must be 1-D"),
+    ([0.0], r"`x` needs at least 2 nodes"),
+    (5.0, r"`x` must be 1-D"),
+    ([1e5, 1e5 + 1e-10, 1e5 + 2, 1e5 + 3], r"`x` has nodes too close to tell apart"),
+])
+def test_bad_x(x, match):
+    z = np.zeros((np.size(x) if np.ndim(x) == 1 else 4, 3))
+    with pytest.raises(ValueError, match=match):
+        TriSpline(x, Y, z)
+
+
+def test_bad_y_is_named():
+    with pytest.raises(ValueError, match=r"`y` must be strictly increasing; y\[1\]"):
+        TriSpline(X, [0, 0, 1], Z)
+
+
+def test_non_numeric_axes_and_values():
+    with pytest.raises(TypeError, match="`x` must be numeric"):
+        TriSpline(["a", "b", "c", "d"], Y, Z)
+    with pytest.raises(TypeError, match="`z` must be numeric"):
+        TriSpline(X, Y, np.array([["a"] * 3] * 4))
+    with pytest.raises(TypeError, match="`z` must be numeric"):
+        TriSpline(X, Y, np.array([[object()] * 3] * 4, dtype=object))
+    with pytest.raises(TypeError, match="`z` must be real"):
+        TriSpline(X, Y, Z + 1j)
+    with pytest.raises(TypeError, match="`z` must be numeric"):
+        TriSpline(X, Y, "zeros")
+
+
+@pytest.mark.parametrize("z,match", [
+    (np.zeros((3, 4)), r"`z` must have shape \(4, 3\), got \(3, 4\) \(it looks transposed"),
+    (np.zeros((4, 4)), r"`z` must have shape \(4, 3\), got \(4, 4\)$"),
+    (np.zeros(12), r"`z` must have shape \(4, 3\), got \(12,\)"),
+    (np.where(np.eye(4, 3) > 0, np.nan, 0.0), r"`z` must be finite; z\[0, 0\] = nan"),
+    (np.pad(np.zeros((4, 2)), ((0, 0), (0, 1)), constant_values=np.inf), r"`z` must be finite; z\[0, 2\] = inf"),
+])
+def test_bad_z(z, match):
+    with pytest.raises(ValueError, match=match):
+        TriSpline(X, Y, z)
+
+
+def test_ragged_z():
+    with pytest.raises(ValueError, match="`z` could not be read as an array"):
+        TriSpline(X, Y, [[0, 0, 0], [0, 0], [0, 0, 0], [0, 0, 0]])
+
+
+@pytest.mark.parametrize("boundary,exc,match", [
+    ("natural", ValueError, r"unknown `boundary` 'natural'; give 'auto'"),
+    (42, TypeError, r"`boundary` must be 'auto', a mapping or a callable, got int"),
+    ({k: v for k, v in _boundary().items() if k != "sy_left"}, ValueError, r"missing sy_left"),
+    (dict(_boundary(), extra=np.zeros(3)), ValueError, r"unexpected extra"),
+    (_boundary(sx_bottom=np.zeros(5)), ValueError, r"`boundary\['sx_bottom'\]` must have shape \(4,\), got \(5,\)"),
+    (_boundary(sxy_left=np.zeros((3, 1))), ValueError, r"`boundary\['sxy_left'\]` must have shape \(3,\)"),
+    (_boundary(sxy_left=np.array([1.0, 0, 0])), ValueError, r"the corner twists must agree"),
+    (_boundary(sy_left=np.array([0, np.nan, 0])), ValueError, r"`boundary\['sy_left'\]` must be finite"),
+    (_boundary(sx_bottom=["a"] * 4), TypeError, r"`boundary\['sx_bottom'\]` must be numeric"),
+    (lambda X, Y: (X, Y), TypeError, r"must return a tuple \(fx, fy, fxy\)"),
+    (lambda X, Y: 1 / 0, ValueError, r"`boundary` callable failed on the bottom line"),
+])
+def test_bad_boundary(boundary, exc, match):
+    with pytest.raises(exc, match=match):
+        TriSpline(X, Y, Z, boundary=boundary)
+
+
+def test_unknown_method_and_order():
+    with pytest.raises(ValueError, match=r"unknown `method` 'spline'; choose one of 'recursion', 'global'"):
+        TriSpline(X, Y, Z, method="spline")
+    with pytest.raises(ValueError, match=r"unknown `order` 'diagonal'; choose one of 'columns', 'rows'"):
+        TriSpline(X, Y, Z, order="diagonal")
+
+
+def test_options_that_need_the_global_method():
+    with pytest.raises(ValueError, match=r"`smoothing` needs method='global'"):
+        TriSpline(X, Y, Z, smoothing=1.0)
+    with pytest.raises(ValueError, match=r"`slopes` needs method='global'"):
+        TriSpline(X, Y, Z, slopes={"sy_bottom": np.zeros(4)})
+
+
+def test_inputs_are_not_mutated_and_are_copied():
+    x, y, z = X.copy(), Y.copy(), np.arange(12.0).reshape(4, 3)
+    z0 = z.copy()
+    s = TriSpline(x, y, z)
+    np.testing.assert_array_equal(z, z0)
+    z[0, 0] = 99.0
+    assert s.z[0, 0] == 0.0
