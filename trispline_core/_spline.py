@@ -15,6 +15,17 @@ METHODS = ("recursion", "global")
 DERIVATIVES = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
 
 
+def _check_inside(name: str, q: np.ndarray, shape: tuple, nodes: np.ndarray) -> None:
+    """ValueError naming the first point of ``q`` (flat, of ``shape``) outside the nodes; NaN passes."""
+    outside = (q < nodes[0]) | (q > nodes[-1])
+    if outside.any():
+        p = int(np.flatnonzero(outside)[0])
+        where = "[" + ", ".join(map(str, np.unravel_index(p, shape))) + "]" if shape else ""
+        raise ValueError(f"`{name}` has a point outside the grid: {name}{where} = {float(q[p])!r} "
+                         f"is not in [{float(nodes[0])!r}, {float(nodes[-1])!r}]; pass "
+                         "extrapolate=True to use the nearest cell's patch")
+
+
 def _is_uniform(t: np.ndarray) -> bool:
     steps = np.diff(t)
     return bool(np.ptp(steps) <= 1e-12 * abs(steps.mean()))
@@ -175,16 +186,22 @@ class TriSpline:
         xf = np.ascontiguousarray(xq).ravel()
         yf = np.ascontiguousarray(yq).ravel()
         if not extrapolate:
-            for name, q, nodes in (("xq", xf, self.x), ("yq", yf, self.y)):
-                outside = (q < nodes[0]) | (q > nodes[-1])
-                if outside.any():
-                    p = int(np.flatnonzero(outside)[0])
-                    where = np.unravel_index(p, shape) if shape else ()
-                    raise ValueError(f"`{name}` has a point outside the grid: {name}"
-                                     f"[{', '.join(map(str, where))}] = {float(q[p])!r} is not in "
-                                     f"[{float(nodes[0])!r}, {float(nodes[-1])!r}]; pass extrapolate=True "
-                                     "to use the nearest cell's patch")
+            _check_inside("xq", xf, shape, self.x)
+            _check_inside("yq", yf, shape, self.y)
         return xf, yf, shape
+
+    @staticmethod
+    def _check_nu(nu) -> tuple[int, int]:
+        try:
+            nu_t = tuple(int(a) for a in nu)
+            if nu_t != tuple(nu):
+                raise ValueError
+        except (TypeError, ValueError):
+            nu_t = None
+        if nu_t not in DERIVATIVES:
+            raise ValueError(f"unsupported `nu` {nu!r}; choose one of "
+                             + ", ".join(map(str, DERIVATIVES)))
+        return nu_t
 
     def __call__(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
         """Values (or a derivative) of S at the points ``(xq, yq)``.
@@ -205,15 +222,7 @@ class TriSpline:
         -------
         ndarray of the broadcast shape.  NaN coordinates give NaN.
         """
-        try:
-            nu_t = tuple(int(a) for a in nu)
-            if nu_t != tuple(nu):
-                raise ValueError
-        except (TypeError, ValueError):
-            nu_t = None
-        if nu_t not in DERIVATIVES:
-            raise ValueError(f"unsupported `nu` {nu!r}; choose one of "
-                             + ", ".join(map(str, DERIVATIVES)))
+        nu_t = self._check_nu(nu)
         xf, yf, shape = self._points(xq, yq, extrapolate)
         out = np.empty(xf.shape)
         _kernels.evaluate(self.x, self.y, self.z, self.sx, self.sy, self.sxy, xf, yf,
@@ -233,11 +242,19 @@ class TriSpline:
 
         Like ``RectBivariateSpline.__call__(xq, yq, grid=True)``.
         """
+        nu = self._check_nu(nu)
         xq = as_float_array(xq, "xq")
         yq = as_float_array(yq, "yq")
         if xq.ndim != 1 or yq.ndim != 1:
             raise ValueError(f"`xq` and `yq` must be 1-D for grid(); got shapes {xq.shape} and {yq.shape}")
-        return self(xq[:, None], yq[None, :], nu=nu, extrapolate=extrapolate)
+        xq, yq = np.ascontiguousarray(xq), np.ascontiguousarray(yq)
+        if not extrapolate:
+            _check_inside("xq", xq, xq.shape, self.x)
+            _check_inside("yq", yq, yq.shape, self.y)
+        out = np.empty((xq.size, yq.size))
+        _kernels.evaluate_grid(self.x, self.y, self.z, self.sx, self.sy, self.sxy, xq, yq,
+                               nu[0], nu[1], self._uniform[0], self._uniform[1], out)
+        return out
 
     # ------------------------------------------------------------------ exact polynomials
     def _params(self):

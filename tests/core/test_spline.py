@@ -259,3 +259,14 @@ def test_unsupported_nu_raises(nu):
     s = TriSpline([0, 1], [0, 1], np.zeros((2, 2)))
     with pytest.raises(ValueError, match="unsupported `nu`"):
         s(0.5, 0.5, nu=nu)
+
+
+def test_grid_evaluation_matches_pointwise(rng):
+    x, y = _grid(rng, 7, 5)
+    s = TriSpline(x, y, rng.normal(size=(8, 6)))
+    xq, yq = np.sort(rng.uniform(0, 1, 13)), rng.uniform(0, 1, 9)
+    xq[3] = np.nan
+    for nu in [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]:
+        np.testing.assert_array_equal(s.grid(xq, yq, nu=nu), s(xq[:, None], yq[None, :], nu=nu))
+    with pytest.raises(ValueError, match=r"`yq` has a point outside the grid: yq\[0\] = 2.0"):
+        s.grid(xq, [2.0])

@@ -1,0 +1,158 @@
+"""Accuracy and speed of trispline_core beside scipy, in one run, printed as ratios.
+
+    python benchmarks/bench_core.py            # everything (about a minute)
+    python benchmarks/bench_core.py accuracy   # Franke convergence table only
+    python benchmarks/bench_core.py speed      # build / evaluation timings only
+    python benchmarks/bench_core.py memory     # peak memory of a 4001×4001-node spline
+
+Accuracy: Franke's function on uniform grids, max error on a 1001×1001 sample
+grid, for the paper's scheme with exact and with 'auto' boundary data, scipy's
+RectBivariateSpline (bicubic, s=0) and CloughTocher2DInterpolator.
+
+Speed: best of several runs (time.perf_counter), numba kernels warmed up first.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
+
+from trispline_core import TriSpline
+
+
+def franke(x, y):
+    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+
+
+def franke_derivatives(x, y):
+    """Exact (fx, fy, fxy) of Franke's function, written out by hand."""
+    a, b = 9 * x, 9 * y
+    e1 = 0.75 * np.exp(-((a - 2) ** 2 + (b - 2) ** 2) / 4)
+    e2 = 0.75 * np.exp(-((a + 1) ** 2) / 49 - (b + 1) / 10)
+    e3 = 0.5 * np.exp(-((a - 7) ** 2 + (b - 3) ** 2) / 4)
+    e4 = -0.2 * np.exp(-(a - 4) ** 2 - (b - 7) ** 2)
+    gx = [-(a - 2) / 2, -2 * (a + 1) / 49, -(a - 7) / 2, -2 * (a - 4)]
+    gy = [-(b - 2) / 2, -0.1 + 0 * b, -(b - 3) / 2, -2 * (b - 7)]
+    terms = [e1, e2, e3, e4]
+    fx = 9 * sum(e * g for e, g in zip(terms, gx))
+    fy = 9 * sum(e * g for e, g in zip(terms, gy))
+    fxy = 81 * sum(e * g * h for e, g, h in zip(terms, gx, gy))
+    return fx, fy, fxy
+
+
+def best(func, repeat=5):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def accuracy():
+    print("\n## Franke's function: max error on a 1001×1001 grid")
+    print(f"{'cells':>6} {'paper exact':>12} {'paper auto':>12} {'bicubic':>12} {'Clough-Tocher':>14}")
+    g = np.linspace(0, 1, 1001)
+    truth = franke(g[:, None], g[None, :])
+    gx, gy = np.meshgrid(g, g, indexing="ij")
+    rows = []
+    for cells in (16, 32, 64, 128):
+        x = np.linspace(0, 1, cells + 1)
+        z = franke(x[:, None], x[None, :])
+        errs = [np.abs(TriSpline(x, x, z, boundary=b).grid(g, g) - truth).max()
+                for b in (franke_derivatives, "auto")]
+        errs.append(np.abs(RectBivariateSpline(x, x, z)(g, g) - truth).max())
+        X, Y = np.meshgrid(x, x, indexing="ij")
+        ct = CloughTocher2DInterpolator(np.c_[X.ravel(), Y.ravel()], z.ravel())
+        errs.append(np.abs(ct(gx, gy) - truth).max())
+        rows.append(errs)
+        print(f"{cells:>6} " + " ".join(f"{e:>12.3e}" for e in errs[:3]) + f" {errs[3]:>14.3e}")
+    orders = np.log2(np.array(rows[-2]) / np.array(rows[-1]))
+    print(f"{'order':>6} " + " ".join(f"{o:>12.2f}" for o in orders[:3]) + f" {orders[3]:>14.2f}"
+          + "   (64 → 128 cells)")
+
+
+def speed():
+    rng = np.random.default_rng(0)
+    print("\n## Speed (best of 5, seconds; ratio = trispline / scipy)")
+    n = 2001
+    x = np.linspace(0, 1, n)
+    z = franke(x[:, None], x[None, :])
+    b = dict(zip(("sx_bottom", "sxy_bottom"), franke_derivatives(x, 0 * x)[::2]))
+    fx, fy, fxy = franke_derivatives(0 * x, x)
+    b.update(sy_left=fy, sxy_left=fxy)
+    b["sxy_left"][0] = b["sxy_bottom"][0]
+    TriSpline(x[:50], x[:50], z[:50, :50])            # compile / load the kernels
+    t_rbs = best(lambda: RectBivariateSpline(x, x, z), 3)
+    t_given = best(lambda: TriSpline(x, x, z, boundary=b))
+    t_auto = best(lambda: TriSpline(x, x, z))
+    print(f"build {n}×{n} nodes:  RectBivariateSpline {t_rbs:.3f}   trispline (given boundary) "
+          f"{t_given:.3f}  ratio {t_given / t_rbs:.3f}   trispline ('auto') {t_auto:.3f}  ratio "
+          f"{t_auto / t_rbs:.3f}")
+
+    n = 1001
+    x = np.linspace(0, 1, n)
+    z = franke(x[:, None], x[None, :])
+    s = TriSpline(x, x, z)
+    r = RectBivariateSpline(x, x, z)
+    xq, yq = rng.uniform(0, 1, 10**6), rng.uniform(0, 1, 10**6)
+    s(xq[:10], yq[:10])
+    s.value_and_gradient(xq[:10], yq[:10])
+    t_rbs = best(lambda: r.ev(xq, yq))
+    t_s = best(lambda: s(xq, yq))
+    print(f"10^6 scattered values on {n}×{n}:  RBS.ev {t_rbs:.3f}   trispline {t_s:.3f}  ratio {t_s / t_rbs:.3f}")
+    t_rbs3 = best(lambda: (r.ev(xq, yq), r.ev(xq, yq, dx=1), r.ev(xq, yq, dy=1)))
+    t_s3 = best(lambda: s.value_and_gradient(xq, yq))
+    print(f"10^6 values + gradient:  RBS.ev ×3 {t_rbs3:.3f}   trispline value_and_gradient {t_s3:.3f}  "
+          f"ratio {t_s3 / t_rbs3:.3f}")
+    g = np.linspace(0, 1, 1000)
+    t_rbsg = best(lambda: r(g, g))
+    t_sg = best(lambda: s.grid(g, g))
+    print(f"1000×1000 tensor grid:  RBS(x, y) {t_rbsg:.3f}   trispline.grid {t_sg:.3f}  ratio {t_sg / t_rbsg:.3f}")
+
+
+def memory():
+    """Peak RSS of a child that builds and evaluates a 4001×4001-node spline."""
+    code = (
+        "import resource, numpy as np\n"
+        "from trispline_core import TriSpline\n"
+        "TriSpline(np.arange(3.), np.arange(3.), np.zeros((3, 3)))\n"
+        "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "n = 4001; x = np.linspace(0, 1, n)\n"
+        "z = np.sin(7 * x)[:, None] * np.cos(5 * x)[None, :]\n"
+        "after_z = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "s = TriSpline(x, x, z)\n"
+        "v = s(np.random.default_rng(0).uniform(0, 1, 10**6), 0.5)\n"
+        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "params = 3 * s.sx.nbytes\n"
+        "print(f'{params / 2**20:.0f} {(peak - after_z) * 1024 / 2**20:.0f} {(peak - base) * 1024 / 2**20:.0f}')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    params, added, total = map(float, out)
+    print("\n## Memory, 4001×4001 nodes (peak RSS of a child process, ru_maxrss)")
+    print(f"parameter arrays sx, sy, sxy: {params:.0f} MiB; peak growth while building + evaluating 10^6 points "
+          f"(z already allocated): {added:.0f} MiB = {added / params:.2f}× the parameters; including z: "
+          f"{total:.0f} MiB = {total / params:.2f}×")
+
+
+def main(argv):
+    print(f"# trispline_core benchmark — {time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
+    parts = argv[1:] or ["accuracy", "speed", "memory"]
+    for part in parts:
+        {"accuracy": accuracy, "speed": speed, "memory": memory}[part]()
+
+
+if __name__ == "__main__":
+    del resource
+    main(sys.argv)
