@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import os
 import platform
-import resource
-import subprocess
 import sys
 import time
 
@@ -122,27 +120,25 @@ def speed():
 
 
 def memory():
-    """Peak RSS of a child that builds and evaluates a 4001×4001-node spline."""
-    code = (
-        "import resource, numpy as np\n"
-        "from trispline_core import TriSpline\n"
-        "TriSpline(np.arange(3.), np.arange(3.), np.zeros((3, 3)))\n"
-        "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "n = 4001; x = np.linspace(0, 1, n)\n"
-        "z = np.sin(7 * x)[:, None] * np.cos(5 * x)[None, :]\n"
-        "after_z = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "s = TriSpline(x, x, z)\n"
-        "v = s(np.random.default_rng(0).uniform(0, 1, 10**6), 0.5)\n"
-        "peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "params = 3 * s.sx.nbytes\n"
-        "print(f'{params / 2**20:.0f} {(peak - after_z) * 1024 / 2**20:.0f} {(peak - base) * 1024 / 2**20:.0f}')\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    params, added, total = map(float, out)
-    print("\n## Memory, 4001×4001 nodes (peak RSS of a child process, ru_maxrss)")
-    print(f"parameter arrays sx, sy, sxy: {params:.0f} MiB; peak growth while building + evaluating 10^6 points "
-          f"(z already allocated): {added:.0f} MiB = {added / params:.2f}× the parameters; including z: "
-          f"{total:.0f} MiB = {total / params:.2f}×")
+    """Peak traced memory (tracemalloc: numpy reports its buffers) of building and
+    evaluating a 4001×4001-node spline, beside the size of its parameter arrays."""
+    import tracemalloc
+    n = 4001
+    x = np.linspace(0, 1, n)
+    z = np.sin(7 * x)[:, None] * np.cos(5 * x)[None, :]
+    TriSpline(x[:9], x[:9], z[:9, :9])
+    tracemalloc.start()
+    s = TriSpline(x, x, z)
+    _, peak_build = tracemalloc.get_traced_memory()
+    s(np.random.default_rng(0).uniform(0, 1, 10**6), 0.5)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    params = 3 * s.sx.nbytes
+    mib = 2.0**20
+    print("\n## Memory, 4001×4001 nodes (tracemalloc peak; the caller's z is not counted)")
+    print(f"parameter arrays sx, sy, sxy: {params / mib:.0f} MiB;  peak while building: {peak_build / mib:.0f} MiB "
+          f"= {peak_build / params:.2f}×;  with 10^6 evaluations: {peak / mib:.0f} MiB = {peak / params:.2f}×  "
+          "(the spline keeps its own copy of z)")
 
 
 def main(argv):
@@ -154,5 +150,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    del resource
     main(sys.argv)

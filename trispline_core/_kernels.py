@@ -119,27 +119,41 @@ def _local(x, y, z, sx, sy, sxy, i, j, xq, yq):
 def _derivative(ns, nt, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C):
     """∂^(ns+nt) P / ∂s^ns ∂t^nt, divided by hs^ns ht^nt (so: a derivative in x, y).
 
-    ``P(s, t) = F0 + A0 s + B0 t + c20 s² + C s t + c02 t² + c30 s³ + c21 s² t
-    + c12 s t² + c03 t³`` with the coefficients of ``_patches.MONOMIALS``.
+    P is evaluated in the paper's own Hermite form,
+    ``P = F0 φ1(t) + F1 φ2(s,t) + F2 φ3(s) + A0 φ4(s,t) + A1 φ6(s,t) + A2 φ8(s)
+    + B0 φ5(t) + B1 φ7(s,t) + B2 φ9(s,t) + C φ10(s,t)``, with the basis functions
+    and their derivatives written out.  At a node every basis value is exactly
+    0 or 1, so values and slopes are reproduced there to the last bit.
     """
-    c20 = -3 * F1 + 3 * F2 - 2 * A0 - A2 + B1 - B2 - C
-    c02 = -3 * F0 + 3 * F1 - 2 * B0 - B1
-    c30 = 2 * F1 - 2 * F2 + A1 + A2
-    c21 = 2 * A0 - 2 * A1 - B1 + B2 + C
-    c12 = -A0 + A1 - C
-    c03 = 2 * F0 - 2 * F1 + B0 + B1
     if ns == 0 and nt == 0:
-        return F0 + s * (A0 + s * (c20 + s * c30)) + t * (B0 + t * (c02 + t * c03)) \
-            + s * t * (C + s * c21 + t * c12)
+        return (F0 * (1 - 3 * t * t + 2 * t * t * t)
+                + F1 * (-3 * s * s + 3 * t * t + 2 * s * s * s - 2 * t * t * t)
+                + F2 * (s * s * (3 - 2 * s))
+                + A0 * (s * (1 - 2 * s + 2 * s * t - t * t))
+                + A1 * (s * (s - t) * (s - t))
+                + A2 * (s * s * (s - 1))
+                + B0 * (t * (1 - t) * (1 - t))
+                + B1 * ((s * s - t * t) * (1 - t))
+                + B2 * (s * s * (t - 1))
+                + C * (s * (1 - t) * (t - s)))
     if ns == 1 and nt == 0:
-        return (A0 + s * (2 * c20 + 3 * s * c30) + t * (C + 2 * s * c21 + t * c12)) / hs
+        return (F1 * (6 * s * (s - 1)) + F2 * (6 * s * (1 - s))
+                + A0 * (1 - 4 * s + 4 * s * t - t * t) + A1 * ((s - t) * (3 * s - t))
+                + A2 * (s * (3 * s - 2)) + B1 * (2 * s * (1 - t)) + B2 * (2 * s * (t - 1))
+                + C * (t - 2 * s - t * t + 2 * s * t)) / hs
     if ns == 0 and nt == 1:
-        return (B0 + t * (2 * c02 + 3 * t * c03) + s * (C + s * c21 + 2 * t * c12)) / ht
+        return (F0 * (6 * t * (t - 1)) + F1 * (6 * t * (1 - t))
+                + A0 * (2 * s * (s - t)) + A1 * (-2 * s * (s - t))
+                + B0 * ((1 - t) * (1 - 3 * t)) + B1 * (-2 * t - s * s + 3 * t * t) + B2 * (s * s)
+                + C * (s - 2 * s * t + s * s)) / ht
     if ns == 2:
-        return (2 * c20 + 6 * s * c30 + 2 * t * c21) / (hs * hs)
+        return (F1 * (12 * s - 6) + F2 * (6 - 12 * s) + A0 * (4 * t - 4) + A1 * (6 * s - 4 * t)
+                + A2 * (6 * s - 2) + B1 * (2 - 2 * t) + B2 * (2 * t - 2) + C * (2 * t - 2)) / (hs * hs)
     if nt == 2:
-        return (2 * c02 + 6 * t * c03 + 2 * s * c12) / (ht * ht)
-    return (C + 2 * s * c21 + 2 * t * c12) / (hs * ht)
+        return (F0 * (12 * t - 6) + F1 * (6 - 12 * t) + A0 * (-2 * s) + A1 * (2 * s)
+                + B0 * (6 * t - 4) + B1 * (6 * t - 2) + C * (-2 * s)) / (ht * ht)
+    return (A0 * (4 * s - 2 * t) + A1 * (2 * t - 4 * s) + B1 * (-2 * s) + B2 * (2 * s)
+            + C * (1 - 2 * t + 2 * s)) / (hs * ht)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -202,16 +216,9 @@ def evaluate_with_gradient(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
         j = _locate(y, yp, uy)
         s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(
             x, y, z, sx, sy, sxy, i, j, xp, yp)
-        c20 = -3 * F1 + 3 * F2 - 2 * A0 - A2 + B1 - B2 - C
-        c02 = -3 * F0 + 3 * F1 - 2 * B0 - B1
-        c30 = 2 * F1 - 2 * F2 + A1 + A2
-        c21 = 2 * A0 - 2 * A1 - B1 + B2 + C
-        c12 = -A0 + A1 - C
-        c03 = 2 * F0 - 2 * F1 + B0 + B1
-        out[0, p] = F0 + s * (A0 + s * (c20 + s * c30)) + t * (B0 + t * (c02 + t * c03)) \
-            + s * t * (C + s * c21 + t * c12)
-        ds = (A0 + s * (2 * c20 + 3 * s * c30) + t * (C + 2 * s * c21 + t * c12)) / hs
-        dt = (B0 + t * (2 * c02 + 3 * t * c03) + s * (C + s * c21 + 2 * t * c12)) / ht
+        out[0, p] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         if first:
             out[1, p] = ds
             out[2, p] = dt

@@ -193,3 +193,18 @@ def test_bernstein_matrix_reproduces_the_monomials():
                  * lam[0] ** p * lam[1] ** q * lam[2] ** r for o, (p, q, r) in zip(ords, BB_INDICES))
         assert sp.expand(bb - s_**a * t_**b) == 0
     assert np.isfinite(BERNSTEIN).all()
+
+
+@pytest.mark.parametrize("ns,nt", [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)])
+def test_compiled_evaluation_formulas_are_the_patch_derivatives(ns, nt):
+    """The numba kernel's hand-written basis derivatives, run on sympy symbols."""
+    from trispline_core import _kernels
+    s_, t_ = sp.symbols("s t")
+    d = sp.symbols("F0 F1 F2 A0 A1 A2 B0 B1 B2 C")
+    literal = patch_I(s_, t_, {(0, 0): d[0], (0, 1): d[1], (1, 1): d[2]},
+                      {(0, 0): d[3], (0, 1): d[4], (1, 1): d[5]},
+                      {(0, 0): d[6], (0, 1): d[7], (1, 1): d[8]}, d[9], 1, 1)
+    want = sp.diff(literal, s_, ns, t_, nt) if ns and nt else (
+        sp.diff(literal, s_, ns) if ns else (sp.diff(literal, t_, nt) if nt else literal))
+    got = _kernels._derivative.py_func(ns, nt, s_, t_, 1, 1, *d)
+    assert sp.expand(got - want) == 0
