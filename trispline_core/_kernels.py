@@ -182,23 +182,50 @@ def evaluate(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
                            xp, yp, nu_x, nu_y)
 
 
+@nb.njit(**_JIT)
+def _axis_cells(nodes, q, uniform):
+    """Cell index (−1 for NaN) and local coordinate of every query on one axis."""
+    cell = np.empty(q.shape[0], dtype=np.int64)
+    local = np.empty(q.shape[0])
+    for a in range(q.shape[0]):
+        if np.isfinite(q[a]):
+            c = _locate(nodes, q[a], uniform)
+            cell[a] = c
+            local[a] = (q[a] - nodes[c]) / (nodes[c + 1] - nodes[c])
+        else:
+            cell[a] = -1
+            local[a] = np.nan
+    return cell, local
+
+
 @nb.njit(parallel=True, **_JIT)
 def evaluate_grid(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
-    """``out[a, b]`` = the derivative at ``(xq[a], yq[b])``: cells located once per axis."""
-    jq = np.empty(yq.shape[0], dtype=np.int64)
-    for b in range(yq.shape[0]):
-        jq[b] = _locate(y, yq[b], uy) if np.isfinite(yq[b]) else -1
+    """``out[a, b]`` = the derivative at ``(xq[a], yq[b])``; cells located once per axis."""
+    ic, uq = _axis_cells(x, xq, ux)
+    jc, vq = _axis_cells(y, yq, uy)
     for a in nb.prange(xq.shape[0]):
-        xp = xq[a]
-        if not np.isfinite(xp):
+        i = ic[a]
+        if i < 0:
             out[a, :] = np.nan
             continue
-        i = _locate(x, xp, ux)
+        u = uq[a]
+        h = x[i + 1] - x[i]
         for b in range(yq.shape[0]):
-            if jq[b] < 0:
+            j = jc[b]
+            if j < 0:
                 out[a, b] = np.nan
+                continue
+            v = vq[b]
+            k = y[j + 1] - y[j]
+            C = h * k * sxy[i, j]
+            if v >= u:
+                out[a, b] = _derivative(nu_x, nu_y, u, v, h, k, z[i, j], z[i, j + 1], z[i + 1, j + 1],
+                                        h * sx[i, j], h * sx[i, j + 1], h * sx[i + 1, j + 1],
+                                        k * sy[i, j], k * sy[i, j + 1], k * sy[i + 1, j + 1], C)
             else:
-                out[a, b] = _value_at(x, y, z, sx, sy, sxy, i, jq[b], xp, yq[b], nu_x, nu_y)
+                out[a, b] = _derivative(nu_y, nu_x, v, u, k, h, z[i, j], z[i + 1, j], z[i + 1, j + 1],
+                                        k * sy[i, j], k * sy[i + 1, j], k * sy[i + 1, j + 1],
+                                        h * sx[i, j], h * sx[i + 1, j], h * sx[i + 1, j + 1], C)
 
 
 @nb.njit(parallel=True, **_JIT)
