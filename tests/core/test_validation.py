@@ -109,3 +109,27 @@ def test_inputs_are_not_mutated_and_are_copied():
     np.testing.assert_array_equal(z, z0)
     z[0, 0] = 99.0
     assert s.z[0, 0] == 0.0
+
+
+def test_near_duplicate_nodes_are_refused_with_a_reason():
+    x = np.array([0, 0.2, 0.3, 0.3 + 1e-12, 0.6, 1.0])
+    with pytest.raises(ValueError, match=r"`x` has near-duplicate nodes: x\[3\] - x\[2\] = .* merge or drop"):
+        TriSpline(x, Y, np.zeros((6, 3)))
+
+
+def test_close_but_accepted_nodes_keep_documented_accuracy():
+    """Relative spacing 1e-8: cubic reproduction within 1e-16 · span / step ≈ 1e-8."""
+    f = lambda X, Y: X**3 - 2 * X * Y**2 + Y  # noqa: E731
+    x = np.array([0, 0.2, 0.3, 0.3 + 1e-8, 0.6, 0.8, 1.0])
+    y = np.linspace(0, 1, 8)
+    s = TriSpline(x, y, f(x[:, None], y[None, :]),
+                  boundary=lambda X, Y: (3 * X**2 - 2 * Y**2, -4 * X * Y + 1, -4 * Y))
+    g = np.linspace(0, 1, 101)
+    assert np.abs(s.grid(g, g) - f(g[:, None], g[None, :])).max() < 1e-7
+
+
+def test_axes_are_copied():
+    x = np.linspace(0, 1, 4)
+    s = TriSpline(x, Y, Z)
+    x[1] = 0.01
+    assert s.x[1] == pytest.approx(1 / 3)
