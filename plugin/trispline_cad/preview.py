@@ -1,0 +1,613 @@
+"""Pictures of a spline surface: shaded previews, zebra stripes, curvature maps, contours.
+
+Everything is drawn from the exact evaluation interface of the surface (values,
+gradients and the piecewise second derivatives), never from a faceted mesh, so a
+picture shows the smoothness the mathematics has: a C¹ seam gives continuous zebra
+stripes (they may turn a corner there), a C⁰ seam breaks them, and the curvature
+maps show the jumps of the second derivatives across the edges of the triangles.
+
+Figures are built on the Agg backend directly (``matplotlib.figure.Figure`` with
+``FigureCanvasAgg``); no pyplot state and no display are touched.
+
+>>> from trispline_cad.preview import render, STYLES            # doctest: +SKIP
+>>> fig = render(spline, "bump.png", style="zebra")             # doctest: +SKIP
+
+Any object with the evaluation interface of :class:`trispline_core.TriSpline`
+can be drawn: attributes ``x`` and ``y`` (the node axes), ``__call__(xq, yq,
+nu=(a, b))`` and ``value_and_gradient(xq, yq)``.  :func:`c0_twin` makes such an
+object that is deliberately only C⁰, for comparisons.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+import tempfile
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.collections import LineCollection
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.image import NonUniformImage
+from matplotlib.ticker import MaxNLocator
+
+__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin"]
+
+#: The picture styles of :func:`render`.
+#:
+#: * ``"shaded"``    — 3-D surface lit with the exact normals, colour = height;
+#: * ``"zebra"``     — plan view of stripes of the exact unit normal (C¹ test);
+#: * ``"curvature"`` — plan views of the mean and the Gaussian curvature;
+#: * ``"contours"``  — plan view of filled contours and contour lines of S.
+STYLES = ("shaded", "zebra", "curvature", "contours")
+
+# default samples per cell: (target samples along the longer axis, most per cell)
+_DEFAULT_SAMPLING = {"shaded": (100, 8), "zebra": (640, 48), "curvature": (320, 24),
+                     "contours": (240, 16)}
+# most samples along one axis (per style); beyond it the axis is sampled uniformly
+_MAX_SAMPLES = {"shaded": 161, "zebra": 2049, "curvature": 1025, "contours": 1025}
+_MAX_GRID_LINES = 64          # cells per side up to which the triangles are drawn
+
+
+# --------------------------------------------------------------------------- checks
+
+def _check_surface(spline) -> tuple[np.ndarray, np.ndarray]:
+    """The node axes of ``spline``; TypeError if it lacks the evaluation interface."""
+    missing = [name for name in ("x", "y", "value_and_gradient") if not hasattr(spline, name)]
+    if missing or not callable(spline):
+        what = ", ".join(missing) if missing else "__call__"
+        raise TypeError(f"`spline` must have the evaluation interface of TriSpline (x, y, "
+                        f"__call__(xq, yq, nu=), value_and_gradient); {type(spline).__name__} "
+                        f"lacks {what}")
+    x = np.asarray(spline.x, dtype=float)
+    y = np.asarray(spline.y, dtype=float)
+    for name, t in (("x", x), ("y", y)):
+        if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
+            raise ValueError(f"`spline.{name}` must be a strictly increasing 1-D axis of at "
+                             f"least 2 nodes; got shape {t.shape}")
+    return x, y
+
+
+def _positive_int(value, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"`{name}` must be a positive integer, got {value!r}")
+    if value < 1:
+        raise ValueError(f"`{name}` must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def _check_size(size) -> tuple[int, int]:
+    try:
+        w, h = size
+    except (TypeError, ValueError):
+        raise ValueError(f"`size` must be (width, height) in pixels, got {size!r}") from None
+    for v in (w, h):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not 16 <= v <= 8192:
+            raise ValueError(f"`size` must be two integers between 16 and 8192 pixels, got {size!r}")
+    return int(w), int(h)
+
+
+def _check_path(path) -> str | None:
+    if path is None:
+        return None
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"`path` must be a str or os.PathLike, got {type(path).__name__}")
+    path = os.fspath(path)
+    if not path.lower().endswith(".png"):
+        raise ValueError(f"`path` must name a .png file, got {path!r}")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise ValueError(f"`path` {path!r}: the directory {folder!r} does not exist")
+    if os.path.isdir(path):
+        raise ValueError(f"`path` {path!r} is a directory")
+    return path
+
+
+# --------------------------------------------------------------------------- sampling
+
+def _sample_axis(nodes: np.ndarray, per_cell: int, cap: int) -> np.ndarray:
+    """``per_cell`` samples per cell including every node; uniform if above ``cap``."""
+    if (nodes.size - 1) * per_cell + 1 > cap:
+        return np.linspace(nodes[0], nodes[-1], cap)
+    steps = np.arange(per_cell) / per_cell
+    inner = nodes[:-1, None] + np.diff(nodes)[:, None] * steps[None, :]
+    return np.concatenate([inner.ravel(), nodes[-1:]])
+
+
+def _default_per_cell(x: np.ndarray, y: np.ndarray, style: str) -> int:
+    target, most = _DEFAULT_SAMPLING[style]
+    return int(min(most, max(1, math.ceil(target / max(x.size - 1, y.size - 1)))))
+
+
+def _sample_grid(spline, style: str, samples):
+    x, y = _check_surface(spline)
+    per_cell = _default_per_cell(x, y, style) if samples is None else _positive_int(samples, "samples")
+    cap = _MAX_SAMPLES[style]
+    return _sample_axis(x, per_cell, cap), _sample_axis(y, per_cell, cap)
+
+
+def _unit_normals(sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
+    """Unit upward normals ``(-Sx, -Sy, 1)/|.|`` of z = S(x, y), stacked last."""
+    q = np.sqrt(1.0 + sx * sx + sy * sy)
+    return np.stack([-sx / q, -sy / q, 1.0 / q], axis=-1)
+
+
+# --------------------------------------------------------------------------- measures
+
+def curvature(spline, xq, yq) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and Gaussian curvature of the graph z = S(x, y), from exact derivatives.
+
+    Parameters
+    ----------
+    spline : TriSpline or an object with its evaluation interface
+    xq, yq : array_like
+        Points; they broadcast together.
+
+    Returns
+    -------
+    H, K : ndarray of the broadcast shape
+        Mean curvature (positive where the surface is convex seen from below,
+        i.e. for a valley) and Gaussian curvature.
+
+    Notes
+    -----
+    With g = 1 + Sx² + Sy²::
+
+        H = ((1 + Sy²) Sxx − 2 Sx Sy Sxy + (1 + Sx²) Syy) / (2 g^{3/2})
+        K = (Sxx Syy − Sxy²) / g²
+
+    The spline is only C¹: its second derivatives, hence H and K, jump across
+    the edges of the triangles; on an edge the evaluator's side convention is used.
+    """
+    _check_surface(spline)
+    _, sx, sy = spline.value_and_gradient(xq, yq)
+    sxx = spline(xq, yq, nu=(2, 0))
+    sxy = spline(xq, yq, nu=(1, 1))
+    syy = spline(xq, yq, nu=(0, 2))
+    g = 1.0 + sx * sx + sy * sy
+    H = ((1 + sy * sy) * sxx - 2 * sx * sy * sxy + (1 + sx * sx) * syy) / (2 * g ** 1.5)
+    K = (sxx * syy - sxy * sxy) / (g * g)
+    return H, K
+
+
+def _direction_vector(direction) -> np.ndarray:
+    if isinstance(direction, numbers.Real) and not isinstance(direction, bool):
+        a = math.radians(float(direction))
+        return np.array([math.cos(a), math.sin(a), 0.0])
+    d = np.asarray(direction, dtype=float) if not isinstance(direction, (str, bytes)) else None
+    if d is None or d.shape != (3,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
+        raise ValueError(f"`direction` must be an angle in degrees (a light direction in the "
+                         f"xy-plane) or a non-zero 3-vector, got {direction!r}")
+    return d / np.linalg.norm(d)
+
+
+def zebra_image(spline, *, samples_per_cell: int | None = None, stripes: int = 12,
+                direction: Any = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Zebra stripes of the exact unit normal, sampled on a plan-view grid.
+
+    The stripe value at a point is ``cos(2π N n·d / (hi − lo)) >= 0`` with n
+    the exact unit normal (from the gradient), d a fixed light direction, N =
+    ``stripes`` and ``[lo, hi]`` the range of n·d over the samples.  A stripe
+    follows a level line of n·d, so a C¹ seam (continuous normal) keeps every stripe
+    continuous and at most turns it, while a seam where the slope jumps breaks the
+    stripes.
+
+    Parameters
+    ----------
+    spline : TriSpline or an object with its evaluation interface
+    samples_per_cell : int, optional
+        Samples per cell along each axis; the node lines are always sampled.
+        Default: enough for about 640 samples along the longer axis, at most 48 per
+        cell (above 2049 samples per axis the axis is sampled uniformly instead).
+    stripes : int, optional
+        Number of black/white stripe pairs over the range of n·d (default 12).
+    direction : float or (3,) array_like, optional
+        Light direction d: an angle in degrees of a horizontal direction (0 = +x,
+        the default: stripes follow level lines of n_x), or a 3-vector.
+
+    Returns
+    -------
+    X : (p,) ndarray, Y : (q,) ndarray
+        Sample abscissae and ordinates.
+    image : (p, q) ndarray
+        1.0 on white stripes, 0.0 on black; ``image[a, b]`` is at ``(X[a], Y[b])``.
+    """
+    x, y = _check_surface(spline)
+    stripes = _positive_int(stripes, "stripes")
+    d = _direction_vector(direction)
+    if samples_per_cell is None:
+        per_cell = _default_per_cell(x, y, "zebra")
+    else:
+        per_cell = _positive_int(samples_per_cell, "samples_per_cell")
+    X = _sample_axis(x, per_cell, _MAX_SAMPLES["zebra"])
+    Y = _sample_axis(y, per_cell, _MAX_SAMPLES["zebra"])
+    _, sx, sy = spline.value_and_gradient(X[:, None], Y[None, :])
+    f = _unit_normals(sx, sy) @ d
+    lo, hi = float(np.nanmin(f)), float(np.nanmax(f))
+    span = hi - lo if hi - lo > 1e-12 else 1.0
+    # phase 0 at n·d = 0, so flat regions (and symmetry lines) sit mid-stripe
+    image = (np.cos(2 * np.pi * stripes * f / span) >= 0).astype(float)
+    return X, Y, image
+
+
+# --------------------------------------------------------------------------- the C⁰ twin
+
+class C0Twin:
+    """The patches of a spline with other cell twists: continuous, in general not C¹.
+
+    Every triangle keeps the node values and node slopes of ``base``; only the
+    twist term ``h k S11(i, j) φ10`` of cell (i, j) changes.  φ10 vanishes with its
+    gradient at the three nodes, so the surface still interpolates the same values
+    and slopes, but the C¹ conditions (5)–(7) of the paper fail and the gradient
+    jumps along the edges (most in their middles).  Made by :func:`c0_twin`.
+
+    Attributes
+    ----------
+    base : the wrapped spline
+    x, y : ndarray
+        The node axes of ``base``.
+    delta : (m, n) ndarray
+        Added twist per cell (new twist minus the base's).
+    """
+
+    def __init__(self, base, delta):
+        self.base = base
+        self.x, self.y = _check_surface(base)
+        self.delta = np.asarray(delta, dtype=float)
+
+    def __repr__(self) -> str:
+        return f"C0Twin({self.base!r})"
+
+    def _bump(self, xq, yq, nu):
+        """``h k δ φ10`` (in the local coordinates of each triangle) and its derivative ``nu``."""
+        xq, yq = np.broadcast_arrays(np.asarray(xq, dtype=float), np.asarray(yq, dtype=float))
+        x, y = self.x, self.y
+        i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2)
+        j = np.clip(np.searchsorted(y, yq, side="right") - 1, 0, y.size - 2)
+        h, k = x[i + 1] - x[i], y[j + 1] - y[j]
+        u, v = (xq - x[i]) / h, (yq - y[j]) / k
+        first = v >= u                                   # triangle I: (s, t) = (u, v)
+        s, t = np.where(first, u, v), np.where(first, v, u)
+        a, b = nu
+        ns, nt = np.where(first, a, b), np.where(first, b, a)
+        # B(s, t) = s (1 - t)(t - s) = st - s² - st² + s²t and its partials
+        partials = {
+            (0, 0): s * t - s * s - s * t * t + s * s * t,
+            (1, 0): t - 2 * s - t * t + 2 * s * t,
+            (0, 1): s - 2 * s * t + s * s,
+            (2, 0): -2 + 2 * t,
+            (1, 1): 1 - 2 * t + 2 * s,
+            (0, 2): -2 * s,
+        }
+        out = np.zeros(s.shape)
+        for key, val in partials.items():
+            if sum(key) == a + b:
+                out = np.where((ns == key[0]) & (nt == key[1]), val, out)
+        return h * k * self.delta[i, j] * out / (h ** a * k ** b)
+
+    def __call__(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
+        """Values (or derivative ``nu``) of the twin; same conventions as the base."""
+        base = self.base(xq, yq, nu=nu, extrapolate=extrapolate)
+        return base + self._bump(xq, yq, tuple(int(c) for c in nu))
+
+    def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
+        """``S, ∂S/∂x, ∂S/∂y`` of the twin, stacked: shape ``(3,) + broadcast shape``."""
+        out = np.array(self.base.value_and_gradient(xq, yq, extrapolate=extrapolate), dtype=float)
+        for r, nu in enumerate(((0, 0), (1, 0), (0, 1))):
+            out[r] += self._bump(xq, yq, nu)
+        return out
+
+
+def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
+    """A deliberately C⁰ surface on the same data: ``spline`` with other cell twists.
+
+    Parameters
+    ----------
+    spline : TriSpline
+        Needs the node twists ``sxy`` (shape ``(m+1, n+1)``) and the evaluation
+        interface.
+    twists : float or (m, n) array_like, optional
+        The twists S11(i, j) of the cells in the twin (default 0: every twist
+        dropped, a common mistake).  Where they differ from the recursion's the
+        twin's gradient jumps across the cell's edges.
+
+    Returns
+    -------
+    C0Twin
+        Same values and slopes at every node, same evaluation interface.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from trispline_core import TriSpline
+    >>> x = y = np.linspace(0, 1, 5)
+    >>> s = TriSpline(x, y, np.sin(3 * x[:, None]) * np.cos(2 * y[None, :]))
+    >>> t = c0_twin(s)
+    >>> bool(np.allclose(t(x[:, None], y[None, :]), s.z))            # same node values
+    True
+    >>> left, right = t.value_and_gradient([0.5 - 1e-9, 0.5 + 1e-9], [0.6, 0.6])[1]
+    >>> bool(abs(left - right) > 1e-3)                               # slope breaks on x = 0.5
+    True
+    """
+    x, y = _check_surface(spline)
+    sxy = getattr(spline, "sxy", None)
+    if sxy is None or np.shape(sxy) != (x.size, y.size):
+        raise TypeError(f"`spline` must carry the node twists `sxy` of shape {(x.size, y.size)}; "
+                        f"{type(spline).__name__} does not")
+    try:
+        new = np.broadcast_to(np.asarray(twists, dtype=float), (x.size - 1, y.size - 1))
+    except (TypeError, ValueError):
+        raise ValueError(f"`twists` must be a number or an array of shape {(x.size - 1, y.size - 1)} "
+                         f"(one per cell), got {np.shape(twists)}") from None
+    if not np.all(np.isfinite(new)):
+        raise ValueError("`twists` must be finite")
+    return C0Twin(spline, new - np.asarray(sxy, dtype=float)[:-1, :-1])
+
+
+# --------------------------------------------------------------------------- drawing
+
+def _grid_segments(x, y, show_grid):
+    """Cell edges and diagonals as 2-D segments (or none for big grids)."""
+    if not show_grid or max(x.size, y.size) - 1 > _MAX_GRID_LINES:
+        return [], []
+    x0, x1, y0, y1 = x[0], x[-1], y[0], y[-1]
+    edges = [((xi, y0), (xi, y1)) for xi in x] + [((x0, yj), (x1, yj)) for yj in y]
+    diagonals = [((x[i], y[j]), (x[i + 1], y[j + 1]))
+                 for i in range(x.size - 1) for j in range(y.size - 1)]
+    return edges, diagonals
+
+
+def _plan_axes(ax, spline, show_grid, title, colour="k"):
+    x, y = np.asarray(spline.x, float), np.asarray(spline.y, float)
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(y[0], y[-1])
+    ratio = (x[-1] - x[0]) / (y[-1] - y[0])
+    ax.set_aspect("equal" if 1 / 8 <= ratio <= 8 else "auto", adjustable="box")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    if title:
+        ax.set_title(title, fontsize=10)
+    edges, diagonals = _grid_segments(x, y, show_grid)
+    if edges:
+        faint = min(1.0, max(0.3, 16 / max(x.size - 1, y.size - 1)))     # fainter on dense grids
+        ax.add_collection(LineCollection(edges, colors=colour, linewidths=0.4, alpha=0.35 * faint,
+                                         zorder=3))
+        ax.add_collection(LineCollection(diagonals, colors=colour, linewidths=0.3, alpha=0.2 * faint,
+                                         zorder=3))
+    return ax
+
+
+def _colorbar(fig, mappable, ax, label):
+    """A colour bar exactly as tall as the (equal-aspect) plan view beside it."""
+    bar = fig.colorbar(mappable, cax=ax.inset_axes((1.04, 0.0, 0.05, 1.0)))
+    bar.ax.set_title(label, fontsize=9)
+
+
+def _image(ax, X, Y, values, cmap, norm):
+    im = NonUniformImage(ax, interpolation="nearest", cmap=cmap, norm=norm,
+                         extent=(X[0], X[-1], Y[0], Y[-1]))
+    im.set_data(X, Y, values.T)
+    ax.add_image(im)
+    return im
+
+
+def _draw_zebra(fig, spline, samples, show_grid, title):
+    X, Y, image = zebra_image(spline, samples_per_cell=samples)
+    # grid in colour: black lines would vanish on the black stripes
+    ax = _plan_axes(fig.subplots(), spline, show_grid, title or "zebra (exact normals)", "tab:red")
+    _image(ax, X, Y, image, colormaps["gray"], Normalize(0, 1))
+
+
+def _symmetric_norm(values, floor: float) -> Normalize:
+    """Colours symmetric about 0, clipped at the 99.5th percentile of |values| (at least ``floor``)."""
+    finite = np.abs(values[np.isfinite(values)])
+    top = float(np.percentile(finite, 99.5)) if finite.size else 0.0
+    top = max(top, floor)                     # rounding noise of a flat surface stays white
+    return Normalize(-top, top)
+
+
+def _draw_curvature(fig, spline, samples, show_grid, title):
+    X, Y = _sample_grid(spline, "curvature", samples)
+    H, K = curvature(spline, X[:, None], Y[None, :])
+    cmap = colormaps["RdBu_r"]
+    extent = max(X[-1] - X[0], Y[-1] - Y[0])
+    for ax, name, values, floor in zip(fig.subplots(1, 2), ("mean curvature H", "Gaussian curvature K"),
+                                       (H, K), (1e-9 / extent, 1e-9 / extent ** 2)):
+        _plan_axes(ax, spline, show_grid, name)
+        norm = _symmetric_norm(values, floor)
+        _image(ax, X, Y, values, cmap, norm)
+        _colorbar(fig, ScalarMappable(norm, cmap), ax, name.split()[-1])
+    fig.suptitle(title or "curvature from exact second derivatives (colours clipped at the "
+                 "99.5th percentile of |·|)", fontsize=9)
+
+
+def _draw_contours(fig, spline, samples, show_grid, title):
+    X, Y = _sample_grid(spline, "contours", samples)
+    Z = spline(X[:, None], Y[None, :])
+    ax = _plan_axes(fig.subplots(), spline, show_grid, title or "contours of S")
+    lo, hi = float(np.nanmin(Z)), float(np.nanmax(Z))
+    levels = MaxNLocator(nbins=16).tick_values(lo, hi) if hi > lo else np.array([lo - 0.5, lo + 0.5])
+    filled = ax.contourf(X, Y, Z.T, levels=levels, cmap=colormaps["viridis"])
+    ax.contour(X, Y, Z.T, levels=levels, colors="k", linewidths=0.4, alpha=0.6)
+    _colorbar(fig, filled, ax, "z")
+
+
+def _draw_shaded(fig, spline, samples, show_grid, title, view):
+    elev, azim = (30.0, -60.0) if view is None else view
+    X, Y = _sample_grid(spline, "shaded", samples)
+    S, sx, sy = spline.value_and_gradient(X[:, None], Y[None, :])
+    # colours from the exact normals at the centres of the sampling quads
+    xc, yc = 0.5 * (X[1:] + X[:-1]), 0.5 * (Y[1:] + Y[:-1])
+    Sc, sxc, syc = spline.value_and_gradient(xc[:, None], yc[None, :])
+    normals = _unit_normals(sxc, syc)
+    span = np.array([X[-1] - X[0], Y[-1] - Y[0], 0.0])
+    zlo, zhi = float(np.nanmin(S)), float(np.nanmax(S))
+    span[2] = min(max(zhi - zlo, 0.25 * span[:2].max()), span[:2].max())
+    # light from the viewer's upper left, in the scaled box the picture shows
+    a, e = math.radians(azim + 40.0), math.radians(min(elev + 30.0, 80.0))
+    light = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    scale = np.array([1.0, 1.0, 1.0]) / np.maximum(span, 1e-300) * span.max()
+    n_box = normals / scale                       # normals of the stretched picture
+    n_box /= np.linalg.norm(n_box, axis=-1, keepdims=True)
+    shade = 0.35 + 0.65 * np.clip(n_box @ light, 0.0, 1.0)
+    norm = Normalize(zlo, zhi if zhi > zlo else zlo + 1.0)
+    cmap = colormaps["viridis"]
+    colours = np.ones(S.shape + (4,))
+    colours[:-1, :-1, :3] = cmap(norm(Sc))[..., :3] * shade[..., None]
+
+    ax = fig.add_axes((-0.03, -0.02, 0.9, 1.0), projection="3d", computed_zorder=False)
+    XX, YY = np.meshgrid(X, Y, indexing="ij")
+    ax.plot_surface(XX, YY, S, facecolors=colours, rcount=X.size, ccount=Y.size,
+                    shade=False, linewidth=0, antialiased=False, zorder=1)
+    ax.set_box_aspect(tuple(span), zoom=1.05)
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    eye = np.array([math.cos(math.radians(elev)) * math.cos(math.radians(azim)),
+                    math.cos(math.radians(elev)) * math.sin(math.radians(azim)),
+                    math.sin(math.radians(elev))])
+    lines = _surface_lines(spline, show_grid, eye / scale)
+    if lines is not None:
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+        ax.add_collection3d(Line3DCollection(lines, colors="k", linewidths=0.35, alpha=0.35,
+                                             zorder=2))
+    bar = fig.colorbar(ScalarMappable(norm, cmap), cax=fig.add_axes((0.91, 0.2, 0.022, 0.6)))
+    bar.ax.set_title("z", fontsize=9)
+    fig.suptitle(title or "shaded (exact normals)", fontsize=10, y=0.97)
+
+
+def _surface_lines(spline, show_grid, eye):
+    """Cell edges and diagonals lifted onto the surface, back-facing pieces removed.
+
+    Returns an ``(N, 2, 3)`` array of short segments, or None.
+    """
+    x, y = np.asarray(spline.x, float), np.asarray(spline.y, float)
+    if not show_grid or max(x.size, y.size) - 1 > _MAX_GRID_LINES:
+        return None
+    pieces = 8                                           # segments per cell side
+    m, n = x.size - 1, y.size - 1
+    ty = _sample_axis(y, pieces, 10 ** 9)
+    tx = _sample_axis(x, pieces, 10 ** 9)
+    t = np.linspace(0.0, 1.0, pieces + 1)
+    groups = [
+        np.broadcast_arrays(x[:, None], ty[None, :]),                      # lines x = x_i
+        np.broadcast_arrays(tx[None, :], y[:, None]),                      # lines y = y_j
+    ]
+    i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    groups.append((x[i, None] + np.diff(x)[i, None] * t, y[j, None] + np.diff(y)[j, None] * t))
+    out = []
+    for gx, gy in groups:
+        Z, sx, sy = spline.value_and_gradient(gx, gy)
+        facing = (_unit_normals(sx, sy) @ eye) > 0
+        xyz = np.stack([gx, gy, Z], axis=-1)                               # (L, P, 3)
+        segs = np.stack([xyz[:, :-1], xyz[:, 1:]], axis=2)                 # (L, P-1, 2, 3)
+        keep = facing[:, :-1] & facing[:, 1:]
+        out.append(segs[keep])
+    segs = np.concatenate(out)
+    return segs if len(segs) else None
+
+
+_DRAW = {"zebra": _draw_zebra, "curvature": _draw_curvature, "contours": _draw_contours}
+
+
+# --------------------------------------------------------------------------- public
+
+def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = (800, 600),
+           dpi: float = 100, samples: int | None = None, show_grid: bool = True,
+           view: tuple[float, float] | None = None, title: str | None = None) -> Figure:
+    """Draw a picture of the surface z = S(x, y); optionally write it as a PNG.
+
+    Parameters
+    ----------
+    spline : TriSpline or an object with its evaluation interface
+        Attributes ``x``, ``y`` (node axes), ``__call__(xq, yq, nu=)`` and
+        ``value_and_gradient(xq, yq)``.
+    path : str or os.PathLike, optional
+        Where to write the picture (a ``.png`` name in an existing directory).  It is
+        written atomically: to a temporary file in the same directory, then moved in
+        place, so an error leaves no partial file.
+    style : {'shaded', 'zebra', 'curvature', 'contours'}, optional
+        See :data:`STYLES`.
+    size : (int, int), optional
+        Width and height of the picture in pixels (the PNG has exactly this size).
+    dpi : float, optional
+        Dots per inch (scales text and lines relative to the picture).
+    samples : int, optional
+        Samples per cell along each axis (default: per style, fewer for big grids).
+    show_grid : bool, optional
+        Draw the cell edges and diagonals faintly (grids up to 64 cells per side).
+    view : (float, float), optional
+        ``(elevation, azimuth)`` in degrees for the shaded view (default (30, -60));
+        the plan-view styles ignore it.
+    title : str, optional
+        Title of the picture.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        On an Agg canvas; shows itself in a notebook.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from trispline_core import TriSpline
+    >>> x = y = np.linspace(0, 1, 5)
+    >>> s = TriSpline(x, y, np.cos(2 * x[:, None]) * np.sin(3 * y[None, :]))
+    >>> fig = render(s, style="zebra", size=(320, 240), samples=4)
+    >>> [round(float(v)) for v in fig.get_size_inches() * fig.dpi]
+    [320, 240]
+    """
+    if not isinstance(style, str) or style not in STYLES:
+        raise ValueError(f"unknown `style` {style!r}; choose one of {', '.join(STYLES)}")
+    width, height = _check_size(size)
+    if isinstance(dpi, bool) or not isinstance(dpi, numbers.Real) or not 10 <= dpi <= 1200:
+        raise ValueError(f"`dpi` must be a number between 10 and 1200, got {dpi!r}")
+    path = _check_path(path)
+    _check_surface(spline)
+    if samples is not None:
+        _positive_int(samples, "samples")
+    if view is not None:
+        try:
+            view = (float(view[0]), float(view[1]))
+            if len(view) != 2 or not all(map(math.isfinite, view)):
+                raise ValueError
+        except (TypeError, ValueError, IndexError):
+            raise ValueError(f"`view` must be (elevation, azimuth) in degrees, got {view!r}") from None
+    if title is not None and not isinstance(title, str):
+        raise TypeError(f"`title` must be a str or None, got {type(title).__name__}")
+
+    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    if style != "shaded":
+        fig.set_layout_engine("constrained")
+    if style == "shaded":
+        _draw_shaded(fig, spline, samples, bool(show_grid), title, view)
+    else:
+        _DRAW[style](fig, spline, samples, bool(show_grid), title)
+    if path is not None:
+        _write_png(fig, path, dpi)
+    return fig
+
+
+def _write_png(fig: Figure, path: str, dpi: float) -> None:
+    """Write ``fig`` to ``path`` via a temporary file in the same directory."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".preview-", suffix=".png", dir=folder)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)               # mkstemp makes it private
+        with os.fdopen(fd, "wb") as handle:
+            fig.savefig(handle, format="png", dpi=dpi)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
