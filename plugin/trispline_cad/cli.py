@@ -1,0 +1,425 @@
+"""The ``trispline`` command: grids in, exact CAD solids, meshes and pictures out.
+
+::
+
+    trispline build INPUT --output OUT [--base Z] [--mode exact|bspline] ...
+    trispline demo [--outdir DIR]
+    trispline preview INPUT --output PNG [--style shaded|zebra|curvature|contours]
+
+Every error in the input is reported as one line ``trispline: error: …`` on
+stderr with exit status 2 (1 for an unexpected failure; ``--debug`` shows its
+traceback instead), and no output file is left behind: every file is written
+to a temporary first and moved in place only when complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.resources
+import math
+import pathlib
+import sys
+from collections.abc import Iterator, Sequence
+
+from trispline_core import METHODS, TriSpline
+
+from .io import MAX_NODES
+
+__all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
+
+#: Exit status for bad input (files, options, values).
+EXIT_USAGE = 2
+#: Exit status for an unexpected failure.
+EXIT_FAILURE = 1
+
+_PROG = "trispline"
+_MODES = ("exact", "bspline")
+_DEMO_BASE = 0.0
+
+_INPUT_HELP = (
+    "input grid: .npz with exactly the arrays x (1-D), y (1-D), z (2-D, z[i, j] = f(x[i], y[j])); "
+    ".npy with z only; or .csv holding the z matrix, one ROW per x node and one column per y node "
+    "(row r is x index r).  For .npy and .csv the nodes are evenly spaced by --dx/--dy (default 1).  "
+    f"At most {MAX_NODES:,} nodes.")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (``trispline: error: …``) and exit status 2."""
+
+    def error(self, message: str):
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _smoothing(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0 or 'auto', got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a number >= 0 or 'auto', got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``trispline`` command (for ``--help`` and tests)."""
+    common = _Parser(add_help=False)
+    common.add_argument("--quiet", "-q", action="store_true",
+                        help="print nothing but errors; never show a progress bar")
+    common.add_argument("--debug", action="store_true",
+                        help="on an unexpected error show the full traceback")
+
+    fit = _Parser(add_help=False)
+    fit.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
+    fit.add_argument("--dx", type=_positive, help="node spacing along x for .npy/.csv input (default 1)")
+    fit.add_argument("--dy", type=_positive, help="node spacing along y for .npy/.csv input (default 1)")
+    fit.add_argument("--method", choices=METHODS, default="recursion",
+                     help="how the node derivatives are found: the paper's recursion (default) or a global fit")
+    fit.add_argument("--smoothing", type=_smoothing, metavar="LAMBDA|auto",
+                     help="smoothing weight of the global fit (needs --method global)")
+
+    parser = _Parser(prog=_PROG, description="C¹ triangular splines (Li & Wang 2001) on rectangular "
+                                             "grids, as exact STEP/BREP solids, meshes and pictures.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    build = sub.add_parser("build", parents=[fit, common], help="spline a grid and write a solid, surface or mesh",
+                           description="Spline a grid and write it.  Without --base the output is the "
+                                       "surface (an OCC shell, or an open mesh); with --base a closed solid "
+                                       "down to the plane z = BASE.")
+    build.add_argument("--output", "-o", required=True, metavar="OUT",
+                       help="output file; its extension picks the type: .step/.stp/.brep (exact OCC B-rep) "
+                            "or .stl/.ply/.glb/.3mf (triangle mesh sampled from the exact patches)")
+    build.add_argument("--base", type=_finite, metavar="Z",
+                       help="close the surface into a solid with a flat base at z = Z (below the surface)")
+    build.add_argument("--mode", choices=_MODES,
+                       help="B-rep outputs: 'exact' (default; one trimmed Bézier face per triangle) or "
+                            "'bspline' (one B-spline face within --tolerance)")
+    build.add_argument("--tolerance", type=_positive, metavar="T",
+                       help="--mode bspline: largest allowed deviation from the spline (default 1e-3)")
+    build.add_argument("--samples", type=int, metavar="N",
+                       help="mesh outputs: sub-intervals per cell edge (default 2)")
+    build.add_argument("--preview", metavar="PNG", help="also write a shaded picture to this .png file")
+
+    demo = sub.add_parser("demo", parents=[common], help="run everything on the bundled example grid",
+                          description="Spline the bundled example grid and write DIR/demo.step (exact "
+                                      "solid), DIR/demo.stl (mesh) and DIR/demo.png (picture).")
+    demo.add_argument("--outdir", default="trispline_demo", metavar="DIR",
+                      help="directory for the three files (created if missing; default trispline_demo)")
+
+    preview = sub.add_parser("preview", parents=[fit, common], help="draw a picture of the spline",
+                             description="Spline a grid and draw it to a PNG file.")
+    preview.add_argument("--output", "-o", required=True, metavar="PNG", help="the .png file to write")
+    preview.add_argument("--style", default="shaded", choices=("shaded", "zebra", "curvature", "contours"),
+                         help="shaded 3-D view (default), zebra stripes, curvature map or contour lines")
+    return parser
+
+
+# --------------------------------------------------------------------------- progress
+
+class _Progress:
+    """A tqdm bar over the stages of a command: on a terminal only, never with --quiet."""
+
+    def __init__(self, stages: int, quiet: bool):
+        from tqdm import tqdm
+        show = not quiet and sys.stderr.isatty()
+        self.bar = tqdm(total=stages, disable=not show, file=sys.stderr, leave=False, unit="step",
+                        bar_format="{desc:<28}{bar}| {n_fmt}/{total_fmt} [{elapsed}]")
+
+    @contextlib.contextmanager
+    def stage(self, description: str) -> Iterator[None]:
+        self.bar.set_description_str(description)
+        yield
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _say(quiet: bool, text: str) -> None:
+    if not quiet:
+        print(text)
+
+
+def _size(path: pathlib.Path) -> str:
+    size = path.stat().st_size
+    for unit in ("B", "KB", "MB"):
+        if size < 1024 or unit == "MB":
+            return f"{size:.0f} {unit}" if unit == "B" else f"{size:.1f} {unit}"
+        size /= 1024
+    return f"{size} B"
+
+
+# --------------------------------------------------------------------------- work
+
+def _spline(args, progress: _Progress) -> TriSpline:
+    from .io import load_grid
+    with progress.stage("reading grid"):
+        x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy)
+    with progress.stage("fitting spline"):
+        options = {"method": args.method}
+        if args.smoothing is not None:
+            options["smoothing"] = args.smoothing
+        return TriSpline(x, y, z, **options)
+
+
+def _face_count(shape) -> int:
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+    faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
+    return faces.Extent()
+
+
+def _volume(shape) -> float:
+    """Volume by adaptive integration (relative error 1e-7): OCC's default Gauss
+    rule is off by 1e-4 on B-spline faces."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props, 1e-7)
+    return props.Mass()
+
+
+def _check_exact_size(spline: TriSpline) -> None:
+    from .occ import MAX_EXACT_FACES
+    m, n = spline.cells
+    if 2 * m * n > MAX_EXACT_FACES:
+        raise ValueError(f"an exact B-rep of {m}×{n} cells has {2 * m * n:,} faces, more than the limit "
+                         f"of {MAX_EXACT_FACES:,}; use --mode bspline or a mesh output (.stl, .ply, .glb, .3mf)")
+
+
+def _make_brep(spline: TriSpline, base, mode: str, tolerance):
+    """The OCC shape and a description of it."""
+    from . import occ
+    if mode == "exact":
+        _check_exact_size(spline)
+        shape = occ.make_shell(spline) if base is None else occ.make_solid(spline, base)
+        kind = "exact shell" if base is None else "exact solid"
+        return shape, kind
+    options = {} if tolerance is None else {"tolerance": tolerance}
+    if base is None:
+        shape, deviation = occ.make_bspline_face(spline, **options)
+    else:
+        shape, deviation = occ.make_bspline_solid(spline, base, **options)
+    kind = "B-spline " + ("face" if base is None else "solid") + f", deviation {deviation:.3g}"
+    return shape, kind
+
+
+@contextlib.contextmanager
+def _cleanup_on_failure() -> Iterator[list[pathlib.Path]]:
+    """Collect the files a command writes; remove them all if the command fails."""
+    written: list[pathlib.Path] = []
+    try:
+        yield written
+    except BaseException:
+        for path in written:
+            with contextlib.suppress(OSError):
+                path.unlink()
+        raise
+
+
+def _build(args) -> int:
+    from .export import FORMATS, MESH_FORMATS, SHAPE_FORMATS, check_destination, export
+    output, suffix = check_destination(args.output, FORMATS)
+    preview = None
+    if args.preview is not None:
+        try:
+            preview, _ = check_destination(args.preview, (".png",))
+        except ValueError as exc:
+            raise ValueError(f"--preview: {exc}") from None
+    if suffix in MESH_FORMATS:
+        for option, value in (("--mode", args.mode), ("--tolerance", args.tolerance)):
+            if value is not None:
+                raise ValueError(f"{option} applies to B-rep outputs ({', '.join(SHAPE_FORMATS)}), "
+                                 f"not to {suffix} meshes")
+    else:
+        if args.samples is not None:
+            raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
+        if args.tolerance is not None and args.mode != "bspline":
+            raise ValueError("--tolerance needs --mode bspline (the exact mode has no approximation error)")
+    if args.samples is not None and args.samples < 1:
+        raise ValueError(f"--samples must be an integer >= 1, got {args.samples}")
+
+    progress = _Progress(5 if preview else 4, args.quiet)
+    try:
+        with _cleanup_on_failure() as written:
+            spline = _spline(args, progress)
+            if suffix in SHAPE_FORMATS:
+                mode = args.mode or "exact"
+                with progress.stage(f"building {mode} B-rep"):
+                    obj, kind = _make_brep(spline, args.base, mode, args.tolerance)
+                what = f"{kind}, {_face_count(obj)} faces"
+                if args.base is not None:         # exact: from the spline; B-spline: measured
+                    x0, x1, y0, y1 = spline.bounds
+                    vol = (spline.integral() - args.base * (x1 - x0) * (y1 - y0) if mode == "exact"
+                           else _volume(obj))
+                    what += f", volume {vol:.9g}"
+            else:
+                from .mesh import to_mesh
+                with progress.stage("sampling mesh"):
+                    obj = to_mesh(spline, base=args.base, samples=2 if args.samples is None else args.samples)
+                what = (f"{'closed' if args.base is not None else 'open'} mesh, {len(obj.vertices):,} "
+                        f"vertices, {len(obj.faces):,} triangles")
+                if args.base is not None:
+                    what += f", volume {obj.volume:.9g}"
+            with progress.stage(f"writing {output.name}"):
+                export(obj, output)
+            written.append(output)
+            if preview is not None:
+                from .preview import render
+                with progress.stage("drawing preview"):
+                    render(spline, preview, style="shaded")
+                written.append(preview)
+    finally:
+        progress.close()
+    m, n = spline.cells
+    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {_size(output)}")
+    if preview is not None:
+        _say(args.quiet, f"{preview}: preview; {_size(preview)}")
+    return 0
+
+
+def _preview(args) -> int:
+    from .export import check_destination
+    from .preview import render
+    output, _ = check_destination(args.output, (".png",))
+    progress = _Progress(3, args.quiet)
+    try:
+        spline = _spline(args, progress)
+        with progress.stage(f"drawing {args.style}"):
+            render(spline, output, style=args.style)
+    finally:
+        progress.close()
+    _say(args.quiet, f"{output}: {args.style} preview; {_size(output)}")
+    return 0
+
+
+def demo_grid_path() -> pathlib.Path:
+    """The bundled example grid (``trispline_cad/data/demo_grid.npz``)."""
+    return pathlib.Path(str(importlib.resources.files("trispline_cad") / "data" / "demo_grid.npz"))
+
+
+def _demo(args) -> int:
+    from .export import check_destination, export
+    from .io import load_grid
+    from .mesh import to_mesh
+    from .occ import make_solid
+    from .preview import render
+    outdir = pathlib.Path(args.outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise ValueError(f"--outdir {str(outdir)!r} exists and is not a directory")
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot create --outdir {str(outdir)!r}: {exc.strerror}") from None
+    step, stl, png = (check_destination(outdir / name, (pathlib.Path(name).suffix,))[0]
+                      for name in ("demo.step", "demo.stl", "demo.png"))
+    progress = _Progress(5, args.quiet)
+    try:
+        with _cleanup_on_failure() as written:
+            with progress.stage("reading example grid"):
+                x, y, z = load_grid(demo_grid_path())
+            with progress.stage("fitting spline"):
+                spline = TriSpline(x, y, z)
+            with progress.stage("building exact solid"):
+                solid = make_solid(spline, _DEMO_BASE)
+                export(solid, step)
+                written.append(step)
+            with progress.stage("sampling mesh"):
+                mesh = to_mesh(spline, base=_DEMO_BASE, samples=2)
+                export(mesh, stl)
+                written.append(stl)
+            with progress.stage("drawing preview"):
+                render(spline, png, style="shaded", title="trispline demo")
+                written.append(png)
+    finally:
+        progress.close()
+    m, n = spline.cells
+    x0, x1, y0, y1 = spline.bounds
+    exact = spline.integral() - _DEMO_BASE * (x1 - x0) * (y1 - y0)
+    say = lambda text: _say(args.quiet, text)  # noqa: E731
+    say(f"demo grid: {m}×{n} cells, x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}], base z = {_DEMO_BASE:g}")
+    say(f"{step}: exact solid, {_face_count(solid)} faces, volume {_volume(solid):.9g} "
+        f"(exact {exact:.9g}); {_size(step)}")
+    say(f"{stl}: closed mesh, {len(mesh.vertices):,} vertices, {len(mesh.faces):,} triangles, "
+        f"volume {mesh.volume:.9g}; {_size(stl)}")
+    say(f"{png}: shaded preview; {_size(png)}")
+    return 0
+
+
+_COMMANDS = {"build": _build, "demo": _demo, "preview": _preview}
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``trispline`` command; return its exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
+        (1) for an unexpected error.  Errors are one line on stderr,
+        ``trispline: error: …``; with ``--debug`` unexpected errors re-raise.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        return _COMMANDS[args.command](args)
+    except SystemExit as exc:                        # --help
+        return exc.code if isinstance(exc.code, int) else 0
+    except KeyboardInterrupt:
+        print(f"{_PROG}: interrupted", file=sys.stderr)
+        return 130
+    except (_UsageError, ValueError, TypeError, OSError) as exc:
+        if debug and not isinstance(exc, _UsageError):
+            raise
+        print(f"{_PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except Exception as exc:
+        if debug:
+            raise
+        print(f"{_PROG}: error: unexpected {type(exc).__name__}: {_one_line(exc)} "
+              "(run with --debug for the traceback)", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,417 @@
+"""Writing shapes and meshes to files, atomically: :func:`export`, :func:`read_step`, :func:`read_brep`.
+
+The file extension picks the format:
+
+========================  ==============================  =========================
+extension                 format                          accepts
+========================  ==============================  =========================
+``.step``, ``.stp``       STEP AP214 (``STEPControl``)     OCC shape
+``.brep``                 OCC native (``BRepTools``)       OCC shape
+``.stl``                  binary STL (trimesh)             mesh or OCC shape
+``.ply``                  binary PLY (trimesh)             mesh or OCC shape
+``.glb``                  binary glTF (trimesh)            mesh or OCC shape
+``.3mf``                  3MF core (written here)          mesh or OCC shape
+========================  ==============================  =========================
+
+Every write goes to a temporary file in the destination directory which is
+renamed over the destination (``os.replace``) only once it is complete; on any
+failure the temporary is removed, so a destination is either untouched or
+complete, never partial.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import pathlib
+import tempfile
+import zipfile
+from collections.abc import Callable, Iterator
+from numbers import Real
+from typing import Any
+
+import numpy as np
+import trimesh
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepMesh import BRepMesh_IncrementalMesh
+from OCP.BRepTools import BRepTools
+from OCP.IFSelect import IFSelect_RetDone
+from OCP.Interface import Interface_Static
+from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Reader, STEPControl_Writer
+from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+
+__all__ = ["export", "read_step", "read_brep", "atomic_output", "check_destination", "shape_to_mesh",
+           "is_valid",
+           "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
+
+#: Extensions written from an OCC shape only.
+SHAPE_FORMATS = (".step", ".stp", ".brep")
+#: Extensions written from a triangle mesh (an OCC shape is meshed first).
+MESH_FORMATS = (".stl", ".ply", ".glb", ".3mf")
+#: Every extension :func:`export` understands.
+FORMATS = SHAPE_FORMATS + MESH_FORMATS
+
+PathLike = str | os.PathLike
+
+
+# --------------------------------------------------------------------------- paths
+
+def check_destination(path: PathLike, formats: tuple[str, ...] = FORMATS) -> tuple[pathlib.Path, str]:
+    """Validate an output path before any work is done; return it and its lower-case extension.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to be written.
+    formats : tuple of str, optional
+        Allowed extensions, with the dot (default :data:`FORMATS`).
+
+    Raises
+    ------
+    ValueError
+        The extension is not in ``formats`` (the message lists them), ``path`` is
+        a directory, or its directory does not exist.
+    OSError
+        The directory is not writable (as far as ``os.access`` can tell).
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"`path` must be a str or os.PathLike, got {type(path).__name__}")
+    path = pathlib.Path(os.fspath(path))
+    if path.is_dir():
+        raise ValueError(f"output path {str(path)!r} is a directory; give a file name")
+    suffix = path.suffix.lower()
+    if suffix not in formats:
+        raise ValueError(f"unknown output extension {path.suffix!r} of {str(path)!r}; "
+                         "choose one of " + ", ".join(formats))
+    parent = path.parent
+    if not parent.exists():
+        raise ValueError(f"output directory {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise ValueError(f"output directory {str(parent)!r} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(f"output directory {str(parent)!r} is not writable")
+    return path, suffix
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
+    """Context manager yielding a temporary path that becomes ``path`` on success.
+
+    The temporary lives in ``path``'s directory (so the final ``os.replace`` is
+    atomic) and gets the permissions an ordinary new file would get.  If the
+    block raises, the temporary is removed and ``path`` is left untouched.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The destination file.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is a directory or its directory does not exist.
+    OSError
+        If the directory is not writable.
+    """
+    path, _ = check_destination(path, (pathlib.Path(path).suffix.lower(),))
+    try:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot write in directory {str(path.parent)!r}: "
+                      f"{exc.strerror}") from None
+    tmp = pathlib.Path(name)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())
+        os.close(fd)
+        yield tmp
+        if not tmp.exists() or tmp.stat().st_size == 0:
+            raise OSError(f"nothing was written for {str(path)!r}")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+# --------------------------------------------------------------------------- objects
+
+def _as_shape(obj: Any) -> TopoDS_Shape | None:
+    """The OCC shape of ``obj`` (a TopoDS_Shape or an object wrapping one), else None."""
+    if isinstance(obj, TopoDS_Shape):
+        shape = obj
+    elif isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
+        shape = obj.wrapped                      # cadquery / build123d Shape
+    elif callable(getattr(obj, "vals", None)) and callable(getattr(obj, "val", None)):
+        vals = obj.vals()                        # cadquery Workplane
+        if len(vals) != 1:
+            raise ValueError(f"a Workplane with {len(vals)} objects on its stack cannot be "
+                             "exported; combine them into one shape first")
+        return _as_shape(vals[0])
+    else:
+        return None
+    if shape.IsNull():
+        raise ValueError("`obj` is a null OCC shape")
+    return shape
+
+
+def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
+                  angular_tolerance: float = 0.3) -> trimesh.Trimesh:
+    """Triangulate an OCC shape (``BRepMesh_IncrementalMesh``) into one merged trimesh.
+
+    Parameters
+    ----------
+    shape : TopoDS_Shape
+        The shape; its faces' triangulations are computed (and stored on it).
+    tolerance : float, optional
+        Linear deflection; default 1e-3 of the bounding-box diagonal.
+    angular_tolerance : float, optional
+        Angular deflection in radians.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Vertices on the faces' shared edges are merged, so a closed solid gives
+        a watertight mesh.
+    """
+    if tolerance is None:
+        from OCP.Bnd import Bnd_Box
+        from OCP.BRepBndLib import BRepBndLib
+        box = Bnd_Box()
+        BRepBndLib.Add_s(shape, box)
+        if box.IsVoid():
+            raise ValueError("`obj` has no geometry to mesh")
+        x0, y0, z0, x1, y1, z1 = box.Get()
+        tolerance = 1e-3 * math.dist((x0, y0, z0), (x1, y1, z1)) or 1e-3
+    BRepMesh_IncrementalMesh(shape, tolerance, False, angular_tolerance, True)
+    vertices, faces, offset = [], [], 0
+    explorer = TopExp_Explorer(shape, TopAbs_FACE)
+    while explorer.More():
+        face = TopoDS.Face_s(explorer.Current())
+        explorer.Next()
+        location = TopLoc_Location()
+        tri = BRep_Tool.Triangulation_s(face, location)
+        if tri is None:
+            continue
+        trsf = location.Transformation()
+        nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
+        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
+        if face.Orientation() == TopAbs_REVERSED:
+            corners = corners[:, ::-1]
+        vertices.append(nodes)
+        faces.append(corners + offset)
+        offset += len(nodes)
+    if not faces:
+        raise ValueError("`obj` has no faces to mesh")
+    mesh = trimesh.Trimesh(np.concatenate(vertices), np.concatenate(faces), process=False)
+    mesh.merge_vertices(digits_vertex=max(0, -int(math.floor(math.log10(tolerance))) + 2))
+    return mesh
+
+
+# --------------------------------------------------------------------------- writers
+
+def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, pcurves: bool) -> None:
+    STEPControl_Controller.Init_s()              # registers the write.* parameters
+    saved_mode = Interface_Static.IVal_s("write.surfacecurve.mode")
+    saved_schema = Interface_Static.CVal_s("write.step.schema")
+    try:
+        Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
+        writer = STEPControl_Writer()
+        if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
+            raise ValueError("the STEP translator could not transfer the shape")
+        if writer.Write(str(tmp)) != IFSelect_RetDone:
+            raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+    finally:
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)
+        if saved_schema:
+            Interface_Static.SetCVal_s("write.step.schema", saved_schema)
+
+
+def _write_brep(shape: TopoDS_Shape, tmp: pathlib.Path) -> None:
+    if not BRepTools.Write_s(shape, str(tmp)):
+        raise OSError(f"BRepTools could not write {str(tmp)!r}")
+
+
+def _write_3mf(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> None:
+    """3MF core specification: one object, one build item, units of millimetre."""
+    content_types = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
+        '<Default Extension="rels" ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
+        '<Default Extension="model" ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/>'
+        '</Types>')
+    rels = (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        '<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">'
+        '<Relationship Target="/3D/3dmodel.model" Id="rel0" '
+        'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
+        '</Relationships>')
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=5) as archive:
+        archive.writestr("[Content_Types].xml", content_types)
+        archive.writestr("_rels/.rels", rels)
+        with archive.open("3D/3dmodel.model", "w") as model:
+            model.write(b'<?xml version="1.0" encoding="UTF-8"?>\n'
+                        b'<model unit="millimeter" xml:lang="en-US" '
+                        b'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
+                        b'<resources><object id="1" type="model"><mesh><vertices>')
+            for start in range(0, len(vertices), batch):
+                chunk = vertices[start:start + batch]
+                model.write((('<vertex x="%r" y="%r" z="%r"/>' * len(chunk))
+                             % tuple(chunk.ravel().tolist())).encode())
+            model.write(b"</vertices><triangles>")
+            for start in range(0, len(faces), batch):
+                chunk = faces[start:start + batch]
+                model.write((('<triangle v1="%d" v2="%d" v3="%d"/>' * len(chunk))
+                             % tuple(chunk.ravel().tolist())).encode())
+            model.write(b'</triangles></mesh></object></resources>'
+                        b'<build><item objectid="1"/></build></model>')
+
+
+def _write_mesh(mesh: trimesh.Trimesh, tmp: pathlib.Path, suffix: str) -> None:
+    if suffix == ".3mf":
+        _write_3mf(mesh, tmp)
+        return
+    data = mesh.export(file_type=suffix[1:])
+    with open(tmp, "wb") as handle:
+        handle.write(data.encode() if isinstance(data, str) else data)
+
+
+def export(obj: Any, path: PathLike, *, pcurves: bool = True,
+           tolerance: float | None = None) -> pathlib.Path:
+    """Write a shape or mesh to ``path``; the extension picks the format.
+
+    Parameters
+    ----------
+    obj : TopoDS_Shape, cadquery/build123d shape, one-object cadquery Workplane, or trimesh.Trimesh
+        What to write.  STEP and BREP need an OCC shape; the mesh formats take
+        a mesh as is (pass :func:`trispline_cad.mesh.to_mesh`'s exact samples)
+        or mesh an OCC shape with :func:`shape_to_mesh`.
+    path : str or os.PathLike
+        Destination; its extension (case-insensitive) is one of :data:`FORMATS`.
+    pcurves : bool, optional
+        STEP only: if False, sets ``write.surfacecurve.mode`` to 0 so that the
+        edges' 2-D curves on the faces (pcurves) are left out; the file is
+        smaller and readers rebuild them.  The previous value is restored.
+    tolerance : float, optional
+        Linear deflection used when an OCC shape is meshed for a mesh format
+        (default: 1e-3 of its bounding-box diagonal); ignored otherwise.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, now complete.
+
+    Raises
+    ------
+    ValueError
+        Unknown extension (the message lists :data:`FORMATS`), ``path`` a
+        directory or in a missing directory, bad ``tolerance``.
+    TypeError
+        ``obj`` is neither an OCC shape nor a mesh, or a mesh was given for STEP/BREP.
+    OSError
+        The directory is not writable or the writer failed.  In every failure
+        no file is left at ``path`` (an existing file there is left untouched).
+
+    Examples
+    --------
+    >>> import cadquery as cq, tempfile, pathlib
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "box.step"
+    >>> export(cq.Workplane().box(1, 2, 3), out).name
+    'box.step'
+    """
+    path, suffix = check_destination(path)
+    if not isinstance(pcurves, bool):
+        raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
+    if tolerance is not None:
+        if isinstance(tolerance, bool) or not isinstance(tolerance, Real) \
+                or not (math.isfinite(tolerance) and tolerance > 0):
+            raise ValueError(f"`tolerance` must be a positive finite number, got {tolerance!r}")
+        tolerance = float(tolerance)
+
+    writer: Callable[[pathlib.Path], None]
+    if isinstance(obj, trimesh.Trimesh):
+        if suffix in SHAPE_FORMATS:
+            raise TypeError(f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
+                            "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS))
+        if len(obj.faces) == 0:
+            raise ValueError("`obj` is a mesh without faces")
+        mesh = obj
+        writer = lambda tmp: _write_mesh(mesh, tmp, suffix)  # noqa: E731
+    else:
+        shape = _as_shape(obj)
+        if shape is None:
+            raise TypeError("`obj` must be an OCC TopoDS_Shape, an object wrapping one "
+                            f"(.wrapped) or a trimesh.Trimesh, got {type(obj).__name__}")
+        if suffix in (".step", ".stp"):
+            writer = lambda tmp: _write_step(shape, tmp, pcurves)  # noqa: E731
+        elif suffix == ".brep":
+            writer = lambda tmp: _write_brep(shape, tmp)  # noqa: E731
+        else:
+            writer = lambda tmp: _write_mesh(shape_to_mesh(shape, tolerance), tmp, suffix)  # noqa: E731
+    with atomic_output(path) as tmp:
+        writer(tmp)
+    return path
+
+
+# --------------------------------------------------------------------------- readers
+
+def _existing_file(path: PathLike) -> pathlib.Path:
+    path = pathlib.Path(os.fspath(path))
+    if not path.exists():
+        raise ValueError(f"{str(path)!r}: no such file")
+    if not path.is_file():
+        raise ValueError(f"{str(path)!r} is not a file")
+    return path
+
+
+def read_step(path: PathLike) -> TopoDS_Shape:
+    """Read a STEP file into one OCC shape (a compound if it holds several roots).
+
+    Raises
+    ------
+    ValueError
+        Missing file, not STEP, or nothing transferable in it.
+    """
+    path = _existing_file(path)
+    reader = STEPControl_Reader()
+    if reader.ReadFile(str(path)) != IFSelect_RetDone:
+        raise ValueError(f"{str(path)!r} could not be read as STEP")
+    if reader.TransferRoots() == 0:
+        raise ValueError(f"{str(path)!r} holds no shape that could be transferred")
+    shape = reader.OneShape()
+    if shape.IsNull():
+        raise ValueError(f"{str(path)!r} holds no shape")
+    return shape
+
+
+def read_brep(path: PathLike) -> TopoDS_Shape:
+    """Read an OCC ``.brep`` file.
+
+    Raises
+    ------
+    ValueError
+        Missing file or not a readable BREP.
+    """
+    path = _existing_file(path)
+    shape = TopoDS_Shape()
+    if not BRepTools.Read_s(shape, str(path), BRep_Builder()) or shape.IsNull():
+        raise ValueError(f"{str(path)!r} could not be read as BREP")
+    return shape
+
+
+def is_valid(shape: TopoDS_Shape) -> bool:
+    """``BRepCheck_Analyzer(shape).IsValid()``."""
+    return bool(BRepCheck_Analyzer(shape).IsValid())

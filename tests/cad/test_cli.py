@@ -1,0 +1,416 @@
+"""Tests of the ``trispline`` command (trispline_cad.cli) and of its input reader (trispline_cad.io)."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pathlib
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+import trimesh
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+from OCP.TopAbs import TopAbs_SOLID
+from OCP.TopExp import TopExp
+from OCP.TopTools import TopTools_IndexedMapOfShape
+
+from trispline_cad.export import is_valid, read_brep, read_step
+from trispline_cad.io import MAX_NODES, load_grid
+from trispline_core import TriSpline
+
+cli = importlib.import_module("trispline_cad.cli")
+main = cli.main
+
+
+def volume(shape) -> float:
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props, 1e-9)
+    return props.Mass()
+
+
+def solids(shape) -> int:
+    found = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_SOLID, found)
+    return found.Extent()
+
+
+def grid_data(seed=0, m=6, n=5):
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, m))])
+    y = np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, n))])
+    z = 3.0 + np.sin(0.8 * x[:, None]) * np.cos(0.6 * y[None, :])
+    return x, y, z
+
+
+@pytest.fixture
+def grid(tmp_path):
+    x, y, z = grid_data()
+    path = tmp_path / "grid.npz"
+    np.savez(path, x=x, y=y, z=z)
+    return path
+
+
+@pytest.fixture
+def out(tmp_path):
+    folder = tmp_path / "out"
+    folder.mkdir()
+    return folder
+
+
+def exact_volume(path, base):
+    s = TriSpline(*load_grid(path))
+    x0, x1, y0, y1 = s.bounds
+    return s.integral() - base * (x1 - x0) * (y1 - y0)
+
+
+def fails(capsys, argv, folder, code=2):
+    """Run main(argv), expecting one error line, no traceback and no new file in ``folder``."""
+    before = sorted(os.listdir(folder))
+    rc = main([str(a) for a in argv])
+    captured = capsys.readouterr()
+    assert rc == code
+    lines = captured.err.splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("trispline: error: ")
+    assert "Traceback" not in captured.err
+    assert captured.out == ""
+    assert sorted(os.listdir(folder)) == before
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- build: outputs
+
+def test_build_step_solid(capsys, grid, out):
+    rc = main(["build", str(grid), "--output", str(out / "s.step"), "--base", "0"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "s.step: exact solid, 65 faces" in text and "6×5 cells" in text
+    shape = read_step(out / "s.step")
+    assert solids(shape) == 1 and is_valid(shape)
+    assert volume(shape) == pytest.approx(exact_volume(grid, 0.0), rel=1e-7)
+    assert sorted(os.listdir(out)) == ["s.step"]
+
+
+def test_build_brep_shell_without_base(capsys, grid, out):
+    assert main(["build", str(grid), "-o", str(out / "s.brep"), "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    shape = read_brep(out / "s.brep")
+    assert solids(shape) == 0 and is_valid(shape)
+
+
+def test_build_bspline_solid_with_preview(capsys, grid, out):
+    rc = main(["build", str(grid), "-o", str(out / "b.stp"), "--base", "1", "--mode", "bspline",
+               "--tolerance", "1e-3", "--preview", str(out / "b.png")])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "B-spline solid, deviation" in text and "b.png: preview" in text
+    shape = read_step(out / "b.stp")
+    assert solids(shape) == 1 and is_valid(shape)
+    area = np.ptp(grid_data()[0]) * np.ptp(grid_data()[1])
+    assert abs(volume(shape) - exact_volume(grid, 1.0)) <= 1e-3 * area
+    assert (out / "b.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("ext", ["stl", "ply", "glb"])
+def test_build_mesh_solid(capsys, grid, out, ext):
+    assert main(["build", str(grid), "-o", str(out / f"m.{ext}"), "--base", "0", "--samples", "3"]) == 0
+    assert "closed mesh" in capsys.readouterr().out
+    mesh = trimesh.load(out / f"m.{ext}", force="mesh")
+    assert mesh.is_watertight
+    assert len(mesh.vertices) == 19 * 16 + 2 * (18 + 15) + 1
+    assert mesh.volume == pytest.approx(exact_volume(grid, 0.0), rel=1e-3)
+
+
+def test_build_open_mesh_3mf(capsys, grid, out):
+    assert main(["build", str(grid), "-o", str(out / "m.3mf")]) == 0
+    assert "open mesh, 143 vertices, 240 triangles" in capsys.readouterr().out
+    with zipfile.ZipFile(out / "m.3mf") as archive:
+        assert archive.read("3D/3dmodel.model").count(b"<vertex ") == 13 * 11
+
+
+def test_build_from_npy_and_csv_with_spacing(capsys, tmp_path, out):
+    z = grid_data()[2]
+    np.save(tmp_path / "z.npy", z)
+    np.savetxt(tmp_path / "z.csv", z, delimiter=",")
+    for name in ("z.npy", "z.csv"):
+        rc = main(["build", str(tmp_path / name), "-o", str(out / f"{name}.stl"), "--dx", "0.5",
+                   "--dy", "2", "--base", "0", "-q"])
+        assert rc == 0
+        mesh = trimesh.load(out / f"{name}.stl", force="mesh")
+        np.testing.assert_allclose(mesh.bounds[:, :2], [[0, 0], [3.0, 10.0]], atol=1e-6)
+
+
+def test_preview_command(capsys, grid, out):
+    for style in ("shaded", "contours"):
+        assert main(["preview", str(grid), "--output", str(out / f"{style}.png"), "--style", style]) == 0
+        assert f"{style} preview" in capsys.readouterr().out
+        assert (out / f"{style}.png").stat().st_size > 1000
+
+
+def test_help_and_exit_codes(capsys):
+    assert main(["--help"]) == 0
+    text = capsys.readouterr().out
+    assert "build" in text and "demo" in text and "preview" in text
+    assert main(["build", "--help"]) == 0
+    assert "one ROW per x node" in " ".join(capsys.readouterr().out.split())
+
+
+# --------------------------------------------------------------------------- build: bad input
+
+def test_missing_corrupt_and_truncated_input(capsys, tmp_path, grid, out):
+    target = ["-o", out / "s.step"]
+    assert "no such file" in fails(capsys, ["build", tmp_path / "none.npz", *target], out)
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(np.random.default_rng(1).bytes(300))
+    assert "not a valid .npz archive" in fails(capsys, ["build", junk, *target], out)
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(grid.read_bytes()[: grid.stat().st_size // 2])
+    assert "cut.npz" in fails(capsys, ["build", cut, *target], out)
+    assert "is a directory" in fails(capsys, ["build", tmp_path, *target], out)
+    wrong = tmp_path / "grid.txt"
+    wrong.write_text("1,2\n3,4\n")
+    assert "unknown grid extension '.txt'" in fails(capsys, ["build", wrong, *target], out)
+
+
+def test_wrong_shapes_nan_and_bad_axes(capsys, tmp_path, out):
+    x, y, z = grid_data()
+    cases = {
+        "shape.npz": (dict(x=x, y=y, z=z[:-1]), "`z` must have shape (len(x), len(y)) = (7, 6), got (6, 6)"),
+        "nan.npz": (dict(x=x, y=y, z=np.where(np.arange(z.size).reshape(z.shape) == 9, np.nan, z)),
+                    "`z` must be finite; z[1, 3] = nan"),
+        "order.npz": (dict(x=x[[0, 2, 1, 3, 4, 5, 6]], y=y, z=z), "`x` must be strictly increasing; x[2]"),
+        "extra.npz": (dict(x=x, y=y, z=z, w=z), "unexpected 'w'"),
+        "missing.npz": (dict(x=x, z=z), "missing 'y'"),
+        "text.npz": (dict(x=x, y=y, z=z.astype(str)), "array 'z' must be real numbers"),
+        "flat.npz": (dict(x=x, y=y, z=z.ravel()), "array 'z' must be 2-D"),
+    }
+    for name, (arrays, message) in cases.items():
+        np.savez(tmp_path / name, **arrays)
+        line = fails(capsys, ["build", tmp_path / name, "-o", out / "s.stl"], out)
+        assert message in line and name in line, line
+
+
+def test_object_arrays_are_never_unpickled(capsys, tmp_path, out):
+    x, y, z = grid_data()
+    np.savez(tmp_path / "obj.npz", x=x, y=y, z=np.array([[1, "a"], [None, 2]], dtype=object))
+    line = fails(capsys, ["build", tmp_path / "obj.npz", "-o", out / "s.stl"], out)
+    assert "holds Python objects" in line
+
+
+def test_csv_errors(capsys, tmp_path, out):
+    (tmp_path / "text.csv").write_text("1, 2, 3\n4, five, 6\n")
+    assert "line 2, column 2: 'five' is not a number" in fails(
+        capsys, ["build", tmp_path / "text.csv", "-o", out / "s.stl"], out)
+    (tmp_path / "ragged.csv").write_text("1, 2, 3\n4, 5\n")
+    assert "line 2 has 2 values but the first row has 3" in fails(
+        capsys, ["build", tmp_path / "ragged.csv", "-o", out / "s.stl"], out)
+
+
+def test_bad_outputs(capsys, tmp_path, grid, out):
+    assert "unknown output extension '.obj'" in fails(capsys, ["build", grid, "-o", out / "s.obj"], out)
+    (out / "dir.step").mkdir()
+    assert "is a directory" in fails(capsys, ["build", grid, "-o", out / "dir.step"], out)
+    assert "does not exist" in fails(capsys, ["build", grid, "-o", out / "no" / "s.step"], out)
+    (out / "file").write_text("")
+    assert "is not a directory" in fails(capsys, ["build", grid, "-o", out / "file" / "s.step"], out)
+    assert "--preview: unknown output extension '.jpg'" in fails(capsys, ["build", grid, "-o", out / "a.stl", "--preview", out / "a.jpg"], out)
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root may write anywhere")
+def test_unwritable_output_directory(capsys, tmp_path, grid):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        assert "is not writable" in fails(capsys, ["build", grid, "-o", locked / "s.step"], locked)
+    finally:
+        locked.chmod(0o700)
+
+
+def test_base_above_the_surface(capsys, grid, out):
+    for name in ("s.step", "s.stl", "s.brep"):
+        line = fails(capsys, ["build", grid, "-o", out / name, "--base", "3.5"], out)
+        assert "`base` = 3.5 must lie below the surface" in line
+
+
+def test_inconsistent_options(capsys, grid, out):
+    assert "--samples applies to mesh outputs" in fails(
+        capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out)
+    assert "--mode applies to B-rep outputs" in fails(
+        capsys, ["build", grid, "-o", out / "s.stl", "--mode", "exact"], out)
+    assert "--tolerance needs --mode bspline" in fails(
+        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1"], out)
+    assert "--samples must be an integer >= 1, got 0" in fails(
+        capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
+    assert "needs method='global'" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "0.5"], out)
+    assert "must be a number >= 0 or 'auto'" in fails(
+        capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "lots"], out)
+    assert "invalid choice: 'fast'" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--method", "fast"], out)
+    assert "must be a positive number" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--dx", "-1"], out)
+    assert "do not give dx/dy" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--dx", "2"], out)
+    assert "required: INPUT, --output" in fails(capsys, ["build"], out)
+    assert "invalid choice: 'bake'" in fails(capsys, ["bake"], out)
+
+
+def test_exact_brep_size_limit_is_checked_before_building(capsys, grid, out, monkeypatch):
+    occ = importlib.import_module("trispline_cad.occ")
+    monkeypatch.setattr(occ, "MAX_EXACT_FACES", 50)
+    built = []
+    monkeypatch.setattr(occ, "make_solid", lambda *a: built.append(a))
+    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--base", "0"], out)
+    assert "60 faces, more than the limit of 50; use --mode bspline or a mesh output" in line
+    assert built == []
+
+
+def test_a_failure_after_writing_removes_the_written_files(capsys, grid, out, monkeypatch):
+    preview = importlib.import_module("trispline_cad.preview")
+
+    def broken(*args, **kwargs):
+        raise ValueError("no room for pictures")
+    monkeypatch.setattr(preview, "render", broken)
+    line = fails(capsys, ["build", grid, "-o", out / "s.stl", "--preview", out / "s.png"], out)
+    assert "no room for pictures" in line
+
+
+def test_unexpected_errors_one_line_or_traceback_with_debug(capsys, grid, out, monkeypatch):
+    mesh = importlib.import_module("trispline_cad.mesh")
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("kernel\npanic")
+    monkeypatch.setattr(mesh, "to_mesh", broken)
+    line = fails(capsys, ["build", grid, "-o", out / "s.stl"], out, code=1)
+    assert line == ("trispline: error: unexpected RuntimeError: kernel panic "
+                    "(run with --debug for the traceback)")
+    with pytest.raises(RuntimeError, match="kernel"):
+        main(["build", str(grid), "-o", str(out / "s.stl"), "--debug"])
+    assert os.listdir(out) == []
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    class Terminal:
+        def isatty(self):
+            return True
+
+        def write(self, text):
+            pass
+
+        def flush(self):
+            pass
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    assert not cli._Progress(3, quiet=False).bar.disable
+    assert cli._Progress(3, quiet=True).bar.disable
+    monkeypatch.undo()
+    assert cli._Progress(3, quiet=False).bar.disable      # pytest's stderr is no terminal
+
+
+def test_demo_refuses_a_file_as_outdir(capsys, tmp_path):
+    (tmp_path / "taken").write_text("")
+    assert "exists and is not a directory" in fails(capsys, ["demo", "--outdir", tmp_path / "taken"], tmp_path)
+
+
+# --------------------------------------------------------------------------- the real console script
+
+def test_demo_console_script(tmp_path):
+    script = pathlib.Path(sys.executable).with_name("trispline")
+    if not script.exists():
+        pytest.skip("the trispline console script is not installed next to this Python")
+    outdir = tmp_path / "demo"
+    run = subprocess.run([str(script), "demo", "--outdir", str(outdir)], capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == ""                                  # no progress bar without a terminal
+    for name in ("demo.step", "demo.stl", "demo.png"):
+        assert str(outdir / name) in run.stdout
+    assert "exact solid, 773 faces" in run.stdout
+    assert sorted(os.listdir(outdir)) == ["demo.png", "demo.step", "demo.stl"]
+    shape = read_step(outdir / "demo.step")
+    assert solids(shape) == 1 and is_valid(shape)
+    exact = TriSpline(*load_grid(cli.demo_grid_path())).integral()
+    assert volume(shape) == pytest.approx(exact, rel=1e-7)
+    mesh = trimesh.load(outdir / "demo.stl", force="mesh")
+    assert mesh.is_watertight and mesh.volume == pytest.approx(exact, rel=1e-3)
+
+
+# --------------------------------------------------------------------------- load_grid
+
+def test_load_grid_formats_agree(tmp_path):
+    x, y, z = grid_data(seed=3)
+    np.savez_compressed(tmp_path / "g.npz", x=x, y=y, z=z)
+    np.save(tmp_path / "g.npy", z)
+    np.savetxt(tmp_path / "g.csv", z, delimiter=",", fmt="%.17g")
+    gx, gy, gz = load_grid(tmp_path / "g.npz")
+    np.testing.assert_array_equal(gx, x)
+    np.testing.assert_array_equal(gz, z)
+    for name in ("g.npy", "g.csv"):
+        nx, ny, nz = load_grid(tmp_path / name, dx=0.25, dy=3)
+        np.testing.assert_array_equal(nz, z)
+        np.testing.assert_allclose(nx, 0.25 * np.arange(7))
+        np.testing.assert_allclose(ny, 3 * np.arange(6))
+
+
+def test_load_grid_csv_rows_run_along_x(tmp_path):
+    (tmp_path / "z.csv").write_text("1, 2, 3\n\n4, 5, 6\n")
+    x, y, z = load_grid(tmp_path / "z.csv")
+    assert x.tolist() == [0.0, 1.0] and y.tolist() == [0.0, 1.0, 2.0]
+    assert z[1, 0] == 4.0 and z[0, 2] == 3.0
+
+
+def test_load_grid_refuses_huge_declared_shapes_before_reading(tmp_path):
+    path = tmp_path / "huge.npy"
+    with open(path, "wb") as handle:                     # a header that promises 10¹⁰ values, no data
+        np.lib.format.write_array_header_1_0(handle, {"descr": "<f8", "fortran_order": False,
+                                                      "shape": (100_000, 100_000)})
+    with pytest.raises(ValueError, match=f"declares shape \\(100000, 100000\\).*limit of {MAX_NODES:,}"):
+        load_grid(path)
+    truncated = tmp_path / "short.npy"
+    np.save(truncated, np.ones((40, 40)))
+    truncated.write_bytes(truncated.read_bytes()[:500])
+    with pytest.raises(ValueError, match="short.npy.*corrupt or truncated"):
+        load_grid(truncated)
+
+
+def test_load_grid_validation_messages(tmp_path):
+    np.save(tmp_path / "z.npy", np.ones((3, 3)))
+    for bad in (0, -1.0, float("inf"), "1", True):
+        with pytest.raises(ValueError, match="`dx` must be a positive finite number"):
+            load_grid(tmp_path / "z.npy", dx=bad)
+    with pytest.raises(ValueError, match="`dy` must be a positive finite number"):
+        load_grid(tmp_path / "z.npy", dy=0)
+    np.save(tmp_path / "row.npy", np.ones((1, 4)))
+    with pytest.raises(ValueError, match="`x` needs at least 2 nodes"):
+        load_grid(tmp_path / "row.npy")
+    np.save(tmp_path / "cube.npy", np.ones((2, 2, 2)))
+    with pytest.raises(ValueError, match="array 'z' must be 2-D, got shape \\(2, 2, 2\\)"):
+        load_grid(tmp_path / "cube.npy")
+    (tmp_path / "empty.csv").write_text("\n\n")
+    with pytest.raises(ValueError, match="empty.csv.*holds no numbers"):
+        load_grid(tmp_path / "empty.csv")
+    (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00\x01")
+    with pytest.raises(ValueError, match="not a UTF-8 text file"):
+        load_grid(tmp_path / "bin.csv")
+    (tmp_path / "inf.csv").write_text("1, 2\ninf, 3\n")
+    with pytest.raises(ValueError, match="`z` must be finite; z\\[1, 0\\] = inf"):
+        load_grid(tmp_path / "inf.csv")
+    junk = tmp_path / "junk.npy"
+    junk.write_bytes(b"not numpy at all")
+    with pytest.raises(ValueError, match="junk.npy.*not a valid .npy array"):
+        load_grid(junk)
+
+
+def test_method_and_smoothing_are_passed_to_trispline(capsys, grid, out, monkeypatch):
+    seen = []
+
+    class Recorder(TriSpline):
+        def __init__(self, x, y, z, **options):
+            seen.append(options)
+            super().__init__(x, y, z)
+    monkeypatch.setattr(cli, "TriSpline", Recorder)
+    assert main(["build", str(grid), "-o", str(out / "a.stl"), "--method", "global", "--smoothing", "auto", "-q"]) == 0
+    assert main(["build", str(grid), "-o", str(out / "b.stl"), "--method", "global", "--smoothing", "0.25", "-q"]) == 0
+    assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
+    assert seen == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
+                    {"method": "recursion"}]
