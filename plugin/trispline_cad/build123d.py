@@ -1,0 +1,124 @@
+"""build123d integration: the part object :class:`TriSplineSolid` and :func:`trispline_surface`.
+
+>>> from build123d import Box, BuildPart, Pos                          # doctest: +SKIP
+>>> from trispline_cad.build123d import TriSplineSolid                   # doctest: +SKIP
+>>> with BuildPart() as bp:                                              # doctest: +SKIP
+...     Box(20, 20, 5, align=None)
+...     TriSplineSolid(x, y, z, base=5)
+>>> part = Box(20, 20, 5) + Pos(0, 0, 2.5) * TriSplineSolid(x, y, z, base=0)  # doctest: +SKIP
+
+build123d uses ``mode`` for the boolean :class:`~build123d.Mode`, so the
+choice between the exact and the B-spline surface is called ``surface`` on
+:class:`TriSplineSolid`.
+"""
+
+from __future__ import annotations
+
+from numpy.typing import ArrayLike
+from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike, Shell, Solid
+
+from trispline_core import TriSpline
+
+from .cadquery import build_topods, check_base, check_surface_mode, check_tolerance, resolve_spline
+
+__all__ = ["TriSplineSolid", "trispline_surface"]
+
+
+class TriSplineSolid(BasePartObject):
+    """Part object: the solid under a C¹ triangular-spline surface, down to a flat base.
+
+    The solid is bounded by the spline surface ``z = S(x, y)`` on top, four
+    vertical planar walls and the plane ``z = base``.  Use it like any
+    build123d part object: inside ``BuildPart`` (placed at each active
+    location, combined by ``mode``) or in algebra mode (``Pos(...) * obj``,
+    ``+``, ``-``).
+
+    Parameters
+    ----------
+    x : (m+1,) array_like or TriSpline
+        Node abscissae, or a ready :class:`~trispline_core.TriSpline` (then
+        ``y``, ``z`` and ``spline_options`` must not be given).
+    y : (n+1,) array_like, optional
+        Node ordinates (with array ``x``).
+    z : (m+1, n+1) array_like, optional
+        Data, ``z[i, j] = f(x[i], y[j])`` (with array ``x``).
+    base : float
+        z level of the flat base, strictly below the surface (else ValueError).
+    surface : {'exact', 'bspline'}, optional
+        ``'exact'``: one trimmed bicubic Bézier face per triangle, the spline
+        itself.  ``'bspline'``: one B-spline face within ``tolerance``.
+    tolerance : float, optional
+        Maximum deviation of the B-spline face (``surface='bspline'`` only).
+    rotation : RotationLike, optional
+        Angles to rotate about the axes, as for ``Box``.
+    align : Align or tuple of 3 Align, optional
+        Align the MIN, CENTER or MAX of the bounding box to the origin; None
+        (default) keeps the grid's own coordinates.
+    mode : Mode, optional
+        Boolean combination with the builder's part (``Mode.ADD`` …).
+    **spline_options
+        Passed to ``TriSpline(x, y, z, **spline_options)``.
+
+    Attributes
+    ----------
+    spline : TriSpline
+        The spline the solid was built from.
+    base : float
+    surface : str
+    deviation : float or None
+        Measured max deviation of the B-spline surface from the spline
+        (None for ``surface='exact'``, where it is zero by construction).
+    """
+
+    _applies_to = [BuildPart._tag]
+
+    def __init__(self, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
+                 z: ArrayLike | None = None, *, base: float, surface: str = "exact",
+                 tolerance: float = 1e-3, rotation: RotationLike = (0, 0, 0),
+                 align: Align | tuple[Align, Align, Align] | None = None,
+                 mode: Mode = Mode.ADD, **spline_options):
+        surface = check_surface_mode(surface, "surface")
+        base = check_base(base, optional=False)
+        tolerance = check_tolerance(tolerance)
+        if not isinstance(mode, Mode):
+            raise TypeError(f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
+                            f"got {mode!r}; the exact/B-spline choice is `surface`")
+        spline = resolve_spline(x, y, z, spline_options)
+        topods, deviation = build_topods(spline, base, surface, tolerance)
+        self.spline = spline
+        self.base = base
+        self.surface = surface
+        self.deviation = deviation
+        super().__init__(part=Solid(topods), rotation=rotation, align=align, mode=mode)
+
+
+def trispline_surface(spline_or_x: TriSpline | ArrayLike, y: ArrayLike | None = None,
+                      z: ArrayLike | None = None, *, mode: str = "exact",
+                      tolerance: float = 1e-3, **spline_options) -> Shell | Face:
+    """The C¹ triangular-spline surface as a build123d ``Shell`` (exact) or ``Face`` (B-spline).
+
+    Parameters
+    ----------
+    spline_or_x : TriSpline or (m+1,) array_like
+        A ready spline, or node abscissae (then ``y`` and ``z`` are required).
+    y : (n+1,) array_like, optional
+    z : (m+1, n+1) array_like, optional
+    mode : {'exact', 'bspline'}, optional
+        ``'exact'``: a shell of 2·m·n trimmed bicubic Bézier faces, the spline
+        itself.  ``'bspline'``: one B-spline face within ``tolerance``.
+    tolerance : float, optional
+        Maximum deviation of the B-spline face (``mode='bspline'`` only).
+    **spline_options
+        Passed to ``TriSpline(x, y, z, **spline_options)``.
+
+    Returns
+    -------
+    build123d.Shell or build123d.Face
+        In the grid's own coordinates.  This is a plain shape, not a builder
+        object: add it to a builder with ``add(...)`` if needed.
+    """
+    mode = check_surface_mode(mode, "mode")
+    tolerance = check_tolerance(tolerance)
+    spline: TriSpline = resolve_spline(spline_or_x, y, z, spline_options)
+    topods, _ = build_topods(spline, None, mode, tolerance)
+    return Shell(topods) if mode == "exact" else Face(topods)
