@@ -14,7 +14,7 @@ Where to find what:
 
 * :mod:`.occ`       — exact B-rep: ``make_shell``, ``make_solid``, B-spline variants
 * :mod:`.mesh`      — ``to_mesh`` (trimesh, sampled from the exact patches)
-* :mod:`.export`    — ``export`` (STEP, BREP, STL, PLY, GLB, 3MF), ``read_step``, ``read_brep``
+* :mod:`.files`     — ``export`` (STEP, BREP, STL, PLY, GLB, 3MF), ``read_step``, ``read_brep``
 * :mod:`.cadquery`  — ``cq.Workplane.trispline`` (registered on import)
 * :mod:`.build123d` — ``TriSplineSolid``, ``trispline_surface`` (imported on first use)
 * :mod:`.preview`   — ``render`` (matplotlib; imported on first use)
@@ -28,7 +28,7 @@ import importlib
 from trispline_core import TriSpline
 
 from . import cadquery  # noqa: F401  (registers cq.Workplane.trispline)
-from .export import export, read_brep, read_step
+from .files import export, read_brep, read_step
 from .mesh import to_mesh
 from .occ import MAX_EXACT_FACES, make_bspline_face, make_bspline_solid, make_shell, make_solid
 
@@ -50,7 +50,7 @@ __all__ = [
     "make_shell", "make_solid", "make_bspline_face", "make_bspline_solid", "MAX_EXACT_FACES",
     # mesh
     "to_mesh",
-    # export
+    # files
     "export", "read_step", "read_brep",
     # lazy
     "render", "main", "TriSplineSolid", "trispline_surface",

@@ -247,7 +247,7 @@ def _cleanup_on_failure() -> Iterator[list[pathlib.Path]]:
 
 
 def _build(args) -> int:
-    from .export import FORMATS, MESH_FORMATS, SHAPE_FORMATS, check_destination, export
+    from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, check_destination, export
     output, suffix = check_destination(args.output, FORMATS)
     preview = None
     if args.preview is not None:
@@ -308,7 +308,7 @@ def _build(args) -> int:
 
 
 def _preview(args) -> int:
-    from .export import check_destination
+    from .files import check_destination
     from .preview import render
     output, _ = check_destination(args.output, (".png",))
     progress = _Progress(3, args.quiet)
@@ -328,7 +328,7 @@ def demo_grid_path() -> pathlib.Path:
 
 
 def _demo(args) -> int:
-    from .export import check_destination, export
+    from .files import check_destination, export
     from .io import load_grid
     from .mesh import to_mesh
     from .occ import make_solid

@@ -18,7 +18,7 @@ from OCP.TopAbs import TopAbs_SOLID
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
-from trispline_cad.export import is_valid, read_brep, read_step
+from trispline_cad.files import is_valid, read_brep, read_step
 from trispline_cad.io import MAX_NODES, load_grid
 from trispline_core import TriSpline
 

@@ -1,4 +1,4 @@
-"""Tests of trispline_cad.export: formats, round trips, atomic writes."""
+"""Tests of trispline_cad.files: formats, round trips, atomic writes."""
 
 from __future__ import annotations
 
@@ -21,13 +21,13 @@ from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
-from trispline_cad.export import (FORMATS, atomic_output, check_destination, export, is_valid, read_brep,
+from trispline_cad.files import (FORMATS, atomic_output, check_destination, export, is_valid, read_brep,
                                   read_step, shape_to_mesh)
 from trispline_cad.mesh import to_mesh
 from trispline_core import TriSpline
 
-# ``trispline_cad.export`` the attribute is the function (re-exported by the package)
-export_module = importlib.import_module("trispline_cad.export")
+# ``trispline_cad.files`` the attribute is the function (re-exported by the package)
+files_module = importlib.import_module("trispline_cad.files")
 
 
 def volume(shape) -> float:
@@ -184,7 +184,7 @@ def test_a_failing_writer_leaves_nothing_behind(tmp_path, solid_mesh, monkeypatc
     def broken(mesh, tmp, suffix):
         tmp.write_bytes(b"partial")
         raise OSError("disk full")
-    monkeypatch.setattr(export_module, "_write_mesh", broken)
+    monkeypatch.setattr(files_module, "_write_mesh", broken)
     with pytest.raises(OSError, match="disk full"):
         export(solid_mesh, tmp_path / "m.stl")
     assert files(tmp_path) == []
