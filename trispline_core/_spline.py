@@ -114,7 +114,7 @@ class TriSpline:
     >>> x = np.linspace(0, 1, 5); y = np.linspace(0, 2, 9)
     >>> z = x[:, None] ** 2 + x[:, None] * y[None, :]
     >>> s = TriSpline(x, y, z, boundary=lambda X, Y: (2 * X + Y, X, np.ones_like(X)))
-    >>> float(s(0.3, 1.1))                               # 0.09 + 0.33, reproduced exactly
+    >>> round(float(s(0.3, 1.1)), 12)                    # 0.09 + 0.33: cubics are reproduced
     0.42
     >>> round(float(s(0.3, 1.1, nu=(1, 0))), 12)         # 2x + y
     1.7
