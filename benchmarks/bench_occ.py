@@ -81,8 +81,15 @@ def cadquery_approx(spline: TriSpline, tolerance: float):
     return face, seconds, deviation
 
 
-def row(label: str, what: str, faces, seconds: float, deviation: str) -> None:
-    print(f"{label:>9} | {what:<26} | {faces:>6} | {seconds:>8.3f} | {timed.cpu:>7.3f} | {deviation:>10}")
+def row(label: str, what: str, faces, seconds: float, deviation: str, step: str = "") -> None:
+    print(f"{label:>9} | {what:<26} | {faces:>6} | {seconds:>8.3f} | {timed.cpu:>7.3f} | {deviation:>10} | {step}")
+
+
+def step_report(shape, folder, name: str, pcurves: bool = True) -> str:
+    """Write ``shape`` as STEP; '<size> MB in <seconds> s'."""
+    from trispline_cad.files import export
+    path, t = timed(export, shape, folder / f"{name}.step", pcurves=pcurves)
+    return f"{path.stat().st_size / 1e6:.2f} MB in {t:.2f} s"
 
 
 def main(argv=None) -> None:
@@ -95,9 +102,13 @@ def main(argv=None) -> None:
     from trispline_cad.occ import make_bspline_solid, make_shell, make_solid
 
     make_shell(make_data(2))          # warm up numba and OCC
-    header = f"{'cells':>9} | {'what':<26} | {'faces':>6} | {'wall s':>8} | {'cpu s':>7} | {'max |dev|':>10}"
+    header = (f"{'cells':>9} | {'what':<26} | {'faces':>6} | {'wall s':>8} | {'cpu s':>7} | {'max |dev|':>10} "
+              "| STEP written")
     print(header)
     print("-" * len(header))
+    import tempfile
+    from pathlib import Path
+    folder = Path(tempfile.mkdtemp(prefix="bench_occ_"))
     for size in args.sizes:
         spline = make_data(size)
         base = float(spline.z.min()) - 5.0
@@ -105,15 +116,25 @@ def main(argv=None) -> None:
         shell, t = timed(make_shell, spline)
         row(label, "exact shell", count_faces(shell), t, "0 (exact)")
         solid, t = timed(make_solid, spline, base)
-        row(label, "exact solid", count_faces(solid), t, "0 (exact)")
+        cpu = timed.cpu
+        step = step_report(solid, folder, label)
+        timed.cpu = cpu
+        row(label, "exact solid", count_faces(solid), t, "0 (exact)", step)
+        row(label, "  exact solid, no pcurves", "", 0.0, "", step_report(solid, folder, label, False))
         if args.check:
             from OCP.BRepCheck import BRepCheck_Analyzer
             valid, t = timed(lambda s: BRepCheck_Analyzer(s).IsValid(), solid)
             row(label, f"  BRepCheck (valid={valid})", "", t, "")
         (bsolid, dev), t = timed(make_bspline_solid, spline, base, args.tolerance)
-        row(label, "bspline solid", count_faces(bsolid), t, f"{dev:.2e}")
-        _, t, dev = cadquery_approx(spline, args.tolerance)
-        row(label, "cq.Face.makeSplineApprox", 1, t, f"{dev:.2e}")
+        cpu = timed.cpu
+        step = step_report(bsolid, folder, label + "_bspline")
+        timed.cpu = cpu
+        row(label, "bspline solid", count_faces(bsolid), t, f"{dev:.2e}", step)
+        face, t, dev = cadquery_approx(spline, args.tolerance)
+        row(label, "cq.Face.makeSplineApprox", 1, t, f"{dev:.2e}", step_report(face.wrapped, folder, label + "_cq"))
+    for path in folder.iterdir():
+        path.unlink()
+    folder.rmdir()
 
 
 if __name__ == "__main__":
