@@ -20,8 +20,6 @@ build123d adapter (:mod:`trispline_cad.build123d`) shares.
 
 from __future__ import annotations
 
-import math
-from numbers import Real
 from typing import Any
 
 import cadquery as cq
@@ -85,23 +83,10 @@ def check_base(base, name: str = "base", *, optional: bool = True) -> float | No
         if optional:
             return None
         raise TypeError(f"`{name}` is required: the z level of the flat base of the solid")
-    if isinstance(base, bool) or not isinstance(base, Real):
-        raise TypeError(f"`{name}` must be a real number, got {type(base).__name__} {base!r}")
-    value = float(base)
-    if not math.isfinite(value):
-        raise ValueError(f"`{name}` must be finite, got {value!r}")
-    return value
+    return occ.check_real(base, name)
 
 
-def check_tolerance(tolerance) -> float:
-    """``tolerance`` as a positive finite float (checked in every mode, used by 'bspline')."""
-    if isinstance(tolerance, bool) or not isinstance(tolerance, Real):
-        raise TypeError(f"`tolerance` must be a real number, got {type(tolerance).__name__} "
-                        f"{tolerance!r}")
-    value = float(tolerance)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"`tolerance` must be a positive finite number, got {value!r}")
-    return value
+check_tolerance = occ.check_tolerance
 
 
 def build_topods(spline: TriSpline, base: float | None, mode: str,

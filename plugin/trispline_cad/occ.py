@@ -71,20 +71,25 @@ def _check_spline(spline) -> TriSpline:
     return spline
 
 
-def _check_real(value, name: str) -> float:
+def check_real(value, name: str) -> float:
+    """``value`` as a finite float; TypeError if it is not a real number (bools are not)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"`{name}` must be a real number, got {type(value).__name__}")
+        raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
     value = float(value)
     if not math.isfinite(value):
         raise ValueError(f"`{name}` must be finite, got {value!r}")
     return value
 
 
-def _check_tolerance(tolerance) -> float:
-    tolerance = _check_real(tolerance, "tolerance")
-    if not tolerance > 0:
-        raise ValueError(f"`tolerance` must be > 0, got {tolerance!r}")
-    return tolerance
+def check_tolerance(tolerance) -> float:
+    """``tolerance`` as a positive finite float."""
+    if isinstance(tolerance, (bool, np.bool_)) or not isinstance(
+            tolerance, (int, float, np.integer, np.floating)):
+        raise TypeError(f"`tolerance` must be a real number, got {type(tolerance).__name__} {tolerance!r}")
+    value = float(tolerance)
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"`tolerance` must be a positive finite number, got {value!r}")
+    return value
 
 
 def _check_exact_size(spline: TriSpline) -> None:
@@ -154,7 +159,7 @@ def _surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40
 
 
 def _check_base(spline: TriSpline, base) -> float:
-    base = _check_real(base, "base")
+    base = check_real(base, "base")
     below, upper = _surface_minimum_exceeds(spline, base)
     if not below:
         raise ValueError(f"`base` = {base!r} must lie below the surface minimum (about {upper!r}); "
@@ -704,7 +709,7 @@ def make_bspline_face(spline: TriSpline, tolerance: float = 1e-3) -> tuple[TopoD
     pole count would exceed ``MAX_BSPLINE_POLES`` (ValueError).
     """
     _check_spline(spline)
-    tolerance = _check_tolerance(tolerance)
+    tolerance = check_tolerance(tolerance)
     face, deviation, _, _ = _build_bspline_face(spline, tolerance, _Brep())
     return face, deviation
 
@@ -718,7 +723,7 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = 1e-3) 
     it); returns ``(solid, deviation)``.
     """
     _check_spline(spline)
-    tolerance = _check_tolerance(tolerance)
+    tolerance = check_tolerance(tolerance)
     base = _check_base(spline, base)
     brep = _Brep()
     face, deviation, boundary, low = _build_bspline_face(spline, tolerance, brep)

@@ -85,3 +85,19 @@ def make_spline():
 def small_spline() -> TriSpline:
     """A 4 × 5-cell smooth spline on a nonuniform grid."""
     return build_spline(4, 5, seed=0)
+
+
+def dome_grid(m=4, n=5, half=10.0, seed=0, top=4.0):
+    """A smooth cap over [-half, half]² on a random nonuniform grid, 0 < S <= top."""
+    rng = np.random.default_rng(seed)
+    x = np.sort(np.r_[-half, rng.uniform(-half, half, m - 1), half])
+    y = np.sort(np.r_[-half, rng.uniform(-half, half, n - 1), half])
+    c = 0.48 * top / half ** 2
+    z = top - c * (x[:, None] ** 2 + y[None, :] ** 2) + 0.05 * c * x[:, None] * y[None, :]
+    return x, y, z
+
+
+def cap_volume(spline, base):
+    """Exact volume of the solid under ``spline`` down to ``base``."""
+    x0, x1, y0, y1 = spline.bounds
+    return spline.integral() - base * (x1 - x0) * (y1 - y0)

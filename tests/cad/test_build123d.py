@@ -10,20 +10,7 @@ from build123d import Align, Box, BuildPart, Locations, Mode, Pos  # noqa: E402
 from trispline_cad.build123d import TriSplineSolid, trispline_surface  # noqa: E402
 from trispline_core import TriSpline  # noqa: E402
 
-
-def dome_grid(m=4, n=5, half=10.0, seed=0, top=4.0):
-    """A smooth cap over [-half, half]² on a random nonuniform grid, 0 < S <= top."""
-    rng = np.random.default_rng(seed)
-    x = np.sort(np.r_[-half, rng.uniform(-half, half, m - 1), half])
-    y = np.sort(np.r_[-half, rng.uniform(-half, half, n - 1), half])
-    c = 0.48 * top / half ** 2
-    z = top - c * (x[:, None] ** 2 + y[None, :] ** 2) + 0.05 * c * x[:, None] * y[None, :]
-    return x, y, z
-
-
-def cap_volume(spline, base):
-    x0, x1, y0, y1 = spline.bounds
-    return spline.integral() - base * (x1 - x0) * (y1 - y0)
+from .conftest import cap_volume, dome_grid  # noqa: E402
 
 
 def one_valid_solid(part):
