@@ -61,12 +61,33 @@ class TriSpline:
           called on the nodes of the bottom line and of the left line;
         * ``'auto'`` (default): estimated from the data by high-order 1-D splines
           near the two sides (see Notes).
-    method : {'recursion'}, optional
-        ``'recursion'``: the paper's scheme, exactly.
+    method : {'recursion', 'global'}, optional
+        ``'recursion'``: the paper's scheme, exactly.  ``'global'``: the same
+        patches and the same exact C¹ conditions (5)–(7), but the 3m + 3n + 2
+        parameters they leave free are chosen all at once by minimising the
+        energy E of Notes (one sparse KKT solve); stable on noisy data.  Needs
+        ``m, n >= 2`` and ``boundary='auto'``.
     order : {'columns', 'rows'}, optional
         Marching order of the recursion: column by column (left to right) or row
         by row (bottom to top).  Both perform the same arithmetic and give
         identical numbers.
+    smoothing : None, float >= 0 or 'auto', optional (method='global' only)
+        None: interpolate.  λ: minimise ``(1/N) Σ (S(x_i, y_j) − z_ij)² + λ A E(S)``
+        (N nodes, A the grid's area; λ is dimensionless and grid independent)
+        over the same C¹ space, so node values move.  λ = 0 is the interpolant.
+        ``'auto'``: λ by generalised cross-validation (see Notes).
+    slopes : mapping, optional (method='global' only)
+        Prescribed side derivatives, honoured exactly (to 1e-9) at the side's
+        nodes: keys ``sx_left, sx_right, sx_bottom, sx_top, sy_left, sy_right,
+        sy_bottom, sy_top`` (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y; left/right are
+        ``x = x[0]``/``x[-1]``, bottom/top ``y = y[0]``/``y[-1]``); values are
+        arrays of the side's node values or callables of the coordinate along the
+        side (y for left/right, x for bottom/top), evaluated at its nodes.
+        Between nodes the tangential derivative follows from z; the
+        cross-boundary one is, on each side edge, a quadratic with the prescribed
+        end values whose middle is chosen by the energy.  Two keys meeting at a
+        corner must agree there; more values than free parameters, or values
+        the C¹ space cannot meet, raise ValueError.
 
     Attributes
     ----------
@@ -78,7 +99,18 @@ class TriSpline:
         no cell and are the recursion's own values (they fix ``sy[m, :]`` and
         ``sx[:, n]``).
     boundary : dict of ndarray
-        The boundary data actually used.
+        The boundary data actually used (method='global': the solution's values
+        on the bottom and left lines, in the same four keys).
+    data : (m+1, n+1) ndarray
+        method='global' only: the original z (``z`` holds the fitted node values).
+    residuals : (m+1, n+1) ndarray
+        method='global' only: ``data − z`` (zero when interpolating).
+    smoothing : float or None
+        method='global' only: the λ used (None when interpolating).
+    gcv : float or None
+        The GCV score at the chosen λ for ``smoothing='auto'``, else None.
+    slopes : dict of ndarray
+        method='global' only: the prescribed node values actually used.
 
     Notes
     -----
@@ -94,6 +126,35 @@ class TriSpline:
     marginally stable (its characteristic polynomial ``1 + a/2 + b/2 + ab``
     vanishes on the unit torus): errors in the boundary data and noise in ``z``
     are carried across the grid without decay.  Use it on smooth data.
+
+    **Global method.**  The unknowns are z, S10, S01 at the nodes; the cell
+    twists follow from (7), and (5), (6) are kept as linear constraints.  The
+    energy, integrated exactly triangle by triangle, is ::
+
+        E(S) = Σ_T ∫∫_T |D³S|² dA + β Σ_e (1/ℓ_e) ∫_e |[D²S]|² ds,   β = 1,
+
+    ``|D³S|² = Sxxx² + 3 Sxxy² + 3 Sxyy² + Syyy²`` (constant per triangle), e over
+    the interior vertical, horizontal and diagonal edges, ``[D²S]`` the jump of the
+    Hessian (on a C¹ spline ``[S_nn] n nᵀ``).  E = 0 exactly for one global
+    quadratic, so planes and quadratics are reproduced by every mode (the
+    least-squares quadratic of the data is split off first, which keeps this
+    exact to rounding); E is positive definite on the constraint set when
+    ``m, n >= 2``.  The KKT system ``[[H, Aᵀ], [A, 0]]`` (about 4N unknowns, 5N
+    with smoothing) is factorised by SuperLU (COLAMD); time grows like N^1.5
+    and memory faster than N log N: 50² cells 0.5 s, 100² 4.7 s, 150² 16.5 s
+    (interpolation, one core), so grids beyond about 200² cells are slow and
+    1000² is out of reach of this direct solve (see ``benchmarks/bench_noisy.py``).
+    ``smoothing='auto'`` costs about 25 such factorisations.
+    The last row and column of twists belong to no cell and are filled by (5)
+    and (6) extended, ``S11(m,j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1,j)``,
+    ``S11(i,n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i,n−1)`` (corner: the mean
+    of both), exact for cubics.
+
+    ``smoothing='auto'`` minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ z)
+    over ``log10 λ`` in ``[log10 λ0 − 4, 2]``, λ0 = 1/((m n)² N), by a scan of one
+    point per decade and a golden-section refinement; tr M_λ is exact up to
+    1500 nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
+    factorisation.
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
     not-a-knot interpolating spline of degree ``min(5, nodes − 1)`` along the
@@ -144,8 +205,16 @@ class TriSpline:
         self._init_lookup()
 
     def _fit_global(self, fit_global, boundary, smoothing, slopes):
-        """Filled in by the global method (issue 4): sets z, sx, sy, sxy and its report."""
-        raise NotImplementedError("method='global' is not implemented yet")
+        """The global method (``_global.py``): sets z, sx, sy, sxy and its report."""
+        fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary)
+        self.data = self.z
+        self.z, self.sx, self.sy, self.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+        self.smoothing = fit.smoothing
+        self.gcv = fit.gcv
+        self.residuals = self.data - self.z
+        self.slopes = fit.slopes
+        self.boundary = dict(sx_bottom=self.sx[:, 0].copy(), sxy_bottom=self.sxy[:, 0].copy(),
+                             sy_left=self.sy[0, :].copy(), sxy_left=self.sxy[0, :].copy())
 
     def _init_lookup(self):
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))

@@ -1,0 +1,175 @@
+"""method='global' and smoothing: exact C¹, interpolation, reproduction, slopes, validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from trispline_core import TriSpline
+from trispline_core._energy import Layout, c1_rows, energy_rows, twist_map
+
+from .conftest import franke, random_axis
+
+
+def quadratic(x, y):
+    return 1 + 2 * x - y + 0.5 * x ** 2 - x * y + 3 * y ** 2
+
+
+def grid(seed, m=7, n=6):
+    rng = np.random.default_rng(seed)
+    x = random_axis(rng, m, start=-0.3, span=1.2)
+    y = random_axis(rng, n, start=0.5, span=0.9)
+    return rng, x, y, np.meshgrid(x, y, indexing="ij")
+
+
+def gradient_jumps(s, rng):
+    """Largest gradient jump across vertical, horizontal and diagonal edges, by evaluation."""
+    x, y, e, worst = s.x, s.y, 1e-7, 0.0
+    for i in range(1, len(x) - 1):
+        yy = rng.uniform(y[0], y[-1], 20)
+        for nu in ((1, 0), (0, 1)):
+            worst = max(worst, np.abs(s(x[i] + e, yy, nu=nu) - s(x[i] - e, yy, nu=nu)).max())
+    for j in range(1, len(y) - 1):
+        xx = rng.uniform(x[0], x[-1], 20)
+        for nu in ((1, 0), (0, 1)):
+            worst = max(worst, np.abs(s(xx, y[j] + e, nu=nu) - s(xx, y[j] - e, nu=nu)).max())
+    i, j = rng.integers(0, len(x) - 1, 20), rng.integers(0, len(y) - 1, 20)
+    tau = rng.uniform(0.05, 0.95, 20)
+    px, py = x[i] + tau * (x[i + 1] - x[i]), y[j] + tau * (y[j + 1] - y[j])
+    nx, ny = (y[j + 1] - y[j]), -(x[i + 1] - x[i])
+    for nu in ((1, 0), (0, 1)):
+        worst = max(worst, np.abs(s(px + e * nx, py + e * ny, nu=nu) - s(px - e * nx, py - e * ny, nu=nu)).max())
+    return worst
+
+
+@settings(max_examples=3, deadline=None)
+@given(seed=st.integers(0, 10_000), smoothing=st.sampled_from([None, 1e-9, "auto"]))
+def test_c1_and_interpolation(seed, smoothing):
+    rng, x, y, (X, Y) = grid(seed)
+    z = np.sin(3 * X) * np.cos(2 * Y) + 0.05 * rng.standard_normal(X.shape)
+    s = TriSpline(x, y, z, method="global", smoothing=smoothing)
+    scale = np.abs(s.sx).max() + np.abs(s.sy).max()
+    assert gradient_jumps(s, rng) < 1e-5 * scale
+    # exact C¹ through the constraint residuals too
+    lay = Layout(x, y)
+    q = np.r_[s.z.ravel(), s.sx.ravel(), s.sy.ravel()]
+    p = twist_map(lay) @ q
+    assert np.abs(c1_rows(lay) @ p).max() < 1e-9 * max(1.0, np.abs(p).max())
+    assert np.allclose(p[3 * lay.N:], s.sxy[:-1, :-1].ravel(), rtol=0, atol=1e-9 * np.abs(p).max())
+    np.testing.assert_allclose(s(X, Y), s.z, atol=1e-12)
+    np.testing.assert_array_equal(s.data, z)
+    np.testing.assert_allclose(s.residuals, z - s.z)
+    if smoothing is None:
+        assert np.abs(s.residuals).max() < 1e-12 and s.smoothing is None
+
+
+@pytest.mark.parametrize("smoothing", [None, 0.0, 1e-6, 10.0, "auto"])
+def test_quadratic_and_plane_reproduced(smoothing):
+    rng, x, y, (X, Y) = grid(3)
+    xe, ye = rng.uniform(x[0], x[-1], 300), rng.uniform(y[0], y[-1], 300)
+    for f in (quadratic, lambda a, b: 0.3 - a + 2 * b):
+        s = TriSpline(x, y, f(X, Y), method="global", smoothing=smoothing)
+        assert np.abs(s(xe, ye) - f(xe, ye)).max() < 1e-9
+        assert isinstance(s.smoothing, (float, type(None)))
+
+
+def test_energy_vanishes_exactly_on_quadratics_only():
+    _, x, y, (X, Y) = grid(5)
+    lay = Layout(x, y)
+    G, T = energy_rows(lay), twist_map(lay)
+    q = np.r_[quadratic(X, Y).ravel(), (2 + X - Y).ravel(), (-1 - X + 6 * Y).ravel()]
+    assert np.abs(G @ (T @ q)).max() < 1e-9 * np.abs(G).max()
+    c = np.r_[(X ** 3).ravel(), (3 * X ** 2).ravel(), 0 * X.ravel()]
+    assert np.abs(G @ (T @ c)).max() > 1e-3
+
+
+def test_lambda_to_zero_tends_to_interpolant():
+    rng, x, y, (X, Y) = grid(7)
+    z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
+    ref = TriSpline(x, y, z, method="global")
+    gaps = [np.abs(TriSpline(x, y, z, method="global", smoothing=lam).sx - ref.sx).max()
+            for lam in (1e-10, 1e-13, 1e-16)]
+    assert gaps[0] > gaps[1] > gaps[2] and gaps[2] < 1e-3 * np.abs(ref.sx).max()
+    zero = TriSpline(x, y, z, method="global", smoothing=0.0)
+    np.testing.assert_allclose(zero.sx, ref.sx, atol=1e-12 * np.abs(ref.sx).max())
+
+
+def test_noisy_franke_global_beats_recursion():
+    rng = np.random.default_rng(11)
+    x = y = np.linspace(0, 1, 17)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    F = franke(X, Y)
+    z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
+    xe = np.linspace(0, 1, 101)
+    fe = franke(xe[:, None], xe[None, :])
+    err = {m: np.abs(TriSpline(x, y, z, method=m).grid(xe, xe) - fe).max() for m in ("recursion", "global")}
+    auto = np.abs(TriSpline(x, y, z, method="global", smoothing="auto").grid(xe, xe) - fe).max()
+    assert err["global"] < 0.5 * err["recursion"]
+    assert auto < 0.5 * err["global"]
+
+
+def test_slopes_met_at_nodes_and_along_side():
+    rng, x, y, (X, Y) = grid(13, 8, 7)
+    f = lambda a, b: a ** 3 - a * b ** 2 + 2 * b ** 3     # cubic: side derivatives are quadratics
+    fx = lambda a, b: 3 * a ** 2 - b ** 2
+    fy = lambda a, b: -2 * a * b + 6 * b ** 2
+    slopes = {"sx_left": lambda t: fx(x[0], t), "sy_top": lambda t: fy(t, y[-1]),
+              "sy_bottom": fy(x, y[0]), "sx_right": fx(x[-1], y)}
+    for smoothing in (None, 1e-6):
+        s = TriSpline(x, y, f(X, Y) + 0.01 * rng.standard_normal(X.shape), method="global",
+                      smoothing=smoothing, slopes=slopes)
+        assert np.abs(s(x[0], y, nu=(1, 0)) - fx(x[0], y)).max() < 1e-9
+        assert np.abs(s(x[-1], y, nu=(1, 0)) - fx(x[-1], y)).max() < 1e-9
+        assert np.abs(s(x, y[0], nu=(0, 1)) - fy(x, y[0])).max() < 1e-9
+        assert np.abs(s(x, y[-1], nu=(0, 1)) - fy(x, y[-1])).max() < 1e-9
+    tang = TriSpline(x, y, f(X, Y), method="global", slopes={"sy_left": fy(x[0], y), "sx_bottom": fx(x, y[0])})
+    assert np.abs(tang.sy[0] - fy(x[0], y)).max() < 1e-9 and np.abs(tang.sx[:, 0] - fx(x, y[0])).max() < 1e-9
+
+
+def test_last_twists_exact_for_cubics():
+    from trispline_core._global import _fill_twists
+    _, x, y, (X, Y) = grid(17)
+    sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
+    out = _fill_twists(Layout(x, y), sxy[:-1, :-1], sx, sy)
+    np.testing.assert_allclose(out, sxy, atol=1e-10)
+    s = TriSpline(x, y, np.sin(X + 2 * Y), method="global")
+    m, n = s.cells
+    np.testing.assert_allclose(s.sxy[m, :n], 2 * (s.sy[m, :n] - s.sy[m - 1, :n]) / (x[-1] - x[-2])
+                               - s.sxy[m - 1, :n])
+
+
+def test_bad_options_raise():
+    _, x, y, (X, Y) = grid(19)
+    z = quadratic(X, Y)
+    g = lambda **kw: TriSpline(x, y, z, method="global", **kw)
+    with pytest.raises(ValueError, match="unknown `smoothing` 'gcv'"):
+        g(smoothing="gcv")
+    with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
+        g(smoothing=-1.0)
+    with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
+        g(smoothing=np.inf)
+    with pytest.raises(TypeError, match="`smoothing` must be None"):
+        g(smoothing=True)
+    with pytest.raises(TypeError, match="`smoothing` must be None"):
+        g(smoothing=[1.0])
+    with pytest.raises(TypeError, match="`slopes` must be None or a mapping"):
+        g(slopes=[1, 2])
+    with pytest.raises(ValueError, match="unknown `slopes` key.*'sxy_left'.*allowed: sx_left"):
+        g(slopes={"sxy_left": np.zeros(len(y))})
+    with pytest.raises(ValueError, match=r"`slopes\['sx_left'\]` must have shape \(7,\)"):
+        g(slopes={"sx_left": np.zeros(3)})
+    with pytest.raises(ValueError, match=r"`slopes\['sx_left'\]` must be finite"):
+        g(slopes={"sx_left": np.full(len(y), np.nan)})
+    with pytest.raises(ValueError, match=r"`slopes\['sx_top'\]` callable failed"):
+        g(slopes={"sx_top": lambda t: 1 / 0})
+    with pytest.raises(ValueError, match="inconsistent `slopes` at a corner"):
+        g(slopes={"sx_left": np.zeros(len(y)), "sx_bottom": np.ones(len(x))})
+    every = {k: np.zeros(len(x) if k.endswith(("bottom", "top")) else len(y)) for k in
+             ("sx_left", "sx_right", "sx_bottom", "sx_top", "sy_left", "sy_right", "sy_bottom", "sy_top")}
+    with pytest.raises(ValueError, match="prescribe 52 independent values but the C¹ space leaves only 41"):
+        g(slopes=every)
+    with pytest.raises(ValueError, match="`boundary` must be 'auto'"):
+        g(boundary={"sx_bottom": 0})
+    with pytest.raises(ValueError, match="at least 2 cells along each axis.*got 1×6 cells"):
+        TriSpline(x[:2], y, z[:2], method="global")

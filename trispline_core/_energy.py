@@ -1,0 +1,248 @@
+"""Exact quadratic energy, C¹ conditions and side derivatives as sparse linear maps.
+
+Every quantity here is a linear function of the *parameter vector*
+
+    p = (z, S10, S01, S11)   — z, ∂S/∂x, ∂S/∂y at the (m+1)(n+1) nodes (node
+                               ``(i, j)`` at position ``i (n+1) + j``) and the
+                               twist of each of the m n cells (cell ``(i, j)`` at
+                               ``i n + j``),
+
+because each triangle's cubic is ``MONOMIALS @ d`` with local data ``d`` read from
+``p`` (see :mod:`._patches`).  Derivatives of the cubic at a point of the reference
+triangle are therefore fixed 10-vectors acting on ``d``, and the energy, the C¹
+conditions and the side derivatives become sparse matrices assembled in one
+vectorised pass (no Python loop over cells).
+
+Energy (documented in :class:`~trispline_core.TriSpline`)::
+
+    E(S) = Σ_T ∫∫_T |D³S|² dA  +  β Σ_e (1/ℓ_e) ∫_e |[D²S]|² ds
+
+``|D³S|² = Sxxx² + 3 Sxxy² + 3 Sxyy² + Syyy²`` is constant on each triangle;
+on a C¹ spline the jump of the Hessian across an edge with unit normal n is
+``[S_nn] n nᵀ``, so ``|[D²S]|² = [S_nn]²``, a linear function along the edge:
+``(1/ℓ)∫_e a² ds = (a0² + a0 a1 + a1²)/3 = ((a0 + a1)/2)² + (a0 − a1)²/12``.
+Both parts are written as sums of squares, ``E = ‖G p‖²`` with :func:`energy_rows`.
+E vanishes exactly when every patch is quadratic and the Hessian does not jump,
+i.e. when S is one global quadratic.
+"""
+
+from __future__ import annotations
+
+from math import comb, factorial, sqrt
+
+import numpy as np
+import scipy.sparse as sp
+
+from ._patches import MONOMIAL_POWERS, MONOMIALS
+
+__all__ = ["Layout", "functional", "energy_rows", "c1_rows", "twist_map", "side_rows"]
+
+#: Weight β of the Hessian-jump part of the energy.
+BETA = 1.0
+
+
+def functional(ds: int, dt: int, s: float, t: float) -> np.ndarray:
+    """``∂^(ds+dt) P / ∂s^ds ∂t^dt`` at ``(s, t)`` as a 10-vector acting on the local data."""
+    out = np.zeros(10)
+    for r, (a, b) in enumerate(MONOMIAL_POWERS):
+        if a >= ds and b >= dt:
+            out[r] = (factorial(a) // factorial(a - ds)) * (factorial(b) // factorial(b - dt)) \
+                * s ** (a - ds) * t ** (b - dt)
+    return out @ MONOMIALS
+
+
+class Layout:
+    """Indices of every triangle's local data in ``p`` and their scale factors.
+
+    ``idx[i, j, tri, r]`` is the position in ``p`` of local datum ``r`` of triangle
+    ``tri`` (0 = I, 1 = II) of cell ``(i, j)``; ``scl`` the factor (``h``, ``k``,
+    ``h k`` or 1) that turns the parameter into the datum.  Triangles are also
+    numbered flat: ``(i n + j) 2 + tri``.
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray):
+        self.x, self.y = x, y
+        m, n = self.m, self.n = len(x) - 1, len(y) - 1
+        self.N = N = (m + 1) * (n + 1)
+        self.size = 3 * N + m * n
+        self.h = np.diff(x)
+        self.k = np.diff(y)
+        nid = np.arange(N).reshape(m + 1, n + 1)
+        h = np.broadcast_to(self.h[:, None], (m, n))
+        k = np.broadcast_to(self.k[None, :], (m, n))
+        idx = np.empty((m, n, 2, 10), dtype=np.int64)
+        scl = np.empty((m, n, 2, 10))
+        c00, c01, c10, c11 = nid[:-1, :-1], nid[:-1, 1:], nid[1:, :-1], nid[1:, 1:]
+        for tri, corner in ((0, c01), (1, c10)):
+            a_off, a_len, b_off, b_len = (N, h, 2 * N, k) if tri == 0 else (2 * N, k, N, h)
+            for r, node in enumerate((c00, corner, c11)):
+                idx[:, :, tri, r] = node
+                scl[:, :, tri, r] = 1.0
+                idx[:, :, tri, 3 + r] = a_off + node
+                scl[:, :, tri, 3 + r] = a_len
+                idx[:, :, tri, 6 + r] = b_off + node
+                scl[:, :, tri, 6 + r] = b_len
+            idx[:, :, tri, 9] = 3 * N + np.arange(m * n).reshape(m, n)
+            scl[:, :, tri, 9] = h * k
+        self.idx = idx.reshape(-1, 10)
+        self.scl = scl.reshape(-1, 10)
+
+    def tri(self, i, j, tri: int) -> np.ndarray:
+        """Flat triangle numbers of triangle ``tri`` in cells ``(i, j)`` (arrays)."""
+        return (np.asarray(i) * self.n + np.asarray(j)) * 2 + tri
+
+
+class _Rows:
+    """Accumulates COO entries ``row -> Σ factor · w · scl`` over local data."""
+
+    def __init__(self, layout: Layout):
+        self.lay = layout
+        self.rows, self.cols, self.vals = [], [], []
+        self.count = 0
+
+    def new(self, r: int) -> np.ndarray:
+        out = np.arange(self.count, self.count + r)
+        self.count += r
+        return out
+
+    def add(self, rows, tris, w, factor):
+        rows, tris = np.ravel(rows), np.ravel(tris)
+        factor = np.asarray(factor, dtype=float).ravel()
+        factor = np.broadcast_to(factor, rows.shape) if factor.size == 1 else factor
+        self.rows.append(np.repeat(rows, 10))
+        self.cols.append(self.lay.idx[tris].ravel())
+        self.vals.append((factor[:, None] * w[None, :] * self.lay.scl[tris]).ravel())
+
+    def matrix(self) -> sp.csr_matrix:
+        if not self.rows:
+            return sp.csr_matrix((self.count, self.lay.size))
+        return sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows),
+                              np.concatenate(self.cols))), shape=(self.count, self.lay.size))
+
+
+def _derivative(acc: _Rows, rows, tris, tri: int, nx: int, ny: int, s: float, t: float, h, k, coef=1.0):
+    """Add ``coef · ∂^(nx+ny) S/∂x^nx ∂y^ny`` of triangle type ``tri`` at local ``(s, t)``."""
+    ds, dt = (nx, ny) if tri == 0 else (ny, nx)
+    acc.add(rows, tris, functional(ds, dt, s, t), coef / (h ** nx * k ** ny))
+
+
+def energy_rows(layout: Layout, beta: float = BETA) -> sp.csr_matrix:
+    """``G`` with ``E(S) = ‖G p‖²`` (exact on C¹ parameter vectors; see module docstring)."""
+    lay, m, n = layout, layout.m, layout.n
+    acc = _Rows(lay)
+    I, J = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+    H, K = lay.h[I], lay.k[J]
+    # third derivatives, constant per triangle; area h k / 2
+    for tri in (0, 1):
+        tris = lay.tri(I, J, tri)
+        for nx in range(4):
+            rows = acc.new(m * n)
+            _derivative(acc, rows, tris, tri, nx, 3 - nx, 0.0, 0.0, H, K,
+                        np.sqrt(0.5 * H * K * comb(3, nx)))
+
+    def jump(pairs, w0, w1):
+        """Rows √β (a0 + a1)/2 and √β (a0 − a1)/√12 for one family of edges."""
+        for coef, c0, c1 in ((0.5, 1.0, 1.0), (1 / sqrt(12.0), 1.0, -1.0)):
+            rows = acc.new(pairs)
+            for sign, tris, tri, nx, ny, s0, s1, h, k, f in w0 + w1:
+                for (s, t), c in ((s0, c0), (s1, c1)):
+                    _derivative(acc, rows, tris, tri, nx, ny, s, t, h, k, sqrt(beta) * coef * c * sign * f)
+
+    # vertical interior edges x = x_i (i = 1…m−1): I_{i,j} (right) minus II_{i−1,j} (left), [Sxx]
+    if m > 1:
+        I2, J2 = np.meshgrid(np.arange(1, m), np.arange(n), indexing="ij")
+        right, left = lay.tri(I2, J2, 0), lay.tri(I2 - 1, J2, 1)
+        hr, hl, kk = lay.h[I2], lay.h[I2 - 1], lay.k[J2]
+        jump(right.size, [(1, right, 0, 2, 0, (0, 0), (0, 1), hr, kk, 1.0)],
+             [(-1, left, 1, 2, 0, (0, 1), (1, 1), hl, kk, 1.0)])
+    # horizontal interior edges y = y_j (j = 1…n−1): II_{i,j} (above) minus I_{i,j−1} (below), [Syy]
+    if n > 1:
+        I2, J2 = np.meshgrid(np.arange(m), np.arange(1, n), indexing="ij")
+        above, below = lay.tri(I2, J2, 1), lay.tri(I2, J2 - 1, 0)
+        hh, ka, kb = lay.h[I2], lay.k[J2], lay.k[J2 - 1]
+        jump(above.size, [(1, above, 1, 0, 2, (0, 0), (0, 1), hh, ka, 1.0)],
+             [(-1, below, 0, 0, 2, (0, 1), (1, 1), hh, kb, 1.0)])
+    # diagonals: I minus II, [S_nn] with n ⟂ (h, k): S_nn = (k² Sxx − 2 h k Sxy + h² Syy) / ℓ²
+    l2 = H ** 2 + K ** 2
+    terms = []
+    for sign, tri in ((1, 0), (-1, 1)):
+        tris = lay.tri(I, J, tri)
+        for nx, ny, f in ((2, 0, K ** 2 / l2), (1, 1, -2 * H * K / l2), (0, 2, H ** 2 / l2)):
+            terms.append((sign, tris, tri, nx, ny, (0, 0), (1, 1), H, K, f))
+    jump(m * n, terms[:3], terms[3:])
+    return acc.matrix()
+
+
+def c1_rows(layout: Layout) -> sp.csr_matrix:
+    """One row per interior vertical and horizontal edge: the jump of the cross
+    derivative at the edge midpoint, times the edge length (units of z).
+
+    With the patches' shared node gradients the cross derivative is a quadratic
+    along the edge that already agrees at both ends, so this row is zero iff S is
+    C¹ across the edge (paper's conditions (5) and (6)).  The diagonals are
+    handled by :func:`twist_map` (condition (7)).
+    """
+    lay, m, n = layout, layout.m, layout.n
+    acc = _Rows(lay)
+    if m > 1:
+        I2, J2 = np.meshgrid(np.arange(1, m), np.arange(n), indexing="ij")
+        rows = acc.new(I2.size)
+        kk = lay.k[J2]
+        _derivative(acc, rows, lay.tri(I2, J2, 0), 0, 1, 0, 0.0, 0.5, lay.h[I2], kk, kk)
+        _derivative(acc, rows, lay.tri(I2 - 1, J2, 1), 1, 1, 0, 0.5, 1.0, lay.h[I2 - 1], kk, -kk)
+    if n > 1:
+        I2, J2 = np.meshgrid(np.arange(m), np.arange(1, n), indexing="ij")
+        rows = acc.new(I2.size)
+        hh = lay.h[I2]
+        _derivative(acc, rows, lay.tri(I2, J2, 1), 1, 0, 1, 0.0, 0.5, hh, lay.k[J2], hh)
+        _derivative(acc, rows, lay.tri(I2, J2 - 1, 0), 0, 0, 1, 0.5, 1.0, hh, lay.k[J2 - 1], -hh)
+    return acc.matrix()
+
+
+def twist_map(layout: Layout) -> sp.csr_matrix:
+    """``T`` with ``p = T q``, ``q = (z, S10, S01)``: the cell twists from condition (7),
+
+    ``S11(i,j) = 3 (f_{i+1,j+1} − f_{i,j+1} + f_ij − f_{i+1,j}) / (h k)
+    + (S10(i+1,j) − S10(i+1,j+1)) / k + (S01(i,j+1) − S01(i+1,j+1)) / h``,
+
+    which makes S C¹ across every diagonal (the gradient jump there is
+    ``2τ(τ−1)`` times the residual of (7)).
+    """
+    lay, m, n, N = layout, layout.m, layout.n, layout.N
+    nid = np.arange(N).reshape(m + 1, n + 1)
+    h = np.broadcast_to(lay.h[:, None], (m, n)).ravel()
+    k = np.broadcast_to(lay.k[None, :], (m, n)).ravel()
+    c00, c01, c10, c11 = (a.ravel() for a in (nid[:-1, :-1], nid[:-1, 1:], nid[1:, :-1], nid[1:, 1:]))
+    cols = np.stack([c11, c01, c00, c10, N + c10, N + c11, 2 * N + c01, 2 * N + c11], axis=1)
+    hk = 3 / (h * k)
+    vals = np.stack([hk, -hk, hk, -hk, 1 / k, -1 / k, 1 / h, -1 / h], axis=1)
+    rows = np.repeat(np.arange(m * n), 8)
+    twist = sp.csr_matrix((vals.ravel(), (rows, cols.ravel())), shape=(m * n, 3 * N))
+    return sp.vstack([sp.identity(3 * N, format="csr"), twist], format="csr")
+
+
+def side_rows(layout: Layout, side: str) -> sp.csr_matrix:
+    """Cross-boundary derivative at the midpoints of the edges of one side.
+
+    ``'left'``/``'right'``: ∂S/∂x on ``x = x_0``/``x = x_m`` at ``(x, (y_j + y_{j+1})/2)``
+    (n rows); ``'bottom'``/``'top'``: ∂S/∂y on ``y = y_0``/``y = y_n`` (m rows).
+    Along a side edge this derivative is a quadratic whose end values are the
+    node parameters, so node values plus this midpoint fix it on the whole edge.
+    """
+    lay, m, n = layout, layout.m, layout.n
+    acc = _Rows(lay)
+    if side in ("left", "right"):
+        J = np.arange(n)
+        rows = acc.new(n)
+        if side == "left":
+            _derivative(acc, rows, lay.tri(0, J, 0), 0, 1, 0, 0.0, 0.5, lay.h[0], lay.k[J])
+        else:
+            _derivative(acc, rows, lay.tri(m - 1, J, 1), 1, 1, 0, 0.5, 1.0, lay.h[m - 1], lay.k[J])
+    else:
+        I = np.arange(m)
+        rows = acc.new(m)
+        if side == "bottom":
+            _derivative(acc, rows, lay.tri(I, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h[I], lay.k[0])
+        else:
+            _derivative(acc, rows, lay.tri(I, n - 1, 0), 0, 0, 1, 0.5, 1.0, lay.h[I], lay.k[n - 1])
+    return acc.matrix()

@@ -1,0 +1,340 @@
+"""The global method: all free parameters of the C¹ space at once, by one sparse solve.
+
+The patches, the node parameters and the exact C¹ conditions are those of the
+recursion (:mod:`._patches`, :mod:`._recursion`); what changes is how the
+3m + 3n + 2 parameters that the C¹ conditions leave free are chosen.  Instead of
+marching from boundary data, they minimise the energy E of :mod:`._energy`
+(third derivatives plus Hessian jumps, zero exactly on global quadratics) subject
+to the C¹ conditions, optional prescribed side derivatives (``slopes``) and either
+interpolation or, with ``smoothing``, a least-squares data term.
+
+The unknowns are ``q = (z, S10, S01)`` at the nodes; the cell twists are
+eliminated with condition (7) (:func:`._energy.twist_map`), conditions (5) and (6)
+stay as constraint rows ``A q = b``.  The KKT system
+
+    [[H, Aᵀ], [A, −εI]] [q; μ] = [g; b]
+
+(ε = 1e-13 after scaling, removed again by iterative refinement against ε = 0) is
+factorised once by SuperLU.  Its size is about 4 (interpolation) or 5
+(smoothing) times the number of nodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from ._energy import Layout, c1_rows, energy_rows, twist_map
+from ._validation import as_float_array
+
+__all__ = ["SLOPE_KEYS", "GlobalFit", "fit_global"]
+
+#: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
+SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
+              "sy_left", "sy_right", "sy_bottom", "sy_top")
+
+_EPS = 1e-13          # multiplier-block regularisation (relative, after scaling)
+_REFINE = 4           # steps of iterative refinement against the unregularised KKT matrix
+_SLOPE_TOL = 1e-9     # relative tolerance for "prescribed slopes are met"
+_EXACT_TRACE = 1500   # up to this many nodes GCV uses the exact trace
+_PROBES = 24          # Hutchinson probes above that
+_PERMC = "COLAMD"
+
+
+@dataclass
+class GlobalFit:
+    """Result of :func:`fit_global` (the attributes TriSpline copies)."""
+    z: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+    sxy: np.ndarray
+    smoothing: float | None
+    gcv: float | None = None
+    slopes: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- options
+
+def _check_smoothing(smoothing):
+    if smoothing is None or (isinstance(smoothing, str) and smoothing == "auto"):
+        return smoothing
+    if isinstance(smoothing, str):
+        raise ValueError(f"unknown `smoothing` {smoothing!r}; give None, a float >= 0 or 'auto'")
+    if isinstance(smoothing, (bool, np.bool_)) or not isinstance(smoothing, (int, float, np.integer, np.floating)):
+        raise TypeError(f"`smoothing` must be None, a float >= 0 or 'auto', got {type(smoothing).__name__}")
+    value = float(smoothing)
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"`smoothing` must be a finite float >= 0, got {smoothing!r}")
+    return value
+
+
+def _side(layout: Layout, key: str):
+    """Positions in q of the side's node parameters, and the coordinate along the side."""
+    m, n, N = layout.m, layout.n, layout.N
+    deriv, side = key.split("_")
+    nid = np.arange(N).reshape(m + 1, n + 1)
+    nodes = {"left": nid[0, :], "right": nid[m, :], "bottom": nid[:, 0], "top": nid[:, n]}[side]
+    t = layout.y if side in ("left", "right") else layout.x
+    offset = N if deriv == "sx" else 2 * N
+    return offset + nodes, t
+
+
+def _slope_values(key: str, value, t: np.ndarray) -> np.ndarray:
+    """Node values of one ``slopes`` entry (array of node values, or callable of t)."""
+    if callable(value):
+        try:
+            v = value(t.copy())
+        except Exception as exc:
+            raise ValueError(f"`slopes['{key}']` callable failed: {exc}") from exc
+        nodes = np.array(np.broadcast_to(as_float_array(v, f"slopes['{key}'](t)"), t.shape))
+    else:
+        nodes = as_float_array(value, f"slopes['{key}']")
+        if nodes.shape != t.shape:
+            raise ValueError(f"`slopes['{key}']` must have shape ({t.size},) (values at the side's "
+                             f"nodes), got {nodes.shape}")
+    if not np.all(np.isfinite(nodes)):
+        raise ValueError(f"`slopes['{key}']` must be finite; got {nodes[~np.isfinite(nodes)][0]}")
+    return nodes
+
+
+def _slope_constraints(layout: Layout, slopes):
+    """Rows ``C q = c`` of the prescribed slopes, with a label per row."""
+    if slopes is None:
+        return sp.csr_matrix((0, 3 * layout.N)), np.zeros(0), [], {}
+    if not isinstance(slopes, Mapping):
+        raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
+    unknown = sorted(str(k) for k in slopes if k not in SLOPE_KEYS)
+    if unknown:
+        raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: "
+                         + ", ".join(SLOPE_KEYS))
+    by_col: dict[int, tuple[float, str]] = {}
+    used = {}
+    for key in SLOPE_KEYS:
+        if key not in slopes:
+            continue
+        cols, t = _side(layout, key)
+        nodes = _slope_values(key, slopes[key], t)
+        used[key] = nodes.copy()
+        for r, (c, v) in enumerate(zip(cols, nodes)):
+            c = int(c)
+            if c in by_col:                       # a corner shared by two sides
+                v0, label0 = by_col[c]
+                if abs(v - v0) > _SLOPE_TOL * max(1.0, abs(v), abs(v0)):
+                    raise ValueError(f"inconsistent `slopes` at a corner: {label0} = {v0!r} but "
+                                     f"slopes['{key}'][{r}] = {float(v)!r} prescribe the same "
+                                     "derivative at the same node")
+                continue
+            by_col[c] = (float(v), f"slopes['{key}'][{r}]")
+    cols = np.array(sorted(by_col), dtype=np.int64)
+    C = sp.csr_matrix((np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, 3 * layout.N))
+    labels = [by_col[c][1] for c in cols]
+    c = np.array([by_col[c][0] for c in cols], dtype=float)
+    return C, c, labels, used
+
+
+# --------------------------------------------------------------------------- linear algebra
+
+class _KKT:
+    """Factorised ``[[H, Aᵀ], [A, −εI]]`` with refinement against ε = 0."""
+
+    def __init__(self, H: sp.spmatrix, A: sp.spmatrix):
+        self.nv, self.nc = H.shape[0], A.shape[0]
+        K = sp.bmat([[H, A.T], [A, None]], format="csc")
+        reg = sp.diags(np.r_[np.zeros(self.nv), np.full(self.nc, -_EPS)], format="csc")
+        self.K = K
+        try:
+            self.lu = splu((K + reg).tocsc(), permc_spec=_PERMC)
+        except RuntimeError as exc:
+            raise ValueError(f"the global system is singular ({exc}); the prescribed `slopes` "
+                             "cannot be honoured together with the C¹ conditions") from None
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        sol = self.lu.solve(rhs)
+        for _ in range(_REFINE):
+            sol = sol + self.lu.solve(rhs - self.K @ sol)
+        return sol
+
+
+def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
+    scale = abs(A).max(axis=1).toarray().ravel()
+    scale[scale == 0] = 1.0
+    D = sp.diags(1 / scale)
+    return (D @ A).tocsr(), b / scale
+
+
+def _node_spacing(t: np.ndarray) -> np.ndarray:
+    d = np.diff(t)
+    return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
+
+
+# --------------------------------------------------------------------------- the fit
+
+def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None,
+               slopes: Mapping | None = None, boundary="auto") -> GlobalFit:
+    """Node parameters of the global method (see :class:`~trispline_core.TriSpline`).
+
+    ``x, y, data`` must already be validated (float64, strictly increasing axes,
+    ``data`` of shape ``(m+1, n+1)``).
+    """
+    if not (isinstance(boundary, str) and boundary == "auto"):
+        raise ValueError("method='global' chooses all slopes itself: `boundary` must be 'auto', got "
+                         f"{boundary!r}; prescribe side derivatives with `slopes=` instead")
+    smoothing = _check_smoothing(smoothing)
+    m, n = len(x) - 1, len(y) - 1
+    if m < 2 or n < 2:
+        raise ValueError(f"method='global' needs at least 2 cells along each axis (else a quadratic "
+                         f"vanishing at every node makes the fit non-unique); got {m}×{n} cells")
+    lay = Layout(x, y)
+    N = lay.N
+    T = twist_map(lay)
+    C, c, labels, used = _slope_constraints(lay, slopes)
+    # scaled unknowns q = D q~: z, h S10, k S01 (all in units of z)
+    hn = np.repeat(_node_spacing(x), n + 1)
+    kn = np.tile(_node_spacing(y), m + 1)
+    D = sp.diags(np.r_[np.ones(N), hn, kn], format="csr")
+    G = (energy_rows(lay) @ T @ D).tocsr()
+    A = sp.vstack([c1_rows(lay) @ T @ D, C @ D], format="csr")
+    # deflation: fit the least-squares quadratic q0 first (E(q0 + δ) = E(δ), q0 is C¹),
+    # solve for the remainder; quadratics are then reproduced to rounding in every mode
+    q0 = _quadratic_part(x, y, data)
+    b = np.r_[np.zeros(A.shape[0] - C.shape[0]), c - C @ q0]
+    A, b = _normalise_rows(A, b)
+    free_dim = 3 * m + 3 * n + 2 + (0 if smoothing is None or smoothing == 0 else N)
+    if C.shape[0] > free_dim:
+        raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
+                         f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
+    d = data.ravel() - q0[:N]
+    gcv = None
+    if smoothing is None or smoothing == 0:
+        free = slice(N, 3 * N)
+        Gs, As = G[:, free], A[:, free]
+        H = (Gs.T @ Gs).tocsr()
+        scale = 1.0 / H.diagonal().mean()
+        kkt = _KKT(scale * H, As)
+        rhs = np.r_[-scale * (Gs.T @ (G[:, :N] @ d)), b - A[:, :N] @ d]
+        sol = kkt.solve(rhs)
+        qt = np.r_[d, sol[:2 * N]]
+        lam = None if smoothing is None else 0.0
+    else:
+        area = (x[-1] - x[0]) * (y[-1] - y[0])
+        HE = (G.T @ G).tocsr() * area
+        P = sp.eye(N, 3 * N, format="csr")
+        HD = (P.T @ P).tocsr() / N
+        if smoothing == "auto":
+            lam, gcv = _choose_by_gcv(HD, HE, A, b, d, m, n)
+        else:
+            lam = smoothing
+        kkt, scale = _smoothing_kkt(HD, HE, A, lam)
+        sol = kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])
+        qt = sol[:3 * N]
+    # check the side conditions (and report which one fails)
+    q = D @ qt + q0
+    if labels:
+        err = C @ q - c
+        tol = _SLOPE_TOL * max(1.0, float(np.abs(c).max()))
+        worst = int(np.argmax(np.abs(err)))
+        if abs(err[worst]) > tol or not np.all(np.isfinite(q)):
+            raise ValueError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
+                             f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
+                             "over-determine the C¹ space or contradict each other)")
+    z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
+    sxy = _fill_twists(lay, (T @ q)[3 * N:].reshape(m, n), sx, sy)
+    return GlobalFit(z=np.ascontiguousarray(z), sx=np.ascontiguousarray(sx),
+                     sy=np.ascontiguousarray(sy), sxy=sxy, smoothing=lam, gcv=gcv, slopes=used)
+
+
+def _quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """``q = (z, S10, S01)`` of the least-squares quadratic through the nodes' data."""
+    cx, lx = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
+    cy, ly = 0.5 * (y[0] + y[-1]), 0.5 * (y[-1] - y[0])
+    u = (x - cx) / lx
+    v = (y - cy) / ly
+    U, V = np.meshgrid(u, v, indexing="ij")
+    U, V = U.ravel(), V.ravel()
+    B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=1)
+    a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
+    z0 = B @ a
+    sx0 = (a[1] + 2 * a[3] * U + a[4] * V) / lx
+    sy0 = (a[2] + a[4] * U + 2 * a[5] * V) / ly
+    return np.r_[z0, sx0, sy0]
+
+
+def _smoothing_kkt(HD, HE, A, lam):
+    H = HD + lam * HE
+    scale = 1.0 / H.diagonal().mean()
+    return _KKT((scale * H).tocsr(), A), scale
+
+
+def _fill_twists(lay: Layout, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
+    """Twists at all nodes: cells' own, then (5) extended to the last column and (6) to the last row.
+
+    ``S11(m, j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1, j)`` and
+    ``S11(i, n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i, n−1)``; the corner takes the
+    mean of the two ways.  Both are exact for cubics.
+    """
+    m, n = lay.m, lay.n
+    sxy = np.empty((m + 1, n + 1))
+    sxy[:m, :n] = cell
+    sxy[m, :n] = 2 * (sy[m, :n] - sy[m - 1, :n]) / lay.h[-1] - cell[m - 1, :]
+    sxy[:m, n] = 2 * (sx[:m, n] - sx[:m, n - 1]) / lay.k[-1] - cell[:, n - 1]
+    via5 = 2 * (sy[m, n] - sy[m - 1, n]) / lay.h[-1] - sxy[m - 1, n]
+    via6 = 2 * (sx[m, n] - sx[m, n - 1]) / lay.k[-1] - sxy[m, n - 1]
+    sxy[m, n] = 0.5 * (via5 + via6)
+    return sxy
+
+
+# --------------------------------------------------------------------------- GCV
+
+def _choose_by_gcv(HD, HE, A, b, d, m, n):
+    """λ minimising GCV(λ) = N ‖d − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ d + const).
+
+    A coarse scan over ``log10 λ`` in ``[log10 λ0 − 4, 2]`` (λ0 = 1/((m n)² N), where
+    smoothing starts to act at the grid scale), one step per decade, then a
+    golden-section search in the bracket around the best scan point.
+    """
+    N = d.size
+    rng = np.random.default_rng(0)
+    probes = None if N <= _EXACT_TRACE else rng.choice([-1.0, 1.0], size=(N, _PROBES))
+    nv = 3 * N
+
+    def score(loglam):
+        lam = 10.0 ** loglam
+        kkt, scale = _smoothing_kkt(HD, HE, A, lam)
+        zfit = kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:N]
+        if probes is None:
+            tr = 0.0
+            for start in range(0, N, 256):
+                cols = np.arange(start, min(N, start + 256))
+                rhs = np.zeros((nv + A.shape[0], cols.size))
+                rhs[cols, np.arange(cols.size)] = scale / N
+                tr += np.trace(kkt.lu.solve(rhs)[cols])
+        else:
+            rhs = np.zeros((nv + A.shape[0], probes.shape[1]))
+            rhs[:N] = scale / N * probes
+            tr = float(np.mean(np.sum(probes * kkt.lu.solve(rhs)[:N], axis=0)))
+        return N * float(np.sum((d - zfit) ** 2)) / max(N - tr, 1e-9 * N) ** 2
+
+    lo = np.log10(1.0 / ((m * n) ** 2 * N)) - 4
+    grid = np.arange(lo, 2.0 + 1e-9, 1.0)
+    scores = np.array([score(g) for g in grid])
+    best = int(np.argmin(scores))
+    a, c = grid[max(best - 1, 0)], grid[min(best + 1, len(grid) - 1)]
+    golden = (np.sqrt(5) - 1) / 2
+    p1, p2 = c - golden * (c - a), a + golden * (c - a)
+    f1, f2 = score(p1), score(p2)
+    for _ in range(8):
+        if f1 < f2:
+            c, p2, f2 = p2, p1, f1
+            p1 = c - golden * (c - a)
+            f1 = score(p1)
+        else:
+            a, p1, f1 = p1, p2, f2
+            p2 = a + golden * (c - a)
+            f2 = score(p2)
+    cands = [(scores[best], grid[best]), (f1, p1), (f2, p2)]
+    g, loglam = min(cands)
+    return float(10.0 ** loglam), float(g)
