@@ -231,6 +231,14 @@ def test_unwritable_output_directory(capsys, tmp_path, grid):
         locked.chmod(0o700)
 
 
+def test_directory_not_writable_even_for_root(capsys, grid):
+    """sysfs refuses new files to everyone, root included: the case the chmod test cannot show as root."""
+    sysfs = pathlib.Path("/sys")
+    if not sysfs.is_dir():
+        pytest.skip("needs a Linux /sys")
+    assert "cannot write in directory '/sys'" in fails(capsys, ["build", grid, "-o", sysfs / "s.step"], sysfs)
+
+
 def test_base_above_the_surface(capsys, grid, out):
     for name in ("s.step", "s.stl", "s.brep"):
         line = fails(capsys, ["build", grid, "-o", out / name, "--base", "3.5"], out)
