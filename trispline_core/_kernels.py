@@ -71,15 +71,17 @@ def march_rows(x, y, z, sx, sy, sxy):
 
 @nb.njit(inline="always", **_JIT)
 def _locate(nodes, q, uniform):
-    """Index of the cell holding ``q`` (clamped to the first/last cell)."""
+    """Index c of the cell holding ``q``: the largest c with ``nodes[c] <= q``, clamped
+    to the first/last cell (a point on a node line belongs to the cell on its right)."""
     last = nodes.shape[0] - 2
     if uniform:
-        c = int((q - nodes[0]) / (nodes[last + 1] - nodes[0]) * (last + 1))
-        c = min(max(c, 0), last)
-        # one correction step for rounding at cell borders
-        if q < nodes[c] and c > 0:
+        g = (q - nodes[0]) / (nodes[last + 1] - nodes[0]) * (last + 1)
+        g = min(max(g, 0.0), float(last))          # clamp in float: no int overflow far outside
+        c = int(g)
+        # the guess may be one off by rounding: apply the same rule as the search below
+        if c > 0 and q < nodes[c]:
             c -= 1
-        elif q > nodes[c + 1] and c < last:
+        elif c < last and q >= nodes[c + 1]:
             c += 1
         return c
     lo = 0

@@ -10,12 +10,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "MIN_RELATIVE_STEP"]
+__all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "MIN_RELATIVE_STEP",
+           "MAX_COORDINATE"]
 
 #: Smallest node spacing accepted, relative to the axis span.  The recursion's
 #: rounding error grows like 1e-16 · span / (smallest step) relative to the data
 #: (measured: 3e-9 at a relative step of 1e-8, 3e-7 at 1e-10, 1e-5 at 1e-12).
 MIN_RELATIVE_STEP = 1e-11
+
+#: Largest coordinate magnitude accepted (h·k and the cubic terms must stay finite).
+MAX_COORDINATE = 1e100
 
 
 def as_float_array(value, name: str) -> np.ndarray:
@@ -27,6 +31,8 @@ def as_float_array(value, name: str) -> np.ndarray:
     except Exception as exc:  # ragged nested sequences and the like
         raise ValueError(f"`{name}` could not be read as an array: {exc}") from None
     if arr.dtype == object:
+        if any(item is None for item in arr.flat):
+            raise TypeError(f"`{name}` must be numeric; it holds None")
         try:
             arr = arr.astype(float)
         except (TypeError, ValueError):
@@ -55,6 +61,9 @@ def as_axis(value, name: str) -> np.ndarray:
         raise ValueError(f"`{name}` must be strictly increasing; {name}[{b + 1}] = {float(arr[b + 1])!r} "
                          f"is not greater than {name}[{b}] = {float(arr[b])!r}")
     scale = max(abs(arr[0]), abs(arr[-1]))
+    if scale > MAX_COORDINATE:
+        raise ValueError(f"`{name}` reaches {float(scale):g}, beyond {MAX_COORDINATE:g}: the patches multiply "
+                         "two cell sizes and would overflow; rescale the coordinates")
     if steps.min() <= 64 * np.finfo(float).eps * scale:
         b = int(np.argmin(steps))
         raise ValueError(f"`{name}` has nodes too close to tell apart in float64: "

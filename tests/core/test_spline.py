@@ -270,3 +270,33 @@ def test_grid_evaluation_matches_pointwise(rng):
         np.testing.assert_array_equal(s.grid(xq, yq, nu=nu), s(xq[:, None], yq[None, :], nu=nu))
     with pytest.raises(ValueError, match=r"`yq` has a point outside the grid: yq\[0\] = 2.0"):
         s.grid(xq, [2.0])
+
+
+@pytest.mark.parametrize("n", [3, 11, 17, 101, 199])
+def test_uniform_fast_path_locates_like_the_binary_search(n):
+    """On node lines the triangle of the cell to the right is used, whatever the spacing."""
+    from trispline_core import _kernels
+    x = np.linspace(0.1, 0.3, n)
+    xq = np.concatenate([x, np.nextafter(x, -np.inf), np.nextafter(x, np.inf), [-1e300, 1e300, -5.0, 5.0]])
+    fast = [_kernels._locate.py_func(x, q, True) for q in xq]
+    search = [_kernels._locate.py_func(x, q, False) for q in xq]
+    assert fast == search
+
+
+def test_second_derivatives_on_node_lines_do_not_depend_on_uniformity():
+    x = np.linspace(0.1, 0.3, 11)
+    y = np.linspace(0, 1, 5)
+    z = np.random.default_rng(3).normal(size=(11, 5))
+    s = TriSpline(x, y, z)
+    t = TriSpline(x + np.r_[0, 1e-9, np.zeros(9)], y, z)      # no longer uniform: binary search
+    xq = x[1:-1]
+    np.testing.assert_allclose(s(xq, 0.55, nu=(2, 0)), t(xq + np.r_[1e-9, np.zeros(8)], 0.55, nu=(2, 0)),
+                               rtol=1e-5)
+
+
+def test_far_extrapolation_uses_the_last_cell():
+    x = np.linspace(0, 1, 5)
+    s = TriSpline(x, x, np.outer(x, 1 - x), boundary=lambda X, Y: (1 - Y, X, -np.ones_like(X)))
+    np.testing.assert_allclose(s([2.0, 10.0, -3.0], 0.5, extrapolate=True), [1.0, 5.0, -1.5], rtol=1e-9)
+    # more than 2**63 cells away the cell index must not overflow (the cubic is still finite there)
+    assert np.isfinite(s([1e19, -1e19], 0.5, extrapolate=True)).all()

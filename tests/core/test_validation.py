@@ -133,3 +133,18 @@ def test_axes_are_copied():
     s = TriSpline(x, Y, Z)
     x[1] = 0.01
     assert s.x[1] == pytest.approx(1 / 3)
+
+
+def test_none_is_not_a_number():
+    s = TriSpline(X, Y, Z)
+    with pytest.raises(TypeError, match="`xq` must be numeric; it holds None"):
+        s(None, 0.5)
+    with pytest.raises(TypeError, match="`yq` must be numeric; it holds None"):
+        s(0.5, [None, 1.0])
+    with pytest.raises(TypeError, match="`z` must be numeric; it holds None"):
+        TriSpline(X, Y, [[None] * 3] * 4)
+
+
+def test_coordinates_that_would_overflow_are_refused():
+    with pytest.raises(ValueError, match=r"`x` reaches 2e\+160, beyond 1e\+100"):
+        TriSpline([0, 1e160, 2e160], Y, np.zeros((3, 3)))
