@@ -7,9 +7,10 @@
     trispline preview INPUT --output PNG [--style shaded|zebra|curvature|contours]
 
 Every error in the input is reported as one line ``trispline: error: …`` on
-stderr with exit status 2 (1 for an unexpected failure; ``--debug`` shows its
-traceback instead), and no output file is left behind: every file is written
-to a temporary first and moved in place only when complete.
+stderr with exit status 2 (1 for an unexpected failure; ``--debug`` shows the
+traceback instead), and no output file is left behind: every output is written
+to a hidden temporary beside it, and all of them are moved in place only when
+the whole command has succeeded.
 """
 
 from __future__ import annotations
@@ -18,9 +19,11 @@ import argparse
 import contextlib
 import importlib.resources
 import math
+import os
 import pathlib
 import sys
-from collections.abc import Iterator, Sequence
+import uuid
+from collections.abc import Callable, Iterator, Sequence
 
 from trispline_core import METHODS, TriSpline
 
@@ -93,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("--quiet", "-q", action="store_true",
                         help="print nothing but errors; never show a progress bar")
     common.add_argument("--debug", action="store_true",
-                        help="on an unexpected error show the full traceback")
+                        help="show the full traceback of any error, bad input included (for bug reports)")
 
     fit = _Parser(add_help=False)
     fit.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
@@ -234,15 +237,29 @@ def _make_brep(spline: TriSpline, base, mode: str, tolerance):
 
 
 @contextlib.contextmanager
-def _cleanup_on_failure() -> Iterator[list[pathlib.Path]]:
-    """Collect the files a command writes; remove them all if the command fails."""
-    written: list[pathlib.Path] = []
+def _all_or_nothing() -> Iterator[Callable[[pathlib.Path], pathlib.Path]]:
+    """Stage a command's outputs; publish them all only if the whole command succeeds.
+
+    ``stage(final)`` returns a hidden path beside ``final`` (same extension, so the
+    writers pick the same format).  When the block ends without error every staged
+    file is renamed onto its final name; if it fails, the staged files are removed
+    and files that already existed under the final names are left untouched.
+    """
+    staged: list[tuple[pathlib.Path, pathlib.Path]] = []
+
+    def stage(final: pathlib.Path) -> pathlib.Path:
+        tmp = final.with_name(f".{final.name}.{uuid.uuid4().hex[:8]}{final.suffix}")
+        staged.append((tmp, final))
+        return tmp
+
     try:
-        yield written
+        yield stage
+        for tmp, final in staged:
+            os.replace(tmp, final)
     except BaseException:
-        for path in written:
+        for tmp, _ in staged:
             with contextlib.suppress(OSError):
-                path.unlink()
+                tmp.unlink()
         raise
 
 
@@ -270,7 +287,7 @@ def _build(args) -> int:
 
     progress = _Progress(5 if preview else 4, args.quiet)
     try:
-        with _cleanup_on_failure() as written:
+        with _all_or_nothing() as stage:
             spline = _spline(args, progress)
             if suffix in SHAPE_FORMATS:
                 mode = args.mode or "exact"
@@ -291,13 +308,11 @@ def _build(args) -> int:
                 if args.base is not None:
                     what += f", volume {obj.volume:.9g}"
             with progress.stage(f"writing {output.name}"):
-                export(obj, output)
-            written.append(output)
+                export(obj, stage(output))
             if preview is not None:
                 from .preview import render
                 with progress.stage("drawing preview"):
-                    render(spline, preview, style="shaded")
-                written.append(preview)
+                    render(spline, stage(preview), style="shaded")
     finally:
         progress.close()
     m, n = spline.cells
@@ -344,22 +359,19 @@ def _demo(args) -> int:
                       for name in ("demo.step", "demo.stl", "demo.png"))
     progress = _Progress(5, args.quiet)
     try:
-        with _cleanup_on_failure() as written:
+        with _all_or_nothing() as stage:
             with progress.stage("reading example grid"):
                 x, y, z = load_grid(demo_grid_path())
             with progress.stage("fitting spline"):
                 spline = TriSpline(x, y, z)
             with progress.stage("building exact solid"):
                 solid = make_solid(spline, _DEMO_BASE)
-                export(solid, step)
-                written.append(step)
+                export(solid, stage(step))
             with progress.stage("sampling mesh"):
                 mesh = to_mesh(spline, base=_DEMO_BASE, samples=2)
-                export(mesh, stl)
-                written.append(stl)
+                export(mesh, stage(stl))
             with progress.stage("drawing preview"):
-                render(spline, png, style="shaded", title="trispline demo")
-                written.append(png)
+                render(spline, stage(png), style="shaded", title="trispline demo")
     finally:
         progress.close()
     m, n = spline.cells
@@ -396,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
         (1) for an unexpected error.  Errors are one line on stderr,
-        ``trispline: error: …``; with ``--debug`` unexpected errors re-raise.
+        ``trispline: error: …``; with ``--debug`` every error re-raises (traceback).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv

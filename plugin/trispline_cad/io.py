@@ -122,7 +122,7 @@ def _load_csv(path: pathlib.Path) -> np.ndarray:
     width = None
     total = 0
     try:
-        with open(path, encoding="utf-8", newline="") as handle:
+        with open(path, encoding="utf-8-sig", newline="") as handle:
             for number, line in enumerate(handle, start=1):
                 text = line.strip()
                 if not text:

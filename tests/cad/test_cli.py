@@ -284,6 +284,20 @@ def test_a_failure_after_writing_removes_the_written_files(capsys, grid, out, mo
     assert "no room for pictures" in line
 
 
+def test_a_late_failure_keeps_the_users_existing_files(capsys, grid, out, monkeypatch):
+    """All outputs are published together: a failing preview must not cost the old STL."""
+    preview = importlib.import_module("trispline_cad.preview")
+    (out / "keep.stl").write_text("OLD")
+    (out / "keep.png").write_text("OLD PNG")
+
+    def broken(*args, **kwargs):
+        raise ValueError("no room for pictures")
+    monkeypatch.setattr(preview, "render", broken)
+    fails(capsys, ["build", grid, "-o", out / "keep.stl", "--preview", out / "keep.png"], out)
+    assert (out / "keep.stl").read_text() == "OLD"
+    assert (out / "keep.png").read_text() == "OLD PNG"
+
+
 def test_unexpected_errors_one_line_or_traceback_with_debug(capsys, grid, out, monkeypatch):
     mesh = importlib.import_module("trispline_cad.mesh")
 
@@ -422,3 +436,11 @@ def test_method_and_smoothing_are_passed_to_trispline(capsys, grid, out, monkeyp
     assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
     assert seen == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
                     {"method": "recursion"}]
+
+
+def test_load_grid_accepts_a_csv_with_a_byte_order_mark(tmp_path):
+    """Excel's "CSV UTF-8" starts with a BOM."""
+    path = tmp_path / "bom.csv"
+    path.write_bytes("\ufeff1,2,3\n4,5,6\n".encode("utf-8"))
+    x, y, z = load_grid(path)
+    np.testing.assert_array_equal(z, [[1, 2, 3], [4, 5, 6]])
