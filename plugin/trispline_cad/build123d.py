@@ -92,22 +92,24 @@ class TriSplineSolid(BasePartObject):
         super().__init__(part=Solid(topods), rotation=rotation, align=align, mode=mode)
 
 
-def trispline_surface(spline_or_x: TriSpline | ArrayLike, y: ArrayLike | None = None,
-                      z: ArrayLike | None = None, *, mode: str = "exact",
+def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
+                      z: ArrayLike | None = None, *, surface: str = "exact",
                       tolerance: float = 1e-3, **spline_options) -> Shell | Face:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact) or ``Face`` (B-spline).
 
     Parameters
     ----------
-    spline_or_x : TriSpline or (m+1,) array_like
-        A ready spline, or node abscissae (then ``y`` and ``z`` are required).
+    x : (m+1,) array_like or TriSpline
+        Node abscissae (then ``y`` and ``z`` are required), or a ready spline.
     y : (n+1,) array_like, optional
     z : (m+1, n+1) array_like, optional
-    mode : {'exact', 'bspline'}, optional
+    surface : {'exact', 'bspline'}, optional
         ``'exact'``: a shell of 2·m·n trimmed bicubic Bézier faces, the spline
-        itself.  ``'bspline'``: one B-spline face within ``tolerance``.
+        itself.  ``'bspline'``: one B-spline face within ``tolerance``.  (The
+        same word as :class:`TriSplineSolid`'s, since build123d's ``mode`` is
+        the boolean mode.)
     tolerance : float, optional
-        Maximum deviation of the B-spline face (``mode='bspline'`` only).
+        Maximum deviation of the B-spline face (``surface='bspline'`` only).
     **spline_options
         Passed to ``TriSpline(x, y, z, **spline_options)``.
 
@@ -117,8 +119,8 @@ def trispline_surface(spline_or_x: TriSpline | ArrayLike, y: ArrayLike | None = 
         In the grid's own coordinates.  This is a plain shape, not a builder
         object: add it to a builder with ``add(...)`` if needed.
     """
-    mode = check_surface_mode(mode, "mode")
+    surface = check_surface_mode(surface, "surface")
     tolerance = check_tolerance(tolerance)
-    spline: TriSpline = resolve_spline(spline_or_x, y, z, spline_options)
-    topods, _ = build_topods(spline, None, mode, tolerance)
-    return Shell(topods) if mode == "exact" else Face(topods)
+    spline: TriSpline = resolve_spline(x, y, z, spline_options)
+    topods, _ = build_topods(spline, None, surface, tolerance)
+    return Shell(topods) if surface == "exact" else Face(topods)

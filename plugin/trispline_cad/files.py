@@ -28,7 +28,6 @@ import pathlib
 import tempfile
 import zipfile
 from collections.abc import Callable, Iterator
-from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -44,6 +43,8 @@ from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
+
+from .occ import check_tolerance
 
 __all__ = ["export", "read_step", "read_brep", "atomic_output", "check_destination", "shape_to_mesh",
            "is_valid",
@@ -336,10 +337,7 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     if not isinstance(pcurves, bool):
         raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
     if tolerance is not None:
-        if isinstance(tolerance, bool) or not isinstance(tolerance, Real) \
-                or not (math.isfinite(tolerance) and tolerance > 0):
-            raise ValueError(f"`tolerance` must be a positive finite number, got {tolerance!r}")
-        tolerance = float(tolerance)
+        tolerance = check_tolerance(tolerance)
 
     writer: Callable[[pathlib.Path], None]
     if isinstance(obj, trimesh.Trimesh):

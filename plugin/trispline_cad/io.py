@@ -42,7 +42,9 @@ def _fail(path: pathlib.Path, problem: str) -> ValueError:
 def _check_spacing(value, name: str) -> float:
     if value is None:
         return 1.0
-    if isinstance(value, bool) or not isinstance(value, Real) or not (math.isfinite(value) and value > 0):
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
+    if not (math.isfinite(value) and value > 0):
         raise ValueError(f"`{name}` must be a positive finite number, got {value!r}")
     return float(value)
 

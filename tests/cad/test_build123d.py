@@ -100,7 +100,7 @@ def test_trispline_surface():
     shell = trispline_surface(x, y, z)
     assert isinstance(shell, bd.Shell) and len(shell.faces()) == 2 * 3 * 4 and shell.is_valid
     s = TriSpline(x, y, z)
-    face = trispline_surface(s, mode="bspline", tolerance=1e-3)
+    face = trispline_surface(s, surface="bspline", tolerance=1e-3)
     assert isinstance(face, bd.Face)
     assert face.area == pytest.approx(shell.area, rel=1e-3)
 
@@ -126,7 +126,7 @@ def test_bad_inputs():
         trispline_surface(s, tolerance=float("inf"))
     with pytest.raises(TypeError, match="`z` missing"):
         trispline_surface(x, y)
-    with pytest.raises(ValueError, match=r"unknown `mode` 'exactly'"):
-        trispline_surface(s, mode="exactly")
+    with pytest.raises(ValueError, match=r"unknown `surface` 'exactly'"):
+        trispline_surface(s, surface="exactly")
     with pytest.raises(ValueError, match="`z` must have shape"):
         trispline_surface(x, y, z[:, :-1])

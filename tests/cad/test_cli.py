@@ -397,8 +397,11 @@ def test_load_grid_refuses_huge_declared_shapes_before_reading(tmp_path):
 
 def test_load_grid_validation_messages(tmp_path):
     np.save(tmp_path / "z.npy", np.ones((3, 3)))
-    for bad in (0, -1.0, float("inf"), "1", True):
+    for bad in (0, -1.0, float("inf")):
         with pytest.raises(ValueError, match="`dx` must be a positive finite number"):
+            load_grid(tmp_path / "z.npy", dx=bad)
+    for bad in ("1", True):
+        with pytest.raises(TypeError, match="`dx` must be a real number"):
             load_grid(tmp_path / "z.npy", dx=bad)
     with pytest.raises(ValueError, match="`dy` must be a positive finite number"):
         load_grid(tmp_path / "z.npy", dy=0)

@@ -270,8 +270,11 @@ def test_bad_objects_and_options(tmp_path, part, solid_mesh):
         export(cq.Workplane().pushPoints([(0, 0), (5, 0)]).box(1, 1, 1, combine=False), tmp_path / "m.step")
     with pytest.raises(ValueError, match="a mesh without faces"):
         export(trimesh.Trimesh(), tmp_path / "m.stl")
-    for bad in (0, -1.0, float("nan"), "0.1", True):
+    for bad in (0, -1.0, float("nan")):
         with pytest.raises(ValueError, match="`tolerance` must be a positive finite number"):
+            export(part, tmp_path / "m.stl", tolerance=bad)
+    for bad in ("0.1", True):
+        with pytest.raises(TypeError, match="`tolerance` must be a real number"):
             export(part, tmp_path / "m.stl", tolerance=bad)
     with pytest.raises(TypeError, match="`pcurves` must be True or False"):
         export(part, tmp_path / "m.step", pcurves=0)
