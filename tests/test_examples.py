@@ -15,8 +15,9 @@ CASES = {
     "quickstart.py": ["quickstart.csv"],
     "knob.py": ["knob.step", "knob.stl"],
     "terrain_plaque.py": ["terrain_plaque.step", "terrain_plaque.stl"],
-    "prescribed_slopes.py": [],
-    "gallery.py": [],
+    "prescribed_slopes.py": ["prescribed_slopes.step"],
+    "gallery.py": ["demo_shaded.png", "demo_zebra.png", "demo_curvature.png", "zebra_c1_vs_c0.png",
+                   "recursion_vs_global.png"],
 }
 
 
@@ -36,8 +37,7 @@ def test_example_runs(script, tmp_path):
     for name in CASES[script]:
         path = tmp_path / name
         assert path.is_file() and path.stat().st_size > 0, name
-    if script == "gallery.py":
-        assert len(list(tmp_path.glob("*.png"))) >= 4
+    assert "skipped" not in run.stdout, run.stdout      # e.g. a fillet OCC refused, or a gallery picture
 
 
 def test_demo_data_generator_is_reproducible():

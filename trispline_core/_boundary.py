@@ -8,7 +8,8 @@ without decaying; the estimate must therefore be of high order.
 ``"auto"`` estimate (documented in :class:`TriSpline`):
 
 * ∂S/∂x on the bottom line is the derivative, at the nodes, of the 1-D
-  not-a-knot interpolating spline of degree ``min(5, m)`` through ``z[:, 0]``
+  interpolating spline of degree ``min(5, m)`` through ``z[:, 0]`` (scipy's
+  ``make_interp_spline`` knots: not-a-knot for odd degree, midpoints for even)
   (``∂S/∂y`` on the left line likewise through ``z[0, :]``);
 * the cross derivative ∂f/∂y on the bottom line is the derivative at ``y_0`` of
   the interpolating spline of degree ``min(5, q − 1)`` through the first
@@ -39,7 +40,7 @@ _DEGREE = 5      # degree of the 1-D splines
 
 
 def _derivative_at_nodes(t: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """d/dt of the not-a-knot interpolating spline through (t, values), at t (axis 0)."""
+    """d/dt of the interpolating spline (degree ≤ 5, scipy's default knots) through (t, values), at t."""
     degree = min(_DEGREE, len(t) - 1)
     return make_interp_spline(t, values, k=degree)(t, 1)
 

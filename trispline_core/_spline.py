@@ -157,7 +157,7 @@ class TriSpline:
     factorisation.
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
-    not-a-knot interpolating spline of degree ``min(5, nodes − 1)`` along the
+    interpolating spline of degree ``min(5, nodes − 1)`` (scipy's default knots) along the
     bottom and left lines; the normal derivative is that of the same kind of
     spline through the first ``min(8, nodes)`` rows (columns), and the twist is
     its derivative along the line.

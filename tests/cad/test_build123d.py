@@ -1,6 +1,5 @@
 """build123d adapter: TriSplineSolid in builder and algebra mode, trispline_surface."""
 
-import numpy as np
 import pytest
 
 bd = pytest.importorskip("build123d")

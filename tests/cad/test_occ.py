@@ -149,7 +149,7 @@ def test_normals_agree_along_interior_edges(make_spline, m, n, seed):
             worst = max(worst, float(np.linalg.norm(normals[0] - normals[1])))
             checked += 1
     assert checked == 5 * (m * (n - 1) + (m - 1) * n + m * n)
-    assert worst < 1e-7
+    assert worst < 1e-11          # measured about 1e-13: the faces share exact edge curves
 
 
 def test_shell_is_invariant_under_shifting_the_grid(make_spline):
