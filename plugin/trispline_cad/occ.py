@@ -632,18 +632,28 @@ def _occ_deviation(surface: Geom_BSplineSurface, spline: TriSpline, samples: int
 
 def _approximate(spline: TriSpline, tolerance: float):
     m, n = spline.cells
+
+    def fits(rx, ry):
+        return (m * rx + 3) * (n * ry + 3) <= MAX_BSPLINE_POLES
+
     rx, ry = max(1, -(-3 // m)), max(1, -(-3 // n))
-    deviation = math.nan
+    if not fits(rx, ry):
+        raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
+                         f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
     while True:
-        if (m * rx + 3) * (n * ry + 3) > MAX_BSPLINE_POLES:
-            raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
-                             f"{MAX_BSPLINE_POLES} poles (deviation {deviation:.3g} with {rx}×{ry} "
-                             "refinement); choose a larger tolerance or the exact mode")
         tx, ty, coef = _fit(spline, rx, ry)
         deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
         if deviation <= _SAFETY * tolerance:
             break
         factor = max(2, math.ceil(math.sqrt(deviation / (_SAFETY * tolerance))))
+        if not fits(rx * factor, ry * factor):
+            # the largest refinement within the pole limit, if it is still finer than this one
+            factor = max(f for f in range(1, factor) if fits(rx * f, ry * f))
+            if factor == 1:
+                raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most "
+                                 f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
+                                 f"that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}; choose a "
+                                 "larger tolerance or the exact mode")
         rx, ry = rx * factor, ry * factor
     surface = _bspline_surface(tx, ty, coef, spline)
     deviation = max(deviation, _occ_deviation(surface, spline))
