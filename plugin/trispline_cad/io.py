@@ -25,6 +25,8 @@ from numbers import Real
 
 import numpy as np
 
+from trispline_core._validation import as_axis, as_values
+
 __all__ = ["load_grid", "MAX_NODES", "GRID_FORMATS"]
 
 #: The largest grid accepted, in nodes (``(m+1)(n+1)``): 160 MB of float64.
@@ -160,25 +162,14 @@ def _is_number(cell: str) -> bool:
     return True
 
 
-def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray):
-    for name, axis in (("x", x), ("y", y)):
-        if axis.size < 2:
-            raise _fail(path, f"`{name}` needs at least 2 nodes (one cell), got {axis.size}")
-        bad = np.flatnonzero(~np.isfinite(axis))
-        if bad.size:
-            raise _fail(path, f"`{name}` must be finite; {name}[{bad[0]}] = {axis[bad[0]]}")
-        bad = np.flatnonzero(~(np.diff(axis) > 0))
-        if bad.size:
-            b = int(bad[0])
-            raise _fail(path, f"`{name}` must be strictly increasing; {name}[{b + 1}] = "
-                              f"{axis[b + 1]!r} is not greater than {name}[{b}] = {axis[b]!r}")
-    if z.shape != (x.size, y.size):
-        raise _fail(path, f"`z` must have shape (len(x), len(y)) = {(x.size, y.size)}, got {z.shape}")
-    bad = ~np.isfinite(z)
-    if bad.any():
-        i, j = (int(a[0]) for a in np.nonzero(bad))
-        raise _fail(path, f"`z` must be finite; z[{i}, {j}] = {z[i, j]} "
-                          f"({int(bad.sum())} non-finite values in all)")
+def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
+    """The core's own checks of a grid (one rule set for the API and the CLI), naming the file."""
+    try:
+        x = as_axis(x, "x")
+        y = as_axis(y, "y")
+        as_values(z, "z", (x.size, y.size))
+    except (ValueError, TypeError) as exc:
+        raise _fail(path, str(exc)) from None
 
 
 def load_grid(path: str | os.PathLike, *, dx: float | None = None,

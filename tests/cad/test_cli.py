@@ -179,7 +179,7 @@ def test_missing_corrupt_and_truncated_input(capsys, tmp_path, grid, out):
 def test_wrong_shapes_nan_and_bad_axes(capsys, tmp_path, out):
     x, y, z = grid_data()
     cases = {
-        "shape.npz": (dict(x=x, y=y, z=z[:-1]), "`z` must have shape (len(x), len(y)) = (7, 6), got (6, 6)"),
+        "shape.npz": (dict(x=x, y=y, z=z[:-1]), "`z` must have shape (7, 6), got (6, 6)"),
         "nan.npz": (dict(x=x, y=y, z=np.where(np.arange(z.size).reshape(z.shape) == 9, np.nan, z)),
                     "`z` must be finite; z[1, 3] = nan"),
         "order.npz": (dict(x=x[[0, 2, 1, 3, 4, 5, 6]], y=y, z=z), "`x` must be strictly increasing; x[2]"),
