@@ -128,6 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="--mode bspline: largest allowed deviation from the spline (default 1e-3)")
     build.add_argument("--samples", type=int, metavar="N",
                        help="mesh outputs: sub-intervals per cell edge (default 2)")
+    build.add_argument("--no-pcurves", action="store_true",
+                       help="STEP outputs: leave out the 2-D curves on the faces (about 35 %% smaller files; "
+                            "readers rebuild them)")
     build.add_argument("--preview", metavar="PNG", help="also write a shaded picture to this .png file")
 
     demo = sub.add_parser("demo", parents=[common], help="run everything on the bundled example grid",
@@ -280,6 +283,8 @@ def _build(args) -> int:
     else:
         if args.samples is not None:
             raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
+    if args.no_pcurves and suffix not in (".step", ".stp"):
+        raise ValueError(f"--no-pcurves applies to STEP outputs (.step, .stp), not to {suffix}")
         if args.tolerance is not None and args.mode != "bspline":
             raise ValueError("--tolerance needs --mode bspline (the exact mode has no approximation error)")
     if args.samples is not None and args.samples < 1:
@@ -308,7 +313,7 @@ def _build(args) -> int:
                 if args.base is not None:
                     what += f", volume {obj.volume:.9g}"
             with progress.stage(f"writing {output.name}"):
-                export(obj, stage(output))
+                export(obj, stage(output), **({"pcurves": False} if args.no_pcurves else {}))
             if preview is not None:
                 from .preview import render
                 with progress.stage("drawing preview"):

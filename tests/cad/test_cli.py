@@ -447,3 +447,13 @@ def test_load_grid_accepts_a_csv_with_a_byte_order_mark(tmp_path):
     path.write_bytes("\ufeff1,2,3\n4,5,6\n".encode("utf-8"))
     x, y, z = load_grid(path)
     np.testing.assert_array_equal(z, [[1, 2, 3], [4, 5, 6]])
+
+
+def test_build_step_without_pcurves_is_smaller_and_valid(capsys, grid, out):
+    assert main(["build", str(grid), "-o", str(out / "with.step"), "--base", "-10", "-q"]) == 0
+    assert main(["build", str(grid), "-o", str(out / "without.step"), "--base", "-10", "-q", "--no-pcurves"]) == 0
+    assert (out / "without.step").stat().st_size < 0.8 * (out / "with.step").stat().st_size
+    shape = read_step(out / "without.step")
+    assert is_valid(shape)
+    assert "--no-pcurves applies to STEP outputs" in fails(
+        capsys, ["build", grid, "-o", out / "a.stl", "--no-pcurves"], out)
