@@ -283,10 +283,10 @@ def _build(args) -> int:
     else:
         if args.samples is not None:
             raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
-    if args.no_pcurves and suffix not in (".step", ".stp"):
-        raise ValueError(f"--no-pcurves applies to STEP outputs (.step, .stp), not to {suffix}")
         if args.tolerance is not None and args.mode != "bspline":
             raise ValueError("--tolerance needs --mode bspline (the exact mode has no approximation error)")
+    if args.no_pcurves and suffix not in (".step", ".stp"):
+        raise ValueError(f"--no-pcurves applies to STEP outputs (.step, .stp), not to {suffix}")
     if args.samples is not None and args.samples < 1:
         raise ValueError(f"--samples must be an integer >= 1, got {args.samples}")
 
