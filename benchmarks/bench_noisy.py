@@ -1,9 +1,13 @@
 """Noisy-data benchmark: recursion vs global vs smoothing='auto' vs scipy.
 
-Usage: python benchmarks/bench_noisy.py [plot.png] [--big]
+Usage: python benchmarks/bench_noisy.py [plot.png] [--big] [--huge] [--iterative]
 Prints max errors on a fine grid (Franke, Franke + 1 % noise, a sharp diagonal
 step; 32² and 64² cells), a hold-out RMS test, and with --big the build time of
-the global method on growing grids.  Writes a plot (default docs/img/noisy.png).
+the global method on growing grids: the direct (SuperLU) solve up to 150² cells,
+the iterative null-space solve (CG iterations, seconds) on 100², 300² nodes and,
+with --huge, 1000² nodes; and the noisy-data accuracy of the iterative path next
+to the direct one on 64² cells.  ``--iterative`` runs only that last section.
+Writes a plot (default docs/img/noisy.png).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import numpy as np
 from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
 
 from trispline_core import TriSpline
+from trispline_core._global import fit_global
 
 
 def franke(x, y):
@@ -43,9 +48,52 @@ def methods(x, y, z, sigma):
     return out
 
 
+def _apply(fit, x, y, z):
+    """A TriSpline carrying the parameters of a :class:`GlobalFit` (for evaluation)."""
+    s = TriSpline(x, y, z)
+    s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+    return s
+
+
+def big_iterative(rng, huge: bool):
+    """CG iterations and seconds of the iterative null-space solve; its accuracy vs direct."""
+    print("\nglobal, iterative null-space solve (interpolation, Franke + 1 % noise)")
+    warm = np.linspace(0, 1, 9)
+    fit_global(warm, warm, np.sin(warm)[:, None] * warm[None, :], solver="iterative")  # compile / load kernels
+    for nodes in (101, 301) + ((1001,) if huge else ()):
+        x = y = np.linspace(0, 1, nodes)
+        F = franke(*np.meshgrid(x, y, indexing="ij"))
+        z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
+        t0 = time.perf_counter()
+        fit = fit_global(x, y, z, solver="iterative")
+        info = fit.solver_info
+        print(f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations, "
+              f"{info.inner} inner Gram-CG steps "
+              f"({info.free} free values, relative residual {info.residual:.1e})", flush=True)
+    x = y = np.linspace(0, 1, 65)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    F = franke(X, Y)
+    xe = np.linspace(0, 1, 301)
+    fe = franke(xe[:, None], xe[None, :])
+    print("  64² cells, Franke + 1 % noise, max error on 301²:")
+    z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
+    grids = {}
+    for solver in ("direct", "iterative"):
+        t0 = time.perf_counter()
+        fit = fit_global(x, y, z, solver=solver)
+        grids[solver] = _apply(fit, x, y, z).grid(xe, xe)
+        print(f"    {solver:9s} {np.abs(grids[solver] - fe).max():.4e}  "
+              f"({time.perf_counter() - t0:.2f} s, {fit.solver_info.iterations} iterations)")
+    print(f"    max |direct − iterative| / range(z) = "
+          f"{np.abs(grids['direct'] - grids['iterative']).max() / np.ptp(z):.2e}")
+
+
 def main(argv):
     plot = Path(next((a for a in argv if not a.startswith("--")), "docs/img/noisy.png"))
     rng = np.random.default_rng(0)
+    if "--iterative" in argv:
+        big_iterative(rng, "--huge" in argv)
+        return
     xe = np.linspace(0, 1, 301)
     rows, table = [], {}
     for cells in (32, 64):
@@ -86,6 +134,7 @@ def main(argv):
         slope = np.polyfit(np.log(np.square(sizes[1:])), np.log(times[1:]), 1)[0]
         print(f"  time ~ N^{slope:.2f}; extrapolated 1000² cells: "
               f"{times[-1] * (1000 / sizes[-1]) ** (2 * slope):.0f} s (not run: SuperLU fill exceeds memory)")
+        big_iterative(rng, "--huge" in argv)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

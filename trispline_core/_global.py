@@ -17,10 +17,17 @@ stay as constraint rows ``A q = b``.  The KKT system
 (ε = 1e-13 after scaling, removed again by iterative refinement against ε = 0) is
 factorised once by SuperLU.  Its size is about 4 (interpolation) or 5
 (smoothing) times the number of nodes.
+
+Big grids (``solver='auto'`` from :data:`ITERATIVE_FROM` nodes on, interpolation
+without slopes): the matrix-free null-space solve of :mod:`._nullspace`, where
+every iterate is exactly C¹ and interpolating and only the 3m + 3n + 2 free side
+values are iterated on.  The direct path refuses grids above
+:data:`DIRECT_MAX_NODES` nodes.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -28,10 +35,21 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from ._energy import Layout, c1_rows, energy_rows, twist_map
+from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
+from ._nullspace import TOL, NullSpace, SolverInfo
 from ._validation import as_float_array
 
-__all__ = ["SLOPE_KEYS", "GlobalFit", "fit_global"]
+__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "GlobalFit", "fit_global"]
+
+#: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
+SOLVERS = ("auto", "direct", "iterative")
+#: From this many nodes on, ``solver='auto'`` uses the matrix-free iterative solve.
+ITERATIVE_FROM = 6_000
+#: The direct (SuperLU) path refuses grids above this many nodes: measured 0.5 s at
+#: 51² nodes, 4.7 s at 101², 16.5 s at 151², growing like N^1.55 with fill growing
+#: faster (178M entries at 201²), so this limit (301² nodes) means minutes and
+#: several GB already; ``smoothing='auto'`` multiplies the time by about 25.
+DIRECT_MAX_NODES = 91_000
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
 SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
@@ -43,6 +61,7 @@ _SLOPE_TOL = 1e-9     # relative tolerance for "prescribed slopes are met"
 _EXACT_TRACE = 1500   # up to this many nodes GCV uses the exact trace
 _PROBES = 24          # Hutchinson probes above that
 _PERMC = "COLAMD"
+_QUADRATIC_FLOOR = 1e-13  # data this close to its least-squares quadratic is that quadratic
 
 
 @dataclass
@@ -55,6 +74,7 @@ class GlobalFit:
     smoothing: float | None
     gcv: float | None = None
     slopes: dict = field(default_factory=dict)
+    solver_info: object = None
 
 
 # --------------------------------------------------------------------------- options
@@ -173,12 +193,45 @@ def _node_spacing(t: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- the fit
 
+def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
+    """The solver to use, or ValueError for options or sizes it cannot honour."""
+    if not isinstance(solver, str) or solver not in SOLVERS:
+        raise ValueError(f"unknown `solver` {solver!r}; allowed: " + ", ".join(map(repr, SOLVERS)))
+    no_slopes = slopes is None or (isinstance(slopes, Mapping) and len(slopes) == 0)
+    plain = (smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)) and no_slopes
+    if solver == "auto":
+        solver = "iterative" if nodes >= ITERATIVE_FROM and plain else "direct"
+    if solver == "iterative" and not plain:
+        raise ValueError("solver='iterative' interpolates without prescribed slopes only: give "
+                         "smoothing=None and slopes=None, or use solver='direct' (grids up to "
+                         f"{DIRECT_MAX_NODES} nodes), or smooth a coarser grid; got smoothing="
+                         f"{smoothing!r} and {'no slopes' if no_slopes else 'slopes'} on {cells} cells")
+    if solver == "direct" and nodes > DIRECT_MAX_NODES:
+        what = ("interpolate with smoothing=None and no slopes, which uses the iterative solver, or "
+                if plain else "")
+        raise ValueError(f"the direct global solve is limited to {DIRECT_MAX_NODES} nodes (about 301² "
+                         f"nodes: minutes and several GB of SuperLU fill, growing like N^1.55); this "
+                         f"grid has {nodes} nodes ({cells} cells): {what}use a coarser grid or "
+                         "method='recursion'")
+    return solver
+
+
 def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None,
-               slopes: Mapping | None = None, boundary="auto") -> GlobalFit:
+               slopes: Mapping | None = None, boundary="auto", solver: str = "auto",
+               tol: float | None = None) -> GlobalFit:
     """Node parameters of the global method (see :class:`~trispline_core.TriSpline`).
 
     ``x, y, data`` must already be validated (float64, strictly increasing axes,
     ``data`` of shape ``(m+1, n+1)``).
+
+    ``solver``: ``'direct'`` factorises the KKT system (every option; refused above
+    :data:`DIRECT_MAX_NODES` nodes), ``'iterative'`` minimises over the free side
+    values of the marching null-space parametrisation by preconditioned CG
+    (:mod:`._nullspace`; interpolation without slopes only, every iterate exactly
+    C¹ and interpolating), ``'auto'`` the iterative solve from
+    :data:`ITERATIVE_FROM` nodes on when it applies.  ``tol`` is the CG stopping
+    tolerance (relative residual of the reduced normal equations, default
+    :data:`._nullspace.TOL`; the direct solver ignores it).
     """
     if not (isinstance(boundary, str) and boundary == "auto"):
         raise ValueError("method='global' chooses all slopes itself: `boundary` must be 'auto', got "
@@ -188,6 +241,10 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     if m < 2 or n < 2:
         raise ValueError(f"method='global' needs at least 2 cells along each axis (else a quadratic "
                          f"vanishing at every node makes the fit non-unique); got {m}×{n} cells")
+    start = time.perf_counter()
+    solver = _check_solver(solver, smoothing, slopes, len(x) * len(y), f"{m}×{n}")
+    if solver == "iterative":
+        return _fit_iterative(x, y, data, smoothing, tol)
     lay = Layout(x, y)
     N = lay.N
     T = twist_map(lay)
@@ -244,7 +301,54 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     sxy = _fill_twists(lay, (T @ q)[3 * N:].reshape(m, n), sx, sy)
     return GlobalFit(z=np.ascontiguousarray(z), sx=np.ascontiguousarray(sx),
-                     sy=np.ascontiguousarray(sy), sxy=sxy, smoothing=lam, gcv=gcv, slopes=used)
+                     sy=np.ascontiguousarray(sy), sxy=sxy, smoothing=lam, gcv=gcv, slopes=used,
+                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, free_dim,
+                                                 time.perf_counter() - start))
+
+
+def _fit_iterative(x, y, data, smoothing, tol) -> GlobalFit:
+    """Interpolation by the matrix-free null-space solve (:mod:`._nullspace`)."""
+    if tol is not None and (isinstance(tol, (bool, np.bool_))
+                            or not isinstance(tol, (int, float, np.integer, np.floating))):
+        raise TypeError(f"`tol` must be a float in (0, 1), got {type(tol).__name__}")
+    tol = TOL if tol is None else float(tol)
+    if not (np.isfinite(tol) and 0 < tol < 1):
+        raise ValueError(f"`tol` must be a float in (0, 1), got {tol!r}")
+    m, n = len(x) - 1, len(y) - 1
+    N = (m + 1) * (n + 1)
+    q0 = _quadratic_part(x, y, data)
+    d = data - q0[:N].reshape(m + 1, n + 1)
+    if np.abs(d).max() <= _QUADRATIC_FLOOR * max(float(np.ptp(data)), float(np.abs(data).max())):
+        d = np.zeros_like(d)        # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
+    space = NullSpace(x, y, BETA)
+    q, info = space.minimise(d, tol)
+    sx, sy, t = space.march(d, q)
+    sx += q0[N:2 * N].reshape(m + 1, n + 1)
+    sy += q0[2 * N:].reshape(m + 1, n + 1)
+    # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
+    z = np.ascontiguousarray(data)
+    cell = _twists_from_7(x, y, z, sx, sy)
+    sxy = _fill_twists(_Spacing(m, n, np.diff(x), np.diff(y)), cell, sx, sy)
+    lam = None if smoothing is None else 0.0
+    return GlobalFit(z=z.copy(), sx=np.ascontiguousarray(sx), sy=np.ascontiguousarray(sy), sxy=sxy,
+                     smoothing=lam, gcv=None, slopes={}, solver_info=info)
+
+
+@dataclass
+class _Spacing:
+    """The part of :class:`._energy.Layout` that :func:`_fill_twists` reads (no index arrays)."""
+    m: int
+    n: int
+    h: np.ndarray
+    k: np.ndarray
+
+
+def _twists_from_7(x, y, z, sx, sy) -> np.ndarray:
+    """Cell twists by condition (7) (see :func:`._energy.twist_map`)."""
+    h = np.diff(x)[:, None]
+    k = np.diff(y)[None, :]
+    return (3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / (h * k)
+            + (sx[1:, :-1] - sx[1:, 1:]) / k + (sy[:-1, 1:] - sy[1:, 1:]) / h)
 
 
 def _quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarray:

@@ -76,6 +76,14 @@ class TriSpline:
         (N nodes, A the grid's area; λ is dimensionless and grid independent)
         over the same C¹ space, so node values move.  λ = 0 is the interpolant.
         ``'auto'``: λ by generalised cross-validation (see Notes).
+    solver : {'auto', 'direct', 'iterative'}, optional (method='global' only)
+        ``'direct'``: one sparse KKT factorisation (every option; up to 91 000
+        nodes).  ``'iterative'``: matrix-free conjugate gradients over the free
+        side values of the march (interpolation only, any size).  ``'auto'``
+        (default): iterative from 6 000 nodes on when no smoothing or slopes are
+        asked for, else direct.
+    tol : float, optional (method='global', iterative solver)
+        Relative residual at which the conjugate gradients stop (default 1e-7).
     slopes : mapping, optional (method='global' only)
         Prescribed side derivatives, honoured exactly (to 1e-9) at the side's
         nodes: keys ``sx_left, sx_right, sx_bottom, sx_top, sy_left, sy_right,
@@ -142,9 +150,19 @@ class TriSpline:
     ``m, n >= 2``.  The KKT system ``[[H, Aᵀ], [A, 0]]`` (about 4N unknowns, 5N
     with smoothing) is factorised by SuperLU (COLAMD); time grows like N^1.5
     and memory faster than N log N: 50² cells 0.5 s, 100² 4.7 s, 150² 16.5 s
-    (interpolation, one core), so grids beyond about 200² cells are slow and
-    1000² is out of reach of this direct solve (see ``benchmarks/bench_noisy.py``).
-    ``smoothing='auto'`` costs about 25 such factorisations.
+    (interpolation, one core).  It is refused above ``DIRECT_MAX_NODES`` (91 000
+    nodes).  ``smoothing='auto'`` costs about 25 such factorisations.
+
+    From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
+    the matrix-free solver of ``_nullspace.py`` instead: the parameters are the
+    paper's march from the 3m + 3n + 2 free side values (so every iterate is
+    exactly C¹ and interpolating), and the same energy is minimised over those
+    values by preconditioned conjugate gradients (stopping at relative residual
+    ``tol``, default 1e-7).  Each iteration costs O(N); measured on 2 cores:
+    101² nodes 0.4 s, 301² 6.3 s, 1001² about 135 s (about 100 iterations at
+    every size; the inner preconditioner dominates).  It does not take
+    ``smoothing`` or ``slopes`` (a ValueError says so).  ``s.solver_info`` reports
+    the solver, iterations, residual and time.
     The last row and column of twists belong to no cell and are filled by (5)
     and (6) extended, ``S11(m,j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1,j)``,
     ``S11(i,n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i,n−1)`` (corner: the mean
@@ -182,7 +200,8 @@ class TriSpline:
     """
 
     def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
-                 order: str = "columns", smoothing=None, slopes=None):
+                 order: str = "columns", smoothing=None, slopes=None, solver: str = "auto",
+                 tol: float | None = None):
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
         self.z = as_values(z, "z", (self.x.size, self.y.size))
@@ -190,7 +209,8 @@ class TriSpline:
         self.order = check_choice(order, "order", ORDERS)
         # --- method dispatch (the global method lives in _global.py) ---
         if self.method == "recursion":
-            for name, value in (("smoothing", smoothing), ("slopes", slopes)):
+            for name, value in (("smoothing", smoothing), ("slopes", slopes), ("tol", tol),
+                                ("solver", None if solver == "auto" else solver)):
                 if value is not None:
                     raise ValueError(f"`{name}` needs method='global'; the recursion "
                                      "interpolates and takes its slopes from `boundary`")
@@ -200,13 +220,15 @@ class TriSpline:
                                                b["sy_left"], b["sxy_left"], self.order)
         else:
             from ._global import fit_global
-            self._fit_global(fit_global, boundary, smoothing, slopes)
+            self._fit_global(fit_global, boundary, smoothing, slopes, solver, tol)
         # --- end of method dispatch ---
         self._init_lookup()
 
-    def _fit_global(self, fit_global, boundary, smoothing, slopes):
+    def _fit_global(self, fit_global, boundary, smoothing, slopes, solver, tol):
         """The global method (``_global.py``): sets z, sx, sy, sxy and its report."""
-        fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary)
+        fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
+                         solver=solver, tol=tol)
+        self.solver_info = fit.solver_info
         self.data = self.z
         self.z, self.sx, self.sy, self.sxy = fit.z, fit.sx, fit.sy, fit.sxy
         self.smoothing = fit.smoothing

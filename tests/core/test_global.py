@@ -173,3 +173,151 @@ def test_bad_options_raise():
         g(boundary={"sx_bottom": 0})
     with pytest.raises(ValueError, match="at least 2 cells along each axis.*got 1×6 cells"):
         TriSpline(x[:2], y, z[:2], method="global")
+
+
+# --------------------------------------------------------------------------- the iterative (null-space) solver
+
+from trispline_core import _global as global_mod  # noqa: E402
+from trispline_core._global import DIRECT_MAX_NODES, fit_global  # noqa: E402
+from trispline_core._nullspace import NullSpace, energy_apply, free_layout  # noqa: E402
+
+
+def _p_vector(z, sx, sy, t):
+    m, n = z.shape[0] - 1, z.shape[1] - 1
+    return np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:m, :n].ravel()]
+
+
+@settings(max_examples=5, deadline=None)
+@given(seed=st.integers(0, 10_000), m=st.integers(2, 9), n=st.integers(2, 9))
+def test_march_is_exactly_c1_for_every_free_vector(seed, m, n):
+    rng, x, y, _ = grid(seed, m, n)
+    space = NullSpace(x, y, 1.0)
+    assert space.size == 3 * m + 3 * n + 2 == len(free_layout(m, n))
+    z = rng.standard_normal((m + 1, n + 1))
+    q = rng.standard_normal(space.size)
+    sx, sy, t = space.march(z, q)
+    lay = Layout(x, y)
+    p = _p_vector(z, sx, sy, t)
+    scale = np.abs(p).max()
+    assert np.abs(c1_rows(lay) @ p).max() < 1e-12 * scale            # conditions (5), (6)
+    assert np.abs((twist_map(lay) @ p[:3 * lay.N])[3 * lay.N:] - p[3 * lay.N:]).max() < 1e-12 * scale  # (7)
+
+
+def test_march_basis_spans_the_whole_c1_space():
+    _, x, y, _ = grid(2, 6, 5)
+    space = NullSpace(x, y, 1.0)
+    zero = np.zeros((7, 6))
+    B = np.array([_p_vector(zero, *space.march(zero, e)) for e in np.eye(space.size)]).T
+    lay = Layout(x, y)
+    N = lay.N
+    diagonal = np.hstack([twist_map(lay)[3 * N:].toarray(), -np.eye(lay.m * lay.n)])   # condition (7)
+    A = np.vstack([c1_rows(lay).toarray(), diagonal])[:, N:]                         # z fixed
+    assert np.linalg.matrix_rank(B) == space.size == A.shape[1] - np.linalg.matrix_rank(A)
+
+
+def test_march_adjoint_dot_product():
+    rng, x, y, _ = grid(4, 8, 6)
+    space = NullSpace(x, y, 1.0)
+    zero = np.zeros((9, 7))
+    for _ in range(3):
+        q = rng.standard_normal(space.size)
+        g = [rng.standard_normal((9, 7)) for _ in range(3)]
+        g[2][8, :] = 0.0
+        g[2][:, 6] = 0.0
+        sx, sy, t = space.march(zero, q)
+        lhs = np.sum(sx * g[0]) + np.sum(sy * g[1]) + np.sum(t[:8, :6] * g[2][:8, :6])
+        rhs = q @ space.adjoint(*g)
+        assert abs(lhs - rhs) < 1e-12 * max(1.0, abs(lhs))
+
+
+def test_energy_kernel_matches_assembled_energy():
+    rng, x, y, _ = grid(6, 7, 5)
+    lay = Layout(x, y)
+    G = energy_rows(lay)
+    z, sx, sy, t = (rng.standard_normal((8, 6)) for _ in range(4))
+    t[7, :] = 0.0
+    t[:, 5] = 0.0
+    out = tuple(np.empty((8, 6)) for _ in range(4))
+    energy_apply(x, y, z, sx, sy, t, 1.0, (np.empty((7, 5, 2, 10)), np.empty((7, 5, 2, 10)), np.empty((7, 5, 6))), out)
+    ref = G.T @ (G @ _p_vector(z, sx, sy, t))
+    np.testing.assert_allclose(_p_vector(*out), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("seed", [8, 9])
+def test_iterative_agrees_with_direct(seed):
+    rng, x, y, (X, Y) = grid(seed, 14, 11)
+    z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
+    d = fit_global(x, y, z, solver="direct")
+    it = fit_global(x, y, z, solver="iterative", tol=1e-10)
+    assert it.solver_info.solver == "iterative" and 0 < it.solver_info.iterations
+    assert it.solver_info.residual <= 1e-10
+    for name in ("sx", "sy", "sxy"):
+        ref = getattr(d, name)
+        assert np.abs(getattr(it, name) - ref).max() < 1e-6 * np.abs(ref).max()
+    xe, ye = rng.uniform(x[0], x[-1], 400), rng.uniform(y[0], y[-1], 400)
+    vals = []
+    for fit in (d, it):
+        s = TriSpline(x, y, z)                  # a shell whose parameters are replaced
+        s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+        vals.append(s(xe, ye))
+    assert np.abs(vals[0] - vals[1]).max() < 1e-6 * np.ptp(z)
+
+
+def test_iterative_interpolates_and_is_c1():
+    rng, x, y, (X, Y) = grid(10, 12, 9)
+    z = np.sin(3 * X) * np.cos(2 * Y) + 0.05 * rng.standard_normal(X.shape)
+    fit = fit_global(x, y, z, solver="iterative")
+    np.testing.assert_array_equal(fit.z, z)
+    lay = Layout(x, y)
+    p = twist_map(lay) @ np.r_[fit.z.ravel(), fit.sx.ravel(), fit.sy.ravel()]
+    assert np.abs(c1_rows(lay) @ p).max() < 1e-12 * np.abs(p).max()
+    np.testing.assert_allclose(p[3 * lay.N:], fit.sxy[:-1, :-1].ravel(), rtol=0, atol=1e-12 * np.abs(p).max())
+
+
+def test_iterative_reproduces_planes_and_quadratics():
+    rng, x, y, (X, Y) = grid(12, 10, 12)
+    xe, ye = rng.uniform(x[0], x[-1], 300), rng.uniform(y[0], y[-1], 300)
+    for f in (quadratic, lambda a, b: 0.3 - a + 2 * b):
+        fit = fit_global(x, y, f(X, Y), solver="iterative")
+        assert fit.solver_info.iterations <= 1        # the quadratic is split off exactly
+        s = TriSpline(x, y, f(X, Y))
+        s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+        assert np.abs(s(xe, ye) - f(xe, ye)).max() < 1e-9
+
+
+def test_auto_uses_iterative_on_big_grids():
+    x = np.linspace(0, 1, 81)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    z = franke(X, Y)
+    assert x.size ** 2 >= global_mod.ITERATIVE_FROM
+    fit = fit_global(x, x, z)
+    assert fit.solver_info.solver == "iterative"
+    s = TriSpline(x, x, z, method="global")
+    np.testing.assert_allclose(s.sx, fit.sx, rtol=0, atol=1e-6 * np.abs(fit.sx).max())
+    np.testing.assert_allclose(s(X, Y), z, rtol=0, atol=1e-12)
+
+
+def test_solver_options_and_size_limits_raise():
+    _, x, y, (X, Y) = grid(19)
+    z = quadratic(X, Y)
+    with pytest.raises(ValueError, match="unknown `solver` 'lu'; allowed: 'auto', 'direct', 'iterative'"):
+        fit_global(x, y, z, solver="lu")
+    with pytest.raises(ValueError, match="solver='iterative' interpolates without prescribed slopes only"):
+        fit_global(x, y, z, solver="iterative", smoothing=1e-3)
+    with pytest.raises(ValueError, match="solver='iterative' interpolates without prescribed slopes only"):
+        fit_global(x, y, z, solver="iterative", slopes={"sx_left": np.zeros(len(y))})
+    with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 2.0"):
+        fit_global(x, y, z, solver="iterative", tol=2.0)
+    with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
+        fit_global(x, y, z, solver="iterative", tol="1e-8")
+    rng = np.random.default_rng(1)
+    with pytest.raises(ValueError, match="did not reach the relative residual 1e-12 in 3 conjugate-gradient"):
+        NullSpace(x, y, 1.0).minimise(rng.standard_normal(z.shape), 1e-12, maxiter=3)
+    big = np.linspace(0, 1, 302)
+    zb = np.zeros((302, 302))
+    assert big.size ** 2 > DIRECT_MAX_NODES
+    with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes"):
+        fit_global(big, big, zb, solver="direct")
+    with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes.*"
+                                         "use a coarser grid"):
+        fit_global(big, big, zb, smoothing=1e-3)

@@ -148,3 +148,20 @@ def test_none_is_not_a_number():
 def test_coordinates_that_would_overflow_are_refused():
     with pytest.raises(ValueError, match=r"`x` reaches 2e\+160, beyond 1e\+100"):
         TriSpline([0, 1e160, 2e160], Y, np.zeros((3, 3)))
+
+
+def test_solver_options_need_the_global_method():
+    with pytest.raises(ValueError, match=r"`solver` needs method='global'"):
+        TriSpline(X, Y, Z, solver="direct")
+    with pytest.raises(ValueError, match=r"`tol` needs method='global'"):
+        TriSpline(X, Y, Z, tol=1e-6)
+
+
+def test_global_reports_its_solver():
+    x = np.linspace(0, 1, 6)
+    z = np.sin(3 * x)[:, None] * x[None, :]
+    for solver in ("direct", "iterative"):
+        s = TriSpline(x, x, z, method="global", solver=solver)
+        assert s.solver_info.solver == solver
+    with pytest.raises(ValueError, match=r"unknown `solver` 'fast'"):
+        TriSpline(x, x, z, method="global", solver="fast")

@@ -1,0 +1,665 @@
+"""The marching null-space solver behind ``method='global'`` on big grids.
+
+The C¹ space (node values fixed) is parametrised by its 3m + 3n + 2 free side
+values q through a *generalised march*: the paper's recursion in the interior
+plus the freedoms that the recursion's extra boundary equations take away.
+Unknowns are ``sx = S10``, ``sy = S01`` at the nodes and the twist ``t`` of each
+cell; the exact C¹ conditions are (derived symbolically from the patches; the
+tests check the march against :func:`._energy.c1_rows` and :func:`._energy.twist_map`)
+
+* (5) vertical edge ``x = x_i`` from node (i, j) up, ``i = 1…m−1, j = 0…n−1``:
+  ``sy(i,j) = sy(i−1,j) + ½ h_i (t(i−1,j) + t(i,j))``;
+* (6) horizontal edge ``y = y_j`` from node (i, j) right, ``i = 0…m−1, j = 1…n−1``:
+  ``sx(i,j) = sx(i,j−1) + ½ k_j (t(i,j−1) + t(i,j))``;
+* (7) diagonal of cell (i−1, j−1), ``i = 1…m, j = 1…n``:
+  ``sx(i,j)/k_j + sy(i,j)/h_i = R(i,j) := 3 Δf/(h_i k_j) + sx(i,j−1)/k_j + sy(i−1,j)/h_i − t(i−1,j−1)``.
+
+Marching column by column, every node is solved from nodes already known:
+
+* interior node (``0 < i < m, 0 < j < n``): (5), (6), (7) give the paper's twist
+  ``t(i,j) = 3Δf/(hk) − t(i−1,j−1) − ½ t(i,j−1) − ½ t(i−1,j)``, then sy and sx;
+* bottom row: ``sx(i,0)``, ``t(i,0)`` free, sy by (5); ``sy(0,0), sy(m,0)`` free too;
+* left column: ``sy(0,j)``, ``t(0,j)`` free, sx by (6); ``sx(0,n)`` free;
+* right column ``(m, j), j ≥ 1``: ``sx(m,j)`` free, ``sy(m,j)`` by (7);
+* top row ``(i, n), 0 < i < m``: ``sy(i,n)`` free, ``sx(i,n)`` by (7).
+
+So ``p = march(z, q)`` is affine, exactly C¹ and interpolating for *every* q,
+``p = p0(z) + B q`` with ``B q = march(0, q)``.  The energy E of :mod:`._energy`
+is minimised over q by conjugate gradients on ``Bᵀ H B q = −Bᵀ H p0`` with
+matrix-free products: :func:`march_kernel`, :func:`march_adjoint` and the
+per-triangle / per-edge energy kernel :func:`energy_apply` (no global matrix).
+
+Preconditioning (measured on uniform grids, dense reference up to 64² cells):
+with S scaling sx, sy, t to units of z (``h sx``, ``k sy``, ``h k t``), E is
+within a factor of about 40 of ``‖S B q‖²`` on the C¹ space for every m (the
+reduced Hessian in an orthonormal basis of range(S B) has condition 38, 40, 42,
+43 at 8, 16, 32, 64 cells), but ``B`` itself is badly conditioned: the march is
+only marginally stable, so its columns are plane-wave-like and nearly
+dependent, and diagonal (Jacobi) scaling leaves a condition number of about
+4.3 m² (CG iterations 107, 158, 229, 373, 577, 831 at 25², 50², 100², 200²,
+500², 1000² cells).  Hence the preconditioner is an inner Jacobi-CG on the Gram
+matrix ``Bᵀ S² B`` (two marches per product, about a tenth of an energy
+product), run to :data:`INNER_TOL`; the outer iteration is flexible
+(Polak–Ribière) CG.  Outer iterations stay near 50–120; the inner ones grow
+slowly with m (see ``benchmarks/bench_noisy.py --big``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+__all__ = ["free_layout", "march_kernel", "march_adjoint", "gram_kernel", "energy_apply", "NullSpace",
+           "SolverInfo", "TOL"]
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+#: Default relative residual of the reduced normal equations at which CG stops (on 64²
+#: cells, Franke + 1 % noise, the surface then agrees with the direct solve to 3e-7 of
+#: the data range; 1e-6: 1.6e-6, 1e-8: 1.4e-8).
+TOL = 1e-7
+#: Hard cap on (outer) conjugate-gradient iterations.
+MAXITER = 1000
+#: Inner Gram-CG: at most this many steps per outer iteration (the preconditioner) ...
+INNER = 400
+#: ... stopping at this relative (Jacobi-weighted) residual.
+INNER_TOL = 0.1
+#: Sampled march columns per side group for the preconditioner.
+_SAMPLES = 9
+
+#: Kinds of free values (first column of :func:`free_layout`).
+SX, SY, TW = 0, 1, 2
+
+
+def free_layout(m: int, n: int) -> np.ndarray:
+    """``(3m + 3n + 2, 3)`` int array: kind (0 sx, 1 sy, 2 twist), i, j of each free value."""
+    rows = []
+    rows += [(SX, i, 0) for i in range(m + 1)]
+    rows += [(TW, i, 0) for i in range(m)]
+    rows += [(SY, 0, 0), (SY, m, 0)]
+    rows += [(SY, 0, j) for j in range(1, n + 1)]
+    rows += [(TW, 0, j) for j in range(1, n)]
+    rows += [(SX, 0, n)]
+    rows += [(SX, m, j) for j in range(1, n + 1)]
+    rows += [(SY, i, n) for i in range(1, m)]
+    return np.array(rows, dtype=np.int64)
+
+
+@nb.njit(**_JIT)
+def march_kernel(x, y, z, sx, sy, t):
+    """Fill the dependent node parameters in place (free values already seeded).
+
+    ``t`` is ``(m+1, n+1)``; ``t[:m, :n]`` are the cell twists, the last row and
+    column are left untouched.  ``z`` enters only through ``3Δf/(hk)``.
+    """
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in range(m + 1):
+        if i == 0:
+            for j in range(1, n):
+                sx[0, j] = sx[0, j - 1] + 0.5 * (y[j] - y[j - 1]) * (t[0, j - 1] + t[0, j])
+            continue
+        h = x[i] - x[i - 1]
+        if i < m:
+            sy[i, 0] = sy[i - 1, 0] + 0.5 * h * (t[i - 1, 0] + t[i, 0])
+        for j in range(1, n + 1):
+            k = y[j] - y[j - 1]
+            r = (3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
+                 + sx[i, j - 1] / k + sy[i - 1, j] / h - t[i - 1, j - 1])
+            if i == m:
+                sy[i, j] = h * (r - sx[i, j] / k)
+            elif j == n:
+                sx[i, j] = k * (r - sy[i, j] / h)
+            else:
+                tw = r - sx[i, j - 1] / k - sy[i - 1, j] / h - 0.5 * (t[i, j - 1] + t[i - 1, j])
+                t[i, j] = tw
+                sy[i, j] = sy[i - 1, j] + 0.5 * h * (t[i - 1, j] + tw)
+                sx[i, j] = sx[i, j - 1] + 0.5 * k * (t[i, j - 1] + tw)
+
+
+@nb.njit(**_JIT)
+def march_adjoint(x, y, gsx, gsy, gt):
+    """Transpose of the homogeneous march (z = 0), in place.
+
+    On entry ``gsx, gsy, gt`` hold a gradient with respect to the marched
+    parameters (``gt`` zero outside the cells); on exit their entries at the free
+    positions hold the gradient with respect to the free values.
+    """
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in range(m, 0, -1):
+        h = x[i] - x[i - 1]
+        for j in range(n, 0, -1):
+            k = y[j] - y[j - 1]
+            if i == m:
+                gr = h * gsy[i, j]
+                gsx[i, j] -= gr / k
+            elif j == n:
+                gr = k * gsx[i, j]
+                gsy[i, j] -= gr / h
+            else:
+                # sx(i,j) = sx(i,j-1) + k/2 (t(i,j-1) + tw);  sy(i,j) = sy(i-1,j) + h/2 (t(i-1,j) + tw)
+                g = gsx[i, j]
+                gsx[i, j - 1] += g
+                gt[i, j - 1] += 0.5 * k * g
+                gtw = gt[i, j] + 0.5 * k * g
+                g = gsy[i, j]
+                gsy[i - 1, j] += g
+                gt[i - 1, j] += 0.5 * h * g
+                gtw += 0.5 * h * g
+                # tw = r - sx(i,j-1)/k - sy(i-1,j)/h - (t(i,j-1) + t(i-1,j))/2
+                gt[i, j] = gtw
+                gr = gtw
+                gsx[i, j - 1] -= gtw / k
+                gsy[i - 1, j] -= gtw / h
+                gt[i, j - 1] -= 0.5 * gtw
+                gt[i - 1, j] -= 0.5 * gtw
+            # r = ... + sx(i,j-1)/k + sy(i-1,j)/h - t(i-1,j-1)
+            gsx[i, j - 1] += gr / k
+            gsy[i - 1, j] += gr / h
+            gt[i - 1, j - 1] -= gr
+        if i < m:
+            g = gsy[i, 0]
+            gsy[i - 1, 0] += g
+            gt[i - 1, 0] += 0.5 * h * g
+            gt[i, 0] += 0.5 * h * g
+    for j in range(n - 1, 0, -1):
+        g = gsx[0, j]
+        k = y[j] - y[j - 1]
+        gsx[0, j - 1] += g
+        gt[0, j - 1] += 0.5 * k * g
+        gt[0, j] += 0.5 * k * g
+
+
+@nb.njit(**_JIT)
+def gram_kernel(x, y, zero, kind, fi, fj, q, wsx, wsy, wt, sx, sy, t, out):
+    """``out = Bᵀ W B q`` (W = diag(wsx, wsy, wt)) in one pass over reused buffers.
+
+    No buffer needs clearing: the seed and the march assign every sx, sy and cell
+    twist, and the scaling pass zeroes the twists outside the cells.
+    """
+    for a in range(q.shape[0]):
+        if kind[a] == SX:
+            sx[fi[a], fj[a]] = q[a]
+        elif kind[a] == SY:
+            sy[fi[a], fj[a]] = q[a]
+        else:
+            t[fi[a], fj[a]] = q[a]
+    march_kernel(x, y, zero, sx, sy, t)
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in range(m + 1):
+        for j in range(n + 1):
+            sx[i, j] *= wsx[i, j]
+            sy[i, j] *= wsy[i, j]
+            t[i, j] = t[i, j] * wt[i, j] if (i < m and j < n) else 0.0
+    march_adjoint(x, y, sx, sy, t)
+    for a in range(q.shape[0]):
+        if kind[a] == SX:
+            out[a] = sx[fi[a], fj[a]]
+        elif kind[a] == SY:
+            out[a] = sy[fi[a], fj[a]]
+        else:
+            out[a] = t[fi[a], fj[a]]
+
+
+# --------------------------------------------------------------------------- energy product
+
+#: ``MONOMIALS`` of :mod:`._patches`, copied as a contiguous array for the kernels.
+from ._patches import MONOMIALS as _MONO  # noqa: E402
+
+_MONO = np.ascontiguousarray(_MONO)
+
+
+@nb.njit(parallel=True, **_JIT)
+def _coefficients(x, y, z, sx, sy, t, mono, c):
+    """Monomial coefficients ``c[i, j, tri, :]`` of every triangle (see :mod:`._patches`)."""
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in nb.prange(m):
+        h = x[i + 1] - x[i]
+        d = np.empty(10)
+        for j in range(n):
+            k = y[j + 1] - y[j]
+            C = h * k * t[i, j]
+            for tri in range(2):
+                d[0] = z[i, j]
+                d[2] = z[i + 1, j + 1]
+                d[9] = C
+                if tri == 0:
+                    d[1] = z[i, j + 1]
+                    d[3] = h * sx[i, j]
+                    d[4] = h * sx[i, j + 1]
+                    d[5] = h * sx[i + 1, j + 1]
+                    d[6] = k * sy[i, j]
+                    d[7] = k * sy[i, j + 1]
+                    d[8] = k * sy[i + 1, j + 1]
+                else:
+                    d[1] = z[i + 1, j]
+                    d[3] = k * sy[i, j]
+                    d[4] = k * sy[i + 1, j]
+                    d[5] = k * sy[i + 1, j + 1]
+                    d[6] = h * sx[i, j]
+                    d[7] = h * sx[i + 1, j]
+                    d[8] = h * sx[i + 1, j + 1]
+                for r in range(10):
+                    acc = 0.0
+                    for s in range(10):
+                        acc += mono[r, s] * d[s]
+                    c[i, j, tri, r] = acc
+
+
+@nb.njit(inline="always", **_JIT)
+def _hessian(c, i, j, tri, s, t, h, k):
+    """``(Sxx, Sxy, Syy)`` of one triangle at local (s, t)."""
+    pss = 2 * c[i, j, tri, 3] + 6 * c[i, j, tri, 6] * s + 2 * c[i, j, tri, 7] * t
+    pst = c[i, j, tri, 4] + 2 * c[i, j, tri, 7] * s + 2 * c[i, j, tri, 8] * t
+    ptt = 2 * c[i, j, tri, 5] + 2 * c[i, j, tri, 8] * s + 6 * c[i, j, tri, 9] * t
+    if tri == 0:
+        return pss / (h * h), pst / (h * k), ptt / (k * k)
+    return ptt / (h * h), pst / (h * k), pss / (k * k)
+
+
+@nb.njit(inline="always", **_JIT)
+def _hessian_adjoint(g, i, j, tri, s, t, h, k, wxx, wxy, wyy):
+    """Add the gradient of ``wxx Sxx + wxy Sxy + wyy Syy`` (one triangle at (s, t)) to ``g``."""
+    if tri == 0:
+        fss, ftt = wxx / (h * h), wyy / (k * k)
+    else:
+        fss, ftt = wyy / (k * k), wxx / (h * h)
+    fst = wxy / (h * k)
+    g[i, j, tri, 3] += 2 * fss
+    g[i, j, tri, 4] += fst
+    g[i, j, tri, 5] += 2 * ftt
+    g[i, j, tri, 6] += 6 * fss * s
+    g[i, j, tri, 7] += 2 * fss * t + 2 * fst * s
+    g[i, j, tri, 8] += 2 * fst * t + 2 * ftt * s
+    g[i, j, tri, 9] += 6 * ftt * t
+
+
+@nb.njit(inline="always", **_JIT)
+def _snn(c, i, j, tri, s, t, h, k):
+    """``S_nn`` across the diagonal, ``(k² Sxx − 2 h k Sxy + h² Syy) / (h² + k²)``."""
+    sxx, sxy, syy = _hessian(c, i, j, tri, s, t, h, k)
+    return (k * k * sxx - 2 * h * k * sxy + h * h * syy) / (h * h + k * k)
+
+
+@nb.njit(inline="always", **_JIT)
+def _snn_adjoint(g, i, j, tri, s, t, h, k, w):
+    f = w / (h * h + k * k)
+    _hessian_adjoint(g, i, j, tri, s, t, h, k, f * k * k, -2 * f * h * k, f * h * h)
+
+
+@nb.njit(parallel=True, **_JIT)
+def _edge_weights(x, y, c, beta, w):
+    """Half-gradient weights of every edge term, ``w[i, j, 0:6]`` (read-only on ``c``).
+
+    An edge term ``β (a0² + a0 a1 + a1²)/3`` (``a`` the jump of the second
+    derivative across the edge at its two ends) has half-gradient
+    ``w0 ∇a0 + w1 ∇a1`` with ``w0 = β (2 a0 + a1)/6``, ``w1 = β (a0 + 2 a1)/6``.
+    Slots: 0, 1 the diagonal of cell (i, j); 2, 3 the vertical edge x = x_i
+    (I of cell (i, j) minus II of cell (i−1, j), [Sxx]); 4, 5 the horizontal
+    edge y = y_j (II of cell (i, j) minus I of cell (i, j−1), [Syy]).
+    """
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in nb.prange(m):
+        h = x[i + 1] - x[i]
+        for j in range(n):
+            k = y[j + 1] - y[j]
+            a0 = _snn(c, i, j, 0, 0.0, 0.0, h, k) - _snn(c, i, j, 1, 0.0, 0.0, h, k)
+            a1 = _snn(c, i, j, 0, 1.0, 1.0, h, k) - _snn(c, i, j, 1, 1.0, 1.0, h, k)
+            w[i, j, 0] = beta * (2 * a0 + a1) / 6
+            w[i, j, 1] = beta * (a0 + 2 * a1) / 6
+            if i > 0:
+                hl = x[i] - x[i - 1]
+                # I at (s,t) = (0,0), (0,1): Sxx = (2 c3 + 2 c7 t) / h²; II at (0,1), (1,1): (2 c5 + 2 c8 s + 6 c9) / h²
+                r0 = 2 * c[i, j, 0, 3] / (h * h)
+                r1 = (2 * c[i, j, 0, 3] + 2 * c[i, j, 0, 7]) / (h * h)
+                l0 = (2 * c[i - 1, j, 1, 5] + 6 * c[i - 1, j, 1, 9]) / (hl * hl)
+                l1 = (2 * c[i - 1, j, 1, 5] + 2 * c[i - 1, j, 1, 8] + 6 * c[i - 1, j, 1, 9]) / (hl * hl)
+                a0 = r0 - l0
+                a1 = r1 - l1
+                w[i, j, 2] = beta * (2 * a0 + a1) / 6
+                w[i, j, 3] = beta * (a0 + 2 * a1) / 6
+            else:
+                w[i, j, 2] = 0.0
+                w[i, j, 3] = 0.0
+            if j > 0:
+                kb = y[j] - y[j - 1]
+                # II at (0,0), (0,1): Syy = (2 c3 + 2 c7 t) / k²; I at (0,1), (1,1): (2 c5 + 2 c8 s + 6 c9) / k²
+                r0 = 2 * c[i, j, 1, 3] / (k * k)
+                r1 = (2 * c[i, j, 1, 3] + 2 * c[i, j, 1, 7]) / (k * k)
+                l0 = (2 * c[i, j - 1, 0, 5] + 6 * c[i, j - 1, 0, 9]) / (kb * kb)
+                l1 = (2 * c[i, j - 1, 0, 5] + 2 * c[i, j - 1, 0, 8] + 6 * c[i, j - 1, 0, 9]) / (kb * kb)
+                a0 = r0 - l0
+                a1 = r1 - l1
+                w[i, j, 4] = beta * (2 * a0 + a1) / 6
+                w[i, j, 5] = beta * (a0 + 2 * a1) / 6
+            else:
+                w[i, j, 4] = 0.0
+                w[i, j, 5] = 0.0
+
+
+@nb.njit(parallel=True, **_JIT)
+def _coefficient_gradient(x, y, c, w, mono, g):
+    """``g = ∂(E/2)/∂d`` for the local data d of every triangle: first ``∂(E/2)/∂c`` for the
+    monomial coefficients c, from the triangle's own terms and the edge weights ``w``,
+    then ``MONOMIALSᵀ`` applied.  Each cell writes only its own two triangles, so the
+    loop runs in parallel.
+    """
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for i in nb.prange(m):
+        tmp = np.empty(10)
+        h = x[i + 1] - x[i]
+        for j in range(n):
+            k = y[j + 1] - y[j]
+            a = 0.5 * h * k
+            # third derivatives: E_T = (h k / 2) (Sxxx² + 3 Sxxy² + 3 Sxyy² + Syyy²), constant on T
+            for tri in range(2):
+                hs, ht = (h, k) if tri == 0 else (k, h)     # lengths along s and t
+                f3 = 6 / hs ** 3
+                f2 = 2 / (hs * hs * ht)
+                f1 = 2 / (hs * ht * ht)
+                f0 = 6 / ht ** 3
+                for r in range(6):
+                    g[i, j, tri, r] = 0.0
+                g[i, j, tri, 6] = a * f3 * f3 * c[i, j, tri, 6]
+                g[i, j, tri, 7] = 3 * a * f2 * f2 * c[i, j, tri, 7]
+                g[i, j, tri, 8] = 3 * a * f1 * f1 * c[i, j, tri, 8]
+                g[i, j, tri, 9] = a * f0 * f0 * c[i, j, tri, 9]
+            # the diagonal: I minus II at (0, 0) and (1, 1)
+            w0 = w[i, j, 0]
+            w1 = w[i, j, 1]
+            _snn_adjoint(g, i, j, 0, 0.0, 0.0, h, k, w0)
+            _snn_adjoint(g, i, j, 1, 0.0, 0.0, h, k, -w0)
+            _snn_adjoint(g, i, j, 0, 1.0, 1.0, h, k, w1)
+            _snn_adjoint(g, i, j, 1, 1.0, 1.0, h, k, -w1)
+            # vertical edge x = x_i: triangle I is the right side, (0,0) and (0,1), [Sxx] = pss / h²
+            if i > 0:
+                _hessian_adjoint(g, i, j, 0, 0.0, 0.0, h, k, w[i, j, 2], 0.0, 0.0)
+                _hessian_adjoint(g, i, j, 0, 0.0, 1.0, h, k, w[i, j, 3], 0.0, 0.0)
+            # vertical edge x = x_{i+1}: triangle II is the left side, (0,1) and (1,1)
+            if i < m - 1:
+                _hessian_adjoint(g, i, j, 1, 0.0, 1.0, h, k, -w[i + 1, j, 2], 0.0, 0.0)
+                _hessian_adjoint(g, i, j, 1, 1.0, 1.0, h, k, -w[i + 1, j, 3], 0.0, 0.0)
+            # horizontal edge y = y_j: triangle II is above, (0,0) and (0,1), [Syy]
+            if j > 0:
+                _hessian_adjoint(g, i, j, 1, 0.0, 0.0, h, k, 0.0, 0.0, w[i, j, 4])
+                _hessian_adjoint(g, i, j, 1, 0.0, 1.0, h, k, 0.0, 0.0, w[i, j, 5])
+            # horizontal edge y = y_{j+1}: triangle I is below, (0,1) and (1,1)
+            if j < n - 1:
+                _hessian_adjoint(g, i, j, 0, 0.0, 1.0, h, k, 0.0, 0.0, -w[i, j + 1, 4])
+                _hessian_adjoint(g, i, j, 0, 1.0, 1.0, h, k, 0.0, 0.0, -w[i, j + 1, 5])
+            for tri in range(2):
+                for r in range(10):
+                    tmp[r] = g[i, j, tri, r]
+                for r in range(10):
+                    acc = 0.0
+                    for q in range(10):
+                        acc += mono[q, r] * tmp[q]
+                    g[i, j, tri, r] = acc
+
+
+@nb.njit(parallel=True, **_JIT)
+def _gather(x, y, g, gz, gsx, gsy, gt):
+    """Node gradients from the local-data gradients ``g``, summed over the triangles
+    around each node (a gather, so no write conflicts)."""
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    for a in nb.prange(m + 1):
+        for b in range(n + 1):
+            vz = 0.0
+            vx = 0.0
+            vy = 0.0
+            vt = 0.0
+            # node (a, b) is vertex 0 of both triangles of cell (a, b), vertex 2 of both of
+            # cell (a-1, b-1), vertex 1 of I of cell (a, b-1) and of II of cell (a-1, b)
+            for di in range(2):
+                for dj in range(2):
+                    i = a - di
+                    j = b - dj
+                    if i < 0 or j < 0 or i >= m or j >= n:
+                        continue
+                    h = x[i + 1] - x[i]
+                    k = y[j + 1] - y[j]
+                    for tri in range(2):
+                        if di == dj:
+                            r = 2 * di
+                        elif (tri == 0) == (dj == 1):
+                            r = 1
+                        else:
+                            continue
+                        vz += g[i, j, tri, r]
+                        if tri == 0:
+                            vx += h * g[i, j, tri, 3 + r]
+                            vy += k * g[i, j, tri, 6 + r]
+                        else:
+                            vy += k * g[i, j, tri, 3 + r]
+                            vx += h * g[i, j, tri, 6 + r]
+                        if r == 0:
+                            vt += h * k * g[i, j, tri, 9]
+            gz[a, b] = vz
+            gsx[a, b] = vx
+            gsy[a, b] = vy
+            gt[a, b] = vt
+
+
+def energy_apply(x, y, z, sx, sy, t, beta, work, out):
+    """``H p`` (with ``E = pᵀ H p``) for ``p = (z, sx, sy, t)``: ``out = (gz, gsx, gsy, gt)``.
+
+    ``work`` holds two ``(m, n, 2, 10)`` arrays (coefficients and their gradient)
+    and one ``(m, n, 6)`` array (edge weights).
+    """
+    c, g, w = work
+    _coefficients(x, y, z, sx, sy, t, _MONO, c)
+    _edge_weights(x, y, c, beta, w)
+    _coefficient_gradient(x, y, c, w, _MONO, g)
+    _gather(x, y, g, *out)
+
+
+# --------------------------------------------------------------------------- the solver
+
+@dataclass
+class SolverInfo:
+    """What the iterative solve did (``TriSpline.solver_info``)."""
+    solver: str
+    iterations: int
+    residual: float
+    tol: float
+    free: int
+    seconds: float
+    inner: int = 0
+    """Gram-CG steps of the preconditioner, summed over the outer iterations."""
+
+
+class NullSpace:
+    """The affine C¹ parametrisation ``p = march(z, q)`` of a grid and its products.
+
+    Parameters
+    ----------
+    x, y : (m+1,), (n+1,) ndarray
+        Validated, strictly increasing axes (``m, n >= 2``).
+    beta : float
+        Weight of the Hessian-jump part of the energy.
+    """
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, beta: float):
+        self.x, self.y, self.beta = x, y, float(beta)
+        self.m, self.n = m, n = len(x) - 1, len(y) - 1
+        fl = free_layout(m, n)
+        self.kind, self.fi, self.fj = fl[:, 0], fl[:, 1], fl[:, 2]
+        self.size = len(fl)
+        self._zero = np.zeros((m + 1, n + 1))
+        self._work = (np.empty((m, n, 2, 10)), np.empty((m, n, 2, 10)), np.empty((m, n, 6)))
+        self._grad = tuple(np.empty((m + 1, n + 1)) for _ in range(4))
+
+    def _seed(self, q: np.ndarray):
+        sx, sy, t = (np.zeros((self.m + 1, self.n + 1)) for _ in range(3))
+        for kind, arr in ((SX, sx), (SY, sy), (TW, t)):
+            sel = self.kind == kind
+            arr[self.fi[sel], self.fj[sel]] = q[sel]
+        return sx, sy, t
+
+    def march(self, z: np.ndarray, q: np.ndarray):
+        """``(sx, sy, t)`` of ``march(z, q)``: exactly C¹ for every q."""
+        sx, sy, t = self._seed(q)
+        march_kernel(self.x, self.y, z, sx, sy, t)
+        return sx, sy, t
+
+    def adjoint(self, gsx: np.ndarray, gsy: np.ndarray, gt: np.ndarray) -> np.ndarray:
+        """``Bᵀ g`` for a gradient ``g = (gsx, gsy, gt)`` of the marched parameters (copied)."""
+        gsx, gsy, gt = gsx.copy(), gsy.copy(), gt.copy()
+        gt[self.m, :] = 0.0
+        gt[:, self.n] = 0.0
+        march_adjoint(self.x, self.y, gsx, gsy, gt)
+        out = np.empty(self.size)
+        for kind, arr in ((SX, gsx), (SY, gsy), (TW, gt)):
+            sel = self.kind == kind
+            out[sel] = arr[self.fi[sel], self.fj[sel]]
+        return out
+
+    def hessian(self, z, sx, sy, t):
+        """``H p`` for ``p = (z, sx, sy, t)``: the tuple ``(gz, gsx, gsy, gt)`` (reused buffers)."""
+        energy_apply(self.x, self.y, z, sx, sy, t, self.beta, self._work, self._grad)
+        return self._grad
+
+    def reduced(self, q: np.ndarray) -> np.ndarray:
+        """``Bᵀ H B q``."""
+        sx, sy, t = self.march(self._zero, q)
+        _, gsx, gsy, gt = self.hessian(self._zero, sx, sy, t)
+        return self.adjoint(gsx, gsy, gt)
+
+    def gradient_at(self, z: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``Bᵀ H march(z, q)``: half the gradient of E over q."""
+        sx, sy, t = self.march(z, q)
+        _, gsx, gsy, gt = self.hessian(z, sx, sy, t)
+        return self.adjoint(gsx, gsy, gt)
+
+    # ----------------------------------------------------------------- preconditioner
+    def _scales(self):
+        """Per-node scale of each parameter kind: ``h sx``, ``k sy``, ``h k t`` are in units of z."""
+        hn = _node_spacing(self.x)[:, None] * np.ones((1, self.n + 1))
+        kn = np.ones((self.m + 1, 1)) * _node_spacing(self.y)[None, :]
+        hk = np.zeros((self.m + 1, self.n + 1))
+        hk[:self.m, :self.n] = np.diff(self.x)[:, None] * np.diff(self.y)[None, :]
+        return hn, kn, hk
+
+    def column_norms(self, samples: int = _SAMPLES) -> np.ndarray:
+        """Squared norms of the scaled march's columns ``‖S B e_a‖²`` (the preconditioner).
+
+        Exact at the ends of every side group and at ``samples`` points in between,
+        piecewise linear in the position along the side elsewhere (one march per
+        sample; the norms vary slowly along a side).
+        """
+        hn, kn, hk = self._scales()
+        out = np.empty(self.size)
+        side = np.where(self.fj == 0, 0, np.where(self.fi == 0, 1, np.where(self.fi == self.m, 2, 3)))
+        for kind in (SX, SY, TW):
+            for s in range(4):
+                members = np.flatnonzero((self.kind == kind) & (side == s))
+                if members.size == 0:
+                    continue
+                L = members.size
+                pick = np.unique(np.r_[0, 1, 2, L - 3, L - 2, L - 1,
+                                       np.linspace(0, L - 1, samples).round()].clip(0, L - 1).astype(int))
+                vals = np.empty(pick.size)
+                for r, a in enumerate(pick):
+                    e = np.zeros(self.size)
+                    e[members[a]] = 1.0
+                    sx, sy, t = self.march(self._zero, e)
+                    vals[r] = np.sum((hn * sx) ** 2) + np.sum((kn * sy) ** 2) + np.sum((hk * t) ** 2)
+                out[members] = np.interp(np.arange(L), pick, vals)
+        return out
+
+    def gram(self, q: np.ndarray) -> np.ndarray:
+        """``Bᵀ S² B q``: the Gram matrix of the scaled march (S scales sx, sy, t to units of z)."""
+        if not hasattr(self, "_w"):
+            self._w = tuple(a * a for a in self._scales())
+            self._gram_buffers = tuple(np.empty((self.m + 1, self.n + 1)) for _ in range(3))
+        out = np.empty(self.size)
+        gram_kernel(self.x, self.y, self._zero, self.kind, self.fi, self.fj, np.ascontiguousarray(q),
+                    *self._w, *self._gram_buffers, out)
+        return out
+
+    def _gram_solve(self, r: np.ndarray, dinv: np.ndarray, steps: int) -> np.ndarray:
+        """Jacobi-preconditioned CG on ``Bᵀ S² B y = r`` from y = 0: at most ``steps`` steps,
+        fewer once the relative residual is below :data:`INNER_TOL`."""
+        y = np.zeros_like(r)
+        res = r.copy()
+        s = dinv * res
+        d = s.copy()
+        rs = float(res @ s)
+        stop = (INNER_TOL ** 2) * rs
+        self.inner_steps = 0
+        for _ in range(steps):
+            if rs <= stop:
+                break
+            self.inner_steps += 1
+            Md = self.gram(d)
+            dMd = float(d @ Md)
+            if dMd <= 0.0 or rs <= 0.0:
+                break
+            alpha = rs / dMd
+            y += alpha * d
+            res -= alpha * Md
+            s = dinv * res
+            rs_new = float(res @ s)
+            d = s + (rs_new / rs) * d
+            rs = rs_new
+        return y
+
+    # ----------------------------------------------------------------- the solve
+    def minimise(self, z: np.ndarray, tol: float = TOL, maxiter: int | None = None,
+                 inner: int | None = None):
+        """Free values q minimising ``E(march(z, q))`` by preconditioned conjugate gradients.
+
+        Flexible CG on ``Bᵀ H B q = −Bᵀ H march(z, 0)``.  The preconditioner is
+        Jacobi-CG on the Gram matrix ``Bᵀ S² B`` of the scaled
+        march, at most ``inner`` steps, to the relative residual :data:`INNER_TOL`
+        (E is within a factor of about 40 of ``‖S B q‖²`` on the C¹ space,
+        and a Gram product costs two marches, a tenth of an energy product).
+        Stops when ``‖Bᵀ H march(z, q)‖ <= tol ‖Bᵀ H march(z, 0)‖`` (relative
+        residual of the reduced normal equations); raises ValueError after
+        ``maxiter`` iterations.  Returns ``(q, SolverInfo)``.
+        """
+        start = time.perf_counter()
+        maxiter = MAXITER if maxiter is None else int(maxiter)
+        inner = INNER if inner is None else int(inner)
+        dinv = 1.0 / self.column_norms()
+        q = np.zeros(self.size)
+        r = -self.gradient_at(z, q)
+        b_norm = float(np.linalg.norm(r))
+        if b_norm == 0.0:
+            return q, SolverInfo("iterative", 0, 0.0, tol, self.size, time.perf_counter() - start)
+        s = self._gram_solve(r, dinv, inner)
+        total_inner = self.inner_steps
+        d = s.copy()
+        rel = 1.0
+        for it in range(1, maxiter + 1):
+            Ad = self.reduced(d)
+            rs = float(r @ s)
+            alpha = rs / float(d @ Ad)
+            q += alpha * d
+            r_new = r - alpha * Ad
+            rel = float(np.linalg.norm(r_new)) / b_norm
+            if rel <= tol:
+                return q, SolverInfo("iterative", it, rel, tol, self.size, time.perf_counter() - start,
+                                     total_inner)
+            s_new = self._gram_solve(r_new, dinv, inner)
+            total_inner += self.inner_steps
+            beta = float(s_new @ (r_new - r)) / rs          # Polak–Ribière: the preconditioner varies
+            d = s_new + max(beta, 0.0) * d
+            r, s = r_new, s_new
+        raise ValueError(f"the iterative global solve did not reach the relative residual {tol:g} in "
+                         f"{maxiter} conjugate-gradient iterations (reached {rel:.3g}) on this "
+                         f"{self.m}×{self.n}-cell grid; use a coarser grid or method='recursion'")
+
+
+def _node_spacing(t: np.ndarray) -> np.ndarray:
+    d = np.diff(t)
+    return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
