@@ -171,8 +171,10 @@ class TriSpline:
     ``smoothing='auto'`` minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ z)
     over ``log10 λ`` in ``[log10 λ0 − 4, 2]``, λ0 = 1/((m n)² N), by a scan of one
     point per decade and a golden-section refinement; tr M_λ is exact up to
-    1500 nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
-    factorisation.
+    300 nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
+    factorisation: measured 6 s for 37 × 25 nodes, 78 s for 65², 370 s for 101²,
+    so ``'auto'`` is for grids up to about 100² nodes (choose λ on a subsample
+    of a bigger grid: λ is grid independent).
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
     interpolating spline of degree ``min(5, nodes − 1)`` (scipy's default knots) along the
