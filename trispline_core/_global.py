@@ -39,7 +39,8 @@ from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
 from ._nullspace import TOL, NullSpace, SolverInfo
 from ._validation import as_float_array
 
-__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "GlobalFit", "fit_global"]
+__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit",
+           "fit_global"]
 
 #: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
 SOLVERS = ("auto", "direct", "iterative")
@@ -50,6 +51,9 @@ ITERATIVE_FROM = 6_000
 #: faster (178M entries at 201²), so this limit (301² nodes) means minutes and
 #: several GB already; ``smoothing='auto'`` multiplies the time by about 25.
 DIRECT_MAX_NODES = 91_000
+
+#: Largest grid (nodes) for ``smoothing='auto'``, one factorisation per λ tried.
+AUTO_MAX_NODES = 12_000
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
 SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
@@ -213,6 +217,11 @@ def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
                          f"nodes: minutes and several GB of SuperLU fill, growing like N^1.55); this "
                          f"grid has {nodes} nodes ({cells} cells): {what}use a coarser grid or "
                          "method='recursion'")
+    if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
+        raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
+                         f"system for about 25 values of λ: 370 s at 101² nodes); this grid has {nodes} "
+                         f"nodes ({cells} cells): choose λ with 'auto' on a subsample (e.g. z[::2, ::2]; "
+                         "λ is grid independent, see s.smoothing) and pass it as a number")
     return solver
 
 

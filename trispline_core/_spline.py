@@ -173,8 +173,8 @@ class TriSpline:
     point per decade and a golden-section refinement; tr M_λ is exact up to
     300 nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
     factorisation: measured 6 s for 37 × 25 nodes, 78 s for 65², 370 s for 101²,
-    so ``'auto'`` is for grids up to about 100² nodes (choose λ on a subsample
-    of a bigger grid: λ is grid independent).
+    so ``'auto'`` is refused above ``AUTO_MAX_NODES`` (12 000) nodes: choose λ on
+    a subsample of a bigger grid (λ is grid independent) and pass the number.
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
     interpolating spline of degree ``min(5, nodes − 1)`` (scipy's default knots) along the

@@ -321,3 +321,11 @@ def test_solver_options_and_size_limits_raise():
     with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes.*"
                                          "use a coarser grid"):
         fit_global(big, big, zb, smoothing=1e-3)
+
+
+def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
+    from trispline_core._global import AUTO_MAX_NODES
+    n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
+    x = np.linspace(0, 1, n)
+    with pytest.raises(ValueError, match=r"smoothing='auto' is limited to 12000 nodes.*pass it as a number"):
+        TriSpline(x, x, np.zeros((n, n)), method="global", smoothing="auto")
