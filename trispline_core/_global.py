@@ -39,7 +39,7 @@ from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
 from ._nullspace import TOL, NullSpace, SolverInfo
 from ._validation import as_float_array
 
-__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit",
+__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit",
            "fit_global"]
 
 #: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
@@ -51,6 +51,9 @@ ITERATIVE_FROM = 6_000
 #: faster (178M entries at 201²), so this limit (301² nodes) means minutes and
 #: several GB already; ``smoothing='auto'`` multiplies the time by about 25.
 DIRECT_MAX_NODES = 91_000
+
+#: Largest grid (nodes) for the iterative solve (a few minutes at most on 2 cores).
+ITERATIVE_MAX_NODES = 2_100_000
 
 #: Largest grid (nodes) for ``smoothing='auto'``, one factorisation per λ tried.
 AUTO_MAX_NODES = 12_000
@@ -217,6 +220,10 @@ def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
                          f"nodes: minutes and several GB of SuperLU fill, growing like N^1.55); this "
                          f"grid has {nodes} nodes ({cells} cells): {what}use a coarser grid or "
                          "method='recursion'")
+    if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
+        raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
+                         f"1450²; 1001² nodes take about 130 s, growing like N); this grid has {nodes} "
+                         f"nodes ({cells} cells): use a coarser grid or method='recursion'")
     if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
                          f"system for about 25 values of λ: 370 s at 101² nodes); this grid has {nodes} "

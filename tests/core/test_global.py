@@ -329,3 +329,11 @@ def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
     x = np.linspace(0, 1, n)
     with pytest.raises(ValueError, match=r"smoothing='auto' is limited to 12000 nodes.*pass it as a number"):
         TriSpline(x, x, np.zeros((n, n)), method="global", smoothing="auto")
+
+
+def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
+    from trispline_core import _global
+    monkeypatch.setattr(_global, "ITERATIVE_MAX_NODES", 100)
+    x = np.linspace(0, 1, 11)
+    with pytest.raises(ValueError, match=r"the iterative global solve is limited to 100 nodes"):
+        TriSpline(x, x, np.zeros((11, 11)), method="global", solver="iterative")
