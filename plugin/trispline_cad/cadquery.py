@@ -29,6 +29,7 @@ from OCP.TopoDS import TopoDS_Shape
 from trispline_core import TriSpline
 
 from . import occ
+from ._checks import check_real, check_tolerance
 
 __all__ = ["trispline", "SURFACE_MODES", "COMBINE_MODES"]
 
@@ -83,10 +84,7 @@ def check_base(base, name: str = "base", *, optional: bool = True) -> float | No
         if optional:
             return None
         raise TypeError(f"`{name}` is required: the z level of the flat base of the solid")
-    return occ.check_real(base, name)
-
-
-check_tolerance = occ.check_tolerance
+    return check_real(base, name)
 
 
 def build_topods(spline: TriSpline, base: float | None, mode: str,

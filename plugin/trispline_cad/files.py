@@ -44,7 +44,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
-from .occ import check_tolerance
+from ._checks import check_tolerance
 
 __all__ = ["export", "read_step", "read_brep", "atomic_output", "check_destination", "shape_to_mesh",
            "is_valid",

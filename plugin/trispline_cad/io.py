@@ -21,11 +21,12 @@ import math
 import os
 import pathlib
 import zipfile
-from numbers import Real
 
 import numpy as np
 
 from trispline_core._validation import as_axis, as_values
+
+from ._checks import check_positive
 
 __all__ = ["load_grid", "MAX_NODES", "GRID_FORMATS"]
 
@@ -42,13 +43,7 @@ def _fail(path: pathlib.Path, problem: str) -> ValueError:
 
 
 def _check_spacing(value, name: str) -> float:
-    if value is None:
-        return 1.0
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"`{name}` must be a positive finite number, got {value!r}")
-    return float(value)
+    return 1.0 if value is None else check_positive(value, name)
 
 
 def _check_header(path: pathlib.Path, name: str, shape: tuple, dtype: np.dtype, ndim: int) -> None:

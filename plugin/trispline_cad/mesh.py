@@ -15,12 +15,13 @@ Everything is vectorised numpy: no Python loop over cells.
 from __future__ import annotations
 
 import operator
-from numbers import Real
 
 import numpy as np
 import trimesh
 
 from trispline_core import TriSpline
+
+from ._checks import check_real
 
 __all__ = ["to_mesh", "refined_axis", "MAX_MESH_VERTICES"]
 
@@ -161,11 +162,7 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
                          f"vertices, more than MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,}; "
                          "lower `samples`")
     if base is not None:
-        if isinstance(base, bool) or not isinstance(base, Real):
-            raise TypeError(f"`base` must be a real number, got {base!r}")
-        base = float(base)
-        if not np.isfinite(base):
-            raise ValueError(f"`base` must be finite, got {base!r}")
+        base = check_real(base, "base")
 
     xs = refined_axis(spline.x, samples)
     ys = refined_axis(spline.y, samples)

@@ -41,6 +41,8 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
+from ._checks import check_real, check_tolerance
+
 __all__ = ["make_shell", "make_solid", "make_bspline_face", "make_bspline_solid", "MAX_EXACT_FACES",
            "MAX_BSPLINE_POLES", "TOLERANCE"]
 
@@ -69,27 +71,6 @@ def _check_spline(spline) -> TriSpline:
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a trispline_core.TriSpline, got {type(spline).__name__}")
     return spline
-
-
-def check_real(value, name: str) -> float:
-    """``value`` as a finite float; TypeError if it is not a real number (bools are not)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"`{name}` must be finite, got {value!r}")
-    return value
-
-
-def check_tolerance(tolerance) -> float:
-    """``tolerance`` as a positive finite float."""
-    if isinstance(tolerance, (bool, np.bool_)) or not isinstance(
-            tolerance, (int, float, np.integer, np.floating)):
-        raise TypeError(f"`tolerance` must be a real number, got {type(tolerance).__name__} {tolerance!r}")
-    value = float(tolerance)
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"`tolerance` must be a positive finite number, got {value!r}")
-    return value
 
 
 def _check_exact_size(spline: TriSpline) -> None:
