@@ -17,7 +17,9 @@ tests check the march against :func:`._energy.c1_rows` and :func:`._energy.twist
 Marching column by column, every node is solved from nodes already known:
 
 * interior node (``0 < i < m, 0 < j < n``): (5), (6), (7) give the paper's twist
-  ``t(i,j) = 3Δf/(hk) − t(i−1,j−1) − ½ t(i,j−1) − ½ t(i−1,j)``, then sy and sx;
+  ``t(i,j) = 3Δf/(hk) − t(i−1,j−1) − ½ t(i,j−1) − ½ t(i−1,j)`` (the S10 and S01
+  terms of (7) cancel against (5) and (6), so the twists need nothing else),
+  then sy by (5) and sx by (6);
 * bottom row: ``sx(i,0)``, ``t(i,0)`` free, sy by (5); ``sy(0,0), sy(m,0)`` free too;
 * left column: ``sy(0,j)``, ``t(0,j)`` free, sx by (6); ``sx(0,n)`` free;
 * right column ``(m, j), j ≥ 1``: ``sx(m,j)`` free, ``sy(m,j)`` by (7);
@@ -28,6 +30,8 @@ So ``p = march(z, q)`` is affine, exactly C¹ and interpolating for *every* q,
 is minimised over q by conjugate gradients on ``Bᵀ H B q = −Bᵀ H p0`` with
 matrix-free products: :func:`march_kernel`, :func:`march_adjoint` and the
 per-triangle / per-edge energy kernel :func:`energy_apply` (no global matrix).
+Prescribed side derivatives change the seeds and three rules of the march
+(:class:`Seeds`), never the interior, so slopes cost nothing extra.
 
 Preconditioning (measured on uniform grids, dense reference up to 64² cells):
 with S scaling sx, sy, t to units of z (``h sx``, ``k sy``, ``h k t``), E is
@@ -37,11 +41,18 @@ reduced Hessian in an orthonormal basis of range(S B) has condition 38, 40, 42,
 only marginally stable, so its columns are plane-wave-like and nearly
 dependent, and diagonal (Jacobi) scaling leaves a condition number of about
 4.3 m² (CG iterations 107, 158, 229, 373, 577, 831 at 25², 50², 100², 200²,
-500², 1000² cells).  Hence the preconditioner is an inner Jacobi-CG on the Gram
-matrix ``Bᵀ S² B`` (two marches per product, about a tenth of an energy
-product), run to :data:`INNER_TOL`; the outer iteration is flexible
-(Polak–Ribière) CG.  Outer iterations stay near 50–120; the inner ones grow
-slowly with m (see ``benchmarks/bench_noisy.py --big``).
+500², 1000² cells).  Dense eigen-analysis (32², 64², 128² cells) puts all of
+that in the block of the bottom and left seeds: with that block inverted
+exactly and Jacobi on the rest, the Gram matrix has condition 6.4 at every size
+(an exact block costs one Gram product per seed, too much to set up).  Hence the
+preconditioner is an inner Jacobi-CG on the Gram matrix ``Bᵀ S² B`` (a march
+and its transpose per product, about a tenth of an energy product), run to
+:data:`INNER_TOL` (0.05–0.2 give the same total time at 501²); the outer
+iteration is flexible (Polak–Ribière) CG.  Measured on 2 cores (Franke-like data
+with 1 % noise, ``tol=1e-7``): 501² nodes 79 outer / 3 091 inner steps, 14.8 s;
+1001² 77 / 3 774, 57 s with a second process busy on the other core (a Gram
+product 10 ms, an energy product 115–150 ms): the inner steps barely grow with
+the grid, so the cost grows like N (see ``benchmarks/bench_noisy.py --big``).
 """
 
 from __future__ import annotations
@@ -52,7 +63,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-__all__ = ["free_layout", "march_kernel", "march_adjoint", "gram_kernel", "energy_apply", "NullSpace",
+__all__ = ["free_layout", "Seeds", "march_kernel", "march_adjoint", "gram_kernel", "energy_apply", "NullSpace",
            "SolverInfo", "TOL"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -70,116 +81,277 @@ INNER_TOL = 0.1
 #: Sampled march columns per side group for the preconditioner.
 _SAMPLES = 9
 
-#: Kinds of free values (first column of :func:`free_layout`).
+#: Kinds of seed values (first column of :attr:`Seeds.layout`).
 SX, SY, TW = 0, 1, 2
 
 
 def free_layout(m: int, n: int) -> np.ndarray:
-    """``(3m + 3n + 2, 3)`` int array: kind (0 sx, 1 sy, 2 twist), i, j of each free value."""
-    rows = []
-    rows += [(SX, i, 0) for i in range(m + 1)]
-    rows += [(TW, i, 0) for i in range(m)]
-    rows += [(SY, 0, 0), (SY, m, 0)]
-    rows += [(SY, 0, j) for j in range(1, n + 1)]
-    rows += [(TW, 0, j) for j in range(1, n)]
-    rows += [(SX, 0, n)]
-    rows += [(SX, m, j) for j in range(1, n + 1)]
-    rows += [(SY, i, n) for i in range(1, m)]
-    return np.array(rows, dtype=np.int64)
+    """``(3m + 3n + 2, 3)`` int array: kind (0 sx, 1 sy, 2 twist), i, j of each free value
+    of the plain march (no prescribed slopes)."""
+    return Seeds.plan(m, n, frozenset()).layout
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """Where the march starts: the seed positions, which of them are free, and its rules.
+
+    The plain march (:func:`free_layout`) seeds S10 on the bottom and right, S01 on
+    the left and top, the twists of the bottom row and left column.  Prescribed
+    slopes change this side by side (``given`` holds keys of
+    :data:`._global.SLOPE_KEYS`):
+
+    * a prescribed value that *is* a seed is kept fixed (S10 bottom/right, S01
+      left/top, and the corners they reach);
+    * S01 on the bottom (``chain_bottom``): condition (5) along the bottom then gives
+      the bottom twists from ``t(0,0)``; S10 on the left (``chain_left``): (6) gives
+      the left twists;
+    * S01 at a right-column node (``swap_right[j]``) or S10 at a top-row node
+      (``swap_top[i]``): condition (7) of the last cell is solved for the other
+      derivative, which stops being free.
+
+    Both derivatives on the right or on the top side (or at the corner (m, n)) leave
+    (7) to constrain the interior, which the march cannot express: :meth:`plan`
+    raises ``ValueError``; the caller tries the other orientations first.
+    """
+    layout: np.ndarray
+    free: np.ndarray
+    chain_bottom: bool
+    chain_left: bool
+    swap_right: np.ndarray
+    swap_top: np.ndarray
+
+    @property
+    def rules(self):
+        return (self.chain_bottom, self.chain_left, self.swap_right, self.swap_top)
+
+    @classmethod
+    def plan(cls, m: int, n: int, given: frozenset) -> "Seeds":
+        g = given.__contains__
+        if g("sx_right") and g("sy_right"):
+            raise ValueError("both derivatives on the right side")
+        if g("sx_top") and g("sy_top"):
+            raise ValueError("both derivatives on the top side")
+        if (g("sx_right") or g("sx_top")) and (g("sy_right") or g("sy_top")):
+            raise ValueError("both derivatives at the top-right corner")
+        rows, fixed = [], []
+
+        def add(kind, i, j, is_fixed):
+            rows.append((kind, i, j))
+            fixed.append(bool(is_fixed))
+
+        chain_bottom, chain_left = g("sy_bottom"), g("sx_left")
+        swap_right = np.zeros(n + 1, dtype=np.bool_)
+        swap_top = np.zeros(m + 1, dtype=np.bool_)
+        for i in range(m + 1):
+            add(SX, i, 0, g("sx_bottom") or (i == 0 and g("sx_left")) or (i == m and g("sx_right")))
+        add(TW, 0, 0, False)
+        for i in range(1, m):
+            if chain_bottom:
+                add(SY, i, 0, True)
+            else:
+                add(TW, i, 0, False)
+        add(SY, 0, 0, g("sy_bottom") or g("sy_left"))
+        add(SY, m, 0, g("sy_bottom") or g("sy_right"))
+        for j in range(1, n + 1):
+            add(SY, 0, j, g("sy_left") or (j == n and g("sy_top")))
+        for j in range(1, n):
+            if chain_left:
+                add(SX, 0, j, True)
+            else:
+                add(TW, 0, j, False)
+        add(SX, 0, n, g("sx_left") or g("sx_top"))
+        for j in range(1, n + 1):
+            sy_given = g("sy_right") or (j == n and g("sy_top"))
+            if sy_given:
+                swap_right[j] = True
+                add(SY, m, j, True)
+            else:
+                add(SX, m, j, g("sx_right") or (j == n and g("sx_top")))
+        for i in range(1, m):
+            if g("sx_top"):
+                swap_top[i] = True
+                add(SX, i, n, True)
+            else:
+                add(SY, i, n, g("sy_top"))
+        return cls(np.array(rows, dtype=np.int64), ~np.array(fixed), chain_bottom, chain_left,
+                   swap_right, swap_top)
 
 
 @nb.njit(**_JIT)
-def march_kernel(x, y, z, sx, sy, t):
-    """Fill the dependent node parameters in place (free values already seeded).
+def march_kernel(x, y, z, sx, sy, t, rules, source=True):
+    """Fill the dependent node parameters in place (the seeds already set).
 
     ``t`` is ``(m+1, n+1)``; ``t[:m, :n]`` are the cell twists, the last row and
-    column are left untouched.  ``z`` enters only through ``3Δf/(hk)``.
+    column are left untouched.  ``z`` enters only through ``3Δf/(hk)`` (skipped
+    with ``source=False``: the homogeneous march ``B q``).  ``rules`` is
+    ``(chain_bottom, chain_left, swap_right, swap_top)`` of :class:`Seeds`.
+
+    In the interior the twists follow the paper's recursion alone (the S10 and S01
+    terms of (7) cancel against (5) and (6)), so each column is three short loops:
+    the twist chain (one multiply-add deep), S01 by (5) across and S10 by (6) up.
     """
+    chain_bottom, chain_left, swap_right, swap_top = rules
     m = x.shape[0] - 1
     n = y.shape[0] - 1
-    for i in range(m + 1):
-        if i == 0:
-            for j in range(1, n):
-                sx[0, j] = sx[0, j - 1] + 0.5 * (y[j] - y[j - 1]) * (t[0, j - 1] + t[0, j])
-            continue
+    k = np.empty(n + 1)
+    for j in range(1, n + 1):
+        k[j] = y[j] - y[j - 1]
+    a = np.zeros(n + 1)
+    for j in range(1, n):
+        if chain_left:          # S10 given on the left side: (6) gives the twist instead
+            t[0, j] = 2.0 * (sx[0, j] - sx[0, j - 1]) / k[j] - t[0, j - 1]
+        else:
+            sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
+    for i in range(1, m + 1):
         h = x[i] - x[i - 1]
-        if i < m:
-            sy[i, 0] = sy[i - 1, 0] + 0.5 * h * (t[i - 1, 0] + t[i, 0])
-        for j in range(1, n + 1):
-            k = y[j] - y[j - 1]
-            r = (3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
-                 + sx[i, j - 1] / k + sy[i - 1, j] / h - t[i - 1, j - 1])
-            if i == m:
-                sy[i, j] = h * (r - sx[i, j] / k)
-            elif j == n:
-                sx[i, j] = k * (r - sy[i, j] / h)
-            else:
-                tw = r - sx[i, j - 1] / k - sy[i - 1, j] / h - 0.5 * (t[i, j - 1] + t[i - 1, j])
-                t[i, j] = tw
-                sy[i, j] = sy[i - 1, j] + 0.5 * h * (t[i - 1, j] + tw)
-                sx[i, j] = sx[i, j - 1] + 0.5 * k * (t[i, j - 1] + tw)
+        if i == m:
+            for j in range(1, n + 1):
+                r = (sx[i, j - 1] / k[j] + sy[i - 1, j] / h - t[i - 1, j - 1])
+                if source:
+                    r += 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k[j])
+                if swap_right[j]:
+                    sx[i, j] = k[j] * (r - sy[i, j] / h)
+                else:
+                    sy[i, j] = h * (r - sx[i, j] / k[j])
+            break
+        hh = 0.5 * h
+        if chain_bottom:        # S01 given on the bottom side: (5) gives the twist instead
+            t[i, 0] = 2.0 * (sy[i, 0] - sy[i - 1, 0]) / h - t[i - 1, 0]
+        else:
+            sy[i, 0] = sy[i - 1, 0] + hh * (t[i - 1, 0] + t[i, 0])
+        if source:
+            for j in range(1, n):
+                a[j] = 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k[j])
+        prev = t[i, 0]
+        for j in range(1, n):
+            b = a[j] - t[i - 1, j - 1] - 0.5 * t[i - 1, j]
+            prev = b - 0.5 * prev
+            t[i, j] = prev
+        for j in range(1, n):
+            sy[i, j] = sy[i - 1, j] + hh * (t[i - 1, j] + t[i, j])
+        acc = sx[i, 0]
+        for j in range(1, n):
+            acc += 0.5 * k[j] * (t[i, j - 1] + t[i, j])
+            sx[i, j] = acc
+        r = sx[i, n - 1] / k[n] + sy[i - 1, n] / h - t[i - 1, n - 1]
+        if source:
+            r += 3.0 * (z[i, n] - z[i - 1, n] + z[i - 1, n - 1] - z[i, n - 1]) / (h * k[n])
+        if swap_top[i]:
+            sy[i, n] = h * (r - sx[i, n] / k[n])
+        else:
+            sx[i, n] = k[n] * (r - sy[i, n] / h)
 
 
 @nb.njit(**_JIT)
-def march_adjoint(x, y, gsx, gsy, gt):
+def march_adjoint(x, y, gsx, gsy, gt, rules, weights=None):
     """Transpose of the homogeneous march (z = 0), in place.
 
     On entry ``gsx, gsy, gt`` hold a gradient with respect to the marched
-    parameters (``gt`` zero outside the cells); on exit their entries at the free
-    positions hold the gradient with respect to the free values.
+    parameters (``gt`` zero outside the cells); on exit their entries at the seed
+    positions hold the gradient with respect to the seeds (the other entries are
+    overwritten with intermediate values).
+
+    ``weights = (wx, wy, wtx, wty)`` (1-D) first multiplies the gradient by
+    ``W = diag(wx_i, wy_j, wtx_i wty_j)`` (and zeroes ``gt`` outside the cells),
+    column by column just before the march reaches it: ``Bᵀ W g`` in one pass.
     """
+    chain_bottom, chain_left, swap_right, swap_top = rules
     m = x.shape[0] - 1
     n = y.shape[0] - 1
+    k = np.empty(n + 1)
+    for j in range(1, n + 1):
+        k[j] = y[j] - y[j - 1]
+    if weights is not None:
+        _weigh_column(weights, gsx, gsy, gt, m, m, n)
     for i in range(m, 0, -1):
+        if weights is not None:
+            _weigh_column(weights, gsx, gsy, gt, i - 1, m, n)
         h = x[i] - x[i - 1]
-        for j in range(n, 0, -1):
-            k = y[j] - y[j - 1]
-            if i == m:
-                gr = h * gsy[i, j]
-                gsx[i, j] -= gr / k
-            elif j == n:
-                gr = k * gsx[i, j]
-                gsy[i, j] -= gr / h
-            else:
-                # sx(i,j) = sx(i,j-1) + k/2 (t(i,j-1) + tw);  sy(i,j) = sy(i-1,j) + h/2 (t(i-1,j) + tw)
-                g = gsx[i, j]
-                gsx[i, j - 1] += g
-                gt[i, j - 1] += 0.5 * k * g
-                gtw = gt[i, j] + 0.5 * k * g
-                g = gsy[i, j]
-                gsy[i - 1, j] += g
-                gt[i - 1, j] += 0.5 * h * g
-                gtw += 0.5 * h * g
-                # tw = r - sx(i,j-1)/k - sy(i-1,j)/h - (t(i,j-1) + t(i-1,j))/2
-                gt[i, j] = gtw
-                gr = gtw
-                gsx[i, j - 1] -= gtw / k
-                gsy[i - 1, j] -= gtw / h
-                gt[i, j - 1] -= 0.5 * gtw
-                gt[i - 1, j] -= 0.5 * gtw
-            # r = ... + sx(i,j-1)/k + sy(i-1,j)/h - t(i-1,j-1)
-            gsx[i, j - 1] += gr / k
-            gsy[i - 1, j] += gr / h
-            gt[i - 1, j - 1] -= gr
-        if i < m:
+        if i == m:
+            for j in range(n, 0, -1):
+                if swap_right[j]:
+                    gr = k[j] * gsx[i, j]
+                    gsy[i, j] -= gr / h
+                else:
+                    gr = h * gsy[i, j]
+                    gsx[i, j] -= gr / k[j]
+                gsx[i, j - 1] += gr / k[j]
+                gsy[i - 1, j] += gr / h
+                gt[i - 1, j - 1] -= gr
+            continue
+        hh = 0.5 * h
+        # top node: sx(i,n) = k (r − sy(i,n)/h) (or swapped), r = … + sx(i,n−1)/k + sy(i−1,n)/h − t(i−1,n−1)
+        if swap_top[i]:
+            gr = h * gsy[i, n]
+            gsx[i, n] -= gr / k[n]
+        else:
+            gr = k[n] * gsx[i, n]
+            gsy[i, n] -= gr / h
+        gsx[i, n - 1] += gr / k[n]
+        gsy[i - 1, n] += gr / h
+        gt[i - 1, n - 1] -= gr
+        # (6) up the column: sx(i,j) = sx(i,j−1) + k/2 (t(i,j−1) + t(i,j))
+        acc = 0.0
+        for j in range(n - 1, 0, -1):
+            acc += gsx[i, j]
+            c = 0.5 * k[j] * acc
+            gt[i, j - 1] += c
+            gt[i, j] += c
+        gsx[i, 0] += acc
+        # (5) across: sy(i,j) = sy(i−1,j) + h/2 (t(i−1,j) + t(i,j))
+        for j in range(1, n):
+            g = gsy[i, j]
+            gsy[i - 1, j] += g
+            gt[i - 1, j] += hh * g
+            gt[i, j] += hh * g
+        # the twist chain t(i,j) = a − t(i−1,j−1) − t(i−1,j)/2 − t(i,j−1)/2
+        carry = 0.0
+        for j in range(n - 1, 0, -1):
+            gtw = gt[i, j] + carry
+            gt[i - 1, j - 1] -= gtw
+            gt[i - 1, j] -= 0.5 * gtw
+            carry = -0.5 * gtw
+        gt[i, 0] += carry
+        # bottom node: sy(i,0) = sy(i−1,0) + h/2 (t(i−1,0) + t(i,0)), or the twist from it
+        if chain_bottom:
+            g = gt[i, 0]
+            gsy[i, 0] += 2.0 * g / h
+            gsy[i - 1, 0] -= 2.0 * g / h
+            gt[i - 1, 0] -= g
+        else:
             g = gsy[i, 0]
             gsy[i - 1, 0] += g
-            gt[i - 1, 0] += 0.5 * h * g
-            gt[i, 0] += 0.5 * h * g
+            gt[i - 1, 0] += hh * g
+            gt[i, 0] += hh * g
     for j in range(n - 1, 0, -1):
-        g = gsx[0, j]
-        k = y[j] - y[j - 1]
-        gsx[0, j - 1] += g
-        gt[0, j - 1] += 0.5 * k * g
-        gt[0, j] += 0.5 * k * g
+        if chain_left:
+            g = gt[0, j]
+            gsx[0, j] += 2.0 * g / k[j]
+            gsx[0, j - 1] -= 2.0 * g / k[j]
+            gt[0, j - 1] -= g
+        else:
+            g = gsx[0, j]
+            gsx[0, j - 1] += g
+            gt[0, j - 1] += 0.5 * k[j] * g
+            gt[0, j] += 0.5 * k[j] * g
+
+
+@nb.njit(inline="always", **_JIT)
+def _weigh_column(weights, gsx, gsy, gt, i, m, n):
+    wx, wy, wtx, wty = weights
+    for j in range(n + 1):
+        gsx[i, j] *= wx[i]
+        gsy[i, j] *= wy[j]
+        gt[i, j] = gt[i, j] * (wtx[i] * wty[j]) if (i < m and j < n) else 0.0
 
 
 @nb.njit(**_JIT)
-def gram_kernel(x, y, zero, kind, fi, fj, q, wsx, wsy, wt, sx, sy, t, out):
-    """``out = Bᵀ W B q`` (W = diag(wsx, wsy, wt)) in one pass over reused buffers.
+def gram_kernel(x, y, zero, kind, fi, fj, q, rules, weights, sx, sy, t, out):
+    """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j), see :func:`march_adjoint`)
+    in one pass over reused buffers.
 
     No buffer needs clearing: the seed and the march assign every sx, sy and cell
-    twist, and the scaling pass zeroes the twists outside the cells.
+    twist, and the weighting zeroes the twists outside the cells.
     """
     for a in range(q.shape[0]):
         if kind[a] == SX:
@@ -188,15 +360,8 @@ def gram_kernel(x, y, zero, kind, fi, fj, q, wsx, wsy, wt, sx, sy, t, out):
             sy[fi[a], fj[a]] = q[a]
         else:
             t[fi[a], fj[a]] = q[a]
-    march_kernel(x, y, zero, sx, sy, t)
-    m = x.shape[0] - 1
-    n = y.shape[0] - 1
-    for i in range(m + 1):
-        for j in range(n + 1):
-            sx[i, j] *= wsx[i, j]
-            sy[i, j] *= wsy[i, j]
-            t[i, j] = t[i, j] * wt[i, j] if (i < m and j < n) else 0.0
-    march_adjoint(x, y, sx, sy, t)
+    march_kernel(x, y, zero, sx, sy, t, rules, False)
+    march_adjoint(x, y, sx, sy, t, rules, weights)
     for a in range(q.shape[0]):
         if kind[a] == SX:
             out[a] = sx[fi[a], fj[a]]
@@ -214,8 +379,14 @@ from ._patches import MONOMIALS as _MONO  # noqa: E402
 _MONO = np.ascontiguousarray(_MONO)
 
 
-@nb.njit(parallel=True, **_JIT)
-def _coefficients(x, y, z, sx, sy, t, mono, c):
+#: Only the rounding-neutral fast-math flags: with MONOMIALS a compile-time constant, the
+#: compiler drops its 69 zero entries (x·0 and a + 0 folded, no reassociation, so every
+#: remaining sum keeps its order and its rounding).
+_FOLD = dict(_JIT, fastmath={"nnan", "ninf", "nsz"})
+
+
+@nb.njit(parallel=True, **_FOLD)
+def _coefficients(x, y, z, sx, sy, t, c):
     """Monomial coefficients ``c[i, j, tri, :]`` of every triangle (see :mod:`._patches`)."""
     m = x.shape[0] - 1
     n = y.shape[0] - 1
@@ -248,7 +419,7 @@ def _coefficients(x, y, z, sx, sy, t, mono, c):
                 for r in range(10):
                     acc = 0.0
                     for s in range(10):
-                        acc += mono[r, s] * d[s]
+                        acc += _MONO[r, s] * d[s]
                     c[i, j, tri, r] = acc
 
 
@@ -344,8 +515,8 @@ def _edge_weights(x, y, c, beta, w):
                 w[i, j, 5] = 0.0
 
 
-@nb.njit(parallel=True, **_JIT)
-def _coefficient_gradient(x, y, c, w, mono, g):
+@nb.njit(parallel=True, **_FOLD)
+def _coefficient_gradient(x, y, c, w, g):
     """``g = ∂(E/2)/∂d`` for the local data d of every triangle: first ``∂(E/2)/∂c`` for the
     monomial coefficients c, from the triangle's own terms and the edge weights ``w``,
     then ``MONOMIALSᵀ`` applied.  Each cell writes only its own two triangles, so the
@@ -401,7 +572,7 @@ def _coefficient_gradient(x, y, c, w, mono, g):
                 for r in range(10):
                     acc = 0.0
                     for q in range(10):
-                        acc += mono[q, r] * tmp[q]
+                        acc += _MONO[q, r] * tmp[q]
                     g[i, j, tri, r] = acc
 
 
@@ -456,9 +627,9 @@ def energy_apply(x, y, z, sx, sy, t, beta, work, out):
     and one ``(m, n, 6)`` array (edge weights).
     """
     c, g, w = work
-    _coefficients(x, y, z, sx, sy, t, _MONO, c)
+    _coefficients(x, y, z, sx, sy, t, c)
     _edge_weights(x, y, c, beta, w)
-    _coefficient_gradient(x, y, c, w, _MONO, g)
+    _coefficient_gradient(x, y, c, w, g)
     _gather(x, y, g, *out)
 
 
@@ -478,7 +649,7 @@ class SolverInfo:
 
 
 class NullSpace:
-    """The affine C¹ parametrisation ``p = march(z, q)`` of a grid and its products.
+    """The affine C¹ parametrisation ``p = march(z, seeds)`` of a grid and its products.
 
     Parameters
     ----------
@@ -486,29 +657,40 @@ class NullSpace:
         Validated, strictly increasing axes (``m, n >= 2``).
     beta : float
         Weight of the Hessian-jump part of the energy.
+    seeds : Seeds, optional
+        Seed positions and rules (default: the plain march, every seed free).
+        Vectors ``q`` of the methods below hold the *free* seeds only; the fixed
+        ones are zero in the homogeneous products and take ``fixed`` values in
+        :meth:`march` and :meth:`minimise`.
     """
 
-    def __init__(self, x: np.ndarray, y: np.ndarray, beta: float):
+    def __init__(self, x: np.ndarray, y: np.ndarray, beta: float, seeds: Seeds | None = None):
         self.x, self.y, self.beta = x, y, float(beta)
         self.m, self.n = m, n = len(x) - 1, len(y) - 1
-        fl = free_layout(m, n)
-        self.kind, self.fi, self.fj = fl[:, 0], fl[:, 1], fl[:, 2]
-        self.size = len(fl)
+        self.seeds = Seeds.plan(m, n, frozenset()) if seeds is None else seeds
+        fl = self.seeds.layout
+        self.kind, self.fi, self.fj = (np.ascontiguousarray(fl[:, c]) for c in range(3))
+        self.free = np.flatnonzero(self.seeds.free)
+        self.size = self.free.size
+        self.rules = self.seeds.rules
         self._zero = np.zeros((m + 1, n + 1))
         self._work = (np.empty((m, n, 2, 10)), np.empty((m, n, 2, 10)), np.empty((m, n, 6)))
         self._grad = tuple(np.empty((m + 1, n + 1)) for _ in range(4))
 
-    def _seed(self, q: np.ndarray):
+    def _full(self, q: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
+        full = np.zeros(len(self.kind)) if fixed is None else np.array(fixed, dtype=float)
+        full[self.free] = q
+        return full
+
+    def march(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None):
+        """``(sx, sy, t)`` of the march from ``z``, free seeds ``q`` and fixed seeds
+        ``fixed`` (all seeds, free entries ignored; default zero): exactly C¹ for every q."""
+        full = self._full(q, fixed)
         sx, sy, t = (np.zeros((self.m + 1, self.n + 1)) for _ in range(3))
         for kind, arr in ((SX, sx), (SY, sy), (TW, t)):
             sel = self.kind == kind
-            arr[self.fi[sel], self.fj[sel]] = q[sel]
-        return sx, sy, t
-
-    def march(self, z: np.ndarray, q: np.ndarray):
-        """``(sx, sy, t)`` of ``march(z, q)``: exactly C¹ for every q."""
-        sx, sy, t = self._seed(q)
-        march_kernel(self.x, self.y, z, sx, sy, t)
+            arr[self.fi[sel], self.fj[sel]] = full[sel]
+        march_kernel(self.x, self.y, z, sx, sy, t, self.rules)
         return sx, sy, t
 
     def adjoint(self, gsx: np.ndarray, gsy: np.ndarray, gt: np.ndarray) -> np.ndarray:
@@ -516,12 +698,12 @@ class NullSpace:
         gsx, gsy, gt = gsx.copy(), gsy.copy(), gt.copy()
         gt[self.m, :] = 0.0
         gt[:, self.n] = 0.0
-        march_adjoint(self.x, self.y, gsx, gsy, gt)
-        out = np.empty(self.size)
+        march_adjoint(self.x, self.y, gsx, gsy, gt, self.rules)
+        out = np.empty(len(self.kind))
         for kind, arr in ((SX, gsx), (SY, gsy), (TW, gt)):
             sel = self.kind == kind
             out[sel] = arr[self.fi[sel], self.fj[sel]]
-        return out
+        return out[self.free]
 
     def hessian(self, z, sx, sy, t):
         """``H p`` for ``p = (z, sx, sy, t)``: the tuple ``(gz, gsx, gsy, gt)`` (reused buffers)."""
@@ -534,9 +716,9 @@ class NullSpace:
         _, gsx, gsy, gt = self.hessian(self._zero, sx, sy, t)
         return self.adjoint(gsx, gsy, gt)
 
-    def gradient_at(self, z: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """``Bᵀ H march(z, q)``: half the gradient of E over q."""
-        sx, sy, t = self.march(z, q)
+    def gradient_at(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
+        """``Bᵀ H march(z, q, fixed)``: half the gradient of E over q."""
+        sx, sy, t = self.march(z, q, fixed)
         _, gsx, gsy, gt = self.hessian(z, sx, sy, t)
         return self.adjoint(gsx, gsy, gt)
 
@@ -558,10 +740,11 @@ class NullSpace:
         """
         hn, kn, hk = self._scales()
         out = np.empty(self.size)
-        side = np.where(self.fj == 0, 0, np.where(self.fi == 0, 1, np.where(self.fi == self.m, 2, 3)))
+        fi, fj, kinds = self.fi[self.free], self.fj[self.free], self.kind[self.free]
+        side = np.where(fj == 0, 0, np.where(fi == 0, 1, np.where(fi == self.m, 2, 3)))
         for kind in (SX, SY, TW):
             for s in range(4):
-                members = np.flatnonzero((self.kind == kind) & (side == s))
+                members = np.flatnonzero((kinds == kind) & (side == s))
                 if members.size == 0:
                     continue
                 L = members.size
@@ -579,12 +762,15 @@ class NullSpace:
     def gram(self, q: np.ndarray) -> np.ndarray:
         """``Bᵀ S² B q``: the Gram matrix of the scaled march (S scales sx, sy, t to units of z)."""
         if not hasattr(self, "_w"):
-            self._w = tuple(a * a for a in self._scales())
+            hx, ky = _node_spacing(self.x), _node_spacing(self.y)
+            self._w = (hx * hx, ky * ky, np.diff(self.x) ** 2, np.diff(self.y) ** 2)
             self._gram_buffers = tuple(np.empty((self.m + 1, self.n + 1)) for _ in range(3))
-        out = np.empty(self.size)
-        gram_kernel(self.x, self.y, self._zero, self.kind, self.fi, self.fj, np.ascontiguousarray(q),
-                    *self._w, *self._gram_buffers, out)
-        return out
+            self._gram_full = np.zeros(len(self.kind))
+            self._gram_out = np.empty(len(self.kind))
+        self._gram_full[self.free] = q
+        gram_kernel(self.x, self.y, self._zero, self.kind, self.fi, self.fj, self._gram_full, self.rules,
+                    self._w, *self._gram_buffers, self._gram_out)
+        return self._gram_out[self.free]
 
     def _gram_solve(self, r: np.ndarray, dinv: np.ndarray, steps: int) -> np.ndarray:
         """Jacobi-preconditioned CG on ``Bᵀ S² B y = r`` from y = 0: at most ``steps`` steps,
@@ -615,10 +801,10 @@ class NullSpace:
 
     # ----------------------------------------------------------------- the solve
     def minimise(self, z: np.ndarray, tol: float = TOL, maxiter: int | None = None,
-                 inner: int | None = None):
-        """Free values q minimising ``E(march(z, q))`` by preconditioned conjugate gradients.
+                 inner: int | None = None, fixed: np.ndarray | None = None):
+        """Free seeds q minimising ``E(march(z, q, fixed))`` by preconditioned conjugate gradients.
 
-        Flexible CG on ``Bᵀ H B q = −Bᵀ H march(z, 0)``.  The preconditioner is
+        Flexible CG on ``Bᵀ H B q = −Bᵀ H march(z, 0, fixed)``.  The preconditioner is
         Jacobi-CG on the Gram matrix ``Bᵀ S² B`` of the scaled
         march, at most ``inner`` steps, to the relative residual :data:`INNER_TOL`
         (E is within a factor of about 40 of ``‖S B q‖²`` on the C¹ space,
@@ -630,12 +816,12 @@ class NullSpace:
         start = time.perf_counter()
         maxiter = MAXITER if maxiter is None else int(maxiter)
         inner = INNER if inner is None else int(inner)
-        dinv = 1.0 / self.column_norms()
         q = np.zeros(self.size)
-        r = -self.gradient_at(z, q)
+        r = -self.gradient_at(z, q, fixed)
         b_norm = float(np.linalg.norm(r))
-        if b_norm == 0.0:
+        if b_norm == 0.0 or self.size == 0:
             return q, SolverInfo("iterative", 0, 0.0, tol, self.size, time.perf_counter() - start)
+        dinv = 1.0 / self.column_norms()
         s = self._gram_solve(r, dinv, inner)
         total_inner = self.inner_steps
         d = s.copy()
