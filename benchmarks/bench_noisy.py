@@ -5,7 +5,7 @@ Prints max errors on a fine grid (Franke, Franke + 1 % noise, a sharp diagonal
 step; 32² and 64² cells), a hold-out RMS test, and with --big the build time of
 the global method on growing grids: the direct (SuperLU) solve up to 150² cells,
 the iterative null-space solve (CG iterations, seconds) on 100², 300² nodes and,
-with --huge, 1000² nodes; and the noisy-data accuracy of the iterative path next
+with --huge, 1000² nodes, with prescribed slopes on 300² (1000² with --huge); and the noisy-data accuracy of the iterative path next
 to the direct one on 64² cells.  ``--iterative`` runs only that last section.
 Writes a plot (default docs/img/noisy.png).
 """
@@ -70,6 +70,22 @@ def big_iterative(rng, huge: bool):
         print(f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations, "
               f"{info.inner} inner Gram-CG steps "
               f"({info.free} free values, relative residual {info.residual:.1e})", flush=True)
+    # meeting a neighbour tangentially along the left side (both derivatives) and the bottom
+    # (cross derivative), on the iterative path
+    nodes = 1001 if huge else 301
+    x = y = np.linspace(0, 1, nodes)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    F = franke(X, Y)
+    z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
+    fx = np.gradient(F, x, axis=0)
+    fy = np.gradient(F, y, axis=1)
+    slopes = {"sx_left": fx[0], "sy_left": fy[0], "sy_bottom": fy[:, 0]}
+    t0 = time.perf_counter()
+    fit = fit_global(x, y, z, slopes=slopes, solver="iterative")
+    miss = max(np.abs(fit.sx[0] - fx[0]).max(), np.abs(fit.sy[0] - fy[0]).max(),
+               np.abs(fit.sy[:, 0] - fy[:, 0]).max())
+    print(f"  {nodes:5d}² nodes with slopes sx_left, sy_left, sy_bottom: {time.perf_counter() - t0:7.2f} s, "
+          f"{fit.solver_info.iterations} CG iterations, largest slope miss {miss:.1e}", flush=True)
     x = y = np.linspace(0, 1, 65)
     X, Y = np.meshgrid(x, y, indexing="ij")
     F = franke(X, Y)
@@ -128,12 +144,11 @@ def main(argv):
             x = y = np.linspace(0, 1, cells + 1)
             z = franke(*np.meshgrid(x, y, indexing="ij"))
             t0 = time.perf_counter()
-            TriSpline(x, y, z, method="global")
+            TriSpline(x, y, z, method="global", solver="direct")
             times.append(time.perf_counter() - t0)
-            print(f"  {cells:5d}² cells: {times[-1]:7.2f} s")
+            print(f"  {cells:5d}² cells, direct: {times[-1]:7.2f} s")
         slope = np.polyfit(np.log(np.square(sizes[1:])), np.log(times[1:]), 1)[0]
-        print(f"  time ~ N^{slope:.2f}; extrapolated 1000² cells: "
-              f"{times[-1] * (1000 / sizes[-1]) ** (2 * slope):.0f} s (not run: SuperLU fill exceeds memory)")
+        print(f"  direct time ~ N^{slope:.2f} (benchmarks/bench_direct.py has the details)")
         big_iterative(rng, "--huge" in argv)
     import matplotlib
     matplotlib.use("Agg")

@@ -15,14 +15,16 @@ stay as constraint rows ``A q = b``.  The KKT system
     [[H, Aᵀ], [A, −εI]] [q; μ] = [g; b]
 
 (ε = 1e-13 after scaling, removed again by iterative refinement against ε = 0) is
-factorised once by SuperLU.  Its size is about 4 (interpolation) or 5
-(smoothing) times the number of nodes.
+put in nested-dissection order of the grid (:mod:`._ordering`) and factorised
+once by SuperLU with diagonal pivots.  Its size is about 4 (interpolation) or 5
+(smoothing) times the number of nodes; a fit takes about 1.6 s at 101² nodes
+and 25 s at 301² (interpolation), 5.5–10 s and 167 s with smoothing.
 
 Big grids (``solver='auto'`` from :data:`ITERATIVE_FROM` nodes on, interpolation
 without slopes): the matrix-free null-space solve of :mod:`._nullspace`, where
 every iterate is exactly C¹ and interpolating and only the 3m + 3n + 2 free side
 values are iterated on.  The direct path refuses grids above
-:data:`DIRECT_MAX_NODES` nodes.
+:data:`DIRECT_MAX_NODES` nodes (:data:`DIRECT_SMOOTHING_MAX_NODES` with smoothing).
 """
 
 from __future__ import annotations
@@ -36,26 +38,37 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
-from ._nullspace import TOL, NullSpace, SolverInfo
+from ._nullspace import TOL, SolverInfo
+from ._ordering import saddle_point_order
 from ._validation import as_float_array
 
-__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit",
-           "fit_global"]
+__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
+           "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global"]
 
 #: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
 SOLVERS = ("auto", "direct", "iterative")
 #: From this many nodes on, ``solver='auto'`` uses the matrix-free iterative solve.
 ITERATIVE_FROM = 6_000
-#: The direct (SuperLU) path refuses grids above this many nodes: measured 0.5 s at
-#: 51² nodes, 4.7 s at 101², 16.5 s at 151², growing like N^1.55 with fill growing
-#: faster (178M entries at 201²), so this limit (301² nodes) means minutes and
-#: several GB already; ``smoothing='auto'`` multiplies the time by about 25.
-DIRECT_MAX_NODES = 91_000
+#: The direct (SuperLU) path refuses interpolation grids (``smoothing=None``, with
+#: or without slopes) above this many nodes.  Nested-dissection order
+#: (:mod:`._ordering`), ``benchmarks/bench_direct.py`` on 2 shared cores: 0.24 s at
+#: 51² nodes, 1.6 s at 101², 8.5 s at 201², 25 s and 3.0 GB at 301², 47 s and 5.4 GB
+#: at 401², growing like N^1.5 (COLAMD, the former order: 5.0 s at 101², 74 s and
+#: 3.2 GB at 201²).
+DIRECT_MAX_NODES = 161_000
+
+#: The direct path refuses smoothing grids (``smoothing`` a number or ``'auto'``)
+#: above this many nodes (about 301², the limit it had before, now reached sooner):
+#: 0.8 s at 51², 5.5–10 s at 101², 45 s and 3.0 GB at 201², 92 s and 5.0 GB at 251²,
+#: 167 s and 7.6 GB at 301² (COLAMD: 14 s at 101², 144 s and 4.6 GB at 201²).
+DIRECT_SMOOTHING_MAX_NODES = 91_000
 
 #: Largest grid (nodes) for the iterative solve (a few minutes at most on 2 cores).
 ITERATIVE_MAX_NODES = 2_100_000
 
-#: Largest grid (nodes) for ``smoothing='auto'``, one factorisation per λ tried.
+#: Largest grid (nodes) for ``smoothing='auto'`` (about 109², the limit it had before),
+#: one factorisation per λ tried (about 20): 27 s at 65² nodes, about 2 minutes at 101²
+#: (COLAMD and a finer scan: 75 s and 367 s).
 AUTO_MAX_NODES = 12_000
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
@@ -67,7 +80,11 @@ _REFINE = 4           # steps of iterative refinement against the unregularised 
 _SLOPE_TOL = 1e-9     # relative tolerance for "prescribed slopes are met"
 _EXACT_TRACE = 300    # up to this many nodes GCV uses the exact trace (N solves per λ)
 _PROBES = 24          # Hutchinson probes above that
-_PERMC = "COLAMD"
+_SCAN_STEP = 2.0      # GCV scan step (decades of λ); GCV is smooth in log λ (1.0 chose the same λ
+_GOLDEN_STEPS = 8     # to 0.1 decade on the tests' data, in 27 solves instead of 19)
+_PERMC = "COLAMD"     # column order of the fallback factorisation (no grid shape given)
+_ORDER = "nested"     # "nested": nested dissection of the grid (_ordering.py); "colamd": SuperLU's own
+_PIVOT_THRESH = 0.0   # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
 _QUADRATIC_FLOOR = 1e-13  # data this close to its least-squares quadratic is that quadratic
 
 
@@ -166,24 +183,73 @@ def _slope_constraints(layout: Layout, slopes):
 # --------------------------------------------------------------------------- linear algebra
 
 class _KKT:
-    """Factorised ``[[H, Aᵀ], [A, −εI]]`` with refinement against ε = 0."""
+    """Factorised ``[[H, Aᵀ], [A, −εI]]`` with refinement against ε = 0.
 
-    def __init__(self, H: sp.spmatrix, A: sp.spmatrix):
+    ``shape`` ``(m+1, n+1)`` is the node grid: unknown ``v`` belongs to node
+    ``v mod N`` (node ``(i, j)`` at ``i (n+1) + j``).  With it the system is put in
+    nested-dissection order of the grid (:func:`_saddle_order`) and factorised by
+    SuperLU in that order with diagonal pivots (``perm``: the order, if already known for this
+    sparsity pattern); without ``shape`` (or with ``_ORDER = 'colamd'``, kept for
+    ``benchmarks/bench_direct.py``) SuperLU orders the columns itself by COLAMD
+    with partial pivoting, the former method.
+    """
+
+    def __init__(self, H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int] | None = None,
+                 perm: np.ndarray | None = None):
         self.nv, self.nc = H.shape[0], A.shape[0]
         K = sp.bmat([[H, A.T], [A, None]], format="csc")
         reg = sp.diags(np.r_[np.zeros(self.nv), np.full(self.nc, -_EPS)], format="csc")
         self.K = K
+        self.perm = None
         try:
-            self.lu = splu((K + reg).tocsc(), permc_spec=_PERMC)
+            if shape is None or _ORDER == "colamd":
+                self.lu = splu((K + reg).tocsc(), permc_spec=_PERMC)
+            else:
+                self.perm = _saddle_order(H, A, shape) if perm is None else perm
+                Kp = (K + reg).tocsr()[self.perm][:, self.perm].tocsc()
+                self.lu = splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=_PIVOT_THRESH,
+                               options=dict(SymmetricMode=True))
         except RuntimeError as exc:
             raise ValueError(f"the global system is singular ({exc}); the prescribed `slopes` "
                              "cannot be honoured together with the C¹ conditions") from None
 
+    def solve_once(self, rhs: np.ndarray) -> np.ndarray:
+        """``(K − εI_c)⁻¹ rhs`` from the factors, no refinement (``rhs`` 1-D or 2-D)."""
+        if self.perm is None:
+            return self.lu.solve(rhs)
+        out = np.empty_like(rhs)
+        out[self.perm] = self.lu.solve(np.ascontiguousarray(rhs[self.perm]))
+        return out
+
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        sol = self.lu.solve(rhs)
+        sol = self.solve_once(rhs)
         for _ in range(_REFINE):
-            sol = sol + self.lu.solve(rhs - self.K @ sol)
+            sol = sol + self.solve_once(rhs - self.K @ sol)
         return sol
+
+
+def _saddle_order(H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int]) -> np.ndarray:
+    """Nested-dissection order of the KKT system from the unknowns' nodes (see :class:`_KKT`).
+
+    Interpolation (unknowns S10, S01; H well scaled, eigenvalues within about two
+    decades): the whole KKT graph is dissected.  Smoothing (z among the unknowns;
+    H spans many decades, from the data term to λ E): every constraint after its
+    last unknown, the safe order, since a constraint eliminated before its unknowns
+    acts as a penalty 1/ε that these scales cannot absorb (measured: wrong digits).
+    """
+    rows, cols = shape
+    nodes = rows * cols
+    node = np.arange(H.shape[0]) % nodes
+    points = np.stack([node // cols, node % cols], axis=1)
+    pattern = H.tocsr().copy()
+    pattern.data = np.ones_like(pattern.data)
+    Ab = A.tocsr().copy()
+    Ab.data = np.ones_like(Ab.data)
+    interpolation = H.shape[0] == 2 * nodes
+    if not interpolation:
+        pattern = (pattern + Ab.T @ Ab).tocsr()
+    return saddle_point_order(pattern.indptr, pattern.indices, Ab.indptr, Ab.indices, points,
+                              constraints_last=not interpolation)
 
 
 def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
@@ -204,30 +270,31 @@ def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
     """The solver to use, or ValueError for options or sizes it cannot honour."""
     if not isinstance(solver, str) or solver not in SOLVERS:
         raise ValueError(f"unknown `solver` {solver!r}; allowed: " + ", ".join(map(repr, SOLVERS)))
-    no_slopes = slopes is None or (isinstance(slopes, Mapping) and len(slopes) == 0)
-    plain = (smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)) and no_slopes
+    plain = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
     if solver == "auto":
         solver = "iterative" if nodes >= ITERATIVE_FROM and plain else "direct"
     if solver == "iterative" and not plain:
-        raise ValueError("solver='iterative' interpolates without prescribed slopes only: give "
-                         "smoothing=None and slopes=None, or use solver='direct' (grids up to "
-                         f"{DIRECT_MAX_NODES} nodes), or smooth a coarser grid; got smoothing="
-                         f"{smoothing!r} and {'no slopes' if no_slopes else 'slopes'} on {cells} cells")
-    if solver == "direct" and nodes > DIRECT_MAX_NODES:
-        what = ("interpolate with smoothing=None and no slopes, which uses the iterative solver, or "
+        raise ValueError("solver='iterative' interpolates (with or without slopes): give "
+                         "smoothing=None, or use solver='direct' (grids up to "
+                         f"{DIRECT_SMOOTHING_MAX_NODES} nodes), or smooth a coarser grid; got smoothing="
+                         f"{smoothing!r} on {cells} cells")
+    limit = DIRECT_MAX_NODES if plain else DIRECT_SMOOTHING_MAX_NODES
+    if solver == "direct" and nodes > limit:
+        what = ("interpolate with smoothing=None, which uses the iterative solver, or "
                 if plain else "")
-        raise ValueError(f"the direct global solve is limited to {DIRECT_MAX_NODES} nodes (about 301² "
-                         f"nodes: minutes and several GB of SuperLU fill, growing like N^1.55); this "
-                         f"grid has {nodes} nodes ({cells} cells): {what}use a coarser grid or "
-                         "method='recursion'")
+        cost = ("about 401² nodes, 47 s and 5.4 GB of SuperLU fill" if plain else
+                "about 301² nodes with smoothing, 167 s and 7.6 GB of SuperLU fill")
+        raise ValueError(f"the direct global solve is limited to {limit} nodes ({cost}, growing "
+                         f"like N^1.5); this grid has {nodes} nodes ({cells} cells): {what}use a "
+                         "coarser grid or method='recursion'")
     if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
         raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
-                         f"1450²; 1001² nodes take about 130 s, growing like N); this grid has {nodes} "
+                         f"1450²; 1001² nodes take about a minute, growing like N); this grid has {nodes} "
                          f"nodes ({cells} cells): use a coarser grid or method='recursion'")
     if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
-                         f"system for about 25 values of λ: 370 s at 101² nodes); this grid has {nodes} "
-                         f"nodes ({cells} cells): choose λ with 'auto' on a subsample (e.g. z[::2, ::2]; "
+                         f"system for about 20 values of λ: 27 s at 65² nodes, about 2 minutes at "
+                         f"101²); this grid has {nodes} nodes ({cells} cells): choose λ with 'auto' on a subsample (e.g. z[::2, ::2]; "
                          "λ is grid independent, see s.smoothing) and pass it as a number")
     return solver
 
@@ -258,9 +325,19 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         raise ValueError(f"method='global' needs at least 2 cells along each axis (else a quadratic "
                          f"vanishing at every node makes the fit non-unique); got {m}×{n} cells")
     start = time.perf_counter()
+    requested = solver
     solver = _check_solver(solver, smoothing, slopes, len(x) * len(y), f"{m}×{n}")
     if solver == "iterative":
-        return _fit_iterative(x, y, data, smoothing, tol)
+        from ._iterative import plan_orientation, prescribed_nodes
+        sxn, syn, used = prescribed_nodes(x, y, slopes, _slope_values, SLOPE_KEYS, _SLOPE_TOL)
+        try:
+            plan_orientation(sxn, syn)
+        except ValueError:
+            if requested != "auto" or len(x) * len(y) > DIRECT_MAX_NODES:
+                raise
+            solver = "direct"          # both derivatives on opposite sides: only the KKT takes them
+    if solver == "iterative":
+        return _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used)
     lay = Layout(x, y)
     N = lay.N
     T = twist_map(lay)
@@ -287,7 +364,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         Gs, As = G[:, free], A[:, free]
         H = (Gs.T @ Gs).tocsr()
         scale = 1.0 / H.diagonal().mean()
-        kkt = _KKT(scale * H, As)
+        kkt = _KKT(scale * H, As, (m + 1, n + 1))
         rhs = np.r_[-scale * (Gs.T @ (G[:, :N] @ d)), b - A[:, :N] @ d]
         sol = kkt.solve(rhs)
         qt = np.r_[d, sol[:2 * N]]
@@ -301,7 +378,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
             lam, gcv = _choose_by_gcv(HD, HE, A, b, d, m, n)
         else:
             lam = smoothing
-        kkt, scale = _smoothing_kkt(HD, HE, A, lam)
+        kkt, scale = _smoothing_kkt(HD, HE, A, lam, (m + 1, n + 1))
         sol = kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])
         qt = sol[:3 * N]
     # check the side conditions (and report which one fails)
@@ -322,8 +399,13 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                                                  time.perf_counter() - start))
 
 
-def _fit_iterative(x, y, data, smoothing, tol) -> GlobalFit:
-    """Interpolation by the matrix-free null-space solve (:mod:`._nullspace`)."""
+def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used) -> GlobalFit:
+    """Interpolation by the matrix-free null-space solve (:mod:`._nullspace`, :mod:`._iterative`).
+
+    ``sxn, syn``: prescribed derivatives at the nodes (NaN where none), ``used`` the
+    validated ``slopes``.
+    """
+    from ._iterative import fit_iterative
     if tol is not None and (isinstance(tol, (bool, np.bool_))
                             or not isinstance(tol, (int, float, np.integer, np.floating))):
         raise TypeError(f"`tol` must be a float in (0, 1), got {type(tol).__name__}")
@@ -333,21 +415,18 @@ def _fit_iterative(x, y, data, smoothing, tol) -> GlobalFit:
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
     q0 = _quadratic_part(x, y, data)
-    d = data - q0[:N].reshape(m + 1, n + 1)
-    if np.abs(d).max() <= _QUADRATIC_FLOOR * max(float(np.ptp(data)), float(np.abs(data).max())):
-        d = np.zeros_like(d)        # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
-    space = NullSpace(x, y, BETA)
-    q, info = space.minimise(d, tol)
-    sx, sy, t = space.march(d, q)
-    sx += q0[N:2 * N].reshape(m + 1, n + 1)
-    sy += q0[2 * N:].reshape(m + 1, n + 1)
+    z0, sx0, sy0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
+    scale = max(float(np.ptp(data)), float(np.abs(data).max()))
+    if (np.abs(data - z0).max() <= _QUADRATIC_FLOOR * scale and not used):
+        z0 = data               # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
+    sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), BETA, tol)
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
     z = np.ascontiguousarray(data)
     cell = _twists_from_7(x, y, z, sx, sy)
     sxy = _fill_twists(_Spacing(m, n, np.diff(x), np.diff(y)), cell, sx, sy)
     lam = None if smoothing is None else 0.0
     return GlobalFit(z=z.copy(), sx=np.ascontiguousarray(sx), sy=np.ascontiguousarray(sy), sxy=sxy,
-                     smoothing=lam, gcv=None, slopes={}, solver_info=info)
+                     smoothing=lam, gcv=None, slopes=used, solver_info=info)
 
 
 @dataclass
@@ -383,10 +462,10 @@ def _quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarra
     return np.r_[z0, sx0, sy0]
 
 
-def _smoothing_kkt(HD, HE, A, lam):
+def _smoothing_kkt(HD, HE, A, lam, shape=None, perm=None):
     H = HD + lam * HE
     scale = 1.0 / H.diagonal().mean()
-    return _KKT((scale * H).tocsr(), A), scale
+    return _KKT((scale * H).tocsr(), A, shape, perm), scale
 
 
 def _fill_twists(lay: Layout, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
@@ -413,17 +492,21 @@ def _choose_by_gcv(HD, HE, A, b, d, m, n):
     """λ minimising GCV(λ) = N ‖d − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ d + const).
 
     A coarse scan over ``log10 λ`` in ``[log10 λ0 − 4, 2]`` (λ0 = 1/((m n)² N), where
-    smoothing starts to act at the grid scale), one step per decade, then a
-    golden-section search in the bracket around the best scan point.
+    smoothing starts to act at the grid scale) in steps of :data:`_SCAN_STEP`
+    decades, then :data:`_GOLDEN_STEPS` golden-section steps in the bracket of the
+    best scan point and its two neighbours.
     """
     N = d.size
     rng = np.random.default_rng(0)
     probes = None if N <= _EXACT_TRACE else rng.choice([-1.0, 1.0], size=(N, _PROBES))
     nv = 3 * N
+    order = []                      # the pattern of HD + λ HE does not depend on λ > 0: order once
 
     def score(loglam):
         lam = 10.0 ** loglam
-        kkt, scale = _smoothing_kkt(HD, HE, A, lam)
+        kkt, scale = _smoothing_kkt(HD, HE, A, lam, (m + 1, n + 1), order[0] if order else None)
+        if not order and kkt.perm is not None:
+            order.append(kkt.perm)
         zfit = kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:N]
         if probes is None:
             tr = 0.0
@@ -431,22 +514,22 @@ def _choose_by_gcv(HD, HE, A, b, d, m, n):
                 cols = np.arange(start, min(N, start + 256))
                 rhs = np.zeros((nv + A.shape[0], cols.size))
                 rhs[cols, np.arange(cols.size)] = scale / N
-                tr += np.trace(kkt.lu.solve(rhs)[cols])
+                tr += np.trace(kkt.solve_once(rhs)[cols])
         else:
             rhs = np.zeros((nv + A.shape[0], probes.shape[1]))
             rhs[:N] = scale / N * probes
-            tr = float(np.mean(np.sum(probes * kkt.lu.solve(rhs)[:N], axis=0)))
+            tr = float(np.mean(np.sum(probes * kkt.solve_once(rhs)[:N], axis=0)))
         return N * float(np.sum((d - zfit) ** 2)) / max(N - tr, 1e-9 * N) ** 2
 
     lo = np.log10(1.0 / ((m * n) ** 2 * N)) - 4
-    grid = np.arange(lo, 2.0 + 1e-9, 1.0)
+    grid = np.arange(lo, 2.0 + 1e-9, _SCAN_STEP)
     scores = np.array([score(g) for g in grid])
     best = int(np.argmin(scores))
     a, c = grid[max(best - 1, 0)], grid[min(best + 1, len(grid) - 1)]
     golden = (np.sqrt(5) - 1) / 2
     p1, p2 = c - golden * (c - a), a + golden * (c - a)
     f1, f2 = score(p1), score(p2)
-    for _ in range(8):
+    for _ in range(_GOLDEN_STEPS):
         if f1 < f2:
             c, p2, f2 = p2, p1, f1
             p1 = c - golden * (c - a)

@@ -77,11 +77,11 @@ class TriSpline:
         over the same C¹ space, so node values move.  λ = 0 is the interpolant.
         ``'auto'``: λ by generalised cross-validation (see Notes).
     solver : {'auto', 'direct', 'iterative'}, optional (method='global' only)
-        ``'direct'``: one sparse KKT factorisation (every option; up to 91 000
-        nodes).  ``'iterative'``: matrix-free conjugate gradients over the free
-        side values of the march (interpolation only, any size).  ``'auto'``
-        (default): iterative from 6 000 nodes on when no smoothing or slopes are
-        asked for, else direct.
+        ``'direct'``: one sparse KKT factorisation (every option; size limit
+        ``DIRECT_MAX_NODES``).  ``'iterative'``: matrix-free conjugate gradients
+        over the free side values of the march (interpolation, with or without
+        ``slopes``; up to 2.1 M nodes).  ``'auto'`` (default): iterative from
+        6 000 nodes on when interpolating, else direct.
     tol : float, optional (method='global', iterative solver)
         Relative residual at which the conjugate gradients stop (default 1e-7).
     slopes : mapping, optional (method='global' only)
@@ -95,7 +95,11 @@ class TriSpline:
         cross-boundary one is, on each side edge, a quadratic with the prescribed
         end values whose middle is chosen by the energy.  Two keys meeting at a
         corner must agree there; more values than free parameters, or values
-        the C¹ space cannot meet, raise ValueError.
+        the C¹ space cannot meet, raise ValueError.  The iterative solver takes
+        both derivatives on the left and bottom sides and one on the right and
+        top (not ∂S/∂x and ∂S/∂y both at the top-right corner), in the grid as
+        given or transposed; other sets need ``solver='direct'`` (``'auto'``
+        falls back to it when the grid is small enough).
 
     Attributes
     ----------
@@ -158,11 +162,12 @@ class TriSpline:
     paper's march from the 3m + 3n + 2 free side values (so every iterate is
     exactly C¹ and interpolating), and the same energy is minimised over those
     values by preconditioned conjugate gradients (stopping at relative residual
-    ``tol``, default 1e-7).  Each iteration costs O(N); measured on 2 cores:
-    101² nodes 0.4 s, 301² 6.3 s, 1001² about 135 s (about 100 iterations at
-    every size; the inner preconditioner dominates).  It does not take
-    ``smoothing`` or ``slopes`` (a ValueError says so).  ``s.solver_info`` reports
-    the solver, iterations, residual and time.
+    ``tol``, default 1e-7).  Each iteration costs O(N) and their number barely
+    grows with the grid, so the cost grows like N; measured on 2 cores: 501²
+    nodes 15 s, 1001² under a minute (see ``_nullspace.py``).  ``slopes`` change
+    the march's seeds and rules, not its cost (see :mod:`._iterative`); it does not
+    take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
+    solver, iterations, residual and time.
     The last row and column of twists belong to no cell and are filled by (5)
     and (6) extended, ``S11(m,j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1,j)``,
     ``S11(i,n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i,n−1)`` (corner: the mean

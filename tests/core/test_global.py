@@ -302,10 +302,10 @@ def test_solver_options_and_size_limits_raise():
     z = quadratic(X, Y)
     with pytest.raises(ValueError, match="unknown `solver` 'lu'; allowed: 'auto', 'direct', 'iterative'"):
         fit_global(x, y, z, solver="lu")
-    with pytest.raises(ValueError, match="solver='iterative' interpolates without prescribed slopes only"):
+    limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
+    with pytest.raises(ValueError, match=r"solver='iterative' interpolates \(with or without slopes\).*"
+                                         f"solver='direct' \\(grids up to {limit} nodes"):
         fit_global(x, y, z, solver="iterative", smoothing=1e-3)
-    with pytest.raises(ValueError, match="solver='iterative' interpolates without prescribed slopes only"):
-        fit_global(x, y, z, solver="iterative", slopes={"sx_left": np.zeros(len(y))})
     with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 2.0"):
         fit_global(x, y, z, solver="iterative", tol=2.0)
     with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
@@ -313,21 +313,24 @@ def test_solver_options_and_size_limits_raise():
     rng = np.random.default_rng(1)
     with pytest.raises(ValueError, match="did not reach the relative residual 1e-12 in 3 conjugate-gradient"):
         NullSpace(x, y, 1.0).minimise(rng.standard_normal(z.shape), 1e-12, maxiter=3)
-    big = np.linspace(0, 1, 302)
-    zb = np.zeros((302, 302))
+    big = np.linspace(0, 1, int(np.sqrt(DIRECT_MAX_NODES)) + 1)
     assert big.size ** 2 > DIRECT_MAX_NODES
-    with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes"):
-        fit_global(big, big, zb, solver="direct")
     with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes.*"
-                                         "use a coarser grid"):
-        fit_global(big, big, zb, smoothing=1e-3)
+                                         "interpolate with smoothing=None"):
+        fit_global(big, big, np.zeros((big.size, big.size)), solver="direct")
+    limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
+    mid = np.linspace(0, 1, int(np.sqrt(limit)) + 1)
+    assert limit < DIRECT_MAX_NODES and mid.size ** 2 > limit
+    with pytest.raises(ValueError, match=f"direct global solve is limited to {limit} nodes "
+                                         r"\(about 301² nodes with smoothing.*use a coarser grid"):
+        fit_global(mid, mid, np.zeros((mid.size, mid.size)), smoothing=1e-3)
 
 
 def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
     from trispline_core._global import AUTO_MAX_NODES
     n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
     x = np.linspace(0, 1, n)
-    with pytest.raises(ValueError, match=r"smoothing='auto' is limited to 12000 nodes.*pass it as a number"):
+    with pytest.raises(ValueError, match=f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes.*pass it as a number"):
         TriSpline(x, x, np.zeros((n, n)), method="global", smoothing="auto")
 
 
@@ -337,3 +340,96 @@ def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
     x = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match=r"the iterative global solve is limited to 100 nodes"):
         TriSpline(x, x, np.zeros((11, 11)), method="global", solver="iterative")
+
+
+# --------------------------------------------------------------------------- the direct solve's ordering
+
+from trispline_core._ordering import nested_dissection, saddle_point_order  # noqa: E402
+
+
+def _stencil_graph(rows, cols, reach):
+    """CSR pattern (and SPD matrix) of a grid coupling nodes up to ``reach`` steps apart."""
+    import scipy.sparse as sps
+    I, J = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    r, c = [], []
+    for di in range(-reach, reach + 1):
+        for dj in range(-reach, reach + 1):
+            ok = (I + di >= 0) & (I + di < rows) & (J + dj >= 0) & (J + dj < cols)
+            r.append((I * cols + J)[ok])
+            c.append(((I + di) * cols + J + dj)[ok])
+    r, c = np.concatenate(r), np.concatenate(c)
+    M = sps.csr_matrix((np.where(r == c, 30.0, -0.1), (r, c)), shape=(rows * cols,) * 2)
+    return M, np.stack([I.ravel(), J.ravel()], axis=1)
+
+
+@pytest.mark.parametrize("rows, cols, reach", [(31, 37, 1), (40, 40, 2), (1, 9, 1)])
+def test_nested_dissection_is_a_fill_reducing_permutation(rows, cols, reach):
+    from scipy.sparse.linalg import splu
+    M, points = _stencil_graph(rows, cols, reach)
+    perm = nested_dissection(M.indptr, M.indices, points, leaf_size=8)
+    np.testing.assert_array_equal(np.sort(perm), np.arange(rows * cols))
+    if rows == 1:
+        return
+    fill = {}
+    for name, p in (("nested", perm), ("natural", np.arange(rows * cols))):
+        lu = splu(M[p][:, p].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0)
+        fill[name] = lu.L.nnz
+    assert fill["nested"] < 0.8 * fill["natural"]
+
+
+def test_saddle_point_order_puts_constraints_after_their_unknowns():
+    import scipy.sparse as sps
+    rng = np.random.default_rng(3)
+    M, points = _stencil_graph(9, 8, 2)
+    A = sps.random(40, M.shape[0], density=0.03, random_state=4, format="csr")
+    A = (A + sps.csr_matrix((np.ones(40), (np.arange(40), rng.integers(0, M.shape[0], 40))),
+                            shape=A.shape)).tocsr()
+    nv = M.shape[0]
+    for last in (True, False):
+        perm = saddle_point_order(M.indptr, M.indices, A.indptr, A.indices, points, constraints_last=last)
+        np.testing.assert_array_equal(np.sort(perm), np.arange(nv + A.shape[0]))
+        rank = np.empty_like(perm)
+        rank[perm] = np.arange(perm.size)
+        after = [rank[nv + r] > rank[A.indices[A.indptr[r]:A.indptr[r + 1]]].max() for r in range(A.shape[0])]
+        assert all(after) if last else not all(after)
+
+
+@pytest.mark.parametrize("smoothing, slopes", [(None, None), (1e-6, None), (None, "sides"), (1e-4, "sides")])
+def test_nested_dissection_order_gives_the_colamd_fit(monkeypatch, smoothing, slopes):
+    rng, x, y, (X, Y) = grid(23, 15, 12)
+    z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
+    if slopes:
+        slopes = {"sx_left": np.cos(y), "sy_top": np.sin(x), "sy_bottom": np.full(len(x), 0.5)}
+    seen = []
+    real = global_mod._KKT.__init__
+
+    def spy(self, *args, **kw):
+        real(self, *args, **kw)
+        seen.append(self.perm is not None)
+    monkeypatch.setattr(global_mod._KKT, "__init__", spy)
+    new = fit_global(x, y, z, smoothing=smoothing, slopes=slopes, solver="direct")
+    monkeypatch.setattr(global_mod, "_ORDER", "colamd")
+    old = fit_global(x, y, z, smoothing=smoothing, slopes=slopes, solver="direct")
+    assert seen == [True, False]
+    for name in ("z", "sx", "sy", "sxy"):
+        ref = getattr(old, name)
+        assert np.abs(getattr(new, name) - ref).max() <= 1e-9 * np.abs(ref).max(), name
+
+
+def test_slopes_that_contradict_the_c1_space_raise():
+    # sy on the left, right and bottom sides plus sx on left and right: 33 values for 41 free
+    # parameters, so the count check passes, but with interpolated data they over-determine
+    # the C¹ space (same failure with COLAMD); data and slopes of one cubic are consistent
+    rng, x, y, (X, Y) = grid(29, 6, 5)
+    keys = ("sx_left", "sx_right", "sy_left", "sy_right", "sy_bottom")
+    ones = {k: np.ones(len(y) if k.endswith(("left", "right")) else len(x)) for k in keys}
+    with pytest.raises(ValueError, match=r"the prescribed `slopes` cannot all be honoured with the "
+                                         r"C¹ conditions: slopes\['s[xy]_\w+'\]\[\d+\] is missed by"):
+        TriSpline(x, y, rng.standard_normal(X.shape), method="global", slopes=ones)
+    f = lambda a, b: a ** 3 - 2 * a * b ** 2 + b ** 3 + a * b
+    fx = lambda a, b: 3 * a ** 2 - 2 * b ** 2 + b
+    fy = lambda a, b: -4 * a * b + 3 * b ** 2 + a
+    exact = {"sx_left": fx(x[0], y), "sx_right": fx(x[-1], y), "sy_left": fy(x[0], y),
+             "sy_right": fy(x[-1], y), "sy_bottom": fy(x, y[0])}
+    s = TriSpline(x, y, f(X, Y), method="global", slopes=exact)
+    np.testing.assert_allclose(s.sy[:, 0], fy(x, y[0]), atol=1e-9)

@@ -1,0 +1,180 @@
+"""The matrix-free global solve: march rules for prescribed slopes, Gram products, orientations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from trispline_core import TriSpline
+from trispline_core._energy import Layout, c1_rows, twist_map
+from trispline_core._global import SLOPE_KEYS, fit_global
+from trispline_core._iterative import ORIENTATIONS, _orient, plan_orientation
+from trispline_core._nullspace import SX, SY, TW, NullSpace, Seeds, _node_spacing
+
+from .conftest import random_axis
+
+def _grid(seed, m, n):
+    rng = np.random.default_rng(seed)
+    return rng, random_axis(rng, m, start=-0.3, span=1.2), random_axis(rng, n, start=0.5, span=0.9)
+
+
+def _dense_march(space, fixed_zero=True):
+    """Columns ``B e_a`` of the homogeneous march as rows of (sx, sy, cell twists)."""
+    m, n = space.m, space.n
+    cols = []
+    for e in np.eye(space.size):
+        sx, sy, t = space.march(space._zero, e)
+        cols.append(np.r_[sx.ravel(), sy.ravel(), t[:m, :n].ravel()])
+    return np.array(cols).T
+
+
+SIDE_SETS = [(), ("sx_bottom",), ("sy_bottom",), ("sx_left",), ("sy_left",), ("sx_right",), ("sy_right",),
+             ("sx_top",), ("sy_top",), ("sx_left", "sy_left", "sx_bottom", "sy_bottom"),
+             ("sy_bottom", "sx_left", "sy_right", "sy_top"), ("sx_right", "sx_top", "sx_bottom")]
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), m=st.integers(2, 8), n=st.integers(2, 8),
+       sides=st.sampled_from(SIDE_SETS))
+def test_march_with_every_rule_is_exactly_c1(seed, m, n, sides):
+    rng, x, y = _grid(seed, m, n)
+    seeds = Seeds.plan(m, n, frozenset(sides))
+    space = NullSpace(x, y, 1.0, seeds)
+    z = rng.standard_normal((m + 1, n + 1))
+    fixed = rng.standard_normal(len(space.kind))
+    sx, sy, t = space.march(z, rng.standard_normal(space.size), fixed)
+    lay = Layout(x, y)
+    p = np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:m, :n].ravel()]
+    scale = np.abs(p).max()
+    assert np.abs(c1_rows(lay) @ p).max() < 1e-11 * scale                       # (5), (6)
+    assert np.abs((twist_map(lay) @ p[:3 * lay.N])[3 * lay.N:] - p[3 * lay.N:]).max() < 1e-11 * scale  # (7)
+    # every seed, free or fixed, is met exactly where the march put it
+    for kind, arr in ((SX, sx), (SY, sy), (TW, t)):
+        sel = space.kind == kind
+        full = fixed.copy()
+        np.testing.assert_array_equal(arr[space.fi[sel], space.fj[sel]][~seeds.free[sel]],
+                                      full[sel][~seeds.free[sel]])
+
+
+@pytest.mark.parametrize("sides", SIDE_SETS)
+def test_free_seeds_span_the_constrained_c1_space(sides):
+    """dim of the march's image = dim of {C¹, z = 0, prescribed values = 0}: nothing lost, nothing extra."""
+    _, x, y = _grid(3, 6, 5)
+    seeds = Seeds.plan(6, 5, frozenset(sides))
+    space = NullSpace(x, y, 1.0, seeds)
+    B = _dense_march(space)
+    lay = Layout(x, y)
+    N = lay.N
+    diagonal = np.hstack([twist_map(lay)[3 * N:].toarray(), -np.eye(lay.m * lay.n)])
+    A = np.vstack([c1_rows(lay).toarray(), diagonal])[:, N:]
+    rows = []
+    for key in sides:
+        deriv, side = key.split("_")
+        nid = np.arange(N).reshape(7, 6)
+        nodes = {"left": nid[0], "right": nid[6], "bottom": nid[:, 0], "top": nid[:, 5]}[side]
+        for node in nodes:
+            r = np.zeros(A.shape[1])
+            r[node if deriv == "sx" else N + node] = 1.0
+            rows.append(r)
+    A = np.vstack([A] + rows) if rows else A
+    assert np.linalg.matrix_rank(B) == space.size == A.shape[1] - np.linalg.matrix_rank(A)
+
+
+@pytest.mark.parametrize("sides", SIDE_SETS)
+def test_adjoint_and_gram_are_the_transposes(sides):
+    rng, x, y = _grid(5, 7, 6)
+    space = NullSpace(x, y, 1.0, Seeds.plan(7, 6, frozenset(sides)))
+    B = _dense_march(space)
+    g = rng.standard_normal(B.shape[0])
+    N = 8 * 7
+    gt = np.zeros((8, 7))
+    gt[:7, :6] = g[2 * N:].reshape(7, 6)
+    adj = space.adjoint(g[:N].reshape(8, 7), g[N:2 * N].reshape(8, 7), gt)
+    np.testing.assert_allclose(adj, B.T @ g, rtol=0, atol=1e-12 * np.abs(B.T @ g).max())
+    hx, ky = _node_spacing(x), _node_spacing(y)
+    w = np.r_[np.repeat(hx ** 2, 7), np.tile(ky ** 2, 8), np.outer(np.diff(x) ** 2, np.diff(y) ** 2).ravel()]
+    q = rng.standard_normal(space.size)
+    ref = B.T @ (w * (B @ q))
+    np.testing.assert_allclose(space.gram(q), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+
+
+def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
+    """Why :data:`ORIENTATIONS` holds only the transposition: the cell twist sits at the lower-left node."""
+    rng, x, y = _grid(7, 7, 6)
+    z = rng.standard_normal((8, 7))
+    a = fit_global(x, y, z, solver="direct")
+    t = fit_global(y, x, z.T.copy(), solver="direct")
+    assert np.abs(a.sx - t.sy.T).max() < 1e-9 * np.abs(a.sx).max()
+    xo, yo, zo, _, _ = _orient(True, False, x, y, z, z, z)
+    h = fit_global(xo, yo, zo, solver="direct")
+    assert np.abs(a.sx + h.sx[::-1, ::-1]).max() > 1e-3 * np.abs(a.sx).max()
+    assert ORIENTATIONS == ((False, False), (False, True))
+
+
+def _side_values(key, x, y):
+    fx = lambda a, b: 2 * np.cos(2 * a + b) + 0.3 * b ** 2
+    fy = lambda a, b: np.cos(2 * a + b) + 0.6 * a * b
+    deriv, side = key.split("_")
+    f = fx if deriv == "sx" else fy
+    return {"left": f(x[0], y), "right": f(x[-1], y), "bottom": f(x, y[0]), "top": f(x, y[-1])}[side]
+
+
+COMBOS = [("sx_left",), ("sy_top",), ("sx_right", "sx_left"), ("sx_left", "sy_left"),
+          ("sx_bottom", "sy_bottom", "sx_left", "sy_left"), ("sx_top", "sy_bottom"),
+          ("sy_bottom", "sx_bottom", "sy_right"),          # both on the bottom, one on the right
+          ("sy_left", "sy_right", "sx_bottom"), ("sx_bottom", "sx_top", "sy_left")]
+
+
+@pytest.mark.parametrize("combo", COMBOS)
+def test_iterative_slopes_agree_with_direct_and_are_met(combo):
+    rng, x, y = _grid(11, 9, 7)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    z = np.sin(2 * X + Y) + 0.3 * X * Y ** 2 + 0.02 * rng.standard_normal(X.shape)
+    slopes = {k: _side_values(k, x, y) for k in combo}
+    plan_orientation(*_nodes(x, y, slopes))                     # the march takes them
+    it = fit_global(x, y, z, slopes=slopes, solver="iterative", tol=1e-11)
+    d = fit_global(x, y, z, slopes=slopes, solver="direct")
+    for name in ("sx", "sy", "sxy"):
+        ref = getattr(d, name)
+        assert np.abs(getattr(it, name) - ref).max() < 1e-7 * np.abs(ref).max(), name
+    s = TriSpline(x, y, z, method="global", slopes=slopes, solver="iterative")
+    for key in combo:
+        deriv, side = key.split("_")
+        nu = (1, 0) if deriv == "sx" else (0, 1)
+        px, py = {"left": (x[0], y), "right": (x[-1], y), "bottom": (x, y[0]), "top": (x, y[-1])}[side]
+        assert np.abs(s(px, py, nu=nu) - slopes[key]).max() < 1e-9
+    assert set(s.slopes) == set(combo)
+
+
+def _nodes(x, y, slopes):
+    from trispline_core._global import _SLOPE_TOL, _slope_values
+    from trispline_core._iterative import prescribed_nodes
+    sxn, syn, _ = prescribed_nodes(x, y, slopes, _slope_values, SLOPE_KEYS, _SLOPE_TOL)
+    return sxn, syn
+
+
+@pytest.mark.parametrize("combo", [("sx_right", "sy_right"), ("sx_right", "sy_top"), ("sx_top", "sy_top"),
+                                   ("sx_left", "sy_left", "sx_right", "sy_right")])
+def test_iterative_refuses_what_its_march_cannot_take(combo):
+    rng, x, y = _grid(12, 6, 6)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    z = np.sin(X + Y)
+    slopes = {k: _side_values(k, x, y) for k in combo}
+    with pytest.raises(ValueError, match=r"solver='iterative' cannot honour these `slopes` \(.*\): "
+                                         r".*use solver='direct'"):
+        fit_global(x, y, z, slopes=slopes, solver="iterative")
+    d = fit_global(x, y, z, slopes=slopes, solver="direct")        # the KKT system takes them
+    for key in combo:
+        deriv, side = key.split("_")
+        arr = d.sx if deriv == "sx" else d.sy
+        cut = {"left": arr[0], "right": arr[-1], "bottom": arr[:, 0], "top": arr[:, -1]}[side]
+        assert np.abs(cut - slopes[key]).max() < 1e-9
+
+
+def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
+    _, x, y = _grid(13, 5, 4)
+    z = np.zeros((6, 5))
+    slopes = {"sx_left": np.zeros(5), "sx_bottom": np.ones(6)}
+    with pytest.raises(ValueError, match="inconsistent `slopes` at a corner"):
+        fit_global(x, y, z, slopes=slopes, solver="iterative")

@@ -1,0 +1,137 @@
+"""The iterative global fit: prescribed slopes as seeds of the march, in the best orientation.
+
+:mod:`._nullspace` minimises the energy over the free seeds of the generalised
+march.  Prescribed side derivatives (``slopes``) fit into that march without any
+constraint rows (see :class:`._nullspace.Seeds`): a prescribed value is either a
+seed itself (kept fixed), or it turns a chain of free twists into a chain
+computed from it, or it swaps which derivative condition (7) yields on the last
+column or row.  What the march cannot express is *both* derivatives on the right
+or top side (or at the top-right corner): there (7) would constrain the interior.
+
+The patches (every cell cut from its lower-left to its upper-right corner, the
+cell's twist taken at its lower-left node) and the energy are invariant under the
+transposition ``(x, y) → (y, x)`` but not under a half turn, so
+:func:`fit_iterative` tries the grid as given and transposed (left and bottom
+swap, right and top swap), solves in the first orientation whose march takes the
+prescribed sides, and transposes the result back.  Prescriptions of both
+derivatives on the right or top side (or of S10 and S01 at the top-right corner)
+fit neither; they are refused with a message that points to the direct solver.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from ._nullspace import SX, SY, NullSpace, Seeds
+
+__all__ = ["prescribed_nodes", "plan_orientation", "fit_iterative"]
+
+#: The orientations tried, as (half turn, transpose): the patches are not
+#: invariant under the half turn (it moves the twist of each cell to its upper-right
+#: node), so only the transposition is used; ``_orient`` keeps the half turn for tests.
+ORIENTATIONS = ((False, False), (False, True))
+
+
+def prescribed_nodes(x: np.ndarray, y: np.ndarray, slopes: Mapping | None, slope_values, keys,
+                     tol: float):
+    """Node arrays ``(sx, sy)`` of the prescribed derivatives (NaN where none) and the
+    validated ``{key: node values}``; ValueError on unknown keys or corner conflicts."""
+    m, n = len(x) - 1, len(y) - 1
+    sxn = np.full((m + 1, n + 1), np.nan)
+    syn = np.full((m + 1, n + 1), np.nan)
+    used: dict[str, np.ndarray] = {}
+    if slopes is None:
+        return sxn, syn, used
+    if not isinstance(slopes, Mapping):
+        raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
+    unknown = sorted(str(k) for k in slopes if k not in keys)
+    if unknown:
+        raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: "
+                         + ", ".join(keys))
+    for key in keys:
+        if key not in slopes:
+            continue
+        deriv, side = key.split("_")
+        t = y if side in ("left", "right") else x
+        values = slope_values(key, slopes[key], t)
+        used[key] = values.copy()
+        arr = sxn if deriv == "sx" else syn
+        idx = {"left": (0, slice(None)), "right": (m, slice(None)),
+               "bottom": (slice(None), 0), "top": (slice(None), n)}[side]
+        view = arr[idx]
+        for r, v in enumerate(values):
+            if np.isnan(view[r]):
+                view[r] = v
+                continue
+            v0 = float(view[r])
+            if abs(v - v0) > tol * max(1.0, abs(v), abs(v0)):
+                raise ValueError(f"inconsistent `slopes` at a corner: two sides prescribe {deriv} = "
+                                 f"{v0!r} and slopes['{key}'][{r}] = {float(v)!r} at the same node")
+    return sxn, syn, used
+
+
+def _orient(flip: bool, transpose: bool, x, y, z, sxn, syn):
+    if flip:
+        x, y, z, sxn, syn = -x[::-1], -y[::-1], z[::-1, ::-1], -sxn[::-1, ::-1], -syn[::-1, ::-1]
+    if transpose:
+        x, y, z, sxn, syn = y, x, z.T, syn.T, sxn.T
+    return tuple(np.ascontiguousarray(a) for a in (x, y, z, sxn, syn))
+
+
+def _unorient(flip: bool, transpose: bool, sx, sy):
+    if transpose:
+        sx, sy = sy.T, sx.T
+    if flip:
+        sx, sy = -sx[::-1, ::-1], -sy[::-1, ::-1]
+    return np.ascontiguousarray(sx), np.ascontiguousarray(sy)
+
+
+def _given(sxn: np.ndarray, syn: np.ndarray) -> frozenset:
+    sides = {"left": lambda a: a[0, :], "right": lambda a: a[-1, :],
+             "bottom": lambda a: a[:, 0], "top": lambda a: a[:, -1]}
+    return frozenset(f"{d}_{side}" for d, arr in (("sx", sxn), ("sy", syn))
+                     for side, cut in sides.items() if np.all(np.isfinite(cut(arr))))
+
+
+def plan_orientation(sxn: np.ndarray, syn: np.ndarray):
+    """``(flip, transpose, seeds)`` of the first orientation whose march takes the
+    prescribed sides, or ValueError naming why none does."""
+    m, n = sxn.shape[0] - 1, sxn.shape[1] - 1
+    reasons = []
+    for flip, transpose in ORIENTATIONS:
+        _, _, _, a, b = _orient(flip, transpose, np.zeros(m + 1), np.zeros(n + 1), sxn, sxn, syn)
+        try:
+            return flip, transpose, Seeds.plan(a.shape[0] - 1, a.shape[1] - 1, _given(a, b))
+        except ValueError as exc:
+            reasons.append(str(exc))
+    given = sorted(_given(sxn, syn))
+    raise ValueError("solver='iterative' cannot honour these `slopes` (" + ", ".join(given) + "): "
+                     "its march takes both derivatives on the left and bottom sides only, and one "
+                     "derivative on the right and top (not both at the top-right corner): use "
+                     "solver='direct', or lay the grid out so that the sides with both derivatives "
+                     "are the left and bottom ones")
+
+
+def fit_iterative(x, y, z, sxn, syn, quadratic, beta: float, tol: float):
+    """Interpolating global fit with the prescribed derivatives ``sxn, syn`` (NaN: none).
+
+    ``quadratic = (z0, sx0, sy0)`` is the least-squares quadratic of the data (node
+    arrays; zero energy, so it is split off and added back exactly).  Returns
+    ``(sx, sy, info)`` at the nodes in the caller's orientation.
+    """
+    flip, transpose, seeds = plan_orientation(sxn, syn)
+    z0, sx0, sy0 = quadratic
+    xo, yo, d, rx, ry = _orient(flip, transpose, x, y, z - z0, sxn - sx0, syn - sy0)
+    space = NullSpace(xo, yo, beta, seeds)
+    fixed = np.zeros(len(space.kind))
+    for kind, arr in ((SX, rx), (SY, ry)):
+        sel = (space.kind == kind) & ~seeds.free
+        fixed[sel] = arr[space.fi[sel], space.fj[sel]]
+    if not np.all(np.isfinite(fixed)):            # a seed marked fixed without a value: a bug
+        raise RuntimeError("internal error: a fixed seed of the march has no prescribed value")
+    q, info = space.minimise(d, tol, fixed=fixed)
+    sx, sy, _ = space.march(d, q, fixed)
+    sx, sy = _unorient(flip, transpose, sx, sy)
+    return sx + sx0, sy + sy0, info
