@@ -67,6 +67,10 @@ __all__ = ["free_layout", "Seeds", "march_kernel", "march_adjoint", "gram_kernel
            "SolverInfo", "TOL"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
+#: The preconditioner's Gram product only needs to be a fixed SPD operator, not exact:
+#: it may contract and reassociate (about 1e-16 relative, measured against the dense
+#: product in the tests).
+_FAST = dict(_JIT, fastmath=True)
 
 #: Default relative residual of the reduced normal equations at which CG stops (on 64²
 #: cells, Franke + 1 % noise, the surface then agrees with the direct solve to 3e-7 of
@@ -345,30 +349,164 @@ def _weigh_column(weights, gsx, gsy, gt, i, m, n):
         gt[i, j] = gt[i, j] * (wtx[i] * wty[j]) if (i < m and j < n) else 0.0
 
 
-@nb.njit(**_JIT)
-def gram_kernel(x, y, zero, kind, fi, fj, q, rules, weights, sx, sy, t, out):
-    """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j), see :func:`march_adjoint`)
-    in one pass over reused buffers.
+@nb.njit(**_FAST)
+def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy, t, out):
+    """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j) on sx, sy and the cell
+    twists) in one march and one reverse sweep.
 
-    No buffer needs clearing: the seed and the march assign every sx, sy and cell
-    twist, and the weighting zeroes the twists outside the cells.
+    The same arithmetic as :func:`march_kernel` followed by :func:`march_adjoint`
+    (the tests compare them), reorganised for speed: the three recurrences of a
+    column (twists, (5) and (6)) run in one loop, and so do the three of the
+    reverse sweep, so their dependency chains overlap instead of following each
+    other; the gradients live in two-column rolling buffers.  ``sx, sy, t`` are
+    reused buffers, ``col_ptr, col_idx`` list the seeds of each column (a CSR
+    index over ``fi``).
     """
-    for a in range(q.shape[0]):
-        if kind[a] == SX:
-            sx[fi[a], fj[a]] = q[a]
-        elif kind[a] == SY:
-            sy[fi[a], fj[a]] = q[a]
+    chain_bottom, chain_left, swap_right, swap_top = rules
+    wx, wy, wtx, wty = weights
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    k = np.empty(n + 1)
+    for j in range(1, n + 1):
+        k[j] = y[j] - y[j - 1]
+    # ---------------------------------------------------------------- the march
+    for i in range(m + 1):
+        for p in range(col_ptr[i], col_ptr[i + 1]):
+            a = col_idx[p]
+            if kind[a] == SX:
+                sx[i, fj[a]] = q[a]
+            elif kind[a] == SY:
+                sy[i, fj[a]] = q[a]
+            else:
+                t[i, fj[a]] = q[a]
+        if i == 0:
+            for j in range(1, n):
+                if chain_left:
+                    t[0, j] = 2.0 * (sx[0, j] - sx[0, j - 1]) / k[j] - t[0, j - 1]
+                else:
+                    sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
+            continue
+        h = x[i] - x[i - 1]
+        if i == m:
+            for j in range(1, n + 1):
+                r = sx[i, j - 1] / k[j] + sy[i - 1, j] / h - t[i - 1, j - 1]
+                if swap_right[j]:
+                    sx[i, j] = k[j] * (r - sy[i, j] / h)
+                else:
+                    sy[i, j] = h * (r - sx[i, j] / k[j])
+            break
+        hh = 0.5 * h
+        if chain_bottom:
+            t[i, 0] = 2.0 * (sy[i, 0] - sy[i - 1, 0]) / h - t[i - 1, 0]
         else:
-            t[fi[a], fj[a]] = q[a]
-    march_kernel(x, y, zero, sx, sy, t, rules, False)
-    march_adjoint(x, y, sx, sy, t, rules, weights)
-    for a in range(q.shape[0]):
-        if kind[a] == SX:
-            out[a] = sx[fi[a], fj[a]]
-        elif kind[a] == SY:
-            out[a] = sy[fi[a], fj[a]]
+            sy[i, 0] = sy[i - 1, 0] + hh * (t[i - 1, 0] + t[i, 0])
+        prev = t[i, 0]
+        acc = sx[i, 0]
+        for j in range(1, n):
+            tw = (-t[i - 1, j - 1] - 0.5 * t[i - 1, j]) - 0.5 * prev
+            t[i, j] = tw
+            sy[i, j] = sy[i - 1, j] + hh * (t[i - 1, j] + tw)
+            acc += 0.5 * k[j] * (prev + tw)
+            sx[i, j] = acc
+            prev = tw
+        r = sx[i, n - 1] / k[n] + sy[i - 1, n] / h - t[i - 1, n - 1]
+        if swap_top[i]:
+            sy[i, n] = h * (r - sx[i, n] / k[n])
         else:
-            out[a] = t[fi[a], fj[a]]
+            sx[i, n] = k[n] * (r - sy[i, n] / h)
+    # ---------------------------------------------------------------- the reverse sweep
+    gx = np.empty(n + 1)
+    gyc = np.zeros(n + 1)
+    gyp = np.zeros(n + 1)
+    gtc = np.zeros(n + 1)
+    gtp = np.zeros(n + 1)
+    for i in range(m, -1, -1):
+        for j in range(n + 1):
+            gx[j] = wx[i] * sx[i, j]
+            gyc[j] += wy[j] * sy[i, j]
+        if i < m:
+            for j in range(n):
+                gtc[j] += wtx[i] * wty[j] * t[i, j]
+        if i == m:
+            h = x[i] - x[i - 1]
+            for j in range(n, 0, -1):
+                if swap_right[j]:
+                    gr = k[j] * gx[j]
+                    gyc[j] -= gr / h
+                else:
+                    gr = h * gyc[j]
+                    gx[j] -= gr / k[j]
+                gx[j - 1] += gr / k[j]
+                gyp[j] += gr / h
+                gtp[j - 1] -= gr
+        elif i > 0:
+            h = x[i] - x[i - 1]
+            hh = 0.5 * h
+            if swap_top[i]:
+                gr = h * gyc[n]
+                gx[n] -= gr / k[n]
+            else:
+                gr = k[n] * gx[n]
+                gyc[n] -= gr / h
+            gx[n - 1] += gr / k[n]
+            gyp[n] += gr / h
+            gtp[n - 1] -= gr
+            # (6) up, (5) across and the twist chain, in one descending loop: the
+            # twist adjoint at j needs (6)'s contributions from j and j + 1 only
+            # (scalars carry what the next j needs, so each entry is written once)
+            acc = 0.0
+            carry = 0.0
+            cnext = 0.0
+            pend = 0.0
+            for j in range(n - 1, 0, -1):
+                acc += gx[j]
+                c = 0.5 * k[j] * acc
+                g = gyc[j]
+                gyp[j] += g
+                base = gtc[j] + c + cnext + hh * g
+                gtw = base + carry
+                gtp[j] += hh * g - 0.5 * gtw + pend
+                pend = -gtw
+                carry = -0.5 * base - 0.5 * carry
+                cnext = c
+            gtp[0] += pend
+            gx[0] += acc
+            gtc[0] += cnext + carry
+            if chain_bottom:
+                g = gtc[0]
+                gyc[0] += 2.0 * g / h
+                gyp[0] -= 2.0 * g / h
+                gtp[0] -= g
+            else:
+                g = gyc[0]
+                gyp[0] += g
+                gtp[0] += hh * g
+                gtc[0] += hh * g
+        else:
+            for j in range(n - 1, 0, -1):
+                if chain_left:
+                    g = gtc[j]
+                    gx[j] += 2.0 * g / k[j]
+                    gx[j - 1] -= 2.0 * g / k[j]
+                    gtc[j - 1] -= g
+                else:
+                    g = gx[j]
+                    gx[j - 1] += g
+                    gtc[j - 1] += 0.5 * k[j] * g
+                    gtc[j] += 0.5 * k[j] * g
+        for p in range(col_ptr[i], col_ptr[i + 1]):
+            a = col_idx[p]
+            if kind[a] == SX:
+                out[a] = gx[fj[a]]
+            elif kind[a] == SY:
+                out[a] = gyc[fj[a]]
+            else:
+                out[a] = gtc[fj[a]]
+        for j in range(n + 1):
+            gyc[j] = gyp[j]
+            gtc[j] = gtp[j]
+            gyp[j] = 0.0
+            gtp[j] = 0.0
 
 
 # --------------------------------------------------------------------------- energy product
@@ -767,9 +905,11 @@ class NullSpace:
             self._gram_buffers = tuple(np.empty((self.m + 1, self.n + 1)) for _ in range(3))
             self._gram_full = np.zeros(len(self.kind))
             self._gram_out = np.empty(len(self.kind))
+            self._columns = (np.searchsorted(np.sort(self.fi), np.arange(self.m + 2)),
+                             np.argsort(self.fi, kind="stable"))
         self._gram_full[self.free] = q
-        gram_kernel(self.x, self.y, self._zero, self.kind, self.fi, self.fj, self._gram_full, self.rules,
-                    self._w, *self._gram_buffers, self._gram_out)
+        gram_kernel(self.x, self.y, self.kind, self.fi, self.fj, *self._columns, self._gram_full,
+                    self.rules, self._w, *self._gram_buffers, self._gram_out)
         return self._gram_out[self.free]
 
     def _gram_solve(self, r: np.ndarray, dinv: np.ndarray, steps: int) -> np.ndarray:
