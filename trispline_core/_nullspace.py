@@ -849,10 +849,23 @@ class NullSpace:
         return self._grad
 
     def reduced(self, q: np.ndarray) -> np.ndarray:
-        """``Bᵀ H B q``."""
-        sx, sy, t = self.march(self._zero, q)
-        _, gsx, gsy, gt = self.hessian(self._zero, sx, sy, t)
-        return self.adjoint(gsx, gsy, gt)
+        """``Bᵀ H B q`` (the same as ``adjoint(hessian(march(0, q)))``, in reused buffers)."""
+        if not hasattr(self, "_reduced_buffers"):
+            self._reduced_buffers = tuple(np.zeros((self.m + 1, self.n + 1)) for _ in range(3))
+            self._by_kind = [(self.kind == kind).nonzero()[0] for kind in (SX, SY, TW)]
+        full = self._full(q)
+        bufs = self._reduced_buffers
+        for sel, arr in zip(self._by_kind, bufs):     # the march assigns everything else
+            arr[self.fi[sel], self.fj[sel]] = full[sel]
+        march_kernel(self.x, self.y, self._zero, *bufs, self.rules, False)
+        _, gsx, gsy, gt = self.hessian(self._zero, *bufs)
+        gt[self.m, :] = 0.0
+        gt[:, self.n] = 0.0
+        march_adjoint(self.x, self.y, gsx, gsy, gt, self.rules)
+        out = np.empty(len(self.kind))
+        for sel, arr in zip(self._by_kind, (gsx, gsy, gt)):
+            out[sel] = arr[self.fi[sel], self.fj[sel]]
+        return out[self.free]
 
     def gradient_at(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
         """``Bᵀ H march(z, q, fixed)``: half the gradient of E over q."""

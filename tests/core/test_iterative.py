@@ -97,6 +97,11 @@ def test_adjoint_and_gram_are_the_transposes(sides):
     q = rng.standard_normal(space.size)
     ref = B.T @ (w * (B @ q))
     np.testing.assert_allclose(space.gram(q), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    for _ in range(2):                      # the buffered product, twice (buffers reused)
+        q = rng.standard_normal(space.size)
+        _, gsx, gsy, gt = space.hessian(space._zero, *space.march(space._zero, q))
+        ref = space.adjoint(gsx, gsy, gt)
+        np.testing.assert_allclose(space.reduced(q), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
 
 def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
