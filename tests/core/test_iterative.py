@@ -82,18 +82,20 @@ def test_free_seeds_span_the_constrained_c1_space(sides):
 
 
 @pytest.mark.parametrize("sides", SIDE_SETS)
-def test_adjoint_and_gram_are_the_transposes(sides):
-    rng, x, y = _grid(5, 7, 6)
-    space = NullSpace(x, y, 1.0, Seeds.plan(7, 6, frozenset(sides)))
+@pytest.mark.parametrize("m, n", [(7, 6), (8, 2), (2, 5)])      # pairs of columns, an odd one, none
+def test_adjoint_and_gram_are_the_transposes(sides, m, n):
+    rng, x, y = _grid(5, m, n)
+    space = NullSpace(x, y, 1.0, Seeds.plan(m, n, frozenset(sides)))
     B = _dense_march(space)
     g = rng.standard_normal(B.shape[0])
-    N = 8 * 7
-    gt = np.zeros((8, 7))
-    gt[:7, :6] = g[2 * N:].reshape(7, 6)
-    adj = space.adjoint(g[:N].reshape(8, 7), g[N:2 * N].reshape(8, 7), gt)
+    N = (m + 1) * (n + 1)
+    gt = np.zeros((m + 1, n + 1))
+    gt[:m, :n] = g[2 * N:].reshape(m, n)
+    adj = space.adjoint(g[:N].reshape(m + 1, n + 1), g[N:2 * N].reshape(m + 1, n + 1), gt)
     np.testing.assert_allclose(adj, B.T @ g, rtol=0, atol=1e-12 * np.abs(B.T @ g).max())
     hx, ky = _node_spacing(x), _node_spacing(y)
-    w = np.r_[np.repeat(hx ** 2, 7), np.tile(ky ** 2, 8), np.outer(np.diff(x) ** 2, np.diff(y) ** 2).ravel()]
+    w = np.r_[np.repeat(hx ** 2, n + 1), np.tile(ky ** 2, m + 1),
+              np.outer(np.diff(x) ** 2, np.diff(y) ** 2).ravel()]
     q = rng.standard_normal(space.size)
     ref = B.T @ (w * (B @ q))
     np.testing.assert_allclose(space.gram(q), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
