@@ -67,8 +67,8 @@ DIRECT_SMOOTHING_MAX_NODES = 91_000
 ITERATIVE_MAX_NODES = 2_100_000
 
 #: Largest grid (nodes) for ``smoothing='auto'`` (about 109², the limit it had before),
-#: one factorisation per λ tried (about 20): 27 s at 65² nodes, about 2 minutes at 101²
-#: (COLAMD and a finer scan: 75 s and 367 s).
+#: one factorisation per λ tried (about 20): 30 s at 65² nodes, 145 s at 101²
+#: (COLAMD and a one-decade scan: 75 s and 367 s).
 AUTO_MAX_NODES = 12_000
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
@@ -289,13 +289,14 @@ def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
                          "coarser grid or method='recursion'")
     if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
         raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
-                         f"1450²; 1001² nodes take about a minute, growing like N); this grid has {nodes} "
+                         f"1450²; 1001² nodes take about 40 s, growing like N); this grid has {nodes} "
                          f"nodes ({cells} cells): use a coarser grid or method='recursion'")
     if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
-                         f"system for about 20 values of λ: 27 s at 65² nodes, about 2 minutes at "
-                         f"101²); this grid has {nodes} nodes ({cells} cells): choose λ with 'auto' on a subsample (e.g. z[::2, ::2]; "
-                         "λ is grid independent, see s.smoothing) and pass it as a number")
+                         f"system for about 20 values of λ: 30 s at 65² nodes, 145 s at 101²); this "
+                         f"grid has {nodes} nodes ({cells} cells): choose λ with 'auto' on a subsample "
+                         "(e.g. z[::2, ::2]; GCV's λ shrinks about 2.3× per halving of the spacing, so "
+                         "divide its s.smoothing by that) and pass it as a number")
     return solver
 
 

@@ -73,7 +73,7 @@ class TriSpline:
         identical numbers.
     smoothing : None, float >= 0 or 'auto', optional (method='global' only)
         None: interpolate.  λ: minimise ``(1/N) Σ (S(x_i, y_j) − z_ij)² + λ A E(S)``
-        (N nodes, A the grid's area; λ is dimensionless and grid independent)
+        (N nodes, A the grid's area; λ is dimensionless)
         over the same C¹ space, so node values move.  λ = 0 is the interpolant.
         ``'auto'``: λ by generalised cross-validation (see Notes).
     solver : {'auto', 'direct', 'iterative'}, optional (method='global' only)
@@ -152,10 +152,13 @@ class TriSpline:
     least-squares quadratic of the data is split off first, which keeps this
     exact to rounding); E is positive definite on the constraint set when
     ``m, n >= 2``.  The KKT system ``[[H, Aᵀ], [A, 0]]`` (about 4N unknowns, 5N
-    with smoothing) is factorised by SuperLU (COLAMD); time grows like N^1.5
-    and memory faster than N log N: 50² cells 0.5 s, 100² 4.7 s, 150² 16.5 s
-    (interpolation, one core).  It is refused above ``DIRECT_MAX_NODES`` (91 000
-    nodes).  ``smoothing='auto'`` costs about 25 such factorisations.
+    with smoothing) is put in nested-dissection order of the grid
+    (``_ordering.py``) and factorised by SuperLU; time grows like N^1.5: 101²
+    nodes 1.6 s, 201² 8.5 s, 301² 25 s (interpolation; with smoothing 5.5–10 s,
+    45 s, 167 s and 7.6 GB).  It is refused above ``DIRECT_MAX_NODES`` (161 000
+    nodes; ``DIRECT_SMOOTHING_MAX_NODES`` = 91 000 with smoothing).
+    ``smoothing='auto'`` costs about 20 such factorisations (145 s at 101²) and
+    is refused above ``AUTO_MAX_NODES`` (12 000).
 
     From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
     the matrix-free solver of ``_nullspace.py`` instead: the parameters are the
@@ -163,8 +166,8 @@ class TriSpline:
     exactly C¹ and interpolating), and the same energy is minimised over those
     values by preconditioned conjugate gradients (stopping at relative residual
     ``tol``, default 1e-7).  Each iteration costs O(N) and their number barely
-    grows with the grid, so the cost grows like N; measured on 2 cores: 501²
-    nodes 15 s, 1001² under a minute (see ``_nullspace.py``).  ``slopes`` change
+    grows with the grid, so the cost grows like N; measured on 2 cores: 301²
+    nodes 2.0 s, 1001² 40 s (see ``_nullspace.py``).  ``slopes`` change
     the march's seeds and rules, not its cost (see :mod:`._iterative`); it does not
     take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
     solver, iterations, residual and time.
@@ -175,11 +178,15 @@ class TriSpline:
 
     ``smoothing='auto'`` minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ z)
     over ``log10 λ`` in ``[log10 λ0 − 4, 2]``, λ0 = 1/((m n)² N), by a scan of one
-    point per decade and a golden-section refinement; tr M_λ is exact up to
-    300 nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
-    factorisation: measured 6 s for 37 × 25 nodes, 78 s for 65², 370 s for 101²,
-    so ``'auto'`` is refused above ``AUTO_MAX_NODES`` (12 000) nodes: choose λ on
-    a subsample of a bigger grid (λ is grid independent) and pass the number.
+    point per two decades and a golden-section refinement (the same λ to 0.01
+    decade as a one-decade scan on the tests' data); tr M_λ is exact up to 300
+    nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
+    factorisation: measured 30 s for 65² nodes, 145 s for 101², so ``'auto'`` is
+    refused above ``AUTO_MAX_NODES`` (12 000) nodes: choose λ on a subsample of
+    a bigger grid and pass the number.  λ is dimensionless, but GCV's choice
+    shrinks as nodes are added, about 2.3× per halving of the spacing (measured
+    6.5e-10 on 33² and 2.8e-10 on 65² nodes, Franke + 1 % noise; the classical
+    rate N^(-3/4) would give 2.8×), so divide a subsample's λ accordingly.
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
     interpolating spline of degree ``min(5, nodes − 1)`` (scipy's default knots) along the
