@@ -116,17 +116,6 @@ def _check_smoothing(smoothing):
     return value
 
 
-def _side(layout: Layout, key: str):
-    """Positions in q of the side's node parameters, and the coordinate along the side."""
-    m, n, N = layout.m, layout.n, layout.N
-    deriv, side = key.split("_")
-    nid = np.arange(N).reshape(m + 1, n + 1)
-    nodes = {"left": nid[0, :], "right": nid[m, :], "bottom": nid[:, 0], "top": nid[:, n]}[side]
-    t = layout.y if side in ("left", "right") else layout.x
-    offset = N if deriv == "sx" else 2 * N
-    return offset + nodes, t
-
-
 def _slope_values(key: str, value, t: np.ndarray) -> np.ndarray:
     """Node values of one ``slopes`` entry (array of node values, or callable of t)."""
     if callable(value):
@@ -145,39 +134,60 @@ def _slope_values(key: str, value, t: np.ndarray) -> np.ndarray:
     return nodes
 
 
-def _slope_constraints(layout: Layout, slopes):
-    """Rows ``C q = c`` of the prescribed slopes, with a label per row."""
+def _prescribed(x: np.ndarray, y: np.ndarray, slopes):
+    """The validated ``slopes`` at the nodes.
+
+    Returns ``(sxn, syn, used, labels)``: node arrays of the prescribed ∂S/∂x and
+    ∂S/∂y (NaN where none), ``{key: node values}``, and for each prescribed node
+    value ``(0 sx | 1 sy, i, j)`` the first ``"slopes['key'][r]"`` that gave it.
+    Two sides prescribing the same derivative at a corner must agree.
+    """
+    m, n = len(x) - 1, len(y) - 1
+    nodes = (np.full((m + 1, n + 1), np.nan), np.full((m + 1, n + 1), np.nan))
+    used: dict[str, np.ndarray] = {}
+    labels: dict[tuple[int, int, int], str] = {}
     if slopes is None:
-        return sp.csr_matrix((0, 3 * layout.N)), np.zeros(0), [], {}
+        return nodes[0], nodes[1], used, labels
     if not isinstance(slopes, Mapping):
         raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
     unknown = sorted(str(k) for k in slopes if k not in SLOPE_KEYS)
     if unknown:
         raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: "
                          + ", ".join(SLOPE_KEYS))
-    by_col: dict[int, tuple[float, str]] = {}
-    used = {}
     for key in SLOPE_KEYS:
         if key not in slopes:
             continue
-        cols, t = _side(layout, key)
-        nodes = _slope_values(key, slopes[key], t)
-        used[key] = nodes.copy()
-        for r, (c, v) in enumerate(zip(cols, nodes)):
-            c = int(c)
-            if c in by_col:                       # a corner shared by two sides
-                v0, label0 = by_col[c]
+        deriv, side = key.split("_")
+        along_y = side in ("left", "right")
+        values = _slope_values(key, slopes[key], y if along_y else x)
+        used[key] = values.copy()
+        d = 0 if deriv == "sx" else 1
+        fixed = {"left": 0, "right": m, "bottom": 0, "top": n}[side]
+        for r, v in enumerate(values):
+            i, j = (fixed, r) if along_y else (r, fixed)
+            label = labels.get((d, i, j))
+            if label is not None:                 # a corner shared by two sides
+                v0 = float(nodes[d][i, j])
                 if abs(v - v0) > _SLOPE_TOL * max(1.0, abs(v), abs(v0)):
-                    raise ValueError(f"inconsistent `slopes` at a corner: {label0} = {v0!r} but "
+                    raise ValueError(f"inconsistent `slopes` at a corner: {label} = {v0!r} but "
                                      f"slopes['{key}'][{r}] = {float(v)!r} prescribe the same "
                                      "derivative at the same node")
                 continue
-            by_col[c] = (float(v), f"slopes['{key}'][{r}]")
-    cols = np.array(sorted(by_col), dtype=np.int64)
-    C = sp.csr_matrix((np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, 3 * layout.N))
-    labels = [by_col[c][1] for c in cols]
-    c = np.array([by_col[c][0] for c in cols], dtype=float)
-    return C, c, labels, used
+            nodes[d][i, j] = v
+            labels[(d, i, j)] = f"slopes['{key}'][{r}]"
+    return nodes[0], nodes[1], used, labels
+
+
+def _slope_constraints(layout: Layout, slopes):
+    """Rows ``C q = c`` of the prescribed slopes (q = (z, S10, S01)), a label per row,
+    and the validated ``slopes``."""
+    sxn, syn, used, labels = _prescribed(layout.x, layout.y, slopes)
+    N, n = layout.N, layout.n
+    keyed = sorted(((d + 1) * N + i * (n + 1) + j, (d, i, j)) for d, i, j in labels)
+    cols = np.array([col for col, _ in keyed], dtype=np.int64)
+    C = sp.csr_matrix((np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, 3 * N))
+    c = np.array([(sxn, syn)[d][i, j] for _, (d, i, j) in keyed], dtype=float)
+    return C, c, [labels[key] for _, key in keyed], used
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -329,8 +339,8 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     requested = solver
     solver = _check_solver(solver, smoothing, slopes, len(x) * len(y), f"{m}×{n}")
     if solver == "iterative":
-        from ._iterative import plan_orientation, prescribed_nodes
-        sxn, syn, used = prescribed_nodes(x, y, slopes, _slope_values, SLOPE_KEYS, _SLOPE_TOL)
+        from ._iterative import plan_orientation
+        sxn, syn, used, _ = _prescribed(x, y, slopes)
         try:
             plan_orientation(sxn, syn)
         except ValueError:

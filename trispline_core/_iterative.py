@@ -20,56 +20,16 @@ fit neither; they are refused with a message that points to the direct solver.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 
 from ._nullspace import SX, SY, NullSpace, Seeds
 
-__all__ = ["prescribed_nodes", "plan_orientation", "fit_iterative"]
+__all__ = ["plan_orientation", "fit_iterative"]
 
 #: The orientations tried, as (half turn, transpose): the patches are not
 #: invariant under the half turn (it moves the twist of each cell to its upper-right
 #: node), so only the transposition is used; ``_orient`` keeps the half turn for tests.
 ORIENTATIONS = ((False, False), (False, True))
-
-
-def prescribed_nodes(x: np.ndarray, y: np.ndarray, slopes: Mapping | None, slope_values, keys,
-                     tol: float):
-    """Node arrays ``(sx, sy)`` of the prescribed derivatives (NaN where none) and the
-    validated ``{key: node values}``; ValueError on unknown keys or corner conflicts."""
-    m, n = len(x) - 1, len(y) - 1
-    sxn = np.full((m + 1, n + 1), np.nan)
-    syn = np.full((m + 1, n + 1), np.nan)
-    used: dict[str, np.ndarray] = {}
-    if slopes is None:
-        return sxn, syn, used
-    if not isinstance(slopes, Mapping):
-        raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
-    unknown = sorted(str(k) for k in slopes if k not in keys)
-    if unknown:
-        raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: "
-                         + ", ".join(keys))
-    for key in keys:
-        if key not in slopes:
-            continue
-        deriv, side = key.split("_")
-        t = y if side in ("left", "right") else x
-        values = slope_values(key, slopes[key], t)
-        used[key] = values.copy()
-        arr = sxn if deriv == "sx" else syn
-        idx = {"left": (0, slice(None)), "right": (m, slice(None)),
-               "bottom": (slice(None), 0), "top": (slice(None), n)}[side]
-        view = arr[idx]
-        for r, v in enumerate(values):
-            if np.isnan(view[r]):
-                view[r] = v
-                continue
-            v0 = float(view[r])
-            if abs(v - v0) > tol * max(1.0, abs(v), abs(v0)):
-                raise ValueError(f"inconsistent `slopes` at a corner: two sides prescribe {deriv} = "
-                                 f"{v0!r} and slopes['{key}'][{r}] = {float(v)!r} at the same node")
-    return sxn, syn, used
 
 
 def _orient(flip: bool, transpose: bool, x, y, z, sxn, syn):

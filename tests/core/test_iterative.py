@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 
 from trispline_core import TriSpline
 from trispline_core._energy import Layout, c1_rows, twist_map
-from trispline_core._global import SLOPE_KEYS, fit_global
+from trispline_core._global import fit_global
 from trispline_core._iterative import ORIENTATIONS, _orient, plan_orientation
 from trispline_core._nullspace import SX, SY, TW, NullSpace, Seeds, _node_spacing
 
@@ -155,9 +155,8 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
 
 
 def _nodes(x, y, slopes):
-    from trispline_core._global import _SLOPE_TOL, _slope_values
-    from trispline_core._iterative import prescribed_nodes
-    sxn, syn, _ = prescribed_nodes(x, y, slopes, _slope_values, SLOPE_KEYS, _SLOPE_TOL)
+    from trispline_core._global import _prescribed
+    sxn, syn, _, _ = _prescribed(x, y, slopes)
     return sxn, syn
 
 
