@@ -26,52 +26,49 @@ from ._nullspace import SX, SY, NullSpace, Seeds
 
 __all__ = ["plan_orientation", "fit_iterative"]
 
-#: The orientations tried, as (half turn, transpose): the patches are not
-#: invariant under the half turn (it moves the twist of each cell to its upper-right
-#: node), so only the transposition is used; ``_orient`` keeps the half turn for tests.
-ORIENTATIONS = ((False, False), (False, True))
+#: The orientations tried: as given, then transposed.  (Not the half turn: it moves each
+#: cell's twist to its upper-right node, so the fits differ; a test measures this.)
+ORIENTATIONS = (False, True)
+
+_SIDES = {"left": lambda a: a[0, :], "right": lambda a: a[-1, :],
+          "bottom": lambda a: a[:, 0], "top": lambda a: a[:, -1]}
 
 
-def _orient(flip: bool, transpose: bool, x, y, z, sxn, syn):
-    if flip:
-        x, y, z, sxn, syn = -x[::-1], -y[::-1], z[::-1, ::-1], -sxn[::-1, ::-1], -syn[::-1, ::-1]
+def _orient(transpose: bool, x, y, z, sxn, syn):
+    """The data in the chosen orientation (transposed: x ↔ y, S10 ↔ S01)."""
     if transpose:
         x, y, z, sxn, syn = y, x, z.T, syn.T, sxn.T
     return tuple(np.ascontiguousarray(a) for a in (x, y, z, sxn, syn))
 
 
-def _unorient(flip: bool, transpose: bool, sx, sy):
+def _unorient(transpose: bool, sx, sy):
     if transpose:
         sx, sy = sy.T, sx.T
-    if flip:
-        sx, sy = -sx[::-1, ::-1], -sy[::-1, ::-1]
     return np.ascontiguousarray(sx), np.ascontiguousarray(sy)
 
 
 def _given(sxn: np.ndarray, syn: np.ndarray) -> frozenset:
-    sides = {"left": lambda a: a[0, :], "right": lambda a: a[-1, :],
-             "bottom": lambda a: a[:, 0], "top": lambda a: a[:, -1]}
+    """Keys of the sides whose every node has a prescribed value."""
     return frozenset(f"{d}_{side}" for d, arr in (("sx", sxn), ("sy", syn))
-                     for side, cut in sides.items() if np.all(np.isfinite(cut(arr))))
+                     for side, cut in _SIDES.items() if np.all(np.isfinite(cut(arr))))
 
 
 def plan_orientation(sxn: np.ndarray, syn: np.ndarray):
-    """``(flip, transpose, seeds)`` of the first orientation whose march takes the
-    prescribed sides, or ValueError naming why none does."""
-    m, n = sxn.shape[0] - 1, sxn.shape[1] - 1
+    """``(transpose, seeds)`` of the first orientation whose march takes the prescribed
+    sides, or ValueError naming why none does."""
     reasons = []
-    for flip, transpose in ORIENTATIONS:
-        _, _, _, a, b = _orient(flip, transpose, np.zeros(m + 1), np.zeros(n + 1), sxn, sxn, syn)
+    for transpose in ORIENTATIONS:
+        a, b = (syn.T, sxn.T) if transpose else (sxn, syn)
         try:
-            return flip, transpose, Seeds.plan(a.shape[0] - 1, a.shape[1] - 1, _given(a, b))
+            return transpose, Seeds.plan(a.shape[0] - 1, a.shape[1] - 1, _given(a, b))
         except ValueError as exc:
             reasons.append(str(exc))
     given = sorted(_given(sxn, syn))
-    raise ValueError("solver='iterative' cannot honour these `slopes` (" + ", ".join(given) + "): "
-                     "its march takes both derivatives on the left and bottom sides only, and one "
-                     "derivative on the right and top (not both at the top-right corner): use "
-                     "solver='direct', or lay the grid out so that the sides with both derivatives "
-                     "are the left and bottom ones")
+    raise ValueError("solver='iterative' cannot honour these `slopes` (" + ", ".join(given) + "; as "
+                     f"given: {reasons[0]}, transposed: {reasons[1]}): its march takes both "
+                     "derivatives on the left and bottom sides only, and one derivative on the right "
+                     "and top (not both at the top-right corner): use solver='direct', or lay the grid "
+                     "out so that the sides with both derivatives are the left and bottom ones")
 
 
 def fit_iterative(x, y, z, sxn, syn, quadratic, beta: float, tol: float):
@@ -81,9 +78,9 @@ def fit_iterative(x, y, z, sxn, syn, quadratic, beta: float, tol: float):
     arrays; zero energy, so it is split off and added back exactly).  Returns
     ``(sx, sy, info)`` at the nodes in the caller's orientation.
     """
-    flip, transpose, seeds = plan_orientation(sxn, syn)
+    transpose, seeds = plan_orientation(sxn, syn)
     z0, sx0, sy0 = quadratic
-    xo, yo, d, rx, ry = _orient(flip, transpose, x, y, z - z0, sxn - sx0, syn - sy0)
+    xo, yo, d, rx, ry = _orient(transpose, x, y, z - z0, sxn - sx0, syn - sy0)
     space = NullSpace(xo, yo, beta, seeds)
     fixed = np.zeros(len(space.kind))
     for kind, arr in ((SX, rx), (SY, ry)):
@@ -93,5 +90,5 @@ def fit_iterative(x, y, z, sxn, syn, quadratic, beta: float, tol: float):
         raise RuntimeError("internal error: a fixed seed of the march has no prescribed value")
     q, info = space.minimise(d, tol, fixed=fixed)
     sx, sy, _ = space.march(d, q, fixed)
-    sx, sy = _unorient(flip, transpose, sx, sy)
+    sx, sy = _unorient(transpose, sx, sy)
     return sx + sx0, sy + sy0, info

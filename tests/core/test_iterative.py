@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 from trispline_core import TriSpline
 from trispline_core._energy import Layout, c1_rows, twist_map
 from trispline_core._global import fit_global
-from trispline_core._iterative import ORIENTATIONS, _orient, plan_orientation
+from trispline_core._iterative import ORIENTATIONS, plan_orientation
 from trispline_core._nullspace import SX, SY, TW, NullSpace, Seeds, _node_spacing
 
 from .conftest import random_axis
@@ -113,10 +113,9 @@ def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
     a = fit_global(x, y, z, solver="direct")
     t = fit_global(y, x, z.T.copy(), solver="direct")
     assert np.abs(a.sx - t.sy.T).max() < 1e-9 * np.abs(a.sx).max()
-    xo, yo, zo, _, _ = _orient(True, False, x, y, z, z, z)
-    h = fit_global(xo, yo, zo, solver="direct")
+    h = fit_global(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), solver="direct")     # the half turn
     assert np.abs(a.sx + h.sx[::-1, ::-1]).max() > 1e-3 * np.abs(a.sx).max()
-    assert ORIENTATIONS == ((False, False), (False, True))
+    assert ORIENTATIONS == (False, True)
 
 
 def _side_values(key, x, y):
