@@ -20,10 +20,11 @@ once by SuperLU with diagonal pivots.  Its size is about 4 (interpolation) or 5
 (smoothing) times the number of nodes; a fit takes about 1.6 s at 101² nodes
 and 25 s at 301² (interpolation), 5.5–10 s and 167 s with smoothing.
 
-Big grids (``solver='auto'`` from :data:`ITERATIVE_FROM` nodes on, interpolation
-without slopes): the matrix-free null-space solve of :mod:`._nullspace`, where
+Big grids (``solver='auto'`` from :data:`ITERATIVE_FROM` nodes on, interpolation,
+near-square cells): the matrix-free null-space solve of :mod:`._nullspace`, where
 every iterate is exactly C¹ and interpolating and only the 3m + 3n + 2 free side
-values are iterated on.  The direct path refuses grids above
+values are iterated on; prescribed slopes become seeds of its march
+(:mod:`._iterative`).  The direct path refuses grids above
 :data:`DIRECT_MAX_NODES` nodes (:data:`DIRECT_SMOOTHING_MAX_NODES` with smoothing).
 """
 
@@ -38,11 +39,11 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
-from ._nullspace import TOL, SolverInfo
+from ._nullspace import TOL, SolverInfo, _node_spacing
 from ._ordering import saddle_point_order
 from ._validation import as_float_array
 
-__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
+__all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "ASPECT_ITERATIVE", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
            "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global"]
 
 #: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
@@ -62,6 +63,15 @@ DIRECT_MAX_NODES = 161_000
 #: 0.8 s at 51², 5.5–10 s at 101², 45 s and 3.0 GB at 201², 92 s and 5.0 GB at 251²,
 #: 167 s and 7.6 GB at 301² (COLAMD: 14 s at 101², 144 s and 4.6 GB at 201²).
 DIRECT_SMOOTHING_MAX_NODES = 91_000
+
+#: ``solver='auto'`` uses the direct solve (when the grid is within its limit) for cells
+#: more elongated than this: the iterative solve's stopping test (relative residual 1e-7)
+#: then stops short of the minimum.  Measured on 78² nodes against the direct solve (max
+#: relative difference of S10, S01): square cells 9e-7, aspect 1.25 3e-5, 1.5 5e-4, 2 4e-3,
+#: 4 no convergence in 1000 iterations; steps varying at random by 1.5 / 2 / 4 (aspect up
+#: to 1.5 / 2 / 4): 1e-5, 1.4e-5, 1.1e-4.  The fit is exactly C¹ and interpolating
+#: either way; only its energy is above the minimum (2e-4 relative at aspect 2).
+ASPECT_ITERATIVE = 1.5
 
 #: Largest grid (nodes) for the iterative solve (a few minutes at most on 2 cores).
 ITERATIVE_MAX_NODES = 2_100_000
@@ -123,7 +133,12 @@ def _slope_values(key: str, value, t: np.ndarray) -> np.ndarray:
             v = value(t.copy())
         except Exception as exc:
             raise ValueError(f"`slopes['{key}']` callable failed: {exc}") from exc
-        nodes = np.array(np.broadcast_to(as_float_array(v, f"slopes['{key}'](t)"), t.shape))
+        v = as_float_array(v, f"slopes['{key}'](t)")
+        try:
+            nodes = np.array(np.broadcast_to(v, t.shape))
+        except ValueError:
+            raise ValueError(f"`slopes['{key}']` callable must return a scalar or shape ({t.size},) "
+                             f"(values at the side's nodes), got shape {v.shape}") from None
     else:
         nodes = as_float_array(value, f"slopes['{key}']")
         if nodes.shape != t.shape:
@@ -269,14 +284,9 @@ def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
     return (D @ A).tocsr(), b / scale
 
 
-def _node_spacing(t: np.ndarray) -> np.ndarray:
-    d = np.diff(t)
-    return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
-
-
 # --------------------------------------------------------------------------- the fit
 
-def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
+def _check_solver(solver, smoothing, nodes: int, cells: str) -> str:
     """The solver to use, or ValueError for options or sizes it cannot honour."""
     if not isinstance(solver, str) or solver not in SOLVERS:
         raise ValueError(f"unknown `solver` {solver!r}; allowed: " + ", ".join(map(repr, SOLVERS)))
@@ -299,7 +309,7 @@ def _check_solver(solver, smoothing, slopes, nodes: int, cells: str) -> str:
                          "coarser grid or method='recursion'")
     if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
         raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
-                         f"1450²; 1001² nodes take about 40 s, growing like N); this grid has {nodes} "
+                         f"1449²; 1001² nodes take about 40 s, growing like N); this grid has {nodes} "
                          f"nodes ({cells} cells): use a coarser grid or method='recursion'")
     if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
@@ -321,11 +331,13 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     ``solver``: ``'direct'`` factorises the KKT system (every option; refused above
     :data:`DIRECT_MAX_NODES` nodes), ``'iterative'`` minimises over the free side
     values of the marching null-space parametrisation by preconditioned CG
-    (:mod:`._nullspace`; interpolation without slopes only, every iterate exactly
-    C¹ and interpolating), ``'auto'`` the iterative solve from
-    :data:`ITERATIVE_FROM` nodes on when it applies.  ``tol`` is the CG stopping
-    tolerance (relative residual of the reduced normal equations, default
-    :data:`._nullspace.TOL`; the direct solver ignores it).
+    (:mod:`._nullspace`, :mod:`._iterative`; interpolation, with most sets of
+    slopes; every iterate exactly C¹ and interpolating), ``'auto'`` the iterative
+    solve from :data:`ITERATIVE_FROM` nodes on when it applies and the cells are
+    near square (:data:`ASPECT_ITERATIVE`), with the direct solve as fallback
+    where the grid allows it.  ``tol`` is the CG stopping tolerance (relative
+    residual of the reduced normal equations, default :data:`._nullspace.TOL`;
+    validated always, used by the iterative solve only).
     """
     if not (isinstance(boundary, str) and boundary == "auto"):
         raise ValueError("method='global' chooses all slopes itself: `boundary` must be 'auto', got "
@@ -336,19 +348,35 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         raise ValueError(f"method='global' needs at least 2 cells along each axis (else a quadratic "
                          f"vanishing at every node makes the fit non-unique); got {m}×{n} cells")
     start = time.perf_counter()
+    tol = _check_tol(tol)
+    nodes = len(x) * len(y)
     requested = solver
-    solver = _check_solver(solver, smoothing, slopes, len(x) * len(y), f"{m}×{n}")
+    solver = _check_solver(solver, smoothing, nodes, f"{m}×{n}")
+    direct_ok = nodes <= DIRECT_MAX_NODES
+    if solver == "iterative" and requested == "auto" and direct_ok and _max_aspect(x, y) > ASPECT_ITERATIVE:
+        solver = "direct"              # elongated cells: CG stops short of the minimum (see above)
     if solver == "iterative":
-        from ._iterative import plan_orientation
+        from ._iterative import plan
         sxn, syn, used, _ = _prescribed(x, y, slopes)
         try:
-            plan_orientation(sxn, syn)
-        except ValueError:
-            if requested != "auto" or len(x) * len(y) > DIRECT_MAX_NODES:
-                raise
-            solver = "direct"          # both derivatives on opposite sides: only the KKT takes them
-    if solver == "iterative":
-        return _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used)
+            seeds = plan(sxn, syn)
+        except ValueError as exc:
+            if requested == "auto" and direct_ok:
+                seeds = None           # only the KKT system takes these slopes
+            elif requested == "auto":
+                raise ValueError(f"{exc}; the direct solve that takes them is limited to "
+                                 f"{DIRECT_MAX_NODES} nodes and this grid has {nodes}: prescribe both "
+                                 "derivatives on the left and bottom sides only (mirror the coordinates "
+                                 "so that the shared sides are those), or use a coarser grid") from None
+            else:
+                raise ValueError(f"{exc}: use solver='direct' (up to {DIRECT_MAX_NODES} nodes)") from None
+        if seeds is not None:
+            try:
+                return _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds)
+            except ValueError:
+                if requested != "auto" or not direct_ok:
+                    raise
+        solver = "direct"              # 'auto': the direct solve where CG did not converge
     lay = Layout(x, y)
     N = lay.N
     T = twist_map(lay)
@@ -410,19 +438,29 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                                                  time.perf_counter() - start))
 
 
-def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used) -> GlobalFit:
-    """Interpolation by the matrix-free null-space solve (:mod:`._nullspace`, :mod:`._iterative`).
-
-    ``sxn, syn``: prescribed derivatives at the nodes (NaN where none), ``used`` the
-    validated ``slopes``.
-    """
-    from ._iterative import fit_iterative
+def _check_tol(tol) -> float:
     if tol is not None and (isinstance(tol, (bool, np.bool_))
                             or not isinstance(tol, (int, float, np.integer, np.floating))):
         raise TypeError(f"`tol` must be a float in (0, 1), got {type(tol).__name__}")
     tol = TOL if tol is None else float(tol)
     if not (np.isfinite(tol) and 0 < tol < 1):
         raise ValueError(f"`tol` must be a float in (0, 1), got {tol!r}")
+    return tol
+
+
+def _max_aspect(x: np.ndarray, y: np.ndarray) -> float:
+    """Largest cell aspect ratio ``max(h/k, k/h)`` over the grid."""
+    h, k = np.diff(x), np.diff(y)
+    return float(max(h.max() / k.min(), k.max() / h.min()))
+
+
+def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds) -> GlobalFit:
+    """Interpolation by the matrix-free null-space solve (:mod:`._nullspace`, :mod:`._iterative`).
+
+    ``sxn, syn``: prescribed derivatives at the nodes (NaN where none), ``used`` the
+    validated ``slopes``, ``seeds`` the march's plan for them.
+    """
+    from ._iterative import fit_iterative
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
     q0 = _quadratic_part(x, y, data)
@@ -430,7 +468,7 @@ def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used) -> GlobalFit:
     scale = max(float(np.ptp(data)), float(np.abs(data).max()))
     if (np.abs(data - z0).max() <= _QUADRATIC_FLOOR * scale and not used):
         z0 = data               # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
-    sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), BETA, tol)
+    sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), BETA, tol, seeds)
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
     z = np.ascontiguousarray(data)
     cell = _twists_from_7(x, y, z, sx, sy)

@@ -48,11 +48,16 @@ exactly and Jacobi on the rest, the Gram matrix has condition 6.4 at every size
 preconditioner is an inner Jacobi-CG on the Gram matrix ``Bᵀ S² B`` (a march
 and its transpose per product, about a tenth of an energy product), run to
 :data:`INNER_TOL` (0.05–0.2 give the same total time at 501²); the outer
-iteration is flexible (Polak–Ribière) CG.  Measured on 2 cores (Franke-like data
-with 1 % noise, ``tol=1e-7``): 501² nodes 79 outer / 3 091 inner steps, 14.8 s;
-1001² 77 / 3 774, 57 s with a second process busy on the other core (a Gram
-product 10 ms, an energy product 115–150 ms): the inner steps barely grow with
-the grid, so the cost grows like N (see ``benchmarks/bench_noisy.py --big``).
+iteration is flexible (Polak–Ribière) CG.  The Gram product is :mod:`._gram`'s
+fast kernel.  Measured on 2 cores (Franke + 1 % noise, ``tol=1e-7``,
+``benchmarks/bench_noisy.py --iterative --huge``): 301² nodes 103 outer / 1 999
+inner steps, 1.9 s; 1001² 99 / 4 635, 40 s (a Gram product 6.3 ms, an outer
+product 91 ms): the steps barely grow with the grid, so the cost grows like N.
+
+Elongated cells slow this down and, worse, the relative-residual test then stops
+short of the minimum (the energy is anisotropic by up to the aspect ratio to the
+sixth power, the Gram matrix is not): see :data:`._global.ASPECT_ITERATIVE` for
+the measurements and why ``solver='auto'`` sends such grids to the direct solve.
 """
 
 from __future__ import annotations
@@ -63,14 +68,12 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ._gram import SX, SY, TW, gram_kernel, left_column, steps
+
 __all__ = ["free_layout", "Seeds", "march_kernel", "march_adjoint", "gram_kernel", "energy_apply", "NullSpace",
            "SolverInfo", "TOL"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
-#: The preconditioner's Gram product only needs to be a fixed SPD operator, not exact:
-#: it may contract and reassociate (about 1e-16 relative, measured against the dense
-#: product in the tests).
-_FAST = dict(_JIT, fastmath=True)
 
 #: Default relative residual of the reduced normal equations at which CG stops (on 64²
 #: cells, Franke + 1 % noise, the surface then agrees with the direct solve to 3e-7 of
@@ -85,8 +88,6 @@ INNER_TOL = 0.1
 #: Sampled march columns per side group for the preconditioner.
 _SAMPLES = 9
 
-#: Kinds of seed values (first column of :attr:`Seeds.layout`).
-SX, SY, TW = 0, 1, 2
 
 
 def free_layout(m: int, n: int) -> np.ndarray:
@@ -130,6 +131,11 @@ class Seeds:
 
     @classmethod
     def plan(cls, m: int, n: int, given: frozenset) -> "Seeds":
+        """Seeds of an ``m × n``-cell grid whose sides ``given`` (keys such as
+        ``'sx_left'``) carry prescribed values.  ``layout`` lists (kind, i, j) in the
+        order bottom row (S10, twists or S01), corners S01, left column (S01,
+        twists or S10, S10 at the top), right column, top row; ``free`` marks the
+        seeds the solve chooses."""
         g = given.__contains__
         if g("sx_right") and g("sy_right"):
             raise ValueError("both derivatives on the right side")
@@ -197,15 +203,9 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
     chain_bottom, chain_left, swap_right, swap_top = rules
     m = x.shape[0] - 1
     n = y.shape[0] - 1
-    k = np.empty(n + 1)
-    for j in range(1, n + 1):
-        k[j] = y[j] - y[j - 1]
+    k = steps(y)
     a = np.zeros(n + 1)
-    for j in range(1, n):
-        if chain_left:          # S10 given on the left side: (6) gives the twist instead
-            t[0, j] = 2.0 * (sx[0, j] - sx[0, j - 1]) / k[j] - t[0, j - 1]
-        else:
-            sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
+    left_column(chain_left, k, sx, t)
     for i in range(1, m + 1):
         h = x[i] - x[i - 1]
         if i == m:
@@ -247,29 +247,20 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
 
 
 @nb.njit(**_JIT)
-def march_adjoint(x, y, gsx, gsy, gt, rules, weights=None):
+def march_adjoint(x, y, gsx, gsy, gt, rules):
     """Transpose of the homogeneous march (z = 0), in place.
 
     On entry ``gsx, gsy, gt`` hold a gradient with respect to the marched
     parameters (``gt`` zero outside the cells); on exit their entries at the seed
     positions hold the gradient with respect to the seeds (the other entries are
-    overwritten with intermediate values).
-
-    ``weights = (wx, wy, wtx, wty)`` (1-D) first multiplies the gradient by
-    ``W = diag(wx_i, wy_j, wtx_i wty_j)`` (and zeroes ``gt`` outside the cells),
-    column by column just before the march reaches it: ``Bᵀ W g`` in one pass.
+    overwritten with intermediate values).  :func:`._gram.gram_kernel` is the same
+    arithmetic, reorganised for speed.
     """
     chain_bottom, chain_left, swap_right, swap_top = rules
     m = x.shape[0] - 1
     n = y.shape[0] - 1
-    k = np.empty(n + 1)
-    for j in range(1, n + 1):
-        k[j] = y[j] - y[j - 1]
-    if weights is not None:
-        _weigh_column(weights, gsx, gsy, gt, m, m, n)
+    k = steps(y)
     for i in range(m, 0, -1):
-        if weights is not None:
-            _weigh_column(weights, gsx, gsy, gt, i - 1, m, n)
         h = x[i] - x[i - 1]
         if i == m:
             for j in range(n, 0, -1):
@@ -338,248 +329,6 @@ def march_adjoint(x, y, gsx, gsy, gt, rules, weights=None):
             gsx[0, j - 1] += g
             gt[0, j - 1] += 0.5 * k[j] * g
             gt[0, j] += 0.5 * k[j] * g
-
-
-@nb.njit(inline="always", **_JIT)
-def _weigh_column(weights, gsx, gsy, gt, i, m, n):
-    wx, wy, wtx, wty = weights
-    for j in range(n + 1):
-        gsx[i, j] *= wx[i]
-        gsy[i, j] *= wy[j]
-        gt[i, j] = gt[i, j] * (wtx[i] * wty[j]) if (i < m and j < n) else 0.0
-
-
-@nb.njit(inline="always", **_FAST)
-def _g_seed(i, kind, fj, col_ptr, col_idx, q, sx, sy, t):
-    for p in range(col_ptr[i], col_ptr[i + 1]):
-        a = col_idx[p]
-        if kind[a] == SX:
-            sx[i, fj[a]] = q[a]
-        elif kind[a] == SY:
-            sy[i, fj[a]] = q[a]
-        else:
-            t[i, fj[a]] = q[a]
-
-
-@nb.njit(inline="always", **_FAST)
-def _g_bottom(i, h, chain_bottom, sy, t):
-    if chain_bottom:
-        t[i, 0] = 2.0 * (sy[i, 0] - sy[i - 1, 0]) / h - t[i - 1, 0]
-    else:
-        sy[i, 0] = sy[i - 1, 0] + 0.5 * h * (t[i - 1, 0] + t[i, 0])
-
-
-@nb.njit(inline="always", **_FAST)
-def _g_row(i, j, hh, kj, sx, sy, t, prev, acc):
-    """Twist, (5) and (6) at interior node (i, j); returns the chains' new values."""
-    tw = (-t[i - 1, j - 1] - 0.5 * t[i - 1, j]) - 0.5 * prev
-    t[i, j] = tw
-    sy[i, j] = sy[i - 1, j] + hh * (t[i - 1, j] + tw)
-    acc += 0.5 * kj * (prev + tw)
-    sx[i, j] = acc
-    return tw, acc
-
-
-@nb.njit(inline="always", **_FAST)
-def _g_top(i, h, kn, n, swap, sx, sy, t):
-    r = sx[i, n - 1] / kn + sy[i - 1, n] / h - t[i - 1, n - 1]
-    if swap:
-        sy[i, n] = h * (r - sx[i, n] / kn)
-    else:
-        sx[i, n] = kn * (r - sy[i, n] / h)
-
-
-@nb.njit(inline="always", **_FAST)
-def _r_weigh(i, m, n, wx, wy, wtx, wty, sx, sy, t, gx, gy, gt):
-    for j in range(n + 1):
-        gx[j] = wx[i] * sx[i, j]
-        gy[j] += wy[j] * sy[i, j]
-    if i < m:
-        for j in range(n):
-            gt[j] += wtx[i] * wty[j] * t[i, j]
-
-
-@nb.njit(inline="always", **_FAST)
-def _r_top(h, kn, n, swap, gx, gy, gyp, gtp):
-    if swap:
-        gr = h * gy[n]
-        gx[n] -= gr / kn
-    else:
-        gr = kn * gx[n]
-        gy[n] -= gr / h
-    gx[n - 1] += gr / kn
-    gyp[n] += gr / h
-    gtp[n - 1] -= gr
-
-
-@nb.njit(inline="always", **_FAST)
-def _r_row(j, hh, kj, gx, gy, gt, gyp, gtp, state):
-    """Reverse of (6), (5) and the twist chain at row j of one column (descending j);
-    ``state`` carries the chains ``(acc, carry, cnext, pend)`` from row j + 1."""
-    acc, carry, cnext, pend = state
-    acc += gx[j]
-    c = 0.5 * kj * acc
-    g = gy[j]
-    gyp[j] += g
-    base = gt[j] + c + cnext + hh * g
-    gtw = base + carry
-    gtp[j] += hh * g - 0.5 * gtw + pend
-    return acc, -0.5 * base - 0.5 * carry, c, -gtw
-
-
-@nb.njit(inline="always", **_FAST)
-def _r_bottom(h, chain_bottom, gx, gy, gt, gyp, gtp, state):
-    acc, carry, cnext, pend = state
-    gtp[0] += pend
-    gx[0] += acc
-    gt[0] += cnext + carry
-    if chain_bottom:
-        g = gt[0]
-        gy[0] += 2.0 * g / h
-        gyp[0] -= 2.0 * g / h
-        gtp[0] -= g
-    else:
-        g = gy[0]
-        gyp[0] += g
-        gtp[0] += 0.5 * h * g
-        gt[0] += 0.5 * h * g
-
-
-@nb.njit(inline="always", **_FAST)
-def _r_extract(i, kind, fj, col_ptr, col_idx, gx, gy, gt, out):
-    for p in range(col_ptr[i], col_ptr[i + 1]):
-        a = col_idx[p]
-        if kind[a] == SX:
-            out[a] = gx[fj[a]]
-        elif kind[a] == SY:
-            out[a] = gy[fj[a]]
-        else:
-            out[a] = gt[fj[a]]
-    for j in range(gy.shape[0]):
-        gy[j] = 0.0
-        gt[j] = 0.0
-
-
-@nb.njit(**_FAST)
-def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy, t, out):
-    """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j) on sx, sy and the cell
-    twists) in one march and one reverse sweep.
-
-    The same arithmetic as :func:`march_kernel` followed by :func:`march_adjoint`
-    (the tests compare them), reorganised for speed, since both are bound by the
-    latency of their recurrences: the three recurrences of a column (twists, (5) and
-    (6)) run in one loop, and two neighbouring columns run in the same loop one row
-    apart (column i + 1 at row j − 1 needs column i up to row j − 1 only), so four
-    dependency chains overlap; the reverse sweep does the same with the columns'
-    gradients in three rotating row buffers.  ``sx, sy, t`` are reused buffers,
-    ``col_ptr, col_idx`` list the seeds of each column (a CSR index over ``fi``).
-    """
-    chain_bottom, chain_left, swap_right, swap_top = rules
-    wx, wy, wtx, wty = weights
-    m = x.shape[0] - 1
-    n = y.shape[0] - 1
-    k = np.empty(n + 1)
-    for j in range(1, n + 1):
-        k[j] = y[j] - y[j - 1]
-    # ---------------------------------------------------------------- the march
-    _g_seed(0, kind, fj, col_ptr, col_idx, q, sx, sy, t)
-    for j in range(1, n):
-        if chain_left:
-            t[0, j] = 2.0 * (sx[0, j] - sx[0, j - 1]) / k[j] - t[0, j - 1]
-        else:
-            sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
-    i = 1
-    while i < m:
-        h = x[i] - x[i - 1]
-        _g_seed(i, kind, fj, col_ptr, col_idx, q, sx, sy, t)
-        _g_bottom(i, h, chain_bottom, sy, t)
-        pa, aa = t[i, 0], sx[i, 0]
-        if i + 1 < m:                       # two columns, one row apart
-            h2 = x[i + 1] - x[i]
-            _g_seed(i + 1, kind, fj, col_ptr, col_idx, q, sx, sy, t)
-            _g_bottom(i + 1, h2, chain_bottom, sy, t)
-            pb, ab = t[i + 1, 0], sx[i + 1, 0]
-            pa, aa = _g_row(i, 1, 0.5 * h, k[1], sx, sy, t, pa, aa)
-            for j in range(2, n):
-                pa, aa = _g_row(i, j, 0.5 * h, k[j], sx, sy, t, pa, aa)
-                pb, ab = _g_row(i + 1, j - 1, 0.5 * h2, k[j - 1], sx, sy, t, pb, ab)
-            pb, ab = _g_row(i + 1, n - 1, 0.5 * h2, k[n - 1], sx, sy, t, pb, ab)
-            _g_top(i, h, k[n], n, swap_top[i], sx, sy, t)
-            _g_top(i + 1, h2, k[n], n, swap_top[i + 1], sx, sy, t)
-            i += 2
-        else:
-            for j in range(1, n):
-                pa, aa = _g_row(i, j, 0.5 * h, k[j], sx, sy, t, pa, aa)
-            _g_top(i, h, k[n], n, swap_top[i], sx, sy, t)
-            i += 1
-    _g_seed(m, kind, fj, col_ptr, col_idx, q, sx, sy, t)
-    h = x[m] - x[m - 1]
-    for j in range(1, n + 1):
-        r = sx[m, j - 1] / k[j] + sy[m - 1, j] / h - t[m - 1, j - 1]
-        if swap_right[j]:
-            sx[m, j] = k[j] * (r - sy[m, j] / h)
-        else:
-            sy[m, j] = h * (r - sx[m, j] / k[j])
-    # ---------------------------------------------------------------- the reverse sweep
-    gx = np.empty((2, n + 1))
-    gy = np.zeros((3, n + 1))               # column c's S01 and twist gradients in row c % 3
-    gt = np.zeros((3, n + 1))
-    _r_weigh(m, m, n, wx, wy, wtx, wty, sx, sy, t, gx[0], gy[m % 3], gt[m % 3])
-    for j in range(n, 0, -1):
-        a = gx[0]
-        if swap_right[j]:
-            gr = k[j] * a[j]
-            gy[m % 3, j] -= gr / h
-        else:
-            gr = h * gy[m % 3, j]
-            a[j] -= gr / k[j]
-        a[j - 1] += gr / k[j]
-        gy[(m - 1) % 3, j] += gr / h
-        gt[(m - 1) % 3, j - 1] -= gr
-    _r_extract(m, kind, fj, col_ptr, col_idx, gx[0], gy[m % 3], gt[m % 3], out)
-    i = m - 1
-    while i > 0:
-        h = x[i] - x[i - 1]
-        ca, pa_ = i % 3, (i - 1) % 3
-        _r_weigh(i, m, n, wx, wy, wtx, wty, sx, sy, t, gx[0], gy[ca], gt[ca])
-        _r_top(h, k[n], n, swap_top[i], gx[0], gy[ca], gy[pa_], gt[pa_])
-        sa = (0.0, 0.0, 0.0, 0.0)
-        if i - 1 > 0:                       # two columns, one row apart
-            h2 = x[i - 1] - x[i - 2]
-            cb = (i - 2) % 3
-            _r_weigh(i - 1, m, n, wx, wy, wtx, wty, sx, sy, t, gx[1], gy[pa_], gt[pa_])
-            _r_top(h2, k[n], n, swap_top[i - 1], gx[1], gy[pa_], gy[cb], gt[cb])
-            sb = (0.0, 0.0, 0.0, 0.0)
-            sa = _r_row(n - 1, 0.5 * h, k[n - 1], gx[0], gy[ca], gt[ca], gy[pa_], gt[pa_], sa)
-            for j in range(n - 2, 0, -1):
-                sa = _r_row(j, 0.5 * h, k[j], gx[0], gy[ca], gt[ca], gy[pa_], gt[pa_], sa)
-                sb = _r_row(j + 1, 0.5 * h2, k[j + 1], gx[1], gy[pa_], gt[pa_], gy[cb], gt[cb], sb)
-            sb = _r_row(1, 0.5 * h2, k[1], gx[1], gy[pa_], gt[pa_], gy[cb], gt[cb], sb)
-            _r_bottom(h, chain_bottom, gx[0], gy[ca], gt[ca], gy[pa_], gt[pa_], sa)
-            _r_extract(i, kind, fj, col_ptr, col_idx, gx[0], gy[ca], gt[ca], out)
-            _r_bottom(h2, chain_bottom, gx[1], gy[pa_], gt[pa_], gy[cb], gt[cb], sb)
-            _r_extract(i - 1, kind, fj, col_ptr, col_idx, gx[1], gy[pa_], gt[pa_], out)
-            i -= 2
-        else:
-            for j in range(n - 1, 0, -1):
-                sa = _r_row(j, 0.5 * h, k[j], gx[0], gy[ca], gt[ca], gy[pa_], gt[pa_], sa)
-            _r_bottom(h, chain_bottom, gx[0], gy[ca], gt[ca], gy[pa_], gt[pa_], sa)
-            _r_extract(i, kind, fj, col_ptr, col_idx, gx[0], gy[ca], gt[ca], out)
-            i -= 1
-    a = gx[0]
-    _r_weigh(0, m, n, wx, wy, wtx, wty, sx, sy, t, a, gy[0], gt[0])
-    for j in range(n - 1, 0, -1):
-        if chain_left:
-            g = gt[0, j]
-            a[j] += 2.0 * g / k[j]
-            a[j - 1] -= 2.0 * g / k[j]
-            gt[0, j - 1] -= g
-        else:
-            g = a[j]
-            a[j - 1] += g
-            gt[0, j - 1] += 0.5 * k[j] * g
-            gt[0, j] += 0.5 * k[j] * g
-    _r_extract(0, kind, fj, col_ptr, col_idx, a, gy[0], gt[0], out)
 
 
 # --------------------------------------------------------------------------- energy product

@@ -97,9 +97,10 @@ class TriSpline:
         corner must agree there; more values than free parameters, or values
         the C¹ space cannot meet, raise ValueError.  The iterative solver takes
         both derivatives on the left and bottom sides and one on the right and
-        top (not ∂S/∂x and ∂S/∂y both at the top-right corner), in the grid as
-        given or transposed; other sets need ``solver='direct'`` (``'auto'``
-        falls back to it when the grid is small enough).
+        top (not ∂S/∂x and ∂S/∂y both at the top-right corner); other sets
+        need ``solver='direct'`` (``'auto'`` falls back to it when the grid is
+        small enough).  To meet a neighbour tangentially on a big grid, lay the
+        grid out so that the shared sides are the left and bottom ones.
 
     Attributes
     ----------
@@ -161,13 +162,16 @@ class TriSpline:
     is refused above ``AUTO_MAX_NODES`` (12 000).
 
     From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
-    the matrix-free solver of ``_nullspace.py`` instead: the parameters are the
+    the matrix-free solver of ``_nullspace.py`` instead (when the cells are near
+    square, aspect ratio <= ``ASPECT_ITERATIVE`` = 1.5, or the grid is beyond
+    the direct limit; and falling back to the direct solve if it does not
+    converge): the parameters are the
     paper's march from the 3m + 3n + 2 free side values (so every iterate is
     exactly C¹ and interpolating), and the same energy is minimised over those
     values by preconditioned conjugate gradients (stopping at relative residual
     ``tol``, default 1e-7).  Each iteration costs O(N) and their number barely
     grows with the grid, so the cost grows like N; measured on 2 cores: 301²
-    nodes 2.0 s, 1001² 40 s (see ``_nullspace.py``).  ``slopes`` change
+    nodes 1.9 s, 1001² 40 s (see ``_nullspace.py``).  ``slopes`` change
     the march's seeds and rules, not its cost (see :mod:`._iterative`); it does not
     take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
     solver, iterations, residual and time.

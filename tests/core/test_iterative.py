@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 from trispline_core import TriSpline
 from trispline_core._energy import Layout, c1_rows, twist_map
 from trispline_core._global import fit_global
-from trispline_core._iterative import ORIENTATIONS, plan_orientation
+from trispline_core._iterative import plan
 from trispline_core._nullspace import SX, SY, TW, NullSpace, Seeds, _node_spacing
 
 from .conftest import random_axis
@@ -19,7 +19,7 @@ def _grid(seed, m, n):
     return rng, random_axis(rng, m, start=-0.3, span=1.2), random_axis(rng, n, start=0.5, span=0.9)
 
 
-def _dense_march(space, fixed_zero=True):
+def _dense_march(space):
     """Columns ``B e_a`` of the homogeneous march as rows of (sx, sy, cell twists)."""
     m, n = space.m, space.n
     cols = []
@@ -107,7 +107,7 @@ def test_adjoint_and_gram_are_the_transposes(sides, m, n):
 
 
 def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
-    """Why :data:`ORIENTATIONS` holds only the transposition: the cell twist sits at the lower-left node."""
+    """The half turn is no symmetry of the patches (each cell's twist sits at its lower-left node)."""
     rng, x, y = _grid(7, 7, 6)
     z = rng.standard_normal((8, 7))
     a = fit_global(x, y, z, solver="direct")
@@ -115,7 +115,6 @@ def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
     assert np.abs(a.sx - t.sy.T).max() < 1e-9 * np.abs(a.sx).max()
     h = fit_global(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), solver="direct")     # the half turn
     assert np.abs(a.sx + h.sx[::-1, ::-1]).max() > 1e-3 * np.abs(a.sx).max()
-    assert ORIENTATIONS == (False, True)
 
 
 def _side_values(key, x, y):
@@ -138,7 +137,7 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(2 * X + Y) + 0.3 * X * Y ** 2 + 0.02 * rng.standard_normal(X.shape)
     slopes = {k: _side_values(k, x, y) for k in combo}
-    plan_orientation(*_nodes(x, y, slopes))                     # the march takes them
+    plan(*_nodes(x, y, slopes))                                 # the march takes them
     it = fit_global(x, y, z, slopes=slopes, solver="iterative", tol=1e-11)
     d = fit_global(x, y, z, slopes=slopes, solver="direct")
     for name in ("sx", "sy", "sxy"):
@@ -183,3 +182,52 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
     slopes = {"sx_left": np.zeros(5), "sx_bottom": np.ones(6)}
     with pytest.raises(ValueError, match="inconsistent `slopes` at a corner"):
         fit_global(x, y, z, slopes=slopes, solver="iterative")
+
+
+def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
+    from trispline_core import _global, _nullspace
+    x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    z = np.sin(3 * X + 2 * Y)
+    assert x.size * y.size >= _global.ITERATIVE_FROM and _global._max_aspect(x, y) > _global.ASPECT_ITERATIVE
+    fit = fit_global(x, y, z)
+    assert fit.solver_info.solver == "direct"
+    xs = np.linspace(0, 1, 81)                                      # square cells, 6561 nodes
+    zs = np.sin(3 * xs[:, None] + 2 * xs[None, :])
+    assert fit_global(xs, xs, zs).solver_info.solver == "iterative"
+    monkeypatch.setattr(_nullspace, "MAXITER", 2)                   # CG cannot converge now
+    with pytest.raises(ValueError, match="did not reach the relative residual"):
+        fit_global(xs, xs, zs, solver="iterative")
+    fit = fit_global(xs, xs, zs)                                     # 'auto' falls back
+    assert fit.solver_info.solver == "direct"
+    np.testing.assert_allclose(fit.z, zs, rtol=0, atol=1e-12)
+
+
+def test_slopes_the_march_cannot_take_get_advice_that_fits_the_grid(monkeypatch):
+    from trispline_core import _global
+    x = np.linspace(0, 1, 80)
+    y = np.linspace(0, 1, 81)
+    z = np.zeros((80, 81))
+    slopes = {"sx_right": np.zeros(81), "sy_right": np.zeros(81)}
+    with pytest.raises(ValueError, match=r"cannot honour these `slopes` \(sx_right, sy_right: both derivatives "
+                                         r"on the right side\).*use solver='direct' \(up to"):
+        fit_global(x, y, z, slopes=slopes, solver="iterative")
+    assert fit_global(x, y, z, slopes=slopes).solver_info.solver == "direct"       # 'auto' falls back
+    monkeypatch.setattr(_global, "DIRECT_MAX_NODES", 5000)
+    with pytest.raises(ValueError, match=r"the direct solve that takes them is limited to 5000 nodes and "
+                                         r"this grid has 6480: prescribe both derivatives on the left and "
+                                         r"bottom sides only"):
+        fit_global(x, y, z, slopes=slopes)
+
+
+def test_tol_and_slope_callables_are_checked_on_every_path():
+    _, x, y = _grid(14, 5, 4)
+    z = np.zeros((6, 5))
+    for solver in ("direct", "auto"):
+        with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 5.0"):
+            fit_global(x, y, z, solver=solver, tol=5.0)
+        with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
+            fit_global(x, y, z, solver=solver, tol="x")
+    with pytest.raises(ValueError, match=r"`slopes\['sx_left'\]` callable must return a scalar or shape "
+                                         r"\(5,\) \(values at the side's nodes\), got shape \(3,\)"):
+        fit_global(x, y, z, slopes={"sx_left": lambda t: np.zeros(3)})
