@@ -309,7 +309,7 @@ def _check_solver(solver, smoothing, nodes: int, cells: str) -> str:
                          "coarser grid or method='recursion'")
     if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
         raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
-                         f"1449²; 1001² nodes take about 40 s, growing like N); this grid has {nodes} "
+                         f"1449²; 1001² nodes take 40–51 s, growing like N); this grid has {nodes} "
                          f"nodes ({cells} cells): use a coarser grid or method='recursion'")
     if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "

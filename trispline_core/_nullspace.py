@@ -51,8 +51,8 @@ and its transpose per product, about a tenth of an energy product), run to
 iteration is flexible (Polak–Ribière) CG.  The Gram product is :mod:`._gram`'s
 fast kernel.  Measured on 2 cores (Franke + 1 % noise, ``tol=1e-7``,
 ``benchmarks/bench_noisy.py --iterative --huge``): 301² nodes 103 outer / 1 999
-inner steps, 1.9 s; 1001² 99 / 4 635, 40 s (a Gram product 6.3 ms, an outer
-product 91 ms): the steps barely grow with the grid, so the cost grows like N.
+inner steps, 1.9 s; 1001² 99 / 4 635, 40–51 s over six runs (a Gram product 6.3–8 ms, an outer
+product 91–130 ms): the steps barely grow with the grid, so the cost grows like N.
 
 Elongated cells slow this down and, worse, the relative-residual test then stops
 short of the minimum (the energy is anisotropic by up to the aspect ratio to the

@@ -171,7 +171,7 @@ class TriSpline:
     values by preconditioned conjugate gradients (stopping at relative residual
     ``tol``, default 1e-7).  Each iteration costs O(N) and their number barely
     grows with the grid, so the cost grows like N; measured on 2 cores: 301²
-    nodes 1.9 s, 1001² 40 s (see ``_nullspace.py``).  ``slopes`` change
+    nodes 1.9 s, 1001² 40–51 s (see ``_nullspace.py``).  ``slopes`` change
     the march's seeds and rules, not its cost (see :mod:`._iterative`); it does not
     take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
     solver, iterations, residual and time.
