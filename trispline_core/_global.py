@@ -65,12 +65,14 @@ DIRECT_MAX_NODES = 161_000
 DIRECT_SMOOTHING_MAX_NODES = 91_000
 
 #: ``solver='auto'`` uses the direct solve (when the grid is within its limit) for cells
-#: more elongated than this: the iterative solve's stopping test (relative residual 1e-7)
-#: then stops short of the minimum.  Measured on 78² nodes against the direct solve (max
-#: relative difference of S10, S01): square cells 9e-7, aspect 1.25 3e-5, 1.5 5e-4, 2 4e-3,
-#: 4 no convergence in 1000 iterations; steps varying at random by 1.5 / 2 / 4 (aspect up
-#: to 1.5 / 2 / 4): 1e-5, 1.4e-5, 1.1e-4.  The fit is exactly C¹ and interpolating
-#: either way; only its energy is above the minimum (2e-4 relative at aspect 2).
+#: more elongated than this.  On 78² nodes the two solves differ (max relative difference
+#: of S10, S01): square cells 9e-7, aspect 1.25 3e-5, 1.5 5e-4, 2 4e-3; steps varying at
+#: random by 1.5 / 2 / 4: 1e-5, 1.4e-5, 1.1e-4.  The constrained problem is then
+#: ill-conditioned: at aspect 2 the KKT solution meets the C¹ conditions to 3e-10
+#: (relative) and that slack lowers its energy by 2e-4, while the march is C¹ to rounding
+#: and its CG reaches a true relative residual of 1e-11 (602 iterations) at a fixed
+#: energy; CG needs 331 iterations at tol 1e-7 and does not converge at aspect 4.  The
+#: direct solve is the robust one there.
 ASPECT_ITERATIVE = 1.5
 
 #: Largest grid (nodes) for the iterative solve (a few minutes at most on 2 cores).
@@ -354,7 +356,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     solver = _check_solver(solver, smoothing, nodes, f"{m}×{n}")
     direct_ok = nodes <= DIRECT_MAX_NODES
     if solver == "iterative" and requested == "auto" and direct_ok and _max_aspect(x, y) > ASPECT_ITERATIVE:
-        solver = "direct"              # elongated cells: CG stops short of the minimum (see above)
+        solver = "direct"              # elongated cells: see ASPECT_ITERATIVE
     if solver == "iterative":
         from ._iterative import plan
         sxn, syn, used, _ = _prescribed(x, y, slopes)

@@ -54,10 +54,11 @@ fast kernel.  Measured on 2 cores (Franke + 1 % noise, ``tol=1e-7``,
 inner steps, 1.9 s; 1001² 99 / 4 635, 40–51 s over six runs (a Gram product 6.3–8 ms, an outer
 product 91–130 ms): the steps barely grow with the grid, so the cost grows like N.
 
-Elongated cells slow this down and, worse, the relative-residual test then stops
-short of the minimum (the energy is anisotropic by up to the aspect ratio to the
-sixth power, the Gram matrix is not): see :data:`._global.ASPECT_ITERATIVE` for
-the measurements and why ``solver='auto'`` sends such grids to the direct solve.
+Elongated cells slow this down (the energy is anisotropic by up to the aspect
+ratio to the sixth power, the Gram matrix is not: 331 iterations at aspect 2, no
+convergence at 4) and make the constrained problem ill-conditioned: see
+:data:`._global.ASPECT_ITERATIVE` for the measurements and why ``solver='auto'``
+sends such grids to the direct solve.
 """
 
 from __future__ import annotations
