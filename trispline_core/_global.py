@@ -92,8 +92,9 @@ _REFINE = 4           # steps of iterative refinement against the unregularised 
 _SLOPE_TOL = 1e-9     # relative tolerance for "prescribed slopes are met"
 _EXACT_TRACE = 300    # up to this many nodes GCV uses the exact trace (N solves per λ)
 _PROBES = 24          # Hutchinson probes above that
-_SCAN_STEP = 2.0      # GCV scan step (decades of λ); GCV is smooth in log λ (1.0 chose the same λ
-_GOLDEN_STEPS = 8     # to 0.1 decade on the tests' data, in 27 solves instead of 19)
+_SCAN_STEP = 2.0      # GCV scan step in decades of λ (GCV is smooth in log λ; a 1-decade scan chose
+                      # the same λ to 0.01 decade on five datasets, in 28 solves instead of 20)
+_GOLDEN_STEPS = 8     # golden-section steps after the scan
 _PERMC = "COLAMD"     # column order of the fallback factorisation (no grid shape given)
 _ORDER = "nested"     # "nested": nested dissection of the grid (_ordering.py); "colamd": SuperLU's own
 _PIVOT_THRESH = 0.0   # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
@@ -195,10 +196,10 @@ def _prescribed(x: np.ndarray, y: np.ndarray, slopes):
     return nodes[0], nodes[1], used, labels
 
 
-def _slope_constraints(layout: Layout, slopes):
+def _slope_constraints(layout: Layout, prescribed):
     """Rows ``C q = c`` of the prescribed slopes (q = (z, S10, S01)), a label per row,
-    and the validated ``slopes``."""
-    sxn, syn, used, labels = _prescribed(layout.x, layout.y, slopes)
+    and the validated ``slopes``, from the result of :func:`_prescribed`."""
+    sxn, syn, used, labels = prescribed
     N, n = layout.N, layout.n
     keyed = sorted(((d + 1) * N + i * (n + 1) + j, (d, i, j)) for d, i, j in labels)
     cols = np.array([col for col, _ in keyed], dtype=np.int64)
@@ -357,9 +358,10 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     direct_ok = nodes <= DIRECT_MAX_NODES
     if solver == "iterative" and requested == "auto" and direct_ok and _max_aspect(x, y) > ASPECT_ITERATIVE:
         solver = "direct"              # elongated cells: see ASPECT_ITERATIVE
+    prescribed = _prescribed(x, y, slopes)
     if solver == "iterative":
         from ._iterative import plan
-        sxn, syn, used, _ = _prescribed(x, y, slopes)
+        sxn, syn, used, _ = prescribed
         try:
             seeds = plan(sxn, syn)
         except ValueError as exc:
@@ -382,7 +384,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     lay = Layout(x, y)
     N = lay.N
     T = twist_map(lay)
-    C, c, labels, used = _slope_constraints(lay, slopes)
+    C, c, labels, used = _slope_constraints(lay, prescribed)
     # scaled unknowns q = D q~: z, h S10, k S01 (all in units of z)
     hn = np.repeat(_node_spacing(x), n + 1)
     kn = np.tile(_node_spacing(y), m + 1)
@@ -468,7 +470,7 @@ def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds) -> GlobalF
     q0 = _quadratic_part(x, y, data)
     z0, sx0, sy0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     scale = max(float(np.ptp(data)), float(np.abs(data).max()))
-    if (np.abs(data - z0).max() <= _QUADRATIC_FLOOR * scale and not used):
+    if np.abs(data - z0).max() <= _QUADRATIC_FLOOR * scale and not used:
         z0 = data               # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
     sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), BETA, tol, seeds)
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)

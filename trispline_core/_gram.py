@@ -31,10 +31,11 @@ __all__ = ["SX", "SY", "TW", "gram_kernel", "steps", "left_column"]
 #: Kinds of seed values (first column of :attr:`._nullspace.Seeds.layout`).
 SX, SY, TW = 0, 1, 2
 
-_FAST = dict(cache=True, nogil=True, error_model="numpy", fastmath=True)
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+_FAST = dict(_JIT, fastmath=True)
 
 
-@nb.njit(inline="always", cache=True, nogil=True, error_model="numpy")
+@nb.njit(inline="always", **_JIT)
 def steps(y):
     """``k[j] = y[j] − y[j−1]`` for j ≥ 1 (``k[0]`` unused)."""
     n = y.shape[0] - 1
@@ -44,7 +45,7 @@ def steps(y):
     return k
 
 
-@nb.njit(inline="always", cache=True, nogil=True, error_model="numpy")
+@nb.njit(inline="always", **_JIT)
 def left_column(chain_left, k, sx, t):
     """The march's column 0: S10 up by (6) from the twists, or (S10 given on the left
     side) the twists from S10."""

@@ -90,7 +90,6 @@ INNER_TOL = 0.1
 _SAMPLES = 9
 
 
-
 def free_layout(m: int, n: int) -> np.ndarray:
     """``(3m + 3n + 2, 3)`` int array: kind (0 sx, 1 sy, 2 twist), i, j of each free value
     of the plain march (no prescribed slopes)."""
@@ -117,7 +116,7 @@ class Seeds:
 
     Both derivatives on the right or on the top side (or at the corner (m, n)) leave
     (7) to constrain the interior, which the march cannot express: :meth:`plan`
-    raises ``ValueError``; the caller tries the other orientations first.
+    raises ``ValueError`` (the direct solve takes such sets).
     """
     layout: np.ndarray
     free: np.ndarray
@@ -188,6 +187,12 @@ class Seeds:
                    swap_right, swap_top)
 
 
+@nb.njit(inline="always", **_JIT)
+def _source(z, i, j, h, kj):
+    """The data's term ``3 Δf / (h k)`` of the twist of cell (i−1, j−1)."""
+    return 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * kj)
+
+
 @nb.njit(**_JIT)
 def march_kernel(x, y, z, sx, sy, t, rules, source=True):
     """Fill the dependent node parameters in place (the seeds already set).
@@ -213,7 +218,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
             for j in range(1, n + 1):
                 r = (sx[i, j - 1] / k[j] + sy[i - 1, j] / h - t[i - 1, j - 1])
                 if source:
-                    r += 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k[j])
+                    r += _source(z, i, j, h, k[j])
                 if swap_right[j]:
                     sx[i, j] = k[j] * (r - sy[i, j] / h)
                 else:
@@ -226,7 +231,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
             sy[i, 0] = sy[i - 1, 0] + hh * (t[i - 1, 0] + t[i, 0])
         if source:
             for j in range(1, n):
-                a[j] = 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k[j])
+                a[j] = _source(z, i, j, h, k[j])
         prev = t[i, 0]
         for j in range(1, n):
             b = a[j] - t[i - 1, j - 1] - 0.5 * t[i - 1, j]
@@ -240,7 +245,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
             sx[i, j] = acc
         r = sx[i, n - 1] / k[n] + sy[i - 1, n] / h - t[i - 1, n - 1]
         if source:
-            r += 3.0 * (z[i, n] - z[i - 1, n] + z[i - 1, n - 1] - z[i, n - 1]) / (h * k[n])
+            r += _source(z, i, n, h, k[n])
         if swap_top[i]:
             sy[i, n] = h * (r - sx[i, n] / k[n])
         else:
@@ -425,6 +430,12 @@ def _snn_adjoint(g, i, j, tri, s, t, h, k, w):
     _hessian_adjoint(g, i, j, tri, s, t, h, k, f * k * k, -2 * f * h * k, f * h * h)
 
 
+@nb.njit(inline="always", **_JIT)
+def _pair(beta, a0, a1):
+    """Half-gradient weights ``(w0, w1)`` of an edge term from its end jumps (see below)."""
+    return beta * (2 * a0 + a1) / 6, beta * (a0 + 2 * a1) / 6
+
+
 @nb.njit(parallel=True, **_JIT)
 def _edge_weights(x, y, c, beta, w):
     """Half-gradient weights of every edge term, ``w[i, j, 0:6]`` (read-only on ``c``).
@@ -444,8 +455,7 @@ def _edge_weights(x, y, c, beta, w):
             k = y[j + 1] - y[j]
             a0 = _snn(c, i, j, 0, 0.0, 0.0, h, k) - _snn(c, i, j, 1, 0.0, 0.0, h, k)
             a1 = _snn(c, i, j, 0, 1.0, 1.0, h, k) - _snn(c, i, j, 1, 1.0, 1.0, h, k)
-            w[i, j, 0] = beta * (2 * a0 + a1) / 6
-            w[i, j, 1] = beta * (a0 + 2 * a1) / 6
+            w[i, j, 0], w[i, j, 1] = _pair(beta, a0, a1)
             if i > 0:
                 hl = x[i] - x[i - 1]
                 # I at (s,t) = (0,0), (0,1): Sxx = (2 c3 + 2 c7 t) / h²; II at (0,1), (1,1): (2 c5 + 2 c8 s + 6 c9) / h²
@@ -453,10 +463,7 @@ def _edge_weights(x, y, c, beta, w):
                 r1 = (2 * c[i, j, 0, 3] + 2 * c[i, j, 0, 7]) / (h * h)
                 l0 = (2 * c[i - 1, j, 1, 5] + 6 * c[i - 1, j, 1, 9]) / (hl * hl)
                 l1 = (2 * c[i - 1, j, 1, 5] + 2 * c[i - 1, j, 1, 8] + 6 * c[i - 1, j, 1, 9]) / (hl * hl)
-                a0 = r0 - l0
-                a1 = r1 - l1
-                w[i, j, 2] = beta * (2 * a0 + a1) / 6
-                w[i, j, 3] = beta * (a0 + 2 * a1) / 6
+                w[i, j, 2], w[i, j, 3] = _pair(beta, r0 - l0, r1 - l1)
             else:
                 w[i, j, 2] = 0.0
                 w[i, j, 3] = 0.0
@@ -467,10 +474,7 @@ def _edge_weights(x, y, c, beta, w):
                 r1 = (2 * c[i, j, 1, 3] + 2 * c[i, j, 1, 7]) / (k * k)
                 l0 = (2 * c[i, j - 1, 0, 5] + 6 * c[i, j - 1, 0, 9]) / (kb * kb)
                 l1 = (2 * c[i, j - 1, 0, 5] + 2 * c[i, j - 1, 0, 8] + 6 * c[i, j - 1, 0, 9]) / (kb * kb)
-                a0 = r0 - l0
-                a1 = r1 - l1
-                w[i, j, 4] = beta * (2 * a0 + a1) / 6
-                w[i, j, 5] = beta * (a0 + 2 * a1) / 6
+                w[i, j, 4], w[i, j, 5] = _pair(beta, r0 - l0, r1 - l1)
             else:
                 w[i, j, 4] = 0.0
                 w[i, j, 5] = 0.0
@@ -634,6 +638,7 @@ class NullSpace:
         self.free = np.flatnonzero(self.seeds.free)
         self.size = self.free.size
         self.rules = self.seeds.rules
+        self._by_kind = [np.flatnonzero(self.kind == kind) for kind in (SX, SY, TW)]
         self._zero = np.zeros((m + 1, n + 1))
         self._work = (np.empty((m, n, 2, 10)), np.empty((m, n, 2, 10)), np.empty((m, n, 6)))
         self._grad = tuple(np.empty((m + 1, n + 1)) for _ in range(4))
@@ -643,28 +648,35 @@ class NullSpace:
         full[self.free] = q
         return full
 
+    def _scatter(self, full: np.ndarray, sx, sy, t):
+        """Put every seed of ``full`` in place (the march assigns everything else)."""
+        for sel, arr in zip(self._by_kind, (sx, sy, t)):
+            arr[self.fi[sel], self.fj[sel]] = full[sel]
+
+    def _gather_free(self, gsx, gsy, gt) -> np.ndarray:
+        """The entries of ``(gsx, gsy, gt)`` at the free seeds."""
+        out = np.empty(len(self.kind))
+        for sel, arr in zip(self._by_kind, (gsx, gsy, gt)):
+            out[sel] = arr[self.fi[sel], self.fj[sel]]
+        return out[self.free]
+
+    def _adjoint_in_place(self, gsx, gsy, gt) -> np.ndarray:
+        gt[self.m, :] = 0.0
+        gt[:, self.n] = 0.0
+        march_adjoint(self.x, self.y, gsx, gsy, gt, self.rules)
+        return self._gather_free(gsx, gsy, gt)
+
     def march(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None):
         """``(sx, sy, t)`` of the march from ``z``, free seeds ``q`` and fixed seeds
         ``fixed`` (all seeds, free entries ignored; default zero): exactly C¹ for every q."""
-        full = self._full(q, fixed)
         sx, sy, t = (np.zeros((self.m + 1, self.n + 1)) for _ in range(3))
-        for kind, arr in ((SX, sx), (SY, sy), (TW, t)):
-            sel = self.kind == kind
-            arr[self.fi[sel], self.fj[sel]] = full[sel]
+        self._scatter(self._full(q, fixed), sx, sy, t)
         march_kernel(self.x, self.y, z, sx, sy, t, self.rules)
         return sx, sy, t
 
     def adjoint(self, gsx: np.ndarray, gsy: np.ndarray, gt: np.ndarray) -> np.ndarray:
         """``Bᵀ g`` for a gradient ``g = (gsx, gsy, gt)`` of the marched parameters (copied)."""
-        gsx, gsy, gt = gsx.copy(), gsy.copy(), gt.copy()
-        gt[self.m, :] = 0.0
-        gt[:, self.n] = 0.0
-        march_adjoint(self.x, self.y, gsx, gsy, gt, self.rules)
-        out = np.empty(len(self.kind))
-        for kind, arr in ((SX, gsx), (SY, gsy), (TW, gt)):
-            sel = self.kind == kind
-            out[sel] = arr[self.fi[sel], self.fj[sel]]
-        return out[self.free]
+        return self._adjoint_in_place(gsx.copy(), gsy.copy(), gt.copy())
 
     def hessian(self, z, sx, sy, t):
         """``H p`` for ``p = (z, sx, sy, t)``: the tuple ``(gz, gsx, gsy, gt)`` (reused buffers)."""
@@ -675,20 +687,11 @@ class NullSpace:
         """``Bᵀ H B q`` (the same as ``adjoint(hessian(march(0, q)))``, in reused buffers)."""
         if not hasattr(self, "_reduced_buffers"):
             self._reduced_buffers = tuple(np.zeros((self.m + 1, self.n + 1)) for _ in range(3))
-            self._by_kind = [(self.kind == kind).nonzero()[0] for kind in (SX, SY, TW)]
-        full = self._full(q)
         bufs = self._reduced_buffers
-        for sel, arr in zip(self._by_kind, bufs):     # the march assigns everything else
-            arr[self.fi[sel], self.fj[sel]] = full[sel]
+        self._scatter(self._full(q), *bufs)
         march_kernel(self.x, self.y, self._zero, *bufs, self.rules, False)
         _, gsx, gsy, gt = self.hessian(self._zero, *bufs)
-        gt[self.m, :] = 0.0
-        gt[:, self.n] = 0.0
-        march_adjoint(self.x, self.y, gsx, gsy, gt, self.rules)
-        out = np.empty(len(self.kind))
-        for sel, arr in zip(self._by_kind, (gsx, gsy, gt)):
-            out[sel] = arr[self.fi[sel], self.fj[sel]]
-        return out[self.free]
+        return self._adjoint_in_place(gsx, gsy, gt)           # the hessian's own buffers
 
     def gradient_at(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
         """``Bᵀ H march(z, q, fixed)``: half the gradient of E over q."""
