@@ -16,6 +16,9 @@ Where to read what:
 
 from ._patches import BB_INDICES, MONOMIAL_POWERS
 from ._spline import DERIVATIVES, METHODS, TriSpline
+from ._validation import as_axis as check_axis
+from ._validation import as_values as check_values
 
-__all__ = ["TriSpline", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS"]
+__all__ = ["TriSpline", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",
+           "check_values"]
 __version__ = "0.1.0"

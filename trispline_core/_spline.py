@@ -242,6 +242,53 @@ class TriSpline:
         # --- end of method dispatch ---
         self._init_lookup()
 
+    @classmethod
+    def from_parameters(cls, x, y, z, sx, sy, sxy) -> "TriSpline":
+        """A spline from ready node parameters (no fitting; the evaluator alone).
+
+        Parameters
+        ----------
+        x : (m+1,) array_like
+            Strictly increasing node abscissae.
+        y : (n+1,) array_like
+            Strictly increasing node ordinates.
+        z, sx, sy, sxy : (m+1, n+1) array_like
+            Node values, ∂S/∂x, ∂S/∂y and twists; the twist of cell ``(i, j)`` is
+            ``sxy[i, j]`` (the last row and column belong to no cell and are kept
+            as given).
+
+        Notes
+        -----
+        The patches are those of the paper whatever the parameters; the result is
+        C¹ exactly when they satisfy conditions (5)–(7) (as the output of any
+        fit does).  Use this to rebuild a spline from stored parameters or to
+        study what other parameters do (``preview.c0_twin``).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from trispline_core import TriSpline
+        >>> x = np.linspace(0, 1, 4); y = np.linspace(0, 1, 5)
+        >>> s = TriSpline(x, y, np.add.outer(x, 2 * y))
+        >>> t = TriSpline.from_parameters(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
+        >>> bool(np.array_equal(t.grid(x, y), s.grid(x, y)))
+        True
+        """
+        self = cls.__new__(cls)
+        self.x = as_axis(x, "x")
+        self.y = as_axis(y, "y")
+        shape = (self.x.size, self.y.size)
+        self.z = as_values(z, "z", shape)
+        self.sx = as_values(sx, "sx", shape)
+        self.sy = as_values(sy, "sy", shape)
+        self.sxy = as_values(sxy, "sxy", shape)
+        self.method = "parameters"
+        self.order = "columns"
+        self.boundary = dict(sx_bottom=self.sx[:, 0].copy(), sxy_bottom=self.sxy[:, 0].copy(),
+                             sy_left=self.sy[0, :].copy(), sxy_left=self.sxy[0, :].copy())
+        self._init_lookup()
+        return self
+
     def _fit_global(self, fit_global, boundary, smoothing, slopes, solver, tol):
         """The global method (``_global.py``): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
