@@ -51,7 +51,7 @@ def problem(n: int):
 
 def run_case(n: int, mode: str, order: str, out: str) -> None:
     """One fit in this process; writes timings, memory and the node parameters to ``out``."""
-    from trispline_core import _global
+    from trispline_core.fit import global_fit as _global
     _global._ORDER = order
     _global.DIRECT_MAX_NODES = _global.DIRECT_SMOOTHING_MAX_NODES = 10 ** 9    # measure beyond
     _global.AUTO_MAX_NODES = 10 ** 9                                           # the limits

@@ -14,8 +14,8 @@ Where to read what:
 * ``_spline.py``     — :class:`TriSpline`, the public object
 """
 
-from ._patches import BB_INDICES, MONOMIAL_POWERS
-from ._spline import DERIVATIVES, METHODS, TriSpline
+from .scheme.patches import BB_INDICES, MONOMIAL_POWERS
+from .evaluator.spline import DERIVATIVES, METHODS, TriSpline
 from ._validation import as_axis as check_axis
 from ._validation import as_values as check_values
 

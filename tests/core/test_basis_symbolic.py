@@ -16,8 +16,8 @@ import pytest
 
 sp = pytest.importorskip("sympy")
 
-from trispline_core import _basis  # noqa: E402
-from trispline_core._patches import MONOMIAL_POWERS, MONOMIALS, patch_I, patch_II  # noqa: E402
+from trispline_core.scheme import basis as _basis  # noqa: E402
+from trispline_core.scheme.patches import MONOMIAL_POWERS, MONOMIALS, patch_I, patch_II  # noqa: E402
 
 u, v = sp.symbols("u v")
 
@@ -184,7 +184,7 @@ def test_recursion_follows_from_5_6_7():
 def test_bernstein_matrix_reproduces_the_monomials():
     from math import factorial
 
-    from trispline_core._patches import BB_INDICES, BERNSTEIN
+    from trispline_core.scheme.patches import BB_INDICES, BERNSTEIN
     s_, t_ = sp.symbols("s t")
     lam = (1 - t_, t_ - s_, s_)
     for col, (a, b) in enumerate(MONOMIAL_POWERS):
@@ -198,7 +198,7 @@ def test_bernstein_matrix_reproduces_the_monomials():
 @pytest.mark.parametrize("ns,nt", [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)])
 def test_compiled_evaluation_formulas_are_the_patch_derivatives(ns, nt):
     """The numba kernel's hand-written basis derivatives, run on sympy symbols."""
-    from trispline_core import _kernels
+    from trispline_core.evaluator import kernels as _kernels
     s_, t_ = sp.symbols("s t")
     d = sp.symbols("F0 F1 F2 A0 A1 A2 B0 B1 B2 C")
     literal = patch_I(s_, t_, {(0, 0): d[0], (0, 1): d[1], (1, 1): d[2]},

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from trispline_core import TriSpline
-from trispline_core._energy import Layout, c1_rows, energy_rows, twist_map
+from trispline_core.fit.energy import Layout, c1_rows, energy_rows, twist_map
 
 from .conftest import franke, random_axis
 
@@ -128,7 +128,7 @@ def test_slopes_met_at_nodes_and_along_side():
 
 
 def test_last_twists_exact_for_cubics():
-    from trispline_core._global import _fill_twists
+    from trispline_core.fit.global_fit import _fill_twists
     _, x, y, (X, Y) = grid(17)
     sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
     out = _fill_twists(Layout(x, y), sxy[:-1, :-1], sx, sy)
@@ -177,9 +177,9 @@ def test_bad_options_raise():
 
 # --------------------------------------------------------------------------- the iterative (null-space) solver
 
-from trispline_core import _global as global_mod  # noqa: E402
-from trispline_core._global import DIRECT_MAX_NODES, fit_global  # noqa: E402
-from trispline_core._nullspace import NullSpace, energy_apply, free_layout  # noqa: E402
+from trispline_core.fit import global_fit as global_mod  # noqa: E402
+from trispline_core.fit.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
+from trispline_core.fit.cg import NullSpace, energy_apply, free_layout  # noqa: E402
 
 
 def _p_vector(z, sx, sy, t):
@@ -327,7 +327,7 @@ def test_solver_options_and_size_limits_raise():
 
 
 def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
-    from trispline_core._global import AUTO_MAX_NODES
+    from trispline_core.fit.global_fit import AUTO_MAX_NODES
     n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
     x = np.linspace(0, 1, n)
     with pytest.raises(ValueError, match=f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes.*pass it as a number"):
@@ -335,7 +335,7 @@ def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
 
 
 def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
-    from trispline_core import _global
+    from trispline_core.fit import global_fit as _global
     monkeypatch.setattr(_global, "ITERATIVE_MAX_NODES", 100)
     x = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match=r"the iterative global solve is limited to 100 nodes"):
@@ -344,7 +344,7 @@ def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
 
 # --------------------------------------------------------------------------- the direct solve's ordering
 
-from trispline_core._ordering import nested_dissection, saddle_point_order  # noqa: E402
+from trispline_core.fit.ordering import nested_dissection, saddle_point_order  # noqa: E402
 
 
 def _stencil_graph(rows, cols, reach):

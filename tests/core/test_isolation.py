@@ -22,7 +22,7 @@ def test_core_sources_name_no_cad_package():
     import pathlib
 
     import trispline_core
-    for path in pathlib.Path(trispline_core.__file__).parent.glob("*.py"):
+    for path in pathlib.Path(trispline_core.__file__).parent.rglob("*.py"):
         text = path.read_text()
         for name in ("import OCP", "from OCP", "import cadquery", "from cadquery", "build123d",
                      "import trimesh", "trispline_cad"):

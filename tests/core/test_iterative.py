@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from trispline_core import TriSpline
-from trispline_core._energy import Layout, c1_rows, twist_map
-from trispline_core._global import fit_global
-from trispline_core._iterative import plan
-from trispline_core._nullspace import SX, SY, TW, NullSpace, Seeds, _node_spacing
+from trispline_core.fit.energy import Layout, c1_rows, twist_map
+from trispline_core.fit.global_fit import fit_global
+from trispline_core.fit.seeds import plan
+from trispline_core.fit.cg import SX, SY, TW, NullSpace, Seeds, _node_spacing
 
 from .conftest import random_axis
 
@@ -153,7 +153,7 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
 
 
 def _nodes(x, y, slopes):
-    from trispline_core._global import _prescribed
+    from trispline_core.fit.global_fit import _prescribed
     sxn, syn, _, _ = _prescribed(x, y, slopes)
     return sxn, syn
 
@@ -185,7 +185,7 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
 
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
-    from trispline_core import _global, _nullspace
+    from trispline_core.fit import cg as _nullspace, global_fit as _global
     x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)
@@ -204,7 +204,7 @@ def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monke
 
 
 def test_slopes_the_march_cannot_take_get_advice_that_fits_the_grid(monkeypatch):
-    from trispline_core import _global
+    from trispline_core.fit import global_fit as _global
     x = np.linspace(0, 1, 80)
     y = np.linspace(0, 1, 81)
     z = np.zeros((80, 81))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from trispline_core import TriSpline
-from trispline_core._recursion import march, march_reference
+from trispline_core.scheme.recursion import march, march_reference
 
 from .conftest import random_axis
 

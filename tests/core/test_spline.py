@@ -275,7 +275,7 @@ def test_grid_evaluation_matches_pointwise(rng):
 @pytest.mark.parametrize("n", [3, 11, 17, 101, 199])
 def test_uniform_fast_path_locates_like_the_binary_search(n):
     """On node lines the triangle of the cell to the right is used, whatever the spacing."""
-    from trispline_core import _kernels
+    from trispline_core.evaluator import kernels as _kernels
     x = np.linspace(0.1, 0.3, n)
     xq = np.concatenate([x, np.nextafter(x, -np.inf), np.nextafter(x, np.inf), [-1e300, 1e300, -5.0, 5.0]])
     fast = [_kernels._locate.py_func(x, q, True) for q in xq]

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels, _patches
-from ._boundary import resolve_boundary
-from ._recursion import ORDERS, march
-from ._validation import as_axis, as_float_array, as_values, check_choice
+from ..scheme import patches as _patches
+from . import kernels as _kernels
+from ..scheme.boundary import resolve_boundary
+from ..scheme.recursion import ORDERS, march
+from .._validation import as_axis, as_float_array, as_values, check_choice
 
 __all__ = ["TriSpline", "METHODS", "DERIVATIVES"]
 
@@ -237,7 +238,7 @@ class TriSpline:
             self.sx, self.sy, self.sxy = march(self.x, self.y, self.z, b["sx_bottom"], b["sxy_bottom"],
                                                b["sy_left"], b["sxy_left"], self.order)
         else:
-            from ._global import fit_global
+            from ..fit.global_fit import fit_global
             self._fit_global(fit_global, boundary, smoothing, slopes, solver, tol)
         # --- end of method dispatch ---
         self._init_lookup()

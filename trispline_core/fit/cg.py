@@ -69,7 +69,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ._gram import SX, SY, TW, gram_kernel, left_column, steps
+from .gram import SX, SY, TW, gram_kernel, left_column, steps
 
 __all__ = ["free_layout", "Seeds", "march_kernel", "march_adjoint", "gram_kernel", "energy_apply", "NullSpace",
            "SolverInfo", "TOL"]
@@ -340,7 +340,7 @@ def march_adjoint(x, y, gsx, gsy, gt, rules):
 # --------------------------------------------------------------------------- energy product
 
 #: ``MONOMIALS`` of :mod:`._patches`, copied as a contiguous array for the kernels.
-from ._patches import MONOMIALS as _MONO  # noqa: E402
+from ..scheme.patches import MONOMIALS as _MONO  # noqa: E402
 
 _MONO = np.ascontiguousarray(_MONO)
 

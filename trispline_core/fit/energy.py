@@ -33,7 +33,7 @@ from math import comb, factorial, sqrt
 import numpy as np
 import scipy.sparse as sp
 
-from ._patches import MONOMIAL_POWERS, MONOMIALS
+from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
 __all__ = ["Layout", "functional", "energy_rows", "c1_rows", "twist_map", "side_rows"]
 

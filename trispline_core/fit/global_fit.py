@@ -38,10 +38,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from ._energy import BETA, Layout, c1_rows, energy_rows, twist_map
-from ._nullspace import TOL, SolverInfo, _node_spacing
-from ._ordering import saddle_point_order
-from ._validation import as_float_array
+from .energy import BETA, Layout, c1_rows, energy_rows, twist_map
+from .cg import TOL, SolverInfo, _node_spacing
+from .ordering import saddle_point_order
+from .._validation import as_float_array
 
 __all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "ASPECT_ITERATIVE", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
            "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global"]
@@ -360,7 +360,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         solver = "direct"              # elongated cells: see ASPECT_ITERATIVE
     prescribed = _prescribed(x, y, slopes)
     if solver == "iterative":
-        from ._iterative import plan
+        from .seeds import plan
         sxn, syn, used, _ = prescribed
         try:
             seeds = plan(sxn, syn)
@@ -464,7 +464,7 @@ def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds) -> GlobalF
     ``sxn, syn``: prescribed derivatives at the nodes (NaN where none), ``used`` the
     validated ``slopes``, ``seeds`` the march's plan for them.
     """
-    from ._iterative import fit_iterative
+    from .seeds import fit_iterative
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
     q0 = _quadratic_part(x, y, data)

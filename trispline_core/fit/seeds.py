@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._nullspace import SX, SY, NullSpace, Seeds
+from .cg import SX, SY, NullSpace, Seeds
 
 __all__ = ["plan", "fit_iterative"]
 

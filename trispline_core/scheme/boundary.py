@@ -29,7 +29,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from ._validation import as_float_array
+from .._validation import as_float_array
 
 __all__ = ["BOUNDARY_KEYS", "resolve_boundary", "estimate_boundary"]
 

@@ -31,7 +31,7 @@ from math import comb, factorial
 
 import numpy as np
 
-from ._basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
+from .basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
 
 __all__ = [
     "patch_I", "patch_II", "MONOMIAL_POWERS", "MONOMIALS", "BB_INDICES", "BERNSTEIN",

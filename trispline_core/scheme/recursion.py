@@ -21,7 +21,7 @@ from typing import Literal
 
 import numpy as np
 
-from . import _kernels
+from ..evaluator import kernels as _kernels
 
 __all__ = ["march", "march_reference", "ORDERS"]
 
