@@ -128,7 +128,7 @@ def test_slopes_met_at_nodes_and_along_side():
 
 
 def test_last_twists_exact_for_cubics():
-    from trispline_core.fit.global_fit import _fill_twists
+    from trispline_core.fit.energy import fill_twists as _fill_twists
     _, x, y, (X, Y) = grid(17)
     sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
     out = _fill_twists(Layout(x, y), sxy[:-1, :-1], sx, sy)
@@ -179,7 +179,9 @@ def test_bad_options_raise():
 
 from trispline_core.fit import global_fit as global_mod  # noqa: E402
 from trispline_core.fit.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
-from trispline_core.fit.cg import NullSpace, energy_apply, free_layout  # noqa: E402
+from trispline_core.fit.cg import NullSpace  # noqa: E402
+from trispline_core.fit.energy_kernels import energy_apply  # noqa: E402
+from trispline_core.fit.seeds import free_layout  # noqa: E402
 
 
 def _p_vector(z, sx, sy, t):
@@ -191,7 +193,7 @@ def _p_vector(z, sx, sy, t):
 @given(seed=st.integers(0, 10_000), m=st.integers(2, 9), n=st.integers(2, 9))
 def test_march_is_exactly_c1_for_every_free_vector(seed, m, n):
     rng, x, y, _ = grid(seed, m, n)
-    space = NullSpace(x, y, 1.0)
+    space = NullSpace(x, y)
     assert space.size == 3 * m + 3 * n + 2 == len(free_layout(m, n))
     z = rng.standard_normal((m + 1, n + 1))
     q = rng.standard_normal(space.size)
@@ -205,7 +207,7 @@ def test_march_is_exactly_c1_for_every_free_vector(seed, m, n):
 
 def test_march_basis_spans_the_whole_c1_space():
     _, x, y, _ = grid(2, 6, 5)
-    space = NullSpace(x, y, 1.0)
+    space = NullSpace(x, y)
     zero = np.zeros((7, 6))
     B = np.array([_p_vector(zero, *space.march(zero, e)) for e in np.eye(space.size)]).T
     lay = Layout(x, y)
@@ -217,7 +219,7 @@ def test_march_basis_spans_the_whole_c1_space():
 
 def test_march_adjoint_dot_product():
     rng, x, y, _ = grid(4, 8, 6)
-    space = NullSpace(x, y, 1.0)
+    space = NullSpace(x, y)
     zero = np.zeros((9, 7))
     for _ in range(3):
         q = rng.standard_normal(space.size)
@@ -238,7 +240,7 @@ def test_energy_kernel_matches_assembled_energy():
     t[7, :] = 0.0
     t[:, 5] = 0.0
     out = tuple(np.empty((8, 6)) for _ in range(4))
-    energy_apply(x, y, z, sx, sy, t, 1.0, (np.empty((7, 5, 2, 10)), np.empty((7, 5, 2, 10)), np.empty((7, 5, 6))), out)
+    energy_apply(x, y, z, sx, sy, t, (np.empty((7, 5, 2, 10)), np.empty((7, 5, 2, 10)), np.empty((7, 5, 6))), out)
     ref = G.T @ (G @ _p_vector(z, sx, sy, t))
     np.testing.assert_allclose(_p_vector(*out), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
@@ -312,7 +314,7 @@ def test_solver_options_and_size_limits_raise():
         fit_global(x, y, z, solver="iterative", tol="1e-8")
     rng = np.random.default_rng(1)
     with pytest.raises(ValueError, match="did not reach the relative residual 1e-12 in 3 conjugate-gradient"):
-        NullSpace(x, y, 1.0).minimise(rng.standard_normal(z.shape), 1e-12, maxiter=3)
+        NullSpace(x, y).minimise(rng.standard_normal(z.shape), 1e-12, maxiter=3)
     big = np.linspace(0, 1, int(np.sqrt(DIRECT_MAX_NODES)) + 1)
     assert big.size ** 2 > DIRECT_MAX_NODES
     with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes.*"
@@ -400,16 +402,17 @@ def test_nested_dissection_order_gives_the_colamd_fit(monkeypatch, smoothing, sl
     z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
     if slopes:
         slopes = {"sx_left": np.cos(y), "sy_top": np.sin(x), "sy_bottom": np.full(len(x), 0.5)}
+    from trispline_core.fit import direct
     seen = []
-    real = global_mod._KKT.__init__
+    real = direct.KKT.__init__
 
     def spy(self, *args, **kw):
         real(self, *args, **kw)
         seen.append(self.perm is not None)
-    monkeypatch.setattr(global_mod._KKT, "__init__", spy)
+    monkeypatch.setattr(direct.KKT, "__init__", spy)
     new = fit_global(x, y, z, smoothing=smoothing, slopes=slopes, solver="direct")
-    monkeypatch.setattr(global_mod, "_ORDER", "colamd")
-    old = fit_global(x, y, z, smoothing=smoothing, slopes=slopes, solver="direct")
+    old = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=global_mod.prescribed(x, y, slopes),
+                            order="colamd")
     assert seen == [True, False]
     for name in ("z", "sx", "sy", "sxy"):
         ref = getattr(old, name)

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from trispline_core import TriSpline
+from trispline_core import ConvergenceError, TriSpline
 from trispline_core.fit.energy import Layout, c1_rows, twist_map
 from trispline_core.fit.global_fit import fit_global
-from trispline_core.fit.seeds import plan
-from trispline_core.fit.cg import SX, SY, TW, NullSpace, Seeds, _node_spacing
+from trispline_core.fit.cg import NullSpace
+from trispline_core.fit.energy import node_spacing as _node_spacing
+from trispline_core.fit.seeds import SX, SY, TW, Seeds, plan
 
 from .conftest import random_axis
 
@@ -40,7 +41,7 @@ SIDE_SETS = [(), ("sx_bottom",), ("sy_bottom",), ("sx_left",), ("sy_left",), ("s
 def test_march_with_every_rule_is_exactly_c1(seed, m, n, sides):
     rng, x, y = _grid(seed, m, n)
     seeds = Seeds.plan(m, n, frozenset(sides))
-    space = NullSpace(x, y, 1.0, seeds)
+    space = NullSpace(x, y, seeds)
     z = rng.standard_normal((m + 1, n + 1))
     fixed = rng.standard_normal(len(space.kind))
     sx, sy, t = space.march(z, rng.standard_normal(space.size), fixed)
@@ -62,7 +63,7 @@ def test_free_seeds_span_the_constrained_c1_space(sides):
     """dim of the march's image = dim of {C¹, z = 0, prescribed values = 0}: nothing lost, nothing extra."""
     _, x, y = _grid(3, 6, 5)
     seeds = Seeds.plan(6, 5, frozenset(sides))
-    space = NullSpace(x, y, 1.0, seeds)
+    space = NullSpace(x, y, seeds)
     B = _dense_march(space)
     lay = Layout(x, y)
     N = lay.N
@@ -85,7 +86,7 @@ def test_free_seeds_span_the_constrained_c1_space(sides):
 @pytest.mark.parametrize("m, n", [(7, 6), (8, 2), (2, 5)])      # pairs of columns, an odd one, none
 def test_adjoint_and_gram_are_the_transposes(sides, m, n):
     rng, x, y = _grid(5, m, n)
-    space = NullSpace(x, y, 1.0, Seeds.plan(m, n, frozenset(sides)))
+    space = NullSpace(x, y, Seeds.plan(m, n, frozenset(sides)))
     B = _dense_march(space)
     g = rng.standard_normal(B.shape[0])
     N = (m + 1) * (n + 1)
@@ -153,8 +154,8 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
 
 
 def _nodes(x, y, slopes):
-    from trispline_core.fit.global_fit import _prescribed
-    sxn, syn, _, _ = _prescribed(x, y, slopes)
+    from trispline_core.fit.global_fit import prescribed
+    sxn, syn, _, _ = prescribed(x, y, slopes)
     return sxn, syn
 
 
@@ -185,7 +186,7 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
 
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
-    from trispline_core.fit import cg as _nullspace, global_fit as _global
+    from trispline_core.fit import cg, global_fit as _global
     x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)
@@ -195,8 +196,8 @@ def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monke
     xs = np.linspace(0, 1, 81)                                      # square cells, 6561 nodes
     zs = np.sin(3 * xs[:, None] + 2 * xs[None, :])
     assert fit_global(xs, xs, zs).solver_info.solver == "iterative"
-    monkeypatch.setattr(_nullspace, "MAXITER", 2)                   # CG cannot converge now
-    with pytest.raises(ValueError, match="did not reach the relative residual"):
+    monkeypatch.setattr(cg, "MAXITER", 2)                           # CG cannot converge now
+    with pytest.raises(ConvergenceError, match="did not reach the relative residual"):
         fit_global(xs, xs, zs, solver="iterative")
     fit = fit_global(xs, xs, zs)                                     # 'auto' falls back
     assert fit.solver_info.solver == "direct"

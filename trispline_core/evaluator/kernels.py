@@ -1,6 +1,7 @@
-"""Compiled kernels (numba): the marching recursion and patch evaluation.
+"""Compiled evaluation kernels (numba): locate the cell, evaluate a patch or its derivatives.
 
-These are the hot loops behind :mod:`._recursion` and :class:`TriSpline`.
+These are the hot loops behind :class:`~trispline_core.TriSpline` evaluation
+(the recursion's own kernels are in :mod:`trispline_core.scheme.recursion`).
 Every kernel is compiled once and cached on disk (``cache=True``), so a fresh
 process loads machine code instead of compiling.  The tests check each
 kernel against a straightforward Python loop of the paper's formulas.
@@ -11,60 +12,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+__all__ = ["evaluate", "evaluate_grid", "evaluate_with_gradient"]
+
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
-
-
-# --------------------------------------------------------------------------- recursion
-
-@nb.njit(inline="always", **_JIT)
-def _twist(z, sxy, i, j, h, k):
-    """Theorem, first line: S11(i, j) from the three twists behind it.
-
-    The twist below, ``S11(i, j−1)``, is subtracted last: marching by columns it
-    is the value computed one step before, so the dependency chain between steps
-    is one multiply and one subtract (twice as fast as the paper's order of terms).
-    Both marching orders use this same expression, so they agree bit for bit.
-    """
-    return (((3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
-              - sxy[i - 1, j - 1]) - 0.5 * sxy[i - 1, j]) - 0.5 * sxy[i, j - 1])
-
-
-@nb.njit(**_JIT)
-def march_columns(x, y, z, sx, sy, sxy):
-    """March column by column (x = x_1, x_2, …), filling sx, sy, sxy in place.
-
-    On entry ``sx[:, 0], sxy[:, 0]`` (bottom line) and ``sy[0, :], sxy[0, :]``
-    (left line) hold the boundary data.
-    """
-    m = x.shape[0] - 1
-    n = y.shape[0] - 1
-    for i in range(1, m + 1):
-        h = x[i] - x[i - 1]
-        for j in range(1, n + 1):
-            sxy[i, j] = _twist(z, sxy, i, j, h, y[j] - y[j - 1])
-        for j in range(n + 1):
-            sy[i, j] = sy[i - 1, j] + 0.5 * h * (sxy[i, j] + sxy[i - 1, j])
-        for j in range(1, n + 1):
-            sx[i - 1, j] = sx[i - 1, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[i - 1, j] + sxy[i - 1, j - 1])
-    for j in range(1, n + 1):
-        sx[m, j] = sx[m, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[m, j] + sxy[m, j - 1])
-
-
-@nb.njit(**_JIT)
-def march_rows(x, y, z, sx, sy, sxy):
-    """March row by row (y = y_1, y_2, …); the same arithmetic as :func:`march_columns`."""
-    m = x.shape[0] - 1
-    n = y.shape[0] - 1
-    for j in range(1, n + 1):
-        k = y[j] - y[j - 1]
-        for i in range(1, m + 1):
-            sxy[i, j] = _twist(z, sxy, i, j, x[i] - x[i - 1], k)
-        for i in range(m + 1):
-            sx[i, j] = sx[i, j - 1] + 0.5 * k * (sxy[i, j] + sxy[i, j - 1])
-        for i in range(1, m + 1):
-            sy[i, j - 1] = sy[i - 1, j - 1] + 0.5 * (x[i] - x[i - 1]) * (sxy[i, j - 1] + sxy[i - 1, j - 1])
-    for i in range(1, m + 1):
-        sy[i, n] = sy[i - 1, n] + 0.5 * (x[i] - x[i - 1]) * (sxy[i, n] + sxy[i - 1, n])
 
 
 # --------------------------------------------------------------------------- evaluation

@@ -1,19 +1,28 @@
-"""The public object: :class:`TriSpline`."""
+"""The evaluator: :class:`TriSpline` (fitting entry point, evaluation, exact polynomials).
+
+``TriSpline(x, y, z, method=...)`` delegates the fit: the recursion to
+:func:`trispline_core.scheme.recursion.fit_recursion`, the global method to
+:func:`trispline_core.fit.global_fit.fit_global`; each validates its own options.
+:meth:`TriSpline.from_parameters` builds the evaluator from ready node parameters.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..scheme import patches as _patches
-from . import kernels as _kernels
-from ..scheme.boundary import resolve_boundary
-from ..scheme.recursion import ORDERS, march
 from .._validation import as_axis, as_float_array, as_values, check_choice
+from ..fit.global_fit import fit_global
+from ..scheme import patches as _patches
+from ..scheme.recursion import fit_recursion
+from . import kernels as _kernels
 
 __all__ = ["TriSpline", "METHODS", "DERIVATIVES"]
 
 METHODS = ("recursion", "global")
 DERIVATIVES = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2))
+
+#: What only a global fit reports; None after a recursion fit or :meth:`TriSpline.from_parameters`.
+_GLOBAL_REPORT = ("data", "residuals", "smoothing", "gcv", "slopes", "solver_info")
 
 
 def _check_inside(name: str, q: np.ndarray, shape: tuple, nodes: np.ndarray) -> None:
@@ -68,21 +77,25 @@ class TriSpline:
         parameters they leave free are chosen all at once by minimising the
         energy E of Notes (one sparse KKT solve); stable on noisy data.  Needs
         ``m, n >= 2`` and ``boundary='auto'``.
-    order : {'columns', 'rows'}, optional
-        Marching order of the recursion: column by column (left to right) or row
-        by row (bottom to top).  Both perform the same arithmetic and give
-        identical numbers.
+    order : {'columns', 'rows'} or None, optional (method='recursion' only)
+        Marching order of the recursion: column by column (left to right; the
+        default, also for None) or row by row (bottom to top).  Both perform the
+        same arithmetic and give identical numbers.  The global method takes no
+        ``order`` (a ValueError says so).
     smoothing : None, float >= 0 or 'auto', optional (method='global' only)
         None: interpolate.  λ: minimise ``(1/N) Σ (S(x_i, y_j) − z_ij)² + λ A E(S)``
         (N nodes, A the grid's area; λ is dimensionless)
         over the same C¹ space, so node values move.  λ = 0 is the interpolant.
         ``'auto'``: λ by generalised cross-validation (see Notes).
     solver : {'auto', 'direct', 'iterative'}, optional (method='global' only)
-        ``'direct'``: one sparse KKT factorisation (every option; size limit
-        ``DIRECT_MAX_NODES``).  ``'iterative'``: matrix-free conjugate gradients
+        ``'direct'``: one sparse KKT factorisation (every option; size limits
+        :data:`~trispline_core.DIRECT_MAX_NODES` and
+        :data:`~trispline_core.DIRECT_SMOOTHING_MAX_NODES`).  ``'iterative'``: matrix-free conjugate gradients
         over the free side values of the march (interpolation, with or without
-        ``slopes``; up to 2.1 M nodes).  ``'auto'`` (default): iterative from
-        6 000 nodes on when interpolating, else direct.
+        ``slopes``; up to :data:`~trispline_core.ITERATIVE_MAX_NODES` = 2.1 M
+        nodes).  ``'auto'`` (default): iterative from
+        :data:`~trispline_core.ITERATIVE_FROM` = 6 000 nodes on when
+        interpolating, else direct.
     tol : float, optional (method='global', iterative solver)
         Relative residual at which the conjugate gradients stop (default 1e-7).
     slopes : mapping, optional (method='global' only)
@@ -112,19 +125,33 @@ class TriSpline:
         cell ``(i, j)`` is ``sxy[i, j]``; twists on the last row and column belong to
         no cell and are the recursion's own values (they fix ``sy[m, :]`` and
         ``sx[:, n]``).
+    method : str
+        ``'recursion'``, ``'global'``, or ``'parameters'`` (:meth:`from_parameters`).
+    order : str or None
+        The recursion's marching order; None for the global method and
+        :meth:`from_parameters`.
     boundary : dict of ndarray
-        The boundary data actually used (method='global': the solution's values
-        on the bottom and left lines, in the same four keys).
-    data : (m+1, n+1) ndarray
-        method='global' only: the original z (``z`` holds the fitted node values).
-    residuals : (m+1, n+1) ndarray
-        method='global' only: ``data − z`` (zero when interpolating).
+        The boundary data actually used (method='global' and
+        :meth:`from_parameters`: the parameters' values on the bottom and left
+        lines, in the same four keys).
+
+    The following attributes always exist; they are None after a recursion fit
+    and after :meth:`from_parameters`, and carry the global fit's report after
+    ``method='global'``:
+
+    data : (m+1, n+1) ndarray or None
+        The original z (``z`` holds the fitted node values).
+    residuals : (m+1, n+1) ndarray or None
+        ``data − z`` (zero when interpolating).
     smoothing : float or None
-        method='global' only: the λ used (None when interpolating).
+        The λ used (None when interpolating, 0.0 for ``smoothing=0``).
     gcv : float or None
         The GCV score at the chosen λ for ``smoothing='auto'``, else None.
-    slopes : dict of ndarray
-        method='global' only: the prescribed node values actually used.
+    slopes : dict of ndarray or None
+        The prescribed node values actually used (empty without ``slopes``).
+    solver_info : SolverInfo or None
+        What the solver did: solver, iterations, residual, tolerance, free
+        parameters, seconds (:class:`~trispline_core.SolverInfo`).
 
     Notes
     -----
@@ -155,15 +182,15 @@ class TriSpline:
     exact to rounding); E is positive definite on the constraint set when
     ``m, n >= 2``.  The KKT system ``[[H, Aᵀ], [A, 0]]`` (about 4N unknowns, 5N
     with smoothing) is put in nested-dissection order of the grid
-    (``_ordering.py``) and factorised by SuperLU; time grows like N^1.5: 101²
-    nodes 1.6 s, 201² 8.5 s, 301² 25 s (interpolation; with smoothing 5.5–10 s,
-    45 s, 167 s and 7.6 GB).  It is refused above ``DIRECT_MAX_NODES`` (161 000
-    nodes; ``DIRECT_SMOOTHING_MAX_NODES`` = 91 000 with smoothing).
-    ``smoothing='auto'`` costs about 20 such factorisations (145 s at 101²) and
-    is refused above ``AUTO_MAX_NODES`` (12 000).
+    (:mod:`trispline_core.fit.ordering`) and factorised by SuperLU; its time
+    grows like N^1.5 (``benchmarks/bench_direct.py`` measures it).  It is
+    refused above ``DIRECT_MAX_NODES`` (161 000 nodes;
+    ``DIRECT_SMOOTHING_MAX_NODES`` = 91 000 with smoothing).
+    ``smoothing='auto'`` costs about 20 such factorisations and is refused
+    above ``AUTO_MAX_NODES`` (12 000).
 
     From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
-    the matrix-free solver of ``_nullspace.py`` instead (when the cells are near
+    the matrix-free solver of :mod:`trispline_core.fit.cg` instead (when the cells are near
     square, aspect ratio <= ``ASPECT_ITERATIVE`` = 1.5, or the grid is beyond
     the direct limit; and falling back to the direct solve if it does not
     converge): the parameters are the
@@ -171,9 +198,10 @@ class TriSpline:
     exactly C¹ and interpolating), and the same energy is minimised over those
     values by preconditioned conjugate gradients (stopping at relative residual
     ``tol``, default 1e-7).  Each iteration costs O(N) and their number barely
-    grows with the grid, so the cost grows like N; measured on 2 cores: 301²
-    nodes 1.9 s, 1001² 40–51 s (see ``_nullspace.py``).  ``slopes`` change
-    the march's seeds and rules, not its cost (see :mod:`._iterative`); it does not
+    grows with the grid, so the cost grows like N
+    (``benchmarks/bench_noisy.py --iterative`` measures it).  ``slopes`` change
+    the march's seeds and rules, not its cost (see
+    :mod:`trispline_core.fit.seeds`); it does not
     take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
     solver, iterations, residual and time.
     The last row and column of twists belong to no cell and are filled by (5)
@@ -186,7 +214,7 @@ class TriSpline:
     point per two decades and a golden-section refinement (the same λ to 0.01
     decade as a one-decade scan on the tests' data); tr M_λ is exact up to 300
     nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
-    factorisation: measured 30 s for 65² nodes, 145 s for 101², so ``'auto'`` is
+    factorisation (``benchmarks/bench_direct.py`` measures ``'auto'``), so it is
     refused above ``AUTO_MAX_NODES`` (12 000) nodes: choose λ on a subsample of
     a bigger grid and pass the number.  λ is dimensionless, but GCV's choice
     shrinks as nodes are added, about 2.3× per halving of the spacing (measured
@@ -219,29 +247,50 @@ class TriSpline:
     """
 
     def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
-                 order: str = "columns", smoothing=None, slopes=None, solver: str = "auto",
+                 order: str | None = None, smoothing=None, slopes=None, solver: str = "auto",
                  tol: float | None = None):
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
         self.z = as_values(z, "z", (self.x.size, self.y.size))
         self.method = check_choice(method, "method", METHODS)
-        self.order = check_choice(order, "order", ORDERS)
-        # --- method dispatch (the global method lives in _global.py) ---
+        for name in _GLOBAL_REPORT:
+            setattr(self, name, None)
         if self.method == "recursion":
-            for name, value in (("smoothing", smoothing), ("slopes", slopes), ("tol", tol),
-                                ("solver", None if solver == "auto" else solver)):
-                if value is not None:
-                    raise ValueError(f"`{name}` needs method='global'; the recursion "
-                                     "interpolates and takes its slopes from `boundary`")
-            self.boundary = resolve_boundary(boundary, self.x, self.y, self.z)
-            b = self.boundary
-            self.sx, self.sy, self.sxy = march(self.x, self.y, self.z, b["sx_bottom"], b["sxy_bottom"],
-                                               b["sy_left"], b["sxy_left"], self.order)
+            self._fit_recursion(boundary, order, smoothing=smoothing, slopes=slopes, tol=tol,
+                                solver=None if solver == "auto" else solver)
         else:
-            from ..fit.global_fit import fit_global
-            self._fit_global(fit_global, boundary, smoothing, slopes, solver, tol)
-        # --- end of method dispatch ---
+            if order is not None:
+                raise ValueError(f"`order` is the recursion's marching order; method='global' takes "
+                                 f"none (got order={order!r})")
+            self._fit_global(boundary, smoothing, slopes, solver, tol)
         self._init_lookup()
+
+    def _fit_recursion(self, boundary, order, **global_only):
+        """The paper's recursion (:mod:`trispline_core.scheme.recursion`): sets sx, sy, sxy."""
+        for name, value in global_only.items():
+            if value is not None:
+                raise ValueError(f"`{name}` needs method='global'; the recursion "
+                                 "interpolates and takes its slopes from `boundary`")
+        self.order, self.boundary, self.sx, self.sy, self.sxy = fit_recursion(
+            self.x, self.y, self.z, boundary=boundary, order=order)
+
+    def _fit_global(self, boundary, smoothing, slopes, solver, tol):
+        """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
+        fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
+                         solver=solver, tol=tol)
+        self.order = None
+        self.solver_info = fit.solver_info
+        self.data = self.z
+        self.z, self.sx, self.sy, self.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+        self.smoothing = fit.smoothing
+        self.gcv = fit.gcv
+        self.residuals = self.data - self.z
+        self.slopes = fit.slopes
+        self.boundary = self._boundary_of_parameters()
+
+    def _boundary_of_parameters(self) -> dict:
+        return dict(sx_bottom=self.sx[:, 0].copy(), sxy_bottom=self.sxy[:, 0].copy(),
+                    sy_left=self.sy[0, :].copy(), sxy_left=self.sxy[0, :].copy())
 
     @classmethod
     def from_parameters(cls, x, y, z, sx, sy, sxy) -> "TriSpline":
@@ -284,25 +333,12 @@ class TriSpline:
         self.sy = as_values(sy, "sy", shape)
         self.sxy = as_values(sxy, "sxy", shape)
         self.method = "parameters"
-        self.order = "columns"
-        self.boundary = dict(sx_bottom=self.sx[:, 0].copy(), sxy_bottom=self.sxy[:, 0].copy(),
-                             sy_left=self.sy[0, :].copy(), sxy_left=self.sxy[0, :].copy())
+        self.order = None
+        for name in _GLOBAL_REPORT:
+            setattr(self, name, None)
+        self.boundary = self._boundary_of_parameters()
         self._init_lookup()
         return self
-
-    def _fit_global(self, fit_global, boundary, smoothing, slopes, solver, tol):
-        """The global method (``_global.py``): sets z, sx, sy, sxy and its report."""
-        fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
-                         solver=solver, tol=tol)
-        self.solver_info = fit.solver_info
-        self.data = self.z
-        self.z, self.sx, self.sy, self.sxy = fit.z, fit.sx, fit.sy, fit.sxy
-        self.smoothing = fit.smoothing
-        self.gcv = fit.gcv
-        self.residuals = self.data - self.z
-        self.slopes = fit.slopes
-        self.boundary = dict(sx_bottom=self.sx[:, 0].copy(), sxy_bottom=self.sxy[:, 0].copy(),
-                             sy_left=self.sy[0, :].copy(), sxy_left=self.sxy[0, :].copy())
 
     def _init_lookup(self):
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
@@ -323,12 +359,6 @@ class TriSpline:
         x0, x1, y0, y1 = self.bounds
         return (f"TriSpline({m}×{n} cells, {2 * m * n} triangles, x in [{x0:g}, {x1:g}], "
                 f"y in [{y0:g}, {y1:g}], method={self.method!r})")
-
-    def __getstate__(self):
-        return self.__dict__.copy()
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
 
     # ------------------------------------------------------------------ evaluation
     def _points(self, xq, yq, extrapolate: bool):

@@ -1,4 +1,4 @@
-"""Exact quadratic energy, C¹ conditions and side derivatives as sparse linear maps.
+"""Exact quadratic energy and C¹ conditions as sparse linear maps, and the helpers both solvers share.
 
 Every quantity here is a linear function of the *parameter vector*
 
@@ -8,14 +8,15 @@ Every quantity here is a linear function of the *parameter vector*
                                ``i n + j``),
 
 because each triangle's cubic is ``MONOMIALS @ d`` with local data ``d`` read from
-``p`` (see :mod:`._patches`).  Derivatives of the cubic at a point of the reference
+``p`` (see :mod:`trispline_core.scheme.patches`).  Derivatives of the cubic at a point of the reference
 triangle are therefore fixed 10-vectors acting on ``d``, and the energy, the C¹
-conditions and the side derivatives become sparse matrices assembled in one
-vectorised pass (no Python loop over cells).
+conditions become sparse matrices assembled in one vectorised pass (no Python
+loop over cells).  Both global solvers (:mod:`.direct`, :mod:`.cg`) also share
+:func:`node_spacing`, :func:`quadratic_part` and :func:`fill_twists` from here.
 
 Energy (documented in :class:`~trispline_core.TriSpline`)::
 
-    E(S) = Σ_T ∫∫_T |D³S|² dA  +  β Σ_e (1/ℓ_e) ∫_e |[D²S]|² ds
+    E(S) = Σ_T ∫∫_T |D³S|² dA  +  β Σ_e (1/ℓ_e) ∫_e |[D²S]|² ds,   β = BETA = 1
 
 ``|D³S|² = Sxxx² + 3 Sxxy² + 3 Sxyy² + Syyy²`` is constant on each triangle;
 on a C¹ spline the jump of the Hessian across an edge with unit normal n is
@@ -35,9 +36,11 @@ import scipy.sparse as sp
 
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
-__all__ = ["Layout", "functional", "energy_rows", "c1_rows", "twist_map", "side_rows"]
+__all__ = ["BETA", "Layout", "functional", "energy_rows", "c1_rows", "twist_map", "node_spacing",
+           "quadratic_part", "twists_from_7", "fill_twists"]
 
-#: Weight β of the Hessian-jump part of the energy.
+#: Weight β of the Hessian-jump part of the energy (used by :func:`energy_rows` and by the
+#: compiled kernels of :mod:`.energy_kernels`).
 BETA = 1.0
 
 
@@ -126,7 +129,7 @@ def _derivative(acc: _Rows, rows, tris, tri: int, nx: int, ny: int, s: float, t:
     acc.add(rows, tris, functional(ds, dt, s, t), coef / (h ** nx * k ** ny))
 
 
-def energy_rows(layout: Layout, beta: float = BETA) -> sp.csr_matrix:
+def energy_rows(layout: Layout) -> sp.csr_matrix:
     """``G`` with ``E(S) = ‖G p‖²`` (exact on C¹ parameter vectors; see module docstring)."""
     lay, m, n = layout, layout.m, layout.n
     acc = _Rows(lay)
@@ -146,7 +149,7 @@ def energy_rows(layout: Layout, beta: float = BETA) -> sp.csr_matrix:
             rows = acc.new(pairs)
             for sign, tris, tri, nx, ny, s0, s1, h, k, f in w0 + w1:
                 for (s, t), c in ((s0, c0), (s1, c1)):
-                    _derivative(acc, rows, tris, tri, nx, ny, s, t, h, k, sqrt(beta) * coef * c * sign * f)
+                    _derivative(acc, rows, tris, tri, nx, ny, s, t, h, k, sqrt(BETA) * coef * c * sign * f)
 
     # vertical interior edges x = x_i (i = 1…m−1): I_{i,j} (right) minus II_{i−1,j} (left), [Sxx]
     if m > 1:
@@ -221,28 +224,53 @@ def twist_map(layout: Layout) -> sp.csr_matrix:
     return sp.vstack([sp.identity(3 * N, format="csr"), twist], format="csr")
 
 
-def side_rows(layout: Layout, side: str) -> sp.csr_matrix:
-    """Cross-boundary derivative at the midpoints of the edges of one side.
+def node_spacing(t: np.ndarray) -> np.ndarray:
+    """Per-node step of an axis: the mean of the steps on either side (the end steps at the ends)."""
+    d = np.diff(t)
+    return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
 
-    ``'left'``/``'right'``: ∂S/∂x on ``x = x_0``/``x = x_m`` at ``(x, (y_j + y_{j+1})/2)``
-    (n rows); ``'bottom'``/``'top'``: ∂S/∂y on ``y = y_0``/``y = y_n`` (m rows).
-    Along a side edge this derivative is a quadratic whose end values are the
-    node parameters, so node values plus this midpoint fix it on the whole edge.
+
+def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """``q = (z, S10, S01)`` of the least-squares quadratic through the nodes' data.
+
+    E vanishes on it, so both solvers split it off and add it back exactly.
     """
-    lay, m, n = layout, layout.m, layout.n
-    acc = _Rows(lay)
-    if side in ("left", "right"):
-        J = np.arange(n)
-        rows = acc.new(n)
-        if side == "left":
-            _derivative(acc, rows, lay.tri(0, J, 0), 0, 1, 0, 0.0, 0.5, lay.h[0], lay.k[J])
-        else:
-            _derivative(acc, rows, lay.tri(m - 1, J, 1), 1, 1, 0, 0.5, 1.0, lay.h[m - 1], lay.k[J])
-    else:
-        I = np.arange(m)
-        rows = acc.new(m)
-        if side == "bottom":
-            _derivative(acc, rows, lay.tri(I, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h[I], lay.k[0])
-        else:
-            _derivative(acc, rows, lay.tri(I, n - 1, 0), 0, 0, 1, 0.5, 1.0, lay.h[I], lay.k[n - 1])
-    return acc.matrix()
+    cx, lx = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
+    cy, ly = 0.5 * (y[0] + y[-1]), 0.5 * (y[-1] - y[0])
+    u = (x - cx) / lx
+    v = (y - cy) / ly
+    U, V = np.meshgrid(u, v, indexing="ij")
+    U, V = U.ravel(), V.ravel()
+    B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=1)
+    a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
+    z0 = B @ a
+    sx0 = (a[1] + 2 * a[3] * U + a[4] * V) / lx
+    sy0 = (a[2] + a[4] * U + 2 * a[5] * V) / ly
+    return np.r_[z0, sx0, sy0]
+
+
+def twists_from_7(x, y, z, sx, sy) -> np.ndarray:
+    """Cell twists by condition (7) (see :func:`twist_map`), from node arrays."""
+    h = np.diff(x)[:, None]
+    k = np.diff(y)[None, :]
+    return (3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / (h * k)
+            + (sx[1:, :-1] - sx[1:, 1:]) / k + (sy[:-1, 1:] - sy[1:, 1:]) / h)
+
+
+def fill_twists(lay, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
+    """Twists at all nodes: cells' own, then (5) extended to the last column and (6) to the last row.
+
+    ``lay`` is a :class:`Layout` or anything with its ``m, n, h, k``.
+    ``S11(m, j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1, j)`` and
+    ``S11(i, n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i, n−1)``; the corner takes the
+    mean of the two ways.  Both are exact for cubics.
+    """
+    m, n = lay.m, lay.n
+    sxy = np.empty((m + 1, n + 1))
+    sxy[:m, :n] = cell
+    sxy[m, :n] = 2 * (sy[m, :n] - sy[m - 1, :n]) / lay.h[-1] - cell[m - 1, :]
+    sxy[:m, n] = 2 * (sx[:m, n] - sx[:m, n - 1]) / lay.k[-1] - cell[:, n - 1]
+    via5 = 2 * (sy[m, n] - sy[m - 1, n]) / lay.h[-1] - sxy[m - 1, n]
+    via6 = 2 * (sx[m, n] - sx[m, n - 1]) / lay.k[-1] - sxy[m, n - 1]
+    sxy[m, n] = 0.5 * (via5 + via6)
+    return sxy

@@ -1,9 +1,9 @@
 """The preconditioner's Gram product ``Bᵀ W B q`` of the march, as one fast kernel.
 
-:mod:`._nullspace` preconditions its conjugate gradients with an inner solve on
+:mod:`.cg` preconditions its conjugate gradients with an inner solve on
 the Gram matrix of the (scaled) march, so this product runs some 4 000 times in a
 1001²-node fit.  It is the arithmetic of ``march_kernel`` followed by
-``march_adjoint`` (both in :mod:`._nullspace`; the tests compare it with the dense
+``march_adjoint`` (both in :mod:`.march`; the tests compare it with the dense
 product), reorganised because both are bound by the latency of their
 recurrences, not by memory:
 
@@ -17,8 +17,9 @@ recurrences, not by memory:
   from the column to its right.
 
 It may use fast-math (contraction, reassociation): a preconditioner only has to be
-a fixed SPD operator.  Measured at 1001² nodes: 6.3 ms per product, against 27.7 ms
-for the first, straightforward version.
+a fixed SPD operator.  The reorganisation is several times faster than the
+straightforward version (``benchmarks/bench_noisy.py --iterative --huge`` times the
+whole solve).
 """
 
 from __future__ import annotations
@@ -26,34 +27,13 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["SX", "SY", "TW", "gram_kernel", "steps", "left_column"]
+from .march import left_column, steps
+from .seeds import SX, SY, TW
 
-#: Kinds of seed values (first column of :attr:`._nullspace.Seeds.layout`).
-SX, SY, TW = 0, 1, 2
+__all__ = ["gram_kernel"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _FAST = dict(_JIT, fastmath=True)
-
-
-@nb.njit(inline="always", **_JIT)
-def steps(y):
-    """``k[j] = y[j] − y[j−1]`` for j ≥ 1 (``k[0]`` unused)."""
-    n = y.shape[0] - 1
-    k = np.empty(n + 1)
-    for j in range(1, n + 1):
-        k[j] = y[j] - y[j - 1]
-    return k
-
-
-@nb.njit(inline="always", **_JIT)
-def left_column(chain_left, k, sx, t):
-    """The march's column 0: S10 up by (6) from the twists, or (S10 given on the left
-    side) the twists from S10."""
-    for j in range(1, k.shape[0] - 1):
-        if chain_left:
-            t[0, j] = 2.0 * (sx[0, j] - sx[0, j - 1]) / k[j] - t[0, j - 1]
-        else:
-            sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
 
 
 @nb.njit(inline="always", **_FAST)
@@ -179,7 +159,7 @@ def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy,
     """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j) on sx, sy and the cell
     twists) in one march and one reverse sweep.
 
-    The same arithmetic as :func:`march_kernel` followed by :func:`march_adjoint`
+    The same arithmetic as :func:`.march.march_kernel` followed by :func:`.march.march_adjoint`
     (the tests compare them), reorganised for speed, since both are bound by the
     latency of their recurrences: the three recurrences of a column (twists, (5) and
     (6)) run in one loop, and two neighbouring columns run in the same loop one row

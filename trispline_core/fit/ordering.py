@@ -2,7 +2,7 @@
 
 Why
 ---
-The direct global solve (:mod:`._global`) factorises ``K = [[H, Aᵀ], [A, −εI]]``
+The direct global solve (:mod:`.direct`) factorises ``K = [[H, Aᵀ], [A, −εI]]``
 whose unknowns (S10, S01 and, when smoothing, z at the nodes) and constraint rows
 (one per interior edge, one per prescribed slope) all sit at a place of the grid.
 SuperLU's COLAMD does not see that geometry: its factors of these systems hold
@@ -35,9 +35,8 @@ scales of H span many decades).
 Cost
 ----
 Each level is a few vectorised passes over the edge list, O(nnz) time and
-memory, about log2(n / LEAF_SIZE) levels: 0.15 s for the 50 000 rows of a 101²
-interpolation, against 0.5 s for the factorisation it orders (see
-``benchmarks/bench_direct.py`` for whole-fit timings).
+memory, about log2(n / LEAF_SIZE) levels: a fraction of the factorisation it
+orders (``benchmarks/bench_direct.py`` times whole fits).
 """
 
 from __future__ import annotations

@@ -1,0 +1,260 @@
+"""The direct global solve: all free parameters of the C¹ space at once, by one sparse factorisation.
+
+The unknowns are ``q = (z, S10, S01)`` at the nodes; the cell twists are
+eliminated with condition (7) (:func:`.energy.twist_map`), conditions (5) and (6)
+stay as constraint rows ``A q = b``, and so do prescribed side derivatives
+(``slopes``).  The energy E of :mod:`.energy` is minimised subject to them,
+either with the data interpolated or, with ``smoothing``, beside a least-squares
+data term.  The KKT system
+
+    [[H, Aᵀ], [A, −εI]] [q; μ] = [g; b]
+
+(ε = 1e-13 after scaling, removed again by iterative refinement against ε = 0)
+is put in nested-dissection order of the grid (:mod:`.ordering`) and factorised
+once by SuperLU with diagonal pivots (:class:`KKT`).  Its size is about 4
+(interpolation) or 5 (smoothing) times the number of nodes and its time grows
+like N^1.5 (``benchmarks/bench_direct.py`` measures time and memory against
+SuperLU's own COLAMD order, ``order='colamd'``).  ``smoothing='auto'`` chooses λ
+by GCV (:mod:`.gcv`), one factorisation per λ.
+
+The size limits and the choice between this and the iterative solve are made by
+:func:`.global_fit.fit_global`; :func:`fit_direct` solves whatever it is given.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .energy import Layout, c1_rows, energy_rows, fill_twists, node_spacing, quadratic_part, twist_map
+from .gcv import choose_by_gcv
+from .ordering import saddle_point_order
+
+__all__ = ["KKT_ORDERS", "SLOPE_TOL", "KKT", "DirectSolution", "fit_direct", "slope_constraints"]
+
+#: Orders of the KKT factorisation: ``'nested'``, nested dissection of the grid (:mod:`.ordering`)
+#: with diagonal pivots; ``'colamd'``, SuperLU's COLAMD column order with partial pivoting (the
+#: former method, kept for ``benchmarks/bench_direct.py`` and the tests).
+KKT_ORDERS = ("nested", "colamd")
+#: Relative tolerance for "prescribed slopes are met" (also the corner-agreement tolerance).
+SLOPE_TOL = 1e-9
+
+_EPS = 1e-13          # multiplier-block regularisation (relative, after scaling)
+_REFINE = 4           # steps of iterative refinement against the unregularised KKT matrix
+_PIVOT_THRESH = 0.0   # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
+
+
+class DirectSolution(NamedTuple):
+    """Node parameters of :func:`fit_direct` and what it used."""
+    z: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+    sxy: np.ndarray
+    smoothing: float | None
+    gcv: float | None
+    slopes: dict
+    free: int
+    """Free parameters of the C¹ space (3m + 3n + 2, plus N when smoothing)."""
+
+
+# --------------------------------------------------------------------------- linear algebra
+
+class KKT:
+    """Factorised ``[[H, Aᵀ], [A, −εI]]`` with refinement against ε = 0.
+
+    ``shape`` ``(m+1, n+1)`` is the node grid: unknown ``v`` belongs to node
+    ``v mod N`` (node ``(i, j)`` at ``i (n+1) + j``).  With it and
+    ``order='nested'`` the system is put in nested-dissection order of the grid
+    (:func:`_saddle_order`) and factorised by SuperLU in that order with diagonal
+    pivots (``perm``: the order, if already known for this sparsity pattern);
+    without ``shape`` or with ``order='colamd'`` SuperLU orders the columns
+    itself by COLAMD with partial pivoting, the former method.  A failed
+    factorisation raises ValueError naming what failed; ``slopes_given`` says
+    whether prescribed slopes may be the cause.
+    """
+
+    def __init__(self, H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int] | None = None,
+                 perm: np.ndarray | None = None, *, order: str = "nested", slopes_given: bool = False):
+        if order not in KKT_ORDERS:
+            raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
+        self.nv, self.nc = H.shape[0], A.shape[0]
+        K = sp.bmat([[H, A.T], [A, None]], format="csc")
+        reg = sp.diags(np.r_[np.zeros(self.nv), np.full(self.nc, -_EPS)], format="csc")
+        self.K = K
+        self.perm = None
+        try:
+            if shape is None or order == "colamd":
+                self.lu = splu((K + reg).tocsc(), permc_spec="COLAMD")
+            else:
+                self.perm = _saddle_order(H, A, shape) if perm is None else perm
+                Kp = (K + reg).tocsr()[self.perm][:, self.perm].tocsc()
+                self.lu = splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=_PIVOT_THRESH,
+                               options=dict(SymmetricMode=True))
+        except RuntimeError as exc:
+            what = "is singular" if "singular" in str(exc).lower() else "could not be factorised"
+            why = ("the prescribed `slopes` cannot be honoured together with the C¹ conditions"
+                   if slopes_given else
+                   "no `slopes` were given, so this is a numerical breakdown of the factorisation "
+                   "(very unequal grid steps?); try solver='iterative' or method='recursion'")
+            raise ValueError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
+
+    def solve_once(self, rhs: np.ndarray) -> np.ndarray:
+        """``(K − εI_c)⁻¹ rhs`` from the factors, no refinement (``rhs`` 1-D or 2-D)."""
+        if self.perm is None:
+            return self.lu.solve(rhs)
+        out = np.empty_like(rhs)
+        out[self.perm] = self.lu.solve(np.ascontiguousarray(rhs[self.perm]))
+        return out
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        sol = self.solve_once(rhs)
+        for _ in range(_REFINE):
+            sol = sol + self.solve_once(rhs - self.K @ sol)
+        return sol
+
+
+def _saddle_order(H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int]) -> np.ndarray:
+    """Nested-dissection order of the KKT system from the unknowns' nodes (see :class:`KKT`).
+
+    Interpolation (unknowns S10, S01; H well scaled, eigenvalues within about two
+    decades): the whole KKT graph is dissected.  Smoothing (z among the unknowns;
+    H spans many decades, from the data term to λ E): every constraint after its
+    last unknown, the safe order, since a constraint eliminated before its unknowns
+    acts as a penalty 1/ε that these scales cannot absorb (measured: wrong digits).
+    """
+    rows, cols = shape
+    nodes = rows * cols
+    node = np.arange(H.shape[0]) % nodes
+    points = np.stack([node // cols, node % cols], axis=1)
+    pattern = H.tocsr().copy()
+    pattern.data = np.ones_like(pattern.data)
+    Ab = A.tocsr().copy()
+    Ab.data = np.ones_like(Ab.data)
+    interpolation = H.shape[0] == 2 * nodes
+    if not interpolation:
+        pattern = (pattern + Ab.T @ Ab).tocsr()
+    return saddle_point_order(pattern.indptr, pattern.indices, Ab.indptr, Ab.indices, points,
+                              constraints_last=not interpolation)
+
+
+def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
+    scale = abs(A).max(axis=1).toarray().ravel()
+    scale[scale == 0] = 1.0
+    D = sp.diags(1 / scale)
+    return (D @ A).tocsr(), b / scale
+
+
+def slope_constraints(layout: Layout, prescribed):
+    """Rows ``C q = c`` of the prescribed slopes (q = (z, S10, S01)), a label per row,
+    and the validated ``slopes``, from the result of :func:`.global_fit.prescribed`."""
+    sxn, syn, used, labels = prescribed
+    N, n = layout.N, layout.n
+    keyed = sorted(((d + 1) * N + i * (n + 1) + j, (d, i, j)) for d, i, j in labels)
+    cols = np.array([col for col, _ in keyed], dtype=np.int64)
+    C = sp.csr_matrix((np.ones(cols.size), (np.arange(cols.size), cols)), shape=(cols.size, 3 * N))
+    c = np.array([(sxn, syn)[d][i, j] for _, (d, i, j) in keyed], dtype=float)
+    return C, c, [labels[key] for _, key in keyed], used
+
+
+# --------------------------------------------------------------------------- the fit
+
+def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, prescribed=None,
+               order: str = "nested") -> DirectSolution:
+    """Node parameters of the global method by one KKT solve (no size limits checked here).
+
+    ``x, y, data`` validated (``m, n >= 2``); ``smoothing`` None, a float >= 0 or
+    ``'auto'`` (validated); ``prescribed`` the result of
+    :func:`.global_fit.prescribed` (None: no slopes); ``order`` one of
+    :data:`KKT_ORDERS`.
+    """
+    if order not in KKT_ORDERS:
+        raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
+    if prescribed is None:
+        prescribed = (None, None, {}, {})
+    m, n = len(x) - 1, len(y) - 1
+    shape = (m + 1, n + 1)
+    lay = Layout(x, y)
+    N = lay.N
+    T = twist_map(lay)
+    C, c, labels, used = slope_constraints(lay, prescribed)
+    # scaled unknowns q = D q~: z, h S10, k S01 (all in units of z)
+    hn = np.repeat(node_spacing(x), n + 1)
+    kn = np.tile(node_spacing(y), m + 1)
+    D = sp.diags(np.r_[np.ones(N), hn, kn], format="csr")
+    G = (energy_rows(lay) @ T @ D).tocsr()
+    A = sp.vstack([c1_rows(lay) @ T @ D, C @ D], format="csr")
+    # deflation: fit the least-squares quadratic q0 first (E(q0 + δ) = E(δ), q0 is C¹),
+    # solve for the remainder; quadratics are then reproduced to rounding in every mode
+    q0 = quadratic_part(x, y, data)
+    b = np.r_[np.zeros(A.shape[0] - C.shape[0]), c - C @ q0]
+    A, b = _normalise_rows(A, b)
+    interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
+    free_dim = 3 * m + 3 * n + 2 + (0 if interpolate else N)
+    if C.shape[0] > free_dim:
+        raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
+                         f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
+    d = data.ravel() - q0[:N]
+    factor = dict(order=order, slopes_given=bool(labels))
+    if interpolate:
+        qt = np.r_[d, _interpolating_solve(G, A, b, d, N, shape, factor)]
+        lam, gcv = (None if smoothing is None else 0.0), None
+    else:
+        qt, lam, gcv = _smoothing_solve(G, A, b, d, x, y, smoothing, factor)
+    q = D @ qt + q0
+    _check_slopes_met(C, c, labels, q)
+    z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
+    sxy = fill_twists(lay, (T @ q)[3 * N:].reshape(m, n), sx, sy)
+    return DirectSolution(np.ascontiguousarray(z), np.ascontiguousarray(sx), np.ascontiguousarray(sy),
+                          sxy, lam, gcv, used, free_dim)
+
+
+def _interpolating_solve(G, A, b, d, N, shape, factor) -> np.ndarray:
+    """Scaled ``(S10, S01)`` minimising E with the node values ``d`` fixed."""
+    free = slice(N, 3 * N)
+    Gs, As = G[:, free], A[:, free]
+    H = (Gs.T @ Gs).tocsr()
+    scale = 1.0 / H.diagonal().mean()
+    kkt = KKT(scale * H, As, shape, **factor)
+    rhs = np.r_[-scale * (Gs.T @ (G[:, :N] @ d)), b - A[:, :N] @ d]
+    return kkt.solve(rhs)[:2 * N]
+
+
+def smoothing_kkt(HD, HE, A, lam, shape=None, perm=None, **factor):
+    """The factorised KKT system of ``HD + λ HE`` (scaled to unit mean diagonal) and its scale."""
+    H = HD + lam * HE
+    scale = 1.0 / H.diagonal().mean()
+    return KKT((scale * H).tocsr(), A, shape, perm, **factor), scale
+
+
+def _smoothing_solve(G, A, b, d, x, y, smoothing, factor):
+    """Scaled ``(z, S10, S01)`` minimising ``(1/N) ‖z − d‖² + λ A E``; λ given or by GCV."""
+    m, n, N = len(x) - 1, len(y) - 1, d.size
+    shape = (m + 1, n + 1)
+    area = (x[-1] - x[0]) * (y[-1] - y[0])
+    HE = (G.T @ G).tocsr() * area
+    P = sp.eye(N, 3 * N, format="csr")
+    HD = (P.T @ P).tocsr() / N
+    gcv = None
+    if smoothing == "auto":
+        lam, gcv = choose_by_gcv(HD, HE, A, b, d, m, n,
+                                 lambda lam, perm=None: smoothing_kkt(HD, HE, A, lam, shape, perm, **factor))
+    else:
+        lam = smoothing
+    kkt, scale = smoothing_kkt(HD, HE, A, lam, shape, **factor)
+    return kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:3 * N], lam, gcv
+
+
+def _check_slopes_met(C, c, labels, q) -> None:
+    """ValueError naming the prescribed value the solution misses most, if beyond :data:`SLOPE_TOL`."""
+    if not labels:
+        return
+    err = C @ q - c
+    tol = SLOPE_TOL * max(1.0, float(np.abs(c).max()))
+    worst = int(np.argmax(np.abs(err)))
+    if abs(err[worst]) > tol or not np.all(np.isfinite(q)):
+        raise ValueError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
+                         f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
+                         "over-determine the C¹ space or contradict each other)")
