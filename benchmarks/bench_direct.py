@@ -8,9 +8,11 @@
 Every case runs in a fresh subprocess (``--case``) so that the peak resident set
 (``ru_maxrss``, which sees SuperLU's C allocations) belongs to that case alone;
 "MB" is the peak minus the resident set just before the fit.  The old column is
-``_global._ORDER = 'colamd'`` (SuperLU's COLAMD column order with partial
-pivoting, the method before ``_ordering.py``), the new one the nested-dissection
-order with diagonal pivots.  Both fit Franke's function plus 1 % noise on a
+``fit_direct(..., order='colamd')`` (SuperLU's COLAMD column order with partial
+pivoting, the method before ``trispline_core/fit/ordering.py``), the new one
+``order='nested'``, the nested-dissection order with diagonal pivots.
+:func:`trispline_core.fit.direct.fit_direct` checks no size limits, so every
+size can be measured.  Both fit Franke's function plus 1 % noise on a
 mildly nonuniform grid with ``solver='direct'``; "agree" is the largest
 ``max|new − old| / max|old|`` over z, sx, sy, sxy where both ran.
 """
@@ -51,17 +53,14 @@ def problem(n: int):
 
 def run_case(n: int, mode: str, order: str, out: str) -> None:
     """One fit in this process; writes timings, memory and the node parameters to ``out``."""
-    from trispline_core.fit import global_fit as _global
-    _global._ORDER = order
-    _global.DIRECT_MAX_NODES = _global.DIRECT_SMOOTHING_MAX_NODES = 10 ** 9    # measure beyond
-    _global.AUTO_MAX_NODES = 10 ** 9                                           # the limits
+    from trispline_core.fit.direct import fit_direct      # no size limits: measure beyond them
     x, y, z = problem(n)
     smoothing = {"interp": None, "smooth": 1e-6, "auto": "auto"}[mode]
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     with open("/proc/self/statm") as fh:
         now = int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") // 1024
     start = time.perf_counter()
-    fit = _global.fit_global(x, y, z, smoothing=smoothing, solver="direct")
+    fit = fit_direct(x, y, z, smoothing=smoothing, order=order)
     seconds = time.perf_counter() - start
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     np.savez(out, z=fit.z, sx=fit.sx, sy=fit.sy, sxy=fit.sxy)
