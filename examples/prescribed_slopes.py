@@ -25,8 +25,7 @@ from pathlib import Path
 import numpy as np
 from build123d import Align, Box, Pos
 
-from trispline_cad import TriSpline, export
-from trispline_cad.build123d import TriSplineSolid
+from trispline_cad import TriSpline, TriSplineSolid, export
 
 LENGTH, WIDTH = 40.0, 30.0      # the bump's footprint [mm], from the origin
 LEVEL = 5.0                     # height of the flat neighbours [mm]

@@ -12,13 +12,19 @@ objects.  Importing the package registers ``cadquery.Workplane.trispline``.
 
 Where to find what:
 
-* :mod:`.occ`       — exact B-rep: ``make_shell``, ``make_solid``, B-spline variants
+* :mod:`.brep`      — exact B-rep (``brep.exact``: ``make_shell``, ``make_solid``) and
+  the B-spline approximation (``brep.bspline``: ``make_bspline_face``, ``make_bspline_solid``)
 * :mod:`.mesh`      — ``to_mesh`` (trimesh, sampled from the exact patches)
-* :mod:`.files`     — ``export`` (STEP, BREP, STL, PLY, GLB, 3MF), ``read_step``, ``read_brep``
-* :mod:`.cadquery`  — ``cq.Workplane.trispline`` (registered on import)
-* :mod:`.build123d` — ``TriSplineSolid``, ``trispline_surface`` (imported on first use)
-* :mod:`.preview`   — ``render`` (matplotlib; imported on first use)
+* :mod:`.files`     — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF),
+  ``read_step``, ``read_brep``
+* :mod:`.grids`     — ``load_grid``: grids from .npz/.npy/.csv files
+* :mod:`.adapters`  — ``adapters.cadquery``: ``cq.Workplane.trispline`` (registered on
+  import); ``adapters.build123d``: ``TriSplineSolid``, ``trispline_surface`` (imported on
+  first use)
+* :mod:`.preview`   — ``render``, ``c0_twin`` (matplotlib; imported on first use)
 * :mod:`.cli`       — ``main``, the ``trispline`` command (imported on first use)
+* :mod:`._common`   — small helpers shared by all of them: number checks, axis
+  refinement, output paths and atomic writes
 """
 
 from __future__ import annotations
@@ -27,10 +33,10 @@ import importlib
 
 from trispline_core import TriSpline
 
-from . import cadquery  # noqa: F401  (registers cq.Workplane.trispline)
+from .adapters import cadquery as _cadquery  # noqa: F401  (importing it registers cq.Workplane.trispline)
+from .brep import MAX_EXACT_FACES, make_bspline_face, make_bspline_solid, make_shell, make_solid
 from .files import export, read_brep, read_step
 from .mesh import to_mesh
-from .occ import MAX_EXACT_FACES, make_bspline_face, make_bspline_solid, make_shell, make_solid
 
 __version__ = "0.1.0"
 
@@ -40,13 +46,13 @@ __version__ = "0.1.0"
 _LAZY = {
     "render": "preview",
     "main": "cli",
-    "TriSplineSolid": "build123d",
-    "trispline_surface": "build123d",
+    "TriSplineSolid": "adapters.build123d",
+    "trispline_surface": "adapters.build123d",
 }
 
 __all__ = [
     "TriSpline",
-    # occ
+    # brep
     "make_shell", "make_solid", "make_bspline_face", "make_bspline_solid", "MAX_EXACT_FACES",
     # mesh
     "to_mesh",

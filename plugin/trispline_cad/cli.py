@@ -27,7 +27,11 @@ from collections.abc import Callable, Iterator, Sequence
 
 from trispline_core import METHODS, TriSpline
 
-from .io import MAX_NODES
+from . import brep
+from ._common import check_destination
+from .brep.exact import check_exact_size
+from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
+from .grids import MAX_NODES, load_grid
 
 __all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
 
@@ -37,7 +41,6 @@ EXIT_USAGE = 2
 EXIT_FAILURE = 1
 
 _PROG = "trispline"
-_MODES = ("exact", "bspline")
 _DEMO_BASE = 0.0
 
 _INPUT_HELP = (
@@ -45,6 +48,14 @@ _INPUT_HELP = (
     ".npy with z only; or .csv holding the z matrix, one ROW per x node and one column per y node "
     "(row r is x index r).  For .npy and .csv the nodes are evenly spaced by --dx/--dy (default 1).  "
     f"At most {MAX_NODES:,} nodes.")
+_OUTPUT_HELP = (
+    f"output file; its extension picks the type: {'/'.join(SHAPE_FORMATS)} (exact OCC B-rep) "
+    f"or {'/'.join(MESH_FORMATS)} (triangle mesh sampled from the exact patches)")
+#: The outputs that take ``--no-pcurves`` (the writers with the ``pcurves`` option).
+_PCURVE_FORMATS = tuple(ext for ext, writer in WRITERS.items() if "pcurves" in writer.options)
+#: :func:`~trispline_cad.brep.exact.check_exact_size`'s refusal, worded for the command line.
+_TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more than the limit of {limit:,}; "
+                   f"use --mode bspline or a mesh output ({', '.join(MESH_FORMATS)})")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -117,11 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
                                        "surface (an OCC shell, or an open mesh); with --base a closed solid "
                                        "down to the plane z = BASE.")
     build.add_argument("--output", "-o", required=True, metavar="OUT",
-                       help="output file; its extension picks the type: .step/.stp/.brep (exact OCC B-rep) "
-                            "or .stl/.ply/.glb/.3mf (triangle mesh sampled from the exact patches)")
+                       help=_OUTPUT_HELP)
     build.add_argument("--base", type=_finite, metavar="Z",
                        help="close the surface into a solid with a flat base at z = Z (below the surface)")
-    build.add_argument("--mode", choices=_MODES,
+    build.add_argument("--mode", choices=brep.SURFACE_MODES,
                        help="B-rep outputs: 'exact' (default; one trimmed Bézier face per triangle) or "
                             "'bspline' (one B-spline face within --tolerance)")
     build.add_argument("--tolerance", type=_positive, metavar="T",
@@ -185,7 +195,6 @@ def _size(path: pathlib.Path) -> str:
 # --------------------------------------------------------------------------- work
 
 def _spline(args, progress: _Progress) -> TriSpline:
-    from .io import load_grid
     with progress.stage("reading grid"):
         x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy)
     with progress.stage("fitting spline"):
@@ -214,29 +223,15 @@ def _volume(shape) -> float:
     return props.Mass()
 
 
-def _check_exact_size(spline: TriSpline) -> None:
-    from .occ import MAX_EXACT_FACES
-    m, n = spline.cells
-    if 2 * m * n > MAX_EXACT_FACES:
-        raise ValueError(f"an exact B-rep of {m}×{n} cells has {2 * m * n:,} faces, more than the limit "
-                         f"of {MAX_EXACT_FACES:,}; use --mode bspline or a mesh output (.stl, .ply, .glb, .3mf)")
-
-
 def _make_brep(spline: TriSpline, base, mode: str, tolerance):
-    """The OCC shape and a description of it."""
-    from . import occ
+    """The OCC shape (:func:`trispline_cad.brep.make_brep`) and a description of it."""
     if mode == "exact":
-        _check_exact_size(spline)
-        shape = occ.make_shell(spline) if base is None else occ.make_solid(spline, base)
-        kind = "exact shell" if base is None else "exact solid"
-        return shape, kind
-    options = {} if tolerance is None else {"tolerance": tolerance}
-    if base is None:
-        shape, deviation = occ.make_bspline_face(spline, **options)
-    else:
-        shape, deviation = occ.make_bspline_solid(spline, base, **options)
-    kind = "B-spline " + ("face" if base is None else "solid") + f", deviation {deviation:.3g}"
-    return shape, kind
+        check_exact_size(spline, _TOO_MANY_FACES)
+    shape, deviation = brep.make_brep(spline, base, mode,
+                                      brep.DEFAULT_TOLERANCE if tolerance is None else tolerance)
+    if mode == "exact":
+        return shape, "exact " + ("shell" if base is None else "solid")
+    return shape, "B-spline " + ("face" if base is None else "solid") + f", deviation {deviation:.3g}"
 
 
 @contextlib.contextmanager
@@ -267,7 +262,6 @@ def _all_or_nothing() -> Iterator[Callable[[pathlib.Path], pathlib.Path]]:
 
 
 def _build(args) -> int:
-    from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, check_destination, export
     output, suffix = check_destination(args.output, FORMATS)
     preview = None
     if args.preview is not None:
@@ -285,8 +279,8 @@ def _build(args) -> int:
             raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
         if args.tolerance is not None and args.mode != "bspline":
             raise ValueError("--tolerance needs --mode bspline (the exact mode has no approximation error)")
-    if args.no_pcurves and suffix not in (".step", ".stp"):
-        raise ValueError(f"--no-pcurves applies to STEP outputs (.step, .stp), not to {suffix}")
+    if args.no_pcurves and suffix not in _PCURVE_FORMATS:
+        raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
     if args.samples is not None and args.samples < 1:
         raise ValueError(f"--samples must be an integer >= 1, got {args.samples}")
 
@@ -328,7 +322,6 @@ def _build(args) -> int:
 
 
 def _preview(args) -> int:
-    from .files import check_destination
     from .preview import render
     output, _ = check_destination(args.output, (".png",))
     progress = _Progress(3, args.quiet)
@@ -348,10 +341,7 @@ def demo_grid_path() -> pathlib.Path:
 
 
 def _demo(args) -> int:
-    from .files import check_destination, export
-    from .io import load_grid
     from .mesh import to_mesh
-    from .occ import make_solid
     from .preview import render
     outdir = pathlib.Path(args.outdir)
     if outdir.exists() and not outdir.is_dir():
@@ -370,7 +360,7 @@ def _demo(args) -> int:
             with progress.stage("fitting spline"):
                 spline = TriSpline(x, y, z)
             with progress.stage("building exact solid"):
-                solid = make_solid(spline, _DEMO_BASE)
+                solid = brep.make_solid(spline, _DEMO_BASE)
                 export(solid, stage(step))
             with progress.stage("sampling mesh"):
                 mesh = to_mesh(spline, base=_DEMO_BASE, samples=2)

@@ -1,17 +1,10 @@
 """Writing shapes and meshes to files, atomically: :func:`export`, :func:`read_step`, :func:`read_brep`.
 
-The file extension picks the format:
-
-========================  ==============================  =========================
-extension                 format                          accepts
-========================  ==============================  =========================
-``.step``, ``.stp``       STEP AP214 (``STEPControl``)     OCC shape
-``.brep``                 OCC native (``BRepTools``)       OCC shape
-``.stl``                  binary STL (trimesh)             mesh or OCC shape
-``.ply``                  binary PLY (trimesh)             mesh or OCC shape
-``.glb``                  binary glTF (trimesh)            mesh or OCC shape
-``.3mf``                  3MF core (written here)          mesh or OCC shape
-========================  ==============================  =========================
+The file extension picks the format.  The formats are one table,
+:data:`WRITERS` (extension → what it takes, its writer, a description): STEP,
+BREP (from an OCC shape), STL, PLY, GLB, 3MF (from a mesh, or an OCC shape
+meshed first).  :data:`FORMATS`, the dispatch of :func:`export` and the
+``trispline`` command's help all come from it.
 
 Every write goes to a temporary file in the destination directory which is
 renamed over the destination (``os.replace``) only once it is complete; on any
@@ -21,14 +14,12 @@ complete, never partial.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import pathlib
-import tempfile
 import zipfile
-from collections.abc import Callable, Iterator
-from typing import Any
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 import trimesh
@@ -44,105 +35,12 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
-from ._checks import check_tolerance
+from ._common import atomic_output, check_destination, check_tolerance
 
-__all__ = ["export", "read_step", "read_brep", "atomic_output", "check_destination", "shape_to_mesh",
-           "is_valid",
-           "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
-
-#: Extensions written from an OCC shape only.
-SHAPE_FORMATS = (".step", ".stp", ".brep")
-#: Extensions written from a triangle mesh (an OCC shape is meshed first).
-MESH_FORMATS = (".stl", ".ply", ".glb", ".3mf")
-#: Every extension :func:`export` understands.
-FORMATS = SHAPE_FORMATS + MESH_FORMATS
+__all__ = ["export", "read_step", "read_brep", "shape_to_mesh", "is_valid",
+           "WRITERS", "Writer", "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
 
 PathLike = str | os.PathLike
-
-
-# --------------------------------------------------------------------------- paths
-
-def check_destination(path: PathLike, formats: tuple[str, ...] = FORMATS) -> tuple[pathlib.Path, str]:
-    """Validate an output path before any work is done; return it and its lower-case extension.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The file to be written.
-    formats : tuple of str, optional
-        Allowed extensions, with the dot (default :data:`FORMATS`).
-
-    Raises
-    ------
-    ValueError
-        The extension is not in ``formats`` (the message lists them), ``path`` is
-        a directory, or its directory does not exist.
-    OSError
-        The directory is not writable (as far as ``os.access`` can tell).
-    """
-    if not isinstance(path, (str, os.PathLike)):
-        raise TypeError(f"`path` must be a str or os.PathLike, got {type(path).__name__}")
-    path = pathlib.Path(os.fspath(path))
-    if path.is_dir():
-        raise ValueError(f"output path {str(path)!r} is a directory; give a file name")
-    suffix = path.suffix.lower()
-    if suffix not in formats:
-        raise ValueError(f"unknown output extension {path.suffix!r} of {str(path)!r}; "
-                         "choose one of " + ", ".join(formats))
-    parent = path.parent
-    if not parent.exists():
-        raise ValueError(f"output directory {str(parent)!r} does not exist")
-    if not parent.is_dir():
-        raise ValueError(f"output directory {str(parent)!r} is not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise PermissionError(f"output directory {str(parent)!r} is not writable")
-    return path, suffix
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-@contextlib.contextmanager
-def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
-    """Context manager yielding a temporary path that becomes ``path`` on success.
-
-    The temporary lives in ``path``'s directory (so the final ``os.replace`` is
-    atomic) and gets the permissions an ordinary new file would get.  If the
-    block raises, the temporary is removed and ``path`` is left untouched.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The destination file.
-
-    Raises
-    ------
-    ValueError
-        If ``path`` is a directory or its directory does not exist.
-    OSError
-        If the directory is not writable.
-    """
-    path, _ = check_destination(path, (pathlib.Path(path).suffix.lower(),))
-    try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    except OSError as exc:
-        raise OSError(exc.errno, f"cannot write in directory {str(path.parent)!r}: "
-                      f"{exc.strerror}") from None
-    tmp = pathlib.Path(name)
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())
-        os.close(fd)
-        yield tmp
-        if not tmp.exists() or tmp.stat().st_size == 0:
-            raise OSError(f"nothing was written for {str(path)!r}")
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
 
 
 # --------------------------------------------------------------------------- objects
@@ -221,7 +119,7 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
 
 # --------------------------------------------------------------------------- writers
 
-def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, pcurves: bool) -> None:
+def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> None:
     STEPControl_Controller.Init_s()              # registers the write.* parameters
     saved_mode = Interface_Static.IVal_s("write.surfacecurve.mode")
     saved_schema = Interface_Static.CVal_s("write.step.schema")
@@ -281,13 +179,47 @@ def _write_3mf(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> 
                         b'<build><item objectid="1"/></build></model>')
 
 
-def _write_mesh(mesh: trimesh.Trimesh, tmp: pathlib.Path, suffix: str) -> None:
-    if suffix == ".3mf":
-        _write_3mf(mesh, tmp)
-        return
-    data = mesh.export(file_type=suffix[1:])
-    with open(tmp, "wb") as handle:
-        handle.write(data.encode() if isinstance(data, str) else data)
+def _trimesh_writer(file_type: str) -> Callable[[trimesh.Trimesh, pathlib.Path], None]:
+    """A writer that lets trimesh encode ``file_type``."""
+    def write(mesh: trimesh.Trimesh, tmp: pathlib.Path) -> None:
+        data = mesh.export(file_type=file_type)
+        with open(tmp, "wb") as handle:
+            handle.write(data.encode() if isinstance(data, str) else data)
+    write.__name__ = f"_write_{file_type}"
+    return write
+
+
+class Writer(NamedTuple):
+    """One output format of :func:`export`."""
+
+    #: ``"shape"``: written from an OCC shape; ``"mesh"``: from a triangle mesh
+    #: (an OCC shape is meshed first with :func:`shape_to_mesh`).
+    takes: str
+    #: ``write(obj, tmp, **options)`` writes the whole file ``tmp``.
+    write: Callable[..., None]
+    #: What the format is, for documentation and the command line's help.
+    description: str
+    #: Keyword options of :func:`export` that this writer uses.
+    options: tuple[str, ...] = ()
+
+
+#: The output formats by lower-case extension: what :func:`export` accepts and
+#: how it writes it, and what the ``trispline`` command offers.
+WRITERS: dict[str, Writer] = {
+    ".step": Writer("shape", _write_step, "STEP AP214 (STEPControl)", ("pcurves",)),
+    ".stp": Writer("shape", _write_step, "STEP AP214 (STEPControl)", ("pcurves",)),
+    ".brep": Writer("shape", _write_brep, "OCC native B-rep (BRepTools)"),
+    ".stl": Writer("mesh", _trimesh_writer("stl"), "binary STL (trimesh)"),
+    ".ply": Writer("mesh", _trimesh_writer("ply"), "binary PLY (trimesh)"),
+    ".glb": Writer("mesh", _trimesh_writer("glb"), "binary glTF (trimesh)"),
+    ".3mf": Writer("mesh", _write_3mf, "3MF core, one object in millimetres (written here)"),
+}
+#: Every extension :func:`export` understands.
+FORMATS = tuple(WRITERS)
+#: Extensions written from an OCC shape only.
+SHAPE_FORMATS = tuple(ext for ext, w in WRITERS.items() if w.takes == "shape")
+#: Extensions written from a triangle mesh (an OCC shape is meshed first).
+MESH_FORMATS = tuple(ext for ext, w in WRITERS.items() if w.takes == "mesh")
 
 
 def export(obj: Any, path: PathLike, *, pcurves: bool = True,
@@ -333,34 +265,30 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     >>> export(cq.Workplane().box(1, 2, 3), out).name
     'box.step'
     """
-    path, suffix = check_destination(path)
+    path, suffix = check_destination(path, FORMATS)
     if not isinstance(pcurves, bool):
         raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
     if tolerance is not None:
         tolerance = check_tolerance(tolerance)
 
-    writer: Callable[[pathlib.Path], None]
+    writer = WRITERS[suffix]
     if isinstance(obj, trimesh.Trimesh):
-        if suffix in SHAPE_FORMATS:
+        if writer.takes == "shape":
             raise TypeError(f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
                             "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS))
         if len(obj.faces) == 0:
             raise ValueError("`obj` is a mesh without faces")
-        mesh = obj
-        writer = lambda tmp: _write_mesh(mesh, tmp, suffix)  # noqa: E731
+        data: Any = obj
     else:
-        shape = _as_shape(obj)
-        if shape is None:
+        data = _as_shape(obj)
+        if data is None:
             raise TypeError("`obj` must be an OCC TopoDS_Shape, an object wrapping one "
                             f"(.wrapped) or a trimesh.Trimesh, got {type(obj).__name__}")
-        if suffix in (".step", ".stp"):
-            writer = lambda tmp: _write_step(shape, tmp, pcurves)  # noqa: E731
-        elif suffix == ".brep":
-            writer = lambda tmp: _write_brep(shape, tmp)  # noqa: E731
-        else:
-            writer = lambda tmp: _write_mesh(shape_to_mesh(shape, tolerance), tmp, suffix)  # noqa: E731
+    options = {name: value for name, value in (("pcurves", pcurves),) if name in writer.options}
     with atomic_output(path) as tmp:
-        writer(tmp)
+        if writer.takes == "mesh" and not isinstance(data, trimesh.Trimesh):
+            data = shape_to_mesh(data, tolerance)
+        writer.write(data, tmp, **options)
     return path
 
 

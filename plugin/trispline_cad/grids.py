@@ -24,9 +24,9 @@ import zipfile
 
 import numpy as np
 
-from trispline_core._validation import as_axis, as_values
+from trispline_core import check_axis, check_values
 
-from ._checks import check_positive
+from ._common import check_positive
 
 __all__ = ["load_grid", "MAX_NODES", "GRID_FORMATS"]
 
@@ -160,9 +160,9 @@ def _is_number(cell: str) -> bool:
 def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
     """The core's own checks of a grid (one rule set for the API and the CLI), naming the file."""
     try:
-        x = as_axis(x, "x")
-        y = as_axis(y, "y")
-        as_values(z, "z", (x.size, y.size))
+        x = check_axis(x, "x")
+        y = check_axis(y, "y")
+        check_values(z, "z", (x.size, y.size))
     except (ValueError, TypeError) as exc:
         raise _fail(path, str(exc)) from None
 

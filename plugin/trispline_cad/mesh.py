@@ -14,14 +14,12 @@ Everything is vectorised numpy: no Python loop over cells.
 
 from __future__ import annotations
 
-import operator
-
 import numpy as np
 import trimesh
 
 from trispline_core import TriSpline
 
-from ._checks import check_real
+from ._common import check_count, check_real, refined_axis
 
 __all__ = ["to_mesh", "refined_axis", "MAX_MESH_VERTICES"]
 
@@ -29,46 +27,6 @@ __all__ = ["to_mesh", "refined_axis", "MAX_MESH_VERTICES"]
 #: normals, 2 GB of faces): a larger request is almost always a typo in
 #: ``samples``.
 MAX_MESH_VERTICES = 40_000_000
-
-
-def _check_samples(samples) -> int:
-    if isinstance(samples, bool):
-        raise TypeError(f"`samples` must be an integer >= 1, got {samples!r}")
-    try:
-        value = operator.index(samples)
-    except TypeError:
-        raise TypeError(f"`samples` must be an integer >= 1, got {samples!r}") from None
-    if value < 1:
-        raise ValueError(f"`samples` must be an integer >= 1, got {value}")
-    return value
-
-
-def refined_axis(nodes: np.ndarray, samples: int) -> np.ndarray:
-    """The nodes with every interval cut into ``samples`` equal sub-intervals.
-
-    Parameters
-    ----------
-    nodes : (p+1,) ndarray
-        Strictly increasing nodes.
-    samples : int
-        Sub-intervals per interval, ``>= 1``.
-
-    Returns
-    -------
-    (p * samples + 1,) ndarray
-        Contains every node exactly (``out[::samples] == nodes``).
-
-    Examples
-    --------
-    >>> refined_axis(np.array([0.0, 1.0, 3.0]), 2).tolist()
-    [0.0, 0.5, 1.0, 2.0, 3.0]
-    """
-    nodes = np.asarray(nodes, dtype=float)
-    samples = _check_samples(samples)
-    steps = np.diff(nodes)
-    fractions = np.arange(samples) / samples
-    inner = nodes[:-1, None] + steps[:, None] * fractions[None, :]
-    return np.concatenate([inner.ravel(), nodes[-1:]])
 
 
 def _grid_faces(rows: int, cols: int, out: np.ndarray) -> None:
@@ -153,7 +111,7 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     """
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a TriSpline, got {type(spline).__name__}")
-    samples = _check_samples(samples)
+    samples = check_count(samples, "samples")
     m, n = spline.cells
     rows, cols = m * samples + 1, n * samples + 1
     count = rows * cols + (0 if base is None else 2 * (rows + cols) - 3)

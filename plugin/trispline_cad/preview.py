@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
-import tempfile
 from typing import Any
 
 import numpy as np
@@ -35,6 +33,8 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.image import NonUniformImage
 from matplotlib.ticker import MaxNLocator
+
+from ._common import atomic_output, check_destination, refined_axis
 
 __all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin"]
 
@@ -92,20 +92,9 @@ def _check_size(size) -> tuple[int, int]:
     return int(w), int(h)
 
 
-def _check_path(path) -> str | None:
-    if path is None:
-        return None
-    if not isinstance(path, (str, os.PathLike)):
-        raise TypeError(f"`path` must be a str or os.PathLike, got {type(path).__name__}")
-    path = os.fspath(path)
-    if not path.lower().endswith(".png"):
-        raise ValueError(f"`path` must name a .png file, got {path!r}")
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise ValueError(f"`path` {path!r}: the directory {folder!r} does not exist")
-    if os.path.isdir(path):
-        raise ValueError(f"`path` {path!r} is a directory")
-    return path
+def _check_path(path):
+    """``path`` as a ``pathlib.Path`` to a ``.png`` file in an existing, writable directory (or None)."""
+    return None if path is None else check_destination(path, (".png",))[0]
 
 
 # --------------------------------------------------------------------------- sampling
@@ -114,9 +103,7 @@ def _sample_axis(nodes: np.ndarray, per_cell: int, cap: int) -> np.ndarray:
     """``per_cell`` samples per cell including every node; uniform if above ``cap``."""
     if (nodes.size - 1) * per_cell + 1 > cap:
         return np.linspace(nodes[0], nodes[-1], cap)
-    steps = np.arange(per_cell) / per_cell
-    inner = nodes[:-1, None] + np.diff(nodes)[:, None] * steps[None, :]
-    return np.concatenate([inner.ravel(), nodes[-1:]])
+    return refined_axis(nodes, per_cell)
 
 
 def _default_per_cell(x: np.ndarray, y: np.ndarray, style: str) -> int:
@@ -492,8 +479,8 @@ def _surface_lines(spline, show_grid, eye):
         return None
     pieces = 8                                           # segments per cell side
     m, n = x.size - 1, y.size - 1
-    ty = _sample_axis(y, pieces, 10 ** 9)
-    tx = _sample_axis(x, pieces, 10 ** 9)
+    ty = refined_axis(y, pieces)
+    tx = refined_axis(x, pieces)
     t = np.linspace(0.0, 1.0, pieces + 1)
     groups = [
         np.broadcast_arrays(x[:, None], ty[None, :]),                      # lines x = x_i
@@ -596,18 +583,7 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     return fig
 
 
-def _write_png(fig: Figure, path: str, dpi: float) -> None:
-    """Write ``fig`` to ``path`` via a temporary file in the same directory."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".preview-", suffix=".png", dir=folder)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)               # mkstemp makes it private
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format="png", dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+def _write_png(fig: Figure, path, dpi: float) -> None:
+    """Write ``fig`` to ``path`` atomically (:func:`trispline_cad._common.atomic_output`)."""
+    with atomic_output(path) as tmp, open(tmp, "wb") as handle:
+        fig.savefig(handle, format="png", dpi=dpi)

@@ -101,3 +101,11 @@ def cap_volume(spline, base):
     """Exact volume of the solid under ``spline`` down to ``base``."""
     x0, x1, y0, y1 = spline.bounds
     return spline.integral() - base * (x1 - x0) * (y1 - y0)
+
+
+def grid_data(seed=0, m=6, n=5):
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, m))])
+    y = np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, n))])
+    z = 3.0 + np.sin(0.8 * x[:, None]) * np.cos(0.6 * y[None, :])
+    return x, y, z

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import io
 import os
 import stat
@@ -21,14 +20,11 @@ from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
-from trispline_cad.files import (FORMATS, atomic_output, check_destination, export, is_valid, read_brep,
-                                  read_step, shape_to_mesh)
+from trispline_cad._common import check_destination
+from trispline_cad.brep import make_solid
+from trispline_cad.files import FORMATS, WRITERS, Writer, export, is_valid, read_brep, read_step, shape_to_mesh
 from trispline_cad.mesh import to_mesh
 from trispline_core import TriSpline
-
-# ``trispline_cad.files`` the attribute is the function (re-exported by the package)
-files_module = importlib.import_module("trispline_cad.files")
-
 
 def volume(shape) -> float:
     props = GProp_GProps()
@@ -79,8 +75,7 @@ def test_step_round_trip_is_one_valid_solid_of_the_same_volume(tmp_path, part, n
 
 
 def test_step_of_the_exact_spline_solid(tmp_path, spline):
-    occ = pytest.importorskip("trispline_cad.occ")
-    solid = occ.make_solid(spline, 0.0)
+    solid = make_solid(spline, 0.0)
     back = read_step(export(solid, tmp_path / "s.step"))
     assert count(back, TopAbs_SOLID) == 1 and is_valid(back)
     assert volume(back) == pytest.approx(spline.integral(), rel=1e-5)
@@ -181,10 +176,10 @@ def test_shape_to_mesh_gets_finer_with_the_tolerance(part):
 # --------------------------------------------------------------------------- atomic writes
 
 def test_a_failing_writer_leaves_nothing_behind(tmp_path, solid_mesh, monkeypatch):
-    def broken(mesh, tmp, suffix):
+    def broken(mesh, tmp):
         tmp.write_bytes(b"partial")
         raise OSError("disk full")
-    monkeypatch.setattr(files_module, "_write_mesh", broken)
+    monkeypatch.setitem(WRITERS, ".stl", Writer("mesh", broken, "a writer that fails"))
     with pytest.raises(OSError, match="disk full"):
         export(solid_mesh, tmp_path / "m.stl")
     assert files(tmp_path) == []
@@ -192,24 +187,6 @@ def test_a_failing_writer_leaves_nothing_behind(tmp_path, solid_mesh, monkeypatc
     with pytest.raises(OSError, match="disk full"):
         export(solid_mesh, tmp_path / "old.stl")
     assert files(tmp_path) == ["old.stl"] and (tmp_path / "old.stl").read_bytes() == b"keep me"
-
-
-def test_atomic_output_replaces_only_on_success(tmp_path):
-    target = tmp_path / "a.txt"
-    with atomic_output(target) as tmp:
-        assert tmp.parent == tmp_path and tmp != target
-        tmp.write_text("complete")
-        assert not target.exists()
-    assert target.read_text() == "complete" and files(tmp_path) == ["a.txt"]
-    with pytest.raises(RuntimeError, match="boom"):
-        with atomic_output(target) as tmp:
-            tmp.write_text("half")
-            raise RuntimeError("boom")
-    assert target.read_text() == "complete" and files(tmp_path) == ["a.txt"]
-    with pytest.raises(OSError, match="nothing was written"):
-        with atomic_output(tmp_path / "b.txt"):
-            pass
-    assert files(tmp_path) == ["a.txt"]
 
 
 def test_written_files_get_ordinary_permissions(tmp_path, part):

@@ -1,7 +1,7 @@
 """build123d integration: the part object :class:`TriSplineSolid` and :func:`trispline_surface`.
 
 >>> from build123d import Box, BuildPart, Pos                          # doctest: +SKIP
->>> from trispline_cad.build123d import TriSplineSolid                   # doctest: +SKIP
+>>> from trispline_cad import TriSplineSolid                             # doctest: +SKIP
 >>> with BuildPart() as bp:                                              # doctest: +SKIP
 ...     Box(20, 20, 5, align=None)
 ...     TriSplineSolid(x, y, z, base=5)
@@ -19,7 +19,9 @@ from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike
 
 from trispline_core import TriSpline
 
-from .cadquery import build_topods, check_base, check_surface_mode, check_tolerance, resolve_spline
+from .._common import check_tolerance
+from ..brep import DEFAULT_TOLERANCE, check_surface_mode, make_brep
+from ._shared import check_base, resolve_spline
 
 __all__ = ["TriSplineSolid", "trispline_surface"]
 
@@ -74,7 +76,7 @@ class TriSplineSolid(BasePartObject):
 
     def __init__(self, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
                  z: ArrayLike | None = None, *, base: float, surface: str = "exact",
-                 tolerance: float = 1e-3, rotation: RotationLike = (0, 0, 0),
+                 tolerance: float = DEFAULT_TOLERANCE, rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None,
                  mode: Mode = Mode.ADD, **spline_options):
         surface = check_surface_mode(surface, "surface")
@@ -84,7 +86,7 @@ class TriSplineSolid(BasePartObject):
             raise TypeError(f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
                             f"got {mode!r}; the exact/B-spline choice is `surface`")
         spline = resolve_spline(x, y, z, spline_options)
-        topods, deviation = build_topods(spline, base, surface, tolerance)
+        topods, deviation = make_brep(spline, base, surface, tolerance)
         self.spline = spline
         self.base = base
         self.surface = surface
@@ -94,7 +96,7 @@ class TriSplineSolid(BasePartObject):
 
 def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
                       z: ArrayLike | None = None, *, surface: str = "exact",
-                      tolerance: float = 1e-3, **spline_options) -> Shell | Face:
+                      tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell | Face:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact) or ``Face`` (B-spline).
 
     Parameters
@@ -122,5 +124,5 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
     surface = check_surface_mode(surface, "surface")
     tolerance = check_tolerance(tolerance)
     spline: TriSpline = resolve_spline(x, y, z, spline_options)
-    topods, _ = build_topods(spline, None, surface, tolerance)
+    topods, _ = make_brep(spline, None, surface, tolerance)
     return Shell(topods) if surface == "exact" else Face(topods)

@@ -11,101 +11,33 @@
 >>> part = (cq.Workplane().box(20, 20, 5).faces(">Z").workplane()
 ...         .trispline(x, y, z, base=0))                     # doctest: +SKIP
 
-The OCC shape is built once (:mod:`trispline_cad.occ`) and placed at every
-point on the stack as a located copy that shares the same geometry.
-
-This module also holds the small argument-resolution helpers that the
-build123d adapter (:mod:`trispline_cad.build123d`) shares.
+The OCC shape is built once (:func:`trispline_cad.brep.make_brep`) and placed
+at every point on the stack as a located copy that shares the same geometry.
+The choice of surface is ``mode`` (one of :data:`SURFACE_MODES`, re-exported
+from :mod:`trispline_cad.brep`).
 """
 
 from __future__ import annotations
 
-from typing import Any
-
 import cadquery as cq
 from numpy.typing import ArrayLike
-from OCP.TopoDS import TopoDS_Shape
 
 from trispline_core import TriSpline
 
-from . import occ
-from ._checks import check_real, check_tolerance
+from .._common import check_tolerance
+from ..brep import DEFAULT_TOLERANCE, SURFACE_MODES, check_surface_mode, make_brep
+from ._shared import check_base, resolve_spline
 
 __all__ = ["trispline", "SURFACE_MODES", "COMBINE_MODES"]
-
-SURFACE_MODES = ("exact", "bspline")
-"""How the surface becomes OCC geometry.
-
-* ``"exact"`` — one trimmed bicubic Bézier face per triangle: the spline itself
-  (:func:`trispline_cad.occ.make_shell` / :func:`~trispline_cad.occ.make_solid`);
-* ``"bspline"`` — one B-spline face approximating the spline within
-  ``tolerance`` (:func:`~trispline_cad.occ.make_bspline_face` /
-  :func:`~trispline_cad.occ.make_bspline_solid`): fewer faces, faster booleans.
-"""
 
 COMBINE_MODES = (True, False, "a", "s", "cut")
 """Values of ``combine`` accepted by CadQuery's own solids (``box`` …)."""
 
 
-# ---------------------------------------------------------------- shared helpers
-def resolve_spline(x: ArrayLike | TriSpline, y: ArrayLike | None, z: ArrayLike | None,
-                   spline_options: dict[str, Any]) -> TriSpline:
-    """A :class:`TriSpline` from either a ready spline or the arrays ``x, y, z``.
-
-    Raises TypeError if a spline is given together with ``y``, ``z`` or spline
-    options, or if arrays are given without ``y`` and ``z``.
-    """
-    if isinstance(x, TriSpline):
-        given = [name for name, value in (("y", y), ("z", z)) if value is not None]
-        given += sorted(spline_options)
-        if given:
-            raise TypeError("a ready TriSpline was passed as the first argument, so "
-                            f"{', '.join(f'`{g}`' for g in given)} must not be given "
-                            "(they are only used to build a new TriSpline)")
-        return x
-    missing = [name for name, value in (("y", y), ("z", z)) if value is None]
-    if missing:
-        raise TypeError(f"{' and '.join(f'`{m}`' for m in missing)} missing: pass either "
-                        "a TriSpline or the three arrays x, y, z")
-    return TriSpline(x, y, z, **spline_options)
-
-
-def check_surface_mode(value, name: str) -> str:
-    """``value`` if it is one of :data:`SURFACE_MODES`, else ValueError naming ``name``."""
-    if not isinstance(value, str) or value not in SURFACE_MODES:
-        raise ValueError(f"unknown `{name}` {value!r}; choose one of "
-                         + ", ".join(repr(m) for m in SURFACE_MODES))
-    return value
-
-
-def check_base(base, name: str = "base", *, optional: bool = True) -> float | None:
-    """``base`` as a finite float (or None when ``optional``)."""
-    if base is None:
-        if optional:
-            return None
-        raise TypeError(f"`{name}` is required: the z level of the flat base of the solid")
-    return check_real(base, name)
-
-
-def build_topods(spline: TriSpline, base: float | None, mode: str,
-                 tolerance: float) -> tuple[TopoDS_Shape, float | None]:
-    """The OCC shape of ``spline``: solid with ``base``, else surface.
-
-    Returns ``(shape, deviation)``; ``deviation`` is None in exact mode and the
-    measured max |B-spline − spline| in B-spline mode.
-    """
-    if mode == "exact":
-        shape = occ.make_shell(spline) if base is None else occ.make_solid(spline, base)
-        return shape, None
-    if base is None:
-        return occ.make_bspline_face(spline, tolerance)
-    return occ.make_bspline_solid(spline, base, tolerance)
-
-
 # ---------------------------------------------------------------- the Workplane method
 def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
               z: ArrayLike | None = None, *, base: float | None = None,
-              mode: str = "exact", tolerance: float = 1e-3, combine=True,
+              mode: str = "exact", tolerance: float = DEFAULT_TOLERANCE, combine=True,
               clean: bool = True, **spline_options) -> cq.Workplane:
     """A C¹ triangular-spline surface or solid at each point on the stack.
 
@@ -163,7 +95,7 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
         raise ValueError(f"unknown `combine` {combine!r}; choose one of "
                          + ", ".join(repr(c) for c in COMBINE_MODES))
     spline = resolve_spline(x, y, z, spline_options)
-    topods, _ = build_topods(spline, base, mode, tolerance)
+    topods, _ = make_brep(spline, base, mode, tolerance)
 
     if base is None:
         shape: cq.Shape = cq.Shell(topods) if mode == "exact" else cq.Face(topods)

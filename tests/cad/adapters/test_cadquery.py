@@ -10,12 +10,12 @@ cq = pytest.importorskip("cadquery")
 import trispline_cad  # noqa: E402,F401  (registers the Workplane method)
 from trispline_core import TriSpline  # noqa: E402
 
-from .conftest import cap_volume, dome_grid  # noqa: E402
+from ..conftest import cap_volume, dome_grid  # noqa: E402
 
 
 def test_method_registered_on_import():
     assert callable(getattr(cq.Workplane, "trispline", None))
-    assert cq.Workplane.trispline is trispline_cad.cadquery.trispline
+    assert cq.Workplane.trispline is trispline_cad.adapters.cadquery.trispline
 
 
 def test_box_with_trispline_top_is_one_valid_solid():

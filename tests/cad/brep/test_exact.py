@@ -1,4 +1,4 @@
-"""Tests of trispline_cad.occ: exact trimmed-Bézier B-reps and the B-spline approximation."""
+"""Tests of trispline_cad.brep.exact: exact trimmed-Bézier B-reps (and the checks both modes share)."""
 
 from __future__ import annotations
 
@@ -6,80 +6,18 @@ import math
 
 import numpy as np
 import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.Geom import Geom_BezierCurve, Geom_BezierSurface
+from OCP.Geom2d import Geom2d_BezierCurve
+from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX, TopAbs_WIRE
 
-pytest.importorskip("OCP")
+from trispline_cad.brep import MAX_EXACT_FACES, exact, make_bspline_face, make_bspline_solid, make_shell, make_solid
 
-from OCP.BRep import BRep_Tool  # noqa: E402
-from OCP.BRepCheck import BRepCheck_Analyzer  # noqa: E402
-from OCP.BRepGProp import BRepGProp  # noqa: E402
-from OCP.Geom import Geom_BezierCurve, Geom_BezierSurface, Geom_BSplineSurface  # noqa: E402
-from OCP.Geom2d import Geom2d_BezierCurve  # noqa: E402
-from OCP.GeomLProp import GeomLProp_SLProps  # noqa: E402
-from OCP.GProp import GProp_GProps  # noqa: E402
-from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds  # noqa: E402
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_VERTEX, TopAbs_WIRE  # noqa: E402
-from OCP.TopExp import TopExp, TopExp_Explorer  # noqa: E402
-from OCP.TopoDS import TopoDS  # noqa: E402
-from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape  # noqa: E402
-
-from trispline_cad import occ  # noqa: E402
-from trispline_cad.occ import (MAX_EXACT_FACES, make_bspline_face, make_bspline_solid,  # noqa: E402
-                               make_shell, make_solid)
+from .conftest import area, curve_points, edge_faces, faces_of, scale, unique, unit_normal, volume
 
 GRIDS = [(3, 4, 0), (5, 3, 1), (8, 8, 2)]
-
-
-# ---------------------------------------------------------------------------- helpers
-def unique(shape, kind) -> list:
-    shapes = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(shape, kind, shapes)
-    return [shapes.FindKey(i) for i in range(1, shapes.Extent() + 1)]
-
-
-def faces_of(shape) -> list:
-    out, exp = [], TopExp_Explorer(shape, TopAbs_FACE)
-    while exp.More():
-        out.append(TopoDS.Face_s(exp.Current()))
-        exp.Next()
-    return out
-
-
-def edge_faces(shape) -> list:
-    """``[(edge, [faces])]`` for every unique edge of ``shape``."""
-    table = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, table)
-    return [(TopoDS.Edge_s(table.FindKey(i)), [TopoDS.Face_s(f) for f in table.FindFromIndex(i)])
-            for i in range(1, table.Extent() + 1)]
-
-
-def volume(shape) -> float:
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
-    return props.Mass()
-
-
-def area(spline) -> float:
-    x0, x1, y0, y1 = spline.bounds
-    return (x1 - x0) * (y1 - y0)
-
-
-def unit_normal(face, u: float, v: float) -> np.ndarray:
-    props = GeomLProp_SLProps(BRep_Tool.Surface_s(face), u, v, 1, 1e-12)
-    assert props.IsNormalDefined()
-    d = props.Normal()
-    nrm = np.array([d.X(), d.Y(), d.Z()])
-    return -nrm if face.Orientation() == TopAbs_REVERSED else nrm
-
-
-def curve_points(edge, ts) -> np.ndarray:
-    curve = BRep_Tool.Curve_s(edge, 0.0, 0.0)        # OCP returns the curve only
-    first, last = BRep_Tool.Range_s(edge)
-    pts = [curve.Value(first + t * (last - first)) for t in ts]
-    return np.array([[p.X(), p.Y(), p.Z()] for p in pts])
-
-
-def scale(spline) -> float:
-    return float(np.abs(spline.z).max()) + 1.0
 
 
 # ---------------------------------------------------------------------------- exact shell
@@ -240,93 +178,19 @@ def test_spline_must_be_a_trispline(small_spline):
             fn(np.zeros((3, 3)), *args)
 
 
-@pytest.mark.parametrize("bad", [0.0, -1e-3, math.nan, math.inf])
-def test_tolerance_must_be_positive_and_finite(small_spline, bad):
-    with pytest.raises(ValueError, match="`tolerance` must be"):
-        make_bspline_face(small_spline, bad)
-    with pytest.raises(ValueError, match="`tolerance` must be"):
-        make_bspline_solid(small_spline, -5.0, bad)
-
-
-def test_tolerance_must_be_a_number(small_spline):
-    with pytest.raises(TypeError, match="`tolerance` must be a real number, got str"):
-        make_bspline_face(small_spline, "1e-3")
-
-
 def test_too_many_faces_are_refused_before_allocating(small_spline, monkeypatch):
     assert MAX_EXACT_FACES >= 100_000
-    monkeypatch.setattr(occ, "MAX_EXACT_FACES", 2 * 4 * 5 - 1)
+    monkeypatch.setattr(exact, "MAX_EXACT_FACES", 2 * 4 * 5 - 1)
 
     def boom(*args, **kwargs):
         raise AssertionError("allocated before the size check")
 
-    monkeypatch.setattr(occ, "_build_exact", boom)
-    monkeypatch.setattr(occ, "_check_base", boom)
+    monkeypatch.setattr(exact, "_build_exact", boom)
+    monkeypatch.setattr(exact, "check_base", boom)
     with pytest.raises(ValueError, match=r"40 exact faces, more than MAX_EXACT_FACES = 39.*bspline"):
         make_shell(small_spline)
     with pytest.raises(ValueError, match="MAX_EXACT_FACES"):
         make_solid(small_spline, 0.0)
-
-
-# ---------------------------------------------------------------------------- B-spline mode
-def occ_deviation(face, spline, per_cell: int = 32) -> float:
-    """max |B - S| measured here, independently, on OCC's own surface evaluation."""
-    surface = BRep_Tool.Surface_s(face)
-    t = np.linspace(0, 1, per_cell + 1)
-    xs = np.unique((spline.x[:-1, None] + np.diff(spline.x)[:, None] * t).ravel())
-    ys = np.unique((spline.y[:-1, None] + np.diff(spline.y)[:, None] * t).ravel())
-    X, Y = (a.ravel() for a in np.meshgrid(xs, ys, indexing="ij"))
-    pts = np.array([(p.X(), p.Y(), p.Z()) for p in map(surface.Value, X.tolist(), Y.tolist())])
-    np.testing.assert_allclose(pts[:, :2], np.stack([X, Y], axis=1), atol=1e-12)     # (u, v) = (x, y)
-    return float(np.abs(pts[:, 2] - spline(X, Y)).max())
-
-
-@pytest.mark.parametrize("tolerance", [1e-2, 1e-3])
-def test_bspline_face_deviation_is_honest(make_spline, tolerance):
-    s = make_spline(6, 5, 4)
-    face, deviation = make_bspline_face(s, tolerance)
-    assert isinstance(deviation, float)
-    assert BRepCheck_Analyzer(face).IsValid()
-    surface = BRep_Tool.Surface_s(face)
-    assert isinstance(surface, Geom_BSplineSurface)
-    assert 0 < deviation <= tolerance
-    # the module samples 8 r points per cell side (r = refinement, poles = m r + 1); sample twice as densely
-    r = max((surface.NbUPoles() - 1) // 6, (surface.NbVPoles() - 1) // 5)
-    measured = occ_deviation(face, s, per_cell=16 * r)
-    assert measured <= tolerance
-    assert measured <= 1.05 * deviation           # the reported number is a faithful measurement ...
-    assert measured >= 0.95 * deviation           # ... and not a loose bound
-
-
-def test_bspline_refines_for_a_smaller_tolerance(make_spline):
-    s = make_spline(4, 4, 6)
-    coarse = BRep_Tool.Surface_s(make_bspline_face(s, 1e-2)[0])
-    fine_face, deviation = make_bspline_face(s, 1e-5)
-    fine = BRep_Tool.Surface_s(fine_face)
-    assert deviation <= 1e-5
-    assert fine.NbUPoles() > coarse.NbUPoles() and fine.NbVPoles() > coarse.NbVPoles()
-
-
-def test_bspline_unreachable_tolerance_is_refused(small_spline, monkeypatch):
-    monkeypatch.setattr(occ, "MAX_BSPLINE_POLES", 2_000)
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached"):
-        make_bspline_face(small_spline, 1e-12)
-
-
-def test_bspline_solid_is_valid_closed(make_spline):
-    s = make_spline(5, 4, 8)
-    base = float(s.z.min()) - 0.5
-    solid, deviation = make_bspline_solid(s, base, 1e-4)
-    assert BRepCheck_Analyzer(solid).IsValid()
-    assert len(faces_of(solid)) == 6
-    assert all(len(f) == 2 for _, f in edge_faces(solid))
-    assert volume(solid) == pytest.approx(s.integral() - base * area(s), abs=deviation * area(s) * 1.01)
-
-
-def test_bspline_solid_base_checks(make_spline):
-    s = make_spline(4, 4, 9, kind="bowl")
-    with pytest.raises(ValueError, match="must lie below the surface minimum"):
-        make_bspline_solid(s, 1e-6)
 
 
 # ---------------------------------------------------------------------------- CadQuery

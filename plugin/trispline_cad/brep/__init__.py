@@ -1,0 +1,75 @@
+"""OpenCascade B-rep of a :class:`~trispline_core.TriSpline`: the exact faces, or one B-spline face.
+
+* :mod:`.exact`       — the spline itself: one trimmed bicubic Bézier face per
+  triangle (``make_shell``, ``make_solid``, ``MAX_EXACT_FACES``);
+* :mod:`.bspline`     — one bicubic B-spline face within a tolerance
+  (``make_bspline_face``, ``make_bspline_solid``, ``MAX_BSPLINE_POLES``);
+* :mod:`._builder`    — the topology both share: ``BRep_Builder`` wrapper, curves,
+  side walls and base;
+* :mod:`._validation` — the checks both share: the spline, and the base below
+  the surface (decided exactly).
+
+:func:`make_brep` picks the mode by name; the CadQuery and build123d adapters and
+the command line all build their shapes through it.
+"""
+
+from __future__ import annotations
+
+from OCP.TopoDS import TopoDS_Shape
+
+from trispline_core import TriSpline
+
+from ._builder import TOLERANCE
+from .bspline import DEFAULT_TOLERANCE, MAX_BSPLINE_POLES, make_bspline_face, make_bspline_solid
+from .exact import MAX_EXACT_FACES, make_shell, make_solid
+
+__all__ = ["make_brep", "make_shell", "make_solid", "make_bspline_face", "make_bspline_solid",
+           "check_surface_mode", "SURFACE_MODES", "MAX_EXACT_FACES", "MAX_BSPLINE_POLES", "TOLERANCE",
+           "DEFAULT_TOLERANCE"]
+
+SURFACE_MODES = ("exact", "bspline")
+"""How the surface becomes OCC geometry.
+
+* ``"exact"`` — one trimmed bicubic Bézier face per triangle: the spline itself
+  (:func:`make_shell` / :func:`make_solid`);
+* ``"bspline"`` — one B-spline face approximating the spline within
+  ``tolerance`` (:func:`make_bspline_face` / :func:`make_bspline_solid`): fewer
+  faces, faster booleans.
+"""
+
+
+def check_surface_mode(value, name: str = "mode") -> str:
+    """``value`` if it is one of :data:`SURFACE_MODES`, else ValueError naming ``name``."""
+    if not isinstance(value, str) or value not in SURFACE_MODES:
+        raise ValueError(f"unknown `{name}` {value!r}; choose one of "
+                         + ", ".join(repr(m) for m in SURFACE_MODES))
+    return value
+
+
+def make_brep(spline: TriSpline, base: float | None = None, mode: str = "exact",
+              tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Shape, float | None]:
+    """The OCC shape of ``spline``: a solid down to ``z = base`` if given, else the surface.
+
+    Parameters
+    ----------
+    spline : TriSpline
+    base : float, optional
+        z level of the flat base (strictly below the surface); without it the
+        open surface (a shell in exact mode, a face in B-spline mode).
+    mode : {'exact', 'bspline'}, optional
+        See :data:`SURFACE_MODES`.
+    tolerance : float, optional
+        Largest deviation of the B-spline face (``mode='bspline'`` only).
+
+    Returns
+    -------
+    shape : OCP.TopoDS.TopoDS_Shape
+    deviation : float or None
+        None in exact mode; the measured max |B-spline − spline| in B-spline mode.
+    """
+    mode = check_surface_mode(mode)
+    if mode == "exact":
+        return (make_shell(spline) if base is None else make_solid(spline, base)), None
+    if base is None:
+        return make_bspline_face(spline, tolerance)
+    return make_bspline_solid(spline, base, tolerance)

@@ -1,0 +1,216 @@
+"""B-spline mode: one bicubic ``Geom_BSplineSurface`` approximating the spline within a tolerance.
+
+:func:`make_bspline_face` interpolates S on a refined grid with parameters
+``(u, v) = (x, y)``; its deviation from S is measured on a dense lattice and the
+grid is refined until it is within ``tolerance``.  :func:`make_bspline_solid`
+closes that face with the walls and base of :mod:`._builder`.  Fewer faces
+than the exact mode, so faster booleans; for the spline itself see :mod:`.exact`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from OCP.Geom import Geom_BSplineSurface
+from OCP.Geom2d import Geom2d_Line
+from OCP.gp import gp_Dir2d, gp_Pnt, gp_Pnt2d
+from OCP.TColgp import TColgp_Array2OfPnt
+from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid
+from scipy.interpolate import BSpline, make_interp_spline
+
+from trispline_core import TriSpline
+
+from .._common import check_tolerance, refined_axis
+from ._builder import FW, RV, Brep, Curve, close_with_walls, int_array, knots_mults, real_array
+from ._validation import check_base, check_spline
+
+__all__ = ["make_bspline_face", "make_bspline_solid", "MAX_BSPLINE_POLES", "DEFAULT_TOLERANCE"]
+
+#: Largest number of poles of the B-spline surface of :func:`make_bspline_face`.
+MAX_BSPLINE_POLES = 1_000_000
+
+#: Default largest deviation of the B-spline surface from the spline.
+DEFAULT_TOLERANCE = 1e-3
+
+_SAMPLES_PER_SPAN = 8     # lattice steps per knot span when measuring the deviation
+_SAFETY = 0.9             # accept a sampled deviation up to 0.9 tolerance (the sample may miss ~1 %)
+_BLOCK = 250_000          # lattice points evaluated at once
+
+
+
+def _fit(spline: TriSpline, rx: int, ry: int):
+    """Tensor not-a-knot cubic interpolant of S on the grid refined ``rx × ry`` times."""
+    sx, sy = refined_axis(spline.x, rx), refined_axis(spline.y, ry)
+    values = spline.grid(sx, sy)
+    along_x = make_interp_spline(sx, values, k=3, axis=0)
+    both = make_interp_spline(sy, along_x.c, k=3, axis=1)
+    return along_x.t, both.t, both.c.T        # knots in x, knots in y, coefficients (Nx, Ny)
+
+
+def _greville(t: np.ndarray, exact_ends: tuple[float, float]) -> np.ndarray:
+    g = (t[1:-3] + t[2:-2] + t[3:-1]) / 3.0
+    g[0], g[-1] = exact_ends
+    return g
+
+
+def _measure(spline: TriSpline, tx, ty, coef, per_cell: int) -> float:
+    """max |B - S| on the lattice of ``per_cell`` steps per cell side.
+
+    The lattice holds the nodes and points on every cell edge and diagonal
+    (``u = v`` lattice points); it is evaluated in blocks of rows to bound memory.
+    """
+    qx, qy = refined_axis(spline.x, per_cell), refined_axis(spline.y, per_cell)
+    by_c = (BSpline.design_matrix(qy, ty, 3) @ coef.T).T          # (Nx, len(qy))
+    rows = max(1, _BLOCK // qy.size)
+    worst = 0.0
+    for start in range(0, qx.size, rows):
+        block = qx[start:start + rows]
+        fitted = BSpline.design_matrix(block, tx, 3) @ by_c
+        worst = max(worst, float(np.abs(fitted - spline.grid(block, qy)).max()))
+    return worst
+
+
+def _bspline_surface(tx, ty, coef, spline: TriSpline) -> Geom_BSplineSurface:
+    gx = _greville(tx, (spline.x[0], spline.x[-1]))
+    gy = _greville(ty, (spline.y[0], spline.y[-1]))
+    arr = TColgp_Array2OfPnt(1, gx.size, 1, gy.size)
+    cl = coef.tolist()
+    gyl = gy.tolist()
+    for a, xa in enumerate(gx.tolist()):
+        row = cl[a]
+        for c, yc in enumerate(gyl):
+            arr.SetValue(a + 1, c + 1, gp_Pnt(xa, yc, row[c]))
+    kx, mx = knots_mults(tx)
+    ky, my = knots_mults(ty)
+    return Geom_BSplineSurface(arr, real_array(kx), real_array(ky), int_array(mx), int_array(my), 3, 3)
+
+
+def _occ_deviation(surface: Geom_BSplineSurface, spline: TriSpline, samples: int = 2000) -> float:
+    """max |B - S| on up to ``samples`` points evaluated by OCC itself (cell centres and diagonal points)."""
+    m, n = spline.cells
+    rng = np.random.default_rng(0)
+    i = rng.integers(0, m, samples)
+    j = rng.integers(0, n, samples)
+    u = rng.random(samples)
+    v = np.where(rng.random(samples) < 0.5, u, rng.random(samples))      # half of them on diagonals
+    x = spline.x[i] + np.diff(spline.x)[i] * u
+    y = spline.y[j] + np.diff(spline.y)[j] * v
+    z = np.array([surface.Value(a, b).Z() for a, b in zip(x.tolist(), y.tolist())])
+    return float(np.abs(z - spline(x, y)).max())
+
+
+def _approximate(spline: TriSpline, tolerance: float):
+    m, n = spline.cells
+
+    def fits(rx, ry):
+        return (m * rx + 3) * (n * ry + 3) <= MAX_BSPLINE_POLES
+
+    rx, ry = max(1, -(-3 // m)), max(1, -(-3 // n))
+    if not fits(rx, ry):
+        raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
+                         f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
+    while True:
+        tx, ty, coef = _fit(spline, rx, ry)
+        deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
+        if deviation <= _SAFETY * tolerance:
+            break
+        factor = max(2, math.ceil(math.sqrt(deviation / (_SAFETY * tolerance))))
+        if not fits(rx * factor, ry * factor):
+            # the largest refinement within the pole limit, if it is still finer than this one
+            factor = max(f for f in range(1, factor) if fits(rx * f, ry * f))
+            if factor == 1:
+                raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most "
+                                 f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
+                                 f"that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}; choose a "
+                                 "larger tolerance or the exact mode")
+        rx, ry = rx * factor, ry * factor
+    surface = _bspline_surface(tx, ty, coef, spline)
+    deviation = max(deviation, _occ_deviation(surface, spline))
+    return surface, tx, ty, coef, deviation
+
+
+def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep):
+    surface, tx, ty, coef, deviation = _approximate(spline, tolerance)
+    x0, x1, y0, y1 = spline.bounds
+    gx = _greville(tx, (x0, x1))
+    gy = _greville(ty, (y0, y1))
+    kx, ky = knots_mults(tx), knots_mults(ty)
+    # boundary curves: pole rows of the clamped surface, parametrised by x (or y)
+    bottom = Curve(np.stack([gx, np.full_like(gx, y0), coef[:, 0]], axis=-1), kx)
+    top = Curve(np.stack([gx, np.full_like(gx, y1), coef[:, -1]], axis=-1), kx)
+    left = Curve(np.stack([np.full_like(gy, x0), gy, coef[0, :]], axis=-1), ky)
+    right = Curve(np.stack([np.full_like(gy, x1), gy, coef[-1, :]], axis=-1), ky)
+    corners_p = np.array([[x0, y0, coef[0, 0]], [x1, y0, coef[-1, 0]], [x1, y1, coef[-1, -1]],
+                          [x0, y1, coef[0, -1]]])
+    cv = [brep.vertex(p) for p in corners_p]
+    e_bottom = brep.edge(bottom.curve3d(), cv[0], cv[1], x0, x1)
+    e_right = brep.edge(right.curve3d(), cv[1], cv[2], y0, y1)
+    e_top = brep.edge(top.curve3d(), cv[3], cv[2], x0, x1)
+    e_left = brep.edge(left.curve3d(), cv[0], cv[3], y0, y1)
+    loop = ((e_bottom, FW, Geom2d_Line(gp_Pnt2d(0.0, y0), gp_Dir2d(1.0, 0.0))),
+            (e_right, FW, Geom2d_Line(gp_Pnt2d(x1, 0.0), gp_Dir2d(0.0, 1.0))),
+            (e_top, RV, Geom2d_Line(gp_Pnt2d(0.0, y1), gp_Dir2d(1.0, 0.0))),
+            (e_left, RV, Geom2d_Line(gp_Pnt2d(x0, 0.0), gp_Dir2d(0.0, 1.0))))
+    face = brep.face(surface, loop)
+    sides = [[(e_bottom, True, bottom)], [(e_right, True, right)], [(e_top, False, top)], [(e_left, False, left)]]
+    return face, deviation, (cv, corners_p, sides), float(coef.min())
+
+
+def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Face, float]:
+    """One bicubic B-spline face approximating ``spline`` within ``tolerance``.
+
+    Parameters
+    ----------
+    spline : TriSpline
+    tolerance : float, optional
+        Largest allowed ``|B(x, y) - S(x, y)|`` (vertical distance, an upper
+        bound of the normal distance).
+
+    Returns
+    -------
+    face : OCP.TopoDS.TopoDS_Face
+        On a ``Geom_BSplineSurface`` with parameters ``(u, v) = (x, y)`` exactly
+        (its x and y poles are the Greville abscissae of the knots).
+    deviation : float
+        The measured ``max |B - S|``: on the lattice of ``8 r`` steps per cell
+        side (8 per knot span; nodes, cell edges and diagonals included; ``r``
+        the refinement), and on 2000 random points (half on diagonals)
+        evaluated by OCC itself.  It is a sampled maximum; refinement stops
+        only once it is below ``0.9 tolerance``, which covers what the sample
+        may miss (about 1 % in tests).
+
+    Notes
+    -----
+    B is the tensor not-a-knot cubic interpolant (C²) of S on the grid whose
+    every cell is split ``r`` times in each direction.  S is only C¹ (its second
+    derivatives jump across grid lines and diagonals), so the error decays like
+    ``r⁻²``; ``r`` grows until the deviation is within ``0.9 tolerance``, or the
+    pole count would exceed ``MAX_BSPLINE_POLES`` (ValueError).
+    """
+    check_spline(spline)
+    tolerance = check_tolerance(tolerance)
+    face, deviation, _, _ = _build_bspline_face(spline, tolerance, Brep())
+    return face, deviation
+
+
+def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Solid, float]:
+    """Solid under the B-spline face of :func:`make_bspline_face`, down to ``z = base``.
+
+    The four planar walls are bounded above by the B-spline's boundary edges
+    (the same ``TopoDS_Edge`` objects as the face).  ``base`` must lie below the
+    minimum of S and below every pole of the B-spline (whose convex hull bounds
+    it); returns ``(solid, deviation)``.
+    """
+    check_spline(spline)
+    tolerance = check_tolerance(tolerance)
+    base = check_base(spline, base)
+    brep = Brep()
+    face, deviation, boundary, low = _build_bspline_face(spline, tolerance, brep)
+    if base >= low:     # the B-spline may dip below S by up to `deviation`
+        raise ValueError(f"`base` = {base!r} must lie below the surface minimum: below S, and below the "
+                         f"lowest pole {low!r} of its B-spline approximation; choose a smaller base")
+    shell = TopoDS_Shell()
+    brep.b.MakeShell(shell)
+    brep.b.Add(shell, face)
+    return close_with_walls(brep, shell, base, *boundary), deviation

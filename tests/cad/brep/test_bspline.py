@@ -1,0 +1,88 @@
+"""Tests of trispline_cad.brep.bspline: the single B-spline face within a tolerance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.Geom import Geom_BSplineSurface
+
+from trispline_cad.brep import bspline, make_bspline_face, make_bspline_solid
+
+from .conftest import area, edge_faces, faces_of, volume
+
+
+@pytest.mark.parametrize("bad", [0.0, -1e-3, math.nan, math.inf])
+def test_tolerance_must_be_positive_and_finite(small_spline, bad):
+    with pytest.raises(ValueError, match="`tolerance` must be"):
+        make_bspline_face(small_spline, bad)
+    with pytest.raises(ValueError, match="`tolerance` must be"):
+        make_bspline_solid(small_spline, -5.0, bad)
+
+
+def test_tolerance_must_be_a_number(small_spline):
+    with pytest.raises(TypeError, match="`tolerance` must be a real number, got str"):
+        make_bspline_face(small_spline, "1e-3")
+
+
+def occ_deviation(face, spline, per_cell: int = 32) -> float:
+    """max |B - S| measured here, independently, on OCC's own surface evaluation."""
+    surface = BRep_Tool.Surface_s(face)
+    t = np.linspace(0, 1, per_cell + 1)
+    xs = np.unique((spline.x[:-1, None] + np.diff(spline.x)[:, None] * t).ravel())
+    ys = np.unique((spline.y[:-1, None] + np.diff(spline.y)[:, None] * t).ravel())
+    X, Y = (a.ravel() for a in np.meshgrid(xs, ys, indexing="ij"))
+    pts = np.array([(p.X(), p.Y(), p.Z()) for p in map(surface.Value, X.tolist(), Y.tolist())])
+    np.testing.assert_allclose(pts[:, :2], np.stack([X, Y], axis=1), atol=1e-12)     # (u, v) = (x, y)
+    return float(np.abs(pts[:, 2] - spline(X, Y)).max())
+
+
+@pytest.mark.parametrize("tolerance", [1e-2, 1e-3])
+def test_bspline_face_deviation_is_honest(make_spline, tolerance):
+    s = make_spline(6, 5, 4)
+    face, deviation = make_bspline_face(s, tolerance)
+    assert isinstance(deviation, float)
+    assert BRepCheck_Analyzer(face).IsValid()
+    surface = BRep_Tool.Surface_s(face)
+    assert isinstance(surface, Geom_BSplineSurface)
+    assert 0 < deviation <= tolerance
+    # the module samples 8 r points per cell side (r = refinement, poles = m r + 1); sample twice as densely
+    r = max((surface.NbUPoles() - 1) // 6, (surface.NbVPoles() - 1) // 5)
+    measured = occ_deviation(face, s, per_cell=16 * r)
+    assert measured <= tolerance
+    assert measured <= 1.05 * deviation           # the reported number is a faithful measurement ...
+    assert measured >= 0.95 * deviation           # ... and not a loose bound
+
+
+def test_bspline_refines_for_a_smaller_tolerance(make_spline):
+    s = make_spline(4, 4, 6)
+    coarse = BRep_Tool.Surface_s(make_bspline_face(s, 1e-2)[0])
+    fine_face, deviation = make_bspline_face(s, 1e-5)
+    fine = BRep_Tool.Surface_s(fine_face)
+    assert deviation <= 1e-5
+    assert fine.NbUPoles() > coarse.NbUPoles() and fine.NbVPoles() > coarse.NbVPoles()
+
+
+def test_bspline_unreachable_tolerance_is_refused(small_spline, monkeypatch):
+    monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
+    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached"):
+        make_bspline_face(small_spline, 1e-12)
+
+
+def test_bspline_solid_is_valid_closed(make_spline):
+    s = make_spline(5, 4, 8)
+    base = float(s.z.min()) - 0.5
+    solid, deviation = make_bspline_solid(s, base, 1e-4)
+    assert BRepCheck_Analyzer(solid).IsValid()
+    assert len(faces_of(solid)) == 6
+    assert all(len(f) == 2 for _, f in edge_faces(solid))
+    assert volume(solid) == pytest.approx(s.integral() - base * area(s), abs=deviation * area(s) * 1.01)
+
+
+def test_bspline_solid_base_checks(make_spline):
+    s = make_spline(4, 4, 9, kind="bowl")
+    with pytest.raises(ValueError, match="must lie below the surface minimum"):
+        make_bspline_solid(s, 1e-6)
