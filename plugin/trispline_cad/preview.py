@@ -34,6 +34,8 @@ from matplotlib.figure import Figure
 from matplotlib.image import NonUniformImage
 from matplotlib.ticker import MaxNLocator
 
+from trispline_core import TriSpline
+
 from ._common import atomic_output, check_destination, refined_axis
 
 __all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin"]
@@ -224,70 +226,27 @@ def zebra_image(spline, *, samples_per_cell: int | None = None, stripes: int = 1
 
 # --------------------------------------------------------------------------- the C⁰ twin
 
-class C0Twin:
-    """The patches of a spline with other cell twists: continuous, in general not C¹.
+class C0Twin(TriSpline):
+    """A spline with other cell twists than its fit: continuous, in general not C¹.
 
-    Every triangle keeps the node values and node slopes of ``base``; only the
-    twist term ``h k S11(i, j) φ10`` of cell (i, j) changes.  φ10 vanishes with its
-    gradient at the three nodes, so the surface still interpolates the same values
-    and slopes, but the C¹ conditions (5)–(7) of the paper fail and the gradient
-    jumps along the edges (most in their middles).  Made by :func:`c0_twin`.
+    Made by :func:`c0_twin` with :meth:`TriSpline.from_parameters`: the node
+    values and slopes of ``base`` with other twists S11(i, j).  Only the twist
+    term ``h k S11(i, j) φ10`` of each cell changes; φ10 vanishes with its
+    gradient at the three nodes, so the surface still interpolates the same
+    values and slopes, but the C¹ conditions (5)–(7) of the paper fail and the
+    gradient jumps along the edges (most in their middles).
 
     Attributes
     ----------
-    base : the wrapped spline
-    x, y : ndarray
-        The node axes of ``base``.
-    delta : (m, n) ndarray
-        Added twist per cell (new twist minus the base's).
+    base : TriSpline
+        The spline the twin was made from.
+    (and those of :class:`~trispline_core.TriSpline`)
     """
 
-    def __init__(self, base, delta):
-        self.base = base
-        self.x, self.y = _check_surface(base)
-        self.delta = np.asarray(delta, dtype=float)
+    base: TriSpline
 
     def __repr__(self) -> str:
         return f"C0Twin({self.base!r})"
-
-    def _bump(self, xq, yq, nu):
-        """``h k δ φ10`` (in the local coordinates of each triangle) and its derivative ``nu``."""
-        xq, yq = np.broadcast_arrays(np.asarray(xq, dtype=float), np.asarray(yq, dtype=float))
-        x, y = self.x, self.y
-        i = np.clip(np.searchsorted(x, xq, side="right") - 1, 0, x.size - 2)
-        j = np.clip(np.searchsorted(y, yq, side="right") - 1, 0, y.size - 2)
-        h, k = x[i + 1] - x[i], y[j + 1] - y[j]
-        u, v = (xq - x[i]) / h, (yq - y[j]) / k
-        first = v >= u                                   # triangle I: (s, t) = (u, v)
-        s, t = np.where(first, u, v), np.where(first, v, u)
-        a, b = nu
-        ns, nt = np.where(first, a, b), np.where(first, b, a)
-        # B(s, t) = s (1 - t)(t - s) = st - s² - st² + s²t and its partials
-        partials = {
-            (0, 0): s * t - s * s - s * t * t + s * s * t,
-            (1, 0): t - 2 * s - t * t + 2 * s * t,
-            (0, 1): s - 2 * s * t + s * s,
-            (2, 0): -2 + 2 * t,
-            (1, 1): 1 - 2 * t + 2 * s,
-            (0, 2): -2 * s,
-        }
-        out = np.zeros(s.shape)
-        for key, val in partials.items():
-            if sum(key) == a + b:
-                out = np.where((ns == key[0]) & (nt == key[1]), val, out)
-        return h * k * self.delta[i, j] * out / (h ** a * k ** b)
-
-    def __call__(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
-        """Values (or derivative ``nu``) of the twin; same conventions as the base."""
-        base = self.base(xq, yq, nu=nu, extrapolate=extrapolate)
-        return base + self._bump(xq, yq, tuple(int(c) for c in nu))
-
-    def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
-        """``S, ∂S/∂x, ∂S/∂y`` of the twin, stacked: shape ``(3,) + broadcast shape``."""
-        out = np.array(self.base.value_and_gradient(xq, yq, extrapolate=extrapolate), dtype=float)
-        for r, nu in enumerate(((0, 0), (1, 0), (0, 1))):
-            out[r] += self._bump(xq, yq, nu)
-        return out
 
 
 def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
@@ -296,8 +255,8 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
     Parameters
     ----------
     spline : TriSpline
-        Needs the node twists ``sxy`` (shape ``(m+1, n+1)``) and the evaluation
-        interface.
+        Needs the node parameters ``z``, ``sx``, ``sy``, ``sxy`` (shape
+        ``(m+1, n+1)``) and the evaluation interface; not itself a twin.
     twists : float or (m, n) array_like, optional
         The twists S11(i, j) of the cells in the twin (default 0: every twist
         dropped, a common mistake).  Where they differ from the recursion's the
@@ -306,7 +265,8 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
     Returns
     -------
     C0Twin
-        Same values and slopes at every node, same evaluation interface.
+        A :class:`~trispline_core.TriSpline` (built by ``from_parameters``) with
+        the same values and slopes at every node.
 
     Examples
     --------
@@ -322,10 +282,13 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
     True
     """
     x, y = _check_surface(spline)
-    sxy = getattr(spline, "sxy", None)
-    if sxy is None or np.shape(sxy) != (x.size, y.size):
-        raise TypeError(f"`spline` must carry the node twists `sxy` of shape {(x.size, y.size)}; "
-                        f"{type(spline).__name__} does not")
+    if isinstance(spline, C0Twin):
+        raise TypeError("`spline` is already a C0Twin; make the twin from the fitted spline (its `.base`), "
+                        "whose node twists `sxy` are those of the fit")
+    parameters = [getattr(spline, name, None) for name in ("z", "sx", "sy", "sxy")]
+    if any(p is None or np.shape(p) != (x.size, y.size) for p in parameters):
+        raise TypeError(f"`spline` must carry the node values `z`, slopes `sx`, `sy` and twists `sxy` of "
+                        f"shape {(x.size, y.size)}; {type(spline).__name__} does not")
     try:
         new = np.broadcast_to(np.asarray(twists, dtype=float), (x.size - 1, y.size - 1))
     except (TypeError, ValueError):
@@ -333,7 +296,11 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
                          f"(one per cell), got {np.shape(twists)}") from None
     if not np.all(np.isfinite(new)):
         raise ValueError("`twists` must be finite")
-    return C0Twin(spline, new - np.asarray(sxy, dtype=float)[:-1, :-1])
+    z, sx, sy, sxy = (np.array(p, dtype=float) for p in parameters)
+    sxy[:-1, :-1] = new
+    twin = C0Twin.from_parameters(x, y, z, sx, sy, sxy)
+    twin.base = spline
+    return twin
 
 
 # --------------------------------------------------------------------------- drawing
