@@ -330,6 +330,7 @@ def test_demo_refuses_a_file_as_outdir(capsys, tmp_path):
 
 # --------------------------------------------------------------------------- the real console script
 
+@pytest.mark.slow
 def test_demo_console_script(tmp_path):
     script = pathlib.Path(sys.executable).with_name("trispline")
     if not script.exists():
