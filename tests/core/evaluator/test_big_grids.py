@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from trispline_core import TriSpline
 
 
+@pytest.mark.slow
 def test_4001_by_4001_nodes_build_and_evaluate():
     n = 4001
     x = np.linspace(0.0, 1.0, n)

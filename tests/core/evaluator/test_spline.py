@@ -10,7 +10,7 @@ import pytest
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
-from .conftest import franke, random_axis
+from ..conftest import franke, random_axis
 
 
 def _grid(rng, m, n, start=(0.0, 0.0), span=(1.0, 1.0), ratio=4.0):

@@ -1,4 +1,4 @@
-"""The matrix-free global solve: march rules for prescribed slopes, Gram products, orientations."""
+"""The matrix-free global solve (fit/seeds.py, march.py, gram.py, cg.py): march rules for slopes, Gram products."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from trispline_core.fit.cg import NullSpace
 from trispline_core.fit.energy import node_spacing as _node_spacing
 from trispline_core.fit.seeds import SX, SY, TW, Seeds, plan
 
-from .conftest import random_axis
+from ..conftest import random_axis
 
 def _grid(seed, m, n):
     rng = np.random.default_rng(seed)

@@ -8,7 +8,7 @@ import pytest
 from trispline_core import TriSpline
 from trispline_core.scheme.recursion import march, march_reference
 
-from .conftest import random_axis
+from ..conftest import random_axis
 
 
 def _case(rng, m, n, scale=1.0):
