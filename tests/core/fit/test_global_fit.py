@@ -387,3 +387,51 @@ def test_slopes_that_contradict_the_c1_space_raise():
              "sy_right": fy(x[-1], y), "sy_bottom": fy(x, y[0])}
     s = TriSpline(x, y, f(X, Y), method="global", slopes=exact)
     np.testing.assert_allclose(s.sy[:, 0], fy(x, y[0]), atol=1e-9)
+
+
+# --------------------------------------------------------------------------- errors and the report (issue 11)
+
+def test_order_is_the_recursions_and_the_report_always_exists():
+    _, x, y, (X, Y) = grid(31)
+    z = np.sin(X + 2 * Y)
+    with pytest.raises(ValueError, match=r"`order` is the recursion's marching order; method='global' takes none"):
+        TriSpline(x, y, z, method="global", order="columns")
+    rec = TriSpline(x, y, z)
+    glo = TriSpline(x, y, z, method="global")
+    par = TriSpline.from_parameters(x, y, z, rec.sx, rec.sy, rec.sxy)
+    assert rec.order == "columns" and glo.order is None
+    for name in ("data", "residuals", "smoothing", "gcv", "slopes", "solver_info"):
+        assert getattr(rec, name) is None and getattr(par, name) is None
+    assert glo.solver_info.solver == "direct" and glo.slopes == {}
+
+
+def test_auto_falls_back_on_convergence_errors_only(monkeypatch):
+    from trispline_core import ConvergenceError
+    from trispline_core.fit import global_fit
+    x = np.linspace(0, 1, 81)                                        # square cells, 6561 nodes
+    z = np.sin(3 * x[:, None] + 2 * x[None, :])
+
+    def bug(*args, **kw):
+        raise ValueError("a bug in the iterative path")
+    monkeypatch.setattr(global_fit, "fit_iterative", bug)
+    with pytest.raises(ValueError, match="a bug in the iterative path"):
+        fit_global(x, x, z)
+
+    def slow(*args, **kw):
+        raise ConvergenceError("did not converge")
+    monkeypatch.setattr(global_fit, "fit_iterative", slow)
+    assert fit_global(x, x, z).solver_info.solver == "direct"
+    assert issubclass(ConvergenceError, ValueError)
+
+
+def test_superlu_failures_say_what_failed():
+    import scipy.sparse as sps
+
+    from trispline_core.fit.direct import KKT
+    H = sps.csr_matrix((4, 4))
+    A = sps.csr_matrix(np.ones((1, 4)))
+    with pytest.raises(ValueError, match=r"the KKT matrix of the global fit is singular \(SuperLU: .*\): "
+                                         r"no `slopes` were given"):
+        KKT(H, A, order="colamd")
+    with pytest.raises(ValueError, match=r"is singular \(SuperLU: .*\): the prescribed `slopes` cannot"):
+        KKT(H, A, order="colamd", slopes_given=True)
