@@ -1,0 +1,1 @@
+"""The spline object: TriSpline (fitting entry point, evaluation, exact polynomials) and its kernels."""

@@ -1,0 +1,1 @@
+"""Beyond the paper: the global method (energy over the C¹ space), its direct and iterative solvers."""

@@ -28,7 +28,7 @@ import numba as nb
 import numpy as np
 
 from .march import left_column, steps
-from .seeds import SX, SY, TW
+from .seeds import SX, SY
 
 __all__ = ["gram_kernel"]
 
