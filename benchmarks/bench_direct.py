@@ -53,7 +53,7 @@ def problem(n: int):
 
 def run_case(n: int, mode: str, order: str, out: str) -> None:
     """One fit in this process; writes timings, memory and the node parameters to ``out``."""
-    from trispline_core.fit.direct import fit_direct      # no size limits: measure beyond them
+    from trispline_core.fit.direct import fit_direct  # no size limits: measure beyond them
     x, y, z = problem(n)
     smoothing = {"interp": None, "smooth": 1e-6, "auto": "auto"}[mode]
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

@@ -25,9 +25,9 @@ import tempfile
 import time
 
 import numpy as np
-
 from trispline_cad.files import export
 from trispline_cad.mesh import to_mesh
+
 from trispline_core import TriSpline
 
 

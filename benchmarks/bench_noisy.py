@@ -5,7 +5,8 @@ Prints max errors on a fine grid (Franke, Franke + 1 % noise, a sharp diagonal
 step; 32² and 64² cells), a hold-out RMS test, and with --big the build time of
 the global method on growing grids: the direct (SuperLU) solve up to 150² cells,
 the iterative null-space solve (CG iterations, seconds) on 100², 300² nodes and,
-with --huge, 1000² nodes, with prescribed slopes on 300² (1000² with --huge); and the noisy-data accuracy of the iterative path next
+with --huge, 1000² nodes, with prescribed slopes on 300² (1000² with --huge); and the
+noisy-data accuracy of the iterative path next
 to the direct one on 64² cells.  ``--iterative`` runs only that last section.
 Writes a plot (default docs/img/noisy.png).
 """

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
+from trispline_cad.preview import c0_twin, render
 
 from trispline_core import TriSpline
-from trispline_cad.preview import c0_twin, render
 
 SIZE = (700, 500)
 HALF = (350, 420)           # one side of a comparison picture

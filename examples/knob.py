@@ -15,7 +15,6 @@ from pathlib import Path
 
 import cadquery as cq
 import numpy as np
-
 import trispline_cad  # noqa: F401  (registers cq.Workplane.trispline)
 from trispline_cad import export
 

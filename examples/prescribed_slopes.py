@@ -24,7 +24,6 @@ from pathlib import Path
 
 import numpy as np
 from build123d import Align, Box, Pos
-
 from trispline_cad import TriSpline, TriSplineSolid, export
 
 LENGTH, WIDTH = 40.0, 30.0      # the bump's footprint [mm], from the origin

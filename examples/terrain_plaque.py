@@ -14,9 +14,8 @@ from pathlib import Path
 
 import cadquery as cq
 import numpy as np
-from scipy.ndimage import gaussian_filter
-
 import trispline_cad  # noqa: F401  (registers cq.Workplane.trispline)
+from scipy.ndimage import gaussian_filter
 from trispline_cad import TriSpline, export
 
 LENGTH, WIDTH = 120.0, 80.0     # plaque footprint [mm]

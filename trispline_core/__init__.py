@@ -42,8 +42,13 @@ from ._validation import as_values as check_values
 from .errors import ConvergenceError, RecursionRingingWarning
 from .evaluator.spline import DERIVATIVES, METHODS, TriSpline
 from .fit.cg import SolverInfo
-from .fit.global_fit import (AUTO_MAX_NODES, DIRECT_MAX_NODES, DIRECT_SMOOTHING_MAX_NODES,
-                             ITERATIVE_FROM, ITERATIVE_MAX_NODES)
+from .fit.global_fit import (
+                             AUTO_MAX_NODES,
+                             DIRECT_MAX_NODES,
+                             DIRECT_SMOOTHING_MAX_NODES,
+                             ITERATIVE_FROM,
+                             ITERATIVE_MAX_NODES,
+)
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS
 
 __all__ = ["TriSpline", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",

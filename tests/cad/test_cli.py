@@ -17,9 +17,9 @@ from OCP.GProp import GProp_GProps
 from OCP.TopAbs import TopAbs_SOLID
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
-
 from trispline_cad.files import is_valid, read_brep, read_step
 from trispline_cad.grids import load_grid
+
 from trispline_core import TriSpline
 
 from .conftest import grid_data
@@ -211,7 +211,8 @@ def test_bad_outputs(capsys, tmp_path, grid, out):
     assert "does not exist" in fails(capsys, ["build", grid, "-o", out / "no" / "s.step"], out)
     (out / "file").write_text("")
     assert "is not a directory" in fails(capsys, ["build", grid, "-o", out / "file" / "s.step"], out)
-    assert "--preview: unknown output extension '.jpg'" in fails(capsys, ["build", grid, "-o", out / "a.stl", "--preview", out / "a.jpg"], out)
+    args = ["build", grid, "-o", out / "a.stl", "--preview", out / "a.jpg"]
+    assert "--preview: unknown output extension '.jpg'" in fails(capsys, args, out)
 
 
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0, reason="root may write anywhere")

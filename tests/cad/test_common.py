@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from trispline_cad._common import atomic_output, check_count, refined_axis
 
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 import os
 import stat
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import cadquery as cq
 import numpy as np
@@ -19,12 +19,13 @@ from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
-
 from trispline_cad._common import check_destination
 from trispline_cad.brep import make_solid
 from trispline_cad.files import FORMATS, WRITERS, Writer, export, is_valid, read_brep, read_step, shape_to_mesh
 from trispline_cad.mesh import to_mesh
+
 from trispline_core import TriSpline
+
 
 def volume(shape) -> float:
     props = GProp_GProps()

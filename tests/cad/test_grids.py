@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from trispline_cad.grids import MAX_NODES, load_grid
 
 from .conftest import grid_data

@@ -7,8 +7,8 @@ import importlib
 import numpy as np
 import pytest
 import trimesh
-
 from trispline_cad.mesh import refined_axis, to_mesh
+
 from trispline_core import TriSpline
 
 mesh_module = importlib.import_module("trispline_cad.mesh")
@@ -131,7 +131,8 @@ def test_volume_error_falls_like_samples_squared():
 
 def test_planar_data_gives_the_exact_volume():
     rng = np.random.default_rng(6)
-    x = np.sort(rng.uniform(0, 2, 6)); y = np.sort(rng.uniform(0, 1, 5))
+    x = np.sort(rng.uniform(0, 2, 6))
+    y = np.sort(rng.uniform(0, 1, 5))
     a, b, c = rng.uniform(-1, 1, 3)
     s = TriSpline(x, y, c + a * x[:, None] + b * y[None, :],
                   boundary=lambda X, Y: (np.full_like(X, a), np.full_like(X, b), np.zeros_like(X)))

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
+from trispline_cad.preview import STYLES, C0Twin, c0_twin, curvature, render, zebra_image
 
 from trispline_core import TriSpline
-from trispline_cad.preview import STYLES, C0Twin, c0_twin, curvature, render, zebra_image
 
 PIL_Image = pytest.importorskip("PIL.Image")
 

@@ -14,8 +14,8 @@ choice between the exact and the B-spline surface is called ``surface`` on
 
 from __future__ import annotations
 
-from numpy.typing import ArrayLike
 from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike, Shell, Solid
+from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 

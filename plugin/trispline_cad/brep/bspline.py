@@ -194,7 +194,8 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
     return face, deviation
 
 
-def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Solid, float]:
+def make_bspline_solid(spline: TriSpline, base: float,
+                       tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Solid, float]:
     """Solid under the B-spline face of :func:`make_bspline_face`, down to ``z = base``.
 
     The four planar walls are bounded above by the B-spline's boundary edges

@@ -5,8 +5,8 @@ import pytest
 bd = pytest.importorskip("build123d")
 
 from build123d import Align, Box, BuildPart, Locations, Mode, Pos  # noqa: E402
-
 from trispline_cad.adapters.build123d import TriSplineSolid, trispline_surface  # noqa: E402
+
 from trispline_core import TriSpline  # noqa: E402
 
 from ..conftest import cap_volume, dome_grid  # noqa: E402

@@ -8,6 +8,7 @@ import pytest
 cq = pytest.importorskip("cadquery")
 
 import trispline_cad  # noqa: E402,F401  (registers the Workplane method)
+
 from trispline_core import TriSpline  # noqa: E402
 
 from ..conftest import cap_volume, dome_grid  # noqa: E402

@@ -12,6 +12,7 @@ from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
 
+
 def unique(shape, kind) -> list:
     shapes = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(shape, kind, shapes)

@@ -9,7 +9,6 @@ import pytest
 from OCP.BRep import BRep_Tool
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.Geom import Geom_BSplineSurface
-
 from trispline_cad.brep import bspline, make_bspline_face, make_bspline_solid
 
 from .conftest import area, edge_faces, faces_of, volume

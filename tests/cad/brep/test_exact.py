@@ -12,7 +12,6 @@ from OCP.Geom import Geom_BezierCurve, Geom_BezierSurface
 from OCP.Geom2d import Geom2d_BezierCurve
 from OCP.ShapeAnalysis import ShapeAnalysis_FreeBounds
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_VERTEX, TopAbs_WIRE
-
 from trispline_cad.brep import MAX_EXACT_FACES, exact, make_bspline_face, make_bspline_solid, make_shell, make_solid
 
 from .conftest import area, curve_points, edge_faces, faces_of, scale, unique, unit_normal, volume

@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from trispline_core import ConvergenceError, TriSpline
-from trispline_core.fit.energy import Layout, c1_rows, twist_map
-from trispline_core.fit.global_fit import fit_global
 from trispline_core.fit.cg import NullSpace
+from trispline_core.fit.energy import Layout, c1_rows, twist_map
 from trispline_core.fit.energy import node_spacing as _node_spacing
+from trispline_core.fit.global_fit import fit_global
 from trispline_core.fit.seeds import SX, SY, TW, Seeds, plan
 
 from ..conftest import random_axis
+
 
 def _grid(seed, m, n):
     rng = np.random.default_rng(seed)
@@ -186,7 +188,8 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
 
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
-    from trispline_core.fit import cg, global_fit as _global
+    from trispline_core.fit import cg
+    from trispline_core.fit import global_fit as _global
     x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from trispline_core import TriSpline
 from trispline_core.fit.energy import Layout, c1_rows, energy_rows, twist_map
@@ -179,9 +180,9 @@ def test_bad_options_raise():
 # --------------------------------------------------------------------------- the iterative (null-space) solver
 
 from trispline_core.fit import global_fit as global_mod  # noqa: E402
-from trispline_core.fit.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
 from trispline_core.fit.cg import NullSpace  # noqa: E402
 from trispline_core.fit.energy_kernels import energy_apply  # noqa: E402
+from trispline_core.fit.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
 from trispline_core.fit.seeds import free_layout  # noqa: E402
 
 
