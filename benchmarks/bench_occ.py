@@ -38,8 +38,8 @@ def make_data(cells: int, seed: int = 0) -> TriSpline:
         return lo + (hi - lo) * np.concatenate([[0.0], np.cumsum(steps) / steps.sum()])
 
     x, y = axis(0.0, 100.0), axis(0.0, 80.0)
-    f = lambda X, Y: 5 * np.sin(X / 15) * np.cos(Y / 12) + 0.01 * X * Y / 8 + 10  # noqa: E731
-    d = lambda X, Y: (5 / 15 * np.cos(X / 15) * np.cos(Y / 12) + 0.01 * Y / 8,  # noqa: E731
+    f = lambda X, Y: 5 * np.sin(X / 15) * np.cos(Y / 12) + 0.01 * X * Y / 8 + 10
+    d = lambda X, Y: (5 / 15 * np.cos(X / 15) * np.cos(Y / 12) + 0.01 * Y / 8,
                       -5 / 12 * np.sin(X / 15) * np.sin(Y / 12) + 0.01 * X / 8,
                       -5 / 180 * np.cos(X / 15) * np.sin(Y / 12) + 0.01 / 8)
     return TriSpline(x, y, f(x[:, None], y[None, :]), boundary=d)

@@ -44,7 +44,7 @@ def _try_fillet(knob: cq.Workplane, what: str, radius: float, select) -> cq.Work
         if result.val().isValid():
             return result
         print(f"  ({what} fillet skipped: OCC returned an invalid solid)")
-    except Exception as exc:  # noqa: BLE001 - fillets are an optional finish
+    except Exception as exc:
         print(f"  ({what} fillet skipped: {exc})")
     return knob
 

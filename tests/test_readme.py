@@ -17,7 +17,7 @@ def test_readme_python_blocks_run(tmp_path, monkeypatch):
     assert len(blocks) >= 2
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    exec(compile("\n".join(blocks), str(README), "exec"), namespace)  # noqa: S102
+    exec(compile("\n".join(blocks), str(README), "exec"), namespace)
     assert os.path.getsize(tmp_path / "part.step") > 0
 
 

@@ -372,7 +372,7 @@ def _demo(args) -> int:
     m, n = spline.cells
     x0, x1, y0, y1 = spline.bounds
     exact = spline.integral() - _DEMO_BASE * (x1 - x0) * (y1 - y0)
-    say = lambda text: _say(args.quiet, text)  # noqa: E731
+    say = lambda text: _say(args.quiet, text)
     say(f"demo grid: {m}×{n} cells, x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}], base z = {_DEMO_BASE:g}")
     say(f"{step}: exact solid, {_face_count(solid)} faces, volume {_volume(solid):.9g} "
         f"(exact {exact:.9g}); {_size(step)}")

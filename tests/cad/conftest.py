@@ -32,8 +32,8 @@ def random_axis(rng: np.random.Generator, cells: int, lo: float, hi: float) -> n
 
 
 def _smooth(rng):
-    f = lambda X, Y: np.sin(2 * X) * np.cos(Y) + 0.3 * X * Y + 1.0  # noqa: E731
-    d = lambda X, Y: (2 * np.cos(2 * X) * np.cos(Y) + 0.3 * Y,  # noqa: E731
+    f = lambda X, Y: np.sin(2 * X) * np.cos(Y) + 0.3 * X * Y + 1.0
+    d = lambda X, Y: (2 * np.cos(2 * X) * np.cos(Y) + 0.3 * Y,
                       -np.sin(2 * X) * np.sin(Y) + 0.3 * X,
                       -2 * np.cos(2 * X) * np.sin(Y) + 0.3)
     return f, d
@@ -56,8 +56,8 @@ def _cubic(rng):
 
 
 def _bowl(rng):
-    f = lambda X, Y: (X - 0.5) ** 2 + (Y - 0.6) ** 2  # noqa: E731
-    d = lambda X, Y: (2 * (X - 0.5), 2 * (Y - 0.6), np.zeros_like(X))  # noqa: E731
+    f = lambda X, Y: (X - 0.5) ** 2 + (Y - 0.6) ** 2
+    d = lambda X, Y: (2 * (X - 0.5), 2 * (Y - 0.6), np.zeros_like(X))
     return f, d
 
 

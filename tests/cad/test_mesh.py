@@ -28,7 +28,7 @@ def random_spline(seed, m=7, n=5):
     x = uneven_axis(rng, m, rng.uniform(1.0, 3.0)) + rng.uniform(-2, 2)
     y = uneven_axis(rng, n, rng.uniform(1.0, 3.0)) + rng.uniform(-2, 2)
     a, b = rng.uniform(0.5, 1.5, 2)
-    exact = lambda X, Y: (a * np.cos(a * X) * np.cos(b * Y) + 0.2 * Y,        # noqa: E731
+    exact = lambda X, Y: (a * np.cos(a * X) * np.cos(b * Y) + 0.2 * Y,
                           -b * np.sin(a * X) * np.sin(b * Y) + 0.2 * X,
                           -a * b * np.cos(a * X) * np.sin(b * Y) + 0.2)
     return TriSpline(x, y, smooth(x[:, None], y[None, :], a, b), boundary=exact)

@@ -15,20 +15,20 @@ import numpy as np
 import pytest
 
 pytest.importorskip("OCP")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-from OCP.Bnd import Bnd_Box  # noqa: E402
-from OCP.BRep import BRep_Tool  # noqa: E402
-from OCP.BRepBndLib import BRepBndLib  # noqa: E402
-from OCP.BRepGProp import BRepGProp  # noqa: E402
-from OCP.GProp import GProp_GProps  # noqa: E402
-from OCP.TopAbs import TopAbs_SOLID, TopAbs_VERTEX  # noqa: E402
-from OCP.TopExp import TopExp_Explorer  # noqa: E402
-from OCP.TopoDS import TopoDS  # noqa: E402
-from trispline_cad import export, make_solid, read_brep, read_step, to_mesh  # noqa: E402
-from trispline_cad.files import is_valid  # noqa: E402
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from OCP.Bnd import Bnd_Box
+from OCP.BRep import BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+from OCP.TopAbs import TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopExp import TopExp_Explorer
+from OCP.TopoDS import TopoDS
+from trispline_cad import export, make_solid, read_brep, read_step, to_mesh
+from trispline_cad.files import is_valid
 
-from trispline_core import TriSpline  # noqa: E402
+from trispline_core import TriSpline
 
 EXAMPLES = int(os.environ.get("TRISPLINE_CAD_EXAMPLES", "6"))
 

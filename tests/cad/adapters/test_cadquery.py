@@ -7,7 +7,7 @@ import pytest
 
 cq = pytest.importorskip("cadquery")
 
-import trispline_cad  # noqa: E402,F401  (registers the Workplane method)
+import trispline_cad  # noqa: E402  (registers the Workplane method)
 
 from trispline_core import TriSpline  # noqa: E402
 
@@ -137,7 +137,7 @@ def test_bspline_solid_volume_within_tolerance():
 
 def test_spline_options_are_passed_through():
     x, y, z = dome_grid(3, 3, seed=7)
-    exact = lambda X, Y: (np.zeros_like(X), np.zeros_like(X), np.zeros_like(X))  # noqa: E731
+    exact = lambda X, Y: (np.zeros_like(X), np.zeros_like(X), np.zeros_like(X))
     a = cq.Workplane().trispline(x, y, z, base=0, boundary=exact).val()
     b = cq.Workplane().trispline(TriSpline(x, y, z, boundary=exact), base=0).val()
     assert a.Volume() == pytest.approx(b.Volume(), rel=1e-12)

@@ -196,7 +196,7 @@ def test_bicubic_control_points_evaluate_to_the_spline(rng):
     x, y = _grid(rng, 3, 3)
     s = TriSpline(x, y, rng.normal(size=(4, 4)))
     cp = s.bicubic_control_points()
-    bern = lambda p, t: comb(3, p) * t**p * (1 - t) ** (3 - p)  # noqa: E731
+    bern = lambda p, t: comb(3, p) * t**p * (1 - t) ** (3 - p)
     for _ in range(30):
         i, j = rng.integers(0, 3, size=2)
         u, v = rng.uniform(size=2)

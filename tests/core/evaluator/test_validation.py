@@ -119,7 +119,7 @@ def test_near_duplicate_nodes_are_refused_with_a_reason():
 
 def test_close_but_accepted_nodes_keep_documented_accuracy():
     """Relative spacing 1e-8: cubic reproduction within 1e-16 · span / step ≈ 1e-8."""
-    f = lambda X, Y: X**3 - 2 * X * Y**2 + Y  # noqa: E731
+    f = lambda X, Y: X**3 - 2 * X * Y**2 + Y
     x = np.array([0, 0.2, 0.3, 0.3 + 1e-8, 0.6, 0.8, 1.0])
     y = np.linspace(0, 1, 8)
     s = TriSpline(x, y, f(x[:, None], y[None, :]),
