@@ -78,8 +78,12 @@ def as_axis(value, name: str) -> np.ndarray:
     return np.array(arr, order="C")
 
 
-def as_values(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    """A finite float64 array of exactly ``shape``."""
+def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None) -> np.ndarray:
+    """A finite float64 array of exactly ``shape``.
+
+    ``voids``: None refuses NaN; ``'allow'`` lets NaN through (infinities are still
+    refused); any other string refuses NaN with that advice appended.
+    """
     arr = as_float_array(value, name)
     if arr.shape != shape:
         hint = ""
@@ -87,11 +91,12 @@ def as_values(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
             hint = (" (it looks transposed: the convention is z[i, j] = f(x[i], y[j]), "
                     "as in scipy's RectBivariateSpline)")
         raise ValueError(f"`{name}` must have shape {shape}, got {arr.shape}{hint}")
-    bad = ~np.isfinite(arr)
+    bad = np.isinf(arr) if voids == "allow" else ~np.isfinite(arr)
     if bad.any():
         idx = tuple(int(a[0]) for a in np.nonzero(bad))
         idx_txt = ", ".join(map(str, idx))
-        raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}")
+        advice = f" ({voids})" if voids not in (None, "allow") and np.isnan(arr[idx]) else ""
+        raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}{advice}")
     return np.array(arr, order="C")
 
 

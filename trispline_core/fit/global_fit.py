@@ -35,13 +35,17 @@ from .cg import TOL, SolverInfo, fit_iterative
 from .direct import SLOPE_TOL, fit_direct
 from .energy import fill_twists, quadratic_part, twists_from_7
 from .seeds import plan
+from .smoothing import MIN_SMOOTHING, fit_smoothing, is_uniform
+from .smoothing import TOL as LOCAL_TOL
 
 __all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "ASPECT_ITERATIVE", "DIRECT_MAX_NODES",
            "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global",
-           "check_smoothing", "check_tol", "prescribed"]
+           "check_smoothing", "check_tol", "check_weights", "prescribed", "LOCAL_MAX_NODES"]
 
-#: Values of ``solver``: ``'auto'`` picks ``'direct'`` below :data:`ITERATIVE_FROM` nodes.
-SOLVERS = ("auto", "direct", "iterative")
+#: Values of ``solver``.  ``'auto'``: smoothing on a uniform grid uses ``'local'`` (the
+#: locally supported basis of :mod:`.smoothing`, any size); interpolation uses
+#: ``'iterative'`` from :data:`ITERATIVE_FROM` nodes on, else ``'direct'``.
+SOLVERS = ("auto", "direct", "iterative", "local")
 #: From this many nodes on, ``solver='auto'`` uses the matrix-free iterative solve.
 ITERATIVE_FROM = 6_000
 #: The direct (SuperLU) path refuses interpolation grids (``smoothing=None``, with
@@ -71,9 +75,14 @@ ASPECT_ITERATIVE = 1.5
 #: ``benchmarks/bench_noisy.py --iterative --huge`` measures it).
 ITERATIVE_MAX_NODES = 2_100_000
 
-#: Largest grid (nodes) for ``smoothing='auto'`` (about 109²): one factorisation per λ
-#: tried, about 20 (``benchmarks/bench_direct.py`` measures it).
+#: Largest grid (nodes) for ``smoothing='auto'`` on the direct path (non-uniform grids,
+#: or ``solver='direct'``; about 109²): one factorisation per λ tried, about 20
+#: (``benchmarks/bench_direct.py`` measures it).  Uniform grids use the local solver,
+#: which has no such limit (``benchmarks/bench_measured.py``).
 AUTO_MAX_NODES = 12_000
+
+#: Largest grid (nodes) for the local smoothing solver (memory about 1 KB per node).
+LOCAL_MAX_NODES = 16_000_000
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
 SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
@@ -213,11 +222,16 @@ def _check_solver(solver, smoothing, nodes: int, cells: str) -> str:
     plain = _interpolates(smoothing)
     if solver == "auto":
         solver = "iterative" if nodes >= ITERATIVE_FROM and plain else "direct"
+    if solver == "local" and plain:
+        raise ValueError("solver='local' smooths: give smoothing > 0 or 'auto' (interpolation uses "
+                         f"solver='direct' or 'iterative'); got smoothing={smoothing!r}")
+    if solver == "local" and nodes > LOCAL_MAX_NODES:
+        raise ValueError(f"the local smoothing solve is limited to {LOCAL_MAX_NODES} nodes (about 1 KB "
+                         f"each); this grid has {nodes} nodes ({cells} cells): subsample it, e.g. z[::2, ::2]")
     if solver == "iterative" and not plain:
         raise ValueError("solver='iterative' interpolates (with or without slopes): give "
-                         "smoothing=None, or use solver='direct' (grids up to "
-                         f"{DIRECT_SMOOTHING_MAX_NODES} nodes), or smooth a coarser grid; got smoothing="
-                         f"{smoothing!r} on {cells} cells")
+                         "smoothing=None, or leave solver='auto' (uniform grids smooth with the local "
+                         f"solver at any size); got smoothing={smoothing!r} on {cells} cells")
     _check_limits(solver, smoothing, nodes, cells)
     return solver
 
@@ -232,17 +246,19 @@ def _check_limits(solver: str, smoothing, nodes: int, cells: str) -> None:
         size = "about 401² nodes" if plain else "about 301² nodes with smoothing"
         raise ValueError(f"the direct global solve is limited to {limit} nodes ({size}; its time and "
                          f"memory grow like N^1.5, see benchmarks/bench_direct.py); this grid has {nodes} "
-                         f"nodes ({cells} cells): {what}use a coarser grid or method='recursion'")
+                         f"nodes ({cells} cells): {what}use a coarser grid, or evenly spaced nodes "
+                         "(smoothing on a uniform grid has no size limit)")
     if solver == "iterative" and nodes > ITERATIVE_MAX_NODES:
         raise ValueError(f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about "
                          "1449²; its time grows like N, see benchmarks/bench_noisy.py --iterative); this "
-                         f"grid has {nodes} nodes ({cells} cells): use a coarser grid or method='recursion'")
-    if isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
+                         f"grid has {nodes} nodes ({cells} cells): use a coarser grid, or smooth "
+                         "(smoothing='auto' on a uniform grid has no size limit)")
+    if solver == "direct" and isinstance(smoothing, str) and smoothing == "auto" and nodes > AUTO_MAX_NODES:
         raise ValueError(f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the "
                          "system for about 20 values of λ; see benchmarks/bench_direct.py); this "
-                         f"grid has {nodes} nodes ({cells} cells): choose λ with 'auto' on a subsample "
-                         "(e.g. z[::2, ::2]; GCV's λ shrinks about 2.3× per halving of the spacing, so "
-                         "divide its s.smoothing by that) and pass it as a number")
+                         f"grid has {nodes} nodes ({cells} cells) with uneven spacing: resample it "
+                         "to evenly spaced nodes (the local solver then takes any size), or use a "
+                         "coarser grid")
 
 
 def _max_aspect(x: np.ndarray, y: np.ndarray) -> float:
@@ -267,7 +283,7 @@ def _choose_solver(x: np.ndarray, y: np.ndarray, solver, smoothing) -> str:
 
 def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None,
                slopes: Mapping | None = None, boundary="auto", solver: str = "auto",
-               tol: float | None = None) -> GlobalFit:
+               tol: float | None = None, weights=None) -> GlobalFit:
     """Node parameters of the global method (see :class:`~trispline_core.TriSpline`).
 
     ``x, y, data`` must already be validated (float64, strictly increasing axes,
@@ -290,9 +306,32 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     smoothing = check_smoothing(smoothing)
     _check_size(x, y)
     start = time.perf_counter()
+    tol_given = tol is not None
     tol = check_tol(tol)
+    w = check_weights(weights, data, smoothing)
+    uniform = is_uniform(x) and is_uniform(y)
+    tiny = not _interpolates(smoothing) and smoothing != "auto" and smoothing < MIN_SMOOTHING
+    if tiny and solver == "auto" and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES:
+        uniform = False                # near-interpolation: only the KKT system solves it stably
+    if (not _interpolates(smoothing) and slopes is None and solver in ("auto", "local") and uniform):
+        _check_solver("local", smoothing, len(x) * len(y), f"{len(x) - 1}×{len(y) - 1}")
+        z, sx, sy, sxy, lam, gcv, info = fit_smoothing(x, y, data, w, smoothing,
+                                                       tol if tol_given else LOCAL_TOL)
+        return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=lam, gcv=gcv, solver_info=info)
+    if solver == "local":
+        _check_solver("local", smoothing, len(x) * len(y), "")
+        why = "prescribed `slopes`" if slopes is not None else "unevenly spaced nodes"
+        raise ValueError(f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: "
+                         "use solver='auto' or 'direct'")
+    if w is not None and not np.all(w == w.flat[0]):
+        why = ("prescribed `slopes`" if slopes is not None else "unevenly spaced nodes" if not tiny
+               else f"smoothing < {MIN_SMOOTHING:g}")
+        raise ValueError(f"`weights` and NaN voids need the local smoothing solver (evenly spaced "
+                         f"nodes, no `slopes`); this fit has {why}: resample to evenly spaced nodes")
     chosen = _choose_solver(x, y, solver, smoothing)
     given = prescribed(x, y, slopes)
+    if not _interpolates(smoothing):
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start)
     if chosen == "iterative":
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
         if fit is not None:
@@ -300,6 +339,53 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
+                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+
+
+def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
+    """Validated node weights with the NaN voids of ``data`` at weight 0 (None: none of either)."""
+    voids = ~np.isfinite(data)
+    if weights is None and not voids.any():
+        return None
+    if weights is None:
+        w = np.ones(data.shape)
+    else:
+        w = as_float_array(weights, "weights")
+        if w.shape != data.shape:
+            raise ValueError(f"`weights` must have the shape of z, {data.shape}, got {w.shape}")
+        bad = np.argwhere(~(np.isfinite(w) & (w >= 0)))
+        if bad.size:
+            i, j = bad[0]
+            raise ValueError(f"`weights` must be finite and >= 0; weights[{i}, {j}] = {w[i, j]!r}")
+    w = np.where(voids, 0.0, w)
+    if _interpolates(smoothing) and (voids.any() or not np.all(w > 0)):
+        what = "NaN voids in z" if voids.any() else "zero `weights`"
+        raise ValueError(f"{what} need smoothing: interpolation passes through every node; give "
+                         "smoothing='auto' (or a λ > 0)")
+    if np.count_nonzero(w) < 6:
+        raise ValueError(f"only {np.count_nonzero(w)} nodes carry data (finite z, weight > 0); the fit "
+                         "needs at least 6")
+    return w
+
+
+def _fit_direct_smoothing(x, y, data, smoothing, given, start) -> GlobalFit:
+    """Smoothing by the KKT solve, in grid units so that λ means what it means on the local path.
+
+    The direct solve minimises ``(1/N) Σ (S − z)² + λ' A E``; in grid units (mean cell
+    the unit square, ``A = m n``) that is the local solver's ``Σ (S − z)² + λ E`` for
+    ``λ' = λ / (N m n)``.
+    """
+    m, n = len(x) - 1, len(y) - 1
+    h, k = (x[-1] - x[0]) / m, (y[-1] - y[0]) / n
+    xg, yg = (x - x[0]) / h, (y - y[0]) / k
+    N = len(x) * len(y)
+    factor = N * m * n
+    sxn, syn, used, labels = given
+    inner = smoothing if smoothing == "auto" else smoothing / factor
+    sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=(sxn * h, syn * k, used, labels))
+    lam = sol.smoothing * factor
+    return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
+                     gcv=sol.gcv, slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
 
 

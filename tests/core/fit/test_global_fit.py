@@ -88,9 +88,13 @@ def test_energy_vanishes_exactly_on_quadratics_only():
 def test_lambda_to_zero_tends_to_interpolant():
     rng, x, y, (X, Y) = grid(7)
     z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
+    # smoothing measures E in grid units (mean cell 1 × 1), interpolation in x, y: the limit
+    # is the interpolant when the two agree, i.e. on axes in grid units
+    x = (x - x[0]) / np.diff(x).mean()
+    y = (y - y[0]) / np.diff(y).mean()
     ref = TriSpline(x, y, z, method="global")
     gaps = [np.abs(TriSpline(x, y, z, method="global", smoothing=lam).sx - ref.sx).max()
-            for lam in (1e-10, 1e-13, 1e-16)]
+            for lam in (2e-7, 2e-10, 2e-13)]          # λ is in grid units: 2352× the former λ here
     assert gaps[0] > gaps[1] > gaps[2] and gaps[2] < 1e-3 * np.abs(ref.sx).max()
     zero = TriSpline(x, y, z, method="global", smoothing=0.0)
     np.testing.assert_allclose(zero.sx, ref.sx, atol=1e-12 * np.abs(ref.sx).max())
@@ -308,7 +312,7 @@ def test_solver_options_and_size_limits_raise():
         fit_global(x, y, z, solver="lu")
     limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
     with pytest.raises(ValueError, match=r"solver='iterative' interpolates \(with or without slopes\).*"
-                                         f"solver='direct' \\(grids up to {limit} nodes"):
+                                         "leave solver='auto'"):
         fit_global(x, y, z, solver="iterative", smoothing=1e-3)
     with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 2.0"):
         fit_global(x, y, z, solver="iterative", tol=2.0)
@@ -324,17 +328,20 @@ def test_solver_options_and_size_limits_raise():
         fit_global(big, big, np.zeros((big.size, big.size)), solver="direct")
     limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
     mid = np.linspace(0, 1, int(np.sqrt(limit)) + 1)
+    mid[1] *= 1.5                      # uneven: uniform grids smooth with the local solver at any size
     assert limit < DIRECT_MAX_NODES and mid.size ** 2 > limit
     with pytest.raises(ValueError, match=f"direct global solve is limited to {limit} nodes "
                                          r"\(about 301² nodes with smoothing.*use a coarser grid"):
         fit_global(mid, mid, np.zeros((mid.size, mid.size)), smoothing=1e-3)
 
 
-def test_auto_smoothing_refuses_grids_it_would_take_too_long_on():
+def test_auto_smoothing_refuses_uneven_grids_it_would_take_too_long_on():
     from trispline_core.fit.global_fit import AUTO_MAX_NODES
     n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
     x = np.linspace(0, 1, n)
-    with pytest.raises(ValueError, match=f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes.*pass it as a number"):
+    x[1] *= 1.5                        # uneven: the direct path (uniform grids take the local solver)
+    with pytest.raises(ValueError, match=f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes.*"
+                                         "resample it to evenly spaced nodes"):
         TriSpline(x, x, np.zeros((n, n)), method="global", smoothing="auto")
 
 
@@ -362,7 +369,7 @@ def test_nested_dissection_order_gives_the_colamd_fit(monkeypatch, smoothing, sl
         real(self, *args, **kw)
         seen.append(self.perm is not None)
     monkeypatch.setattr(direct.KKT, "__init__", spy)
-    new = fit_global(x, y, z, smoothing=smoothing, slopes=slopes, solver="direct")
+    new = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=global_mod.prescribed(x, y, slopes))
     old = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=global_mod.prescribed(x, y, slopes),
                             order="colamd")
     assert seen == [True, False]

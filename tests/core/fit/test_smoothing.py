@@ -1,0 +1,199 @@
+"""Smoothing on uniform grids: the local basis, scale-free λ, weights and voids."""
+
+import numpy as np
+import pytest
+
+from trispline_core import AUTO_MAX_NODES, TriSpline
+from trispline_core.fit.energy import Layout, c1_rows, twist_map
+from trispline_core.fit.local_basis import LocalBasis
+from trispline_core.fit.smoothing import gcv_lambda
+
+
+def franke(x, y):
+    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+
+
+def noisy(nodes, seed=1, sigma=0.01):
+    x = np.linspace(0, 1, nodes)
+    f = franke(x[:, None], x[None, :])
+    return x, f, f + sigma * np.random.default_rng(seed).standard_normal(f.shape)
+
+
+def _parameter_vector(basis, c):
+    m, n = basis.m, basis.n
+    z, sx, sy, t = basis.parameters(c)
+    return np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:m, :n].ravel()]
+
+
+def test_local_basis_is_exactly_c1_and_spans_the_space():
+    m, n = 6, 5
+    lay = Layout(np.arange(m + 1.0), np.arange(n + 1.0))
+    C, T7 = c1_rows(lay).toarray(), twist_map(lay).toarray()
+    N = (m + 1) * (n + 1)
+    full = LocalBasis(m, n, sides=True, ridges=True)
+    cols = []
+    for r in range(full.size):
+        e = np.zeros(full.size)
+        e[r] = 1.0
+        p = _parameter_vector(full, e)
+        assert np.abs(C @ p).max() < 1e-13                               # (5), (6)
+        assert np.abs((T7 @ p[:3 * N])[3 * N:] - p[3 * N:]).max() < 1e-13  # (7)
+        cols.append(p)
+    assert np.linalg.matrix_rank(np.array(cols).T, tol=1e-9) == N + 3 * m + 3 * n + 2
+    nodes_only = LocalBasis(m, n, sides=False, ridges=False)
+    assert np.linalg.matrix_rank(np.array(cols[:nodes_only.size]).T, tol=1e-9) == (m + 2) * (n + 2)
+
+
+def test_local_basis_adjoint_is_the_transpose():
+    rng = np.random.default_rng(0)
+    m, n = 7, 4
+    for sides, ridges in ((False, False), (True, True)):
+        basis = LocalBasis(m, n, sides, ridges)
+        c = rng.standard_normal(basis.size)
+        grads = [rng.standard_normal((m + 1, n + 1)) for _ in range(4)]
+        grads[3][m, :] = 0.0
+        grads[3][:, n] = 0.0
+        lhs = sum(float(np.sum(a * b)) for a, b in zip(basis.parameters(c), grads))
+        rhs = float(c @ basis.adjoint(*grads, np.empty(basis.size)))
+        assert lhs == pytest.approx(rhs, rel=1e-12)
+
+
+def test_smoothing_is_exactly_c1_on_the_diagonals_and_edges():
+    x, _, z = noisy(33)
+    s = TriSpline(x, x, z, method="global", smoothing=1.0)
+    assert s.solver_info.solver == "local"
+    h = x[1] - x[0]
+    # gradient continuity across the diagonal of every cell, at its midpoint
+    mids = x[:-1] + h / 2
+    X, Y = np.meshgrid(mids, mids, indexing="ij")
+    eps = 1e-7 * h
+    above = s.value_and_gradient(X - eps, Y + eps)
+    below = s.value_and_gradient(X + eps, Y - eps)
+    assert np.abs(above[1:] - below[1:]).max() < 1e-5 * np.abs(above[1:]).max()
+
+
+def test_units_do_not_change_the_fit():
+    x, _, z = noisy(41)
+    for smoothing in (2.0, "auto"):
+        a = TriSpline(x, x, z, method="global", smoothing=smoothing)
+        b = TriSpline(1000 * x + 5, 3 * x - 2, 1e-3 * z, method="global", smoothing=smoothing)
+        assert np.abs(1e3 * b.z - a.z).max() <= 1e-6 * np.ptp(z)
+        assert np.abs(1e3 * b.sx * 1000 - a.sx).max() <= 1e-6 * np.abs(a.sx).max()
+        assert b.smoothing == pytest.approx(a.smoothing, rel=1e-6)
+
+
+def test_units_on_the_direct_path_too():
+    rng = np.random.default_rng(3)
+    x = np.sort(rng.uniform(0, 1, 14))
+    y = np.sort(rng.uniform(0, 2, 12))
+    z = np.sin(3 * x)[:, None] * np.cos(y)[None, :] + 0.01 * rng.standard_normal((14, 12))
+    a = TriSpline(x, y, z, method="global", smoothing=0.5)
+    b = TriSpline(10 * x, 0.1 * y, 7 * z, method="global", smoothing=0.5)
+    assert a.solver_info.solver == "direct"
+    assert np.abs(b.z / 7 - a.z).max() <= 1e-6 * np.ptp(z)
+
+
+def test_weights_of_one_are_no_weights_and_only_ratios_matter():
+    x, _, z = noisy(33)
+    a = TriSpline(x, x, z, method="global", smoothing=3.0)
+    b = TriSpline(x, x, z, method="global", smoothing=3.0, weights=np.ones(z.shape))
+    c = TriSpline(x, x, z, method="global", smoothing=3.0, weights=np.full(z.shape, 7.5))
+    assert np.array_equal(a.z, b.z)
+    assert np.abs(a.z - c.z).max() <= 1e-12 * np.ptp(z)
+
+
+def test_weights_pull_the_surface_to_the_data():
+    x, _, z = noisy(33)
+    w = np.ones(z.shape)
+    w[16, 16] = 100.0
+    a = TriSpline(x, x, z, method="global", smoothing=3.0)
+    b = TriSpline(x, x, z, method="global", smoothing=3.0, weights=w)
+    assert abs(b.z[16, 16] - z[16, 16]) < 0.5 * abs(a.z[16, 16] - z[16, 16])
+
+
+def test_nan_voids_are_weight_zero_and_are_filled_smoothly():
+    x, f, z = noisy(49)
+    voids = np.zeros(z.shape, bool)
+    voids[20:28, 10:18] = True
+    zn = np.where(voids, np.nan, z)
+    w = np.where(voids, 0.0, 1.0)
+    a = TriSpline(x, x, zn, method="global", smoothing=2.0)
+    b = TriSpline(x, x, np.where(voids, 1e6, z), method="global", smoothing=2.0, weights=w)
+    assert np.all(np.isfinite(a.z))
+    assert np.abs(a.z - b.z).max() <= 1e-9 * np.ptp(z)
+    assert np.sqrt(np.mean((a.z - f)[voids] ** 2)) < 0.02        # the void follows Franke
+    assert np.all(np.isnan(a.residuals[voids]))
+
+
+def test_auto_runs_beyond_the_direct_limit():
+    nodes = int(np.sqrt(AUTO_MAX_NODES)) + 20
+    x, f, z = noisy(nodes)
+    s = TriSpline(x, x, z, method="global", smoothing="auto")
+    assert s.solver_info.solver == "local" and s.gcv is not None
+    assert np.sqrt(np.mean((s.z - f) ** 2)) < 0.5 * np.sqrt(np.mean((z - f) ** 2))
+
+
+def test_gcv_optimum_is_inside_its_range():
+    x, _, z = noisy(65)
+    _, _, at_edge = gcv_lambda(z - z.mean())
+    assert not at_edge
+    # data without noise: the optimum is tiny, but the range follows it
+    lam, _, at_edge = gcv_lambda(franke(x[:, None], x[None, :]) - 0.4)
+    assert not at_edge and lam < 1.0
+
+
+def test_tiny_smoothing_goes_to_the_direct_solve_or_is_refused_with_advice():
+    x, _, z = noisy(17)
+    assert TriSpline(x, x, z, method="global", smoothing=1e-9).solver_info.solver == "direct"
+    with pytest.raises(ValueError, match=r"below 1e-06.*smoothing=None"):
+        TriSpline(x, x, z, method="global", smoothing=1e-9, solver="local")
+    s = TriSpline(x, x, np.outer(x, x) ** 3, method="global", smoothing="auto")   # smooth data
+    assert s.smoothing >= 1e-6
+
+
+def test_local_and_direct_solvers_agree_on_the_same_problem():
+    x, f, z = noisy(25)
+    a = TriSpline(x, x, z, method="global", smoothing=1.0)
+    b = TriSpline(x, x, z, method="global", smoothing=1.0, solver="direct")
+    assert a.solver_info.solver == "local" and b.solver_info.solver == "direct"
+    # the local solver works on the node elements (a subspace of codimension 2m + 2n + 1)
+    # (its side elements and ridges are left out): the two fits differ by a fraction of the noise
+    # and are equally accurate
+    assert np.abs(a.z - b.z).max() <= 5e-3 * np.ptp(z)
+    rms = [np.sqrt(np.mean((s.z - f) ** 2)) for s in (a, b)]
+    assert rms[0] <= 1.1 * rms[1]
+
+
+def test_quadratics_are_reproduced_by_every_smoothing():
+    x = np.linspace(-1, 2, 21)
+    y = np.linspace(0, 1, 17)
+    q = 1 + x[:, None] - 2 * y[None, :] + 0.5 * x[:, None] * y[None, :] + x[:, None] ** 2
+    for smoothing in (1e-3, 1e3, "auto"):
+        s = TriSpline(x, y, q, method="global", smoothing=smoothing)
+        assert np.abs(s.z - q).max() < 1e-12 * np.ptp(q)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(method="global", weights=np.ones((3, 3))), r"`weights` must have the shape of z"),
+    (dict(method="global", smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
+    (dict(method="global", weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
+    (dict(method="global", smoothing=1.0, solver="local", slopes={"sx_left": 0.0}), r"solver='local' needs"),
+    (dict(method="global", solver="local"), r"solver='local' smooths"),
+])
+def test_bad_smoothing_options(kwargs, match):
+    x = np.linspace(0, 1, 9)
+    with pytest.raises(ValueError, match=match):
+        TriSpline(x, x, np.outer(x, x), **kwargs)
+
+
+def test_nan_messages_name_the_way_out():
+    x = np.linspace(0, 1, 9)
+    z = np.outer(x, x)
+    z[3, 4] = np.nan
+    with pytest.raises(ValueError, match=r"z\[3, 4\] = nan .*method='global', smoothing='auto'"):
+        TriSpline(x, x, z)
+    with pytest.raises(ValueError, match=r"NaN voids in z need smoothing"):
+        TriSpline(x, x, z, method="global")
