@@ -99,7 +99,7 @@ def main(argv=None) -> None:
     parser.add_argument("--check", action="store_true", help="also time BRepCheck on the exact solid")
     args = parser.parse_args(argv)
 
-    from trispline_cad.occ import make_bspline_solid, make_shell, make_solid
+    from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
 
     make_shell(make_data(2))          # warm up numba and OCC
     header = (f"{'cells':>9} | {'what':<26} | {'faces':>6} | {'wall s':>8} | {'cpu s':>7} | {'max |dev|':>10} "
