@@ -79,9 +79,9 @@ def bench_mesh() -> None:
 
 
 def bench_files() -> None:
+    from trispline_cad.brep import make_solid
     from trispline_cad.cli import demo_grid_path
     from trispline_cad.grids import load_grid
-    from trispline_cad.brep import make_solid
     s = TriSpline(*load_grid(demo_grid_path()))
     solid = make_solid(s, 0.0)
     mesh = to_mesh(s, base=0.0, samples=2)

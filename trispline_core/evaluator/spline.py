@@ -13,6 +13,7 @@ import numpy as np
 from .._validation import as_axis, as_float_array, as_values, check_choice
 from ..fit.global_fit import fit_global
 from ..scheme import patches as _patches
+from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from . import kernels as _kernels
 
@@ -166,7 +167,11 @@ class TriSpline:
     total degree ≤ 3 and converges at third order.  The recursion is only
     marginally stable (its characteristic polynomial ``1 + a/2 + b/2 + ab``
     vanishes on the unit torus): errors in the boundary data and noise in ``z``
-    are carried across the grid without decay.  Use it on smooth data.
+    are carried across the grid without decay.  Use it on smooth data: a
+    recursion fit whose surface overshoots the data range by more than
+    ``RINGING_THRESHOLD`` (5 %, :meth:`overshoot`) issues
+    :class:`~trispline_core.RecursionRingingWarning`, which names the remedy,
+    ``method="global", smoothing="auto"``.
 
     **Global method.**  The unknowns are z, S10, S01 at the nodes; the cell
     twists follow from (7), and (5), (6) are kept as linear constraints.  The
@@ -248,21 +253,24 @@ class TriSpline:
 
     def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
                  order: str | None = None, smoothing=None, slopes=None, solver: str = "auto",
-                 tol: float | None = None):
+                 tol: float | None = None, weights=None):
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
-        self.z = as_values(z, "z", (self.x.size, self.y.size))
         self.method = check_choice(method, "method", METHODS)
+        voids = ("allow" if self.method == "global" else
+                 "NaN marks a void: the recursion needs every node; method='global', smoothing='auto' "
+                 "fills voids")
+        self.z = as_values(z, "z", (self.x.size, self.y.size), voids)
         for name in _GLOBAL_REPORT:
             setattr(self, name, None)
         if self.method == "recursion":
             self._fit_recursion(boundary, order, smoothing=smoothing, slopes=slopes, tol=tol,
-                                solver=None if solver == "auto" else solver)
+                                solver=None if solver == "auto" else solver, weights=weights)
         else:
             if order is not None:
                 raise ValueError(f"`order` is the recursion's marching order; method='global' takes "
                                  f"none (got order={order!r})")
-            self._fit_global(boundary, smoothing, slopes, solver, tol)
+            self._fit_global(boundary, smoothing, slopes, solver, tol, weights)
         self._init_lookup()
 
     def _fit_recursion(self, boundary, order, **global_only):
@@ -273,11 +281,12 @@ class TriSpline:
                                  "interpolates and takes its slopes from `boundary`")
         self.order, self.boundary, self.sx, self.sy, self.sxy = fit_recursion(
             self.x, self.y, self.z, boundary=boundary, order=order)
+        _ringing.warn_if_ringing(self.x, self.y, self.z, self.sx, self.sy, self.sxy, stacklevel=3)
 
-    def _fit_global(self, boundary, smoothing, slopes, solver, tol):
+    def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights):
         """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
-                         solver=solver, tol=tol)
+                         solver=solver, tol=tol, weights=weights)
         self.order = None
         self.solver_info = fit.solver_info
         self.data = self.z
@@ -475,6 +484,26 @@ class TriSpline:
         what the CAD side turns into exact, trimmed OCC faces.
         """
         return _patches.bicubic_control_points(*self._params())
+
+    def overshoot(self) -> float:
+        """How far S leaves the range of the data, as a fraction of that range (an upper bound).
+
+        ``max(min(data) − min S, max S − max(data), 0) / ptp(data)``, where the data
+        are ``z`` (``data`` after a smoothing fit) and min S, max S are the extreme
+        Bézier ordinates of :meth:`bezier_ordinates`, which bound the surface
+        exactly (convex hull property); one compiled pass, no big arrays.  0 means
+        S stays within the data's range.  A recursion fit warns
+        (:class:`~trispline_core.RecursionRingingWarning`) above
+        :data:`trispline_core.scheme.ringing.RINGING_THRESHOLD` (0.05).
+
+        >>> import numpy as np
+        >>> from trispline_core import TriSpline
+        >>> x = np.linspace(0, 1, 9)
+        >>> TriSpline(x, x, np.add.outer(x, x)).overshoot()          # a plane: S stays in range
+        0.0
+        """
+        data = self.z if self.data is None else self.data
+        return _ringing.overshoot(*self._params(), data=data)
 
     def integral(self) -> float:
         """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its

@@ -1,0 +1,133 @@
+"""How far a spline leaves the range of its data: the recursion's ringing, measured.
+
+The paper's recursion is only marginally stable: noise in ``z`` (or in the
+boundary data) is carried across the grid without decay, and the surface
+overshoots the data between the nodes.  :func:`surface_range` bounds the
+surface exactly and cheaply by the convex-hull property of the Bernstein–Bézier
+form: on every triangle the cubic lies between the smallest and the largest of
+its ten Bézier ordinates (one compiled pass over the cells, O(1) memory, about
+50 ms per million nodes).  :func:`overshoot` turns that into a fraction of the
+data range, and :func:`warn_if_ringing` issues
+:class:`~trispline_core.RecursionRingingWarning` above :data:`RINGING_THRESHOLD`.
+
+The bound is an upper bound of the true overshoot (the control net lies
+outside the surface by O(h²) of the second derivatives), exact at the nodes
+and tight on fine grids.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numba as nb
+import numpy as np
+
+from ..errors import RecursionRingingWarning
+from .patches import BERNSTEIN, MONOMIALS
+
+__all__ = ["surface_range", "overshoot", "warn_if_ringing", "RINGING_THRESHOLD", "RINGING_ADVICE"]
+
+#: Overshoot (fraction of the data range, Bézier bound) above which a recursion fit
+#: warns and ``trispline build --method auto`` falls back to smoothing.  Chosen by
+#: measurement (bound; true overshoot sampled 8× per cell in brackets): smooth data
+#: stay well below it: Franke 33² 0.59 % (0.33 %), 65² 0.10 %, 257² 0.008 %; sin·cos on
+#: 33²…257² ≤ 1.4 %; cubics 0; the bundled demo grid 0.91 % (0.44 %); the examples' grids
+#: ≤ 2.5 % (terrain_plaque, 1.2 % true; the worst of 30 seeds of its terrain).  Noise rings far
+#: above it: Franke + 1 % noise 30 % on 33², 53 % on 65², 133 % on 257²; + 0.3 % noise 8–39 %;
+#: a random grid > 100 %.  Under-resolved smooth data can reach it (Franke 17² 3.2 %,
+#: sin(5x)·cos(6y) on 17² 10 %): there the recursion's surface does overshoot (2–4 % true).
+RINGING_THRESHOLD = 0.05
+
+#: What to do instead, named in the warning (and the CLI's fallback).
+RINGING_ADVICE = 'method="global", smoothing="auto"'
+
+#: Bézier ordinates from the ten local data: ``b = _ORDINATES @ d``.
+_ORDINATES = np.ascontiguousarray(BERNSTEIN @ MONOMIALS)
+
+
+@nb.njit(cache=True, nogil=True)
+def _range_kernel(x, y, z, sx, sy, sxy, L):
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    lo = np.inf
+    hi = -np.inf
+    d = np.empty(10)
+    for i in range(m):
+        h = x[i + 1] - x[i]
+        for j in range(n):
+            k = y[j + 1] - y[j]
+            c = h * k * sxy[i, j]
+            for tri in range(2):
+                # nodes (i, j), corner, (i+1, j+1); corner (i, j+1) for triangle I, (i+1, j) for II
+                ci = i if tri == 0 else i + 1
+                cj = j + 1 if tri == 0 else j
+                d[0] = z[i, j]
+                d[1] = z[ci, cj]
+                d[2] = z[i + 1, j + 1]
+                if tri == 0:
+                    d[3] = h * sx[i, j]
+                    d[4] = h * sx[ci, cj]
+                    d[5] = h * sx[i + 1, j + 1]
+                    d[6] = k * sy[i, j]
+                    d[7] = k * sy[ci, cj]
+                    d[8] = k * sy[i + 1, j + 1]
+                else:
+                    d[3] = k * sy[i, j]
+                    d[4] = k * sy[ci, cj]
+                    d[5] = k * sy[i + 1, j + 1]
+                    d[6] = h * sx[i, j]
+                    d[7] = h * sx[ci, cj]
+                    d[8] = h * sx[i + 1, j + 1]
+                d[9] = c
+                for r in range(10):
+                    b = 0.0
+                    for q in range(10):
+                        b += L[r, q] * d[q]
+                    if b < lo:
+                        lo = b
+                    if b > hi:
+                        hi = b
+    return lo, hi
+
+
+def surface_range(x, y, z, sx, sy, sxy) -> tuple[float, float]:
+    """``(lo, hi)`` with ``lo <= S <= hi`` on the whole grid: the extreme Bézier ordinates.
+
+    Exact bounds (the convex hull property); equal to ``min``/``max`` of
+    :meth:`TriSpline.bezier_ordinates` without building that array.
+    """
+    lo, hi = _range_kernel(*(np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, z, sx, sy, sxy)),
+                           _ORDINATES)
+    return float(lo), float(hi)
+
+
+def overshoot(x, y, z, sx, sy, sxy, data=None) -> float:
+    """How far the surface leaves the range of ``data`` (default ``z``), as a fraction of that range.
+
+    ``max(min(data) − min S, max S − max(data), 0) / ptp(data)`` with min S and
+    max S bounded by :func:`surface_range` (so this is an upper bound of the
+    true overshoot; 0 means the surface stays inside the data's range).  NaN in
+    ``data`` is ignored; constant data give 0 or ``inf``.
+    """
+    data = z if data is None else data
+    dmin, dmax = float(np.nanmin(data)), float(np.nanmax(data))
+    lo, hi = surface_range(x, y, z, sx, sy, sxy)
+    excess = max(dmin - lo, hi - dmax, 0.0)
+    span = dmax - dmin
+    if span > 0:
+        return excess / span
+    return 0.0 if excess <= 1e-12 * max(abs(dmax), 1e-300) else math.inf
+
+
+def warn_if_ringing(x, y, z, sx, sy, sxy, *, stacklevel: int = 2) -> float:
+    """The overshoot of a recursion fit; warns (:class:`RecursionRingingWarning`) above the threshold."""
+    value = overshoot(x, y, z, sx, sy, sxy)
+    if value > RINGING_THRESHOLD:
+        warnings.warn(
+            f"the recursion's surface overshoots the data range by {value:.1%} (more than "
+            f"{RINGING_THRESHOLD:.0%}): the paper's recursion carries errors in the data and in its boundary "
+            f"estimate across the grid without decay, so it rings on measured, noisy or very coarse grids; "
+            f"use {RINGING_ADVICE} for them",
+            RecursionRingingWarning, stacklevel=stacklevel + 1)
+    return value
