@@ -2,7 +2,7 @@
 
 ::
 
-    trispline build INPUT --output OUT [--base Z] [--mode exact|bspline] ...
+    trispline build INPUT --output OUT [--base Z] [--mode exact|bspline] [--method auto|recursion|global] ...
     trispline demo [--outdir DIR]
     trispline preview INPUT --output PNG [--style shaded|zebra|curvature|contours]
 
@@ -23,9 +23,11 @@ import os
 import pathlib
 import sys
 import uuid
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 
-from trispline_core import METHODS, TriSpline
+from trispline_core import METHODS, RecursionRingingWarning, TriSpline
+from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 from . import brep
 from ._common import check_destination
@@ -41,6 +43,8 @@ EXIT_USAGE = 2
 EXIT_FAILURE = 1
 
 _PROG = "trispline"
+#: ``--method`` choices: ``auto`` (the default) and the core's methods.
+_METHODS = ("auto",) + tuple(METHODS)
 _DEMO_BASE = 0.0
 
 _INPUT_HELP = (
@@ -113,10 +117,14 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
     fit.add_argument("--dx", type=_positive, help="node spacing along x for .npy/.csv input (default 1)")
     fit.add_argument("--dy", type=_positive, help="node spacing along y for .npy/.csv input (default 1)")
-    fit.add_argument("--method", choices=METHODS, default="recursion",
-                     help="how the node derivatives are found: the paper's recursion (default) or a global fit")
+    fit.add_argument("--method", choices=_METHODS, default="auto",
+                     help="how the node derivatives are found: 'recursion' (the paper's scheme, exact on "
+                          "smooth data, rings on noisy or measured grids), 'global' (energy-minimising fit) or "
+                          "'auto' (default): the recursion, unless its surface overshoots the data range by more "
+                          f"than {100 * RINGING_THRESHOLD:g} %%; then the global fit with --smoothing auto")
     fit.add_argument("--smoothing", type=_smoothing, metavar="LAMBDA|auto",
-                     help="smoothing weight of the global fit (needs --method global)")
+                     help="smoothing weight of the global fit, or 'auto' (GCV); with --method auto it "
+                          "selects the global fit directly; --method recursion takes none")
 
     parser = _Parser(prog=_PROG, description="C¹ triangular splines (Li & Wang 2001) on rectangular "
                                              "grids, as exact STEP/BREP solids, meshes and pictures.")
@@ -194,14 +202,60 @@ def _size(path: pathlib.Path) -> str:
 
 # --------------------------------------------------------------------------- work
 
-def _spline(args, progress: _Progress) -> TriSpline:
+def _recursion(x, y, z, quiet: bool) -> tuple[TriSpline, float]:
+    """The paper's recursion and its overshoot; its ringing warning becomes one CLI-worded line."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RecursionRingingWarning)
+        spline = TriSpline(x, y, z, method="recursion")
+    ringing = spline.overshoot()
+    if any(issubclass(w.category, RecursionRingingWarning) for w in caught) and not quiet:
+        print(f"{_PROG}: warning: the recursion's surface overshoots the data range by {ringing:.1%} "
+              "(it rings on noisy or measured grids); use --method auto or --method global --smoothing auto",
+              file=sys.stderr)
+    return spline, ringing
+
+
+def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline, str]:
+    """The spline of ``--method``/``--smoothing`` and a description of the fit for the summary line.
+
+    ``auto`` with no ``--smoothing``: the recursion, kept bit for bit when its
+    overshoot (:meth:`TriSpline.overshoot`) is at most ``RINGING_THRESHOLD``, else
+    refitted with ``method="global", smoothing="auto"`` (the warning is not shown).
+    """
+    note = ""
+    if method == "auto" and smoothing is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RecursionRingingWarning)
+            spline = TriSpline(x, y, z, method="recursion")
+        ringing = spline.overshoot()
+        if ringing <= RINGING_THRESHOLD:
+            return spline, f"method recursion, overshoot {ringing:.2%} of the data range"
+        try:
+            spline = TriSpline(x, y, z, method="global", smoothing="auto")
+        except ValueError as exc:
+            raise ValueError(f"the recursion's surface overshoots the data range by {ringing:.1%} (it rings), "
+                             f"and the fallback --method global --smoothing auto failed: {exc}; pass "
+                             "--method recursion to keep the ringing surface") from exc
+        note = f" (auto: the recursion overshot by {ringing:.1%})"
+    elif method == "recursion" and smoothing is None:
+        spline, ringing = _recursion(x, y, z, quiet)
+        return spline, f"method recursion, overshoot {ringing:.2%} of the data range"
+    else:
+        options = {"method": "global" if method == "auto" else method}
+        if smoothing is not None:
+            options["smoothing"] = smoothing
+        spline = TriSpline(x, y, z, **options)
+    text = f"method {spline.method}{note}"
+    if spline.smoothing is not None:
+        text += f", smoothing λ = {spline.smoothing:.3g}" + (" (GCV)" if smoothing in (None, "auto") else "")
+    return spline, text + f", overshoot {spline.overshoot():.2%} of the data range"
+
+
+def _spline(args, progress: _Progress) -> tuple[TriSpline, str]:
     with progress.stage("reading grid"):
         x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy)
     with progress.stage("fitting spline"):
-        options = {"method": args.method}
-        if args.smoothing is not None:
-            options["smoothing"] = args.smoothing
-        return TriSpline(x, y, z, **options)
+        return _fit(x, y, z, args.method, args.smoothing, args.quiet)
 
 
 def _face_count(shape) -> int:
@@ -287,7 +341,7 @@ def _build(args) -> int:
     progress = _Progress(5 if preview else 4, args.quiet)
     try:
         with _all_or_nothing() as stage:
-            spline = _spline(args, progress)
+            spline, fitted = _spline(args, progress)
             if suffix in SHAPE_FORMATS:
                 mode = args.mode or "exact"
                 with progress.stage(f"building {mode} B-rep"):
@@ -315,7 +369,7 @@ def _build(args) -> int:
     finally:
         progress.close()
     m, n = spline.cells
-    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {_size(output)}")
+    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {fitted}; {_size(output)}")
     if preview is not None:
         _say(args.quiet, f"{preview}: preview; {_size(preview)}")
     return 0
@@ -326,12 +380,12 @@ def _preview(args) -> int:
     output, _ = check_destination(args.output, (".png",))
     progress = _Progress(3, args.quiet)
     try:
-        spline = _spline(args, progress)
+        spline, fitted = _spline(args, progress)
         with progress.stage(f"drawing {args.style}"):
             render(spline, output, style=args.style)
     finally:
         progress.close()
-    _say(args.quiet, f"{output}: {args.style} preview; {_size(output)}")
+    _say(args.quiet, f"{output}: {args.style} preview; {fitted}; {_size(output)}")
     return 0
 
 

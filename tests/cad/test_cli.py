@@ -56,7 +56,9 @@ def out(tmp_path):
 
 
 def exact_volume(path, base):
-    s = TriSpline(*load_grid(path))
+    """The exact volume under the spline that the default ``--method auto`` fits (on this coarse
+    6×5-cell grid the recursion overshoots by 5.2 %, so that is the smoothing fit)."""
+    s, _ = cli._fit(*load_grid(path), "auto", None)
     x0, x1, y0, y1 = s.bounds
     return s.integral() - base * (x1 - x0) * (y1 - y0)
 
@@ -249,7 +251,8 @@ def test_inconsistent_options(capsys, grid, out):
         capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1"], out)
     assert "--samples must be an integer >= 1, got 0" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
-    assert "needs method='global'" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "0.5"], out)
+    assert "needs method='global'" in fails(
+        capsys, ["build", grid, "-o", out / "s.stl", "--method", "recursion", "--smoothing", "0.5"], out)
     assert "must be a number >= 0 or 'auto'" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "lots"], out)
     assert "invalid choice: 'fast'" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--method", "fast"], out)
@@ -364,8 +367,9 @@ def test_method_and_smoothing_are_passed_to_trispline(capsys, grid, out, monkeyp
     assert main(["build", str(grid), "-o", str(out / "a.stl"), "--method", "global", "--smoothing", "auto", "-q"]) == 0
     assert main(["build", str(grid), "-o", str(out / "b.stl"), "--method", "global", "--smoothing", "0.25", "-q"]) == 0
     assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
+    # preview's default --method auto: the recursion, then (it overshoots on this coarse grid) smoothing
     assert seen == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
-                    {"method": "recursion"}]
+                    {"method": "recursion"}, {"method": "global", "smoothing": "auto"}]
 
 
 def test_build_step_without_pcurves_is_smaller_and_valid(capsys, grid, out):
