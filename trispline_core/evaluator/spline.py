@@ -253,21 +253,24 @@ class TriSpline:
 
     def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
                  order: str | None = None, smoothing=None, slopes=None, solver: str = "auto",
-                 tol: float | None = None):
+                 tol: float | None = None, weights=None):
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
-        self.z = as_values(z, "z", (self.x.size, self.y.size))
         self.method = check_choice(method, "method", METHODS)
+        voids = ("allow" if self.method == "global" else
+                 "NaN marks a void: the recursion needs every node; method='global', smoothing='auto' "
+                 "fills voids")
+        self.z = as_values(z, "z", (self.x.size, self.y.size), voids)
         for name in _GLOBAL_REPORT:
             setattr(self, name, None)
         if self.method == "recursion":
             self._fit_recursion(boundary, order, smoothing=smoothing, slopes=slopes, tol=tol,
-                                solver=None if solver == "auto" else solver)
+                                solver=None if solver == "auto" else solver, weights=weights)
         else:
             if order is not None:
                 raise ValueError(f"`order` is the recursion's marching order; method='global' takes "
                                  f"none (got order={order!r})")
-            self._fit_global(boundary, smoothing, slopes, solver, tol)
+            self._fit_global(boundary, smoothing, slopes, solver, tol, weights)
         self._init_lookup()
 
     def _fit_recursion(self, boundary, order, **global_only):
@@ -280,10 +283,10 @@ class TriSpline:
             self.x, self.y, self.z, boundary=boundary, order=order)
         _ringing.warn_if_ringing(self.x, self.y, self.z, self.sx, self.sy, self.sxy, stacklevel=3)
 
-    def _fit_global(self, boundary, smoothing, slopes, solver, tol):
+    def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights):
         """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
-                         solver=solver, tol=tol)
+                         solver=solver, tol=tol, weights=weights)
         self.order = None
         self.solver_info = fit.solver_info
         self.data = self.z
