@@ -42,9 +42,9 @@ from scipy.sparse.linalg import splu
 
 from ..errors import ConvergenceError
 from .cg import SolverInfo
-from .energy import Layout, energy_rows, fill_twists
-from .energy_kernels import energy_apply
-from .local_basis import LocalBasis
+from .energy import fill_twists
+from .ordering import nested_dissection
+from .smoothing_operator import MARGIN, RADIUS, Operator, StencilOperator, energy_matrix, energy_table, value_map
 
 __all__ = ["fit_smoothing", "is_uniform", "gcv_lambda", "TOL", "MAXITER", "COARSE_LEVELS", "MIN_SMOOTHING"]
 
@@ -59,59 +59,24 @@ COARSE_LEVELS = 2
 UNIFORM_RTOL = 1e-9
 
 
-class Operator:
-    """``K c = Zᵀ W Z c + λ Bᵀ H B c`` in grid units, with reused buffers."""
-
-    def __init__(self, m: int, n: int, w: np.ndarray, lam: float, sides: bool = False, ridges: bool = False):
-        self.basis = LocalBasis(m, n, sides, ridges)
-        self.m, self.n = m, n
-        self.w = w
-        self.lam = float(lam)
-        self.xg = np.arange(m + 1.0)
-        self.yg = np.arange(n + 1.0)
-        self._work = (np.empty((m, n, 2, 10)), np.empty((m, n, 2, 10)), np.empty((m, n, 6)))
-        self._grad = tuple(np.empty((m + 1, n + 1)) for _ in range(4))
-
-    def __call__(self, c: np.ndarray, data: bool = True) -> np.ndarray:
-        out = np.empty(self.basis.size)
-        z, sx, sy, t = self.basis.parameters(c)
-        energy_apply(self.xg, self.yg, z, sx, sy, t, self._work, self._grad)
-        gz, gsx, gsy, gt = self._grad
-        gz *= self.lam
-        gsx *= self.lam
-        gsy *= self.lam
-        gt *= self.lam
-        if data:
-            gz += self.w * z
-        return self.basis.adjoint(gz, gsx, gsy, gt, out)
-
-    def rhs(self, d: np.ndarray) -> np.ndarray:
-        out = np.empty(self.basis.size)
-        zero = np.zeros_like(d)
-        return self.basis.adjoint(self.w * d, zero, zero, zero, out)
-
-
 _SYMBOLS: dict = {}
 
 
 def interior_stencils():
-    """Data and energy stencils of the node elements (7×7 and 9×9 around one element)."""
+    """Data and energy stencils of one interior node element (9 × 9, centred)."""
     if not _SYMBOLS:
-        size = 24
-        op = Operator(size, size, np.ones((size + 1, size + 1)), 1.0, sides=True, ridges=True)
-        e = np.zeros(op.basis.size)
-        gview = e[op.basis.g].reshape(op.basis.shape_g)
-        c = size // 2 + 1
-        gview[c, c] = 1.0
-        e[op.basis.g] = gview.ravel()
-        w0 = op.w
-        op.w = np.ones_like(w0)
-        full = op(e)[op.basis.g].reshape(op.basis.shape_g)
-        op.w = np.zeros_like(w0)
-        en = op(e)[op.basis.g].reshape(op.basis.shape_g)
-        r = 4
-        _SYMBOLS["data"] = (full - en)[c - r:c + r + 1, c - r:c + r + 1]
-        _SYMBOLS["energy"] = en[c - r:c + r + 1, c - r:c + r + 1]
+        table = energy_table()
+        r = RADIUS
+        en = np.zeros((9, 9))
+        en[4 - r:5 + r, 4 - r:5 + r] = table[MARGIN, MARGIN]
+        # Zᵀ Z of z(i, j) = (g00 + g11)/3 + (g10 + g01)/6: the autocorrelation of that 2 × 2 stencil
+        z = np.array([[1 / 3, 1 / 6], [1 / 6, 1 / 3]])
+        data = np.zeros((9, 9))
+        for p in range(-1, 2):
+            for q in range(-1, 2):
+                data[4 + p, 4 + q] = sum(z[a, b] * z[a + p, b + q] for a in range(2) for b in range(2)
+                                         if 0 <= a + p < 2 and 0 <= b + q < 2)
+        _SYMBOLS["data"], _SYMBOLS["energy"] = data, en
     return _SYMBOLS["data"], _SYMBOLS["energy"]
 
 
@@ -124,97 +89,83 @@ def dct_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
     return cu.T @ even @ cv
 
 
-def _chaikin(m: int, levels: int) -> sp.csr_matrix:
-    """Control points of the node elements on a grid 2**levels times finer (1-D)."""
+def _fast_length(n: int) -> int:
+    """The smallest length >= n whose only prime factors are 2, 3, 5, 7 (fast DCTs)."""
+    while True:
+        k = n
+        for p in (2, 3, 5, 7):
+            while k % p == 0:
+                k //= p
+        if k == 1:
+            return n
+        n += 1
+
+
+def _chaikin(m: int, levels: int, rows: int) -> sp.csr_matrix:
+    """Control points of the node elements on a grid 2**levels times finer (1-D), first ``rows``."""
     P = sp.identity(m + 2, format="csr")
     for _ in range(levels):
         i = np.arange(2 * m + 2)
-        rows = np.repeat(i, 2)
+        r = np.repeat(i, 2)
         cols = np.stack([i // 2, i // 2 + 1], axis=1).ravel()
         vals = np.where(i % 2 == 0, 0.75, 0.25)
         vals = np.stack([vals, 1 - vals], axis=1).ravel()
-        P = sp.csr_matrix((vals, (rows, cols)), shape=(2 * m + 2, m + 2)) @ P
+        P = sp.csr_matrix((vals, (r, cols)), shape=(2 * m + 2, m + 2)) @ P
         m *= 2
-    return P.tocsr()
-
-
-def _coarse_energy(mc: int, nc: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-    """Energy Hessian and node-value map of the node elements on a coarse grid (sparse)."""
-    Mg = (mc + 2) * (nc + 2)
-    # node-value map Z and parameter maps by their stencils (grid units)
-    a, b = np.meshgrid(np.arange(mc + 1), np.arange(nc + 1), indexing="ij")
-    node = (a * (nc + 1) + b).ravel()
-    gid = np.arange(Mg).reshape(mc + 2, nc + 2)
-    corners = {(p, q): gid[a + p, b + q].ravel() for p in (0, 1) for q in (0, 1)}
-    def stencil_map(coef, rows, nrows, corners):
-        r = np.concatenate([rows] * 4)
-        c = np.concatenate([corners[k] for k in coef])
-        v = np.concatenate([np.full(rows.size, coef[k]) for k in coef])
-        return sp.csr_matrix((v, (r, c)), shape=(nrows, Mg))
-    NN = (mc + 1) * (nc + 1)
-    Z = stencil_map({(0, 0): 1 / 3, (1, 1): 1 / 3, (1, 0): 1 / 6, (0, 1): 1 / 6}, node, NN, corners)
-    SX = stencil_map({(1, 0): .5, (1, 1): .5, (0, 0): -.5, (0, 1): -.5}, node, NN, corners)
-    SY = stencil_map({(0, 1): .5, (1, 1): .5, (0, 0): -.5, (1, 0): -.5}, node, NN, corners)
-    ac, bc = np.meshgrid(np.arange(mc), np.arange(nc), indexing="ij")
-    cell = (ac * nc + bc).ravel()
-    cc = {(p, q): gid[ac + p, bc + q].ravel() for p in (0, 1) for q in (0, 1)}
-    T = stencil_map({(1, 1): 1., (0, 0): 1., (1, 0): -1., (0, 1): -1.}, cell, mc * nc, cc)
-    G = energy_rows(Layout(np.arange(mc + 1.0), np.arange(nc + 1.0)))
-    GB = (G @ sp.vstack([Z, SX, SY, T])).tocsr()
-    return (GB.T @ GB).tocsr(), Z
+    return P.tocsr()[:rows]
 
 
 class Preconditioner:
-    """DCT-II on the node elements + coarse-grid correction; diagonal on the others."""
+    """DCT-II of the interior operator plus a coarse-grid correction (additive).
 
-    def __init__(self, op: Operator, levels: int):
-        self.op = op
-        B = op.basis
-        self.M, self.N = B.shape_g
+    The DCT diagonalises the part of the interior stencil that is even in both
+    axes, with mirror sides; it runs on the next fast size (zero padding) in
+    single precision.  The coarse grid (``2**levels`` times coarser, the
+    smoothing problem on it with the weights of its nodes) carries the smooth
+    boundary layers that the mirror misses.
+    """
+
+    def __init__(self, m: int, n: int, w: np.ndarray, lam: float, levels: int):
+        self.shape = M, N = m + 2, n + 2
+        self.pad = _fast_length(M), _fast_length(N)
         sd, se = interior_stencils()
-        wbar = float(op.w.mean())
-        self.sym = wbar * dct_symbol(sd, self.M, self.N) + op.lam * dct_symbol(se, self.M, self.N)
+        wbar = float(w.mean())
+        sym = wbar * dct_symbol(sd, *self.pad) + lam * dct_symbol(se, *self.pad)
+        self.inv = (1.0 / sym).astype(np.float32)
         self.coarse = None
-        m, n = op.m, op.n
-        while levels > 0 and (m % 2 ** levels or n % 2 ** levels or min(m, n) < 3 * 2 ** levels):
+        while levels > 0 and min(m, n) < 8 * 2 ** levels:
             levels -= 1
         if levels > 0:
             c = 2 ** levels
-            mc, nc = m // c, n // c
-            if True:
-                KE, Zc = _coarse_energy(mc, nc)
-                wc = op.w.reshape(mc * c + 1, nc * c + 1)[::c, ::c].ravel()   # weights at coarse nodes
-                Kc = (c * c * (Zc.T @ sp.diags(wc) @ Zc) + op.lam * c ** -4 * KE).tocsc()
-                self.lu = splu(Kc)
-                self.P = sp.kron(_chaikin(mc, levels), _chaikin(nc, levels), format="csr")
-                self.PT = self.P.T.tocsr()
-                self.coarse = c
-        # diagonal of the side elements and ridges: one probe each (all members alike)
-        diag = np.ones(B.size)
-        for sl, pos in ((B.right, (n + 1) // 2), (B.top, (m + 1) // 2), (B.ridge_x, (m + 1) // 2),
-                        (B.ridge_y, (n + 1) // 2)):
-            if sl.stop == sl.start:
-                continue
-            e = np.zeros(B.size)
-            e[sl.start + pos] = 1.0
-            value = op(e, data=False)[sl.start + pos]
-            diag[sl] = max(value, 1e-300)
-        wd = np.zeros(B.size)
-        # data part of the side elements: (1/3)² w at their node
-        if B.sides:
-            wd[B.right] = op.w[m, :] / 9.0
-            wd[B.top] = op.w[:, n] / 9.0
-        self.diag = diag + wd
-        self.diag[B.g] = 1.0
+            mc, nc = -(-m // c), -(-n // c)
+            wc = np.zeros((mc * c + 1, nc * c + 1))
+            wc[:m + 1, :n + 1] = w
+            wc = wc[::c, ::c]                          # the weights at the coarse nodes
+            Zc = value_map(mc, nc)
+            Kc = (c * c * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c ** -4 * energy_matrix(mc, nc)).tocsr()
+            # SPD: nested dissection of the coarse grid (:mod:`.ordering`), diagonal pivots
+            A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
+            self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
+            self.lu = splu(Kc[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                           options=dict(SymmetricMode=True))
+            self.Px, self.Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
+            self.PxT, self.PyT = self.Px.T.tocsr(), self.Py.T.tocsr()
+            self.cshape = (mc + 2, nc + 2)
+            self.coarse = c
+        self._buf = np.zeros(self.pad, dtype=np.float32)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
-        B = self.op.basis
-        out = r / self.diag
-        rg = r[B.g].reshape(self.M, self.N)
-        zg = fft.idctn(fft.dctn(rg, norm="ortho", workers=-1) / self.sym, norm="ortho", workers=-1).ravel()
+        M, N = self.shape
+        buf = self._buf
+        buf[:M, :N] = r.reshape(M, N)
+        spec = fft.dctn(buf, norm="ortho", workers=-1)
+        spec *= self.inv
+        out = fft.idctn(spec, norm="ortho", workers=-1)[:M, :N].astype(np.float64).ravel()
         if self.coarse:
-            zg += self.P @ self.lu.solve(self.PT @ r[B.g])
-        out[B.g] = zg
+            rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()      # Pᵀ r, one axis at a time
+            sol = np.empty_like(rc)
+            sol[self.perm] = self.lu.solve(rc[self.perm])
+            out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
         return out
 
 
@@ -340,11 +291,11 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
         raise ValueError(f"`smoothing` = {lam:.3g} is below {MIN_SMOOTHING:g}, where the smoothing fit is "
                          "the interpolant and cannot be solved stably: interpolate with smoothing=None, "
                          "or give a λ >= 1e-6")
-    op = Operator(m, n, w, lam)
+    op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
     if scale == 0:
         c, it, res = np.zeros(op.basis.size), 0, 0.0
     else:
-        prec = Preconditioner(op, COARSE_LEVELS)
+        prec = Preconditioner(m, n, w, lam, COARSE_LEVELS)
         c, it, res = pcg(op, op.rhs(r / scale), prec, tol, MAXITER)
         if not res <= tol:
             raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "

@@ -197,3 +197,17 @@ def test_nan_messages_name_the_way_out():
         TriSpline(x, x, z)
     with pytest.raises(ValueError, match=r"NaN voids in z need smoothing"):
         TriSpline(x, x, z, method="global")
+
+
+@pytest.mark.parametrize("m, n", [(11, 11), (12, 17), (40, 37)])
+def test_the_stencil_table_operator_is_the_exact_operator(m, n):
+    from trispline_core.fit.smoothing_operator import Operator, StencilOperator, energy_matrix, value_map
+    rng = np.random.default_rng(m * n)
+    w = rng.uniform(0, 2, (m + 1, n + 1))
+    exact, fast = Operator(m, n, w, 0.7), StencilOperator(m, n, w, 0.7)
+    c = rng.standard_normal((m + 2) * (n + 2))
+    ref = exact(c)
+    assert np.abs(fast(c) - ref).max() <= 1e-13 * np.abs(ref).max()
+    K = value_map(m, n).T @ (w.ravel()[:, None] * value_map(m, n)) + 0.7 * energy_matrix(m, n)
+    assert np.abs(K @ c - ref).max() <= 1e-13 * np.abs(ref).max()
+    assert np.abs(fast.rhs(w) - exact.rhs(w)).max() <= 1e-13
