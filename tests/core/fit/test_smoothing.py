@@ -208,6 +208,8 @@ def test_the_stencil_table_operator_is_the_exact_operator(m, n):
     c = rng.standard_normal((m + 2) * (n + 2))
     ref = exact(c)
     assert np.abs(fast(c) - ref).max() <= 1e-13 * np.abs(ref).max()
-    K = value_map(m, n).T @ (w.ravel()[:, None] * value_map(m, n)) + 0.7 * energy_matrix(m, n)
+    import scipy.sparse as sp
+    Z = value_map(m, n)
+    K = Z.T @ sp.diags(w.ravel()) @ Z + 0.7 * energy_matrix(m, n)
     assert np.abs(K @ c - ref).max() <= 1e-13 * np.abs(ref).max()
     assert np.abs(fast.rhs(w) - exact.rhs(w)).max() <= 1e-13
