@@ -286,7 +286,9 @@ class NullSpace:
             r, s = r_new, s_new
         raise ConvergenceError(f"the iterative global solve did not reach the relative residual {tol:g} in "
                          f"{maxiter} conjugate-gradient iterations (reached {rel:.3g}) on this "
-                         f"{self.m}×{self.n}-cell grid; use a coarser grid or method='recursion'")
+                               f"{self.m}×{self.n}-cell grid; use solver='direct' (grids up to "
+                               "DIRECT_MAX_NODES nodes), or smooth (smoothing='auto'), which measured "
+                               "data need anyway")
 
 
 def fit_iterative(x, y, z, sxn, syn, quadratic, tol: float, seeds: Seeds):

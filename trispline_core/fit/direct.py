@@ -98,7 +98,8 @@ class KKT:
             why = ("the prescribed `slopes` cannot be honoured together with the C¹ conditions"
                    if slopes_given else
                    "no `slopes` were given, so this is a numerical breakdown of the factorisation "
-                   "(very unequal grid steps?); try solver='iterative' or method='recursion'")
+                   "(very unequal grid steps?); make the steps more even, or on measured data "
+                   "smooth (smoothing='auto')")
             raise ValueError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
 
     def solve_once(self, rhs: np.ndarray) -> np.ndarray:
