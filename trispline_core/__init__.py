@@ -17,6 +17,7 @@ are its API, and nothing private is imported across folders):
 * ``scheme/patches.py``       — the two cubic patches and their exact polynomial forms
 * ``scheme/recursion.py``     — the paper's recursion (the theorem), compiled and as a plain loop
 * ``scheme/boundary.py``      — the recursion's boundary data: given, exact, or estimated
+* ``scheme/ringing.py``       — how far the surface leaves the data range; the ringing warning
 
 ``evaluator/`` — the spline object:
 
@@ -35,6 +36,9 @@ are its API, and nothing private is imported across folders):
 * ``fit/energy_kernels.py``   — the energy product ``H p`` (compiled)
 * ``fit/gram.py``             — the preconditioner's Gram product (compiled)
 * ``fit/cg.py``               — the conjugate-gradient solver (:class:`SolverInfo`)
+* ``fit/local_basis.py``      — a locally supported basis of the C¹ space on uniform grids
+* ``fit/smoothing_operator.py`` — the smoothing operator on it: exact, and as a stencil table
+* ``fit/smoothing.py``        — smoothing at any size: preconditioned CG, GCV, weights and voids
 """
 
 from ._validation import as_axis as check_axis
@@ -48,11 +52,13 @@ from .fit.global_fit import (
                              DIRECT_SMOOTHING_MAX_NODES,
                              ITERATIVE_FROM,
                              ITERATIVE_MAX_NODES,
+                             LOCAL_MAX_NODES,
 )
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS
+from .scheme.ringing import RINGING_THRESHOLD
 
 __all__ = ["TriSpline", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",
            "check_values", "ConvergenceError", "RecursionRingingWarning", "SolverInfo",
            "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES",
-           "ITERATIVE_FROM"]
+           "ITERATIVE_FROM", "LOCAL_MAX_NODES", "RINGING_THRESHOLD"]
 __version__ = "0.1.0"
