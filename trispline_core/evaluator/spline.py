@@ -84,19 +84,28 @@ class TriSpline:
         same arithmetic and give identical numbers.  The global method takes no
         ``order`` (a ValueError says so).
     smoothing : None, float >= 0 or 'auto', optional (method='global' only)
-        None: interpolate.  λ: minimise ``(1/N) Σ (S(x_i, y_j) − z_ij)² + λ A E(S)``
-        (N nodes, A the grid's area; λ is dimensionless)
-        over the same C¹ space, so node values move.  λ = 0 is the interpolant.
-        ``'auto'``: λ by generalised cross-validation (see Notes).
-    solver : {'auto', 'direct', 'iterative'}, optional (method='global' only)
+        None: interpolate.  λ: minimise ``Σ w_ij (S(x_i, y_j) − z_ij)² + λ E(S)``
+        over the same C¹ space, so node values move; E is measured in grid units
+        (the mean cell is the unit square) and the weights are normalised to
+        mean 1, so λ is a pure number: scaling x, y, z or the weights changes
+        nothing but the scale.  λ = 0 is the interpolant.  ``'auto'``: λ by
+        generalised cross-validation (see Notes).
+    weights : (m+1, n+1) array_like, optional (method='global', smoothing only)
+        Node weights >= 0 of the data term (None: all 1).  NaN in ``z`` marks a
+        void: weight 0 there, and the surface fills it smoothly.  Both need the
+        local solver (evenly spaced nodes, no ``slopes``).
+    solver : {'auto', 'direct', 'iterative', 'local'}, optional (method='global' only)
         ``'direct'``: one sparse KKT factorisation (every option; size limits
         :data:`~trispline_core.DIRECT_MAX_NODES` and
         :data:`~trispline_core.DIRECT_SMOOTHING_MAX_NODES`).  ``'iterative'``: matrix-free conjugate gradients
         over the free side values of the march (interpolation, with or without
         ``slopes``; up to :data:`~trispline_core.ITERATIVE_MAX_NODES` = 2.1 M
-        nodes).  ``'auto'`` (default): iterative from
-        :data:`~trispline_core.ITERATIVE_FROM` = 6 000 nodes on when
-        interpolating, else direct.
+        nodes).  ``'local'``: smoothing on evenly spaced nodes over the locally
+        supported basis of :mod:`trispline_core.fit.local_basis`, matrix-free, any
+        size up to :data:`~trispline_core.LOCAL_MAX_NODES`.  ``'auto'``
+        (default): smoothing on evenly spaced nodes without ``slopes`` uses
+        ``'local'``; interpolation is iterative from
+        :data:`~trispline_core.ITERATIVE_FROM` = 6 000 nodes on; else direct.
     tol : float, optional (method='global', iterative solver)
         Relative residual at which the conjugate gradients stop (default 1e-7).
     slopes : mapping, optional (method='global' only)
@@ -191,8 +200,9 @@ class TriSpline:
     grows like N^1.5 (``benchmarks/bench_direct.py`` measures it).  It is
     refused above ``DIRECT_MAX_NODES`` (161 000 nodes;
     ``DIRECT_SMOOTHING_MAX_NODES`` = 91 000 with smoothing).
-    ``smoothing='auto'`` costs about 20 such factorisations and is refused
-    above ``AUTO_MAX_NODES`` (12 000).
+    On this path ``smoothing='auto'`` costs about 20 such factorisations and
+    is refused above ``AUTO_MAX_NODES`` (12 000); evenly spaced grids smooth
+    with the local solver instead (below).
 
     From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
     the matrix-free solver of :mod:`trispline_core.fit.cg` instead (when the cells are near
@@ -214,17 +224,23 @@ class TriSpline:
     ``S11(i,n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i,n−1)`` (corner: the mean
     of both), exact for cubics.
 
-    ``smoothing='auto'`` minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ z)
-    over ``log10 λ`` in ``[log10 λ0 − 4, 2]``, λ0 = 1/((m n)² N), by a scan of one
-    point per two decades and a golden-section refinement (the same λ to 0.01
-    decade as a one-decade scan on the tests' data); tr M_λ is exact up to 300
-    nodes and a 24-probe Hutchinson estimate above.  Each λ costs one
-    factorisation (``benchmarks/bench_direct.py`` measures ``'auto'``), so it is
-    refused above ``AUTO_MAX_NODES`` (12 000) nodes: choose λ on a subsample of
-    a bigger grid and pass the number.  λ is dimensionless, but GCV's choice
-    shrinks as nodes are added, about 2.3× per halving of the spacing (measured
-    6.5e-10 on 33² and 2.8e-10 on 65² nodes, Franke + 1 % noise; the classical
-    rate N^(-3/4) would give 2.8×), so divide a subsample's λ accordingly.
+    **Smoothing on evenly spaced grids** (``solver='local'``, the default
+    there): every C¹ spline of the space is a combination of locally supported
+    elements (:mod:`trispline_core.fit.local_basis`: the biquadratic B-spline
+    control points, with a twelfth of the mixed difference added to the node
+    values so that (5)–(7) hold exactly).  The fit minimises the objective
+    over the node elements (a subspace of codimension 2m + 2n + 1 that leaves
+    out the side elements and ridges) by conjugate gradients preconditioned
+    with the DCT of the interior operator and a coarse-grid correction
+    (:mod:`trispline_core.fit.smoothing`); cost grows like N
+    (``benchmarks/bench_measured.py`` measures it against csaps).
+    ``smoothing='auto'`` there minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)²
+    of the Fourier model of the same operator on Hann-windowed data (a few
+    FFTs per λ), over a range that extends until the optimum is inside it; on
+    the direct path (uneven grids) it uses the exact operator, one
+    factorisation per λ, with tr M_λ exact up to 300 nodes and a 24-probe
+    Hutchinson estimate above.  GCV's λ grows as the grid is refined (the
+    energy is in grid units).
 
     The ``'auto'`` boundary estimate differentiates, at the nodes, the
     interpolating spline of degree ``min(5, nodes − 1)`` (scipy's default knots) along the
