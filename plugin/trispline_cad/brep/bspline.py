@@ -27,8 +27,9 @@ from ._validation import check_base, check_spline
 
 __all__ = ["make_bspline_face", "make_bspline_solid", "MAX_BSPLINE_POLES", "DEFAULT_TOLERANCE"]
 
-#: Largest number of poles of the B-spline surface of :func:`make_bspline_face`.
-MAX_BSPLINE_POLES = 1_000_000
+#: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
+#: 344×403 DEM needs 1.25 M for a deviation of 1 m; about 100 MB in OCC).
+MAX_BSPLINE_POLES = 2_000_000
 
 #: Default largest deviation of the B-spline surface from the spline.
 DEFAULT_TOLERANCE = 1e-3
@@ -100,6 +101,12 @@ def _occ_deviation(surface: Geom_BSplineSurface, spline: TriSpline, samples: int
     return float(np.abs(z - spline(x, y)).max())
 
 
+def _exact_advice(m: int, n: int) -> str:
+    """", the exact mode" where the exact mode takes this grid, else nothing."""
+    from .exact import MAX_EXACT_FACES
+    return ", the exact mode" if 2 * m * n <= MAX_EXACT_FACES else ""
+
+
 def _approximate(spline: TriSpline, tolerance: float):
     m, n = spline.cells
 
@@ -123,7 +130,7 @@ def _approximate(spline: TriSpline, tolerance: float):
                 raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most "
                                  f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
                                  f"that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}; choose a "
-                                 "larger tolerance or the exact mode")
+                                 f"tolerance above {deviation:.3g}{_exact_advice(m, n)}, or a mesh (.stl)")
         rx, ry = rx * factor, ry * factor
     surface = _bspline_surface(tx, ty, coef, spline)
     deviation = max(deviation, _occ_deviation(surface, spline))

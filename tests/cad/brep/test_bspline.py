@@ -67,8 +67,16 @@ def test_bspline_refines_for_a_smaller_tolerance(make_spline):
 
 def test_bspline_unreachable_tolerance_is_refused(small_spline, monkeypatch):
     monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached"):
+    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached.*choose a tolerance above "
+                                         r"\S+, the exact mode, or a mesh"):
         make_bspline_face(small_spline, 1e-12)
+
+
+def test_bspline_refusal_does_not_advise_an_exact_mode_that_refuses_the_grid():
+    from trispline_cad.brep import exact
+    assert bspline._exact_advice(10, 10) == ", the exact mode"
+    assert bspline._exact_advice(400, 400) == ""      # 320 000 faces > MAX_EXACT_FACES
+    assert 2 * 400 * 400 > exact.MAX_EXACT_FACES
 
 
 def test_bspline_solid_is_valid_closed(make_spline):
