@@ -51,6 +51,12 @@ __all__ = ["fit_smoothing", "is_uniform", "gcv_lambda", "TOL", "MAXITER", "COARS
 
 #: Relative residual at which the conjugate gradients stop.
 TOL = 1e-8
+#: ``'auto'``: CG iterations per try; when GCV's λ does not converge within them (grids
+#: that are mostly voids), λ is raised tenfold, at most AUTO_RAISES times.
+AUTO_MAXITER = 800
+AUTO_RAISES = 3
+#: Data this close to their least-squares quadratic (relative) are that quadratic.
+QUADRATIC_FLOOR = 1e-13
 #: Most CG iterations before :class:`~trispline_core.ConvergenceError`.
 MAXITER = 2000
 #: Most halvings of the grid for the coarse correction.
@@ -318,6 +324,9 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     z0, su0, sv0, t0 = weighted_quadratic(u, v, d, w)
     r = np.where(w > 0, d - z0, 0.0)
     scale = float(np.abs(r).max())
+    if scale <= QUADRATIC_FLOOR * max(float(np.abs(d).max()), float(np.ptp(d[w > 0]))):
+        scale = 0.0                    # a quadratic to rounding: nothing to smooth
+        r = np.zeros_like(r)
     gcv = None
     if smoothing == "auto":
         lam, gcv, _ = gcv_lambda(_filled(r, w) if scale > 0 else r)
@@ -328,17 +337,27 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
         raise ValueError(f"`smoothing` = {lam:.3g} is below {MIN_SMOOTHING:g}, where the smoothing fit is "
                          "the interpolant and cannot be solved stably: interpolate with smoothing=None, "
                          "or give a λ >= 1e-6")
-    op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
-    if scale == 0:
-        c, it, res = np.zeros(op.basis.size), 0, 0.0
-    else:
+    op = None
+    it, res = 0, 0.0
+    for attempt in range(AUTO_RAISES + 1 if smoothing == "auto" else 1):
+        op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
+        if scale == 0:
+            c = np.zeros(op.basis.size)
+            break
         prec = Preconditioner(m, n, w, lam, coarse_levels(lam))
-        c, it, res = pcg(op, op.rhs(r / scale), prec, tol, MAXITER)
-        if not res <= tol:
-            raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "
-                                   f"{it} conjugate-gradient iterations (λ = {lam:.3g}); a larger `smoothing` "
-                                   "converges faster")
-        c *= scale
+        budget = MAXITER if smoothing != "auto" else AUTO_MAXITER
+        c, it, res = pcg(op, op.rhs(r / scale), prec, tol, budget)
+        if res <= tol:
+            c *= scale
+            break
+        if smoothing == "auto" and attempt < AUTO_RAISES:
+            lam *= 10.0                # 'auto': the next λ that the solver reaches (reported in s.smoothing)
+            continue
+        what = ("; with 'auto', GCV's λ was raised tenfold "
+                f"{AUTO_RAISES} times" if smoothing == "auto" else "; a larger `smoothing` converges faster")
+        raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "
+                               f"{it} conjugate-gradient iterations (λ = {lam:.3g}){what}; give more data "
+                               "weight (fewer or smaller voids) or a larger λ")
     zr, su, sv, tw = op.basis.parameters(c)
     z = z0 + zr
     sx = (su0 + su) / h

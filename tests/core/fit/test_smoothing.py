@@ -213,3 +213,22 @@ def test_the_stencil_table_operator_is_the_exact_operator(m, n):
     K = Z.T @ sp.diags(w.ravel()) @ Z + 0.7 * energy_matrix(m, n)
     assert np.abs(K @ c - ref).max() <= 1e-13 * np.abs(ref).max()
     assert np.abs(fast.rhs(w) - exact.rhs(w)).max() <= 1e-13
+
+
+def test_auto_on_a_grid_that_is_mostly_voids_converges():
+    x = np.linspace(0, 1, 41)
+    f = np.sin(5 * x)[:, None] * np.cos(4 * x)[None, :]
+    z = np.full(f.shape, np.nan)
+    z[::5, ::5] = f[::5, ::5] + 0.01 * np.random.default_rng(1).standard_normal((9, 9))
+    s = TriSpline(x, x, z, method="global", smoothing="auto")
+    assert s.solver_info.residual <= s.solver_info.tol
+    assert np.sqrt(np.mean((s.z - f) ** 2)) < 0.05
+
+
+def test_quadratic_data_with_voids_are_reproduced():
+    x = np.linspace(0, 2, 31)
+    q = 1 + x[:, None] - x[None, :] ** 2
+    z = q.copy()
+    z[::3, ::2] = np.nan
+    s = TriSpline(x, x, z, method="global", smoothing="auto")
+    assert np.abs(s.z - q).max() < 1e-12
