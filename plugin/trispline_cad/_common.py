@@ -2,8 +2,11 @@
 
 * numbers — :func:`check_real`, :func:`check_positive`, :func:`check_tolerance`, :func:`check_count`;
 * sampling — :func:`refined_axis`, the nodes with every interval cut into equal parts;
-* output files — :func:`check_destination` (checked before any work is done) and
-  :func:`atomic_output` (a destination is either untouched or complete).
+* output files — :func:`check_destination` (checked before any work is done),
+  :func:`atomic_output` (a destination is either untouched or complete) and
+  :func:`run_isolated` (a long native call, such as OCC's STEP writer, that a signal can interrupt);
+* termination — :func:`handle_termination` (SIGTERM and SIGHUP unwind like Ctrl-C, so that every
+  staged file is removed, and the process exits with ``128 + signum``).
 
 Nothing here imports OCC, trimesh or matplotlib.
 """
@@ -15,13 +18,22 @@ import math
 import operator
 import os
 import pathlib
+import re
+import signal
+import socket
+import sys
 import tempfile
-from collections.abc import Iterator
+import time
+import traceback
+import warnings
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
 __all__ = ["check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
-           "check_destination", "atomic_output"]
+           "check_destination", "atomic_output", "run_isolated", "handle_termination", "Terminated",
+           "remove_staged",
+           "STALE_PART_SECONDS"]
 
 PathLike = str | os.PathLike
 
@@ -143,13 +155,62 @@ def _umask() -> int:
     return mask
 
 
+#: A staged ``.part`` file whose writer process is gone is removed by the next
+#: write to the same destination once it is this many seconds old.
+STALE_PART_SECONDS = 60.0
+
+#: The ``.part`` files of this process that are being written (removed on termination).
+_STAGED: set[pathlib.Path] = set()
+
+
+def _host() -> str:
+    return "".join(c if c.isalnum() or c == "-" else "-" for c in socket.gethostname())[:32] or "host"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:                              # EPERM: it exists, as another user's process
+        return True
+    return True
+
+
+def _remove_stale_parts(folder: pathlib.Path) -> None:
+    """Remove the ``.<name>.<host>-<pid>.<random>.part`` files in ``folder`` left by
+    writers of this host that no longer run (killed by SIGKILL, e.g. out of memory)
+    and older than :data:`STALE_PART_SECONDS`.  Files of other hosts and of live
+    processes are kept; errors are ignored."""
+    pattern = re.compile(rf"^\..+\.{re.escape(_host())}-(\d+)\.[^.]+\.part$")
+    now = time.time()
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return
+    for entry in entries:
+        match = pattern.match(entry.name)
+        if match is None:
+            continue
+        pid = int(match.group(1))
+        if pid == os.getpid() or _alive(pid):
+            continue
+        with contextlib.suppress(OSError):
+            if now - entry.stat(follow_symlinks=False).st_mtime >= STALE_PART_SECONDS:
+                os.unlink(entry.path)
+
+
 @contextlib.contextmanager
 def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
     """Context manager yielding a temporary path that becomes ``path`` on success.
 
-    The temporary lives in ``path``'s directory (so the final ``os.replace`` is
-    atomic) and gets the permissions an ordinary new file would get.  If the
-    block raises, the temporary is removed and ``path`` is left untouched.
+    The temporary, ``.<name>.<host>-<pid>.<random>.part``, lives in ``path``'s
+    directory (so the final ``os.replace`` is atomic) and gets the permissions
+    an ordinary new file would get.  If the block raises (KeyboardInterrupt and
+    :class:`Terminated` included), the temporary is removed and ``path`` is left
+    untouched.  A process killed outright (SIGKILL, out of memory) cannot clean
+    up; its temporary is removed by a later write into the same directory once
+    its process is gone and it is :data:`STALE_PART_SECONDS` old.
 
     Parameters
     ----------
@@ -164,12 +225,15 @@ def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
         If the directory is not writable.
     """
     path, _ = check_destination(path)
+    _remove_stale_parts(path.parent)
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.{_host()}-{os.getpid()}.", suffix=".part",
+                                    dir=path.parent)
     except OSError as exc:
         raise OSError(exc.errno, f"cannot write in directory {str(path.parent)!r}: "
                       f"{exc.strerror}") from None
     tmp = pathlib.Path(name)
+    _STAGED.add(tmp)
     try:
         os.fchmod(fd, 0o666 & ~_umask())
         os.close(fd)
@@ -181,3 +245,138 @@ def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
+    finally:
+        _STAGED.discard(tmp)
+
+
+def remove_staged() -> None:
+    """Remove every ``.part`` file this process is still writing (ignoring errors)."""
+    for tmp in list(_STAGED):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        _STAGED.discard(tmp)
+
+
+# --------------------------------------------------------------------------- termination
+
+class Terminated(BaseException):
+    """Raised in the main thread by :func:`handle_termination`'s handlers (SIGTERM, SIGHUP).
+
+    A BaseException, like KeyboardInterrupt, so that ``except Exception`` does not
+    swallow it and every cleanup on the way up runs.  ``status`` is ``128 + signum``.
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        self.status = 128 + signum
+        super().__init__(f"terminated by {signal.Signals(signum).name}")
+
+
+#: Whether :func:`run_isolated` forks (set by :func:`handle_termination`).
+_isolate = False
+
+
+@contextlib.contextmanager
+def handle_termination(signals: tuple[str, ...] = ("SIGTERM", "SIGHUP")) -> Iterator[None]:
+    """Within the block, ``signals`` raise :class:`Terminated` in the main thread, and
+    :func:`run_isolated` runs its long native calls in a child process so that a
+    signal (Ctrl-C included) is acted on at once rather than after the call.
+
+    The previous handlers are restored afterwards, and any staged ``.part`` file
+    still registered is removed.  Outside the
+    main thread this does nothing (Python can only install handlers there).
+    """
+    global _isolate
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous: dict[int, object] = {}
+    hit = []
+
+    def handler(signum, frame):
+        if hit:                                  # already unwinding: do not interrupt the cleanup
+            return
+        hit.append(signum)
+        raise Terminated(signum)
+
+    for name in signals:
+        number = getattr(signal, name, None)
+        if number is None:
+            continue
+        previous[number] = signal.signal(number, handler)
+    isolate, _isolate = _isolate, True
+    try:
+        yield
+    finally:
+        remove_staged()                          # normally none are left: atomic_output unwinds
+        _isolate = isolate
+        for number, old in previous.items():
+            signal.signal(number, old)
+
+
+def _die_with_parent() -> None:
+    """Linux: have the kernel SIGKILL this (child) process when its parent dies."""
+    with contextlib.suppress(Exception):
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)            # PR_SET_PDEATHSIG
+        if os.getppid() == 1:
+            os._exit(1)
+
+
+def run_isolated(function: Callable[[], None]) -> None:
+    """Call ``function()`` (one that only writes files), in a forked child process when
+    inside :func:`handle_termination` on a POSIX system.
+
+    OCC's writers hold the GIL for the whole write (seconds to minutes), so a
+    Python signal handler, Ctrl-C's included, would only run once it returns.
+    In a child, the parent waits in ``waitpid``, which a signal interrupts: on any
+    exception the child is killed (SIGKILL) and reaped, then the exception goes on.
+    The child dies with the parent (``PR_SET_PDEATHSIG``).  An exception in the
+    child is re-raised in the parent as the same type if it is a ValueError or an
+    OSError, else as RuntimeError, with the child's message.
+    """
+    if not _isolate or not hasattr(os, "fork"):
+        function()
+        return
+    read, write = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)   # "multi-threaded, fork() may deadlock"
+        pid = os.fork()
+    if pid == 0:                                 # the child: write, report, never return
+        status = 0
+        try:
+            os.close(read)
+            for number in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(number, signal.SIG_DFL)
+            _die_with_parent()
+            function()
+        except BaseException as exc:
+            status = 1
+            kind = exc.__class__.__name__ if isinstance(exc, (ValueError, OSError)) else "RuntimeError"
+            text = str(exc) or "".join(traceback.format_exception_only(type(exc), exc)).strip()
+            with contextlib.suppress(BaseException):
+                os.write(write, f"{kind}\n{text[:4000]}".encode(errors="replace"))
+        finally:
+            os._exit(status)
+    os.close(write)
+    try:
+        _, status = os.waitpid(pid, 0)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+        with contextlib.suppress(OSError):
+            os.waitpid(pid, 0)
+        os.close(read)
+        raise
+    with os.fdopen(read, "rb") as pipe:
+        report = pipe.read().decode(errors="replace")
+    if os.waitstatus_to_exitcode(status) == 0:
+        return
+    kind, _, text = report.partition("\n")
+    if not report:
+        raise RuntimeError(f"the writer process ended with status {os.waitstatus_to_exitcode(status)}")
+    raise {"ValueError": ValueError, "OSError": OSError}.get(kind, RuntimeError)(text)

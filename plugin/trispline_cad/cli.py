@@ -30,7 +30,7 @@ from trispline_core import METHODS, RecursionRingingWarning, TriSpline
 from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 from . import brep
-from ._common import check_destination
+from ._common import Terminated, check_destination, handle_termination
 from .brep.exact import check_exact_size
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import MAX_NODES, load_grid
@@ -456,14 +456,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     -------
     int
         0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
-        (1) for an unexpected error.  Errors are one line on stderr,
+        (1) for an unexpected error, 130 on Ctrl-C, ``128 + signum`` on SIGTERM
+        or SIGHUP (no staged file is left behind).  Errors are one line on stderr,
         ``trispline: error: …``; with ``--debug`` every error re-raises (traceback).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    termination = contextlib.ExitStack()         # SIGTERM/SIGHUP unwind like Ctrl-C; handlers restored below
+    termination.enter_context(handle_termination())
     try:
         args = build_parser().parse_args(argv)
         return _COMMANDS[args.command](args)
+    except Terminated as exc:                        # staged files are removed on the way up
+        with contextlib.suppress(OSError):
+            print(f"{_PROG}: {exc}", file=sys.stderr)
+        return exc.status
     except SystemExit as exc:                        # --help
         return exc.code if isinstance(exc.code, int) else 0
     except KeyboardInterrupt:
@@ -480,6 +487,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{_PROG}: error: unexpected {type(exc).__name__}: {_one_line(exc)} "
               "(run with --debug for the traceback)", file=sys.stderr)
         return EXIT_FAILURE
+    finally:
+        termination.close()
 
 
 if __name__ == "__main__":

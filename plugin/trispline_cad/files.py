@@ -9,7 +9,11 @@ meshed first).  :data:`FORMATS`, the dispatch of :func:`export` and the
 Every write goes to a temporary file in the destination directory which is
 renamed over the destination (``os.replace``) only once it is complete; on any
 failure the temporary is removed, so a destination is either untouched or
-complete, never partial.
+complete, never partial.  Under :func:`trispline_cad._common.handle_termination`
+(the ``trispline`` command) OCC's STEP and BREP writers run in a child process, so
+that Ctrl-C, SIGTERM and SIGHUP stop a write at once and leave no temporary; a
+temporary left by a killed process (SIGKILL) is removed by a later write into the
+same directory.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
-from ._common import atomic_output, check_destination, check_tolerance
+from ._common import atomic_output, check_destination, check_tolerance, run_isolated
 
 __all__ = ["export", "read_step", "read_brep", "shape_to_mesh", "is_valid",
            "WRITERS", "Writer", "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
@@ -126,11 +130,14 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
     try:
         Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
         Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
-        writer = STEPControl_Writer()
-        if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
-            raise ValueError("the STEP translator could not transfer the shape")
-        if writer.Write(str(tmp)) != IFSelect_RetDone:
-            raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+
+        def write() -> None:
+            writer = STEPControl_Writer()
+            if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
+                raise ValueError("the STEP translator could not transfer the shape")
+            if writer.Write(str(tmp)) != IFSelect_RetDone:
+                raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+        run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)
         if saved_schema:
@@ -138,8 +145,10 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
 
 
 def _write_brep(shape: TopoDS_Shape, tmp: pathlib.Path) -> None:
-    if not BRepTools.Write_s(shape, str(tmp)):
-        raise OSError(f"BRepTools could not write {str(tmp)!r}")
+    def write() -> None:
+        if not BRepTools.Write_s(shape, str(tmp)):
+            raise OSError(f"BRepTools could not write {str(tmp)!r}")
+    run_isolated(write)
 
 
 def _write_3mf(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> None:
