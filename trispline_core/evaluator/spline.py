@@ -92,8 +92,8 @@ class TriSpline:
         generalised cross-validation (see Notes).
     weights : (m+1, n+1) array_like, optional (method='global', smoothing only)
         Node weights >= 0 of the data term (None: all 1).  NaN in ``z`` marks a
-        void: weight 0 there, and the surface fills it smoothly.  Both need the
-        local solver (evenly spaced nodes, no ``slopes``).
+        void: weight 0 there, and the surface fills it smoothly.  Both work with
+        every smoothing solver (not when interpolating).
     solver : {'auto', 'direct', 'iterative', 'local'}, optional (method='global' only)
         ``'direct'``: one sparse KKT factorisation (every option; size limits
         :data:`~trispline_core.DIRECT_MAX_NODES` and

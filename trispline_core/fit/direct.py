@@ -163,13 +163,14 @@ def slope_constraints(layout: Layout, prescribed):
 # --------------------------------------------------------------------------- the fit
 
 def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, prescribed=None,
-               order: str = "nested") -> DirectSolution:
+               order: str = "nested", weights: np.ndarray | None = None) -> DirectSolution:
     """Node parameters of the global method by one KKT solve (no size limits checked here).
 
     ``x, y, data`` validated (``m, n >= 2``); ``smoothing`` None, a float >= 0 or
     ``'auto'`` (validated); ``prescribed`` the result of
     :func:`.global_fit.prescribed` (None: no slopes); ``order`` one of
-    :data:`KKT_ORDERS`.
+    :data:`KKT_ORDERS`; ``weights`` (smoothing only) node weights >= 0, normalised
+    to mean 1 over the weighted nodes (None: all 1).
     """
     if order not in KKT_ORDERS:
         raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
@@ -189,7 +190,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     A = sp.vstack([c1_rows(lay) @ T @ D, C @ D], format="csr")
     # deflation: fit the least-squares quadratic q0 first (E(q0 + δ) = E(δ), q0 is C¹),
     # solve for the remainder; quadratics are then reproduced to rounding in every mode
-    q0 = quadratic_part(x, y, data)
+    q0 = quadratic_part(x, y, data, weights)
     b = np.r_[np.zeros(A.shape[0] - C.shape[0]), c - C @ q0]
     A, b = _normalise_rows(A, b)
     interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
@@ -197,13 +198,14 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     if C.shape[0] > free_dim:
         raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
                          f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
-    d = data.ravel() - q0[:N]
+    d = np.where(np.isfinite(data.ravel()), data.ravel(), 0.0) - q0[:N]
     factor = dict(order=order, slopes_given=bool(labels))
     if interpolate:
         qt = np.r_[d, _interpolating_solve(G, A, b, d, N, shape, factor)]
         lam, gcv = (None if smoothing is None else 0.0), None
     else:
-        qt, lam, gcv = _smoothing_solve(G, A, b, d, x, y, smoothing, factor)
+        w = np.ones(N) if weights is None else weights.ravel()
+        qt, lam, gcv = _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w)
     q = D @ qt + q0
     _check_slopes_met(C, c, labels, q)
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
@@ -230,17 +232,17 @@ def smoothing_kkt(HD, HE, A, lam, shape=None, perm=None, **factor):
     return KKT((scale * H).tocsr(), A, shape, perm, **factor), scale
 
 
-def _smoothing_solve(G, A, b, d, x, y, smoothing, factor):
-    """Scaled ``(z, S10, S01)`` minimising ``(1/N) ‖z − d‖² + λ A E``; λ given or by GCV."""
+def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
+    """Scaled ``(z, S10, S01)`` minimising ``(1/N) Σ w (z − d)² + λ A E``; λ given or by GCV."""
     m, n, N = len(x) - 1, len(y) - 1, d.size
     shape = (m + 1, n + 1)
     area = (x[-1] - x[0]) * (y[-1] - y[0])
     HE = (G.T @ G).tocsr() * area
     P = sp.eye(N, 3 * N, format="csr")
-    HD = (P.T @ P).tocsr() / N
+    HD = (P.T @ sp.diags(w) @ P).tocsr() / N
     gcv = None
     if smoothing == "auto":
-        lam, gcv = choose_by_gcv(HD, HE, A, b, d, m, n,
+        lam, gcv = choose_by_gcv(HD, HE, A, b, d, m, n, w,
                                  lambda lam, perm=None: smoothing_kkt(HD, HE, A, lam, shape, perm, **factor))
     else:
         lam = smoothing

@@ -230,7 +230,7 @@ def node_spacing(t: np.ndarray) -> np.ndarray:
     return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
 
 
-def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarray:
+def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
     """``q = (z, S10, S01)`` of the least-squares quadratic through the nodes' data.
 
     E vanishes on it, so both solvers split it off and add it back exactly.
@@ -242,7 +242,11 @@ def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray) -> np.ndarray
     U, V = np.meshgrid(u, v, indexing="ij")
     U, V = U.ravel(), V.ravel()
     B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=1)
-    a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
+    if weights is None:
+        a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
+    else:                              # weighted (zero weights: voids, whatever their value)
+        sw = np.sqrt(weights.ravel())
+        a = np.linalg.lstsq(B * sw[:, None], np.where(sw > 0, data.ravel(), 0.0) * sw, rcond=None)[0]
     z0 = B @ a
     sx0 = (a[1] + 2 * a[3] * U + a[4] * V) / lx
     sy0 = (a[2] + a[4] * U + 2 * a[5] * V) / ly

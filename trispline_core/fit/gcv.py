@@ -21,8 +21,12 @@ _SCAN_STEP = 2.0      # GCV scan step in decades of λ (GCV is smooth in log λ;
 _GOLDEN_STEPS = 8     # golden-section steps after the scan
 
 
-def choose_by_gcv(HD, HE, A, b, d, m, n, factorise):
-    """λ minimising GCV(λ) = N ‖d − ẑ‖² / (N − tr M_λ)² (ẑ = M_λ d + const).
+def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
+    """λ minimising GCV(λ) = n ‖d − ẑ‖²_w / (n − tr M_λ)² (ẑ = M_λ d + const).
+
+    With node weights ``w`` (normalised, zero at voids) the norm is weighted,
+    ``n`` counts the weighted nodes and ``M_λ = ∂ẑ/∂d`` has zero columns at
+    voids (the weighted GCV of Craven and Wahba).
 
     A coarse scan over ``log10 λ`` in ``[log10 λ0 − 4, 2]`` (λ0 = 1/((m n)² N), where
     smoothing starts to act at the grid scale) in steps of :data:`_SCAN_STEP`
@@ -50,13 +54,14 @@ def choose_by_gcv(HD, HE, A, b, d, m, n, factorise):
             for start in range(0, N, 256):
                 cols = np.arange(start, min(N, start + 256))
                 rhs = np.zeros((nv + A.shape[0], cols.size))
-                rhs[cols, np.arange(cols.size)] = scale / N
+                rhs[cols, np.arange(cols.size)] = scale / N * w[cols]
                 tr += np.trace(kkt.solve_once(rhs)[cols])
         else:
             rhs = np.zeros((nv + A.shape[0], probes.shape[1]))
-            rhs[:N] = scale / N * probes
+            rhs[:N] = scale / N * w[:, None] * probes
             tr = float(np.mean(np.sum(probes * kkt.solve_once(rhs)[:N], axis=0)))
-        return N * float(np.sum((d - zfit) ** 2)) / max(N - tr, 1e-9 * N) ** 2
+        n_data = float(np.count_nonzero(w))
+        return n_data * float(np.sum(w * (d - zfit) ** 2)) / max(n_data - tr, 1e-9 * n_data) ** 2
 
     lo = np.log10(1.0 / ((m * n) ** 2 * N)) - 4
     grid = np.arange(lo, 2.0 + 1e-9, _SCAN_STEP)

@@ -323,15 +323,10 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         why = "prescribed `slopes`" if slopes is not None else "unevenly spaced nodes"
         raise ValueError(f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: "
                          "use solver='auto' or 'direct'")
-    if w is not None and not np.all(w == w.flat[0]):
-        why = ("prescribed `slopes`" if slopes is not None else "unevenly spaced nodes" if not tiny
-               else f"smoothing < {MIN_SMOOTHING:g}")
-        raise ValueError(f"`weights` and NaN voids need the local smoothing solver (evenly spaced "
-                         f"nodes, no `slopes`); this fit has {why}: resample to evenly spaced nodes")
     chosen = _choose_solver(x, y, solver, smoothing)
     given = prescribed(x, y, slopes)
     if not _interpolates(smoothing):
-        return _fit_direct_smoothing(x, y, data, smoothing, given, start)
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w)
     if chosen == "iterative":
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
         if fit is not None:
@@ -368,7 +363,7 @@ def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
     return w
 
 
-def _fit_direct_smoothing(x, y, data, smoothing, given, start) -> GlobalFit:
+def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None) -> GlobalFit:
     """Smoothing by the KKT solve, in grid units so that λ means what it means on the local path.
 
     The direct solve minimises ``(1/N) Σ (S − z)² + λ' A E``; in grid units (mean cell
@@ -382,7 +377,9 @@ def _fit_direct_smoothing(x, y, data, smoothing, given, start) -> GlobalFit:
     factor = N * m * n
     sxn, syn, used, labels = given
     inner = smoothing if smoothing == "auto" else smoothing / factor
-    sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=(sxn * h, syn * k, used, labels))
+    if w is not None:
+        w = w / w[w > 0].mean()
+    sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=(sxn * h, syn * k, used, labels), weights=w)
     lam = sol.smoothing * factor
     return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
                      gcv=sol.gcv, slopes=sol.slopes,

@@ -232,3 +232,24 @@ def test_quadratic_data_with_voids_are_reproduced():
     z[::3, ::2] = np.nan
     s = TriSpline(x, x, z, method="global", smoothing="auto")
     assert np.abs(s.z - q).max() < 1e-12
+
+
+def test_weights_and_voids_on_uneven_grids_use_the_direct_solve():
+    rng = np.random.default_rng(5)
+    x = np.cumsum(rng.uniform(0.5, 1.5, 15))
+    y = np.cumsum(rng.uniform(0.5, 1.5, 13))
+    f = np.sin(x / 4)[:, None] * np.cos(y / 5)[None, :]
+    z = f + 0.01 * rng.standard_normal(f.shape)
+    a = TriSpline(x, y, z, method="global", smoothing=0.5)
+    b = TriSpline(x, y, z, method="global", smoothing=0.5, weights=np.full(z.shape, 4.0))
+    assert a.solver_info.solver == b.solver_info.solver == "direct"
+    assert np.abs(a.z - b.z).max() <= 1e-10 * np.ptp(z)
+    voids = np.zeros(z.shape, bool)
+    voids[5:8, 4:7] = True
+    c = TriSpline(x, y, np.where(voids, np.nan, z), method="global", smoothing="auto")
+    d = TriSpline(x, y, np.where(voids, 1e3, z), method="global", smoothing=c.smoothing,
+                  weights=np.where(voids, 0.0, 1.0))
+    assert np.all(np.isfinite(c.z)) and np.abs(c.z - d.z).max() <= 1e-9 * np.ptp(z)
+    assert np.abs(c.z - f)[voids].max() < 0.1
+    e = TriSpline(3 * x, 0.5 * y, 2 * np.where(voids, np.nan, z), method="global", smoothing="auto")
+    assert np.abs(e.z / 2 - c.z).max() <= 1e-6 * np.ptp(z)
