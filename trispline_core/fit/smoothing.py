@@ -63,14 +63,25 @@ MAXITER = 2000
 COARSE_LEVELS = 3
 
 
-def coarse_levels(lam: float) -> int:
+def coarse_levels(lam: float, m: int = 0, n: int = 0) -> int:
     """Halvings for the coarse correction: its spacing ``2**L`` at most the smoothing length
-    ``λ^(1/6)`` (cells).  Measured: at λ = 3e4 on 1001² nodes L = 2 takes 52 CG iterations,
-    L = 3 87, none 250; at λ ≤ 10 the correction only hurts (its checkerboard modes, which
-    leave the data untouched, are barely penalised and come back amplified: 1185
-    iterations instead of 29 at λ = 1.5e-3 on a DEM)."""
+    ``λ^(1/6)`` (cells), and no finer than needed to keep the coarse grid within
+    :data:`COARSE_MAX_NODES` (its factorisation).  Measured on 1001² nodes: at λ = 3e4
+    L = 2 takes 52 CG iterations, L = 3 87, none 250; at λ = 6.6e6 L = 2 57 (2.6 s to
+    factorise), L = 3 96 (0.4 s).  At λ ≤ 10 the correction only hurts (its checkerboard
+    modes, which leave the data untouched, are barely penalised and come back amplified:
+    1185 iterations instead of 29 at λ = 1.5e-3 on a DEM)."""
     length = max(lam, 1e-300) ** (1 / 6)
-    return int(min(COARSE_LEVELS, max(0, np.floor(np.log2(length)))))
+    levels = int(min(COARSE_LEVELS, max(0, np.floor(np.log2(length)))))
+    while levels > 1 and (m // 2 ** (levels - 1) + 2) * (n // 2 ** (levels - 1) + 2) <= COARSE_MAX_NODES:
+        levels -= 1                    # a finer coarse grid still factorises quickly: fewer iterations
+    return levels
+
+
+#: Largest coarse grid (node elements) that :func:`coarse_levels` prefers to a coarser one.
+COARSE_MAX_NODES = 70_000
+
+
 #: Relative spread of the steps below which an axis counts as uniform.
 UNIFORM_RTOL = 1e-9
 
@@ -344,7 +355,7 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
         if scale == 0:
             c = np.zeros(op.basis.size)
             break
-        prec = Preconditioner(m, n, w, lam, coarse_levels(lam))
+        prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n))
         budget = MAXITER if smoothing != "auto" else AUTO_MAXITER
         c, it, res = pcg(op, op.rhs(r / scale), prec, tol, budget)
         if res <= tol:
