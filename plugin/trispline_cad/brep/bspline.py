@@ -113,24 +113,60 @@ def _approximate(spline: TriSpline, tolerance: float):
     def fits(rx, ry):
         return (m * rx + 3) * (n * ry + 3) <= MAX_BSPLINE_POLES
 
+    def finest(rx, ry):
+        """The largest factor f with ``fits(rx f, ry f)`` (>= 1 when ``fits(rx, ry)``), by bisection."""
+        low, high = 1, math.isqrt(MAX_BSPLINE_POLES) + 1          # fits(rx·high, ry·high) is False
+        while high - low > 1:
+            mid = (low + high) // 2
+            low, high = (mid, high) if fits(rx * mid, ry * mid) else (low, mid)
+        return low
+
+    def refuse(best, why):
+        raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
+                         f"{MAX_BSPLINE_POLES} poles: {why}; choose a tolerance above {best:.3g}"
+                         f"{_exact_advice(m, n)}, or a mesh (.stl)")
+
     rx, ry = max(1, -(-3 // m)), max(1, -(-3 // n))
     if not fits(rx, ry):
         raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
                          f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
+    # Every pass multiplies the refinement by >= 2 within the pole limit: at most log2(√MAX_BSPLINE_POLES)
+    # passes.  A tolerance out of reach is refused from the decay seen so far, before the costly finest pass.
+    previous, probes = None, 0
     while True:
         tx, ty, coef = _fit(spline, rx, ry)
         deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
+        if not math.isfinite(deviation):
+            raise ValueError(f"the B-spline approximation is not finite (deviation {deviation}): the surface's "
+                             f"values (|z| up to {float(np.abs(spline.z).max()):.3g}) are too large for floating "
+                             "point; rescale z")
         if deviation <= _SAFETY * tolerance:
             break
-        factor = max(2, math.ceil(math.sqrt(deviation / (_SAFETY * tolerance))))
-        if not fits(rx * factor, ry * factor):
-            # the largest refinement within the pole limit, if it is still finer than this one
-            factor = max(f for f in range(1, factor) if fits(rx * f, ry * f))
-            if factor == 1:
-                raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most "
-                                 f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
-                                 f"that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}; choose a "
-                                 f"tolerance above {deviation:.3g}{_exact_advice(m, n)}, or a mesh (.stl)")
+        limit = finest(rx, ry)
+        # A cubic interpolant's error falls at most like r⁻⁴ under refinement; S is C¹ only, so the rate
+        # falls to r⁻² once the jumps of its second derivatives dominate, and a rate measured in [2, 4]
+        # bounds the rest (margins 16 and 4 cover a pre-asymptotic start).  Never below rounding.
+        rate, margin = 4.0, 16.0
+        if previous is not None and previous[0] > deviation > 0:
+            seen = math.log(previous[0] / deviation) / math.log(rx / previous[1])
+            if 2.0 <= seen <= 4.0:
+                rate, margin = seen, 4.0
+        rounding = 64 * np.finfo(float).eps * float(np.abs(coef).max())
+        best = max(deviation / (margin * float(limit) ** rate), rounding)
+        if _SAFETY * tolerance < best:
+            refuse(best,
+                   f"{rx}×{ry} per cell deviates by {deviation:.3g}, and the finest refinement that fits "
+                   f"({rx * limit}×{ry * limit}) reaches about {best:.3g} at best (the deviation falls like "
+                   f"r^-{rate:.2g} at most; floating point resolves {rounding:.3g} on this surface)")
+        wanted = max(2, math.ceil(math.sqrt(deviation / (_SAFETY * tolerance))))
+        if wanted > limit and probes < 3 and limit > 2:
+            factor, probes = 2, probes + 1        # a cheap pass to measure the decay before the finest one
+        else:
+            factor = min(wanted, limit)
+        if factor == 1:
+            refuse(deviation,
+                   f"the finest refinement that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}")
+        previous = (deviation, rx)
         rx, ry = rx * factor, ry * factor
     surface = _bspline_surface(tx, ty, coef, spline)
     deviation = max(deviation, _occ_deviation(surface, spline))

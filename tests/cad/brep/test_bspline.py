@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import pathlib
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -93,3 +96,34 @@ def test_bspline_solid_base_checks(make_spline):
     s = make_spline(4, 4, 9, kind="bowl")
     with pytest.raises(ValueError, match="must lie below the surface minimum"):
         make_bspline_solid(s, 1e-6)
+
+
+def test_bspline_tolerance_far_out_of_reach_is_refused_after_one_pass(small_spline, monkeypatch):
+    """The decay of the first pass bounds what the finest refinement can reach: no costly passes."""
+    monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
+    passes = []
+    fit = bspline._fit
+    monkeypatch.setattr(bspline, "_fit", lambda s, rx, ry: passes.append((rx, ry)) or fit(s, rx, ry))
+    with pytest.raises(ValueError, match=r"`tolerance` = 1e-09 cannot be reached.*reaches about (\S+) at best.*"
+                                         r"choose a tolerance above") as info:
+        make_bspline_face(small_spline, 1e-9)
+    assert passes == [(1, 1)]
+    best = float(info.value.args[0].split("choose a tolerance above ")[1].split(",")[0])
+    assert 1e-9 < best < 1e-3
+
+
+def test_bspline_tolerance_below_rounding_is_refused_at_once():
+    """1e-300 once iterated a refinement factor of about 1e149 in Python (a hang): run it in a child."""
+    code = ("import sys; sys.path.insert(0, 'tests/cad')\n"
+            "from conftest import build_spline\n"
+            "from trispline_cad.brep import make_bspline_face\n"
+            "try:\n"
+            "    make_bspline_face(build_spline(4, 5, seed=0), 1e-300)\n"
+            "except ValueError as e:\n"
+            "    print(e)\n")
+    root = pathlib.Path(__file__).resolve().parents[3]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=root)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "`tolerance` = 1e-300 cannot be reached" in out.stdout
+    best = float(out.stdout.split("choose a tolerance above ")[1].split(",")[0])
+    assert 1e-300 < best < 1e-3
