@@ -21,6 +21,7 @@ import importlib.resources
 import math
 import os
 import pathlib
+import re
 import sys
 import uuid
 import warnings
@@ -62,8 +63,38 @@ _TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more t
                    f"use --mode bspline or a mesh output ({', '.join(MESH_FORMATS)})")
 
 
+#: The options that take a number (possibly negative).
+_NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples")
+#: A negative number as float() reads it; argparse's own test (``-5``, ``-.5``) misses ``-1e-3`` and ``-inf``
+#: and then takes the number for an option ("expected one argument").
+_NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?|-(inf|infinity|nan)", re.IGNORECASE)
+
+
+def _join_negative_numbers(argv: list[str]) -> list[str]:
+    """``--base -1e-3`` as ``--base=-1e-3`` for every numeric option (or an unambiguous prefix of one)."""
+    out, k = [], 0
+    while k < len(argv):
+        token = argv[k]
+        if token == "--":
+            return out + argv[k:]
+        numeric = token.startswith("--") and "=" not in token and len(token) > 2 and \
+            sum(name.startswith(token) for name in _NUMERIC_OPTIONS) == 1
+        if numeric and k + 1 < len(argv) and _NEGATIVE_NUMBER.fullmatch(argv[k + 1]):
+            out.append(f"{token}={argv[k + 1]}")
+            k += 2
+        else:
+            out.append(token)
+            k += 1
+    return out
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (``trispline: error: …``) and exit status 2."""
+    """argparse with one-line errors (``trispline: error: …``), exit status 2, and negative numbers
+    with exponents (``--base -1e-3``) as option values."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        args = sys.argv[1:] if args is None else args
+        return super().parse_known_args(_join_negative_numbers(list(args)), namespace)
 
     def error(self, message: str):
         raise _UsageError(f"{message} (see '{self.prog} --help')")

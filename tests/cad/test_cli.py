@@ -380,3 +380,37 @@ def test_build_step_without_pcurves_is_smaller_and_valid(capsys, grid, out):
     assert is_valid(shape)
     assert "--no-pcurves applies to STEP outputs" in fails(
         capsys, ["build", grid, "-o", out / "a.stl", "--no-pcurves"], out)
+
+
+@pytest.mark.parametrize("argv, value", [(["--base", "-1e-3"], -1e-3), (["--base", "-5"], -5.0),
+                                         (["--base=-1e-3"], -1e-3), (["--base", "-1E+2"], -100.0),
+                                         (["--base", "-.5e1"], -5.0), (["--bas", "-2e-1"], -0.2)])
+def test_negative_numbers_with_exponents_are_option_values(argv, value):
+    args = cli.build_parser().parse_args(["build", "g.npz", "-o", "a.stl", *argv])
+    assert args.base == value
+
+
+@pytest.mark.parametrize("option, message", [("--tolerance", "must be a positive number"),
+                                             ("--dx", "must be a positive number"),
+                                             ("--dy", "must be a positive number"),
+                                             ("--smoothing", "must be a number >= 0"),
+                                             ("--samples", "invalid int value"),
+                                             ("--base", "must be finite")])
+def test_negative_numbers_reach_every_numeric_options_own_check(capsys, out, option, message):
+    value = "-inf" if option == "--base" else "-1e-3"
+    line = fails(capsys, ["build", "g.npz", "-o", out / "a.stl", option, value], out)
+    assert message in line and "expected one argument" not in line
+
+
+def test_every_numeric_option_is_listed_for_negative_numbers():
+    numeric = {cli._positive, cli._finite, cli._smoothing, int}
+    parser = cli.build_parser()
+    found = set()
+    for sub in parser._subparsers._group_actions[0].choices.values():
+        found |= {a.option_strings[0] for a in sub._actions if a.type in numeric}
+    assert found == set(cli._NUMERIC_OPTIONS)
+
+
+def test_negative_base_with_exponent_builds(grid, out):
+    assert main(["build", str(grid), "-o", str(out / "a.stl"), "--base", "-1e1", "-q"]) == 0
+    assert (out / "a.stl").stat().st_size > 0
