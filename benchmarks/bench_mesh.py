@@ -3,6 +3,7 @@
     python benchmarks/bench_mesh.py            # everything (about half a minute)
     python benchmarks/bench_mesh.py mesh       # to_mesh timings only
     python benchmarks/bench_mesh.py files      # file sizes / write times only
+    python benchmarks/bench_mesh.py memory     # peak memory per vertex (sets MAX_MESH_VERTICES)
 
 Mesh: Franke's function on a 1000×1000-cell grid (the target: samples=2, i.e.
 4 004 001 vertices and 8 000 000 triangles, in at most 2 s), open surface and
@@ -12,6 +13,13 @@ arrays once for its cache (blake2b unless the optional xxhash is installed).
 
 Files: the demo-sized solid (24×16 cells) written as STEP with and without
 pcurves, BREP, and the sampled mesh as STL/PLY/GLB/3MF.
+
+Memory: each job, a whole ``trispline build`` of a closed solid at samples=2
+into one mesh format (reading, fitting, to_mesh, the printed volume, the
+write), runs in a fresh subprocess and reports its peak resident set
+(``VmHWM`` in /proc/self/status).  The growth from 1e5 to 1e6 vertices, per
+vertex, of the costliest format sets ``trispline_cad.mesh.MESH_BYTES_PER_VERTEX``
+and so ``MAX_MESH_VERTICES``.
 """
 
 from __future__ import annotations
@@ -98,13 +106,56 @@ def bench_files() -> None:
             print(f"  {name:22s} {path.stat().st_size / 1024:9.1f} KB  {took:6.3f} s")
 
 
+_MEMORY_JOB = """
+import sys, tempfile, pathlib
+import numpy as np
+from trispline_cad.cli import main
+cells, ext = int(sys.argv[1]), sys.argv[2]
+with tempfile.TemporaryDirectory() as folder:
+    folder = pathlib.Path(folder)
+    x = np.linspace(0, 1, cells + 1)
+    np.savez(folder / "g.npz", x=x, y=x, z=np.sin(3 * x[:, None]) * np.cos(2 * x[None, :]))
+    assert main(["build", str(folder / "g.npz"), "-o", str(folder / ("m" + ext)), "--base", "-2",
+                 "--samples", "2", "--quiet"]) == 0
+for line in open("/proc/self/status"):
+    if line.startswith("VmHWM:"):
+        print(int(line.split()[1]) * 1024)
+"""
+
+
+def bench_memory() -> None:
+    import subprocess
+
+    from trispline_cad.mesh import MAX_MESH_VERTICES, MESH_BYTES_PER_VERTEX, mesh_memory
+    print("peak resident memory (VmHWM) of a whole `trispline build GRID -o OUT --base -2 --samples 2` "
+          "in a fresh process: total MB, and the cost per added vertex from 1e5 to 1e6 vertices")
+    worst = 0.0
+    for ext in (".stl", ".ply", ".glb", ".3mf"):
+        peaks = {}
+        for cells in (158, 500):                 # 101,754 and 1,006,002 vertices (closed solid)
+            out = subprocess.run([sys.executable, "-c", _MEMORY_JOB, str(cells), ext],
+                                 check=True, capture_output=True, text=True).stdout
+            vertices = (2 * cells + 1) ** 2 + 4 * (2 * cells + 1) - 3
+            peaks[vertices] = int(out)
+        (v0, p0), (v1, p1) = sorted(peaks.items())
+        slope = (p1 - p0) / (v1 - v0)
+        worst = max(worst, slope)
+        print(f"  {ext[1:]:4s}: {p0 / 1e6:6.0f} MB at {v0:,} vertices, {p1 / 1e6:6.0f} MB at {v1:,}; "
+              f"{slope:5.0f} B per vertex ({p1 / v1:5.0f} B per vertex in all at 1e6)")
+    print(f"  largest: {worst:.0f} B per vertex; MESH_BYTES_PER_VERTEX = {MESH_BYTES_PER_VERTEX}, "
+          f"MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,} (estimated peak "
+          f"{mesh_memory(MAX_MESH_VERTICES) / 1e9:.1f} GB)")
+
+
 def main(argv: list[str]) -> None:
     print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores")
-    what = set(argv) or {"mesh", "files"}
+    what = set(argv) or {"mesh", "files", "memory"}
     if "mesh" in what:
         bench_mesh()
     if "files" in what:
         bench_files()
+    if "memory" in what:
+        bench_memory()
 
 
 if __name__ == "__main__":

@@ -21,12 +21,23 @@ from trispline_core import TriSpline
 
 from ._common import check_count, check_real, refined_axis
 
-__all__ = ["to_mesh", "refined_axis", "MAX_MESH_VERTICES"]
+__all__ = ["to_mesh", "refined_axis", "MAX_MESH_VERTICES", "MESH_BYTES_PER_VERTEX",
+           "mesh_memory"]
 
-#: Refuse meshes with more vertices than this (about 1 GB of vertices and
-#: normals, 2 GB of faces): a larger request is almost always a typo in
-#: ``samples``.
-MAX_MESH_VERTICES = 40_000_000
+#: Peak memory of a whole mesh job (``trispline build … --samples``: fit, :func:`to_mesh`,
+#: the volume, the write), bytes per mesh vertex beyond a fixed ~0.7 GB (imports):
+#: 966 measured from 1e5 to 1e6 vertices, the same for every format, by
+#: ``python benchmarks/bench_mesh.py memory``; rounded up.
+MESH_BYTES_PER_VERTEX = 1000
+#: Refuse meshes with more vertices than this, before any work: the largest
+#: admitted job peaks at about 8 GB (0.7 GB + 7.2 M × 1 KB).
+MAX_MESH_VERTICES = 7_200_000
+_FIXED_BYTES = 0.7e9
+
+
+def mesh_memory(vertices: int) -> float:
+    """Estimated peak memory, in bytes, of building and writing a mesh of ``vertices`` vertices."""
+    return _FIXED_BYTES + vertices * MESH_BYTES_PER_VERTEX
 
 
 def _grid_faces(rows: int, cols: int, out: np.ndarray) -> None:
@@ -117,7 +128,9 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     count = rows * cols + (0 if base is None else 2 * (rows + cols) - 3)
     if count > MAX_MESH_VERTICES:
         raise ValueError(f"a mesh of {m}×{n} cells at `samples` = {samples} would have {count:,} "
-                         f"vertices, more than MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,}; "
+                         f"vertices, more than MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,}: it would need "
+                         f"about {mesh_memory(count) / 1e9:.0f} GB of memory to build and write (the limit "
+                         f"keeps a job within about {mesh_memory(MAX_MESH_VERTICES) / 1e9:.0f} GB); "
                          "lower `samples`")
     if base is not None:
         base = check_real(base, "base")

@@ -5,9 +5,19 @@ These are the hot loops behind :class:`~trispline_core.TriSpline` evaluation
 Every kernel is compiled once and cached on disk (``cache=True``), so a fresh
 process loads machine code instead of compiling.  The tests check each
 kernel against a straightforward Python loop of the paper's formulas.
+
+Threads: numba's ``workqueue`` threading layer aborts the whole process when two
+threads launch parallel kernels at once ("Concurrent access has been detected").
+:func:`evaluate`, :func:`evaluate_grid` and :func:`evaluate_with_gradient` therefore
+take one lock around the launch whenever the layer is, or may turn out to be,
+``workqueue`` (before the first launch numba has not chosen yet); with ``omp`` or
+``tbb``, both thread-safe, they run concurrently.
 """
 
 from __future__ import annotations
+
+import functools
+import threading
 
 import numba as nb
 import numpy as np
@@ -118,7 +128,7 @@ def _value_at(x, y, z, sx, sy, sxy, i, j, xp, yp, nu_x, nu_y):
 
 
 @nb.njit(parallel=True, **_JIT)
-def evaluate(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
+def _evaluate_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
     """``out[p] = ∂^(nu_x+nu_y) S / ∂x^nu_x ∂y^nu_y`` at ``(xq[p], yq[p])``.
 
     Points are assumed inside the grid (or extrapolation wanted); NaN in gives
@@ -151,7 +161,7 @@ def _axis_cells(nodes, q, uniform):
 
 
 @nb.njit(parallel=True, **_JIT)
-def evaluate_grid(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
+def _evaluate_grid_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
     """``out[a, b]`` = the derivative at ``(xq[a], yq[b])``; cells located once per axis."""
     ic, uq = _axis_cells(x, xq, ux)
     jc, vq = _axis_cells(y, yq, uy)
@@ -181,7 +191,7 @@ def evaluate_grid(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
 
 
 @nb.njit(parallel=True, **_JIT)
-def evaluate_with_gradient(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
+def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
     """``out[0] = S``, ``out[1] = ∂S/∂x``, ``out[2] = ∂S/∂y`` in one pass."""
     for p in nb.prange(xq.shape[0]):
         xp = xq[p]
@@ -204,3 +214,39 @@ def evaluate_with_gradient(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
         else:
             out[1, p] = dt
             out[2, p] = ds
+
+
+# --------------------------------------------------------------------------- thread safety
+
+_LAUNCH = threading.Lock()
+_safe_layer = False                        # True once numba runs a thread-safe layer (omp, tbb)
+
+
+def _needs_lock() -> bool:
+    global _safe_layer
+    if _safe_layer:
+        return False
+    try:
+        layer = nb.threading_layer()
+    except ValueError:                     # no parallel launch yet: the layer is not chosen
+        return True
+    _safe_layer = layer != "workqueue"
+    return not _safe_layer
+
+
+def _serialised(kernel):
+    """``kernel`` (a ``parallel=True`` dispatcher), launched under :data:`_LAUNCH` when
+    the threading layer is not thread-safe (see the module docstring)."""
+    @functools.wraps(kernel.py_func)
+    def launch(*args):
+        if _needs_lock():
+            with _LAUNCH:
+                return kernel(*args)
+        return kernel(*args)
+    launch.kernel = kernel
+    return launch
+
+
+evaluate = _serialised(_evaluate_parallel)
+evaluate_grid = _serialised(_evaluate_grid_parallel)
+evaluate_with_gradient = _serialised(_evaluate_with_gradient_parallel)
