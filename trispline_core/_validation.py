@@ -10,8 +10,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "MIN_RELATIVE_STEP",
-           "MAX_COORDINATE"]
+__all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "check_scale", "check_fitted",
+           "MIN_RELATIVE_STEP", "MAX_COORDINATE", "MIN_STEP", "MAX_VALUE"]
 
 #: Smallest node spacing accepted, relative to the axis span.  The recursion's
 #: rounding error grows like 1e-16 · span / (smallest step) relative to the data
@@ -21,11 +21,24 @@ MIN_RELATIVE_STEP = 1e-11
 #: Largest coordinate magnitude accepted (h·k and the cubic terms must stay finite).
 MAX_COORDINATE = 1e100
 
+#: Smallest node spacing accepted: the patches multiply two and three steps (1e-300 stays a normal float).
+MIN_STEP = 1e-100
+
+#: Largest data magnitude accepted: the global fit squares the values (1e300 stays finite).
+MAX_VALUE = 1e150
+
+#: Largest ``|z| / step³`` accepted (slopes, twists and third derivatives scale like |z|/step … |z|/step³).
+_MAX_DERIVATIVE = 1e300
+
 
 def as_float_array(value, name: str) -> np.ndarray:
     """``value`` as a float64 array; TypeError if it is not numeric."""
     if isinstance(value, (str, bytes)):
         raise TypeError(f"`{name}` must be numeric, got a {type(value).__name__}")
+    if isinstance(value, np.ma.MaskedArray):     # masked entries are missing: NaN (a void where allowed)
+        arr = as_float_array(np.ma.getdata(value), name).copy()
+        arr[np.ma.getmaskarray(value)] = np.nan
+        return arr
     try:
         arr = np.asarray(value)
     except Exception as exc:  # ragged nested sequences and the like
@@ -68,6 +81,10 @@ def as_axis(value, name: str) -> np.ndarray:
         b = int(np.argmin(steps))
         raise ValueError(f"`{name}` has nodes too close to tell apart in float64: "
                          f"{name}[{b + 1}] - {name}[{b}] = {float(steps[b])!r} at magnitude {scale:g}")
+    if steps.min() < MIN_STEP:
+        raise ValueError(f"`{name}` has steps down to {float(steps.min()):.3g}, below {MIN_STEP:g}: the patches "
+                         f"multiply two and three steps, which underflow; rescale the coordinates (e.g. multiply "
+                         f"{name} by {_power_of_ten(1 / steps.min()):g})")
     span = arr[-1] - arr[0]
     if steps.min() < MIN_RELATIVE_STEP * span:
         b = int(np.argmin(steps))
@@ -98,6 +115,43 @@ def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None
         advice = f" ({voids})" if voids not in (None, "allow") and np.isnan(arr[idx]) else ""
         raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}{advice}")
     return np.array(arr, order="C")
+
+
+def _power_of_ten(value: float) -> float:
+    return 10.0 ** round(float(np.log10(value)))
+
+
+def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
+    """ValueError if the values are too large for the fit, alone or over the smallest step.
+
+    ``x``, ``y`` checked axes; ``z`` checked values (NaN voids ignored).
+    """
+    finite = np.abs(z[np.isfinite(z)])
+    zmax = float(finite.max()) if finite.size else 0.0
+    if zmax > MAX_VALUE:
+        raise ValueError(f"`z` reaches {zmax:.3g}, beyond {MAX_VALUE:g}: the fit squares the values, which "
+                         f"overflow; rescale z (e.g. divide it by {_power_of_ten(zmax):g})")
+    step = float(min(np.diff(x).min(), np.diff(y).min()))
+    if zmax > 0 and np.log10(zmax) - 3 * np.log10(step) > np.log10(_MAX_DERIVATIVE):
+        raise ValueError(f"the node parameters would overflow: |z| up to {zmax:.3g} with steps down to "
+                         f"{step:.3g} (derivatives scale like |z|/step³ = 1e{np.log10(zmax) - 3 * np.log10(step):.0f}, "
+                         f"beyond {_MAX_DERIVATIVE:g}); rescale z or the coordinates (e.g. divide z by "
+                         f"{_power_of_ten(zmax):g}, or multiply x and y by {_power_of_ten(1 / step):g})")
+
+
+def check_fitted(x, y, z, sx, sy, sxy) -> None:
+    """ValueError naming a scale problem if a fit returned non-finite node parameters."""
+    for name, arr in (("z", z), ("sx", sx), ("sy", sy), ("sxy", sxy)):
+        if not np.isfinite(arr).all():
+            data = np.abs(z[np.isfinite(z)])
+            zmax = float(data.max()) if data.size else float("nan")
+            step = float(min(np.diff(x).min(), np.diff(y).min()))
+            hints = ([f"divide z by {_power_of_ten(zmax):g}"] if zmax > 1e10 else []) + \
+                ([f"multiply x and y by {_power_of_ten(1 / step):g}"] if step < 1e-10 else [])
+            hint = f" (e.g. {', or '.join(hints)})" if hints else ""
+            raise ValueError(f"the node parameters overflow (`{name}` is not finite): |z| up to {zmax:.3g} "
+                             f"and steps down to {step:.3g} are beyond what float64 carries through the fit; "
+                             f"rescale z or the coordinates{hint}")
 
 
 def check_choice(value, name: str, allowed: Sequence[str]) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import as_axis, as_float_array, as_values, check_choice
+from .._validation import as_axis, as_float_array, as_values, check_choice, check_fitted, check_scale
 from ..fit.global_fit import fit_global
 from ..scheme import patches as _patches
 from ..scheme import ringing as _ringing
@@ -277,6 +277,7 @@ class TriSpline:
                  "NaN marks a void: the recursion needs every node; method='global', smoothing='auto' "
                  "fills voids")
         self.z = as_values(z, "z", (self.x.size, self.y.size), voids)
+        check_scale(self.x, self.y, self.z)
         for name in _GLOBAL_REPORT:
             setattr(self, name, None)
         if self.method == "recursion":
@@ -297,12 +298,14 @@ class TriSpline:
                                  "interpolates and takes its slopes from `boundary`")
         self.order, self.boundary, self.sx, self.sy, self.sxy = fit_recursion(
             self.x, self.y, self.z, boundary=boundary, order=order)
+        check_fitted(self.x, self.y, self.z, self.sx, self.sy, self.sxy)
         _ringing.warn_if_ringing(self.x, self.y, self.z, self.sx, self.sy, self.sxy, stacklevel=3)
 
     def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights):
         """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
                          solver=solver, tol=tol, weights=weights)
+        check_fitted(self.x, self.y, fit.z, fit.sx, fit.sy, fit.sxy)
         self.order = None
         self.solver_info = fit.solver_info
         self.data = self.z
@@ -354,6 +357,7 @@ class TriSpline:
         self.y = as_axis(y, "y")
         shape = (self.x.size, self.y.size)
         self.z = as_values(z, "z", shape)
+        check_scale(self.x, self.y, self.z)
         self.sx = as_values(sx, "sx", shape)
         self.sy = as_values(sy, "sy", shape)
         self.sxy = as_values(sxy, "sxy", shape)

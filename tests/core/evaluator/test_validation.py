@@ -165,3 +165,66 @@ def test_global_reports_its_solver():
         assert s.solver_info.solver == solver
     with pytest.raises(ValueError, match=r"unknown `solver` 'fast'"):
         TriSpline(x, x, z, method="global", solver="fast")
+
+
+def _data(m=6, n=5):
+    x, y = np.arange(float(m)), np.arange(float(n))
+    X, Yg = np.meshgrid(x, y, indexing="ij")
+    return x, y, np.sin(X / 3) + np.cos(Yg / 4)
+
+
+def test_masked_z_entries_are_missing_not_their_hidden_value():
+    x, y, z = _data(8, 7)
+    masked = np.ma.masked_array(z.copy())
+    masked[3, 3] = 1e20
+    masked[3, 3] = np.ma.masked
+    with pytest.raises(ValueError, match=r"z\[3, 3\] = nan \(NaN marks a void"):
+        TriSpline(x, y, masked)                                  # the recursion needs every node
+    voids = z.copy()
+    voids[3, 3] = np.nan
+    fitted = TriSpline(x, y, masked, method="global", smoothing="auto")
+    expected = TriSpline(x, y, voids, method="global", smoothing="auto")
+    np.testing.assert_array_equal(fitted.z, expected.z)
+    assert abs(float(fitted(3.0, 3.0)) - z[3, 3]) < 0.01
+    unmasked = np.ma.masked_array(z, mask=np.zeros_like(z, dtype=bool))
+    np.testing.assert_array_equal(TriSpline(x, y, unmasked).sx, TriSpline(x, y, z).sx)
+
+
+@pytest.mark.parametrize("method", ["recursion", "global"])
+def test_huge_values_are_refused_as_a_scale_problem(method):
+    x, y, z = _data()
+    with pytest.raises(ValueError, match=r"`z` reaches 2e\+300.*rescale z \(e.g. divide it by 1e\+300\)"):
+        TriSpline(x, y, z * 1e300, method=method)
+    s = TriSpline(x, y, z * 1e140, method=method)              # large but representable
+    assert all(np.isfinite(a).all() for a in (s.z, s.sx, s.sy, s.sxy))
+
+
+@pytest.mark.parametrize("method", ["recursion", "global"])
+def test_tiny_spacings_are_refused_as_a_scale_problem(method):
+    x, y, z = _data()
+    with pytest.raises(ValueError, match=r"`x` has steps down to 1e-170.*rescale the coordinates \(e.g. multiply "
+                                         r"x by 1e\+170\)") as info:
+        TriSpline(x * 1e-170, y * 1e-170, z, method=method)
+    assert "boundary" not in str(info.value) and "slopes" not in str(info.value)
+    s = TriSpline(x * 1e-90, y * 1e-90, z, method=method)
+    assert all(np.isfinite(a).all() for a in (s.z, s.sx, s.sy, s.sxy))
+
+
+def test_values_over_tiny_steps_are_refused_before_they_overflow():
+    x, y, z = _data()
+    with pytest.raises(ValueError, match=r"node parameters would overflow: \|z\| up to .* steps down to 1e-60.*"
+                                         r"rescale z or the coordinates"):
+        TriSpline(x * 1e-60, y * 1e-60, z * 1e130)
+    with pytest.raises(ValueError, match="node parameters would overflow"):
+        TriSpline.from_parameters(x * 1e-60, y * 1e-60, z * 1e130, z, z, z)
+
+
+def test_a_fit_that_overflows_is_reported_as_a_scale_problem():
+    from trispline_core._validation import check_fitted
+    x, y, z = _data()
+    sx = z.copy()
+    sx[1, 1] = np.inf
+    with pytest.raises(ValueError, match=r"node parameters overflow \(`sx` is not finite\): \|z\| up to 2 .*"
+                                         "rescale z or the coordinates"):
+        check_fitted(x, y, z, sx, z, z)
+    check_fitted(x, y, z, z, z, z)
