@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-__all__ = ["check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
+__all__ = ["MAX_BASE", "check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
            "check_destination", "atomic_output", "run_isolated", "handle_termination", "Terminated",
            "remove_staged",
            "STALE_PART_SECONDS"]
@@ -44,6 +44,11 @@ def _as_real(value, name: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"`{name}` must be a real number, got {type(value).__name__} {value!r}")
     return float(value)
+
+
+#: Largest base magnitude accepted (as trispline_core bounds coordinates): walls, volumes and meshes
+#: of a solid stay finite.
+MAX_BASE = 1e100
 
 
 def check_real(value, name: str) -> float:

@@ -31,7 +31,7 @@ from trispline_core import METHODS, RecursionRingingWarning, TriSpline
 from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 from . import brep
-from ._common import Terminated, check_destination, handle_termination
+from ._common import MAX_BASE, Terminated, check_destination, handle_termination
 from .brep.exact import check_exact_size
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import MAX_NODES, load_grid
@@ -133,6 +133,9 @@ def _finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    if abs(value) > MAX_BASE:
+        raise argparse.ArgumentTypeError(f"must lie within ±{MAX_BASE:g} (the solid's walls and volume "
+                                         f"must stay finite), got {text!r}")
     return value
 
 

@@ -297,8 +297,20 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     with atomic_output(path) as tmp:
         if writer.takes == "mesh" and not isinstance(data, trimesh.Trimesh):
             data = shape_to_mesh(data, tolerance)
+        if isinstance(data, trimesh.Trimesh):
+            _check_finite_mesh(data, suffix)
         writer.write(data, tmp, **options)
     return path
+
+
+def _check_finite_mesh(mesh: trimesh.Trimesh, suffix: str) -> None:
+    """ValueError unless every vertex is finite in 32-bit floats (STL, PLY and GLB store those)."""
+    vertices = np.asarray(mesh.vertices)
+    worst = float(np.abs(vertices).max()) if vertices.size else 0.0
+    if not np.isfinite(vertices).all() or not worst < float(np.finfo(np.float32).max):
+        raise ValueError(f"the mesh's coordinates reach {worst:.3g}, beyond what a {suffix} mesh holds "
+                         "(32-bit floats, up to 3.4e+38); "
+                         "nothing written: rescale the grid or choose a nearer base")
 
 
 # --------------------------------------------------------------------------- readers

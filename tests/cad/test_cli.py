@@ -414,3 +414,15 @@ def test_every_numeric_option_is_listed_for_negative_numbers():
 def test_negative_base_with_exponent_builds(grid, out):
     assert main(["build", str(grid), "-o", str(out / "a.stl"), "--base", "-1e1", "-q"]) == 0
     assert (out / "a.stl").stat().st_size > 0
+
+
+@pytest.mark.parametrize("name", ["a.stl", "a.step", "a.ply", "a.3mf"])
+def test_a_base_too_far_for_finite_geometry_is_refused(capsys, grid, out, name):
+    line = fails(capsys, ["build", grid, "-o", out / name, "--base=-1e300"], out)
+    assert "must lie within ±1e+100" in line
+
+
+def test_a_base_too_far_is_refused_by_the_brep_api(small_spline):
+    from trispline_cad.brep import make_solid
+    with pytest.raises(ValueError, match=r"`base` = -1e\+300 is beyond ±1e\+100"):
+        make_solid(small_spline, -1e300)

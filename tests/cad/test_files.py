@@ -280,3 +280,13 @@ def test_mesh_bytes_match_trimesh(tmp_path, solid_mesh):
     loaded = trimesh.load(io.BytesIO(out.read_bytes()), file_type="ply", process=False)
     np.testing.assert_array_equal(loaded.vertices, solid_mesh.vertices.astype(np.float32))
     np.testing.assert_array_equal(loaded.faces, solid_mesh.faces)
+
+
+@pytest.mark.parametrize("suffix", [".stl", ".ply", ".glb", ".3mf"])
+@pytest.mark.parametrize("far", [1e39, 1e300, np.inf])
+def test_a_mesh_beyond_32_bit_floats_is_never_written(tmp_path, suffix, far):
+    mesh = trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, -far]], faces=[[0, 1, 2]], process=False)
+    path = tmp_path / f"far{suffix}"
+    with pytest.raises(ValueError, match=r"the mesh's coordinates reach .*32-bit floats.*nothing written"):
+        export(mesh, path)
+    assert sorted(os.listdir(tmp_path)) == []

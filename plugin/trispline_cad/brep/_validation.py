@@ -12,7 +12,7 @@ import numpy as np
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
-from .._common import check_real
+from .._common import MAX_BASE, check_real
 
 
 def check_spline(spline) -> TriSpline:
@@ -82,6 +82,9 @@ def surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40)
 
 def check_base(spline: TriSpline, base) -> float:
     base = check_real(base, "base")
+    if abs(base) > MAX_BASE:
+        raise ValueError(f"`base` = {base!r} is beyond ±{MAX_BASE:g}: the solid's walls and volume would not be "
+                         "finite; choose a base nearer the surface")
     below, upper = surface_minimum_exceeds(spline, base)
     if not below:
         raise ValueError(f"`base` = {base!r} must lie below the surface minimum (about {upper!r}); "
