@@ -253,7 +253,9 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     Hann window: without it the kinks of their periodic extension at the sides look
     like signal and GCV picks λ 20–30× too small (measured against the true error on
     Franke + 1 % noise; with it the choice is within 2× of the best λ).
-    Returns ``(λ, score, at_edge)``.
+    The range is ``[10**lo, 10**hi]`` and λ = ∞ (the least-squares quadratic, the
+    limit of every smoothing) beyond it; ``at_edge`` says the optimum is at ``10**lo``,
+    where the fit is all but the interpolant.  Returns ``(λ, score, at_edge)``.
     """
     M, N = d.shape
     window = np.outer(_hann(M), _hann(N))
@@ -273,14 +275,13 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     grid = np.arange(lo, hi + 1e-9, 0.25)
     s = np.array([score(g) for g in grid])
     b = int(np.argmin(s))
-    while b == grid.size - 1 and grid[-1] < 40:        # the optimum follows the data
-        more = grid[-1] + 0.25 * np.arange(1, 17)
-        s = np.r_[s, [score(g) for g in more]]
-        grid = np.r_[grid, more]
-        b = int(np.argmin(s))
+    if b == grid.size - 1:
+        # beyond 10**hi every non-quadratic mode is smoothed away (μ < 1e-16 relative): the
+        # optimum is the limit λ → ∞, the least-squares quadratic itself
+        return float("inf"), float(s[b]), False
     res = minimize_scalar(score, bounds=(grid[max(b - 1, 0)], grid[min(b + 1, grid.size - 1)]),
                           method="bounded", options=dict(xatol=1e-3))
-    return float(10.0 ** res.x), float(res.fun), (b == 0 or b == grid.size - 1)
+    return float(10.0 ** res.x), float(res.fun), b == 0
 
 
 def _hann(n: int) -> np.ndarray:
@@ -350,8 +351,12 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
                          "or give a λ >= 1e-6")
     op = None
     it, res = 0, 0.0
+    if np.isinf(lam):
+        scale = 0.0                    # 'auto' chose the limit: the data are noise about a quadratic
     for attempt in range(AUTO_RAISES + 1 if smoothing == "auto" else 1):
-        op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
+        finite = 1.0 if np.isinf(lam) else lam      # (the operator is not used for λ = ∞)
+        op = (StencilOperator(m, n, w, finite) if min(m, n) >= 2 * MARGIN - 1
+              else Operator(m, n, w, finite))
         if scale == 0:
             c = np.zeros(op.basis.size)
             break

@@ -253,3 +253,14 @@ def test_weights_and_voids_on_uneven_grids_use_the_direct_solve():
     assert np.abs(c.z - f)[voids].max() < 0.1
     e = TriSpline(3 * x, 0.5 * y, 2 * np.where(voids, np.nan, z), method="global", smoothing="auto")
     assert np.abs(e.z / 2 - c.z).max() <= 1e-6 * np.ptp(z)
+
+
+def test_auto_on_pure_noise_is_the_least_squares_quadratic():
+    x, y = np.arange(7.0), np.arange(6.0)
+    z = np.random.default_rng(0).standard_normal((7, 6))
+    s = TriSpline(x, y, z, method="global", smoothing="auto")
+    assert s.smoothing == np.inf
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    B = np.stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y], axis=-1).reshape(-1, 6)
+    q = (B @ np.linalg.lstsq(B, z.ravel(), rcond=None)[0]).reshape(z.shape)
+    assert np.abs(s.z - q).max() < 1e-12
