@@ -33,7 +33,7 @@ import numpy as np
 __all__ = ["MAX_BASE", "check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
            "check_destination", "atomic_output", "run_isolated", "handle_termination", "Terminated",
            "remove_staged",
-           "STALE_PART_SECONDS"]
+           "STALE_PART_SECONDS", "staged_name"]
 
 PathLike = str | os.PathLike
 
@@ -183,11 +183,12 @@ def _alive(pid: int) -> bool:
 
 
 def _remove_stale_parts(folder: pathlib.Path) -> None:
-    """Remove the ``.<name>.<host>-<pid>.<random>.part`` files in ``folder`` left by
+    """Remove the ``.<name>.<host>-<pid>.<random>.part`` files (and the CLI's staged
+    ``….staged.<ext>`` outputs, :func:`staged_name`) in ``folder`` left by
     writers of this host that no longer run (killed by SIGKILL, e.g. out of memory)
     and older than :data:`STALE_PART_SECONDS`.  Files of other hosts and of live
     processes are kept; errors are ignored."""
-    pattern = re.compile(rf"^\..+\.{re.escape(_host())}-(\d+)\.[^.]+\.part$")
+    pattern = re.compile(rf"^\..+\.{re.escape(_host())}-(\d+)\.[^.]+\.(part|staged\.[A-Za-z0-9]+)$")
     now = time.time()
     try:
         entries = list(os.scandir(folder))
@@ -203,6 +204,13 @@ def _remove_stale_parts(folder: pathlib.Path) -> None:
         with contextlib.suppress(OSError):
             if now - entry.stat(follow_symlinks=False).st_mtime >= STALE_PART_SECONDS:
                 os.unlink(entry.path)
+
+
+def staged_name(final: pathlib.Path) -> pathlib.Path:
+    """A hidden name beside ``final`` for an output staged until a command succeeds:
+    ``.<name>.<host>-<pid>.<random>.staged<suffix>`` (the suffix kept for the writers;
+    the next write into the folder removes it if its process was killed)."""
+    return final.with_name(f".{final.name}.{_host()}-{os.getpid()}.{os.urandom(4).hex()}.staged{final.suffix}")
 
 
 @contextlib.contextmanager

@@ -23,7 +23,6 @@ import os
 import pathlib
 import re
 import sys
-import uuid
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 
@@ -31,7 +30,7 @@ from trispline_core import METHODS, RecursionRingingWarning, TriSpline
 from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 from . import brep
-from ._common import MAX_BASE, Terminated, check_destination, handle_termination
+from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .brep.exact import check_exact_size
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import MAX_NODES, load_grid
@@ -334,7 +333,7 @@ def _all_or_nothing() -> Iterator[Callable[[pathlib.Path], pathlib.Path]]:
     staged: list[tuple[pathlib.Path, pathlib.Path]] = []
 
     def stage(final: pathlib.Path) -> pathlib.Path:
-        tmp = final.with_name(f".{final.name}.{uuid.uuid4().hex[:8]}{final.suffix}")
+        tmp = staged_name(final)
         staged.append((tmp, final))
         return tmp
 

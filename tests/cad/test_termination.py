@@ -106,6 +106,7 @@ def test_stale_parts_only_of_dead_writers_of_this_host(tmp_path):
         f".a.step.{host}-{dead}.young.part": True,              # too young
         f"a.step.{host}-{dead}.abc.part": True,                 # not one of ours (not hidden)
         f".a.step.{host}-{dead}.abc.step": True,                # not a part file
+        f".a.step.{host}-{dead}.0a1b2c3d.staged.step": False,   # a CLI output staged by a killed run
     }
     for name in names:
         (tmp_path / name).write_text("partial")
