@@ -30,24 +30,27 @@ Where to find what:
 from __future__ import annotations
 
 import importlib
-
-from trispline_core import TriSpline
-
-from .adapters import cadquery as _cadquery  # noqa: F401  (importing it registers cq.Workplane.trispline)
-from .brep import MAX_EXACT_FACES, make_bspline_face, make_bspline_solid, make_shell, make_solid
-from .files import export, read_brep, read_step
-from .mesh import to_mesh
+import importlib.abc
+import importlib.util
+import sys
 
 __version__ = "0.1.0"
 
-# Names whose modules are heavy (matplotlib, build123d) or only needed by the
-# command line: imported on first attribute access, so that ``import
-# trispline_cad`` stays light.
+# Every public name is imported on first attribute access: the command line
+# (``trispline --help``, argument and input errors) must not wait seconds for
+# OpenCascade, CadQuery and numba.  ``cq.Workplane.trispline`` is registered as
+# soon as both this package and CadQuery are imported, in either order
+# (:func:`_register_cadquery`).
 _LAZY = {
-    "render": "preview",
-    "main": "cli",
-    "TriSplineSolid": "adapters.build123d",
-    "trispline_surface": "adapters.build123d",
+    "TriSpline": "trispline_core",
+    "make_shell": ".brep", "make_solid": ".brep", "make_bspline_face": ".brep",
+    "make_bspline_solid": ".brep", "MAX_EXACT_FACES": ".brep",
+    "to_mesh": ".mesh",
+    "export": ".files", "read_step": ".files", "read_brep": ".files",
+    "render": ".preview",
+    "main": ".cli",
+    "TriSplineSolid": ".adapters.build123d",
+    "trispline_surface": ".adapters.build123d",
 }
 
 __all__ = [
@@ -67,10 +70,40 @@ def __getattr__(name: str):
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    value = getattr(importlib.import_module(module, __name__), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
+
+
+class _CadQueryHook(importlib.abc.MetaPathFinder):
+    """Registers ``cq.Workplane.trispline`` right after ``cadquery`` is imported."""
+
+    def find_spec(self, fullname, path, target=None):
+        if fullname != "cadquery":
+            return None
+        sys.meta_path.remove(self)                 # find the real spec, once
+        spec = importlib.util.find_spec("cadquery")
+        if spec is None or spec.loader is None:
+            return spec
+        exec_module = spec.loader.exec_module
+
+        def exec_and_register(module):
+            exec_module(module)
+            importlib.import_module(".adapters.cadquery", __name__)
+        spec.loader.exec_module = exec_and_register
+        return spec
+
+
+def _register_cadquery() -> None:
+    """Import the CadQuery adapter now if CadQuery is loaded, else when it is."""
+    if "cadquery" in sys.modules:
+        importlib.import_module(".adapters.cadquery", __name__)
+    elif not any(isinstance(f, _CadQueryHook) for f in sys.meta_path):
+        sys.meta_path.insert(0, _CadQueryHook())
+
+
+_register_cadquery()

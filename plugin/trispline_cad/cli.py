@@ -25,15 +25,22 @@ import re
 import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING
 
-from trispline_core import METHODS, RecursionRingingWarning, TriSpline
-from trispline_core.scheme.ringing import RINGING_THRESHOLD
-
-from . import brep
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
-from .brep.exact import check_exact_size
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import MAX_NODES, load_grid
+
+if TYPE_CHECKING:
+    from trispline_core import TriSpline
+
+# The command line parses its arguments and prints --help without importing numba,
+# OpenCascade or CadQuery (seconds); the fitting and B-rep modules are imported by the
+# commands themselves.  These copies of their constants are checked against them by
+# tests/cad/test_cli.py::test_the_clis_copies_of_core_constants_agree.
+_FIT_METHODS = ("recursion", "global")          # trispline_core.METHODS
+_RINGING_THRESHOLD = 0.05                       # trispline_core._RINGING_THRESHOLD
+_SURFACE_MODES = ("exact", "bspline")           # trispline_cad.brep.SURFACE_MODES
 
 __all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
 
@@ -44,7 +51,7 @@ EXIT_FAILURE = 1
 
 _PROG = "trispline"
 #: ``--method`` choices: ``auto`` (the default) and the core's methods.
-_METHODS = ("auto",) + tuple(METHODS)
+_METHODS = ("auto",) + _FIT_METHODS
 _DEMO_BASE = 0.0
 
 _INPUT_HELP = (
@@ -154,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="how the node derivatives are found: 'recursion' (the paper's scheme, exact on "
                           "smooth data, rings on noisy or measured grids), 'global' (energy-minimising fit) or "
                           "'auto' (default): the recursion, unless its surface overshoots the data range by more "
-                          f"than {100 * RINGING_THRESHOLD:g} %%; then the global fit with --smoothing auto")
+                          f"than {100 * _RINGING_THRESHOLD:g} %%; then the global fit with --smoothing auto")
     fit.add_argument("--smoothing", type=_smoothing, metavar="LAMBDA|auto",
                      help="smoothing weight of the global fit, or 'auto' (GCV); with --method auto it "
                           "selects the global fit directly; --method recursion takes none")
@@ -172,7 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help=_OUTPUT_HELP)
     build.add_argument("--base", type=_finite, metavar="Z",
                        help="close the surface into a solid with a flat base at z = Z (below the surface)")
-    build.add_argument("--mode", choices=brep.SURFACE_MODES,
+    build.add_argument("--mode", choices=_SURFACE_MODES,
                        help="B-rep outputs: 'exact' (default; one trimmed Bézier face per triangle) or "
                             "'bspline' (one B-spline face within --tolerance)")
     build.add_argument("--tolerance", type=_positive, metavar="T",
@@ -237,6 +244,7 @@ def _size(path: pathlib.Path) -> str:
 
 def _recursion(x, y, z, quiet: bool) -> tuple[TriSpline, float]:
     """The paper's recursion and its overshoot; its ringing warning becomes one CLI-worded line."""
+    from trispline_core import RecursionRingingWarning, TriSpline
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RecursionRingingWarning)
         spline = TriSpline(x, y, z, method="recursion")
@@ -252,16 +260,17 @@ def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline
     """The spline of ``--method``/``--smoothing`` and a description of the fit for the summary line.
 
     ``auto`` with no ``--smoothing``: the recursion, kept bit for bit when its
-    overshoot (:meth:`TriSpline.overshoot`) is at most ``RINGING_THRESHOLD``, else
+    overshoot (:meth:`TriSpline.overshoot`) is at most ``_RINGING_THRESHOLD``, else
     refitted with ``method="global", smoothing="auto"`` (the warning is not shown).
     """
+    from trispline_core import RecursionRingingWarning, TriSpline
     note = ""
     if method == "auto" and smoothing is None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RecursionRingingWarning)
             spline = TriSpline(x, y, z, method="recursion")
         ringing = spline.overshoot()
-        if ringing <= RINGING_THRESHOLD:
+        if ringing <= _RINGING_THRESHOLD:
             return spline, f"method recursion, overshoot {ringing:.2%} of the data range"
         try:
             spline = TriSpline(x, y, z, method="global", smoothing="auto")
@@ -312,6 +321,8 @@ def _volume(shape) -> float:
 
 def _make_brep(spline: TriSpline, base, mode: str, tolerance):
     """The OCC shape (:func:`trispline_cad.brep.make_brep`) and a description of it."""
+    from . import brep
+    from .brep.exact import check_exact_size
     if mode == "exact":
         check_exact_size(spline, _TOO_MANY_FACES)
     shape, deviation = brep.make_brep(spline, base, mode,
@@ -428,6 +439,9 @@ def demo_grid_path() -> pathlib.Path:
 
 
 def _demo(args) -> int:
+    from trispline_core import TriSpline
+
+    from . import brep
     from .mesh import to_mesh
     from .preview import render
     outdir = pathlib.Path(args.outdir)

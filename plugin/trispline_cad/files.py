@@ -23,23 +23,17 @@ import os
 import pathlib
 import zipfile
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-import trimesh
-from OCP.BRep import BRep_Builder, BRep_Tool
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepMesh import BRepMesh_IncrementalMesh
-from OCP.BRepTools import BRepTools
-from OCP.IFSelect import IFSelect_RetDone
-from OCP.Interface import Interface_Static
-from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Reader, STEPControl_Writer
-from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-from OCP.TopExp import TopExp_Explorer
-from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS, TopoDS_Shape
 
 from ._common import atomic_output, check_destination, check_tolerance, run_isolated
+
+# OCP and trimesh take seconds to import; the table of writers below is what the command
+# line needs to parse its arguments and print --help, so each function imports them itself.
+if TYPE_CHECKING:
+    import trimesh
+    from OCP.TopoDS import TopoDS_Shape
 
 __all__ = ["export", "read_step", "read_brep", "shape_to_mesh", "is_valid",
            "WRITERS", "Writer", "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
@@ -51,6 +45,7 @@ PathLike = str | os.PathLike
 
 def _as_shape(obj: Any) -> TopoDS_Shape | None:
     """The OCC shape of ``obj`` (a TopoDS_Shape or an object wrapping one), else None."""
+    from OCP.TopoDS import TopoDS_Shape
     if isinstance(obj, TopoDS_Shape):
         shape = obj
     elif isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
@@ -87,6 +82,13 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
         Vertices on the faces' shared edges are merged, so a closed solid gives
         a watertight mesh.
     """
+    import trimesh
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
     if tolerance is None:
         from OCP.Bnd import Bnd_Box
         from OCP.BRepBndLib import BRepBndLib
@@ -124,6 +126,9 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
 # --------------------------------------------------------------------------- writers
 
 def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> None:
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
     STEPControl_Controller.Init_s()              # registers the write.* parameters
     saved_mode = Interface_Static.IVal_s("write.surfacecurve.mode")
     saved_schema = Interface_Static.CVal_s("write.step.schema")
@@ -145,6 +150,7 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
 
 
 def _write_brep(shape: TopoDS_Shape, tmp: pathlib.Path) -> None:
+    from OCP.BRepTools import BRepTools
     def write() -> None:
         if not BRepTools.Write_s(shape, str(tmp)):
             raise OSError(f"BRepTools could not write {str(tmp)!r}")
@@ -274,6 +280,7 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     >>> export(cq.Workplane().box(1, 2, 3), out).name
     'box.step'
     """
+    import trimesh
     path, suffix = check_destination(path, FORMATS)
     if not isinstance(pcurves, bool):
         raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
@@ -332,6 +339,8 @@ def read_step(path: PathLike) -> TopoDS_Shape:
     ValueError
         Missing file, not STEP, or nothing transferable in it.
     """
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.STEPControl import STEPControl_Reader
     path = _existing_file(path)
     reader = STEPControl_Reader()
     if reader.ReadFile(str(path)) != IFSelect_RetDone:
@@ -352,6 +361,9 @@ def read_brep(path: PathLike) -> TopoDS_Shape:
     ValueError
         Missing file or not a readable BREP.
     """
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools
+    from OCP.TopoDS import TopoDS_Shape
     path = _existing_file(path)
     shape = TopoDS_Shape()
     if not BRepTools.Read_s(shape, str(path), BRep_Builder()) or shape.IsNull():
@@ -361,4 +373,5 @@ def read_brep(path: PathLike) -> TopoDS_Shape:
 
 def is_valid(shape: TopoDS_Shape) -> bool:
     """``BRepCheck_Analyzer(shape).IsValid()``."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
     return bool(BRepCheck_Analyzer(shape).IsValid())

@@ -24,8 +24,6 @@ import zipfile
 
 import numpy as np
 
-from trispline_core import check_axis, check_values
-
 from ._common import check_positive
 
 __all__ = ["load_grid", "MAX_NODES", "GRID_FORMATS"]
@@ -160,6 +158,7 @@ def _is_number(cell: str) -> bool:
 def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
     """The core's own checks of a grid (one rule set for the API and the CLI), naming the file."""
     try:
+        from trispline_core import check_axis, check_values  # (numba: only once a grid is read)
         x = check_axis(x, "x")
         y = check_axis(y, "y")
         check_values(z, "z", (x.size, y.size))

@@ -363,7 +363,8 @@ def test_method_and_smoothing_are_passed_to_trispline(capsys, grid, out, monkeyp
         def __init__(self, x, y, z, **options):
             seen.append(options)
             super().__init__(x, y, z)
-    monkeypatch.setattr(cli, "TriSpline", Recorder)
+    import trispline_core
+    monkeypatch.setattr(trispline_core, "TriSpline", Recorder)      # the CLI imports it when it fits
     assert main(["build", str(grid), "-o", str(out / "a.stl"), "--method", "global", "--smoothing", "auto", "-q"]) == 0
     assert main(["build", str(grid), "-o", str(out / "b.stl"), "--method", "global", "--smoothing", "0.25", "-q"]) == 0
     assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
@@ -426,3 +427,32 @@ def test_a_base_too_far_is_refused_by_the_brep_api(small_spline):
     from trispline_cad.brep import make_solid
     with pytest.raises(ValueError, match=r"`base` = -1e\+300 is beyond ±1e\+100"):
         make_solid(small_spline, -1e300)
+
+
+def test_the_clis_copies_of_core_constants_agree():
+    from trispline_cad import brep, cli
+
+    import trispline_core
+    assert cli._FIT_METHODS == tuple(trispline_core.METHODS)
+    assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
+    assert cli._SURFACE_MODES == tuple(brep.SURFACE_MODES)
+
+
+def test_help_and_argument_errors_import_neither_numba_nor_occ():
+    import subprocess
+    import sys
+    code = ("import sys\nfrom trispline_cad.cli import main\n"
+            "for argv in (['--help'], ['build', 'missing.npz', '-o', 'x.stl', '--base', 'abc']):\n"
+            "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
+            "heavy = sorted(m for m in ('numba', 'OCP', 'cadquery', 'trimesh', 'trispline_core') if m in sys.modules)\n"
+            "print('HEAVY', heavy)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert "HEAVY []" in out.stdout, out.stdout + out.stderr
+
+
+def test_importing_the_package_before_cadquery_still_registers_the_workplane_method():
+    import subprocess
+    import sys
+    code = "import trispline_cad\nimport cadquery as cq\nprint(hasattr(cq.Workplane, 'trispline'))\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.stdout.strip() == "True", out.stderr
