@@ -2,7 +2,8 @@
 
 The CAD side of trispline: it turns a :class:`trispline_core.TriSpline` into
 OCC B-rep shapes, triangle meshes, STEP/BREP/STL files and CAD-framework
-objects.  Importing the package registers ``cadquery.Workplane.trispline``.
+objects.  Importing the package registers ``cadquery.Workplane.trispline`` (at once
+if CadQuery is loaded, else as soon as it is); every name is imported on first use.
 
 >>> import numpy as np
 >>> import trispline_cad                                       # doctest: +SKIP
