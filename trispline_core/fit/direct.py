@@ -209,7 +209,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     q = D @ qt + q0
     _check_slopes_met(C, c, labels, q)
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
-    sxy = fill_twists(lay, (T @ q)[3 * N:].reshape(m, n), sx, sy)
+    sxy = fill_twists(x, y, (T @ q)[3 * N:].reshape(m, n), sx, sy)
     return DirectSolution(np.ascontiguousarray(z), np.ascontiguousarray(sx), np.ascontiguousarray(sy),
                           sxy, lam, gcv, used, free_dim)
 

@@ -261,20 +261,20 @@ def twists_from_7(x, y, z, sx, sy) -> np.ndarray:
             + (sx[1:, :-1] - sx[1:, 1:]) / k + (sy[:-1, 1:] - sy[1:, 1:]) / h)
 
 
-def fill_twists(lay, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
+def fill_twists(x: np.ndarray, y: np.ndarray, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
     """Twists at all nodes: cells' own, then (5) extended to the last column and (6) to the last row.
 
-    ``lay`` is a :class:`Layout` or anything with its ``m, n, h, k``.
     ``S11(m, j) = 2 (S01(m,j) − S01(m−1,j)) / h_m − S11(m−1, j)`` and
     ``S11(i, n) = 2 (S10(i,n) − S10(i,n−1)) / k_n − S11(i, n−1)``; the corner takes the
     mean of the two ways.  Both are exact for cubics.
     """
-    m, n = lay.m, lay.n
+    m, n = cell.shape
+    h, k = x[-1] - x[-2], y[-1] - y[-2]
     sxy = np.empty((m + 1, n + 1))
     sxy[:m, :n] = cell
-    sxy[m, :n] = 2 * (sy[m, :n] - sy[m - 1, :n]) / lay.h[-1] - cell[m - 1, :]
-    sxy[:m, n] = 2 * (sx[:m, n] - sx[:m, n - 1]) / lay.k[-1] - cell[:, n - 1]
-    via5 = 2 * (sy[m, n] - sy[m - 1, n]) / lay.h[-1] - sxy[m - 1, n]
-    via6 = 2 * (sx[m, n] - sx[m, n - 1]) / lay.k[-1] - sxy[m, n - 1]
+    sxy[m, :n] = 2 * (sy[m, :n] - sy[m - 1, :n]) / h - cell[m - 1, :]
+    sxy[:m, n] = 2 * (sx[:m, n] - sx[:m, n - 1]) / k - cell[:, n - 1]
+    via5 = 2 * (sy[m, n] - sy[m - 1, n]) / h - sxy[m - 1, n]
+    via6 = 2 * (sx[m, n] - sx[m, n - 1]) / k - sxy[m, n - 1]
     sxy[m, n] = 0.5 * (via5 + via6)
     return sxy

@@ -431,16 +431,7 @@ def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds) -> GlobalF
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
     z = np.ascontiguousarray(data)
     cell = twists_from_7(x, y, z, sx, sy)
-    sxy = fill_twists(_Spacing(m, n, np.diff(x), np.diff(y)), cell, sx, sy)
+    sxy = fill_twists(x, y, cell, sx, sy)
     lam = None if smoothing is None else 0.0
     return GlobalFit(z=z.copy(), sx=np.ascontiguousarray(sx), sy=np.ascontiguousarray(sy), sxy=sxy,
                      smoothing=lam, gcv=None, slopes=used, solver_info=info)
-
-
-@dataclass
-class _Spacing:
-    """The part of :class:`.energy.Layout` that :func:`.energy.fill_twists` reads (no index arrays)."""
-    m: int
-    n: int
-    h: np.ndarray
-    k: np.ndarray

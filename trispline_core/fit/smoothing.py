@@ -32,7 +32,6 @@ it is exact for the interior and close on big grids; see
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft as fft
@@ -379,15 +378,6 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     sx = (su0 + su) / h
     sy = (sv0 + sv) / k
     cell = (tw[:m, :n] + t0) / (h * k)
-    sxy = fill_twists(_Steps(m, n, np.diff(x), np.diff(y)), cell, sx, sy)
+    sxy = fill_twists(x, y, cell, sx, sy)
     info = SolverInfo("local", it, float(res), tol, op.basis.size, time.perf_counter() - start)
     return z, sx, sy, sxy, lam, gcv, info
-
-
-@dataclass
-class _Steps:
-    """The part of :class:`.energy.Layout` that :func:`.energy.fill_twists` reads."""
-    m: int
-    n: int
-    h: np.ndarray
-    k: np.ndarray

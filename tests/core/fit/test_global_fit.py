@@ -137,7 +137,7 @@ def test_last_twists_exact_for_cubics():
     from trispline_core.fit.energy import fill_twists as _fill_twists
     _, x, y, (X, Y) = grid(17)
     sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
-    out = _fill_twists(Layout(x, y), sxy[:-1, :-1], sx, sy)
+    out = _fill_twists(x, y, sxy[:-1, :-1], sx, sy)
     np.testing.assert_allclose(out, sxy, atol=1e-10)
     s = TriSpline(x, y, np.sin(X + 2 * Y), method="global")
     m, n = s.cells
