@@ -37,7 +37,7 @@ import scipy.sparse as sp
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
 __all__ = ["BETA", "Layout", "functional", "energy_rows", "c1_rows", "twist_map", "node_spacing",
-           "quadratic_part", "twists_from_7", "fill_twists"]
+           "quadratic_part", "twists_from_7", "fill_twists", "QUADRATIC_FLOOR"]
 
 #: Weight β of the Hessian-jump part of the energy (used by :func:`energy_rows` and by the
 #: compiled kernels of :mod:`.energy_kernels`).
@@ -228,6 +228,10 @@ def node_spacing(t: np.ndarray) -> np.ndarray:
     """Per-node step of an axis: the mean of the steps on either side (the end steps at the ends)."""
     d = np.diff(t)
     return 0.5 * (np.r_[d[0], d] + np.r_[d, d[-1]])
+
+
+#: Data this close to their least-squares quadratic (relative to their size) are that quadratic.
+QUADRATIC_FLOOR = 1e-13
 
 
 def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:

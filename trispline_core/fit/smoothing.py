@@ -42,7 +42,8 @@ from scipy.sparse.linalg import splu
 
 from ..errors import ConvergenceError
 from .cg import SolverInfo
-from .energy import fill_twists
+from .energy import QUADRATIC_FLOOR, fill_twists, quadratic_part, twists_from_7
+from .local_basis import LocalBasis
 from .ordering import nested_dissection
 from .smoothing_operator import MARGIN, RADIUS, Operator, StencilOperator, energy_matrix, energy_table, value_map
 
@@ -54,8 +55,6 @@ TOL = 1e-8
 #: that are mostly voids), λ is raised tenfold, at most AUTO_RAISES times.
 AUTO_MAXITER = 800
 AUTO_RAISES = 3
-#: Data this close to their least-squares quadratic (relative) are that quadratic.
-QUADRATIC_FLOOR = 1e-13
 #: Most CG iterations before :class:`~trispline_core.ConvergenceError`.
 MAXITER = 2000
 #: Most halvings of the grid for the coarse correction.
@@ -257,7 +256,7 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     where the fit is all but the interpolant.  Returns ``(λ, score, at_edge)``.
     """
     M, N = d.shape
-    window = np.outer(_hann(M), _hann(N))
+    window = np.outer(np.hanning(M), np.hanning(N))
     sd, se = interior_stencils()
     q2 = fft_symbol(sd, M, N).ravel()
     e = fft_symbol(se, M, N).ravel()
@@ -283,28 +282,10 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     return float(10.0 ** res.x), float(res.fun), b == 0
 
 
-def _hann(n: int) -> np.ndarray:
-    return 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / max(n - 1, 1))
-
-
 def is_uniform(t: np.ndarray) -> bool:
     """True when the steps of ``t`` agree to :data:`UNIFORM_RTOL`."""
     steps = np.diff(t)
     return bool(np.ptp(steps) <= UNIFORM_RTOL * abs(steps.mean()))
-
-
-def weighted_quadratic(u: np.ndarray, v: np.ndarray, d: np.ndarray, w: np.ndarray):
-    """Node values and grid-unit slopes of the weighted least-squares quadratic of ``d``."""
-    cu, lu = 0.5 * (u[0] + u[-1]), 0.5 * (u[-1] - u[0])
-    cv, lv = 0.5 * (v[0] + v[-1]), 0.5 * (v[-1] - v[0])
-    U, V = np.meshgrid((u - cu) / lu, (v - cv) / lv, indexing="ij")
-    B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=-1).reshape(-1, 6)
-    sw = np.sqrt(w.ravel())
-    a = np.linalg.lstsq(B * sw[:, None], d.ravel() * sw, rcond=None)[0]
-    z0 = (B @ a).reshape(U.shape)
-    su0 = (a[1] + 2 * a[3] * U + a[4] * V) / lu
-    sv0 = (a[2] + a[4] * U + 2 * a[5] * V) / lv
-    return z0, su0, sv0, a[4] / (lu * lv)
 
 
 def _filled(d: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -316,23 +297,24 @@ def _filled(d: np.ndarray, w: np.ndarray) -> np.ndarray:
     return d[tuple(idx)]
 
 
-def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray, smoothing,
+def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None, smoothing,
                   tol: float = TOL):
     """The smoothing fit on a uniform grid: ``(z, sx, sy, sxy, λ, gcv, SolverInfo)``.
 
     ``x, y`` validated uniform axes, ``data`` finite where ``weights > 0``,
-    ``weights`` None or >= 0 with a positive mean over the weighted nodes (they are
-    normalised to mean 1 there), ``smoothing`` a float > 0 or ``'auto'``.
+    ``weights`` None (all 1) or >= 0 with mean 1 over the weighted nodes
+    (:func:`.global_fit.check_weights` makes them so), ``smoothing`` a float > 0 or
+    ``'auto'``.
     """
     start = time.perf_counter()
     m, n = len(x) - 1, len(y) - 1
+    N = (m + 1) * (n + 1)
     h, k = (x[-1] - x[0]) / m, (y[-1] - y[0]) / n
     u, v = np.arange(m + 1.0), np.arange(n + 1.0)
-    if weights is None:
-        weights = np.ones(data.shape)
-    w = weights / weights[weights > 0].mean()
+    w = np.ones(data.shape) if weights is None else weights
     d = np.where(w > 0, data, 0.0)
-    z0, su0, sv0, t0 = weighted_quadratic(u, v, d, w)
+    q0 = quadratic_part(u, v, d, w)                         # in grid units
+    z0, su0, sv0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     r = np.where(w > 0, d - z0, 0.0)
     scale = float(np.abs(r).max())
     if scale <= QUADRATIC_FLOOR * max(float(np.abs(d).max()), float(np.ptp(d[w > 0]))):
@@ -348,36 +330,36 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
         raise ValueError(f"`smoothing` = {lam:.3g} is below {MIN_SMOOTHING:g}, where the smoothing fit is "
                          "the interpolant and cannot be solved stably: interpolate with smoothing=None, "
                          "or give a λ >= 1e-6")
-    op = None
-    it, res = 0, 0.0
-    if np.isinf(lam):
-        scale = 0.0                    # 'auto' chose the limit: the data are noise about a quadratic
-    for attempt in range(AUTO_RAISES + 1 if smoothing == "auto" else 1):
-        finite = 1.0 if np.isinf(lam) else lam      # (the operator is not used for λ = ∞)
-        op = (StencilOperator(m, n, w, finite) if min(m, n) >= 2 * MARGIN - 1
-              else Operator(m, n, w, finite))
-        if scale == 0:
-            c = np.zeros(op.basis.size)
-            break
-        prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n))
-        budget = MAXITER if smoothing != "auto" else AUTO_MAXITER
-        c, it, res = pcg(op, op.rhs(r / scale), prec, tol, budget)
-        if res <= tol:
-            c *= scale
-            break
-        if smoothing == "auto" and attempt < AUTO_RAISES:
-            lam *= 10.0                # 'auto': the next λ that the solver reaches (reported in s.smoothing)
-            continue
-        what = ("; with 'auto', GCV's λ was raised tenfold "
-                f"{AUTO_RAISES} times" if smoothing == "auto" else "; a larger `smoothing` converges faster")
-        raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "
-                               f"{it} conjugate-gradient iterations (λ = {lam:.3g}){what}; give more data "
-                               "weight (fewer or smaller voids) or a larger λ")
-    zr, su, sv, tw = op.basis.parameters(c)
+    basis = LocalBasis(m, n, sides=False, ridges=False)
+    c, it, res = np.zeros(basis.size), 0, 0.0
+    if scale > 0 and np.isfinite(lam):                      # λ = ∞ ('auto'): the quadratic alone
+        c, it, res, lam = _solve(m, n, w, r / scale, lam, smoothing == "auto", tol)
+        c *= scale
+    zr, su, sv, tw = basis.parameters(c)
     z = z0 + zr
     sx = (su0 + su) / h
     sy = (sv0 + sv) / k
-    cell = (tw[:m, :n] + t0) / (h * k)
+    cell = (tw[:m, :n] + twists_from_7(u, v, z0, su0, sv0)) / (h * k)
     sxy = fill_twists(x, y, cell, sx, sy)
-    info = SolverInfo("local", it, float(res), tol, op.basis.size, time.perf_counter() - start)
+    info = SolverInfo("local", it, float(res), tol, basis.size, time.perf_counter() - start)
     return z, sx, sy, sxy, lam, gcv, info
+
+
+def _solve(m: int, n: int, w: np.ndarray, r: np.ndarray, lam: float, auto: bool, tol: float):
+    """``(c, iterations, residual, λ)`` of ``K c = Zᵀ W r`` by preconditioned CG.
+
+    ``auto``: when CG does not converge within :data:`AUTO_MAXITER`, λ is raised
+    tenfold, at most :data:`AUTO_RAISES` times (the λ used is returned)."""
+    for attempt in range(AUTO_RAISES + 1 if auto else 1):
+        op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
+        prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n))
+        c, it, res = pcg(op, op.rhs(r), prec, tol, AUTO_MAXITER if auto else MAXITER)
+        if res <= tol:
+            return c, it, res, lam
+        if auto and attempt < AUTO_RAISES:
+            lam *= 10.0                # the next λ that the solver reaches (reported in s.smoothing)
+    what = (f"; with 'auto', GCV's λ was raised tenfold {AUTO_RAISES} times" if auto
+            else "; a larger `smoothing` converges faster")
+    raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "
+                           f"{it} conjugate-gradient iterations (λ = {lam:.3g}){what}; give more data "
+                           "weight (fewer or smaller voids) or a larger λ")
