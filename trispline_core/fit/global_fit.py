@@ -33,7 +33,7 @@ from .._validation import as_float_array
 from ..errors import ConvergenceError
 from .cg import TOL, SolverInfo, fit_iterative
 from .direct import SLOPE_TOL, fit_direct
-from .energy import fill_twists, quadratic_part, twists_from_7
+from .energy import QUADRATIC_FLOOR, fill_twists, quadratic_part, twists_from_7
 from .seeds import plan
 from .smoothing import MIN_SMOOTHING, fit_smoothing, is_uniform
 from .smoothing import TOL as LOCAL_TOL
@@ -88,7 +88,6 @@ LOCAL_MAX_NODES = 16_000_000
 SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
               "sy_left", "sy_right", "sy_bottom", "sy_top")
 
-_QUADRATIC_FLOOR = 1e-13  # data this close to its least-squares quadratic is that quadratic
 
 
 @dataclass
@@ -309,11 +308,12 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     tol_given = tol is not None
     tol = check_tol(tol)
     w = check_weights(weights, data, smoothing)
-    uniform = is_uniform(x) and is_uniform(y)
-    tiny = not _interpolates(smoothing) and smoothing != "auto" and smoothing < MIN_SMOOTHING
-    if tiny and solver == "auto" and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES:
-        uniform = False                # near-interpolation: only the KKT system solves it stably
-    if (not _interpolates(smoothing) and slopes is None and solver in ("auto", "local") and uniform):
+    smooths = not _interpolates(smoothing)
+    # below MIN_SMOOTHING the fit is all but the interpolant, which only the KKT system solves stably
+    near_interpolation = (smooths and smoothing != "auto" and smoothing < MIN_SMOOTHING and solver == "auto"
+                          and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES)
+    if (smooths and slopes is None and solver in ("auto", "local") and is_uniform(x) and is_uniform(y)
+            and not near_interpolation):
         _check_solver("local", smoothing, len(x) * len(y), f"{len(x) - 1}×{len(y) - 1}")
         z, sx, sy, sxy, lam, gcv, info = fit_smoothing(x, y, data, w, smoothing,
                                                        tol if tol_given else LOCAL_TOL)
@@ -325,7 +325,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                          "use solver='auto' or 'direct'")
     chosen = _choose_solver(x, y, solver, smoothing)
     given = prescribed(x, y, slopes)
-    if not _interpolates(smoothing):
+    if smooths:
         return _fit_direct_smoothing(x, y, data, smoothing, given, start, w)
     if chosen == "iterative":
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
@@ -338,7 +338,8 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
 
 
 def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
-    """Validated node weights with the NaN voids of ``data`` at weight 0 (None: none of either)."""
+    """Validated node weights, NaN voids of ``data`` at weight 0, mean 1 over the others
+    (None: neither weights nor voids)."""
     voids = ~np.isfinite(data)
     if weights is None and not voids.any():
         return None
@@ -360,7 +361,7 @@ def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
     if np.count_nonzero(w) < 6:
         raise ValueError(f"only {np.count_nonzero(w)} nodes carry data (finite z, weight > 0); the fit "
                          "needs at least 6")
-    return w
+    return w / w[w > 0].mean()         # only ratios matter: mean 1 over the nodes with data
 
 
 def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None) -> GlobalFit:
@@ -377,8 +378,6 @@ def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None) -> Global
     factor = N * m * n
     sxn, syn, used, labels = given
     inner = smoothing if smoothing == "auto" else smoothing / factor
-    if w is not None:
-        w = w / w[w > 0].mean()
     sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=(sxn * h, syn * k, used, labels), weights=w)
     lam = sol.smoothing * factor
     return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
@@ -425,7 +424,7 @@ def _fit_iterative(x, y, data, smoothing, tol, sxn, syn, used, seeds) -> GlobalF
     q0 = quadratic_part(x, y, data)
     z0, sx0, sy0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     scale = max(float(np.ptp(data)), float(np.abs(data).max()))
-    if np.abs(data - z0).max() <= _QUADRATIC_FLOOR * scale and not used:
+    if np.abs(data - z0).max() <= QUADRATIC_FLOOR * scale and not used:
         z0 = data               # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
     sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), tol, seeds)
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
