@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..scheme.patches import MONOMIALS
+from ..scheme.patches import MONOMIALS, fill_local_data
 from .energy import BETA
 
 __all__ = ["energy_apply"]
@@ -41,27 +41,8 @@ def _coefficients(x, y, z, sx, sy, t, c):
         d = np.empty(10)
         for j in range(n):
             k = y[j + 1] - y[j]
-            C = h * k * t[i, j]
             for tri in range(2):
-                d[0] = z[i, j]
-                d[2] = z[i + 1, j + 1]
-                d[9] = C
-                if tri == 0:
-                    d[1] = z[i, j + 1]
-                    d[3] = h * sx[i, j]
-                    d[4] = h * sx[i, j + 1]
-                    d[5] = h * sx[i + 1, j + 1]
-                    d[6] = k * sy[i, j]
-                    d[7] = k * sy[i, j + 1]
-                    d[8] = k * sy[i + 1, j + 1]
-                else:
-                    d[1] = z[i + 1, j]
-                    d[3] = k * sy[i, j]
-                    d[4] = k * sy[i + 1, j]
-                    d[5] = k * sy[i + 1, j + 1]
-                    d[6] = h * sx[i, j]
-                    d[7] = h * sx[i + 1, j]
-                    d[8] = h * sx[i + 1, j + 1]
+                fill_local_data(z, sx, sy, t, i, j, h, k, tri, d)
                 for r in range(10):
                     acc = 0.0
                     for s in range(10):

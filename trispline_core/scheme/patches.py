@@ -29,13 +29,14 @@ from __future__ import annotations
 
 from math import comb, factorial
 
+import numba as nb
 import numpy as np
 
 from .basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
 
 __all__ = [
     "patch_I", "patch_II", "MONOMIAL_POWERS", "MONOMIALS", "BB_INDICES", "BERNSTEIN",
-    "local_data", "monomial_coefficients", "bezier_ordinates", "bicubic_control_points",
+    "local_data", "fill_local_data", "monomial_coefficients", "bezier_ordinates", "bicubic_control_points",
 ]
 
 
@@ -137,6 +138,28 @@ def local_data(x, y, z, sx, sy, sxy) -> np.ndarray:
             d[:, :, tri, 6 + r] = b_len * b_arr[node]
         d[:, :, tri, 9] = h * k * sxy[c00]
     return d
+
+
+@nb.njit(inline="always", cache=True, nogil=True)
+def fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d):
+    """:func:`local_data` of one triangle (``tri`` 0 = I, 1 = II) of cell ``(i, j)``,
+    written into ``d`` (10,), for the compiled loops that walk the triangles."""
+    ci = i + tri                           # the corner: (i, j+1) for triangle I, (i+1, j) for II
+    cj = j + 1 - tri
+    if tri == 0:                           # along the triangle's own s and t: (x, y) for I, (y, x) for II
+        a, la, b, lb = sx, h, sy, k
+    else:
+        a, la, b, lb = sy, k, sx, h
+    d[0] = z[i, j]
+    d[1] = z[ci, cj]
+    d[2] = z[i + 1, j + 1]
+    d[3] = la * a[i, j]
+    d[4] = la * a[ci, cj]
+    d[5] = la * a[i + 1, j + 1]
+    d[6] = lb * b[i, j]
+    d[7] = lb * b[ci, cj]
+    d[8] = lb * b[i + 1, j + 1]
+    d[9] = h * k * sxy[i, j]
 
 
 def monomial_coefficients(x, y, z, sx, sy, sxy) -> np.ndarray:

@@ -24,7 +24,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import RecursionRingingWarning
-from .patches import BERNSTEIN, MONOMIALS
+from .patches import BERNSTEIN, MONOMIALS, fill_local_data
 
 __all__ = ["surface_range", "overshoot", "warn_if_ringing", "RINGING_THRESHOLD", "RINGING_ADVICE"]
 
@@ -57,29 +57,8 @@ def _range_kernel(x, y, z, sx, sy, sxy, L):
         h = x[i + 1] - x[i]
         for j in range(n):
             k = y[j + 1] - y[j]
-            c = h * k * sxy[i, j]
             for tri in range(2):
-                # nodes (i, j), corner, (i+1, j+1); corner (i, j+1) for triangle I, (i+1, j) for II
-                ci = i if tri == 0 else i + 1
-                cj = j + 1 if tri == 0 else j
-                d[0] = z[i, j]
-                d[1] = z[ci, cj]
-                d[2] = z[i + 1, j + 1]
-                if tri == 0:
-                    d[3] = h * sx[i, j]
-                    d[4] = h * sx[ci, cj]
-                    d[5] = h * sx[i + 1, j + 1]
-                    d[6] = k * sy[i, j]
-                    d[7] = k * sy[ci, cj]
-                    d[8] = k * sy[i + 1, j + 1]
-                else:
-                    d[3] = k * sy[i, j]
-                    d[4] = k * sy[ci, cj]
-                    d[5] = k * sy[i + 1, j + 1]
-                    d[6] = h * sx[i, j]
-                    d[7] = h * sx[ci, cj]
-                    d[8] = h * sx[i + 1, j + 1]
-                d[9] = c
+                fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d)
                 for r in range(10):
                     b = 0.0
                     for q in range(10):
