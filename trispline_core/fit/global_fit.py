@@ -309,17 +309,18 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     tol = check_tol(tol)
     w = check_weights(weights, data, smoothing)
     smooths = not _interpolates(smoothing)
+    cells = f"{len(x) - 1}×{len(y) - 1}"
     # below MIN_SMOOTHING the fit is all but the interpolant, which only the KKT system solves stably
     near_interpolation = (smooths and smoothing != "auto" and smoothing < MIN_SMOOTHING and solver == "auto"
                           and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES)
     if (smooths and slopes is None and solver in ("auto", "local") and is_uniform(x) and is_uniform(y)
             and not near_interpolation):
-        _check_solver("local", smoothing, len(x) * len(y), f"{len(x) - 1}×{len(y) - 1}")
+        _check_solver("local", smoothing, len(x) * len(y), cells)
         z, sx, sy, sxy, lam, gcv, info = fit_smoothing(x, y, data, w, smoothing,
                                                        tol if tol_given else LOCAL_TOL)
         return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=lam, gcv=gcv, solver_info=info)
     if solver == "local":
-        _check_solver("local", smoothing, len(x) * len(y), "")
+        _check_solver("local", smoothing, len(x) * len(y), cells)
         why = "prescribed `slopes`" if slopes is not None else "unevenly spaced nodes"
         raise ValueError(f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: "
                          "use solver='auto' or 'direct'")

@@ -105,13 +105,27 @@ def interior_stencils():
     return _SYMBOLS["data"], _SYMBOLS["energy"]
 
 
-def dct_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
-    """The part of ``stencil`` even in both axes at the DCT-II frequencies of an M × N grid."""
+def symbol(stencil: np.ndarray, th: np.ndarray, ph: np.ndarray) -> np.ndarray:
+    """``Σ_pq stencil[p, q] cos(p θ + q φ)`` on the frequency grid ``th × ph`` (a centred,
+    odd-sized stencil that is symmetric under ``(p, q) → (−p, −q)``, as every
+    quadratic form's is): the operator's eigenvalue on the wave ``e^{i(pθ + qφ)}``.
+
+    The stencils here are positive semidefinite forms (data and energy Gram
+    matrices), so their symbols are >= 0; rounding leaves about -1e-15 where they
+    vanish (the energy's at zero frequency, on constants), which times λ ~ 1e16 would
+    make the preconditioner indefinite and GCV's μ exceed 1, so it is cut to 0."""
     r = stencil.shape[0] // 2
+    offsets = np.arange(-r, r + 1)
+    eu = np.exp(1j * np.outer(th, offsets))          # (len(th), 2r+1)
+    ev = np.exp(1j * np.outer(offsets, ph))          # (2r+1, len(ph))
+    return np.maximum((eu @ stencil @ ev).real, 0.0)
+
+
+def dct_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
+    """The part of ``stencil`` even in both axes at the DCT-II frequencies of an M × N grid
+    (the DCT cannot carry the odd-odd part, which the cells' diagonal direction makes)."""
     even = 0.25 * (stencil + stencil[::-1] + stencil[:, ::-1] + stencil[::-1, ::-1])
-    cu = np.cos(np.outer(np.arange(-r, r + 1), np.pi * np.arange(M) / M))   # (2r+1, M)
-    cv = np.cos(np.outer(np.arange(-r, r + 1), np.pi * np.arange(N) / N))
-    return cu.T @ even @ cv
+    return symbol(even, np.pi * np.arange(M) / M, np.pi * np.arange(N) / N)
 
 
 def _fast_length(n: int) -> int:
@@ -228,17 +242,12 @@ MIN_SMOOTHING = 1e-6
 
 
 def fft_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
-    """``stencil`` (centred, odd size) at the frequencies of ``numpy.fft.rfft2`` on an M × N grid."""
-    r = stencil.shape[0] // 2
-    th = 2 * np.pi * np.fft.fftfreq(M)
-    ph = 2 * np.pi * np.fft.rfftfreq(N)
-    out = np.zeros((M, ph.size))
-    for p in range(-r, r + 1):
-        for q in range(-r, r + 1):
-            c = stencil[p + r, q + r]
-            if c != 0:
-                out += c * np.cos(p * th[:, None] + q * ph[None, :])
-    return out
+    """``stencil`` at the frequencies of ``numpy.fft.rfft2`` on an M × N grid."""
+    return symbol(stencil, 2 * np.pi * np.fft.fftfreq(M), 2 * np.pi * np.fft.rfftfreq(N))
+
+
+#: GCV scores this close (relative) count as equal: a flat curve at the top of the range.
+FLAT_GCV = 1e-9
 
 
 def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
@@ -273,10 +282,11 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     grid = np.arange(lo, hi + 1e-9, 0.25)
     s = np.array([score(g) for g in grid])
     b = int(np.argmin(s))
-    if b == grid.size - 1:
-        # beyond 10**hi every non-quadratic mode is smoothed away (μ < 1e-16 relative): the
-        # optimum is the limit λ → ∞, the least-squares quadratic itself
-        return float("inf"), float(s[b]), False
+    if s[-1] <= s[b] * (1 + FLAT_GCV):
+        # the score at 10**hi, where every non-quadratic mode is smoothed away, is the optimum
+        # to rounding (the curve is flat up there): the limit λ → ∞, the least-squares
+        # quadratic itself, whose solve is exact (CG does not converge at λ ~ 1e17)
+        return float("inf"), float(s[-1]), False
     res = minimize_scalar(score, bounds=(grid[max(b - 1, 0)], grid[min(b + 1, grid.size - 1)]),
                           method="bounded", options=dict(xatol=1e-3))
     return float(10.0 ** res.x), float(res.fun), b == 0
