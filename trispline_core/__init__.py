@@ -39,6 +39,11 @@ are its API, and nothing private is imported across folders):
 * ``fit/local_basis.py``      — a locally supported basis of the C¹ space on uniform grids
 * ``fit/smoothing_operator.py`` — the smoothing operator on it: exact, and as a stencil table
 * ``fit/smoothing.py``        — smoothing at any size: preconditioned CG, GCV, weights and voids
+* ``fit/points.py``           — :func:`grid_parameters`: ``(u, v)`` of a grid of 3-D points
+
+Vector values (``z`` of shape ``(m+1, n+1, d)``, e.g. the x, y, z of a grid of points
+over parameters from :func:`grid_parameters`) are fitted per component by the same
+operator, and ``periodic=`` closes directions (method ``'global'``).
 """
 
 import os as _os
@@ -147,10 +152,11 @@ from .fit.global_fit import (  # noqa: E402
                              ITERATIVE_MAX_NODES,
                              LOCAL_MAX_NODES,
 )
+from .fit.points import grid_parameters  # noqa: E402
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 
-__all__ = ["TriSpline", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",
+__all__ = ["TriSpline", "grid_parameters", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",
            "check_values", "ConvergenceError", "RecursionRingingWarning", "SolverInfo",
            "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES",
            "ITERATIVE_FROM", "LOCAL_MAX_NODES", "RINGING_THRESHOLD"]

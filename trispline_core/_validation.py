@@ -95,19 +95,25 @@ def as_axis(value, name: str) -> np.ndarray:
     return np.array(arr, order="C")
 
 
-def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None) -> np.ndarray:
-    """A finite float64 array of exactly ``shape``.
+def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None,
+              trailing: bool = False) -> np.ndarray:
+    """A finite float64 array of exactly ``shape`` (``trailing``: or ``shape + (d,)``, vector values).
 
     ``voids``: None refuses NaN; ``'allow'`` lets NaN through (infinities are still
     refused); any other string refuses NaN with that advice appended.
     """
     arr = as_float_array(value, name)
-    if arr.shape != shape:
+    if trailing and arr.ndim == len(shape) + 1 and arr.shape[:-1] == shape and arr.shape[-1] >= 1:
+        pass
+    elif arr.shape != shape:
         hint = ""
         if arr.ndim == 2 and arr.shape == shape[::-1]:
             hint = (" (it looks transposed: the convention is z[i, j] = f(x[i], y[j]), "
                     "as in scipy's RectBivariateSpline)")
-        raise ValueError(f"`{name}` must have shape {shape}, got {arr.shape}{hint}")
+        what = f"{shape}"
+        if trailing and arr.ndim > len(shape):
+            what += f" or {what[:-1]}, d) for values of d components"
+        raise ValueError(f"`{name}` must have shape {what}, got {arr.shape}{hint}")
     bad = np.isinf(arr) if voids == "allow" else ~np.isfinite(arr)
     if bad.any():
         idx = tuple(int(a[0]) for a in np.nonzero(bad))

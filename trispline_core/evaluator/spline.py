@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import as_axis, as_float_array, as_values, check_choice, check_fitted, check_scale
-from ..fit.global_fit import fit_global
+from ..fit.global_fit import check_periodic, fit_global
 from ..scheme import patches as _patches
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
@@ -58,9 +58,17 @@ class TriSpline:
         Strictly increasing node abscissae; spacing may vary.  ``m >= 1``.
     y : (n+1,) array_like
         Strictly increasing node ordinates.  ``n >= 1``.
-    z : (m+1, n+1) array_like
+    z : (m+1, n+1) or (m+1, n+1, d) array_like
         Data, ``z[i, j] = f(x[i], y[j])`` (the convention of scipy's
-        ``RectBivariateSpline``).
+        ``RectBivariateSpline``).  With a trailing axis the values are vectors
+        (like scipy's ``make_interp_spline``): e.g. the x, y, z of a grid of 3-D
+        points over parameters ``(x, y) = (u, v)`` from
+        :func:`~trispline_core.grid_parameters`.  Every mode fits each component
+        with the same operator (one factorisation on the direct path, one λ for
+        all components with ``smoothing``, GCV summed over them), so the fit of
+        ``z @ Q`` is the fit of ``z`` times ``Q`` for any matrix Q; evaluation
+        returns the broadcast shape plus ``(d,)``.  ``boundary`` and ``slopes``
+        arrays then carry the trailing axis too; ``weights`` stay one per node.
     boundary : 'auto', mapping or callable, optional
         The recursion's initial data.
 
@@ -94,6 +102,15 @@ class TriSpline:
         Node weights >= 0 of the data term (None: all 1).  NaN in ``z`` marks a
         void: weight 0 there, and the surface fills it smoothly.  Both work with
         every smoothing solver (not when interpolating).
+    periodic : (bool, bool), optional (method='global' only)
+        Close the grid along x and/or y: the last node row (column) must repeat
+        the first, as for scipy's ``CubicSpline(bc_type='periodic')``, and S is
+        then C¹ across the seam ``x = x[0] ≡ x[-1]`` too (a tube, a ring).  Solved
+        directly (within :data:`~trispline_core.DIRECT_MAX_NODES`).  Closed in
+        both directions (a torus) the C¹ space leaves about m + n + 1 linear
+        conditions on the node values themselves, so there is no interpolant in
+        general: give ``smoothing`` (e.g. 1e-6, a least-squares fit that is exactly
+        C¹ across both seams); interpolation is refused with that advice.
     solver : {'auto', 'direct', 'iterative', 'local'}, optional (method='global' only)
         ``'direct'``: one sparse KKT factorisation (every option; size limits
         :data:`~trispline_core.DIRECT_MAX_NODES` and
@@ -140,6 +157,10 @@ class TriSpline:
     order : str or None
         The recursion's marching order; None for the global method and
         :meth:`from_parameters`.
+    periodic : (bool, bool)
+        The closed directions ((False, False) unless ``periodic`` was given).
+    value_shape : tuple
+        ``()`` for scalar data, ``(d,)`` for vector data.
     boundary : dict of ndarray
         The boundary data actually used (method='global' and
         :meth:`from_parameters`: the parameters' values on the bottom and left
@@ -269,42 +290,58 @@ class TriSpline:
 
     def __init__(self, x, y, z, *, boundary="auto", method: str = "recursion",
                  order: str | None = None, smoothing=None, slopes=None, solver: str = "auto",
-                 tol: float | None = None, weights=None):
+                 tol: float | None = None, weights=None, periodic=None):
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
         self.method = check_choice(method, "method", METHODS)
         voids = ("allow" if self.method == "global" else
                  "NaN marks a void: the recursion needs every node; method='global', smoothing='auto' "
                  "fills voids")
-        self.z = as_values(z, "z", (self.x.size, self.y.size), voids)
+        self.z = as_values(z, "z", (self.x.size, self.y.size), voids, trailing=True)
         check_scale(self.x, self.y, self.z)
         for name in _GLOBAL_REPORT:
             setattr(self, name, None)
+        self.periodic = (False, False)
         if self.method == "recursion":
             self._fit_recursion(boundary, order, smoothing=smoothing, slopes=slopes, tol=tol,
-                                solver=None if solver == "auto" else solver, weights=weights)
+                                solver=None if solver == "auto" else solver, weights=weights,
+                                periodic=periodic)
         else:
             if order is not None:
                 raise ValueError(f"`order` is the recursion's marching order; method='global' takes "
                                  f"none (got order={order!r})")
-            self._fit_global(boundary, smoothing, slopes, solver, tol, weights)
+            self._fit_global(boundary, smoothing, slopes, solver, tol, weights, periodic)
         self._init_lookup()
 
     def _fit_recursion(self, boundary, order, **global_only):
-        """The paper's recursion (:mod:`trispline_core.scheme.recursion`): sets sx, sy, sxy."""
+        """The paper's recursion (:mod:`trispline_core.scheme.recursion`): sets sx, sy, sxy
+        (vector values: the same recursion for each component)."""
         for name, value in global_only.items():
             if value is not None:
                 raise ValueError(f"`{name}` needs method='global'; the recursion "
                                  "interpolates and takes its slopes from `boundary`")
-        self.order, self.boundary, self.sx, self.sy, self.sxy = fit_recursion(
-            self.x, self.y, self.z, boundary=boundary, order=order)
+        if self.z.ndim == 2:
+            self.order, self.boundary, self.sx, self.sy, self.sxy = fit_recursion(
+                self.x, self.y, self.z, boundary=boundary, order=order)
+        else:
+            dims = self.z.shape[2]
+            fits = [fit_recursion(self.x, self.y, np.ascontiguousarray(self.z[..., r]),
+                                  boundary=_component_boundary(boundary, r, dims), order=order)
+                    for r in range(dims)]
+            self.order = fits[0][0]
+            self.boundary = {key: np.stack([f[1][key] for f in fits], axis=-1) for key in fits[0][1]}
+            self.sx, self.sy, self.sxy = (np.stack([f[a] for f in fits], axis=-1) for a in (2, 3, 4))
         check_fitted(self.x, self.y, self.z, self.sx, self.sy, self.sxy)
-        _ringing.warn_if_ringing(self.x, self.y, self.z, self.sx, self.sy, self.sxy, stacklevel=3)
+        for z, sx, sy, sxy in _components(self.z, self.sx, self.sy, self.sxy):
+            _ringing.warn_if_ringing(self.x, self.y, z, sx, sy, sxy, stacklevel=3)
 
-    def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights):
+    def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights, periodic):
         """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
-                         solver=solver, tol=tol, weights=weights)
+                         solver=solver, tol=tol, weights=weights,
+                         periodic=(False, False) if periodic is None else periodic)
+        if periodic is not None:
+            self.periodic = check_periodic(periodic, self.x, self.y)
         check_fitted(self.x, self.y, fit.z, fit.sx, fit.sy, fit.sxy)
         self.order = None
         self.solver_info = fit.solver_info
@@ -355,14 +392,15 @@ class TriSpline:
         self = cls.__new__(cls)
         self.x = as_axis(x, "x")
         self.y = as_axis(y, "y")
-        shape = (self.x.size, self.y.size)
-        self.z = as_values(z, "z", shape)
+        self.z = as_values(z, "z", (self.x.size, self.y.size), trailing=True)
+        shape = self.z.shape
         check_scale(self.x, self.y, self.z)
         self.sx = as_values(sx, "sx", shape)
         self.sy = as_values(sy, "sy", shape)
         self.sxy = as_values(sxy, "sxy", shape)
         self.method = "parameters"
         self.order = None
+        self.periodic = (False, False)
         for name in _GLOBAL_REPORT:
             setattr(self, name, None)
         self.boundary = self._boundary_of_parameters()
@@ -371,6 +409,13 @@ class TriSpline:
 
     def _init_lookup(self):
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
+        # contiguous (z, sx, sy, sxy) of each component for the compiled kernels
+        self._parts = list(_components(self.z, self.sx, self.sy, self.sxy))
+
+    @property
+    def value_shape(self) -> tuple:
+        """``()`` for scalar values, ``(d,)`` for vector values (d components, e.g. 3 for points)."""
+        return self.z.shape[2:]
 
     # ------------------------------------------------------------------ shape
     @property
@@ -386,8 +431,10 @@ class TriSpline:
     def __repr__(self) -> str:
         m, n = self.cells
         x0, x1, y0, y1 = self.bounds
+        values = f", values of {self.value_shape[0]} components" if self.value_shape else ""
+        closed = f", periodic={self.periodic}" if any(self.periodic) else ""
         return (f"TriSpline({m}×{n} cells, {2 * m * n} triangles, x in [{x0:g}, {x1:g}], "
-                f"y in [{y0:g}, {y1:g}], method={self.method!r})")
+                f"y in [{y0:g}, {y1:g}]{values}, method={self.method!r}{closed})")
 
     # ------------------------------------------------------------------ evaluation
     def _points(self, xq, yq, extrapolate: bool):
@@ -436,22 +483,30 @@ class TriSpline:
 
         Returns
         -------
-        ndarray of the broadcast shape.  NaN coordinates give NaN.
+        ndarray of the broadcast shape, plus :attr:`value_shape` (``(d,)``) for vector
+        values.  NaN coordinates give NaN.
         """
         nu_t = self._check_nu(nu)
         xf, yf, shape = self._points(xq, yq, extrapolate)
-        out = np.empty(xf.shape)
-        _kernels.evaluate(self.x, self.y, self.z, self.sx, self.sy, self.sxy, xf, yf,
-                          nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
-        return out.reshape(shape)
+        outs = []
+        for z, sx, sy, sxy in self._parts:
+            out = np.empty(xf.shape)
+            _kernels.evaluate(self.x, self.y, z, sx, sy, sxy, xf, yf,
+                              nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
+            outs.append(out.reshape(shape))
+        return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
     def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
-        """``S, ∂S/∂x, ∂S/∂y`` in one pass, stacked: shape ``(3,) + broadcast shape``."""
+        """``S, ∂S/∂x, ∂S/∂y`` in one pass, stacked: shape ``(3,) + broadcast shape``
+        (plus :attr:`value_shape`)."""
         xf, yf, shape = self._points(xq, yq, extrapolate)
-        out = np.empty((3, xf.size))
-        _kernels.evaluate_with_gradient(self.x, self.y, self.z, self.sx, self.sy, self.sxy,
-                                        xf, yf, self._uniform[0], self._uniform[1], out)
-        return out.reshape((3,) + shape)
+        outs = []
+        for z, sx, sy, sxy in self._parts:
+            out = np.empty((3, xf.size))
+            _kernels.evaluate_with_gradient(self.x, self.y, z, sx, sy, sxy,
+                                            xf, yf, self._uniform[0], self._uniform[1], out)
+            outs.append(out.reshape((3,) + shape))
+        return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
     def grid(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
         """S on the tensor grid ``xq × yq`` (1-D each): shape ``(len(xq), len(yq))``.
@@ -467,14 +522,22 @@ class TriSpline:
         if not extrapolate:
             _check_inside("xq", xq, xq.shape, self.x)
             _check_inside("yq", yq, yq.shape, self.y)
-        out = np.empty((xq.size, yq.size))
-        _kernels.evaluate_grid(self.x, self.y, self.z, self.sx, self.sy, self.sxy, xq, yq,
-                               nu[0], nu[1], self._uniform[0], self._uniform[1], out)
-        return out
+        outs = []
+        for z, sx, sy, sxy in self._parts:
+            out = np.empty((xq.size, yq.size))
+            _kernels.evaluate_grid(self.x, self.y, z, sx, sy, sxy, xq, yq,
+                                   nu[0], nu[1], self._uniform[0], self._uniform[1], out)
+            outs.append(out)
+        return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
     # ------------------------------------------------------------------ exact polynomials
     def _params(self):
         return self.x, self.y, self.z, self.sx, self.sy, self.sxy
+
+    def _per_component(self, function) -> np.ndarray:
+        """``function(x, y, z, sx, sy, sxy)`` of each component, stacked on a last axis (vectors)."""
+        outs = [function(self.x, self.y, *part) for part in self._parts]
+        return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
     def bezier_ordinates(self) -> np.ndarray:
         """Bernstein–Bézier ordinates of every triangle's cubic, shape ``(m, n, 2, 10)``.
@@ -484,26 +547,29 @@ class TriSpline:
         ``(i, j), (i+1, j), (i+1, j+1)``.  Ordinate ``r`` is ``b_abc`` with
         ``(a, b, c) = BB_INDICES[r]`` the powers of the barycentric coordinates of
         those three nodes: ``S = Σ b_abc 3!/(a! b! c!) λ0^a λ1^b λ2^c``.  Since x and
-        y are linear in the cell coordinates, these ordinates are exact.
+        y are linear in the cell coordinates, these ordinates are exact.  Vector values
+        add a last axis: ``(m, n, 2, 10, d)``.
         """
-        return _patches.bezier_ordinates(*self._params())
+        return self._per_component(_patches.bezier_ordinates)
 
     def monomial_coefficients(self) -> np.ndarray:
         """Coefficients of ``P(s, t) = Σ c s^a t^b`` per triangle, shape ``(m, n, 2, 10)``.
 
         ``(s, t) = (u, v)`` on triangle I and ``(v, u)`` on triangle II; the powers
-        are ``MONOMIAL_POWERS`` in order.
+        are ``MONOMIAL_POWERS`` in order.  Vector values add a last axis.
         """
-        return _patches.monomial_coefficients(*self._params())
+        return self._per_component(_patches.monomial_coefficients)
 
     def bicubic_control_points(self) -> np.ndarray:
         """Each triangle's cubic as a bicubic Bézier over its cell, ``(m, n, 2, 4, 4)``.
 
         ``[i, j, tri, p, q]`` is the z control point of ``B_p(u) B_q(v)``; the x, y
         control coordinates are ``x_i + h p / 3`` and ``y_j + k q / 3``.  This is
-        what the CAD side turns into exact, trimmed OCC faces.
+        what the CAD side turns into exact, trimmed OCC faces.  Vector values add a last
+        axis, ``(m, n, 2, 4, 4, d)``: the control points themselves (the x, y above are
+        then the parameter values u, v of the poles).
         """
-        return _patches.bicubic_control_points(*self._params())
+        return self._per_component(_patches.bicubic_control_points)
 
     def overshoot(self) -> float:
         """How far S leaves the range of the data, as a fraction of that range (an upper bound).
@@ -523,10 +589,46 @@ class TriSpline:
         0.0
         """
         data = self.z if self.data is None else self.data
+        if self.value_shape:           # vector values: the worst component
+            return max(_ringing.overshoot(self.x, self.y, *part, data=data[..., r])
+                       for r, part in enumerate(self._parts))
         return _ringing.overshoot(*self._params(), data=data)
 
-    def integral(self) -> float:
+    def integral(self):
         """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its
-        area times the mean of its ten Bézier ordinates)."""
+        area times the mean of its ten Bézier ordinates); one per component for vector values."""
         area = 0.5 * np.outer(np.diff(self.x), np.diff(self.y))
+        if self.value_shape:
+            return np.array([float(np.sum(area * _patches.bezier_ordinates(self.x, self.y, *part)
+                                          .mean(axis=-1).sum(axis=-1))) for part in self._parts])
         return float(np.sum(area * self.bezier_ordinates().mean(axis=-1).sum(axis=-1)))
+
+
+def _components(z, sx, sy, sxy):
+    """The contiguous ``(z, sx, sy, sxy)`` of each component (one for scalar values)."""
+    if z.ndim == 2:
+        yield z, sx, sy, sxy
+        return
+    for r in range(z.shape[2]):
+        yield tuple(np.ascontiguousarray(a[..., r]) for a in (z, sx, sy, sxy))
+
+
+def _component_boundary(boundary, r: int, dims: int):
+    """The recursion's ``boundary`` for component ``r`` of vector values: mapping values and
+    callable results carry a trailing axis of length ``dims``."""
+    if isinstance(boundary, str) or boundary is None:
+        return boundary
+    if callable(boundary):
+        def pick(X, Y):
+            out = boundary(X, Y)
+            try:
+                return tuple(np.asarray(a, dtype=float)[..., r] for a in out)
+            except (TypeError, IndexError):
+                raise ValueError(f"for vector values the `boundary` callable must return (fx, fy, fxy), "
+                                 f"each with a last axis of length {dims}") from None
+        return pick
+    try:
+        return {key: np.asarray(value, dtype=float)[..., r] for key, value in boundary.items()}
+    except (AttributeError, TypeError, IndexError):
+        raise ValueError(f"for vector values each `boundary` array needs a last axis of length {dims}, "
+                         "e.g. sx_bottom of shape (m+1, d)") from None

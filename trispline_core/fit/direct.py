@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from .energy import Layout, c1_rows, energy_rows, fill_twists, node_spacing, quadratic_part, twist_map
+from .energy import Layout, c1_rows, energy_rows, fill_twists, node_spacing, quadratic_part, seam_rows, twist_map
 from .gcv import choose_by_gcv
 from .ordering import saddle_point_order
 
@@ -145,12 +145,20 @@ def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
     scale = abs(A).max(axis=1).toarray().ravel()
     scale[scale == 0] = 1.0
     D = sp.diags(1 / scale)
-    return (D @ A).tocsr(), b / scale
+    return (D @ A).tocsr(), b / scale.reshape((-1,) + (1,) * (b.ndim - 1))
 
 
 def slope_constraints(layout: Layout, prescribed):
     """Rows ``C q = c`` of the prescribed slopes (q = (z, S10, S01)), a label per row,
-    and the validated ``slopes``, from the result of :func:`.global_fit.prescribed`."""
+    and the validated ``slopes``, from the result of :func:`.global_fit.prescribed`.
+
+    ``prescribed`` may also be a list of such results, one per component of vector
+    data, prescribing the same keys: ``C`` is shared and ``c`` has one column per component.
+    """
+    if isinstance(prescribed, list):
+        parts = [slope_constraints(layout, p) for p in prescribed]
+        used = {key: np.stack([p[3][key] for p in parts], axis=-1) for key in parts[0][3]}
+        return parts[0][0], np.stack([p[1] for p in parts], axis=-1), parts[0][2], used
     sxn, syn, used, labels = prescribed
     N, n = layout.N, layout.n
     keyed = sorted(((d + 1) * N + i * (n + 1) + j, (d, i, j)) for d, i, j in labels)
@@ -163,14 +171,19 @@ def slope_constraints(layout: Layout, prescribed):
 # --------------------------------------------------------------------------- the fit
 
 def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, prescribed=None,
-               order: str = "nested", weights: np.ndarray | None = None) -> DirectSolution:
+               order: str = "nested", weights: np.ndarray | None = None,
+               periodic: tuple[bool, bool] = (False, False)) -> DirectSolution:
     """Node parameters of the global method by one KKT solve (no size limits checked here).
 
-    ``x, y, data`` validated (``m, n >= 2``); ``smoothing`` None, a float >= 0 or
-    ``'auto'`` (validated); ``prescribed`` the result of
-    :func:`.global_fit.prescribed` (None: no slopes); ``order`` one of
-    :data:`KKT_ORDERS`; ``weights`` (smoothing only) node weights >= 0, normalised
-    to mean 1 over the weighted nodes (None: all 1).
+    ``x, y, data`` validated (``m, n >= 2``); ``data`` of shape ``(m+1, n+1)`` or
+    ``(m+1, n+1, d)`` (vector data: one factorisation, one right-hand side per
+    component; the parameters then have the trailing axis too); ``smoothing`` None,
+    a float >= 0 or ``'auto'`` (validated; vector data share λ and GCV sums over the
+    components); ``prescribed`` the result of :func:`.global_fit.prescribed` (None:
+    no slopes; a list of them for vector data); ``order`` one of :data:`KKT_ORDERS`;
+    ``weights`` (smoothing only) node weights >= 0, normalised to mean 1 over the
+    weighted nodes (None: all 1); ``periodic`` the closed directions (the last node
+    row/column repeats the first: :func:`.energy.seam_rows` ties them, the seam is C¹).
     """
     if order not in KKT_ORDERS:
         raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
@@ -178,7 +191,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         prescribed = (None, None, {}, {})
     m, n = len(x) - 1, len(y) - 1
     shape = (m + 1, n + 1)
-    lay = Layout(x, y)
+    lay = Layout(x, y, periodic)
     N = lay.N
     T = twist_map(lay)
     C, c, labels, used = slope_constraints(lay, prescribed)
@@ -187,31 +200,71 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     kn = np.tile(node_spacing(y), m + 1)
     D = sp.diags(np.r_[np.ones(N), hn, kn], format="csr")
     G = (energy_rows(lay) @ T @ D).tocsr()
-    A = sp.vstack([c1_rows(lay) @ T @ D, C @ D], format="csr")
+    blocks = [c1_rows(lay) @ T @ D]
+    if any(lay.periodic):
+        blocks.append(seam_rows(lay) @ D)
+    A = sp.vstack(blocks + [C @ D], format="csr")
     # deflation: fit the least-squares quadratic q0 first (E(q0 + δ) = E(δ), q0 is C¹),
     # solve for the remainder; quadratics are then reproduced to rounding in every mode
-    q0 = quadratic_part(x, y, data, weights)
-    b = np.r_[np.zeros(A.shape[0] - C.shape[0]), c - C @ q0]
+    vector = data.ndim == 3
+    comps = [data] if not vector else [data[..., r] for r in range(data.shape[2])]
+    q0s = [quadratic_part(x, y, f, weights, lay.periodic) for f in comps]
+    q0 = q0s[0] if not vector else np.stack(q0s, axis=-1)
+    b = np.concatenate([np.zeros((A.shape[0] - C.shape[0],) + q0.shape[1:]), c - C @ q0])
     A, b = _normalise_rows(A, b)
     interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
-    free_dim = 3 * m + 3 * n + 2 + (0 if interpolate else N)
+    free_dim = _free_dimension(m, n, lay.periodic) + (0 if interpolate else N)
     if C.shape[0] > free_dim:
         raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
                          f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
-    d = np.where(np.isfinite(data.ravel()), data.ravel(), 0.0) - q0[:N]
+    flat = data.reshape((N,) + data.shape[2:])
+    d = np.where(np.isfinite(flat), flat, 0.0) - q0[:N]
     factor = dict(order=order, slopes_given=bool(labels))
     if interpolate:
-        qt = np.r_[d, _interpolating_solve(G, A, b, d, N, shape, factor)]
+        qt = np.concatenate([d, _interpolating_solve(G, A, b, d, N, shape, factor)])
         lam, gcv = (None if smoothing is None else 0.0), None
     else:
         w = np.ones(N) if weights is None else weights.ravel()
+        if any(lay.periodic):          # a repeated node is its first copy: its data count once
+            w = w * _first_copies(m, n, lay.periodic)
+            w = w / w[w > 0].mean()
         qt, lam, gcv = _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w)
     q = D @ qt + q0
     _check_slopes_met(C, c, labels, q)
-    z, sx, sy = (q[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
-    sxy = fill_twists(x, y, (T @ q)[3 * N:].reshape(m, n), sx, sy)
+    _check_c1_met(A, b, qt, C.shape[0])
+    p = T @ q
+    tail = q.shape[1:]
+    z, sx, sy = (q[r * N:(r + 1) * N].reshape(shape + tail) for r in range(3))
+    cell = p[3 * N:].reshape((m, n) + tail)
+    if vector:
+        sxy = np.stack([fill_twists(x, y, cell[..., r], sx[..., r], sy[..., r]) for r in range(tail[0])],
+                       axis=-1)
+    else:
+        sxy = fill_twists(x, y, cell, sx, sy)
     return DirectSolution(np.ascontiguousarray(z), np.ascontiguousarray(sx), np.ascontiguousarray(sy),
                           sxy, lam, gcv, used, free_dim)
+
+
+def _free_dimension(m: int, n: int, periodic: tuple[bool, bool]) -> int:
+    """Free parameters the C¹ conditions leave beside the node values: 3m + 3n + 2 on an open
+    grid, 3m when x is closed (3n when y is), 2 when both are (S10, S01 + constant)."""
+    if periodic[0] and periodic[1]:
+        return 2
+    if periodic[0]:
+        return 3 * m
+    if periodic[1]:
+        return 3 * n
+    return 3 * m + 3 * n + 2
+
+
+def _first_copies(m: int, n: int, periodic: tuple[bool, bool]) -> np.ndarray:
+    """1 at every node, 0 at the repeated last row (column) of a closed direction (flat)."""
+    keep = np.ones((m + 1, n + 1))
+    if periodic[0]:
+        keep[m, :] = 0.0
+    if periodic[1]:
+        keep[:, n] = 0.0
+    return keep.ravel()
 
 
 def _interpolating_solve(G, A, b, d, N, shape, factor) -> np.ndarray:
@@ -234,7 +287,7 @@ def smoothing_kkt(HD, HE, A, lam, shape=None, perm=None, **factor):
 
 def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
     """Scaled ``(z, S10, S01)`` minimising ``(1/N) Σ w (z − d)² + λ A E``; λ given or by GCV."""
-    m, n, N = len(x) - 1, len(y) - 1, d.size
+    m, n, N = len(x) - 1, len(y) - 1, d.shape[0]
     shape = (m + 1, n + 1)
     area = (x[-1] - x[0]) * (y[-1] - y[0])
     HE = (G.T @ G).tocsr() * area
@@ -250,14 +303,32 @@ def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
     return kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:3 * N], lam, gcv
 
 
+#: Relative residual of the C¹ rows above which a solve counts as failed (the KKT solution
+#: meets them to about 1e-10 even on elongated cells; an inconsistent system misses by far more).
+C1_TOL = 1e-6
+
+
+def _check_c1_met(A, b, qt, slope_rows: int) -> None:
+    """ValueError if the solution misses the C¹ (and seam) rows: the system had no C¹ solution."""
+    rows = A.shape[0] - slope_rows
+    err = np.abs((A @ qt - b)[:rows])
+    scale = max(float(np.abs(qt).max()), 1e-300)
+    if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * scale):
+        raise ValueError(f"the global fit has no C¹ solution here: the C¹ conditions are missed by "
+                         f"{float(err.max()) / scale:.2g} (relative); the data or prescribed slopes "
+                         "over-determine the space (e.g. a grid closed in both directions has no C¹ "
+                         "interpolant in general): smooth (smoothing > 0) or prescribe fewer slopes")
+
+
 def _check_slopes_met(C, c, labels, q) -> None:
     """ValueError naming the prescribed value the solution misses most, if beyond :data:`SLOPE_TOL`."""
     if not labels:
         return
-    err = C @ q - c
+    err = np.abs(C @ q - c)
+    err = err if err.ndim == 1 else err.max(axis=1)
     tol = SLOPE_TOL * max(1.0, float(np.abs(c).max()))
-    worst = int(np.argmax(np.abs(err)))
-    if abs(err[worst]) > tol or not np.all(np.isfinite(q)):
+    worst = int(np.argmax(err))
+    if err[worst] > tol or not np.all(np.isfinite(q)):
         raise ValueError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
                          f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
                          "over-determine the C¹ space or contradict each other)")

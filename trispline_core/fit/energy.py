@@ -37,7 +37,7 @@ import scipy.sparse as sp
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
 __all__ = ["BETA", "Layout", "functional", "energy_rows", "c1_rows", "twist_map", "node_spacing",
-           "quadratic_part", "twists_from_7", "fill_twists", "QUADRATIC_FLOOR"]
+           "quadratic_part", "seam_rows", "twists_from_7", "fill_twists", "QUADRATIC_FLOOR"]
 
 #: Weight β of the Hessian-jump part of the energy (used by :func:`energy_rows` and by the
 #: compiled kernels of :mod:`.energy_kernels`).
@@ -63,8 +63,11 @@ class Layout:
     numbered flat: ``(i n + j) 2 + tri``.
     """
 
-    def __init__(self, x: np.ndarray, y: np.ndarray):
+    def __init__(self, x: np.ndarray, y: np.ndarray, periodic: tuple[bool, bool] = (False, False)):
         self.x, self.y = x, y
+        #: Closed directions: the last node row (column) is the first one again, and the seam
+        #: ``x = x_0 = x_m`` (``y = y_0 = y_n``) is an interior edge line (:func:`seam_rows`).
+        self.periodic = (bool(periodic[0]), bool(periodic[1]))
         m, n = self.m, self.n = len(x) - 1, len(y) - 1
         self.N = N = (m + 1) * (n + 1)
         self.size = 3 * N + m * n
@@ -165,6 +168,18 @@ def energy_rows(layout: Layout) -> sp.csr_matrix:
         hh, ka, kb = lay.h[I2], lay.k[J2], lay.k[J2 - 1]
         jump(above.size, [(1, above, 1, 0, 2, (0, 0), (0, 1), hh, ka, 1.0)],
              [(-1, below, 0, 0, 2, (0, 1), (1, 1), hh, kb, 1.0)])
+    # seams of closed directions: x = x_0 = x_m between I_{0,j} (right) and II_{m−1,j} (left), and
+    # y = y_0 = y_n between II_{i,0} (above) and I_{i,n−1} (below); the same rows as interior edges
+    if lay.periodic[0]:
+        J2 = np.arange(n)
+        right, left = lay.tri(0, J2, 0), lay.tri(m - 1, J2, 1)
+        jump(n, [(1, right, 0, 2, 0, (0, 0), (0, 1), lay.h[0], lay.k, 1.0)],
+             [(-1, left, 1, 2, 0, (0, 1), (1, 1), lay.h[m - 1], lay.k, 1.0)])
+    if lay.periodic[1]:
+        I2 = np.arange(m)
+        above, below = lay.tri(I2, 0, 1), lay.tri(I2, n - 1, 0)
+        jump(m, [(1, above, 1, 0, 2, (0, 0), (0, 1), lay.h, lay.k[0], 1.0)],
+             [(-1, below, 0, 0, 2, (0, 1), (1, 1), lay.h, lay.k[n - 1], 1.0)])
     # diagonals: I minus II, [S_nn] with n ⟂ (h, k): S_nn = (k² Sxx − 2 h k Sxy + h² Syy) / ℓ²
     l2 = H ** 2 + K ** 2
     terms = []
@@ -199,7 +214,38 @@ def c1_rows(layout: Layout) -> sp.csr_matrix:
         hh = lay.h[I2]
         _derivative(acc, rows, lay.tri(I2, J2, 1), 1, 0, 1, 0.0, 0.5, hh, lay.k[J2], hh)
         _derivative(acc, rows, lay.tri(I2, J2 - 1, 0), 0, 0, 1, 0.5, 1.0, hh, lay.k[J2 - 1], -hh)
+    if lay.periodic[0]:                 # the seam x = x_0 = x_m: I_{0,j} against II_{m−1,j}
+        J2 = np.arange(n)
+        rows = acc.new(n)
+        _derivative(acc, rows, lay.tri(0, J2, 0), 0, 1, 0, 0.0, 0.5, lay.h[0], lay.k, lay.k)
+        _derivative(acc, rows, lay.tri(m - 1, J2, 1), 1, 1, 0, 0.5, 1.0, lay.h[m - 1], lay.k, -lay.k)
+    if lay.periodic[1]:                 # the seam y = y_0 = y_n: II_{i,0} against I_{i,n−1}
+        I2 = np.arange(m)
+        rows = acc.new(m)
+        _derivative(acc, rows, lay.tri(I2, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h, lay.k[0], lay.h)
+        _derivative(acc, rows, lay.tri(I2, n - 1, 0), 0, 0, 1, 0.5, 1.0, lay.h, lay.k[n - 1], -lay.h)
     return acc.matrix()
+
+
+def seam_rows(layout: Layout) -> sp.csr_matrix:
+    """Rows ``P q = 0`` (``q = (z, S10, S01)``) that make the nodes of a closed direction's
+    last row (column) the first one's: node ``(i, j)`` equals node ``(i mod m, j mod n)``
+    in every parameter, one row per parameter of every repeated node (none twice).
+
+    With them and the seam rows of :func:`c1_rows`, S is C¹ across the seam.
+    """
+    lay, m, n, N = layout, layout.m, layout.n, layout.N
+    I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
+    ci = I % m if lay.periodic[0] else I
+    cj = J % n if lay.periodic[1] else J
+    repeated = ((ci != I) | (cj != J)).ravel()
+    own = np.flatnonzero(repeated)
+    canon = (ci * (n + 1) + cj).ravel()[repeated]
+    rows = np.arange(3 * own.size)
+    cols_own = np.concatenate([own + r * N for r in range(3)])
+    cols_can = np.concatenate([canon + r * N for r in range(3)])
+    return sp.csr_matrix((np.r_[np.ones(rows.size), -np.ones(rows.size)],
+                          (np.r_[rows, rows], np.r_[cols_own, cols_can])), shape=(rows.size, 3 * N))
 
 
 def twist_map(layout: Layout) -> sp.csr_matrix:
@@ -234,10 +280,12 @@ def node_spacing(t: np.ndarray) -> np.ndarray:
 QUADRATIC_FLOOR = 1e-13
 
 
-def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
+def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None = None,
+                   periodic: tuple[bool, bool] = (False, False)) -> np.ndarray:
     """``q = (z, S10, S01)`` of the least-squares quadratic through the nodes' data.
 
-    E vanishes on it, so both solvers split it off and add it back exactly.
+    E vanishes on it, so both solvers split it off and add it back exactly.  A closed
+    direction keeps only the quadratics constant along it (the others are not closed).
     """
     cx, lx = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
     cy, ly = 0.5 * (y[0] + y[-1]), 0.5 * (y[-1] - y[0])
@@ -246,6 +294,8 @@ def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.n
     U, V = np.meshgrid(u, v, indexing="ij")
     U, V = U.ravel(), V.ravel()
     B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=1)
+    closed = [1, 3, 4] * periodic[0] + [2, 4, 5] * periodic[1]
+    B[:, closed] = 0.0                 # lstsq gives those coefficients 0
     if weights is None:
         a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
     else:                              # weighted (zero weights: voids, whatever their value)

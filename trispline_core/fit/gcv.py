@@ -37,7 +37,8 @@ def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
     of ``HD + λ HE`` (scaled by ``scale``), in the order ``perm`` if given
     (:func:`.direct.smoothing_kkt`).
     """
-    N = d.size
+    N = d.shape[0]                  # vector data (N, components): one λ, GCV summed over components
+    wd = w if d.ndim == 1 else w[:, None]
     rng = np.random.default_rng(0)
     probes = None if N <= _EXACT_TRACE else rng.choice([-1.0, 1.0], size=(N, _PROBES))
     nv = 3 * N
@@ -61,7 +62,7 @@ def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
             rhs[:N] = scale / N * w[:, None] * probes
             tr = float(np.mean(np.sum(probes * kkt.solve_once(rhs)[:N], axis=0)))
         n_data = float(np.count_nonzero(w))
-        return n_data * float(np.sum(w * (d - zfit) ** 2)) / max(n_data - tr, 1e-9 * n_data) ** 2
+        return n_data * float(np.sum(wd * (d - zfit) ** 2)) / max(n_data - tr, 1e-9 * n_data) ** 2
 
     lo = np.log10(1.0 / ((m * n) ** 2 * N)) - 4
     grid = np.arange(lo, 2.0 + 1e-9, _SCAN_STEP)

@@ -40,7 +40,8 @@ from .smoothing import TOL as LOCAL_TOL
 
 __all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "ASPECT_ITERATIVE", "DIRECT_MAX_NODES",
            "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global",
-           "check_smoothing", "check_tol", "check_weights", "prescribed", "LOCAL_MAX_NODES"]
+           "check_smoothing", "check_tol", "check_weights", "check_periodic", "close_data", "component_slopes",
+           "prescribed", "LOCAL_MAX_NODES", "CLOSE_TOL"]
 
 #: Values of ``solver``.  ``'auto'``: smoothing on a uniform grid uses ``'local'`` (the
 #: locally supported basis of :mod:`.smoothing`, any size); interpolation uses
@@ -282,7 +283,7 @@ def _choose_solver(x: np.ndarray, y: np.ndarray, solver, smoothing) -> str:
 
 def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None,
                slopes: Mapping | None = None, boundary="auto", solver: str = "auto",
-               tol: float | None = None, weights=None) -> GlobalFit:
+               tol: float | None = None, weights=None, periodic=(False, False)) -> GlobalFit:
     """Node parameters of the global method (see :class:`~trispline_core.TriSpline`).
 
     ``x, y, data`` must already be validated (float64, strictly increasing axes,
@@ -300,16 +301,28 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     :class:`~trispline_core.ConvergenceError`).  ``tol`` is the CG stopping
     tolerance (relative residual of the reduced normal equations, default
     :data:`.cg.TOL`; validated always, used by the iterative solve only).
+
+    ``data`` of shape ``(m+1, n+1, d)`` is fitted per component with the same
+    operator (one KKT factorisation for all components on the direct path; the
+    same λ on the local path, GCV summed over the components).  ``periodic``
+    (validated by :func:`check_periodic`) closes directions; the direct solve
+    takes them.
     """
     _check_boundary(boundary)
     smoothing = check_smoothing(smoothing)
     _check_size(x, y)
+    periodic = check_periodic(periodic, x, y)
     start = time.perf_counter()
     tol_given = tol is not None
     tol = check_tol(tol)
     w = check_weights(weights, data, smoothing)
     smooths = not _interpolates(smoothing)
     cells = f"{len(x) - 1}×{len(y) - 1}"
+    if any(periodic):
+        return _fit_closed(x, y, close_data(data, periodic), smoothing, slopes, solver, w, periodic, start)
+    if data.ndim == 3 and not (smooths and slopes is None and solver in ("auto", "local")
+                               and is_uniform(x) and is_uniform(y)):
+        return _fit_vector(x, y, data, smoothing, slopes, solver, tol if tol_given else None, w, start)
     # below MIN_SMOOTHING the fit is all but the interpolant, which only the KKT system solves stably
     near_interpolation = (smooths and smoothing != "auto" and smoothing < MIN_SMOOTHING and solver == "auto"
                           and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES)
@@ -340,16 +353,19 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
 
 def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
     """Validated node weights, NaN voids of ``data`` at weight 0, mean 1 over the others
-    (None: neither weights nor voids)."""
+    (None: neither weights nor voids).  Vector data ``(m+1, n+1, d)`` have one weight per
+    node; a NaN in any component makes the node a void."""
     voids = ~np.isfinite(data)
+    if data.ndim == 3:
+        voids = voids.any(axis=2)
     if weights is None and not voids.any():
         return None
     if weights is None:
-        w = np.ones(data.shape)
+        w = np.ones(voids.shape)
     else:
         w = as_float_array(weights, "weights")
-        if w.shape != data.shape:
-            raise ValueError(f"`weights` must have the shape of z, {data.shape}, got {w.shape}")
+        if w.shape != voids.shape:
+            raise ValueError(f"`weights` must have the shape of the node grid, {voids.shape}, got {w.shape}")
         bad = np.argwhere(~(np.isfinite(w) & (w >= 0)))
         if bad.size:
             i, j = bad[0]
@@ -365,7 +381,159 @@ def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
     return w / w[w > 0].mean()         # only ratios matter: mean 1 over the nodes with data
 
 
-def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None) -> GlobalFit:
+# --------------------------------------------------------------------------- vectors and closed grids
+
+def check_periodic(periodic, x: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
+    """``periodic`` as ``(closed along x, closed along y)``; a bool closes both or neither."""
+    if isinstance(periodic, (bool, np.bool_)):
+        periodic = (bool(periodic), bool(periodic))
+    try:
+        pair = tuple(periodic)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2 or not all(isinstance(p, (bool, np.bool_)) for p in pair):
+        raise ValueError(f"`periodic` must be a pair of bools (closed along x, closed along y), got "
+                         f"{periodic!r}")
+    pair = (bool(pair[0]), bool(pair[1]))
+    for closed, t, name in ((pair[0], x, "x"), (pair[1], y, "y")):
+        if closed and len(t) - 1 < 3:
+            raise ValueError(f"a closed direction needs at least 3 cells; `{name}` has {len(t) - 1}: "
+                             f"give more nodes along {name}, or do not close it")
+    return pair
+
+
+#: Relative tolerance for "the last row (column) of a closed direction repeats the first".
+CLOSE_TOL = 1e-9
+
+
+def close_data(data: np.ndarray, periodic: tuple[bool, bool]) -> np.ndarray:
+    """``data`` with the repeated row (column) of a closed direction checked against the first
+    and made equal to it (ValueError naming the first node that differs)."""
+    out = np.array(data)
+    finite = out[np.isfinite(out)]
+    scale = max(float(np.abs(finite).max()) if finite.size else 0.0, 1e-300)
+    for axis, closed, name in ((0, periodic[0], "x"), (1, periodic[1], "y")):
+        if not closed:
+            continue
+        first, last = np.take(out, 0, axis=axis), np.take(out, -1, axis=axis)
+        bad = np.argwhere(np.abs(first - last) > CLOSE_TOL * scale)
+        if bad.size:
+            at = tuple(int(a) for a in bad[0])
+            where = ", ".join(map(str, (("-1",) + tuple(map(str, at))) if axis == 0 else
+                                       ((str(at[0]), "-1") + tuple(map(str, at[1:])))))
+            raise ValueError(f"periodic along {name} needs the last node {'row' if axis == 0 else 'column'} "
+                             f"to repeat the first (as scipy's CubicSpline(bc_type='periodic') does): "
+                             f"z[{where}] = {float(last[at])!r} but the first is {float(first[at])!r}; "
+                             f"append the first {'row' if axis == 0 else 'column'} to close the grid")
+        if axis == 0:
+            out[-1] = out[0]
+        else:
+            out[:, -1] = out[:, 0]
+    return out
+
+
+def component_slopes(slopes, r: int, dims: int):
+    """``slopes`` of component ``r`` of vector data with ``dims`` components: each array of
+    node values has a trailing axis of length ``dims``, each callable returns one."""
+    if slopes is None:
+        return None
+    if not isinstance(slopes, Mapping):
+        raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
+    out = {}
+    for key, value in slopes.items():
+        if callable(value):
+            def pick(t, f=value, key=key):
+                v = np.asarray(f(t), dtype=float)
+                if v.ndim == 0 or v.shape[-1] != dims:
+                    raise ValueError(f"for vector data the callable must return shape (..., {dims}), got "
+                                     f"{v.shape}")
+                return v[..., r]
+            out[key] = pick
+        else:
+            v = as_float_array(value, f"slopes['{key}']")
+            if v.ndim != 2 or v.shape[1] != dims:
+                raise ValueError(f"`slopes['{key}']` of vector data must have shape (side nodes, {dims}), "
+                                 f"got {v.shape}")
+            out[key] = v[:, r]
+    return out
+
+
+def _prescribed_all(x, y, data, slopes):
+    """:func:`prescribed` of scalar data, or the list of one per component of vector data."""
+    if data.ndim == 2:
+        return prescribed(x, y, slopes)
+    return [prescribed(x, y, component_slopes(slopes, r, data.shape[2])) for r in range(data.shape[2])]
+
+
+def _scaled(given, h: float, k: float):
+    """Prescribed node slopes in grid units (``prescribed`` result or a list of them)."""
+    if isinstance(given, list):
+        return [_scaled(g, h, k) for g in given]
+    sxn, syn, used, labels = given
+    return sxn * h, syn * k, used, labels
+
+
+def _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start) -> GlobalFit:
+    """A grid closed along x and/or y: always the direct solve, with the seams' rows."""
+    cells = f"{len(x) - 1}×{len(y) - 1}"
+    if solver not in ("auto", "direct"):
+        raise ValueError(f"closed directions (periodic={periodic}) are solved directly: give "
+                         f"solver='auto' or 'direct', got solver={solver!r}")
+    if slopes is not None and isinstance(slopes, Mapping):
+        seam = [key for key in slopes if (periodic[0] and key.endswith(("_left", "_right")))
+                or (periodic[1] and key.endswith(("_bottom", "_top")))]
+        if seam:
+            raise ValueError(f"`slopes` key {seam[0]!r} names a side that the closed direction turns into "
+                             "a seam (no side to prescribe there): drop it, or do not close that direction")
+    _check_limits("direct", smoothing, len(x) * len(y), cells)
+    if periodic[0] and periodic[1] and _interpolates(smoothing):
+        m, n = len(x) - 1, len(y) - 1
+        raise ValueError("a grid closed in both directions (periodic=(True, True)) has no C¹ interpolant "
+                         "in general: on the closed grid the paper's C¹ conditions leave about "
+                         f"m + n + 1 = {m + n + 1} linear conditions on the node values themselves "
+                         "(measured as a rank deficit), which data rarely meet; fit it in the least-squares "
+                         "sense with smoothing=1e-6 (or 'auto'), which is exactly C¹ across both seams")
+    given = _prescribed_all(x, y, data, slopes)
+    if not _interpolates(smoothing):
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, periodic)
+    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, periodic=periodic)
+    return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
+                     slopes=sol.slopes,
+                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+
+
+def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalFit:
+    """Vector data off the local path: one direct solve for all components, or the iterative
+    solve component by component (the same march and operator for each)."""
+    dims = data.shape[2]
+    chosen = _choose_solver(x, y, solver, smoothing)
+    given = _prescribed_all(x, y, data, slopes)
+    if not _interpolates(smoothing):
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w)
+    if chosen == "iterative":
+        fits = []
+        for r in range(dims):
+            fit = _try_iterative(x, y, np.ascontiguousarray(data[..., r]), smoothing, check_tol(tol),
+                                 given[r], fallback=solver == "auto")
+            if fit is None:
+                break
+            fits.append(fit)
+        else:
+            z, sx, sy, sxy = (np.stack([getattr(f, a) for f in fits], axis=-1) for a in ("z", "sx", "sy", "sxy"))
+            infos = [f.solver_info for f in fits]
+            info = SolverInfo(infos[0].solver, sum(i.iterations for i in infos),
+                              max(i.residual for i in infos), infos[0].tol, infos[0].free,
+                              time.perf_counter() - start, sum(i.inner for i in infos))
+            used = {key: np.stack([f.slopes[key] for f in fits], axis=-1) for key in fits[0].slopes}
+            return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=fits[0].smoothing, slopes=used,
+                             solver_info=info)
+    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given)
+    return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
+                     slopes=sol.slopes,
+                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+
+
+def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=(False, False)) -> GlobalFit:
     """Smoothing by the KKT solve, in grid units so that λ means what it means on the local path.
 
     The direct solve minimises ``(1/N) Σ (S − z)² + λ' A E``; in grid units (mean cell
@@ -377,9 +545,9 @@ def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None) -> Global
     xg, yg = (x - x[0]) / h, (y - y[0]) / k
     N = len(x) * len(y)
     factor = N * m * n
-    sxn, syn, used, labels = given
     inner = smoothing if smoothing == "auto" else smoothing / factor
-    sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=(sxn * h, syn * k, used, labels), weights=w)
+    sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=_scaled(given, h, k), weights=w,
+                     periodic=periodic)
     lam = sol.smoothing * factor
     return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
                      gcv=sol.gcv, slopes=sol.slopes,

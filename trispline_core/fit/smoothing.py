@@ -264,12 +264,16 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     limit of every smoothing) beyond it; ``at_edge`` says the optimum is at ``10**lo``,
     where the fit is all but the interpolant.  Returns ``(λ, score, at_edge)``.
     """
-    M, N = d.shape
+    M, N = d.shape[:2]
     window = np.outer(np.hanning(M), np.hanning(N))
     sd, se = interior_stencils()
     q2 = fft_symbol(sd, M, N).ravel()
     e = fft_symbol(se, M, N).ravel()
-    power = (np.abs(np.fft.rfft2(d * window)) ** 2).ravel()
+    if d.ndim == 2:
+        power = (np.abs(np.fft.rfft2(d * window)) ** 2).ravel()
+    else:                              # vector data (M, N, components): one λ, the spectra summed
+        spectra = np.fft.rfft2(d * window[:, :, None], axes=(0, 1))
+        power = (np.abs(spectra) ** 2).sum(axis=2).ravel()
     twice = np.ones((M, N // 2 + 1))            # rfft2 keeps half of the spectrum
     twice[:, 1:(N + 1) // 2] = 2.0
     twice = twice.ravel()
@@ -316,6 +320,8 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     (:func:`.global_fit.check_weights` makes them so), ``smoothing`` a float > 0 or
     ``'auto'``.
     """
+    if data.ndim == 3:
+        return _fit_smoothing_vector(x, y, data, weights, smoothing, tol)
     start = time.perf_counter()
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
@@ -353,6 +359,32 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     sxy = fill_twists(x, y, cell, sx, sy)
     info = SolverInfo("local", it, float(res), tol, basis.size, time.perf_counter() - start)
     return z, sx, sy, sxy, lam, gcv, info
+
+
+def _fit_smoothing_vector(x, y, data, weights, smoothing, tol):
+    """:func:`fit_smoothing` of vector data ``(m+1, n+1, d)``: the same λ for every component
+    (``'auto'``: GCV of the spectra summed over the components), so that rotating the data
+    rotates the fit; the parameters get the trailing axis."""
+    start = time.perf_counter()
+    gcv = None
+    if smoothing == "auto":
+        m, n = len(x) - 1, len(y) - 1
+        N = (m + 1) * (n + 1)
+        u, v = np.arange(m + 1.0), np.arange(n + 1.0)
+        w = np.ones(data.shape[:2]) if weights is None else weights
+        parts = []
+        for r in range(data.shape[2]):
+            d = np.where(w > 0, data[..., r], 0.0)
+            z0 = quadratic_part(u, v, d, w)[:N].reshape(m + 1, n + 1)
+            parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
+        smoothing, gcv, _ = gcv_lambda(np.stack(parts, axis=-1))
+        smoothing = max(smoothing, MIN_SMOOTHING)
+    fits = [fit_smoothing(x, y, data[..., r], weights, smoothing, tol) for r in range(data.shape[2])]
+    z, sx, sy, sxy = (np.stack([f[a] for f in fits], axis=-1) for a in range(4))
+    infos = [f[6] for f in fits]
+    info = SolverInfo("local", sum(i.iterations for i in infos), max(i.residual for i in infos), tol,
+                      infos[0].free, time.perf_counter() - start)
+    return z, sx, sy, sxy, smoothing, gcv, info
 
 
 def _solve(m: int, n: int, w: np.ndarray, r: np.ndarray, lam: float, auto: bool, tol: float):

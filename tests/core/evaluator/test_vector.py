@@ -1,0 +1,106 @@
+"""Vector values: every mode equals the scalar fit per component, and the fit commutes with
+linear maps of the values (units, rotations), since every component sees the same operator."""
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline
+
+X = np.linspace(0.0, 1.0, 9)
+Y = np.linspace(0.0, 2.0, 11)
+XG, YG = np.meshgrid(X, Y, indexing="ij")
+VALUES = np.stack([np.sin(2 * XG) * YG, np.cos(XG + YG), XG * YG ** 2 + 0.3 * XG ** 3], axis=-1)
+
+MODES = {
+    "recursion": dict(),
+    "recursion-rows": dict(order="rows"),
+    "global-direct": dict(method="global", solver="direct"),
+    "global-iterative": dict(method="global", solver="iterative"),
+    "smoothing-local": dict(method="global", smoothing=1e-2),
+    "smoothing-direct": dict(method="global", smoothing=1e-2, solver="direct"),
+    "slopes": dict(method="global", slopes=dict(sx_left=np.zeros((11, 3)), sy_bottom=np.ones((9, 3)))),
+}
+
+
+def _component(options: dict, r: int) -> dict:
+    out = dict(options)
+    if "slopes" in out:
+        out["slopes"] = {key: value[:, r] for key, value in out["slopes"].items()}
+    return out
+
+
+@pytest.mark.parametrize("mode", list(MODES))
+def test_every_mode_is_the_scalar_fit_per_component(mode):
+    options = MODES[mode]
+    s = TriSpline(X, Y, VALUES, **options)
+    assert s.value_shape == (3,)
+    xq, yq = np.random.default_rng(1).uniform(0, 1, 50), np.random.default_rng(2).uniform(0, 2, 50)
+    for r in range(3):
+        c = TriSpline(X, Y, np.ascontiguousarray(VALUES[..., r]), **_component(options, r))
+        for name in ("z", "sx", "sy", "sxy"):
+            np.testing.assert_array_equal(getattr(s, name)[..., r], getattr(c, name), err_msg=name)
+        np.testing.assert_array_equal(s(xq, yq)[:, r], c(xq, yq))
+        np.testing.assert_array_equal(s(xq, yq, nu=(1, 1))[..., r], c(xq, yq, nu=(1, 1)))
+        np.testing.assert_array_equal(s.grid(X[::2], Y[::3])[..., r], c.grid(X[::2], Y[::3]))
+        np.testing.assert_array_equal(s.bezier_ordinates()[..., r], c.bezier_ordinates())
+        np.testing.assert_array_equal(s.bicubic_control_points()[..., r], c.bicubic_control_points())
+        assert s.integral()[r] == c.integral()
+
+
+def test_shapes_of_vector_evaluation():
+    s = TriSpline(X, Y, VALUES)
+    assert s(0.5, 1.0).shape == (3,)
+    assert s(np.zeros((4, 5)), 1.0).shape == (4, 5, 3)
+    assert s.value_and_gradient([0.1, 0.2], 1.0).shape == (3, 2, 3)
+    assert s.grid(X, Y).shape == (9, 11, 3)
+    assert s.bezier_ordinates().shape == (8, 10, 2, 10, 3)
+    assert s.bicubic_control_points().shape == (8, 10, 2, 4, 4, 3)
+
+
+@pytest.mark.parametrize("options", [dict(method="global", smoothing="auto"),
+                                     dict(method="global", smoothing="auto", solver="direct"),
+                                     dict(method="global")], ids=["auto-local", "auto-direct", "interp"])
+def test_rotating_and_scaling_the_values_rotates_and_scales_the_fit(options):
+    """One λ for all components ('auto' included): a per-component λ would break this."""
+    rng = np.random.default_rng(0)
+    noisy = VALUES + 0.05 * rng.standard_normal(VALUES.shape)
+    q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    s = TriSpline(X, Y, noisy, **options)
+    t = TriSpline(X, Y, 1e3 * noisy @ q.T, **options)
+    scale = np.abs(noisy).max()
+    assert np.abs(t.z - 1e3 * s.z @ q.T).max() <= 1e-6 * 1e3 * scale
+    assert np.abs(t.sxy - 1e3 * s.sxy @ q.T).max() <= 1e-6 * 1e3 * np.abs(s.sxy).max()
+    assert t.smoothing == s.smoothing or abs(t.smoothing - s.smoothing) <= 1e-6 * s.smoothing
+
+
+def test_vector_auto_shares_one_lambda_not_the_per_component_ones():
+    noisy = VALUES + 0.05 * np.random.default_rng(3).standard_normal(VALUES.shape)
+    s = TriSpline(X, Y, noisy, method="global", smoothing="auto")
+    own = [TriSpline(X, Y, np.ascontiguousarray(noisy[..., r]), method="global", smoothing="auto").smoothing
+           for r in range(3)]
+    assert len(set(own)) == 3 and s.smoothing not in own
+    assert min(own) / 10 < s.smoothing < max(own) * 10
+
+
+def test_vector_voids_are_nodes_and_weights_are_per_node():
+    data = VALUES.copy()
+    data[4, 5, 1] = np.nan             # one component missing: the node is a void for all
+    s = TriSpline(X, Y, data, method="global", smoothing=1e-2)
+    w = np.ones((9, 11))
+    w[4, 5] = 0.0
+    filled = VALUES.copy()
+    filled[4, 5] = 123.0
+    t = TriSpline(X, Y, filled, method="global", smoothing=1e-2, weights=w)
+    np.testing.assert_allclose(s.z, t.z, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"`weights` must have the shape of the node grid, \(9, 11\)"):
+        TriSpline(X, Y, VALUES, method="global", smoothing=1e-2, weights=np.ones((9, 11, 3)))
+
+
+def test_vector_boundary_and_parameters_round_trip():
+    s = TriSpline(X, Y, VALUES)
+    t = TriSpline(X, Y, VALUES, boundary=s.boundary)
+    np.testing.assert_array_equal(t.sxy, s.sxy)
+    u = TriSpline.from_parameters(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
+    np.testing.assert_array_equal(u(0.3, 0.7), s(0.3, 0.7))
+    with pytest.raises(ValueError, match=r"`z` must have shape \(9, 11\) or \(9, 11, d\)"):
+        TriSpline(X, Y, VALUES[None])

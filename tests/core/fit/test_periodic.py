@@ -1,0 +1,113 @@
+"""Closed directions (``periodic=``): C¹ across the seam, the data's repeated row checked,
+and the limits of the space said plainly (no C¹ interpolant on a doubly closed grid)."""
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline
+
+R, r = 3.0, 1.0
+
+
+def torus(m, n, du=2 * np.pi, dv=2 * np.pi, jitter=0.3, seed=0):
+    rng = np.random.default_rng(seed)
+    a, c = np.linspace(0, du, m + 1), np.linspace(0, dv, n + 1)
+    a[1:-1] += jitter * rng.uniform(-1, 1, m - 1) * (a[1] - a[0])
+    c[1:-1] += jitter * rng.uniform(-1, 1, n - 1) * (c[1] - c[0])
+    A, C = np.meshgrid(a, c, indexing="ij")
+    P = np.stack([(R + r * np.cos(C)) * np.cos(A), (R + r * np.cos(C)) * np.sin(A), r * np.sin(C)], -1)
+    return a, c, P
+
+
+def _seam_jump(s, along_x: bool) -> float:
+    """Largest jump of the cross derivative across the seam, relative to the derivative's size."""
+    if along_x:
+        t = np.linspace(s.y[0], s.y[-1], 301)
+        d0 = s(np.full_like(t, s.x[0]), t, nu=(1, 0))
+        d1 = s(np.full_like(t, s.x[-1]), t, nu=(1, 0))
+    else:
+        t = np.linspace(s.x[0], s.x[-1], 301)
+        d0 = s(t, np.full_like(t, s.y[0]), nu=(0, 1))
+        d1 = s(t, np.full_like(t, s.y[-1]), nu=(0, 1))
+    return float(np.abs(d0 - d1).max() / np.abs(d0).max())
+
+
+@pytest.mark.parametrize("m, n", [(12, 8), (13, 9)])
+def test_closed_along_x_interpolates_and_is_c1_across_the_seam(m, n):
+    a, c, P = torus(m, n, dv=np.pi)
+    P[-1] = P[0]
+    s = TriSpline(a, c, P, method="global", periodic=(True, False))
+    assert s.periodic == (True, False)
+    assert np.abs(s(a[:, None], c[None, :]) - P).max() < 1e-12
+    assert _seam_jump(s, True) < 1e-12
+    # without closing, the same grid creases at the seam
+    t = TriSpline(a, c, P, method="global")
+    assert _seam_jump(t, True) > 1e-3
+
+
+def test_closed_along_y_is_the_transpose_of_closed_along_x():
+    a, c, P = torus(10, 7, dv=np.pi)
+    P[-1] = P[0]
+    s = TriSpline(a, c, P, method="global", periodic=(True, False))
+    t = TriSpline(c, a, np.swapaxes(P, 0, 1), method="global", periodic=(False, True))
+    assert _seam_jump(t, False) < 1e-12
+    q = np.random.default_rng(0).uniform(0, 1, (2, 40))
+    xq, yq = a[0] + q[0] * (a[-1] - a[0]), c[0] + q[1] * (c[-1] - c[0])
+    np.testing.assert_allclose(t(yq, xq), s(xq, yq), rtol=0, atol=1e-8)   # KKT rounding: ~1e-9
+
+
+def test_both_closed_smooths_exactly_c1_and_interpolation_is_refused():
+    a, c, P = torus(24, 18)
+    P[-1] = P[0]
+    P[:, -1] = P[:, 0]
+    with pytest.raises(ValueError, match=r"no C¹ interpolant in general.*smoothing=1e-6"):
+        TriSpline(a, c, P, method="global", periodic=(True, True))
+    s = TriSpline(a, c, P, method="global", periodic=(True, True), smoothing=1e-6)
+    assert _seam_jump(s, True) < 1e-11 and _seam_jump(s, False) < 1e-11
+    assert np.abs(s(a[:, None], c[None, :]) - P).max() < 2e-3        # least squares, near the points
+
+
+def test_functions_constant_along_the_closed_direction_are_reproduced():
+    x = np.linspace(0, 1, 9)
+    y = np.linspace(-1, 2, 7)
+    z = np.broadcast_to(1 + 2 * y - 0.5 * y ** 2, (9, 7)).copy()
+    s = TriSpline(x, y, z, method="global", periodic=(True, False))
+    xq, yq = np.meshgrid(np.linspace(0, 1, 17), np.linspace(-1, 2, 13), indexing="ij")
+    np.testing.assert_allclose(s(xq, yq), 1 + 2 * yq - 0.5 * yq ** 2, rtol=0, atol=1e-12)
+
+
+def test_closed_data_errors_name_the_fix():
+    x = np.linspace(0, 1, 6)
+    y = np.linspace(0, 1, 5)
+    z = np.cos(2 * np.pi * x)[:, None] + y[None, :]
+    bad = z.copy()
+    bad[-1, 2] += 0.1
+    with pytest.raises(ValueError, match=r"periodic along x needs the last node row to repeat the first.*"
+                                         r"z\[-1, 2\]"):
+        TriSpline(x, y, bad, method="global", periodic=(True, False))
+    with pytest.raises(ValueError, match="periodic.*needs method='global'"):
+        TriSpline(x, y, z, periodic=(True, False))
+    with pytest.raises(ValueError, match="a pair of bools"):
+        TriSpline(x, y, z, method="global", periodic=(1, 0))
+    with pytest.raises(ValueError, match="at least 3 cells; `y` has 2"):
+        TriSpline(x, y[::2], z[:, ::2], method="global", periodic=(False, True))
+    with pytest.raises(ValueError, match=r"'sx_left' names a side that the closed direction turns into a seam"):
+        TriSpline(x, y, z, method="global", periodic=(True, False), slopes=dict(sx_left=np.zeros(5)))
+    with pytest.raises(ValueError, match="solved directly"):
+        TriSpline(x, y, z, method="global", periodic=(True, False), solver="iterative")
+
+
+def test_closed_smoothing_counts_the_repeated_row_once():
+    """A repeated row that counted twice would pull the fit towards the seam's data."""
+    rng = np.random.default_rng(4)
+    x = np.linspace(0, 1, 13)
+    y = np.linspace(0, 1, 9)
+    z = np.cos(2 * np.pi * x)[:, None] * (1 + y[None, :]) + 0.1 * rng.standard_normal((13, 9))
+    z[-1] = z[0]
+    s = TriSpline(x, y, z, method="global", periodic=(True, False), smoothing=1.0)
+    # shifting the seam by whole cells gives the same fit, shifted
+    k = 5
+    x2 = x.copy()
+    z2 = np.vstack([z[k:-1], z[:k + 1]])
+    t = TriSpline(x2, y, z2, method="global", periodic=(True, False), smoothing=1.0)
+    np.testing.assert_allclose(t.z[:-1], np.vstack([s.z[k:-1], s.z[:k]]), rtol=0, atol=1e-9)
