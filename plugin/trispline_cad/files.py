@@ -2,8 +2,8 @@
 
 The file extension picks the format.  The formats are one table,
 :data:`WRITERS` (extension → what it takes, its writer, a description): STEP,
-BREP (from an OCC shape), STL, PLY, GLB, 3MF (from a mesh, or an OCC shape
-meshed first).  :data:`FORMATS`, the dispatch of :func:`export` and the
+BREP (from an OCC shape), STL, PLY, GLB, 3MF, OBJ (from a mesh, or an OCC
+shape meshed first).  :data:`FORMATS`, the dispatch of :func:`export` and the
 ``trispline`` command's help all come from it.
 
 Every write goes to a temporary file in the destination directory which is
@@ -194,6 +194,24 @@ def _write_3mf(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> 
                         b'<build><item objectid="1"/></build></model>')
 
 
+def _write_obj(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> None:
+    """Wavefront OBJ text: ``v`` lines (``repr`` digits: exact), ``vn`` the mesh's vertex normals
+    (the exact ones of :func:`~trispline_cad.mesh.to_mesh`), ``f v//vn`` 1-based; no units."""
+    vertices = np.asarray(mesh.vertices, dtype=float)
+    normals = np.asarray(mesh.vertex_normals, dtype=float)
+    faces = np.asarray(mesh.faces, dtype=np.int64) + 1
+    with open(tmp, "w", encoding="ascii", newline="\n") as handle:
+        handle.write(f"# trispline: {len(vertices)} vertices, {len(faces)} triangles\n")
+        for prefix, rows in (("v", vertices), ("vn", normals)):
+            line = f"{prefix} %r %r %r\n"
+            for start in range(0, len(rows), batch):
+                chunk = rows[start:start + batch]
+                handle.write((line * len(chunk)) % tuple(chunk.ravel().tolist()))
+        for start in range(0, len(faces), batch):
+            chunk = np.repeat(faces[start:start + batch], 2, axis=1)
+            handle.write(("f %d//%d %d//%d %d//%d\n" * len(chunk)) % tuple(chunk.ravel().tolist()))
+
+
 def _trimesh_writer(file_type: str) -> Callable[[trimesh.Trimesh, pathlib.Path], None]:
     """A writer that lets trimesh encode ``file_type``."""
     def write(mesh: trimesh.Trimesh, tmp: pathlib.Path) -> None:
@@ -228,6 +246,7 @@ WRITERS: dict[str, Writer] = {
     ".ply": Writer("mesh", _trimesh_writer("ply"), "binary PLY (trimesh)"),
     ".glb": Writer("mesh", _trimesh_writer("glb"), "binary glTF (trimesh)"),
     ".3mf": Writer("mesh", _write_3mf, "3MF core, one object in millimetres (written here)"),
+    ".obj": Writer("mesh", _write_obj, "Wavefront OBJ text with vertex normals, exact digits (written here)"),
 }
 #: Every extension :func:`export` understands.
 FORMATS = tuple(WRITERS)

@@ -157,10 +157,42 @@ def test_3mf_is_exact_and_reloads(tmp_path, solid_mesh):
     assert back.volume == pytest.approx(solid_mesh.volume, rel=1e-12)
 
 
-@pytest.mark.parametrize("ext", ["stl", "3mf"])
+def read_obj(path):
+    """Parse an OBJ file with the standard library: (vertices, normals, triangles, normal indices)."""
+    v, vn, f, fn = [], [], [], []
+    for line in path.read_text(encoding="ascii").splitlines():
+        kind, *rest = line.split()
+        if kind == "v":
+            v.append([float(t) for t in rest])
+        elif kind == "vn":
+            vn.append([float(t) for t in rest])
+        elif kind == "f":
+            pairs = [t.split("//") for t in rest]
+            f.append([int(a) - 1 for a, _ in pairs])
+            fn.append([int(b) - 1 for _, b in pairs])
+        else:
+            assert kind == "#", line
+    return np.array(v), np.array(vn), np.array(f), np.array(fn)
+
+
+def test_obj_is_exact_with_the_exact_normals_and_reloads(tmp_path, solid_mesh):
+    out = export(solid_mesh, tmp_path / "m.obj")
+    vertices, normals, triangles, normal_index = read_obj(out)
+    np.testing.assert_array_equal(vertices, solid_mesh.vertices)      # repr() round trip
+    np.testing.assert_array_equal(normals, solid_mesh.vertex_normals)  # to_mesh's exact normals
+    np.testing.assert_array_equal(triangles, solid_mesh.faces)        # 1-based in the file
+    np.testing.assert_array_equal(normal_index, solid_mesh.faces)
+    back = trimesh.load(out, force="mesh", process=False)
+    assert len(back.faces) == len(solid_mesh.faces)
+    assert back.is_watertight
+    assert back.volume == pytest.approx(solid_mesh.volume, rel=1e-12)
+
+
+@pytest.mark.parametrize("ext", ["stl", "3mf", "obj"])
 def test_occ_shapes_are_meshed_watertight(tmp_path, part, ext):
     out = export(part, tmp_path / f"p.{ext}", tolerance=0.01)
-    back = trimesh.load(out, force="mesh") if ext == "stl" else trimesh.Trimesh(*read_3mf(out))
+    back = (trimesh.load(out, force="mesh") if ext == "stl" else trimesh.Trimesh(*read_3mf(out)) if ext == "3mf"
+            else trimesh.Trimesh(read_obj(out)[0], read_obj(out)[2]))
     back.merge_vertices()
     assert back.is_watertight
     assert back.volume == pytest.approx(volume(part.wrapped), rel=1e-2)
@@ -203,11 +235,11 @@ def test_written_files_get_ordinary_permissions(tmp_path, part):
 
 def test_unknown_extension_lists_the_allowed_ones(tmp_path, part):
     with pytest.raises(ValueError, match=r"unknown output extension '\.iges'.*choose one of \.step, \.stp, "
-                                         r"\.brep, \.stl, \.ply, \.glb, \.3mf"):
+                                         r"\.brep, \.stl, \.ply, \.glb, \.3mf, \.obj"):
         export(part, tmp_path / "p.iges")
     with pytest.raises(ValueError, match="unknown output extension ''"):
         export(part, tmp_path / "noext")
-    assert FORMATS == (".step", ".stp", ".brep", ".stl", ".ply", ".glb", ".3mf")
+    assert FORMATS == (".step", ".stp", ".brep", ".stl", ".ply", ".glb", ".3mf", ".obj")
     assert files(tmp_path) == []
 
 
@@ -282,7 +314,7 @@ def test_mesh_bytes_match_trimesh(tmp_path, solid_mesh):
     np.testing.assert_array_equal(loaded.faces, solid_mesh.faces)
 
 
-@pytest.mark.parametrize("suffix", [".stl", ".ply", ".glb", ".3mf"])
+@pytest.mark.parametrize("suffix", [".stl", ".ply", ".glb", ".3mf", ".obj"])
 @pytest.mark.parametrize("far", [1e39, 1e300, np.inf])
 def test_a_mesh_beyond_32_bit_floats_is_never_written(tmp_path, suffix, far):
     mesh = trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [0, 1, -far]], faces=[[0, 1, 2]], process=False)
