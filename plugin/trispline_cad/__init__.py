@@ -52,6 +52,9 @@ _LAZY = {
     "main": ".cli",
     "TriSplineSolid": ".adapters.build123d",
     "trispline_surface": ".adapters.build123d",
+    "trisurface": ".adapters.build123d",
+    "make_point_shell": ".brep.points", "make_point_solid": ".brep.points",
+    "grid_parameters": "trispline_core",
 }
 
 __all__ = [
@@ -64,6 +67,8 @@ __all__ = [
     "export", "read_step", "read_brep",
     # lazy
     "render", "main", "TriSplineSolid", "trispline_surface",
+    # surfaces through 3-D points
+    "trisurface", "make_point_shell", "make_point_solid", "grid_parameters",
 ]
 
 

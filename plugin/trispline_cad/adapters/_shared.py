@@ -15,7 +15,7 @@ from trispline_core import TriSpline
 
 from .._common import check_real
 
-__all__ = ["resolve_spline", "check_base"]
+__all__ = ["resolve_spline", "resolve_point_spline", "check_base"]
 
 
 def resolve_spline(x: ArrayLike | TriSpline, y: ArrayLike | None, z: ArrayLike | None,
@@ -47,3 +47,31 @@ def check_base(base, name: str = "base", *, optional: bool = True) -> float | No
             return None
         raise TypeError(f"`{name}` is required: the z level of the flat base of the solid")
     return check_real(base, name)
+
+
+def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, Any]) -> TriSpline:
+    """A vector :class:`TriSpline` through a grid of 3-D points (or a ready one, checked).
+
+    ``points`` of shape ``(m+1, n+1, 3)``; the parameters are
+    :func:`trispline_core.grid_parameters` of ``kind``; ``spline_options`` go to
+    ``TriSpline`` (``method`` defaults to ``'global'``: the recursion's boundary
+    estimate is not meant for curved sheets).
+    """
+    if isinstance(points, TriSpline):
+        if spline_options or periodic != (False, False):
+            given = sorted(spline_options) + (["periodic"] if periodic != (False, False) else [])
+            raise TypeError("a ready TriSpline was passed, so " + ", ".join(f"`{g}`" for g in given)
+                            + " must not be given (they are only used to build a new spline)")
+        if points.value_shape != (3,):
+            raise ValueError("`points` is a TriSpline of value shape "
+                             f"{points.value_shape}; a surface through points needs 3 components")
+        return points
+    from trispline_core import grid_parameters
+    from trispline_core._validation import as_float_array
+    p = as_float_array(points, "points")
+    if p.ndim != 3 or p.shape[2] != 3:
+        raise ValueError(f"`points` must have shape (m+1, n+1, 3) (a grid of points in space), got {p.shape}")
+    u, v = grid_parameters(p, kind)
+    options = dict(method="global")
+    options.update(spline_options)
+    return TriSpline(u, v, p, periodic=periodic, **options)

@@ -21,9 +21,9 @@ from trispline_core import TriSpline
 
 from .._common import check_tolerance
 from ..brep import DEFAULT_TOLERANCE, check_surface_mode, make_brep
-from ._shared import check_base, resolve_spline
+from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["TriSplineSolid", "trispline_surface"]
+__all__ = ["TriSplineSolid", "trispline_surface", "trisurface"]
 
 
 class TriSplineSolid(BasePartObject):
@@ -126,3 +126,24 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
     spline: TriSpline = resolve_spline(x, y, z, spline_options)
     topods, _ = make_brep(spline, None, surface, tolerance)
     return Shell(topods) if surface == "exact" else Face(topods)
+
+
+def trisurface(points, *, kind: str = "chord", periodic=(False, False), **spline_options) -> Shell | Solid:
+    """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
+    (a ``Solid`` when closed in both directions).
+
+    Parameters are those of ``cq.Workplane.trisurface``: ``points`` of shape
+    ``(m+1, n+1, 3)`` (or a ready vector spline), ``kind`` of parameters,
+    ``periodic`` closed directions, ``spline_options`` for ``TriSpline``.  The shell
+    works in ``BuildPart`` like any surface: ``thicken(shell.faces(), 1)`` or
+    ``offset(...)`` make a wall of it, ``add(solid)`` a closed body.
+
+    >>> from build123d import Part                                          # doctest: +SKIP
+    >>> shell = trisurface(points)                                          # doctest: +SKIP
+    """
+    from ..brep.points import make_point_shell, make_point_solid
+    spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
+                                  else (periodic, periodic), spline_options)
+    if all(spline.periodic):
+        return Solid(make_point_solid(spline))
+    return Shell(make_point_shell(spline))

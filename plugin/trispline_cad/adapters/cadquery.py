@@ -26,9 +26,9 @@ from trispline_core import TriSpline
 
 from .._common import check_tolerance
 from ..brep import DEFAULT_TOLERANCE, SURFACE_MODES, check_surface_mode, make_brep
-from ._shared import check_base, resolve_spline
+from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["trispline", "SURFACE_MODES", "COMBINE_MODES"]
+__all__ = ["trispline", "trisurface", "SURFACE_MODES", "COMBINE_MODES"]
 
 COMBINE_MODES = (True, False, "a", "s", "cut")
 """Values of ``combine`` accepted by CadQuery's own solids (``box`` …)."""
@@ -113,4 +113,48 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     return self._combineWithBase(placed.vals(), combine, clean)
 
 
+def trisurface(self: cq.Workplane, points, *, kind: str = "chord", periodic=(False, False),
+               **spline_options) -> cq.Workplane:
+    """The exact C¹ surface through a grid of 3-D points, at each point on the stack.
+
+    Registered as ``cq.Workplane.trisurface`` (like ``Workplane.parametricSurface``,
+    but through the points exactly and made of exact cubic triangles).
+
+    Parameters
+    ----------
+    points : (m+1, n+1, 3) array_like or TriSpline
+        The grid of points (in the workplane's local coordinates), or a ready vector
+        spline.  A closed direction repeats its first row (column) as the last.
+    kind : {'chord', 'centripetal', 'uniform'}, optional
+        Parameters of the points (:func:`trispline_core.grid_parameters`).
+    periodic : (bool, bool), optional
+        Close the surface along the first / second index (C¹ across the seam, the seam
+        edges shared).  Closed in both directions, the result is a solid; this needs
+        ``smoothing`` (e.g. ``1e-6``), since such a grid has no C¹ interpolant in general.
+    **spline_options
+        Passed to ``TriSpline(u, v, points, method='global', ...)`` (``smoothing``,
+        ``weights`` …).
+
+    Returns
+    -------
+    cadquery.Workplane
+        A ``cq.Shell`` (one face per triangle) per point on the stack, or a
+        ``cq.Solid`` for a surface closed in both directions.
+
+    Examples
+    --------
+    >>> import cadquery as cq, numpy as np                                # doctest: +SKIP
+    >>> a, b = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 2 * np.pi, 17), indexing="ij")
+    >>> tube = np.stack([np.cos(b), np.sin(b), 5 * a], axis=-1)           # doctest: +SKIP
+    >>> wp = cq.Workplane().trisurface(tube, periodic=(False, True))      # doctest: +SKIP
+    """
+    from ..brep.points import make_point_shell, make_point_solid
+    spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
+                                  else (periodic, periodic), spline_options)
+    shape: cq.Shape = (cq.Solid(make_point_solid(spline)) if all(spline.periodic)
+                       else cq.Shell(make_point_shell(spline)))
+    return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
+
+
 cq.Workplane.trispline = trispline
+cq.Workplane.trisurface = trisurface

@@ -2,6 +2,8 @@
 
 * :mod:`.exact`       — the spline itself: one trimmed bicubic Bézier face per
   triangle (``make_shell``, ``make_solid``, ``MAX_EXACT_FACES``);
+* :mod:`.points`      — surfaces through 3-D point grids (vector splines), open or
+  closed: ``make_point_shell``, ``make_point_solid``;
 * :mod:`.bspline`     — one bicubic B-spline face within a tolerance
   (``make_bspline_face``, ``make_bspline_solid``, ``MAX_BSPLINE_POLES``);
 * :mod:`._builder`    — the topology both share: ``BRep_Builder`` wrapper, curves,
@@ -68,6 +70,12 @@ def make_brep(spline: TriSpline, base: float | None = None, mode: str = "exact",
         None in exact mode; the measured max |B-spline − spline| in B-spline mode.
     """
     mode = check_surface_mode(mode)
+    if getattr(spline, "value_shape", ()) == (3,):   # a surface through 3-D points (:mod:`.points`)
+        from .points import make_point_shell, make_point_solid
+        if base is not None or mode != "exact":
+            raise ValueError("a surface through 3-D points is built exactly and has no base: give "
+                             "mode='exact' and no `base` (a surface closed in both directions is a solid)")
+        return (make_point_solid(spline) if all(spline.periodic) else make_point_shell(spline)), None
     if mode == "exact":
         return (make_shell(spline) if base is None else make_solid(spline, base)), None
     if base is None:

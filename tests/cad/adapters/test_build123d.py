@@ -129,3 +129,21 @@ def test_bad_inputs():
         trispline_surface(s, surface="exactly")
     with pytest.raises(ValueError, match="`z` must have shape"):
         trispline_surface(x, y, z[:, :-1])
+
+
+def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
+    import numpy as np
+    from build123d import Shell, Solid, thicken
+    from trispline_cad import trisurface
+    a, b = np.meshgrid(np.linspace(0, np.pi / 2, 7), np.linspace(0, np.pi / 2, 6), indexing="ij")
+    sheet = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
+    shell = trisurface(sheet)
+    assert isinstance(shell, Shell) and shell.is_valid and len(shell.faces()) == 2 * 6 * 5
+    wall = thicken(shell.faces()[0], 0.1)
+    assert wall.is_valid and wall.volume > 0
+    a, b = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, 2 * np.pi, 9), indexing="ij")
+    torus = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
+    torus[-1], torus[:, -1] = torus[0], torus[:, 0]
+    solid = trisurface(torus, periodic=(True, True), smoothing=1e-6)
+    assert isinstance(solid, Solid) and solid.is_valid
+    assert abs(solid.volume - 2 * np.pi ** 2 * 3) < 0.05 * solid.volume

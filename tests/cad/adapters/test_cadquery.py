@@ -175,3 +175,21 @@ def test_bad_mode_base_combine():
         cq.Workplane().trispline(s, mode="bspline", tolerance="fine")
     with pytest.raises(ValueError, match="unknown `combine` 'add'"):
         cq.Workplane().trispline(s, base=0, combine="add")
+
+
+def test_trisurface_puts_the_exact_surface_through_points_on_the_stack():
+    import numpy as np
+    a, b = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 2 * np.pi, 13), indexing="ij")
+    tube = np.stack([np.cos(b) * (1 + 0.2 * a), np.sin(b) * (1 + 0.2 * a), 3 * a], axis=-1)
+    tube[:, -1] = tube[:, 0]
+    wp = cq.Workplane().pushPoints([(0, 0), (10, 0)]).trisurface(tube, periodic=(False, True))
+    shells = wp.vals()
+    assert len(shells) == 2 and all(isinstance(s, cq.Shell) and s.isValid() for s in shells)
+    assert len(shells[0].Faces()) == 2 * 6 * 12
+    assert abs(shells[1].Center().x - shells[0].Center().x - 10) < 1e-9
+    # through every point, in the workplane's coordinates
+    verts = np.array([v.toTuple() for v in shells[0].Vertices()])
+    d = np.linalg.norm(tube.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1)
+    assert d.max() < 1e-9
+    with pytest.raises(ValueError, match=r"`points` must have shape \(m\+1, n\+1, 3\)"):
+        cq.Workplane().trisurface(tube[..., :2])
