@@ -27,9 +27,11 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
-from .grids import MAX_NODES, load_grid
+from .grids import GRID_READERS, MAX_NODES, RasterNote, load_grid
 
 if TYPE_CHECKING:
     from trispline_core import TriSpline
@@ -55,10 +57,10 @@ _METHODS = ("auto",) + _FIT_METHODS
 _DEMO_BASE = 0.0
 
 _INPUT_HELP = (
-    "input grid: .npz with exactly the arrays x (1-D), y (1-D), z (2-D, z[i, j] = f(x[i], y[j])); "
-    ".npy with z only; or .csv holding the z matrix, one ROW per x node and one column per y node "
-    "(row r is x index r).  For .npy and .csv the nodes are evenly spaced by --dx/--dy (default 1).  "
-    f"At most {MAX_NODES:,} nodes.")
+    "input grid, by extension: " + "; ".join(f"{ext}: {reader.description}" for ext, reader in GRID_READERS.items())
+    + ".  For .npy, .csv and images the nodes are evenly spaced by --dx/--dy (default 1) or, for images, "
+    "--size.  Rasters (.tif, .asc, .png) are north-up: their first row is the northern edge, y increases "
+    f"northwards (--flip-y for files the other way round).  At most {MAX_NODES:,} nodes.")
 _OUTPUT_HELP = (
     f"output file; its extension picks the type: {'/'.join(SHAPE_FORMATS)} (exact OCC B-rep) "
     f"or {'/'.join(MESH_FORMATS)} (triangle mesh sampled from the exact patches)")
@@ -70,7 +72,7 @@ _TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more t
 
 
 #: The options that take a number (possibly negative).
-_NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples")
+_NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples", "--z-scale")
 #: A negative number as float() reads it; argparse's own test (``-5``, ``-.5``) misses ``-1e-3`` and ``-inf``
 #: and then takes the number for an option ("expected one argument").
 _NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?|-(inf|infinity|nan)", re.IGNORECASE)
@@ -145,6 +147,34 @@ def _finite(text: str) -> float:
     return value
 
 
+def _nonzero(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a nonzero number, got {text!r}") from None
+    if not (math.isfinite(value) and value != 0):
+        raise argparse.ArgumentTypeError(f"must be a nonzero finite number, got {text!r}")
+    return value
+
+
+_SIZE = re.compile(r"\s*([^x×]+?)\s*(?:[x×]\s*([^x×]+?)\s*)?", re.IGNORECASE)
+
+
+def _extent(text: str) -> float | tuple[float, float]:
+    """``--size``: ``W`` or ``WxH``, positive numbers."""
+    match = _SIZE.fullmatch(text)
+    try:
+        if match is None:
+            raise ValueError
+        values = [float(v) for v in match.groups() if v is not None]
+    except ValueError:
+        values = []
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"must be WIDTH or WIDTHxHEIGHT, positive numbers in model units "
+                                         f"(e.g. 100 or 100x60), got {text!r}")
+    return values[0] if len(values) == 1 else (values[0], values[1])
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``trispline`` command (for ``--help`` and tests)."""
     common = _Parser(add_help=False)
@@ -155,8 +185,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     fit = _Parser(add_help=False)
     fit.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
-    fit.add_argument("--dx", type=_positive, help="node spacing along x for .npy/.csv input (default 1)")
-    fit.add_argument("--dy", type=_positive, help="node spacing along y for .npy/.csv input (default 1)")
+    fit.add_argument("--dx", type=_positive,
+                     help="node spacing along x for .npy/.csv input and heightmap images (default 1)")
+    fit.add_argument("--dy", type=_positive,
+                     help="node spacing along y for .npy/.csv input and heightmap images (default 1)")
+    fit.add_argument("--flip-y", action="store_true",
+                     help="mirror the grid north-south (y -> y0 + y1 - y): for files whose first row is the "
+                          "southern edge, e.g. a DEM saved from an array with row 0 at the smallest y")
+    fit.add_argument("--z-scale", type=_nonzero, metavar="H",
+                     help="heightmap images (.png, .tif without geo tags): the height of full white in model "
+                          "units (default 1; black is 0; negative puts white lowest)")
+    fit.add_argument("--size", type=_extent, metavar="W[xH]",
+                     help="heightmap images: the x extent in model units, first to last pixel centre (y by the "
+                          "aspect ratio), or WxH; default one unit per pixel")
     fit.add_argument("--method", choices=_METHODS, default="auto",
                      help="how the node derivatives are found: 'recursion' (the paper's scheme, exact on "
                           "smooth data, rings on noisy or measured grids), 'global' (energy-minimising fit) or "
@@ -262,10 +303,23 @@ def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline
     ``auto`` with no ``--smoothing``: the recursion, kept bit for bit when its
     overshoot (:meth:`TriSpline.overshoot`) is at most ``_RINGING_THRESHOLD``, else
     refitted with ``method="global", smoothing="auto"`` (the warning is not shown).
+    A grid with NaN voids (NODATA cells of a raster) needs smoothing to fill them:
+    ``auto`` then fits ``method="global", smoothing="auto"`` directly, and the
+    interpolating methods are refused with that advice.
     """
     from trispline_core import RecursionRingingWarning, TriSpline
     note = ""
-    if method == "auto" and smoothing is None:
+    voids = int(np.isnan(z).sum())
+    if voids and smoothing is None and method != "auto":
+        what, fix = (("the recursion needs every node", "--method auto or --method global --smoothing auto")
+                     if method == "recursion" else
+                     ("--method global without --smoothing interpolates every node", "--smoothing auto (or a λ)"))
+        raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NODATA or NaN) and {what}; "
+                         f"use {fix} to fill them")
+    if method == "auto" and smoothing is None and voids:
+        spline = TriSpline(x, y, z, method="global", smoothing="auto")
+        note = f" (auto: {voids:,} void{'s' * (voids > 1)} to fill)"
+    elif method == "auto" and smoothing is None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RecursionRingingWarning)
             spline = TriSpline(x, y, z, method="recursion")
@@ -294,8 +348,15 @@ def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline
 
 
 def _spline(args, progress: _Progress) -> tuple[TriSpline, str]:
-    with progress.stage("reading grid"):
-        x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy)
+    with progress.stage("reading grid"), warnings.catch_warnings(record=True) as notes:
+        warnings.simplefilter("always", RasterNote)
+        x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy, flip_y=args.flip_y, z_scale=args.z_scale,
+                            size=args.size)
+    for note in notes:
+        if not issubclass(note.category, RasterNote):
+            warnings.showwarning(note.message, note.category, note.filename, note.lineno)
+        elif not args.quiet:
+            print(f"{_PROG}: note: {note.message}", file=sys.stderr)
     with progress.stage("fitting spline"):
         return _fit(x, y, z, args.method, args.smoothing, args.quiet)
 

@@ -207,7 +207,7 @@ def test_csv_errors(capsys, tmp_path, out):
 
 
 def test_bad_outputs(capsys, tmp_path, grid, out):
-    assert "unknown output extension '.obj'" in fails(capsys, ["build", grid, "-o", out / "s.obj"], out)
+    assert "unknown output extension '.iges'" in fails(capsys, ["build", grid, "-o", out / "s.iges"], out)
     (out / "dir.step").mkdir()
     assert "is a directory" in fails(capsys, ["build", grid, "-o", out / "dir.step"], out)
     assert "does not exist" in fails(capsys, ["build", grid, "-o", out / "no" / "s.step"], out)
@@ -404,7 +404,7 @@ def test_negative_numbers_reach_every_numeric_options_own_check(capsys, out, opt
 
 
 def test_every_numeric_option_is_listed_for_negative_numbers():
-    numeric = {cli._positive, cli._finite, cli._smoothing, int}
+    numeric = {cli._positive, cli._finite, cli._smoothing, cli._nonzero, int}
     parser = cli.build_parser()
     found = set()
     for sub in parser._subparsers._group_actions[0].choices.values():
@@ -442,9 +442,11 @@ def test_help_and_argument_errors_import_neither_numba_nor_occ():
     import subprocess
     import sys
     code = ("import sys\nfrom trispline_cad.cli import main\n"
-            "for argv in (['--help'], ['build', 'missing.npz', '-o', 'x.stl', '--base', 'abc']):\n"
+            "for argv in (['--help'], ['build', 'missing.npz', '-o', 'x.stl', '--base', 'abc'],\n"
+            "             ['build', 'missing.tif', '-o', 'x.obj'], ['build', 'a.png', '-o', 'x.stl', '--size', 'x']):\n"
             "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
-            "heavy = sorted(m for m in ('numba', 'OCP', 'cadquery', 'trimesh', 'trispline_core') if m in sys.modules)\n"
+            "heavy = sorted(m for m in ('numba', 'OCP', 'cadquery', 'trimesh', 'trispline_core', 'tifffile', 'PIL')\n"
+            "               if m in sys.modules)\n"
             "print('HEAVY', heavy)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert "HEAVY []" in out.stdout, out.stdout + out.stderr
@@ -456,3 +458,117 @@ def test_importing_the_package_before_cadquery_still_registers_the_workplane_met
     code = "import trispline_cad\nimport cadquery as cq\nprint(hasattr(cq.Workplane, 'trispline'))\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == "True", out.stderr
+
+
+# --------------------------------------------------------------------------- rasters and OBJ
+
+def test_build_obj_solid(capsys, grid, out):
+    assert main(["build", str(grid), "-o", str(out / "part.obj"), "--base", "0"]) == 0
+    assert "part.obj: closed mesh" in capsys.readouterr().out
+    mesh = trimesh.load(out / "part.obj", force="mesh", process=False)
+    assert mesh.is_watertight
+    assert mesh.volume == pytest.approx(exact_volume(grid, 0.0), rel=1e-3)
+    assert sorted(os.listdir(out)) == ["part.obj"]
+
+
+def _geotiff(path, rows, nodata=None):
+    """A north-up GeoTIFF: 2 × 3 m pixels, the top-left corner at (500, 800), pixel is area."""
+    tags = [(33550, "d", 3, (2.0, 3.0, 0.0)), (33922, "d", 6, (0, 0, 0, 500.0, 800.0, 0))]
+    if nodata is not None:
+        tags.append((42113, "s", 0, nodata, True))
+    import tifffile
+    tifffile.imwrite(path, np.asarray(rows, dtype=np.float32), extratags=tags)
+    return path
+
+
+def test_build_geotiff_comes_out_north_up(capsys, tmp_path, out):
+    xc = 500 + 2.0 * (np.arange(6) + 0.5)
+    yc = 800 - 3.0 * (np.arange(5) + 0.5)
+    rows = xc[None, :] + 10 * yc[:, None] - 8000         # z = x + 10 y - 8000: north is higher
+    dem = _geotiff(tmp_path / "dem.tif", rows)
+    assert main(["build", str(dem), "-o", str(out / "dem.stl"), "--method", "recursion", "-q"]) == 0
+    mesh = trimesh.load(out / "dem.stl", force="mesh")
+    np.testing.assert_allclose(mesh.bounds[:, :2], [[501, 786.5], [511, 798.5]], rtol=1e-6)
+    v = mesh.vertices                                     # a plane is reproduced: z = x + 10 y - 8000
+    np.testing.assert_allclose(v[:, 2], v[:, 0] + 10 * v[:, 1] - 8000, atol=1e-3)
+    assert main(["build", str(dem), "-o", str(out / "flip.stl"), "--flip-y", "--method", "recursion", "-q"]) == 0
+    v = trimesh.load(out / "flip.stl", force="mesh").vertices
+    np.testing.assert_allclose(v[:, 2], v[:, 0] + 10 * (786.5 + 798.5 - v[:, 1]) - 8000, atol=1e-3)
+
+
+def test_build_asc_with_voids_fills_them_and_interpolation_is_refused(capsys, tmp_path, out):
+    rows = np.add.outer(np.arange(5.0)[::-1], np.arange(6.0)) ** 2 / 10
+    rows[2, 3] = -9999
+    body = "\n".join(" ".join(f"{v:g}" for v in row) for row in rows)
+    path = tmp_path / "dem.asc"
+    path.write_text(f"ncols 6\nnrows 5\nxllcenter 0\nyllcenter 0\ncellsize 1\nNODATA_value -9999\n{body}\n")
+    assert main(["build", str(path), "-o", str(out / "dem.stl"), "--base", "-1"]) == 0
+    text = capsys.readouterr().out
+    assert "method global (auto: 1 void to fill), smoothing λ" in text
+    line = fails(capsys, ["build", path, "-o", out / "r.stl", "--method", "recursion"], out)
+    assert "1 void (NODATA or NaN) and the recursion needs every node; use --method auto" in line
+    line = fails(capsys, ["build", path, "-o", out / "g.stl", "--method", "global"], out)
+    assert "use --smoothing auto (or a λ) to fill them" in line
+    bad = tmp_path / "bad.asc"
+    bad.write_text("ncols 6\nnrows five\n")
+    assert "bad.asc': line 2: header field 'nrows' needs one number, got 'five'" in fails(
+        capsys, ["build", bad, "-o", out / "b.stl"], out)
+
+
+def test_build_png_heightmap_with_size_and_z_scale(capsys, tmp_path, out):
+    from PIL import Image
+    picture = np.zeros((3, 5), dtype=np.uint16)
+    picture[0, -1] = 65535                                # the top right corner is white
+    Image.fromarray(picture).save(tmp_path / "h.png")
+    for flip, corner in ((False, [40.0, 20.0]), (True, [40.0, 0.0])):
+        argv = ["build", str(tmp_path / "h.png"), "-o", str(out / "h.obj"), "--size", "40x20", "--z-scale", "3",
+                "--method", "recursion", "-q"] + (["--flip-y"] if flip else [])
+        assert main(argv) == 0
+        mesh = trimesh.load(out / "h.obj", force="mesh", process=False)
+        np.testing.assert_allclose(mesh.bounds[:, :2], [[0, 0], [40, 20]])
+        top = mesh.vertices[np.argmax(mesh.vertices[:, 2])]
+        np.testing.assert_allclose(top, corner + [3.0])
+
+
+def test_colour_notes_are_printed_unless_quiet(capsys, tmp_path, out):
+    from PIL import Image
+    rgb = np.zeros((3, 4, 3), dtype=np.uint8)
+    rgb[1, 1] = (200, 10, 10)
+    Image.fromarray(rgb).save(tmp_path / "c.png")
+    assert main(["build", str(tmp_path / "c.png"), "-o", str(out / "c.stl")]) == 0
+    err = capsys.readouterr().err
+    assert "trispline: note: '" in err and "c.png': a colour image: its heights are the luminance" in err
+    assert main(["build", str(tmp_path / "c.png"), "-o", str(out / "c.stl"), "-q"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_raster_option_and_input_errors(capsys, tmp_path, out):
+    rows = np.arange(12.0).reshape(3, 4)
+    dem = _geotiff(tmp_path / "dem.tif", rows)
+    assert "dem.tif': a GeoTIFF carries its own x, y and heights; do not give z_scale" in fails(
+        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "2"], out)
+    assert "must be WIDTH or WIDTHxHEIGHT" in fails(capsys, ["build", dem, "-o", out / "a.stl", "--size", "4x-1"], out)
+    assert "must be a nonzero finite number, got '0'" in fails(
+        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "0"], out)
+    for name, data in (("junk.tif", b"II*\x00junk"), ("junk.png", b"\x89PNG\r\n\x1a\n" + bytes(30)),
+                       ("junk.asc", b"\xff\xfe")):
+        (tmp_path / name).write_bytes(data)
+        line = fails(capsys, ["build", tmp_path / name, "-o", out / "a.stl"], out)
+        assert name in line
+
+
+@pytest.mark.parametrize("text, value", [("100", 100.0), ("100x60", (100.0, 60.0)), ("2.5X1e1", (2.5, 10.0)),
+                                         ("100 × 60", (100.0, 60.0))])
+def test_size_option(text, value):
+    assert cli.build_parser().parse_args(["build", "a.png", "-o", "a.stl", "--size", text]).size == value
+
+
+def test_negative_z_scale_is_an_option_value():
+    args = cli.build_parser().parse_args(["build", "a.png", "-o", "a.stl", "--z-scale", "-2e-1"])
+    assert args.z_scale == -0.2
+
+
+def test_help_states_the_row_order():
+    text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["build"].format_help().split())
+    assert "their first row is the northern edge, y increases northwards" in text
+    assert ".obj" in text and ".asc" in text and ".png" in text
