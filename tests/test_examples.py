@@ -16,6 +16,7 @@ CASES = {
     "knob.py": ["knob.step", "knob.stl"],
     "terrain_plaque.py": ["terrain_plaque.step", "terrain_plaque.stl"],
     "prescribed_slopes.py": ["prescribed_slopes.step"],
+    "duct_through_points.py": ["duct.step", "ring.step"],
     "gallery.py": ["demo_shaded.png", "demo_zebra.png", "demo_curvature.png", "zebra_c1_vs_c0.png",
                    "recursion_vs_global.png"],
 }
