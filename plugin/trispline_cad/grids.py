@@ -462,25 +462,28 @@ _ASC_HELP = ("an ESRI ASCII grid header holds ncols, nrows, xllcorner or xllcent
              "cellsize (or dx and dy) and optionally NODATA_value, one 'name value' per line")
 
 
-def _asc_header(path: pathlib.Path, lines: list[str]) -> tuple[dict[str, float], int]:
-    """The header fields (lower-case names) and the index of the first data line."""
+def _asc_header(path: pathlib.Path, handle) -> tuple[dict[str, float], int, str]:
+    """Read the header from ``handle``: the fields (lower-case names), the number of lines
+    before the data, and the first data line ('' if none)."""
     header: dict[str, float] = {}
-    for index, line in enumerate(lines):
+    number = 0
+    for line in iter(handle.readline, ""):
         tokens = line.split()
+        if tokens and _is_number(tokens[0]):
+            return header, number, line
+        number += 1
         if not tokens:
             continue
-        if _is_number(tokens[0]):
-            return header, index
         name = tokens[0].lower()
         if name not in _ASC_FIELDS:
-            raise _fail(path, f"line {index + 1}: unknown header field {tokens[0][:40]!r}; {_ASC_HELP}")
+            raise _fail(path, f"line {number}: unknown header field {tokens[0][:40]!r}; {_ASC_HELP}")
         if name in header:
-            raise _fail(path, f"line {index + 1}: header field {tokens[0]!r} given twice")
+            raise _fail(path, f"line {number}: header field {tokens[0]!r} given twice")
         if len(tokens) != 2 or not _is_number(tokens[1]):
-            raise _fail(path, f"line {index + 1}: header field {tokens[0]!r} needs one number, got "
+            raise _fail(path, f"line {number}: header field {tokens[0]!r} needs one number, got "
                               f"{' '.join(tokens[1:])[:40]!r}")
         header[name] = float(tokens[1])
-    return header, len(lines)
+    return header, number, ""
 
 
 def _asc_field(path: pathlib.Path, header: dict, *names: str) -> tuple[str, float]:
@@ -492,15 +495,8 @@ def _asc_field(path: pathlib.Path, header: dict, *names: str) -> tuple[str, floa
     return found[0], header[found[0]]
 
 
-def _read_asc(path: pathlib.Path, options: _Options) -> _Grid:
-    _refuse(path, options, ("dx", "dy", "z_scale", "size"), "an ESRI ASCII grid carries its own x, y and heights")
-    try:
-        with open(path, encoding="utf-8-sig") as handle:
-            text = handle.read()
-    except UnicodeDecodeError:
-        raise _fail(path, "not a text file (an ESRI ASCII grid is text)") from None
-    lines = text.splitlines()
-    header, first = _asc_header(path, lines)
+def _asc_geometry(path: pathlib.Path, header: dict) -> tuple[int, int, str, float, str, float, float, float]:
+    """``rows, cols, x_kind, x_ll, y_kind, y_ll, step_x, step_y`` from a checked header."""
     counts = {}
     for name in ("ncols", "nrows"):
         _, value = _asc_field(path, header, name)
@@ -523,7 +519,18 @@ def _read_asc(path: pathlib.Path, options: _Options) -> _Grid:
         if not (math.isfinite(value) and value > 0):
             raise _fail(path, f"header field {name} = {value:g} must be a positive cell size")
     step_x, step_y = steps
-    body = "\n".join(lines[first:])
+    return rows, cols, x_kind, x_ll, y_kind, y_ll, step_x, step_y
+
+
+def _read_asc(path: pathlib.Path, options: _Options) -> _Grid:
+    _refuse(path, options, ("dx", "dy", "z_scale", "size"), "an ESRI ASCII grid carries its own x, y and heights")
+    try:
+        with open(path, encoding="utf-8-sig") as handle:
+            header, first, line = _asc_header(path, handle)
+            rows, cols, x_kind, x_ll, y_kind, y_ll, step_x, step_y = _asc_geometry(path, header)
+            body = line + handle.read()                # only once the size is known to be acceptable
+    except UnicodeDecodeError:
+        raise _fail(path, "not a text file (an ESRI ASCII grid is text)") from None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # older numpy: stops at a bad token
@@ -531,7 +538,7 @@ def _read_asc(path: pathlib.Path, options: _Options) -> _Grid:
     except ValueError:                                          # numpy >= 2.3: a bad token raises
         values = None
     if values is None or values.size != rows * cols:
-        _asc_bad_token(path, lines, first)
+        _asc_bad_token(path, body, first)
         if values is None:
             raise _fail(path, "its data could not be read as numbers")
         raise _fail(path, f"the header promises nrows × ncols = {rows} × {cols} = {rows * cols:,} values, "
@@ -544,12 +551,13 @@ def _read_asc(path: pathlib.Path, options: _Options) -> _Grid:
     return _from_rows(_voids(path, values.reshape(rows, cols), nodata), xs, ys, voids=True)
 
 
-def _asc_bad_token(path: pathlib.Path, lines: list[str], first: int) -> None:
-    """ValueError naming the first data token that is not a number, if there is one."""
-    for index in range(first, len(lines)):
-        for token in lines[index].split():
+def _asc_bad_token(path: pathlib.Path, body: str, first: int) -> None:
+    """ValueError naming the first data token that is not a number, if there is one
+    (``first``: the number of header lines before ``body``)."""
+    for index, line in enumerate(body.splitlines(), start=first + 1):
+        for token in line.split():
             if not _is_number(token):
-                raise _fail(path, f"line {index + 1}: {token[:40]!r} is not a number")
+                raise _fail(path, f"line {index}: {token[:40]!r} is not a number")
 
 
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
