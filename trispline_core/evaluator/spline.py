@@ -133,8 +133,23 @@ class TriSpline:
         arrays of the side's node values or callables of the coordinate along the
         side (y for left/right, x for bottom/top), evaluated at its nodes.
         Between nodes the tangential derivative follows from z; the
-        cross-boundary one is, on each side edge, a quadratic with the prescribed
-        end values whose middle is chosen by the energy.  Two keys meeting at a
+        cross-boundary one (``sx`` on left/right, ``sy`` on bottom/top) is, on each
+        side edge, a quadratic with the prescribed end values, and its middle is
+        prescribed too (the target at the edge midpoint; node arrays are read there
+        by the cubic spline through them), so a target that is a polynomial of
+        degree <= 2 along the side (a plane or a cylinder as neighbour) is met along
+        the whole seam, not only at the nodes; :meth:`seam_angles` reports the
+        worst angle reached.  Where the C¹ space cannot meet the midpoints (the
+        direct solve then keeps the sides it can meet and falls back to the nodes on
+        the others) the reason is a count: on the left and bottom sides conditions (6)
+        and (5) at the side's nodes chain the edges, so the cross derivative there
+        is a C¹ quadratic spline along the side with one parameter beyond its node
+        values (the corner twist S11(0, 0), shared by both sides): a target that is
+        one quadratic along the whole side is met, one that is not (or two sides
+        whose targets ask different twists ∂²/∂x∂y at the lower-left corner) only
+        at the nodes.  On the right and top sides every edge has its own cell
+        twist.  The iterative solver (big grids) meets slopes at the nodes only.
+        Two keys meeting at a
         corner must agree there; more values than free parameters, or values
         the C¹ space cannot meet, raise ValueError.  The iterative solver takes
         both derivatives on the left and bottom sides and one on the right and
@@ -593,6 +608,48 @@ class TriSpline:
             return max(_ringing.overshoot(self.x, self.y, *part, data=data[..., r])
                        for r, part in enumerate(self._parts))
         return _ringing.overshoot(*self._params(), data=data)
+
+    def seam_angles(self, samples: int = 16) -> dict:
+        """Worst angle (radians) along each side with prescribed ``slopes`` between the
+        surface's normal and the normal the slopes ask for, nodes and in between.
+
+        The asked-for normal is ``(−Tx, −Ty, 1)`` with the prescribed derivatives where
+        ``slopes`` give them and the surface's own otherwise (a neighbour sharing the side's
+        heights); between nodes a prescribed array is read by the cubic spline through its
+        node values.  ``samples`` points per edge.  Empty without ``slopes``.
+
+        >>> import numpy as np
+        >>> from trispline_core import TriSpline
+        >>> x = np.linspace(0, 1, 7); y = np.linspace(0, 1, 6)
+        >>> z = np.sin(np.pi * x)[:, None] ** 2 * y[None, :] ** 2       # flat (z = 0) at y = 0
+        >>> s = TriSpline(x, y, z, method="global", slopes=dict(sy_bottom=np.zeros(7)))
+        >>> bool(s.seam_angles()["bottom"] < 1e-9)                    # tangent along the whole side
+        True
+        """
+        from ..fit.global_fit import slope_functions
+        if not self.slopes or self.value_shape:
+            return {}
+        targets = slope_functions(self.x, self.y, self.slopes)
+        out = {}
+        for side in ("left", "right", "bottom", "top"):
+            keys = [k for k in targets if k.endswith("_" + side)]
+            if not keys:
+                continue
+            along = self.y if side in ("left", "right") else self.x
+            t = np.concatenate([np.linspace(a, b, samples, endpoint=False) for a, b in zip(along[:-1], along[1:])]
+                               + [along[-1:]])
+            fixed = {"left": self.x[0], "right": self.x[-1], "bottom": self.y[0], "top": self.y[-1]}[side]
+            xq, yq = (np.full_like(t, fixed), t) if side in ("left", "right") else (t, np.full_like(t, fixed))
+            _, sx, sy = self.value_and_gradient(xq, yq)
+            tx = targets[f"sx_{side}"](t) if f"sx_{side}" in targets else sx
+            ty = targets[f"sy_{side}"](t) if f"sy_{side}" in targets else sy
+            ns = np.stack([-sx, -sy, np.ones_like(sx)], axis=-1)
+            nt = np.stack(np.broadcast_arrays(-np.asarray(tx, float), -np.asarray(ty, float), 1.0), axis=-1)
+            # arctan2 of |ns × nt| and ns · nt: accurate for tiny angles too
+            cos = np.sum(ns * nt, axis=-1)
+            sin = np.linalg.norm(np.cross(ns, nt), axis=-1)
+            out[side] = float(np.arctan2(sin, cos).max())
+        return out
 
     def integral(self):
         """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its

@@ -172,7 +172,7 @@ def slope_constraints(layout: Layout, prescribed):
 
 def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, prescribed=None,
                order: str = "nested", weights: np.ndarray | None = None,
-               periodic: tuple[bool, bool] = (False, False)) -> DirectSolution:
+               periodic: tuple[bool, bool] = (False, False), seams=None) -> DirectSolution:
     """Node parameters of the global method by one KKT solve (no size limits checked here).
 
     ``x, y, data`` validated (``m, n >= 2``); ``data`` of shape ``(m+1, n+1)`` or
@@ -184,6 +184,15 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     ``weights`` (smoothing only) node weights >= 0, normalised to mean 1 over the
     weighted nodes (None: all 1); ``periodic`` the closed directions (the last node
     row/column repeats the first: :func:`.energy.seam_rows` ties them, the seam is C¹).
+
+    ``seams``: ``[(side, targets), ...]`` (a list of them per component for vector data),
+    the prescribed cross derivative at the midpoint of every edge of a side
+    (:func:`.global_fit.seam_targets`).  With the node values they make the cross
+    derivative, a quadratic on each edge, match a target of degree <= 2 along the whole
+    edge.  They are met exactly where the C¹ space allows it; otherwise (their rows make
+    the system inconsistent: a target that is no quadratic along the side, or two sides
+    asking for different twists at their corner) the slopes are met at the nodes only, as
+    without them (``TriSpline.seam_angles`` reports what was reached).
     """
     if order not in KKT_ORDERS:
         raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
@@ -211,7 +220,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     q0s = [quadratic_part(x, y, f, weights, lay.periodic) for f in comps]
     q0 = q0s[0] if not vector else np.stack(q0s, axis=-1)
     b = np.concatenate([np.zeros((A.shape[0] - C.shape[0],) + q0.shape[1:]), c - C @ q0])
-    A, b = _normalise_rows(A, b)
+    c1_count = A.shape[0] - C.shape[0]
     interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
     free_dim = _free_dimension(m, n, lay.periodic) + (0 if interpolate else N)
     if C.shape[0] > free_dim:
@@ -220,18 +229,57 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     flat = data.reshape((N,) + data.shape[2:])
     d = np.where(np.isfinite(flat), flat, 0.0) - q0[:N]
     factor = dict(order=order, slopes_given=bool(labels))
-    if interpolate:
-        qt = np.concatenate([d, _interpolating_solve(G, A, b, d, N, shape, factor)])
-        lam, gcv = (None if smoothing is None else 0.0), None
-    else:
+    w = None
+    if not interpolate:
         w = np.ones(N) if weights is None else weights.ravel()
         if any(lay.periodic):          # a repeated node is its first copy: its data count once
             w = w * _first_copies(m, n, lay.periodic)
             w = w / w[w > 0].mean()
-        qt, lam, gcv = _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w)
-    q = D @ qt + q0
-    _check_slopes_met(C, c, labels, q)
-    _check_c1_met(A, b, qt, C.shape[0])
+
+    def attempt(A, b):
+        """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
+        solve that misses its rows (diagonal pivots on ill-conditioned constraints: very
+        uneven steps with prescribed slopes) is repeated with COLAMD and partial pivoting."""
+        An, bn = _normalise_rows(A, b)
+        orders = [order] + (["colamd"] if order == "nested" else [])
+        for r, how in enumerate(orders):
+            try:
+                options = dict(factor, order=how)
+                if interpolate:
+                    qt = np.concatenate([d, _interpolating_solve(G, An, bn, d, N, shape, options)])
+                    lam, gcv = (None if smoothing is None else 0.0), None
+                else:
+                    qt, lam, gcv = _smoothing_solve(G, An, bn, d, x, y, smoothing, options, w)
+                q = D @ qt + q0
+                _check_slopes_met(C, c, labels, q)
+                _check_c1_met(An, bn, qt, c1_count)
+                return q, lam, gcv
+            except ValueError:
+                if r == len(orders) - 1:
+                    raise
+
+    def with_seams(chosen):
+        M, t = _seam_system(lay, chosen, T, D, q0)
+        out = attempt(sp.vstack([A, M], format="csr"), np.concatenate([b, t]))
+        _check_rows_met(M, t, out[0] - q0, D)
+        return out
+
+    sides = _seam_sides(seams)
+    result = None
+    if sides:
+        try:
+            result = with_seams(_seam_subset(seams, sides))
+        except ValueError:             # the midpoints over-determine the space: keep the sides that fit
+            kept = []
+            for side in sorted(sides, key=("right", "top", "left", "bottom").index):
+                try:
+                    result = with_seams(_seam_subset(seams, kept + [side]))
+                    kept.append(side)
+                except ValueError:
+                    pass
+            if not kept:
+                result = None
+    q, lam, gcv = result if result is not None else attempt(A, b)
     p = T @ q
     tail = q.shape[1:]
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(shape + tail) for r in range(3))
@@ -278,6 +326,44 @@ def _interpolating_solve(G, A, b, d, N, shape, factor) -> np.ndarray:
     return kkt.solve(rhs)[:2 * N]
 
 
+def _seam_sides(seams) -> list:
+    """The sides named in ``seams`` (scalar or per-component lists)."""
+    if not seams:
+        return []
+    first = seams[0] if isinstance(seams[0], list) else seams
+    return [side for side, _ in first]
+
+
+def _seam_subset(seams, sides):
+    """``seams`` restricted to ``sides``."""
+    if isinstance(seams[0], list):
+        return [[(s, v) for s, v in comp if s in sides] for comp in seams]
+    return [(s, v) for s, v in seams if s in sides]
+
+
+def _seam_system(lay: Layout, seams, T, D, q0):
+    """Rows ``M q~ = t`` (scaled unknowns) of the prescribed seam midpoints, or (None, None)."""
+    from .energy import side_midpoint_rows
+    if not seams:
+        return None, None
+    vector = isinstance(seams[0], list)
+    first = seams[0] if vector else seams
+    rows = sp.vstack([side_midpoint_rows(lay, side) for side, _ in first], format="csr")
+    if vector:
+        t = np.stack([np.concatenate([v for _, v in comp]) for comp in seams], axis=-1)
+    else:
+        t = np.concatenate([v for _, v in seams])
+    full = (rows @ T).tocsr()
+    return (full @ D).tocsr(), t - full @ q0
+
+
+def _check_rows_met(M, t, dq, D) -> None:
+    """ValueError if ``M q~ = t`` is missed (relative to the targets' size)."""
+    err = np.abs(M @ sp.diags(1.0 / D.diagonal()) @ dq - t)
+    if float(err.max()) > 1e3 * SLOPE_TOL * max(1.0, float(np.abs(t).max())):
+        raise ValueError("the seam midpoints cannot be met exactly")
+
+
 def smoothing_kkt(HD, HE, A, lam, shape=None, perm=None, **factor):
     """The factorised KKT system of ``HD + λ HE`` (scaled to unit mean diagonal) and its scale."""
     H = HD + lam * HE
@@ -308,9 +394,9 @@ def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
 C1_TOL = 1e-6
 
 
-def _check_c1_met(A, b, qt, slope_rows: int) -> None:
-    """ValueError if the solution misses the C¹ (and seam) rows: the system had no C¹ solution."""
-    rows = A.shape[0] - slope_rows
+def _check_c1_met(A, b, qt, rows: int) -> None:
+    """ValueError if the solution misses the first ``rows`` rows (the C¹ and seam rows): the
+    system had no C¹ solution."""
     err = np.abs((A @ qt - b)[:rows])
     scale = max(float(np.abs(qt).max()), 1e-300)
     if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * scale):

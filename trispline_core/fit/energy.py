@@ -37,7 +37,8 @@ import scipy.sparse as sp
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
 __all__ = ["BETA", "Layout", "functional", "energy_rows", "c1_rows", "twist_map", "node_spacing",
-           "quadratic_part", "seam_rows", "twists_from_7", "fill_twists", "QUADRATIC_FLOOR"]
+           "quadratic_part", "seam_rows", "side_midpoint_rows", "SIDES", "twists_from_7", "fill_twists",
+           "QUADRATIC_FLOOR"]
 
 #: Weight β of the Hessian-jump part of the energy (used by :func:`energy_rows` and by the
 #: compiled kernels of :mod:`.energy_kernels`).
@@ -224,6 +225,37 @@ def c1_rows(layout: Layout) -> sp.csr_matrix:
         rows = acc.new(m)
         _derivative(acc, rows, lay.tri(I2, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h, lay.k[0], lay.h)
         _derivative(acc, rows, lay.tri(I2, n - 1, 0), 0, 0, 1, 0.5, 1.0, lay.h, lay.k[n - 1], -lay.h)
+    return acc.matrix()
+
+
+#: Sides of the grid and, for each, the derivative across it and the triangle that carries it.
+SIDES = ("left", "right", "bottom", "top")
+
+
+def side_midpoint_rows(layout: Layout, side: str) -> sp.csr_matrix:
+    """Rows giving the cross derivative (∂S/∂x on left/right, ∂S/∂y on bottom/top) at the
+    midpoint of every edge of ``side``, acting on ``p`` (units of z per unit x or y).
+
+    At the nodes it is the node parameter; between them it is, on each edge, a quadratic
+    whose middle these rows read (triangle I_{0,j} on the left, II_{m−1,j} on the right,
+    II_{i,0} at the bottom, I_{i,n−1} at the top).
+    """
+    lay, m, n = layout, layout.m, layout.n
+    acc = _Rows(lay)
+    if side in ("left", "right"):
+        J = np.arange(n)
+        rows = acc.new(n)
+        if side == "left":
+            _derivative(acc, rows, lay.tri(0, J, 0), 0, 1, 0, 0.0, 0.5, lay.h[0], lay.k, 1.0)
+        else:
+            _derivative(acc, rows, lay.tri(m - 1, J, 1), 1, 1, 0, 0.5, 1.0, lay.h[m - 1], lay.k, 1.0)
+    else:
+        I = np.arange(m)
+        rows = acc.new(m)
+        if side == "bottom":
+            _derivative(acc, rows, lay.tri(I, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h, lay.k[0], 1.0)
+        else:
+            _derivative(acc, rows, lay.tri(I, n - 1, 0), 0, 0, 1, 0.5, 1.0, lay.h, lay.k[n - 1], 1.0)
     return acc.matrix()
 
 

@@ -41,7 +41,7 @@ from .smoothing import TOL as LOCAL_TOL
 __all__ = ["SLOPE_KEYS", "SOLVERS", "ITERATIVE_FROM", "ASPECT_ITERATIVE", "DIRECT_MAX_NODES",
            "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "GlobalFit", "fit_global",
            "check_smoothing", "check_tol", "check_weights", "check_periodic", "close_data", "component_slopes",
-           "prescribed", "LOCAL_MAX_NODES", "CLOSE_TOL"]
+           "prescribed", "LOCAL_MAX_NODES", "CLOSE_TOL", "seam_targets", "slope_functions", "CROSS_KEYS"]
 
 #: Values of ``solver``.  ``'auto'``: smoothing on a uniform grid uses ``'local'`` (the
 #: locally supported basis of :mod:`.smoothing`, any size); interpolation uses
@@ -339,13 +339,14 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                          "use solver='auto' or 'direct'")
     chosen = _choose_solver(x, y, solver, smoothing)
     given = prescribed(x, y, slopes)
+    seams = seam_targets(x, y, slopes) if slopes is not None else None
     if smooths:
-        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w)
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, seams=seams)
     if chosen == "iterative":
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
         if fit is not None:
             return fit
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given)
+    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, seams=seams)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
@@ -465,6 +466,70 @@ def _prescribed_all(x, y, data, slopes):
     return [prescribed(x, y, component_slopes(slopes, r, data.shape[2])) for r in range(data.shape[2])]
 
 
+#: Keys of ``slopes`` that prescribe the derivative *across* their side (the others are along it).
+CROSS_KEYS = {"sx_left": "left", "sx_right": "right", "sy_bottom": "bottom", "sy_top": "top"}
+
+
+def seam_targets(x: np.ndarray, y: np.ndarray, slopes) -> list:
+    """``[(side, values), ...]``: the prescribed cross derivative at the midpoint of every edge
+    of each side whose cross derivative ``slopes`` gives (``sx_left`` … ``sy_top``).
+
+    A callable is evaluated at the midpoints; node values are interpolated there by the
+    cubic spline through them along the side (not-a-knot; exact for polynomials of degree
+    <= 3 in the side's coordinate, so targets of degree <= 2 are met along whole edges).
+    """
+    from scipy.interpolate import make_interp_spline
+    out = []
+    if not slopes:
+        return out
+    for key, side in CROSS_KEYS.items():
+        if key not in slopes:
+            continue
+        t = y if side in ("left", "right") else x
+        mid = 0.5 * (t[:-1] + t[1:])
+        value = slopes[key]
+        if callable(value):
+            values = np.array(np.broadcast_to(as_float_array(value(mid.copy()), f"slopes['{key}'](t)"),
+                                              mid.shape))
+        else:
+            nodes = as_float_array(value, f"slopes['{key}']")
+            values = make_interp_spline(t, nodes, k=min(3, t.size - 1))(mid)
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"`slopes['{key}']` must be finite between the nodes too (at the edge midpoints)")
+        out.append((side, values))
+    return out
+
+
+def slope_functions(x: np.ndarray, y: np.ndarray, slopes) -> dict:
+    """Each ``slopes`` entry as a function of the side's coordinate: callables as given, node
+    values by the cubic spline through them (the interpolant :func:`seam_targets` uses)."""
+    from scipy.interpolate import make_interp_spline
+    out = {}
+    for key, value in (slopes or {}).items():
+        t = y if key.endswith(("_left", "_right")) else x
+        out[key] = value if callable(value) else make_interp_spline(
+            t, as_float_array(value, f"slopes['{key}']"), k=min(3, t.size - 1))
+    return out
+
+
+def _seams_all(x, y, data, slopes):
+    """:func:`seam_targets` of scalar data, or one list per component of vector data."""
+    if slopes is None:
+        return None
+    if data.ndim == 2:
+        return seam_targets(x, y, slopes)
+    return [seam_targets(x, y, component_slopes(slopes, r, data.shape[2])) for r in range(data.shape[2])]
+
+
+def _scaled_seams(seams, h: float, k: float):
+    """Seam targets in grid units (∂/∂u = h ∂/∂x, ∂/∂v = k ∂/∂y)."""
+    if not seams:
+        return seams
+    if isinstance(seams[0], list):
+        return [_scaled_seams(comp, h, k) for comp in seams]
+    return [(side, values * (h if side in ("left", "right") else k)) for side, values in seams]
+
+
 def _scaled(given, h: float, k: float):
     """Prescribed node slopes in grid units (``prescribed`` result or a list of them)."""
     if isinstance(given, list):
@@ -494,9 +559,10 @@ def _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start) -> Gl
                          "(measured as a rank deficit), which data rarely meet; fit it in the least-squares "
                          "sense with smoothing=1e-6 (or 'auto'), which is exactly C¹ across both seams")
     given = _prescribed_all(x, y, data, slopes)
+    seams = _seams_all(x, y, data, slopes)
     if not _interpolates(smoothing):
-        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, periodic)
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, periodic=periodic)
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, periodic, seams)
+    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, periodic=periodic, seams=seams)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
@@ -508,8 +574,9 @@ def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalF
     dims = data.shape[2]
     chosen = _choose_solver(x, y, solver, smoothing)
     given = _prescribed_all(x, y, data, slopes)
+    seams = _seams_all(x, y, data, slopes)
     if not _interpolates(smoothing):
-        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w)
+        return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, seams=seams)
     if chosen == "iterative":
         fits = []
         for r in range(dims):
@@ -527,13 +594,14 @@ def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalF
             used = {key: np.stack([f.slopes[key] for f in fits], axis=-1) for key in fits[0].slopes}
             return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=fits[0].smoothing, slopes=used,
                              solver_info=info)
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given)
+    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, seams=seams)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
 
 
-def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=(False, False)) -> GlobalFit:
+def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=(False, False),
+                          seams=None) -> GlobalFit:
     """Smoothing by the KKT solve, in grid units so that λ means what it means on the local path.
 
     The direct solve minimises ``(1/N) Σ (S − z)² + λ' A E``; in grid units (mean cell
@@ -547,7 +615,7 @@ def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=
     factor = N * m * n
     inner = smoothing if smoothing == "auto" else smoothing / factor
     sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=_scaled(given, h, k), weights=w,
-                     periodic=periodic)
+                     periodic=periodic, seams=_scaled_seams(seams, h, k))
     lam = sol.smoothing * factor
     return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
                      gcv=sol.gcv, slopes=sol.slopes,

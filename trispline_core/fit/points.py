@@ -75,7 +75,7 @@ def grid_parameters(points, kind: str = "chord") -> tuple[np.ndarray, np.ndarray
         Consecutive points that coincide within a line (the message names them); a
         line whose points are all equal (a pole, e.g. the tip of a sphere) is left
         out of the mean instead.  Such a row of the surface then has a degenerate
-        edge, which the exact B-rep refuses (see ``trispline_cad.brep.points``).
+        edge, which the exact B-rep of the CAD side refuses.
 
     Examples
     --------

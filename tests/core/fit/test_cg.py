@@ -142,7 +142,11 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
     slopes = {k: _side_values(k, x, y) for k in combo}
     plan(*_nodes(x, y, slopes))                                 # the march takes them
     it = fit_global(x, y, z, slopes=slopes, solver="iterative", tol=1e-11)
-    d = fit_global(x, y, z, slopes=slopes, solver="direct")
+    # the iterative solve meets slopes at the nodes only: compare with the direct solve of
+    # the same problem (solver='direct' also prescribes the cross slope's edge midpoints)
+    from trispline_core.fit.direct import fit_direct
+    from trispline_core.fit.global_fit import prescribed
+    d = fit_direct(x, y, z, prescribed=prescribed(x, y, slopes))
     for name in ("sx", "sy", "sxy"):
         ref = getattr(d, name)
         assert np.abs(getattr(it, name) - ref).max() < 1e-7 * np.abs(ref).max(), name

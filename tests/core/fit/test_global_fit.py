@@ -443,3 +443,53 @@ def test_superlu_failures_say_what_failed():
         KKT(H, A, order="colamd")
     with pytest.raises(ValueError, match=r"is singular \(SuperLU: .*\): the prescribed `slopes` cannot"):
         KKT(H, A, order="colamd", slopes_given=True)
+
+
+# --------------------------------------------------------------------------- tangency along whole seams (issue 15)
+
+def _bump(seed=0):
+    rng = np.random.default_rng(seed)
+    x = np.sort(np.r_[0, rng.uniform(0, 40, 9), 40])
+    y = np.sort(np.r_[0, rng.uniform(0, 30, 7), 30])
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    return x, y, X, Y, 5 + 8 * np.sin(0.5 * np.pi * X / 40) ** 2 * np.sin(0.5 * np.pi * Y / 30) ** 2
+
+
+def test_a_flat_neighbour_is_met_along_the_whole_seam_not_only_at_the_nodes():
+    """Before: 0.04° (left) and 0.02° (bottom) between the nodes on this grid."""
+    x, y, X, Y, z = _bump()
+    both = dict(sx_left=np.zeros_like(y), sy_left=np.zeros_like(y), sx_bottom=np.zeros_like(x),
+                sy_bottom=np.zeros_like(x))
+    cross = dict(sx_left=np.zeros_like(y), sy_bottom=np.zeros_like(x))
+    for slopes in (both, cross):
+        s = TriSpline(x, y, z, method="global", slopes=slopes)
+        angles = s.seam_angles()
+        assert set(angles) == {"left", "bottom"} and max(angles.values()) < 1e-9
+        t = np.linspace(0, 30, 1201)
+        assert np.abs(s(np.zeros_like(t), t, nu=(1, 0))).max() < 1e-9       # ∂S/∂x = 0 on the whole side
+
+
+def test_a_tilted_plane_and_a_quadratic_target_are_met_along_the_seam():
+    x, y, X, Y, z = _bump(1)
+    plane = lambda a, b: 5 + 0.1 * a - 0.05 * b
+    z = z - 5 + plane(X, Y) * 1.0
+    z[0, :] = plane(0.0, y)                                     # the neighbour's heights on the side
+    s = TriSpline(x, y, z, method="global", slopes=dict(sx_left=lambda t: 0.1 + 0 * t, sy_left=lambda t: -0.05 + 0 * t))
+    assert s.seam_angles()["left"] < 1e-9
+    quad = lambda t: 0.02 + 1e-3 * t - 2e-5 * t ** 2              # a cross slope quadratic along the side
+    s = TriSpline(x, y, z, method="global", slopes=dict(sx_right=quad))
+    assert s.seam_angles()["right"] < 1e-9
+    t = np.linspace(0, 30, 901)
+    np.testing.assert_allclose(s(np.full_like(t, 40.0), t, nu=(1, 0)), quad(t), rtol=0, atol=1e-10)
+    arr = TriSpline(x, y, z, method="global", slopes=dict(sx_right=quad(y)))      # node values only
+    assert arr.seam_angles()["right"] < 1e-9                   # the cubic through them is the quadratic
+
+
+def test_targets_the_space_cannot_meet_between_nodes_are_met_at_the_nodes_and_reported():
+    x, y, X, Y, z = _bump(2)
+    wavy = lambda t: 0.05 * np.sin(t / 3)                      # no quadratic along the chained left side
+    s = TriSpline(x, y, z, method="global", slopes=dict(sx_left=wavy, sy_bottom=np.zeros_like(x)))
+    np.testing.assert_allclose(s.sx[0], wavy(y), rtol=0, atol=1e-9)
+    angles = s.seam_angles()
+    assert angles["bottom"] < 1e-9                             # kept: the bottom side can be met
+    assert angles["left"] > 1e-4                               # honest: the left one cannot

@@ -177,7 +177,7 @@ def test_quadratics_are_reproduced_by_every_smoothing():
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(method="global", weights=np.ones((3, 3))), r"`weights` must have the shape of z"),
+    (dict(method="global", weights=np.ones((3, 3))), r"`weights` must have the shape of the node grid"),
     (dict(method="global", smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
     (dict(method="global", weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
     (dict(method="global", smoothing=1.0, solver="local", slopes={"sx_left": 0.0}), r"solver='local' needs"),
