@@ -111,3 +111,18 @@ def test_closed_smoothing_counts_the_repeated_row_once():
     z2 = np.vstack([z[k:-1], z[:k + 1]])
     t = TriSpline(x2, y, z2, method="global", periodic=(True, False), smoothing=1.0)
     np.testing.assert_allclose(t.z[:-1], np.vstack([s.z[k:-1], s.z[:k]]), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("m, n", [(6, 4), (7, 5), (8, 6)])
+def test_doubly_closed_c1_conditions_leave_m_plus_n_plus_1_conditions_on_the_values(m, n):
+    """The rank argument quoted in the refusal: rank [A_z A_s] − rank A_s = m + n + 1."""
+    import scipy.sparse as sp
+
+    from trispline_core.fit.energy import Layout, c1_rows, seam_rows, twist_map
+    lay = Layout(np.arange(m + 1.0), np.arange(n + 1.0), (True, True))
+    A = sp.vstack([c1_rows(lay) @ twist_map(lay), seam_rows(lay)]).toarray()
+    free = np.linalg.matrix_rank(A[:, lay.N:])
+    assert np.linalg.matrix_rank(A) - free == m + n + 1
+    one = Layout(np.arange(m + 1.0), np.arange(n + 1.0), (True, False))     # closed once: none
+    A1 = sp.vstack([c1_rows(one) @ twist_map(one), seam_rows(one)]).toarray()
+    assert np.linalg.matrix_rank(A1) == np.linalg.matrix_rank(A1[:, one.N:])
