@@ -36,14 +36,14 @@ cq.exporters.export(duct, str(out / "duct.step"))
 print(f"duct: {len(shell.Faces())} exact faces through {points.shape[0]}×{points.shape[1] - 1} points, "
       f"valid={shell.isValid()}, area {shell.Area():.1f} mm² -> {out / 'duct.step'}")
 
-# --- a ring closed in both directions: a solid (least squares, exactly C¹ across both seams)
+# --- a ring closed in both directions: a solid through every point (evenly spaced parameters)
 u = np.linspace(0.0, 2 * np.pi, 25)[:, None]
 v = np.linspace(0.0, 2 * np.pi, 13)[None, :]
 R, r = 25.0, 4.0 + 1.5 * np.cos(3 * u)             # a ring whose tube swells three times
 ring_points = np.stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u),
                         r * np.sin(v) + 0 * u], axis=-1)
 ring_points[-1], ring_points[:, -1] = ring_points[0], ring_points[:, 0]
-ring = cq.Workplane().trisurface(ring_points, periodic=(True, True), smoothing=1e-6)
+ring = cq.Workplane().trisurface(ring_points, periodic=(True, True))
 part = ring.union(cq.Workplane().center(R, 0).box(12, 12, 8))
 cq.exporters.export(part, str(out / "ring.step"))
 print(f"ring: solid of {len(ring.val().Faces())} faces, volume {ring.val().Volume():.1f} mm³; "

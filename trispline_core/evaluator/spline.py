@@ -107,10 +107,11 @@ class TriSpline:
         the first, as for scipy's ``CubicSpline(bc_type='periodic')``, and S is
         then C¹ across the seam ``x = x[0] ≡ x[-1]`` too (a tube, a ring).  Solved
         directly (within :data:`~trispline_core.DIRECT_MAX_NODES`).  Closed in
-        both directions (a torus) the C¹ space leaves about m + n + 1 linear
-        conditions on the node values themselves, so there is no interpolant in
-        general: give ``smoothing`` (e.g. 1e-6, a least-squares fit that is exactly
-        C¹ across both seams); interpolation is refused with that advice.
+        both directions (a torus) the space interpolates on evenly spaced nodes,
+        but on uneven ones its C¹ conditions leave m + n − 3 linear conditions on
+        the node values themselves (measured as a rank deficit), so interpolation
+        is refused there with the two ways out: evenly spaced parameters, or
+        ``smoothing`` (e.g. 1e-6, a least-squares fit exactly C¹ across both seams).
     solver : {'auto', 'direct', 'iterative', 'local'}, optional (method='global' only)
         ``'direct'``: one sparse KKT factorisation (every option; size limits
         :data:`~trispline_core.DIRECT_MAX_NODES` and

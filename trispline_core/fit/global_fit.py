@@ -551,13 +551,14 @@ def _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start) -> Gl
             raise ValueError(f"`slopes` key {seam[0]!r} names a side that the closed direction turns into "
                              "a seam (no side to prescribe there): drop it, or do not close that direction")
     _check_limits("direct", smoothing, len(x) * len(y), cells)
-    if periodic[0] and periodic[1] and _interpolates(smoothing):
+    if periodic[0] and periodic[1] and _interpolates(smoothing) and not (is_uniform(x) and is_uniform(y)):
         m, n = len(x) - 1, len(y) - 1
-        raise ValueError("a grid closed in both directions (periodic=(True, True)) has no C¹ interpolant "
-                         "in general: on the closed grid the paper's C¹ conditions leave about "
-                         f"m + n + 1 = {m + n + 1} linear conditions on the node values themselves "
-                         "(measured as a rank deficit), which data rarely meet; fit it in the least-squares "
-                         "sense with smoothing=1e-6 (or 'auto'), which is exactly C¹ across both seams")
+        raise ValueError("a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on "
+                         "evenly spaced nodes only: on uneven ones the C¹ conditions leave "
+                         f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured "
+                         "as a rank deficit), which data rarely meet; give evenly spaced parameters (e.g. "
+                         "grid_parameters(points, 'uniform')), or fit in the least-squares sense with "
+                         "smoothing=1e-6, which is exactly C¹ across both seams")
     given = _prescribed_all(x, y, data, slopes)
     seams = _seams_all(x, y, data, slopes)
     if not _interpolates(smoothing):

@@ -53,7 +53,8 @@ def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, 
     """A vector :class:`TriSpline` through a grid of 3-D points (or a ready one, checked).
 
     ``points`` of shape ``(m+1, n+1, 3)``; the parameters are
-    :func:`trispline_core.grid_parameters` of ``kind``; ``spline_options`` go to
+    :func:`trispline_core.grid_parameters` of ``kind`` (None: ``'chord'``, or ``'uniform'``
+    for a grid closed in both directions, the only one it interpolates); ``spline_options`` go to
     ``TriSpline`` (``method`` defaults to ``'global'``: the recursion's boundary
     estimate is not meant for curved sheets).
     """
@@ -71,6 +72,8 @@ def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, 
     p = as_float_array(points, "points")
     if p.ndim != 3 or p.shape[2] != 3:
         raise ValueError(f"`points` must have shape (m+1, n+1, 3) (a grid of points in space), got {p.shape}")
+    if kind is None:                   # a doubly closed grid interpolates on evenly spaced parameters only
+        kind = "uniform" if periodic == (True, True) else "chord"
     u, v = grid_parameters(p, kind)
     options = dict(method="global")
     options.update(spline_options)

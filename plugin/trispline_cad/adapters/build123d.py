@@ -128,7 +128,7 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
     return Shell(topods) if surface == "exact" else Face(topods)
 
 
-def trisurface(points, *, kind: str = "chord", periodic=(False, False), **spline_options) -> Shell | Solid:
+def trisurface(points, *, kind: str | None = None, periodic=(False, False), **spline_options) -> Shell | Solid:
     """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
     (a ``Solid`` when closed in both directions).
 

@@ -113,7 +113,7 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     return self._combineWithBase(placed.vals(), combine, clean)
 
 
-def trisurface(self: cq.Workplane, points, *, kind: str = "chord", periodic=(False, False),
+def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=(False, False),
                **spline_options) -> cq.Workplane:
     """The exact C¹ surface through a grid of 3-D points, at each point on the stack.
 
@@ -126,11 +126,13 @@ def trisurface(self: cq.Workplane, points, *, kind: str = "chord", periodic=(Fal
         The grid of points (in the workplane's local coordinates), or a ready vector
         spline.  A closed direction repeats its first row (column) as the last.
     kind : {'chord', 'centripetal', 'uniform'}, optional
-        Parameters of the points (:func:`trispline_core.grid_parameters`).
+        Parameters of the points (:func:`trispline_core.grid_parameters`); default
+        ``'chord'``, and ``'uniform'`` for a grid closed in both directions (on uneven
+        parameters such a grid has no C¹ interpolant in general; ``smoothing=1e-6``
+        fits it in the least-squares sense instead).
     periodic : (bool, bool), optional
         Close the surface along the first / second index (C¹ across the seam, the seam
-        edges shared).  Closed in both directions, the result is a solid; this needs
-        ``smoothing`` (e.g. ``1e-6``), since such a grid has no C¹ interpolant in general.
+        edges shared).  Closed in both directions, the result is a solid.
     **spline_options
         Passed to ``TriSpline(u, v, points, method='global', ...)`` (``smoothing``,
         ``weights`` …).

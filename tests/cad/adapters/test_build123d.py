@@ -144,6 +144,8 @@ def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     a, b = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, 2 * np.pi, 9), indexing="ij")
     torus = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
     torus[-1], torus[:, -1] = torus[0], torus[:, 0]
-    solid = trisurface(torus, periodic=(True, True), smoothing=1e-6)
+    solid = trisurface(torus, periodic=(True, True))          # evenly spaced parameters: through the points
     assert isinstance(solid, Solid) and solid.is_valid
+    verts = np.array([tuple(v) for v in solid.vertices()])
+    assert np.linalg.norm(torus.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1).max() < 1e-9
     assert abs(solid.volume - 2 * np.pi ** 2 * 3) < 0.05 * solid.volume

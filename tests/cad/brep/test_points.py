@@ -116,12 +116,16 @@ def test_closed_tube_shares_its_seam_and_has_free_edges_only_at_its_ends():
     assert angle < 1e-6                                    # the seam included
 
 
-def test_closed_torus_is_a_valid_solid_with_its_exact_volume():
-    P = torus_points(24, 18, 2 * np.pi, 2 * np.pi)
+@pytest.mark.parametrize("jitter, options", [(0.0, {}), (0.3, dict(smoothing=1e-6))],
+                         ids=["even-interpolating", "uneven-smoothing"])
+def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
+    P = torus_points(24, 18, 2 * np.pi, 2 * np.pi, jitter=jitter)
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
-    u, v = grid_parameters(P)
-    s = TriSpline(u, v, P, method="global", periodic=(True, True), smoothing=1e-6)
+    u, v = grid_parameters(P, "uniform" if not options else "chord")
+    s = TriSpline(u, v, P, method="global", periodic=(True, True), **options)
+    if not options:
+        assert np.abs(s(u[:, None], v[None, :]) - P).max() < 1e-12
     solid = make_point_solid(s)
     assert BRepCheck_Analyzer(solid).IsValid()
     assert _free_edges(solid) == 0

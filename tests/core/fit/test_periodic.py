@@ -56,11 +56,17 @@ def test_closed_along_y_is_the_transpose_of_closed_along_x():
     np.testing.assert_allclose(t(yq, xq), s(xq, yq), rtol=0, atol=1e-8)   # KKT rounding: ~1e-9
 
 
-def test_both_closed_smooths_exactly_c1_and_interpolation_is_refused():
-    a, c, P = torus(24, 18)
+def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
+    a, c, P = torus(24, 18, jitter=0.0)
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
-    with pytest.raises(ValueError, match=r"no C¹ interpolant in general.*smoothing=1e-6"):
+    s = TriSpline(a, c, P, method="global", periodic=(True, True))
+    assert np.abs(s(a[:, None], c[None, :]) - P).max() < 1e-12
+    assert _seam_jump(s, True) < 1e-12 and _seam_jump(s, False) < 1e-12
+    a, c, P = torus(24, 18)                                  # uneven nodes
+    P[-1] = P[0]
+    P[:, -1] = P[:, 0]
+    with pytest.raises(ValueError, match=r"evenly spaced nodes only.*m \+ n − 3 = 39.*'uniform'.*smoothing=1e-6"):
         TriSpline(a, c, P, method="global", periodic=(True, True))
     s = TriSpline(a, c, P, method="global", periodic=(True, True), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-11 and _seam_jump(s, False) < 1e-11
@@ -114,15 +120,29 @@ def test_closed_smoothing_counts_the_repeated_row_once():
 
 
 @pytest.mark.parametrize("m, n", [(6, 4), (7, 5), (8, 6)])
-def test_doubly_closed_c1_conditions_leave_m_plus_n_plus_1_conditions_on_the_values(m, n):
-    """The rank argument quoted in the refusal: rank [A_z A_s] − rank A_s = m + n + 1."""
+def test_doubly_closed_c1_conditions_constrain_the_values_on_uneven_nodes_only(m, n):
+    """The rank argument quoted in the refusal: for closed data z, rank [A_z A_s] − rank A_s is
+    0 on even nodes (any closed data interpolate) and m + n − 3 on uneven ones; 0 closed once."""
     import scipy.sparse as sp
 
     from trispline_core.fit.energy import Layout, c1_rows, seam_rows, twist_map
-    lay = Layout(np.arange(m + 1.0), np.arange(n + 1.0), (True, True))
-    A = sp.vstack([c1_rows(lay) @ twist_map(lay), seam_rows(lay)]).toarray()
-    free = np.linalg.matrix_rank(A[:, lay.N:])
-    assert np.linalg.matrix_rank(A) - free == m + n + 1
-    one = Layout(np.arange(m + 1.0), np.arange(n + 1.0), (True, False))     # closed once: none
-    A1 = sp.vstack([c1_rows(one) @ twist_map(one), seam_rows(one)]).toarray()
-    assert np.linalg.matrix_rank(A1) == np.linalg.matrix_rank(A1[:, one.N:])
+
+    def deficit(xa, ya, periodic):
+        lay = Layout(xa, ya, periodic)
+        N = lay.N
+        P = seam_rows(lay).toarray()
+        moving = np.abs(P[:, N:]).sum(axis=1) > 0           # leave out z's identity rows: closed data
+        A = np.vstack([(c1_rows(lay) @ twist_map(lay)).toarray(), P[moving]])
+        I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
+        canon = ((I % m if periodic[0] else I) * (n + 1) + (J % n if periodic[1] else J)).ravel()
+        first = np.unique(canon)
+        Z = np.zeros((N, first.size))
+        Z[np.arange(N), np.searchsorted(first, canon)] = 1.0
+        return np.linalg.matrix_rank(np.hstack([A[:, :N] @ Z, A[:, N:]])) - np.linalg.matrix_rank(A[:, N:])
+
+    rng = np.random.default_rng(1)
+    xj = np.cumsum(np.r_[0, rng.uniform(0.5, 1.5, m)])
+    yj = np.cumsum(np.r_[0, rng.uniform(0.5, 1.5, n)])
+    assert deficit(np.arange(m + 1.0), 0.7 * np.arange(n + 1.0), (True, True)) == 0
+    assert deficit(xj, yj, (True, True)) == m + n - 3
+    assert deficit(xj, yj, (True, False)) == 0
