@@ -123,7 +123,6 @@ def test_closed_smoothing_counts_the_repeated_row_once():
 def test_doubly_closed_c1_conditions_constrain_the_values_on_uneven_nodes_only(m, n):
     """The rank argument quoted in the refusal: for closed data z, rank [A_z A_s] − rank A_s is
     0 on even nodes (any closed data interpolate) and m + n − 3 on uneven ones; 0 closed once."""
-    import scipy.sparse as sp
 
     from trispline_core.fit.energy import Layout, c1_rows, seam_rows, twist_map
 
