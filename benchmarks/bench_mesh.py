@@ -19,7 +19,10 @@ into one mesh format (reading, fitting, to_mesh, the printed volume, the
 write), runs in a fresh subprocess and reports its peak resident set
 (``VmHWM`` in /proc/self/status).  The growth from 1e5 to 1e6 vertices, per
 vertex, of the costliest format sets ``trispline_cad.mesh.MESH_BYTES_PER_VERTEX``
-and so ``MAX_MESH_VERTICES``.
+and so ``MAX_MESH_VERTICES``.  Then the target job, 1000×1000 cells with a base
+(4 M vertices, 8 M triangles), in every format against the 2 GB target, and once
+as before (3MF with trimesh's own mass properties for the printed volume: its
+(F, 3, 3) triangles, cross products and temporaries, about 850 B per vertex).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import os
 import pathlib
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -111,6 +115,10 @@ import sys, tempfile, pathlib
 import numpy as np
 from trispline_cad.cli import main
 cells, ext = int(sys.argv[1]), sys.argv[2]
+if sys.argv[3:] == ["before"]:                   # the volume as trimesh integrates it
+    import trimesh
+    from trispline_cad.mesh import SampledMesh
+    SampledMesh.mass_properties = trimesh.Trimesh.mass_properties
 with tempfile.TemporaryDirectory() as folder:
     folder = pathlib.Path(folder)
     x = np.linspace(0, 1, cells + 1)
@@ -123,28 +131,46 @@ for line in open("/proc/self/status"):
 """
 
 
-def bench_memory() -> None:
-    import subprocess
+#: The peak memory issue 16 asks of a mesh job of 1000×1000 cells with a base.
+TARGET_BYTES = 2e9
 
+
+def _peak(cells: int, ext: str, *extra: str) -> tuple[int, float]:
+    """Peak resident bytes and wall seconds of one ``trispline build`` job in a fresh process."""
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", _MEMORY_JOB, str(cells), ext, *extra],
+                         check=True, capture_output=True, text=True).stdout
+    return int(out), time.perf_counter() - start
+
+
+def _solid_vertices(cells: int) -> int:
+    return (2 * cells + 1) ** 2 + 4 * (2 * cells + 1) - 3
+
+
+def bench_memory() -> None:
     from trispline_cad.mesh import MAX_MESH_VERTICES, MESH_BYTES_PER_VERTEX, mesh_memory
+    formats = (".stl", ".ply", ".glb", ".3mf")
     print("peak resident memory (VmHWM) of a whole `trispline build GRID -o OUT --base -2 --samples 2` "
           "in a fresh process: total MB, and the cost per added vertex from 1e5 to 1e6 vertices")
-    worst = 0.0
-    for ext in (".stl", ".ply", ".glb", ".3mf"):
-        peaks = {}
-        for cells in (158, 500):                 # 101,754 and 1,006,002 vertices (closed solid)
-            out = subprocess.run([sys.executable, "-c", _MEMORY_JOB, str(cells), ext],
-                                 check=True, capture_output=True, text=True).stdout
-            vertices = (2 * cells + 1) ** 2 + 4 * (2 * cells + 1) - 3
-            peaks[vertices] = int(out)
-        (v0, p0), (v1, p1) = sorted(peaks.items())
+    worst, fixed = 0.0, 0.0
+    for ext in formats:
+        (v0, p0), (v1, p1) = ((_solid_vertices(cells), _peak(cells, ext)[0]) for cells in (158, 500))
         slope = (p1 - p0) / (v1 - v0)
-        worst = max(worst, slope)
+        if slope > worst:
+            worst, fixed = slope, p0 - slope * v0
         print(f"  {ext[1:]:4s}: {p0 / 1e6:6.0f} MB at {v0:,} vertices, {p1 / 1e6:6.0f} MB at {v1:,}; "
               f"{slope:5.0f} B per vertex ({p1 / v1:5.0f} B per vertex in all at 1e6)")
-    print(f"  largest: {worst:.0f} B per vertex; MESH_BYTES_PER_VERTEX = {MESH_BYTES_PER_VERTEX}, "
-          f"MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,} (estimated peak "
+    print(f"  largest: {worst:.0f} B per vertex beyond {fixed / 1e9:.2f} GB; MESH_BYTES_PER_VERTEX = "
+          f"{MESH_BYTES_PER_VERTEX}, MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,} (estimated peak "
           f"{mesh_memory(MAX_MESH_VERTICES) / 1e9:.1f} GB)")
+    cells = 1000
+    print(f"the target job: {cells}×{cells} cells, {_solid_vertices(cells):,} vertices, "
+          f"peak against {TARGET_BYTES / 1e9:.0f} GB (ratio = peak / target, at most 1)")
+    jobs = [(ext, ()) for ext in formats] + [(".3mf", ("before",))]
+    for ext, extra in jobs:
+        peak, took = _peak(cells, ext, *extra)
+        label = ext[1:] + (" before (trimesh's mass properties)" if extra else "")
+        print(f"  {label:40s} {peak / 1e9:5.2f} GB  ratio {peak / TARGET_BYTES:4.2f}  ({took:4.1f} s)")
 
 
 def main(argv: list[str]) -> None:

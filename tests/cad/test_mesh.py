@@ -208,3 +208,77 @@ def test_rejects_bad_spline_and_huge_meshes(monkeypatch):
     monkeypatch.setattr(mesh_module, "MAX_MESH_VERTICES", 100)
     with pytest.raises(ValueError, match="would have 289 vertices, more than MAX_MESH_VERTICES = 100"):
         to_mesh(s, samples=4)
+
+
+# --------------------------------------------------------------------------- blocks
+
+def test_block_wise_evaluation_gives_the_same_mesh(monkeypatch):
+    """The surface is evaluated a few rows at a time: the blocks' seams change nothing."""
+    s = random_spline(13, m=6, n=5)
+    whole = to_mesh(s, base=float(s.z.min()) - 1.0, samples=3)
+    for points in (1, 17, 2 * 16 + 5):                     # one row per block; rows of 16 points
+        monkeypatch.setattr(mesh_module, "_POINTS_PER_BLOCK", points)
+        blocks = to_mesh(s, base=float(s.z.min()) - 1.0, samples=3)
+        np.testing.assert_array_equal(blocks.vertices, whole.vertices)
+        np.testing.assert_array_equal(blocks.vertex_normals, whole.vertex_normals)
+        np.testing.assert_array_equal(blocks.faces, whole.faces)
+    with pytest.raises(ValueError, match="must lie below the surface"):
+        to_mesh(s, base=float(s.z.max()), samples=3)
+
+
+def _assert_same_mass_properties(mine, theirs, scale):
+    assert mine.volume == pytest.approx(theirs.volume, rel=1e-12)
+    assert mine.mass == pytest.approx(theirs.mass, rel=1e-12)
+    assert mine.density == theirs.density
+    np.testing.assert_allclose(mine.center_mass, theirs.center_mass, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(mine.inertia, theirs.inertia, rtol=0,
+                               atol=1e-11 * np.abs(theirs.inertia).max())
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_mass_properties_are_trimeshs(seed, monkeypatch):
+    """Volume, centre of mass and inertia integrated in blocks equal trimesh's whole-mesh integration,
+    for every block size, for the sampled solids and for any closed mesh far from the origin."""
+    s = random_spline(seed, m=9, n=8)
+    solid = to_mesh(s, base=float(s.z.min()) - 0.5 - seed, samples=2)
+    assert isinstance(solid, mesh_module.SampledMesh) and isinstance(solid, trimesh.Trimesh)
+    reference = trimesh.triangles.mass_properties(solid.triangles)
+    _assert_same_mass_properties(solid.mass_properties, reference, 1.0)
+    assert solid.volume == pytest.approx(reference.volume, rel=1e-12)
+    sphere = trimesh.creation.icosphere(3)
+    sphere.apply_transform(np.diag([1.0, 2.0, 0.5, 1.0]))
+    sphere.apply_translation(np.random.default_rng(seed).uniform(-1e3, 1e3, 3))
+    for faces_per_block in (1, 7, 1 << 13):
+        monkeypatch.setattr(mesh_module, "_FACES_PER_BLOCK", faces_per_block)
+        _assert_same_mass_properties(mesh_module.mass_properties(sphere.vertices, sphere.faces),
+                                     trimesh.triangles.mass_properties(sphere.triangles), 1e3)
+
+
+def test_mass_properties_honour_density_and_centre_overrides():
+    s = random_spline(14)
+    solid = to_mesh(s, base=float(s.z.min()) - 1.0, samples=2)
+    plain = trimesh.Trimesh(solid.vertices, solid.faces, process=False)
+    for mesh in (solid, plain):
+        mesh.density = 2.5
+        mesh.center_mass = [0.1, -0.2, 0.3]
+    _assert_same_mass_properties(solid.mass_properties, plain.mass_properties, 1.0)
+    assert solid.mass == pytest.approx(2.5 * solid.volume)
+    np.testing.assert_array_equal(solid.center_mass, [0.1, -0.2, 0.3])
+    empty = mesh_module.mass_properties(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
+    assert empty.volume == 0.0 and not empty.inertia.any()
+
+
+def test_the_volume_does_not_use_trimeshs_whole_mesh_integration(monkeypatch):
+    """trimesh's integration gathers the (F, 3, 3) triangles and a dozen (F, 3) temporaries at once
+    (most of a mesh job's memory): the sampled mesh never calls it."""
+    def whole_mesh(*args, **kwargs):
+        raise AssertionError("trimesh.triangles.mass_properties was called")
+
+    s = random_spline(15)
+    base = float(s.z.min()) - 1.0
+    expected = trimesh.triangles.mass_properties(to_mesh(s, base=base, samples=2).triangles)
+    monkeypatch.setattr(trimesh.triangles, "mass_properties", whole_mesh)
+    solid = to_mesh(s, base=base, samples=2)
+    assert solid.volume == pytest.approx(expected.volume, rel=1e-12)
+    np.testing.assert_allclose(solid.moment_inertia, expected.inertia, rtol=1e-10)
+    np.testing.assert_allclose(solid.center_mass, expected.center_mass, rtol=1e-12)

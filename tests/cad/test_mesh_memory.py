@@ -13,19 +13,19 @@ from trispline_core import TriSpline
 
 
 def test_limit_keeps_the_largest_admitted_job_within_8_gb():
-    assert MESH_BYTES_PER_VERTEX >= 966                  # measured, bench_mesh.py memory
+    assert MESH_BYTES_PER_VERTEX >= 633                  # measured (STL), bench_mesh.py memory
     assert 7e9 <= mesh_memory(MAX_MESH_VERTICES) <= 8.2e9
 
 
 def test_refusal_is_up_front_and_gives_the_estimate():
-    """1000×1000 cells at samples=3 (9 M vertices; measured peak about 9 GB) are refused before
-    anything is sampled, with the estimated memory."""
+    """1000×1000 cells at samples=4 (16 M vertices; estimated 11.5 GB) are refused before anything
+    is sampled, with the estimated memory."""
     x = np.linspace(0.0, 1.0, 1001)
     s = TriSpline(x, x, x[:, None] + 2 * x[None, :])
     start = time.perf_counter()
-    with pytest.raises(ValueError, match=r"would have 9,\d{3},\d{3} vertices, more than MAX_MESH_VERTICES "
-                                         r"= 7,200,000: it would need about 10 GB of memory .* within about 8 GB"):
-        to_mesh(s, base=-1.0, samples=3)
+    with pytest.raises(ValueError, match=r"would have 16,\d{3},\d{3} vertices, more than MAX_MESH_VERTICES "
+                                         r"= 11,000,000: it would need about 12 GB of memory .* within about 8 GB"):
+        to_mesh(s, base=-1.0, samples=4)
     assert time.perf_counter() - start < 1.0
     assert len(to_mesh(TriSpline(x[:11], x[:11], s.z[:11, :11]), samples=3).vertices) == 31 ** 2
 
@@ -36,5 +36,5 @@ def test_refusal_message_uses_the_estimate(monkeypatch):
     monkeypatch.setattr(mesh_module, "MAX_MESH_VERTICES", 100)
     monkeypatch.setattr(mesh_module, "MESH_BYTES_PER_VERTEX", 1e7)
     with pytest.raises(ValueError, match=r"289 vertices, more than MAX_MESH_VERTICES = 100: it would need about "
-                                         r"4 GB .* within about 2 GB"):
+                                         r"3 GB .* within about 1 GB"):
         to_mesh(s, samples=4)
