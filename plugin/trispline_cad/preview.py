@@ -16,6 +16,13 @@ Any object with the evaluation interface of :class:`trispline_core.TriSpline`
 can be drawn: attributes ``x`` and ``y`` (the node axes), ``__call__(xq, yq,
 nu=(a, b))`` and ``value_and_gradient(xq, yq)``.  :func:`c0_twin` makes such an
 object that is deliberately only C⁰, for comparisons.
+
+Finished parts are drawn too, in the shaded style: an OCC ``TopoDS_Shape``, a
+CadQuery ``Workplane`` or ``Shape``, a build123d ``Part``/``Shape`` or
+``BuildPart`` (after a hole, a shell, a fillet …).  They are tessellated with
+OCC's ``BRepMesh_IncrementalMesh`` on a copy of the shape (the part is not
+touched) and drawn as lit, height-coloured triangles, faces turned away from
+the viewer left out; see :func:`part_triangles`.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ from trispline_core import TriSpline
 
 from ._common import atomic_output, check_destination, refined_axis
 
-__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin"]
+__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles"]
 
 #: The picture styles of :func:`render`.
 #:
@@ -58,6 +65,10 @@ _MAX_GRID_LINES = 64          # cells per side up to which the triangles are dra
 
 # --------------------------------------------------------------------------- checks
 
+def _has_surface_interface(spline) -> bool:
+    return callable(spline) and all(hasattr(spline, name) for name in ("x", "y", "value_and_gradient"))
+
+
 def _check_surface(spline) -> tuple[np.ndarray, np.ndarray]:
     """The node axes of ``spline``; TypeError if it lacks the evaluation interface."""
     missing = [name for name in ("x", "y", "value_and_gradient") if not hasattr(spline, name)]
@@ -65,7 +76,8 @@ def _check_surface(spline) -> tuple[np.ndarray, np.ndarray]:
         what = ", ".join(missing) if missing else "__call__"
         raise TypeError(f"`spline` must have the evaluation interface of TriSpline (x, y, "
                         f"__call__(xq, yq, nu=), value_and_gradient); {type(spline).__name__} "
-                        f"lacks {what}")
+                        f"lacks {what} (render also draws finished parts: OCC shapes, CadQuery "
+                        f"Workplanes and Shapes, build123d parts)")
     x = np.asarray(spline.x, dtype=float)
     y = np.asarray(spline.y, dtype=float)
     for name, t in (("x", x), ("y", y)):
@@ -391,6 +403,39 @@ def _draw_contours(fig, spline, samples, show_grid, title):
     _colorbar(fig, filled, ax, "z")
 
 
+def _light(elev: float, azim: float) -> np.ndarray:
+    """The light of the shaded views: from the viewer's upper left."""
+    a, e = math.radians(azim + 40.0), math.radians(min(elev + 30.0, 80.0))
+    return np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+
+
+def _eye(elev: float, azim: float) -> np.ndarray:
+    """Unit vector from the scene towards the viewer."""
+    e, a = math.radians(elev), math.radians(azim)
+    return np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+
+
+def _shade(unit_normals: np.ndarray, light: np.ndarray) -> np.ndarray:
+    """Brightness 0.35 … 1 of a lit (Lambert) surface with these unit normals."""
+    return 0.35 + 0.65 * np.clip(unit_normals @ light, 0.0, 1.0)
+
+
+def _shaded_axes(fig):
+    return fig.add_axes((-0.03, -0.02, 0.9, 1.0), projection="3d", computed_zorder=False)
+
+
+def _finish_shaded(fig, ax, span, elev, azim, norm, cmap, title):
+    """Box, view, labels, the z colour bar and the title of a shaded view."""
+    ax.set_box_aspect(tuple(span), zoom=1.05)
+    ax.view_init(elev=elev, azim=azim)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    bar = fig.colorbar(ScalarMappable(norm, cmap), cax=fig.add_axes((0.91, 0.2, 0.022, 0.6)))
+    bar.ax.set_title("z", fontsize=9)
+    fig.suptitle(title, fontsize=10, y=0.97)
+
+
 def _draw_shaded(fig, spline, samples, show_grid, title, view):
     elev, azim = (30.0, -60.0) if view is None else view
     X, Y = _sample_grid(spline, "shaded", samples)
@@ -402,38 +447,26 @@ def _draw_shaded(fig, spline, samples, show_grid, title, view):
     span = np.array([X[-1] - X[0], Y[-1] - Y[0], 0.0])
     zlo, zhi = float(np.nanmin(S)), float(np.nanmax(S))
     span[2] = min(max(zhi - zlo, 0.25 * span[:2].max()), span[:2].max())
-    # light from the viewer's upper left, in the scaled box the picture shows
-    a, e = math.radians(azim + 40.0), math.radians(min(elev + 30.0, 80.0))
-    light = np.array([math.cos(e) * math.cos(a), math.cos(e) * math.sin(a), math.sin(e)])
+    light = _light(elev, azim)
     scale = np.array([1.0, 1.0, 1.0]) / np.maximum(span, 1e-300) * span.max()
     n_box = normals / scale                       # normals of the stretched picture
     n_box /= np.linalg.norm(n_box, axis=-1, keepdims=True)
-    shade = 0.35 + 0.65 * np.clip(n_box @ light, 0.0, 1.0)
+    shade = _shade(n_box, light)
     norm = Normalize(zlo, zhi if zhi > zlo else zlo + 1.0)
     cmap = colormaps["viridis"]
     colours = np.ones(S.shape + (4,))
     colours[:-1, :-1, :3] = cmap(norm(Sc))[..., :3] * shade[..., None]
 
-    ax = fig.add_axes((-0.03, -0.02, 0.9, 1.0), projection="3d", computed_zorder=False)
+    ax = _shaded_axes(fig)
     XX, YY = np.meshgrid(X, Y, indexing="ij")
     ax.plot_surface(XX, YY, S, facecolors=colours, rcount=X.size, ccount=Y.size,
                     shade=False, linewidth=0, antialiased=False, zorder=1)
-    ax.set_box_aspect(tuple(span), zoom=1.05)
-    ax.view_init(elev=elev, azim=azim)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_zlabel("z")
-    eye = np.array([math.cos(math.radians(elev)) * math.cos(math.radians(azim)),
-                    math.cos(math.radians(elev)) * math.sin(math.radians(azim)),
-                    math.sin(math.radians(elev))])
-    lines = _surface_lines(spline, show_grid, eye / scale)
+    lines = _surface_lines(spline, show_grid, _eye(elev, azim) / scale)
     if lines is not None:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
         ax.add_collection3d(Line3DCollection(lines, colors="k", linewidths=0.35, alpha=0.35,
                                              zorder=2))
-    bar = fig.colorbar(ScalarMappable(norm, cmap), cax=fig.add_axes((0.91, 0.2, 0.022, 0.6)))
-    bar.ax.set_title("z", fontsize=9)
-    fig.suptitle(title or "shaded (exact normals)", fontsize=10, y=0.97)
+    _finish_shaded(fig, ax, span, elev, azim, norm, cmap, title or "shaded (exact normals)")
 
 
 def _surface_lines(spline, show_grid, eye):
@@ -471,18 +504,187 @@ def _surface_lines(spline, show_grid, eye):
 _DRAW = {"zebra": _draw_zebra, "curvature": _draw_curvature, "contours": _draw_contours}
 
 
+# --------------------------------------------------------------------------- finished parts
+
+def _occ_shape(obj):
+    """The OCC shape of a finished part, or None if ``obj`` is not one.
+
+    A ``TopoDS_Shape``; an object wrapping one in ``.wrapped`` (CadQuery and build123d
+    shapes: Solid, Compound, Part …); a CadQuery ``Workplane`` (the shapes on its stack);
+    a build123d builder with a ``.part`` (``BuildPart``); a list or tuple of those
+    (build123d ``ShapeList``).  Several shapes are drawn together (one compound).
+    """
+    try:
+        from OCP.TopoDS import TopoDS_Shape
+    except ImportError:                                      # no OpenCascade: no shapes
+        return None
+    if isinstance(obj, TopoDS_Shape):
+        return obj
+    if isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
+        return obj.wrapped
+    if callable(getattr(obj, "vals", None)) and callable(getattr(obj, "val", None)):
+        items = obj.vals()                                   # cadquery Workplane
+    elif isinstance(getattr(getattr(obj, "part", None), "wrapped", None), TopoDS_Shape):
+        return obj.part.wrapped                              # build123d BuildPart
+    elif isinstance(obj, (list, tuple)) and obj:
+        items = list(obj)
+    else:
+        return None
+    shapes = [_occ_shape(item) for item in items]
+    shapes = [shape for shape in shapes if shape is not None]
+    if not shapes:
+        raise ValueError(f"`spline`: the {type(obj).__name__} holds no shape to draw "
+                         f"({len(items)} objects, none of them a solid, face or other OCC shape)")
+    if len(shapes) == 1:
+        return shapes[0]
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+    compound, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(compound)
+    for shape in shapes:
+        builder.Add(compound, shape)
+    return compound
+
+
+def part_triangles(part, tolerance: float | None = None,
+                   angular_tolerance: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles of a finished part's faces, outward, from OCC's tessellation.
+
+    Parameters
+    ----------
+    part : TopoDS_Shape, CadQuery Workplane or Shape, build123d Part, Shape or BuildPart
+        The part; a copy of its topology is meshed (``BRepMesh_IncrementalMesh``),
+        so the part itself gains no triangulation.
+    tolerance : float, optional
+        Linear deflection; default 1/500 of the bounding-box diagonal.
+    angular_tolerance : float, optional
+        Angular deflection in radians (default 0.25: a full circle in about 26 pieces).
+
+    Returns
+    -------
+    corners : (T, 3, 3) ndarray
+        The triangles' corners, counter-clockwise seen from outside the part (the
+        faces' orientation is applied).
+    normals : (T, 3) ndarray
+        Their unit normals (zero for degenerate triangles).
+
+    Raises
+    ------
+    TypeError
+        If ``part`` is not a shape.
+    ValueError
+        If it is null or has no faces.
+    """
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+
+    shape = _occ_shape(part)
+    if shape is None:
+        raise TypeError(f"`part` must be an OCC shape, a CadQuery Workplane or Shape or a build123d "
+                        f"part, got {type(part).__name__}")
+    if shape.IsNull():
+        raise ValueError("`part` is a null OCC shape")
+    box = Bnd_Box()
+    BRepBndLib.Add_s(shape, box)
+    if box.IsVoid():
+        raise ValueError("`part` has no geometry to draw")
+    x0, y0, z0, x1, y1, z1 = box.Get()
+    if tolerance is None:
+        tolerance = math.dist((x0, y0, z0), (x1, y1, z1)) / 500 or 1e-3
+    copy = BRepBuilderAPI_Copy(shape, False, False).Shape()     # new topology, shared geometry
+    BRepMesh_IncrementalMesh(copy, float(tolerance), False, float(angular_tolerance), True)
+    pieces = []
+    explorer = TopExp_Explorer(copy, TopAbs_FACE)
+    while explorer.More():
+        face = TopoDS.Face_s(explorer.Current())
+        explorer.Next()
+        location = TopLoc_Location()
+        tri = BRep_Tool.Triangulation_s(face, location)
+        if tri is None or tri.NbTriangles() == 0:
+            continue
+        trsf = location.Transformation()
+        nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
+        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
+        if face.Orientation() == TopAbs_REVERSED:
+            corners = corners[:, ::-1]
+        pieces.append(nodes[corners])
+    if not pieces:
+        raise ValueError("`part` has no faces to draw")
+    triangles = np.concatenate(pieces)
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    np.divide(normals, length, out=normals, where=length > 0)
+    return triangles, normals
+
+
+def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
+                budget: int = 200_000) -> tuple[np.ndarray, np.ndarray]:
+    """Cut triangles with an edge longer than ``longest`` into four (at the edge midpoints),
+    repeatedly, while the count stays within ``budget``: a flat colour per small triangle
+    follows the height across big planar faces, and the painter's sort of matplotlib's
+    3-D axes orders small triangles right."""
+    for _ in range(8):
+        edges = np.linalg.norm(triangles - np.roll(triangles, -1, axis=1), axis=2).max(axis=1)
+        long = edges > longest
+        if not long.any() or len(triangles) + 3 * int(long.sum()) > budget:
+            break
+        a, b, c = (triangles[long, k] for k in range(3))
+        ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
+        quads = np.stack([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))],
+                         axis=1).reshape(-1, 3, 3)
+        triangles = np.concatenate([triangles[~long], quads])
+        normals = np.concatenate([normals[~long], np.repeat(normals[long], 4, axis=0)])
+    return triangles, normals
+
+
+def _draw_shaded_part(fig, part, title, view):
+    """The shaded view of a tessellated part: true proportions, the spline view's light and
+    colours (viridis by height), one flat colour per triangle, back faces left out."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    elev, azim = (30.0, -60.0) if view is None else view
+    triangles, normals = part_triangles(part)
+    lo, hi = triangles.reshape(-1, 3).min(axis=0), triangles.reshape(-1, 3).max(axis=0)
+    span = np.maximum(hi - lo, 1e-3 * float((hi - lo).max()))
+    front = normals @ _eye(elev, azim) > 0
+    triangles, normals = _split_long(triangles[front], normals[front], float(span.max()) / 32)
+    norm = Normalize(lo[2], hi[2] if hi[2] > lo[2] else lo[2] + 1.0)
+    cmap = colormaps["viridis"]
+    colours = np.ones((len(triangles), 4))
+    colours[:, :3] = cmap(norm(triangles[:, :, 2].mean(axis=1)))[:, :3] * _shade(normals, _light(elev, azim))[:, None]
+    ax = _shaded_axes(fig)
+    ax.add_collection3d(Poly3DCollection(triangles, facecolors=colours, edgecolors="none", linewidths=0,
+                                         antialiased=False, zorder=1))
+    centre = 0.5 * (lo + hi)
+    half = 0.5 * span
+    ax.set_xlim(centre[0] - half[0], centre[0] + half[0])
+    ax.set_ylim(centre[1] - half[1], centre[1] + half[1])
+    ax.set_zlim(centre[2] - half[2], centre[2] + half[2])
+    _finish_shaded(fig, ax, span, elev, azim, norm, cmap, title or "shaded (tessellated B-rep)")
+
+
 # --------------------------------------------------------------------------- public
 
 def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = (800, 600),
            dpi: float = 100, samples: int | None = None, show_grid: bool = True,
            view: tuple[float, float] | None = None, title: str | None = None) -> Figure:
-    """Draw a picture of the surface z = S(x, y); optionally write it as a PNG.
+    """Draw a picture of the surface z = S(x, y), or of a finished part; optionally write it as a PNG.
 
     Parameters
     ----------
-    spline : TriSpline or an object with its evaluation interface
-        Attributes ``x``, ``y`` (node axes), ``__call__(xq, yq, nu=)`` and
-        ``value_and_gradient(xq, yq)``.
+    spline : TriSpline, an object with its evaluation interface, or a finished part
+        A surface: attributes ``x``, ``y`` (node axes), ``__call__(xq, yq, nu=)``
+        and ``value_and_gradient(xq, yq)``.  A part: an OCC ``TopoDS_Shape``, a
+        CadQuery ``Workplane`` (its shapes) or ``Shape``, a build123d ``Part``,
+        ``Shape`` or ``BuildPart``, drawn ``"shaded"`` from its tessellation
+        (:func:`part_triangles`) in true proportions; ``samples`` and
+        ``show_grid`` apply to surfaces only.
     path : str or os.PathLike, optional
         Where to write the picture (a ``.png`` name in an existing directory).  It is
         written atomically: to a temporary file in the same directory, then moved in
@@ -524,7 +726,12 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     if isinstance(dpi, bool) or not isinstance(dpi, numbers.Real) or not 10 <= dpi <= 1200:
         raise ValueError(f"`dpi` must be a number between 10 and 1200, got {dpi!r}")
     path = _check_path(path)
-    _check_surface(spline)
+    part = None if _has_surface_interface(spline) else _occ_shape(spline)
+    if part is None:
+        _check_surface(spline)
+    elif style != "shaded":
+        raise ValueError(f"`style` {style!r} needs a spline's exact derivatives; a finished part "
+                         f"({type(spline).__name__}) is drawn 'shaded' only")
     if samples is not None:
         _positive_int(samples, "samples")
     if view is not None:
@@ -541,7 +748,9 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     FigureCanvasAgg(fig)
     if style != "shaded":
         fig.set_layout_engine("constrained")
-    if style == "shaded":
+    if part is not None:
+        _draw_shaded_part(fig, part, title, view)
+    elif style == "shaded":
         _draw_shaded(fig, spline, samples, bool(show_grid), title, view)
     else:
         _DRAW[style](fig, spline, samples, bool(show_grid), title)

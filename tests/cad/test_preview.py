@@ -287,3 +287,122 @@ def test_c0_twin_derivatives_are_those_of_its_values(spline):
 def test_c0_twin_bad_twists(spline, twists):
     with pytest.raises(ValueError, match="`twists`"):
         c0_twin(spline, twists=twists)
+
+
+# --------------------------------------------------------------------------- finished parts
+
+def _plate(hole: bool):
+    cq = pytest.importorskip("cadquery")
+    plate = cq.Workplane().box(40.0, 30.0, 8.0)                      # top face at z = 4
+    return plate.faces(">Z").workplane().hole(10.0) if hole else plate
+
+
+def _rgb_at(fig, point):
+    """The drawn colour at the projection of the 3-D ``point`` into the figure's first (3-D) axes."""
+    from mpl_toolkits.mplot3d import proj3d
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    xp, yp, _ = proj3d.proj_transform(*point, ax.get_proj())
+    col, row = ax.transData.transform((xp, yp))
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    return rgba[rgba.shape[0] - 1 - int(round(row)), int(round(col)), :3].astype(float)
+
+
+def _is_background(rgb):
+    return rgb.min() > 200 and np.ptp(rgb) < 12                     # the light grey pane, or white
+
+
+def test_a_holed_part_renders_with_its_hole(tmp_path):
+    """From above, the through-hole shows the background; the plain plate is drawn there, and both
+    pictures agree on the plate away from the hole."""
+    top = dict(view=(90.0, -90.0), size=(400, 300))
+    holed = render(_plate(True), tmp_path / "holed.png", **top)
+    plain = render(_plate(False), **top)
+    size, rgb = _pixels(tmp_path / "holed.png")
+    assert size == (400, 300) and rgb.std() > 20.0
+    centre = (2.0, 2.5, 4.0)               # in the hole (radius 5), off the axes' grid lines
+    on_plate, corner = (12.0, 8.0, 4.0), (-17.0, -12.0, 4.0)
+    assert _is_background(_rgb_at(holed, centre))
+    assert not _is_background(_rgb_at(plain, centre))
+    for point in (on_plate, corner):
+        colour = _rgb_at(holed, point)
+        assert not _is_background(colour)
+        np.testing.assert_allclose(colour, _rgb_at(plain, point), atol=2)
+        np.testing.assert_allclose(colour, _rgb_at(plain, centre), atol=2)   # the top face: one colour
+    # the top is lit and coloured as the highest height of the colour map (viridis' yellow)
+    yellow = _rgb_at(holed, on_plate)
+    assert yellow[0] > 150 and yellow[1] > 150 and yellow[2] < 100
+
+
+def test_a_holed_part_in_the_default_view_shows_its_inner_wall(tmp_path):
+    path = tmp_path / "part.png"
+    holed = render(_plate(True), path, size=(400, 300), title="plate")
+    plain = render(_plate(False), size=(400, 300))
+    assert holed.get_suptitle() == "plate"
+    _, rgb = _pixels(path)
+    assert len(np.unique(rgb.reshape(-1, 3).astype(np.uint8), axis=0)) > 8
+    inner, top = _rgb_at(holed, (0.0, 0.0, 4.0)), _rgb_at(plain, (0.0, 0.0, 4.0))
+    assert not _is_background(inner) and np.abs(inner - top).max() > 30     # a lower, darker wall
+    np.testing.assert_allclose(_rgb_at(holed, (15.0, -10.0, 4.0)), _rgb_at(plain, (15.0, -10.0, 4.0)), atol=2)
+
+
+def test_every_kind_of_part_gives_the_same_picture():
+    b3d = pytest.importorskip("build123d")
+    workplane = _plate(True)
+    expected = None
+    for part in (workplane, workplane.val(), workplane.val().wrapped, b3d.Part(workplane.val().wrapped),
+                 [workplane.val()]):
+        fig = render(part, size=(240, 180))
+        fig.canvas.draw()
+        image = np.asarray(fig.canvas.buffer_rgba()).copy()
+        if expected is None:
+            expected = image
+        np.testing.assert_array_equal(image, expected, err_msg=type(part).__name__)
+
+
+def test_build123d_parts_render_with_their_holes():
+    b3d = pytest.importorskip("build123d")
+    with b3d.BuildPart() as builder:
+        b3d.Box(40.0, 30.0, 8.0)
+        b3d.Hole(5.0)
+    top = dict(view=(90.0, -90.0), size=(400, 300))
+    for part in (builder, builder.part, b3d.Box(40.0, 30.0, 8.0) - b3d.Cylinder(5.0, 8.0)):
+        fig = render(part, **top)
+        assert _is_background(_rgb_at(fig, (2.0, 2.5, 4.0))), type(part).__name__
+        assert not _is_background(_rgb_at(fig, (12.0, 8.0, 4.0)))
+
+
+def test_part_triangles_are_outward_and_leave_the_part_untouched():
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+    from trispline_cad.preview import part_triangles
+    shape = _plate(True).val()
+    triangles, normals = part_triangles(shape)
+    assert triangles.shape[1:] == (3, 3) and normals.shape == (len(triangles), 3)
+    # outward: the divergence theorem gives the holed plate's volume (a polygonal hole: a bit less)
+    volume = np.einsum("ij,ij->i", triangles[:, 0], np.cross(triangles[:, 1], triangles[:, 2])).sum() / 6
+    exact = 40 * 30 * 8 - np.pi * 25 * 8
+    assert exact < volume < exact + 0.02 * np.pi * 25 * 8
+    top = np.isclose(triangles[..., 2], 4.0).all(axis=1)
+    np.testing.assert_allclose(normals[top], [[0, 0, 1]] * top.sum(), atol=1e-12)
+    explorer = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
+    while explorer.More():                                   # no triangulation left on the user's part
+        assert BRep_Tool.Triangulation_s(TopoDS.Face_s(explorer.Current()), TopLoc_Location()) is None
+        explorer.Next()
+
+
+def test_parts_are_drawn_shaded_only_and_must_hold_a_shape():
+    cq = pytest.importorskip("cadquery")
+    for style in ("zebra", "curvature", "contours"):
+        with pytest.raises(ValueError, match=f"`style` '{style}' needs a spline's exact derivatives"):
+            render(_plate(True), style=style)
+    with pytest.raises(ValueError, match="the Workplane holds no shape to draw"):
+        render(cq.Workplane())
+    from OCP.TopoDS import TopoDS_Shape
+    with pytest.raises(ValueError, match="null OCC shape"):
+        render(TopoDS_Shape())
+    with pytest.raises(TypeError, match="render also draws finished parts"):
+        render(object())
