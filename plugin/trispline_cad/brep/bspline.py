@@ -3,8 +3,11 @@
 :func:`make_bspline_face` interpolates S on a refined grid with parameters
 ``(u, v) = (x, y)``; its deviation from S is measured on a dense lattice and the
 grid is refined until it is within ``tolerance``.  :func:`make_bspline_solid`
-closes that face with the walls and base of :mod:`._builder`.  Fewer faces
-than the exact mode, so faster booleans; for the spline itself see :mod:`.exact`.
+cuts the same B-spline into faces of at most ``SPANS_PER_FACE`` knot spans each
+way (:mod:`._bspline_patches`), so that OCC's default mass properties integrate
+it correctly, and closes them with the walls and base of :mod:`._builder`.  Fewer
+faces than the exact mode, so faster booleans; for the spline itself see
+:mod:`.exact`.
 """
 
 from __future__ import annotations
@@ -22,10 +25,11 @@ from scipy.interpolate import BSpline, make_interp_spline
 from trispline_core import TriSpline
 
 from .._common import check_tolerance, refined_axis
-from ._builder import FW, RV, Brep, Curve, close_with_walls, int_array, knots_mults, real_array
+from ._bspline_patches import SPANS_PER_FACE, Patches
+from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_array, knots_mults, real_array
 from ._validation import check_base, check_spline
 
-__all__ = ["make_bspline_face", "make_bspline_solid", "MAX_BSPLINE_POLES", "DEFAULT_TOLERANCE"]
+__all__ = ["make_bspline_face", "make_bspline_solid", "MAX_BSPLINE_POLES", "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
 
 #: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
 #: 344×403 DEM needs 1.25 M for a deviation of 1 m; about 100 MB in OCC).
@@ -87,8 +91,8 @@ def _bspline_surface(tx, ty, coef, spline: TriSpline) -> Geom_BSplineSurface:
     return Geom_BSplineSurface(arr, real_array(kx), real_array(ky), int_array(mx), int_array(my), 3, 3)
 
 
-def _occ_deviation(surface: Geom_BSplineSurface, spline: TriSpline, samples: int = 2000) -> float:
-    """max |B - S| on up to ``samples`` points evaluated by OCC itself (cell centres and diagonal points)."""
+def _occ_deviation(values, spline: TriSpline, samples: int = 2000) -> float:
+    """max |B - S| on up to ``samples`` points (cell centres and diagonal points); ``values(x, y)`` is B by OCC."""
     m, n = spline.cells
     rng = np.random.default_rng(0)
     i = rng.integers(0, m, samples)
@@ -97,8 +101,11 @@ def _occ_deviation(surface: Geom_BSplineSurface, spline: TriSpline, samples: int
     v = np.where(rng.random(samples) < 0.5, u, rng.random(samples))      # half of them on diagonals
     x = spline.x[i] + np.diff(spline.x)[i] * u
     y = spline.y[j] + np.diff(spline.y)[j] * v
-    z = np.array([surface.Value(a, b).Z() for a, b in zip(x.tolist(), y.tolist())])
-    return float(np.abs(z - spline(x, y)).max())
+    return float(np.abs(values(x, y) - spline(x, y)).max())
+
+
+def _surface_values(surface: Geom_BSplineSurface):
+    return lambda x, y: np.array([surface.Value(a, b).Z() for a, b in zip(x.tolist(), y.tolist())])
 
 
 def _exact_advice(m: int, n: int) -> str:
@@ -168,13 +175,14 @@ def _approximate(spline: TriSpline, tolerance: float):
                    f"the finest refinement that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}")
         previous = (deviation, rx)
         rx, ry = rx * factor, ry * factor
-    surface = _bspline_surface(tx, ty, coef, spline)
-    deviation = max(deviation, _occ_deviation(surface, spline))
-    return surface, tx, ty, coef, deviation
+    return tx, ty, coef, deviation
 
 
 def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep):
-    surface, tx, ty, coef, deviation = _approximate(spline, tolerance)
+    """The single face: ``(face, deviation, boundary for the walls, lowest pole)``."""
+    tx, ty, coef, deviation = _approximate(spline, tolerance)
+    surface = _bspline_surface(tx, ty, coef, spline)
+    deviation = max(deviation, _occ_deviation(_surface_values(surface), spline))
     x0, x1, y0, y1 = spline.bounds
     gx = _greville(tx, (x0, x1))
     gy = _greville(ty, (y0, y1))
@@ -198,6 +206,13 @@ def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep):
     face = brep.face(surface, loop)
     sides = [[(e_bottom, True, bottom)], [(e_right, True, right)], [(e_top, False, top)], [(e_left, False, left)]]
     return face, deviation, (cv, corners_p, sides), float(coef.min())
+
+
+def _build_patches(spline: TriSpline, tolerance: float, brep: Brep, per_face: int) -> tuple[Patches, float]:
+    """The same B-spline as :func:`_build_bspline_face`, cut into faces of ``<= per_face`` spans each way."""
+    tx, ty, coef, deviation = _approximate(spline, tolerance)
+    patches = Patches(tx, ty, coef, brep, per_face)
+    return patches, max(deviation, _occ_deviation(patches.values, spline))
 
 
 def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Face, float]:
@@ -237,24 +252,58 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
     return face, deviation
 
 
-def make_bspline_solid(spline: TriSpline, base: float,
-                       tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Solid, float]:
-    """Solid under the B-spline face of :func:`make_bspline_face`, down to ``z = base``.
+def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE, *,
+                       _spans_per_face: int | None = SPANS_PER_FACE) -> tuple[TopoDS_Solid, float]:
+    """Solid under the B-spline of :func:`make_bspline_face`, cut into faces of a few knot spans, down to ``z = base``.
 
-    The four planar walls are bounded above by the B-spline's boundary edges
-    (the same ``TopoDS_Edge`` objects as the face).  ``base`` must lie below the
-    minimum of S and below every pole of the B-spline (whose convex hull bounds
-    it); returns ``(solid, deviation)``.
+    Parameters
+    ----------
+    spline : TriSpline
+    base : float
+        z of the flat base: below the minimum of S and below every pole of the
+        B-spline (whose convex hull bounds it).
+    tolerance : float, optional
+        Largest allowed ``|B(x, y) - S(x, y)|``, as in :func:`make_bspline_face`.
+
+    Returns
+    -------
+    solid : OCP.TopoDS.TopoDS_Solid
+        One closed shell: the top faces, four planar walls bounded above by the
+        very edges of the top boundary, and the base.
+    deviation : float
+        The measured ``max |B - S|``, as in :func:`make_bspline_face` (the 2000
+        points evaluated by OCC are evaluated on the faces' own surfaces).
+
+    Notes
+    -----
+    The top is the B-spline B of :func:`make_bspline_face`, cut at knots into
+    faces of at most ``SPANS_PER_FACE`` (15) knot spans in each direction by
+    knot insertion (the same function; see :mod:`._bspline_patches`).
+    Neighbouring faces share their vertices and edges: one 3-D B-spline curve (a
+    row of poles both surfaces hold exactly) and a line pcurve on each face; the
+    edges are marked C² (B is C² there).  A B-spline of at most 15 spans each way
+    stays one face.  OCC's default mass properties (CadQuery's ``Volume()``,
+    ``Center()``, its ``<Z`` selectors) integrate a face with at most 61 Gauss
+    points per direction, too few for the hundreds of spans of a rough terrain's
+    single face; ``benchmarks/bench_bspline.py`` measures both.
     """
     check_spline(spline)
     tolerance = check_tolerance(tolerance)
     base = check_base(spline, base)
     brep = Brep()
-    face, deviation, boundary, low = _build_bspline_face(spline, tolerance, brep)
+    if _spans_per_face is None:            # one face of every knot span (benchmarks compare with it)
+        face, deviation, boundary, low = _build_bspline_face(spline, tolerance, brep)
+        faces = [face]
+    else:
+        with gc_paused():
+            patches, deviation = _build_patches(spline, tolerance, brep, _spans_per_face)
+        faces = [f for row in patches.faces for f in row]
+        boundary, low = patches.boundary, patches.lowest_pole
     if base >= low:     # the B-spline may dip below S by up to `deviation`
         raise ValueError(f"`base` = {base!r} must lie below the surface minimum: below S, and below the "
                          f"lowest pole {low!r} of its B-spline approximation; choose a smaller base")
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
-    brep.b.Add(shell, face)
+    for face in faces:
+        brep.b.Add(shell, face)
     return close_with_walls(brep, shell, base, *boundary), deviation

@@ -82,14 +82,46 @@ def test_bspline_refusal_does_not_advise_an_exact_mode_that_refuses_the_grid():
     assert 2 * 400 * 400 > exact.MAX_EXACT_FACES
 
 
+def bspline_faces(shape) -> list:
+    return [f for f in faces_of(shape) if isinstance(BRep_Tool.Surface_s(f), Geom_BSplineSurface)]
+
+
 def test_bspline_solid_is_valid_closed(make_spline):
     s = make_spline(5, 4, 8)
     base = float(s.z.min()) - 0.5
     solid, deviation = make_bspline_solid(s, base, 1e-4)
     assert BRepCheck_Analyzer(solid).IsValid()
-    assert len(faces_of(solid)) == 6
+    tops = bspline_faces(solid)
+    assert len(faces_of(solid)) == len(tops) + 5 and len(tops) > 1      # 25 × 20 knot spans: cut into faces
+    for f in tops:
+        surface = BRep_Tool.Surface_s(f)
+        assert max(surface.NbUKnots(), surface.NbVKnots()) - 1 <= bspline.SPANS_PER_FACE
     assert all(len(f) == 2 for _, f in edge_faces(solid))
     assert volume(solid) == pytest.approx(s.integral() - base * area(s), abs=deviation * area(s) * 1.01)
+
+
+def test_bspline_solid_of_few_spans_is_one_face(make_spline):
+    """A small smooth grid keeps the single face (and the same deviation as make_bspline_face)."""
+    s = make_spline(6, 5, 4)
+    face, face_deviation = make_bspline_face(s, 1e-2)
+    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-2)
+    assert len(faces_of(solid)) == 6 and len(bspline_faces(solid)) == 1
+    assert deviation == face_deviation
+
+
+def test_bspline_solid_and_face_are_the_same_surface(make_spline):
+    """Cutting into faces changes neither the surface nor its certified deviation."""
+    s = make_spline(5, 4, 8)
+    face, face_deviation = make_bspline_face(s, 1e-4)
+    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-4)
+    assert deviation == pytest.approx(face_deviation, rel=0.05)      # the same lattice; OCC's samples differ
+    whole = BRep_Tool.Surface_s(face)
+    rng = np.random.default_rng(1)
+    for f in bspline_faces(solid):
+        surface = BRep_Tool.Surface_s(f)
+        u0, u1, v0, v1 = surface.Bounds()
+        for u, v in zip(rng.uniform(u0, u1, 20).tolist(), rng.uniform(v0, v1, 20).tolist()):
+            assert surface.Value(u, v).Distance(whole.Value(u, v)) < 1e-12
 
 
 def test_bspline_solid_base_checks(make_spline):
