@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
 from typing import Any
 
 import numpy as np
@@ -45,7 +46,8 @@ from trispline_core import TriSpline
 
 from ._common import atomic_output, check_destination, refined_axis
 
-__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles"]
+__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles",
+           "MAX_DRAWN_TRIANGLES"]
 
 #: The picture styles of :func:`render`.
 #:
@@ -61,6 +63,8 @@ _DEFAULT_SAMPLING = {"shaded": (100, 8), "zebra": (640, 48), "curvature": (320, 
 # most samples along one axis (per style); beyond it the axis is sampled uniformly
 _MAX_SAMPLES = {"shaded": 161, "zebra": 2049, "curvature": 1025, "contours": 1025}
 _MAX_GRID_LINES = 64          # cells per side up to which the triangles are drawn
+#: Most triangles of a mesh :func:`render` draws (matplotlib: about 3 s per 400 000 drawn).
+MAX_DRAWN_TRIANGLES = 2_000_000
 
 
 # --------------------------------------------------------------------------- checks
@@ -618,10 +622,29 @@ def part_triangles(part, tolerance: float | None = None,
     if not pieces:
         raise ValueError("`part` has no faces to draw")
     triangles = np.concatenate(pieces)
+    return triangles, _triangle_normals(triangles)
+
+
+def _triangle_normals(triangles: np.ndarray) -> np.ndarray:
+    """Unit normals of ``(T, 3, 3)`` triangles by the right-hand rule (zero if degenerate)."""
     normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     np.divide(normals, length, out=normals, where=length > 0)
-    return triangles, normals
+    return normals
+
+
+def _as_mesh(obj):
+    """``obj`` if it is a trimesh.Trimesh (ValueError beyond :data:`MAX_DRAWN_TRIANGLES`), else None."""
+    trimesh = sys.modules.get("trimesh")                     # a mesh exists only if trimesh is loaded
+    if trimesh is None or not isinstance(obj, trimesh.Trimesh):
+        return None
+    if len(obj.faces) == 0:
+        raise ValueError("`spline`: the mesh has no faces to draw")
+    if len(obj.faces) > MAX_DRAWN_TRIANGLES:
+        raise ValueError(f"`spline`: the mesh has {len(obj.faces):,} triangles, more than "
+                         f"MAX_DRAWN_TRIANGLES = {MAX_DRAWN_TRIANGLES:,} that a picture draws; draw the "
+                         "spline it was sampled from, or a coarser mesh")
+    return obj
 
 
 def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
@@ -645,11 +668,16 @@ def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
 
 
 def _draw_shaded_part(fig, part, title, view):
-    """The shaded view of a tessellated part: true proportions, the spline view's light and
-    colours (viridis by height), one flat colour per triangle, back faces left out."""
+    """The shaded view of a tessellated part or a mesh: true proportions, the spline view's
+    light and colours (viridis by height), one flat colour per triangle, back faces left out."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     elev, azim = (30.0, -60.0) if view is None else view
-    triangles, normals = part_triangles(part)
+    mesh = _as_mesh(part)
+    if mesh is not None:
+        triangles = np.asarray(mesh.vertices, dtype=float)[np.asarray(mesh.faces)]
+        triangles, normals = triangles, _triangle_normals(triangles)
+    else:
+        triangles, normals = part_triangles(part)
     lo, hi = triangles.reshape(-1, 3).min(axis=0), triangles.reshape(-1, 3).max(axis=0)
     span = np.maximum(hi - lo, 1e-3 * float((hi - lo).max()))
     front = normals @ _eye(elev, azim) > 0
@@ -666,7 +694,8 @@ def _draw_shaded_part(fig, part, title, view):
     ax.set_xlim(centre[0] - half[0], centre[0] + half[0])
     ax.set_ylim(centre[1] - half[1], centre[1] + half[1])
     ax.set_zlim(centre[2] - half[2], centre[2] + half[2])
-    _finish_shaded(fig, ax, span, elev, azim, norm, cmap, title or "shaded (tessellated B-rep)")
+    _finish_shaded(fig, ax, span, elev, azim, norm, cmap,
+                   title or ("shaded (triangle mesh)" if mesh is not None else "shaded (tessellated B-rep)"))
 
 
 # --------------------------------------------------------------------------- public
@@ -683,8 +712,10 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
         and ``value_and_gradient(xq, yq)``.  A part: an OCC ``TopoDS_Shape``, a
         CadQuery ``Workplane`` (its shapes) or ``Shape``, a build123d ``Part``,
         ``Shape`` or ``BuildPart``, drawn ``"shaded"`` from its tessellation
-        (:func:`part_triangles`) in true proportions; ``samples`` and
-        ``show_grid`` apply to surfaces only.
+        (:func:`part_triangles`) in true proportions; or a ``trimesh.Trimesh``
+        (e.g. :func:`trispline_cad.mesh.to_mesh`'s solid) of at most
+        :data:`MAX_DRAWN_TRIANGLES` triangles, drawn the same way.  ``samples``
+        and ``show_grid`` apply to surfaces only.
     path : str or os.PathLike, optional
         Where to write the picture (a ``.png`` name in an existing directory).  It is
         written atomically: to a temporary file in the same directory, then moved in
@@ -726,7 +757,7 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     if isinstance(dpi, bool) or not isinstance(dpi, numbers.Real) or not 10 <= dpi <= 1200:
         raise ValueError(f"`dpi` must be a number between 10 and 1200, got {dpi!r}")
     path = _check_path(path)
-    part = None if _has_surface_interface(spline) else _occ_shape(spline)
+    part = None if _has_surface_interface(spline) else (_as_mesh(spline) or _occ_shape(spline))
     if part is None:
         _check_surface(spline)
     elif style != "shaded":

@@ -406,3 +406,22 @@ def test_parts_are_drawn_shaded_only_and_must_hold_a_shape():
         render(TopoDS_Shape())
     with pytest.raises(TypeError, match="render also draws finished parts"):
         render(object())
+
+
+def test_a_sampled_solid_mesh_renders_like_the_part_it_approximates(monkeypatch):
+    """A closed mesh (to_mesh with a base) is drawn as a part: from above, its top shows the surface's
+    colours; a mesh beyond MAX_DRAWN_TRIANGLES is refused with the advice to draw the spline."""
+    from trispline_cad import preview
+    from trispline_cad.mesh import to_mesh
+    x = np.linspace(-20.0, 20.0, 9)
+    y = np.linspace(-15.0, 15.0, 7)
+    s = TriSpline(x, y, 4.0 + 0.0 * x[:, None] * y[None, :])            # a flat top at z = 4
+    solid = to_mesh(s, base=-4.0, samples=2)
+    fig = render(solid, view=(90.0, -90.0), size=(400, 300))
+    assert fig.get_suptitle() == "shaded (triangle mesh)"
+    plate = render(_plate(False), view=(90.0, -90.0), size=(400, 300))
+    for point in ((2.0, 2.5, 4.0), (12.0, 8.0, 4.0)):
+        np.testing.assert_allclose(_rgb_at(fig, point), _rgb_at(plate, point), atol=2)
+    monkeypatch.setattr(preview, "MAX_DRAWN_TRIANGLES", len(solid.faces) - 1)
+    with pytest.raises(ValueError, match=r"the mesh has \d+ triangles, more than MAX_DRAWN_TRIANGLES .* spline"):
+        render(solid)
