@@ -245,6 +245,11 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
     derivatives jump across grid lines and diagonals), so the error decays like
     ``r⁻²``; ``r`` grows until the deviation is within ``0.9 tolerance``, or the
     pole count would exceed ``MAX_BSPLINE_POLES`` (ValueError).
+
+    OCC's default mass properties (CadQuery's ``Area()``, ``Center()``) give one
+    face at most 61 Gauss points per direction, too few for a face of more than
+    ``SPANS_PER_FACE`` knot spans on rough data; :func:`make_bspline_solid` cuts
+    this same surface into faces of at most that many spans.
     """
     check_spline(spline)
     tolerance = check_tolerance(tolerance)

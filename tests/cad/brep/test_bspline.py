@@ -159,3 +159,25 @@ def test_bspline_tolerance_below_rounding_is_refused_at_once():
     assert "`tolerance` = 1e-300 cannot be reached" in out.stdout
     best = float(out.stdout.split("choose a tolerance above ")[1].split(",")[0])
     assert 1e-300 < best < 1e-3
+
+
+def test_bspline_solid_deviation_is_honest_on_its_faces(make_spline):
+    """The solid's reported deviation, measured again here on OCC's evaluation of every cut face."""
+    s = make_spline(6, 5, 4)
+    tolerance = 1e-4
+    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, tolerance)
+    tops = bspline_faces(solid)
+    assert len(tops) > 1 and 0 < deviation <= tolerance
+    t = np.linspace(0, 1, 65)
+    xs = np.unique((s.x[:-1, None] + np.diff(s.x)[:, None] * t).ravel())
+    ys = np.unique((s.y[:-1, None] + np.diff(s.y)[:, None] * t).ravel())
+    worst, covered = 0.0, 0
+    for f in tops:
+        surface = BRep_Tool.Surface_s(f)
+        u0, u1, v0, v1 = surface.Bounds()
+        X, Y = np.meshgrid(xs[(xs >= u0) & (xs <= u1)], ys[(ys >= v0) & (ys <= v1)], indexing="ij")
+        z = np.array([surface.Value(u, v).Z() for u, v in zip(X.ravel().tolist(), Y.ravel().tolist())])
+        worst = max(worst, float(np.abs(z - s(X.ravel(), Y.ravel())).max()))
+        covered += X.size
+    assert covered >= xs.size * ys.size
+    assert 0.95 * deviation <= worst <= tolerance
