@@ -42,7 +42,8 @@ if TYPE_CHECKING:
 # tests/cad/test_cli.py::test_the_clis_copies_of_core_constants_agree.
 _FIT_METHODS = ("recursion", "global")          # trispline_core.METHODS
 _RINGING_THRESHOLD = 0.05                       # trispline_core._RINGING_THRESHOLD
-_SURFACE_MODES = ("exact", "bspline")           # trispline_cad.brep.SURFACE_MODES
+_SURFACE_MODES = ("auto", "exact", "bspline")   # trispline_cad.brep.SURFACE_MODES
+_AUTO_EXACT_FACES = 5_000                         # trispline_cad.brep.AUTO_EXACT_FACES
 
 __all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
 
@@ -221,10 +222,12 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--base", type=_finite, metavar="Z",
                        help="close the surface into a solid with a flat base at z = Z (below the surface)")
     build.add_argument("--mode", choices=_SURFACE_MODES,
-                       help="B-rep outputs: 'exact' (default; one trimmed Bézier face per triangle) or "
-                            "'bspline' (one B-spline face within --tolerance)")
+                       help=f"B-rep outputs: 'auto' (default: exact up to {_AUTO_EXACT_FACES} faces, B-spline "
+                            "beyond; the summary says which), 'exact' (one trimmed Bézier face per triangle) or "
+                            "'bspline' (B-spline faces within --tolerance)")
     build.add_argument("--tolerance", type=_positive, metavar="T",
-                       help="--mode bspline: largest allowed deviation from the spline (default 1e-3)")
+                       help="B-spline faces (--mode bspline, or auto on big grids): largest allowed deviation "
+                            "from the spline (default 1e-3)")
     build.add_argument("--samples", type=int, metavar="N",
                        help="mesh outputs: sub-intervals per cell edge (default 2)")
     build.add_argument("--no-pcurves", action="store_true",
@@ -436,8 +439,9 @@ def _build(args) -> int:
     else:
         if args.samples is not None:
             raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
-        if args.tolerance is not None and args.mode != "bspline":
-            raise ValueError("--tolerance needs --mode bspline (the exact mode has no approximation error)")
+        if args.tolerance is not None and args.mode == "exact":
+            raise ValueError("--tolerance applies to B-spline faces (--mode bspline or auto); the exact mode "
+                             "has no approximation error")
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
     if args.samples is not None and args.samples < 1:
@@ -448,10 +452,13 @@ def _build(args) -> int:
         with _all_or_nothing() as stage:
             spline, fitted = _spline(args, progress)
             if suffix in SHAPE_FORMATS:
-                mode = args.mode or "exact"
+                from .brep import choose_mode
+                mode, why = choose_mode(spline, args.mode or "auto")
                 with progress.stage(f"building {mode} B-rep"):
                     obj, kind = _make_brep(spline, args.base, mode, args.tolerance)
                 what = f"{kind}, {_face_count(obj)} faces"
+                if (args.mode or "auto") == "auto":
+                    what += f" (--mode auto: {why})"
                 if args.base is not None:         # exact: from the spline; B-spline: measured
                     x0, x1, y0, y1 = spline.bounds
                     vol = (spline.integral() - args.base * (x1 - x0) * (y1 - y0) if mode == "exact"

@@ -247,8 +247,8 @@ def test_inconsistent_options(capsys, grid, out):
         capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out)
     assert "--mode applies to B-rep outputs" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--mode", "exact"], out)
-    assert "--tolerance needs --mode bspline" in fails(
-        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1"], out)
+    assert "--tolerance applies to B-spline faces" in fails(
+        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1", "--mode", "exact"], out)
     assert "--samples must be an integer >= 1, got 0" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
     assert "needs method='global'" in fails(
@@ -267,9 +267,23 @@ def test_exact_brep_size_limit_is_checked_before_building(capsys, grid, out, mon
     monkeypatch.setattr(brep.exact, "MAX_EXACT_FACES", 50)
     built = []
     monkeypatch.setattr(brep, "make_solid", lambda *a: built.append(a))
-    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--base", "0"], out)
+    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--base", "0", "--mode", "exact"], out)
     assert "60 faces, more than the limit of 50; use --mode bspline or a mesh output" in line
     assert built == []
+
+
+def test_mode_auto_is_exact_on_small_grids_and_bspline_beyond_and_says_why(capsys, grid, out, monkeypatch):
+    from trispline_cad import cli
+    assert cli.main(["build", str(grid), "-o", str(out / "a.step"), "--base", "0"]) == 0, capsys.readouterr()
+    said = capsys.readouterr()
+    text = said.out + said.err
+    assert "exact solid" in text and "--mode auto: 60 faces <= 5000" in text
+    brep = importlib.import_module("trispline_cad.brep")
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)
+    assert cli.main(["build", str(grid), "-o", str(out / "b.step"), "--base", "0", "--tolerance", "0.01"]) == 0
+    said = capsys.readouterr()
+    text = said.out + said.err
+    assert "B-spline solid" in text and "60 exact faces would be more than 50" in text
 
 
 def test_a_failure_after_writing_removes_the_written_files(capsys, grid, out, monkeypatch):
@@ -436,6 +450,7 @@ def test_the_clis_copies_of_core_constants_agree():
     assert cli._FIT_METHODS == tuple(trispline_core.METHODS)
     assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
     assert cli._SURFACE_MODES == tuple(brep.SURFACE_MODES)
+    assert cli._AUTO_EXACT_FACES == brep.AUTO_EXACT_FACES
 
 
 def test_help_and_argument_errors_import_neither_numba_nor_occ():

@@ -14,13 +14,13 @@ choice between the exact and the B-spline surface is called ``surface`` on
 
 from __future__ import annotations
 
-from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike, Shell, Solid
+from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike, Shape, Shell, Solid
 from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 
 from .._common import check_tolerance
-from ..brep import DEFAULT_TOLERANCE, check_surface_mode, make_brep
+from ..brep import DEFAULT_TOLERANCE, check_surface_mode, choose_mode, make_brep
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
 __all__ = ["TriSplineSolid", "trispline_surface", "trisurface"]
@@ -46,9 +46,11 @@ class TriSplineSolid(BasePartObject):
         Data, ``z[i, j] = f(x[i], y[j])`` (with array ``x``).
     base : float
         z level of the flat base, strictly below the surface (else ValueError).
-    surface : {'exact', 'bspline'}, optional
+    surface : {'auto', 'exact', 'bspline'}, optional
         ``'exact'``: one trimmed bicubic Bézier face per triangle, the spline
-        itself.  ``'bspline'``: one B-spline face within ``tolerance``.
+        itself.  ``'bspline'``: B-spline faces within ``tolerance``.  ``'auto'``
+        (default): exact up to ``AUTO_EXACT_FACES`` faces, B-spline beyond; the
+        attribute ``surface`` says which was built.
     tolerance : float, optional
         Maximum deviation of the B-spline face (``surface='bspline'`` only).
     rotation : RotationLike, optional
@@ -75,7 +77,7 @@ class TriSplineSolid(BasePartObject):
     _applies_to = [BuildPart._tag]
 
     def __init__(self, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
-                 z: ArrayLike | None = None, *, base: float, surface: str = "exact",
+                 z: ArrayLike | None = None, *, base: float, surface: str = "auto",
                  tolerance: float = DEFAULT_TOLERANCE, rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None,
                  mode: Mode = Mode.ADD, **spline_options):
@@ -86,6 +88,7 @@ class TriSplineSolid(BasePartObject):
             raise TypeError(f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
                             f"got {mode!r}; the exact/B-spline choice is `surface`")
         spline = resolve_spline(x, y, z, spline_options)
+        surface, _ = choose_mode(spline, surface)
         topods, deviation = make_brep(spline, base, surface, tolerance)
         self.spline = spline
         self.base = base
@@ -95,7 +98,7 @@ class TriSplineSolid(BasePartObject):
 
 
 def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
-                      z: ArrayLike | None = None, *, surface: str = "exact",
+                      z: ArrayLike | None = None, *, surface: str = "auto",
                       tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell | Face:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact) or ``Face`` (B-spline).
 
@@ -105,9 +108,10 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
         Node abscissae (then ``y`` and ``z`` are required), or a ready spline.
     y : (n+1,) array_like, optional
     z : (m+1, n+1) array_like, optional
-    surface : {'exact', 'bspline'}, optional
+    surface : {'auto', 'exact', 'bspline'}, optional
         ``'exact'``: a shell of 2·m·n trimmed bicubic Bézier faces, the spline
-        itself.  ``'bspline'``: one B-spline face within ``tolerance``.  (The
+        itself.  ``'bspline'``: B-spline faces within ``tolerance``.  ``'auto'``
+        (default): exact up to ``AUTO_EXACT_FACES`` faces, B-spline beyond.  (The
         same word as :class:`TriSplineSolid`'s, since build123d's ``mode`` is
         the boolean mode.)
     tolerance : float, optional
@@ -125,7 +129,7 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
     tolerance = check_tolerance(tolerance)
     spline: TriSpline = resolve_spline(x, y, z, spline_options)
     topods, _ = make_brep(spline, None, surface, tolerance)
-    return Shell(topods) if surface == "exact" else Face(topods)
+    return Shape.cast(topods)
 
 
 def trisurface(points, *, kind: str | None = None, periodic=(False, False), **spline_options) -> Shell | Solid:

@@ -37,7 +37,7 @@ COMBINE_MODES = (True, False, "a", "s", "cut")
 # ---------------------------------------------------------------- the Workplane method
 def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
               z: ArrayLike | None = None, *, base: float | None = None,
-              mode: str = "exact", tolerance: float = DEFAULT_TOLERANCE, combine=True,
+              mode: str = "auto", tolerance: float = DEFAULT_TOLERANCE, combine=True,
               clean: bool = True, **spline_options) -> cq.Workplane:
     """A C¹ triangular-spline surface or solid at each point on the stack.
 
@@ -57,9 +57,11 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
         flat base at ``z = base`` (strictly below the surface, else ValueError).
         Without it, the result is the open surface: a ``cq.Shell`` (exact) or
         a ``cq.Face`` (B-spline).
-    mode : {'exact', 'bspline'}, optional
+    mode : {'auto', 'exact', 'bspline'}, optional
         ``'exact'``: one trimmed bicubic Bézier face per triangle, the spline
-        itself.  ``'bspline'``: one B-spline face within ``tolerance``.
+        itself.  ``'bspline'``: B-spline faces within ``tolerance``.  ``'auto'``
+        (default): exact up to :data:`~trispline_cad.brep.AUTO_EXACT_FACES` faces,
+        B-spline beyond (:func:`~trispline_cad.brep.choose_mode`).
     tolerance : float, optional
         Maximum deviation of the B-spline face (``mode='bspline'`` only).
     combine : bool or {'a', 's', 'cut'}, optional
@@ -98,7 +100,7 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     topods, _ = make_brep(spline, base, mode, tolerance)
 
     if base is None:
-        shape: cq.Shape = cq.Shell(topods) if mode == "exact" else cq.Face(topods)
+        shape: cq.Shape = cq.Shape.cast(topods)
     else:
         shape = cq.Solid(topods)
     placed = self.eachpoint(lambda loc: shape.moved(loc), True, False, False)

@@ -25,19 +25,48 @@ from ._builder import TOLERANCE
 from .bspline import DEFAULT_TOLERANCE, MAX_BSPLINE_POLES, make_bspline_face, make_bspline_solid
 from .exact import MAX_EXACT_FACES, make_shell, make_solid
 
-__all__ = ["make_brep", "make_shell", "make_solid", "make_bspline_face", "make_bspline_solid",
+__all__ = ["make_brep", "choose_mode", "AUTO_EXACT_FACES", "make_shell", "make_solid", "make_bspline_face",
+           "make_bspline_solid",
            "check_surface_mode", "SURFACE_MODES", "MAX_EXACT_FACES", "MAX_BSPLINE_POLES", "TOLERANCE",
            "DEFAULT_TOLERANCE"]
 
-SURFACE_MODES = ("exact", "bspline")
+SURFACE_MODES = ("auto", "exact", "bspline")
 """How the surface becomes OCC geometry.
 
 * ``"exact"`` — one trimmed bicubic Bézier face per triangle: the spline itself
   (:func:`make_shell` / :func:`make_solid`);
-* ``"bspline"`` — one B-spline face approximating the spline within
-  ``tolerance`` (:func:`make_bspline_face` / :func:`make_bspline_solid`): fewer
-  faces, faster booleans.
+* ``"bspline"`` — B-spline faces approximating the spline within ``tolerance``,
+  the deviation measured and returned (:func:`make_bspline_face` /
+  :func:`make_bspline_solid`): fewer faces, faster booleans;
+* ``"auto"`` (the default of the adapters and the command line) — exact up to
+  :data:`AUTO_EXACT_FACES` faces, B-spline beyond (:func:`choose_mode` says which
+  and why).
 """
+
+#: ``mode="auto"`` builds the exact B-rep up to this many faces (2 m n) and the B-spline
+#: one beyond.  Measured (``python benchmarks/bench_occ.py``, see the README): from
+#: about this size on, a hole through the exact solid and its STEP file take seconds
+#: and megabytes, while the B-spline solid within 1e-3 takes a fraction of that.
+AUTO_EXACT_FACES = 5_000
+
+
+def choose_mode(spline: TriSpline, mode: str = "auto") -> tuple[str, str]:
+    """``(mode, reason)``: the surface mode ``mode`` stands for on ``spline``, and why.
+
+    ``'exact'`` and ``'bspline'`` stand for themselves; ``'auto'`` is ``'exact'`` up to
+    :data:`AUTO_EXACT_FACES` faces and ``'bspline'`` beyond.
+    """
+    mode = check_surface_mode(mode)
+    if mode != "auto":
+        return mode, "as asked"
+    from . import exact
+    m, n = spline.cells
+    faces = 2 * m * n
+    limit = min(AUTO_EXACT_FACES, exact.MAX_EXACT_FACES)     # never a mode that would be refused
+    if faces <= limit:
+        return "exact", f"{faces} faces <= {limit}"
+    return "bspline", (f"{faces} exact faces would be more than {limit} (slow booleans, large STEP): "
+                       "B-spline faces within the tolerance instead")
 
 
 def check_surface_mode(value, name: str = "mode") -> str:
@@ -48,7 +77,7 @@ def check_surface_mode(value, name: str = "mode") -> str:
     return value
 
 
-def make_brep(spline: TriSpline, base: float | None = None, mode: str = "exact",
+def make_brep(spline: TriSpline, base: float | None = None, mode: str = "auto",
               tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Shape, float | None]:
     """The OCC shape of ``spline``: a solid down to ``z = base`` if given, else the surface.
 
@@ -58,8 +87,8 @@ def make_brep(spline: TriSpline, base: float | None = None, mode: str = "exact",
     base : float, optional
         z level of the flat base (strictly below the surface); without it the
         open surface (a shell in exact mode, a face in B-spline mode).
-    mode : {'exact', 'bspline'}, optional
-        See :data:`SURFACE_MODES`.
+    mode : {'auto', 'exact', 'bspline'}, optional
+        See :data:`SURFACE_MODES` (``'auto'``: :func:`choose_mode`).
     tolerance : float, optional
         Largest deviation of the B-spline face (``mode='bspline'`` only).
 
@@ -72,10 +101,11 @@ def make_brep(spline: TriSpline, base: float | None = None, mode: str = "exact",
     mode = check_surface_mode(mode)
     if getattr(spline, "value_shape", ()) == (3,):   # a surface through 3-D points (:mod:`.points`)
         from .points import make_point_shell, make_point_solid
-        if base is not None or mode != "exact":
+        if base is not None or mode == "bspline":
             raise ValueError("a surface through 3-D points is built exactly and has no base: give "
                              "mode='exact' and no `base` (a surface closed in both directions is a solid)")
         return (make_point_solid(spline) if all(spline.periodic) else make_point_shell(spline)), None
+    mode, _ = choose_mode(spline, mode)
     if mode == "exact":
         return (make_shell(spline) if base is None else make_solid(spline, base)), None
     if base is None:

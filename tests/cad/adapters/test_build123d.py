@@ -107,7 +107,7 @@ def test_trispline_surface():
 def test_bad_inputs():
     x, y, z = dome_grid(3, 3)
     s = TriSpline(x, y, z)
-    with pytest.raises(ValueError, match=r"unknown `surface` 'mesh'; choose one of 'exact', 'bspline'"):
+    with pytest.raises(ValueError, match=r"unknown `surface` 'mesh'; choose one of 'auto', 'exact', 'bspline'"):
         TriSplineSolid(s, base=0, surface="mesh")
     with pytest.raises(TypeError, match="`mode` must be a build123d Mode"):
         TriSplineSolid(s, base=0, mode="exact")

@@ -161,7 +161,7 @@ def test_passing_a_spline_with_arrays_is_a_type_error():
 def test_bad_mode_base_combine():
     x, y, z = dome_grid(3, 3)
     s = TriSpline(x, y, z)
-    with pytest.raises(ValueError, match=r"unknown `mode` 'mesh'; choose one of 'exact', 'bspline'"):
+    with pytest.raises(ValueError, match=r"unknown `mode` 'mesh'; choose one of 'auto', 'exact', 'bspline'"):
         cq.Workplane().trispline(s, mode="mesh")
     with pytest.raises(ValueError, match="base"):
         cq.Workplane().trispline(s, base=10.0)          # above the surface
