@@ -31,7 +31,7 @@ import numpy as np
 
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
-from .grids import GRID_READERS, MAX_NODES, RasterNote, load_grid
+from .grids import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
 
 if TYPE_CHECKING:
     from trispline_core import TriSpline
@@ -234,6 +234,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help="STEP outputs: leave out the 2-D curves on the faces (about 35 %% smaller files; "
                             "readers rebuild them)")
     build.add_argument("--preview", metavar="PNG", help="also write a shaded picture to this .png file")
+    points = build.add_argument_group("grids of 3-D points (an .npz holding only 'points', shape (m+1, n+1, 3))")
+    points.add_argument("--periodic", choices=("u", "v", "uv"),
+                        help="close the surface along the first index (u), the second (v) or both (uv: a "
+                             "solid); the closed direction's last row must repeat its first")
+    points.add_argument("--parameters", choices=("chord", "centripetal", "uniform"),
+                        help="parameters of the points (default chord length; uniform with --periodic uv, the "
+                             "only ones a doubly closed grid interpolates on)")
 
     demo = sub.add_parser("demo", parents=[common], help="run everything on the bundled example grid",
                           description="Spline the bundled example grid and write DIR/demo.step (exact "
@@ -431,6 +438,12 @@ def _build(args) -> int:
             preview, _ = check_destination(args.preview, (".png",))
         except ValueError as exc:
             raise ValueError(f"--preview: {exc}") from None
+    if holds_points(args.input):
+        return _build_points(args, output, suffix, preview)
+    for option, value in (("--periodic", args.periodic), ("--parameters", args.parameters)):
+        if value is not None:
+            raise ValueError(f"{option} applies to grids of 3-D points (an .npz holding only 'points'), not "
+                             f"to the height grid {args.input}")
     if suffix in MESH_FORMATS:
         for option, value in (("--mode", args.mode), ("--tolerance", args.tolerance)):
             if value is not None:
@@ -484,6 +497,59 @@ def _build(args) -> int:
     _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {fitted}; {_size(output)}")
     if preview is not None:
         _say(args.quiet, f"{preview}: preview; {_size(preview)}")
+    return 0
+
+
+def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
+    """``trispline build points.npz``: the exact surface through a grid of 3-D points."""
+    given = [(name, value) for name, value in (
+        ("--base", args.base), ("--tolerance", args.tolerance), ("--dx", args.dx), ("--dy", args.dy),
+        ("--z-scale", args.z_scale), ("--size", args.size), ("--samples", args.samples),
+        ("--preview", args.preview)) if value is not None]
+    given += [("--flip-y", True)] if args.flip_y else []
+    given += [(f"--mode {args.mode}", True)] if args.mode == "bspline" else []
+    given += [("--method recursion", True)] if args.method == "recursion" else []
+    if given:
+        extra = " (close it in both directions, --periodic uv, for a solid)" if given[0][0] == "--base" else ""
+        raise ValueError(f"{given[0][0]} does not apply to a grid of 3-D points: its surface is built exactly "
+                         f"by the global fit{extra}")
+    if args.no_pcurves and suffix not in _PCURVE_FORMATS:
+        raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
+    from trispline_core import TriSpline, grid_parameters
+
+    from .brep.points import make_point_shell, make_point_solid
+    periodic = (args.periodic in ("u", "uv"), args.periodic in ("v", "uv"))
+    kind = args.parameters or ("uniform" if all(periodic) else "chord")
+    progress = _Progress(4, args.quiet)
+    try:
+        with _all_or_nothing() as stage:
+            with progress.stage("reading points"):
+                points = load_points(args.input)
+            for axis, closed, name in ((0, periodic[0], "u"), (1, periodic[1], "v")):
+                first, last = np.take(points, 0, axis=axis), np.take(points, -1, axis=axis)
+                gap = float(np.abs(first - last).max())
+                if closed and gap > 1e-9 * max(float(np.abs(points).max()), 1e-300):
+                    which = ("points[-1] must repeat points[0]" if axis == 0
+                             else "points[:, -1] must repeat points[:, 0]")
+                    raise ValueError(f"--periodic {args.periodic}: {which} (the closed direction {name} ends where "
+                                     f"it starts), but they differ by up to {gap:.3g}; append the first "
+                                     f"{'row' if axis == 0 else 'column'} to close the grid")
+            with progress.stage("fitting spline"):
+                u, v = grid_parameters(points, kind)
+                spline = TriSpline(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
+            with progress.stage("building exact B-rep"):
+                shape = make_point_solid(spline) if all(periodic) else make_point_shell(spline)
+            what = f"exact {'solid' if all(periodic) else 'shell'}, {_face_count(shape)} faces"
+            if all(periodic):
+                what += f", volume {_volume(shape):.9g}"
+            with progress.stage(f"writing {output.name}"):
+                export(shape, stage(output), **({"pcurves": False} if args.no_pcurves else {}))
+    finally:
+        progress.close()
+    closed = f", closed along {args.periodic}" if args.periodic else ""
+    fit = "interpolating" if args.smoothing is None else f"smoothing λ = {spline.smoothing:.3g}"
+    _say(args.quiet, f"{output}: {what}; through {points.shape[0]}×{points.shape[1]} points{closed}; "
+                     f"{kind} parameters, {fit}; {_size(output)}")
     return 0
 
 

@@ -18,6 +18,7 @@ same directory.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pathlib
@@ -125,6 +126,21 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
 
 # --------------------------------------------------------------------------- writers
 
+@contextlib.contextmanager
+def _quiet_occ():
+    """Silence OCC's messenger (the STEP translator's statistics on stdout) for the block."""
+    from OCP.Message import Message, Message_Gravity
+    printers = list(Message.DefaultMessenger_s().Printers())
+    levels = [p.GetTraceLevel() for p in printers]
+    for p in printers:
+        p.SetTraceLevel(Message_Gravity.Message_Fail)
+    try:
+        yield
+    finally:
+        for p, level in zip(printers, levels):
+            p.SetTraceLevel(level)
+
+
 def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> None:
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.Interface import Interface_Static
@@ -137,11 +153,12 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
         Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
 
         def write() -> None:
-            writer = STEPControl_Writer()
-            if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
-                raise ValueError("the STEP translator could not transfer the shape")
-            if writer.Write(str(tmp)) != IFSelect_RetDone:
-                raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+            with _quiet_occ():
+                writer = STEPControl_Writer()
+                if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
+                    raise ValueError("the STEP translator could not transfer the shape")
+                if writer.Write(str(tmp)) != IFSelect_RetDone:
+                    raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)

@@ -58,7 +58,7 @@ import numpy as np
 
 from ._common import check_positive, check_real
 
-__all__ = ["load_grid", "MAX_NODES", "GRID_FORMATS", "GRID_READERS", "RasterNote"]
+__all__ = ["load_grid", "load_points", "holds_points", "MAX_NODES", "GRID_FORMATS", "GRID_READERS", "RasterNote"]
 
 #: The largest grid accepted, in nodes (``(m+1)(n+1)``): 160 MB of float64.
 MAX_NODES = 20_000_000
@@ -752,3 +752,49 @@ def load_grid(path: str | os.PathLike, *, dx: float | None = None, dy: float | N
         y, z = y[0] + y[-1] - y[::-1], z[:, ::-1]
     _check_grid(path, x, y, z, voids)
     return x, y, np.ascontiguousarray(z)
+
+
+def holds_points(path: str | os.PathLike) -> bool:
+    """True when ``path`` is an ``.npz`` archive holding an array ``points`` (a grid of 3-D points)."""
+    path = pathlib.Path(path)
+    if path.suffix.lower() != ".npz" or not path.is_file():
+        return False
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return "points.npy" in archive.namelist() or "points" in archive.namelist()
+    except (zipfile.BadZipFile, OSError):
+        return False
+
+
+def load_points(path: str | os.PathLike) -> np.ndarray:
+    """The grid of 3-D points of an ``.npz`` archive holding exactly ``points``, shape ``(m+1, n+1, 3)``.
+
+    ``points[i, j]`` is node ``(i, j)``; a closed direction repeats its first row (column)
+    as the last.  Errors name the file and what is wrong with it.
+    """
+    path = pathlib.Path(path)
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = {n[:-4] if n.endswith(".npy") else n: n for n in archive.namelist()}
+            if set(members) != {"points"}:
+                extra = sorted(set(members) - {"points"})
+                raise _fail(path, "a point-grid .npz must hold exactly one array 'points' of shape (m+1, n+1, 3)"
+                                  + (f"; unexpected {', '.join(map(repr, extra))}" if extra else ""))
+            with archive.open(members["points"]) as handle:
+                shape, dtype = _read_npy_header(handle, path, "points")
+            _check_header(path, "points", shape, dtype, 3)
+    except zipfile.BadZipFile as exc:
+        raise _fail(path, f"not a valid .npz archive ({_one_line(exc)})") from None
+    except FileNotFoundError:
+        raise _fail(path, "no such file") from None
+    if shape[2] != 3 or shape[0] < 2 or shape[1] < 2:
+        raise _fail(path, f"`points` must have shape (m+1, n+1, 3) with m, n >= 1, got {shape}")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            points = np.asarray(archive["points"], dtype=float)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+        raise _fail(path, f"corrupt or truncated .npz data ({_one_line(exc)})") from None
+    if not np.all(np.isfinite(points)):
+        i, j, c = np.argwhere(~np.isfinite(points))[0]
+        raise _fail(path, f"`points` must be finite; points[{i}, {j}, {c}] = {points[i, j, c]}")
+    return points

@@ -587,3 +587,62 @@ def test_help_states_the_row_order():
     text = " ".join(cli.build_parser()._subparsers._group_actions[0].choices["build"].format_help().split())
     assert "their first row is the northern edge, y increases northwards" in text
     assert ".obj" in text and ".asc" in text and ".png" in text
+
+
+def _tube_points(tmp_path, closed=True):
+    turn = 2 * np.pi if closed else 1.9 * np.pi
+    a, b = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, turn, 13), indexing="ij")
+    P = np.stack([np.cos(b) * (1 + a), np.sin(b) * (1 + a), 4 * a], axis=-1)
+    if closed:
+        P[:, -1] = P[:, 0]
+    path = tmp_path / "tube.npz"
+    np.savez(path, points=P)
+    return path, P
+
+
+def test_build_points_writes_the_exact_surface_through_them(tmp_path, capsys):
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from trispline_cad import cli, read_step
+    path, P = _tube_points(tmp_path)
+    out = tmp_path / "tube.step"
+    assert cli.main(["build", str(path), "-o", str(out), "--periodic", "v"]) == 0
+    said = capsys.readouterr().out
+    assert "exact shell, 144 faces; through 7×13 points, closed along v" in said
+    shape = read_step(out)
+    assert BRepCheck_Analyzer(shape).IsValid()
+    torus = tmp_path / "torus.npz"
+    a, b = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, 2 * np.pi, 9), indexing="ij")
+    T = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
+    T[-1], T[:, -1] = T[0], T[:, 0]
+    np.savez(torus, points=T)
+    assert cli.main(["build", str(torus), "-o", str(tmp_path / "torus.stl"), "--periodic", "uv"]) == 0
+    assert "exact solid, 192 faces, volume" in capsys.readouterr().out
+
+
+def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
+    from trispline_cad import cli
+    path, _ = _tube_points(tmp_path, closed=False)
+    out = tmp_path / "t.step"
+    for extra, message in ((["--base", "0"], "--base does not apply to a grid of 3-D points"),
+                           (["--mode", "bspline"], "--mode bspline does not apply"),
+                           (["--periodic", "v"], r"points[:, -1] must repeat points[:, 0]")):
+        assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2
+        assert message in capsys.readouterr().err
+        assert not out.exists()
+    grid = tmp_path / "g.npz"
+    np.savez(grid, x=np.arange(4.0), y=np.arange(3.0), z=np.zeros((4, 3)))
+    assert cli.main(["build", str(grid), "-o", str(out), "--periodic", "u"]) == 2
+    assert "--periodic applies to grids of 3-D points" in capsys.readouterr().err
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, points=np.zeros((4, 3, 2)))
+    assert cli.main(["build", str(bad), "-o", str(out)]) == 2
+    assert "must have shape (m+1, n+1, 3)" in capsys.readouterr().err
+
+
+def test_step_writing_is_quiet(tmp_path, capfd):
+    """OCC's translator statistics must not reach the user's terminal."""
+    from trispline_cad import cli
+    path, _ = _tube_points(tmp_path)
+    assert cli.main(["build", str(path), "-o", str(tmp_path / "q.step"), "--periodic", "v", "-q"]) == 0
+    out, err = capfd.readouterr()
+    assert "Statistics on Transfer" not in out + err and out == ""
