@@ -148,8 +148,8 @@ def _solid_vertices(cells: int) -> int:
 
 
 def bench_memory() -> None:
+    from trispline_cad.files import MESH_FORMATS as formats
     from trispline_cad.mesh import MAX_MESH_VERTICES, MESH_BYTES_PER_VERTEX, mesh_memory
-    formats = (".stl", ".ply", ".glb", ".3mf")
     print("peak resident memory (VmHWM) of a whole `trispline build GRID -o OUT --base -2 --samples 2` "
           "in a fresh process: total MB, and the cost per added vertex from 1e5 to 1e6 vertices")
     worst, fixed = 0.0, 0.0
