@@ -13,15 +13,18 @@ if CadQuery is loaded, else as soon as it is); every name is imported on first u
 
 Where to find what:
 
-* :mod:`.brep`      — exact B-rep (``brep.exact``: ``make_shell``, ``make_solid``) and
-  the B-spline approximation (``brep.bspline``: ``make_bspline_face``, ``make_bspline_solid``)
+* :mod:`.brep`      — exact B-rep (``brep.exact``: ``make_shell``, ``make_solid``), the
+  B-spline approximation (``brep.bspline``: ``make_bspline_face``, ``make_bspline_solid``),
+  surfaces through 3-D point grids (``brep.points``: ``make_point_shell``,
+  ``make_point_solid``) and ``make_brep`` / ``choose_mode`` (``mode='auto'``)
 * :mod:`.mesh`      — ``to_mesh`` (trimesh, sampled from the exact patches)
-* :mod:`.files`     — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF),
+* :mod:`.files`     — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
   ``read_step``, ``read_brep``
-* :mod:`.grids`     — ``load_grid``: grids from .npz/.npy/.csv files
-* :mod:`.adapters`  — ``adapters.cadquery``: ``cq.Workplane.trispline`` (registered on
-  import); ``adapters.build123d``: ``TriSplineSolid``, ``trispline_surface`` (imported on
-  first use)
+* :mod:`.grids`     — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
+  PNG/TIFF heightmaps (the table ``GRID_READERS``); ``load_points`` for point grids
+* :mod:`.adapters`  — ``adapters.cadquery``: ``cq.Workplane.trispline`` and
+  ``cq.Workplane.trisurface`` (registered on import); ``adapters.build123d``:
+  ``TriSplineSolid``, ``trispline_surface``, ``trisurface`` (imported on first use)
 * :mod:`.preview`   — ``render``, ``c0_twin`` (matplotlib; imported on first use)
 * :mod:`.cli`       — ``main``, the ``trispline`` command (imported on first use)
 * :mod:`._common`   — small helpers shared by all of them: number checks, axis
@@ -46,6 +49,7 @@ _LAZY = {
     "TriSpline": "trispline_core",
     "make_shell": ".brep", "make_solid": ".brep", "make_bspline_face": ".brep",
     "make_bspline_solid": ".brep", "MAX_EXACT_FACES": ".brep",
+    "thicken": ".brep.thicken",
     "to_mesh": ".mesh",
     "export": ".files", "read_step": ".files", "read_brep": ".files",
     "render": ".preview",
@@ -55,6 +59,7 @@ _LAZY = {
     "trisurface": ".adapters.build123d",
     "make_point_shell": ".brep.points", "make_point_solid": ".brep.points",
     "grid_parameters": "trispline_core",
+    "load_grid": ".grids", "load_points": ".grids", "RasterNote": ".grids",
 }
 
 __all__ = [
@@ -69,6 +74,8 @@ __all__ = [
     "render", "main", "TriSplineSolid", "trispline_surface",
     # surfaces through 3-D points
     "trisurface", "make_point_shell", "make_point_solid", "grid_parameters",
+    # grids
+    "load_grid", "load_points", "RasterNote",
 ]
 
 
