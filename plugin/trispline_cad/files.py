@@ -229,6 +229,36 @@ def _write_obj(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> 
             handle.write(("f %d//%d %d//%d %d//%d\n" * len(chunk)) % tuple(chunk.ravel().tolist()))
 
 
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def _write_stl(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 1 << 16) -> None:
+    """Binary STL, streamed in batches of triangles straight from the vertex and face arrays.
+
+    The bytes trimesh's encoder writes (a zero 80-byte header, the face count, per
+    triangle its unit normal, three corners in float32 and a zero attribute; a
+    degenerate triangle gets a zero normal), without its whole-mesh (F, 3, 3)
+    triangles, cross products, normals and three copies of the file in memory.
+    """
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    records = np.zeros(min(batch, len(faces)), dtype=_STL_RECORD)
+    with open(tmp, "wb") as handle:
+        handle.write(bytes(80) + np.array(len(faces), dtype="<u4").tobytes())
+        for start in range(0, len(faces), batch):
+            corners = vertices[faces[start:start + batch]]               # (k, 3, 3)
+            normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 1])
+            scale = np.sqrt(np.dot(normals * normals, [1.0, 1.0, 1.0]))       # as trimesh.util.unitize
+            valid = scale > 100 * np.finfo(np.float64).resolution
+            scale[valid] **= -1
+            normals *= scale[:, None]
+            normals[~valid] = 0.0                                         # trimesh pads with zeros
+            out = records[:len(corners)]
+            out["normal"] = normals
+            out["corners"] = corners
+            handle.write(out.tobytes())
+
+
 def _trimesh_writer(file_type: str) -> Callable[[trimesh.Trimesh, pathlib.Path], None]:
     """A writer that lets trimesh encode ``file_type``."""
     def write(mesh: trimesh.Trimesh, tmp: pathlib.Path) -> None:
@@ -259,7 +289,7 @@ WRITERS: dict[str, Writer] = {
     ".step": Writer("shape", _write_step, "STEP AP214 (STEPControl)", ("pcurves",)),
     ".stp": Writer("shape", _write_step, "STEP AP214 (STEPControl)", ("pcurves",)),
     ".brep": Writer("shape", _write_brep, "OCC native B-rep (BRepTools)"),
-    ".stl": Writer("mesh", _trimesh_writer("stl"), "binary STL (trimesh)"),
+    ".stl": Writer("mesh", _write_stl, "binary STL (written here, in batches)"),
     ".ply": Writer("mesh", _trimesh_writer("ply"), "binary PLY (trimesh)"),
     ".glb": Writer("mesh", _trimesh_writer("glb"), "binary glTF (trimesh)"),
     ".3mf": Writer("mesh", _write_3mf, "3MF core, one object in millimetres (written here)"),

@@ -322,3 +322,17 @@ def test_a_mesh_beyond_32_bit_floats_is_never_written(tmp_path, suffix, far):
     with pytest.raises(ValueError, match=r"the mesh's coordinates reach .*32-bit floats.*nothing written"):
         export(mesh, path)
     assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_stl_is_byte_for_byte_trimesh_s_encoding(tmp_path):
+    """The streamed writer must write what trimesh's encoder writes (degenerate triangles included)."""
+    import trimesh
+
+    from trispline_cad import export
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal((300, 3))
+    f = rng.integers(0, 300, (1000, 3))
+    f[:5, 1] = f[:5, 0]                                  # degenerate: a zero normal
+    mesh = trimesh.Trimesh(v, f, process=False)
+    path = export(mesh, tmp_path / "m.stl")
+    assert path.read_bytes() == trimesh.Trimesh(v, f, process=False).export(file_type="stl")
