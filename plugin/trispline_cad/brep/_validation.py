@@ -1,4 +1,4 @@
-"""What both B-rep modes check: the spline's type, and that the base lies below the surface.
+"""What both B-rep modes check: the spline's type, that the base lies below the surface, and results.
 
 Whether the base is below the surface minimum is decided exactly, by
 Bernstein–Bézier subdivision of the patches (:func:`surface_minimum_exceeds`).
@@ -7,12 +7,16 @@ Bernstein–Bézier subdivision of the patches (:func:`surface_minimum_exceeds`)
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
 from .._common import MAX_BASE, check_real
+
+if TYPE_CHECKING:
+    from OCP.TopoDS import TopoDS_Shape
 
 
 def check_spline(spline) -> TriSpline:
@@ -78,6 +82,28 @@ def surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40)
             break
         tri, owner = tri[low], owner[low]
     return False, upper      # base is within rounding of the minimum
+
+
+def check_solid(shape, what: str, volume: float | None = None, rel: float = 1e-4) -> TopoDS_Shape:
+    """``shape`` if it is a valid solid (BRepCheck) of positive volume (near ``volume`` if given), else ValueError.
+
+    The check the plugin makes on what it builds with OCC's help (``thicken``,
+    ``make_offset_solid``); use it on the results of OCC's own operations too:
+    a fillet or shell that OCC returns without error may be invalid, or may not
+    have removed any volume.
+    """
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    if not BRepCheck_Analyzer(shape).IsValid():
+        raise ValueError(f"{what}: OCC built an invalid solid (BRepCheck_Analyzer)")
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props)
+    got = props.Mass()
+    if not got > 0 or (volume is not None and abs(got - volume) > rel * abs(volume)):
+        expected = "" if volume is None else f", expected {volume:.6g}"
+        raise ValueError(f"{what}: the solid's volume is {got:.6g}{expected}")
+    return shape
 
 
 def check_base(spline: TriSpline, base) -> float:

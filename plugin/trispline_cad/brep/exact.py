@@ -252,11 +252,18 @@ def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
     Notes
     -----
     Interior edges are marked G1, so OCC sees one smooth top.  The solid works
-    in CadQuery booleans (holes, cuts, intersections, unions, ``shell``) and
-    STEP/BREP round trips.  Fillets work on the base edges and along chains of
-    wall/top edges; on a vertical wall edge only with a radius small next to
-    the corner cell (OCC fails, "command not done", when the fillet's end must
-    cross a diagonal or another face of the top).
+    in CadQuery booleans (holes, cuts, intersections, unions) and STEP/BREP
+    round trips, and OCC's ``shell``/offset works on the solid itself; after a
+    boolean has trimmed the top it may not (it can return the trimmed faces plus
+    one offset face): use :func:`.thicken.make_offset_solid` for the cavity.
+    Fillets work on the base edges and along chains of wall/top edges up to the
+    wall height, except through the corners ``(x_0, y_0)`` and ``(x_m, y_n)``,
+    where the corner cell's diagonal ends at the corner vertex: there OCC fails
+    ("command not done") for radii below about 0.2 of the corner cell and
+    returns an invalid solid, without error, from about 0.8 of it (measured,
+    ``tests/cad/brep/test_exact_fillets.py``).  On a vertical wall edge only with
+    a radius small next to the corner cell.  Check OCC's results with
+    :func:`._validation.check_solid`.
     """
     check_spline(spline)
     check_exact_size(spline)
