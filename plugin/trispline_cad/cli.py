@@ -487,10 +487,12 @@ def _build(args) -> int:
                     what += f", volume {obj.volume:.9g}"
             with progress.stage(f"writing {output.name}"):
                 export(obj, stage(output), **({"pcurves": False} if args.no_pcurves else {}))
-            if preview is not None:
-                from .preview import render
+            if preview is not None:          # the part as written (a huge mesh: drawn from its spline)
+                from .preview import MAX_DRAWN_TRIANGLES, render
                 with progress.stage("drawing preview"):
-                    render(spline, stage(preview), style="shaded")
+                    drawn = (obj if suffix in SHAPE_FORMATS or len(obj.faces) <= MAX_DRAWN_TRIANGLES
+                             else spline)
+                    render(drawn, stage(preview), style="shaded")
     finally:
         progress.close()
     m, n = spline.cells
@@ -504,8 +506,8 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     """``trispline build points.npz``: the exact surface through a grid of 3-D points."""
     given = [(name, value) for name, value in (
         ("--base", args.base), ("--tolerance", args.tolerance), ("--dx", args.dx), ("--dy", args.dy),
-        ("--z-scale", args.z_scale), ("--size", args.size), ("--samples", args.samples),
-        ("--preview", args.preview)) if value is not None]
+        ("--z-scale", args.z_scale), ("--size", args.size), ("--samples", args.samples))
+        if value is not None]
     given += [("--flip-y", True)] if args.flip_y else []
     given += [(f"--mode {args.mode}", True)] if args.mode == "bspline" else []
     given += [("--method recursion", True)] if args.method == "recursion" else []
@@ -520,7 +522,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     from .brep.points import make_point_shell, make_point_solid
     periodic = (args.periodic in ("u", "uv"), args.periodic in ("v", "uv"))
     kind = args.parameters or ("uniform" if all(periodic) else "chord")
-    progress = _Progress(4, args.quiet)
+    progress = _Progress(5 if preview else 4, args.quiet)
     try:
         with _all_or_nothing() as stage:
             with progress.stage("reading points"):
@@ -544,12 +546,18 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
                 what += f", volume {_volume(shape):.9g}"
             with progress.stage(f"writing {output.name}"):
                 export(shape, stage(output), **({"pcurves": False} if args.no_pcurves else {}))
+            if preview is not None:
+                from .preview import render
+                with progress.stage("drawing preview"):
+                    render(shape, stage(preview), style="shaded")
     finally:
         progress.close()
     closed = f", closed along {args.periodic}" if args.periodic else ""
     fit = "interpolating" if args.smoothing is None else f"smoothing λ = {spline.smoothing:.3g}"
     _say(args.quiet, f"{output}: {what}; through {points.shape[0]}×{points.shape[1]} points{closed}; "
                      f"{kind} parameters, {fit}; {_size(output)}")
+    if preview is not None:
+        _say(args.quiet, f"{preview}: preview; {_size(preview)}")
     return 0
 
 

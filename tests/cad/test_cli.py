@@ -646,3 +646,19 @@ def test_step_writing_is_quiet(tmp_path, capfd):
     assert cli.main(["build", str(path), "-o", str(tmp_path / "q.step"), "--periodic", "v", "-q"]) == 0
     out, err = capfd.readouterr()
     assert "Statistics on Transfer" not in out + err and out == ""
+
+
+def test_preview_shows_the_part_that_was_written(tmp_path, capsys, monkeypatch, grid, out):
+    from OCP.TopoDS import TopoDS_Shape
+    from trispline_cad import cli
+    preview = importlib.import_module("trispline_cad.preview")
+    drawn = []
+    real = preview.render
+    monkeypatch.setattr(preview, "render", lambda obj, path, **kw: (drawn.append(obj), real(obj, path, **kw))[1])
+    assert cli.main(["build", str(grid), "-o", str(out / "p.step"), "--base", "0",
+                     "--preview", str(out / "p.png")]) == 0
+    assert isinstance(drawn[-1], TopoDS_Shape) and (out / "p.png").stat().st_size > 0
+    path, _ = _tube_points(tmp_path)
+    assert cli.main(["build", str(path), "-o", str(out / "t.step"), "--periodic", "v",
+                     "--preview", str(out / "t.png")]) == 0
+    assert isinstance(drawn[-1], TopoDS_Shape) and "t.png: preview" in capsys.readouterr().out
