@@ -34,14 +34,14 @@ __all__ = ["to_mesh", "SampledMesh", "mass_properties", "refined_axis", "MAX_MES
            "MESH_BYTES_PER_VERTEX", "mesh_memory"]
 
 #: Peak memory of a whole mesh job (``trispline build … --samples``: fit, :func:`to_mesh`,
-#: the volume, the write), bytes per mesh vertex beyond a fixed ~0.23 GB (imports), for
-#: the costliest format (binary STL, through trimesh's encoder: 633 measured from 1e5 to
-#: 1e6 vertices; PLY 252, GLB 296, 3MF 157) by ``python benchmarks/bench_mesh.py memory``;
+#: the volume, the write), bytes per mesh vertex beyond a fixed ~0.22 GB (imports), for
+#: the costliest format (GLB: 296 measured from 1e5 to 1e6 vertices; PLY 252, OBJ 167,
+#: 3MF 157, STL 153 with the streamed writer) by ``python benchmarks/bench_mesh.py memory``;
 #: rounded up.
-MESH_BYTES_PER_VERTEX = 700
+MESH_BYTES_PER_VERTEX = 320
 #: Refuse meshes with more vertices than this, before any work: the largest
-#: admitted job peaks at about 8 GB (0.3 GB + 11 M × 700 B).
-MAX_MESH_VERTICES = 11_000_000
+#: admitted job peaks at about 8 GB (0.3 GB + 24 M × 320 B).
+MAX_MESH_VERTICES = 24_000_000
 _FIXED_BYTES = 0.3e9
 
 
