@@ -241,5 +241,12 @@ class Patches:
         """z of the patch surfaces at the points ``(x, y)``, evaluated by OCC."""
         i = np.clip(np.searchsorted(self.ax.cuts, x, side="right") - 1, 0, self.ax.pieces - 1)
         j = np.clip(np.searchsorted(self.ay.cuts, y, side="right") - 1, 0, self.ay.pieces - 1)
-        return np.array([self.surfaces[a][c].Value(u, v).Z()
-                         for a, c, u, v in zip(i.tolist(), j.tolist(), x.tolist(), y.tolist())])
+        patch = i * self.ay.pieces + j
+        order = np.argsort(patch, kind="stable")
+        starts = np.searchsorted(patch[order], np.arange(self.ax.pieces * self.ay.pieces + 1))
+        out = np.empty(x.size)
+        for k in np.flatnonzero(np.diff(starts)).tolist():
+            value = self.surfaces[k // self.ay.pieces][k % self.ay.pieces].Value
+            at = order[starts[k]:starts[k + 1]]
+            out[at] = [value(u, v).Z() for u, v in zip(x[at].tolist(), y[at].tolist())]
+        return out
