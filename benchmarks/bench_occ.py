@@ -1,6 +1,7 @@
 """Build times of the OCC B-reps of a TriSpline, next to CadQuery's own spline approximation.
 
-Run: ``python benchmarks/bench_occ.py [--sizes 20 50 100] [--tolerance 1e-3] [--check]``
+Run: ``python benchmarks/bench_occ.py [--sizes 20 50 100] [--tolerance 1e-3] [--check] [--booleans 100]
+[--thicken 20]``
 
 For each grid of ``N × N`` cells (random nonuniform spacing, smooth data with
 exact boundary derivatives) it times
@@ -18,6 +19,15 @@ samples per cell side, nodes, edges and diagonals included), but since that
 surface is not parametrised by (x, y) its points are taken on a parameter
 lattice and compared with S at their own (x, y).  ``--check`` also times
 ``BRepCheck_Analyzer`` on the exact solid.
+
+``--booleans N`` (default 100, 0 skips) then times three cuts from the exact
+``N × N`` solid (a 6 mm through hole, a blind hole, a box pocket), before and after:
+CadQuery ``Workplane.cut`` (``clean=True``, the default, and ``clean=False``),
+``BRepAlgoAPI_Cut`` with ``SetUseOBB`` / ``SetRunParallel`` / ``SetNonDestructive``, and
+:func:`trispline_cad.brep.exact.cut_solid` (building the solid included), with the
+removed volumes (they agree).  ``--thicken N`` (default 20, 0 skips) times
+:func:`trispline_cad.thicken` and OCC's own ``MakeThickSolid`` on the README dome
+trimmed by an elliptic cylinder (where OCC's result is wrong).
 """
 
 from __future__ import annotations
@@ -92,11 +102,119 @@ def step_report(shape, folder, name: str, pcurves: bool = True) -> str:
     return f"{path.stat().st_size / 1e6:.2f} MB in {t:.2f} s"
 
 
+def _volume(shape) -> float:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props)
+    return props.Mass()
+
+
+def _occ_cut(solid, tool, *, obb=False, parallel=False, non_destructive=False):
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.TopTools import TopTools_ListOfShape
+    op = BRepAlgoAPI_Cut()
+    args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(solid)
+    tools.Append(tool)
+    op.SetArguments(args)
+    op.SetTools(tools)
+    op.SetUseOBB(obb)
+    op.SetRunParallel(parallel)
+    op.SetNonDestructive(non_destructive)
+    op.Build()
+    return op.Shape()
+
+
+def booleans(size: int) -> None:
+    """Cuts from the exact ``size²`` solid: CadQuery, OCC options, and the local cut (issue 16, item 2)."""
+    import cadquery as cq
+    from trispline_cad.brep import make_solid
+    from trispline_cad.brep.exact import cut_solid
+
+    spline = make_data(size)
+    base = float(spline.z.min()) - 5.0
+    x0, x1, y0, y1 = spline.bounds
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    tools = {
+        "through hole 6 mm": cq.Workplane("XY").workplane(offset=base - 1).center(cx, cy).circle(3).extrude(100),
+        "blind hole 6 mm x 6": cq.Workplane("XY").workplane(offset=base - 1).center(cx - 20, cy - 20)
+                                 .circle(3).extrude(7),
+        "box pocket 8 x 6": cq.Workplane("XY").box(8, 6, 100).translate((cx + 20, cy + 10, 0)),
+    }
+    solid, t_build = timed(make_solid, spline, base)
+    v0 = _volume(solid)
+    print(f"\nbooleans on the exact {size}x{size} solid ({2 * size * size + 5} faces, built in {t_build:.2f} s); "
+          "seconds, removed volume")
+    print(f"{'tool':<22} | {'cq clean=True':>14} | {'cq clean=False':>14} | {'OCC plain':>10} | "
+          f"{'OBB':>7} | {'parallel':>8} | {'non-destr.':>10} | {'cut_solid*':>10} | removed")
+    work = cq.Workplane(obj=cq.Solid(solid))
+    for name, tool in tools.items():
+        wrapped = tool.val().wrapped
+        times = []
+        for clean in (True, False):
+            _, t = timed(lambda: work.cut(tool, clean=clean).val())
+            times.append(t)
+        for options in ({}, {"obb": True}, {"parallel": True}, {"non_destructive": True}):
+            _, t = timed(_occ_cut, solid, wrapped, **options)
+            times.append(t)
+        result, t = timed(cut_solid, spline, base, wrapped)
+        times.append(t)
+        cells = " | ".join(f"{t:>{w}.2f}" for t, w in zip(times, (14, 14, 10, 7, 8, 10, 10)))
+        print(f"{name:<22} | {cells} | {v0 - _volume(result):.4f}")
+    print("* cut_solid includes building the exact solid from the spline (the others start from it)")
+
+
+def thickening(cells: int) -> None:
+    """The README dome trimmed by an elliptic cylinder, hollowed 2 mm: OCC's shell against thicken (issue 15)."""
+    import cadquery as cq
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from trispline_cad import thicken
+    from trispline_cad.brep import make_solid
+    from trispline_cad.brep.thicken import make_offset_solid
+
+    x, y = np.linspace(-50, 50, cells + 1), np.linspace(-30, 30, cells + 1)
+    spline = TriSpline(x, y, 8 * np.exp(-(x[:, None] ** 2 + y[None, :] ** 2) / 400))
+    base, wall, a, b = -2.0, 2.0, 30.0, 20.0
+
+    def prism(inset=0.0):
+        profile = cq.Workplane("XY").workplane(offset=base - 10).ellipse(a, b)
+        if inset:
+            profile = profile.offset2D(-inset)
+        wire = cq.Wire(BRepBuilderAPI_NurbsConvert(profile.val().wrapped, True).Shape())
+        return cq.Workplane(obj=cq.Solid.extrudeLinear(cq.Face.makeFromWires(wire), cq.Vector(0, 0, 100)))
+
+    cylinder = cq.Workplane("XY").workplane(offset=base - 10).ellipse(a, b).extrude(100)
+    part = cq.Workplane(obj=cq.Solid(make_solid(spline, base))).intersect(cylinder)
+    print(f"\nhollowing the {cells}x{cells}-cell dome ∩ elliptic cylinder {a:g} x {b:g} by {wall:g} mm "
+          f"(trimmed volume {part.val().Volume():.1f})")
+    try:
+        shelled, t = timed(lambda: part.faces("<Z").shell(-wall).val())
+        print(f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   {t:7.2f} s  valid={shelled.isValid()}  "
+              f"volume {shelled.Volume():.1f}")
+    except Exception as error:          # OCC: StdFail_NotDone
+        print(f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   failed: {error}")
+
+    def hollow():
+        core, _ = make_offset_solid(spline, wall, base - 1.0)
+        cavity = cq.Workplane(obj=cq.Solid(core)).intersect(prism(wall))
+        return part.cut(cavity).val()
+    hollowed, t = timed(hollow)
+    print(f"  make_offset_solid ∩ inset prism, cut           {t:7.2f} s  valid={hollowed.isValid()}  "
+          f"volume {hollowed.Volume():.1f}")
+    (sheet, dev), t = timed(thicken, spline, wall)
+    print(f"  thicken(spline, {wall:g}) (the whole sheet)         {t:7.2f} s  "
+          f"valid={BRepCheck_Analyzer(sheet).IsValid()}  volume {_volume(sheet):.1f}, offset deviation {dev:.1e}")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100])
     parser.add_argument("--tolerance", type=float, default=1e-3)
     parser.add_argument("--check", action="store_true", help="also time BRepCheck on the exact solid")
+    parser.add_argument("--booleans", type=int, default=100, help="cells per side of the boolean test (0: skip)")
+    parser.add_argument("--thicken", type=int, default=20, help="cells per side of the hollowing test (0: skip)")
     args = parser.parse_args(argv)
 
     from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
@@ -135,6 +253,10 @@ def main(argv=None) -> None:
     for path in folder.iterdir():
         path.unlink()
     folder.rmdir()
+    if args.booleans:
+        booleans(args.booleans)
+    if args.thicken:
+        thickening(args.thicken)
 
 
 if __name__ == "__main__":

@@ -138,18 +138,19 @@ class Brep:
         b.SameRange(e, True)
         return e
 
-    def face(self, surface, loop) -> TopoDS_Face:
-        """A face on ``surface`` bounded by one wire: ``loop`` of (edge, orientation, pcurve)."""
+    def face(self, surface, loop, holes=()) -> TopoDS_Face:
+        """A face on ``surface`` bounded by ``loop`` of (edge, orientation, pcurve), minus ``holes`` (loops too)."""
         f = TopoDS_Face()
         b = self.b
         b.MakeFace(f, surface, TOLERANCE)
-        w = TopoDS_Wire()
-        b.MakeWire(w)
-        for e, orient, pcurve in loop:
-            b.UpdateEdge(e, pcurve, f, TOLERANCE)
-            b.Add(w, e.Oriented(orient))
-        w.Closed(True)
-        b.Add(f, w)
+        for wire in (loop, *holes):
+            w = TopoDS_Wire()
+            b.MakeWire(w)
+            for e, orient, pcurve in wire:
+                b.UpdateEdge(e, pcurve, f, TOLERANCE)
+                b.Add(w, e.Oriented(orient))
+            w.Closed(True)
+            b.Add(f, w)
         return f
 
 # ---------------------------------------------------------------------------- walls and base
@@ -166,8 +167,14 @@ def _plane_coords(points: np.ndarray, origin: np.ndarray, xdir: np.ndarray, ydir
     return np.stack([rel @ xdir, rel @ ydir], axis=-1)
 
 
-def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, corners_p, sides) -> TopoDS_Solid:
-    """Add four planar walls and the base face to ``shell`` and make the solid."""
+def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, corners_p, sides, *,
+                     holes=(), parts: dict | None = None) -> TopoDS_Solid:
+    """Add four planar walls and the base face to ``shell`` and make the solid.
+
+    ``holes``: rims (``parts["rims"]`` of an earlier call: four base edges
+    counter-clockwise) of rectangles inside the base to leave open.  ``parts``,
+    if given, receives ``"rims"``, ``"walls"`` and ``"base"``.
+    """
     b = brep.b
     zdir = np.array([0.0, 0.0, 1.0])
     low = corners_p.copy()
@@ -177,6 +184,7 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
     posts = [_line(brep, low[k], corners_p[k], low_v[k], corners_v[k]) for k in range(4)]
     # base edges, corner k -> corner k+1
     rims = [_line(brep, low[k], low[(k + 1) % 4], low_v[k], low_v[(k + 1) % 4]) for k in range(4)]
+    walls = []
     for k in range(4):
         k1 = (k + 1) % 4
         origin = low[k]
@@ -190,16 +198,22 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
             uv = _plane_coords(curve.poles, origin, xdir, zdir)
             loop.append((edge, RV if along else FW, curve.curve2d(uv)))
         loop.append((posts[k][0], RV, Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(0.0, 1.0))))
-        b.Add(shell, brep.face(plane, loop))
+        walls.append(brep.face(plane, loop))
+        b.Add(shell, walls[-1])
     # the base: normal -z, x axis +x, so plane y axis is -y
     origin, xdir, ydir = low[0], np.array([1.0, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])
     plane = Geom_Plane(gp_Ax3(pnt(origin), gp_Dir(0.0, 0.0, -1.0), gp_Dir(1.0, 0.0, 0.0)))
-    loop = []
-    for k in (3, 2, 1, 0):
-        start = _plane_coords(low[k], origin, xdir, ydir)
-        d = _plane_coords(rims[k][2], np.zeros(3), xdir, ydir)
-        loop.append((rims[k][0], RV, Geom2d_Line(gp_Pnt2d(*start.tolist()), gp_Dir2d(*d.tolist()))))
-    b.Add(shell, brep.face(plane, loop))
+    def rim_loop(rims, order, orient):
+        return [(rims[k][0], orient, Geom2d_Line(gp_Pnt2d(*_plane_coords(rims[k][3], origin, xdir, ydir).tolist()),
+                                                  gp_Dir2d(*_plane_coords(rims[k][2], np.zeros(3), xdir,
+                                                                          ydir).tolist())))
+                for k in order]
+    rims = [r + (low[k],) for k, r in enumerate(rims)]
+    base_face = brep.face(plane, rim_loop(rims, (3, 2, 1, 0), RV),
+                          [rim_loop(h, (0, 1, 2, 3), FW) for h in holes])
+    b.Add(shell, base_face)
+    if parts is not None:
+        parts.update(rims=rims, walls=walls, base=base_face)
     shell.Closed(True)
     solid = TopoDS_Solid()
     b.MakeSolid(solid)

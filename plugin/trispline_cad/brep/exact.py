@@ -21,14 +21,14 @@ from OCP.Geom2d import Geom2d_BezierCurve
 from OCP.GeomAbs import GeomAbs_G1
 from OCP.gp import gp_Pnt
 from OCP.TColgp import TColgp_Array2OfPnt
-from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
+from OCP.TopoDS import TopoDS_Shape, TopoDS_Shell, TopoDS_Solid
 
 from trispline_core import BB_INDICES, TriSpline
 
 from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_with_walls, gc_paused
 from ._validation import check_base, check_spline
 
-__all__ = ["make_shell", "make_solid", "check_exact_size", "MAX_EXACT_FACES"]
+__all__ = ["make_shell", "make_solid", "cut_solid", "check_exact_size", "MAX_EXACT_FACES"]
 
 #: Largest number of faces (``2 m n``, two triangles per cell) an exact B-rep may have.
 #: Beyond it :func:`make_shell` and :func:`make_solid` refuse before allocating anything:
@@ -111,12 +111,15 @@ def _unit_pcurves() -> dict[str, Geom2d_BezierCurve]:
             "u=v": bezier_curve2d([(0, 0), (1, 1)])}
 
 
-def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell):
+def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None):
     """Add the 2 m n exact faces to ``shell``; return the boundary for the walls.
 
     Boundary: ``(corner vertices, corner points, sides)`` where ``sides[k]`` lists
     ``(edge, along, Curve)`` from corner k to corner k+1 (corners counter-clockwise
     from ``(x_0, y_0)``), ``along`` telling whether the edge runs that way.
+    ``grid``, if given, receives the topology: vertices ``V[i][j]``, edges
+    ``H[i][j]``, ``Ve[i][j]``, ``D[i][j]``, faces ``F[i][j][tri]``, node points and
+    the edge poles.
     """
     m, n = spline.cells
     horiz, vert, diag = _edge_poles(spline)
@@ -168,6 +171,8 @@ def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell):
             if i > 0:
                 b.Continuity(Ve[i][j], F[i][j][0], F[i - 1][j][1], GeomAbs_G1)
 
+    if grid is not None:
+        grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
     corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
     corners_p = np.array([nodes[0][0], nodes[m][0], nodes[m][n], nodes[0][n]])
     sides = [
@@ -274,3 +279,142 @@ def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
     with gc_paused():
         boundary = _build_exact(spline, brep, shell)
         return close_with_walls(brep, shell, base, *boundary)
+
+
+# ---------------------------------------------------------------------------- public: local cut
+def _cell_range(nodes: np.ndarray, lo: float, hi: float, margin: int) -> tuple[int, int] | None:
+    """Cells ``[a, b)`` covering ``[lo, hi]`` with ``margin`` more each side, or None if that leaves the grid."""
+    a = int(np.searchsorted(nodes, lo, side="right")) - 1 - margin
+    b = int(np.searchsorted(nodes, hi, side="left")) + margin
+    if a < 0 or b > nodes.size - 1 or a >= b:
+        return None
+    return a, b
+
+
+def _cut_everything(solid: TopoDS_Solid, tool) -> TopoDS_Shape:
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.TopTools import TopTools_ListOfShape
+    op = BRepAlgoAPI_Cut()
+    args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
+    args.Append(solid)
+    tools.Append(tool)
+    op.SetArguments(args)
+    op.SetTools(tools)
+    op.SetUseOBB(True)
+    op.SetNonDestructive(True)
+    op.Build()
+    if not op.IsDone():
+        raise ValueError("OCC's boolean cut failed")
+    return op.Shape()
+
+
+def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoDS_Shape:
+    """The exact solid of :func:`make_solid` minus ``tool``, the boolean done only where the tool is.
+
+    The solid is built in two parts sharing their topology: the cells under the
+    tool's bounding box (plus ``margin`` cells each side) closed by four inner
+    walls, and the rest of the surface, walls and base (with a rectangular
+    opening).  OCC cuts the small part (a few dozen faces instead of ``2 m n``);
+    its faces, less the inner walls, join the rest along the untouched edges.
+    A tool whose box (widened by the margin) leaves the grid is cut from the whole
+    solid (``BRepAlgoAPI_Cut`` with oriented boxes, non-destructive).
+
+    Parameters
+    ----------
+    spline, base
+        As for :func:`make_solid`.
+    tool : OCP.TopoDS.TopoDS_Shape
+        The solid to remove (a drill, a pocket, a box).
+    margin : int, optional
+        Whole cells between the tool's box and the inner walls, ``>= 1``.
+
+    Returns
+    -------
+    OCP.TopoDS.TopoDS_Shape
+        One solid, checked valid.  Its volume is the solid's minus the removed part.
+    """
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp, TopExp_Explorer
+    from OCP.TopoDS import TopoDS_Iterator
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    check_spline(spline)
+    check_exact_size(spline)
+    base = check_base(spline, base)
+    box = Bnd_Box()
+    BRepBndLib.Add_s(tool, box)
+    xmin, ymin, _, xmax, ymax, _ = box.Get()
+    cells_x = _cell_range(spline.x, xmin, xmax, margin)
+    cells_y = _cell_range(spline.y, ymin, ymax, margin)
+    if cells_x is None or cells_y is None:
+        return _cut_everything(make_solid(spline, base), tool)
+    (i0, i1), (j0, j1) = cells_x, cells_y
+    brep = Brep()
+    b = brep.b
+    with gc_paused():
+        top = TopoDS_Shell()
+        b.MakeShell(top)
+        g: dict = {}
+        outer = _build_exact(spline, brep, top, g)
+        H, Ve, V, nodes, horiz, vert, F = g["H"], g["Ve"], g["V"], g["nodes"], g["horiz"], g["vert"], g["F"]
+        del top                                           # its faces go to the two parts below
+        rest, part = TopoDS_Shell(), TopoDS_Shell()
+        b.MakeShell(rest)
+        b.MakeShell(part)
+        n = spline.cells[1]
+        for i in range(spline.cells[0]):
+            for j in range(n):
+                for face in F[i][j]:
+                    b.Add(part if i0 <= i < i1 and j0 <= j < j1 else rest, face)
+        sides = [[(H[i][j0], True, Curve(horiz[i, j0])) for i in range(i0, i1)],
+                 [(Ve[i1][j], True, Curve(vert[i1, j])) for j in range(j0, j1)],
+                 [(H[i][j1], False, Curve(horiz[i, j1])) for i in range(i1 - 1, i0 - 1, -1)],
+                 [(Ve[i0][j], False, Curve(vert[i0, j])) for j in range(j1 - 1, j0 - 1, -1)]]
+        corners_v = [V[i0][j0], V[i1][j0], V[i1][j1], V[i0][j1]]
+        corners_p = np.array([nodes[i0][j0], nodes[i1][j0], nodes[i1][j1], nodes[i0][j1]])
+        inner: dict = {}
+        small = close_with_walls(brep, part, base, corners_v, corners_p, sides, parts=inner)
+        close_with_walls(brep, rest, base, *outer, holes=[inner["rims"]])
+        result = _cut_everything(small, tool)
+        shell = TopoDS_Shell()
+        b.MakeShell(shell)
+        it = TopoDS_Iterator(rest)
+        while it.More():
+            b.Add(shell, it.Value())
+            it.Next()
+        exp = TopExp_Explorer(result, TopAbs_FACE)
+        walls = 0
+        while exp.More():
+            face = exp.Current()
+            if any(face.IsSame(w) for w in inner["walls"]):
+                walls += 1
+            else:
+                b.Add(shell, face)
+            exp.Next()
+        shell.Closed(True)
+        solid = TopoDS_Solid()
+        b.MakeSolid(solid)
+        b.Add(solid, shell)
+    # The rest is valid by construction; the join is, if the cut part is a valid solid that
+    # kept the inner walls and every edge along the opening (checking the whole solid: 3.5 s at 100²).
+    edges = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(result, TopAbs_EDGE, edges)
+    seam = [e for side in sides for e, _, _ in side] + [r[0] for r in inner["rims"]]
+    if (walls != 4 or not all(edges.Contains(e) for e in seam) or _solids(result) != 1
+            or not BRepCheck_Analyzer(result).IsValid()):
+        return _cut_everything(make_solid(spline, base), tool)         # the tool reached an inner wall
+    return solid
+
+
+def _solids(shape) -> int:
+    from OCP.TopAbs import TopAbs_SOLID
+    from OCP.TopExp import TopExp_Explorer
+    exp, count = TopExp_Explorer(shape, TopAbs_SOLID), 0
+    while exp.More():
+        count += 1
+        exp.Next()
+    return count
+
