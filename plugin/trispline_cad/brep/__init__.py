@@ -1,10 +1,12 @@
-"""OpenCascade B-rep of a :class:`~trispline_core.TriSpline`: the exact faces, or one B-spline face.
+"""OpenCascade B-rep of a :class:`~trispline_core.TriSpline`: the exact faces, or B-spline faces.
 
 * :mod:`.exact`       — the spline itself: one trimmed bicubic Bézier face per
   triangle (``make_shell``, ``make_solid``, ``MAX_EXACT_FACES``);
 * :mod:`.points`      — surfaces through 3-D point grids (vector splines), open or
   closed: ``make_point_shell``, ``make_point_solid``;
-* :mod:`.bspline`     — one bicubic B-spline face within a tolerance
+* :mod:`.bspline`     — a bicubic B-spline within a tolerance (one face for a surface; a
+  solid's top cut into faces of at most 15 knot spans, so that OCC's default
+  integration stays exact)
   (``make_bspline_face``, ``make_bspline_solid``, ``MAX_BSPLINE_POLES``);
 * :mod:`._builder`    — the topology both share: ``BRep_Builder`` wrapper, curves,
   side walls and base;
