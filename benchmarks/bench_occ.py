@@ -20,6 +20,10 @@ surface is not parametrised by (x, y) its points are taken on a parameter
 lattice and compared with S at their own (x, y).  ``--check`` also times
 ``BRepCheck_Analyzer`` on the exact solid.
 
+STEP sizes are printed as written by OCC and after
+:func:`trispline_cad.brep._step.compact_step` (repeated geometry written once), in
+bytes per face, with and without pcurves.
+
 ``--booleans N`` (default 100, 0 skips) then times three cuts from the exact
 ``N × N`` solid (a 6 mm through hole, a blind hole, a box pocket), before and after:
 CadQuery ``Workplane.cut`` (``clean=True``, the default, and ``clean=False``),
@@ -95,11 +99,19 @@ def row(label: str, what: str, faces, seconds: float, deviation: str, step: str 
     print(f"{label:>9} | {what:<26} | {faces:>6} | {seconds:>8.3f} | {timed.cpu:>7.3f} | {deviation:>10} | {step}")
 
 
-def step_report(shape, folder, name: str, pcurves: bool = True) -> str:
-    """Write ``shape`` as STEP; '<size> MB in <seconds> s'."""
+def step_report(shape, folder, name: str, pcurves: bool = True, compact: bool = False) -> str:
+    """Write ``shape`` as STEP; '<size> MB in <seconds> s, <bytes> B/face' (``compact``: then compact_step it)."""
     from trispline_cad.files import export
+    cpu = getattr(timed, "cpu", 0.0)
     path, t = timed(export, shape, folder / f"{name}.step", pcurves=pcurves)
-    return f"{path.stat().st_size / 1e6:.2f} MB in {t:.2f} s"
+    note = ""
+    if compact:
+        from trispline_cad.brep._step import compact_step
+        _, tc = timed(compact_step, path)
+        note = f" + compact_step {tc:.2f} s"
+    timed.cpu = cpu
+    size = path.stat().st_size
+    return f"{size / 1e6:.2f} MB in {t:.2f} s{note}, {size / count_faces(shape):.0f} B/face"
 
 
 def _volume(shape) -> float:
@@ -239,6 +251,9 @@ def main(argv=None) -> None:
         timed.cpu = cpu
         row(label, "exact solid", count_faces(solid), t, "0 (exact)", step)
         row(label, "  exact solid, no pcurves", "", 0.0, "", step_report(solid, folder, label, False))
+        row(label, "  exact solid, compacted", "", 0.0, "", step_report(solid, folder, label + "_c", compact=True))
+        row(label, "  compacted, no pcurves", "", 0.0, "",
+            step_report(solid, folder, label + "_cn", False, compact=True))
         if args.check:
             from OCP.BRepCheck import BRepCheck_Analyzer
             valid, t = timed(lambda s: BRepCheck_Analyzer(s).IsValid(), solid)
