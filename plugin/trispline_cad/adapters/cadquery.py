@@ -148,7 +148,7 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
     Examples
     --------
     >>> import cadquery as cq, numpy as np                                # doctest: +SKIP
-    >>> a, b = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 2 * np.pi, 17), indexing="ij")
+    >>> a, b = np.meshgrid(np.linspace(0, 1, 9), np.linspace(0, 2 * np.pi, 17), indexing="ij")  # doctest: +SKIP
     >>> tube = np.stack([np.cos(b), np.sin(b), 5 * a], axis=-1)           # doctest: +SKIP
     >>> wp = cq.Workplane().trisurface(tube, periodic=(False, True))      # doctest: +SKIP
     """
