@@ -331,7 +331,10 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
     Returns
     -------
     OCP.TopoDS.TopoDS_Shape
-        One solid, checked valid.  Its volume is the solid's minus the removed part.
+        One solid: the join checked (the cut part valid, the inner walls and every
+        edge along the opening kept), the rest valid by construction; or OCC's
+        result of the whole boolean when the tool's box leaves the grid or the
+        check fails.  Its volume is the solid's minus the removed part.
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib

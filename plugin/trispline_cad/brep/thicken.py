@@ -293,11 +293,12 @@ def thicken(spline: TriSpline, thickness: float, tolerance: float = DEFAULT_TOLE
     Returns
     -------
     solid : OCP.TopoDS.TopoDS_Solid
-        The exact trimmed Bézier faces of :func:`~.exact.make_shell`, one
-        B-spline face on the offset surface (both over the grid's rectangle) and
-        four vertical planar walls; checked valid by BRepCheck.
+        The exact trimmed Bézier faces of :func:`~.exact.make_shell`, the
+        offset surface as B-spline patches of :data:`CELLS_PER_PATCH`² cells
+        (both over the grid's rectangle) and four vertical planar walls; checked
+        valid by BRepCheck.
     deviation : float
-        Measured max vertical distance between the offset face and the true
+        Measured max vertical distance between the offset patches and the true
         offset surface (:func:`offset_heights`).
 
     Raises
@@ -353,8 +354,8 @@ def make_offset_solid(spline: TriSpline, distance: float, base: float,
     ``make_offset_solid(spline, t, base) ∩ T_t`` with ``base < b`` and ``T_t`` the
     tool shrunk by ``t`` (for a vertical prism, its profile offset by ``-t``).
 
-    Returns ``(solid, deviation)`` as :func:`make_offset_shell`; one B-spline
-    face, four planar walls and a planar base, checked valid.
+    Returns ``(solid, deviation)`` as :func:`make_offset_shell`: the offset
+    patches, four planar walls and a planar base, checked valid.
     """
     check_spline(spline)
     distance = _check_distance(distance, "distance")
