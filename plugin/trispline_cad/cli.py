@@ -474,8 +474,11 @@ def _build(args) -> int:
                     what += f" (--mode auto: {why})"
                 if args.base is not None:         # exact: from the spline; B-spline: measured
                     x0, x1, y0, y1 = spline.bounds
-                    vol = (spline.integral() - args.base * (x1 - x0) * (y1 - y0) if mode == "exact"
-                           else _volume(obj))
+                    if mode == "exact":
+                        vol = spline.integral() - args.base * (x1 - x0) * (y1 - y0)
+                    else:
+                        from .brep.bspline import bspline_solid_volume
+                        vol = bspline_solid_volume(obj, args.base)
                     what += f", volume {vol:.9g}"
             else:
                 from .mesh import to_mesh

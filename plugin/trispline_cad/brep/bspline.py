@@ -29,7 +29,8 @@ from ._bspline_patches import SPANS_PER_FACE, Patches
 from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_array, knots_mults, real_array
 from ._validation import check_base, check_spline
 
-__all__ = ["make_bspline_face", "make_bspline_solid", "MAX_BSPLINE_POLES", "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
+__all__ = ["make_bspline_face", "make_bspline_solid", "bspline_solid_volume", "MAX_BSPLINE_POLES",
+           "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
 
 #: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
 #: 344×403 DEM needs 1.25 M for a deviation of 1 m; about 100 MB in OCC).
@@ -312,3 +313,38 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     for face in faces:
         brep.b.Add(shell, face)
     return close_with_walls(brep, shell, base, *boundary), deviation
+
+
+def _real_sequence(seq) -> np.ndarray:
+    return np.array([seq.Value(i) for i in range(seq.Lower(), seq.Upper() + 1)])
+
+
+def bspline_solid_volume(solid: TopoDS_Solid, base: float) -> float:
+    """Exact volume of a solid of :func:`make_bspline_solid`, from its B-spline coefficients.
+
+    Every top face is a non-rational bicubic ``z = B(x, y)`` with x, y linear in the
+    parameters (poles at the Greville abscissae), so ``∫∫ B dx dy = Σ c_ij w_i w_j`` with
+    ``w_i = (t_{i+4} − t_i) / 4``; the walls and the base are planes.  Exact to rounding, and
+    instant (OCC's adaptive integration to 1e-7 takes minutes on the 5594 faces of a DEM).
+    """
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+    total, umin, umax, vmin, vmax = 0.0, np.inf, -np.inf, np.inf, -np.inf
+    faces = TopExp_Explorer(solid, TopAbs_FACE)
+    while faces.More():
+        surface = BRep_Tool.Surface_s(TopoDS.Face_s(faces.Current()))
+        faces.Next()
+        if not isinstance(surface, Geom_BSplineSurface):
+            continue                               # a wall or the base: a plane
+        if surface.IsURational() or surface.IsVRational():
+            raise ValueError("bspline_solid_volume takes the solids of make_bspline_solid (non-rational tops)")
+        p, q = surface.UDegree(), surface.VDegree()
+        nu, nv = surface.NbUPoles(), surface.NbVPoles()
+        ku, kv = _real_sequence(surface.UKnotSequence()), _real_sequence(surface.VKnotSequence())
+        z = np.array([[surface.Pole(i, j).Z() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+        total += float((ku[p + 1:p + 1 + nu] - ku[:nu]) / (p + 1) @ z @ ((kv[q + 1:q + 1 + nv] - kv[:nv]) / (q + 1)))
+        u0, u1, v0, v1 = surface.Bounds()
+        umin, umax, vmin, vmax = min(umin, u0), max(umax, u1), min(vmin, v0), max(vmax, v1)
+    return total - base * (umax - umin) * (vmax - vmin)

@@ -280,3 +280,21 @@ def test_gmsh_meshes_a_rough_plaque(plaque, tmp_path):
     a, b, c, d = (tets[:, k] for k in range(4))
     meshed = float(np.abs(np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a)).sum()) / 6
     assert meshed == pytest.approx(exact, rel=0.01)
+
+
+def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from trispline_cad.brep.bspline import bspline_solid_volume, make_bspline_solid
+    rng = np.random.default_rng(5)
+    x = np.linspace(0, 30, 12)
+    y = np.linspace(0, 20, 10)
+    z = 5 + np.sin(x[:, None] / 4) * np.cos(y[None, :] / 3) + 0.2 * rng.standard_normal((12, 10))
+    s = TriSpline(x, y, z, method="global")
+    solid, deviation = make_bspline_solid(s, 0.0, 1e-3)
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(solid, props, 1e-9)           # OCC's adaptive integration, tight
+    exact = bspline_solid_volume(solid, 0.0)
+    assert abs(exact - props.Mass()) <= 1e-8 * props.Mass()
+    assert abs(exact - s.integral()) <= deviation * 30 * 20    # within the certified deviation of S
+    assert abs(bspline_solid_volume(solid, -2.0) - exact - 2.0 * 30 * 20) < 1e-6 * exact
