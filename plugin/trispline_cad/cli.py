@@ -231,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--samples", type=int, metavar="N",
                        help="mesh outputs: sub-intervals per cell edge (default 2)")
     build.add_argument("--no-pcurves", action="store_true",
-                       help="STEP outputs: leave out the 2-D curves on the faces (about 35 %% smaller files; "
+                       help="STEP outputs: leave out the 2-D curves on the faces (exact files about 13 %% smaller; "
                             "readers rebuild them)")
     build.add_argument("--preview", metavar="PNG", help="also write a shaded picture to this .png file")
     points = build.add_argument_group("grids of 3-D points (an .npz holding only 'points', shape (m+1, n+1, 3))")

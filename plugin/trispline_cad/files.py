@@ -159,6 +159,8 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
                     raise ValueError("the STEP translator could not transfer the shape")
                 if writer.Write(str(tmp)) != IFSelect_RetDone:
                     raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+            from .brep._step import compact_step
+            compact_step(tmp, in_place=True)     # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)

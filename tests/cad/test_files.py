@@ -327,7 +327,6 @@ def test_a_mesh_beyond_32_bit_floats_is_never_written(tmp_path, suffix, far):
 def test_stl_is_byte_for_byte_trimesh_s_encoding(tmp_path):
     """The streamed writer must write what trimesh's encoder writes (degenerate triangles included)."""
     import trimesh
-
     from trispline_cad import export
     rng = np.random.default_rng(0)
     v = rng.standard_normal((300, 3))

@@ -60,10 +60,12 @@ def _mergeable(body: str) -> bool:
     return kind is not None and kind.group(0) in MERGEABLE
 
 
-def compact_step(path: str | os.PathLike) -> tuple[int, int]:
+def compact_step(path: str | os.PathLike, *, in_place: bool = False) -> tuple[int, int]:
     """Rewrite the STEP file at ``path`` with repeated geometry written once; return (bytes before, after).
 
-    The file is replaced atomically (written next to it, then renamed).  A file
+    The file is replaced atomically (written next to it, then renamed), or with
+    ``in_place`` overwritten where it is (for a staging file that nobody reads yet, so
+    that no second scratch file can be left behind by a kill).  A file
     this function does not recognise as one ``DATA`` section of ``#n = ...;``
     entities is left as it is.
     """
@@ -110,7 +112,7 @@ def compact_step(path: str | os.PathLike) -> tuple[int, int]:
 
     for ident in order:
         resolve(ident)
-    tmp = path.with_name(path.name + ".compact")
+    tmp = path if in_place else path.with_name(path.name + ".compact")
     with open(tmp, "w", encoding="latin-1", newline="\n") as out:
         out.write(head + "\nDATA;\n")
         for ident in order:
@@ -118,7 +120,8 @@ def compact_step(path: str | os.PathLike) -> tuple[int, int]:
                 body = bodies[ident]
                 out.write(f"#{ident}={body if _mergeable(body) else _rewrite(body, resolve)};\n")
         out.write("ENDSEC;" + tail)
-    os.replace(tmp, path)
+    if not in_place:
+        os.replace(tmp, path)
     return before, path.stat().st_size
 
 

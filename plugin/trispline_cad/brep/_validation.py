@@ -23,6 +23,10 @@ def check_spline(spline) -> TriSpline:
     """``spline`` if it is a TriSpline, else TypeError."""
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a trispline_core.TriSpline, got {type(spline).__name__}")
+    if spline.value_shape:
+        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}); solids, walls and "
+                         "B-spline faces are built from height fields z = S(x, y): for a surface through 3-D "
+                         "points use make_shell / make_brep (a shell, or a solid when closed in both directions)")
     return spline
 
 

@@ -220,6 +220,9 @@ def make_shell(spline: TriSpline) -> TopoDS_Shell:
     >>> BRepCheck_Analyzer(shell).IsValid()
     True
     """
+    if getattr(spline, "value_shape", ()) == (3,):      # a surface through 3-D points
+        from .points import make_point_shell
+        return make_point_shell(spline)
     check_spline(spline)
     check_exact_size(spline)
     brep = Brep()

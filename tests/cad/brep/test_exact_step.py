@@ -20,11 +20,39 @@ def counts(text: str) -> dict[str, int]:
     return {k: len(re.findall(rf"=\s*{k}\(", text)) for k in kinds}
 
 
+def _raw_step(shape, path, pcurves: bool):
+    """The STEP file of OCC's writer without compaction."""
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
+    STEPControl_Controller.Init_s()
+    saved = Interface_Static.IVal_s("write.surfacecurve.mode")
+    Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
+    try:
+        writer = STEPControl_Writer()
+        writer.Transfer(shape, STEPControl_AsIs)
+        writer.Write(str(path))
+    finally:
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", saved)
+    return path
+
+
+def test_export_writes_compact_step_files(make_spline, tmp_path):
+    """files.export compacts what it writes (the staging file, in place): about 1.6 KB per face."""
+    s = make_spline(10, 12, 3)
+    solid = make_solid(s, float(s.z.min()) - 0.5)
+    path = export(solid, tmp_path / "part.step")
+    assert path.stat().st_size / (2 * 10 * 12 + 5) < 2000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["part.step"]        # no scratch file left
+    back = read_step(path)
+    assert BRepCheck_Analyzer(back).IsValid()
+    assert volume(back) == pytest.approx(volume(solid), rel=1e-9)
+
+
 @pytest.mark.parametrize("pcurves", [True, False])
 def test_compact_step_halves_the_file_and_reads_back_the_same_solid(make_spline, tmp_path, pcurves):
     s = make_spline(10, 12, 3)
     solid = make_solid(s, float(s.z.min()) - 0.5)
-    path = export(solid, tmp_path / "part.step", pcurves=pcurves)
+    path = _raw_step(solid, tmp_path / "part.step", pcurves)      # OCC's writer alone
     original = read_step(path)
     text = path.read_text(encoding="latin-1")
     before, after = compact_step(path)

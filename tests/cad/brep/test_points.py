@@ -139,6 +139,17 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     assert shape.ShapeType() == solid.ShapeType()
 
 
+def test_make_shell_takes_point_splines_and_height_field_builders_refuse_them():
+    from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
+    P = torus_points(6, 4, np.pi, np.pi)
+    u, v = grid_parameters(P)
+    s = TriSpline(u, v, P, method="global")
+    assert _count(make_shell(s), TopAbs_FACE) == 2 * 6 * 4
+    for build in (lambda: make_solid(s, 0.0), lambda: make_bspline_solid(s, 0.0)):
+        with pytest.raises(ValueError, match="vector values .* use make_shell / make_brep"):
+            build()
+
+
 def test_errors_name_the_fix():
     P = torus_points(6, 4, np.pi, np.pi)
     u, v = grid_parameters(P)
