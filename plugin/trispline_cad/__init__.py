@@ -49,7 +49,8 @@ _LAZY = {
     "TriSpline": "trispline_core",
     "make_shell": ".brep", "make_solid": ".brep", "make_bspline_face": ".brep",
     "make_bspline_solid": ".brep", "MAX_EXACT_FACES": ".brep",
-    "thicken": ".brep.thicken",
+    "thicken": ".brep.thicken", "make_offset_solid": ".brep.thicken",
+    "cut_solid": ".brep.exact", "check_solid": ".brep._validation",
     "to_mesh": ".mesh",
     "export": ".files", "read_step": ".files", "read_brep": ".files",
     "render": ".preview",
@@ -76,6 +77,8 @@ __all__ = [
     "trisurface", "make_point_shell", "make_point_solid", "grid_parameters",
     # grids
     "load_grid", "load_points", "RasterNote",
+    # after user operations: thin walls, fast booleans on exact solids, checks
+    "thicken", "make_offset_solid", "cut_solid", "check_solid",
 ]
 
 

@@ -99,6 +99,9 @@ def check_solid(shape, what: str, volume: float | None = None, rel: float = 1e-4
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
+    if hasattr(shape, "vals") and callable(shape.vals) and len(shape.vals()) == 1:   # a cadquery Workplane
+        shape = shape.vals()[0]
+    shape = getattr(shape, "wrapped", shape)               # cadquery / build123d shapes
     if not BRepCheck_Analyzer(shape).IsValid():
         raise ValueError(f"{what}: OCC built an invalid solid (BRepCheck_Analyzer)")
     props = GProp_GProps()
