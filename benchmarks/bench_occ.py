@@ -99,16 +99,35 @@ def row(label: str, what: str, faces, seconds: float, deviation: str, step: str 
     print(f"{label:>9} | {what:<26} | {faces:>6} | {seconds:>8.3f} | {timed.cpu:>7.3f} | {deviation:>10} | {step}")
 
 
+def _raw_step(shape, path, pcurves: bool):
+    """OCC's STEP writer alone (what trispline wrote before compact_step): the 'before' rows."""
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
+    from trispline_cad.files import _quiet_occ
+    STEPControl_Controller.Init_s()
+    saved = Interface_Static.IVal_s("write.surfacecurve.mode")
+    Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
+    try:
+        with _quiet_occ():
+            writer = STEPControl_Writer()
+            writer.Transfer(shape, STEPControl_AsIs)
+            writer.Write(str(path))
+    finally:
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", saved)
+    return path
+
+
 def step_report(shape, folder, name: str, pcurves: bool = True, compact: bool = False) -> str:
-    """Write ``shape`` as STEP; '<size> MB in <seconds> s, <bytes> B/face' (``compact``: then compact_step it)."""
+    """Write ``shape`` as STEP; '<size> MB in <seconds> s, <bytes> B/face'.  ``compact``: by
+    ``trispline_cad.export`` (OCC's writer, then compact_step); else OCC's writer alone (before)."""
     from trispline_cad.files import export
     cpu = getattr(timed, "cpu", 0.0)
-    path, t = timed(export, shape, folder / f"{name}.step", pcurves=pcurves)
-    note = ""
     if compact:
-        from trispline_cad.brep._step import compact_step
-        _, tc = timed(compact_step, path)
-        note = f" + compact_step {tc:.2f} s"
+        path, t = timed(export, shape, folder / f"{name}.step", pcurves=pcurves)
+        note = " (export, compacted)"
+    else:
+        path, t = timed(_raw_step, shape, folder / f"{name}.step", pcurves)
+        note = " (OCC's writer alone)"
     timed.cpu = cpu
     size = path.stat().st_size
     return f"{size / 1e6:.2f} MB in {t:.2f} s{note}, {size / count_faces(shape):.0f} B/face"
