@@ -400,7 +400,7 @@ def _make_brep(spline: TriSpline, base, mode: str, tolerance):
                                       brep.DEFAULT_TOLERANCE if tolerance is None else tolerance)
     if mode == "exact":
         return shape, "exact " + ("shell" if base is None else "solid")
-    return shape, "B-spline " + ("face" if base is None else "solid") + f", deviation {deviation:.3g}"
+    return shape, "B-spline " + ("surface" if base is None else "solid") + f", deviation {deviation:.3g}"
 
 
 @contextlib.contextmanager

@@ -52,7 +52,7 @@ class TriSplineSolid(BasePartObject):
         (default): exact up to ``AUTO_EXACT_FACES`` faces, B-spline beyond; the
         attribute ``surface`` says which was built.
     tolerance : float, optional
-        Maximum deviation of the B-spline face (``surface='bspline'`` only).
+        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
     rotation : RotationLike, optional
         Angles to rotate about the axes, as for ``Box``.
     align : Align or tuple of 3 Align, optional
@@ -100,7 +100,8 @@ class TriSplineSolid(BasePartObject):
 def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
                       z: ArrayLike | None = None, *, surface: str = "auto",
                       tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell | Face:
-    """The C¹ triangular-spline surface as a build123d ``Shell`` (exact) or ``Face`` (B-spline).
+    """The C¹ triangular-spline surface as a build123d ``Shell`` (exact faces, or B-spline faces of a few
+    knot spans each; a ``Face`` when the B-spline has few spans).
 
     Parameters
     ----------
@@ -115,13 +116,13 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
         same word as :class:`TriSplineSolid`'s, since build123d's ``mode`` is
         the boolean mode.)
     tolerance : float, optional
-        Maximum deviation of the B-spline face (``surface='bspline'`` only).
+        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
     **spline_options
         Passed to ``TriSpline(x, y, z, **spline_options)``.
 
     Returns
     -------
-    build123d.Shell or build123d.Face
+    build123d.Shell (or build123d.Face)
         In the grid's own coordinates.  This is a plain shape, not a builder
         object: add it to a builder with ``add(...)`` if needed.
     """

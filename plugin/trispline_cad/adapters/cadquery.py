@@ -55,15 +55,15 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     base : float, optional
         If given, the result is a solid: the surface, vertical side walls and a
         flat base at ``z = base`` (strictly below the surface, else ValueError).
-        Without it, the result is the open surface: a ``cq.Shell`` (exact) or
-        a ``cq.Face`` (B-spline).
+        Without it, the result is the open surface: a ``cq.Shell`` of exact faces,
+        or of B-spline faces (a ``cq.Face`` when the B-spline has few knot spans).
     mode : {'auto', 'exact', 'bspline'}, optional
         ``'exact'``: one trimmed bicubic Bézier face per triangle, the spline
         itself.  ``'bspline'``: B-spline faces within ``tolerance``.  ``'auto'``
         (default): exact up to :data:`~trispline_cad.brep.AUTO_EXACT_FACES` faces,
         B-spline beyond (:func:`~trispline_cad.brep.choose_mode`).
     tolerance : float, optional
-        Maximum deviation of the B-spline face (``mode='bspline'`` only).
+        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
     combine : bool or {'a', 's', 'cut'}, optional
         For solids, as in ``Workplane.box``: True/``'a'`` fuses the results with
         the context solid (and each other), ``'s'``/``'cut'`` cuts them from it

@@ -24,10 +24,11 @@ from OCP.TopoDS import TopoDS_Shape
 from trispline_core import TriSpline
 
 from ._builder import TOLERANCE
-from .bspline import DEFAULT_TOLERANCE, MAX_BSPLINE_POLES, make_bspline_face, make_bspline_solid
+from .bspline import DEFAULT_TOLERANCE, MAX_BSPLINE_POLES, make_bspline_face, make_bspline_shell, make_bspline_solid
 from .exact import MAX_EXACT_FACES, make_shell, make_solid
 
 __all__ = ["make_brep", "choose_mode", "AUTO_EXACT_FACES", "make_shell", "make_solid", "make_bspline_face",
+           "make_bspline_shell",
            "make_bspline_solid",
            "check_surface_mode", "SURFACE_MODES", "MAX_EXACT_FACES", "MAX_BSPLINE_POLES", "TOLERANCE",
            "DEFAULT_TOLERANCE"]
@@ -88,11 +89,11 @@ def make_brep(spline: TriSpline, base: float | None = None, mode: str = "auto",
     spline : TriSpline
     base : float, optional
         z level of the flat base (strictly below the surface); without it the
-        open surface (a shell in exact mode, a face in B-spline mode).
+        open surface (a shell: exact faces, or B-spline faces of at most 15 knot spans).
     mode : {'auto', 'exact', 'bspline'}, optional
         See :data:`SURFACE_MODES` (``'auto'``: :func:`choose_mode`).
     tolerance : float, optional
-        Largest deviation of the B-spline face (``mode='bspline'`` only).
+        Largest deviation of the B-spline surface (B-spline mode).
 
     Returns
     -------
@@ -111,5 +112,10 @@ def make_brep(spline: TriSpline, base: float | None = None, mode: str = "auto",
     if mode == "exact":
         return (make_shell(spline) if base is None else make_solid(spline, base)), None
     if base is None:
-        return make_bspline_face(spline, tolerance)
+        shell, deviation = make_bspline_shell(spline, tolerance)
+        from OCP.TopoDS import TopoDS_Iterator
+        faces = TopoDS_Iterator(shell)
+        only = faces.Value()
+        faces.Next()
+        return (shell if faces.More() else only), deviation      # few knot spans: the one face itself
     return make_bspline_solid(spline, base, tolerance)

@@ -29,7 +29,7 @@ from ._bspline_patches import SPANS_PER_FACE, Patches
 from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_array, knots_mults, real_array
 from ._validation import check_base, check_spline
 
-__all__ = ["make_bspline_face", "make_bspline_solid", "bspline_solid_volume", "MAX_BSPLINE_POLES",
+__all__ = ["make_bspline_face", "make_bspline_shell", "make_bspline_solid", "bspline_solid_volume", "MAX_BSPLINE_POLES",
            "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
 
 #: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
@@ -313,6 +313,29 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     for face in faces:
         brep.b.Add(shell, face)
     return close_with_walls(brep, shell, base, *boundary), deviation
+
+
+def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Shell, float]:
+    """The open surface of :func:`make_bspline_solid`: the B-spline cut into faces of at most
+    ``SPANS_PER_FACE`` knot spans, sharing their edges, as one shell.
+
+    What ``make_brep(spline, mode='bspline')`` (no base) returns, so that OCC's default
+    ``Area()`` and ``Center()`` stay right on rough data (one face of hundreds of spans
+    gets too few Gauss points, see :func:`make_bspline_face`).  Returns
+    ``(shell, deviation)`` with the deviation of :func:`make_bspline_face`.
+    """
+    check_spline(spline)
+    tolerance = check_tolerance(tolerance)
+    brep = Brep()
+    with gc_paused():
+        patches, deviation = _build_patches(spline, tolerance, brep, SPANS_PER_FACE)
+    shell = TopoDS_Shell()
+    brep.b.MakeShell(shell)
+    for row in patches.faces:
+        for face in row:
+            brep.b.Add(shell, face)
+    shell.Closed(False)
+    return shell, deviation
 
 
 def _real_sequence(seq) -> np.ndarray:

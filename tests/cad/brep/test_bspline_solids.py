@@ -298,3 +298,20 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
     assert abs(exact - props.Mass()) <= 1e-8 * props.Mass()
     assert abs(exact - s.integral()) <= deviation * 30 * 20    # within the certified deviation of S
     assert abs(bspline_solid_volume(solid, -2.0) - exact - 2.0 * 30 * 20) < 1e-6 * exact
+
+
+def test_open_bspline_surface_of_rough_data_has_the_right_area_with_occ_defaults():
+    """make_brep(mode='bspline') without a base: cut faces too, so Area() and Center() are right."""
+    import cadquery as cq
+    from trispline_cad.brep import make_brep
+    rng = np.random.default_rng(3)
+    x = np.linspace(0, 60, 41)
+    y = np.linspace(0, 50, 36)
+    z = 3 * np.sin(x[:, None] / 7) * np.cos(y[None, :] / 5) + 0.3 * rng.standard_normal((41, 36))
+    s = TriSpline(x, y, z, method="global")
+    shape, _ = make_brep(s, None, "bspline", 0.1)          # one face of it: Area() 4.3 % off (measured)
+    surface = cq.Shape.cast(shape)
+    assert isinstance(surface, cq.Shell) and len(surface.Faces()) > 1
+    exact = cq.Shape.cast(make_brep(s, None, "exact")[0])
+    assert surface.Area() == pytest.approx(exact.Area(), rel=1e-3)
+    assert surface.Center().x == pytest.approx(exact.Center().x, abs=0.05)
