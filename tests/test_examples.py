@@ -17,6 +17,7 @@ CASES = {
     "terrain_plaque.py": ["terrain_plaque.step", "terrain_plaque.stl"],
     "prescribed_slopes.py": ["prescribed_slopes.step"],
     "duct_through_points.py": ["duct.step", "ring.step"],
+    "heightmap_relief.py": ["relief.png", "relief.step", "relief.3mf"],
     "gallery.py": ["demo_shaded.png", "demo_zebra.png", "demo_curvature.png", "zebra_c1_vs_c0.png",
                    "recursion_vs_global.png"],
 }
