@@ -106,7 +106,10 @@ class TriSpline:
         Close the grid along x and/or y: the last node row (column) must repeat
         the first, as for scipy's ``CubicSpline(bc_type='periodic')``, and S is
         then C¹ across the seam ``x = x[0] ≡ x[-1]`` too (a tube, a ring).  Solved
-        directly (within :data:`~trispline_core.DIRECT_MAX_NODES`).  Closed in
+        directly (within :data:`~trispline_core.DIRECT_MAX_NODES`).  On some uneven
+        grids the closed C¹ conditions come near a resonance (the recursion's
+        marginal stability) and the interpolant has no usable solution; the fit then
+        raises and ``smoothing=1e-6`` (exactly C¹) fits instead.  Closed in
         both directions (a torus) the space interpolates on evenly spaced nodes,
         but on uneven ones its C¹ conditions leave m + n − 3 linear conditions on
         the node values themselves (measured as a rank deficit), so interpolation
@@ -140,8 +143,9 @@ class TriSpline:
         by the cubic spline through them), so a target that is a polynomial of
         degree <= 2 along the side (a plane or a cylinder as neighbour) is met along
         the whole seam, not only at the nodes; :meth:`seam_angles` reports the
-        worst angle reached.  Where the C¹ space cannot meet the midpoints (the
-        direct solve then keeps the sides it can meet and falls back to the nodes on
+        worst angle reached (scalar values; ``{}`` for vector values).  Where the C¹
+        space cannot meet the midpoints (the direct solve then keeps the sides it can
+        meet and falls back to the nodes on
         the others) the reason is a count: on the left and bottom sides conditions (6)
         and (5) at the side's nodes chain the edges, so the cross derivative there
         is a C¹ quadratic spline along the side with one parameter beyond its node
@@ -358,6 +362,7 @@ class TriSpline:
                          periodic=(False, False) if periodic is None else periodic)
         if periodic is not None:
             self.periodic = check_periodic(periodic, self.x, self.y)
+        self._slopes_given = dict(slopes) if isinstance(slopes, dict) else None
         check_fitted(self.x, self.y, fit.z, fit.sx, fit.sy, fit.sxy)
         self.order = None
         self.solver_info = fit.solver_info
@@ -630,7 +635,10 @@ class TriSpline:
         from ..fit.global_fit import slope_functions
         if not self.slopes or self.value_shape:
             return {}
-        targets = slope_functions(self.x, self.y, self.slopes)
+        given = getattr(self, "_slopes_given", None) or {}
+        # the user's callables as they are; node arrays read by the cubic through them
+        targets = slope_functions(self.x, self.y, {k: given.get(k, v) if callable(given.get(k)) else v
+                                                   for k, v in self.slopes.items()})
         out = {}
         for side in ("left", "right", "bottom", "top"):
             keys = [k for k in targets if k.endswith("_" + side)]
@@ -680,10 +688,14 @@ def _component_boundary(boundary, r: int, dims: int):
         def pick(X, Y):
             out = boundary(X, Y)
             try:
-                return tuple(np.asarray(a, dtype=float)[..., r] for a in out)
-            except (TypeError, IndexError):
-                raise ValueError(f"for vector values the `boundary` callable must return (fx, fy, fxy), "
-                                 f"each with a last axis of length {dims}") from None
+                parts = [np.asarray(a, dtype=float) for a in out]
+            except (TypeError, ValueError):
+                parts = []
+            shape = np.shape(X) + (dims,)
+            if len(parts) != 3 or any(p.shape != shape for p in parts):
+                raise ValueError(f"for vector values the `boundary` callable must return (fx, fy, fxy), each of "
+                                 f"shape {shape} (the points' shape plus {dims} components)")
+            return tuple(p[..., r] for p in parts)
         return pick
     try:
         return {key: np.asarray(value, dtype=float)[..., r] for key, value in boundary.items()}

@@ -228,7 +228,10 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                          f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
     flat = data.reshape((N,) + data.shape[2:])
     d = np.where(np.isfinite(flat), flat, 0.0) - q0[:N]
-    factor = dict(order=order, slopes_given=bool(labels))
+    data_scale = max(float(np.abs(np.where(np.isfinite(flat), flat, 0.0)).max()), 1e-300)
+    # closed grids: COLAMD with partial pivoting (the nested order's diagonal pivots were measured 2e-4 off in
+    # S10 on a closed tube, where the seam rows make the constraints nearly dependent)
+    factor = dict(order="colamd" if any(lay.periodic) and order == "nested" else order, slopes_given=bool(labels))
     w = None
     if not interpolate:
         w = np.ones(N) if weights is None else weights.ravel()
@@ -252,7 +255,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                     qt, lam, gcv = _smoothing_solve(G, An, bn, d, x, y, smoothing, options, w)
                 q = D @ qt + q0
                 _check_slopes_met(C, c, labels, q)
-                _check_c1_met(An, bn, qt, c1_count)
+                _check_c1_met(An, bn, qt, c1_count, data_scale)
                 return q, lam, gcv
             except ValueError:
                 if r == len(orders) - 1:
@@ -389,21 +392,23 @@ def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
     return kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:3 * N], lam, gcv
 
 
-#: Relative residual of the C¹ rows above which a solve counts as failed (the KKT solution
-#: meets them to about 1e-10 even on elongated cells; an inconsistent system misses by far more).
-C1_TOL = 1e-6
+#: Residual of the C¹ rows (rows scaled to unit size, so in units of z), relative to the data's size,
+#: above which a solve counts as failed.  Solves that have a C¹ solution meet them to about 1e-12;
+#: a system without one (or with a wild one: a closed grid near a resonance of the C¹ conditions,
+#: the recursion's marginal stability) misses by far more.
+C1_TOL = 1e-9
 
 
-def _check_c1_met(A, b, qt, rows: int) -> None:
+def _check_c1_met(A, b, qt, rows: int, data_scale: float) -> None:
     """ValueError if the solution misses the first ``rows`` rows (the C¹ and seam rows): the
-    system had no C¹ solution."""
+    system has no C¹ solution of the data's size."""
     err = np.abs((A @ qt - b)[:rows])
-    scale = max(float(np.abs(qt).max()), 1e-300)
-    if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * scale):
-        raise ValueError(f"the global fit has no C¹ solution here: the C¹ conditions are missed by "
-                         f"{float(err.max()) / scale:.2g} (relative); the data or prescribed slopes "
-                         "over-determine the space (e.g. a grid closed in both directions has no C¹ "
-                         "interpolant in general): smooth (smoothing > 0) or prescribe fewer slopes")
+    if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * data_scale):
+        raise ValueError(f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
+                         f"{float(err.max()) / data_scale:.2g} of the data's size; these values and slopes "
+                         "over-determine the space, or a closed grid meets a resonance of the C¹ conditions "
+                         "(which also makes the recursion ring): fit with smoothing (e.g. smoothing=1e-6, exactly "
+                         "C¹), or prescribe fewer slopes")
 
 
 def _check_slopes_met(C, c, labels, q) -> None:

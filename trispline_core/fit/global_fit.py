@@ -315,17 +315,24 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     start = time.perf_counter()
     tol_given = tol is not None
     tol = check_tol(tol)
+    if any(periodic):                  # the repeated row first (a void in one copy takes the other's value)
+        data = close_data(data, periodic)
     w = check_weights(weights, data, smoothing)
     smooths = not _interpolates(smoothing)
     cells = f"{len(x) - 1}×{len(y) - 1}"
     if any(periodic):
-        return _fit_closed(x, y, close_data(data, periodic), smoothing, slopes, solver, w, periodic, start)
-    if data.ndim == 3 and not (smooths and slopes is None and solver in ("auto", "local")
-                               and is_uniform(x) and is_uniform(y)):
-        return _fit_vector(x, y, data, smoothing, slopes, solver, tol if tol_given else None, w, start)
+        return _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start)
     # below MIN_SMOOTHING the fit is all but the interpolant, which only the KKT system solves stably
     near_interpolation = (smooths and smoothing != "auto" and smoothing < MIN_SMOOTHING and solver == "auto"
                           and len(x) * len(y) <= DIRECT_SMOOTHING_MAX_NODES)
+    local = (smooths and slopes is None and solver in ("auto", "local") and is_uniform(x) and is_uniform(y)
+             and not near_interpolation)
+    if data.ndim == 3 and not local:
+        if solver == "local":
+            why = "prescribed `slopes`" if slopes is not None else "unevenly spaced nodes"
+            raise ValueError(f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: "
+                             "use solver='auto' or 'direct'")
+        return _fit_vector(x, y, data, smoothing, slopes, solver, tol if tol_given else None, w, start)
     if (smooths and slopes is None and solver in ("auto", "local") and is_uniform(x) and is_uniform(y)
             and not near_interpolation):
         _check_solver("local", smoothing, len(x) * len(y), cells)
@@ -346,7 +353,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
         if fit is not None:
             return fit
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, seams=seams)
+    sol = _interpolate_directly(x, y, data, smoothing, given, seams)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
@@ -411,12 +418,19 @@ def close_data(data: np.ndarray, periodic: tuple[bool, bool]) -> np.ndarray:
     """``data`` with the repeated row (column) of a closed direction checked against the first
     and made equal to it (ValueError naming the first node that differs)."""
     out = np.array(data)
-    finite = out[np.isfinite(out)]
-    scale = max(float(np.abs(finite).max()) if finite.size else 0.0, 1e-300)
+    # the scale of each component (vector data: a small component is checked on its own scale)
+    magnitude = np.where(np.isfinite(out), np.abs(out), 0.0)
+    scale = np.maximum(magnitude.max(axis=(0, 1)), 1e-300)
     for axis, closed, name in ((0, periodic[0], "x"), (1, periodic[1], "y")):
         if not closed:
             continue
         first, last = np.take(out, 0, axis=axis), np.take(out, -1, axis=axis)
+        # a void in one copy of the repeated node takes the other copy's value
+        first = np.where(np.isnan(first), last, first)
+        if axis == 0:
+            out[0] = first
+        else:
+            out[:, 0] = first
         bad = np.argwhere(np.abs(first - last) > CLOSE_TOL * scale)
         if bad.size:
             at = tuple(int(a) for a in bad[0])
@@ -445,9 +459,9 @@ def component_slopes(slopes, r: int, dims: int):
         if callable(value):
             def pick(t, f=value, key=key):
                 v = np.asarray(f(t), dtype=float)
-                if v.ndim == 0 or v.shape[-1] != dims:
-                    raise ValueError(f"for vector data the callable must return shape (..., {dims}), got "
-                                     f"{v.shape}")
+                if v.shape not in (np.shape(t) + (dims,), (dims,)):
+                    raise ValueError(f"for vector data `slopes['{key}']` must return shape {np.shape(t) + (dims,)} "
+                                     f"(the side's points plus {dims} components) or ({dims},), got {v.shape}")
                 return v[..., r]
             out[key] = pick
         else:
@@ -563,7 +577,7 @@ def _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start) -> Gl
     seams = _seams_all(x, y, data, slopes)
     if not _interpolates(smoothing):
         return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, periodic, seams)
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, periodic=periodic, seams=seams)
+    sol = _interpolate_directly(x, y, data, smoothing, given, seams, periodic)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
@@ -595,10 +609,25 @@ def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalF
             used = {key: np.stack([f.slopes[key] for f in fits], axis=-1) for key in fits[0].slopes}
             return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=fits[0].smoothing, slopes=used,
                              solver_info=info)
-    sol = fit_direct(x, y, data, smoothing=smoothing, prescribed=given, seams=seams)
+    sol = _interpolate_directly(x, y, data, smoothing, given, seams)
     return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
                      slopes=sol.slopes,
                      solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+
+
+def _interpolate_directly(x, y, data, smoothing, given, seams, periodic=(False, False)):
+    """:func:`.direct.fit_direct` interpolating, solved with x and y divided by one length (the
+    geometric mean of the mean steps) and scaled back, so that the units of x and y change nothing
+    but the scale (at 1e-90 the raw system missed its C¹ rows by 7e-5 of the data).  One length for
+    both: the interpolation energy is measured in x, y units, and only an isotropic scaling keeps
+    its minimiser (the iterative solve's)."""
+    from .direct import DirectSolution
+    m, n = len(x) - 1, len(y) - 1
+    h = k = float(np.sqrt((x[-1] - x[0]) / m * (y[-1] - y[0]) / n))
+    sol = fit_direct((x - x[0]) / h, (y - y[0]) / k, data, smoothing=smoothing, prescribed=_scaled(given, h, k),
+                     periodic=periodic, seams=_scaled_seams(seams, h, k))
+    return DirectSolution(sol.z, sol.sx / h, sol.sy / k, sol.sxy / (h * k), sol.smoothing, sol.gcv, sol.slopes,
+                          sol.free)
 
 
 def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=(False, False),

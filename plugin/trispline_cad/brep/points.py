@@ -209,6 +209,9 @@ def enclosed_volume(spline: TriSpline) -> float:
     collapsed 5 × 5 Gauss rule; positive when ``S_u × S_v`` points outwards.
     """
     _check_point_spline(spline)
+    if not all(spline.periodic):
+        raise ValueError(f"the enclosed volume needs a surface closed in both directions; this one has "
+                         f"periodic={spline.periodic}")
     g, w = np.polynomial.legendre.leggauss(5)
     g, w = 0.5 * (g + 1), 0.5 * w
     a, c = np.meshgrid(g, g, indexing="ij")

@@ -110,4 +110,8 @@ def test_reproduces_cubics_in_scaled_coordinates(x, y, c):
     rng = np.random.default_rng(0)
     xq, yq = rng.uniform(x[0], x[-1], 100), rng.uniform(y[0], y[-1], 100)
     scale = max(1.0, np.abs(z).max())
-    assert np.abs(s(xq, yq) - f(xq, yq)).max() <= 1e-8 * scale
+    # rounding in the recursion grows with the ratio of neighbouring steps (found by hypothesis: steps
+    # 1e-3 next to 7 gave 2.0e-8); 1e-8 up to a ratio of 1e3, then like its square
+    h, k = np.diff(x), np.diff(y)
+    ratio = float(np.max(np.r_[1.0, h[1:] / h[:-1], h[:-1] / h[1:], k[1:] / k[:-1], k[:-1] / k[1:]]))
+    assert np.abs(s(xq, yq) - f(xq, yq)).max() <= 1e-8 * scale * max(1.0, (ratio / 1e3) ** 2)

@@ -104,3 +104,17 @@ def test_vector_boundary_and_parameters_round_trip():
     np.testing.assert_array_equal(u(0.3, 0.7), s(0.3, 0.7))
     with pytest.raises(ValueError, match=r"`z` must have shape \(9, 11\) or \(9, 11, d\)"):
         TriSpline(X, Y, VALUES[None])
+
+
+def test_vector_near_interpolating_smoothing_and_scalar_style_boundaries():
+    s = TriSpline(X, Y, VALUES, method="global", smoothing=1e-7)          # crashed: the direct path's slopes
+    c = TriSpline(X, Y, np.ascontiguousarray(VALUES[..., 1]), method="global", smoothing=1e-7)
+    np.testing.assert_array_equal(s.z[..., 1], c.z)
+    scalar_style = lambda XX, YY: (np.cos(XX) * (1 + YY), np.sin(XX) + YY, 0 * XX)
+    with pytest.raises(ValueError, match=r"must return \(fx, fy, fxy\), each of shape"):
+        TriSpline(X, Y, VALUES, boundary=scalar_style)
+    with pytest.raises(ValueError, match=r"must return shape \(11, 3\)"):
+        TriSpline(X, Y, VALUES, method="global", slopes=dict(sx_left=lambda t: np.cos(t)))
+    with pytest.raises(ValueError, match="solver='local' needs evenly spaced nodes"):
+        TriSpline(X, Y, VALUES, method="global", smoothing=1e-2, solver="local",
+                  slopes=dict(sx_left=np.zeros((11, 3))))

@@ -493,3 +493,17 @@ def test_targets_the_space_cannot_meet_between_nodes_are_met_at_the_nodes_and_re
     angles = s.seam_angles()
     assert angles["bottom"] < 1e-9                             # kept: the bottom side can be met
     assert angles["left"] > 1e-4                               # honest: the left one cannot
+
+
+def test_seam_angles_read_callables_as_given():
+    x = np.linspace(0, 1, 6)
+    y = np.linspace(0, 1, 7)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    target = lambda t: np.sin(6 * t)
+    s = TriSpline(x, y, np.sin(X) * Y, method="global", slopes=dict(sy_bottom=target))
+    t = np.linspace(0, 1, 5 * 64 + 1)
+    _, sx, sy = s.value_and_gradient(t, np.zeros_like(t))
+    ns = np.stack([-sx, -sy, np.ones_like(t)], -1)
+    nt = np.stack([-sx, -target(t), np.ones_like(t)], -1)
+    direct = np.arctan2(np.linalg.norm(np.cross(ns, nt), axis=-1), np.sum(ns * nt, axis=-1)).max()
+    assert s.seam_angles(64)["bottom"] == pytest.approx(direct, rel=1e-6)

@@ -145,3 +145,40 @@ def test_doubly_closed_c1_conditions_constrain_the_values_on_uneven_nodes_only(m
     assert deficit(np.arange(m + 1.0), 0.7 * np.arange(n + 1.0), (True, True)) == 0
     assert deficit(xj, yj, (True, True)) == m + n - 3
     assert deficit(xj, yj, (True, False)) == 0
+
+
+def test_a_void_in_the_first_copy_of_the_repeated_row_takes_the_last_copy():
+    x = np.linspace(0, 1, 9)
+    y = np.linspace(0, 1, 6)
+    z = np.cos(2 * np.pi * x)[:, None] + y[None, :] ** 2
+    holed = z.copy()
+    holed[0, 3] = np.nan                                  # the other copy, holed[-1, 3], is there
+    s = TriSpline(x, y, holed, method="global", periodic=(True, False), smoothing=1e-4)
+    t = TriSpline(x, y, z, method="global", periodic=(True, False), smoothing=1e-4)
+    np.testing.assert_allclose(s.z, t.z, rtol=0, atol=1e-12)
+
+
+def test_closing_is_checked_per_component_of_vector_data():
+    a, c, P = torus(8, 5, dv=np.pi)
+    P[-1] = P[0]
+    Q = np.stack([P[..., 0], 1e-3 * P[..., 1], 1e7 + 0 * P[..., 2]], axis=-1)
+    Q[-1, :, 1] += 1e-3                                    # 100 % of the small component
+    with pytest.raises(ValueError, match="last node row to repeat the first"):
+        TriSpline(a, c, Q, method="global", periodic=(True, False))
+
+
+def test_a_closed_grid_without_a_usable_interpolant_raises_and_smoothing_fits_it():
+    """8 cells around, 11 along, chord parameters: the closed C¹ conditions come near a resonance
+    (a dense least-squares solve misses them by 5.6e-6); before, the fit returned a seam jump of 1.7e-5."""
+    from trispline_core import grid_parameters
+    th = np.linspace(0, 2 * np.pi, 9)
+    zz = np.linspace(0, 2, 12)
+    T, ZZ = np.meshgrid(th, zz, indexing="ij")
+    r = 1 + 0.4 * np.cos(T) + 0.2 * np.sin(2 * T)
+    P = np.stack([r * np.cos(T) * (1 + 0.2 * ZZ), r * np.sin(T), ZZ + 0.1 * np.sin(T)], -1)
+    P[-1] = P[0]
+    u, v = grid_parameters(P)
+    with pytest.raises(ValueError, match="no usable C¹ solution.*smoothing=1e-6"):
+        TriSpline(u, v, P, method="global", periodic=(True, False))
+    s = TriSpline(u, v, P, method="global", periodic=(True, False), smoothing=1e-6)
+    assert _seam_jump(s, True) < 1e-10
