@@ -59,28 +59,34 @@ def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES) -> None:
 
 
 # ---------------------------------------------------------------------------- exact surface
-def _edge_poles(spline: TriSpline):
-    """3-D control points of every grid edge's cubic, from the Bézier ordinates.
+def edge_ordinates(b: np.ndarray):
+    """Bézier ordinates of every grid edge's cubic, from the triangles' ordinates ``b``.
 
-    Returns ``(horizontal (m, n+1, 4, 3), vertical (m+1, n, 4, 3), diagonal (m, n, 4, 3))``;
-    a horizontal edge runs from node ``(i, j)`` to ``(i+1, j)``, a vertical one from
-    ``(i, j)`` to ``(i, j+1)``, a diagonal one from ``(i, j)`` to ``(i+1, j+1)``.
+    ``b`` is :meth:`TriSpline.bezier_ordinates`, ``(m, n, 2, 10)`` or, for vector
+    values, ``(m, n, 2, 10, d)``.  Returns ``(horizontal (m, n+1, 4…), vertical
+    (m+1, n, 4…), diagonal (m, n, 4…))``; a horizontal edge runs from node ``(i, j)``
+    to ``(i+1, j)``, a vertical one from ``(i, j)`` to ``(i, j+1)``, a diagonal one
+    from ``(i, j)`` to ``(i+1, j+1)``.
     """
+    m, n = b.shape[:2]
+    tail = b.shape[4:]
+    hz = np.empty((m, n + 1, 4) + tail)
+    hz[:, :n] = np.take(b[:, :, 1], _EDGE_01, axis=2)           # bottom edge of triangle II
+    hz[:, n] = np.take(b[:, n - 1, 0], _EDGE_12, axis=1)        # top edge of triangle I, last row
+    vz = np.empty((m + 1, n, 4) + tail)
+    vz[:m] = np.take(b[:, :, 0], _EDGE_01, axis=2)              # left edge of triangle I
+    vz[m] = np.take(b[m - 1, :, 1], _EDGE_12, axis=1)           # right edge of triangle II, last column
+    return hz, vz, np.take(b[:, :, 0], _EDGE_02, axis=2)
+
+
+def _edge_poles(spline: TriSpline):
+    """3-D control points of every grid edge's cubic (:func:`edge_ordinates` with x and y):
+    ``(horizontal (m, n+1, 4, 3), vertical (m+1, n, 4, 3), diagonal (m, n, 4, 3))``."""
     x, y = spline.x, spline.y
-    m, n = spline.cells
-    b = spline.bezier_ordinates()
+    hz, vz, dz = edge_ordinates(spline.bezier_ordinates())
     t = np.arange(4) / 3.0
     xt = x[:-1, None] + np.diff(x)[:, None] * t            # (m, 4)
     yt = y[:-1, None] + np.diff(y)[:, None] * t            # (n, 4)
-
-    hz = np.empty((m, n + 1, 4))
-    hz[:, :n] = b[:, :, 1][..., _EDGE_01]                    # bottom edge of triangle II
-    hz[:, n] = b[:, n - 1, 0][..., _EDGE_12]                 # top edge of triangle I, last row
-    vz = np.empty((m + 1, n, 4))
-    vz[:m] = b[:, :, 0][..., _EDGE_01]                       # left edge of triangle I
-    vz[m] = b[m - 1, :, 1][..., _EDGE_12]                    # right edge of triangle II, last column
-    dz = b[:, :, 0][..., _EDGE_02]
-
     horiz = np.stack(np.broadcast_arrays(xt[:, None, :], y[None, :, None], hz), axis=-1)
     vert = np.stack(np.broadcast_arrays(x[:, None, None], yt[None, :, :], vz), axis=-1)
     diag = np.stack(np.broadcast_arrays(xt[:, None, :], yt[None, :, :], dz), axis=-1)
@@ -124,32 +130,79 @@ def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict 
     m, n = spline.cells
     horiz, vert, diag = _edge_poles(spline)
     nodes = np.stack(np.broadcast_arrays(spline.x[:, None], spline.y[None, :], spline.z), axis=-1).tolist()
-    V = [[brep.vertex(p) for p in row] for row in nodes]
+    V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag)
+    F = add_faces(brep, shell, _surface_poles(spline), H, Ve, D)
+    if grid is not None:
+        grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
+    corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
+    corners_p = np.array([nodes[0][0], nodes[m][0], nodes[m][n], nodes[0][n]])
+    sides = [
+        [(H[i][0], True, Curve(horiz[i, 0])) for i in range(m)],
+        [(Ve[m][j], True, Curve(vert[m, j])) for j in range(n)],
+        [(H[i][n], False, Curve(horiz[i, n])) for i in range(m - 1, -1, -1)],
+        [(Ve[0][j], False, Curve(vert[0, j])) for j in range(n - 1, -1, -1)],
+    ]
+    return corners_v, corners_p, sides
 
+
+def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bool, bool] = (False, False)):
+    """The shared vertices and edges of the triangulated grid: ``(V, H, Ve, D)``.
+
+    ``nodes[i][j]`` the node points, ``horiz, vert, diag`` the edges' control points
+    (:func:`_edge_poles`).  ``V[i][j]`` for ``i <= m, j <= n``; ``H[i][j]`` from node
+    ``(i, j)`` to ``(i+1, j)``, ``Ve[i][j]`` to ``(i, j+1)``, ``D[i][j]`` to ``(i+1, j+1)``.
+    A closed direction's last row (column) of vertices and edges *is* its first one
+    (the same objects), so the seam is shared.
+    """
+    pu, pv = periodic
+    m, n = len(diag), len(diag[0])
+    V = [[None] * (n + 1) for _ in range(m + 1)]
+    for i in range(m if pu else m + 1):
+        for j in range(n if pv else n + 1):
+            V[i][j] = brep.vertex(nodes[i][j])
+    if pv:
+        for i in range(m if pu else m + 1):
+            V[i][n] = V[i][0]
+    if pu:
+        V[m] = V[0]
+    hl, vl, dl = horiz.tolist(), vert.tolist(), diag.tolist()
     H = [[None] * (n + 1) for _ in range(m)]
-    hl = horiz.tolist()
     for i in range(m):
-        for j in range(n + 1):
+        for j in range(n if pv else n + 1):
             H[i][j] = brep.edge(bezier_curve(hl[i][j]), V[i][j], V[i + 1][j], 0.0, 1.0)
+        if pv:
+            H[i][n] = H[i][0]
     Ve = [[None] * n for _ in range(m + 1)]
-    vl = vert.tolist()
-    for i in range(m + 1):
+    for i in range(m if pu else m + 1):
         for j in range(n):
             Ve[i][j] = brep.edge(bezier_curve(vl[i][j]), V[i][j], V[i][j + 1], 0.0, 1.0)
+    if pu:
+        Ve[m] = Ve[0]
     D = [[None] * n for _ in range(m)]
-    dl = diag.tolist()
     for i in range(m):
         for j in range(n):
             D[i][j] = brep.edge(bezier_curve(dl[i][j]), V[i][j], V[i + 1][j + 1], 0.0, 1.0)
+    return V, H, Ve, D
 
+
+def add_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D,
+              periodic: tuple[bool, bool] = (False, False)) -> list:
+    """Add one trimmed bicubic Bézier face per triangle to ``shell``; return ``F[i][j][tri]``.
+
+    ``poles`` the control nets ``(m, n, 2, 4, 4, 3)`` (:func:`_surface_poles`, or a
+    vector spline's own control points), ``H, Ve, D`` the edges of :func:`grid_topology`.
+    Every interior edge, and the seam of a closed direction, is marked G1 between its
+    two faces (``BRep_Builder.Continuity``).
+    """
+    m, n = len(D), len(D[0])
     pc = _unit_pcurves()
-    poles = _surface_poles(spline).tolist()
+    nets = poles.tolist()
     b = brep.b
     F = [[[None, None] for _ in range(n)] for _ in range(m)]
     for i in range(m):
         for j in range(n):
             for tri in (0, 1):
-                net = poles[i][j][tri]
+                net = nets[i][j][tri]
                 arr = TColgp_Array2OfPnt(1, 4, 1, 4)
                 for p in range(4):
                     row = net[p]
@@ -162,26 +215,16 @@ def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict 
                     loop = ((H[i][j], FW, pc["v=0"]), (Ve[i + 1][j], FW, pc["u=1"]), (D[i][j], RV, pc["u=v"]))
                 face = F[i][j][tri] = brep.face(surface, loop)
                 b.Add(shell, face)
-    # record that S is G1 (tangent-continuous) across every interior edge
+    # record that S is G1 (tangent-continuous) across every interior edge (and closed seam)
+    pu, pv = periodic
     for i in range(m):
         for j in range(n):
             b.Continuity(D[i][j], F[i][j][0], F[i][j][1], GeomAbs_G1)
-            if j > 0:
+            if j > 0 or pv:
                 b.Continuity(H[i][j], F[i][j][1], F[i][j - 1][0], GeomAbs_G1)
-            if i > 0:
+            if i > 0 or pu:
                 b.Continuity(Ve[i][j], F[i][j][0], F[i - 1][j][1], GeomAbs_G1)
-
-    if grid is not None:
-        grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
-    corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
-    corners_p = np.array([nodes[0][0], nodes[m][0], nodes[m][n], nodes[0][n]])
-    sides = [
-        [(H[i][0], True, Curve(horiz[i, 0])) for i in range(m)],
-        [(Ve[m][j], True, Curve(vert[m, j])) for j in range(n)],
-        [(H[i][n], False, Curve(horiz[i, n])) for i in range(m - 1, -1, -1)],
-        [(Ve[0][j], False, Curve(vert[0, j])) for j in range(n - 1, -1, -1)],
-    ]
-    return corners_v, corners_p, sides
+    return F
 
 
 # ---------------------------------------------------------------------------- public: exact

@@ -20,23 +20,15 @@ from __future__ import annotations
 import numpy as np
 from OCP.BRep import BRep_Builder
 from OCP.BRepGProp import BRepGProp
-from OCP.Geom import Geom_BezierSurface
-from OCP.GeomAbs import GeomAbs_G1
-from OCP.gp import gp_Pnt
 from OCP.GProp import GProp_GProps
-from OCP.TColgp import TColgp_Array2OfPnt
 from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
-from trispline_core import BB_INDICES, TriSpline
+from trispline_core import TriSpline
 
-from ._builder import FW, RV, Brep, bezier_curve, bezier_curve2d, gc_paused
+from ._builder import Brep, gc_paused
+from .exact import MAX_EXACT_FACES, add_faces, edge_ordinates, grid_topology
 
 __all__ = ["make_point_shell", "make_point_solid", "enclosed_volume"]
-
-_BB = {abc: r for r, abc in enumerate(BB_INDICES)}
-_EDGE_01 = [_BB[3 - t, t, 0] for t in range(4)]
-_EDGE_12 = [_BB[0, 3 - t, t] for t in range(4)]
-_EDGE_02 = [_BB[3 - t, 0, t] for t in range(4)]
 
 
 def _check_point_spline(spline) -> TriSpline:
@@ -47,23 +39,10 @@ def _check_point_spline(spline) -> TriSpline:
                          f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: build a "
                          "height field with make_shell / make_solid instead")
     m, n = spline.cells
-    if 2 * m * n > 200_000:
-        raise ValueError(f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than 200000: "
-                         "use fewer points (e.g. points[::2, ::2])")
+    if 2 * m * n > MAX_EXACT_FACES:
+        raise ValueError(f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than "
+                         f"MAX_EXACT_FACES = {MAX_EXACT_FACES}: use fewer points (e.g. points[::2, ::2])")
     return spline
-
-
-def _edge_poles(spline: TriSpline):
-    """Control points ``(horizontal (m, n+1, 4, 3), vertical (m+1, n, 4, 3), diagonal (m, n, 4, 3))``."""
-    m, n = spline.cells
-    b = spline.bezier_ordinates()                       # (m, n, 2, 10, 3)
-    hz = np.empty((m, n + 1, 4, 3))
-    hz[:, :n] = b[:, :, 1][:, :, _EDGE_01]
-    hz[:, n] = b[:, n - 1, 0][:, _EDGE_12]
-    vz = np.empty((m + 1, n, 4, 3))
-    vz[:m] = b[:, :, 0][:, :, _EDGE_01]
-    vz[m] = b[m - 1, :, 1][:, _EDGE_12]
-    return hz, vz, b[:, :, 0][:, :, _EDGE_02]
 
 
 def _check_no_pole(spline: TriSpline, horiz, vert) -> None:
@@ -90,61 +69,12 @@ def _check_no_pole(spline: TriSpline, horiz, vert) -> None:
 
 
 def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell) -> None:
-    m, n = spline.cells
-    pu, pv = spline.periodic
-    horiz, vert, diag = _edge_poles(spline)
+    """The faces of :func:`exact.add_faces` on the shared vertices and edges of
+    :func:`exact.grid_topology`, with 3-D poles and the seams of closed directions."""
+    horiz, vert, diag = edge_ordinates(spline.bezier_ordinates())
     _check_no_pole(spline, horiz, vert)
-    rows, cols = (m if pu else m + 1), (n if pv else n + 1)
-    nodes = spline.z.tolist()
-    V = [[brep.vertex(nodes[i][j]) for j in range(cols)] for i in range(rows)]
-
-    def vtx(i, j):
-        return V[i % m if pu else i][j % n if pv else j]
-
-    hl, vl, dl = horiz.tolist(), vert.tolist(), diag.tolist()
-    H = [[brep.edge(bezier_curve(hl[i][j]), vtx(i, j), vtx(i + 1, j), 0.0, 1.0) for j in range(cols)]
-         for i in range(m)]
-    Ve = [[brep.edge(bezier_curve(vl[i][j]), vtx(i, j), vtx(i, j + 1), 0.0, 1.0) for j in range(n)]
-          for i in range(rows)]
-    D = [[brep.edge(bezier_curve(dl[i][j]), vtx(i, j), vtx(i + 1, j + 1), 0.0, 1.0) for j in range(n)]
-         for i in range(m)]
-
-    def h_edge(i, j):
-        return H[i][j % n if pv else j]
-
-    def v_edge(i, j):
-        return Ve[i % m if pu else i][j]
-
-    pc = {"v=0": bezier_curve2d([(0, 0), (1, 0)]), "v=1": bezier_curve2d([(0, 1), (1, 1)]),
-          "u=0": bezier_curve2d([(0, 0), (0, 1)]), "u=1": bezier_curve2d([(1, 0), (1, 1)]),
-          "u=v": bezier_curve2d([(0, 0), (1, 1)])}
-    poles = spline.bicubic_control_points().tolist()          # (m, n, 2, 4, 4, 3)
-    b = brep.b
-    F = [[[None, None] for _ in range(n)] for _ in range(m)]
-    for i in range(m):
-        for j in range(n):
-            for tri in (0, 1):
-                net = poles[i][j][tri]
-                arr = TColgp_Array2OfPnt(1, 4, 1, 4)
-                for p in range(4):
-                    for q in range(4):
-                        arr.SetValue(p + 1, q + 1, gp_Pnt(*net[p][q]))
-                surface = Geom_BezierSurface(arr)
-                if tri == 0:
-                    loop = ((D[i][j], FW, pc["u=v"]), (h_edge(i, j + 1), RV, pc["v=1"]),
-                            (v_edge(i, j), RV, pc["u=0"]))
-                else:
-                    loop = ((h_edge(i, j), FW, pc["v=0"]), (v_edge(i + 1, j), FW, pc["u=1"]),
-                            (D[i][j], RV, pc["u=v"]))
-                F[i][j][tri] = brep.face(surface, loop)
-                b.Add(shell, F[i][j][tri])
-    for i in range(m):
-        for j in range(n):
-            b.Continuity(D[i][j], F[i][j][0], F[i][j][1], GeomAbs_G1)
-            if j > 0 or pv:
-                b.Continuity(h_edge(i, j), F[i][j][1], F[i][j - 1][0], GeomAbs_G1)
-            if i > 0 or pu:
-                b.Continuity(v_edge(i, j), F[i][j][0], F[i - 1][j][1], GeomAbs_G1)
+    _, H, Ve, D = grid_topology(brep, spline.z.tolist(), horiz, vert, diag, spline.periodic)
+    add_faces(brep, shell, spline.bicubic_control_points(), H, Ve, D, spline.periodic)
 
 
 def make_point_shell(spline: TriSpline) -> TopoDS_Shell:
