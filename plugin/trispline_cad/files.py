@@ -64,6 +64,34 @@ def _as_shape(obj: Any) -> TopoDS_Shape | None:
     return shape
 
 
+def face_triangulations(shape: TopoDS_Shape, tolerance: float, angular_tolerance: float):
+    """Mesh ``shape`` (``BRepMesh_IncrementalMesh``, stored on it) and yield ``(nodes, corners)``
+    per face: the nodes ``(k, 3)`` in place, the triangles ``(t, 3)`` as 0-based node indices,
+    counter-clockwise seen from outside (the face's orientation applied)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepMesh import BRepMesh_IncrementalMesh
+    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopLoc import TopLoc_Location
+    from OCP.TopoDS import TopoDS
+    BRepMesh_IncrementalMesh(shape, float(tolerance), False, float(angular_tolerance), True)
+    explorer = TopExp_Explorer(shape, TopAbs_FACE)
+    while explorer.More():
+        face = TopoDS.Face_s(explorer.Current())
+        explorer.Next()
+        location = TopLoc_Location()
+        tri = BRep_Tool.Triangulation_s(face, location)
+        if tri is None:
+            continue
+        trsf = location.Transformation()
+        nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
+        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)],
+                           dtype=np.int64).reshape(-1, 3) - 1
+        if face.Orientation() == TopAbs_REVERSED:
+            corners = corners[:, ::-1]
+        yield nodes, corners
+
+
 def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
                   angular_tolerance: float = 0.3) -> trimesh.Trimesh:
     """Triangulate an OCC shape (``BRepMesh_IncrementalMesh``) into one merged trimesh.
@@ -84,12 +112,6 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
         a watertight mesh.
     """
     import trimesh
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepMesh import BRepMesh_IncrementalMesh
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopLoc import TopLoc_Location
-    from OCP.TopoDS import TopoDS
     if tolerance is None:
         from OCP.Bnd import Bnd_Box
         from OCP.BRepBndLib import BRepBndLib
@@ -99,21 +121,8 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
             raise ValueError("`obj` has no geometry to mesh")
         x0, y0, z0, x1, y1, z1 = box.Get()
         tolerance = 1e-3 * math.dist((x0, y0, z0), (x1, y1, z1)) or 1e-3
-    BRepMesh_IncrementalMesh(shape, tolerance, False, angular_tolerance, True)
     vertices, faces, offset = [], [], 0
-    explorer = TopExp_Explorer(shape, TopAbs_FACE)
-    while explorer.More():
-        face = TopoDS.Face_s(explorer.Current())
-        explorer.Next()
-        location = TopLoc_Location()
-        tri = BRep_Tool.Triangulation_s(face, location)
-        if tri is None:
-            continue
-        trsf = location.Transformation()
-        nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
-        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
-        if face.Orientation() == TopAbs_REVERSED:
-            corners = corners[:, ::-1]
+    for nodes, corners in face_triangulations(shape, tolerance, angular_tolerance):
         vertices.append(nodes)
         faces.append(corners + offset)
         offset += len(nodes)

@@ -580,15 +580,10 @@ def part_triangles(part, tolerance: float | None = None,
         If it is null or has no faces.
     """
     from OCP.Bnd import Bnd_Box
-    from OCP.BRep import BRep_Tool
     from OCP.BRepBndLib import BRepBndLib
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-    from OCP.BRepMesh import BRepMesh_IncrementalMesh
-    from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-    from OCP.TopLoc import TopLoc_Location
-    from OCP.TopoDS import TopoDS
 
+    from .files import face_triangulations
     shape = _occ_shape(part)
     if shape is None:
         raise TypeError(f"`part` must be an OCC shape, a CadQuery Workplane or Shape or a build123d "
@@ -603,22 +598,8 @@ def part_triangles(part, tolerance: float | None = None,
     if tolerance is None:
         tolerance = math.dist((x0, y0, z0), (x1, y1, z1)) / 500 or 1e-3
     copy = BRepBuilderAPI_Copy(shape, False, False).Shape()     # new topology, shared geometry
-    BRepMesh_IncrementalMesh(copy, float(tolerance), False, float(angular_tolerance), True)
-    pieces = []
-    explorer = TopExp_Explorer(copy, TopAbs_FACE)
-    while explorer.More():
-        face = TopoDS.Face_s(explorer.Current())
-        explorer.Next()
-        location = TopLoc_Location()
-        tri = BRep_Tool.Triangulation_s(face, location)
-        if tri is None or tri.NbTriangles() == 0:
-            continue
-        trsf = location.Transformation()
-        nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
-        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)]) - 1
-        if face.Orientation() == TopAbs_REVERSED:
-            corners = corners[:, ::-1]
-        pieces.append(nodes[corners])
+    pieces = [nodes[corners] for nodes, corners in face_triangulations(copy, tolerance, angular_tolerance)
+              if len(corners)]
     if not pieces:
         raise ValueError("`part` has no faces to draw")
     triangles = np.concatenate(pieces)
