@@ -100,20 +100,9 @@ def row(label: str, what: str, faces, seconds: float, deviation: str, step: str 
 
 
 def _raw_step(shape, path, pcurves: bool):
-    """OCC's STEP writer alone (what trispline wrote before compact_step): the 'before' rows."""
-    from OCP.Interface import Interface_Static
-    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
-    from trispline_cad.files import _quiet_occ
-    STEPControl_Controller.Init_s()
-    saved = Interface_Static.IVal_s("write.surfacecurve.mode")
-    Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
-    try:
-        with _quiet_occ():
-            writer = STEPControl_Writer()
-            writer.Transfer(shape, STEPControl_AsIs)
-            writer.Write(str(path))
-    finally:
-        Interface_Static.SetIVal_s("write.surfacecurve.mode", saved)
+    """trispline's STEP writer without compact_step (what it wrote before): the 'before' rows."""
+    from trispline_cad.files import _write_step
+    _write_step(shape, path, pcurves=pcurves, compact=False)
     return path
 
 
@@ -127,7 +116,7 @@ def step_report(shape, folder, name: str, pcurves: bool = True, compact: bool = 
         note = " (export, compacted)"
     else:
         path, t = timed(_raw_step, shape, folder / f"{name}.step", pcurves)
-        note = " (OCC's writer alone)"
+        note = " (without compact_step)"
     timed.cpu = cpu
     size = path.stat().st_size
     return f"{size / 1e6:.2f} MB in {t:.2f} s{note}, {size / count_faces(shape):.0f} B/face"

@@ -150,7 +150,9 @@ def _quiet_occ():
             p.SetTraceLevel(level)
 
 
-def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> None:
+def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compact: bool = True) -> None:
+    """OCC's STEP writer (AP214, pcurves or not), then :func:`.brep._step.compact_step` unless
+    ``compact`` is False (the benchmark's and the tests' 'before')."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.Interface import Interface_Static
     from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
@@ -168,8 +170,9 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool) -> Non
                     raise ValueError("the STEP translator could not transfer the shape")
                 if writer.Write(str(tmp)) != IFSelect_RetDone:
                     raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
-            from .brep._step import compact_step
-            compact_step(tmp, in_place=True)     # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
+            if compact:
+                from .brep._step import compact_step
+                compact_step(tmp, in_place=True)     # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)

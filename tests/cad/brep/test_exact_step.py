@@ -21,18 +21,9 @@ def counts(text: str) -> dict[str, int]:
 
 
 def _raw_step(shape, path, pcurves: bool):
-    """The STEP file of OCC's writer without compaction."""
-    from OCP.Interface import Interface_Static
-    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
-    STEPControl_Controller.Init_s()
-    saved = Interface_Static.IVal_s("write.surfacecurve.mode")
-    Interface_Static.SetIVal_s("write.surfacecurve.mode", 1 if pcurves else 0)
-    try:
-        writer = STEPControl_Writer()
-        writer.Transfer(shape, STEPControl_AsIs)
-        writer.Write(str(path))
-    finally:
-        Interface_Static.SetIVal_s("write.surfacecurve.mode", saved)
+    """The STEP file of the writer without compaction."""
+    from trispline_cad.files import _write_step
+    _write_step(shape, path, pcurves=pcurves, compact=False)
     return path
 
 
