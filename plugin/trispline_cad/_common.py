@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-__all__ = ["MAX_BASE", "check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
+__all__ = ["MAX_BASE", "occ_shape", "check_real", "check_positive", "check_tolerance", "check_count", "refined_axis",
            "check_destination", "atomic_output", "run_isolated", "handle_termination", "Terminated",
            "remove_staged",
            "STALE_PART_SECONDS", "staged_name"]
@@ -393,3 +393,45 @@ def run_isolated(function: Callable[[], None]) -> None:
     if not report:
         raise RuntimeError(f"the writer process ended with status {os.waitstatus_to_exitcode(status)}")
     raise {"ValueError": ValueError, "OSError": OSError}.get(kind, RuntimeError)(text)
+
+
+def occ_shape(obj, name: str = "obj", purpose: str = "to use"):
+    """The OCC shape of a finished part, or None if ``obj`` is not one.
+
+    A ``TopoDS_Shape``; an object wrapping one in ``.wrapped`` (CadQuery and build123d
+    shapes: Solid, Compound, Part …); a CadQuery ``Workplane`` (the shapes on its stack);
+    a build123d builder with a ``.part`` (``BuildPart``); a list or tuple of those
+    (build123d ``ShapeList``).  Several shapes become one compound.  Used by the
+    preview, ``cut_solid`` and ``check_solid``; ``name`` is the argument named in errors,
+    ``purpose`` what the shape is for ("to draw").
+    """
+    try:
+        from OCP.TopoDS import TopoDS_Shape
+    except ImportError:                                      # no OpenCascade: no shapes
+        return None
+    if isinstance(obj, TopoDS_Shape):
+        return obj
+    if isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
+        return obj.wrapped
+    if callable(getattr(obj, "vals", None)) and callable(getattr(obj, "val", None)):
+        items = obj.vals()                                   # cadquery Workplane
+    elif isinstance(getattr(getattr(obj, "part", None), "wrapped", None), TopoDS_Shape):
+        return obj.part.wrapped                              # build123d BuildPart
+    elif isinstance(obj, (list, tuple)) and obj:
+        items = list(obj)
+    else:
+        return None
+    shapes = [occ_shape(item, name, purpose) for item in items]
+    shapes = [shape for shape in shapes if shape is not None]
+    if not shapes:
+        raise ValueError(f"`{name}`: the {type(obj).__name__} holds no shape {purpose} "
+                         f"({len(items)} objects, none of them a solid, face or other OCC shape)")
+    if len(shapes) == 1:
+        return shapes[0]
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+    compound, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(compound)
+    for shape in shapes:
+        builder.Add(compound, shape)
+    return compound

@@ -44,7 +44,7 @@ from matplotlib.ticker import MaxNLocator
 
 from trispline_core import TriSpline
 
-from ._common import atomic_output, check_destination, refined_axis
+from ._common import atomic_output, check_destination, occ_shape, refined_axis
 
 __all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles",
            "MAX_DRAWN_TRIANGLES"]
@@ -510,46 +510,6 @@ _DRAW = {"zebra": _draw_zebra, "curvature": _draw_curvature, "contours": _draw_c
 
 # --------------------------------------------------------------------------- finished parts
 
-def _occ_shape(obj):
-    """The OCC shape of a finished part, or None if ``obj`` is not one.
-
-    A ``TopoDS_Shape``; an object wrapping one in ``.wrapped`` (CadQuery and build123d
-    shapes: Solid, Compound, Part …); a CadQuery ``Workplane`` (the shapes on its stack);
-    a build123d builder with a ``.part`` (``BuildPart``); a list or tuple of those
-    (build123d ``ShapeList``).  Several shapes are drawn together (one compound).
-    """
-    try:
-        from OCP.TopoDS import TopoDS_Shape
-    except ImportError:                                      # no OpenCascade: no shapes
-        return None
-    if isinstance(obj, TopoDS_Shape):
-        return obj
-    if isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
-        return obj.wrapped
-    if callable(getattr(obj, "vals", None)) and callable(getattr(obj, "val", None)):
-        items = obj.vals()                                   # cadquery Workplane
-    elif isinstance(getattr(getattr(obj, "part", None), "wrapped", None), TopoDS_Shape):
-        return obj.part.wrapped                              # build123d BuildPart
-    elif isinstance(obj, (list, tuple)) and obj:
-        items = list(obj)
-    else:
-        return None
-    shapes = [_occ_shape(item) for item in items]
-    shapes = [shape for shape in shapes if shape is not None]
-    if not shapes:
-        raise ValueError(f"`spline`: the {type(obj).__name__} holds no shape to draw "
-                         f"({len(items)} objects, none of them a solid, face or other OCC shape)")
-    if len(shapes) == 1:
-        return shapes[0]
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
-    compound, builder = TopoDS_Compound(), BRep_Builder()
-    builder.MakeCompound(compound)
-    for shape in shapes:
-        builder.Add(compound, shape)
-    return compound
-
-
 def part_triangles(part, tolerance: float | None = None,
                    angular_tolerance: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
     """Triangles of a finished part's faces, outward, from OCC's tessellation.
@@ -584,7 +544,7 @@ def part_triangles(part, tolerance: float | None = None,
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
     from .files import face_triangulations
-    shape = _occ_shape(part)
+    shape = occ_shape(part, "part", "to draw")
     if shape is None:
         raise TypeError(f"`part` must be an OCC shape, a CadQuery Workplane or Shape or a build123d "
                         f"part, got {type(part).__name__}")
@@ -738,7 +698,7 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     if isinstance(dpi, bool) or not isinstance(dpi, numbers.Real) or not 10 <= dpi <= 1200:
         raise ValueError(f"`dpi` must be a number between 10 and 1200, got {dpi!r}")
     path = _check_path(path)
-    part = None if _has_surface_interface(spline) else (_as_mesh(spline) or _occ_shape(spline))
+    part = None if _has_surface_interface(spline) else (_as_mesh(spline) or occ_shape(spline, "spline", "to draw"))
     if part is None:
         _check_surface(spline)
     elif style != "shaded":

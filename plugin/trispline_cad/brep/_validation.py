@@ -13,7 +13,7 @@ import numpy as np
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
-from .._common import MAX_BASE, check_real
+from .._common import MAX_BASE, check_real, occ_shape
 
 if TYPE_CHECKING:
     from OCP.TopoDS import TopoDS_Shape
@@ -99,9 +99,7 @@ def check_solid(shape, what: str, volume: float | None = None, rel: float = 1e-4
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
-    if hasattr(shape, "vals") and callable(shape.vals) and len(shape.vals()) == 1:   # a cadquery Workplane
-        shape = shape.vals()[0]
-    shape = getattr(shape, "wrapped", shape)               # cadquery / build123d shapes
+    shape = occ_shape(shape, "shape") or shape              # cadquery / build123d shapes, Workplanes
     if not BRepCheck_Analyzer(shape).IsValid():
         raise ValueError(f"{what}: OCC built an invalid solid (BRepCheck_Analyzer)")
     props = GProp_GProps()

@@ -25,6 +25,7 @@ from OCP.TopoDS import TopoDS_Shape, TopoDS_Shell, TopoDS_Solid
 
 from trispline_core import BB_INDICES, TriSpline
 
+from .._common import occ_shape
 from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_with_walls, gc_paused
 from ._validation import check_base, check_spline
 
@@ -393,7 +394,10 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
     check_spline(spline)
     check_exact_size(spline)
     base = check_base(spline, base)
-    tool = _occ_shape(tool, "tool")
+    shape = occ_shape(tool, "tool")
+    if shape is None:
+        raise TypeError(f"`tool` must be an OCC, CadQuery or build123d shape, got {type(tool).__name__}")
+    tool = shape
     box = Bnd_Box()
     BRepBndLib.Add_s(tool, box)
     xmin, ymin, _, xmax, ymax, _ = box.Get()
@@ -457,20 +461,6 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
             or not BRepCheck_Analyzer(result).IsValid()):
         return _cut_everything(make_solid(spline, base), tool)         # the tool reached an inner wall
     return solid
-
-
-def _occ_shape(obj, name: str):
-    """The ``TopoDS_Shape`` of an OCC shape, a CadQuery Workplane/Shape or a build123d shape."""
-    from OCP.TopoDS import TopoDS_Shape
-    if hasattr(obj, "vals") and callable(obj.vals):           # a cadquery Workplane
-        values = obj.vals()
-        if len(values) != 1:
-            raise ValueError(f"`{name}` is a Workplane with {len(values)} objects on its stack; give one solid")
-        obj = values[0]
-    obj = getattr(obj, "wrapped", obj)
-    if not isinstance(obj, TopoDS_Shape):
-        raise TypeError(f"`{name}` must be an OCC, CadQuery or build123d shape, got {type(obj).__name__}")
-    return obj
 
 
 def _solids(shape) -> int:
