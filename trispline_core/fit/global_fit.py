@@ -353,10 +353,7 @@ def fit_global(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         fit = _try_iterative(x, y, data, smoothing, tol, given, fallback=solver == "auto")
         if fit is not None:
             return fit
-    sol = _interpolate_directly(x, y, data, smoothing, given, seams)
-    return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
-                     slopes=sol.slopes,
-                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+    return _interpolate_directly(x, y, data, smoothing, given, seams, (False, False), start=start)
 
 
 def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
@@ -577,10 +574,7 @@ def _fit_closed(x, y, data, smoothing, slopes, solver, w, periodic, start) -> Gl
     seams = _seams_all(x, y, data, slopes)
     if not _interpolates(smoothing):
         return _fit_direct_smoothing(x, y, data, smoothing, given, start, w, periodic, seams)
-    sol = _interpolate_directly(x, y, data, smoothing, given, seams, periodic)
-    return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
-                     slopes=sol.slopes,
-                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+    return _interpolate_directly(x, y, data, smoothing, given, seams, periodic, start=start)
 
 
 def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalFit:
@@ -609,25 +603,27 @@ def _fit_vector(x, y, data, smoothing, slopes, solver, tol, w, start) -> GlobalF
             used = {key: np.stack([f.slopes[key] for f in fits], axis=-1) for key in fits[0].slopes}
             return GlobalFit(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=fits[0].smoothing, slopes=used,
                              solver_info=info)
-    sol = _interpolate_directly(x, y, data, smoothing, given, seams)
-    return GlobalFit(z=sol.z, sx=sol.sx, sy=sol.sy, sxy=sol.sxy, smoothing=sol.smoothing, gcv=sol.gcv,
-                     slopes=sol.slopes,
-                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+    return _interpolate_directly(x, y, data, smoothing, given, seams, (False, False), start=start)
 
 
-def _interpolate_directly(x, y, data, smoothing, given, seams, periodic=(False, False)):
+def _interpolate_directly(x, y, data, smoothing, given, seams, periodic, *, start) -> GlobalFit:
     """:func:`.direct.fit_direct` interpolating, solved with x and y divided by one length (the
     geometric mean of the mean steps) and scaled back, so that the units of x and y change nothing
     but the scale (at 1e-90 the raw system missed its C¹ rows by 7e-5 of the data).  One length for
     both: the interpolation energy is measured in x, y units, and only an isotropic scaling keeps
     its minimiser (the iterative solve's)."""
-    from .direct import DirectSolution
     m, n = len(x) - 1, len(y) - 1
     h = k = float(np.sqrt((x[-1] - x[0]) / m * (y[-1] - y[0]) / n))
     sol = fit_direct((x - x[0]) / h, (y - y[0]) / k, data, smoothing=smoothing, prescribed=_scaled(given, h, k),
                      periodic=periodic, seams=_scaled_seams(seams, h, k))
-    return DirectSolution(sol.z, sol.sx / h, sol.sy / k, sol.sxy / (h * k), sol.smoothing, sol.gcv, sol.slopes,
-                          sol.free)
+    return _from_direct(sol, h, k, sol.smoothing, start)
+
+
+def _from_direct(sol, h: float, k: float, smoothing, start: float) -> GlobalFit:
+    """The report of a direct solve made in coordinates divided by ``h`` (x) and ``k`` (y)."""
+    return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=smoothing,
+                     gcv=sol.gcv, slopes=sol.slopes,
+                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
 
 
 def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=(False, False),
@@ -646,10 +642,7 @@ def _fit_direct_smoothing(x, y, data, smoothing, given, start, w=None, periodic=
     inner = smoothing if smoothing == "auto" else smoothing / factor
     sol = fit_direct(xg, yg, data, smoothing=inner, prescribed=_scaled(given, h, k), weights=w,
                      periodic=periodic, seams=_scaled_seams(seams, h, k))
-    lam = sol.smoothing * factor
-    return GlobalFit(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=lam,
-                     gcv=sol.gcv, slopes=sol.slopes,
-                     solver_info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+    return _from_direct(sol, h, k, sol.smoothing * factor, start)
 
 
 def _try_iterative(x, y, data, smoothing, tol, given, *, fallback: bool) -> GlobalFit | None:
