@@ -610,7 +610,8 @@ def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
 
 def _draw_shaded_part(fig, part, title, view):
     """The shaded view of a tessellated part or a mesh: true proportions, the spline view's
-    light and colours (viridis by height), one flat colour per triangle, back faces left out."""
+    light and colours (viridis by height), one flat colour per triangle; a solid's back faces are left
+    out, an open surface shows both sides."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
     elev, azim = (30.0, -60.0) if view is None else view
     mesh = _as_mesh(part)
@@ -621,8 +622,13 @@ def _draw_shaded_part(fig, part, title, view):
         triangles, normals = part_triangles(part)
     lo, hi = triangles.reshape(-1, 3).min(axis=0), triangles.reshape(-1, 3).max(axis=0)
     span = np.maximum(hi - lo, 1e-3 * float((hi - lo).max()))
-    front = normals @ _eye(elev, azim) > 0
-    triangles, normals = _split_long(triangles[front], normals[front], float(span.max()) / 32)
+    facing = normals @ _eye(elev, azim)
+    if _encloses(part, mesh):          # a solid: its back faces are hidden behind its front ones
+        front = facing > 0
+        triangles, normals = triangles[front], normals[front]
+    else:                              # an open surface: both sides can be seen, lit from the viewer's side
+        normals = np.where((facing < 0)[:, None], -normals, normals)
+    triangles, normals = _split_long(triangles, normals, float(span.max()) / 32)
     norm = Normalize(lo[2], hi[2] if hi[2] > lo[2] else lo[2] + 1.0)
     cmap = colormaps["viridis"]
     colours = np.ones((len(triangles), 4))
@@ -637,6 +643,15 @@ def _draw_shaded_part(fig, part, title, view):
     ax.set_zlim(centre[2] - half[2], centre[2] + half[2])
     _finish_shaded(fig, ax, span, elev, azim, norm, cmap,
                    title or ("shaded (triangle mesh)" if mesh is not None else "shaded (tessellated B-rep)"))
+
+
+def _encloses(part, mesh) -> bool:
+    """True for a closed mesh or a shape holding a solid (drawn front faces only)."""
+    if mesh is not None:
+        return bool(mesh.is_watertight)
+    from OCP.TopAbs import TopAbs_SOLID
+    from OCP.TopExp import TopExp_Explorer
+    return TopExp_Explorer(occ_shape(part, "part", "to draw"), TopAbs_SOLID).More()
 
 
 # --------------------------------------------------------------------------- public

@@ -425,3 +425,23 @@ def test_a_sampled_solid_mesh_renders_like_the_part_it_approximates(monkeypatch)
     monkeypatch.setattr(preview, "MAX_DRAWN_TRIANGLES", len(solid.faces) - 1)
     with pytest.raises(ValueError, match=r"the mesh has \d+ triangles, more than MAX_DRAWN_TRIANGLES .* spline"):
         render(solid)
+
+
+def test_an_open_surface_shows_both_sides_and_a_solid_only_its_front(monkeypatch):
+    """A tube seen from above: its inside is visible, so no triangle may be culled; a solid's
+    back faces are hidden and left out."""
+    import cadquery as cq
+    from trispline_cad import preview
+    from trispline_cad.preview import part_triangles
+    kept = []
+    split = preview._split_long
+    monkeypatch.setattr(preview, "_split_long", lambda t, n, length: (kept.append(len(t)), split(t, n, length))[1])
+    a, b = np.meshgrid(np.linspace(0, 1, 5), np.linspace(0, 2 * np.pi, 13), indexing="ij")
+    tube = np.stack([np.cos(b) * (1 + a), np.sin(b) * (1 + a), 4 * a], axis=-1)
+    tube[:, -1] = tube[:, 0]
+    shell = cq.Workplane().trisurface(tube, periodic=(False, True)).val()
+    box = cq.Workplane().box(2, 2, 2).val()
+    for part, closed in ((shell, False), (box, True)):
+        render(part)
+        total = len(part_triangles(part)[0])
+        assert (kept[-1] < total) if closed else (kept[-1] == total)
