@@ -9,9 +9,9 @@ Every case runs in a fresh subprocess (``--case``) so that the peak resident set
 (``ru_maxrss``, which sees SuperLU's C allocations) belongs to that case alone;
 "MB" is the peak minus the resident set just before the fit.  The old column is
 ``fit_direct(..., order='colamd')`` (SuperLU's COLAMD column order with partial
-pivoting, the method before ``trispline_core/fit/ordering.py``), the new one
+pivoting, the method before ``trispline_core/fitting/ordering.py``), the new one
 ``order='nested'``, the nested-dissection order with diagonal pivots.
-:func:`trispline_core.fit.direct.fit_direct` checks no size limits, so every
+:func:`trispline_core.fitting.direct.fit_direct` checks no size limits, so every
 size can be measured.  Both fit Franke's function plus 1 % noise on a
 mildly nonuniform grid with ``solver='direct'``; "agree" is the largest
 ``max|new − old| / max|old|`` over z, sx, sy, sxy where both ran.
@@ -53,7 +53,7 @@ def problem(n: int):
 
 def run_case(n: int, mode: str, order: str, out: str) -> None:
     """One fit in this process; writes timings, memory and the node parameters to ``out``."""
-    from trispline_core.fit.direct import fit_direct  # no size limits: measure beyond them
+    from trispline_core.fitting.direct import fit_direct  # no size limits: measure beyond them
     x, y, z = problem(n)
     smoothing = {"interp": None, "smooth": 1e-6, "auto": "auto"}[mode]
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

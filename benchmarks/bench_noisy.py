@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
 
 from trispline_core import TriSpline
-from trispline_core.fit.global_fit import fit_global
+from trispline_core.fitting.global_fit import fit_global
 
 
 def franke(x, y):

@@ -24,22 +24,22 @@ are its API, and nothing private is imported across folders):
 * ``evaluator/spline.py``     — :class:`TriSpline`: fitting entry point, evaluation, exact polynomials
 * ``evaluator/kernels.py``    — compiled evaluation loops
 
-``fit/`` — beyond the paper: the global method (energy minimisation over the C¹ space):
+``fitting/`` — beyond the paper: the global method (energy minimisation over the C¹ space):
 
-* ``fit/global_fit.py``       — options, solver choice and limits, the fit report
-* ``fit/energy.py``           — the energy and C¹ conditions as sparse maps, shared helpers
-* ``fit/direct.py``           — the direct solve: one KKT factorisation (SuperLU)
-* ``fit/ordering.py``         — nested-dissection order of the KKT system
-* ``fit/gcv.py``              — λ by generalised cross-validation (``smoothing='auto'``)
-* ``fit/seeds.py``            — where the null-space march starts; slopes as seeds
-* ``fit/march.py``            — the null-space march and its adjoint (compiled)
-* ``fit/energy_kernels.py``   — the energy product ``H p`` (compiled)
-* ``fit/gram.py``             — the preconditioner's Gram product (compiled)
-* ``fit/cg.py``               — the conjugate-gradient solver (:class:`SolverInfo`)
-* ``fit/local_basis.py``      — a locally supported basis of the C¹ space on uniform grids
-* ``fit/smoothing_operator.py`` — the smoothing operator on it: exact, and as a stencil table
-* ``fit/smoothing.py``        — smoothing at any size: preconditioned CG, GCV, weights and voids
-* ``fit/points.py``           — :func:`grid_parameters`: ``(u, v)`` of a grid of 3-D points
+* ``fitting/global_fit.py``       — options, solver choice and limits, the fit report
+* ``fitting/energy.py``           — the energy and C¹ conditions as sparse maps, shared helpers
+* ``fitting/direct.py``           — the direct solve: one KKT factorisation (SuperLU)
+* ``fitting/ordering.py``         — nested-dissection order of the KKT system
+* ``fitting/gcv.py``              — λ by generalised cross-validation (``smoothing='auto'``)
+* ``fitting/seeds.py``            — where the null-space march starts; slopes as seeds
+* ``fitting/march.py``            — the null-space march and its adjoint (compiled)
+* ``fitting/energy_kernels.py``   — the energy product ``H p`` (compiled)
+* ``fitting/gram.py``             — the preconditioner's Gram product (compiled)
+* ``fitting/cg.py``               — the conjugate-gradient solver (:class:`SolverInfo`)
+* ``fitting/local_basis.py``      — a locally supported basis of the C¹ space on uniform grids
+* ``fitting/smoothing_operator.py`` — the smoothing operator on it: exact, and as a stencil table
+* ``fitting/smoothing.py``        — smoothing at any size: preconditioned CG, GCV, weights and voids
+* ``fitting/parameters.py``       — :func:`grid_parameters`: ``(u, v)`` of a grid of 3-D points
 
 Vector values (``z`` of shape ``(m+1, n+1, d)``, e.g. the x, y, z of a grid of points
 over parameters from :func:`grid_parameters`) are fitted per component by the same
@@ -86,7 +86,7 @@ def _numba_cache_dir():
     if _os.environ.get("NUMBA_CACHE_DIR"):
         return None
     here = _os.path.dirname(_os.path.abspath(__file__))
-    if all(_writable(_os.path.join(here, sub, "__pycache__")) for sub in ("", "scheme", "evaluator", "fit")):
+    if all(_writable(_os.path.join(here, sub, "__pycache__")) for sub in ("", "scheme", "evaluator", "fitting")):
         return None
     import tempfile
     home = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
@@ -143,8 +143,8 @@ from ._validation import as_axis as check_axis  # noqa: E402
 from ._validation import as_values as check_values  # noqa: E402
 from .errors import ConvergenceError, RecursionRingingWarning  # noqa: E402
 from .evaluator.spline import DERIVATIVES, METHODS, TriSpline  # noqa: E402
-from .fit.cg import SolverInfo  # noqa: E402
-from .fit.global_fit import (  # noqa: E402
+from .fitting.cg import SolverInfo  # noqa: E402
+from .fitting.global_fit import (  # noqa: E402
                              AUTO_MAX_NODES,
                              DIRECT_MAX_NODES,
                              DIRECT_SMOOTHING_MAX_NODES,
@@ -152,7 +152,7 @@ from .fit.global_fit import (  # noqa: E402
                              ITERATIVE_MAX_NODES,
                              LOCAL_MAX_NODES,
 )
-from .fit.points import grid_parameters  # noqa: E402
+from .fitting.parameters import grid_parameters  # noqa: E402
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 

@@ -2,7 +2,7 @@
 
 ``TriSpline(x, y, z, method=...)`` delegates the fit: the recursion to
 :func:`trispline_core.scheme.recursion.fit_recursion`, the global method to
-:func:`trispline_core.fit.global_fit.fit_global`; each validates its own options.
+:func:`trispline_core.fitting.global_fit.fit_global`; each validates its own options.
 :meth:`TriSpline.from_parameters` builds the evaluator from ready node parameters.
 """
 
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import as_axis, as_float_array, as_values, check_choice, check_fitted, check_scale
-from ..fit.global_fit import check_periodic, fit_global
+from ..fitting.global_fit import check_periodic, fit_global
 from ..scheme import patches as _patches
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
@@ -122,7 +122,7 @@ class TriSpline:
         over the free side values of the march (interpolation, with or without
         ``slopes``; up to :data:`~trispline_core.ITERATIVE_MAX_NODES` = 2.1 M
         nodes).  ``'local'``: smoothing on evenly spaced nodes over the locally
-        supported basis of :mod:`trispline_core.fit.local_basis`, matrix-free, any
+        supported basis of :mod:`trispline_core.fitting.local_basis`, matrix-free, any
         size up to :data:`~trispline_core.LOCAL_MAX_NODES`.  ``'auto'``
         (default): smoothing on evenly spaced nodes without ``slopes`` uses
         ``'local'``; interpolation is iterative from
@@ -237,7 +237,7 @@ class TriSpline:
     exact to rounding); E is positive definite on the constraint set when
     ``m, n >= 2``.  The KKT system ``[[H, Aᵀ], [A, 0]]`` (about 4N unknowns, 5N
     with smoothing) is put in nested-dissection order of the grid
-    (:mod:`trispline_core.fit.ordering`) and factorised by SuperLU; its time
+    (:mod:`trispline_core.fitting.ordering`) and factorised by SuperLU; its time
     grows like N^1.5 (``benchmarks/bench_direct.py`` measures it).  It is
     refused above ``DIRECT_MAX_NODES`` (161 000 nodes;
     ``DIRECT_SMOOTHING_MAX_NODES`` = 91 000 with smoothing).
@@ -246,7 +246,7 @@ class TriSpline:
     with the local solver instead (below).
 
     From ``ITERATIVE_FROM`` (6 000) nodes on, ``solver='auto'`` interpolates with
-    the matrix-free solver of :mod:`trispline_core.fit.cg` instead (when the cells are near
+    the matrix-free solver of :mod:`trispline_core.fitting.cg` instead (when the cells are near
     square, aspect ratio <= ``ASPECT_ITERATIVE`` = 1.5, or the grid is beyond
     the direct limit; and falling back to the direct solve if it does not
     converge): the parameters are the
@@ -257,7 +257,7 @@ class TriSpline:
     grows with the grid, so the cost grows like N
     (``benchmarks/bench_noisy.py --iterative`` measures it).  ``slopes`` change
     the march's seeds and rules, not its cost (see
-    :mod:`trispline_core.fit.seeds`); it does not
+    :mod:`trispline_core.fitting.seeds`); it does not
     take ``smoothing`` (a ValueError says so).  ``s.solver_info`` reports the
     solver, iterations, residual and time.
     The last row and column of twists belong to no cell and are filled by (5)
@@ -267,13 +267,13 @@ class TriSpline:
 
     **Smoothing on evenly spaced grids** (``solver='local'``, the default
     there): every C¹ spline of the space is a combination of locally supported
-    elements (:mod:`trispline_core.fit.local_basis`: the biquadratic B-spline
+    elements (:mod:`trispline_core.fitting.local_basis`: the biquadratic B-spline
     control points, with a twelfth of the mixed difference added to the node
     values so that (5)–(7) hold exactly).  The fit minimises the objective
     over the node elements (a subspace of codimension 2m + 2n + 1 that leaves
     out the side elements and ridges) by conjugate gradients preconditioned
     with the DCT of the interior operator and a coarse-grid correction
-    (:mod:`trispline_core.fit.smoothing`); cost grows like N
+    (:mod:`trispline_core.fitting.smoothing`); cost grows like N
     (``benchmarks/bench_measured.py`` measures it against csaps).
     ``smoothing='auto'`` there minimises GCV(λ) = N ‖z − ẑ‖² / (N − tr M_λ)²
     of the Fourier model of the same operator on Hann-windowed data (a few
@@ -356,7 +356,7 @@ class TriSpline:
             _ringing.warn_if_ringing(self.x, self.y, z, sx, sy, sxy, stacklevel=3)
 
     def _fit_global(self, boundary, smoothing, slopes, solver, tol, weights, periodic):
-        """The global method (:mod:`trispline_core.fit.global_fit`): sets z, sx, sy, sxy and its report."""
+        """The global method (:mod:`trispline_core.fitting.global_fit`): sets z, sx, sy, sxy and its report."""
         fit = fit_global(self.x, self.y, self.z, smoothing=smoothing, slopes=slopes, boundary=boundary,
                          solver=solver, tol=tol, weights=weights,
                          periodic=(False, False) if periodic is None else periodic)
@@ -632,7 +632,7 @@ class TriSpline:
         >>> bool(s.seam_angles()["bottom"] < 1e-9)                    # tangent along the whole side
         True
         """
-        from ..fit.global_fit import slope_functions
+        from ..fitting.global_fit import slope_functions
         if not self.slopes or self.value_shape:
             return {}
         given = getattr(self, "_slopes_given", None) or {}

@@ -17,15 +17,15 @@ import pytest
 import scipy.linalg
 
 from trispline_core import TriSpline
-from trispline_core.fit.energy import Layout, c1_rows, energy_rows, twist_map
-from trispline_core.fit.local_basis import LocalBasis
+from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, twist_map
+from trispline_core.fitting.local_basis import LocalBasis
 from trispline_core.scheme.patches import MONOMIAL_POWERS
 
 sp = pytest.importorskip("sympy")
 
 
 def _parameter_vector(z, sx, sy, sxy):
-    """``p = (z, S10, S01, S11)`` in the layout of :mod:`trispline_core.fit.energy` (cell twists)."""
+    """``p = (z, S10, S01, S11)`` in the layout of :mod:`trispline_core.fitting.energy` (cell twists)."""
     m, n = z.shape[0] - 1, z.shape[1] - 1
     return np.concatenate([z.ravel(), sx.ravel(), sy.ravel(), np.asarray(sxy)[:m, :n].ravel()])
 

@@ -22,7 +22,7 @@ differ) every element of the space is, in grid units ``u = (x − x_0)/h``,
   and ``k S01(·, j) = 1``, one per column and per row.
 
 Together they span the whole space (dimension N + 3m + 3n + 2, checked by
-``tests/core/fit/test_smoothing.py``), with a few redundant members.  Every
+``tests/core/fitting/test_smoothing.py``), with a few redundant members.  Every
 coefficient vector gives node parameters that satisfy (5)–(7) exactly.  The
 maps below act in grid units.
 

@@ -8,11 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trispline_core import ConvergenceError, TriSpline
-from trispline_core.fit.cg import NullSpace
-from trispline_core.fit.energy import Layout, c1_rows, twist_map
-from trispline_core.fit.energy import node_spacing as _node_spacing
-from trispline_core.fit.global_fit import fit_global
-from trispline_core.fit.seeds import SX, SY, TW, Seeds, plan
+from trispline_core.fitting.cg import NullSpace
+from trispline_core.fitting.energy import Layout, c1_rows, twist_map
+from trispline_core.fitting.energy import node_spacing as _node_spacing
+from trispline_core.fitting.global_fit import fit_global
+from trispline_core.fitting.seeds import SX, SY, TW, Seeds, plan
 
 from ..conftest import random_axis
 
@@ -144,8 +144,8 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
     it = fit_global(x, y, z, slopes=slopes, solver="iterative", tol=1e-11)
     # the iterative solve meets slopes at the nodes only: compare with the direct solve of
     # the same problem (solver='direct' also prescribes the cross slope's edge midpoints)
-    from trispline_core.fit.direct import fit_direct
-    from trispline_core.fit.global_fit import prescribed
+    from trispline_core.fitting.direct import fit_direct
+    from trispline_core.fitting.global_fit import prescribed
     d = fit_direct(x, y, z, prescribed=prescribed(x, y, slopes))
     for name in ("sx", "sy", "sxy"):
         ref = getattr(d, name)
@@ -160,7 +160,7 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
 
 
 def _nodes(x, y, slopes):
-    from trispline_core.fit.global_fit import prescribed
+    from trispline_core.fitting.global_fit import prescribed
     sxn, syn, _, _ = prescribed(x, y, slopes)
     return sxn, syn
 
@@ -192,8 +192,8 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
 
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
-    from trispline_core.fit import cg
-    from trispline_core.fit import global_fit as _global
+    from trispline_core.fitting import cg
+    from trispline_core.fitting import global_fit as _global
     x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)
@@ -212,7 +212,7 @@ def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monke
 
 
 def test_slopes_the_march_cannot_take_get_advice_that_fits_the_grid(monkeypatch):
-    from trispline_core.fit import global_fit as _global
+    from trispline_core.fitting import global_fit as _global
     x = np.linspace(0, 1, 80)
     y = np.linspace(0, 1, 81)
     z = np.zeros((80, 81))

@@ -124,7 +124,7 @@ def test_doubly_closed_c1_conditions_constrain_the_values_on_uneven_nodes_only(m
     """The rank argument quoted in the refusal: for closed data z, rank [A_z A_s] − rank A_s is
     0 on even nodes (any closed data interpolate) and m + n − 3 on uneven ones; 0 closed once."""
 
-    from trispline_core.fit.energy import Layout, c1_rows, seam_rows, twist_map
+    from trispline_core.fitting.energy import Layout, c1_rows, seam_rows, twist_map
 
     def deficit(xa, ya, periodic):
         lay = Layout(xa, ya, periodic)

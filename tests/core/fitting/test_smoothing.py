@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from trispline_core import AUTO_MAX_NODES, TriSpline
-from trispline_core.fit.energy import Layout, c1_rows, twist_map
-from trispline_core.fit.local_basis import LocalBasis
-from trispline_core.fit.smoothing import gcv_lambda
+from trispline_core.fitting.energy import Layout, c1_rows, twist_map
+from trispline_core.fitting.local_basis import LocalBasis
+from trispline_core.fitting.smoothing import gcv_lambda
 
 
 def franke(x, y):
@@ -201,7 +201,7 @@ def test_nan_messages_name_the_way_out():
 
 @pytest.mark.parametrize("m, n", [(11, 11), (12, 17), (40, 37)])
 def test_the_stencil_table_operator_is_the_exact_operator(m, n):
-    from trispline_core.fit.smoothing_operator import Operator, StencilOperator, energy_matrix, value_map
+    from trispline_core.fitting.smoothing_operator import Operator, StencilOperator, energy_matrix, value_map
     rng = np.random.default_rng(m * n)
     w = rng.uniform(0, 2, (m + 1, n + 1))
     exact, fast = Operator(m, n, w, 0.7), StencilOperator(m, n, w, 0.7)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trispline_core import TriSpline
-from trispline_core.fit.energy import Layout, c1_rows, energy_rows, twist_map
+from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, twist_map
 
 from ..conftest import franke, random_axis
 
@@ -134,7 +134,7 @@ def test_slopes_met_at_nodes_and_along_side():
 
 
 def test_last_twists_exact_for_cubics():
-    from trispline_core.fit.energy import fill_twists as _fill_twists
+    from trispline_core.fitting.energy import fill_twists as _fill_twists
     _, x, y, (X, Y) = grid(17)
     sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
     out = _fill_twists(x, y, sxy[:-1, :-1], sx, sy)
@@ -183,11 +183,11 @@ def test_bad_options_raise():
 
 # --------------------------------------------------------------------------- the iterative (null-space) solver
 
-from trispline_core.fit import global_fit as global_mod  # noqa: E402
-from trispline_core.fit.cg import NullSpace  # noqa: E402
-from trispline_core.fit.energy_kernels import energy_apply  # noqa: E402
-from trispline_core.fit.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
-from trispline_core.fit.seeds import free_layout  # noqa: E402
+from trispline_core.fitting import global_fit as global_mod  # noqa: E402
+from trispline_core.fitting.cg import NullSpace  # noqa: E402
+from trispline_core.fitting.energy_kernels import energy_apply  # noqa: E402
+from trispline_core.fitting.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
+from trispline_core.fitting.seeds import free_layout  # noqa: E402
 
 
 def _p_vector(z, sx, sy, t):
@@ -336,7 +336,7 @@ def test_solver_options_and_size_limits_raise():
 
 
 def test_auto_smoothing_refuses_uneven_grids_it_would_take_too_long_on():
-    from trispline_core.fit.global_fit import AUTO_MAX_NODES
+    from trispline_core.fitting.global_fit import AUTO_MAX_NODES
     n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
     x = np.linspace(0, 1, n)
     x[1] *= 1.5                        # uneven: the direct path (uniform grids take the local solver)
@@ -346,7 +346,7 @@ def test_auto_smoothing_refuses_uneven_grids_it_would_take_too_long_on():
 
 
 def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
-    from trispline_core.fit import global_fit as _global
+    from trispline_core.fitting import global_fit as _global
     monkeypatch.setattr(_global, "ITERATIVE_MAX_NODES", 100)
     x = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match=r"the iterative global solve is limited to 100 nodes"):
@@ -361,7 +361,7 @@ def test_nested_dissection_order_gives_the_colamd_fit(monkeypatch, smoothing, sl
     z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
     if slopes:
         slopes = {"sx_left": np.cos(y), "sy_top": np.sin(x), "sy_bottom": np.full(len(x), 0.5)}
-    from trispline_core.fit import direct
+    from trispline_core.fitting import direct
     seen = []
     real = direct.KKT.__init__
 
@@ -415,7 +415,7 @@ def test_order_is_the_recursions_and_the_report_always_exists():
 
 def test_auto_falls_back_on_convergence_errors_only(monkeypatch):
     from trispline_core import ConvergenceError
-    from trispline_core.fit import global_fit
+    from trispline_core.fitting import global_fit
     x = np.linspace(0, 1, 81)                                        # square cells, 6561 nodes
     z = np.sin(3 * x[:, None] + 2 * x[None, :])
 
@@ -435,7 +435,7 @@ def test_auto_falls_back_on_convergence_errors_only(monkeypatch):
 def test_superlu_failures_say_what_failed():
     import scipy.sparse as sps
 
-    from trispline_core.fit.direct import KKT
+    from trispline_core.fitting.direct import KKT
     H = sps.csr_matrix((4, 4))
     A = sps.csr_matrix(np.ones((1, 4)))
     with pytest.raises(ValueError, match=r"the KKT matrix of the global fit is singular \(SuperLU: .*\): "

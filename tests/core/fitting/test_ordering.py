@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from trispline_core.fit.ordering import nested_dissection, saddle_point_order
+from trispline_core.fitting.ordering import nested_dissection, saddle_point_order
 
 
 def _stencil_graph(rows, cols, reach):

@@ -12,7 +12,7 @@ Two implementations of the same matrix, in grid units:
   node positions, measured once on a small grid with :class:`Operator`, and
   applied by one compiled loop; the data part ``Zᵀ W Z`` (a 2 × 2 stencil with
   the node weights) is applied beside it.  Both give the same numbers to
-  rounding (``tests/core/fit/test_smoothing.py``).
+  rounding (``tests/core/fitting/test_smoothing.py``).
 
 :func:`energy_matrix` assembles the same table as a sparse matrix (the coarse
 grid of the preconditioner).
