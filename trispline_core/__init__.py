@@ -1,15 +1,20 @@
 """trispline_core — the C¹ triangular spline of Li & Wang (2001), numpy/scipy/numba only.
 
->>> from trispline_core import TriSpline
->>> s = TriSpline(x, y, z)                    # doctest: +SKIP
+>>> from trispline_core import interpolate, smooth
+>>> s, report = interpolate(x, y, z)          # doctest: +SKIP
+>>> s, report = smooth(x, y, z)               # doctest: +SKIP
 >>> s(0.5, 0.25, nu=(1, 0))                   # doctest: +SKIP
+
+Fitting functions return the evaluator :class:`TriSpline` and a :class:`FitReport`;
+``TriSpline(x, y, z, sx, sy, sxy)`` evaluates given node parameters, and
+``TriSpline(x, y, z)`` is shorthand for ``interpolate(x, y, z)[0]``.
 
 Where to read what (the folders carry the architecture; modules inside a folder
 are its API, and nothing private is imported across folders):
 
 * ``__init__.py``             — the public API (this list)
 * ``_validation.py``          — input checks (public as :func:`check_axis`, :func:`check_values`)
-* ``errors.py``               — :class:`ConvergenceError`, :class:`RecursionRingingWarning`
+* ``errors.py``               — :class:`FitError` and its kinds (what the solvers' fallbacks catch), :class:`RecursionRingingWarning`
 
 ``scheme/`` — the paper:
 
@@ -21,12 +26,15 @@ are its API, and nothing private is imported across folders):
 
 ``evaluator/`` — the spline object:
 
-* ``evaluator/spline.py``     — :class:`TriSpline`: fitting entry point, evaluation, exact polynomials
+* ``evaluator/spline.py``     — :class:`TriSpline`: node parameters, evaluation, exact polynomials
 * ``evaluator/kernels.py``    — compiled evaluation loops
 
 ``fitting/`` — beyond the paper: the global method (energy minimisation over the C¹ space):
 
-* ``fitting/global_fit.py``       — options, solver choice and limits, the fit report
+* ``fitting/functions.py``        — the fitting functions: :func:`interpolate`, :func:`smooth`, :func:`fit`
+* ``fitting/problem.py``          — the options of a fit, validated once (:class:`Problem`)
+* ``fitting/solvers.py``          — which solver for which fit: the decision table, limits, fallbacks
+* ``fitting/report.py``           — :class:`FitReport`, what a fit did
 * ``fitting/energy.py``           — the energy and C¹ conditions as sparse maps, shared helpers
 * ``fitting/direct.py``           — the direct solve: one KKT factorisation (SuperLU)
 * ``fitting/ordering.py``         — nested-dissection order of the KKT system
@@ -43,7 +51,7 @@ are its API, and nothing private is imported across folders):
 
 Vector values (``z`` of shape ``(m+1, n+1, d)``, e.g. the x, y, z of a grid of points
 over parameters from :func:`grid_parameters`) are fitted per component by the same
-operator, and ``periodic=`` closes directions (method ``'global'``).
+operator, and ``periodic=`` closes directions (the global method and smoothing).
 """
 
 import os as _os
@@ -141,23 +149,34 @@ del _dir
 
 from ._validation import as_axis as check_axis  # noqa: E402
 from ._validation import as_values as check_values  # noqa: E402
-from .errors import ConvergenceError, RecursionRingingWarning  # noqa: E402
-from .evaluator.spline import DERIVATIVES, METHODS, TriSpline  # noqa: E402
-from .fitting.cg import SolverInfo  # noqa: E402
-from .fitting.global_fit import (  # noqa: E402
-                             AUTO_MAX_NODES,
-                             DIRECT_MAX_NODES,
-                             DIRECT_SMOOTHING_MAX_NODES,
-                             ITERATIVE_FROM,
-                             ITERATIVE_MAX_NODES,
-                             LOCAL_MAX_NODES,
+from .errors import (  # noqa: E402
+    ConstraintError,
+    ConvergenceError,
+    FitError,
+    RecursionRingingWarning,
+    SingularSystemError,
+    UnsupportedSlopesError,
 )
+from .evaluator.spline import DERIVATIVES, TriSpline  # noqa: E402
+from .fitting.functions import FIT_METHODS, INTERPOLATION_METHODS, fit, interpolate, smooth  # noqa: E402
 from .fitting.parameters import grid_parameters  # noqa: E402
+from .fitting.problem import SOLVERS  # noqa: E402
+from .fitting.report import FitReport  # noqa: E402
+from .fitting.solvers import (  # noqa: E402
+    AUTO_MAX_NODES,
+    DIRECT_MAX_NODES,
+    DIRECT_SMOOTHING_MAX_NODES,
+    ITERATIVE_FROM,
+    ITERATIVE_MAX_NODES,
+    LOCAL_MAX_NODES,
+)
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 
-__all__ = ["TriSpline", "grid_parameters", "BB_INDICES", "MONOMIAL_POWERS", "DERIVATIVES", "METHODS", "check_axis",
-           "check_values", "ConvergenceError", "RecursionRingingWarning", "SolverInfo",
-           "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES",
-           "ITERATIVE_FROM", "LOCAL_MAX_NODES", "RINGING_THRESHOLD"]
+__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "grid_parameters",
+           "FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
+           "RecursionRingingWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS", "DERIVATIVES",
+           "BB_INDICES", "MONOMIAL_POWERS", "RINGING_THRESHOLD", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
+           "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "ITERATIVE_FROM", "LOCAL_MAX_NODES", "check_axis",
+           "check_values"]
 __version__ = "0.1.0"

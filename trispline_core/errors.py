@@ -1,17 +1,41 @@
-"""Errors and warnings of trispline_core."""
+"""Errors and warnings of trispline_core.
+
+A fit that cannot be done as asked raises a :class:`FitError` subclass naming why and
+what to do; the solvers' fallbacks (:mod:`trispline_core.fitting.solvers`) catch these
+types and no other, so that a bug (any other exception, a plain ``ValueError`` included)
+propagates instead of being swallowed by a fallback.  All are ``ValueError`` subclasses:
+code written for the plain ``ValueError`` that they used to be keeps working.
+"""
 
 from __future__ import annotations
 
-__all__ = ["ConvergenceError", "RecursionRingingWarning"]
+__all__ = ["FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
+           "RecursionRingingWarning"]
 
 
-class ConvergenceError(ValueError):
+class FitError(ValueError):
+    """A fit that the data and options do not allow, detected while solving (not a bug)."""
+
+
+class ConvergenceError(FitError):
     """An iterative solver stopped before reaching its tolerance.
 
-    A subclass of ValueError, so code written for the plain ValueError that this
-    used to be keeps working.  ``solver='auto'`` of the global method falls back
-    to the direct solve on this error, and on no other.
+    ``solver='auto'`` falls back to the direct solve on this error where the grid
+    allows it (the report's ``fallback`` says so).
     """
+
+
+class SingularSystemError(FitError):
+    """The sparse KKT system of a direct solve could not be factorised (it is singular)."""
+
+
+class ConstraintError(FitError):
+    """A solution misses the constraints it was solved for (the C¹ conditions, prescribed
+    slopes or seam midpoints) beyond their tolerance: the options over-determine the space."""
+
+
+class UnsupportedSlopesError(FitError):
+    """The matrix-free march cannot take this set of prescribed ``slopes`` (the direct solve can)."""
 
 
 class RecursionRingingWarning(UserWarning):

@@ -245,7 +245,7 @@ def zebra_image(spline, *, samples_per_cell: int | None = None, stripes: int = 1
 class C0Twin(TriSpline):
     """A spline with other cell twists than its fit: continuous, in general not C¹.
 
-    Made by :func:`c0_twin` with :meth:`TriSpline.from_parameters`: the node
+    Made by :func:`c0_twin` from node parameters (``TriSpline(x, y, z, sx, sy, sxy)``): the node
     values and slopes of ``base`` with other twists S11(i, j).  Only the twist
     term ``h k S11(i, j) φ10`` of each cell changes; φ10 vanishes with its
     gradient at the three nodes, so the surface still interpolates the same
@@ -281,7 +281,7 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
     Returns
     -------
     C0Twin
-        A :class:`~trispline_core.TriSpline` (built by ``from_parameters``) with
+        A :class:`~trispline_core.TriSpline` (built from node parameters) with
         the same values and slopes at every node.
 
     Examples
@@ -314,7 +314,7 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
         raise ValueError("`twists` must be finite")
     z, sx, sy, sxy = (np.array(p, dtype=float) for p in parameters)
     sxy[:-1, :-1] = new
-    twin = C0Twin.from_parameters(x, y, z, sx, sy, sxy)
+    twin = C0Twin(x, y, z, sx, sy, sxy)
     twin.base = spline
     return twin
 

@@ -32,7 +32,7 @@ seconds (``--huge`` adds 1001² nodes).
 Elongated cells slow this down (the energy is anisotropic by up to the aspect
 ratio to the sixth power, the Gram matrix is not: 331 iterations at aspect 2, no
 convergence at 4) and make the constrained problem ill-conditioned: see
-:data:`.global_fit.ASPECT_ITERATIVE` for the measurements and why ``solver='auto'``
+:data:`.solvers.ASPECT_ITERATIVE` for the measurements and why ``solver='auto'``
 sends such grids to the direct solve.
 """
 

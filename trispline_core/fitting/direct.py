@@ -18,7 +18,7 @@ SuperLU's own COLAMD order, ``order='colamd'``).  ``smoothing='auto'`` chooses �
 by GCV (:mod:`.gcv`), one factorisation per λ.
 
 The size limits and the choice between this and the iterative solve are made by
-:func:`.global_fit.fit_global`; :func:`fit_direct` solves whatever it is given.
+:mod:`.solvers`; :func:`fit_direct` solves whatever it is given.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from ..errors import ConstraintError, SingularSystemError
 from .energy import Layout, c1_rows, energy_rows, fill_twists, node_spacing, quadratic_part, seam_rows, twist_map
 from .gcv import choose_by_gcv
 from .ordering import saddle_point_order
@@ -45,6 +46,9 @@ SLOPE_TOL = 1e-9
 _EPS = 1e-13          # multiplier-block regularisation (relative, after scaling)
 _REFINE = 4           # steps of iterative refinement against the unregularised KKT matrix
 _PIVOT_THRESH = 0.0   # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
+#: What makes a solve be retried (COLAMD after the nested order; fewer seam sides): the system or its
+#: constraints failed, nothing else (a bug raising ValueError propagates).
+_RETRY = (ConstraintError, SingularSystemError)
 
 
 class DirectSolution(NamedTuple):
@@ -72,7 +76,7 @@ class KKT:
     pivots (``perm``: the order, if already known for this sparsity pattern);
     without ``shape`` or with ``order='colamd'`` SuperLU orders the columns
     itself by COLAMD with partial pivoting, the former method.  A failed
-    factorisation raises ValueError naming what failed; ``slopes_given`` says
+    factorisation raises :class:`~trispline_core.SingularSystemError` naming what failed; ``slopes_given`` says
     whether prescribed slopes may be the cause.
     """
 
@@ -100,7 +104,7 @@ class KKT:
                    "no `slopes` were given, so this is a numerical breakdown of the factorisation "
                    "(very unequal grid steps?); make the steps more even, or on measured data "
                    "smooth (smoothing='auto')")
-            raise ValueError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
+            raise SingularSystemError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
 
     def solve_once(self, rhs: np.ndarray) -> np.ndarray:
         """``(K − εI_c)⁻¹ rhs`` from the factors, no refinement (``rhs`` 1-D or 2-D)."""
@@ -150,7 +154,7 @@ def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
 
 def slope_constraints(layout: Layout, prescribed):
     """Rows ``C q = c`` of the prescribed slopes (q = (z, S10, S01)), a label per row,
-    and the validated ``slopes``, from the result of :func:`.global_fit.prescribed`.
+    and the validated ``slopes``, from the result of :func:`.problem.prescribed`.
 
     ``prescribed`` may also be a list of such results, one per component of vector
     data, prescribing the same keys: ``C`` is shared and ``c`` has one column per component.
@@ -179,7 +183,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     ``(m+1, n+1, d)`` (vector data: one factorisation, one right-hand side per
     component; the parameters then have the trailing axis too); ``smoothing`` None,
     a float >= 0 or ``'auto'`` (validated; vector data share λ and GCV sums over the
-    components); ``prescribed`` the result of :func:`.global_fit.prescribed` (None:
+    components); ``prescribed`` the result of :func:`.problem.prescribed` (None:
     no slopes; a list of them for vector data); ``order`` one of :data:`KKT_ORDERS`;
     ``weights`` (smoothing only) node weights >= 0, normalised to mean 1 over the
     weighted nodes (None: all 1); ``periodic`` the closed directions (the last node
@@ -187,7 +191,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
 
     ``seams``: ``[(side, targets), ...]`` (a list of them per component for vector data),
     the prescribed cross derivative at the midpoint of every edge of a side
-    (:func:`.global_fit.seam_targets`).  With the node values they make the cross
+    (:func:`.problem.seam_targets`).  With the node values they make the cross
     derivative, a quadratic on each edge, match a target of degree <= 2 along the whole
     edge.  They are met exactly where the C¹ space allows it; otherwise (their rows make
     the system inconsistent: a target that is no quadratic along the side, or two sides
@@ -257,7 +261,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
                 _check_slopes_met(C, c, labels, q)
                 _check_c1_met(An, bn, qt, c1_count, data_scale)
                 return q, lam, gcv
-            except ValueError:
+            except _RETRY:
                 if r == len(orders) - 1:
                     raise
 
@@ -272,13 +276,13 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     if sides:
         try:
             result = with_seams(_seam_subset(seams, sides))
-        except ValueError:             # the midpoints over-determine the space: keep the sides that fit
+        except _RETRY:             # the midpoints over-determine the space: keep the sides that fit
             kept = []
             for side in sorted(sides, key=("right", "top", "left", "bottom").index):
                 try:
                     result = with_seams(_seam_subset(seams, kept + [side]))
                     kept.append(side)
-                except ValueError:
+                except _RETRY:
                     pass
             if not kept:
                 result = None
@@ -361,10 +365,10 @@ def _seam_system(lay: Layout, seams, T, D, q0):
 
 
 def _check_rows_met(M, t, dq, D) -> None:
-    """ValueError if ``M q~ = t`` is missed (relative to the targets' size)."""
+    """ConstraintError if ``M q~ = t`` is missed (relative to the targets' size)."""
     err = np.abs(M @ sp.diags(1.0 / D.diagonal()) @ dq - t)
     if float(err.max()) > 1e3 * SLOPE_TOL * max(1.0, float(np.abs(t).max())):
-        raise ValueError("the seam midpoints cannot be met exactly")
+        raise ConstraintError("the seam midpoints cannot be met exactly")
 
 
 def smoothing_kkt(HD, HE, A, lam, shape=None, perm=None, **factor):
@@ -400,11 +404,11 @@ C1_TOL = 1e-9
 
 
 def _check_c1_met(A, b, qt, rows: int, data_scale: float) -> None:
-    """ValueError if the solution misses the first ``rows`` rows (the C¹ and seam rows): the
+    """ConstraintError if the solution misses the first ``rows`` rows (the C¹ and seam rows): the
     system has no C¹ solution of the data's size."""
     err = np.abs((A @ qt - b)[:rows])
     if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * data_scale):
-        raise ValueError(f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
+        raise ConstraintError(f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
                          f"{float(err.max()) / data_scale:.2g} of the data's size; these values and slopes "
                          "over-determine the space, or a closed grid meets a resonance of the C¹ conditions "
                          "(which also makes the recursion ring): fit with smoothing (e.g. smoothing=1e-6, exactly "
@@ -412,7 +416,7 @@ def _check_c1_met(A, b, qt, rows: int, data_scale: float) -> None:
 
 
 def _check_slopes_met(C, c, labels, q) -> None:
-    """ValueError naming the prescribed value the solution misses most, if beyond :data:`SLOPE_TOL`."""
+    """ConstraintError naming the prescribed value the solution misses most, if beyond :data:`SLOPE_TOL`."""
     if not labels:
         return
     err = np.abs(C @ q - c)
@@ -420,6 +424,6 @@ def _check_slopes_met(C, c, labels, q) -> None:
     tol = SLOPE_TOL * max(1.0, float(np.abs(c).max()))
     worst = int(np.argmax(err))
     if err[worst] > tol or not np.all(np.isfinite(q)):
-        raise ValueError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
+        raise ConstraintError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
                          f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
                          "over-determine the C¹ space or contradict each other)")

@@ -5,7 +5,7 @@ scan over ``log10 λ`` and a golden-section refinement; tr M_λ is exact up to
 :data:`_EXACT_TRACE` nodes (N solves per λ) and a Hutchinson estimate with
 :data:`_PROBES` probes above.  Each λ costs one KKT factorisation
 (:mod:`.direct`), which is why ``smoothing='auto'`` has its own size limit
-(:data:`.global_fit.AUTO_MAX_NODES`).
+(:data:`.solvers.AUTO_MAX_NODES`).
 """
 
 from __future__ import annotations

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import UnsupportedSlopesError
+
 __all__ = ["SX", "SY", "TW", "Seeds", "free_layout", "plan"]
 
 #: Kinds of seed values (first column of :attr:`Seeds.layout`): S10, S01, the cell twist.
@@ -41,7 +43,7 @@ class Seeds:
     The plain march (:func:`free_layout`) seeds S10 on the bottom and right, S01 on
     the left and top, the twists of the bottom row and left column.  Prescribed
     slopes change this side by side (``given`` holds keys of
-    :data:`.global_fit.SLOPE_KEYS`):
+    :data:`.problem.SLOPE_KEYS`):
 
     * a prescribed value that *is* a seed is kept fixed (S10 bottom/right, S01
       left/top, and the corners they reach);
@@ -54,7 +56,8 @@ class Seeds:
 
     Both derivatives on the right or on the top side (or at the corner (m, n)) leave
     (7) to constrain the interior, which the march cannot express: :meth:`plan`
-    raises ``ValueError`` (the direct solve takes such sets).
+    raises ``ValueError`` (:func:`plan` turns it into :class:`~trispline_core.UnsupportedSlopesError`; the direct
+    solve takes such sets).
     """
     layout: np.ndarray
     free: np.ndarray
@@ -138,11 +141,11 @@ def _given(sxn: np.ndarray, syn: np.ndarray) -> frozenset:
 
 def plan(sxn: np.ndarray, syn: np.ndarray) -> Seeds:
     """The march's seeds for the prescribed derivatives ``sxn, syn`` (node arrays, NaN
-    where none), or ValueError saying why the march cannot take them."""
+    where none), or :class:`~trispline_core.UnsupportedSlopesError` saying why the march cannot take them."""
     given = _given(sxn, syn)
     try:
         return Seeds.plan(sxn.shape[0] - 1, sxn.shape[1] - 1, given)
     except ValueError as exc:
-        raise ValueError(f"solver='iterative' cannot honour these `slopes` ({', '.join(sorted(given))}: "
+        raise UnsupportedSlopesError(f"solver='iterative' cannot honour these `slopes` ({', '.join(sorted(given))}: "
                          f"{exc}): its march takes both derivatives on the left and bottom sides, and "
                          "one on the right and top (not both at the top-right corner)") from None

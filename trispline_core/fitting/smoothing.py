@@ -317,7 +317,7 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
 
     ``x, y`` validated uniform axes, ``data`` finite where ``weights > 0``,
     ``weights`` None (all 1) or >= 0 with mean 1 over the weighted nodes
-    (:func:`.global_fit.check_weights` makes them so), ``smoothing`` a float > 0 or
+    (:func:`.problem.check_weights` makes them so), ``smoothing`` a float > 0 or
     ``'auto'``.
     """
     if data.ndim == 3:
