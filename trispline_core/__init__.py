@@ -14,7 +14,8 @@ are its API, and nothing private is imported across folders):
 
 * ``__init__.py``             — the public API (this list)
 * ``_validation.py``          — input checks (public as :func:`check_axis`, :func:`check_values`)
-* ``errors.py``               — :class:`FitError` and its kinds (what the solvers' fallbacks catch), :class:`RecursionRingingWarning`
+* ``errors.py``               — :class:`FitError` and its kinds (what the solvers' fallbacks catch),
+  :class:`RecursionRingingWarning`
 
 ``scheme/`` — the paper:
 

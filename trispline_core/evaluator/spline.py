@@ -98,10 +98,10 @@ class TriSpline:
     def __init__(self, x, y, z, sx=None, sy=None, sxy=None, *, periodic=None, **fit_options):
         given = [a is not None for a in (sx, sy, sxy)]
         if not any(given):
-            for word, fix in (("smoothing", "smooth(x, y, z, smoothing=...)"), ("weights", "smooth(x, y, z, weights=...)")):
+            for word in ("smoothing", "weights"):
                 if word in fit_options:
                     raise TypeError(f"TriSpline(x, y, z) interpolates and takes no `{word}`; use "
-                                    f"trispline_core.{fix}, which returns the spline and its report")
+                                    f"smooth(x, y, z, {word}=...) (it returns the spline and its report)")
             from ..fitting.functions import interpolate
             if periodic is not None:
                 fit_options["periodic"] = periodic

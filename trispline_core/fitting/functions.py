@@ -16,7 +16,6 @@ complete :class:`~trispline_core.FitReport`.
 from __future__ import annotations
 
 import time
-import warnings
 
 import numpy as np
 from numpy.typing import ArrayLike
