@@ -14,7 +14,6 @@ It draws, with :func:`trispline_cad.preview.render`,
   and slopes at every node, the cell twists dropped): the stripes break along the edges;
 * ``recursion_vs_global.png`` — contours of Franke's function with 1 % noise on 33 × 33 nodes: the
   paper's recursion carries the noise across the grid (the surface rings), the global method does not.
-  Skipped, with a note, while ``TriSpline(..., method="global")`` is not available.
 
 The pictures are reduced to a 256-colour palette to keep the repository small; the script prints
 every file and its size.
@@ -31,7 +30,7 @@ import numpy as np
 from PIL import Image
 from trispline_cad.preview import c0_twin, render
 
-from trispline_core import TriSpline
+from trispline_core import TriSpline, interpolate
 
 SIZE = (700, 500)
 HALF = (350, 420)           # one side of a comparison picture
@@ -115,15 +114,11 @@ def main(outdir: str | os.PathLike = DOCS_IMG) -> list[Path]:
         f = franke(n[:, None], n[None, :])
         noisy = f + 0.01 * np.ptp(f) * rng.standard_normal(f.shape)
         recursion = TriSpline(n, n, noisy)
-        try:
-            smooth = TriSpline(n, n, noisy, method="global")
-        except (NotImplementedError, ImportError) as exc:
-            print(f"note: skipped recursion_vs_global.png: method='global' is not available ({exc})")
-        else:
-            sides = [_picture(work, surface, style="contours", size=HALF, dpi=70, title=title)
-                     for surface, title in ((recursion, "recursion: the noise rings"),
-                                            (smooth, "global method, same data"))]
-            written.append(_save(sides, outdir / "recursion_vs_global.png"))
+        stable, _ = interpolate(n, n, noisy, method="global")
+        sides = [_picture(work, surface, style="contours", size=HALF, dpi=70, title=title)
+                 for surface, title in ((recursion, "recursion: the noise rings"),
+                                        (stable, "global method, same data"))]
+        written.append(_save(sides, outdir / "recursion_vs_global.png"))
         print(f"recursion on noisy Franke data: max |twist| = {np.abs(recursion.sxy).max():.3g}")
 
     total = 0

@@ -21,7 +21,7 @@ from PIL import Image
 from trispline_cad import export, load_grid, to_mesh
 from trispline_cad.brep import choose_mode, make_brep
 
-from trispline_core import TriSpline
+from trispline_core import smooth
 
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(".")
 out.mkdir(parents=True, exist_ok=True)
@@ -37,13 +37,13 @@ Image.fromarray(np.round(grey * 65535).astype(np.uint16)).save(picture)
 
 # --- the plaque
 x, y, z = load_grid(picture, size=100.0, z_scale=3.0)          # 100 mm wide, white = 3 mm
-s = TriSpline(x, y, z, method="global", smoothing="auto")
+s, report = smooth(x, y, z)
 mode, why = choose_mode(s)
 solid, deviation = make_brep(s, base=-2.0, mode=mode, tolerance=0.01)
 export(solid, out / "relief.step")
 export(to_mesh(s, base=-2.0), out / "relief.3mf")
 north = y[-1]
 print(f"{picture.name}: {cols}×{rows} pixels -> x in [0, {x[-1]:g}] mm, y in [0, {north:g}] mm (top row = north)")
-print(f"fit: smoothing λ = {s.smoothing:.3g} (GCV), overshoot {100 * s.overshoot():.2f} % of the height range")
+print(f"fit: smoothing λ = {report.smoothing:.3g} (GCV), overshoot {100 * report.overshoot:.2f} % of the height range")
 print(f"relief.step: {mode} solid ({why})" + ("" if deviation is None else f", deviation {deviation:.2g} mm"))
 print(f"relief.3mf: a mesh sampled from the same spline -> {out}")

@@ -27,21 +27,19 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
 
 if TYPE_CHECKING:
-    from trispline_core import TriSpline
+    from trispline_core import FitReport, TriSpline
 
 # The command line parses its arguments and prints --help without importing numba,
 # OpenCascade or CadQuery (seconds); the fitting and B-rep modules are imported by the
 # commands themselves.  These copies of their constants are checked against them by
 # tests/cad/test_cli.py::test_the_clis_copies_of_core_constants_agree.
-_FIT_METHODS = ("recursion", "global")          # trispline_core.METHODS
-_RINGING_THRESHOLD = 0.05                       # trispline_core._RINGING_THRESHOLD
+_FIT_METHODS = ("auto", "recursion", "global")  # trispline_core.FIT_METHODS
+_RINGING_THRESHOLD = 0.05                       # trispline_core.RINGING_THRESHOLD
 _SURFACE_MODES = ("auto", "exact", "bspline")   # trispline_cad.brep.SURFACE_MODES
 _AUTO_EXACT_FACES = 5_000                         # trispline_cad.brep.AUTO_EXACT_FACES
 
@@ -53,8 +51,8 @@ EXIT_USAGE = 2
 EXIT_FAILURE = 1
 
 _PROG = "trispline"
-#: ``--method`` choices: ``auto`` (the default) and the core's methods.
-_METHODS = ("auto",) + _FIT_METHODS
+#: ``--method`` choices: those of :func:`trispline_core.fit` (``auto`` the default).
+_METHODS = _FIT_METHODS
 _DEMO_BASE = 0.0
 
 _INPUT_HELP = (
@@ -293,71 +291,25 @@ def _size(path: pathlib.Path) -> str:
 
 # --------------------------------------------------------------------------- work
 
-def _recursion(x, y, z, quiet: bool) -> tuple[TriSpline, float]:
-    """The paper's recursion and its overshoot; its ringing warning becomes one CLI-worded line."""
-    from trispline_core import RecursionRingingWarning, TriSpline
+def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline, FitReport]:
+    """The spline of ``--method``/``--smoothing`` and its report (:func:`trispline_core.fit`, the
+    same policy from Python; the summary line shows ``report.summary()``).  The recursion's ringing warning
+    (``--method recursion``) becomes one CLI-worded line."""
+    from trispline_core import RecursionRingingWarning, fit
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RecursionRingingWarning)
-        spline = TriSpline(x, y, z, method="recursion")
-    ringing = spline.overshoot()
+        spline, report = fit(x, y, z, method=method, smoothing=smoothing)
     if any(issubclass(w.category, RecursionRingingWarning) for w in caught) and not quiet:
-        print(f"{_PROG}: warning: the recursion's surface overshoots the data range by {ringing:.1%} "
+        print(f"{_PROG}: warning: the recursion's surface overshoots the data range by {report.overshoot:.1%} "
               "(it rings on noisy or measured grids); use --method auto or --method global --smoothing auto",
               file=sys.stderr)
-    return spline, ringing
+    for w in caught:
+        if not issubclass(w.category, RecursionRingingWarning):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return spline, report
 
 
-def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline, str]:
-    """The spline of ``--method``/``--smoothing`` and a description of the fit for the summary line.
-
-    ``auto`` with no ``--smoothing``: the recursion, kept bit for bit when its
-    overshoot (:meth:`TriSpline.overshoot`) is at most ``_RINGING_THRESHOLD``, else
-    refitted with ``method="global", smoothing="auto"`` (the warning is not shown).
-    A grid with NaN voids (NODATA cells of a raster) needs smoothing to fill them:
-    ``auto`` then fits ``method="global", smoothing="auto"`` directly, and the
-    interpolating methods are refused with that advice.
-    """
-    from trispline_core import RecursionRingingWarning, TriSpline
-    note = ""
-    voids = int(np.isnan(z).sum())
-    if voids and smoothing is None and method != "auto":
-        what, fix = (("the recursion needs every node", "--method auto or --method global --smoothing auto")
-                     if method == "recursion" else
-                     ("--method global without --smoothing interpolates every node", "--smoothing auto (or a λ)"))
-        raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NODATA or NaN) and {what}; "
-                         f"use {fix} to fill them")
-    if method == "auto" and smoothing is None and voids:
-        spline = TriSpline(x, y, z, method="global", smoothing="auto")
-        note = f" (auto: {voids:,} void{'s' * (voids > 1)} to fill)"
-    elif method == "auto" and smoothing is None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RecursionRingingWarning)
-            spline = TriSpline(x, y, z, method="recursion")
-        ringing = spline.overshoot()
-        if ringing <= _RINGING_THRESHOLD:
-            return spline, f"method recursion, overshoot {ringing:.2%} of the data range"
-        try:
-            spline = TriSpline(x, y, z, method="global", smoothing="auto")
-        except ValueError as exc:
-            raise ValueError(f"the recursion's surface overshoots the data range by {ringing:.1%} (it rings), "
-                             f"and the fallback --method global --smoothing auto failed: {exc}; pass "
-                             "--method recursion to keep the ringing surface") from exc
-        note = f" (auto: the recursion overshot by {ringing:.1%})"
-    elif method == "recursion" and smoothing is None:
-        spline, ringing = _recursion(x, y, z, quiet)
-        return spline, f"method recursion, overshoot {ringing:.2%} of the data range"
-    else:
-        options = {"method": "global" if method == "auto" else method}
-        if smoothing is not None:
-            options["smoothing"] = smoothing
-        spline = TriSpline(x, y, z, **options)
-    text = f"method {spline.method}{note}"
-    if spline.smoothing is not None:
-        text += f", smoothing λ = {spline.smoothing:.3g}" + (" (GCV)" if smoothing in (None, "auto") else "")
-    return spline, text + f", overshoot {spline.overshoot():.2%} of the data range"
-
-
-def _spline(args, progress: _Progress) -> tuple[TriSpline, str]:
+def _spline(args, progress: _Progress) -> tuple[TriSpline, FitReport]:
     with progress.stage("reading grid"), warnings.catch_warnings(record=True) as notes:
         warnings.simplefilter("always", RasterNote)
         x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy, flip_y=args.flip_y, z_scale=args.z_scale,
@@ -463,7 +415,7 @@ def _build(args) -> int:
     progress = _Progress(5 if preview else 4, args.quiet)
     try:
         with _all_or_nothing() as stage:
-            spline, fitted = _spline(args, progress)
+            spline, report = _spline(args, progress)
             if suffix in SHAPE_FORMATS:
                 from .brep import choose_mode
                 mode, why = choose_mode(spline, args.mode or "auto")
@@ -499,7 +451,7 @@ def _build(args) -> int:
     finally:
         progress.close()
     m, n = spline.cells
-    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {fitted}; {_size(output)}")
+    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {report.summary()}; {_size(output)}")
     if preview is not None:
         _say(args.quiet, f"{preview}: preview; {_size(preview)}")
     return 0
@@ -520,7 +472,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
                          f"by the global fit{extra}")
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
-    from trispline_core import TriSpline, grid_parameters
+    from trispline_core import fit, grid_parameters
 
     from .brep.points import make_point_shell, make_point_solid
     periodic = (args.periodic in ("u", "uv"), args.periodic in ("v", "uv"))
@@ -530,18 +482,9 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
         with _all_or_nothing() as stage:
             with progress.stage("reading points"):
                 points = load_points(args.input)
-            for axis, closed, name in ((0, periodic[0], "u"), (1, periodic[1], "v")):
-                first, last = np.take(points, 0, axis=axis), np.take(points, -1, axis=axis)
-                gap = float(np.abs(first - last).max())
-                if closed and gap > 1e-9 * max(float(np.abs(points).max()), 1e-300):
-                    which = ("points[-1] must repeat points[0]" if axis == 0
-                             else "points[:, -1] must repeat points[:, 0]")
-                    raise ValueError(f"--periodic {args.periodic}: {which} (the closed direction {name} ends where "
-                                     f"it starts), but they differ by up to {gap:.3g}; append the first "
-                                     f"{'row' if axis == 0 else 'column'} to close the grid")
             with progress.stage("fitting spline"):
                 u, v = grid_parameters(points, kind)
-                spline = TriSpline(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
+                spline, report = fit(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
             with progress.stage("building exact B-rep"):
                 shape = make_point_solid(spline) if all(periodic) else make_point_shell(spline)
             what = f"exact {'solid' if all(periodic) else 'shell'}, {_face_count(shape)} faces"
@@ -556,9 +499,9 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     finally:
         progress.close()
     closed = f", closed along {args.periodic}" if args.periodic else ""
-    fit = "interpolating" if args.smoothing is None else f"smoothing λ = {spline.smoothing:.3g}"
+    fitted = "interpolating" if args.smoothing is None else f"smoothing λ = {report.smoothing:.3g}"
     _say(args.quiet, f"{output}: {what}; through {points.shape[0]}×{points.shape[1]} points{closed}; "
-                     f"{kind} parameters, {fit}; {_size(output)}")
+                     f"{kind} parameters, {fitted}; {_size(output)}")
     if preview is not None:
         _say(args.quiet, f"{preview}: preview; {_size(preview)}")
     return 0
@@ -569,12 +512,12 @@ def _preview(args) -> int:
     output, _ = check_destination(args.output, (".png",))
     progress = _Progress(3, args.quiet)
     try:
-        spline, fitted = _spline(args, progress)
+        spline, report = _spline(args, progress)
         with progress.stage(f"drawing {args.style}"):
             render(spline, output, style=args.style)
     finally:
         progress.close()
-    _say(args.quiet, f"{output}: {args.style} preview; {fitted}; {_size(output)}")
+    _say(args.quiet, f"{output}: {args.style} preview; {report.summary()}; {_size(output)}")
     return 0
 
 

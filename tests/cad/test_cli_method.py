@@ -11,7 +11,7 @@ import warnings
 import numpy as np
 import pytest
 
-from trispline_core import RecursionRingingWarning, TriSpline
+from trispline_core import RecursionRingingWarning, TriSpline, interpolate
 from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 cli = importlib.import_module("trispline_cad.cli")
@@ -74,11 +74,11 @@ def test_the_default_is_auto_and_help_says_so(capsys):
 def test_default_on_smooth_data_is_the_recursion_bit_for_bit(capsys, tmp_path, fits):
     path, (x, y, z) = _grid(tmp_path, "smooth")
     line = _summary(capsys, ["build", path, "-o", tmp_path / "s.stl"])
-    (spline, _), = fits
+    (spline, report), = fits
     with warnings.catch_warnings():
         warnings.simplefilter("error", RecursionRingingWarning)
         paper = TriSpline(x, y, z)
-    assert spline.method == "recursion"
+    assert report.method == "recursion"
     for name in PARAMETERS:
         assert np.array_equal(getattr(spline, name), getattr(paper, name)), name
     assert "method recursion" in line and "λ" not in line
@@ -92,14 +92,14 @@ def test_default_on_noisy_data_smooths_and_stays_in_range(capsys, tmp_path, fits
         ringing = TriSpline(x, y, z).overshoot()
     assert ringing > RINGING_THRESHOLD                 # the recursion rings on these data
     line = _summary(capsys, ["build", path, "-o", tmp_path / "n.stl"])
-    (spline, _), = fits
-    assert spline.method == "global" and spline.smoothing is not None and spline.smoothing > 0
-    assert spline.overshoot() <= 0.02
-    assert np.array_equal(spline.data, z)
-    assert "method global" in line and f"the recursion overshot by {ringing:.1%}" in line
-    assert f"smoothing λ = {spline.smoothing:.3g}" in line
+    (spline, report), = fits
+    assert report.method == "smoothing" and report.smoothing_by == "gcv" and report.smoothing > 0
+    assert spline.overshoot(data=z) <= 0.02
+    np.testing.assert_allclose(report.residuals + spline.z, z, rtol=0, atol=1e-12)   # fitted to the data as read
+    assert "method smoothing" in line and f"the recursion overshot the data range by {ringing:.1%}" in line
+    assert f"smoothing λ = {report.smoothing:.3g}" in line
     assert _overshoot_percent(line) <= 2.0
-    assert _overshoot_percent(line) == pytest.approx(100 * spline.overshoot(), abs=0.006)
+    assert _overshoot_percent(line) == pytest.approx(100 * spline.overshoot(data=z), abs=0.006)
 
 
 def test_the_fallback_shows_no_python_warning(capsys, tmp_path):
@@ -129,21 +129,21 @@ def test_method_recursion_is_kept_on_noisy_data_and_warns_in_one_line(capsys, tm
 def test_method_global_and_smoothing_as_before(capsys, tmp_path, fits):
     path, (x, y, z) = _grid(tmp_path, "noisy", noise=0.01, n=21)
     line = _summary(capsys, ["build", path, "-o", tmp_path / "g.stl", "--method", "global"])
-    assert fits[-1][0].method == "global" and fits[-1][0].smoothing is None
-    reference = TriSpline(x, y, z, method="global")
+    assert fits[-1][1].method == "global" and fits[-1][1].smoothing_by == "none"
+    reference, _ = interpolate(x, y, z, method="global")
     for name in PARAMETERS:
         np.testing.assert_allclose(getattr(fits[-1][0], name), getattr(reference, name), rtol=1e-9, atol=1e-9)
     assert "method global" in line and "λ" not in line and "recursion overshot" not in line
     line = _summary(capsys, ["build", path, "-o", tmp_path / "a.stl", "--method", "global", "--smoothing", "auto"])
-    assert fits[-1][0].smoothing > 0 and "smoothing λ = " in line and "(GCV)" in line
+    assert fits[-1][1].smoothing > 0 and "smoothing λ = " in line and "(GCV)" in line
     line = _summary(capsys, ["build", path, "-o", tmp_path / "b.stl", "--smoothing", "auto"])     # implies global
-    assert fits[-1][0].method == "global" and fits[-1][0].smoothing > 0 and "recursion overshot" not in line
+    assert fits[-1][1].method == "smoothing" and fits[-1][1].smoothing > 0 and "recursion overshot" not in line
 
 
 def test_preview_uses_the_same_default(capsys, tmp_path, fits):
     path, _ = _grid(tmp_path, "noisy", noise=0.01)
     line = _summary(capsys, ["preview", path, "-o", tmp_path / "p.png"])
-    assert fits[-1][0].method == "global" and "recursion overshot" in line
+    assert fits[-1][1].method == "smoothing" and "recursion overshot" in line
 
 
 def _example(name):
@@ -173,7 +173,7 @@ def test_silent_on_the_demo_grid_and_the_examples_grids():
             warnings.simplefilter("error", RecursionRingingWarning)
             s = TriSpline(x, y, z)
         assert s.overshoot() < RINGING_THRESHOLD, name
-        spline, text = cli._fit(x, y, z, "auto", None)
-        assert spline.method == "recursion" and text.startswith("method recursion"), name
+        spline, report = cli._fit(x, y, z, "auto", None)
+        assert report.method == "recursion" and report.summary().startswith("method recursion"), name
         for p in PARAMETERS:
             assert np.array_equal(getattr(spline, p), getattr(s, p)), (name, p)

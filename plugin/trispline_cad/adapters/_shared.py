@@ -37,7 +37,8 @@ def resolve_spline(x: ArrayLike | TriSpline, y: ArrayLike | None, z: ArrayLike |
     if missing:
         raise TypeError(f"{' and '.join(f'`{m}`' for m in missing)} missing: pass either "
                         "a TriSpline or the three arrays x, y, z")
-    return TriSpline(x, y, z, **spline_options)
+    from trispline_core import fit
+    return fit(x, y, z, **spline_options)[0]
 
 
 def check_base(base, name: str = "base", *, optional: bool = True) -> float | None:
@@ -75,6 +76,7 @@ def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, 
     if kind is None:                   # a doubly closed grid interpolates on evenly spaced parameters only
         kind = "uniform" if periodic == (True, True) else "chord"
     u, v = grid_parameters(p, kind)
+    from trispline_core import fit
     options = dict(method="global")
     options.update(spline_options)
-    return TriSpline(u, v, p, periodic=periodic, **options)
+    return fit(u, v, p, periodic=periodic, **options)[0]

@@ -61,7 +61,7 @@ class TriSplineSolid(BasePartObject):
     mode : Mode, optional
         Boolean combination with the builder's part (``Mode.ADD`` …).
     **spline_options
-        Passed to ``TriSpline(x, y, z, **spline_options)``.
+        Passed to :func:`trispline_core.fit` (``method``, ``smoothing`` …).
 
     Attributes
     ----------
@@ -118,7 +118,7 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
     tolerance : float, optional
         Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
     **spline_options
-        Passed to ``TriSpline(x, y, z, **spline_options)``.
+        Passed to :func:`trispline_core.fit` (``method``, ``smoothing`` …).
 
     Returns
     -------

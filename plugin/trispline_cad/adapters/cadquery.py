@@ -75,8 +75,8 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
         clean, and cleaning or self-fusing it would cost a pass over all its
         2·m·n faces.
     **spline_options
-        Passed to ``TriSpline(x, y, z, **spline_options)`` (``boundary``,
-        ``method``, ``order`` …).
+        Passed to :func:`trispline_core.fit` (``method``, ``smoothing``, ``boundary``,
+        ``order`` …).
 
     Returns
     -------
@@ -136,7 +136,7 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
         Close the surface along the first / second index (C¹ across the seam, the seam
         edges shared).  Closed in both directions, the result is a solid.
     **spline_options
-        Passed to ``TriSpline(u, v, points, method='global', ...)`` (``smoothing``,
+        Passed to :func:`trispline_core.fit` with ``method="global"`` (``smoothing``,
         ``weights`` …).
 
     Returns

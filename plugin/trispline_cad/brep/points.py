@@ -1,6 +1,6 @@
 """Exact B-rep of a surface through a grid of 3-D points: a vector :class:`~trispline_core.TriSpline`.
 
-``TriSpline(u, v, P, method="global")`` with points ``P`` of shape ``(m+1, n+1, 3)``
+``interpolate(u, v, P, method="global")`` with points ``P`` of shape ``(m+1, n+1, 3)``
 is a map ``(u, v) -> (x, y, z)`` whose three components are the paper's C¹ cubics
 on the same triangulated parameter grid.  Each triangle is therefore one cubic
 triangle in space, written exactly as a bicubic ``Geom_BezierSurface`` over its
@@ -83,7 +83,7 @@ def make_point_shell(spline: TriSpline) -> TopoDS_Shell:
     Parameters
     ----------
     spline : TriSpline
-        Values of 3 components, ``TriSpline(u, v, points, method="global", ...)``
+        Values of 3 components, ``interpolate(u, v, points, method="global", ...)``
         (``u, v`` e.g. from :func:`trispline_core.grid_parameters`); with
         ``periodic=`` the closed directions' seams are shared edges.
 

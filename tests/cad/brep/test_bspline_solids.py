@@ -1,7 +1,7 @@
 """B-spline mode solids as CAD users and downstream tools see them, with OCC's *default* precision.
 
 A rough terrain (matplotlib's ``jacksboro_fault_dem``, every 8th node, fitted with
-``method="global", smoothing="auto"``) in B-spline mode at a tolerance of 1 m: the
+``smooth(x, y, z)``, λ by GCV) in B-spline mode at a tolerance of 1 m: the
 single B-spline face of the old B-spline mode had about 250 × 300 knot spans,
 and OCC's default Gauss rule (61 points per direction per face, what CadQuery's
 ``Volume()``, ``Center()`` and ``faces("<Z")`` use) put its volume 0.65 % off.
@@ -28,7 +28,7 @@ from trispline_cad.brep import make_bspline_solid
 from trispline_cad.brep._bspline_patches import split_axis
 from trispline_cad.brep.bspline import SPANS_PER_FACE
 
-from trispline_core import TriSpline
+from trispline_core import TriSpline, interpolate, smooth
 
 from .conftest import edge_faces, faces_of, unique
 
@@ -47,7 +47,7 @@ def terrain():
     lat = np.radians(0.5 * (float(d["ymin"]) + float(d["ymax"])))
     x = np.arange(z.shape[0]) * float(d["dy"]) * 111_320.0 * 8       # metres, rows along latitude
     y = np.arange(z.shape[1]) * float(d["dx"]) * 111_320.0 * np.cos(lat) * 8
-    spline = TriSpline(x, y, z, method="global", smoothing="auto")
+    spline, _ = smooth(x, y, z)
     base = float(z.min()) - 50.0
     solid, deviation = make_bspline_solid(spline, base, TOLERANCE)
     return spline, base, solid, deviation
@@ -228,7 +228,7 @@ def plaque():
     cbook = pytest.importorskip("matplotlib.cbook")
     z = cbook.get_sample_data("jacksboro_fault_dem.npz")["elevation"].astype(float)[::16, ::16]
     x, y = np.arange(z.shape[0]) * 1.0, np.arange(z.shape[1]) * 1.0
-    spline = TriSpline(x, y, z / 100.0, method="global", smoothing="auto")
+    spline, _ = smooth(x, y, z / 100.0)
     base = float(spline.grid(np.linspace(0, x[-1], 400), np.linspace(0, y[-1], 400)).min()) - 0.5
     solid, _ = make_bspline_solid(spline, base, 0.1)
     assert len(faces_of(solid)) > 6
@@ -290,7 +290,7 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
     x = np.linspace(0, 30, 12)
     y = np.linspace(0, 20, 10)
     z = 5 + np.sin(x[:, None] / 4) * np.cos(y[None, :] / 3) + 0.2 * rng.standard_normal((12, 10))
-    s = TriSpline(x, y, z, method="global")
+    s, _ = interpolate(x, y, z, method="global")
     solid, deviation = make_bspline_solid(s, 0.0, 1e-3)
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid, props, 1e-9)           # OCC's adaptive integration, tight
@@ -308,7 +308,7 @@ def test_open_bspline_surface_of_rough_data_has_the_right_area_with_occ_defaults
     x = np.linspace(0, 60, 41)
     y = np.linspace(0, 50, 36)
     z = 3 * np.sin(x[:, None] / 7) * np.cos(y[None, :] / 5) + 0.3 * rng.standard_normal((41, 36))
-    s = TriSpline(x, y, z, method="global")
+    s, _ = interpolate(x, y, z, method="global")
     shape, _ = make_brep(s, None, "bspline", 0.1)          # one face of it: Area() 4.3 % off (measured)
     surface = cq.Shape.cast(shape)
     assert isinstance(surface, cq.Shell) and len(surface.Faces()) > 1

@@ -91,7 +91,7 @@ def test_normals_agree_along_interior_edges(make_spline, m, n, seed):
 
 def test_shell_is_invariant_under_shifting_the_grid(make_spline):
     s = make_spline(3, 4, 5)
-    shifted = type(s)(s.x + 10.0, s.y - 3.0, s.z + 2.0, boundary=dict(s.boundary))
+    shifted = type(s)(s.x + 10.0, s.y - 3.0, s.z + 2.0, s.sx, s.sy, s.sxy)   # the same parameters, moved
     a, b = make_shell(s), make_shell(shifted)
     fa, fb = faces_of(a), faces_of(b)
     for face_a, face_b in zip(fa, fb):

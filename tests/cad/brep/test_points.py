@@ -16,7 +16,7 @@ from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 from trispline_cad.brep import make_brep
 from trispline_cad.brep.points import enclosed_volume, make_point_shell, make_point_solid
 
-from trispline_core import TriSpline, grid_parameters
+from trispline_core import fit, grid_parameters, interpolate
 
 R, r = 3.0, 1.0
 
@@ -76,7 +76,7 @@ def test_torus_patch_from_a_nonuniform_grid():
     """The issue's check: 24×18 nonuniform points, 2mn faces, through every point, G1 everywhere."""
     P = torus_points(24, 18, np.pi, np.pi)
     u, v = grid_parameters(P)
-    s = TriSpline(u, v, P, method="global")
+    s = interpolate(u, v, P, method="global")[0]
     shell = make_point_shell(s)
     assert BRepCheck_Analyzer(shell).IsValid()
     assert _count(shell, TopAbs_FACE) == 2 * 24 * 18
@@ -107,8 +107,8 @@ def test_closed_tube_shares_its_seam_and_has_free_edges_only_at_its_ends():
     P = np.stack([np.cos(b) * (1 + 0.3 * a), np.sin(b) * (1 + 0.3 * a), 4 * a], axis=-1)
     P[:, -1] = P[:, 0]
     u, v = grid_parameters(P)
-    closed = make_point_shell(TriSpline(u, v, P, method="global", periodic=(False, True)))
-    opened = make_point_shell(TriSpline(u, v, P, method="global"))
+    closed = make_point_shell(interpolate(u, v, P, method="global", periodic=(False, True))[0])
+    opened = make_point_shell(interpolate(u, v, P, method="global")[0])
     assert BRepCheck_Analyzer(closed).IsValid()
     assert _free_edges(closed) == 2 * n                    # the two end circles
     assert _free_edges(opened) == 2 * n + 2 * m            # plus both sides of the seam
@@ -123,7 +123,7 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
     u, v = grid_parameters(P, "uniform" if not options else "chord")
-    s = TriSpline(u, v, P, method="global", periodic=(True, True), **options)
+    s = fit(u, v, P, method="global", periodic=(True, True), **options)[0]
     if not options:
         assert np.abs(s(u[:, None], v[None, :]) - P).max() < 1e-12
     solid = make_point_solid(s)
@@ -143,7 +143,7 @@ def test_make_shell_takes_point_splines_and_height_field_builders_refuse_them():
     from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
     P = torus_points(6, 4, np.pi, np.pi)
     u, v = grid_parameters(P)
-    s = TriSpline(u, v, P, method="global")
+    s = interpolate(u, v, P, method="global")[0]
     assert _count(make_shell(s), TopAbs_FACE) == 2 * 6 * 4
     for build in (lambda: make_solid(s, 0.0), lambda: make_bspline_solid(s, 0.0)):
         with pytest.raises(ValueError, match="vector values .* use make_shell / make_brep"):
@@ -153,15 +153,15 @@ def test_make_shell_takes_point_splines_and_height_field_builders_refuse_them():
 def test_errors_name_the_fix():
     P = torus_points(6, 4, np.pi, np.pi)
     u, v = grid_parameters(P)
-    s = TriSpline(u, v, P, method="global")
+    s = interpolate(u, v, P, method="global")[0]
     with pytest.raises(ValueError, match="closed in both directions"):
         make_point_solid(s)
     with pytest.raises(ValueError, match="no base"):
         make_brep(s, base=0.0)
     with pytest.raises(ValueError, match="3 components"):
-        make_point_shell(TriSpline(u, v, P[..., :2], method="global"))
+        make_point_shell(interpolate(u, v, P[..., :2], method="global")[0])
     cone = P.copy()
     cone[:, 0] = 0.0                                   # a pole: the first column collapses
     uc, vc = grid_parameters(cone)
     with pytest.raises(ValueError, match=r"points\[:, 0\] are all one point \(a pole"):
-        make_point_shell(TriSpline(uc, vc, cone, method="global"))
+        make_point_shell(interpolate(uc, vc, cone, method="global")[0])
