@@ -159,7 +159,7 @@ from .errors import (  # noqa: E402
     UnsupportedSlopesError,
 )
 from .evaluator.spline import DERIVATIVES, TriSpline  # noqa: E402
-from .fitting.functions import FIT_METHODS, INTERPOLATION_METHODS, fit, interpolate, smooth  # noqa: E402
+from .fitting.functions import FIT_METHODS, INTERPOLATION_METHODS, approximate, fit, interpolate, smooth  # noqa: E402,E501
 from .fitting.parameters import grid_parameters  # noqa: E402
 from .fitting.problem import SOLVERS  # noqa: E402
 from .fitting.report import FitReport  # noqa: E402
@@ -174,7 +174,7 @@ from .fitting.solvers import (  # noqa: E402
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 
-__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "grid_parameters",
+__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "approximate", "grid_parameters",
            "FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
            "RecursionRingingWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS", "DERIVATIVES",
            "BB_INDICES", "MONOMIAL_POWERS", "RINGING_THRESHOLD", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",

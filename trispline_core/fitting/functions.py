@@ -24,11 +24,15 @@ from .._validation import as_axis, as_values, check_choice, check_fitted, check_
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
-from .problem import make_problem, seam_angles
+from .data_term import DataTerm, SplineGrid
+from .knots import is_uniform_axis, resolve_knots, search, uniform
+from .least_squares import TOL, gcv_least_squares, solve_least_squares
+from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
 from .solvers import solve
 
-__all__ = ["interpolate", "smooth", "fit", "INTERPOLATION_METHODS", "FIT_METHODS"]
+__all__ = ["interpolate", "smooth", "fit", "approximate", "INTERPOLATION_METHODS", "FIT_METHODS",
+           "APPROXIMATE_SMOOTHING"]
 
 #: Values of ``method`` for :func:`interpolate`.
 INTERPOLATION_METHODS = ("recursion", "global", "auto")
@@ -261,7 +265,7 @@ def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: 
 
 # --------------------------------------------------------------------------- smooth
 
-def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weights=None, slopes=None,
+def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weights=None, knots=None, slopes=None,
            periodic=None, solver: str = "auto", tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of gridded data: least squares plus λ·energy.
 
@@ -283,6 +287,15 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
         is the interpolant (no voids then); a huge λ tends to the least-squares quadratic.
     weights : (m+1, n+1) array_like, optional
         Node weights >= 0 of the data term (None: all 1); one per node for vector data.
+    knots : None, int or (X, Y), optional
+        The spline's own grid.  None (default): the data grid.  ``(X, Y)``: evenly spaced
+        knots covering the data, coarser or finer than the data grid: the fit is then least
+        squares at the data nodes plus λ·energy on that grid (:mod:`trispline_core.fitting.
+        least_squares`), with the same exact C¹ patches, so the CAD side is unchanged; cells
+        without data are filled by the energy.  An integer ``r``: the data grid refined ``r``
+        times per cell (``r = 2`` halves the step), for accuracy beyond the data's step with λ
+        by GCV (the third-order space on a finer grid approaches the energy's own minimiser).
+        The data grid itself gives exactly the fit without ``knots``.
     slopes, periodic : optional
         As for :func:`interpolate` (slopes met exactly, closed directions C¹ across the seam).
     solver : {'auto', 'direct', 'local'}, optional
@@ -313,7 +326,84 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
         raise ValueError("smooth() needs `smoothing`: a λ >= 0 or 'auto' (GCV); to pass through every node, "
                          "use interpolate(x, y, z)")
     x, y, z = _axes_and_values(x, y, z, "allow")
+    grid = resolve_knots(knots, x, y)
+    if grid is not None and not (np.array_equal(grid[0], x) and np.array_equal(grid[1], y)):
+        for name, value in (("slopes", slopes), ("periodic", periodic)):
+            if value is not None:
+                raise ValueError(f"`{name}` needs the data grid as the spline grid (knots=None); a spline grid of "
+                                 "its own takes neither slopes nor closed directions")
+        smoothing = check_smoothing(smoothing)
+        w = check_weights(weights, z, smoothing if smoothing != 0 else 1.0)
+        return _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol,
+                                   why="a spline grid of its own (knots=)")
     return _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol)
+
+
+def _points_of_grid(x, y, z, w):
+    """The data grid as points: flat coordinates, values (N, d), weights (voids at 0)."""
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    zz = z.reshape(X.size, -1)
+    ww = np.ones(X.size) if w is None else w.ravel().copy()
+    bad = ~np.isfinite(zz).all(axis=1)
+    ww[bad] = 0.0
+    zz = np.where(np.isfinite(zz), zz, 0.0)
+    return X.ravel(), Y.ravel(), zz, ww
+
+
+def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why):
+    xp, yp, zp, wp = _points_of_grid(x, y, z, w)
+    spline, report = _least_squares(grid[0], grid[1], xp, yp, zp, wp, smoothing, solver, tol, why=why,
+                                    values_shape=z.shape)
+    return spline, report
+
+
+def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
+                   fallback: str = "") -> tuple[TriSpline, FitReport]:
+    """The least-squares fit on the spline grid ``X × Y`` (evenly spaced) to points ``(xp, yp)`` with
+    values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
+    residuals' shape and the vector/scalar value shape)."""
+    if not (is_uniform_axis(X) and is_uniform_axis(Y)):
+        raise ValueError("a spline grid of its own must be evenly spaced along each axis for now (the steps of "
+                         "`knots` vary); give evenly spaced knots, e.g. np.linspace(x0, x1, cells + 1), or use the "
+                         "data grid (knots=None)")
+    if solver not in ("auto", "direct", "iterative"):
+        raise ValueError(f"a spline grid of its own is solved with solver='auto', 'direct' or 'iterative', got "
+                         f"solver={solver!r}")
+    start = time.perf_counter()
+    spline_grid = SplineGrid.from_axes(X, Y)
+    dims = zp.shape[1]
+    nodes = (spline_grid.m + 1) * (spline_grid.n + 1)
+    wsum = float(wp.sum())
+    if not wsum > 0:
+        raise ValueError("no data carry weight (every value is a void or has weight 0)")
+    wn = wp * (nodes / wsum)              # Σ w = the spline's nodes: λ weighs as on the data grid
+    term = DataTerm(spline_grid, dims).add(xp, yp, zp, wn)
+    gcv = float("nan")
+    if smoothing == "auto":
+        lam, gcv = gcv_least_squares(term, solver=solver, tol=TOL if tol is None else tol)
+        smoothing_by = "gcv"
+    else:
+        lam, smoothing_by = float(smoothing), "given"
+    sol = solve_least_squares(term, lam, solver=solver, tol=TOL if tol is None else tol)
+    check_fitted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
+    spline = TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
+    fitted = spline(xp, yp, extrapolate=True)
+    res = zp - (fitted if dims > 1 or fitted.ndim == 2 else fitted[:, None])
+    keep = wp > 0
+    length = np.sqrt(np.sum(res ** 2, axis=1))[keep]
+    residuals = np.where(keep[:, None], res, np.nan).reshape(values_shape)
+    data = np.where(keep[:, None], zp, np.nan)
+    overshoot = max(_ringing.overshoot(sol.x, sol.y, *part, data=data[:, c]) for c, part in enumerate(spline._parts))
+    info = sol.info
+    report = FitReport(
+        method="smoothing", solver=info.solver, why=why, fallback=fallback, smoothing=lam, smoothing_by=smoothing_by,
+        gcv=gcv, residuals=residuals, rms=float(np.sqrt(np.mean(length ** 2))) if length.size else 0.0,
+        max_deviation=float(length.max()) if length.size else 0.0, overshoot=overshoot,
+        voids=int(np.count_nonzero(~keep)), iterations=int(info.iterations), residual_norm=float(info.residual),
+        tol=float(info.tol), free=int(info.free), seconds=time.perf_counter() - start, order="",
+        boundary=dict(sx_bottom=sol.sx[:, 0].copy(), sxy_bottom=sol.sxy[:, 0].copy(), sy_left=sol.sy[0, :].copy(),
+                      sxy_left=sol.sxy[0, :].copy()), slopes={}, seam_angles={})
+    return spline, report
 
 
 # --------------------------------------------------------------------------- fit: the policy
@@ -356,8 +446,8 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
     given = dict(weights=weights, slopes=slopes, periodic=periodic, solver=solver, tol=tol)
     if smoothing is not None or weights is not None:
         if method == "recursion":
-            raise ValueError("`smoothing` and `weights` need method='global' or 'auto'; the recursion "
-                             "interpolates")
+            name = "smoothing" if smoothing is not None else "weights"
+            raise ValueError(f"`{name}` needs method='global' or 'auto' (smoothing); the recursion interpolates")
         _reject_recursion_options(boundary, order)
         return _global(*_axes_and_values(x, y, z, "allow"), "auto" if smoothing is None else smoothing, weights,
                        slopes, periodic, solver, tol, why=f"method={method!r} with smoothing")
@@ -418,3 +508,120 @@ def _count_voids(z) -> int:
 def _replace(report: FitReport, **changes) -> FitReport:
     from dataclasses import replace
     return replace(report, **changes)
+
+
+# --------------------------------------------------------------------------- approximate
+
+#: λ of :func:`approximate` (grid units of the spline grid): small, so that the fit is the
+#: least-squares one where there are data and the energy only fills cells without any.
+APPROXIMATE_SMOOTHING = 1e-6
+
+
+def _check_tolerance(value, name: str) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"`{name}` must be a number > 0 (a deviation in the units of z), got {type(value).__name__}")
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"`{name}` must be a finite number > 0 (a deviation in the units of z), got {value!r}")
+    return value
+
+
+def _check_cells(max_cells, cells_data: tuple[int, int]) -> int:
+    if max_cells is None:
+        return cells_data[0] * cells_data[1]
+    if isinstance(max_cells, (bool, np.bool_)) or not isinstance(max_cells, (int, np.integer)) or max_cells < 4:
+        raise ValueError(f"`max_cells` must be an integer >= 4 (the most cells of the spline grid), got {max_cells!r}")
+    return int(max_cells)
+
+
+def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None = None,
+                max_deviation: float | None = None, weights=None, max_cells: int | None = None,
+                smoothing: float = APPROXIMATE_SMOOTHING, solver: str = "auto",
+                tol: float | None = None) -> tuple[TriSpline, FitReport]:
+    """The C¹ spline on the coarsest evenly spaced grid that meets a tolerance at the data.
+
+    What FITPACK's ``RectBivariateSpline(x, y, z, s=...)`` does with its knots, for the
+    paper's space: the spline grid is chosen for the job, not taken from the data, so a
+    part is as compact as the tolerance allows (faces, STEP bytes and boolean time all grow
+    with the spline's cells, not the data's).  The fit on a candidate grid is least squares
+    at the data nodes (λ = ``smoothing`` only fills cells without data); the grid grows
+    until the deviation at the data meets the tolerance, then narrows to within 3 % per
+    axis (:func:`trispline_core.fitting.knots.search`).
+
+    Parameters
+    ----------
+    x, y, z : array_like
+        As for :func:`smooth` (NaN voids allowed; vector values allowed, the deviation then
+        being the length of the residual vector).
+    rms : float, optional
+        Largest root-mean-square deviation at the data nodes (units of z).
+    max_deviation : float, optional
+        Largest deviation at any data node (units of z).  Give ``rms``, ``max_deviation`` or
+        both (then both hold).
+    weights : (m+1, n+1) array_like, optional
+        Node weights of the least squares (the tolerance is measured unweighted).
+    max_cells : int, optional
+        The most cells the spline grid may have (default: the data grid's).  A tolerance that
+        the finest allowed grid misses raises ValueError naming the deviation it reaches.
+    smoothing : float, optional
+        λ of the fits (grid units of the spline grid); default 1e-6.
+    solver : {'auto', 'direct', 'iterative'}, optional
+        The least-squares solve (:mod:`trispline_core.fitting.least_squares`).
+
+    Returns
+    -------
+    spline : TriSpline
+        On the chosen grid (``spline.cells``).
+    report : FitReport
+        ``rms`` and ``max_deviation`` at the data; ``why`` names the tolerance and the grids tried.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from trispline_core import approximate
+    >>> x = np.linspace(0, 4, 81); y = np.linspace(0, 3, 61)
+    >>> z = np.sin(x)[:, None] * np.cos(y)[None, :]
+    >>> s, report = approximate(x, y, z, max_deviation=1e-3)
+    >>> s.cells[0] < 80 and report.max_deviation <= 1e-3
+    True
+    """
+    targets = {"rms": _check_tolerance(rms, "rms"), "max_deviation": _check_tolerance(max_deviation, "max_deviation")}
+    if all(v is None for v in targets.values()):
+        raise ValueError("approximate() needs a tolerance: `rms` and/or `max_deviation` (deviations at the data, "
+                         "in the units of z)")
+    x, y, z = _axes_and_values(x, y, z, "allow")
+    smoothing = check_smoothing(smoothing)
+    if smoothing in (None, "auto") or smoothing <= 0:
+        raise ValueError(f"`smoothing` of approximate() must be a λ > 0 (it fills cells without data), got "
+                         f"{smoothing!r}")
+    w = check_weights(weights, z, smoothing)
+    cells_data = (len(x) - 1, len(y) - 1)
+    budget = _check_cells(max_cells, cells_data)
+    aspect = cells_data[1] / cells_data[0]
+    top_m = max(2, min(cells_data[0], int(np.sqrt(budget / aspect))))
+    top_n = max(2, min(cells_data[1], int(budget // top_m)))
+    xp, yp, zp, wp = _points_of_grid(x, y, z, w)
+    fits: dict[tuple[int, int], tuple] = {}
+
+    def measure(m, n):
+        X, Y = uniform(x[0], x[-1], m), uniform(y[0], y[-1], n)
+        fitted = _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, why="", values_shape=z.shape)
+        fits[(m, n)] = fitted
+        report = fitted[1]
+        return max(report.rms / targets["rms"] if targets["rms"] else 0.0,
+                   report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0)
+
+    m, n, value, tried = search(measure, 1.0, (top_m, top_n), aspect, start=max(2, min(8, top_m)))
+    spline, report = fits[(m, n)]
+    asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
+    if value > 1.0:
+        reach = [f"RMS {report.rms:.4g}" if targets["rms"] else "", f"max {report.max_deviation:.4g}"
+                 if targets["max_deviation"] else ""]
+        raise ValueError(f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
+                         f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the data; choose a "
+                         "tolerance at or above that, or allow more cells (max_cells)")
+    why = (f"the coarsest evenly spaced spline grid within {asked} at the data: {m}×{n} cells "
+           f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)")
+    return spline, _replace(report, why=why)

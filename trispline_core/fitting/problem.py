@@ -213,8 +213,10 @@ def close_data(data: np.ndarray, periodic: tuple[bool, bool]) -> np.ndarray:
             at = tuple(int(a) for a in bad[0])
             where = ", ".join(map(str, (("-1",) + tuple(map(str, at))) if axis == 0 else
                                        ((str(at[0]), "-1") + tuple(map(str, at[1:])))))
-            raise ValueError(f"periodic along {name} needs the last node {'row' if axis == 0 else 'column'} "
-                             f"to repeat the first (as scipy's CubicSpline(bc_type='periodic') does): "
+            index = "first" if axis == 0 else "second"
+            raise ValueError(f"periodic along {name} (the {index} index) needs the last node "
+                             f"{'row' if axis == 0 else 'column'} to repeat the first (as scipy's "
+                             "CubicSpline(bc_type='periodic') does): "
                              f"z[{where}] = {float(last[at])!r} but the first is {float(first[at])!r}; "
                              f"append the first {'row' if axis == 0 else 'column'} to close the grid")
         if axis == 0:

@@ -1,0 +1,406 @@
+"""Least squares plus λ·energy on evenly spaced knots, from a :class:`~.data_term.DataTerm`.
+
+The spline grid (the knots) is the caller's: coarser than the data (a compact part within
+a tolerance), finer (accuracy beyond the data's step), or the data's own.  The fit
+minimises, over the node elements ``g`` of :mod:`.local_basis` (every one exactly C¹),
+
+    J(g) = Σ_k w_k (S(x_k, y_k) − z_k)² + λ E(S)
+
+with E the energy of :mod:`.energy` in grid units of the spline grid (the mean cell is
+the unit square).  The data's weighted least-squares quadratic is split off first (E
+vanishes on it), so quadratics are reproduced to rounding.  The normal equations
+
+    (D + λ E) g = r − C a
+
+(``D``, ``r``, ``C`` the data term's stencil sums, ``a`` the quadratic) are solved by a
+sparse factorisation in nested-dissection order up to :data:`DIRECT_MAX_ELEMENTS` node
+elements, and by conjugate gradients beyond, preconditioned with the DCT of the interior
+operator plus a Galerkin coarse-grid correction (:class:`Preconditioner`), which follows
+the data wherever they are (dense, sparse or absent).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+import scipy.fft as fft
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from ..errors import ConvergenceError, FitError
+from .cg import SolverInfo
+from .data_term import DataTerm, SplineGrid
+from .energy import fill_twists, twists_from_7
+from .local_basis import LocalBasis
+from .ordering import nested_dissection
+from .smoothing import _chaikin, _fast_length, dct_symbol, interior_stencils
+from .smoothing_operator import MARGIN, Operator, classes, energy_matrix, energy_table
+
+__all__ = ["LeastSquaresFit", "solve_least_squares", "DIRECT_MAX_ELEMENTS", "TOL", "MAXITER"]
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+#: Up to this many node elements the normal equations are factorised (SuperLU, nested
+#: dissection); beyond, preconditioned CG.  ``benchmarks/bench_compact.py`` measures both.
+DIRECT_MAX_ELEMENTS = 40_000
+#: Relative residual at which CG stops.
+TOL = 1e-9
+#: Most CG iterations before :class:`~trispline_core.ConvergenceError`.
+MAXITER = 3000
+
+
+@dataclass
+class LeastSquaresFit:
+    """Node parameters of a least-squares fit on a spline grid, and what the solve did."""
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+    sxy: np.ndarray
+    info: SolverInfo
+    objective: float
+    """Σ w (S − z)² at the data (the data term of J, from the normal equations)."""
+
+
+def _energy(m: int, n: int) -> sp.csr_matrix:
+    """The energy's Hessian on the node elements (grid units), sparse."""
+    if min(m, n) + 2 >= 2 * MARGIN + 1:
+        return energy_matrix(m, n)
+    op = Operator(m, n, np.zeros((m + 1, n + 1)), 1.0)
+    size = (m + 2) * (n + 2)
+    cols = []
+    e = np.zeros(size)
+    for c in range(size):
+        e[c] = 1.0
+        cols.append(op(e, data=False))
+        e[c] = 0.0
+    K = np.array(cols).T
+    K[np.abs(K) < 1e-14 * np.abs(K).max()] = 0.0
+    return sp.csr_matrix(0.5 * (K + K.T))
+
+
+def _data_matrix(D: np.ndarray) -> sp.csr_matrix:
+    """The stencil sums ``D[a, b, 2 + p, 2 + q]`` as a sparse matrix on the flat node elements."""
+    M, N = D.shape[:2]
+    A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
+    rows, cols, vals = [], [], []
+    for p in range(-2, 3):
+        for q in range(-2, 3):
+            ok = (A + p >= 0) & (A + p < M) & (B + q >= 0) & (B + q < N)
+            v = D[:, :, 2 + p, 2 + q][ok]
+            keep = v != 0
+            rows.append((A[ok] * N + B[ok])[keep])
+            cols.append(((A[ok] + p) * N + B[ok] + q)[keep])
+            vals.append(v[keep])
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(M * N, M * N))
+
+
+@nb.njit(parallel=True, **_JIT)
+def _apply(g, D, table, ca, cb, lam, out):
+    """``out = D ⊛ g + λ E g`` (data stencil per element, energy stencil table by position class)."""
+    M, N = g.shape
+    r = (table.shape[2] - 1) // 2
+    for a in nb.prange(M):
+        ia = ca[a]
+        for b in range(N):
+            ib = cb[b]
+            acc = 0.0
+            for p in range(-r, r + 1):
+                aa = a + p
+                if aa < 0 or aa >= M:
+                    continue
+                for q in range(-r, r + 1):
+                    bb = b + q
+                    if bb < 0 or bb >= N:
+                        continue
+                    acc += table[ia, ib, p + r, q + r] * g[aa, bb]
+            dat = 0.0
+            for p in range(-2, 3):
+                aa = a + p
+                if aa < 0 or aa >= M:
+                    continue
+                for q in range(-2, 3):
+                    bb = b + q
+                    if bb < 0 or bb >= N:
+                        continue
+                    dat += D[a, b, 2 + p, 2 + q] * g[aa, bb]
+            out[a, b] = lam * acc + dat
+
+
+class Preconditioner:
+    """DCT-II of the interior operator plus a Galerkin coarse-grid correction (additive).
+
+    The DCT diagonalises the part of the mean interior stencil (data and energy) that is
+    even in both axes; the coarse problem ``Pᵀ K P`` (``P`` the node elements' refinement
+    by Chaikin's rule, ``2**levels`` times) carries what the mean misses: boundary layers,
+    and data that are dense in one place and absent in another.
+    """
+
+    def __init__(self, K: sp.csr_matrix, D: np.ndarray, lam: float, m: int, n: int, levels: int):
+        self.shape = M, N = m + 2, n + 2
+        self.pad = _fast_length(M), _fast_length(N)
+        _, se = interior_stencils()
+        inner = D[2:-2, 2:-2] if min(M, N) > 8 else D
+        sd = np.zeros((9, 9))
+        sd[2:7, 2:7] = inner.reshape(-1, 5, 5).mean(axis=0)
+        sym = dct_symbol(sd, *self.pad) + lam * dct_symbol(se, *self.pad)
+        floor = 1e-12 * float(sym.max())
+        self.inv = (1.0 / np.maximum(sym, floor)).astype(np.float32)
+        self.coarse = None
+        while levels > 0 and min(m, n) < 4 * 2 ** levels:
+            levels -= 1
+        if levels > 0:
+            c = 2 ** levels
+            mc, nc = -(-m // c), -(-n // c)
+            Px, Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
+            P = sp.kron(Px, Py, format="csr")
+            Kc = (P.T @ K @ P).tocsr()
+            A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
+            self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
+            self.lu = splu(Kc[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                           options=dict(SymmetricMode=True))
+            self.Px, self.Py = Px, Py
+            self.PxT, self.PyT = Px.T.tocsr(), Py.T.tocsr()
+            self.cshape = (mc + 2, nc + 2)
+            self.coarse = c
+        self._buf = np.zeros(self.pad, dtype=np.float32)
+
+    def __call__(self, r: np.ndarray) -> np.ndarray:
+        M, N = self.shape
+        buf = self._buf
+        buf[:M, :N] = r.reshape(M, N)
+        spec = fft.dctn(buf, norm="ortho", workers=-1)
+        spec *= self.inv
+        out = fft.idctn(spec, norm="ortho", workers=-1)[:M, :N].astype(np.float64).ravel()
+        if self.coarse:
+            rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()
+            sol = np.empty_like(rc)
+            sol[self.perm] = self.lu.solve(rc[self.perm])
+            out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
+        return out
+
+
+def _pcg(apply, b, prec, tol, maxiter):
+    """Preconditioned CG from zero on each column of ``b`` (N, d): ``(x, iterations, worst residual)``."""
+    x = np.zeros_like(b)
+    worst_it, worst_res = 0, 0.0
+    for c in range(b.shape[1]):
+        bc = b[:, c]
+        bn = float(np.linalg.norm(bc))
+        if bn == 0.0:
+            continue
+        xc = np.zeros_like(bc)
+        r = bc.copy()
+        z = prec(r)
+        p = z.copy()
+        rz = float(r @ z)
+        it, rel = 0, 1.0
+        for it in range(1, maxiter + 1):
+            Ap = apply(p)
+            alpha = rz / float(p @ Ap)
+            xc += alpha * p
+            r -= alpha * Ap
+            rel = float(np.linalg.norm(r)) / bn
+            if rel <= tol:
+                break
+            z = prec(r)
+            rz_new = float(r @ z)
+            p = z + (rz_new / rz) * p
+            rz = rz_new
+        x[:, c] = xc
+        worst_it, worst_res = max(worst_it, it), max(worst_res, rel)
+    return x, worst_it, worst_res
+
+
+def _quadratic(term: DataTerm) -> np.ndarray:
+    """Coefficients (6, d) of the data's weighted least-squares quadratic, or FitError when the
+    points do not determine one (all on a line or a conic)."""
+    Mbb = term.Mbb
+    scale = np.sqrt(np.maximum(np.diag(Mbb), 1e-300))
+    Ms = Mbb / np.outer(scale, scale)
+    w = np.linalg.eigvalsh(Ms)
+    if term.count < 6 or w[0] <= 1e-10 * w[-1]:
+        raise FitError(f"the data do not determine a quadratic ({term.count} points with weight > 0, lying on a "
+                       "line or a conic): the fit is not unique; give points that spread over the area in both "
+                       "directions (at least 6, not on one curve of degree 2)")
+    return np.linalg.solve(Ms, term.Mbz / scale[:, None]) / scale[:, None]
+
+
+def _quadratic_parameters(grid: SplineGrid, a: np.ndarray):
+    """Node parameters in grid units ``(z, h S10, k S01)`` of the quadratic with coefficients ``a`` (6,)."""
+    m, n = grid.m, grid.n
+    U, V = np.meshgrid(2.0 * np.arange(m + 1) / m - 1.0, 2.0 * np.arange(n + 1) / n - 1.0, indexing="ij")
+    z = a[0] + a[1] * U + a[2] * V + a[3] * U * U + a[4] * U * V + a[5] * V * V
+    su = (a[1] + 2 * a[3] * U + a[4] * V) * (2.0 / m)
+    sv = (a[2] + a[4] * U + 2 * a[5] * V) * (2.0 / n)
+    return z, su, sv
+
+
+def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver: str = "auto",
+                        maxiter: int = MAXITER) -> LeastSquaresFit:
+    """The fit of :mod:`this module <.least_squares>` for ``λ = lam`` >= 0 (λ = 0 needs data that
+    determine every node element)."""
+    start = time.perf_counter()
+    grid = term.grid
+    m, n = grid.m, grid.n
+    M, N = grid.shape_g
+    a = _quadratic(term)                                   # (6, d)
+    rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(M * N, -1)
+    scale = float(np.abs(rhs).max())
+    D = term.D
+    E = _energy(m, n)
+    K = (_data_matrix(D) + lam * E).tocsr()
+    g = np.zeros_like(rhs)
+    it, res = 0, 0.0
+    which = "direct" if (solver == "direct" or (solver == "auto" and M * N <= DIRECT_MAX_ELEMENTS)) else "iterative"
+    if scale > 0:
+        if which == "direct":
+            A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
+            perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
+            try:
+                lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                          options=dict(SymmetricMode=True))
+            except RuntimeError as exc:
+                raise FitError(f"the least-squares system is singular ({exc}): the data leave part of the spline "
+                               "grid undetermined and λ = 0; give smoothing > 0") from None
+            g[perm] = lu.solve(np.ascontiguousarray(rhs[perm]))
+            for _ in range(2):                                   # iterative refinement
+                g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
+            res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
+        else:
+            table = energy_table()
+            ca, cb = classes(M), classes(N)
+            out = np.empty((M, N))
+
+            def apply(v):
+                _apply(v.reshape(M, N), D, table, ca, cb, lam, out)
+                return out.ravel().copy()
+
+            prec = Preconditioner(K, D, lam, m, n, levels=2)
+            g, it, res = _pcg(apply, rhs / scale, prec, tol, maxiter)
+            g *= scale
+            if res > tol:
+                raise ConvergenceError(f"the least-squares solve did not converge: relative residual {res:.2g} "
+                                       f"after {it} conjugate-gradient iterations on {m}×{n} cells (λ = {lam:.3g}); "
+                                       "a larger smoothing converges faster")
+    basis = LocalBasis(m, n, sides=False, ridges=False)
+    dims = rhs.shape[1]
+    u, v = np.arange(m + 1.0), np.arange(n + 1.0)
+    parts = []
+    objective = 0.0
+    for c in range(dims):
+        zr, su, sv, tw = basis.parameters(np.ascontiguousarray(g[:, c]))
+        z0, su0, sv0 = _quadratic_parameters(grid, a[:, c])
+        z = z0 + zr
+        sx = (su0 + su) / grid.h
+        sy = (sv0 + sv) / grid.k
+        cell = (tw[:m, :n] + twists_from_7(u, v, z0, su0, sv0)) / (grid.h * grid.k)
+        sxy = fill_twists(grid.x, grid.y, cell, sx, sy)
+        parts.append((z, sx, sy, sxy))
+        # Σ w (S − z)² = Σ w (z − q)² − 2 gᵀ r' + gᵀ D g  (the remainder's sums)
+        rem = term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
+        Dg = _data_matrix(D) @ g[:, c]
+        objective += float(rem - 2 * g[:, c] @ rhs[:, c] + g[:, c] @ Dg)
+    stack = (lambda i: parts[0][i]) if dims == 1 else (lambda i: np.stack([p[i] for p in parts], axis=-1))
+    info = SolverInfo(which, int(it), float(res), float(tol if which == "iterative" else 0.0), M * N,
+                      time.perf_counter() - start)
+    return LeastSquaresFit(grid.x, grid.y, stack(0), stack(1), stack(2), stack(3), info, max(objective, 0.0))
+
+
+# --------------------------------------------------------------------------- GCV
+
+#: Hutchinson probes of the trace of the influence matrix (GCV with ``smoothing='auto'``).
+PROBES = 16
+#: The GCV scan: λ from 10**LOG_LAMBDA[0] to 10**LOG_LAMBDA[1] (grid units of the spline grid).
+LOG_LAMBDA = (-8.0, 8.0)
+
+
+def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL, lo: float | None = None,
+                      hi: float | None = None) -> tuple[float, float]:
+    """``(λ, score)`` minimising GCV(λ) = n Σ w (S − z)² / (n − tr H_λ)² of the fit on ``term``.
+
+    ``n`` is the number of points with weight > 0, ``tr H_λ = tr((D + λE)⁻¹ D)`` the
+    degrees of freedom of the fit, estimated with :data:`PROBES` Rademacher probes (the
+    same probes for every λ, so the score is a smooth function of λ).  A scan in steps of
+    one decade over :data:`LOG_LAMBDA`, then golden-section steps around the best.
+    """
+    grid = term.grid
+    M, N = grid.shape_g
+    size = M * N
+    n_data = float(term.count)
+    Dm = _data_matrix(term.D)
+    E = _energy(grid.m, grid.n)
+    rng = np.random.default_rng(0)
+    probes = rng.choice([-1.0, 1.0], size=(size, PROBES))
+    Dp = Dm @ probes
+    a = _quadratic(term)
+    rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(size, -1)
+    rem = float(sum(term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
+                    for c in range(rhs.shape[1])))
+    A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
+    perm = None
+    direct = solver == "direct" or (solver == "auto" and size <= DIRECT_MAX_ELEMENTS)
+    cache: dict[float, float] = {}
+
+    def score(loglam: float) -> float:
+        key = round(loglam, 6)
+        if key in cache:
+            return cache[key]
+        nonlocal perm
+        lam = 10.0 ** loglam
+        K = (Dm + lam * E).tocsr()
+        if direct:
+            if perm is None:
+                perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
+            lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                      options=dict(SymmetricMode=True))
+
+            def inv(b):
+                out = np.empty_like(b)
+                out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
+                return out
+        else:
+            table = energy_table()
+            ca, cb = classes(M), classes(N)
+            out = np.empty((M, N))
+
+            def apply(v):
+                _apply(v.reshape(M, N), term.D, table, ca, cb, lam, out)
+                return out.ravel().copy()
+            prec = Preconditioner(K, term.D, lam, grid.m, grid.n, levels=2)
+
+            def inv(b):
+                s = float(np.abs(b).max()) or 1.0
+                return _pcg(apply, b / s, prec, tol, MAXITER)[0] * s
+        g = inv(rhs)
+        rss = max(rem - 2 * float(np.sum(g * rhs)) + float(np.sum(g * (Dm @ g))), 0.0)
+        tr = 6.0 + float(np.mean(np.sum(probes * inv(Dp), axis=0)))
+        value = n_data * rss / max(n_data - tr, 1e-9 * n_data) ** 2
+        cache[key] = value
+        return value
+
+    lo = LOG_LAMBDA[0] if lo is None else lo
+    hi = LOG_LAMBDA[1] if hi is None else hi
+    grid_l = np.arange(lo, hi + 1e-9, 1.0)
+    scores = np.array([score(g) for g in grid_l])
+    best = int(np.argmin(scores))
+    a_, c_ = grid_l[max(best - 1, 0)], grid_l[min(best + 1, len(grid_l) - 1)]
+    golden = (math.sqrt(5) - 1) / 2
+    p1, p2 = c_ - golden * (c_ - a_), a_ + golden * (c_ - a_)
+    f1, f2 = score(p1), score(p2)
+    for _ in range(10):
+        if f1 < f2:
+            c_, p2, f2 = p2, p1, f1
+            p1 = c_ - golden * (c_ - a_)
+            f1 = score(p1)
+        else:
+            a_, p1, f1 = p1, p2, f2
+            p2 = a_ + golden * (c_ - a_)
+            f2 = score(p2)
+    value, loglam = min((scores[best], grid_l[best]), (f1, p1), (f2, p2))
+    return float(10.0 ** loglam), float(value)
