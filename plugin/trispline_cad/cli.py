@@ -27,6 +27,8 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .grids import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
@@ -296,6 +298,13 @@ def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline
     same policy from Python; the summary line shows ``report.summary()``).  The recursion's ringing warning
     (``--method recursion``) becomes one CLI-worded line."""
     from trispline_core import RecursionRingingWarning, fit
+    voids = int(np.isnan(z).any(axis=2).sum() if z.ndim == 3 else np.isnan(z).sum())
+    if voids and smoothing is None and method != "auto":        # the core's refusal, in the CLI's words
+        what, fix = (("the recursion needs every node", "--method auto or --method global --smoothing auto")
+                     if method == "recursion" else
+                     ("--method global without --smoothing interpolates every node", "--smoothing auto (or a λ)"))
+        raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NODATA or NaN) and {what}; "
+                         f"use {fix} to fill them")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RecursionRingingWarning)
         spline, report = fit(x, y, z, method=method, smoothing=smoothing)
@@ -473,6 +482,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
     from trispline_core import fit, grid_parameters
+    from trispline_core.fitting.problem import close_data
 
     from .brep.points import make_point_shell, make_point_solid
     periodic = (args.periodic in ("u", "uv"), args.periodic in ("v", "uv"))
@@ -482,6 +492,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
         with _all_or_nothing() as stage:
             with progress.stage("reading points"):
                 points = load_points(args.input)
+            points = close_data(points, periodic, array="points", axes=("u", "v"))
             with progress.stage("fitting spline"):
                 u, v = grid_parameters(points, kind)
                 spline, report = fit(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)

@@ -370,21 +370,25 @@ def test_demo_console_script(tmp_path):
     assert mesh.is_watertight and mesh.volume == pytest.approx(exact, rel=1e-3)
 
 
-def test_method_and_smoothing_are_passed_to_trispline(capsys, grid, out, monkeypatch):
+def test_method_and_smoothing_are_passed_to_the_core_policy(capsys, grid, out, monkeypatch):
     seen = []
-
-    class Recorder(TriSpline):
-        def __init__(self, x, y, z, **options):
-            seen.append(options)
-            super().__init__(x, y, z)
     import trispline_core
-    monkeypatch.setattr(trispline_core, "TriSpline", Recorder)      # the CLI imports it when it fits
+    policy = trispline_core.fit
+
+    def recorder(x, y, z, **options):
+        seen.append(options)
+        result = policy(x, y, z, **options)
+        seen.append(result[1])
+        return result
+    monkeypatch.setattr(trispline_core, "fit", recorder)      # the CLI imports it when it fits
     assert main(["build", str(grid), "-o", str(out / "a.stl"), "--method", "global", "--smoothing", "auto", "-q"]) == 0
     assert main(["build", str(grid), "-o", str(out / "b.stl"), "--method", "global", "--smoothing", "0.25", "-q"]) == 0
     assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
+    assert seen[0::2] == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
+                          {"method": "auto", "smoothing": None}]
+    assert seen[1].smoothing_by == "gcv" and seen[3].smoothing == 0.25
     # preview's default --method auto: the recursion, then (it overshoots on this coarse grid) smoothing
-    assert seen == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
-                    {"method": "recursion"}, {"method": "global", "smoothing": "auto"}]
+    assert seen[5].method == "smoothing" and "recursion overshot" in seen[5].fallback
 
 
 def test_build_step_without_pcurves_is_smaller_and_valid(capsys, grid, out):
@@ -447,7 +451,7 @@ def test_the_clis_copies_of_core_constants_agree():
     from trispline_cad import brep, cli
 
     import trispline_core
-    assert cli._FIT_METHODS == tuple(trispline_core.METHODS)
+    assert cli._FIT_METHODS == tuple(trispline_core.FIT_METHODS)
     assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
     assert cli._SURFACE_MODES == tuple(brep.SURFACE_MODES)
     assert cli._AUTO_EXACT_FACES == brep.AUTO_EXACT_FACES
@@ -519,7 +523,7 @@ def test_build_asc_with_voids_fills_them_and_interpolation_is_refused(capsys, tm
     path.write_text(f"ncols 6\nnrows 5\nxllcenter 0\nyllcenter 0\ncellsize 1\nNODATA_value -9999\n{body}\n")
     assert main(["build", str(path), "-o", str(out / "dem.stl"), "--base", "-1"]) == 0
     text = capsys.readouterr().out
-    assert "method global (auto: 1 void to fill), smoothing λ" in text
+    assert "method smoothing" in text and "smoothing λ = " in text and "1 void filled" in text
     line = fails(capsys, ["build", path, "-o", out / "r.stl", "--method", "recursion"], out)
     assert "1 void (NODATA or NaN) and the recursion needs every node; use --method auto" in line
     line = fails(capsys, ["build", path, "-o", out / "g.stl", "--method", "global"], out)
@@ -625,7 +629,7 @@ def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
     out = tmp_path / "t.step"
     for extra, message in ((["--base", "0"], "--base does not apply to a grid of 3-D points"),
                            (["--mode", "bspline"], "--mode bspline does not apply"),
-                           (["--periodic", "v"], r"points[:, -1] must repeat points[:, 0]")):
+                           (["--periodic", "v"], "periodic along v needs the last node column to repeat the first")):
         assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2
         assert message in capsys.readouterr().err
         assert not out.exists()

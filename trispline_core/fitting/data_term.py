@@ -130,8 +130,12 @@ def _locate(u, v, m, n, out_i, out_j, out_s, out_t):
         out_t[p] = v[p] - j
 
 
+#: A point this close (in cell units) to a cell's side counts for the cell beyond it too.
+_ON_SIDE = 1e-9
+
+
 @nb.njit(parallel=True, **_JIT)
-def _accumulate(u, v, z, w, m, n, D, r, C, Mbb, Mbz, szz, sw, nthreads):
+def _accumulate(u, v, z, w, m, n, D, r, C, Mbb, Mbz, szz, sw, cells, nthreads):
     """Add the points' sums into per-thread buffers (first axis) of every output."""
     npts = u.shape[0]
     d = z.shape[1]
@@ -149,7 +153,17 @@ def _accumulate(u, v, z, w, m, n, D, r, C, Mbb, Mbz, szz, sw, nthreads):
             j = int(np.floor(v[p]))
             i = min(max(i, 0), m - 1)
             j = min(max(j, 0), n - 1)
-            _coefficients(u[p] - i, v[p] - j, G)
+            s = u[p] - i
+            t = v[p] - j
+            _coefficients(s, t, G)
+            # the cells whose closure holds the point (a point on a side or a node serves each)
+            i0 = i - 1 if (s < _ON_SIDE and i > 0) else i
+            i1 = i + 1 if (s > 1.0 - _ON_SIDE and i < m - 1) else i
+            j0 = j - 1 if (t < _ON_SIDE and j > 0) else j
+            j1 = j + 1 if (t > 1.0 - _ON_SIDE and j < n - 1) else j
+            for ci in range(i0, i1 + 1):
+                for cj in range(j0, j1 + 1):
+                    cells[th, ci, cj] += 1.0
             # monomials of the quadratic, in [-1, 1] over the grid
             uu = 2.0 * u[p] / m - 1.0
             vv = 2.0 * v[p] / n - 1.0
@@ -197,8 +211,9 @@ class DataTerm:
     ``D`` ``(m+2, n+2, 5, 5)`` the Hessian stencil, ``r`` ``(m+2, n+2, d)`` the right-hand side,
     ``C`` ``(m+2, n+2, 6)`` the node elements against the six monomials of the quadratic,
     ``Mbb`` (6, 6) and ``Mbz`` (6, d) the quadratic's normal equations, ``szz`` (d,) the
-    weighted sum of squares, ``weight`` the sum of weights and ``count`` the points with
-    weight > 0.  ``d`` is 1 for scalar data.
+    weighted sum of squares, ``weight`` the sum of weights, ``count`` the points with
+    weight > 0 and ``cells`` (m, n) the points with weight > 0 in each cell's closure (a point
+    on a side or at a node counts for every cell it touches).  ``d`` is 1 for scalar data.
     """
 
     def __init__(self, grid: SplineGrid, dims: int = 1):
@@ -213,6 +228,7 @@ class DataTerm:
         self.szz = np.zeros(dims)
         self.weight = 0.0
         self.count = 0
+        self.cells = np.zeros((grid.m, grid.n))
 
     def add(self, x, y, z, w=None) -> DataTerm:
         """Add points ``(x, y)`` (1-D, inside the grid up to rounding) with values ``z`` ((N,) or
@@ -226,10 +242,11 @@ class DataTerm:
         threads = max(1, min(nb.get_num_threads(), (u.shape[0] + 99_999) // 100_000))
         M, N = g.shape_g
         bufs = [np.zeros((threads,) + shape) for shape in ((M, N, 5, 5), (M, N, self.dims), (M, N, 6), (6, 6),
-                                                            (6, self.dims), (self.dims,), (2,))]
+                                                            (6, self.dims), (self.dims,), (2,), (g.m, g.n))]
         _accumulate(np.ascontiguousarray(u), np.ascontiguousarray(v), np.ascontiguousarray(zz),
                     np.ascontiguousarray(ww), g.m, g.n, *bufs, threads)
-        D, r, C, Mbb, Mbz, szz, sw = (b.sum(axis=0) for b in bufs)
+        D, r, C, Mbb, Mbz, szz, sw, cells = (b.sum(axis=0) for b in bufs)
+        self.cells += cells
         self.D += D
         self.r += r
         self.C += C
@@ -240,11 +257,23 @@ class DataTerm:
         self.count += int(round(sw[1]))
         return self
 
+    def void_cells(self) -> np.ndarray:
+        """Cells with no data in them or in the cells around them (the 3 × 3 block), (m, n) bool:
+        where the curvature term of :mod:`.least_squares` acts."""
+        empty = self.cells == 0
+        padded = np.pad(empty, 1, constant_values=True)
+        m, n = empty.shape
+        out = np.ones_like(empty)
+        for a in range(3):
+            for b in range(3):
+                out &= padded[a:a + m, b:b + n]
+        return out
+
     def __add__(self, other: DataTerm) -> DataTerm:
         if other.grid != self.grid or other.dims != self.dims:
             raise ValueError("data terms of different spline grids or value sizes do not add")
         out = DataTerm(self.grid, self.dims)
-        for name in ("D", "r", "C", "Mbb", "Mbz", "szz"):
+        for name in ("D", "r", "C", "Mbb", "Mbz", "szz", "cells"):
             setattr(out, name, getattr(self, name) + getattr(other, name))
         out.weight = self.weight + other.weight
         out.count = self.count + other.count

@@ -36,7 +36,7 @@ import scipy.sparse as sp
 
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
-__all__ = ["BETA", "Layout", "functional", "energy_rows", "c1_rows", "twist_map", "node_spacing",
+__all__ = ["BETA", "Layout", "functional", "energy_rows", "curvature_rows", "c1_rows", "twist_map", "node_spacing",
            "quadratic_part", "seam_rows", "side_midpoint_rows", "SIDES", "twists_from_7", "fill_twists",
            "QUADRATIC_FLOOR"]
 
@@ -189,6 +189,28 @@ def energy_rows(layout: Layout) -> sp.csr_matrix:
         for nx, ny, f in ((2, 0, K ** 2 / l2), (1, 1, -2 * H * K / l2), (0, 2, H ** 2 / l2)):
             terms.append((sign, tris, tri, nx, ny, (0, 0), (1, 1), H, K, f))
     jump(m * n, terms[:3], terms[3:])
+    return acc.matrix()
+
+
+def curvature_rows(layout: Layout) -> sp.csr_matrix:
+    """``G2`` with ``E2(S) = ‖G2 p‖² = Σ_T ∫∫_T (Sxx² + 2 Sxy² + Syy²) dA``, the thin-plate energy.
+
+    On each triangle the second derivatives of the cubic are linear, so their squares are
+    integrated exactly by the rule of the three edge midpoints (weights ``area / 3``).  E2
+    vanishes exactly on planes; beside the energy E it is the curvature term of
+    :func:`~trispline_core.smooth` (``tension``), which fills wide voids the way minimum
+    curvature does.
+    """
+    lay, m, n = layout, layout.m, layout.n
+    acc = _Rows(lay)
+    I, J = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
+    H, K = lay.h[I], lay.k[J]
+    for tri in (0, 1):
+        tris = lay.tri(I, J, tri)
+        for s, t in ((0.0, 0.5), (0.5, 1.0), (0.5, 0.5)):          # edge midpoints of (0,0), (0,1), (1,1)
+            for nx, ny, c in ((2, 0, 1.0), (1, 1, 2.0), (0, 2, 1.0)):
+                rows = acc.new(m * n)
+                _derivative(acc, rows, tris, tri, nx, ny, s, t, H, K, np.sqrt(0.5 * H * K / 3.0 * c))
     return acc.matrix()
 
 

@@ -38,9 +38,10 @@ from .energy import fill_twists, twists_from_7
 from .local_basis import LocalBasis
 from .ordering import nested_dissection
 from .smoothing import _chaikin, _fast_length, dct_symbol, interior_stencils
-from .smoothing_operator import MARGIN, Operator, classes, energy_matrix, energy_table
+from .smoothing_operator import MARGIN, RADIUS, Operator, classes, curvature_table, energy_matrix, energy_table
 
-__all__ = ["LeastSquaresFit", "solve_least_squares", "DIRECT_MAX_ELEMENTS", "TOL", "MAXITER"]
+__all__ = ["LeastSquaresFit", "solve_least_squares", "gcv_least_squares", "void_energy", "DIRECT_MAX_ELEMENTS", "TOL",
+           "MAXITER", "VOID_CURVATURE", "PROBES"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -51,6 +52,55 @@ DIRECT_MAX_ELEMENTS = 40_000
 TOL = 1e-9
 #: Most CG iterations before :class:`~trispline_core.ConvergenceError`.
 MAXITER = 3000
+#: Weight of the curvature energy E2 (:func:`.energy.curvature_rows`, grid units) in the cells
+#: without data (:meth:`.data_term.DataTerm.void_cells`).  The third-derivative energy alone
+#: extrapolates a wide void like a polynomial; with E2 there the void fills the way minimum
+#: curvature does, while the fit where there are data is unchanged (those cells keep E alone).
+#: Measured (``benchmarks/bench_compact.py --voids``): a 40 × 40 block of the 344 × 403 DEM
+#: fills at 128 m RMS without it, and at about 47–50 m with 10 (1 to 100 all beat GMT's 60 m).
+VOID_CURVATURE = 10.0
+
+_CELL_E2: list = []
+
+
+def _cell_curvature() -> np.ndarray:
+    """The curvature energy of one cell on its 3 × 3 node elements (9 × 9, grid units); the same
+    block for every cell of an evenly spaced grid."""
+    if not _CELL_E2:
+        from .energy import Layout, curvature_rows
+        basis = LocalBasis(1, 1, False, False)
+        lay = Layout(np.arange(2.0), np.arange(2.0))
+        B = np.empty((lay.size, 9))
+        e = np.zeros(9)
+        for c in range(9):
+            e[c] = 1.0
+            z, sx, sy, t = basis.parameters(e)
+            B[:, c] = np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:1, :1].ravel()]
+            e[c] = 0.0
+        GB = curvature_rows(lay) @ B
+        _CELL_E2.append(GB.T @ GB)
+    return _CELL_E2[0]
+
+
+def void_energy(voids: np.ndarray, weight: float) -> sp.csr_matrix | None:
+    """``weight`` times the curvature energy of the cells marked in ``voids`` (m, n), on the
+    node elements (sparse), or None when no cell is marked."""
+    if weight == 0 or not voids.any():
+        return None
+    m, n = voids.shape
+    N = n + 2
+    blk = _cell_curvature()
+    I, J = np.nonzero(voids)
+    loc = [(a, b) for a in range(3) for b in range(3)]
+    rows, cols, vals = [], [], []
+    for p, (a, b) in enumerate(loc):
+        for q, (c, d) in enumerate(loc):
+            if blk[p, q] != 0.0:
+                rows.append((I + a) * N + (J + b))
+                cols.append((I + c) * N + (J + d))
+                vals.append(np.full(I.size, weight * blk[p, q]))
+    size = (m + 2) * N
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(size, size))
 
 
 @dataclass
@@ -67,10 +117,17 @@ class LeastSquaresFit:
     """Σ w (S − z)² at the data (the data term of J, from the normal equations)."""
 
 
-def _energy(m: int, n: int) -> sp.csr_matrix:
-    """The energy's Hessian on the node elements (grid units), sparse."""
+def _table(curvature: float) -> np.ndarray:
+    """The stencil table of ``E + curvature · E2`` on the node elements."""
+    return energy_table() if curvature == 0 else energy_table() + curvature * curvature_table()
+
+
+def _energy(m: int, n: int, curvature: float = 0.0) -> sp.csr_matrix:
+    """The energy's Hessian ``E + curvature · E2`` on the node elements (grid units), sparse."""
     if min(m, n) + 2 >= 2 * MARGIN + 1:
-        return energy_matrix(m, n)
+        return energy_matrix(m, n, _table(curvature))
+    if curvature:
+        raise ValueError("a curvature term needs at least 11 cells per axis of the spline grid")
     op = Operator(m, n, np.zeros((m + 1, n + 1)), 1.0)
     size = (m + 2) * (n + 2)
     cols = []
@@ -141,10 +198,14 @@ class Preconditioner:
     and data that are dense in one place and absent in another.
     """
 
-    def __init__(self, K: sp.csr_matrix, D: np.ndarray, lam: float, m: int, n: int, levels: int):
+    def __init__(self, K: sp.csr_matrix, D: np.ndarray, lam: float, m: int, n: int, levels: int,
+                 curvature: float = 0.0):
         self.shape = M, N = m + 2, n + 2
         self.pad = _fast_length(M), _fast_length(N)
         _, se = interior_stencils()
+        if curvature:
+            se = se.copy()
+            se[4 - RADIUS:5 + RADIUS, 4 - RADIUS:5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
         inner = D[2:-2, 2:-2] if min(M, N) > 8 else D
         sd = np.zeros((9, 9))
         sd[2:7, 2:7] = inner.reshape(-1, 5, 5).mean(axis=0)
@@ -242,7 +303,8 @@ def _quadratic_parameters(grid: SplineGrid, a: np.ndarray):
 
 
 def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver: str = "auto",
-                        maxiter: int = MAXITER) -> LeastSquaresFit:
+                        maxiter: int = MAXITER, curvature: float = 0.0,
+                        void_curvature: float = VOID_CURVATURE) -> LeastSquaresFit:
     """The fit of :mod:`this module <.least_squares>` for ``λ = lam`` >= 0 (λ = 0 needs data that
     determine every node element)."""
     start = time.perf_counter()
@@ -253,8 +315,12 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
     rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(M * N, -1)
     scale = float(np.abs(rhs).max())
     D = term.D
-    E = _energy(m, n)
-    K = (_data_matrix(D) + lam * E).tocsr()
+    E = _energy(m, n, curvature)
+    Ev = void_energy(term.void_cells(), void_curvature) if min(m, n) >= 2 else None
+    if Ev is not None:
+        E = E + Ev
+    Dm = _data_matrix(D)
+    K = (Dm + lam * E).tocsr()
     g = np.zeros_like(rhs)
     it, res = 0, 0.0
     which = "direct" if (solver == "direct" or (solver == "auto" and M * N <= DIRECT_MAX_ELEMENTS)) else "iterative"
@@ -273,15 +339,15 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
                 g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
             res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
         else:
-            table = energy_table()
+            table = _table(curvature)
             ca, cb = classes(M), classes(N)
             out = np.empty((M, N))
 
             def apply(v):
                 _apply(v.reshape(M, N), D, table, ca, cb, lam, out)
-                return out.ravel().copy()
+                return out.ravel() + lam * (Ev @ v) if Ev is not None else out.ravel().copy()
 
-            prec = Preconditioner(K, D, lam, m, n, levels=2)
+            prec = Preconditioner(K, D, lam, m, n, levels=2, curvature=curvature)
             g, it, res = _pcg(apply, rhs / scale, prec, tol, maxiter)
             g *= scale
             if res > tol:
@@ -304,7 +370,7 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
         parts.append((z, sx, sy, sxy))
         # Σ w (S − z)² = Σ w (z − q)² − 2 gᵀ r' + gᵀ D g  (the remainder's sums)
         rem = term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
-        Dg = _data_matrix(D) @ g[:, c]
+        Dg = Dm @ g[:, c]
         objective += float(rem - 2 * g[:, c] @ rhs[:, c] + g[:, c] @ Dg)
     stack = (lambda i: parts[0][i]) if dims == 1 else (lambda i: np.stack([p[i] for p in parts], axis=-1))
     info = SolverInfo(which, int(it), float(res), float(tol if which == "iterative" else 0.0), M * N,
@@ -321,7 +387,8 @@ LOG_LAMBDA = (-8.0, 8.0)
 
 
 def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL, lo: float | None = None,
-                      hi: float | None = None) -> tuple[float, float]:
+                      hi: float | None = None, curvature: float = 0.0,
+                      void_curvature: float = VOID_CURVATURE) -> tuple[float, float]:
     """``(λ, score)`` minimising GCV(λ) = n Σ w (S − z)² / (n − tr H_λ)² of the fit on ``term``.
 
     ``n`` is the number of points with weight > 0, ``tr H_λ = tr((D + λE)⁻¹ D)`` the
@@ -334,7 +401,10 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
     size = M * N
     n_data = float(term.count)
     Dm = _data_matrix(term.D)
-    E = _energy(grid.m, grid.n)
+    E = _energy(grid.m, grid.n, curvature)
+    Ev = void_energy(term.void_cells(), void_curvature)
+    if Ev is not None:
+        E = E + Ev
     rng = np.random.default_rng(0)
     probes = rng.choice([-1.0, 1.0], size=(size, PROBES))
     Dp = Dm @ probes
@@ -365,14 +435,14 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
                 out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
                 return out
         else:
-            table = energy_table()
+            table = _table(curvature)
             ca, cb = classes(M), classes(N)
             out = np.empty((M, N))
 
             def apply(v):
                 _apply(v.reshape(M, N), term.D, table, ca, cb, lam, out)
-                return out.ravel().copy()
-            prec = Preconditioner(K, term.D, lam, grid.m, grid.n, levels=2)
+                return out.ravel() + lam * (Ev @ v) if Ev is not None else out.ravel().copy()
+            prec = Preconditioner(K, term.D, lam, grid.m, grid.n, levels=2, curvature=curvature)
 
             def inv(b):
                 s = float(np.abs(b).max()) or 1.0

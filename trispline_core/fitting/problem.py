@@ -191,14 +191,16 @@ def check_periodic(periodic, x: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
 CLOSE_TOL = 1e-9
 
 
-def close_data(data: np.ndarray, periodic: tuple[bool, bool]) -> np.ndarray:
+def close_data(data: np.ndarray, periodic: tuple[bool, bool], array: str = "z",
+               axes: tuple[str, str] = ("x", "y")) -> np.ndarray:
     """``data`` with the repeated row (column) of a closed direction checked against the first
-    and made equal to it (ValueError naming the first node that differs)."""
+    and made equal to it (ValueError naming the first node that differs, as ``array[i, j]``,
+    and the direction by ``axes``)."""
     out = np.array(data)
     # the scale of each component (vector data: a small component is checked on its own scale)
     magnitude = np.where(np.isfinite(out), np.abs(out), 0.0)
     scale = np.maximum(magnitude.max(axis=(0, 1)), 1e-300)
-    for axis, closed, name in ((0, periodic[0], "x"), (1, periodic[1], "y")):
+    for axis, closed, name in ((0, periodic[0], axes[0]), (1, periodic[1], axes[1])):
         if not closed:
             continue
         first, last = np.take(out, 0, axis=axis), np.take(out, -1, axis=axis)
@@ -213,12 +215,10 @@ def close_data(data: np.ndarray, periodic: tuple[bool, bool]) -> np.ndarray:
             at = tuple(int(a) for a in bad[0])
             where = ", ".join(map(str, (("-1",) + tuple(map(str, at))) if axis == 0 else
                                        ((str(at[0]), "-1") + tuple(map(str, at[1:])))))
-            index = "first" if axis == 0 else "second"
-            raise ValueError(f"periodic along {name} (the {index} index) needs the last node "
-                             f"{'row' if axis == 0 else 'column'} to repeat the first (as scipy's "
-                             "CubicSpline(bc_type='periodic') does): "
-                             f"z[{where}] = {float(last[at])!r} but the first is {float(first[at])!r}; "
-                             f"append the first {'row' if axis == 0 else 'column'} to close the grid")
+            line = "row" if axis == 0 else "column"
+            raise ValueError(f"periodic along {name} needs the last node {line} to repeat the first (as scipy's "
+                             f"CubicSpline(bc_type='periodic') does): {array}[{where}] = {float(last[at])!r} but "
+                             f"the first is {float(first[at])!r}; append the first {line} to close the grid")
         if axis == 0:
             out[-1] = out[0]
         else:

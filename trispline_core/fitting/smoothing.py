@@ -250,7 +250,7 @@ def fft_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
 FLAT_GCV = 1e-9
 
 
-def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
+def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: int = 1):
     """λ minimising the GCV score of the Fourier model of the smoothing operator on ``d``.
 
     ``d``: the data less its least-squares quadratic (voids filled).  The model is the
@@ -263,12 +263,32 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     The range is ``[10**lo, 10**hi]`` and λ = ∞ (the least-squares quadratic, the
     limit of every smoothing) beyond it; ``at_edge`` says the optimum is at ``10**lo``,
     where the fit is all but the interpolant.  Returns ``(λ, score, at_edge)``.
+
+    ``refinement`` r > 1: the spline grid is the data grid refined r times per cell (the
+    data on every r-th node of it, the weights normalised to the spline's nodes, as in
+    :func:`~trispline_core.fitting.functions.smooth` with ``knots=r``).  The data frequency
+    Ω then sees the r² spline frequencies ``ω_k = (Ω + 2πk)/r`` that alias onto it, and the
+    influence of frequency Ω is ``μ = Q/(Q + λ)`` with ``Q = Σ_k q̂²(ω_k)/ê(ω_k)`` (r = 1:
+    the formula above).
     """
     M, N = d.shape[:2]
     window = np.outer(np.hanning(M), np.hanning(N))
     sd, se = interior_stencils()
-    q2 = fft_symbol(sd, M, N).ravel()
-    e = fft_symbol(se, M, N).ravel()
+    if refinement == 1:
+        q2 = fft_symbol(sd, M, N).ravel()
+        e = fft_symbol(se, M, N).ravel()
+    else:                              # Q = Σ_k q̂²/ê over the aliases, as q2/e with e = 1
+        r = int(refinement)
+        th0, ph0 = 2 * np.pi * np.fft.fftfreq(M), 2 * np.pi * np.fft.rfftfreq(N)
+        q2 = np.zeros((M, N // 2 + 1))
+        for k1 in range(r):
+            for k2 in range(r):
+                th, ph = (th0 + 2 * np.pi * k1) / r, (ph0 + 2 * np.pi * k2) / r
+                qk, ek = symbol(sd, th, ph), symbol(se, th, ph)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    q2 += np.where(ek > 0, qk / np.where(ek > 0, ek, 1.0), np.where(qk > 0, np.inf, 0.0))
+        q2 = q2.ravel()
+        e = np.ones_like(q2)
     if d.ndim == 2:
         power = (np.abs(np.fft.rfft2(d * window)) ** 2).ravel()
     else:                              # vector data (M, N, components): one λ, the spectra summed
@@ -280,7 +300,8 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0):
     size = float(M * N)
 
     def score(ll):
-        mu = q2 / (q2 + 10.0 ** ll * e)
+        with np.errstate(invalid="ignore"):
+            mu = np.where(np.isinf(q2), 1.0, q2 / (q2 + 10.0 ** ll * e))
         return float(np.dot(twice * (1 - mu) ** 2, power)) / (size - float(np.dot(twice, mu))) ** 2
 
     grid = np.arange(lo, hi + 1e-9, 0.25)

@@ -27,7 +27,8 @@ import scipy.sparse as sp
 from .energy_kernels import energy_apply
 from .local_basis import LocalBasis
 
-__all__ = ["Operator", "StencilOperator", "energy_table", "energy_matrix", "value_map", "MARGIN", "RADIUS"]
+__all__ = ["Operator", "StencilOperator", "energy_table", "curvature_table", "energy_matrix", "value_map", "MARGIN",
+           "RADIUS"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -99,6 +100,44 @@ def energy_table() -> np.ndarray:
                             table[a, b, p + r, q + r] = K[a, b, a + p, b + q]
         _TABLE.append(table)
     return _TABLE[0]
+
+
+def _table_of(K: np.ndarray) -> np.ndarray:
+    """The stencil table of a matrix ``K`` on the node elements of the small grid (``_SMALL²``)."""
+    K = K.reshape(_SMALL, _SMALL, _SMALL, _SMALL)
+    r = RADIUS
+    table = np.zeros((_SMALL, _SMALL, 2 * r + 1, 2 * r + 1))
+    for a in range(_SMALL):
+        for b in range(_SMALL):
+            for p in range(-r, r + 1):
+                for q in range(-r, r + 1):
+                    if 0 <= a + p < _SMALL and 0 <= b + q < _SMALL:
+                        table[a, b, p + r, q + r] = K[a, b, a + p, b + q]
+    return table
+
+
+_CURVATURE: list = []
+
+
+def curvature_table() -> np.ndarray:
+    """The stencil table (as :func:`energy_table`) of the curvature energy E2 of
+    :func:`.energy.curvature_rows` on the node elements, in grid units."""
+    if not _CURVATURE:
+        from .energy import Layout, curvature_rows
+        cells = _SMALL - 2
+        basis = LocalBasis(cells, cells, False, False)
+        size = _SMALL * _SMALL
+        lay = Layout(np.arange(cells + 1.0), np.arange(cells + 1.0))
+        B = np.empty((lay.size, size))
+        e = np.zeros(size)
+        for col in range(size):
+            e[col] = 1.0
+            z, sx, sy, t = basis.parameters(e)
+            B[:, col] = np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:cells, :cells].ravel()]
+            e[col] = 0.0
+        GB = curvature_rows(lay) @ B
+        _CURVATURE.append(_table_of(GB.T @ GB))
+    return _CURVATURE[0]
 
 
 def classes(size: int) -> np.ndarray:
@@ -202,9 +241,10 @@ def value_map(m: int, n: int) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=((m + 1) * (n + 1), (m + 2) * (n + 2)))
 
 
-def energy_matrix(m: int, n: int) -> sp.csr_matrix:
-    """The energy part ``Bᵀ H B`` of ``K`` as a sparse matrix, from the stencil table."""
-    table = energy_table()
+def energy_matrix(m: int, n: int, table: np.ndarray | None = None) -> sp.csr_matrix:
+    """The energy part ``Bᵀ H B`` of ``K`` as a sparse matrix, from the stencil table (or from
+    ``table``, e.g. :func:`curvature_table`)."""
+    table = energy_table() if table is None else table
     M, N = m + 2, n + 2
     ca, cb = classes(M), classes(N)
     A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
