@@ -25,11 +25,14 @@ from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
+from .energy import quadratic_part
 from .knots import is_uniform_axis, resolve_knots, search, uniform
 from .least_squares import TOL, gcv_least_squares, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
-from .solvers import solve
+from .smoothing import _filled, gcv_lambda, is_uniform
+from .solvers import DIRECT_SMOOTHING_MAX_NODES, solve
+from .uneven_knots import UnevenSystem, gcv_uneven, solve_uneven
 
 __all__ = ["interpolate", "smooth", "fit", "approximate", "INTERPOLATION_METHODS", "FIT_METHODS",
            "APPROXIMATE_SMOOTHING"]
@@ -327,16 +330,36 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
                          "use interpolate(x, y, z)")
     x, y, z = _axes_and_values(x, y, z, "allow")
     grid = resolve_knots(knots, x, y)
-    if grid is not None and not (np.array_equal(grid[0], x) and np.array_equal(grid[1], y)):
+    own_grid = grid is not None and not (np.array_equal(grid[0], x) and np.array_equal(grid[1], y))
+    if own_grid or _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y):
         for name, value in (("slopes", slopes), ("periodic", periodic)):
             if value is not None:
                 raise ValueError(f"`{name}` needs the data grid as the spline grid (knots=None); a spline grid of "
                                  "its own takes neither slopes nor closed directions")
         smoothing = check_smoothing(smoothing)
         w = check_weights(weights, z, smoothing if smoothing != 0 else 1.0)
-        return _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol,
-                                   why="a spline grid of its own (knots=)")
+        if not own_grid:
+            why = "voids on evenly spaced nodes: the curvature energy fills them (least squares on the data grid)"
+            return _least_squares_grid(x, y, z, w, (x, y), smoothing, solver, tol, why=why, refinement=1)
+        refinement = knots if isinstance(knots, (int, np.integer)) and not isinstance(knots, bool) else None
+        return _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, why="a spline grid of its own (knots=)",
+                                   refinement=refinement)
     return _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol)
+
+
+def _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y) -> bool:
+    """Smoothing on evenly spaced nodes with voids (NaN or zero weights) and nothing the data-grid
+    solvers alone take: the least-squares engine, whose curvature term fills wide voids."""
+    if slopes is not None or periodic is not None or solver not in ("auto", "direct", "iterative"):
+        return False
+    if smoothing is None or (not isinstance(smoothing, str) and smoothing == 0):
+        return False
+    if not (is_uniform(x) and is_uniform(y)) or min(len(x), len(y)) < 3:
+        return False
+    bad = ~np.isfinite(z)
+    if (bad.any(axis=2) if bad.ndim == 3 else bad).any():
+        return True
+    return weights is not None and not np.all(np.asarray(weights, dtype=float) > 0)
 
 
 def _points_of_grid(x, y, z, w):
@@ -350,41 +373,78 @@ def _points_of_grid(x, y, z, w):
     return X.ravel(), Y.ravel(), zz, ww
 
 
-def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why):
+def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refinement=None):
+    """:func:`_least_squares` of gridded data; on evenly spaced data refined ``refinement`` times
+    (1: the data grid itself), ``smoothing='auto'`` takes λ from the Fourier model of GCV
+    (:func:`.smoothing.gcv_lambda`, a few FFTs) instead of probing the fit."""
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
-    spline, report = _least_squares(grid[0], grid[1], xp, yp, zp, wp, smoothing, solver, tol, why=why,
-                                    values_shape=z.shape)
-    return spline, report
+    model = None
+    if smoothing == "auto" and refinement is not None and is_uniform(x) and is_uniform(y):
+        def model():
+            return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid)
+    return _least_squares(grid[0], grid[1], xp, yp, zp, wp, smoothing, solver, tol, why=why,
+                          values_shape=z.shape, gcv_model=model)
+
+
+def _model_lambda(x, y, z, w, r: int, grid) -> tuple[float, float]:
+    """λ (for the weights of :func:`_least_squares`) and score of the Fourier GCV model on data
+    ``z`` with node weights ``w`` (0 at voids, filled by the nearest node for the model), the
+    spline grid being the data grid refined ``r`` times."""
+    m, n = len(x) - 1, len(y) - 1
+    N = (m + 1) * (n + 1)
+    u, v = np.arange(m + 1.0), np.arange(n + 1.0)
+    comps = [z] if z.ndim == 2 else [z[..., c] for c in range(z.shape[2])]
+    parts = []
+    for f in comps:
+        d = np.where(w > 0, f, 0.0)
+        z0 = quadratic_part(u, v, d, w)[:N].reshape(m + 1, n + 1)
+        parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
+    lam, score, _ = gcv_lambda(parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r)
+    # the model weighs each data node r²; _least_squares weighs it (spline nodes) / (weighted points)
+    nodes = len(grid[0]) * len(grid[1])
+    return lam * nodes / (np.count_nonzero(w) * r * r), score
 
 
 def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
-                   fallback: str = "") -> tuple[TriSpline, FitReport]:
+                   fallback: str = "", gcv_model=None) -> tuple[TriSpline, FitReport]:
     """The least-squares fit on the spline grid ``X × Y`` (evenly spaced) to points ``(xp, yp)`` with
     values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
     residuals' shape and the vector/scalar value shape)."""
-    if not (is_uniform_axis(X) and is_uniform_axis(Y)):
-        raise ValueError("a spline grid of its own must be evenly spaced along each axis for now (the steps of "
-                         "`knots` vary); give evenly spaced knots, e.g. np.linspace(x0, x1, cells + 1), or use the "
-                         "data grid (knots=None)")
     if solver not in ("auto", "direct", "iterative"):
         raise ValueError(f"a spline grid of its own is solved with solver='auto', 'direct' or 'iterative', got "
                          f"solver={solver!r}")
     start = time.perf_counter()
-    spline_grid = SplineGrid.from_axes(X, Y)
     dims = zp.shape[1]
-    nodes = (spline_grid.m + 1) * (spline_grid.n + 1)
+    nodes = len(X) * len(Y)
     wsum = float(wp.sum())
     if not wsum > 0:
         raise ValueError("no data carry weight (every value is a void or has weight 0)")
     wn = wp * (nodes / wsum)              # Σ w = the spline's nodes: λ weighs as on the data grid
-    term = DataTerm(spline_grid, dims).add(xp, yp, zp, wn)
     gcv = float("nan")
-    if smoothing == "auto":
-        lam, gcv = gcv_least_squares(term, solver=solver, tol=TOL if tol is None else tol)
-        smoothing_by = "gcv"
+    if is_uniform_axis(X) and is_uniform_axis(Y):
+        term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
+        if smoothing == "auto":
+            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver,
+                                                                       tol=TOL if tol is None else tol)
+        else:
+            lam = float(smoothing)
+        sol = solve_least_squares(term, lam, solver=solver, tol=TOL if tol is None else tol)
     else:
-        lam, smoothing_by = float(smoothing), "given"
-    sol = solve_least_squares(term, lam, solver=solver, tol=TOL if tol is None else tol)
+        if solver == "iterative":
+            raise ValueError("unevenly spaced knots are solved directly: give solver='auto' or 'direct'")
+        if nodes > DIRECT_SMOOTHING_MAX_NODES:
+            raise ValueError(f"unevenly spaced knots are solved by the direct KKT system, limited to "
+                             f"{DIRECT_SMOOTHING_MAX_NODES} nodes; these have {nodes}: use fewer knots, or evenly "
+                             "spaced ones (no size limit)")
+        system = UnevenSystem(X, Y, xp, yp, zp, wn, _point_quadratic(xp, yp, zp, wn, X, Y))
+        if smoothing == "auto":
+            lam, gcv = gcv_uneven(system)
+        else:
+            lam = float(smoothing)
+            if lam <= 0:
+                raise ValueError("unevenly spaced knots need smoothing > 0 (λ fills the cells without data)")
+        sol = solve_uneven(system, lam)
+    smoothing_by = "gcv" if smoothing == "auto" else "given"
     check_fitted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
     spline = TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
     fitted = spline(xp, yp, extrapolate=True)
@@ -508,6 +568,38 @@ def _count_voids(z) -> int:
 def _replace(report: FitReport, **changes) -> FitReport:
     from dataclasses import replace
     return replace(report, **changes)
+
+
+def _point_quadratic(xp, yp, zp, wp, X, Y):
+    """The ``quadratic`` callable of :class:`.uneven_knots.UnevenSystem`: the weighted least-squares
+    quadratic of the points, as node parameters in grid units and values at the points."""
+    m, n = len(X) - 1, len(Y) - 1
+    h, k = (X[-1] - X[0]) / m, (Y[-1] - Y[0]) / n
+
+    def basis(u, v):
+        uu, vv = 2 * u / m - 1, 2 * v / n - 1
+        return np.stack([np.ones_like(uu), uu, vv, uu * uu, uu * vv, vv * vv], axis=-1)
+
+    ug, vg = (xp - X[0]) / h, (yp - Y[0]) / k
+    Bp = basis(ug, vg)
+    sw = np.sqrt(wp)
+    keep = wp > 0
+    Bw = Bp[keep] * sw[keep, None]
+    sv = np.linalg.svd(Bw, compute_uv=False)
+    if keep.sum() < 6 or sv[-1] <= 1e-10 * sv[0]:
+        raise ValueError("the data do not determine a quadratic (fewer than 6 points with weight > 0, or all on a "
+                         "line or a conic): give points that spread over the area in both directions")
+    a = np.linalg.lstsq(Bw, zp[keep] * sw[keep, None], rcond=None)[0]          # (6, d)
+
+    def quadratic(xg, yg, ugp, vgp):
+        U, V = np.meshgrid(xg, yg, indexing="ij")
+        Bn = basis(U, V)
+        uu, vv = 2 * U / m - 1, 2 * V / n - 1
+        z0 = Bn @ a
+        su0 = ((a[1] + 2 * a[3] * uu[..., None] + a[4] * vv[..., None]) * (2.0 / m))
+        sv0 = ((a[2] + a[4] * uu[..., None] + 2 * a[5] * vv[..., None]) * (2.0 / n))
+        return z0, su0, sv0, Bp @ a
+    return quadratic
 
 
 # --------------------------------------------------------------------------- approximate

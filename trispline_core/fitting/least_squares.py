@@ -306,7 +306,7 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
                         maxiter: int = MAXITER, curvature: float = 0.0,
                         void_curvature: float = VOID_CURVATURE) -> LeastSquaresFit:
     """The fit of :mod:`this module <.least_squares>` for ``λ = lam`` >= 0 (λ = 0 needs data that
-    determine every node element)."""
+    determine every node element; λ = ∞ is the data's least-squares quadratic)."""
     start = time.perf_counter()
     grid = term.grid
     m, n = grid.m, grid.n
@@ -320,11 +320,11 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
     if Ev is not None:
         E = E + Ev
     Dm = _data_matrix(D)
-    K = (Dm + lam * E).tocsr()
     g = np.zeros_like(rhs)
     it, res = 0, 0.0
     which = "direct" if (solver == "direct" or (solver == "auto" and M * N <= DIRECT_MAX_ELEMENTS)) else "iterative"
-    if scale > 0:
+    if scale > 0 and np.isfinite(lam):         # λ = ∞: the least-squares quadratic alone
+        K = (Dm + lam * E).tocsr()
         if which == "direct":
             A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
             perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
