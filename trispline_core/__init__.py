@@ -36,6 +36,11 @@ are its API, and nothing private is imported across folders):
 * ``fitting/problem.py``          — the options of a fit, validated once (:class:`Problem`)
 * ``fitting/solvers.py``          — which solver for which fit: the decision table, limits, fallbacks
 * ``fitting/report.py``           — :class:`FitReport`, what a fit did
+* ``fitting/knots.py``            — the spline grid: given, refined, or chosen for a tolerance
+* ``fitting/data_term.py``        — the data's normal equations on a spline grid, summed over points
+* ``fitting/least_squares.py``    — least squares plus λ·energy on evenly spaced knots; GCV
+* ``fitting/uneven_knots.py``     — the same on unevenly spaced knots (direct KKT solve)
+* ``fitting/scattered.py``        — scattered points: :func:`smooth_scattered`, :func:`approximate_scattered`
 * ``fitting/energy.py``           — the energy and C¹ conditions as sparse maps, shared helpers
 * ``fitting/direct.py``           — the direct solve: one KKT factorisation (SuperLU)
 * ``fitting/ordering.py``         — nested-dissection order of the KKT system
@@ -163,6 +168,7 @@ from .fitting.functions import FIT_METHODS, INTERPOLATION_METHODS, approximate, 
 from .fitting.parameters import grid_parameters  # noqa: E402
 from .fitting.problem import SOLVERS  # noqa: E402
 from .fitting.report import FitReport  # noqa: E402
+from .fitting.scattered import approximate_scattered, smooth_scattered  # noqa: E402
 from .fitting.solvers import (  # noqa: E402
     AUTO_MAX_NODES,
     DIRECT_MAX_NODES,
@@ -174,7 +180,8 @@ from .fitting.solvers import (  # noqa: E402
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 
-__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "approximate", "grid_parameters",
+__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "approximate", "smooth_scattered",
+           "approximate_scattered", "grid_parameters",
            "FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
            "RecursionRingingWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS", "DERIVATIVES",
            "BB_INDICES", "MONOMIAL_POWERS", "RINGING_THRESHOLD", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",

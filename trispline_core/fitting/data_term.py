@@ -257,6 +257,16 @@ class DataTerm:
         self.count += int(round(sw[1]))
         return self
 
+    def scaled(self, factor: float) -> DataTerm:
+        """The same points with every weight multiplied by ``factor`` (each sum but the counts is linear in
+        the weights)."""
+        out = DataTerm(self.grid, self.dims)
+        for name in ("D", "r", "C", "Mbb", "Mbz", "szz"):
+            setattr(out, name, getattr(self, name) * factor)
+        out.weight = self.weight * factor
+        out.count, out.cells = self.count, self.cells.copy()
+        return out
+
     def void_cells(self) -> np.ndarray:
         """Cells with no data in them or in the cells around them (the 3 × 3 block), (m, n) bool:
         where the curvature term of :mod:`.least_squares` acts."""

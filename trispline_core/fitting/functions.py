@@ -405,31 +405,28 @@ def _model_lambda(x, y, z, w, r: int, grid) -> tuple[float, float]:
     return lam * nodes / (np.count_nonzero(w) * r * r), score
 
 
-def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
-                   fallback: str = "", gcv_model=None) -> tuple[TriSpline, FitReport]:
-    """The least-squares fit on the spline grid ``X × Y`` (evenly spaced) to points ``(xp, yp)`` with
-    values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
-    residuals' shape and the vector/scalar value shape)."""
+def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None):
+    """``(spline, λ, gcv score, SolverInfo)`` of the least-squares fit on knots ``X × Y``.
+
+    Evenly spaced knots solve ``term`` (a :class:`.data_term.DataTerm`, weights normalised to
+    sum to the spline's nodes); unevenly spaced ones the KKT system of ``points = (xp, yp, zp, wn)``
+    (:mod:`.uneven_knots`).  ``smoothing='auto'``: λ from ``gcv_model()`` when given, else by GCV
+    of the fit itself.
+    """
     if solver not in ("auto", "direct", "iterative"):
         raise ValueError(f"a spline grid of its own is solved with solver='auto', 'direct' or 'iterative', got "
                          f"solver={solver!r}")
-    start = time.perf_counter()
-    dims = zp.shape[1]
-    nodes = len(X) * len(Y)
-    wsum = float(wp.sum())
-    if not wsum > 0:
-        raise ValueError("no data carry weight (every value is a void or has weight 0)")
-    wn = wp * (nodes / wsum)              # Σ w = the spline's nodes: λ weighs as on the data grid
     gcv = float("nan")
-    if is_uniform_axis(X) and is_uniform_axis(Y):
-        term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
+    tol = TOL if tol is None else tol
+    if term is not None:
         if smoothing == "auto":
-            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver,
-                                                                       tol=TOL if tol is None else tol)
+            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol)
         else:
             lam = float(smoothing)
-        sol = solve_least_squares(term, lam, solver=solver, tol=TOL if tol is None else tol)
+        sol = solve_least_squares(term, lam, solver=solver, tol=tol)
     else:
+        xp, yp, zp, wn = points
+        nodes = len(X) * len(Y)
         if solver == "iterative":
             raise ValueError("unevenly spaced knots are solved directly: give solver='auto' or 'direct'")
         if nodes > DIRECT_SMOOTHING_MAX_NODES:
@@ -444,26 +441,57 @@ def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, va
             if lam <= 0:
                 raise ValueError("unevenly spaced knots need smoothing > 0 (λ fills the cells without data)")
         sol = solve_uneven(system, lam)
-    smoothing_by = "gcv" if smoothing == "auto" else "given"
     check_fitted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
-    spline = TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
+    return TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy), lam, gcv, sol.info
+
+
+def least_squares_report(spline, lam, gcv, info, *, smoothing, why, fallback, residuals, rms, max_deviation, voids,
+                         data_range, start) -> FitReport:
+    """The :class:`FitReport` of a least-squares fit on a spline grid; ``data_range`` (lo, hi) per
+    component (rows) of the data for the overshoot."""
+    over = 0.0
+    for c, part in enumerate(spline._parts):
+        lo, hi = data_range[c]
+        over = max(over, _ringing.overshoot(spline.x, spline.y, *part, data=np.array([lo, hi])))
+    sx, sy, sxy = spline.sx, spline.sy, spline.sxy
+    return FitReport(
+        method="smoothing", solver=info.solver, why=why, fallback=fallback, smoothing=float(lam),
+        smoothing_by="gcv" if smoothing == "auto" else "given", gcv=float(gcv), residuals=residuals, rms=float(rms),
+        max_deviation=float(max_deviation), overshoot=over, voids=int(voids), iterations=int(info.iterations),
+        residual_norm=float(info.residual), tol=float(info.tol), free=int(info.free),
+        seconds=time.perf_counter() - start, order="",
+        boundary=dict(sx_bottom=sx[:, 0].copy(), sxy_bottom=sxy[:, 0].copy(), sy_left=sy[0, :].copy(),
+                      sxy_left=sxy[0, :].copy()), slopes={}, seam_angles={})
+
+
+def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
+                   fallback: str = "", gcv_model=None) -> tuple[TriSpline, FitReport]:
+    """The least-squares fit on the spline grid ``X × Y`` to points ``(xp, yp)`` in memory with
+    values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
+    residuals' shape and the vector/scalar value shape)."""
+    start = time.perf_counter()
+    dims = zp.shape[1]
+    nodes = len(X) * len(Y)
+    wsum = float(wp.sum())
+    if not wsum > 0:
+        raise ValueError("no data carry weight (every value is a void or has weight 0)")
+    wn = wp * (nodes / wsum)              # Σ w = the spline's nodes: λ weighs as on the data grid
+    term = None
+    if is_uniform_axis(X) and is_uniform_axis(Y):
+        term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
+    spline, lam, gcv, info = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model)
     fitted = spline(xp, yp, extrapolate=True)
-    res = zp - (fitted if dims > 1 or fitted.ndim == 2 else fitted[:, None])
+    res = zp - (fitted if fitted.ndim == 2 else fitted[:, None])
     keep = wp > 0
     length = np.sqrt(np.sum(res ** 2, axis=1))[keep]
     residuals = np.where(keep[:, None], res, np.nan).reshape(values_shape)
-    data = np.where(keep[:, None], zp, np.nan)
-    overshoot = max(_ringing.overshoot(sol.x, sol.y, *part, data=data[:, c]) for c, part in enumerate(spline._parts))
-    info = sol.info
-    report = FitReport(
-        method="smoothing", solver=info.solver, why=why, fallback=fallback, smoothing=lam, smoothing_by=smoothing_by,
-        gcv=gcv, residuals=residuals, rms=float(np.sqrt(np.mean(length ** 2))) if length.size else 0.0,
-        max_deviation=float(length.max()) if length.size else 0.0, overshoot=overshoot,
-        voids=int(np.count_nonzero(~keep)), iterations=int(info.iterations), residual_norm=float(info.residual),
-        tol=float(info.tol), free=int(info.free), seconds=time.perf_counter() - start, order="",
-        boundary=dict(sx_bottom=sol.sx[:, 0].copy(), sxy_bottom=sol.sxy[:, 0].copy(), sy_left=sol.sy[0, :].copy(),
-                      sxy_left=sol.sxy[0, :].copy()), slopes={}, seam_angles={})
-    return spline, report
+    kept = zp[keep]
+    data_range = np.stack([kept.min(axis=0), kept.max(axis=0)], axis=1)
+    return spline, least_squares_report(
+        spline, lam, gcv, info, smoothing=smoothing, why=why, fallback=fallback, residuals=residuals,
+        rms=np.sqrt(np.mean(length ** 2)) if length.size else 0.0,
+        max_deviation=length.max() if length.size else 0.0, voids=np.count_nonzero(~keep), data_range=data_range,
+        start=start)
 
 
 # --------------------------------------------------------------------------- fit: the policy

@@ -107,15 +107,19 @@ def search(measure: Callable[[int, int], float], target: float, cells_max: tuple
         return tried[key]
 
     top = max(M, N / aspect)
+    bottom = 2.0 / min(1.0, aspect)            # 2 cells along the shorter axis
     lo, hi = None, None                       # cell counts (along x) failing / meeting the target
-    a = float(min(start, top))
+    a = float(min(max(start, bottom), top))
     while True:
         value = at(a)
         if value <= target:
             hi = a
-            break
+            if lo is not None or cells(a) == cells(bottom):
+                break
+            a = max(bottom, a / 2.0)          # met at the first try: look coarser
+            continue
         lo = a
-        if cells(a) == cells(top):
+        if hi is not None or cells(a) == cells(top):
             break
         a = min(top, a * 2.0)
     if hi is None:                            # not even the finest grid allowed
