@@ -20,8 +20,9 @@ Where to find what:
 * :mod:`.mesh`      — ``to_mesh`` (trimesh, sampled from the exact patches)
 * :mod:`.files`     — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
   ``read_step``, ``read_brep``
-* :mod:`.grids`     — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
-  PNG/TIFF heightmaps (the table ``GRID_READERS``); ``load_points`` for point grids
+* :mod:`.readers`   — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
+  PNG/TIFF heightmaps (the table ``GRID_READERS``); ``load_points`` for point grids;
+  ``load_scattered``/``iter_scattered`` for scattered points (.xyz/.csv/.txt, .npy/.npz, LAS/LAZ)
 * :mod:`.adapters`  — ``adapters.cadquery``: ``cq.Workplane.trispline`` and
   ``cq.Workplane.trisurface`` (registered on import); ``adapters.build123d``:
   ``TriSplineSolid``, ``trispline_surface``, ``trisurface`` (imported on first use)
@@ -60,7 +61,8 @@ _LAZY = {
     "trisurface": ".adapters.build123d",
     "make_point_shell": ".brep.points", "make_point_solid": ".brep.points",
     "grid_parameters": "trispline_core",
-    "load_grid": ".grids", "load_points": ".grids", "RasterNote": ".grids",
+    "load_grid": ".readers", "load_points": ".readers", "RasterNote": ".readers", "ReaderNote": ".readers",
+    "load_scattered": ".readers", "iter_scattered": ".readers", "holds_scattered": ".readers",
 }
 
 __all__ = [
@@ -75,8 +77,8 @@ __all__ = [
     "render", "main", "TriSplineSolid", "trispline_surface",
     # surfaces through 3-D points
     "trisurface", "make_point_shell", "make_point_solid", "grid_parameters",
-    # grids
-    "load_grid", "load_points", "RasterNote",
+    # readers: height grids, grids of 3-D points, scattered points
+    "load_grid", "load_points", "RasterNote", "ReaderNote", "load_scattered", "iter_scattered", "holds_scattered",
     # after user operations: thin walls, fast booleans on exact solids, checks
     "thicken", "make_offset_solid", "cut_solid", "check_solid",
 ]

@@ -31,7 +31,7 @@ import numpy as np
 
 from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
-from .grids import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
+from .readers import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
 
 if TYPE_CHECKING:
     from trispline_core import TriSpline

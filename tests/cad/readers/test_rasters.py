@@ -1,4 +1,5 @@
-"""Tests of trispline_cad.grids.load_grid on rasters: GeoTIFF, ESRI ASCII grids, PNG/TIFF heightmaps.
+"""Tests of trispline_cad.readers (geotiff, esri, images) through load_grid: GeoTIFF, ESRI ASCII grids,
+PNG/TIFF heightmaps.
 
 Every fixture is made here, tiny.  Orientation is checked on the asymmetric plane
 ``z = x + 10 y``: a raster that came out mirrored north–south, mirrored east–west or
@@ -13,8 +14,7 @@ import numpy as np
 import pytest
 import tifffile
 from PIL import Image
-from trispline_cad import grids
-from trispline_cad.grids import GRID_FORMATS, RasterNote, load_grid
+from trispline_cad.readers import GRID_FORMATS, RasterNote, _base, load_grid
 
 # GeoTIFF tags: ModelPixelScale, ModelTiepoint, ModelTransformation, GeoKeyDirectory, GDAL_NODATA.
 SCALE, TIEPOINT, TRANSFORM, GEOKEYS, NODATA = 33550, 33922, 34264, 34735, 42113
@@ -127,7 +127,7 @@ def test_geotiff_nodata_cells_are_nan_voids_in_the_right_place(tmp_path):
 
 def test_geotiff_refusals_name_the_file_and_the_fix(tmp_path):
     rows = north_up([1.0, 2.0, 3.0], [3.0, 2.0])
-    with pytest.raises(ValueError, match=r"all.tif.*every cell is a void \(NODATA = 7\)"):
+    with pytest.raises(ValueError, match=r"all.tif.*every cell is a void \(GDAL_NODATA = 7\)"):
         load_grid(geotiff(tmp_path / "all.tif", np.full((3, 3), 7.0), nodata="7"))
     with pytest.raises(ValueError, match=r"notie.tif.*no ModelTiepointTag"):
         load_grid(geotiff(tmp_path / "notie.tif", rows, tie=None))
@@ -150,7 +150,7 @@ def test_geotiff_refusals_name_the_file_and_the_fix(tmp_path):
     with pytest.raises(ValueError, match=r"inf.tif.*`z` must be finite; z\[0, 1\] = inf"):
         load_grid(geotiff(tmp_path / "inf.tif", inf))
     (tmp_path / "junk.tif").write_bytes(b"II*\x00garbage")
-    with pytest.raises(ValueError, match=r"junk.tif.*not a readable TIFF"):
+    with pytest.raises(ValueError, match=r"junk.tif.*truncated or corrupt: its header puts the first image directory"):
         load_grid(tmp_path / "junk.tif")
 
 
@@ -347,7 +347,7 @@ def test_heightmap_refusals(tmp_path):
 
 
 def test_rasters_beyond_the_node_limit_are_refused(tmp_path, monkeypatch):
-    monkeypatch.setattr(grids, "MAX_NODES", 20)
+    monkeypatch.setattr(_base, "MAX_NODES", 20)
     picture(np.zeros((5, 5), dtype=np.uint8), tmp_path / "big.png")
     with pytest.raises(ValueError, match="big.png.*5 × 5 pixels = 25 nodes, more than the limit of 20"):
         load_grid(tmp_path / "big.png")

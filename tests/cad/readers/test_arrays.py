@@ -1,12 +1,12 @@
-"""Tests of trispline_cad.grids.load_grid: reading input grids from .npz, .npy and .csv files safely."""
+"""Tests of trispline_cad.readers.arrays through load_grid: height grids from .npz, .npy and .csv files, safely."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from trispline_cad.grids import MAX_NODES, load_grid
+from trispline_cad.readers import MAX_NODES, load_grid
 
-from .conftest import grid_data
+from ..conftest import grid_data
 
 
 def test_load_grid_formats_agree(tmp_path):
