@@ -70,6 +70,16 @@ def _tifffile_messages() -> Iterator[list[str]]:
         logger.propagate = propagate
 
 
+# Bytes per value of the TIFF field types (TIFF 6.0 §2, BigTIFF's 8-byte types 16–18).
+_TYPE_SIZES = {1: 1, 2: 1, 3: 2, 4: 4, 5: 8, 6: 1, 7: 1, 8: 2, 9: 4, 10: 8, 11: 4, 12: 8, 13: 4, 16: 8, 17: 8, 18: 8}
+
+
+def _tag_name(code: int) -> str:
+    import tifffile
+    name = tifffile.TIFF.TAGS.get(code)
+    return f"{code} ({name})" if name else str(code)
+
+
 def _first_directory(path: pathlib.Path) -> dict[int, tuple[int, ...]]:
     """The SHORT-valued tags of the file's first image directory (TIFF 6.0 §2, BigTIFF), read by hand:
     refuses a file that is not a TIFF or is truncated inside its header or that directory, and gives
@@ -104,14 +114,16 @@ def _first_directory(path: pathlib.Path) -> dict[int, tuple[int, ...]]:
             code, kind = struct.unpack(order + "HH", entry[:4])
             number, field = (struct.unpack(order + "Q", entry[4:12])[0], entry[12:20]) if big else (
                 struct.unpack(order + "I", entry[4:8])[0], entry[8:12])
-            if kind != 3 or number == 0 or number > 1 << 16:          # SHORT values only
+            length = _TYPE_SIZES.get(kind, 0) * number
+            at = None if length <= len(field) else struct.unpack(order + ("Q" if big else "I"), field)[0]
+            if at is not None and at + length > size:
+                raise fail(path, f"truncated: the values of its tag {_tag_name(code)} lie at bytes {at:,}–"
+                                 f"{at + length:,}, beyond the file's {size:,} bytes; copy the file again")
+            if kind != 3 or number == 0 or number > 1 << 16:          # keep SHORT values only
                 continue
-            if 2 * number <= len(field):
+            if at is None:
                 data = field[:2 * number]
             else:
-                at = struct.unpack(order + ("Q" if big else "I"), field)[0]
-                if at + 2 * number > size:
-                    continue
                 handle.seek(at)
                 data = handle.read(2 * number)
             tags[code] = struct.unpack(f"{order}{number}H", data)
@@ -152,9 +164,16 @@ def _sample_format(path: pathlib.Path, page) -> np.dtype:
 def _check_layout(path: pathlib.Path, page, geo: bool) -> np.dtype:
     """Everything about the first image that its tags declare, checked before a pixel is read."""
     _base.check_nodes(path, page.imagewidth, page.imagelength)
+    dtype = _sample_format(path, page)
+    declared = math.prod(page.shape) * dtype.itemsize
+    _base.check_read_bytes(path, f"its first image declares {' × '.join(map(str, page.shape))} samples of "
+                                 f"{dtype}", declared, "it is not a height raster trispline can read")
+    chunk = math.prod(page.chunks) * dtype.itemsize
+    _base.check_read_bytes(path, f"one {'tile' if page.is_tiled else 'strip'} declares "
+                                 f"{' × '.join(map(str, page.chunks))} samples of {dtype}", chunk,
+                           "rewrite it with smaller tiles or strips (e.g. gdal_translate -co TILED=YES)")
     if page.imagedepth > 1:
         raise fail(path, f"a volume TIFF ({page.imagedepth} slices); trispline reads one image")
-    dtype = _sample_format(path, page)
     samples = page.samplesperpixel
     if geo and samples > 1:
         raise fail(path, f"a GeoTIFF with {samples} bands; trispline reads one band of heights: "
@@ -169,13 +188,6 @@ def _check_layout(path: pathlib.Path, page, geo: bool) -> np.dtype:
             name = getattr(page.photometric, "name", str(photometric))
             raise fail(path, f"an image whose photometric interpretation is {name}, not grey or RGB; save it "
                              "as a grey picture (e.g. Pillow: Image.open(path).convert('L').save('grey.png'))")
-    declared = math.prod(page.shape) * dtype.itemsize
-    _base.check_read_bytes(path, f"its first image declares {' × '.join(map(str, page.shape))} samples of "
-                                 f"{dtype}", declared, "it is not a height raster trispline can read")
-    chunk = math.prod(page.chunks) * dtype.itemsize
-    _base.check_read_bytes(path, f"one {'tile' if page.is_tiled else 'strip'} declares "
-                                 f"{' × '.join(map(str, page.chunks))} samples of {dtype}", chunk,
-                           "rewrite it with smaller tiles or strips (e.g. gdal_translate -co TILED=YES)")
     _check_segments(path, page, dtype)
     return dtype
 
@@ -282,9 +294,12 @@ def _nodes(path: pathlib.Path, page, tags: dict) -> tuple[np.ndarray, np.ndarray
     """The pixel centres (or points) ``xs`` of the columns and ``ys`` of the rows, from the geo tags."""
     x0, sx, y0, sy = _geotransform(path, tags)
     rows, cols = page.imagelength, page.imagewidth
-    if not all(math.isfinite(v) for v in (x0, sx, y0, sy)) or sx == 0 or sy == 0:
-        raise fail(path, f"its georeferencing gives pixel size {sx:g} × {-sy:g} at ({x0:g}, {y0:g}); "
-                         "the pixel scale must be nonzero and finite")
+    if not (math.isfinite(sx) and math.isfinite(sy)) or sx == 0 or sy == 0:
+        raise fail(path, f"its georeferencing gives pixel size {sx:g} × {-sy:g}; the pixel scale must be "
+                         "nonzero and finite")
+    if not (math.isfinite(x0) and math.isfinite(y0)):
+        raise fail(path, f"its georeferencing puts the raster's corner at ({x0:g}, {y0:g}); the tie point "
+                         "(or transformation) must be finite")
     if not (math.isfinite(x0 + sx * cols) and math.isfinite(y0 + sy * rows)):
         raise fail(path, f"its georeferencing puts the far corner at ({x0 + sx * cols:g}, {y0 + sy * rows:g}): "
                          "pixel scale or tie point out of range")

@@ -357,3 +357,34 @@ def test_rasters_beyond_the_node_limit_are_refused(tmp_path, monkeypatch):
 
 def test_the_formats_table():
     assert GRID_FORMATS == (".npz", ".npy", ".csv", ".tif", ".tiff", ".asc", ".png")
+
+
+# --------------------------------------------------------------------------- mutants of issue 24
+
+def test_nodata_is_compared_in_the_pixels_own_type(tmp_path):
+    """GDAL compares NODATA with pixels in the band's type.  Through float64, int64's 2**53 and 2**53 + 1
+    (and uint64's largest values) would be one number, and the GDAL float32 literal would miss."""
+    rows = np.array([[2**53, 2**53 + 1], [5, 6]], dtype=np.int64)
+    _, _, z = load_grid(geotiff(tmp_path / "i64.tif", rows, nodata=str(2**53 + 1), dtype=np.int64))
+    assert np.isnan(z).sum() == 1 and np.isnan(z[1, 1]) and z[0, 1] == 2.0**53
+    top = np.iinfo(np.uint64).max
+    rows = np.array([[top, top - 1], [5, 6]], dtype=np.uint64)
+    _, _, z = load_grid(geotiff(tmp_path / "u64.tif", rows, nodata=str(top), dtype=np.uint64))
+    assert np.isnan(z).sum() == 1 and np.isnan(z[0, 1])
+    rows = np.ones((2, 2), dtype=np.float32)
+    rows[0, 0] = -np.finfo(np.float32).max
+    _, _, z = load_grid(geotiff(tmp_path / "f32.tif", rows, nodata="-3.40282346638529e+38"))   # as GDAL writes it
+    assert np.isnan(z).sum() == 1 and np.isnan(z[0, 1])
+
+
+def test_the_alpha_channel_is_the_last_sample_and_is_dropped(tmp_path):
+    la = np.zeros((2, 3, 2), dtype=np.uint8)
+    la[..., 0], la[..., 1] = 204, 51                          # grey 0.8, alpha 0.2
+    with pytest.warns(RasterNote, match="alpha"):
+        _, _, z = load_grid(picture(la, tmp_path / "la.png"))
+    np.testing.assert_allclose(z, 0.8)
+    rgba = np.zeros((2, 3, 4), dtype=np.uint8)
+    rgba[..., 0], rgba[..., 1], rgba[..., 2], rgba[..., 3] = 255, 0, 51, 102
+    with pytest.warns(RasterNote, match="alpha"):
+        _, _, z = load_grid(picture(rgba, tmp_path / "rgba.png"))
+    np.testing.assert_allclose(z, 0.299 + 0.114 * 0.2)
