@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import pathlib
+import sys
 import warnings
 from typing import NamedTuple
 
@@ -56,9 +57,16 @@ class RasterNote(ReaderNote):
     (colour read as luminance, an alpha channel ignored, coordinates in degrees)."""
 
 
-def note(path: pathlib.Path, text: str, category: type[ReaderNote] = RasterNote, stacklevel: int = 5) -> None:
-    """Warn ``category`` with ``text``, naming the file."""
-    warnings.warn(f"{str(path)!r}: {text}", category, stacklevel=stacklevel)
+_PACKAGE = os.path.dirname(os.path.abspath(__file__))
+
+
+def note(path: pathlib.Path, text: str, category: type[ReaderNote] = RasterNote) -> None:
+    """Warn ``category`` with ``text``, naming the file, attributed to the first caller outside this
+    package (the user's line, whichever reader and generator the note comes from)."""
+    frame, level = sys._getframe(0), 1
+    while frame is not None and os.path.dirname(os.path.abspath(frame.f_code.co_filename)) == _PACKAGE:
+        frame, level = frame.f_back, level + 1
+    warnings.warn(f"{str(path)!r}: {text}", category, stacklevel=level)
 
 
 def fail(path: pathlib.Path, problem: str) -> ValueError:
@@ -78,6 +86,11 @@ def is_number(cell: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def number_text(value: float) -> str:
+    """A coordinate for a message: up to 12 significant digits, no exponent below 1e12 (``4000100``)."""
+    return f"{value:.12g}"
 
 
 def size_text(nbytes: float) -> str:

@@ -2,7 +2,8 @@
 
 * Lines that are blank or start with ``#`` are skipped, and so is anything after a ``#``.
 * The delimiter is sniffed from the first data line unless given: ``;`` if the line has one (then a
-  decimal comma is named as such), else ``,``, tab or ``|``, else any run of whitespace.
+  decimal comma is named as such), else ``,`` or ``|``, else a tab if the fields hold no spaces, else
+  any run of whitespace.
 * A header is the first line when it has a name where the next line has a number (``x,y,z``,
   ``id east north height``); quotes around names are dropped.
 * The columns are chosen by ``columns=(x, y, z)``, names of the header (any case) or 0-based
@@ -29,7 +30,7 @@ from ._base import fail, is_number
 
 __all__ = ["open_columns", "csv_holds_scattered", "TextLayout", "sniff"]
 
-_DELIMITERS = (";", ",", "\t", "|")
+_DELIMITERS = (";", ",", "|", "\t")
 _SNIFF_BYTES = 1 << 16
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+$")
 
@@ -55,8 +56,27 @@ def _split(line: str, delimiter: str | None) -> list[str]:
 
 
 def _sniff_delimiter(line: str) -> str | None:
+    """``;``, ``,`` or ``|`` if the line has one (in that order), a tab if it has tabs and no spaces
+    between its fields, else None (any whitespace)."""
     text = _strip_comment(line)
-    return next((d for d in _DELIMITERS if d in text), None)
+    found = next((d for d in _DELIMITERS if d in text), None)
+    if found == "\t" and " " in text:
+        return None
+    return found
+
+
+def _numberish(token: str) -> bool:
+    """A number, or one written with a decimal comma (so that such a line is not taken for a header)."""
+    return is_number(token) or bool(_DECIMAL_COMMA.match(token))
+
+
+def _reads(token: str) -> bool:
+    """True when numpy's reader (not Python's float: ``1_000``) reads ``token`` as a number."""
+    try:
+        np.loadtxt([token], dtype=float, ndmin=1, comments=None)
+    except ValueError:
+        return False
+    return True
 
 
 def _first_lines(path: pathlib.Path, count: int = 2) -> list[tuple[int, str]]:
@@ -92,9 +112,9 @@ def sniff(path: pathlib.Path, delimiter: str | None = None) -> TextLayout:
     tokens = _split(first, delimiter)
     if second is not None:
         following = _split(second[1], delimiter)
-        header = any(not is_number(a) and is_number(b) for a, b in zip(tokens, following))
+        header = any(not _numberish(a) and _numberish(b) for a, b in zip(tokens, following))
     else:
-        header = not any(is_number(t) for t in tokens)
+        header = not any(_numberish(t) for t in tokens)
     if header:
         if second is None:
             raise fail(path, f"holds a header (line {first_number}) but no data lines")
@@ -187,9 +207,7 @@ class _Parser(NamedTuple):
                                    f"the columns chosen need {need}")
         for column, label in zip(self.columns, self.labels):
             token = fields[column]
-            try:
-                self.parse([token + "\n"])
-            except ValueError:
+            if not _reads(token):
                 hint = ""
                 if _DECIMAL_COMMA.match(token):
                     hint = ("; a decimal comma? trispline reads decimal points: replace the commas in numbers "

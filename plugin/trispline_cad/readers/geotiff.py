@@ -349,7 +349,7 @@ def read_tiff(path: pathlib.Path, options: Options) -> Grid:
             raise ValueError(f"{exc} (tifffile: {one_line(ValueError(complaints[0]))})") from None
     for message in messages:
         if "GDAL_NODATA" not in message:          # read here in the pixels' own type instead
-            note(path, f"tifffile: {message}", stacklevel=4)
+            note(path, f"tifffile: {message}")
     return grid
 
 

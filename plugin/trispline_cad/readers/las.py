@@ -56,18 +56,31 @@ def class_list(counts: np.ndarray) -> str:
                      for c in np.flatnonzero(counts))
 
 
+def _no_decompressor(path: pathlib.Path, why: str) -> ValueError:
+    return fail(path, f"a compressed LAZ file, and no LAZ decompressor is installed ({why}): pip install lazrs")
+
+
+def _classes_text(classes: tuple[int, ...]) -> str:
+    """``'class 9 (water)'``, ``'classes 1 (unclassified) and 6 (building)'``."""
+    names = [f"{c} ({ASPRS_CLASSES.get(c, 'user class')})" for c in classes]
+    if len(names) == 1:
+        return f"class {names[0]}"
+    return f"classes {', '.join(names[:-1])} and {names[-1]}"
+
+
 def _check_header(path: pathlib.Path, header) -> None:
     if header.point_count == 0:
         raise fail(path, "holds no points (its header's point count is 0)")
     for axis, scale, offset in zip("xyz", header.scales, header.offsets):
         if not (math.isfinite(scale) and scale != 0):
-            raise fail(path, f"header field {axis} scale = {scale:g} must be a nonzero finite number "
-                             "(a corrupt header; rewrite the file, e.g. with pdal translate or laspy)")
+            raise fail(path, f"header field {axis} scale = {scale:g} must be a nonzero finite number: a corrupt "
+                             "header, copy the file again")
         if not math.isfinite(offset):
-            raise fail(path, f"header field {axis} offset = {offset:g} must be finite (a corrupt header)")
+            raise fail(path, f"header field {axis} offset = {offset:g} must be finite: a corrupt header, copy the "
+                             "file again")
         if not math.isfinite(abs(scale) * 2.0 ** 31 + abs(offset)) or abs(scale) * 2.0 ** 31 + abs(offset) > 1e100:
             raise fail(path, f"header fields {axis} scale = {scale:g} and offset = {offset:g} put coordinates "
-                             "beyond ±1e100 (a corrupt header)")
+                             "beyond ±1e100: a corrupt header, copy the file again")
 
 
 def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Callable]:
@@ -80,13 +93,14 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
             header = reader.header
     except errors as exc:
         why = one_line(exc)
-        if "LazBackend" in why or "lazrs" in why.lower():
-            raise fail(path, f"a compressed LAZ file, and no LAZ decompressor is installed ({why}): "
-                             "pip install lazrs") from None
+        if "LazBackend" in why:
+            raise _no_decompressor(path, why) from None
         if "empty" in why or "small" in why:
             raise fail(path, f"truncated inside its header ({why}); copy the file again") from None
         raise fail(path, f"not a readable LAS/LAZ file ({why})") from None
     _check_header(path, header)
+    if header.are_points_compressed and not laspy.LazBackend.detect_available():
+        raise _no_decompressor(path, "laspy finds no LAZ backend")
     total, record = header.point_count, header.point_format.size
     if not header.are_points_compressed:
         size = path.stat().st_size
@@ -108,6 +122,8 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
                     bar.update(len(kinds))
                     yield kinds, x, y, z
         except errors as exc:
+            if "LazBackend" in one_line(exc):
+                raise _no_decompressor(path, one_line(exc)) from None
             raise fail(path, f"corrupt or truncated point data after point {read:,} of {total:,} "
                              f"({one_line(exc)}); copy the file again") from None
         if read < total:
@@ -133,20 +149,19 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
                 yield x, y, z
             if has_classes:
                 note(path, f"no ground (class 2) points, so all {total:,} points are kept: classes "
-                           f"{class_list(counts)}; choose with classes=(…)", ReaderNote, stacklevel=3)
+                           f"{class_list(counts)}; choose with classes=(…)", ReaderNote)
             return
         if kept == 0:
-            chosen = ", ".join(f"{c} ({ASPRS_CLASSES.get(c, 'user class')})" for c in wanted)
             present = tuple(int(c) for c in np.flatnonzero(counts))
-            raise fail(path, f"no points of class {chosen}: its {total:,} points are of classes {class_list(counts)}; "
+            raise fail(path, f"no points of {_classes_text(wanted)}: its {total:,} points are of classes "
+                             f"{class_list(counts)}; "
                              f"choose among them with classes={present if len(present) > 1 else present[0]!r}, "
                              "or classes=None for every point")
         if kept < total:
-            kind = "ground points (class 2)" if classes == "auto" else (
-                "points of class " + ", ".join(f"{c} ({ASPRS_CLASSES.get(c, 'user class')})" for c in wanted))
+            kind = "ground points (class 2)" if classes == "auto" else f"points of {_classes_text(wanted)}"
             left = counts.copy()
             left[list(wanted)] = 0
-            note(path, f"kept {kept:,} {kind} of {total:,}; left out {class_list(left)}; "
-                       "classes=None keeps every point", ReaderNote, stacklevel=3)
+            note(path, f"kept {kept:,} {kind} of {total:,}; left out classes {class_list(left)}; "
+                       "classes=None keeps every point", ReaderNote)
 
     return total, chunks

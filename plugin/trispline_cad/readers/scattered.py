@@ -48,7 +48,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from . import _base
-from ._base import ReaderNote, check_file, check_read_bytes, fail, note, one_line, read_npy_header
+from ._base import ReaderNote, check_file, check_read_bytes, fail, note, number_text, one_line, read_npy_header
 from .arrays import load_npz_arrays, npz_header, npz_headers, npz_kind
 from .columns import csv_holds_scattered, open_columns
 from .las import open_las
@@ -112,8 +112,6 @@ def _check_points_header(path: pathlib.Path, name: str, header: _base.ArrayHeade
     if len(shape) != 2 or shape[1] != 3:
         raise fail(path, f"array {name!r} has shape {shape}; scattered points are an (N, 3) array, one row "
                          "(x, y, z) per point (a height grid is read by load_grid)")
-    check_read_bytes(path, f"array {name!r} declares {shape[0]:,} points", 48.0 * shape[0],
-                     "keep fewer points")
     return shape[0]
 
 
@@ -168,11 +166,14 @@ def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
             raise fail(path, "the arrays x, y, z must have equal lengths, got "
                              + ", ".join(f"{k}: {n:,}" for k, n in lengths.items()))
         count = lengths["x"]
-        check_read_bytes(path, f"its arrays declare {count:,} points", 48.0 * count, "keep fewer points")
+        check_read_bytes(path, f"its arrays declare {count:,} points", 48.0 * count,
+                         "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks")
         names = ("x", "y", "z")
     else:
         (name,) = headers
         count = _check_points_header(path, name, npz_header(headers, name))
+        check_read_bytes(path, f"array {name!r} declares {count:,} points", 48.0 * count,
+                         "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks")
         names = (name,)
 
     def chunks(bar):
@@ -335,7 +336,7 @@ def holds_scattered(path: str | os.PathLike) -> bool:
 
 
 def _describe(box: tuple[float, float, float, float]) -> str:
-    return f"bbox (xmin, ymin, xmax, ymax) = ({box[0]:g}, {box[1]:g}, {box[2]:g}, {box[3]:g})"
+    return f"bbox (xmin, ymin, xmax, ymax) = ({', '.join(map(number_text, box))})"
 
 
 def _iterate(path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, progress: bool | None
@@ -364,14 +365,15 @@ def _iterate(path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, pro
         blocks.close()
         bar.close()
     if box is not None and seen and kept < MIN_POINTS:
-        raise fail(path, f"{'none' if not kept else f'only {kept}'} of its {seen:,} points "
-                         f"lie{'s' if kept == 1 else ''} inside {_describe(box)}; they span x {span[0]:g} to "
-                         f"{span[1]:g}, y {span[2]:g} to {span[3]:g}")
+        extent = (f"x {number_text(span[0])} to {number_text(span[1])}, "
+                  f"y {number_text(span[2])} to {number_text(span[3])}")
+        raise fail(path, f"{'none' if not kept else f'only {kept}'} of the {seen:,} points read "
+                         f"lie{'s' if kept == 1 else ''} inside {_describe(box)}; they span {extent}")
     if kept < MIN_POINTS:
         raise fail(path, f"holds {'no' if not kept else f'only {kept}'} point{'s' if kept != 1 else ''}; at least "
                          f"{MIN_POINTS} are needed (six determine a quadratic, what heavy smoothing tends to)")
     if box is not None and kept < seen:
-        note(path, f"kept the {kept:,} of its {seen:,} points inside {_describe(box)}", ReaderNote, stacklevel=3)
+        note(path, f"kept the {kept:,} of its {seen:,} points inside {_describe(box)}", ReaderNote)
 
 
 def iter_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | None = None,
@@ -490,6 +492,6 @@ def load_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | No
     x, y, z = joined
     for name, values in (("x", x), ("y", y)):
         if values.min() == values.max():
-            raise fail(file, f"all its {count:,} points have {name} = {values[0]:g}; scattered points must "
+            raise fail(file, f"all its {count:,} points have {name} = {number_text(values[0])}; scattered points must "
                              "span an area (x and y each take several values)")
     return ScatteredPoints(x, y, z)
