@@ -57,15 +57,17 @@ def npz_header(headers: dict[str, ArrayHeader | ValueError], name: str) -> Array
 def npz_kind(headers: dict[str, ArrayHeader]) -> Literal["grid", "points", "scattered"] | None:
     """What an ``.npz`` archive holds, from its arrays' names and shapes (no data read).
 
-    * ``"grid"`` — exactly ``x``, ``y``, ``z`` with ``z`` not 1-D (a height grid, :func:`read_npz`);
-    * ``"scattered"`` — exactly ``x``, ``y``, ``z``, all 1-D (scattered points), or exactly one
-      array of shape ``(N, 3)`` whatever its name;
+    * ``"scattered"`` — exactly ``x``, ``y``, ``z``, all 1-D of one length (scattered points), or
+      exactly one array of shape ``(N, 3)`` whatever its name;
+    * ``"grid"`` — exactly ``x``, ``y``, ``z`` otherwise (a height grid, :func:`read_npz`, which
+      names what is wrong with them);
     * ``"points"`` — otherwise, an array ``points`` (a grid of 3-D points, :func:`load_points`);
     * None — none of these (:func:`read_npz` names what is missing).
     """
     shapes = {name: h.shape for name, h in headers.items() if isinstance(h, ArrayHeader)}
     if set(headers) == set(_NPZ_KEYS):
-        return "scattered" if all(len(shapes.get(k, ())) == 1 for k in _NPZ_KEYS) else "grid"
+        flat = all(len(shapes.get(k, ())) == 1 for k in _NPZ_KEYS)
+        return "scattered" if flat and len({shapes[k] for k in _NPZ_KEYS}) == 1 else "grid"
     if len(shapes) == len(headers) == 1:
         (shape,) = shapes.values()
         if len(shape) == 2 and shape[1] == 3:

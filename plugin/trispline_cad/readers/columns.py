@@ -21,7 +21,7 @@ import itertools
 import pathlib
 import re
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -228,7 +228,7 @@ class _Parser(NamedTuple):
 
 
 def open_columns(path: pathlib.Path, *, columns: Sequence[str | int] | None, delimiter: str | None,
-                 chunk_points: int) -> tuple[int, Iterator]:
+                 chunk_points: int) -> tuple[int, Callable[..., Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]]]:
     """The file's size in bytes and a function of a progress bar yielding ``(x, y, z)`` blocks."""
     layout = sniff(path, delimiter)
     chosen = _choose(path, layout, columns)

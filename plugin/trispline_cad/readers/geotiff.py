@@ -367,7 +367,7 @@ def _read(path: pathlib.Path, options: Options, directory: dict[int, tuple[int, 
             raise _open_failure(path, exc, directory) from None
         geo = any(code in tags for code in _GEO_TAGS)
         if not geo:
-            dtype = _check_layout(path, page, geo=False)
+            _check_layout(path, page, geo=False)
             pixels, full_white = _heightmap_pixels(path, page, _pixels(path, page))
             return heightmap(path, pixels, full_white, options)
         refuse_options(path, options, ("dx", "dy", "z_scale", "size"), "a GeoTIFF carries its own x, y and heights")

@@ -6,7 +6,7 @@ The formats, by extension (the table :data:`SCATTERED_READERS`):
   name or index (``columns=``, ``delimiter=``; see :mod:`.columns`);
 * ``.npy`` — one array of shape ``(N, 3)``, a row ``(x, y, z)`` per point;
 * ``.npz`` — one array of shape ``(N, 3)`` (any name), or exactly the 1-D arrays ``x``, ``y``, ``z``
-  of equal length;
+  of one length;
 * ``.las``, ``.laz`` — LAS point clouds (laspy; LAZ through lazrs) with a class filter
   (``classes=``, default ground when the file has ground points; see :mod:`.las`).
 
@@ -14,7 +14,7 @@ Scattered points or a height grid?
     :func:`holds_scattered` decides from the extension and the first bytes, never the values:
     ``.xyz``, ``.txt``, ``.las`` and ``.laz`` always hold points; an ``.npy`` when its array is
     2-D with three columns, ``(N, 3)``; an ``.npz`` when it holds one ``(N, 3)`` array or 1-D
-    ``x``, ``y``, ``z`` (a height grid's ``z`` is 2-D; a grid of 3-D points is a 3-D
+    ``x``, ``y``, ``z`` of one length (a height grid's ``z`` is 2-D; a grid of 3-D points is a 3-D
     ``points``); a ``.csv`` when its first line is a header (a name above a number) or it has
     exactly three columns.  Everything else of those extensions is a height grid for
     :func:`~.table.load_grid`.  So a height grid with exactly three columns (``(m+1, 3)`` nodes)
@@ -147,7 +147,8 @@ def _open_npy(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
 
 def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
     headers = npz_headers(path)
-    kind = npz_kind(headers)
+    flat = all(isinstance(h, _base.ArrayHeader) and len(h.shape) == 1 for h in headers.values())
+    kind = "scattered" if set(headers) == {"x", "y", "z"} and flat else npz_kind(headers)
     if kind == "grid":
         raise fail(path, "holds a height grid (x, y 1-D, z 2-D), not scattered points: read it with load_grid")
     if kind == "points":

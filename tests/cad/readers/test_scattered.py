@@ -353,6 +353,7 @@ def test_holds_scattered_decides_from_extension_shape_and_first_lines(tmp_path):
         "pts.npz": lambda p: np.savez(p, points=np.ones((20, 3))),
         "any.npz": lambda p: np.savez(p, cloud=np.ones((20, 3))),
         "xyz1.npz": lambda p: np.savez(p, x=x, y=y, z=z),
+        "xyz2.npz": lambda p: np.savez(p, x=x, y=y[:-1], z=z),       # 1-D of two lengths: a (bad) grid
         "grid.npz": lambda p: np.savez(p, x=np.arange(3.0), y=np.arange(4.0), z=np.ones((3, 4))),
         "pgrid.npz": lambda p: np.savez(p, points=np.ones((3, 4, 3))),
         "two.npz": lambda p: np.savez(p, a=np.ones((20, 3)), b=np.ones((20, 3))),
@@ -364,7 +365,7 @@ def test_holds_scattered_decides_from_extension_shape_and_first_lines(tmp_path):
         "a.png": lambda p: p.write_bytes(b""),
     }
     expected = {"a.xyz": True, "a.txt": True, "a.las": True, "n3.npy": True, "n33.npy": True, "n4.npy": False,
-                "t3.npy": False, "v.npy": False, "pts.npz": True, "any.npz": True, "xyz1.npz": True,
+                "t3.npy": False, "v.npy": False, "pts.npz": True, "any.npz": True, "xyz1.npz": True, "xyz2.npz": False,
                 "grid.npz": False, "pgrid.npz": False, "two.npz": False, "four.npz": False, "header.csv": True,
                 "three.csv": True, "four.csv": False, "empty.csv": False, "a.png": False}
     for name, write in make.items():
