@@ -16,7 +16,6 @@ when a block fails, the first bad line is found by halving the block and named w
 
 from __future__ import annotations
 
-import io
 import itertools
 import pathlib
 import re
@@ -32,6 +31,7 @@ __all__ = ["open_columns", "csv_holds_scattered", "TextLayout", "sniff"]
 
 _DELIMITERS = (";", ",", "|", "\t")
 _SNIFF_BYTES = 1 << 16
+_SNIFF_LIMIT = 1 << 20          # how far the header and first data line are looked for
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+$")
 
 
@@ -80,23 +80,23 @@ def _reads(token: str) -> bool:
 
 
 def _first_lines(path: pathlib.Path, count: int = 2) -> list[tuple[int, str]]:
-    """Up to ``count`` (number, line) pairs of lines that hold something, read from the first 64 KiB."""
-    with open(path, "rb") as handle:
-        head = handle.read(_SNIFF_BYTES)
-    if b"\x00" in head:
-        raise fail(path, "not a text file (it holds NUL bytes: binary data)")
-    if not head.strip():
-        raise fail(path, "the file is empty; scattered points are lines of x, y, z")
-    text = head.decode("utf-8-sig", errors="replace")
-    lines = list(io.StringIO(text, newline=None))    # split as a text file is: \n, \r\n and \r
-    if len(head) == _SNIFF_BYTES and lines:
-        lines = lines[:-1]                           # the last may be cut
-    found = []
-    for number, line in enumerate(lines, start=1):
-        if _strip_comment(line):
-            found.append((number, line))
-            if len(found) == count:
+    """Up to ``count`` (number, line) pairs of lines that hold something, from the first MiB."""
+    with open(path, "rb") as raw:
+        if b"\x00" in raw.read(_SNIFF_BYTES):
+            raise fail(path, "not a text file (it holds NUL bytes: binary data)")
+    found: list[tuple[int, str]] = []
+    seen = ""
+    with open(path, encoding="utf-8-sig", errors="replace", newline=None) as handle:
+        for number, line in enumerate(iter(lambda: handle.readline(_SNIFF_LIMIT), ""), start=1):
+            seen = seen or line.strip()
+            if _strip_comment(line):
+                found.append((number, line))
+                if len(found) == count:
+                    break
+            if handle.tell() > _SNIFF_LIMIT:
                 break
+    if not seen:
+        raise fail(path, "the file is empty; scattered points are lines of x, y, z")
     return found
 
 
@@ -104,8 +104,8 @@ def sniff(path: pathlib.Path, delimiter: str | None = None) -> TextLayout:
     """The layout of a text file of columns: delimiter, header names, width and where the data start."""
     found = _first_lines(path)
     if not found:
-        raise fail(path, "holds no data lines (only comments or blank lines); scattered points are lines "
-                         "of x, y, z")
+        raise fail(path, "holds no data lines (only comments or blank lines) in its first MiB; scattered points "
+                         "are lines of x, y, z")
     (first_number, first), second = found[0], (found[1] if len(found) > 1 else None)
     if delimiter is None:
         delimiter = _sniff_delimiter(second[1] if second else first)

@@ -405,3 +405,13 @@ def test_grid_readers_point_to_the_scattered_reader(tmp_path):
                                          r"grid .*read them with load_scattered"):
         load_grid(tmp_path / "xyz.npz")
     assert len(load_scattered(tmp_path / "pts.csv").x) == len(load_scattered(tmp_path / "one.npz").x) == 20
+
+
+def test_a_header_after_many_comment_lines_is_found(tmp_path):
+    x, y, z = cloud()
+    path = tmp_path / "long.xyz"
+    path.write_text("# exported by a scanner\n" * 10_000 + "x y z\n" + lines(x, y, z, sep=" "))   # 240 KB first
+    np.testing.assert_allclose(load_scattered(path).z, z)
+    path.write_text("# exported by a scanner\n" * 50_000 + lines(x, y, z, sep=" "))             # beyond 1 MiB
+    with pytest.raises(ValueError, match=r"long.xyz': holds no data lines \(only comments or blank lines\)"):
+        load_scattered(path)
