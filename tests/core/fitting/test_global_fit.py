@@ -1,13 +1,15 @@
-"""method='global' and smoothing: exact C¹, interpolation, reproduction, slopes, validation."""
+"""interpolate(method='global') and smooth(): exact C¹, interpolation, reproduction, slopes, validation."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trispline_core import TriSpline
+from trispline_core import SingularSystemError, TriSpline, interpolate, smooth
 from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, twist_map
 
 from ..conftest import franke, random_axis
@@ -15,6 +17,13 @@ from ..conftest import franke, random_axis
 
 def quadratic(x, y):
     return 1 + 2 * x - y + 0.5 * x ** 2 - x * y + 3 * y ** 2
+
+
+def global_fit(x, y, z, smoothing=None, **options):
+    """``(spline, report)`` of the global method: the interpolant for ``smoothing=None``, else smoothing."""
+    if smoothing is None:
+        return interpolate(x, y, z, method="global", **options)
+    return smooth(x, y, z, smoothing=smoothing, **options)
 
 
 def grid(seed, m=7, n=6):
@@ -49,7 +58,7 @@ def gradient_jumps(s, rng):
 def test_c1_and_interpolation(seed, smoothing):
     rng, x, y, (X, Y) = grid(seed)
     z = np.sin(3 * X) * np.cos(2 * Y) + 0.05 * rng.standard_normal(X.shape)
-    s = TriSpline(x, y, z, method="global", smoothing=smoothing)
+    s, report = global_fit(x, y, z, smoothing)
     scale = np.abs(s.sx).max() + np.abs(s.sy).max()
     assert gradient_jumps(s, rng) < 1e-5 * scale
     # exact C¹ through the constraint residuals too
@@ -59,10 +68,10 @@ def test_c1_and_interpolation(seed, smoothing):
     assert np.abs(c1_rows(lay) @ p).max() < 1e-9 * max(1.0, np.abs(p).max())
     assert np.allclose(p[3 * lay.N:], s.sxy[:-1, :-1].ravel(), rtol=0, atol=1e-9 * np.abs(p).max())
     np.testing.assert_allclose(s(X, Y), s.z, atol=1e-12)
-    np.testing.assert_array_equal(s.data, z)
-    np.testing.assert_allclose(s.residuals, z - s.z)
+    np.testing.assert_array_equal(report.residuals, z - s.z)          # against the data as given
     if smoothing is None:
-        assert np.abs(s.residuals).max() < 1e-12 and s.smoothing is None
+        assert np.abs(report.residuals).max() < 1e-12
+        assert report.smoothing == 0.0 and report.smoothing_by == "none" and report.method == "global"
 
 
 @pytest.mark.parametrize("smoothing", [None, 0.0, 1e-6, 10.0, "auto"])
@@ -70,9 +79,9 @@ def test_quadratic_and_plane_reproduced(smoothing):
     rng, x, y, (X, Y) = grid(3)
     xe, ye = rng.uniform(x[0], x[-1], 300), rng.uniform(y[0], y[-1], 300)
     for f in (quadratic, lambda a, b: 0.3 - a + 2 * b):
-        s = TriSpline(x, y, f(X, Y), method="global", smoothing=smoothing)
+        s, report = global_fit(x, y, f(X, Y), smoothing)
         assert np.abs(s(xe, ye) - f(xe, ye)).max() < 1e-9
-        assert isinstance(s.smoothing, (float, type(None)))
+        assert isinstance(report.smoothing, float)
 
 
 def test_energy_vanishes_exactly_on_quadratics_only():
@@ -92,11 +101,11 @@ def test_lambda_to_zero_tends_to_interpolant():
     # is the interpolant when the two agree, i.e. on axes in grid units
     x = (x - x[0]) / np.diff(x).mean()
     y = (y - y[0]) / np.diff(y).mean()
-    ref = TriSpline(x, y, z, method="global")
-    gaps = [np.abs(TriSpline(x, y, z, method="global", smoothing=lam).sx - ref.sx).max()
+    ref, _ = interpolate(x, y, z, method="global")
+    gaps = [np.abs(smooth(x, y, z, smoothing=lam)[0].sx - ref.sx).max()
             for lam in (2e-7, 2e-10, 2e-13)]          # λ is in grid units: 2352× the former λ here
     assert gaps[0] > gaps[1] > gaps[2] and gaps[2] < 1e-3 * np.abs(ref.sx).max()
-    zero = TriSpline(x, y, z, method="global", smoothing=0.0)
+    zero, _ = smooth(x, y, z, smoothing=0.0)
     np.testing.assert_allclose(zero.sx, ref.sx, atol=1e-12 * np.abs(ref.sx).max())
 
 
@@ -109,8 +118,8 @@ def test_noisy_franke_global_beats_recursion():
     z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
     xe = np.linspace(0, 1, 101)
     fe = franke(xe[:, None], xe[None, :])
-    err = {m: np.abs(TriSpline(x, y, z, method=m).grid(xe, xe) - fe).max() for m in ("recursion", "global")}
-    auto = np.abs(TriSpline(x, y, z, method="global", smoothing="auto").grid(xe, xe) - fe).max()
+    err = {m: np.abs(interpolate(x, y, z, method=m)[0].grid(xe, xe) - fe).max() for m in ("recursion", "global")}
+    auto = np.abs(smooth(x, y, z, smoothing="auto")[0].grid(xe, xe) - fe).max()
     assert err["global"] < 0.5 * err["recursion"]
     assert auto < 0.5 * err["global"]
 
@@ -123,13 +132,12 @@ def test_slopes_met_at_nodes_and_along_side():
     slopes = {"sx_left": lambda t: fx(x[0], t), "sy_top": lambda t: fy(t, y[-1]),
               "sy_bottom": fy(x, y[0]), "sx_right": fx(x[-1], y)}
     for smoothing in (None, 1e-6):
-        s = TriSpline(x, y, f(X, Y) + 0.01 * rng.standard_normal(X.shape), method="global",
-                      smoothing=smoothing, slopes=slopes)
+        s, _ = global_fit(x, y, f(X, Y) + 0.01 * rng.standard_normal(X.shape), smoothing, slopes=slopes)
         assert np.abs(s(x[0], y, nu=(1, 0)) - fx(x[0], y)).max() < 1e-9
         assert np.abs(s(x[-1], y, nu=(1, 0)) - fx(x[-1], y)).max() < 1e-9
         assert np.abs(s(x, y[0], nu=(0, 1)) - fy(x, y[0])).max() < 1e-9
         assert np.abs(s(x, y[-1], nu=(0, 1)) - fy(x, y[-1])).max() < 1e-9
-    tang = TriSpline(x, y, f(X, Y), method="global", slopes={"sy_left": fy(x[0], y), "sx_bottom": fx(x, y[0])})
+    tang, _ = interpolate(x, y, f(X, Y), method="global", slopes={"sy_left": fy(x[0], y), "sx_bottom": fx(x, y[0])})
     assert np.abs(tang.sy[0] - fy(x[0], y)).max() < 1e-9 and np.abs(tang.sx[:, 0] - fx(x, y[0])).max() < 1e-9
 
 
@@ -139,7 +147,7 @@ def test_last_twists_exact_for_cubics():
     sx, sy, sxy = 3 * X ** 2 + Y ** 2 - X * Y, 2 * X * Y - 0.5 * X ** 2 + 3 * Y ** 2, 2 * Y - X
     out = _fill_twists(x, y, sxy[:-1, :-1], sx, sy)
     np.testing.assert_allclose(out, sxy, atol=1e-10)
-    s = TriSpline(x, y, np.sin(X + 2 * Y), method="global")
+    s, _ = interpolate(x, y, np.sin(X + 2 * Y), method="global")
     m, n = s.cells
     np.testing.assert_allclose(s.sxy[m, :n], 2 * (s.sy[m, :n] - s.sy[m - 1, :n]) / (x[-1] - x[-2])
                                - s.sxy[m - 1, :n])
@@ -148,17 +156,17 @@ def test_last_twists_exact_for_cubics():
 def test_bad_options_raise():
     _, x, y, (X, Y) = grid(19)
     z = quadratic(X, Y)
-    g = lambda **kw: TriSpline(x, y, z, method="global", **kw)
+    g = lambda **kw: interpolate(x, y, z, method="global", **kw)
     with pytest.raises(ValueError, match="unknown `smoothing` 'gcv'"):
-        g(smoothing="gcv")
+        smooth(x, y, z, smoothing="gcv")
     with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
-        g(smoothing=-1.0)
+        smooth(x, y, z, smoothing=-1.0)
     with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
-        g(smoothing=np.inf)
+        smooth(x, y, z, smoothing=np.inf)
     with pytest.raises(TypeError, match="`smoothing` must be None"):
-        g(smoothing=True)
+        smooth(x, y, z, smoothing=True)
     with pytest.raises(TypeError, match="`smoothing` must be None"):
-        g(smoothing=[1.0])
+        smooth(x, y, z, smoothing=[1.0])
     with pytest.raises(TypeError, match="`slopes` must be None or a mapping"):
         g(slopes=[1, 2])
     with pytest.raises(ValueError, match="unknown `slopes` key.*'sxy_left'.*allowed: sx_left"):
@@ -175,19 +183,22 @@ def test_bad_options_raise():
              ("sx_left", "sx_right", "sx_bottom", "sx_top", "sy_left", "sy_right", "sy_bottom", "sy_top")}
     with pytest.raises(ValueError, match="prescribe 52 independent values but the C¹ space leaves only 41"):
         g(slopes=every)
-    with pytest.raises(ValueError, match="`boundary` must be 'auto'"):
+    with pytest.raises(ValueError, match=r"`boundary` belongs to the recursion \(method='recursion'\); "
+                                         r"method='global' chooses all slopes itself.*prescribe side derivatives "
+                                         "with `slopes=` instead"):
         g(boundary={"sx_bottom": 0})
     with pytest.raises(ValueError, match="at least 2 cells along each axis.*got 1×6 cells"):
-        TriSpline(x[:2], y, z[:2], method="global")
+        interpolate(x[:2], y, z[:2], method="global")
 
 
 # --------------------------------------------------------------------------- the iterative (null-space) solver
 
-from trispline_core.fitting import global_fit as global_mod  # noqa: E402
+from trispline_core.fitting import problem as problem_mod  # noqa: E402
+from trispline_core.fitting import solvers  # noqa: E402
 from trispline_core.fitting.cg import NullSpace  # noqa: E402
 from trispline_core.fitting.energy_kernels import energy_apply  # noqa: E402
-from trispline_core.fitting.global_fit import DIRECT_MAX_NODES, fit_global  # noqa: E402
 from trispline_core.fitting.seeds import free_layout  # noqa: E402
+from trispline_core.fitting.solvers import DIRECT_MAX_NODES  # noqa: E402
 
 
 def _p_vector(z, sx, sy, t):
@@ -255,26 +266,22 @@ def test_energy_kernel_matches_assembled_energy():
 def test_iterative_agrees_with_direct(seed):
     rng, x, y, (X, Y) = grid(seed, 14, 11)
     z = franke(X, Y) + 0.01 * rng.standard_normal(X.shape)
-    d = fit_global(x, y, z, solver="direct")
-    it = fit_global(x, y, z, solver="iterative", tol=1e-10)
-    assert it.solver_info.solver == "iterative" and 0 < it.solver_info.iterations
-    assert it.solver_info.residual <= 1e-10
+    d, _ = interpolate(x, y, z, method="global", solver="direct")
+    it, report = interpolate(x, y, z, method="global", solver="iterative", tol=1e-10)
+    assert report.solver == "iterative" and 0 < report.iterations
+    assert report.residual_norm <= 1e-10
     for name in ("sx", "sy", "sxy"):
         ref = getattr(d, name)
         assert np.abs(getattr(it, name) - ref).max() < 1e-6 * np.abs(ref).max()
     xe, ye = rng.uniform(x[0], x[-1], 400), rng.uniform(y[0], y[-1], 400)
-    vals = []
-    for fit in (d, it):
-        s = TriSpline(x, y, z)                  # a shell whose parameters are replaced
-        s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
-        vals.append(s(xe, ye))
+    vals = [fit(xe, ye) for fit in (d, it)]
     assert np.abs(vals[0] - vals[1]).max() < 1e-6 * np.ptp(z)
 
 
 def test_iterative_interpolates_and_is_c1():
     rng, x, y, (X, Y) = grid(10, 12, 9)
     z = np.sin(3 * X) * np.cos(2 * Y) + 0.05 * rng.standard_normal(X.shape)
-    fit = fit_global(x, y, z, solver="iterative")
+    fit, _ = interpolate(x, y, z, method="global", solver="iterative")
     np.testing.assert_array_equal(fit.z, z)
     lay = Layout(x, y)
     p = twist_map(lay) @ np.r_[fit.z.ravel(), fit.sx.ravel(), fit.sy.ravel()]
@@ -286,10 +293,8 @@ def test_iterative_reproduces_planes_and_quadratics():
     rng, x, y, (X, Y) = grid(12, 10, 12)
     xe, ye = rng.uniform(x[0], x[-1], 300), rng.uniform(y[0], y[-1], 300)
     for f in (quadratic, lambda a, b: 0.3 - a + 2 * b):
-        fit = fit_global(x, y, f(X, Y), solver="iterative")
-        assert fit.solver_info.iterations <= 1        # the quadratic is split off exactly
-        s = TriSpline(x, y, f(X, Y))
-        s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
+        s, report = interpolate(x, y, f(X, Y), method="global", solver="iterative")
+        assert report.solver == "iterative" and report.iterations <= 1     # the quadratic is split off exactly
         assert np.abs(s(xe, ye) - f(xe, ye)).max() < 1e-9
 
 
@@ -297,10 +302,10 @@ def test_auto_uses_iterative_on_big_grids():
     x = np.linspace(0, 1, 81)
     X, Y = np.meshgrid(x, x, indexing="ij")
     z = franke(X, Y)
-    assert x.size ** 2 >= global_mod.ITERATIVE_FROM
-    fit = fit_global(x, x, z)
-    assert fit.solver_info.solver == "iterative"
-    s = TriSpline(x, x, z, method="global")
+    assert x.size ** 2 >= solvers.ITERATIVE_FROM
+    fit, report = interpolate(x, x, z, method="global")
+    assert report.solver == "iterative"
+    s = TriSpline(x, x, z, method="global")           # the shorthand of interpolate()
     np.testing.assert_allclose(s.sx, fit.sx, rtol=0, atol=1e-6 * np.abs(fit.sx).max())
     np.testing.assert_allclose(s(X, Y), z, rtol=0, atol=1e-12)
 
@@ -309,15 +314,14 @@ def test_solver_options_and_size_limits_raise():
     _, x, y, (X, Y) = grid(19)
     z = quadratic(X, Y)
     with pytest.raises(ValueError, match="unknown `solver` 'lu'; allowed: 'auto', 'direct', 'iterative'"):
-        fit_global(x, y, z, solver="lu")
-    limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
+        interpolate(x, y, z, method="global", solver="lu")
     with pytest.raises(ValueError, match=r"solver='iterative' interpolates \(with or without slopes\).*"
                                          "leave solver='auto'"):
-        fit_global(x, y, z, solver="iterative", smoothing=1e-3)
+        smooth(x, y, z, solver="iterative", smoothing=1e-3)
     with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 2.0"):
-        fit_global(x, y, z, solver="iterative", tol=2.0)
+        interpolate(x, y, z, method="global", solver="iterative", tol=2.0)
     with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
-        fit_global(x, y, z, solver="iterative", tol="1e-8")
+        interpolate(x, y, z, method="global", solver="iterative", tol="1e-8")
     rng = np.random.default_rng(1)
     with pytest.raises(ValueError, match="did not reach the relative residual 1e-12 in 3 conjugate-gradient"):
         NullSpace(x, y).minimise(rng.standard_normal(z.shape), 1e-12, maxiter=3)
@@ -325,32 +329,31 @@ def test_solver_options_and_size_limits_raise():
     assert big.size ** 2 > DIRECT_MAX_NODES
     with pytest.raises(ValueError, match=f"direct global solve is limited to {DIRECT_MAX_NODES} nodes.*"
                                          "interpolate with smoothing=None"):
-        fit_global(big, big, np.zeros((big.size, big.size)), solver="direct")
-    limit = global_mod.DIRECT_SMOOTHING_MAX_NODES
+        interpolate(big, big, np.zeros((big.size, big.size)), method="global", solver="direct")
+    limit = solvers.DIRECT_SMOOTHING_MAX_NODES
     mid = np.linspace(0, 1, int(np.sqrt(limit)) + 1)
     mid[1] *= 1.5                      # uneven: uniform grids smooth with the local solver at any size
     assert limit < DIRECT_MAX_NODES and mid.size ** 2 > limit
     with pytest.raises(ValueError, match=f"direct global solve is limited to {limit} nodes "
                                          r"\(about 301² nodes with smoothing.*use a coarser grid"):
-        fit_global(mid, mid, np.zeros((mid.size, mid.size)), smoothing=1e-3)
+        smooth(mid, mid, np.zeros((mid.size, mid.size)), smoothing=1e-3)
 
 
 def test_auto_smoothing_refuses_uneven_grids_it_would_take_too_long_on():
-    from trispline_core.fitting.global_fit import AUTO_MAX_NODES
+    from trispline_core.fitting.solvers import AUTO_MAX_NODES
     n = int(np.ceil(np.sqrt(AUTO_MAX_NODES))) + 1
     x = np.linspace(0, 1, n)
     x[1] *= 1.5                        # uneven: the direct path (uniform grids take the local solver)
     with pytest.raises(ValueError, match=f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes.*"
                                          "resample it to evenly spaced nodes"):
-        TriSpline(x, x, np.zeros((n, n)), method="global", smoothing="auto")
+        smooth(x, x, np.zeros((n, n)), smoothing="auto")
 
 
 def test_iterative_solve_refuses_grids_beyond_its_limit(monkeypatch):
-    from trispline_core.fitting import global_fit as _global
-    monkeypatch.setattr(_global, "ITERATIVE_MAX_NODES", 100)
+    monkeypatch.setattr(solvers, "ITERATIVE_MAX_NODES", 100)
     x = np.linspace(0, 1, 11)
     with pytest.raises(ValueError, match=r"the iterative global solve is limited to 100 nodes"):
-        TriSpline(x, x, np.zeros((11, 11)), method="global", solver="iterative")
+        interpolate(x, x, np.zeros((11, 11)), method="global", solver="iterative")
 
 
 # --------------------------------------------------------------------------- the direct solve (fit/direct.py)
@@ -369,8 +372,8 @@ def test_nested_dissection_order_gives_the_colamd_fit(monkeypatch, smoothing, sl
         real(self, *args, **kw)
         seen.append(self.perm is not None)
     monkeypatch.setattr(direct.KKT, "__init__", spy)
-    new = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=global_mod.prescribed(x, y, slopes))
-    old = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=global_mod.prescribed(x, y, slopes),
+    new = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=problem_mod.prescribed(x, y, slopes))
+    old = direct.fit_direct(x, y, z, smoothing=smoothing, prescribed=problem_mod.prescribed(x, y, slopes),
                             order="colamd")
     assert seen == [True, False]
     for name in ("z", "sx", "sy", "sxy"):
@@ -387,13 +390,13 @@ def test_slopes_that_contradict_the_c1_space_raise():
     ones = {k: np.ones(len(y) if k.endswith(("left", "right")) else len(x)) for k in keys}
     with pytest.raises(ValueError, match=r"the prescribed `slopes` cannot all be honoured with the "
                                          r"C¹ conditions: slopes\['s[xy]_\w+'\]\[\d+\] is missed by"):
-        TriSpline(x, y, rng.standard_normal(X.shape), method="global", slopes=ones)
+        interpolate(x, y, rng.standard_normal(X.shape), method="global", slopes=ones)
     f = lambda a, b: a ** 3 - 2 * a * b ** 2 + b ** 3 + a * b
     fx = lambda a, b: 3 * a ** 2 - 2 * b ** 2 + b
     fy = lambda a, b: -4 * a * b + 3 * b ** 2 + a
     exact = {"sx_left": fx(x[0], y), "sx_right": fx(x[-1], y), "sy_left": fy(x[0], y),
              "sy_right": fy(x[-1], y), "sy_bottom": fy(x, y[0])}
-    s = TriSpline(x, y, f(X, Y), method="global", slopes=exact)
+    s, _ = interpolate(x, y, f(X, Y), method="global", slopes=exact)
     np.testing.assert_allclose(s.sy[:, 0], fy(x, y[0]), atol=1e-9)
 
 
@@ -402,33 +405,41 @@ def test_slopes_that_contradict_the_c1_space_raise():
 def test_order_is_the_recursions_and_the_report_always_exists():
     _, x, y, (X, Y) = grid(31)
     z = np.sin(X + 2 * Y)
-    with pytest.raises(ValueError, match=r"`order` is the recursion's marching order; method='global' takes none"):
-        TriSpline(x, y, z, method="global", order="columns")
-    rec = TriSpline(x, y, z)
-    glo = TriSpline(x, y, z, method="global")
-    par = TriSpline.from_parameters(x, y, z, rec.sx, rec.sy, rec.sxy)
-    assert rec.order == "columns" and glo.order is None
-    for name in ("data", "residuals", "smoothing", "gcv", "slopes", "solver_info"):
-        assert getattr(rec, name) is None and getattr(par, name) is None
-    assert glo.solver_info.solver == "direct" and glo.slopes == {}
+    with pytest.raises(ValueError, match=r"`order` belongs to the recursion \(method='recursion'\); "
+                                         r"method='global' chooses all slopes itself \(got order='columns'\)"):
+        interpolate(x, y, z, method="global", order="columns")
+    rec, rec_report = interpolate(x, y, z)
+    glo, glo_report = interpolate(x, y, z, method="global")
+    par = TriSpline(x, y, z, rec.sx, rec.sy, rec.sxy)
+    assert rec_report.order == "columns" and glo_report.order == ""
+    # the report belongs to the fit, the evaluator knows nothing of how it was fitted
+    for name in ("method", "data", "residuals", "smoothing", "gcv", "slopes", "solver_info", "order", "boundary",
+                 "seam_angles"):
+        assert not any(hasattr(s, name) for s in (rec, glo, par)), name
+    for report in (rec_report, glo_report):
+        assert all(getattr(report, f.name) is not None for f in dataclasses.fields(report))
+    assert rec_report.smoothing == 0.0 and np.isnan(rec_report.gcv) and rec_report.slopes == {}
+    assert rec_report.solver == "recursion" and np.array_equal(rec_report.residuals, np.zeros(z.shape))
+    assert glo_report.solver == "direct" and glo_report.slopes == {}
 
 
 def test_auto_falls_back_on_convergence_errors_only(monkeypatch):
     from trispline_core import ConvergenceError
-    from trispline_core.fitting import global_fit
     x = np.linspace(0, 1, 81)                                        # square cells, 6561 nodes
     z = np.sin(3 * x[:, None] + 2 * x[None, :])
 
     def bug(*args, **kw):
         raise ValueError("a bug in the iterative path")
-    monkeypatch.setattr(global_fit, "fit_iterative", bug)
+    monkeypatch.setattr(solvers, "fit_iterative", bug)
     with pytest.raises(ValueError, match="a bug in the iterative path"):
-        fit_global(x, x, z)
+        interpolate(x, x, z, method="global")
 
     def slow(*args, **kw):
         raise ConvergenceError("did not converge")
-    monkeypatch.setattr(global_fit, "fit_iterative", slow)
-    assert fit_global(x, x, z).solver_info.solver == "direct"
+    monkeypatch.setattr(solvers, "fit_iterative", slow)
+    _, report = interpolate(x, x, z, method="global")
+    assert report.solver == "direct"
+    assert "did not converge" in report.fallback and "solved directly" in report.fallback
     assert issubclass(ConvergenceError, ValueError)
 
 
@@ -438,10 +449,10 @@ def test_superlu_failures_say_what_failed():
     from trispline_core.fitting.direct import KKT
     H = sps.csr_matrix((4, 4))
     A = sps.csr_matrix(np.ones((1, 4)))
-    with pytest.raises(ValueError, match=r"the KKT matrix of the global fit is singular \(SuperLU: .*\): "
-                                         r"no `slopes` were given"):
+    with pytest.raises(SingularSystemError, match=r"the KKT matrix of the global fit is singular \(SuperLU: .*\): "
+                                                  r"no `slopes` were given"):
         KKT(H, A, order="colamd")
-    with pytest.raises(ValueError, match=r"is singular \(SuperLU: .*\): the prescribed `slopes` cannot"):
+    with pytest.raises(SingularSystemError, match=r"is singular \(SuperLU: .*\): the prescribed `slopes` cannot"):
         KKT(H, A, order="colamd", slopes_given=True)
 
 
@@ -462,8 +473,8 @@ def test_a_flat_neighbour_is_met_along_the_whole_seam_not_only_at_the_nodes():
                 sy_bottom=np.zeros_like(x))
     cross = dict(sx_left=np.zeros_like(y), sy_bottom=np.zeros_like(x))
     for slopes in (both, cross):
-        s = TriSpline(x, y, z, method="global", slopes=slopes)
-        angles = s.seam_angles()
+        s, report = interpolate(x, y, z, method="global", slopes=slopes)
+        angles = report.seam_angles
         assert set(angles) == {"left", "bottom"} and max(angles.values()) < 1e-9
         t = np.linspace(0, 30, 1201)
         assert np.abs(s(np.zeros_like(t), t, nu=(1, 0))).max() < 1e-9       # ∂S/∂x = 0 on the whole side
@@ -474,23 +485,24 @@ def test_a_tilted_plane_and_a_quadratic_target_are_met_along_the_seam():
     plane = lambda a, b: 5 + 0.1 * a - 0.05 * b
     z = z - 5 + plane(X, Y) * 1.0
     z[0, :] = plane(0.0, y)                                     # the neighbour's heights on the side
-    s = TriSpline(x, y, z, method="global", slopes=dict(sx_left=lambda t: 0.1 + 0 * t, sy_left=lambda t: -0.05 + 0 * t))
-    assert s.seam_angles()["left"] < 1e-9
+    s, report = interpolate(x, y, z, method="global",
+                            slopes=dict(sx_left=lambda t: 0.1 + 0 * t, sy_left=lambda t: -0.05 + 0 * t))
+    assert report.seam_angles["left"] < 1e-9
     quad = lambda t: 0.02 + 1e-3 * t - 2e-5 * t ** 2              # a cross slope quadratic along the side
-    s = TriSpline(x, y, z, method="global", slopes=dict(sx_right=quad))
-    assert s.seam_angles()["right"] < 1e-9
+    s, report = interpolate(x, y, z, method="global", slopes=dict(sx_right=quad))
+    assert report.seam_angles["right"] < 1e-9
     t = np.linspace(0, 30, 901)
     np.testing.assert_allclose(s(np.full_like(t, 40.0), t, nu=(1, 0)), quad(t), rtol=0, atol=1e-10)
-    arr = TriSpline(x, y, z, method="global", slopes=dict(sx_right=quad(y)))      # node values only
-    assert arr.seam_angles()["right"] < 1e-9                   # the cubic through them is the quadratic
+    _, arr = interpolate(x, y, z, method="global", slopes=dict(sx_right=quad(y)))      # node values only
+    assert arr.seam_angles["right"] < 1e-9                   # the cubic through them is the quadratic
 
 
 def test_targets_the_space_cannot_meet_between_nodes_are_met_at_the_nodes_and_reported():
     x, y, X, Y, z = _bump(2)
     wavy = lambda t: 0.05 * np.sin(t / 3)                      # no quadratic along the chained left side
-    s = TriSpline(x, y, z, method="global", slopes=dict(sx_left=wavy, sy_bottom=np.zeros_like(x)))
+    s, report = interpolate(x, y, z, method="global", slopes=dict(sx_left=wavy, sy_bottom=np.zeros_like(x)))
     np.testing.assert_allclose(s.sx[0], wavy(y), rtol=0, atol=1e-9)
-    angles = s.seam_angles()
+    angles = report.seam_angles
     assert angles["bottom"] < 1e-9                             # kept: the bottom side can be met
     assert angles["left"] > 1e-4                               # honest: the left one cannot
 
@@ -500,10 +512,11 @@ def test_seam_angles_read_callables_as_given():
     y = np.linspace(0, 1, 7)
     X, Y = np.meshgrid(x, y, indexing="ij")
     target = lambda t: np.sin(6 * t)
-    s = TriSpline(x, y, np.sin(X) * Y, method="global", slopes=dict(sy_bottom=target))
+    s, report = interpolate(x, y, np.sin(X) * Y, method="global", slopes=dict(sy_bottom=target))
     t = np.linspace(0, 1, 5 * 64 + 1)
     _, sx, sy = s.value_and_gradient(t, np.zeros_like(t))
     ns = np.stack([-sx, -sy, np.ones_like(t)], -1)
     nt = np.stack([-sx, -target(t), np.ones_like(t)], -1)
     direct = np.arctan2(np.linalg.norm(np.cross(ns, nt), axis=-1), np.sum(ns * nt, axis=-1)).max()
-    assert s.seam_angles(64)["bottom"] == pytest.approx(direct, rel=1e-6)
+    assert problem_mod.seam_angles(s, dict(sy_bottom=target), 64)["bottom"] == pytest.approx(direct, rel=1e-6)
+    assert report.seam_angles == problem_mod.seam_angles(s, dict(sy_bottom=target))     # 16 samples per edge
