@@ -1,4 +1,4 @@
-"""The matrix-free global solve (fit/seeds.py, march.py, gram.py, cg.py): march rules for slopes, Gram products."""
+"""The matrix-free global solve (fitting/seeds.py, march.py, gram.py, cg.py): march rules for slopes, Gram products."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trispline_core import ConvergenceError, TriSpline
+from trispline_core import ConvergenceError, UnsupportedSlopesError, interpolate
 from trispline_core.fitting.cg import NullSpace
 from trispline_core.fitting.energy import Layout, c1_rows, twist_map
 from trispline_core.fitting.energy import node_spacing as _node_spacing
-from trispline_core.fitting.global_fit import fit_global
+from trispline_core.fitting.problem import make_problem, prescribed
 from trispline_core.fitting.seeds import SX, SY, TW, Seeds, plan
 
 from ..conftest import random_axis
@@ -113,10 +113,10 @@ def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
     """The half turn is no symmetry of the patches (each cell's twist sits at its lower-left node)."""
     rng, x, y = _grid(7, 7, 6)
     z = rng.standard_normal((8, 7))
-    a = fit_global(x, y, z, solver="direct")
-    t = fit_global(y, x, z.T.copy(), solver="direct")
+    a, _ = interpolate(x, y, z, method="global", solver="direct")
+    t, _ = interpolate(y, x, z.T.copy(), method="global", solver="direct")
     assert np.abs(a.sx - t.sy.T).max() < 1e-9 * np.abs(a.sx).max()
-    h = fit_global(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), solver="direct")     # the half turn
+    h, _ = interpolate(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), method="global", solver="direct")   # the half turn
     assert np.abs(a.sx + h.sx[::-1, ::-1]).max() > 1e-3 * np.abs(a.sx).max()
 
 
@@ -141,26 +141,24 @@ def test_iterative_slopes_agree_with_direct_and_are_met(combo):
     z = np.sin(2 * X + Y) + 0.3 * X * Y ** 2 + 0.02 * rng.standard_normal(X.shape)
     slopes = {k: _side_values(k, x, y) for k in combo}
     plan(*_nodes(x, y, slopes))                                 # the march takes them
-    it = fit_global(x, y, z, slopes=slopes, solver="iterative", tol=1e-11)
+    it, _ = interpolate(x, y, z, method="global", slopes=slopes, solver="iterative", tol=1e-11)
     # the iterative solve meets slopes at the nodes only: compare with the direct solve of
     # the same problem (solver='direct' also prescribes the cross slope's edge midpoints)
     from trispline_core.fitting.direct import fit_direct
-    from trispline_core.fitting.global_fit import prescribed
     d = fit_direct(x, y, z, prescribed=prescribed(x, y, slopes))
     for name in ("sx", "sy", "sxy"):
         ref = getattr(d, name)
         assert np.abs(getattr(it, name) - ref).max() < 1e-7 * np.abs(ref).max(), name
-    s = TriSpline(x, y, z, method="global", slopes=slopes, solver="iterative")
+    s, report = interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
     for key in combo:
         deriv, side = key.split("_")
         nu = (1, 0) if deriv == "sx" else (0, 1)
         px, py = {"left": (x[0], y), "right": (x[-1], y), "bottom": (x, y[0]), "top": (x, y[-1])}[side]
         assert np.abs(s(px, py, nu=nu) - slopes[key]).max() < 1e-9
-    assert set(s.slopes) == set(combo)
+    assert set(report.slopes) == set(combo)
 
 
 def _nodes(x, y, slopes):
-    from trispline_core.fitting.global_fit import prescribed
     sxn, syn, _, _ = prescribed(x, y, slopes)
     return sxn, syn
 
@@ -172,10 +170,10 @@ def test_iterative_refuses_what_its_march_cannot_take(combo):
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(X + Y)
     slopes = {k: _side_values(k, x, y) for k in combo}
-    with pytest.raises(ValueError, match=r"solver='iterative' cannot honour these `slopes` \(.*\): "
-                                         r".*use solver='direct'"):
-        fit_global(x, y, z, slopes=slopes, solver="iterative")
-    d = fit_global(x, y, z, slopes=slopes, solver="direct")        # the KKT system takes them
+    with pytest.raises(UnsupportedSlopesError, match=r"solver='iterative' cannot honour these `slopes` \(.*\): "
+                                                     r".*use solver='direct'"):
+        interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
+    d, _ = interpolate(x, y, z, method="global", slopes=slopes, solver="direct")     # the KKT system takes them
     for key in combo:
         deriv, side = key.split("_")
         arr = d.sx if deriv == "sx" else d.sy
@@ -188,44 +186,44 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
     z = np.zeros((6, 5))
     slopes = {"sx_left": np.zeros(5), "sx_bottom": np.ones(6)}
     with pytest.raises(ValueError, match="inconsistent `slopes` at a corner"):
-        fit_global(x, y, z, slopes=slopes, solver="iterative")
+        interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
 
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
-    from trispline_core.fitting import cg
-    from trispline_core.fitting import global_fit as _global
+    from trispline_core.fitting import cg, solvers
     x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)
-    assert x.size * y.size >= _global.ITERATIVE_FROM and _global._max_aspect(x, y) > _global.ASPECT_ITERATIVE
-    fit = fit_global(x, y, z)
-    assert fit.solver_info.solver == "direct"
+    assert x.size * y.size >= solvers.ITERATIVE_FROM and make_problem(x, y, z).aspect > solvers.ASPECT_ITERATIVE
+    _, report = interpolate(x, y, z, method="global")
+    assert report.solver == "direct"
     xs = np.linspace(0, 1, 81)                                      # square cells, 6561 nodes
     zs = np.sin(3 * xs[:, None] + 2 * xs[None, :])
-    assert fit_global(xs, xs, zs).solver_info.solver == "iterative"
+    assert interpolate(xs, xs, zs, method="global")[1].solver == "iterative"
     monkeypatch.setattr(cg, "MAXITER", 2)                           # CG cannot converge now
     with pytest.raises(ConvergenceError, match="did not reach the relative residual"):
-        fit_global(xs, xs, zs, solver="iterative")
-    fit = fit_global(xs, xs, zs)                                     # 'auto' falls back
-    assert fit.solver_info.solver == "direct"
+        interpolate(xs, xs, zs, method="global", solver="iterative")
+    fit, report = interpolate(xs, xs, zs, method="global")          # 'auto' falls back
+    assert report.solver == "direct" and "did not reach the relative residual" in report.fallback
     np.testing.assert_allclose(fit.z, zs, rtol=0, atol=1e-12)
 
 
 def test_slopes_the_march_cannot_take_get_advice_that_fits_the_grid(monkeypatch):
-    from trispline_core.fitting import global_fit as _global
+    from trispline_core.fitting import solvers
     x = np.linspace(0, 1, 80)
     y = np.linspace(0, 1, 81)
     z = np.zeros((80, 81))
     slopes = {"sx_right": np.zeros(81), "sy_right": np.zeros(81)}
     with pytest.raises(ValueError, match=r"cannot honour these `slopes` \(sx_right, sy_right: both derivatives "
                                          r"on the right side\).*use solver='direct' \(up to"):
-        fit_global(x, y, z, slopes=slopes, solver="iterative")
-    assert fit_global(x, y, z, slopes=slopes).solver_info.solver == "direct"       # 'auto' falls back
-    monkeypatch.setattr(_global, "DIRECT_MAX_NODES", 5000)
+        interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
+    _, report = interpolate(x, y, z, method="global", slopes=slopes)               # 'auto' falls back
+    assert report.solver == "direct" and "cannot honour these `slopes`" in report.fallback
+    monkeypatch.setattr(solvers, "DIRECT_MAX_NODES", 5000)
     with pytest.raises(ValueError, match=r"the direct solve that takes them is limited to 5000 nodes and "
                                          r"this grid has 6480: prescribe both derivatives on the left and "
                                          r"bottom sides only"):
-        fit_global(x, y, z, slopes=slopes)
+        interpolate(x, y, z, method="global", slopes=slopes)
 
 
 def test_tol_and_slope_callables_are_checked_on_every_path():
@@ -233,9 +231,9 @@ def test_tol_and_slope_callables_are_checked_on_every_path():
     z = np.zeros((6, 5))
     for solver in ("direct", "auto"):
         with pytest.raises(ValueError, match=r"`tol` must be a float in \(0, 1\), got 5.0"):
-            fit_global(x, y, z, solver=solver, tol=5.0)
+            interpolate(x, y, z, method="global", solver=solver, tol=5.0)
         with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
-            fit_global(x, y, z, solver=solver, tol="x")
+            interpolate(x, y, z, method="global", solver=solver, tol="x")
     with pytest.raises(ValueError, match=r"`slopes\['sx_left'\]` callable must return a scalar or shape "
                                          r"\(5,\) \(values at the side's nodes\), got shape \(3,\)"):
-        fit_global(x, y, z, slopes={"sx_left": lambda t: np.zeros(3)})
+        interpolate(x, y, z, method="global", slopes={"sx_left": lambda t: np.zeros(3)})
