@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from trispline_core import AUTO_MAX_NODES, TriSpline
+from trispline_core import AUTO_MAX_NODES, TriSpline, interpolate, smooth
 from trispline_core.fitting.energy import Layout, c1_rows, twist_map
 from trispline_core.fitting.local_basis import LocalBasis
 from trispline_core.fitting.smoothing import gcv_lambda
@@ -63,8 +63,8 @@ def test_local_basis_adjoint_is_the_transpose():
 
 def test_smoothing_is_exactly_c1_on_the_diagonals_and_edges():
     x, _, z = noisy(33)
-    s = TriSpline(x, x, z, method="global", smoothing=1.0)
-    assert s.solver_info.solver == "local"
+    s, report = smooth(x, x, z, smoothing=1.0)
+    assert report.solver == "local"
     h = x[1] - x[0]
     # gradient continuity across the diagonal of every cell, at its midpoint
     mids = x[:-1] + h / 2
@@ -78,11 +78,11 @@ def test_smoothing_is_exactly_c1_on_the_diagonals_and_edges():
 def test_units_do_not_change_the_fit():
     x, _, z = noisy(41)
     for smoothing in (2.0, "auto"):
-        a = TriSpline(x, x, z, method="global", smoothing=smoothing)
-        b = TriSpline(1000 * x + 5, 3 * x - 2, 1e-3 * z, method="global", smoothing=smoothing)
+        a, ra = smooth(x, x, z, smoothing=smoothing)
+        b, rb = smooth(1000 * x + 5, 3 * x - 2, 1e-3 * z, smoothing=smoothing)
         assert np.abs(1e3 * b.z - a.z).max() <= 1e-6 * np.ptp(z)
         assert np.abs(1e3 * b.sx * 1000 - a.sx).max() <= 1e-6 * np.abs(a.sx).max()
-        assert b.smoothing == pytest.approx(a.smoothing, rel=1e-6)
+        assert rb.smoothing == pytest.approx(ra.smoothing, rel=1e-6)
 
 
 def test_units_on_the_direct_path_too():
@@ -90,17 +90,17 @@ def test_units_on_the_direct_path_too():
     x = np.sort(rng.uniform(0, 1, 14))
     y = np.sort(rng.uniform(0, 2, 12))
     z = np.sin(3 * x)[:, None] * np.cos(y)[None, :] + 0.01 * rng.standard_normal((14, 12))
-    a = TriSpline(x, y, z, method="global", smoothing=0.5)
-    b = TriSpline(10 * x, 0.1 * y, 7 * z, method="global", smoothing=0.5)
-    assert a.solver_info.solver == "direct"
+    a, report = smooth(x, y, z, smoothing=0.5)
+    b, _ = smooth(10 * x, 0.1 * y, 7 * z, smoothing=0.5)
+    assert report.solver == "direct"
     assert np.abs(b.z / 7 - a.z).max() <= 1e-6 * np.ptp(z)
 
 
 def test_weights_of_one_are_no_weights_and_only_ratios_matter():
     x, _, z = noisy(33)
-    a = TriSpline(x, x, z, method="global", smoothing=3.0)
-    b = TriSpline(x, x, z, method="global", smoothing=3.0, weights=np.ones(z.shape))
-    c = TriSpline(x, x, z, method="global", smoothing=3.0, weights=np.full(z.shape, 7.5))
+    a, _ = smooth(x, x, z, smoothing=3.0)
+    b, _ = smooth(x, x, z, smoothing=3.0, weights=np.ones(z.shape))
+    c, _ = smooth(x, x, z, smoothing=3.0, weights=np.full(z.shape, 7.5))
     assert np.array_equal(a.z, b.z)
     assert np.abs(a.z - c.z).max() <= 1e-12 * np.ptp(z)
 
@@ -109,8 +109,8 @@ def test_weights_pull_the_surface_to_the_data():
     x, _, z = noisy(33)
     w = np.ones(z.shape)
     w[16, 16] = 100.0
-    a = TriSpline(x, x, z, method="global", smoothing=3.0)
-    b = TriSpline(x, x, z, method="global", smoothing=3.0, weights=w)
+    a, _ = smooth(x, x, z, smoothing=3.0)
+    b, _ = smooth(x, x, z, smoothing=3.0, weights=w)
     assert abs(b.z[16, 16] - z[16, 16]) < 0.5 * abs(a.z[16, 16] - z[16, 16])
 
 
@@ -120,19 +120,19 @@ def test_nan_voids_are_weight_zero_and_are_filled_smoothly():
     voids[20:28, 10:18] = True
     zn = np.where(voids, np.nan, z)
     w = np.where(voids, 0.0, 1.0)
-    a = TriSpline(x, x, zn, method="global", smoothing=2.0)
-    b = TriSpline(x, x, np.where(voids, 1e6, z), method="global", smoothing=2.0, weights=w)
+    a, report = smooth(x, x, zn, smoothing=2.0)
+    b, _ = smooth(x, x, np.where(voids, 1e6, z), smoothing=2.0, weights=w)
     assert np.all(np.isfinite(a.z))
     assert np.abs(a.z - b.z).max() <= 1e-9 * np.ptp(z)
     assert np.sqrt(np.mean((a.z - f)[voids] ** 2)) < 0.02        # the void follows Franke
-    assert np.all(np.isnan(a.residuals[voids]))
+    assert np.all(np.isnan(report.residuals[voids]))
 
 
 def test_auto_runs_beyond_the_direct_limit():
     nodes = int(np.sqrt(AUTO_MAX_NODES)) + 20
     x, f, z = noisy(nodes)
-    s = TriSpline(x, x, z, method="global", smoothing="auto")
-    assert s.solver_info.solver == "local" and s.gcv is not None
+    s, report = smooth(x, x, z, smoothing="auto")
+    assert report.solver == "local" and report.smoothing_by == "gcv" and np.isfinite(report.gcv)
     assert np.sqrt(np.mean((s.z - f) ** 2)) < 0.5 * np.sqrt(np.mean((z - f) ** 2))
 
 
@@ -147,18 +147,18 @@ def test_gcv_optimum_is_inside_its_range():
 
 def test_tiny_smoothing_goes_to_the_direct_solve_or_is_refused_with_advice():
     x, _, z = noisy(17)
-    assert TriSpline(x, x, z, method="global", smoothing=1e-9).solver_info.solver == "direct"
+    assert smooth(x, x, z, smoothing=1e-9)[1].solver == "direct"
     with pytest.raises(ValueError, match=r"below 1e-06.*smoothing=None"):
-        TriSpline(x, x, z, method="global", smoothing=1e-9, solver="local")
-    s = TriSpline(x, x, np.outer(x, x) ** 3, method="global", smoothing="auto")   # smooth data
-    assert s.smoothing >= 1e-6
+        smooth(x, x, z, smoothing=1e-9, solver="local")
+    _, report = smooth(x, x, np.outer(x, x) ** 3, smoothing="auto")                # smooth data
+    assert report.smoothing >= 1e-6
 
 
 def test_local_and_direct_solvers_agree_on_the_same_problem():
     x, f, z = noisy(25)
-    a = TriSpline(x, x, z, method="global", smoothing=1.0)
-    b = TriSpline(x, x, z, method="global", smoothing=1.0, solver="direct")
-    assert a.solver_info.solver == "local" and b.solver_info.solver == "direct"
+    a, ra = smooth(x, x, z, smoothing=1.0)
+    b, rb = smooth(x, x, z, smoothing=1.0, solver="direct")
+    assert ra.solver == "local" and rb.solver == "direct"
     # the local solver works on the node elements (a subspace of codimension 2m + 2n + 1)
     # (its side elements and ridges are left out): the two fits differ by a fraction of the noise
     # and are equally accurate
@@ -172,31 +172,35 @@ def test_quadratics_are_reproduced_by_every_smoothing():
     y = np.linspace(0, 1, 17)
     q = 1 + x[:, None] - 2 * y[None, :] + 0.5 * x[:, None] * y[None, :] + x[:, None] ** 2
     for smoothing in (1e-3, 1e3, "auto"):
-        s = TriSpline(x, y, q, method="global", smoothing=smoothing)
+        s, _ = smooth(x, y, q, smoothing=smoothing)
         assert np.abs(s.z - q).max() < 1e-12 * np.ptp(q)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(method="global", weights=np.ones((3, 3))), r"`weights` must have the shape of the node grid"),
-    (dict(method="global", smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
-    (dict(method="global", weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
-    (dict(method="global", smoothing=1.0, solver="local", slopes={"sx_left": 0.0}), r"solver='local' needs"),
-    (dict(method="global", solver="local"), r"solver='local' smooths"),
-])
-def test_bad_smoothing_options(kwargs, match):
+@pytest.mark.parametrize("fit, kwargs, match", [
+    (smooth, dict(weights=np.ones((3, 3))), r"`weights` must have the shape of the node grid"),
+    (smooth, dict(smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
+    (smooth, dict(smoothing=0.0, weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
+    (smooth, dict(smoothing=1.0, solver="local", slopes={"sx_left": np.zeros(9)}), r"solver='local' needs"),
+    (interpolate, dict(method="global", solver="local"), r"solver='local' smooths"),
+], ids=["weights-shape", "weights-negative", "weights-zero-interpolating", "local-slopes", "local-interpolating"])
+def test_bad_smoothing_options(fit, kwargs, match):
     x = np.linspace(0, 1, 9)
     with pytest.raises(ValueError, match=match):
-        TriSpline(x, x, np.outer(x, x), **kwargs)
+        fit(x, x, np.outer(x, x), **kwargs)
 
 
 def test_nan_messages_name_the_way_out():
     x = np.linspace(0, 1, 9)
     z = np.outer(x, x)
     z[3, 4] = np.nan
-    with pytest.raises(ValueError, match=r"z\[3, 4\] = nan .*method='global', smoothing='auto'"):
+    for method in ("recursion", "global", "auto"):
+        with pytest.raises(ValueError, match=r"z\[3, 4\] = nan \(NaN marks a void: interpolation needs every node; "
+                                             r"smooth\(x, y, z\) \(smoothing='auto'\) fills voids\)"):
+            interpolate(x, x, z, method=method)
+    with pytest.raises(ValueError, match=r"z\[3, 4\] = nan .*smooth\(x, y, z\)"):
         TriSpline(x, x, z)
-    with pytest.raises(ValueError, match=r"NaN voids in z need smoothing"):
-        TriSpline(x, x, z, method="global")
+    with pytest.raises(ValueError, match=r"NaN voids in z need smoothing.*smoothing='auto'"):
+        smooth(x, x, z, smoothing=0.0)
 
 
 @pytest.mark.parametrize("m, n", [(11, 11), (12, 17), (40, 37)])
@@ -220,8 +224,8 @@ def test_auto_on_a_grid_that_is_mostly_voids_converges():
     f = np.sin(5 * x)[:, None] * np.cos(4 * x)[None, :]
     z = np.full(f.shape, np.nan)
     z[::5, ::5] = f[::5, ::5] + 0.01 * np.random.default_rng(1).standard_normal((9, 9))
-    s = TriSpline(x, x, z, method="global", smoothing="auto")
-    assert s.solver_info.residual <= s.solver_info.tol
+    s, report = smooth(x, x, z, smoothing="auto")
+    assert report.solver == "local" and report.residual_norm <= report.tol
     assert np.sqrt(np.mean((s.z - f) ** 2)) < 0.05
 
 
@@ -230,7 +234,7 @@ def test_quadratic_data_with_voids_are_reproduced():
     q = 1 + x[:, None] - x[None, :] ** 2
     z = q.copy()
     z[::3, ::2] = np.nan
-    s = TriSpline(x, x, z, method="global", smoothing="auto")
+    s, _ = smooth(x, x, z, smoothing="auto")
     assert np.abs(s.z - q).max() < 1e-12
 
 
@@ -240,26 +244,25 @@ def test_weights_and_voids_on_uneven_grids_use_the_direct_solve():
     y = np.cumsum(rng.uniform(0.5, 1.5, 13))
     f = np.sin(x / 4)[:, None] * np.cos(y / 5)[None, :]
     z = f + 0.01 * rng.standard_normal(f.shape)
-    a = TriSpline(x, y, z, method="global", smoothing=0.5)
-    b = TriSpline(x, y, z, method="global", smoothing=0.5, weights=np.full(z.shape, 4.0))
-    assert a.solver_info.solver == b.solver_info.solver == "direct"
+    a, ra = smooth(x, y, z, smoothing=0.5)
+    b, rb = smooth(x, y, z, smoothing=0.5, weights=np.full(z.shape, 4.0))
+    assert ra.solver == rb.solver == "direct"
     assert np.abs(a.z - b.z).max() <= 1e-10 * np.ptp(z)
     voids = np.zeros(z.shape, bool)
     voids[5:8, 4:7] = True
-    c = TriSpline(x, y, np.where(voids, np.nan, z), method="global", smoothing="auto")
-    d = TriSpline(x, y, np.where(voids, 1e3, z), method="global", smoothing=c.smoothing,
-                  weights=np.where(voids, 0.0, 1.0))
+    c, rc = smooth(x, y, np.where(voids, np.nan, z), smoothing="auto")
+    d, _ = smooth(x, y, np.where(voids, 1e3, z), smoothing=rc.smoothing, weights=np.where(voids, 0.0, 1.0))
     assert np.all(np.isfinite(c.z)) and np.abs(c.z - d.z).max() <= 1e-9 * np.ptp(z)
     assert np.abs(c.z - f)[voids].max() < 0.1
-    e = TriSpline(3 * x, 0.5 * y, 2 * np.where(voids, np.nan, z), method="global", smoothing="auto")
+    e, _ = smooth(3 * x, 0.5 * y, 2 * np.where(voids, np.nan, z), smoothing="auto")
     assert np.abs(e.z / 2 - c.z).max() <= 1e-6 * np.ptp(z)
 
 
 def test_auto_on_pure_noise_is_the_least_squares_quadratic():
     x, y = np.arange(7.0), np.arange(6.0)
     z = np.random.default_rng(0).standard_normal((7, 6))
-    s = TriSpline(x, y, z, method="global", smoothing="auto")
-    assert s.smoothing == np.inf
+    s, report = smooth(x, y, z, smoothing="auto")
+    assert report.smoothing == np.inf
     X, Y = np.meshgrid(x, y, indexing="ij")
     B = np.stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y], axis=-1).reshape(-1, 6)
     q = (B @ np.linalg.lstsq(B, z.ravel(), rcond=None)[0]).reshape(z.shape)
