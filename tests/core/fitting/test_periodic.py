@@ -4,7 +4,7 @@ and the limits of the space said plainly (no C¹ interpolant on a doubly closed 
 import numpy as np
 import pytest
 
-from trispline_core import TriSpline
+from trispline_core import ConstraintError, TriSpline, interpolate, smooth
 
 R, r = 3.0, 1.0
 
@@ -36,20 +36,20 @@ def _seam_jump(s, along_x: bool) -> float:
 def test_closed_along_x_interpolates_and_is_c1_across_the_seam(m, n):
     a, c, P = torus(m, n, dv=np.pi)
     P[-1] = P[0]
-    s = TriSpline(a, c, P, method="global", periodic=(True, False))
+    s, _ = interpolate(a, c, P, method="global", periodic=(True, False))
     assert s.periodic == (True, False)
     assert np.abs(s(a[:, None], c[None, :]) - P).max() < 1e-12
     assert _seam_jump(s, True) < 1e-12
     # without closing, the same grid creases at the seam
-    t = TriSpline(a, c, P, method="global")
+    t, _ = interpolate(a, c, P, method="global")
     assert _seam_jump(t, True) > 1e-3
 
 
 def test_closed_along_y_is_the_transpose_of_closed_along_x():
     a, c, P = torus(10, 7, dv=np.pi)
     P[-1] = P[0]
-    s = TriSpline(a, c, P, method="global", periodic=(True, False))
-    t = TriSpline(c, a, np.swapaxes(P, 0, 1), method="global", periodic=(False, True))
+    s, _ = interpolate(a, c, P, method="global", periodic=(True, False))
+    t, _ = interpolate(c, a, np.swapaxes(P, 0, 1), method="global", periodic=(False, True))
     assert _seam_jump(t, False) < 1e-12
     q = np.random.default_rng(0).uniform(0, 1, (2, 40))
     xq, yq = a[0] + q[0] * (a[-1] - a[0]), c[0] + q[1] * (c[-1] - c[0])
@@ -60,15 +60,15 @@ def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
     a, c, P = torus(24, 18, jitter=0.0)
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
-    s = TriSpline(a, c, P, method="global", periodic=(True, True))
+    s, _ = interpolate(a, c, P, method="global", periodic=(True, True))
     assert np.abs(s(a[:, None], c[None, :]) - P).max() < 1e-12
     assert _seam_jump(s, True) < 1e-12 and _seam_jump(s, False) < 1e-12
     a, c, P = torus(24, 18)                                  # uneven nodes
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
     with pytest.raises(ValueError, match=r"evenly spaced nodes only.*m \+ n − 3 = 39.*'uniform'.*smoothing=1e-6"):
-        TriSpline(a, c, P, method="global", periodic=(True, True))
-    s = TriSpline(a, c, P, method="global", periodic=(True, True), smoothing=1e-6)
+        interpolate(a, c, P, method="global", periodic=(True, True))
+    s, _ = smooth(a, c, P, periodic=(True, True), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-11 and _seam_jump(s, False) < 1e-11
     assert np.abs(s(a[:, None], c[None, :]) - P).max() < 2e-3        # least squares, near the points
 
@@ -77,7 +77,7 @@ def test_functions_constant_along_the_closed_direction_are_reproduced():
     x = np.linspace(0, 1, 9)
     y = np.linspace(-1, 2, 7)
     z = np.broadcast_to(1 + 2 * y - 0.5 * y ** 2, (9, 7)).copy()
-    s = TriSpline(x, y, z, method="global", periodic=(True, False))
+    s, _ = interpolate(x, y, z, method="global", periodic=(True, False))
     xq, yq = np.meshgrid(np.linspace(0, 1, 17), np.linspace(-1, 2, 13), indexing="ij")
     np.testing.assert_allclose(s(xq, yq), 1 + 2 * yq - 0.5 * yq ** 2, rtol=0, atol=1e-12)
 
@@ -90,17 +90,19 @@ def test_closed_data_errors_name_the_fix():
     bad[-1, 2] += 0.1
     with pytest.raises(ValueError, match=r"periodic along x needs the last node row to repeat the first.*"
                                          r"z\[-1, 2\]"):
-        TriSpline(x, y, bad, method="global", periodic=(True, False))
+        interpolate(x, y, bad, method="global", periodic=(True, False))
     with pytest.raises(ValueError, match="periodic.*needs method='global'"):
-        TriSpline(x, y, z, periodic=(True, False))
+        interpolate(x, y, z, periodic=(True, False))
+    with pytest.raises(ValueError, match="periodic.*needs method='global'"):
+        TriSpline(x, y, z, periodic=(True, False))                      # the shorthand of interpolate()
     with pytest.raises(ValueError, match="a pair of bools"):
-        TriSpline(x, y, z, method="global", periodic=(1, 0))
+        interpolate(x, y, z, method="global", periodic=(1, 0))
     with pytest.raises(ValueError, match="at least 3 cells; `y` has 2"):
-        TriSpline(x, y[::2], z[:, ::2], method="global", periodic=(False, True))
+        interpolate(x, y[::2], z[:, ::2], method="global", periodic=(False, True))
     with pytest.raises(ValueError, match=r"'sx_left' names a side that the closed direction turns into a seam"):
-        TriSpline(x, y, z, method="global", periodic=(True, False), slopes=dict(sx_left=np.zeros(5)))
+        interpolate(x, y, z, method="global", periodic=(True, False), slopes=dict(sx_left=np.zeros(5)))
     with pytest.raises(ValueError, match="solved directly"):
-        TriSpline(x, y, z, method="global", periodic=(True, False), solver="iterative")
+        interpolate(x, y, z, method="global", periodic=(True, False), solver="iterative")
 
 
 def test_closed_smoothing_counts_the_repeated_row_once():
@@ -110,12 +112,12 @@ def test_closed_smoothing_counts_the_repeated_row_once():
     y = np.linspace(0, 1, 9)
     z = np.cos(2 * np.pi * x)[:, None] * (1 + y[None, :]) + 0.1 * rng.standard_normal((13, 9))
     z[-1] = z[0]
-    s = TriSpline(x, y, z, method="global", periodic=(True, False), smoothing=1.0)
+    s, _ = smooth(x, y, z, periodic=(True, False), smoothing=1.0)
     # shifting the seam by whole cells gives the same fit, shifted
     k = 5
     x2 = x.copy()
     z2 = np.vstack([z[k:-1], z[:k + 1]])
-    t = TriSpline(x2, y, z2, method="global", periodic=(True, False), smoothing=1.0)
+    t, _ = smooth(x2, y, z2, periodic=(True, False), smoothing=1.0)
     np.testing.assert_allclose(t.z[:-1], np.vstack([s.z[k:-1], s.z[:k]]), rtol=0, atol=1e-9)
 
 
@@ -153,8 +155,8 @@ def test_a_void_in_the_first_copy_of_the_repeated_row_takes_the_last_copy():
     z = np.cos(2 * np.pi * x)[:, None] + y[None, :] ** 2
     holed = z.copy()
     holed[0, 3] = np.nan                                  # the other copy, holed[-1, 3], is there
-    s = TriSpline(x, y, holed, method="global", periodic=(True, False), smoothing=1e-4)
-    t = TriSpline(x, y, z, method="global", periodic=(True, False), smoothing=1e-4)
+    s, _ = smooth(x, y, holed, periodic=(True, False), smoothing=1e-4)
+    t, _ = smooth(x, y, z, periodic=(True, False), smoothing=1e-4)
     np.testing.assert_allclose(s.z, t.z, rtol=0, atol=1e-12)
 
 
@@ -164,7 +166,7 @@ def test_closing_is_checked_per_component_of_vector_data():
     Q = np.stack([P[..., 0], 1e-3 * P[..., 1], 1e7 + 0 * P[..., 2]], axis=-1)
     Q[-1, :, 1] += 1e-3                                    # 100 % of the small component
     with pytest.raises(ValueError, match="last node row to repeat the first"):
-        TriSpline(a, c, Q, method="global", periodic=(True, False))
+        interpolate(a, c, Q, method="global", periodic=(True, False))
 
 
 def test_a_closed_grid_without_a_usable_interpolant_raises_and_smoothing_fits_it():
@@ -178,7 +180,7 @@ def test_a_closed_grid_without_a_usable_interpolant_raises_and_smoothing_fits_it
     P = np.stack([r * np.cos(T) * (1 + 0.2 * ZZ), r * np.sin(T), ZZ + 0.1 * np.sin(T)], -1)
     P[-1] = P[0]
     u, v = grid_parameters(P)
-    with pytest.raises(ValueError, match="no usable C¹ solution.*smoothing=1e-6"):
-        TriSpline(u, v, P, method="global", periodic=(True, False))
-    s = TriSpline(u, v, P, method="global", periodic=(True, False), smoothing=1e-6)
+    with pytest.raises(ConstraintError, match="no usable C¹ solution.*smoothing=1e-6"):
+        interpolate(u, v, P, method="global", periodic=(True, False))
+    s, _ = smooth(u, v, P, periodic=(True, False), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-10
