@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from trispline_core import TriSpline
+from trispline_core import TriSpline, smooth
 from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, twist_map
 from trispline_core.fitting.local_basis import LocalBasis
 from trispline_core.scheme.patches import MONOMIAL_POWERS
@@ -100,7 +100,7 @@ def test_energy_rows_against_sympy(x, y):
     z, sx, sy = (p[a * N:(a + 1) * N].reshape(shape) for a in range(3))
     sxy = np.zeros(shape)
     sxy[:-1, :-1] = p[3 * N:].reshape(len(x) - 1, len(y) - 1)
-    s = TriSpline.from_parameters(x, y, z, sx, sy, sxy)
+    s = TriSpline(x, y, z, sx, sy, sxy)
     G = energy_rows(lay)
     numeric = float(np.sum((G @ p) ** 2))
     symbolic = float(_symbolic_energy(s))
@@ -143,8 +143,8 @@ def test_direct_smoothing_minimises_the_grid_unit_objective():
     y = np.concatenate([[0.0], np.cumsum(rng.uniform(0.5, 1.5, 5))]) * 2.0
     data = _noisy(x, y / 4, 1)
     lam = 0.7
-    s = TriSpline(x, y, data, method="global", smoothing=lam, solver="direct")
-    assert s.smoothing == pytest.approx(lam)
+    s, report = smooth(x, y, data, smoothing=lam, solver="direct")
+    assert report.smoothing == pytest.approx(lam) and report.solver == "direct"
     lay, p = _grid_units(s)
     # the C¹ space: p = T q with the straight-edge conditions; Z spans it
     T = twist_map(lay)
@@ -170,9 +170,9 @@ def test_local_smoothing_minimises_the_grid_unit_objective_over_its_space():
     y = np.linspace(0.0, 0.5, n + 1)
     data = _noisy(x, 6 * y, 2)
     lam = 0.5
-    s = TriSpline(x, y, data, method="global", smoothing=lam, solver="local")
-    assert s.smoothing == pytest.approx(lam)
-    assert s.solver_info.solver == "local"
+    s, report = smooth(x, y, data, smoothing=lam, solver="local")
+    assert report.smoothing == pytest.approx(lam)
+    assert report.solver == "local"
     lay, p = _grid_units(s)
     g_data, g_energy = _gradients(lay, p, data, lam)
     basis = LocalBasis(m, n, sides=False, ridges=False)
