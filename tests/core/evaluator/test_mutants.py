@@ -30,8 +30,8 @@ def _patch_derivative(coef, ds, dt, s, t):
 def _random_spline(seed, x, y):
     rng = np.random.default_rng(seed)
     shape = (len(x), len(y))
-    return TriSpline.from_parameters(x, y, rng.normal(size=shape), rng.normal(size=shape),
-                                     rng.normal(size=shape), rng.normal(size=shape))
+    return TriSpline(x, y, rng.normal(size=shape), rng.normal(size=shape), rng.normal(size=shape),
+                     rng.normal(size=shape))
 
 
 @pytest.mark.parametrize("nu", [(2, 0), (1, 1), (0, 2)])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from trispline_core import TriSpline
+from trispline_core import TriSpline, fit, interpolate, smooth
 
 X = np.linspace(0, 1, 4)
 Y = np.linspace(0, 2, 3)
@@ -89,17 +89,24 @@ def test_bad_boundary(boundary, exc, match):
 
 
 def test_unknown_method_and_order():
-    with pytest.raises(ValueError, match=r"unknown `method` 'spline'; choose one of 'recursion', 'global'"):
-        TriSpline(X, Y, Z, method="spline")
-    with pytest.raises(ValueError, match=r"unknown `order` 'diagonal'; choose one of 'columns', 'rows'"):
-        TriSpline(X, Y, Z, order="diagonal")
+    for make in (interpolate, TriSpline):
+        with pytest.raises(ValueError, match=r"unknown `method` 'spline'; choose one of 'recursion', 'global', "
+                                             r"'auto'"):
+            make(X, Y, Z, method="spline")
+        with pytest.raises(ValueError, match=r"unknown `order` 'diagonal'; choose one of 'columns', 'rows'"):
+            make(X, Y, Z, order="diagonal")
 
 
 def test_options_that_need_the_global_method():
-    with pytest.raises(ValueError, match=r"`smoothing` needs method='global'"):
+    with pytest.raises(TypeError, match=r"TriSpline\(x, y, z\) interpolates and takes no `smoothing`; use "
+                                        r"smooth\(x, y, z, smoothing=\.\.\.\)"):
         TriSpline(X, Y, Z, smoothing=1.0)
-    with pytest.raises(ValueError, match=r"`slopes` needs method='global'"):
-        TriSpline(X, Y, Z, slopes={"sy_bottom": np.zeros(4)})
+    with pytest.raises(ValueError, match=r"`smoothing` and `weights` need method='global' or 'auto'; the "
+                                         "recursion interpolates"):
+        fit(X, Y, Z, method="recursion", smoothing=1.0)
+    for make in (interpolate, TriSpline):
+        with pytest.raises(ValueError, match=r"`slopes` needs method='global'"):
+            make(X, Y, Z, slopes={"sy_bottom": np.zeros(4)})
 
 
 def test_inputs_are_not_mutated_and_are_copied():
@@ -151,20 +158,21 @@ def test_coordinates_that_would_overflow_are_refused():
 
 
 def test_solver_options_need_the_global_method():
-    with pytest.raises(ValueError, match=r"`solver` needs method='global'"):
-        TriSpline(X, Y, Z, solver="direct")
-    with pytest.raises(ValueError, match=r"`tol` needs method='global'"):
-        TriSpline(X, Y, Z, tol=1e-6)
+    for make in (interpolate, TriSpline):
+        with pytest.raises(ValueError, match=r"`solver` needs method='global'"):
+            make(X, Y, Z, solver="direct")
+        with pytest.raises(ValueError, match=r"`tol` needs method='global'"):
+            make(X, Y, Z, tol=1e-6)
 
 
 def test_global_reports_its_solver():
     x = np.linspace(0, 1, 6)
     z = np.sin(3 * x)[:, None] * x[None, :]
     for solver in ("direct", "iterative"):
-        s = TriSpline(x, x, z, method="global", solver=solver)
-        assert s.solver_info.solver == solver
+        _, report = interpolate(x, x, z, method="global", solver=solver)
+        assert report.solver == solver and report.why == "as asked"
     with pytest.raises(ValueError, match=r"unknown `solver` 'fast'"):
-        TriSpline(x, x, z, method="global", solver="fast")
+        interpolate(x, x, z, method="global", solver="fast")
 
 
 def _data(m=6, n=5):
@@ -182,8 +190,8 @@ def test_masked_z_entries_are_missing_not_their_hidden_value():
         TriSpline(x, y, masked)                                  # the recursion needs every node
     voids = z.copy()
     voids[3, 3] = np.nan
-    fitted = TriSpline(x, y, masked, method="global", smoothing="auto")
-    expected = TriSpline(x, y, voids, method="global", smoothing="auto")
+    fitted, _ = smooth(x, y, masked, smoothing="auto")
+    expected, _ = smooth(x, y, voids, smoothing="auto")
     np.testing.assert_array_equal(fitted.z, expected.z)
     assert abs(float(fitted(3.0, 3.0)) - z[3, 3]) < 0.01
     unmasked = np.ma.masked_array(z, mask=np.zeros_like(z, dtype=bool))
@@ -194,8 +202,8 @@ def test_masked_z_entries_are_missing_not_their_hidden_value():
 def test_huge_values_are_refused_as_a_scale_problem(method):
     x, y, z = _data()
     with pytest.raises(ValueError, match=r"`z` reaches 2e\+300.*rescale z \(e.g. divide it by 1e\+300\)"):
-        TriSpline(x, y, z * 1e300, method=method)
-    s = TriSpline(x, y, z * 1e140, method=method)              # large but representable
+        interpolate(x, y, z * 1e300, method=method)
+    s, _ = interpolate(x, y, z * 1e140, method=method)         # large but representable
     assert all(np.isfinite(a).all() for a in (s.z, s.sx, s.sy, s.sxy))
 
 
@@ -204,9 +212,9 @@ def test_tiny_spacings_are_refused_as_a_scale_problem(method):
     x, y, z = _data()
     with pytest.raises(ValueError, match=r"`x` has steps down to 1e-170.*rescale the coordinates \(e.g. multiply "
                                          r"x by 1e\+170\)") as info:
-        TriSpline(x * 1e-170, y * 1e-170, z, method=method)
+        interpolate(x * 1e-170, y * 1e-170, z, method=method)
     assert "boundary" not in str(info.value) and "slopes" not in str(info.value)
-    s = TriSpline(x * 1e-90, y * 1e-90, z, method=method)
+    s, _ = interpolate(x * 1e-90, y * 1e-90, z, method=method)
     assert all(np.isfinite(a).all() for a in (s.z, s.sx, s.sy, s.sxy))
 
 
@@ -216,7 +224,7 @@ def test_values_over_tiny_steps_are_refused_before_they_overflow():
                                          r"rescale z or the coordinates"):
         TriSpline(x * 1e-60, y * 1e-60, z * 1e130)
     with pytest.raises(ValueError, match="node parameters would overflow"):
-        TriSpline.from_parameters(x * 1e-60, y * 1e-60, z * 1e130, z, z, z)
+        TriSpline(x * 1e-60, y * 1e-60, z * 1e130, z, z, z)
 
 
 def test_a_fit_that_overflows_is_reported_as_a_scale_problem():
@@ -228,3 +236,52 @@ def test_a_fit_that_overflows_is_reported_as_a_scale_problem():
                                          "rescale z or the coordinates"):
         check_fitted(x, y, z, sx, z, z)
     check_fitted(x, y, z, z, z, z)
+
+
+# --------------------------------------------------------------------------- the evaluator from node parameters
+
+def test_node_parameters_come_all_three_or_none():
+    with pytest.raises(TypeError, match=r"give all three node parameters sx, sy, sxy \(or none, to interpolate\); "
+                                        r"sxy missing"):
+        TriSpline(X, Y, Z, Z, Z)
+    with pytest.raises(TypeError, match=r"sy, sxy missing"):
+        TriSpline(X, Y, Z, sx=Z)
+    with pytest.raises(TypeError, match=r"sx missing"):
+        TriSpline(X, Y, Z, sy=Z, sxy=Z)
+
+
+def test_node_parameters_take_no_fitting_options():
+    with pytest.raises(TypeError, match=r"builds the evaluator from node parameters and takes no fitting "
+                                        r"options \(got method, solver\); fit with "
+                                        r"trispline_core.interpolate\(\) or smooth\(\)"):
+        TriSpline(X, Y, Z, Z, Z, Z, method="global", solver="direct")
+    with pytest.raises(TypeError, match=r"takes no `weights`; use smooth\(x, y, z, weights=\.\.\.\)"):
+        TriSpline(X, Y, Z, weights=np.ones((4, 3)))
+
+
+@pytest.mark.parametrize("name", ["sx", "sy", "sxy"])
+def test_bad_node_parameters_are_named(name):
+    good = dict(sx=Z, sy=Z, sxy=Z)
+    with pytest.raises(ValueError, match=rf"`{name}` must have shape \(4, 3\), got \(3, 4\)"):
+        TriSpline(X, Y, Z, **dict(good, **{name: np.zeros((3, 4))}))
+    with pytest.raises(ValueError, match=rf"`{name}` must be finite; {name}\[1, 2\] = nan"):
+        TriSpline(X, Y, Z, **dict(good, **{name: np.where(np.arange(12).reshape(4, 3) == 5, np.nan, 0.0)}))
+    with pytest.raises(TypeError, match=rf"`{name}` must be numeric"):
+        TriSpline(X, Y, Z, **dict(good, **{name: "zeros"}))
+
+
+def test_the_evaluators_closed_directions():
+    s = TriSpline(X, Y, Z, Z, Z, Z)
+    assert s.periodic == (False, False)
+    assert TriSpline(X, Y, Z, Z, Z, Z, periodic=(True, False)).periodic == (True, False)
+    assert TriSpline(X, Y, Z, Z, Z, Z, periodic=True).periodic == (True, True)
+    with pytest.raises(ValueError, match=r"`periodic` must be a pair of bools \(closed along x, closed along y\), "
+                                         r"got \(1, 0\)"):
+        TriSpline(X, Y, Z, Z, Z, Z, periodic=(1, 0))
+
+
+def test_node_parameters_are_copied():
+    sx = np.ones((4, 3))
+    s = TriSpline(X, Y, Z, sx, Z, Z)
+    sx[0, 0] = 5.0
+    assert s.sx[0, 0] == 1.0
