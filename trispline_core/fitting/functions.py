@@ -15,6 +15,8 @@ complete :class:`~trispline_core.FitReport`.
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 
 import numpy as np
@@ -172,6 +174,19 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
     return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
 
 
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
+
+
+def _user_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning raised by a callee of the calling function point at
+    the first frame outside trispline_core (the user's ``interpolate``, ``fit`` or ``TriSpline`` call,
+    however many of the package's functions lie between)."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitReport]:
     """The paper's recursion (vector values: the same recursion for each component)."""
     start = time.perf_counter()
@@ -188,9 +203,10 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
     spline = TriSpline._trusted(x, y, z, sx, sy, sxy)
     seconds = time.perf_counter() - start
     overshoot = 0.0
+    stacklevel = _user_stacklevel() if warn else 0
     for part in spline._parts:
         if warn:
-            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=3))
+            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=stacklevel))
         else:
             overshoot = max(overshoot, _ringing.overshoot(x, y, *part))
     report = FitReport(method="recursion", solver="recursion", why="the paper's recursion", fallback="",
