@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from trispline_core import RecursionRingingWarning, TriSpline
+from trispline_core import RecursionRingingWarning, TriSpline, interpolate
 from trispline_core.scheme.ringing import RINGING_THRESHOLD, overshoot, surface_range
 
 from ..conftest import franke, random_axis
@@ -115,12 +115,14 @@ def test_noisy_franke_65_rings_by_far_more_than_the_threshold():
 
 def test_the_global_method_does_not_warn_and_overshoot_uses_the_data():
     x, y, z = _franke(17, 0.01)
-    s = _silent(x, y, z, method="global")
-    value = s.overshoot()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RecursionRingingWarning)
+        s, report = interpolate(x, y, z, method="global")
+    value = report.overshoot
     assert 0 <= value < 1
-    data = z if s.data is None else s.data
     lo, hi = surface_range(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
-    assert value == pytest.approx(max(data.min() - lo, hi - data.max(), 0) / np.ptp(data), abs=1e-15)
+    assert value == pytest.approx(max(z.min() - lo, hi - z.max(), 0) / np.ptp(z), abs=1e-15)
+    assert s.overshoot(z) == value
 
 
 def test_from_parameters_has_an_overshoot_and_does_not_warn():
@@ -129,5 +131,5 @@ def test_from_parameters_has_an_overshoot_and_does_not_warn():
         s = TriSpline(*_franke(33, 0.01))
     with warnings.catch_warnings():
         warnings.simplefilter("error", RecursionRingingWarning)
-        t = TriSpline.from_parameters(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
+        t = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
     assert t.overshoot() == s.overshoot()
