@@ -90,6 +90,8 @@ class TriSpline:
     >>> s = TriSpline(x, y, z, boundary=lambda X, Y: (2 * X + Y, X, np.ones_like(X)))
     >>> round(float(s(0.3, 1.1)), 12)                    # 0.09 + 0.33: cubics are reproduced
     0.42
+    >>> round(float(s(0.3, 1.1, nu=(1, 0))), 12)         # 2x + y
+    1.7
     >>> t = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)  # the evaluator from parameters
     >>> bool(np.array_equal(t.grid(x, y), s.grid(x, y)))
     True

@@ -73,6 +73,18 @@ class FitReport:
         For each side with prescribed slopes, the worst angle (radians) between the
         surface's normal and the one the slopes ask for, nodes and in between (``{}``
         without slopes or for vector values).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from trispline_core import interpolate
+    >>> x = np.linspace(0, 1, 7); y = np.linspace(0, 1, 6)
+    >>> z = np.sin(np.pi * x)[:, None] ** 2 * y[None, :] ** 2       # flat (z = 0) at y = 0
+    >>> s, report = interpolate(x, y, z, method="global", slopes=dict(sy_bottom=np.zeros(7)))
+    >>> report.method, report.solver
+    ('global', 'direct')
+    >>> bool(report.seam_angles["bottom"] < 1e-9)                  # tangent along the whole side
+    True
     """
     method: str
     solver: str
