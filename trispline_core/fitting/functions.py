@@ -424,7 +424,11 @@ def _reject_recursion_options(boundary, order) -> None:
 
 
 def _count_voids(z) -> int:
-    arr = np.ma.filled(np.ma.asarray(z, dtype=float), np.nan) if np.ma.isMaskedArray(z) else np.asarray(z)
+    """NaN nodes of ``z`` as given (0 for what is no float array: the validation then names the problem)."""
+    try:
+        arr = np.ma.filled(np.ma.asarray(z, dtype=float), np.nan) if np.ma.isMaskedArray(z) else np.asarray(z)
+    except (TypeError, ValueError):    # ragged, or no numbers
+        return 0
     if arr.dtype.kind not in "fc":
         return 0
     bad = np.isnan(arr)
