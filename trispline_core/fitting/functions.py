@@ -166,9 +166,10 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
         return _global(x, y, z, None, None, None, None, "auto", None, why=why, fallback=fallback)
     for name, value in recursion_only.items():
         if value is not None:
+            fix = ("prescribe side derivatives with `slopes=` instead" if name == "boundary" else
+                   "leave it out (it is the recursion's marching order)")
             raise ValueError(f"`{name}` belongs to the recursion (method='recursion'); method='global' chooses "
-                             f"all slopes itself (got {name}={value!r}); prescribe side derivatives with "
-                             "`slopes=` instead")
+                             f"all slopes itself (got {name}={value!r}); {fix}")
     x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
     why = "method='auto': options only the global method takes" if method == "auto" else ""
     return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
