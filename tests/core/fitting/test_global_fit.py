@@ -406,7 +406,8 @@ def test_order_is_the_recursions_and_the_report_always_exists():
     _, x, y, (X, Y) = grid(31)
     z = np.sin(X + 2 * Y)
     with pytest.raises(ValueError, match=r"`order` belongs to the recursion \(method='recursion'\); "
-                                         r"method='global' chooses all slopes itself \(got order='columns'\)"):
+                                         r"method='global' chooses all slopes itself \(got order='columns'\); "
+                                         r"leave it out \(it is the recursion's marching order\)$"):
         interpolate(x, y, z, method="global", order="columns")
     rec, rec_report = interpolate(x, y, z)
     glo, glo_report = interpolate(x, y, z, method="global")
