@@ -15,6 +15,8 @@ complete :class:`~trispline_core.FitReport`.
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 
 import numpy as np
@@ -171,12 +173,26 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
         return _global(x, y, z, None, None, None, None, "auto", None, why=why, fallback=fallback)
     for name, value in recursion_only.items():
         if value is not None:
+            fix = ("prescribe side derivatives with `slopes=` instead" if name == "boundary" else
+                   "leave it out (it is the recursion's marching order)")
             raise ValueError(f"`{name}` belongs to the recursion (method='recursion'); method='global' chooses "
-                             f"all slopes itself (got {name}={value!r}); prescribe side derivatives with "
-                             "`slopes=` instead")
+                             f"all slopes itself (got {name}={value!r}); {fix}")
     x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
     why = "method='auto': options only the global method takes" if method == "auto" else ""
     return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
+
+
+_PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep
+
+
+def _user_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning raised by a callee of the calling function point at
+    the first frame outside trispline_core (the user's ``interpolate``, ``fit`` or ``TriSpline`` call,
+    however many of the package's functions lie between)."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(_PACKAGE):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitReport]:
@@ -195,9 +211,10 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
     spline = TriSpline._trusted(x, y, z, sx, sy, sxy)
     seconds = time.perf_counter() - start
     overshoot = 0.0
+    stacklevel = _user_stacklevel() if warn else 0
     for part in spline._parts:
         if warn:
-            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=3))
+            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=stacklevel))
         else:
             overshoot = max(overshoot, _ringing.overshoot(x, y, *part))
     report = FitReport(method="recursion", solver="recursion", why="the paper's recursion", fallback="",
@@ -586,7 +603,11 @@ def _reject_recursion_options(boundary, order) -> None:
 
 
 def _count_voids(z) -> int:
-    arr = np.ma.filled(np.ma.asarray(z, dtype=float), np.nan) if np.ma.isMaskedArray(z) else np.asarray(z)
+    """NaN nodes of ``z`` as given (0 for what is no float array: the validation then names the problem)."""
+    try:
+        arr = np.ma.filled(np.ma.asarray(z, dtype=float), np.nan) if np.ma.isMaskedArray(z) else np.asarray(z)
+    except (TypeError, ValueError):    # ragged, or no numbers
+        return 0
     if arr.dtype.kind not in "fc":
         return 0
     bad = np.isnan(arr)
