@@ -552,10 +552,11 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
     if smoothing is not None or weights is not None:
         if method == "recursion":
             name = "smoothing" if smoothing is not None else "weights"
-            raise ValueError(f"`{name}` needs method='global' or 'auto' (smoothing); the recursion interpolates")
+            raise ValueError(f"`{name}` needs method='global' or 'auto'; the recursion interpolates")
         _reject_recursion_options(boundary, order)
-        return _global(*_axes_and_values(x, y, z, "allow"), "auto" if smoothing is None else smoothing, weights,
-                       slopes, periodic, solver, tol, why=f"method={method!r} with smoothing")
+        spline, report = smooth(x, y, z, smoothing="auto" if smoothing is None else smoothing, weights=weights,
+                                slopes=slopes, periodic=periodic, solver=solver, tol=tol)
+        return spline, _replace(report, why=f"method={method!r} with smoothing; {report.why}".rstrip("; "))
     voids = _count_voids(z)
     if voids and method != "auto":
         what, fix = (("the recursion needs every node", "method='auto' or smooth(x, y, z)")
@@ -569,8 +570,9 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
         return interpolate(x, y, z, method="global", slopes=slopes, periodic=periodic, solver=solver, tol=tol)
     if voids:
         _reject_recursion_options(boundary, order)
-        return _global(*_axes_and_values(x, y, z, "allow"), "auto", None, slopes, periodic, solver, tol,
-                       why=f"method='auto': {voids:,} void{'s' * (voids > 1)} to fill")
+        spline, report = smooth(x, y, z, slopes=slopes, periodic=periodic, solver=solver, tol=tol)
+        why = f"method='auto': {voids:,} void{'s' * (voids > 1)} to fill"
+        return spline, _replace(report, why=f"{why}; {report.why}".rstrip("; "))
     if slopes is not None or periodic is not None or solver != "auto" or tol is not None:
         _reject_recursion_options(boundary, order)
         return interpolate(x, y, z, method="global", slopes=slopes, periodic=periodic, solver=solver, tol=tol)
@@ -580,8 +582,9 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
         return spline, _replace(report, why="method='auto': the recursion stays in the data's range")
     ringing = report.overshoot
     try:
-        return _global(x, y, z, "auto", None, None, None, "auto", None, why="method='auto': the recursion rang",
-                       fallback=f"the recursion overshot the data range by {ringing:.1%}")
+        spline, smoothed = smooth(x, y, z)
+        return spline, _replace(smoothed, why=f"method='auto': the recursion rang; {smoothed.why}".rstrip("; "),
+                                fallback=f"the recursion overshot the data range by {ringing:.1%}")
     except ValueError as exc:
         raise ValueError(f"the recursion's surface overshoots the data range by {ringing:.1%} (it rings), and the "
                          f"fallback smooth(x, y, z) failed: {exc}; pass method='recursion' to keep the ringing "

@@ -53,7 +53,9 @@ class FitReport:
     iterations : int
         Conjugate-gradient iterations (0 for direct solves and the recursion).
     residual_norm : float
-        The iterative solver's final relative residual (0.0 for direct solves and the recursion).
+        The solve's final relative residual: where conjugate gradients stopped, or what a direct
+        least-squares solve left after refinement (0.0 where nothing is measured: the recursion and
+        the KKT solves of the data grid).
     tol : float
         The iterative solver's stopping tolerance (0.0 for direct solves and the recursion).
     free : int

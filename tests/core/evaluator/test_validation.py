@@ -101,7 +101,7 @@ def test_options_that_need_the_global_method():
     with pytest.raises(TypeError, match=r"TriSpline\(x, y, z\) interpolates and takes no `smoothing`; use "
                                         r"smooth\(x, y, z, smoothing=\.\.\.\)"):
         TriSpline(X, Y, Z, smoothing=1.0)
-    with pytest.raises(ValueError, match=r"`smoothing` and `weights` need method='global' or 'auto'; the "
+    with pytest.raises(ValueError, match=r"`smoothing` needs method='global' or 'auto'; the "
                                          "recursion interpolates"):
         fit(X, Y, Z, method="recursion", smoothing=1.0)
     for make in (interpolate, TriSpline):

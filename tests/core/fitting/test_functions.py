@@ -141,9 +141,9 @@ def test_fit_with_smoothing_or_method_is_the_fitting_function():
 
 @pytest.mark.parametrize("options, match", [
     (dict(method="recursion", smoothing=1.0),
-     r"`smoothing` and `weights` need method='global' or 'auto'; the recursion interpolates"),
+     r"`smoothing` needs method='global' or 'auto'; the recursion interpolates"),
     (dict(method="recursion", weights=np.ones((17, 17))),
-     r"`smoothing` and `weights` need method='global' or 'auto'; the recursion interpolates"),
+     r"`weights` needs method='global' or 'auto'; the recursion interpolates"),
     (dict(smoothing="auto", boundary=lambda X, Y: (X, Y, X)),
      r"`boundary` and `order` belong to the recursion; the global method and smoothing choose all slopes "
      r"themselves \(prescribe side derivatives with `slopes=` instead\)"),

@@ -38,7 +38,7 @@ CASES = {
     "smoothing-direct-gcv": (smooth, NOISY, dict(uneven=True), "smoothing", "direct"),
     "smoothing-direct": (smooth, NOISY, dict(uneven=True, smoothing=0.5), "smoothing", "direct"),
     "smoothing-zero": (smooth, NOISY, dict(smoothing=0.0), "global", "direct"),
-    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "local"),
+    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "direct"),        # least squares with the curvature term in the voids
     "weights": (smooth, NOISY, dict(smoothing=1.0, weights=np.linspace(0.5, 2, 99).reshape(9, 11)), "smoothing",
                 "local"),
     "vector-recursion": (interpolate, VECTOR, dict(), "recursion", "recursion"),
@@ -58,7 +58,7 @@ CASES = {
     "auto-fallback": (interpolate, RINGING, dict(method="auto"), "global", "direct"),
     "fit-recursion": (fit, SMOOTH, dict(), "recursion", "recursion"),
     "fit-smoothing": (fit, RINGING, dict(), "smoothing", "local"),
-    "fit-voids": (fit, VOIDS, dict(), "smoothing", "local"),
+    "fit-voids": (fit, VOIDS, dict(), "smoothing", "direct"),
 }
 
 HINTS = typing.get_type_hints(FitReport)
@@ -132,14 +132,14 @@ def test_every_field_means_what_its_documentation_says(name):
     if solver in ("iterative", "local"):
         assert report.iterations > 0 and 0 < report.residual_norm <= report.tol < 1
     else:
-        assert report.iterations == 0 and report.residual_norm == 0.0 and report.tol == 0.0
+        assert report.iterations == 0 and 0 <= report.residual_norm <= 1e-12 and report.tol == 0.0
     free_c1 = 3 * m if "periodic" in options else 3 * m + 3 * n + 2
     if solver == "recursion":
         assert report.free == 0
     elif method == "global" and "slopes" not in options:
         assert report.free == free_c1
-    elif method == "smoothing" and solver == "direct":
-        assert report.free == free_c1 + (m + 1) * (n + 1)
+    elif method == "smoothing" and solver == "direct" and "least squares" not in report.why:
+        assert report.free == free_c1 + (m + 1) * (n + 1)         # the KKT system: every node value too
     else:
         assert 0 < report.free <= free_c1 + (m + 1) * (n + 1)
     assert report.seconds >= 0

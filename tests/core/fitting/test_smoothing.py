@@ -225,7 +225,8 @@ def test_auto_on_a_grid_that_is_mostly_voids_converges():
     z = np.full(f.shape, np.nan)
     z[::5, ::5] = f[::5, ::5] + 0.01 * np.random.default_rng(1).standard_normal((9, 9))
     s, report = smooth(x, x, z, smoothing="auto")
-    assert report.solver == "local" and report.residual_norm <= report.tol
+    assert report.solver in ("direct", "iterative") and report.voids == 41 * 41 - 81
+    assert report.residual_norm <= max(report.tol, 1e-12)
     assert np.sqrt(np.mean((s.z - f) ** 2)) < 0.05
 
 
