@@ -9,7 +9,7 @@ import numpy as np
 __all__ = ["FitReport"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FitReport:
     """What a fitting function did, complete for every method (scipy's ``OptimizeResult`` in spirit).
 
