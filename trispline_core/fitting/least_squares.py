@@ -386,45 +386,90 @@ PROBES = 16
 LOG_LAMBDA = (-8.0, 8.0)
 
 
+#: Up to this many node elements GCV is exact (a dense generalised eigendecomposition of the
+#: data term and the energy, after which every λ costs O(size)).
+DENSE_GCV_ELEMENTS = 1_600
+
+
+def _minimise(score, lo: float, hi: float, step: float = 1.0, golden_steps: int = 10) -> tuple[float, float]:
+    """``(log λ, score)`` at the minimum of ``score(log λ)``: a scan, then golden section around the best."""
+    grid = np.arange(lo, hi + 1e-9, step)
+    values = [score(g) for g in grid]
+    best = int(np.argmin(values))
+    a, c = grid[max(best - 1, 0)], grid[min(best + 1, len(grid) - 1)]
+    golden = (math.sqrt(5) - 1) / 2
+    p1, p2 = c - golden * (c - a), a + golden * (c - a)
+    f1, f2 = score(p1), score(p2)
+    for _ in range(golden_steps):
+        if f1 < f2:
+            c, p2, f2 = p2, p1, f1
+            p1 = c - golden * (c - a)
+            f1 = score(p1)
+        else:
+            a, p1, f1 = p1, p2, f2
+            p2 = a + golden * (c - a)
+            f2 = score(p2)
+    value, loglam = min((values[best], grid[best]), (f1, p1), (f2, p2))
+    return float(loglam), float(value)
+
+
 def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL, lo: float | None = None,
                       hi: float | None = None, curvature: float = 0.0,
-                      void_curvature: float = VOID_CURVATURE) -> tuple[float, float]:
+                      void_curvature: float = VOID_CURVATURE, method: str = "auto") -> tuple[float, float]:
     """``(λ, score)`` minimising GCV(λ) = n Σ w (S − z)² / (n − tr H_λ)² of the fit on ``term``.
 
-    ``n`` is the number of points with weight > 0, ``tr H_λ = tr((D + λE)⁻¹ D)`` the
-    degrees of freedom of the fit, estimated with :data:`PROBES` Rademacher probes (the
-    same probes for every λ, so the score is a smooth function of λ).  A scan in steps of
-    one decade over :data:`LOG_LAMBDA`, then golden-section steps around the best.
+    ``n`` is the number of points with weight > 0 and ``tr H_λ = tr((D + λE)⁻¹ D)`` the
+    degrees of freedom of the fit.  Two ways, by size (``method='auto'``):
+
+    * ``'dense'`` (up to :data:`DENSE_GCV_ELEMENTS` node elements): exact; one generalised
+      eigendecomposition of ``(E, D + E)`` gives the residual and the trace for every λ;
+    * ``'probes'``: one factorisation per λ, the trace by :data:`PROBES` Rademacher probes (the
+      same for every λ, so the score is smooth in λ).  Big grids choose λ on tiles of themselves
+      (:func:`.scattered.gcv_on_tiles`) rather than factorising the whole for every λ.
     """
     grid = term.grid
     M, N = grid.shape_g
     size = M * N
     n_data = float(term.count)
+    a = _quadratic(term)
+    rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(size, -1)
+    rem = float(sum(term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
+                    for c in range(rhs.shape[1])))
+    lo = LOG_LAMBDA[0] if lo is None else lo
+    hi = LOG_LAMBDA[1] if hi is None else hi
+    if method == "auto":
+        method = "dense" if size <= DENSE_GCV_ELEMENTS else "probes"
+
+    def gcv(rss, tr):
+        return n_data * max(rss, 0.0) / max(n_data - tr, 1e-9 * n_data) ** 2
+
     Dm = _data_matrix(term.D)
     E = _energy(grid.m, grid.n, curvature)
     Ev = void_energy(term.void_cells(), void_curvature)
     if Ev is not None:
         E = E + Ev
-    rng = np.random.default_rng(0)
-    probes = rng.choice([-1.0, 1.0], size=(size, PROBES))
-    Dp = Dm @ probes
-    a = _quadratic(term)
-    rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(size, -1)
-    rem = float(sum(term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
-                    for c in range(rhs.shape[1])))
-    A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
-    perm = None
-    direct = solver == "direct" or (solver == "auto" and size <= DIRECT_MAX_ELEMENTS)
-    cache: dict[float, float] = {}
+    if method == "dense":
+        from scipy.linalg import eigh
+        Dd, Ed = Dm.toarray(), E.toarray()
+        gam, V = eigh(Ed, Dd + Ed)                       # Vᵀ(D + E)V = I, VᵀEV = diag(γ), VᵀDV = I − diag(γ)
+        gam = np.clip(gam, 0.0, 1.0)
+        b2 = np.sum((V.T @ rhs) ** 2, axis=1)
 
-    def score(loglam: float) -> float:
-        key = round(loglam, 6)
-        if key in cache:
-            return cache[key]
-        nonlocal perm
-        lam = 10.0 ** loglam
-        K = (Dm + lam * E).tocsr()
-        if direct:
+        def score(loglam):
+            lam = 10.0 ** loglam
+            den = (1.0 - gam) + lam * gam
+            rss = rem - float(np.sum(b2 * (2.0 / den - (1.0 - gam) / den ** 2)))
+            return gcv(rss, 6.0 + float(np.sum((1.0 - gam) / den)))
+    else:
+        rng = np.random.default_rng(0)
+        probes = rng.choice([-1.0, 1.0], size=(size, PROBES))
+        Dp = Dm @ probes
+        A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
+        perm = None
+
+        def score(loglam):
+            nonlocal perm
+            K = (Dm + 10.0 ** loglam * E).tocsr()
             if perm is None:
                 perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
             lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
@@ -434,43 +479,16 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
                 out = np.empty_like(b)
                 out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
                 return out
-        else:
-            table = _table(curvature)
-            ca, cb = classes(M), classes(N)
-            out = np.empty((M, N))
+            g = inv(rhs)
+            rss = rem - 2 * float(np.sum(g * rhs)) + float(np.sum(g * (Dm @ g)))
+            return gcv(rss, 6.0 + float(np.mean(np.sum(probes * inv(Dp), axis=0))))
+    cache: dict[float, float] = {}
 
-            def apply(v):
-                _apply(v.reshape(M, N), term.D, table, ca, cb, lam, out)
-                return out.ravel() + lam * (Ev @ v) if Ev is not None else out.ravel().copy()
-            prec = Preconditioner(K, term.D, lam, grid.m, grid.n, levels=2, curvature=curvature)
+    def cached(loglam):
+        key = round(loglam, 6)
+        if key not in cache:
+            cache[key] = score(loglam)
+        return cache[key]
 
-            def inv(b):
-                s = float(np.abs(b).max()) or 1.0
-                return _pcg(apply, b / s, prec, tol, MAXITER)[0] * s
-        g = inv(rhs)
-        rss = max(rem - 2 * float(np.sum(g * rhs)) + float(np.sum(g * (Dm @ g))), 0.0)
-        tr = 6.0 + float(np.mean(np.sum(probes * inv(Dp), axis=0)))
-        value = n_data * rss / max(n_data - tr, 1e-9 * n_data) ** 2
-        cache[key] = value
-        return value
-
-    lo = LOG_LAMBDA[0] if lo is None else lo
-    hi = LOG_LAMBDA[1] if hi is None else hi
-    grid_l = np.arange(lo, hi + 1e-9, 1.0)
-    scores = np.array([score(g) for g in grid_l])
-    best = int(np.argmin(scores))
-    a_, c_ = grid_l[max(best - 1, 0)], grid_l[min(best + 1, len(grid_l) - 1)]
-    golden = (math.sqrt(5) - 1) / 2
-    p1, p2 = c_ - golden * (c_ - a_), a_ + golden * (c_ - a_)
-    f1, f2 = score(p1), score(p2)
-    for _ in range(10):
-        if f1 < f2:
-            c_, p2, f2 = p2, p1, f1
-            p1 = c_ - golden * (c_ - a_)
-            f1 = score(p1)
-        else:
-            a_, p1, f1 = p1, p2, f2
-            p2 = a_ + golden * (c_ - a_)
-            f2 = score(p2)
-    value, loglam = min((scores[best], grid_l[best]), (f1, p1), (f2, p2))
+    loglam, value = _minimise(cached, lo, hi, step=1.0 if method != "probes" else 2.0)
     return float(10.0 ** loglam), float(value)

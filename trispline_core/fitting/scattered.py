@@ -22,7 +22,7 @@ from .data_term import DataTerm, SplineGrid
 
 __all__ = ["smooth_scattered", "approximate_scattered", "CHUNK", "POINTS_PER_CELL", "MAX_DEFAULT_CELLS", "check_points",
            "bounding_box", "default_knots",
-           "accumulate", "deviations", "is_dask"]
+           "accumulate", "deviations", "is_dask", "gcv_on_tiles", "TILE_GCV_FROM", "TILE_CELLS", "TILES"]
 
 #: Points handled at a time (temporaries of a few tens of bytes per point).
 CHUNK = 1_000_000
@@ -209,7 +209,14 @@ def _fit(x, y, z, w, X, Y, smoothing, solver, tol, *, why, start, fallback=""):
         if not ww.sum() > 0:
             raise ValueError("no point carries data (every z is NaN or every weight 0)")
         term, points = None, (x, y, np.where(np.isfinite(zz), zz, 0.0), ww * (nodes / ww.sum()))
-    spline, lam, gcv, info = solve_on_knots(X, Y, term, points, smoothing, solver, tol)
+    model = None
+    if smoothing == "auto" and term is not None and (len(X) + 1) * (len(Y) + 1) > TILE_GCV_FROM:
+        lam_tiles = gcv_on_tiles(x, y, z, w, term.grid, nodes / raw.weight, tol)
+        why = f"{why}; {lam_tiles[2]}"
+
+        def model():
+            return lam_tiles[:2]
+    spline, lam, gcv, info = solve_on_knots(X, Y, term, points, smoothing, solver, tol, model)
     rms, mx, used = deviations(x, y, z, w, spline)
     residuals = _residuals(x, y, z, w, spline)
     lo_hi = _data_range(z, dims)
@@ -372,3 +379,58 @@ def approximate_scattered(x, y, z, *, rms: float | None = None, max_deviation: f
     why = (f"the coarsest evenly spaced spline grid within {asked} at the points: {m}×{n} cells "
            f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)")
     return spline, replace(report, why=why, seconds=time.perf_counter() - start)
+
+
+#: Spline grids beyond this many node elements choose λ by GCV on tiles of themselves.
+TILE_GCV_FROM = 40_000
+#: Tiles of ``TILE_CELLS × TILE_CELLS`` cells (GCV there is exact or cheap), at most ``TILES`` of them.
+TILE_CELLS = 40
+TILES = 4
+
+
+def gcv_on_tiles(x, y, z, w, grid: SplineGrid, scale: float, tol: float | None = None) -> tuple[float, float, str]:
+    """λ by GCV on up to :data:`TILES` tiles of :data:`TILE_CELLS`² cells of ``grid`` (the ones holding
+    the most points among evenly placed candidates), each fitted to the points inside it with the
+    same cell size and point weights (``w·scale``) as the whole, so λ means the same there; the
+    geometric median of their λ.  GCV's λ depends on the noise and on how rough the data are at
+    the grid's scale, which a tile of a statistically homogeneous field sees as the whole does.
+    Returns ``(λ, mean score, description)``."""
+    from .least_squares import gcv_least_squares
+    T = min(TILE_CELLS, grid.m, grid.n)
+    starts_i = np.unique(np.linspace(0, grid.m - T, 3).round().astype(int))
+    starts_j = np.unique(np.linspace(0, grid.n - T, 3).round().astype(int))
+    candidates = []
+    for i0 in starts_i:
+        for j0 in starts_j:
+            box = (grid.x0 + i0 * grid.h, grid.x0 + (i0 + T) * grid.h,
+                   grid.y0 + j0 * grid.k, grid.y0 + (j0 + T) * grid.k)
+            candidates.append((i0, j0, box))
+    dims = 1 if z.ndim == 1 else int(z.shape[1])
+    found = []
+    for i0, j0, box in candidates:
+        inside = (x >= box[0]) & (x <= box[1]) & (y >= box[2]) & (y <= box[3])
+        if is_dask(x):
+            import dask
+            xs, ys, zs = dask.compute(x[inside], y[inside], z[inside])
+            ws = None if w is None else dask.compute(w[inside])[0]
+        else:
+            xs, ys, zs = x[inside], y[inside], z[inside]
+            ws = None if w is None else w[inside]
+        found.append((len(xs), box, (np.asarray(xs), np.asarray(ys), np.asarray(zs), ws)))
+    found.sort(key=lambda f: -f[0])
+    lams, scores = [], []
+    for count, box, (xs, ys, zs, ws) in found[:TILES]:
+        if count < 6 * T:                          # too few points to say anything
+            continue
+        tile = SplineGrid(box[0], box[2], grid.h, grid.k, T, T)
+        term = _chunk_term(xs, ys, zs, ws, tile, dims, scale)
+        try:
+            lam, score = gcv_least_squares(term)
+        except ValueError:                         # a tile whose points do not determine a quadratic
+            continue
+        lams.append(lam)
+        scores.append(score)
+    if not lams:
+        raise ValueError("λ by GCV: no tile of the spline grid holds enough points; give smoothing=λ")
+    lam = float(np.exp(np.median(np.log(lams))))
+    return lam, float(np.mean(scores)), f"λ by GCV on {len(lams)} tile{'s' * (len(lams) > 1)} of {T}×{T} cells"
