@@ -29,7 +29,7 @@ from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
 from .knots import is_uniform_axis, resolve_knots, search, uniform
-from .least_squares import TOL, gcv_least_squares, solve_least_squares
+from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
 from .smoothing import _filled, gcv_lambda, is_uniform
@@ -435,12 +435,16 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
                          f"solver={solver!r}")
     gcv = float("nan")
     tol = TOL if tol is None else tol
+    note = ""
     if term is not None:
         if smoothing == "auto":
             lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol)
         else:
             lam = float(smoothing)
-        sol = solve_least_squares(term, lam, solver=solver, tol=tol)
+        curvature = VOID_CURVATURE
+        if points is not None and np.isfinite(lam) and term.void_cells().any():
+            curvature, note = void_curvature_by_cv(term, points, lam, solver, tol)
+        sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=curvature)
     else:
         xp, yp, zp, wn = points
         nodes = len(X) * len(Y)
@@ -459,7 +463,66 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
                 raise ValueError("unevenly spaced knots need smoothing > 0 (λ fills the cells without data)")
         sol = solve_uneven(system, lam)
     check_fitted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
-    return TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy), lam, gcv, sol.info
+    return TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy), lam, gcv, sol.info, note
+
+
+#: Blocks of data held out to choose the curvature term of the voids, at most this many.
+CV_BLOCKS = 3
+
+
+def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol) -> tuple[float, str]:
+    """The weight of the curvature term in the voids (0 or :data:`.least_squares.VOID_CURVATURE`)
+    that predicts held-out data best: up to :data:`CV_BLOCKS` blocks of the size of the largest
+    void (at most a quarter of the grid per axis), where the data are complete, are held out, each
+    weight fitted to the rest, and the RMS at the held-out points compared.  The third-derivative
+    energy alone continues smooth data across a void almost exactly; the curvature term fills
+    rough data (terrain) far better (``benchmarks/bench_compact.py --voids``): the data say which.
+    Returns ``(weight, a note for the report)``."""
+    from scipy.ndimage import find_objects, label
+    grid = term.grid
+    voids = term.void_cells()
+    labels, count = label(voids)
+    boxes = find_objects(labels)
+    sizes = [(b[0].stop - b[0].start) * (b[1].stop - b[1].start) for b in boxes]
+    big = boxes[int(np.argmax(sizes))]
+    bi = min(big[0].stop - big[0].start + 2, max(1, grid.m // 4))
+    bj = min(big[1].stop - big[1].start + 2, max(1, grid.n // 4))
+    if bi < 3 or bj < 3:
+        return VOID_CURVATURE, ""
+    covered = term.cells > 0
+    taken = np.zeros_like(covered)
+    rng = np.random.default_rng(0)
+    blocks = []
+    for _ in range(400):
+        i0 = int(rng.integers(1, max(2, grid.m - bi)))
+        j0 = int(rng.integers(1, max(2, grid.n - bj)))
+        window = (slice(max(0, i0 - 1), i0 + bi + 1), slice(max(0, j0 - 1), j0 + bj + 1))
+        if covered[window].all() and not taken[window].any():
+            taken[window] = True
+            blocks.append((i0, j0))
+            if len(blocks) == CV_BLOCKS:
+                break
+    if not blocks:
+        return VOID_CURVATURE, ""
+    xp, yp, zp, wn = points
+    u, v = (xp - grid.x0) / grid.h, (yp - grid.y0) / grid.k
+    held = np.zeros(xp.shape, bool)
+    for i0, j0 in blocks:
+        held |= (u > i0) & (u < i0 + bi) & (v > j0) & (v < j0 + bj)
+    held &= wn > 0
+    if held.sum() < 6:
+        return VOID_CURVATURE, ""
+    train = DataTerm(grid, zp.shape[1]).add(xp, yp, zp, np.where(held, 0.0, wn))
+    errors = {}
+    for weight in (0.0, VOID_CURVATURE):
+        fit = solve_least_squares(train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight)
+        s = TriSpline._trusted(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
+        pred = s(xp[held], yp[held], extrapolate=True).reshape(int(held.sum()), -1)
+        errors[weight] = float(np.sqrt(np.mean(np.sum((pred - zp[held]) ** 2, axis=1))))
+    best = min(errors, key=errors.get)
+    note = (f"curvature in the voids {best:g} (held-out blocks of {bi}×{bj} cells: RMS {errors[VOID_CURVATURE]:.3g} "
+            f"with it, {errors[0.0]:.3g} without)")
+    return best, note
 
 
 def least_squares_report(spline, lam, gcv, info, *, smoothing, why, fallback, residuals, rms, max_deviation, voids,
@@ -496,7 +559,8 @@ def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, va
     term = None
     if is_uniform_axis(X) and is_uniform_axis(Y):
         term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
-    spline, lam, gcv, info = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model)
+    spline, lam, gcv, info, note = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model)
+    why = f"{why}; {note}" if note else why
     fitted = spline(xp, yp, extrapolate=True)
     res = zp - (fitted if fitted.ndim == 2 else fitted[:, None])
     keep = wp > 0

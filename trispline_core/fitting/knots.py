@@ -75,7 +75,7 @@ def resolve_knots(knots, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.n
             raise ValueError(f"`{name}` needs at least 2 knots (one cell), got {t.size}")
         span = max(float(data[-1] - data[0]), float(np.abs(data).max()), 1e-300)
         if t[0] > data[0] + KNOT_RTOL * span or t[-1] < data[-1] - KNOT_RTOL * span:
-            raise ValueError(f"`{name}` = [{t[0]!r} … {t[-1]!r}] must cover the data's {what} range "
+            raise ValueError(f"`{name}` = [{float(t[0])!r} … {float(t[-1])!r}] must cover the data's {what} range "
                              f"[{float(data[0])!r} … {float(data[-1])!r}]: the spline is defined on its grid only; "
                              f"extend the knots to the data's {what} range")
     return X, Y

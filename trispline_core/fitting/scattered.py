@@ -216,7 +216,15 @@ def _fit(x, y, z, w, X, Y, smoothing, solver, tol, *, why, start, fallback=""):
 
         def model():
             return lam_tiles[:2]
-    spline, lam, gcv, info = solve_on_knots(X, Y, term, points, smoothing, solver, tol, model)
+    if points is None and not is_dask(x) and term.void_cells().any():        # in memory: the curvature by CV
+        zz = z.reshape(len(x), -1)
+        ww = np.ones(len(x)) if w is None else np.asarray(w, dtype=float)
+        ww = np.where(np.isfinite(zz).all(axis=1), ww, 0.0) * (nodes / raw.weight)
+        cv_points = (x, y, np.where(np.isfinite(zz), zz, 0.0), ww)
+    else:
+        cv_points = points
+    spline, lam, gcv, info, note = solve_on_knots(X, Y, term, cv_points, smoothing, solver, tol, model)
+    why = f"{why}; {note}" if note else why
     rms, mx, used = deviations(x, y, z, w, spline)
     residuals = _residuals(x, y, z, w, spline)
     lo_hi = _data_range(z, dims)

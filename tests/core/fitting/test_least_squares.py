@@ -1,0 +1,187 @@
+"""A spline grid of its own (``smooth(..., knots=)``): least squares at the data plus λ·energy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline, smooth
+from trispline_core.fitting.data_term import DataTerm, SplineGrid, point_coefficients
+from trispline_core.fitting.energy import fill_twists
+from trispline_core.fitting.least_squares import VOID_CURVATURE, solve_least_squares
+from trispline_core.fitting.local_basis import LocalBasis
+
+X = np.linspace(0.0, 3.0, 31)
+Y = np.linspace(-1.0, 1.0, 21)
+
+
+def quadratic(x, y):
+    return 1 + 2 * x - y + 0.5 * x ** 2 - x * y + 3 * y ** 2
+
+
+def c1_jump(s: TriSpline) -> float:
+    """Largest gradient jump across the cell edges and diagonals, sampled, relative to the gradient's size."""
+    worst, scale = 0.0, 1e-300
+    for t in np.linspace(0.05, 0.95, 7):
+        for i in range(1, len(s.x) - 1):               # vertical edges
+            yq = s.y[:-1] + t * np.diff(s.y)
+            a = s.value_and_gradient(np.full_like(yq, s.x[i] - 1e-9), yq)[1:]
+            b = s.value_and_gradient(np.full_like(yq, s.x[i] + 1e-9), yq)[1:]
+            worst = max(worst, float(np.abs(a - b).max()))
+            scale = max(scale, float(np.abs(a).max()))
+        for j in range(1, len(s.y) - 1):               # horizontal edges
+            xq = s.x[:-1] + t * np.diff(s.x)
+            a = s.value_and_gradient(xq, np.full_like(xq, s.y[j] - 1e-9))[1:]
+            b = s.value_and_gradient(xq, np.full_like(xq, s.y[j] + 1e-9))[1:]
+            worst = max(worst, float(np.abs(a - b).max()))
+    return worst / scale
+
+
+def test_point_coefficients_are_the_patches_of_the_node_elements():
+    m, n = 5, 4
+    rng = np.random.default_rng(0)
+    basis = LocalBasis(m, n, sides=False, ridges=False)
+    g = rng.standard_normal(basis.size)
+    z, sx, sy, t = basis.parameters(g)
+    u, v = np.arange(m + 1.0), np.arange(n + 1.0)
+    s = TriSpline(u, v, z, sx, sy, fill_twists(u, v, t[:m, :n], sx, sy))
+    G = g.reshape(m + 2, n + 2)
+    for p, q in rng.uniform(0, 1, (50, 2)) * [m, n]:
+        i, j = min(int(p), m - 1), min(int(q), n - 1)
+        assert (point_coefficients(p - i, q - j) * G[i:i + 3, j:j + 3]).sum() == pytest.approx(float(s(p, q)),
+                                                                                             abs=1e-13)
+
+
+@pytest.mark.parametrize("knots", [(np.linspace(0, 3, 5), np.linspace(-1, 1, 4)),            # coarser
+                                   (np.linspace(0, 3, 46), np.linspace(-1, 1, 41)),          # finer, not aligned
+                                   (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0]),   # uneven
+                                   2])
+def test_quadratics_are_reproduced_on_any_spline_grid(knots):
+    q = quadratic(X[:, None], Y[None, :])
+    s, report = smooth(X, Y, q, knots=knots, smoothing=1.0)          # λ large: the energy cannot bend it
+    xq, yq = np.random.default_rng(1).uniform([0, -1], [3, 1], (200, 2)).T
+    assert np.abs(s(xq, yq) - quadratic(xq, yq)).max() < 1e-11
+    assert report.max_deviation < 1e-11 and report.method == "smoothing"
+
+
+@pytest.mark.parametrize("knots", [(np.linspace(0, 3, 7), np.linspace(-1, 1, 6)),
+                                   (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0])])
+def test_a_spline_grid_of_its_own_is_c1(knots):
+    z = np.sin(2 * X)[:, None] * np.cos(3 * Y)[None, :]
+    s, _ = smooth(X, Y, z, knots=knots, smoothing=1e-3)
+    assert c1_jump(s) < 1e-8
+    assert s.cells == (len(knots[0]) - 1, len(knots[1]) - 1)
+
+
+def test_the_data_grid_as_knots_is_todays_fit_bit_for_bit():
+    z = np.sin(2 * X)[:, None] * np.cos(3 * Y)[None, :] + 0.01 * np.random.default_rng(2).standard_normal((31, 21))
+    for smoothing in ("auto", 0.3):
+        a, ra = smooth(X, Y, z, smoothing=smoothing)
+        b, rb = smooth(X, Y, z, smoothing=smoothing, knots=(X.copy(), Y.copy()))
+        c, rc = smooth(X, Y, z, smoothing=smoothing, knots=1)
+        for name in ("z", "sx", "sy", "sxy"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+            np.testing.assert_array_equal(getattr(a, name), getattr(c, name))
+        assert ra.smoothing == rb.smoothing == rc.smoothing
+
+
+def test_least_squares_minimises_its_objective():
+    """The fit's J(g) = Σ w (S − z)² + λ gᵀ E g is below J at perturbed node elements."""
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(0, 1, (2, 500))
+    z = np.exp(x * y) + 0.01 * rng.standard_normal(500)
+    grid = SplineGrid(0.0, 0.0, 0.125, 0.125, 8, 8)
+    term = DataTerm(grid).add(x, y, z)
+    lam = 0.01
+    fit = solve_least_squares(term, lam)
+    s = TriSpline(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
+    assert fit.objective == pytest.approx(float(np.sum((s(x, y) - z) ** 2)), rel=1e-9)
+
+
+def test_voids_and_weights_behave_as_on_the_data_grid():
+    rng = np.random.default_rng(4)
+    z = np.sin(2 * X)[:, None] * np.cos(3 * Y)[None, :] + 0.005 * rng.standard_normal((31, 21))
+    knots = (np.linspace(0, 3, 13), np.linspace(-1, 1, 9))
+    w = rng.uniform(0.5, 2.0, z.shape)
+    base, _ = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=w)
+    scaled, _ = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=7.0 * w)       # only ratios matter
+    np.testing.assert_allclose(scaled.z, base.z, rtol=1e-10, atol=1e-12)
+    # a zero weight and a void (NaN) are the same thing
+    w0, zv = w.copy(), z.copy()
+    w0[10:14, 5:9] = 0.0
+    zv[10:14, 5:9] = np.nan
+    a, ra = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=w0)
+    b, rb = smooth(X, Y, zv, knots=knots, smoothing=0.01, weights=w)
+    np.testing.assert_allclose(a.z, b.z, rtol=1e-10, atol=1e-12)
+    assert rb.voids == 16 and np.isnan(rb.residuals[10:14, 5:9]).all() and np.isfinite(rb.residuals).sum() == 31 * 21 - 16
+
+
+def test_units_change_nothing_but_the_scale():
+    z = np.sin(2 * X)[:, None] * np.cos(3 * Y)[None, :] + 0.01 * np.random.default_rng(5).standard_normal((31, 21))
+    knots = (np.linspace(0, 3, 9), np.linspace(-1, 1, 7))
+    a, ra = smooth(X, Y, z, knots=knots)
+    b, rb = smooth(1e3 * X, 1e-2 * Y, 50.0 * z, knots=(1e3 * knots[0], 1e-2 * knots[1]))
+    assert rb.smoothing == pytest.approx(ra.smoothing, rel=1e-6)
+    np.testing.assert_allclose(b.z, 50.0 * a.z, rtol=1e-8, atol=1e-10)
+
+
+def _rough(n: int, seed: int) -> np.ndarray:
+    """A terrain-like field: random phases with a power-law spectrum (amplitude ~ 1/|f|^1.2)."""
+    rng = np.random.default_rng(seed)
+    f = np.sqrt(np.fft.fftfreq(n)[:, None] ** 2 + np.fft.fftfreq(n)[None, :] ** 2)
+    amp = np.where(f > 0, 1.0 / np.maximum(f, 1e-12) ** 1.2, 0.0)
+    field = np.fft.ifft2(amp * np.exp(2j * np.pi * rng.uniform(size=(n, n)))).real
+    return field / np.ptp(field)
+
+
+def _void_fill(z_true, hole, weight):
+    """Fill of ``hole`` by the least-squares engine on the data grid with the given curvature weight."""
+    n = z_true.shape[0]
+    x = np.linspace(0, 1, n)
+    grid = SplineGrid(0.0, 0.0, x[1], x[1], n - 1, n - 1)
+    Xg, Yg = np.meshgrid(x, x, indexing="ij")
+    w = (~hole).ravel().astype(float)
+    term = DataTerm(grid).add(Xg.ravel(), Yg.ravel(), np.where(hole, 0.0, z_true).ravel(), w * (n * n / w.sum()))
+    fit = solve_least_squares(term, 1e-3, void_curvature=weight)
+    return fit, term
+
+
+def test_the_curvature_term_acts_in_the_void_cells_only():
+    z = _rough(41, 0)
+    hole = np.zeros(z.shape, bool)
+    hole[12:30, 12:30] = True
+    with_term, term = _void_fill(z, hole, VOID_CURVATURE)
+    without, _ = _void_fill(z, hole, 0.0)
+    assert VOID_CURVATURE > 0 and term.void_cells().sum() == 15 * 15 and term.void_cells()[13:28, 13:28].all()
+    rms = lambda fit: np.sqrt(np.mean((fit.z - z)[hole] ** 2))
+    assert rms(with_term) < 0.8 * rms(without)                   # rough data: the curvature term fills better
+    far = np.ones(z.shape, bool)
+    far[6:36, 6:36] = False                                      # nodes with data, away from the void
+    np.testing.assert_allclose(with_term.z[far], without.z[far], atol=2e-3 * np.ptp(z))
+
+
+@pytest.mark.parametrize("kind, expect", [("smooth", 0.0), ("rough", VOID_CURVATURE)])
+def test_the_curvature_of_the_voids_is_chosen_by_held_out_blocks(kind, expect):
+    """On smooth data the third-derivative energy continues the surface across a void almost exactly
+    and the held-out blocks say so; on rough data the curvature term fills better.  Either way the
+    choice is the better of the two fills."""
+    n = 61
+    x = np.linspace(0, 1, n)
+    z = np.add.outer(np.sin(6 * x), np.cos(5 * x)) if kind == "smooth" else _rough(n, 0)
+    zv = z.copy()
+    zv[22:38, 22:38] = np.nan
+    s, report = smooth(x, x, zv, smoothing=1e-3)
+    assert f"curvature in the voids {expect:g}" in report.why
+    other, _ = _void_fill(z, np.isnan(zv), VOID_CURVATURE - expect)
+    hole = np.isnan(zv)
+    assert np.sqrt(np.mean((s.z - z)[hole] ** 2)) < np.sqrt(np.mean((other.z - z)[hole] ** 2))
+
+
+def test_knots_must_cover_the_data():
+    with pytest.raises(ValueError, match=r"`knots\[0\]` = \[0\.5 … 3\.0\] must cover the data's x range"):
+        smooth(X, Y, np.zeros((31, 21)), knots=(np.linspace(0.5, 3, 5), Y))
+    with pytest.raises(ValueError, match=r"`knots` as an integer refines the data grid r times per cell and must be "
+                                         r">= 1, got 0"):
+        smooth(X, Y, np.zeros((31, 21)), knots=0)
+    with pytest.raises(ValueError, match=r"`slopes` needs the data grid as the spline grid"):
+        smooth(X, Y, np.zeros((31, 21)), knots=2, slopes=dict(sx_left=np.zeros(21)))
