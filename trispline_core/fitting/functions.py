@@ -286,7 +286,8 @@ def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: 
 # --------------------------------------------------------------------------- smooth
 
 def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weights=None, knots=None, slopes=None,
-           periodic=None, solver: str = "auto", tol: float | None = None) -> tuple[TriSpline, FitReport]:
+           periodic=None, curvature: float = 0.0, solver: str = "auto",
+           tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of gridded data: least squares plus λ·energy.
 
     Minimises, over the paper's C¹ space on the grid,
@@ -318,6 +319,12 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
         The data grid itself gives exactly the fit without ``knots``.
     slopes, periodic : optional
         As for :func:`interpolate` (slopes met exactly, closed directions C¹ across the seam).
+    curvature : float >= 0, optional
+        Weight of the curvature (thin-plate) energy ``∫∫ Sxx² + 2 Sxy² + Syy²`` beside E, in grid
+        units of the spline grid (default 0: E alone, which vanishes on quadratics, so smoothing
+        reproduces them; with curvature > 0 only planes are reproduced).  With a refined spline
+        grid on measured terrain it predicts between the data better (``knots=3, curvature=30``:
+        ``benchmarks/bench_compact.py`` measures the DEM hold-out); needs evenly spaced knots.
     solver : {'auto', 'direct', 'local'}, optional
         ``'local'`` smooths evenly spaced grids over the locally supported basis of
         :mod:`trispline_core.fitting.local_basis` (matrix-free, any size); ``'direct'`` takes
@@ -348,7 +355,11 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
     x, y, z = _axes_and_values(x, y, z, "allow")
     grid = resolve_knots(knots, x, y)
     own_grid = grid is not None and not (np.array_equal(grid[0], x) and np.array_equal(grid[1], y))
-    if own_grid or _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y):
+    curvature = _check_curvature(curvature)
+    if curvature and not own_grid and not (is_uniform(x) and is_uniform(y)):
+        raise ValueError("`curvature` needs evenly spaced knots: the data grid here is uneven; give knots=(X, Y) "
+                         "evenly spaced, or curvature=0")
+    if own_grid or curvature or _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y):
         for name, value in (("slopes", slopes), ("periodic", periodic)):
             if value is not None:
                 raise ValueError(f"`{name}` needs the data grid as the spline grid (knots=None); a spline grid of "
@@ -356,12 +367,25 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
         smoothing = check_smoothing(smoothing)
         w = check_weights(weights, z, smoothing if smoothing != 0 else 1.0)
         if not own_grid:
-            why = "voids on evenly spaced nodes: the curvature energy fills them (least squares on the data grid)"
-            return _least_squares_grid(x, y, z, w, (x, y), smoothing, solver, tol, why=why, refinement=1)
+            why = ("least squares on the data grid with the curvature energy" if curvature else
+                   "voids on evenly spaced nodes: the curvature energy fills them (least squares on the data grid)")
+            return _least_squares_grid(x, y, z, w, (x, y), smoothing, solver, tol, why=why, refinement=1,
+                                       curvature=curvature)
         refinement = knots if isinstance(knots, (int, np.integer)) and not isinstance(knots, bool) else None
         return _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, why="a spline grid of its own (knots=)",
-                                   refinement=refinement)
+                                   refinement=refinement, curvature=curvature)
     return _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol)
+
+
+def _check_curvature(value) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"`curvature` must be a number >= 0 (the weight of the curvature energy), got "
+                        f"{type(value).__name__}")
+    value = float(value)
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"`curvature` must be a finite number >= 0 (the weight of the curvature energy), got "
+                         f"{value!r}")
+    return value
 
 
 def _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y) -> bool:
@@ -390,7 +414,7 @@ def _points_of_grid(x, y, z, w):
     return X.ravel(), Y.ravel(), zz, ww
 
 
-def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refinement=None):
+def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refinement=None, curvature=0.0):
     """:func:`_least_squares` of gridded data; on evenly spaced data refined ``refinement`` times
     (1: the data grid itself), ``smoothing='auto'`` takes λ from the Fourier model of GCV
     (:func:`.smoothing.gcv_lambda`, a few FFTs) instead of probing the fit."""
@@ -398,12 +422,12 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
     model = None
     if smoothing == "auto" and refinement is not None and is_uniform(x) and is_uniform(y):
         def model():
-            return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid)
+            return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid, curvature)
     return _least_squares(grid[0], grid[1], xp, yp, zp, wp, smoothing, solver, tol, why=why,
-                          values_shape=z.shape, gcv_model=model)
+                          values_shape=z.shape, gcv_model=model, curvature=curvature)
 
 
-def _model_lambda(x, y, z, w, r: int, grid) -> tuple[float, float]:
+def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0) -> tuple[float, float]:
     """λ (for the weights of :func:`_least_squares`) and score of the Fourier GCV model on data
     ``z`` with node weights ``w`` (0 at voids, filled by the nearest node for the model), the
     spline grid being the data grid refined ``r`` times."""
@@ -416,13 +440,15 @@ def _model_lambda(x, y, z, w, r: int, grid) -> tuple[float, float]:
         d = np.where(w > 0, f, 0.0)
         z0 = quadratic_part(u, v, d, w)[:N].reshape(m + 1, n + 1)
         parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
-    lam, score, _ = gcv_lambda(parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r)
+    lam, score, _ = gcv_lambda(parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r,
+                               curvature=curvature)
     # the model weighs each data node r²; _least_squares weighs it (spline nodes) / (weighted points)
     nodes = len(grid[0]) * len(grid[1])
     return lam * nodes / (np.count_nonzero(w) * r * r), score
 
 
-def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None):
+def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None,
+                   curvature: float = 0.0):
     """``(spline, λ, gcv score, SolverInfo)`` of the least-squares fit on knots ``X × Y``.
 
     Evenly spaced knots solve ``term`` (a :class:`.data_term.DataTerm`, weights normalised to
@@ -438,13 +464,14 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
     note = ""
     if term is not None:
         if smoothing == "auto":
-            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol)
+            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol,
+                                                                       curvature=curvature)
         else:
             lam = float(smoothing)
-        curvature = VOID_CURVATURE
+        in_voids = VOID_CURVATURE
         if points is not None and np.isfinite(lam) and term.void_cells().any():
-            curvature, note = void_curvature_by_cv(term, points, lam, solver, tol)
-        sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=curvature)
+            in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature)
+        sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
     else:
         xp, yp, zp, wn = points
         nodes = len(X) * len(Y)
@@ -470,7 +497,8 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
 CV_BLOCKS = 3
 
 
-def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol) -> tuple[float, str]:
+def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol,
+                         curvature: float = 0.0) -> tuple[float, str]:
     """The weight of the curvature term in the voids (0 or :data:`.least_squares.VOID_CURVATURE`)
     that predicts held-out data best: up to :data:`CV_BLOCKS` blocks of the size of the largest
     void (at most a quarter of the grid per axis), where the data are complete, are held out, each
@@ -515,7 +543,8 @@ def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol) -
     train = DataTerm(grid, zp.shape[1]).add(xp, yp, zp, np.where(held, 0.0, wn))
     errors = {}
     for weight in (0.0, VOID_CURVATURE):
-        fit = solve_least_squares(train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight)
+        fit = solve_least_squares(train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight,
+                                  curvature=curvature)
         s = TriSpline._trusted(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
         pred = s(xp[held], yp[held], extrapolate=True).reshape(int(held.sum()), -1)
         errors[weight] = float(np.sqrt(np.mean(np.sum((pred - zp[held]) ** 2, axis=1))))
@@ -545,7 +574,7 @@ def least_squares_report(spline, lam, gcv, info, *, smoothing, why, fallback, re
 
 
 def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
-                   fallback: str = "", gcv_model=None) -> tuple[TriSpline, FitReport]:
+                   fallback: str = "", gcv_model=None, curvature: float = 0.0) -> tuple[TriSpline, FitReport]:
     """The least-squares fit on the spline grid ``X × Y`` to points ``(xp, yp)`` in memory with
     values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
     residuals' shape and the vector/scalar value shape)."""
@@ -559,7 +588,8 @@ def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, va
     term = None
     if is_uniform_axis(X) and is_uniform_axis(Y):
         term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
-    spline, lam, gcv, info, note = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model)
+    spline, lam, gcv, info, note = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model,
+                                                  curvature)
     why = f"{why}; {note}" if note else why
     fitted = spline(xp, yp, extrapolate=True)
     res = zp - (fitted if fitted.ndim == 2 else fitted[:, None])

@@ -250,7 +250,7 @@ def fft_symbol(stencil: np.ndarray, M: int, N: int) -> np.ndarray:
 FLAT_GCV = 1e-9
 
 
-def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: int = 1):
+def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: int = 1, curvature: float = 0.0):
     """λ minimising the GCV score of the Fourier model of the smoothing operator on ``d``.
 
     ``d``: the data less its least-squares quadratic (voids filled).  The model is the
@@ -269,11 +269,16 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: in
     :func:`~trispline_core.fitting.functions.smooth` with ``knots=r``).  The data frequency
     Ω then sees the r² spline frequencies ``ω_k = (Ω + 2πk)/r`` that alias onto it, and the
     influence of frequency Ω is ``μ = Q/(Q + λ)`` with ``Q = Σ_k q̂²(ω_k)/ê(ω_k)`` (r = 1:
-    the formula above).
+    the formula above).  ``curvature`` adds the curvature energy to the energy's symbol, as
+    :func:`~trispline_core.smooth` does with ``curvature=``.
     """
     M, N = d.shape[:2]
     window = np.outer(np.hanning(M), np.hanning(N))
     sd, se = interior_stencils()
+    if curvature:                      # the energy E + curvature · E2 (:func:`.energy.curvature_rows`)
+        from .smoothing_operator import curvature_table
+        se = se.copy()
+        se[4 - RADIUS:5 + RADIUS, 4 - RADIUS:5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
     if refinement == 1:
         q2 = fft_symbol(sd, M, N).ravel()
         e = fft_symbol(se, M, N).ravel()
