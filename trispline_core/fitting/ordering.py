@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LEAF_SIZE", "nested_dissection", "saddle_point_order"]
+__all__ = ["LEAF_SIZE", "nested_dissection", "saddle_point_order", "grid_order"]
 
 #: Domains with at most this many vertices are not cut further.
 LEAF_SIZE = 64
@@ -201,3 +201,37 @@ def _csr_pattern(rows: np.ndarray, cols: np.ndarray, n: int):
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
     return indptr, cols[order]
+
+
+def grid_order(M: int, N: int, radius: int = 3, leaf_size: int = LEAF_SIZE) -> np.ndarray:
+    """Nested-dissection order of the unknowns of an ``M × N`` grid (row-major, unknown ``a N + b``)
+    coupled within ``radius`` grid steps, from the grid alone: the longer side is cut by a
+    separator ``radius`` lines wide, both halves come first, recursively (what
+    :func:`nested_dissection` finds from a matrix's pattern, without reading one).
+    """
+    order_parts = []
+
+    def cut(a0, a1, b0, b1):
+        if (a1 - a0) * (b1 - b0) <= leaf_size or max(a1 - a0, b1 - b0) <= 2 * radius + 1:
+            order_parts.append((a0, a1, b0, b1))
+            return
+        if a1 - a0 >= b1 - b0:
+            mid = (a0 + a1 - radius) // 2
+            cut(a0, mid, b0, b1)
+            cut(mid + radius, a1, b0, b1)
+            order_parts.append((mid, mid + radius, b0, b1))
+        else:
+            mid = (b0 + b1 - radius) // 2
+            cut(a0, a1, b0, mid)
+            cut(a0, a1, mid + radius, b1)
+            order_parts.append((a0, a1, mid, mid + radius))
+
+    import sys
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 10_000))
+    try:
+        cut(0, M, 0, N)
+    finally:
+        sys.setrecursionlimit(limit)
+    idx = np.arange(M * N, dtype=np.int64).reshape(M, N)
+    return np.concatenate([idx[a0:a1, b0:b1].ravel() for a0, a1, b0, b1 in order_parts])

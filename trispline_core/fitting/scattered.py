@@ -64,8 +64,8 @@ def check_points(x, y, z, weights=None):
         for arr, name in ((x, "x"), (y, "y")):
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
-                raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {arr[bad[0]]!r} (drop the point, or "
-                                 "give it a finite position)")
+                raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {float(arr[bad[0]])!r} (drop the "
+                                 "point, or give it a finite position)")
         if w is not None:
             bad = np.flatnonzero(~(np.isfinite(w) & (w >= 0)))
             if bad.size:

@@ -1,0 +1,283 @@
+"""The spline's grid chosen for the job (issue 21), against FITPACK, csaps and GMT ``surface``, in one run.
+
+1. ``--compact``: the coarsest evenly spaced spline grid within an RMS of 0.5 %, 1 %, 2 % of the data's
+   range (:func:`trispline_core.approximate`) on the real DEM (matplotlib's ``jacksboro_fault_dem``,
+   344 × 403 nodes, metres) and on Franke's function (201 × 201): cells, degrees of freedom (node
+   elements), exact faces, fit time; against FITPACK ``RectBivariateSpline(s = N·rms²)`` (its
+   coefficients, time, RMS reached).  With ``--step``: STEP bytes of the trispline solid (exact when
+   it has at most 20 000 faces, and B-spline within a tenth of the tolerance) and of FITPACK's
+   surface as one OCC B-spline face.
+2. ``--holdout``: the DEM fitted on every second node, RMS at the other nodes: trispline on the data
+   grid (GCV), on spline grids 2× and 3× finer with the curvature energy (GCV), scipy's bicubic,
+   csaps (``pip install trispline[bench]``), GMT ``surface`` (when the ``gmt`` command is there).
+3. ``--voids``: the DEM with a 40 × 40 block of NaN (632 m of relief inside) and with 5 % random void
+   nodes: RMS in the voids for trispline (curvature in the voids chosen by held-out blocks, and
+   without the term), Clough–Tocher, GMT ``surface`` (tension 0 and 0.35).
+
+``--picture PATH`` draws the chosen grid at 1 % over the DEM.  Prints markdown tables; ratios are
+to the peer named in each table.  Run: ``python benchmarks/bench_compact.py`` (all, about 10 min
+on 2 cores) or with the section flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+import warnings
+
+import numpy as np
+from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from datasets import dem, franke, gmt_surface, have_gmt, rms  # noqa: E402
+
+from trispline_core import TriSpline, approximate, smooth  # noqa: E402
+
+
+def timed(f, *args, **kwargs):
+    t = time.perf_counter()
+    out = f(*args, **kwargs)
+    return out, time.perf_counter() - t
+
+
+def fitpack(x, y, z, target):
+    """RectBivariateSpline with s = N target²: (spline, coefficients, seconds, RMS reached)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r, sec = timed(RectBivariateSpline, x, y, z, s=z.size * target ** 2)
+    tx, ty, c = r.tck
+    return r, len(c), sec, rms(r(x, y) - z), (len(tx), len(ty))
+
+
+# --------------------------------------------------------------------------- STEP sizes
+
+def _step_bytes(shape) -> int:
+    from trispline_cad import export
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "part.step")
+        export(shape, path)
+        return os.path.getsize(path)
+
+
+def _brep(spline, base, mode, tolerance):
+    from trispline_cad.brep import make_brep
+    out = make_brep(spline, base, mode, tolerance) if mode == "bspline" else make_brep(spline, base, mode)
+    return out[0] if isinstance(out, tuple) else out
+
+
+def fitpack_face(r):
+    """FITPACK's bicubic as one OCC B-spline face (x, y linear in the parameters: poles at the Greville abscissae)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.gp import gp_Pnt
+    from OCP.TColgp import TColgp_Array2OfPnt
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+    tx, ty, c = r.tck
+    nu, nv = len(tx) - 4, len(ty) - 4
+    gx = np.array([(tx[i + 1] + tx[i + 2] + tx[i + 3]) / 3 for i in range(nu)])
+    gy = np.array([(ty[j + 1] + ty[j + 2] + ty[j + 3]) / 3 for j in range(nv)])
+    poles = TColgp_Array2OfPnt(1, nu, 1, nv)
+    cc = c.reshape(nu, nv)
+    for i in range(nu):
+        for j in range(nv):
+            poles.SetValue(i + 1, j + 1, gp_Pnt(gx[i], gy[j], cc[i, j]))
+
+    def knots(t):
+        values, counts = np.unique(t, return_counts=True)
+        k = TColStd_Array1OfReal(1, len(values))
+        mlt = TColStd_Array1OfInteger(1, len(values))
+        for a, (v, n) in enumerate(zip(values, counts)):
+            k.SetValue(a + 1, float(v))
+            mlt.SetValue(a + 1, int(n))
+        return k, mlt
+    ku, mu = knots(tx)
+    kv, mv = knots(ty)
+    surface = Geom_BSplineSurface(poles, ku, kv, mu, mv, 3, 3)
+    return BRepBuilderAPI_MakeFace(surface, 1e-6).Face()
+
+
+# --------------------------------------------------------------------------- 1. compact
+
+def compact(step: bool, datasets) -> dict:
+    rows = {}
+    print("\n## 1. The coarsest spline grid within an RMS at the data, against FITPACK\n")
+    print("| data | RMS target | trispline grid | DOF | exact faces | fit (s) | RMS | FITPACK coefficients | "
+          "FITPACK (s) | RMS | DOF ratio | time ratio |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, (x, y, z) in datasets.items():
+        span = float(np.ptp(z))
+        for frac in (0.005, 0.01, 0.02):
+            target = frac * span
+            (s, report), sec = timed(approximate, x, y, z, rms=target)
+            m, n = s.cells
+            dof = (m + 2) * (n + 2)
+            r, coef, fsec, frms, nk = fitpack(x, y, z, target)
+            rows[(name, frac)] = dict(spline=s, report=report, sec=sec, dof=dof, fitpack=r, coef=coef, fsec=fsec)
+            print(f"| {name} | {100 * frac:g} % = {target:.3g} | {m}×{n} | {dof:,} | {2 * m * n:,} | {sec:.2f} | "
+                  f"{report.rms:.3g} | {coef:,} ({nk[0]}×{nk[1]} knots) | {fsec:.2f} | {frms:.3g} | "
+                  f"{dof / coef:.2f} | {sec / fsec:.2f} |", flush=True)
+    if step:
+        print("\n### STEP files (solid down to 5 % below the lowest node; B-spline within a tenth of the tolerance)\n")
+        print("| data | RMS target | exact faces | exact STEP | B-spline STEP | B-spline faces | FITPACK face STEP |")
+        print("|---|---|---:|---:|---:|---:|---:|")
+        for (name, frac), row in rows.items():
+            if frac == 0.005:
+                continue
+            s = row["spline"]
+            x, y, z = datasets[name]
+            base = float(z.min() - 0.05 * np.ptp(z))
+            m, n = s.cells
+            exact = "–"
+            if 2 * m * n <= 20_000:
+                exact = f"{_step_bytes(_brep(s, base, 'exact', None)) / 1e6:.1f} MB"
+            solid = _brep(s, base, "bspline", 0.1 * frac * float(np.ptp(z)))
+            from trispline_cad.cli import _face_count
+            bs = f"{_step_bytes(solid) / 1e6:.2f} MB"
+            fp = f"{_step_bytes(fitpack_face(row['fitpack'])) / 1e6:.2f} MB"
+            print(f"| {name} | {100 * frac:g} % | {2 * m * n:,} | {exact} | {bs} | {_face_count(solid)} | {fp} |",
+                  flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- 2. hold-out
+
+def holdout() -> dict:
+    x, y, z = dem()
+    x, y, z = x[:343], y[:403], z[:343, :403]               # odd sizes: the subsample spans the grid
+    xs, ys, zs = x[::2], y[::2], z[::2, ::2]
+    held = np.ones(z.shape, bool)
+    held[::2, ::2] = False
+    print(f"\n## 2. Hold-out on the DEM: fit on z[::2, ::2] ({zs.shape[0]}×{zs.shape[1]}), RMS at the other "
+          f"{held.sum()} nodes\n")
+    fits = {}
+    fits["trispline, data grid (GCV)"] = timed(lambda: smooth(xs, ys, zs)[0].grid)
+    fits["trispline, knots=2, curvature=10 (GCV)"] = timed(lambda: smooth(xs, ys, zs, knots=2, curvature=10)[0].grid)
+    fits["trispline, knots=3, curvature=30 (GCV)"] = timed(lambda: smooth(xs, ys, zs, knots=3, curvature=30)[0].grid)
+    fits["scipy RectBivariateSpline s=0 (bicubic)"] = timed(lambda: RectBivariateSpline(xs, ys, zs))
+    try:
+        from csaps import NdGridCubicSmoothingSpline
+        fits["csaps NdGridCubicSmoothingSpline (auto)"] = timed(
+            lambda: (lambda sp: (lambda a, b: sp([a, b])))(NdGridCubicSmoothingSpline([xs, ys], zs)))
+    except ImportError:
+        print("(csaps not installed: pip install trispline[bench])")
+    if have_gmt():
+        XS, YS = np.meshgrid(xs, ys, indexing="ij")
+        for t in (0.0, 0.25, 0.35):
+            def run(t=t):
+                grid = gmt_surface(XS.ravel(), YS.ravel(), zs.ravel(), x, y, tension=t)
+                return lambda a, b: grid
+            fits[f"GMT surface -T{t:g}"] = timed(run)
+    else:
+        print("(GMT not installed: apt install gmt)")
+    ref = None
+    out = {}
+    print("| method | hold-out RMS (m) | ratio to bicubic | seconds |")
+    print("|---|---:|---:|---:|")
+    for name, (ev, sec) in fits.items():
+        err = rms((ev(x, y) - z)[held])
+        out[name] = (err, sec)
+    ref = out["scipy RectBivariateSpline s=0 (bicubic)"][0]
+    for name, (err, sec) in out.items():
+        print(f"| {name} | {err:.3f} | {err / ref:.3f} | {sec:.1f} |")
+    return out
+
+
+# --------------------------------------------------------------------------- 3. voids
+
+def voids() -> dict:
+    from trispline_core.fitting.data_term import DataTerm, SplineGrid
+    from trispline_core.fitting.least_squares import solve_least_squares
+    x, y, z = dem()
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    out = {}
+    rng = np.random.default_rng(0)
+    random = rng.uniform(size=z.shape) < 0.05
+    block = np.zeros(z.shape, bool)
+    block[150:190, 180:220] = True
+    print(f"\n## 3. Voids in the DEM: RMS (m) of the fill at the void nodes\n\n40 × 40 block: {np.ptp(z[block]):.0f} m "
+          f"of relief inside; random: {random.sum()} single nodes (5 %)\n")
+    print("| method | 40×40 block | ratio | seconds | 5 % random | ratio | seconds |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    results = {}
+    for label, hole in (("block", block), ("random", random)):
+        zv = np.where(hole, np.nan, z)
+        (s, report), sec = timed(smooth, x, y, zv)
+        results.setdefault("trispline smooth (GCV; curvature in the voids by held-out blocks)", {})[label] = (
+            rms((s.grid(x, y) - z)[hole]), sec)
+        grid = SplineGrid.from_axes(x, y)
+        w = (~hole).ravel().astype(float)
+        t0 = time.perf_counter()
+        term = DataTerm(grid).add(X.ravel(), Y.ravel(), np.where(hole, 0, z).ravel(), w * (z.size / w.sum()))
+        fit = solve_least_squares(term, report.smoothing, void_curvature=0.0)
+        t = TriSpline(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
+        results.setdefault("trispline, the same λ, no curvature term (the energy alone)", {})[label] = (
+            rms((t.grid(x, y) - z)[hole]), time.perf_counter() - t0)
+        pts = np.c_[X[~hole], Y[~hole]]
+        (ct, sec) = timed(CloughTocher2DInterpolator, pts, z[~hole])
+        results.setdefault("scipy CloughTocher2DInterpolator", {})[label] = (rms(ct(X[hole], Y[hole]) - z[hole]), sec)
+        if have_gmt():
+            for tension in (0.0, 0.35):
+                g, sec = timed(gmt_surface, X[~hole], Y[~hole], z[~hole], x, y, tension)
+                results.setdefault(f"GMT surface -T{tension:g}", {})[label] = (rms(g[hole] - z[hole]), sec)
+    best = {label: min(v[label][0] for k, v in results.items() if not k.startswith("trispline")) for label in
+            ("block", "random")}
+    for name, r in results.items():
+        b, rnd = r["block"], r["random"]
+        print(f"| {name} | {b[0]:.1f} | {b[0] / best['block']:.2f} | {b[1]:.1f} | {rnd[0]:.2f} | "
+              f"{rnd[0] / best['random']:.2f} | {rnd[1]:.1f} |")
+    print("\n(ratios to the best peer)")
+    out.update(results)
+    return out
+
+
+def picture(path: str, spline, x, y, z) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=110)
+    ax.imshow(z.T, origin="lower", extent=(x[0], x[-1], y[0], y[-1]), cmap="terrain", aspect="equal")
+    for xi in spline.x:
+        ax.axvline(xi, color="k", lw=0.25, alpha=0.6)
+    for yj in spline.y:
+        ax.axhline(yj, color="k", lw=0.25, alpha=0.6)
+    m, n = spline.cells
+    ax.set_title(f"spline grid within RMS 1 % of the range: {m}×{n} cells\n(data: {z.shape[0]}×{z.shape[1]} nodes)",
+                 fontsize=9)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    fig.tight_layout()
+    fig.savefig(path)
+    print(f"\n{path}: the chosen grid over the DEM")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--compact", action="store_true")
+    parser.add_argument("--step", action="store_true", help="with --compact: STEP file sizes")
+    parser.add_argument("--holdout", action="store_true")
+    parser.add_argument("--voids", action="store_true")
+    parser.add_argument("--picture", metavar="PNG")
+    args = parser.parse_args(argv)
+    every = not (args.compact or args.holdout or args.voids)
+    print(f"# bench_compact ({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores)")
+    x, y, z = dem()
+    f = np.linspace(0, 1, 201)
+    datasets = {"DEM 344×403": (x, y, z), "Franke 201²": (f, f, franke(f[:, None], f[None, :]))}
+    if every or args.compact:
+        rows = compact(args.step or every, datasets)
+        if args.picture:
+            picture(args.picture, rows[("DEM 344×403", 0.01)]["spline"], x, y, z)
+    elif args.picture:
+        picture(args.picture, approximate(x, y, z, rms=0.01 * float(np.ptp(z)))[0], x, y, z)
+    if every or args.holdout:
+        holdout()
+    if every or args.voids:
+        voids()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
