@@ -74,7 +74,8 @@ def measure(spline, base, tolerance, spans, folder: Path, name: str) -> dict:
     import cadquery as cq
     from trispline_cad.brep import make_bspline_solid
     from trispline_cad.files import export
-    (solid, deviation), wall, cpu = timed(make_bspline_solid, spline, base, tolerance, _spans_per_face=spans)
+    solid, wall, cpu = timed(make_bspline_solid, spline, base, tolerance, _spans_per_face=spans)
+    deviation = solid.deviation
     part = cq.Solid(solid)
     volume, vwall, _ = timed(part.Volume)
     c = part.Center()
@@ -128,7 +129,7 @@ def sweep(step: int, tolerance: float, spans_list) -> None:
     print(head)
     print("-" * len(head))
     for spans in spans_list:
-        solid, _ = make_bspline_solid(spline, base, tolerance, _spans_per_face=spans)
+        solid = make_bspline_solid(spline, base, tolerance, _spans_per_face=spans)
         part = cq.Solid(solid)
         volume, wall, _ = timed(part.Volume)
         print(f"{spans if spans else 'all':>10} | {len(part.Faces()):>6} | {volume / exact - 1:>10.2e} | "
@@ -153,7 +154,7 @@ def smooth_table(sizes) -> None:
         for key, spans in (("old", None), ("new", SPANS_PER_FACE)):
             times = []
             for _ in range(3):
-                (solid, _), wall, _ = timed(make_bspline_solid, spline, base, 1e-3, _spans_per_face=spans)
+                solid, wall, _ = timed(make_bspline_solid, spline, base, 1e-3, _spans_per_face=spans)
                 times.append(wall)
             part = cq.Solid(solid)
             volume, vtime, _ = timed(part.Volume)

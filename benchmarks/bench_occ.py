@@ -21,7 +21,7 @@ lattice and compared with S at their own (x, y).  ``--check`` also times
 ``BRepCheck_Analyzer`` on the exact solid.
 
 STEP sizes are printed as written by OCC and after
-:func:`trispline_cad.brep._step.compact_step` (repeated geometry written once), in
+:func:`trispline_cad.stepfiles.compact_step` (repeated geometry written once), in
 bytes per face, with and without pcurves.
 
 ``--booleans N`` (default 100, 0 skips) then times three cuts from the exact
@@ -190,9 +190,8 @@ def thickening(cells: int) -> None:
     import cadquery as cq
     from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
     from OCP.BRepCheck import BRepCheck_Analyzer
-    from trispline_cad import thicken
+    from trispline_cad import make_offset_solid, thicken
     from trispline_cad.brep import make_solid
-    from trispline_cad.brep.thicken import make_offset_solid
 
     x, y = np.linspace(-50, 50, cells + 1), np.linspace(-30, 30, cells + 1)
     spline = TriSpline(x, y, 8 * np.exp(-(x[:, None] ** 2 + y[None, :] ** 2) / 400))
@@ -217,13 +216,14 @@ def thickening(cells: int) -> None:
         print(f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   failed: {error}")
 
     def hollow():
-        core, _ = make_offset_solid(spline, wall, base - 1.0)
+        core = make_offset_solid(spline, wall, base - 1.0)
         cavity = cq.Workplane(obj=cq.Solid(core)).intersect(prism(wall))
         return part.cut(cavity).val()
     hollowed, t = timed(hollow)
     print(f"  make_offset_solid ∩ inset prism, cut           {t:7.2f} s  valid={hollowed.isValid()}  "
           f"volume {hollowed.Volume():.1f}")
-    (sheet, dev), t = timed(thicken, spline, wall)
+    sheet, t = timed(thicken, spline, wall)
+    dev = sheet.deviation
     print(f"  thicken(spline, {wall:g}) (the whole sheet)         {t:7.2f} s  "
           f"valid={BRepCheck_Analyzer(sheet).IsValid()}  volume {_volume(sheet):.1f}, offset deviation {dev:.1e}")
 
@@ -266,7 +266,8 @@ def main(argv=None) -> None:
             from OCP.BRepCheck import BRepCheck_Analyzer
             valid, t = timed(lambda s: BRepCheck_Analyzer(s).IsValid(), solid)
             row(label, f"  BRepCheck (valid={valid})", "", t, "")
-        (bsolid, dev), t = timed(make_bspline_solid, spline, base, args.tolerance)
+        bsolid, t = timed(make_bspline_solid, spline, base, args.tolerance)
+        dev = bsolid.deviation
         cpu = timed.cpu
         step = step_report(bsolid, folder, label + "_bspline")
         timed.cpu = cpu

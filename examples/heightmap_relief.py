@@ -8,7 +8,7 @@ The script first draws a 16-bit grey PNG (white is high; your own picture works 
 :func:`trispline_cad.grids.load_grid` — 100 mm wide, white 3 mm high, the picture's top row is the northern edge, so
 the plaque seen from above looks like the picture — fits it with the global method and GCV smoothing (a picture's
 grey levels are quantised, which the interpolating recursion would turn into ripples), and writes a solid on a
-2 mm base.  ``mode="auto"`` picks B-spline faces for a grid this size; the summary says which and why.
+2 mm base.  ``surface="auto"`` picks B-spline faces for a grid this size; the summary says which and why.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 from trispline_cad import export, load_grid, to_mesh
-from trispline_cad.brep import choose_mode, make_brep
+from trispline_cad.brep import choose_surface, make_brep
 
 from trispline_core import smooth
 
@@ -38,12 +38,13 @@ Image.fromarray(np.round(grey * 65535).astype(np.uint16)).save(picture)
 # --- the plaque
 x, y, z = load_grid(picture, size=100.0, z_scale=3.0)          # 100 mm wide, white = 3 mm
 s, report = smooth(x, y, z)
-mode, why = choose_mode(s)
-solid, deviation = make_brep(s, base=-2.0, mode=mode, tolerance=0.01)
+surface, why = choose_surface(s)
+solid = make_brep(s, base=-2.0, surface=surface, tolerance=0.01)
 export(solid, out / "relief.step")
 export(to_mesh(s, base=-2.0), out / "relief.3mf")
 north = y[-1]
 print(f"{picture.name}: {cols}×{rows} pixels -> x in [0, {x[-1]:g}] mm, y in [0, {north:g}] mm (top row = north)")
 print(f"fit: smoothing λ = {report.smoothing:.3g} (GCV), overshoot {100 * report.overshoot:.2f} % of the height range")
-print(f"relief.step: {mode} solid ({why})" + ("" if deviation is None else f", deviation {deviation:.2g} mm"))
+print(f"relief.step: {surface} solid ({why})"
+      + ("" if solid.deviation is None else f", deviation {solid.deviation:.2g} mm"))
 print(f"relief.3mf: a mesh sampled from the same spline -> {out}")

@@ -2,34 +2,52 @@
 
 The CAD side of trispline: it turns a :class:`trispline_core.TriSpline` into
 OCC B-rep shapes, triangle meshes, STEP/BREP/STL files and CAD-framework
-objects.  Importing the package registers ``cadquery.Workplane.trispline`` (at once
-if CadQuery is loaded, else as soon as it is); every name is imported on first use.
+objects.  Importing the package registers ``cadquery.Workplane.trispline`` and
+``cadquery.Workplane.trisurface`` (at once if CadQuery is loaded, else as soon as it
+is); every name is imported on first use.
 
 >>> import numpy as np
 >>> import trispline_cad                                       # doctest: +SKIP
 >>> s = trispline_cad.TriSpline(x, y, z)                        # doctest: +SKIP
->>> solid = trispline_cad.make_solid(s, base=0.0)               # doctest: +SKIP
+>>> solid = trispline_cad.make_brep(s, base=0.0)                # doctest: +SKIP
 >>> trispline_cad.export(solid, "part.step")                    # doctest: +SKIP
+
+One convention throughout:
+
+* every builder (``make_*``, ``cut_solid``, ``thicken``) returns one OCC shape of the
+  type the request names, carrying ``deviation`` (:mod:`.brep.measured`);
+* every function that takes a shape takes it in any form :func:`.shapes.occ_shape`
+  knows (OCC, CadQuery, build123d, lists; a trimesh mesh where a mesh makes sense);
+* ``surface=`` (``--surface``) is the exact/B-spline choice, ``tolerance`` the
+  B-spline's largest deviation, ``deflection`` a meshing shape's;
+* height-field builders refuse vector splines, which ``make_point_shell`` /
+  ``make_point_solid`` build.
 
 Where to find what:
 
-* :mod:`.brep`      — exact B-rep (``brep.exact``: ``make_shell``, ``make_solid``), the
-  B-spline approximation (``brep.bspline``: ``make_bspline_face``, ``make_bspline_solid``),
-  surfaces through 3-D point grids (``brep.points``: ``make_point_shell``,
-  ``make_point_solid``) and ``make_brep`` / ``choose_mode`` (``mode='auto'``)
-* :mod:`.mesh`      — ``to_mesh`` (trimesh, sampled from the exact patches)
-* :mod:`.files`     — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
-  ``read_step``, ``read_brep``
-* :mod:`.readers`   — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
+* :mod:`.brep`        — the B-rep builders: ``make_brep`` / ``choose_surface``, exact
+  (``make_shell``, ``make_solid``, ``cut_solid``), B-spline (``make_bspline_face``,
+  ``make_bspline_shell``, ``make_bspline_solid``), surfaces through 3-D points
+  (``make_point_shell``, ``make_point_solid``), thin walls (``thicken``,
+  ``make_offset_solid``), ``check_solid``
+* :mod:`.mesh`        — ``to_mesh`` (trimesh, sampled from the exact patches)
+* :mod:`.files`       — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
+  ``read_step``, ``read_brep``, ``shape_to_mesh``
+* :mod:`.readers`     — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
   PNG/TIFF heightmaps (the table ``GRID_READERS``); ``load_points`` for point grids;
   ``load_scattered``/``iter_scattered`` for scattered points (.xyz/.csv/.txt, .npy/.npz, LAS/LAZ)
-* :mod:`.adapters`  — ``adapters.cadquery``: ``cq.Workplane.trispline`` and
+* :mod:`.adapters`    — ``adapters.cadquery``: ``cq.Workplane.trispline`` and
   ``cq.Workplane.trisurface`` (registered on import); ``adapters.build123d``:
-  ``TriSplineSolid``, ``trispline_surface``, ``trisurface`` (imported on first use)
-* :mod:`.preview`   — ``render``, ``c0_twin`` (matplotlib; imported on first use)
-* :mod:`.cli`       — ``main``, the ``trispline`` command (imported on first use)
-* :mod:`._common`   — small helpers shared by all of them: number checks, axis
-  refinement, output paths and atomic writes
+  ``TriSplineSolid``, ``build123d_trispline_surface``, ``build123d_trisurface``
+  (imported on first use)
+* :mod:`.preview`     — ``render``, ``part_triangles``, ``c0_twin`` (matplotlib; imported on first use)
+* :mod:`.cli`         — ``main``, the ``trispline`` command (imported on first use)
+* :mod:`.shapes`      — the one shape coercion: ``occ_shape``, ``shape_or_mesh``
+* :mod:`.splines`     — which splines each builder takes, refused the same way everywhere
+* :mod:`.checks`      — number checks with one wording
+* :mod:`.outputs`     — output paths checked first, atomic writes, staged outputs
+* :mod:`.termination` — SIGTERM/SIGHUP unwind like Ctrl-C; long native writes in a child process
+* :mod:`.stepfiles`   — smaller STEP files: OCC's repeated geometry written once
 """
 
 from __future__ import annotations
@@ -48,18 +66,18 @@ __version__ = "0.1.0"
 # (:func:`_register_cadquery`).
 _LAZY = {
     "TriSpline": "trispline_core",
-    "make_shell": ".brep", "make_solid": ".brep", "make_bspline_face": ".brep",
-    "make_bspline_solid": ".brep", "MAX_EXACT_FACES": ".brep",
-    "thicken": ".brep.thicken", "make_offset_solid": ".brep.thicken",
-    "cut_solid": ".brep.exact", "check_solid": ".brep._validation",
+    "make_brep": ".brep", "choose_surface": ".brep", "make_shell": ".brep", "make_solid": ".brep",
+    "make_bspline_face": ".brep", "make_bspline_shell": ".brep", "make_bspline_solid": ".brep",
+    "MAX_EXACT_FACES": ".brep", "cut_solid": ".brep", "check_solid": ".brep",
+    "thicken": ".brep.sheets", "make_offset_solid": ".brep.sheets",
+    "make_point_shell": ".brep", "make_point_solid": ".brep",
     "to_mesh": ".mesh",
-    "export": ".files", "read_step": ".files", "read_brep": ".files",
+    "export": ".files", "read_step": ".files", "read_brep": ".files", "shape_to_mesh": ".files",
     "render": ".preview",
     "main": ".cli",
     "TriSplineSolid": ".adapters.build123d",
-    "trispline_surface": ".adapters.build123d",
-    "trisurface": ".adapters.build123d",
-    "make_point_shell": ".brep.points", "make_point_solid": ".brep.points",
+    "build123d_trispline_surface": ".adapters.build123d",
+    "build123d_trisurface": ".adapters.build123d",
     "grid_parameters": "trispline_core",
     "load_grid": ".readers", "load_points": ".readers", "RasterNote": ".readers", "ReaderNote": ".readers",
     "load_scattered": ".readers", "iter_scattered": ".readers", "holds_scattered": ".readers",
@@ -68,15 +86,18 @@ _LAZY = {
 __all__ = [
     "TriSpline",
     # brep
-    "make_shell", "make_solid", "make_bspline_face", "make_bspline_solid", "MAX_EXACT_FACES",
+    "make_brep", "choose_surface", "make_shell", "make_solid", "make_bspline_face", "make_bspline_shell",
+    "make_bspline_solid", "MAX_EXACT_FACES",
     # mesh
     "to_mesh",
     # files
-    "export", "read_step", "read_brep",
+    "export", "read_step", "read_brep", "shape_to_mesh",
     # lazy
-    "render", "main", "TriSplineSolid", "trispline_surface",
+    "render", "main",
+    # build123d (CadQuery: cq.Workplane.trispline and cq.Workplane.trisurface, registered on import)
+    "TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface",
     # surfaces through 3-D points
-    "trisurface", "make_point_shell", "make_point_solid", "grid_parameters",
+    "make_point_shell", "make_point_solid", "grid_parameters",
     # readers: height grids, grids of 3-D points, scattered points
     "load_grid", "load_points", "RasterNote", "ReaderNote", "load_scattered", "iter_scattered", "holds_scattered",
     # after user operations: thin walls, fast booleans on exact solids, checks

@@ -2,7 +2,7 @@
 
 ::
 
-    trispline build INPUT --output OUT [--base Z] [--mode exact|bspline] [--method auto|recursion|global] ...
+    trispline build INPUT --output OUT [--base Z] [--surface exact|bspline] [--method auto|recursion|global] ...
     trispline demo [--outdir DIR]
     trispline preview INPUT --output PNG [--style shaded|zebra|curvature|contours]
 
@@ -29,9 +29,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._common import MAX_BASE, Terminated, check_destination, handle_termination, staged_name
+from .checks import MAX_BASE
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
+from .outputs import check_destination, staged_name
 from .readers import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
+from .termination import Terminated, handle_termination
 
 if TYPE_CHECKING:
     from trispline_core import FitReport, TriSpline
@@ -42,7 +44,7 @@ if TYPE_CHECKING:
 # tests/cad/test_cli.py::test_the_clis_copies_of_core_constants_agree.
 _FIT_METHODS = ("auto", "recursion", "global")  # trispline_core.FIT_METHODS
 _RINGING_THRESHOLD = 0.05                       # trispline_core.RINGING_THRESHOLD
-_SURFACE_MODES = ("auto", "exact", "bspline")   # trispline_cad.brep.SURFACE_MODES
+_SURFACES = ("auto", "exact", "bspline")        # trispline_cad.brep.SURFACES
 _AUTO_EXACT_FACES = 5_000                         # trispline_cad.brep.AUTO_EXACT_FACES
 
 __all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
@@ -69,7 +71,7 @@ _OUTPUT_HELP = (
 _PCURVE_FORMATS = tuple(ext for ext, writer in WRITERS.items() if "pcurves" in writer.options)
 #: :func:`~trispline_cad.brep.exact.check_exact_size`'s refusal, worded for the command line.
 _TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more than the limit of {limit:,}; "
-                   f"use --mode bspline or a mesh output ({', '.join(MESH_FORMATS)})")
+                   f"use --surface bspline or a mesh output ({', '.join(MESH_FORMATS)})")
 
 
 #: The options that take a number (possibly negative).
@@ -221,12 +223,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help=_OUTPUT_HELP)
     build.add_argument("--base", type=_finite, metavar="Z",
                        help="close the surface into a solid with a flat base at z = Z (below the surface)")
-    build.add_argument("--mode", choices=_SURFACE_MODES,
+    build.add_argument("--surface", choices=_SURFACES,
                        help=f"B-rep outputs: 'auto' (default: exact up to {_AUTO_EXACT_FACES} faces, B-spline "
                             "beyond; the summary says which), 'exact' (one trimmed Bézier face per triangle) or "
                             "'bspline' (B-spline faces within --tolerance)")
     build.add_argument("--tolerance", type=_positive, metavar="T",
-                       help="B-spline faces (--mode bspline, or auto on big grids): largest allowed deviation "
+                       help="B-spline faces (--surface bspline, or auto on big grids): largest allowed deviation "
                             "from the spline (default 1e-3)")
     build.add_argument("--samples", type=int, metavar="N",
                        help="mesh outputs: sub-intervals per cell edge (default 2)")
@@ -351,17 +353,16 @@ def _volume(shape) -> float:
     return props.Mass()
 
 
-def _make_brep(spline: TriSpline, base, mode: str, tolerance):
+def _make_brep(spline: TriSpline, base, surface: str, tolerance):
     """The OCC shape (:func:`trispline_cad.brep.make_brep`) and a description of it."""
     from . import brep
     from .brep.exact import check_exact_size
-    if mode == "exact":
+    if surface == "exact":
         check_exact_size(spline, _TOO_MANY_FACES)
-    shape, deviation = brep.make_brep(spline, base, mode,
-                                      brep.DEFAULT_TOLERANCE if tolerance is None else tolerance)
-    if mode == "exact":
+    shape = brep.make_brep(spline, base, surface, brep.DEFAULT_TOLERANCE if tolerance is None else tolerance)
+    if surface == "exact":
         return shape, "exact " + ("shell" if base is None else "solid")
-    return shape, "B-spline " + ("surface" if base is None else "solid") + f", deviation {deviation:.3g}"
+    return shape, "B-spline " + ("surface" if base is None else "solid") + f", deviation {shape.deviation:.3g}"
 
 
 @contextlib.contextmanager
@@ -406,16 +407,16 @@ def _build(args) -> int:
             raise ValueError(f"{option} applies to grids of 3-D points (an .npz holding only 'points'), not "
                              f"to the height grid {args.input}")
     if suffix in MESH_FORMATS:
-        for option, value in (("--mode", args.mode), ("--tolerance", args.tolerance)):
+        for option, value in (("--surface", args.surface), ("--tolerance", args.tolerance)):
             if value is not None:
                 raise ValueError(f"{option} applies to B-rep outputs ({', '.join(SHAPE_FORMATS)}), "
                                  f"not to {suffix} meshes")
     else:
         if args.samples is not None:
             raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
-        if args.tolerance is not None and args.mode == "exact":
-            raise ValueError("--tolerance applies to B-spline faces (--mode bspline or auto); the exact mode "
-                             "has no approximation error")
+        if args.tolerance is not None and args.surface == "exact":
+            raise ValueError("--tolerance applies to B-spline faces (--surface bspline or auto); exact faces "
+                             "have no approximation error")
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
     if args.samples is not None and args.samples < 1:
@@ -426,17 +427,17 @@ def _build(args) -> int:
         with _all_or_nothing() as stage:
             spline, report = _spline(args, progress)
             if suffix in SHAPE_FORMATS:
-                from .brep import choose_mode
-                mode, why = choose_mode(spline, args.mode or "auto")
-                with progress.stage(f"building {mode} B-rep"):
-                    obj, kind = _make_brep(spline, args.base, mode, args.tolerance)
+                from .brep import choose_surface
+                surface, why = choose_surface(spline, args.surface or "auto")
+                with progress.stage(f"building {surface} B-rep"):
+                    obj, kind = _make_brep(spline, args.base, surface, args.tolerance)
                 what = f"{kind}, {_face_count(obj)} faces"
-                if (args.mode or "auto") == "auto":
-                    what += f" (--mode auto: {why})"
+                if (args.surface or "auto") == "auto":
+                    what += f" (--surface auto: {why})"
                 if args.base is not None:         # exact: from the spline; B-spline: measured
-                    x0, x1, y0, y1 = spline.bounds
-                    if mode == "exact":
-                        vol = spline.integral() - args.base * (x1 - x0) * (y1 - y0)
+                    if surface == "exact":
+                        from trispline_core.evaluator.geometry import solid_volume
+                        vol = solid_volume(spline, args.base)
                     else:
                         from .brep.bspline import bspline_solid_volume
                         vol = bspline_solid_volume(obj, args.base)
@@ -473,7 +474,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
         ("--z-scale", args.z_scale), ("--size", args.size), ("--samples", args.samples))
         if value is not None]
     given += [("--flip-y", True)] if args.flip_y else []
-    given += [(f"--mode {args.mode}", True)] if args.mode == "bspline" else []
+    given += [(f"--surface {args.surface}", True)] if args.surface == "bspline" else []
     given += [("--method recursion", True)] if args.method == "recursion" else []
     if given:
         extra = " (close it in both directions, --periodic uv, for a solid)" if given[0][0] == "--base" else ""
@@ -539,6 +540,7 @@ def demo_grid_path() -> pathlib.Path:
 
 def _demo(args) -> int:
     from trispline_core import TriSpline
+    from trispline_core.evaluator.geometry import solid_volume
 
     from . import brep
     from .mesh import to_mesh
@@ -571,7 +573,7 @@ def _demo(args) -> int:
         progress.close()
     m, n = spline.cells
     x0, x1, y0, y1 = spline.bounds
-    exact = spline.integral() - _DEMO_BASE * (x1 - x0) * (y1 - y0)
+    exact = solid_volume(spline, _DEMO_BASE)
     say = lambda text: _say(args.quiet, text)
     say(f"demo grid: {m}×{n} cells, x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}], base z = {_DEMO_BASE:g}")
     say(f"{step}: exact solid, {_face_count(solid)} faces, volume {_volume(solid):.9g} "

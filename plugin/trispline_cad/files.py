@@ -9,7 +9,7 @@ shape meshed first).  :data:`FORMATS`, the dispatch of :func:`export` and the
 Every write goes to a temporary file in the destination directory which is
 renamed over the destination (``os.replace``) only once it is complete; on any
 failure the temporary is removed, so a destination is either untouched or
-complete, never partial.  Under :func:`trispline_cad._common.handle_termination`
+complete, never partial.  Under :func:`trispline_cad.termination.handle_termination`
 (the ``trispline`` command) OCC's STEP and BREP writers run in a child process, so
 that Ctrl-C, SIGTERM and SIGHUP stop a write at once and leave no temporary; a
 temporary left by a killed process (SIGKILL) is removed by a later write into the
@@ -28,7 +28,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ._common import atomic_output, check_destination, check_tolerance, run_isolated
+from .checks import check_positive
+from .outputs import atomic_output, check_destination
+from .shapes import occ_shape, shape_or_mesh
+from .termination import run_isolated
 
 # OCP and trimesh take seconds to import; the table of writers below is what the command
 # line needs to parse its arguments and print --help, so each function imports them itself.
@@ -42,29 +45,9 @@ __all__ = ["export", "read_step", "read_brep", "shape_to_mesh", "is_valid",
 PathLike = str | os.PathLike
 
 
-# --------------------------------------------------------------------------- objects
+# --------------------------------------------------------------------------- meshing shapes
 
-def _as_shape(obj: Any) -> TopoDS_Shape | None:
-    """The OCC shape of ``obj`` (a TopoDS_Shape or an object wrapping one), else None."""
-    from OCP.TopoDS import TopoDS_Shape
-    if isinstance(obj, TopoDS_Shape):
-        shape = obj
-    elif isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
-        shape = obj.wrapped                      # cadquery / build123d Shape
-    elif callable(getattr(obj, "vals", None)) and callable(getattr(obj, "val", None)):
-        vals = obj.vals()                        # cadquery Workplane
-        if len(vals) != 1:
-            raise ValueError(f"a Workplane with {len(vals)} objects on its stack cannot be "
-                             "exported; combine them into one shape first")
-        return _as_shape(vals[0])
-    else:
-        return None
-    if shape.IsNull():
-        raise ValueError("`obj` is a null OCC shape")
-    return shape
-
-
-def face_triangulations(shape: TopoDS_Shape, tolerance: float, angular_tolerance: float):
+def face_triangulations(shape: TopoDS_Shape, deflection: float, angular_deflection: float):
     """Mesh ``shape`` (``BRepMesh_IncrementalMesh``, stored on it) and yield ``(nodes, corners)``
     per face: the nodes ``(k, 3)`` in place, the triangles ``(t, 3)`` as 0-based node indices,
     counter-clockwise seen from outside (the face's orientation applied)."""
@@ -74,7 +57,7 @@ def face_triangulations(shape: TopoDS_Shape, tolerance: float, angular_tolerance
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
-    BRepMesh_IncrementalMesh(shape, float(tolerance), False, float(angular_tolerance), True)
+    BRepMesh_IncrementalMesh(shape, float(deflection), False, float(angular_deflection), True)
     explorer = TopExp_Explorer(shape, TopAbs_FACE)
     while explorer.More():
         face = TopoDS.Face_s(explorer.Current())
@@ -92,17 +75,19 @@ def face_triangulations(shape: TopoDS_Shape, tolerance: float, angular_tolerance
         yield nodes, corners
 
 
-def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
-                  angular_tolerance: float = 0.3) -> trimesh.Trimesh:
-    """Triangulate an OCC shape (``BRepMesh_IncrementalMesh``) into one merged trimesh.
+def shape_to_mesh(shape: Any, deflection: float | None = None,
+                  angular_deflection: float = 0.3) -> trimesh.Trimesh:
+    """Triangulate a shape (``BRepMesh_IncrementalMesh``) into one merged trimesh.
 
     Parameters
     ----------
-    shape : TopoDS_Shape
-        The shape; its faces' triangulations are computed (and stored on it).
-    tolerance : float, optional
-        Linear deflection; default 1e-3 of the bounding-box diagonal.
-    angular_tolerance : float, optional
+    shape : TopoDS_Shape, CadQuery or build123d shape, Workplane, builder …
+        Any form :func:`trispline_cad.shapes.occ_shape` takes; its faces'
+        triangulations are computed (and stored on the OCC shape).
+    deflection : float, optional
+        Linear deflection (the largest distance between a triangle and its face);
+        default 1e-3 of the bounding-box diagonal.
+    angular_deflection : float, optional
         Angular deflection in radians.
 
     Returns
@@ -112,7 +97,8 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
         a watertight mesh.
     """
     import trimesh
-    if tolerance is None:
+    shape = occ_shape(shape, "shape", "to mesh")
+    if deflection is None:
         from OCP.Bnd import Bnd_Box
         from OCP.BRepBndLib import BRepBndLib
         box = Bnd_Box()
@@ -120,16 +106,16 @@ def shape_to_mesh(shape: TopoDS_Shape, tolerance: float | None = None,
         if box.IsVoid():
             raise ValueError("`obj` has no geometry to mesh")
         x0, y0, z0, x1, y1, z1 = box.Get()
-        tolerance = 1e-3 * math.dist((x0, y0, z0), (x1, y1, z1)) or 1e-3
+        deflection = 1e-3 * math.dist((x0, y0, z0), (x1, y1, z1)) or 1e-3
     vertices, faces, offset = [], [], 0
-    for nodes, corners in face_triangulations(shape, tolerance, angular_tolerance):
+    for nodes, corners in face_triangulations(shape, deflection, angular_deflection):
         vertices.append(nodes)
         faces.append(corners + offset)
         offset += len(nodes)
     if not faces:
         raise ValueError("`obj` has no faces to mesh")
     mesh = trimesh.Trimesh(np.concatenate(vertices), np.concatenate(faces), process=False)
-    mesh.merge_vertices(digits_vertex=max(0, -int(math.floor(math.log10(tolerance))) + 2))
+    mesh.merge_vertices(digits_vertex=max(0, -int(math.floor(math.log10(deflection))) + 2))
     return mesh
 
 
@@ -151,7 +137,7 @@ def _quiet_occ():
 
 
 def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compact: bool = True) -> None:
-    """OCC's STEP writer (AP214, pcurves or not), then :func:`.brep._step.compact_step` unless
+    """OCC's STEP writer (AP214, pcurves or not), then :func:`.stepfiles.compact_step` unless
     ``compact`` is False (the benchmark's and the tests' 'before')."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.Interface import Interface_Static
@@ -171,7 +157,7 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
                 if writer.Write(str(tmp)) != IFSelect_RetDone:
                     raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
             if compact:
-                from .brep._step import compact_step
+                from .stepfiles import compact_step
                 compact_step(tmp, in_place=True)     # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
@@ -318,24 +304,27 @@ MESH_FORMATS = tuple(ext for ext, w in WRITERS.items() if w.takes == "mesh")
 
 
 def export(obj: Any, path: PathLike, *, pcurves: bool = True,
-           tolerance: float | None = None) -> pathlib.Path:
+           deflection: float | None = None) -> pathlib.Path:
     """Write a shape or mesh to ``path``; the extension picks the format.
 
     Parameters
     ----------
-    obj : TopoDS_Shape, cadquery/build123d shape, one-object cadquery Workplane, or trimesh.Trimesh
-        What to write.  STEP and BREP need an OCC shape; the mesh formats take
-        a mesh as is (pass :func:`trispline_cad.mesh.to_mesh`'s exact samples)
-        or mesh an OCC shape with :func:`shape_to_mesh`.
+    obj : TopoDS_Shape, CadQuery Workplane or Shape, build123d shape, part or builder, or trimesh.Trimesh
+        What to write: any form :func:`trispline_cad.shapes.occ_shape` takes (a
+        Workplane or list holding several shapes is written as one compound), or a
+        mesh.  STEP and BREP need a shape; the mesh formats take a mesh as is (pass
+        :func:`trispline_cad.mesh.to_mesh`'s exact samples) or mesh a shape with
+        :func:`shape_to_mesh`.
     path : str or os.PathLike
         Destination; its extension (case-insensitive) is one of :data:`FORMATS`.
     pcurves : bool, optional
         STEP only: if False, sets ``write.surfacecurve.mode`` to 0 so that the
         edges' 2-D curves on the faces (pcurves) are left out; the file is
         smaller and readers rebuild them.  The previous value is restored.
-    tolerance : float, optional
-        Linear deflection used when an OCC shape is meshed for a mesh format
-        (default: 1e-3 of its bounding-box diagonal); ignored otherwise.
+    deflection : float, optional
+        Linear deflection used when a shape is meshed for a mesh format
+        (:func:`shape_to_mesh`; default 1e-3 of its bounding-box diagonal);
+        ignored otherwise.
 
     Returns
     -------
@@ -346,9 +335,10 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     ------
     ValueError
         Unknown extension (the message lists :data:`FORMATS`), ``path`` a
-        directory or in a missing directory, bad ``tolerance``.
+        directory or in a missing directory, bad ``deflection``, a null or
+        empty shape, a mesh without faces.
     TypeError
-        ``obj`` is neither an OCC shape nor a mesh, or a mesh was given for STEP/BREP.
+        ``obj`` is neither a shape nor a mesh, or a mesh was given for STEP/BREP.
     OSError
         The directory is not writable or the writer failed.  In every failure
         no file is left at ``path`` (an existing file there is left untouched).
@@ -364,26 +354,18 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     path, suffix = check_destination(path, FORMATS)
     if not isinstance(pcurves, bool):
         raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
-    if tolerance is not None:
-        tolerance = check_tolerance(tolerance)
+    if deflection is not None:
+        deflection = check_positive(deflection, "deflection")
 
     writer = WRITERS[suffix]
-    if isinstance(obj, trimesh.Trimesh):
-        if writer.takes == "shape":
-            raise TypeError(f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
-                            "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS))
-        if len(obj.faces) == 0:
-            raise ValueError("`obj` is a mesh without faces")
-        data: Any = obj
-    else:
-        data = _as_shape(obj)
-        if data is None:
-            raise TypeError("`obj` must be an OCC TopoDS_Shape, an object wrapping one "
-                            f"(.wrapped) or a trimesh.Trimesh, got {type(obj).__name__}")
+    data: Any = shape_or_mesh(obj, "obj", "to export")
+    if isinstance(data, trimesh.Trimesh) and writer.takes == "shape":
+        raise TypeError(f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
+                        "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS))
     options = {name: value for name, value in (("pcurves", pcurves),) if name in writer.options}
     with atomic_output(path) as tmp:
         if writer.takes == "mesh" and not isinstance(data, trimesh.Trimesh):
-            data = shape_to_mesh(data, tolerance)
+            data = shape_to_mesh(data, deflection)
         if isinstance(data, trimesh.Trimesh):
             _check_finite_mesh(data, suffix)
         writer.write(data, tmp, **options)
@@ -451,7 +433,7 @@ def read_brep(path: PathLike) -> TopoDS_Shape:
     return shape
 
 
-def is_valid(shape: TopoDS_Shape) -> bool:
-    """``BRepCheck_Analyzer(shape).IsValid()``."""
+def is_valid(shape: Any) -> bool:
+    """``BRepCheck_Analyzer(shape).IsValid()`` of any form :func:`trispline_cad.shapes.occ_shape` takes."""
     from OCP.BRepCheck import BRepCheck_Analyzer
-    return bool(BRepCheck_Analyzer(shape).IsValid())
+    return bool(BRepCheck_Analyzer(occ_shape(shape, "shape", "to check")).IsValid())

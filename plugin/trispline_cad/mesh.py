@@ -27,10 +27,12 @@ from trimesh.caching import cache_decorator
 from trimesh.triangles import MassProperties
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import refined_axis
 
-from ._common import check_count, check_real, refined_axis
+from .checks import check_count, check_real
+from .splines import check_height_field
 
-__all__ = ["to_mesh", "SampledMesh", "mass_properties", "refined_axis", "MAX_MESH_VERTICES",
+__all__ = ["to_mesh", "SampledMesh", "mass_properties", "MAX_MESH_VERTICES",
            "MESH_BYTES_PER_VERTEX", "mesh_memory"]
 
 #: Peak memory of a whole mesh job (``trispline build … --samples``: fit, :func:`to_mesh`,
@@ -233,7 +235,8 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     TypeError
         If ``spline`` is not a TriSpline or ``samples`` not an integer.
     ValueError
-        If ``samples < 1``, the mesh would exceed :data:`MAX_MESH_VERTICES`,
+        If ``spline`` has vector values (mesh its B-rep instead: ``shape_to_mesh(make_point_shell(s))``),
+        ``samples < 1``, the mesh would exceed :data:`MAX_MESH_VERTICES`,
         or ``base`` is not finite or not below the sampled surface.
 
     Notes
@@ -252,8 +255,7 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     >>> solid.is_watertight, round(float(solid.volume), 12)
     (True, 2.5)
     """
-    if not isinstance(spline, TriSpline):
-        raise TypeError(f"`spline` must be a TriSpline, got {type(spline).__name__}")
+    check_height_field(spline, "to_mesh")
     samples = check_count(samples, "samples")
     m, n = spline.cells
     rows, cols = m * samples + 1, n * samples + 1

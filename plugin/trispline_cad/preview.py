@@ -43,8 +43,10 @@ from matplotlib.image import NonUniformImage
 from matplotlib.ticker import MaxNLocator
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import refined_axis
 
-from ._common import atomic_output, check_destination, occ_shape, refined_axis
+from .outputs import atomic_output, check_destination
+from .shapes import SHAPE_KINDS, occ_shape, shape_or_mesh
 
 __all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles",
            "MAX_DRAWN_TRIANGLES"]
@@ -80,8 +82,12 @@ def _check_surface(spline) -> tuple[np.ndarray, np.ndarray]:
         what = ", ".join(missing) if missing else "__call__"
         raise TypeError(f"`spline` must have the evaluation interface of TriSpline (x, y, "
                         f"__call__(xq, yq, nu=), value_and_gradient); {type(spline).__name__} "
-                        f"lacks {what} (render also draws finished parts: OCC shapes, CadQuery "
-                        f"Workplanes and Shapes, build123d parts)")
+                        f"lacks {what} (render also draws finished parts: {SHAPE_KINDS}, or a "
+                        "trimesh.Trimesh)")
+    if getattr(spline, "value_shape", ()):
+        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}): it is a surface "
+                         "through 3-D points, which render draws as its B-rep, "
+                         "render(make_point_shell(spline)); the spline styles take a height field z = S(x, y)")
     x = np.asarray(spline.x, dtype=float)
     y = np.asarray(spline.y, dtype=float)
     for name, t in (("x", x), ("y", y)):
@@ -510,18 +516,19 @@ _DRAW = {"zebra": _draw_zebra, "curvature": _draw_curvature, "contours": _draw_c
 
 # --------------------------------------------------------------------------- finished parts
 
-def part_triangles(part, tolerance: float | None = None,
-                   angular_tolerance: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+def part_triangles(part, deflection: float | None = None,
+                   angular_deflection: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
     """Triangles of a finished part's faces, outward, from OCC's tessellation.
 
     Parameters
     ----------
-    part : TopoDS_Shape, CadQuery Workplane or Shape, build123d Part, Shape or BuildPart
-        The part; a copy of its topology is meshed (``BRepMesh_IncrementalMesh``),
-        so the part itself gains no triangulation.
-    tolerance : float, optional
+    part : TopoDS_Shape, CadQuery Workplane or Shape, build123d shape, part or builder
+        The part (any form :func:`trispline_cad.shapes.occ_shape` takes); a copy of its
+        topology is meshed (``BRepMesh_IncrementalMesh``), so the part itself gains no
+        triangulation.
+    deflection : float, optional
         Linear deflection; default 1/500 of the bounding-box diagonal.
-    angular_tolerance : float, optional
+    angular_deflection : float, optional
         Angular deflection in radians (default 0.25: a full circle in about 26 pieces).
 
     Returns
@@ -537,7 +544,7 @@ def part_triangles(part, tolerance: float | None = None,
     TypeError
         If ``part`` is not a shape.
     ValueError
-        If it is null or has no faces.
+        If it is null, empty or has no faces.
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
@@ -545,20 +552,15 @@ def part_triangles(part, tolerance: float | None = None,
 
     from .files import face_triangulations
     shape = occ_shape(part, "part", "to draw")
-    if shape is None:
-        raise TypeError(f"`part` must be an OCC shape, a CadQuery Workplane or Shape or a build123d "
-                        f"part, got {type(part).__name__}")
-    if shape.IsNull():
-        raise ValueError("`part` is a null OCC shape")
     box = Bnd_Box()
     BRepBndLib.Add_s(shape, box)
     if box.IsVoid():
         raise ValueError("`part` has no geometry to draw")
     x0, y0, z0, x1, y1, z1 = box.Get()
-    if tolerance is None:
-        tolerance = math.dist((x0, y0, z0), (x1, y1, z1)) / 500 or 1e-3
+    if deflection is None:
+        deflection = math.dist((x0, y0, z0), (x1, y1, z1)) / 500 or 1e-3
     copy = BRepBuilderAPI_Copy(shape, False, False).Shape()     # new topology, shared geometry
-    pieces = [nodes[corners] for nodes, corners in face_triangulations(copy, tolerance, angular_tolerance)
+    pieces = [nodes[corners] for nodes, corners in face_triangulations(copy, deflection, angular_deflection)
               if len(corners)]
     if not pieces:
         raise ValueError("`part` has no faces to draw")
@@ -579,8 +581,6 @@ def _as_mesh(obj):
     trimesh = sys.modules.get("trimesh")                     # a mesh exists only if trimesh is loaded
     if trimesh is None or not isinstance(obj, trimesh.Trimesh):
         return None
-    if len(obj.faces) == 0:
-        raise ValueError("`spline`: the mesh has no faces to draw")
     if len(obj.faces) > MAX_DRAWN_TRIANGLES:
         raise ValueError(f"`spline`: the mesh has {len(obj.faces):,} triangles, more than "
                          f"MAX_DRAWN_TRIANGLES = {MAX_DRAWN_TRIANGLES:,} that a picture draws; draw the "
@@ -654,6 +654,19 @@ def _encloses(part, mesh) -> bool:
     return TopExp_Explorer(occ_shape(part, "part", "to draw"), TopAbs_SOLID).More()
 
 
+def _part(obj):
+    """None for a spline (an object with the evaluation interface), else the part to draw: an OCC
+    shape or a mesh (:func:`~trispline_cad.shapes.shape_or_mesh`); TypeError naming both kinds."""
+    if _has_surface_interface(obj):
+        return None
+    try:
+        part = shape_or_mesh(obj, "spline", "to draw")
+    except TypeError:
+        _check_surface(obj)                  # not a part either: the spline interface's own TypeError
+        raise
+    return _as_mesh(part) or part
+
+
 # --------------------------------------------------------------------------- public
 
 def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = (800, 600),
@@ -713,7 +726,7 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
     if isinstance(dpi, bool) or not isinstance(dpi, numbers.Real) or not 10 <= dpi <= 1200:
         raise ValueError(f"`dpi` must be a number between 10 and 1200, got {dpi!r}")
     path = _check_path(path)
-    part = None if _has_surface_interface(spline) else (_as_mesh(spline) or occ_shape(spline, "spline", "to draw"))
+    part = _part(spline)
     if part is None:
         _check_surface(spline)
     elif style != "shaded":

@@ -9,22 +9,28 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 
-from .._common import check_real
+from ..checks import check_real
 
 __all__ = ["resolve_spline", "resolve_point_spline", "check_base"]
 
 
 def resolve_spline(x: ArrayLike | TriSpline, y: ArrayLike | None, z: ArrayLike | None,
-                   spline_options: dict[str, Any]) -> TriSpline:
-    """A :class:`TriSpline` from either a ready spline or the arrays ``x, y, z``.
+                   spline_options: dict[str, Any], builder: str = "the adapter") -> TriSpline:
+    """A height-field :class:`TriSpline` from either a ready spline or the arrays ``x, y, z``.
 
     Raises TypeError if a spline is given together with ``y``, ``z`` or spline
-    options, or if arrays are given without ``y`` and ``z``.
+    options, if arrays are given without ``y`` and ``z``, or if ``mode`` is among the
+    spline options (the exact/B-spline choice is ``surface``); ValueError (naming
+    ``builder``) for a ready vector spline.
     """
+    if "mode" in spline_options:
+        raise TypeError(f"{builder} has no option `mode` (got mode={spline_options['mode']!r}): the choice "
+                        "between exact and B-spline faces is `surface` ('auto', 'exact' or 'bspline')")
     if isinstance(x, TriSpline):
         given = [name for name, value in (("y", y), ("z", z)) if value is not None]
         given += sorted(spline_options)
@@ -32,7 +38,8 @@ def resolve_spline(x: ArrayLike | TriSpline, y: ArrayLike | None, z: ArrayLike |
             raise TypeError("a ready TriSpline was passed as the first argument, so "
                             f"{', '.join(f'`{g}`' for g in given)} must not be given "
                             "(they are only used to build a new TriSpline)")
-        return x
+        from ..splines import check_height_field
+        return check_height_field(x, builder)
     missing = [name for name, value in (("y", y), ("z", z)) if value is None]
     if missing:
         raise TypeError(f"{' and '.join(f'`{m}`' for m in missing)} missing: pass either "
@@ -50,7 +57,7 @@ def check_base(base, name: str = "base", *, optional: bool = True) -> float | No
     return check_real(base, name)
 
 
-def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, Any]) -> TriSpline:
+def resolve_point_spline(points, kind: str | None, periodic, spline_options: dict[str, Any]) -> TriSpline:
     """A vector :class:`TriSpline` through a grid of 3-D points (or a ready one, checked).
 
     ``points`` of shape ``(m+1, n+1, 3)``; the parameters are
@@ -68,15 +75,13 @@ def resolve_point_spline(points, kind: str, periodic, spline_options: dict[str, 
             raise ValueError("`points` is a TriSpline of value shape "
                              f"{points.value_shape}; a surface through points needs 3 components")
         return points
-    from trispline_core import grid_parameters
-    from trispline_core._validation import as_float_array
-    p = as_float_array(points, "points")
-    if p.ndim != 3 or p.shape[2] != 3:
-        raise ValueError(f"`points` must have shape (m+1, n+1, 3) (a grid of points in space), got {p.shape}")
+    from trispline_core import fit, grid_parameters
     if kind is None:                   # a doubly closed grid interpolates on evenly spaced parameters only
         kind = "uniform" if periodic == (True, True) else "chord"
-    u, v = grid_parameters(p, kind)
-    from trispline_core import fit
+    u, v = grid_parameters(points, kind)          # checks the points: numeric, finite, (m+1, n+1, d)
+    if np.shape(points)[2] != 3:
+        raise ValueError(f"`points` must have shape (m+1, n+1, 3) (a grid of points in space), "
+                         f"got {np.shape(points)}")
     options = dict(method="global")
     options.update(spline_options)
-    return fit(u, v, p, periodic=periodic, **options)[0]
+    return fit(u, v, points, periodic=periodic, **options)[0]

@@ -1,4 +1,5 @@
-"""build123d integration: the part object :class:`TriSplineSolid` and :func:`trispline_surface`.
+"""build123d integration: the part object :class:`TriSplineSolid`, :func:`build123d_trispline_surface` and
+:func:`build123d_trisurface`.
 
 >>> from build123d import Box, BuildPart, Pos                          # doctest: +SKIP
 >>> from trispline_cad import TriSplineSolid                             # doctest: +SKIP
@@ -8,22 +9,25 @@
 >>> part = Box(20, 20, 5) + Pos(0, 0, 2.5) * TriSplineSolid(x, y, z, base=0)  # doctest: +SKIP
 
 build123d uses ``mode`` for the boolean :class:`~build123d.Mode`, so the
-choice between the exact and the B-spline surface is called ``surface`` on
-:class:`TriSplineSolid`.
+choice between the exact and the B-spline surface is called ``surface``, here and
+everywhere else (CadQuery's ``Workplane.trispline``, :func:`trispline_cad.make_brep`,
+the command line's ``--surface``).  The two shape functions are named for their
+framework, beside CadQuery's ``Workplane.trispline`` and ``Workplane.trisurface``.
 """
 
 from __future__ import annotations
 
-from build123d import Align, BasePartObject, BuildPart, Face, Mode, RotationLike, Shape, Shell, Solid
+from build123d import Align, BasePartObject, BuildPart, Mode, RotationLike, Shell, Solid
 from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 
-from .._common import check_tolerance
-from ..brep import DEFAULT_TOLERANCE, check_surface_mode, choose_mode, make_brep
+from ..brep import DEFAULT_TOLERANCE, check_surface, choose_surface, make_brep
+from ..brep.points import make_point_shell, make_point_solid
+from ..checks import check_tolerance
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["TriSplineSolid", "trispline_surface", "trisurface"]
+__all__ = ["TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface"]
 
 
 class TriSplineSolid(BasePartObject):
@@ -52,7 +56,7 @@ class TriSplineSolid(BasePartObject):
         (default): exact up to ``AUTO_EXACT_FACES`` faces, B-spline beyond; the
         attribute ``surface`` says which was built.
     tolerance : float, optional
-        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
+        Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
     rotation : RotationLike, optional
         Angles to rotate about the axes, as for ``Box``.
     align : Align or tuple of 3 Align, optional
@@ -81,27 +85,27 @@ class TriSplineSolid(BasePartObject):
                  tolerance: float = DEFAULT_TOLERANCE, rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None,
                  mode: Mode = Mode.ADD, **spline_options):
-        surface = check_surface_mode(surface, "surface")
+        surface = check_surface(surface, "surface")
         base = check_base(base, optional=False)
         tolerance = check_tolerance(tolerance)
         if not isinstance(mode, Mode):
             raise TypeError(f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
                             f"got {mode!r}; the exact/B-spline choice is `surface`")
-        spline = resolve_spline(x, y, z, spline_options)
-        surface, _ = choose_mode(spline, surface)
-        topods, deviation = make_brep(spline, base, surface, tolerance)
+        spline = resolve_spline(x, y, z, spline_options, "TriSplineSolid")
+        surface, _ = choose_surface(spline, surface)
+        topods = make_brep(spline, base, surface, tolerance)
         self.spline = spline
         self.base = base
         self.surface = surface
-        self.deviation = deviation
+        self.deviation = topods.deviation
         super().__init__(part=Solid(topods), rotation=rotation, align=align, mode=mode)
 
 
-def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
-                      z: ArrayLike | None = None, *, surface: str = "auto",
-                      tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell | Face:
+def build123d_trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
+                                z: ArrayLike | None = None, *, surface: str = "auto",
+                                tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact faces, or B-spline faces of a few
-    knot spans each; a ``Face`` when the B-spline has few spans).
+    knot spans each).
 
     Parameters
     ----------
@@ -116,24 +120,28 @@ def trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
         same word as :class:`TriSplineSolid`'s, since build123d's ``mode`` is
         the boolean mode.)
     tolerance : float, optional
-        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
+        Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
     **spline_options
         Passed to :func:`trispline_core.fit` (``method``, ``smoothing`` …).
 
     Returns
     -------
-    build123d.Shell (or build123d.Face)
-        In the grid's own coordinates.  This is a plain shape, not a builder
-        object: add it to a builder with ``add(...)`` if needed.
+    build123d.Shell
+        In the grid's own coordinates, with ``deviation`` as :class:`TriSplineSolid`'s
+        (None for exact faces).  This is a plain shape, not a builder object: add it
+        to a builder with ``add(...)`` if needed.
     """
-    surface = check_surface_mode(surface, "surface")
+    surface = check_surface(surface, "surface")
     tolerance = check_tolerance(tolerance)
-    spline: TriSpline = resolve_spline(x, y, z, spline_options)
-    topods, _ = make_brep(spline, None, surface, tolerance)
-    return Shape.cast(topods)
+    spline: TriSpline = resolve_spline(x, y, z, spline_options, "build123d_trispline_surface")
+    topods = make_brep(spline, None, surface, tolerance)
+    shell = Shell(topods)
+    shell.deviation = topods.deviation
+    return shell
 
 
-def trisurface(points, *, kind: str | None = None, periodic=(False, False), **spline_options) -> Shell | Solid:
+def build123d_trisurface(points, *, kind: str | None = None, periodic=(False, False),
+                         **spline_options) -> Shell | Solid:
     """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
     (a ``Solid`` when closed in both directions).
 
@@ -144,9 +152,8 @@ def trisurface(points, *, kind: str | None = None, periodic=(False, False), **sp
     ``offset(...)`` make a wall of it, ``add(solid)`` a closed body.
 
     >>> from build123d import Part                                          # doctest: +SKIP
-    >>> shell = trisurface(points)                                          # doctest: +SKIP
+    >>> shell = build123d_trisurface(points)                                # doctest: +SKIP
     """
-    from ..brep.points import make_point_shell, make_point_solid
     spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
                                   else (periodic, periodic), spline_options)
     if all(spline.periodic):

@@ -12,9 +12,15 @@
 ...         .trispline(x, y, z, base=0))                     # doctest: +SKIP
 
 The OCC shape is built once (:func:`trispline_cad.brep.make_brep`) and placed
-at every point on the stack as a located copy that shares the same geometry.
-The choice of surface is ``mode`` (one of :data:`SURFACE_MODES`, re-exported
-from :mod:`trispline_cad.brep`).
+at every point on the stack as a located copy that shares the same geometry
+(``eachpoint``, as CadQuery's own ``box`` does).  The choice between exact and
+B-spline faces is ``surface`` (one of :data:`SURFACES`, re-exported from
+:mod:`trispline_cad.brep`), the word the build123d adapter, the Python builders and
+the command line (``--surface``) use too.  The measured deviation of B-spline faces
+is the ``deviation`` of :func:`trispline_cad.make_brep`'s shape.
+
+Only CadQuery's public API is used: ``eachpoint`` places and combines, ``findSolid``
+finds the context solid.
 """
 
 from __future__ import annotations
@@ -24,11 +30,12 @@ from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 
-from .._common import check_tolerance
-from ..brep import DEFAULT_TOLERANCE, SURFACE_MODES, check_surface_mode, make_brep
+from ..brep import DEFAULT_TOLERANCE, SURFACES, check_surface, make_brep
+from ..brep.points import make_point_shell, make_point_solid
+from ..checks import check_tolerance
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["trispline", "trisurface", "SURFACE_MODES", "COMBINE_MODES"]
+__all__ = ["trispline", "trisurface", "SURFACES", "COMBINE_MODES", "context_solid"]
 
 COMBINE_MODES = (True, False, "a", "s", "cut")
 """Values of ``combine`` accepted by CadQuery's own solids (``box`` …)."""
@@ -37,7 +44,7 @@ COMBINE_MODES = (True, False, "a", "s", "cut")
 # ---------------------------------------------------------------- the Workplane method
 def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
               z: ArrayLike | None = None, *, base: float | None = None,
-              mode: str = "auto", tolerance: float = DEFAULT_TOLERANCE, combine=True,
+              surface: str = "auto", tolerance: float = DEFAULT_TOLERANCE, combine=True,
               clean: bool = True, **spline_options) -> cq.Workplane:
     """A C¹ triangular-spline surface or solid at each point on the stack.
 
@@ -56,14 +63,14 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
         If given, the result is a solid: the surface, vertical side walls and a
         flat base at ``z = base`` (strictly below the surface, else ValueError).
         Without it, the result is the open surface: a ``cq.Shell`` of exact faces,
-        or of B-spline faces (a ``cq.Face`` when the B-spline has few knot spans).
-    mode : {'auto', 'exact', 'bspline'}, optional
+        or of B-spline faces.
+    surface : {'auto', 'exact', 'bspline'}, optional
         ``'exact'``: one trimmed bicubic Bézier face per triangle, the spline
         itself.  ``'bspline'``: B-spline faces within ``tolerance``.  ``'auto'``
         (default): exact up to :data:`~trispline_cad.brep.AUTO_EXACT_FACES` faces,
-        B-spline beyond (:func:`~trispline_cad.brep.choose_mode`).
+        B-spline beyond (:func:`~trispline_cad.brep.choose_surface`).
     tolerance : float, optional
-        Maximum deviation of the B-spline surface (B-spline mode, or ``'auto'`` on big grids).
+        Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
     combine : bool or {'a', 's', 'cut'}, optional
         For solids, as in ``Workplane.box``: True/``'a'`` fuses the results with
         the context solid (and each other), ``'s'``/``'cut'`` cuts them from it
@@ -90,29 +97,34 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     ``useLocalCoordinates=True``); z is along the workplane normal.  The OCC
     shape is built once; the placed results are located copies of it.
     """
-    mode = check_surface_mode(mode, "mode")
+    surface = check_surface(surface, "surface")
     base = check_base(base)
     tolerance = check_tolerance(tolerance)
     if not any(combine is c or (isinstance(combine, str) and combine == c) for c in COMBINE_MODES):
         raise ValueError(f"unknown `combine` {combine!r}; choose one of "
                          + ", ".join(repr(c) for c in COMBINE_MODES))
-    spline = resolve_spline(x, y, z, spline_options)
-    topods, _ = make_brep(spline, base, mode, tolerance)
+    spline = resolve_spline(x, y, z, spline_options, "Workplane.trispline")
+    topods = make_brep(spline, base, surface, tolerance)
 
-    if base is None:
-        shape: cq.Shape = cq.Shape.cast(topods)
-    else:
-        shape = cq.Solid(topods)
-    placed = self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
-    if base is None or combine is False:
-        return placed
-    # As box() does (Workplane._combineWithBase), except that a lone solid with
-    # no context solid is returned as is: fusing a compound of one solid with
-    # itself and cleaning it would cost a boolean over all its 2·m·n faces.
-    context = self._findType((cq.Solid,), searchStack=True, searchParents=True)
-    if context is None and len(placed.objects) == 1:
-        return placed
-    return self._combineWithBase(placed.vals(), combine, clean)
+    shape: cq.Shape = cq.Shell(topods) if base is None else cq.Solid(topods)
+    points = len(self.objects) or 1                # eachpoint places one copy per object, or one at the origin
+    # As box() does, except that a lone solid with no context solid is returned as built:
+    # fusing a compound of one solid with itself and cleaning it would cost a boolean over
+    # all its 2·m·n faces.  Surfaces are never combined.
+    if base is None or combine is False or (points == 1 and context_solid(self) is None):
+        return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
+    return self.eachpoint(lambda loc: shape.moved(loc), True, combine, clean)
+
+
+def context_solid(workplane: cq.Workplane) -> cq.Shape | None:
+    """The solid ``combine`` would fuse with or cut from (on the stack or a parent), or None.
+
+    ``Workplane.findSolid`` (public, for plugins) raises ValueError when there is none.
+    """
+    try:
+        return workplane.findSolid(searchStack=True, searchParents=True)
+    except ValueError:
+        return None
 
 
 def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=(False, False),
@@ -152,7 +164,6 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
     >>> tube = np.stack([np.cos(b), np.sin(b), 5 * a], axis=-1)           # doctest: +SKIP
     >>> wp = cq.Workplane().trisurface(tube, periodic=(False, True))      # doctest: +SKIP
     """
-    from ..brep.points import make_point_shell, make_point_solid
     spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
                                   else (periodic, periodic), spline_options)
     shape: cq.Shape = (cq.Solid(make_point_solid(spline)) if all(spline.periodic)

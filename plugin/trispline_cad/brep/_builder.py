@@ -154,7 +154,7 @@ class Brep:
         return f
 
 # ---------------------------------------------------------------------------- walls and base
-def _line(brep: Brep, p0: np.ndarray, p1: np.ndarray, v0, v1):
+def line_edge(brep: Brep, p0: np.ndarray, p1: np.ndarray, v0, v1):
     """A straight edge ``p0 -> p1`` parametrised by arc length; returns (edge, length, unit direction)."""
     d = p1 - p0
     length = float(np.linalg.norm(d))
@@ -162,7 +162,7 @@ def _line(brep: Brep, p0: np.ndarray, p1: np.ndarray, v0, v1):
     return brep.edge(Geom_Line(pnt(p0), gp_Dir(*d.tolist())), v0, v1, 0.0, length), length, d
 
 
-def _plane_coords(points: np.ndarray, origin: np.ndarray, xdir: np.ndarray, ydir: np.ndarray) -> np.ndarray:
+def plane_coords(points: np.ndarray, origin: np.ndarray, xdir: np.ndarray, ydir: np.ndarray) -> np.ndarray:
     rel = points - origin
     return np.stack([rel @ xdir, rel @ ydir], axis=-1)
 
@@ -181,9 +181,9 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
     low[:, 2] = base
     low_v = [brep.vertex(p) for p in low]
     # vertical corner edges, upwards from the base
-    posts = [_line(brep, low[k], corners_p[k], low_v[k], corners_v[k]) for k in range(4)]
+    posts = [line_edge(brep, low[k], corners_p[k], low_v[k], corners_v[k]) for k in range(4)]
     # base edges, corner k -> corner k+1
-    rims = [_line(brep, low[k], low[(k + 1) % 4], low_v[k], low_v[(k + 1) % 4]) for k in range(4)]
+    rims = [line_edge(brep, low[k], low[(k + 1) % 4], low_v[k], low_v[(k + 1) % 4]) for k in range(4)]
     walls = []
     for k in range(4):
         k1 = (k + 1) % 4
@@ -195,7 +195,7 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
         loop = [(rims[k][0], FW, Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0))),
                 (posts[k1][0], FW, Geom2d_Line(gp_Pnt2d(width, 0.0), gp_Dir2d(0.0, 1.0)))]
         for edge, along, curve in reversed(sides[k]):
-            uv = _plane_coords(curve.poles, origin, xdir, zdir)
+            uv = plane_coords(curve.poles, origin, xdir, zdir)
             loop.append((edge, RV if along else FW, curve.curve2d(uv)))
         loop.append((posts[k][0], RV, Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(0.0, 1.0))))
         walls.append(brep.face(plane, loop))
@@ -204,8 +204,8 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
     origin, xdir, ydir = low[0], np.array([1.0, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])
     plane = Geom_Plane(gp_Ax3(pnt(origin), gp_Dir(0.0, 0.0, -1.0), gp_Dir(1.0, 0.0, 0.0)))
     def rim_loop(rims, order, orient):
-        return [(rims[k][0], orient, Geom2d_Line(gp_Pnt2d(*_plane_coords(rims[k][3], origin, xdir, ydir).tolist()),
-                                                  gp_Dir2d(*_plane_coords(rims[k][2], np.zeros(3), xdir,
+        return [(rims[k][0], orient, Geom2d_Line(gp_Pnt2d(*plane_coords(rims[k][3], origin, xdir, ydir).tolist()),
+                                                  gp_Dir2d(*plane_coords(rims[k][2], np.zeros(3), xdir,
                                                                           ydir).tolist())))
                 for k in order]
     rims = [r + (low[k],) for k, r in enumerate(rims)]

@@ -13,7 +13,8 @@ import numpy as np
 
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
-from .._common import MAX_BASE, check_real, occ_shape
+from ..checks import MAX_BASE, check_real
+from ..shapes import occ_shape
 
 if TYPE_CHECKING:
     from OCP.TopoDS import TopoDS_Shape

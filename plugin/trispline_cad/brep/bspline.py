@@ -19,15 +19,18 @@ from OCP.Geom import Geom_BSplineSurface
 from OCP.Geom2d import Geom2d_Line
 from OCP.gp import gp_Dir2d, gp_Pnt, gp_Pnt2d
 from OCP.TColgp import TColgp_Array2OfPnt
-from OCP.TopoDS import TopoDS_Face, TopoDS_Shell, TopoDS_Solid
+from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 from scipy.interpolate import BSpline, make_interp_spline
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import refined_axis
 
-from .._common import check_tolerance, refined_axis
+from ..checks import check_tolerance
+from ..splines import check_height_field
 from ._bspline_patches import SPANS_PER_FACE, Patches
 from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_array, knots_mults, real_array
 from ._validation import check_base, check_spline
+from .measured import MeasuredFace, MeasuredShell, MeasuredSolid, measured
 
 __all__ = ["make_bspline_face", "make_bspline_shell", "make_bspline_solid", "bspline_solid_volume", "MAX_BSPLINE_POLES",
            "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
@@ -216,7 +219,7 @@ def _build_patches(spline: TriSpline, tolerance: float, brep: Brep, per_face: in
     return patches, max(deviation, _occ_deviation(patches.values, spline))
 
 
-def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Face, float]:
+def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredFace:
     """One bicubic B-spline face approximating ``spline`` within ``tolerance``.
 
     Parameters
@@ -228,11 +231,11 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
 
     Returns
     -------
-    face : OCP.TopoDS.TopoDS_Face
-        On a ``Geom_BSplineSurface`` with parameters ``(u, v) = (x, y)`` exactly
-        (its x and y poles are the Greville abscissae of the knots).
-    deviation : float
-        The measured ``max |B - S|``: on the lattice of ``8 r`` steps per cell
+    MeasuredFace
+        A ``TopoDS_Face`` (:mod:`.measured`) on a ``Geom_BSplineSurface`` with
+        parameters ``(u, v) = (x, y)`` exactly (its x and y poles are the Greville
+        abscissae of the knots).  Its ``deviation`` is
+        the measured ``max |B - S|``: on the lattice of ``8 r`` steps per cell
         side (8 per knot span; nodes, cell edges and diagonals included; ``r``
         the refinement), and on 2000 random points (half on diagonals)
         evaluated by OCC itself.  It is a sampled maximum; refinement stops
@@ -252,14 +255,15 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
     ``SPANS_PER_FACE`` knot spans on rough data; :func:`make_bspline_solid` cuts
     this same surface into faces of at most that many spans.
     """
+    check_height_field(spline, "make_bspline_face")
     check_spline(spline)
     tolerance = check_tolerance(tolerance)
     face, deviation, _, _ = _build_bspline_face(spline, tolerance, Brep())
-    return face, deviation
+    return measured(face, deviation)
 
 
 def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE, *,
-                       _spans_per_face: int | None = SPANS_PER_FACE) -> tuple[TopoDS_Solid, float]:
+                       _spans_per_face: int | None = SPANS_PER_FACE) -> MeasuredSolid:
     """Solid under the B-spline of :func:`make_bspline_face`, cut into faces of a few knot spans, down to ``z = base``.
 
     Parameters
@@ -273,12 +277,12 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
 
     Returns
     -------
-    solid : OCP.TopoDS.TopoDS_Solid
-        One closed shell: the top faces, four planar walls bounded above by the
-        very edges of the top boundary, and the base.
-    deviation : float
-        The measured ``max |B - S|``, as in :func:`make_bspline_face` (the 2000
-        points evaluated by OCC are evaluated on the faces' own surfaces).
+    MeasuredSolid
+        A ``TopoDS_Solid`` of one closed shell: the top faces, four planar walls
+        bounded above by the very edges of the top boundary, and the base.  Its
+        ``deviation`` is the measured ``max |B - S|``, as in
+        :func:`make_bspline_face` (the 2000 points evaluated by OCC are evaluated
+        on the faces' own surfaces).
 
     Notes
     -----
@@ -293,6 +297,7 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     points per direction, too few for the hundreds of spans of a rough terrain's
     single face; ``benchmarks/bench_bspline.py`` measures both.
     """
+    check_height_field(spline, "make_bspline_solid")
     check_spline(spline)
     tolerance = check_tolerance(tolerance)
     base = check_base(spline, base)
@@ -312,18 +317,20 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     brep.b.MakeShell(shell)
     for face in faces:
         brep.b.Add(shell, face)
-    return close_with_walls(brep, shell, base, *boundary), deviation
+    return measured(close_with_walls(brep, shell, base, *boundary), deviation)
 
 
-def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Shell, float]:
+def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredShell:
     """The open surface of :func:`make_bspline_solid`: the B-spline cut into faces of at most
     ``SPANS_PER_FACE`` knot spans, sharing their edges, as one shell.
 
-    What ``make_brep(spline, mode='bspline')`` (no base) returns, so that OCC's default
+    What ``make_brep(spline, surface='bspline')`` (no base) returns, so that OCC's default
     ``Area()`` and ``Center()`` stay right on rough data (one face of hundreds of spans
-    gets too few Gauss points, see :func:`make_bspline_face`).  Returns
-    ``(shell, deviation)`` with the deviation of :func:`make_bspline_face`.
+    gets too few Gauss points, see :func:`make_bspline_face`).  Returns a
+    ``TopoDS_Shell`` (one face when the B-spline has at most ``SPANS_PER_FACE`` spans each
+    way) whose ``deviation`` is that of :func:`make_bspline_face`.
     """
+    check_height_field(spline, "make_bspline_shell")
     check_spline(spline)
     tolerance = check_tolerance(tolerance)
     brep = Brep()
@@ -335,7 +342,7 @@ def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) 
         for face in row:
             brep.b.Add(shell, face)
     shell.Closed(False)
-    return shell, deviation
+    return measured(shell, deviation)
 
 
 def _real_sequence(seq) -> np.ndarray:

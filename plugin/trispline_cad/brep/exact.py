@@ -21,27 +21,25 @@ from OCP.Geom2d import Geom2d_BezierCurve
 from OCP.GeomAbs import GeomAbs_G1
 from OCP.gp import gp_Pnt
 from OCP.TColgp import TColgp_Array2OfPnt
-from OCP.TopoDS import TopoDS_Shape, TopoDS_Shell, TopoDS_Solid
+from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
-from trispline_core import BB_INDICES, TriSpline
+from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import edge_control_points, patch_control_points
 
-from .._common import occ_shape
+from ..shapes import occ_shape
+from ..splines import check_height_field
 from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_with_walls, gc_paused
 from ._validation import check_base, check_spline
+from .measured import MeasuredShell, MeasuredSolid, measured
 
-__all__ = ["make_shell", "make_solid", "cut_solid", "check_exact_size", "MAX_EXACT_FACES"]
+__all__ = ["make_shell", "make_solid", "cut_solid", "check_exact_size", "build_exact", "grid_topology", "add_faces",
+           "MAX_EXACT_FACES"]
 
 #: Largest number of faces (``2 m n``, two triangles per cell) an exact B-rep may have.
 #: Beyond it :func:`make_shell` and :func:`make_solid` refuse before allocating anything:
 #: an OCC face costs a few kilobytes and booleans on 10⁵ faces take minutes.  Use
 #: :func:`make_bspline_solid` or a mesh for larger grids.
 MAX_EXACT_FACES = 200_000
-
-_BB = {abc: r for r, abc in enumerate(BB_INDICES)}
-#: Ordinates of an edge's cubic, from node a to node b of a triangle, t = 0..3.
-_EDGE_01 = [_BB[3 - t, t, 0] for t in range(4)]
-_EDGE_12 = [_BB[0, 3 - t, t] for t in range(4)]
-_EDGE_02 = [_BB[3 - t, 0, t] for t in range(4)]
 
 #: How :func:`check_exact_size` words a refusal for callers of the Python API.
 _TOO_MANY_FACES = ("`spline` has {m}×{n} cells, i.e. {faces} exact faces, more than "
@@ -60,52 +58,6 @@ def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES) -> None:
 
 
 # ---------------------------------------------------------------------------- exact surface
-def edge_ordinates(b: np.ndarray):
-    """Bézier ordinates of every grid edge's cubic, from the triangles' ordinates ``b``.
-
-    ``b`` is :meth:`TriSpline.bezier_ordinates`, ``(m, n, 2, 10)`` or, for vector
-    values, ``(m, n, 2, 10, d)``.  Returns ``(horizontal (m, n+1, 4…), vertical
-    (m+1, n, 4…), diagonal (m, n, 4…))``; a horizontal edge runs from node ``(i, j)``
-    to ``(i+1, j)``, a vertical one from ``(i, j)`` to ``(i, j+1)``, a diagonal one
-    from ``(i, j)`` to ``(i+1, j+1)``.
-    """
-    m, n = b.shape[:2]
-    tail = b.shape[4:]
-    hz = np.empty((m, n + 1, 4) + tail)
-    hz[:, :n] = np.take(b[:, :, 1], _EDGE_01, axis=2)           # bottom edge of triangle II
-    hz[:, n] = np.take(b[:, n - 1, 0], _EDGE_12, axis=1)        # top edge of triangle I, last row
-    vz = np.empty((m + 1, n, 4) + tail)
-    vz[:m] = np.take(b[:, :, 0], _EDGE_01, axis=2)              # left edge of triangle I
-    vz[m] = np.take(b[m - 1, :, 1], _EDGE_12, axis=1)           # right edge of triangle II, last column
-    return hz, vz, np.take(b[:, :, 0], _EDGE_02, axis=2)
-
-
-def _edge_poles(spline: TriSpline):
-    """3-D control points of every grid edge's cubic (:func:`edge_ordinates` with x and y):
-    ``(horizontal (m, n+1, 4, 3), vertical (m+1, n, 4, 3), diagonal (m, n, 4, 3))``."""
-    x, y = spline.x, spline.y
-    hz, vz, dz = edge_ordinates(spline.bezier_ordinates())
-    t = np.arange(4) / 3.0
-    xt = x[:-1, None] + np.diff(x)[:, None] * t            # (m, 4)
-    yt = y[:-1, None] + np.diff(y)[:, None] * t            # (n, 4)
-    horiz = np.stack(np.broadcast_arrays(xt[:, None, :], y[None, :, None], hz), axis=-1)
-    vert = np.stack(np.broadcast_arrays(x[:, None, None], yt[None, :, :], vz), axis=-1)
-    diag = np.stack(np.broadcast_arrays(xt[:, None, :], yt[None, :, :], dz), axis=-1)
-    return horiz, vert, diag
-
-
-def _surface_poles(spline: TriSpline) -> np.ndarray:
-    """Bicubic Bézier control nets, ``(m, n, 2, 4, 4, 3)``: ``[i, j, tri, p, q]`` is pole (p+1, q+1)."""
-    x, y = spline.x, spline.y
-    t = np.arange(4) / 3.0
-    xt = x[:-1, None] + np.diff(x)[:, None] * t
-    yt = y[:-1, None] + np.diff(y)[:, None] * t
-    z = spline.bicubic_control_points()
-    xs = xt[:, None, None, :, None]
-    ys = yt[None, :, None, None, :]
-    return np.stack(np.broadcast_arrays(xs, ys, z), axis=-1)
-
-
 def _unit_pcurves() -> dict[str, Geom2d_BezierCurve]:
     """The five degree-1 pcurves of the cell square on ``[0, 1]``.
 
@@ -118,7 +70,7 @@ def _unit_pcurves() -> dict[str, Geom2d_BezierCurve]:
             "u=v": bezier_curve2d([(0, 0), (1, 1)])}
 
 
-def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None):
+def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None):
     """Add the 2 m n exact faces to ``shell``; return the boundary for the walls.
 
     Boundary: ``(corner vertices, corner points, sides)`` where ``sides[k]`` lists
@@ -129,10 +81,10 @@ def _build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict 
     the edge poles.
     """
     m, n = spline.cells
-    horiz, vert, diag = _edge_poles(spline)
+    horiz, vert, diag = edge_control_points(spline)
     nodes = np.stack(np.broadcast_arrays(spline.x[:, None], spline.y[None, :], spline.z), axis=-1).tolist()
     V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag)
-    F = add_faces(brep, shell, _surface_poles(spline), H, Ve, D)
+    F = add_faces(brep, shell, patch_control_points(spline), H, Ve, D)
     if grid is not None:
         grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
     corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
@@ -150,8 +102,9 @@ def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bo
     """The shared vertices and edges of the triangulated grid: ``(V, H, Ve, D)``.
 
     ``nodes[i][j]`` the node points, ``horiz, vert, diag`` the edges' control points
-    (:func:`_edge_poles`).  ``V[i][j]`` for ``i <= m, j <= n``; ``H[i][j]`` from node
-    ``(i, j)`` to ``(i+1, j)``, ``Ve[i][j]`` to ``(i, j+1)``, ``D[i][j]`` to ``(i+1, j+1)``.
+    (:func:`~trispline_core.evaluator.geometry.edge_control_points`).  ``V[i][j]`` for
+    ``i <= m, j <= n``; ``H[i][j]`` from node ``(i, j)`` to ``(i+1, j)``, ``Ve[i][j]`` to
+    ``(i, j+1)``, ``D[i][j]`` to ``(i+1, j+1)``.
     A closed direction's last row (column) of vertices and edges *is* its first one
     (the same objects), so the seam is shared.
     """
@@ -190,7 +143,8 @@ def add_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D,
               periodic: tuple[bool, bool] = (False, False)) -> list:
     """Add one trimmed bicubic Bézier face per triangle to ``shell``; return ``F[i][j][tri]``.
 
-    ``poles`` the control nets ``(m, n, 2, 4, 4, 3)`` (:func:`_surface_poles`, or a
+    ``poles`` the control nets ``(m, n, 2, 4, 4, 3)`` (:func:`~trispline_core.evaluator.geometry.
+    patch_control_points`, or a
     vector spline's own control points), ``H, Ve, D`` the edges of :func:`grid_topology`.
     Every interior edge, and the seam of a closed direction, is marked G1 between its
     two faces (``BRep_Builder.Continuity``).
@@ -229,7 +183,7 @@ def add_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D,
 
 
 # ---------------------------------------------------------------------------- public: exact
-def make_shell(spline: TriSpline) -> TopoDS_Shell:
+def make_shell(spline: TriSpline) -> MeasuredShell:
     """Exact C¹ OCC shell of ``spline``: one trimmed bicubic Bézier face per triangle.
 
     Parameters
@@ -239,10 +193,17 @@ def make_shell(spline: TriSpline) -> TopoDS_Shell:
 
     Returns
     -------
-    OCP.TopoDS.TopoDS_Shell
-        ``2 m n`` faces (triangle I then II of each cell, cells in ``i``-major
-        order), ``(m+1)(n+1)`` vertices and ``m(n+1) + (m+1)n + mn`` edges, all
-        shared between neighbouring faces.  Face normals point up (+z).
+    MeasuredShell
+        A ``TopoDS_Shell`` (:mod:`.measured`; ``deviation`` None: the faces are the
+        spline itself): ``2 m n`` faces (triangle I then II of each cell, cells in
+        ``i``-major order), ``(m+1)(n+1)`` vertices and ``m(n+1) + (m+1)n + mn``
+        edges, all shared between neighbouring faces.  Face normals point up (+z).
+
+    Raises
+    ------
+    ValueError
+        If the grid is too large, or ``spline`` has vector values (a surface through
+        3-D points is :func:`.points.make_point_shell`'s).
 
     Notes
     -----
@@ -264,21 +225,19 @@ def make_shell(spline: TriSpline) -> TopoDS_Shell:
     >>> BRepCheck_Analyzer(shell).IsValid()
     True
     """
-    if getattr(spline, "value_shape", ()) == (3,):      # a surface through 3-D points
-        from .points import make_point_shell
-        return make_point_shell(spline)
+    check_height_field(spline, "make_shell")
     check_spline(spline)
     check_exact_size(spline)
     brep = Brep()
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
-        _build_exact(spline, brep, shell)
+        build_exact(spline, brep, shell)
     shell.Closed(False)
-    return shell
+    return measured(shell, None)
 
 
-def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
+def make_solid(spline: TriSpline, base: float) -> MeasuredSolid:
     """Exact OCC solid under ``spline`` down to the plane ``z = base``.
 
     Parameters
@@ -291,15 +250,17 @@ def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
 
     Returns
     -------
-    OCP.TopoDS.TopoDS_Solid
-        The shell of :func:`make_shell` closed by four planar side walls (bounded
-        above by the very boundary edges of the surface) and a planar base; its
-        volume is ``spline.integral() - base * area``.
+    MeasuredSolid
+        A ``TopoDS_Solid`` (``deviation`` None): the shell of :func:`make_shell`
+        closed by four planar side walls (bounded above by the very boundary edges
+        of the surface) and a planar base; its volume is
+        :func:`~trispline_core.evaluator.geometry.solid_volume` ``(spline, base)``.
 
     Raises
     ------
     ValueError
-        If ``base`` is not finite or not below the surface, or the grid is too large.
+        If ``base`` is not finite or not below the surface, the grid is too large,
+        or ``spline`` has vector values.
 
     Notes
     -----
@@ -317,6 +278,7 @@ def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
     a radius small next to the corner cell.  Check OCC's results with
     :func:`._validation.check_solid`.
     """
+    check_height_field(spline, "make_solid")
     check_spline(spline)
     check_exact_size(spline)
     base = check_base(spline, base)
@@ -324,8 +286,8 @@ def make_solid(spline: TriSpline, base: float) -> TopoDS_Solid:
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
-        boundary = _build_exact(spline, brep, shell)
-        return close_with_walls(brep, shell, base, *boundary)
+        boundary = build_exact(spline, brep, shell)
+        return measured(close_with_walls(brep, shell, base, *boundary), None)
 
 
 # ---------------------------------------------------------------------------- public: local cut
@@ -338,7 +300,8 @@ def _cell_range(nodes: np.ndarray, lo: float, hi: float, margin: int) -> tuple[i
     return a, b
 
 
-def _cut_everything(solid: TopoDS_Solid, tool) -> TopoDS_Shape:
+def _cut_everything(solid: TopoDS_Solid, tool) -> MeasuredSolid:
+    """OCC's whole boolean ``solid − tool``: the one solid it holds, or its compound if it holds several."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.TopTools import TopTools_ListOfShape
     op = BRepAlgoAPI_Cut()
@@ -352,10 +315,15 @@ def _cut_everything(solid: TopoDS_Solid, tool) -> TopoDS_Shape:
     op.Build()
     if not op.IsDone():
         raise ValueError("OCC's boolean cut failed")
-    return op.Shape()
+    result = op.Shape()
+    if _solids(result) == 1:
+        from OCP.TopAbs import TopAbs_SOLID
+        from OCP.TopExp import TopExp_Explorer
+        result = TopExp_Explorer(result, TopAbs_SOLID).Current()
+    return measured(result, None)
 
 
-def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoDS_Shape:
+def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> MeasuredSolid:
     """The exact solid of :func:`make_solid` minus ``tool``, the boolean done only where the tool is.
 
     The solid is built in two parts sharing their topology: the cells under the
@@ -370,18 +338,20 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
     ----------
     spline, base
         As for :func:`make_solid`.
-    tool : OCP.TopoDS.TopoDS_Shape
-        The solid to remove (a drill, a pocket, a box).
+    tool : TopoDS_Shape, CadQuery Workplane or Shape, build123d shape, part or builder
+        The solid to remove (a drill, a pocket, a box), in any form
+        :func:`trispline_cad.shapes.occ_shape` takes.
     margin : int, optional
         Whole cells between the tool's box and the inner walls, ``>= 1``.
 
     Returns
     -------
-    OCP.TopoDS.TopoDS_Shape
-        One solid: the join checked (the cut part valid, the inner walls and every
-        edge along the opening kept), the rest valid by construction; or OCC's
-        result of the whole boolean when the tool's box leaves the grid or the
-        check fails.  Its volume is the solid's minus the removed part.
+    MeasuredSolid
+        One solid (``deviation`` None): the join checked (the cut part valid, the
+        inner walls and every edge along the opening kept), the rest valid by
+        construction; or OCC's result of the whole boolean when the tool's box
+        leaves the grid or the check fails (a ``MeasuredCompound`` if the tool cuts
+        the solid apart).  Its volume is the solid's minus the removed part.
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
@@ -391,13 +361,11 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
     from OCP.TopoDS import TopoDS_Iterator
     from OCP.TopTools import TopTools_IndexedMapOfShape
 
+    check_height_field(spline, "cut_solid")
     check_spline(spline)
     check_exact_size(spline)
     base = check_base(spline, base)
-    shape = occ_shape(tool, "tool")
-    if shape is None:
-        raise TypeError(f"`tool` must be an OCC, CadQuery or build123d shape, got {type(tool).__name__}")
-    tool = shape
+    tool = occ_shape(tool, "tool", "to cut with")
     box = Bnd_Box()
     BRepBndLib.Add_s(tool, box)
     xmin, ymin, _, xmax, ymax, _ = box.Get()
@@ -412,7 +380,7 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
         top = TopoDS_Shell()
         b.MakeShell(top)
         g: dict = {}
-        outer = _build_exact(spline, brep, top, g)
+        outer = build_exact(spline, brep, top, g)
         H, Ve, V, nodes, horiz, vert, F = g["H"], g["Ve"], g["V"], g["nodes"], g["horiz"], g["vert"], g["F"]
         del top                                           # its faces go to the two parts below
         rest, part = TopoDS_Shell(), TopoDS_Shell()
@@ -460,7 +428,7 @@ def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> TopoD
     if (walls != 4 or not all(edges.Contains(e) for e in seam) or _solids(result) != 1
             or not BRepCheck_Analyzer(result).IsValid()):
         return _cut_everything(make_solid(spline, base), tool)         # the tool reached an inner wall
-    return solid
+    return measured(solid, None)
 
 
 def _solids(shape) -> int:

@@ -24,20 +24,18 @@ from OCP.GProp import GProp_GProps
 from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import edge_ordinates
 
+from ..splines import check_point_spline
 from ._builder import Brep, gc_paused
-from .exact import MAX_EXACT_FACES, add_faces, edge_ordinates, grid_topology
+from .exact import MAX_EXACT_FACES, add_faces, grid_topology
+from .measured import MeasuredShell, MeasuredSolid, measured
 
-__all__ = ["make_point_shell", "make_point_solid", "enclosed_volume"]
+__all__ = ["make_point_shell", "make_point_solid"]
 
 
-def _check_point_spline(spline) -> TriSpline:
-    if not isinstance(spline, TriSpline):
-        raise TypeError(f"`spline` must be a TriSpline, got {type(spline).__name__}")
-    if spline.value_shape != (3,):
-        raise ValueError("`spline` must have values of 3 components (a surface through a grid of points of "
-                         f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: build a "
-                         "height field with make_shell / make_solid instead")
+def _check_point_spline(spline, builder: str) -> TriSpline:
+    check_point_spline(spline, builder)
     m, n = spline.cells
     if 2 * m * n > MAX_EXACT_FACES:
         raise ValueError(f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than "
@@ -77,7 +75,7 @@ def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell) -> None:
     add_faces(brep, shell, spline.bicubic_control_points(), H, Ve, D, spline.periodic)
 
 
-def make_point_shell(spline: TriSpline) -> TopoDS_Shell:
+def make_point_shell(spline: TriSpline) -> MeasuredShell:
     """Exact OCC shell of a surface through 3-D points: one trimmed bicubic Bézier face per triangle.
 
     Parameters
@@ -89,31 +87,35 @@ def make_point_shell(spline: TriSpline) -> TopoDS_Shell:
 
     Returns
     -------
-    OCP.TopoDS.TopoDS_Shell
-        ``2 m n`` faces; vertices and edges shared, interior and seam edges marked G1;
-        closed when both directions are.
+    MeasuredShell
+        A ``TopoDS_Shell`` (``deviation`` None: exact faces) of ``2 m n`` faces;
+        vertices and edges shared, interior and seam edges marked G1; closed when
+        both directions are (its solid is :func:`make_point_solid`).
 
     Raises
     ------
     ValueError
-        A row of equal points (a pole: edges of zero length), or too many cells.
+        A row of equal points (a pole: edges of zero length), too many cells, or
+        a height field (scalar values: :func:`~.exact.make_shell` builds those).
     """
-    _check_point_spline(spline)
+    _check_point_spline(spline, "make_point_shell")
     brep = Brep()
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
         _build(spline, brep, shell)
     shell.Closed(all(spline.periodic))
-    return shell
+    return measured(shell, None)
 
 
-def make_point_solid(spline: TriSpline) -> TopoDS_Solid:
+def make_point_solid(spline: TriSpline) -> MeasuredSolid:
     """The solid bounded by a surface closed in both directions (a torus-like shell), outward-facing.
 
-    Raises ValueError unless ``spline.periodic == (True, True)``.
+    Returns a ``TopoDS_Solid`` (``deviation`` None); its exact volume is
+    :func:`~trispline_core.evaluator.geometry.enclosed_volume` ``(spline)``.  Raises
+    ValueError unless ``spline.periodic == (True, True)``.
     """
-    _check_point_spline(spline)
+    _check_point_spline(spline, "make_point_solid")
     if not all(spline.periodic):
         raise ValueError(f"a solid needs a surface closed in both directions; this one has "
                          f"periodic={spline.periodic}: fit it with periodic=(True, True), or use "
@@ -129,36 +131,4 @@ def make_point_solid(spline: TriSpline) -> TopoDS_Solid:
         solid = TopoDS_Solid()
         b.MakeSolid(solid)
         b.Add(solid, shell.Reversed())
-    return solid
-
-
-def enclosed_volume(spline: TriSpline) -> float:
-    """Exact signed volume ``(1/3) ∬ S · (S_u × S_v) du dv`` enclosed by a closed vector spline.
-
-    The integrand is a polynomial of degree 7 on each triangle, integrated exactly by a
-    collapsed 5 × 5 Gauss rule; positive when ``S_u × S_v`` points outwards.
-    """
-    _check_point_spline(spline)
-    if not all(spline.periodic):
-        raise ValueError(f"the enclosed volume needs a surface closed in both directions; this one has "
-                         f"periodic={spline.periodic}")
-    g, w = np.polynomial.legendre.leggauss(5)
-    g, w = 0.5 * (g + 1), 0.5 * w
-    a, c = np.meshgrid(g, g, indexing="ij")
-    wa = np.outer(w, w) * (1 - a)                       # Duffy: (s, t) = (a, c (1 − a)) on s + t <= 1
-    s, t = a.ravel(), (c * (1 - a)).ravel()
-    wa = wa.ravel()
-    total = 0.0
-    x, y = spline.x, spline.y
-    for tri in (0, 1):
-        # triangle I: u = s, v = s + t (v >= u); triangle II: v = s, u = s + t
-        for i in range(len(x) - 1):
-            h = x[i + 1] - x[i]
-            ku = y[:-1, None] + np.diff(y)[:, None] * ((s + t) if tri == 0 else s)[None, :]
-            uu = x[i] + h * (s if tri == 0 else s + t)
-            U = np.broadcast_to(uu, ku.shape)
-            val, du, dv = spline.value_and_gradient(U, ku)
-            cross = np.cross(du, dv)
-            jac = h * np.diff(y)[:, None]               # du dv = h k ds dt for both triangles
-            total += float(np.sum(np.einsum("...c,...c->...", val, cross) * wa * jac))
-    return total / 3.0
+    return measured(solid, None)

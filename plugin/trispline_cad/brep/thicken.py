@@ -36,15 +36,14 @@ from OCP.TopoDS import TopoDS, TopoDS_Iterator, TopoDS_Shell, TopoDS_Solid
 from scipy.interpolate import BSpline, make_interp_spline
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import refined_axis
 
-from .._common import check_real, check_tolerance, refined_axis
+from ..checks import check_real, check_tolerance
 from ._builder import (
     FW,
     RV,
     Brep,
     Curve,
-    _line,
-    _plane_coords,
     close_with_walls,
     gc_paused,
     int_array,
@@ -52,8 +51,11 @@ from ._builder import (
     pnt,
     real_array,
 )
+from ._builder import line_edge as _line
+from ._builder import plane_coords as _plane_coords
 from ._validation import check_base, check_solid, check_spline
-from .exact import _build_exact, check_exact_size
+from .exact import build_exact as _build_exact
+from .exact import check_exact_size
 
 __all__ = ["thicken", "make_offset_solid", "make_offset_shell", "offset_heights", "DEFAULT_TOLERANCE",
            "CELLS_PER_PATCH"]

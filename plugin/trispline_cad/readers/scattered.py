@@ -288,7 +288,7 @@ def _check_bbox(bbox) -> tuple[float, float, float, float] | None:
         return None
     if isinstance(bbox, (str, bytes)) or not isinstance(bbox, Sequence) or len(bbox) != 4:
         raise ValueError(f"`bbox` must be (xmin, ymin, xmax, ymax), got {bbox!r}")
-    from .._common import check_real
+    from ..checks import check_real
     xmin, ymin, xmax, ymax = (check_real(v, f"bbox[{i}]") for i, v in enumerate(bbox))
     if not (xmin < xmax and ymin < ymax):
         raise ValueError(f"`bbox` must be (xmin, ymin, xmax, ymax) with xmin < xmax and ymin < ymax, got {bbox!r}")

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._common import check_positive, check_real
+from ..checks import check_positive, check_real
 from ._base import Grid, Options, check_file, fail, one_line
 from .arrays import read_csv, read_npy, read_npz
 from .esri import read_asc
