@@ -87,10 +87,15 @@ def occ_shape(obj: Any, name: str = "obj", purpose: str = "to use", *, also: str
         It is a null shape, or a Workplane, builder or list without any shape.
     """
     from OCP.TopoDS import TopoDS_Shape
+    build123d = sys.modules.get("build123d")
     if isinstance(obj, TopoDS_Shape):
         shape = obj
+    elif build123d is not None and isinstance(obj, build123d.Shape):     # Part, Solid, Sketch, part objects …
+        if not obj:                                       # build123d: no shape held (its .wrapped asserts)
+            raise ValueError(f"`{name}` is an empty build123d {type(obj).__name__}: there is no shape {purpose}")
+        shape = obj.wrapped
     elif isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
-        shape = obj.wrapped                                   # CadQuery / build123d shapes, part objects
+        shape = obj.wrapped                                   # CadQuery shapes
     else:
         return _gathered(obj, name, purpose, also)
     if shape.IsNull():
@@ -112,7 +117,7 @@ def _gathered(obj: Any, name: str, purpose: str, also: str) -> TopoDS_Shape:
         if attribute is None:
             raise _refuse(obj, name, also)
         built = getattr(obj, attribute)
-        if built is None or getattr(built, "wrapped", None) is None:
+        if not built:                                     # None, or a build123d shape holding nothing
             raise ValueError(f"`{name}`: the {type(obj).__name__} holds no shape {purpose} (nothing was "
                              f"built in it: its .{attribute} is empty)")
         return occ_shape(built, name, purpose)
@@ -120,8 +125,6 @@ def _gathered(obj: Any, name: str, purpose: str, also: str) -> TopoDS_Shape:
         if not obj:
             raise ValueError(f"`{name}` is an empty {type(obj).__name__}: there is no shape {purpose}")
         return _compound([occ_shape(item, f"{name}[{k}]", purpose) for k, item in enumerate(obj)])
-    if build123d is not None and isinstance(obj, build123d.Shape):      # an empty Part(), Compound() …
-        raise ValueError(f"`{name}` is an empty build123d {type(obj).__name__}: there is no shape {purpose}")
     raise _refuse(obj, name, also)
 
 

@@ -99,7 +99,7 @@ def test_build_brep_shell_without_base(capsys, grid, out):
 
 
 def test_build_bspline_solid_with_preview(capsys, grid, out):
-    rc = main(["build", str(grid), "-o", str(out / "b.stp"), "--base", "1", "--mode", "bspline",
+    rc = main(["build", str(grid), "-o", str(out / "b.stp"), "--base", "1", "--surface", "bspline",
                "--tolerance", "1e-3", "--preview", str(out / "b.png")])
     assert rc == 0
     text = capsys.readouterr().out
@@ -245,10 +245,10 @@ def test_base_above_the_surface(capsys, grid, out):
 def test_inconsistent_options(capsys, grid, out):
     assert "--samples applies to mesh outputs" in fails(
         capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out)
-    assert "--mode applies to B-rep outputs" in fails(
-        capsys, ["build", grid, "-o", out / "s.stl", "--mode", "exact"], out)
+    assert "--surface applies to B-rep outputs" in fails(
+        capsys, ["build", grid, "-o", out / "s.stl", "--surface", "exact"], out)
     assert "--tolerance applies to B-spline faces" in fails(
-        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1", "--mode", "exact"], out)
+        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1", "--surface", "exact"], out)
     assert "--samples must be an integer >= 1, got 0" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
     assert "needs method='global'" in fails(
@@ -267,8 +267,8 @@ def test_exact_brep_size_limit_is_checked_before_building(capsys, grid, out, mon
     monkeypatch.setattr(brep.exact, "MAX_EXACT_FACES", 50)
     built = []
     monkeypatch.setattr(brep, "make_solid", lambda *a: built.append(a))
-    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--base", "0", "--mode", "exact"], out)
-    assert "60 faces, more than the limit of 50; use --mode bspline or a mesh output" in line
+    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--base", "0", "--surface", "exact"], out)
+    assert "60 faces, more than the limit of 50; use --surface bspline or a mesh output" in line
     assert built == []
 
 
@@ -277,7 +277,7 @@ def test_mode_auto_is_exact_on_small_grids_and_bspline_beyond_and_says_why(capsy
     assert cli.main(["build", str(grid), "-o", str(out / "a.step"), "--base", "0"]) == 0, capsys.readouterr()
     said = capsys.readouterr()
     text = said.out + said.err
-    assert "exact solid" in text and "--mode auto: 60 faces <= 5000" in text
+    assert "exact solid" in text and "--surface auto: 60 faces <= 5000" in text
     brep = importlib.import_module("trispline_cad.brep")
     monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)
     assert cli.main(["build", str(grid), "-o", str(out / "b.step"), "--base", "0", "--tolerance", "0.01"]) == 0
@@ -453,7 +453,7 @@ def test_the_clis_copies_of_core_constants_agree():
     import trispline_core
     assert cli._FIT_METHODS == tuple(trispline_core.FIT_METHODS)
     assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
-    assert cli._SURFACE_MODES == tuple(brep.SURFACE_MODES)
+    assert cli._SURFACES == tuple(brep.SURFACES)
     assert cli._AUTO_EXACT_FACES == brep.AUTO_EXACT_FACES
 
 
@@ -628,7 +628,7 @@ def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
     path, _ = _tube_points(tmp_path, closed=False)
     out = tmp_path / "t.step"
     for extra, message in ((["--base", "0"], "--base does not apply to a grid of 3-D points"),
-                           (["--mode", "bspline"], "--mode bspline does not apply"),
+                           (["--surface", "bspline"], "--surface bspline does not apply"),
                            (["--periodic", "v"], "periodic along v needs the last node column to repeat the first")):
         assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2
         assert message in capsys.readouterr().err

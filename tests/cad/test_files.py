@@ -19,10 +19,10 @@ from OCP.TopAbs import TopAbs_FACE, TopAbs_SOLID
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from trispline_cad._common import check_destination
 from trispline_cad.brep import make_solid
 from trispline_cad.files import FORMATS, WRITERS, Writer, export, is_valid, read_brep, read_step, shape_to_mesh
 from trispline_cad.mesh import to_mesh
+from trispline_cad.outputs import check_destination
 
 from trispline_core import TriSpline
 
@@ -190,7 +190,7 @@ def test_obj_is_exact_with_the_exact_normals_and_reloads(tmp_path, solid_mesh):
 
 @pytest.mark.parametrize("ext", ["stl", "3mf", "obj"])
 def test_occ_shapes_are_meshed_watertight(tmp_path, part, ext):
-    out = export(part, tmp_path / f"p.{ext}", tolerance=0.01)
+    out = export(part, tmp_path / f"p.{ext}", deflection=0.01)
     back = (trimesh.load(out, force="mesh") if ext == "stl" else trimesh.Trimesh(*read_3mf(out)) if ext == "3mf"
             else trimesh.Trimesh(read_obj(out)[0], read_obj(out)[2]))
     back.merge_vertices()
@@ -198,9 +198,9 @@ def test_occ_shapes_are_meshed_watertight(tmp_path, part, ext):
     assert back.volume == pytest.approx(volume(part.wrapped), rel=1e-2)
 
 
-def test_shape_to_mesh_gets_finer_with_the_tolerance(part):
-    coarse = shape_to_mesh(cq.Workplane().cylinder(2, 1).val().wrapped, tolerance=0.05)
-    fine = shape_to_mesh(cq.Workplane().cylinder(2, 1).val().wrapped, tolerance=0.001)
+def test_shape_to_mesh_gets_finer_with_the_deflection(part):
+    coarse = shape_to_mesh(cq.Workplane().cylinder(2, 1).val().wrapped, deflection=0.05)
+    fine = shape_to_mesh(cq.Workplane().cylinder(2, 1).val().wrapped, deflection=0.001)
     exact = np.pi * 2
     assert coarse.is_watertight and fine.is_watertight
     assert abs(fine.volume - exact) < abs(coarse.volume - exact)
@@ -272,20 +272,22 @@ def test_unwritable_directory(tmp_path, part):
 def test_bad_objects_and_options(tmp_path, part, solid_mesh):
     with pytest.raises(TypeError, match="a trimesh.Trimesh cannot be written as .step"):
         export(solid_mesh, tmp_path / "m.step")
-    with pytest.raises(TypeError, match="`obj` must be an OCC TopoDS_Shape.*got list"):
+    with pytest.raises(TypeError, match=r"`obj\[0\]` must be an OCC TopoDS_Shape.*got builtins.int"):
         export([1, 2], tmp_path / "m.step")
+    with pytest.raises(TypeError, match="`obj` must be an OCC TopoDS_Shape.*a trimesh.Trimesh; got builtins.str"):
+        export("part", tmp_path / "m.step")
     with pytest.raises(ValueError, match="null OCC shape"):
         export(TopoDS_Shape(), tmp_path / "m.brep")
-    with pytest.raises(ValueError, match="a Workplane with 2 objects"):
-        export(cq.Workplane().pushPoints([(0, 0), (5, 0)]).box(1, 1, 1, combine=False), tmp_path / "m.step")
+    with pytest.raises(ValueError, match="the Workplane holds no shape to export"):
+        export(cq.Workplane().pushPoints([(0, 0), (5, 0)]), tmp_path / "m.step")
     with pytest.raises(ValueError, match="a mesh without faces"):
         export(trimesh.Trimesh(), tmp_path / "m.stl")
     for bad in (0, -1.0, float("nan")):
-        with pytest.raises(ValueError, match="`tolerance` must be a positive finite number"):
-            export(part, tmp_path / "m.stl", tolerance=bad)
+        with pytest.raises(ValueError, match="`deflection` must be a positive finite number"):
+            export(part, tmp_path / "m.stl", deflection=bad)
     for bad in ("0.1", True):
-        with pytest.raises(TypeError, match="`tolerance` must be a real number"):
-            export(part, tmp_path / "m.stl", tolerance=bad)
+        with pytest.raises(TypeError, match="`deflection` must be a real number"):
+            export(part, tmp_path / "m.stl", deflection=bad)
     with pytest.raises(TypeError, match="`pcurves` must be True or False"):
         export(part, tmp_path / "m.step", pcurves=0)
     assert files(tmp_path) == []

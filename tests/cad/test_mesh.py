@@ -7,9 +7,10 @@ import importlib
 import numpy as np
 import pytest
 import trimesh
-from trispline_cad.mesh import refined_axis, to_mesh
+from trispline_cad.mesh import to_mesh
 
 from trispline_core import TriSpline
+from trispline_core.evaluator.geometry import refined_axis
 
 mesh_module = importlib.import_module("trispline_cad.mesh")
 

@@ -88,7 +88,7 @@ def test_printed_volume_with_a_nonzero_base(tmp_path, grid, capsys, ext, mode):
     base = -1.25
     argv = ["build", str(grid), "-o", str(tmp_path / f"v{ext}"), f"--base={base}", "--method", "recursion"]
     if mode:
-        argv += ["--mode", mode]
+        argv += ["--surface", mode]
     assert main(argv) == 0
     printed = float(re.search(r"volume ([-+0-9.e]+)", capsys.readouterr().out).group(1))
     data = np.load(grid)

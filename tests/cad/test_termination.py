@@ -16,9 +16,10 @@ import time
 
 import numpy as np
 import pytest
-from trispline_cad import _common, files
-from trispline_cad._common import STALE_PART_SECONDS, Terminated, atomic_output, handle_termination, run_isolated
+from trispline_cad import files, outputs
 from trispline_cad.cli import main
+from trispline_cad.outputs import STALE_PART_SECONDS, atomic_output
+from trispline_cad.termination import Terminated, handle_termination, run_isolated
 
 CLI = [sys.executable, "-c", "import sys; from trispline_cad.cli import main; sys.exit(main())"]
 
@@ -45,7 +46,7 @@ def _start_and_wait_for_part(tmp_path: pathlib.Path) -> tuple[subprocess.Popen, 
     grid = _grid(tmp_path, 80)
     out = tmp_path / "out"
     out.mkdir()
-    process = subprocess.Popen(CLI + ["build", str(grid), "-o", str(out / "out.step"), "--mode", "exact"],
+    process = subprocess.Popen(CLI + ["build", str(grid), "-o", str(out / "out.step"), "--surface", "exact"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
     while not _parts(out):
@@ -81,7 +82,7 @@ def test_sigkill_leftover_is_removed_by_the_next_write(tmp_path):
     process.kill()                               # as the OOM killer would: no handler runs
     process.wait(60)
     (left,) = _parts(out)
-    assert f".{_common._host()}-{process.pid}." in left
+    assert f".{outputs._host()}-{process.pid}." in left
     old = time.time() - STALE_PART_SECONDS - 1
     os.utime(out / left, (old, old))
     with atomic_output(out / "other.txt") as tmp:
@@ -97,7 +98,7 @@ def _dead_pid() -> int:
 
 
 def test_stale_parts_only_of_dead_writers_of_this_host(tmp_path):
-    host, dead, old = _common._host(), _dead_pid(), time.time() - STALE_PART_SECONDS - 1
+    host, dead, old = outputs._host(), _dead_pid(), time.time() - STALE_PART_SECONDS - 1
     names = {
         f".a.step.{host}-{dead}.abc_12.part": False,           # dead and old: removed
         f"..a.step.1234abcd.step.{host}-{dead}.x9.part": False,  # the CLI's staged name, too

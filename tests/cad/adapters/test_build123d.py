@@ -1,11 +1,11 @@
-"""build123d adapter: TriSplineSolid in builder and algebra mode, trispline_surface."""
+"""build123d adapter: TriSplineSolid in builder and algebra mode, build123d_trispline_surface, build123d_trisurface."""
 
 import pytest
 
 bd = pytest.importorskip("build123d")
 
 from build123d import Align, Box, BuildPart, Locations, Mode, Pos  # noqa: E402
-from trispline_cad.adapters.build123d import TriSplineSolid, trispline_surface  # noqa: E402
+from trispline_cad.adapters.build123d import TriSplineSolid, build123d_trispline_surface  # noqa: E402
 
 from trispline_core import TriSpline  # noqa: E402
 
@@ -94,14 +94,16 @@ def test_bspline_surface_option():
     assert abs(solid.volume - cap_volume(s, 0)) <= 1e-3 * 400 * 1.01
 
 
-def test_trispline_surface():
+def test_build123d_trispline_surface_is_a_shell_either_way():
     x, y, z = dome_grid(3, 4, seed=7)
-    shell = trispline_surface(x, y, z)
+    shell = build123d_trispline_surface(x, y, z)
     assert isinstance(shell, bd.Shell) and len(shell.faces()) == 2 * 3 * 4 and shell.is_valid
+    assert shell.deviation is None                           # exact faces
     s = TriSpline(x, y, z)
-    face = trispline_surface(s, surface="bspline", tolerance=1e-3)
-    assert isinstance(face, bd.Face)
-    assert face.area == pytest.approx(shell.area, rel=1e-3)
+    few = build123d_trispline_surface(s, surface="bspline", tolerance=1e-3)
+    assert isinstance(few, bd.Shell) and len(few.faces()) == 1          # few knot spans: a shell of one face
+    assert 0 < few.deviation <= 1e-3
+    assert few.area == pytest.approx(shell.area, rel=1e-3)
 
 
 def test_bad_inputs():
@@ -111,6 +113,8 @@ def test_bad_inputs():
         TriSplineSolid(s, base=0, surface="mesh")
     with pytest.raises(TypeError, match="`mode` must be a build123d Mode"):
         TriSplineSolid(s, base=0, mode="exact")
+    with pytest.raises(TypeError, match="build123d_trispline_surface has no option `mode`"):
+        build123d_trispline_surface(s, mode="exact")
     with pytest.raises(TypeError, match="base"):
         TriSplineSolid(s)                                  # base is required
     with pytest.raises(TypeError, match="`base` is required"):
@@ -122,29 +126,29 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="`tolerance` must be a positive finite number, got 0.0"):
         TriSplineSolid(s, base=0, surface="bspline", tolerance=0.0)
     with pytest.raises(ValueError, match="`tolerance` must be a positive finite number, got inf"):
-        trispline_surface(s, tolerance=float("inf"))
+        build123d_trispline_surface(s, tolerance=float("inf"))
     with pytest.raises(TypeError, match="`z` missing"):
-        trispline_surface(x, y)
+        build123d_trispline_surface(x, y)
     with pytest.raises(ValueError, match=r"unknown `surface` 'exactly'"):
-        trispline_surface(s, surface="exactly")
+        build123d_trispline_surface(s, surface="exactly")
     with pytest.raises(ValueError, match="`z` must have shape"):
-        trispline_surface(x, y, z[:, :-1])
+        build123d_trispline_surface(x, y, z[:, :-1])
 
 
 def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     import numpy as np
     from build123d import Shell, Solid, thicken
-    from trispline_cad import trisurface
+    from trispline_cad import build123d_trisurface
     a, b = np.meshgrid(np.linspace(0, np.pi / 2, 7), np.linspace(0, np.pi / 2, 6), indexing="ij")
     sheet = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
-    shell = trisurface(sheet)
+    shell = build123d_trisurface(sheet)
     assert isinstance(shell, Shell) and shell.is_valid and len(shell.faces()) == 2 * 6 * 5
     wall = thicken(shell.faces()[0], 0.1)
     assert wall.is_valid and wall.volume > 0
     a, b = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, 2 * np.pi, 9), indexing="ij")
     torus = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
     torus[-1], torus[:, -1] = torus[0], torus[:, 0]
-    solid = trisurface(torus, periodic=(True, True))          # evenly spaced parameters: through the points
+    solid = build123d_trisurface(torus, periodic=(True, True))          # evenly spaced parameters: through the points
     assert isinstance(solid, Solid) and solid.is_valid
     verts = np.array([tuple(v) for v in solid.vertices()])
     assert np.linalg.norm(torus.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1).max() < 1e-9

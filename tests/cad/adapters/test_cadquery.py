@@ -120,17 +120,17 @@ def test_surface_without_base():
     assert isinstance(shell, cq.Shell)
     assert len(shell.Faces()) == 2 * 3 * 4
     assert shell.isValid()
-    face = cq.Workplane().trispline(x, y, z, mode="bspline", tolerance=1e-3).val()
-    assert isinstance(face, cq.Face)
+    bspline = cq.Workplane().trispline(x, y, z, surface="bspline", tolerance=1e-3).val()
+    assert isinstance(bspline, cq.Shell) and len(bspline.Faces()) == 1     # a shell, even of one face
     # surface area agrees with the exact shell to the approximation tolerance
-    assert face.Area() == pytest.approx(shell.Area(), rel=1e-3)
+    assert bspline.Area() == pytest.approx(shell.Area(), rel=1e-3)
 
 
 def test_bspline_solid_volume_within_tolerance():
     x, y, z = dome_grid(4, 4, seed=6)
     s = TriSpline(x, y, z)
     tol = 1e-3
-    solid = cq.Workplane().trispline(s, base=0, mode="bspline", tolerance=tol).val()
+    solid = cq.Workplane().trispline(s, base=0, surface="bspline", tolerance=tol).val()
     assert solid.isValid()
     assert abs(solid.Volume() - cap_volume(s, 0)) <= tol * 400 * 1.01
 
@@ -161,8 +161,10 @@ def test_passing_a_spline_with_arrays_is_a_type_error():
 def test_bad_mode_base_combine():
     x, y, z = dome_grid(3, 3)
     s = TriSpline(x, y, z)
-    with pytest.raises(ValueError, match=r"unknown `mode` 'mesh'; choose one of 'auto', 'exact', 'bspline'"):
-        cq.Workplane().trispline(s, mode="mesh")
+    with pytest.raises(ValueError, match=r"unknown `surface` 'mesh'; choose one of 'auto', 'exact', 'bspline'"):
+        cq.Workplane().trispline(s, surface="mesh")
+    with pytest.raises(TypeError, match=r"Workplane.trispline has no option `mode` .* is `surface`"):
+        cq.Workplane().trispline(s, mode="bspline")
     with pytest.raises(ValueError, match="base"):
         cq.Workplane().trispline(s, base=10.0)          # above the surface
     with pytest.raises(ValueError, match="`base` must be finite"):
@@ -172,7 +174,7 @@ def test_bad_mode_base_combine():
     with pytest.raises(ValueError, match="`tolerance` must be a positive finite number, got -0.1"):
         cq.Workplane().trispline(s, tolerance=-0.1)
     with pytest.raises(TypeError, match="`tolerance` must be a real number"):
-        cq.Workplane().trispline(s, mode="bspline", tolerance="fine")
+        cq.Workplane().trispline(s, surface="bspline", tolerance="fine")
     with pytest.raises(ValueError, match="unknown `combine` 'add'"):
         cq.Workplane().trispline(s, base=0, combine="add")
 

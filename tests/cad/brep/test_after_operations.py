@@ -23,7 +23,7 @@ def test_cut_solid_takes_cadquery_tools_and_removes_what_the_full_boolean_remove
     assert fast.isValid()
     assert fast.Volume() == pytest.approx(full.Volume(), rel=1e-9)
     assert full.Volume() < cq.Solid(trispline_cad.make_solid(s, 0.0)).Volume() - 100
-    with pytest.raises(TypeError, match="`tool` must be an OCC, CadQuery or build123d shape"):
+    with pytest.raises(TypeError, match="`tool` must be an OCC TopoDS_Shape, a CadQuery Workplane or Shape"):
         trispline_cad.cut_solid(s, 0.0, "drill")
 
 

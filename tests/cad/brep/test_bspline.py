@@ -45,7 +45,8 @@ def occ_deviation(face, spline, per_cell: int = 32) -> float:
 @pytest.mark.parametrize("tolerance", [1e-2, 1e-3])
 def test_bspline_face_deviation_is_honest(make_spline, tolerance):
     s = make_spline(6, 5, 4)
-    face, deviation = make_bspline_face(s, tolerance)
+    face = make_bspline_face(s, tolerance)
+    deviation = face.deviation
     assert isinstance(deviation, float)
     assert BRepCheck_Analyzer(face).IsValid()
     surface = BRep_Tool.Surface_s(face)
@@ -61,8 +62,9 @@ def test_bspline_face_deviation_is_honest(make_spline, tolerance):
 
 def test_bspline_refines_for_a_smaller_tolerance(make_spline):
     s = make_spline(4, 4, 6)
-    coarse = BRep_Tool.Surface_s(make_bspline_face(s, 1e-2)[0])
-    fine_face, deviation = make_bspline_face(s, 1e-5)
+    coarse = BRep_Tool.Surface_s(make_bspline_face(s, 1e-2))
+    fine_face = make_bspline_face(s, 1e-5)
+    deviation = fine_face.deviation
     fine = BRep_Tool.Surface_s(fine_face)
     assert deviation <= 1e-5
     assert fine.NbUPoles() > coarse.NbUPoles() and fine.NbVPoles() > coarse.NbVPoles()
@@ -89,7 +91,8 @@ def bspline_faces(shape) -> list:
 def test_bspline_solid_is_valid_closed(make_spline):
     s = make_spline(5, 4, 8)
     base = float(s.z.min()) - 0.5
-    solid, deviation = make_bspline_solid(s, base, 1e-4)
+    solid = make_bspline_solid(s, base, 1e-4)
+    deviation = solid.deviation
     assert BRepCheck_Analyzer(solid).IsValid()
     tops = bspline_faces(solid)
     assert len(faces_of(solid)) == len(tops) + 5 and len(tops) > 1      # 25 × 20 knot spans: cut into faces
@@ -103,8 +106,10 @@ def test_bspline_solid_is_valid_closed(make_spline):
 def test_bspline_solid_of_few_spans_is_one_face(make_spline):
     """A small smooth grid keeps the single face (and the same deviation as make_bspline_face)."""
     s = make_spline(6, 5, 4)
-    face, face_deviation = make_bspline_face(s, 1e-2)
-    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-2)
+    face = make_bspline_face(s, 1e-2)
+    face_deviation = face.deviation
+    solid = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-2)
+    deviation = solid.deviation
     assert len(faces_of(solid)) == 6 and len(bspline_faces(solid)) == 1
     assert deviation == face_deviation
 
@@ -112,8 +117,10 @@ def test_bspline_solid_of_few_spans_is_one_face(make_spline):
 def test_bspline_solid_and_face_are_the_same_surface(make_spline):
     """Cutting into faces changes neither the surface nor its certified deviation."""
     s = make_spline(5, 4, 8)
-    face, face_deviation = make_bspline_face(s, 1e-4)
-    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-4)
+    face = make_bspline_face(s, 1e-4)
+    face_deviation = face.deviation
+    solid = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-4)
+    deviation = solid.deviation
     assert deviation == pytest.approx(face_deviation, rel=0.05)      # the same lattice; OCC's samples differ
     whole = BRep_Tool.Surface_s(face)
     rng = np.random.default_rng(1)
@@ -165,7 +172,8 @@ def test_bspline_solid_deviation_is_honest_on_its_faces(make_spline):
     """The solid's reported deviation, measured again here on OCC's evaluation of every cut face."""
     s = make_spline(6, 5, 4)
     tolerance = 1e-4
-    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 0.5, tolerance)
+    solid = make_bspline_solid(s, float(s.z.min()) - 0.5, tolerance)
+    deviation = solid.deviation
     tops = bspline_faces(solid)
     assert len(tops) > 1 and 0 < deviation <= tolerance
     t = np.linspace(0, 1, 65)

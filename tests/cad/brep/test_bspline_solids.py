@@ -49,7 +49,8 @@ def terrain():
     y = np.arange(z.shape[1]) * float(d["dx"]) * 111_320.0 * np.cos(lat) * 8
     spline, _ = smooth(x, y, z)
     base = float(z.min()) - 50.0
-    solid, deviation = make_bspline_solid(spline, base, TOLERANCE)
+    solid = make_bspline_solid(spline, base, TOLERANCE)
+    deviation = solid.deviation
     return spline, base, solid, deviation
 
 
@@ -141,7 +142,7 @@ def test_rough_terrain_solid_is_one_closed_shell_of_shared_edges(terrain):
 def test_patch_faces_share_their_edges_exactly(make_spline):
     """Every edge between two patches: one 3-D curve on both surfaces (to rounding), a pcurve on each, C²."""
     s = make_spline(5, 4, 21)
-    solid, deviation = make_bspline_solid(s, float(s.z.min()) - 1.0, 1e-4, _spans_per_face=4)
+    solid = make_bspline_solid(s, float(s.z.min()) - 1.0, 1e-4, _spans_per_face=4)
     assert BRepCheck_Analyzer(solid).IsValid()
     tops = [f for f in faces_of(solid) if isinstance(BRep_Tool.Surface_s(f), Geom_BSplineSurface)]
     assert len(tops) > 4
@@ -230,7 +231,7 @@ def plaque():
     x, y = np.arange(z.shape[0]) * 1.0, np.arange(z.shape[1]) * 1.0
     spline, _ = smooth(x, y, z / 100.0)
     base = float(spline.grid(np.linspace(0, x[-1], 400), np.linspace(0, y[-1], 400)).min()) - 0.5
-    solid, _ = make_bspline_solid(spline, base, 0.1)
+    solid = make_bspline_solid(spline, base, 0.1)
     assert len(faces_of(solid)) > 6
     return spline, base, solid
 
@@ -291,7 +292,8 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
     y = np.linspace(0, 20, 10)
     z = 5 + np.sin(x[:, None] / 4) * np.cos(y[None, :] / 3) + 0.2 * rng.standard_normal((12, 10))
     s, _ = interpolate(x, y, z, method="global")
-    solid, deviation = make_bspline_solid(s, 0.0, 1e-3)
+    solid = make_bspline_solid(s, 0.0, 1e-3)
+    deviation = solid.deviation
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid, props, 1e-9)           # OCC's adaptive integration, tight
     exact = bspline_solid_volume(solid, 0.0)
@@ -301,7 +303,7 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
 
 
 def test_open_bspline_surface_of_rough_data_has_the_right_area_with_occ_defaults():
-    """make_brep(mode='bspline') without a base: cut faces too, so Area() and Center() are right."""
+    """make_brep(surface='bspline') without a base: cut faces too, so Area() and Center() are right."""
     import cadquery as cq
     from trispline_cad.brep import make_brep
     rng = np.random.default_rng(3)
@@ -309,9 +311,9 @@ def test_open_bspline_surface_of_rough_data_has_the_right_area_with_occ_defaults
     y = np.linspace(0, 50, 36)
     z = 3 * np.sin(x[:, None] / 7) * np.cos(y[None, :] / 5) + 0.3 * rng.standard_normal((41, 36))
     s, _ = interpolate(x, y, z, method="global")
-    shape, _ = make_brep(s, None, "bspline", 0.1)          # one face of it: Area() 4.3 % off (measured)
+    shape = make_brep(s, None, "bspline", 0.1)          # one face of it: Area() 4.3 % off (measured)
     surface = cq.Shape.cast(shape)
     assert isinstance(surface, cq.Shell) and len(surface.Faces()) > 1
-    exact = cq.Shape.cast(make_brep(s, None, "exact")[0])
+    exact = cq.Shape.cast(make_brep(s, None, "exact"))
     assert surface.Area() == pytest.approx(exact.Area(), rel=1e-3)
     assert surface.Center().x == pytest.approx(exact.Center().x, abs=0.05)

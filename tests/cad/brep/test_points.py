@@ -14,7 +14,7 @@ from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopoDS import TopoDS
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 from trispline_cad.brep import make_brep
-from trispline_cad.brep.points import enclosed_volume, make_point_shell, make_point_solid
+from trispline_cad.brep.points import make_point_shell, make_point_solid
 
 from trispline_core import fit, grid_parameters, interpolate
 
@@ -131,23 +131,36 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     assert _free_edges(solid) == 0
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid, props)              # OCC's defaults
+    from trispline_core.evaluator.geometry import enclosed_volume
     exact = enclosed_volume(s)
     assert abs(props.Mass() - abs(exact)) <= 1e-9 * abs(exact)
     assert abs(props.Mass() - 2 * np.pi ** 2 * R * r ** 2) <= 2e-3 * props.Mass()
     assert _worst_normal_angle(solid)[0] < 1e-6
-    shape, _ = make_brep(s)
-    assert shape.ShapeType() == solid.ShapeType()
 
 
-def test_make_shell_takes_point_splines_and_height_field_builders_refuse_them():
-    from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
+def test_every_height_field_builder_refuses_point_splines_and_names_the_point_builders():
+    """One rule: a vector spline is never handed over silently, whichever builder gets it."""
+    import trispline_cad
+    from trispline_cad.brep import make_bspline_face, make_bspline_shell, make_bspline_solid, make_shell, make_solid
+    from trispline_cad.mesh import to_mesh
     P = torus_points(6, 4, np.pi, np.pi)
     u, v = grid_parameters(P)
     s = interpolate(u, v, P, method="global")[0]
-    assert _count(make_shell(s), TopAbs_FACE) == 2 * 6 * 4
-    for build in (lambda: make_solid(s, 0.0), lambda: make_bspline_solid(s, 0.0)):
-        with pytest.raises(ValueError, match="vector values .* use make_shell / make_brep"):
+    assert _count(make_point_shell(s), TopAbs_FACE) == 2 * 6 * 4
+    builders = {"make_shell": lambda: make_shell(s), "make_solid": lambda: make_solid(s, 0.0),
+                "make_brep": lambda: make_brep(s), "make_bspline_face": lambda: make_bspline_face(s),
+                "make_bspline_shell": lambda: make_bspline_shell(s),
+                "make_bspline_solid": lambda: make_bspline_solid(s, 0.0),
+                "cut_solid": lambda: trispline_cad.cut_solid(s, 0.0, make_point_shell(s)),
+                "thicken": lambda: trispline_cad.thicken(s, 0.1),
+                "make_offset_solid": lambda: trispline_cad.make_offset_solid(s, 0.1, -1.0),
+                "to_mesh": lambda: to_mesh(s)}
+    for name, build in builders.items():
+        with pytest.raises(ValueError, match=rf"vector values .* which make_point_shell \(make_point_solid when "
+                                             rf"it is closed in both directions.*; {name} takes a height field"):
             build()
+    with pytest.raises(ValueError, match=r"vector values .* render\(make_point_shell\(spline\)\)"):
+        trispline_cad.render(s)
 
 
 def test_errors_name_the_fix():
@@ -156,9 +169,7 @@ def test_errors_name_the_fix():
     s = interpolate(u, v, P, method="global")[0]
     with pytest.raises(ValueError, match="closed in both directions"):
         make_point_solid(s)
-    with pytest.raises(ValueError, match="no base"):
-        make_brep(s, base=0.0)
-    with pytest.raises(ValueError, match="3 components"):
+    with pytest.raises(ValueError, match="3 components.*make_point_shell takes surfaces through points"):
         make_point_shell(interpolate(u, v, P[..., :2], method="global")[0])
     cone = P.copy()
     cone[:, 0] = 0.0                                   # a pole: the first column collapses

@@ -1,4 +1,4 @@
-"""Tests of trispline_cad.brep._step.compact_step: repeated geometry of exact STEP files written once (issue 16.3)."""
+"""Tests of trispline_cad.stepfiles.compact_step: repeated geometry of exact STEP files written once (issue 16.3)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import pytest
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from trispline_cad.brep import make_solid
-from trispline_cad.brep._step import compact_step
 from trispline_cad.files import export, read_step
+from trispline_cad.stepfiles import compact_step
 
 from .conftest import unique, volume
 

@@ -1,10 +1,10 @@
-"""Tests of trispline_cad._common: the helpers every CAD module shares."""
+"""Tests of trispline_cad.outputs (atomic writes) and trispline_cad.checks (number checks)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from trispline_cad._common import atomic_output, check_count, refined_axis
+from trispline_cad.checks import check_count
+from trispline_cad.outputs import atomic_output
 
 
 def files(folder) -> list[str]:
@@ -27,14 +27,6 @@ def test_atomic_output_replaces_only_on_success(tmp_path):
         with atomic_output(tmp_path / "b.txt"):
             pass
     assert files(tmp_path) == ["a.txt"]
-
-
-def test_refined_axis_keeps_every_node():
-    nodes = np.array([0.0, 0.3, 1.0, 2.5])
-    out = refined_axis(nodes, 4)
-    assert out.size == 3 * 4 + 1
-    np.testing.assert_array_equal(out[::4], nodes)
-    assert np.all(np.diff(out) > 0)
 
 
 @pytest.mark.parametrize("bad, error", [(0, ValueError), (-2, ValueError), (2.0, TypeError), (True, TypeError)])
