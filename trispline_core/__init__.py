@@ -29,6 +29,7 @@ are its API, and nothing private is imported across folders):
 
 * ``evaluator/spline.py``     — :class:`TriSpline`: node parameters, evaluation, exact polynomials
 * ``evaluator/kernels.py``    — compiled evaluation loops
+* ``evaluator/geometry.py``   — what CAD needs without OCC: control points, exact volumes, sampling
 
 ``fitting/`` — beyond the paper: the global method (energy minimisation over the C¹ space):
 

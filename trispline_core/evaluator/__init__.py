@@ -1,1 +1,1 @@
-"""The spline object: TriSpline (fitting entry point, evaluation, exact polynomials) and its kernels."""
+"""The spline object: TriSpline (evaluation, exact polynomials), its kernels, and its geometry for CAD."""

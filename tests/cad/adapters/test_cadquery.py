@@ -195,3 +195,27 @@ def test_trisurface_puts_the_exact_surface_through_points_on_the_stack():
     assert d.max() < 1e-9
     with pytest.raises(ValueError, match=r"`points` must have shape \(m\+1, n\+1, 3\)"):
         cq.Workplane().trisurface(tube[..., :2])
+
+
+def test_the_adapter_uses_no_private_cadquery_api():
+    """Only public names of CadQuery: no ``obj._name`` attribute anywhere in the adapter (eachpoint, findSolid …)."""
+    import ast
+    import inspect
+
+    from trispline_cad.adapters import cadquery as adapter
+    tree = ast.parse(inspect.getsource(adapter))
+    private = sorted({node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)
+                      and node.attr.startswith("_") and not node.attr.startswith("__")})
+    assert private == []
+
+
+def test_context_solid_is_what_combine_fuses_with():
+    """findSolid's contract, which the adapter relies on: the solid on the stack or a parent, ValueError if none."""
+    from trispline_cad.adapters.cadquery import context_solid
+    assert context_solid(cq.Workplane()) is None
+    assert context_solid(cq.Workplane().rect(2, 2)) is None
+    box = cq.Workplane().box(2, 2, 2)
+    assert context_solid(box).Volume() == pytest.approx(8.0)
+    assert context_solid(box.faces(">Z").workplane()).Volume() == pytest.approx(8.0)   # found among the parents
+    with pytest.raises(ValueError):
+        cq.Workplane().findSolid()
