@@ -227,6 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help=f"B-rep outputs: 'auto' (default: exact up to {_AUTO_EXACT_FACES} faces, B-spline "
                             "beyond; the summary says which), 'exact' (one trimmed Bézier face per triangle) or "
                             "'bspline' (B-spline faces within --tolerance)")
+    build.add_argument("--mode", dest="renamed_mode", help=argparse.SUPPRESS)   # refused with the new name
     build.add_argument("--tolerance", type=_positive, metavar="T",
                        help="B-spline faces (--surface bspline, or auto on big grids): largest allowed deviation "
                             "from the spline (default 1e-3)")
@@ -393,6 +394,8 @@ def _all_or_nothing() -> Iterator[Callable[[pathlib.Path], pathlib.Path]]:
 
 
 def _build(args) -> int:
+    if args.renamed_mode is not None:
+        raise ValueError(f"--mode is now --surface (auto, exact or bspline): use --surface {args.renamed_mode}")
     output, suffix = check_destination(args.output, FORMATS)
     preview = None
     if args.preview is not None:

@@ -760,6 +760,6 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
 
 
 def _write_png(fig: Figure, path, dpi: float) -> None:
-    """Write ``fig`` to ``path`` atomically (:func:`trispline_cad._common.atomic_output`)."""
+    """Write ``fig`` to ``path`` atomically (:func:`trispline_cad.outputs.atomic_output`)."""
     with atomic_output(path) as tmp, open(tmp, "wb") as handle:
         fig.savefig(handle, format="png", dpi=dpi)

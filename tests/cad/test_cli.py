@@ -666,3 +666,10 @@ def test_preview_shows_the_part_that_was_written(tmp_path, capsys, monkeypatch, 
     assert cli.main(["build", str(path), "-o", str(out / "t.step"), "--periodic", "v",
                      "--preview", str(out / "t.png")]) == 0
     assert isinstance(drawn[-1], TopoDS_Shape) and "t.png: preview" in capsys.readouterr().out
+
+
+def test_the_old_mode_flag_is_refused_with_its_new_name(capsys, grid, out):
+    line = fails(capsys, ["build", grid, "-o", out / "s.step", "--mode", "bspline"], out)
+    assert "--mode is now --surface (auto, exact or bspline): use --surface bspline" in line
+    assert main(["build", "--help"]) == 0
+    assert "--surface" in capsys.readouterr().out.replace("--mode", "")      # the help shows only the new name

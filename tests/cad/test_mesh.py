@@ -203,7 +203,7 @@ def test_rejects_bad_base():
 
 
 def test_rejects_bad_spline_and_huge_meshes(monkeypatch):
-    with pytest.raises(TypeError, match="`spline` must be a TriSpline, got ndarray"):
+    with pytest.raises(TypeError, match="`spline` must be a trispline_core.TriSpline, got ndarray"):
         to_mesh(np.zeros((3, 3)))
     s = random_spline(12, m=4, n=4)
     monkeypatch.setattr(mesh_module, "MAX_MESH_VERTICES", 100)

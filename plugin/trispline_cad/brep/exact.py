@@ -43,7 +43,7 @@ MAX_EXACT_FACES = 200_000
 
 #: How :func:`check_exact_size` words a refusal for callers of the Python API.
 _TOO_MANY_FACES = ("`spline` has {m}×{n} cells, i.e. {faces} exact faces, more than "
-                  "MAX_EXACT_FACES = {limit}; use make_bspline_solid (mode='bspline') or a mesh instead")
+                  "MAX_EXACT_FACES = {limit}; use make_bspline_solid (surface='bspline') or a mesh instead")
 
 
 def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES) -> None:

@@ -184,7 +184,7 @@ def test_too_many_faces_are_refused_before_allocating(small_spline, monkeypatch)
     def boom(*args, **kwargs):
         raise AssertionError("allocated before the size check")
 
-    monkeypatch.setattr(exact, "_build_exact", boom)
+    monkeypatch.setattr(exact, "build_exact", boom)
     monkeypatch.setattr(exact, "check_base", boom)
     with pytest.raises(ValueError, match=r"40 exact faces, more than MAX_EXACT_FACES = 39.*bspline"):
         make_shell(small_spline)
