@@ -1,7 +1,7 @@
 """Geometry of a fitted spline that CAD needs and OpenCascade does not: control points, volumes, sampling.
 
 Everything here is exact arithmetic on the patches of a :class:`~.spline.TriSpline`
-(numpy only); the CAD side (``trispline_cad``) turns the results into OCC curves,
+(numpy only); the CAD side of the project turns the results into OCC curves,
 faces and solids.
 
 * :func:`refined_axis`         — the nodes with every interval cut into equal parts (sampling);
