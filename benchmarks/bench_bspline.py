@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_measured import dem  # noqa: E402
 from bench_occ import make_data  # noqa: E402
 
-from trispline_core import TriSpline  # noqa: E402
+from trispline_core import TriSpline, smooth  # noqa: E402
 
 
 def timed(fn, *args, **kwargs):
@@ -50,7 +50,7 @@ def timed(fn, *args, **kwargs):
 
 def terrain(step: int) -> tuple[TriSpline, float]:
     x, y, z = dem()
-    spline = TriSpline(x[::step], y[::step], z[::step, ::step], method="global", smoothing="auto")
+    spline, _ = smooth(x[::step], y[::step], z[::step, ::step])
     return spline, float(z.min()) - 50.0
 
 

@@ -38,7 +38,7 @@ import scipy
 from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
 
 import trispline_core
-from trispline_core import TriSpline
+from trispline_core import TriSpline, fit, smooth
 
 try:
     import csaps
@@ -85,18 +85,17 @@ def short(exc: BaseException, width: int = 90) -> str:
 
 
 def _trispline(**kw):
-    def fit(x, y, z, sigma):
+    def fitted(x, y, z, sigma):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            s = TriSpline(x, y, z, **kw)
+            s, report = fit(x, y, z, **kw)
         notes = []
-        if s.smoothing is not None:
-            notes.append(f"λ={s.smoothing:.3g}")
-        if s.solver_info is not None:
-            notes.append(s.solver_info.solver)
+        if report.smoothing_by != "none":
+            notes.append(f"λ={report.smoothing:.3g}")
+        notes.append(report.solver)
         notes += [f"warns {type(w.message).__name__}" for w in caught]
         return s.grid, ", ".join(notes)
-    return fit
+    return fitted
 
 
 def _rbs(smooth: bool):
@@ -127,7 +126,7 @@ def _smooth_note(sp) -> str:
 
 
 METHODS = {
-    "trispline recursion": _trispline(),
+    "trispline recursion": _trispline(method="recursion"),
     "trispline global": _trispline(method="global"),
     "trispline auto": _trispline(method="global", smoothing="auto"),
     "scipy RBS s=0": _rbs(False),
@@ -262,16 +261,16 @@ def _worker(method: str, nodes: int) -> None:
     if method == "trispline":
         w = np.linspace(0, 1, 33)                      # compile the numba kernels outside the timing
         try:
-            TriSpline(w, w, franke(w[:, None], w[None, :]), method="global", smoothing="auto").grid(w, w)
+            smooth(w, w, franke(w[:, None], w[None, :]))[0].grid(w, w)
         except ValueError:
             pass
     base = _reset_peak()
     t0 = time.perf_counter()
     try:
         if method == "trispline":
-            s = TriSpline(x, y, z, method="global", smoothing="auto")
+            s, report = smooth(x, y, z)
             s.grid(x, y)
-            note = f"λ={s.smoothing:.3g}"
+            note = f"λ={report.smoothing:.3g}"
         else:
             sp = csaps.NdGridCubicSmoothingSpline([x, y], z)
             sp([x, y])
@@ -361,17 +360,17 @@ def _units_case(label, x, y, z, lam, c):
     """Prints one row; the λ chosen in metres, or None when refused."""
     try:
         t0 = time.perf_counter()
-        sm = TriSpline(x, y, z, method="global", smoothing=lam)
+        sm, rm = smooth(x, y, z, smoothing=lam)
         t1 = time.perf_counter()
-        sk = TriSpline(x * c, y * c, z * c, method="global", smoothing=lam)
+        sk, rk = smooth(x * c, y * c, z * c, smoothing=lam)
         t2 = time.perf_counter()
     except ValueError as exc:
         print(f"   {label:28s} refused: {short(exc, 70)}")
         return None
     xf, yf = refined(x, 2), refined(y, 2)
     diff = np.abs(sm.grid(xf, yf) - sk.grid(xf * c, yf * c) / c).max() / np.ptp(z)
-    print(f"   {label:28s} {diff:10.2e} {sm.smoothing:10.3g} {sk.smoothing:10.3g} {t1 - t0:6.1f}, {t2 - t1:6.1f}")
-    return sm.smoothing
+    print(f"   {label:28s} {diff:10.2e} {rm.smoothing:10.3g} {rk.smoothing:10.3g} {t1 - t0:6.1f}, {t2 - t1:6.1f}")
+    return rm.smoothing
 
 
 # --------------------------------------------------------------------------- plot

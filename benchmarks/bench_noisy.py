@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
 
-from trispline_core import TriSpline
-from trispline_core.fitting.global_fit import fit_global
+from trispline_core import TriSpline, interpolate, smooth
 
 
 def franke(x, y):
@@ -40,8 +39,8 @@ def methods(x, y, z, sigma):
     ct = CloughTocher2DInterpolator(np.c_[X.ravel(), Y.ravel()], z.ravel())
     out = {
         "recursion": TriSpline(x, y, z).grid,
-        "global": TriSpline(x, y, z, method="global").grid,
-        "global auto": TriSpline(x, y, z, method="global", smoothing="auto").grid,
+        "global": interpolate(x, y, z, method="global")[0].grid,
+        "global auto": smooth(x, y, z)[0].grid,
         "RBS s=0": RectBivariateSpline(x, y, z, s=0),
         "RBS s=N σ²": RectBivariateSpline(x, y, z, s=z.size * sigma ** 2),
         "CloughTocher": lambda a, b: ct(a[:, None], b[None, :]),
@@ -49,28 +48,19 @@ def methods(x, y, z, sigma):
     return out
 
 
-def _apply(fit, x, y, z):
-    """A TriSpline carrying the parameters of a :class:`GlobalFit` (for evaluation)."""
-    s = TriSpline(x, y, z)
-    s.z, s.sx, s.sy, s.sxy = fit.z, fit.sx, fit.sy, fit.sxy
-    return s
-
-
 def big_iterative(rng, huge: bool):
     """CG iterations and seconds of the iterative null-space solve; its accuracy vs direct."""
     print("\nglobal, iterative null-space solve (interpolation, Franke + 1 % noise)")
     warm = np.linspace(0, 1, 9)
-    fit_global(warm, warm, np.sin(warm)[:, None] * warm[None, :], solver="iterative")  # compile / load kernels
+    interpolate(warm, warm, np.sin(warm)[:, None] * warm[None, :], method="global", solver="iterative")  # kernels
     for nodes in (101, 301) + ((1001,) if huge else ()):
         x = y = np.linspace(0, 1, nodes)
         F = franke(*np.meshgrid(x, y, indexing="ij"))
         z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
         t0 = time.perf_counter()
-        fit = fit_global(x, y, z, solver="iterative")
-        info = fit.solver_info
-        print(f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations, "
-              f"{info.inner} inner Gram-CG steps "
-              f"({info.free} free values, relative residual {info.residual:.1e})", flush=True)
+        _, info = interpolate(x, y, z, method="global", solver="iterative")
+        print(f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations "
+              f"({info.free} free values, relative residual {info.residual_norm:.1e})", flush=True)
     # meeting a neighbour tangentially along the left side (both derivatives) and the bottom
     # (cross derivative), on the iterative path
     nodes = 1001 if huge else 301
@@ -82,11 +72,11 @@ def big_iterative(rng, huge: bool):
     fy = np.gradient(F, y, axis=1)
     slopes = {"sx_left": fx[0], "sy_left": fy[0], "sy_bottom": fy[:, 0]}
     t0 = time.perf_counter()
-    fit = fit_global(x, y, z, slopes=slopes, solver="iterative")
+    fit, info = interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
     miss = max(np.abs(fit.sx[0] - fx[0]).max(), np.abs(fit.sy[0] - fy[0]).max(),
                np.abs(fit.sy[:, 0] - fy[:, 0]).max())
     print(f"  {nodes:5d}² nodes with slopes sx_left, sy_left, sy_bottom: {time.perf_counter() - t0:7.2f} s, "
-          f"{fit.solver_info.iterations} CG iterations, largest slope miss {miss:.1e}", flush=True)
+          f"{info.iterations} CG iterations, largest slope miss {miss:.1e}", flush=True)
     x = y = np.linspace(0, 1, 65)
     X, Y = np.meshgrid(x, y, indexing="ij")
     F = franke(X, Y)
@@ -97,10 +87,10 @@ def big_iterative(rng, huge: bool):
     grids = {}
     for solver in ("direct", "iterative"):
         t0 = time.perf_counter()
-        fit = fit_global(x, y, z, solver=solver)
-        grids[solver] = _apply(fit, x, y, z).grid(xe, xe)
+        fit, info = interpolate(x, y, z, method="global", solver=solver)
+        grids[solver] = fit.grid(xe, xe)
         print(f"    {solver:9s} {np.abs(grids[solver] - fe).max():.4e}  "
-              f"({time.perf_counter() - t0:.2f} s, {fit.solver_info.iterations} iterations)")
+              f"({time.perf_counter() - t0:.2f} s, {info.iterations} iterations)")
     print(f"    max |direct − iterative| / range(z) = "
           f"{np.abs(grids['direct'] - grids['iterative']).max() / np.ptp(z):.2e}")
 

@@ -113,7 +113,8 @@ def test_voids_and_weights_behave_as_on_the_data_grid():
     a, ra = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=w0)
     b, rb = smooth(X, Y, zv, knots=knots, smoothing=0.01, weights=w)
     np.testing.assert_allclose(a.z, b.z, rtol=1e-10, atol=1e-12)
-    assert rb.voids == 16 and np.isnan(rb.residuals[10:14, 5:9]).all() and np.isfinite(rb.residuals).sum() == 31 * 21 - 16
+    assert rb.voids == 16 and np.isnan(rb.residuals[10:14, 5:9]).all()
+    assert np.isfinite(rb.residuals).sum() == 31 * 21 - 16
 
 
 def test_units_change_nothing_but_the_scale():

@@ -38,7 +38,7 @@ CASES = {
     "smoothing-direct-gcv": (smooth, NOISY, dict(uneven=True), "smoothing", "direct"),
     "smoothing-direct": (smooth, NOISY, dict(uneven=True, smoothing=0.5), "smoothing", "direct"),
     "smoothing-zero": (smooth, NOISY, dict(smoothing=0.0), "global", "direct"),
-    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "direct"),        # least squares with the curvature term in the voids
+    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "direct"),      # least squares, curvature in voids
     "weights": (smooth, NOISY, dict(smoothing=1.0, weights=np.linspace(0.5, 2, 99).reshape(9, 11)), "smoothing",
                 "local"),
     "vector-recursion": (interpolate, VECTOR, dict(), "recursion", "recursion"),
