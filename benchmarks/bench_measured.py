@@ -38,7 +38,7 @@ import scipy
 from scipy.interpolate import CloughTocher2DInterpolator, RectBivariateSpline
 
 import trispline_core
-from trispline_core import TriSpline, fit, smooth
+from trispline_core import fit, smooth
 
 try:
     import csaps
