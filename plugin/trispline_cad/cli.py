@@ -32,11 +32,23 @@ import numpy as np
 from .checks import MAX_BASE
 from .files import FORMATS, MESH_FORMATS, SHAPE_FORMATS, WRITERS, export
 from .outputs import check_destination, staged_name
-from .readers import GRID_READERS, MAX_NODES, RasterNote, holds_points, load_grid, load_points
+from .readers import (
+    GRID_READERS,
+    MAX_NODES,
+    SCATTERED_READERS,
+    ReaderNote,
+    holds_points,
+    holds_scattered,
+    load_grid,
+    load_points,
+    load_scattered,
+)
 from .termination import Terminated, handle_termination
 
 if TYPE_CHECKING:
     from trispline_core import FitReport, TriSpline
+
+    from .parts import Plan
 
 # The command line parses its arguments and prints --help without importing numba,
 # OpenCascade or CadQuery (seconds); the fitting and B-rep modules are imported by the
@@ -46,6 +58,7 @@ _FIT_METHODS = ("auto", "recursion", "global")  # trispline_core.FIT_METHODS
 _RINGING_THRESHOLD = 0.05                       # trispline_core.RINGING_THRESHOLD
 _SURFACES = ("auto", "exact", "bspline")        # trispline_cad.brep.SURFACES
 _AUTO_EXACT_FACES = 5_000                         # trispline_cad.brep.AUTO_EXACT_FACES
+_FIT_SHARE = 0.8                                  # trispline_cad.parts.FIT_SHARE
 
 __all__ = ["main", "build_parser", "EXIT_USAGE", "EXIT_FAILURE"]
 
@@ -63,7 +76,8 @@ _INPUT_HELP = (
     "input grid, by extension: " + "; ".join(f"{ext}: {reader.description}" for ext, reader in GRID_READERS.items())
     + ".  For .npy, .csv and images the nodes are evenly spaced by --dx/--dy (default 1) or, for images, "
     "--size.  Rasters (.tif, .asc, .png) are north-up: their first row is the northern edge, y increases "
-    f"northwards (--flip-y for files the other way round).  At most {MAX_NODES:,} nodes.")
+    f"northwards (--flip-y for files the other way round).  At most {MAX_NODES:,} nodes.  Scattered points, "
+    "by extension: " + "; ".join(f"{ext}: {reader.description}" for ext, reader in SCATTERED_READERS.items()))
 _OUTPUT_HELP = (
     f"output file; its extension picks the type: {'/'.join(SHAPE_FORMATS)} (exact OCC B-rep) "
     f"or {'/'.join(MESH_FORMATS)} (triangle mesh sampled from the exact patches)")
@@ -127,6 +141,74 @@ def _smoothing(text: str):
     return value
 
 
+def _tolerance(text: str) -> str | float:
+    """``--tolerance``: a number > 0 (units of z) or a percentage of the data's z range, ``1%``."""
+    body = text.strip()
+    try:
+        value = float(body[:-1] if body.endswith("%") else body)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a number > 0 (units of z) or a percentage of the data's z range "
+                                         f"such as 1%, got {text!r}")
+    return body if body.endswith("%") else value
+
+
+_CELLS = re.compile(r"\s*(\d+)\s*[x×]\s*(\d+)\s*", re.IGNORECASE)
+
+
+def _grid(text: str):
+    """``--grid``: auto, data, compact, MxN (cells) or xR (the data grid refined R times)."""
+    word = text.strip().lower()
+    if word in ("auto", "data", "compact"):
+        return word
+    if re.fullmatch(r"x\d+", word) and int(word[1:]) >= 1:
+        return ("x", int(word[1:]))
+    match = _CELLS.fullmatch(word)
+    if match and int(match.group(1)) >= 2 and int(match.group(2)) >= 2:
+        return (int(match.group(1)), int(match.group(2)))
+    raise argparse.ArgumentTypeError(f"must be auto, data, compact, cells MxN (e.g. 120x140, at least 2x2) or xR "
+                                     f"(the data grid refined R times, e.g. x2), got {text!r}")
+
+
+def _classes(text: str):
+    """``--classes``: all, auto, or LAS class numbers separated by commas."""
+    word = text.strip().lower()
+    if word in ("all", "none"):
+        return None
+    if word == "auto":
+        return "auto"
+    try:
+        values = tuple(int(v) for v in word.split(","))
+    except ValueError:
+        values = ()
+    if not values or any(not 0 <= v <= 255 for v in values):
+        raise argparse.ArgumentTypeError(f"must be auto, all, or LAS class numbers 0-255 separated by commas "
+                                         f"(e.g. 2 or 2,9), got {text!r}")
+    return values
+
+
+def _bbox(text: str):
+    """``--bbox``: XMIN,YMIN,XMAX,YMAX."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(math.isfinite(v) for v in values) or values[0] >= values[2] \
+            or values[1] >= values[3]:
+        raise argparse.ArgumentTypeError(f"must be XMIN,YMIN,XMAX,YMAX with XMIN < XMAX and YMIN < YMAX, got {text!r}")
+    return values
+
+
+def _columns(text: str):
+    """``--columns``: three names or 0-based indices of the x, y, z columns, separated by commas."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 3 or not all(parts):
+        raise argparse.ArgumentTypeError(f"must name three columns (x, y, z) by name or 0-based index, separated by "
+                                         f"commas (e.g. east,north,height or 1,2,3), got {text!r}")
+    return tuple(int(p) if p.isdigit() else p for p in parts)
+
+
 def _positive(text: str) -> float:
     try:
         value = float(text)
@@ -134,6 +216,16 @@ def _positive(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _finite_nonneg(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
     return value
 
 
@@ -209,6 +301,29 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--smoothing", type=_smoothing, metavar="LAMBDA|auto",
                      help="smoothing weight of the global fit, or 'auto' (GCV); with --method auto it "
                           "selects the global fit directly; --method recursion takes none")
+    fit.add_argument("--grid", type=_grid, default="auto", metavar="auto|data|compact|MxN|xR",
+                     help="the spline's grid: 'auto' (default): the data grid when its exact part has at most "
+                          f"{_AUTO_EXACT_FACES} faces (and for meshes), else 'compact': the coarsest evenly spaced "
+                          "grid within --tolerance at the data; 'data'; MxN cells; xR: the data grid refined R "
+                          "times (accuracy between the nodes; with --curvature on terrain)")
+    fit.add_argument("--tolerance", type=_tolerance, default="1%", metavar="T|P%",
+                     help="how far the part may be from the data (--norm; default RMS 1%% of the data's z range): "
+                          f"chooses the compact grid (which takes {100 * _FIT_SHARE:g}%% of it when B-spline faces "
+                          f"follow) and bounds the B-spline faces' deviation from the spline (the other "
+                          f"{100 - 100 * _FIT_SHARE:g}%%)")
+    fit.add_argument("--norm", choices=("rms", "max"), default="rms",
+                     help="how --tolerance is measured at the data: root mean square (default) or largest deviation")
+    fit.add_argument("--curvature", type=_finite_nonneg, default=0.0, metavar="C",
+                     help="weight of the curvature energy beside the third-derivative one on a spline grid of its "
+                          "own (e.g. --grid x3 --curvature 30 on terrain)")
+    points = fit.add_argument_group("scattered points (.xyz, .txt, .las, .laz; .csv/.npy/.npz of x, y, z columns)")
+    points.add_argument("--columns", type=_columns, metavar="X,Y,Z",
+                        help="text points: the x, y, z columns by name or 0-based index (default: x, y, z by header, "
+                             "else the first three)")
+    points.add_argument("--classes", type=_classes, default="auto", metavar="auto|all|C[,C…]",
+                        help="LAS/LAZ points: the classes kept (default auto: ground, class 2, when the file has any)")
+    points.add_argument("--bbox", type=_bbox, metavar="XMIN,YMIN,XMAX,YMAX",
+                        help="keep only the points inside this box (bounds included)")
 
     parser = _Parser(prog=_PROG, description="C¹ triangular splines (Li & Wang 2001) on rectangular "
                                              "grids, as exact STEP/BREP solids, meshes and pictures.")
@@ -228,9 +343,6 @@ def build_parser() -> argparse.ArgumentParser:
                             "beyond; the summary says which), 'exact' (one trimmed Bézier face per triangle) or "
                             "'bspline' (B-spline faces within --tolerance)")
     build.add_argument("--mode", dest="renamed_mode", help=argparse.SUPPRESS)   # refused with the new name
-    build.add_argument("--tolerance", type=_positive, metavar="T",
-                       help="B-spline faces (--surface bspline, or auto on big grids): largest allowed deviation "
-                            "from the spline (default 1e-3)")
     build.add_argument("--samples", type=int, metavar="N",
                        help="mesh outputs: sub-intervals per cell edge (default 2)")
     build.add_argument("--no-pcurves", action="store_true",
@@ -321,18 +433,80 @@ def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline
     return spline, report
 
 
-def _spline(args, progress: _Progress) -> tuple[TriSpline, FitReport]:
-    with progress.stage("reading grid"), warnings.catch_warnings(record=True) as notes:
-        warnings.simplefilter("always", RasterNote)
-        x, y, z = load_grid(args.input, dx=args.dx, dy=args.dy, flip_y=args.flip_y, z_scale=args.z_scale,
-                            size=args.size)
+def _notes(notes, quiet: bool) -> None:
+    """Reader notes as one ``trispline: note:`` line each; other warnings as they are."""
     for note in notes:
-        if not issubclass(note.category, RasterNote):
+        if not issubclass(note.category, ReaderNote):
             warnings.showwarning(note.message, note.category, note.filename, note.lineno)
-        elif not args.quiet:
+        elif not quiet:
             print(f"{_PROG}: note: {note.message}", file=sys.stderr)
+
+
+def _spline(args, progress: _Progress, mesh: bool = False) -> tuple[TriSpline, FitReport, Plan]:
+    """Read the input (a grid, or scattered points) and fit the spline the part needs
+    (:mod:`trispline_cad.parts`: the spline grid, the fit and the surface for ``--tolerance``)."""
+    scattered = holds_scattered(args.input)
+    if not scattered:
+        for option, value in (("--columns", args.columns), ("--bbox", args.bbox)):
+            if value is not None:
+                raise ValueError(f"{option} applies to scattered points (.xyz, .txt, .las, .laz, or x, y, z columns), "
+                                 f"not to the grid {args.input}")
+        if args.classes != "auto":
+            raise ValueError(f"--classes applies to LAS/LAZ points, not to the grid {args.input}")
+    with progress.stage("reading points" if scattered else "reading grid"), \
+            warnings.catch_warnings(record=True) as notes:
+        warnings.simplefilter("always", ReaderNote)
+        if scattered:
+            for option, value in (("--dx", args.dx), ("--dy", args.dy), ("--z-scale", args.z_scale),
+                                  ("--size", args.size)):
+                if value is not None:
+                    raise ValueError(f"{option} applies to grids and images, not to the scattered points of "
+                                     f"{args.input}")
+            if args.flip_y:
+                raise ValueError(f"--flip-y applies to grids and images, not to the scattered points of {args.input}")
+            if args.method != "auto":
+                raise ValueError(f"--method {args.method} applies to grids; scattered points are fitted by least "
+                                 "squares (--smoothing, --grid)")
+            data = load_scattered(args.input, columns=args.columns, classes=args.classes, bbox=args.bbox,
+                                  progress=not args.quiet and sys.stderr.isatty())
+        else:
+            data = load_grid(args.input, dx=args.dx, dy=args.dy, flip_y=args.flip_y, z_scale=args.z_scale,
+                             size=args.size)
+    _notes(notes, args.quiet)
+    x, y, z = data
+    from trispline_core import RecursionRingingWarning  # numba and OCC only once the input was read
+
+    from .parts import plan_grid_part, plan_scattered_part
     with progress.stage("fitting spline"):
-        return _fit(x, y, z, args.method, args.smoothing, args.quiet)
+        if scattered:
+            plan = plan_scattered_part(x, y, z, tolerance=args.tolerance, norm=args.norm, grid=args.grid,
+                                       surface=getattr(args, "surface", None) or "auto", smoothing=args.smoothing,
+                                       mesh=mesh)
+        else:
+            voids = int(np.isnan(z).any(axis=2).sum() if z.ndim == 3 else np.isnan(z).sum())
+            if voids and args.smoothing is None and args.method != "auto":      # the core's refusal, in CLI words
+                what, fix = (("the recursion needs every node", "--method auto or --method global --smoothing auto")
+                             if args.method == "recursion" else
+                             ("--method global without --smoothing interpolates every node",
+                              "--smoothing auto (or a λ)"))
+                raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NODATA or NaN) and {what}; "
+                                 f"use {fix} to fill them")
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", RecursionRingingWarning)
+                plan = plan_grid_part(x, y, z, tolerance=args.tolerance, norm=args.norm, grid=args.grid,
+                                      surface=getattr(args, "surface", None) or "auto", method=args.method,
+                                      smoothing=args.smoothing, curvature=args.curvature, mesh=mesh)
+            if any(issubclass(w.category, RecursionRingingWarning) for w in caught) and not args.quiet:
+                print(f"{_PROG}: warning: the recursion's surface overshoots the data range by "
+                      f"{plan.report.overshoot:.1%} (it rings on noisy or measured grids); use --method auto or "
+                      "--method global --smoothing auto", file=sys.stderr)
+            for w in caught:
+                if not issubclass(w.category, RecursionRingingWarning):
+                    warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    if not args.quiet:
+        for note in plan.notes:
+            print(f"{_PROG}: note: {note}", file=sys.stderr)
+    return plan.spline, plan.report, plan
 
 
 def _face_count(shape) -> int:
@@ -354,16 +528,30 @@ def _volume(shape) -> float:
     return props.Mass()
 
 
-def _make_brep(spline: TriSpline, base, surface: str, tolerance):
+def _deviation_text(plan: Plan, shape) -> str:
+    """The spline grid and the part's deviation at the data, for the summary line."""
+    m, n = plan.spline.cells
+    rms, largest = plan.report.rms, plan.report.max_deviation
+    extra = ""
+    if shape is not None and getattr(shape, "data_deviation", None) is not None:
+        rms, largest = shape.data_deviation
+        extra = f"; B-spline faces within {shape.deviation:.3g} of the spline"
+    tol = f"{plan.norm.upper() if plan.norm == 'rms' else 'max'} {plan.tolerance:.3g}"
+    return (f"spline grid {m}×{n} cells ({plan.grid_why}); deviation at the data RMS {rms:.3g}, max {largest:.3g} "
+            f"(tolerance {tol}){extra}")
+
+
+def _make_brep(spline: TriSpline, base, surface: str, tolerance, check=None):
     """The OCC shape (:func:`trispline_cad.brep.make_brep`) and a description of it."""
     from . import brep
     from .brep.exact import check_exact_size
     if surface == "exact":
         check_exact_size(spline, _TOO_MANY_FACES)
-    shape = brep.make_brep(spline, base, surface, brep.DEFAULT_TOLERANCE if tolerance is None else tolerance)
+    shape = brep.make_brep(spline, base, surface, brep.DEFAULT_TOLERANCE if tolerance is None else tolerance,
+                           check=check)
     if surface == "exact":
         return shape, "exact " + ("shell" if base is None else "solid")
-    return shape, "B-spline " + ("surface" if base is None else "solid") + f", deviation {shape.deviation:.3g}"
+    return shape, "B-spline " + ("surface" if base is None else "solid")
 
 
 @contextlib.contextmanager
@@ -410,33 +598,27 @@ def _build(args) -> int:
             raise ValueError(f"{option} applies to grids of 3-D points (an .npz holding only 'points'), not "
                              f"to the height grid {args.input}")
     if suffix in MESH_FORMATS:
-        for option, value in (("--surface", args.surface), ("--tolerance", args.tolerance)):
-            if value is not None:
-                raise ValueError(f"{option} applies to B-rep outputs ({', '.join(SHAPE_FORMATS)}), "
-                                 f"not to {suffix} meshes")
-    else:
-        if args.samples is not None:
-            raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
-        if args.tolerance is not None and args.surface == "exact":
-            raise ValueError("--tolerance applies to B-spline faces (--surface bspline or auto); exact faces "
-                             "have no approximation error")
+        if args.surface is not None:
+            raise ValueError(f"--surface applies to B-rep outputs ({', '.join(SHAPE_FORMATS)}), not to {suffix} meshes")
+    elif args.samples is not None:
+        raise ValueError(f"--samples applies to mesh outputs ({', '.join(MESH_FORMATS)}), not to {suffix}")
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
     if args.samples is not None and args.samples < 1:
         raise ValueError(f"--samples must be an integer >= 1, got {args.samples}")
 
     progress = _Progress(5 if preview else 4, args.quiet)
+    mesh = suffix in MESH_FORMATS
     try:
         with _all_or_nothing() as stage:
-            spline, report = _spline(args, progress)
-            if suffix in SHAPE_FORMATS:
-                from .brep import choose_surface
-                surface, why = choose_surface(spline, args.surface or "auto")
+            spline, report, plan = _spline(args, progress, mesh=mesh)
+            if not mesh:
+                surface = plan.surface
                 with progress.stage(f"building {surface} B-rep"):
-                    obj, kind = _make_brep(spline, args.base, surface, args.tolerance)
+                    obj, kind = _make_brep(spline, args.base, surface, plan.bspline_tolerance, plan.check)
                 what = f"{kind}, {_face_count(obj)} faces"
                 if (args.surface or "auto") == "auto":
-                    what += f" (--surface auto: {why})"
+                    what += f" (--surface auto: {plan.surface_why})"
                 if args.base is not None:         # exact: from the spline; B-spline: measured
                     if surface == "exact":
                         from trispline_core.evaluator.geometry import solid_volume
@@ -458,13 +640,12 @@ def _build(args) -> int:
             if preview is not None:          # the part as written (a huge mesh: drawn from its spline)
                 from .preview import MAX_DRAWN_TRIANGLES, render
                 with progress.stage("drawing preview"):
-                    drawn = (obj if suffix in SHAPE_FORMATS or len(obj.faces) <= MAX_DRAWN_TRIANGLES
-                             else spline)
-                    render(drawn, stage(preview), style="shaded")
+                    drawn = obj if not mesh or len(obj.faces) <= MAX_DRAWN_TRIANGLES else spline
+                    render(drawn, stage(preview), style="shaded", footprint=plan.footprint)
     finally:
         progress.close()
-    m, n = spline.cells
-    _say(args.quiet, f"{output}: {what}; {m}×{n} cells; {report.summary()}; {_size(output)}")
+    _say(args.quiet, f"{output}: {what}; {_deviation_text(plan, obj if not mesh else None)}; "
+                     f"{report.summary(deviation=False)}; {_size(output)}")
     if preview is not None:
         _say(args.quiet, f"{preview}: preview; {_size(preview)}")
     return 0
@@ -473,7 +654,7 @@ def _build(args) -> int:
 def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     """``trispline build points.npz``: the exact surface through a grid of 3-D points."""
     given = [(name, value) for name, value in (
-        ("--base", args.base), ("--tolerance", args.tolerance), ("--dx", args.dx), ("--dy", args.dy),
+        ("--base", args.base), ("--dx", args.dx), ("--dy", args.dy),
         ("--z-scale", args.z_scale), ("--size", args.size), ("--samples", args.samples))
         if value is not None]
     given += [("--flip-y", True)] if args.flip_y else []
@@ -527,12 +708,13 @@ def _preview(args) -> int:
     output, _ = check_destination(args.output, (".png",))
     progress = _Progress(3, args.quiet)
     try:
-        spline, report = _spline(args, progress)
+        spline, report, plan = _spline(args, progress)
         with progress.stage(f"drawing {args.style}"):
-            render(spline, output, style=args.style)
+            render(spline, output, style=args.style, footprint=plan.footprint)
     finally:
         progress.close()
-    _say(args.quiet, f"{output}: {args.style} preview; {report.summary()}; {_size(output)}")
+    _say(args.quiet, f"{output}: {args.style} preview; {_deviation_text(plan, None)}; "
+                     f"{report.summary(deviation=False)}; {_size(output)}")
     return 0
 
 

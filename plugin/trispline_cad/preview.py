@@ -671,7 +671,7 @@ def _part(obj):
 
 def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = (800, 600),
            dpi: float = 100, samples: int | None = None, show_grid: bool = True,
-           view: tuple[float, float] | None = None, title: str | None = None) -> Figure:
+           view: tuple[float, float] | None = None, title: str | None = None, footprint=None) -> Figure:
     """Draw a picture of the surface z = S(x, y), or of a finished part; optionally write it as a PNG.
 
     Parameters
@@ -704,6 +704,10 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
         the plan-view styles ignore it.
     title : str, optional
         Title of the picture.
+    footprint : (x, y) array_like, optional
+        Scattered data points: their footprint is drawn in an inset (plan view, at most
+        :data:`MAX_FOOTPRINT_POINTS` of them), beside the outline of the spline's grid, so
+        that where the surface has data and where it is filled can be seen.
 
     Returns
     -------
@@ -754,9 +758,35 @@ def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = 
         _draw_shaded(fig, spline, samples, bool(show_grid), title, view)
     else:
         _DRAW[style](fig, spline, samples, bool(show_grid), title)
+    if footprint is not None:
+        _draw_footprint(fig, footprint, spline if part is None else None)
     if path is not None:
         _write_png(fig, path, dpi)
     return fig
+
+
+#: The most points of a footprint drawn (an even subsample beyond).
+MAX_FOOTPRINT_POINTS = 20_000
+
+
+def _draw_footprint(fig: Figure, footprint, spline) -> None:
+    """An inset in the lower right corner: the points in plan view, and the spline grid's outline."""
+    try:
+        xs, ys = (np.asarray(a, dtype=float).ravel() for a in footprint)
+    except (TypeError, ValueError):
+        raise ValueError("`footprint` must be the points' (x, y) coordinates, two arrays of equal length") from None
+    if xs.shape != ys.shape or xs.size == 0:
+        raise ValueError(f"`footprint` must be two arrays of equal length, got {xs.shape} and {ys.shape}")
+    step = max(1, xs.size // MAX_FOOTPRINT_POINTS)
+    ax = fig.add_axes((0.70, 0.04, 0.28, 0.28))
+    ax.scatter(xs[::step], ys[::step], s=0.3, c="#1f4e79", linewidths=0, alpha=0.6, rasterized=True)
+    if spline is not None:
+        x0, x1, y0, y1 = float(spline.x[0]), float(spline.x[-1]), float(spline.y[0]), float(spline.y[-1])
+        ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], color="#c0392b", lw=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(f"{xs.size:,} points", fontsize=7)
 
 
 def _write_png(fig: Figure, path, dpi: float) -> None:

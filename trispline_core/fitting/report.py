@@ -110,12 +110,13 @@ class FitReport:
     slopes: dict = field(repr=False)
     seam_angles: dict
 
-    def summary(self) -> str:
-        """One line for a log or the command line: method, solver, λ, deviation at the data, overshoot."""
+    def summary(self, deviation: bool = True) -> str:
+        """One line for a log or the command line: method, solver, λ, deviation at the data (unless
+        ``deviation=False``), overshoot."""
         text = f"method {self.method} ({self.solver})"
         if self.smoothing_by != "none":
             text += f", smoothing λ = {self.smoothing:.3g}" + (" (GCV)" if self.smoothing_by == "gcv" else "")
-        if self.method == "smoothing":
+        if self.method == "smoothing" and deviation:
             text += f", deviation at the data RMS {self.rms:.3g}, max {self.max_deviation:.3g}"
         if self.voids:
             text += f", {self.voids:,} void{'s' * (self.voids > 1)} filled"

@@ -32,7 +32,14 @@ from trispline_core import TriSpline
 from ..splines import check_height_field
 from ._builder import TOLERANCE
 from ._validation import check_solid
-from .bspline import DEFAULT_TOLERANCE, MAX_BSPLINE_POLES, make_bspline_face, make_bspline_shell, make_bspline_solid
+from .bspline import (
+    DEFAULT_TOLERANCE,
+    MAX_BSPLINE_POLES,
+    DataCheck,
+    make_bspline_face,
+    make_bspline_shell,
+    make_bspline_solid,
+)
 from .exact import MAX_EXACT_FACES, cut_solid, make_shell, make_solid
 from .measured import Measured, MeasuredCompound, MeasuredFace, MeasuredShell, MeasuredSolid
 from .points import make_point_shell, make_point_solid
@@ -90,7 +97,7 @@ def check_surface(value, name: str = "surface") -> str:
 
 
 def make_brep(spline: TriSpline, base: float | None = None, surface: str = "auto",
-              tolerance: float = DEFAULT_TOLERANCE) -> MeasuredShell | MeasuredSolid:
+              tolerance: float = DEFAULT_TOLERANCE, *, check: DataCheck | None = None) -> MeasuredShell | MeasuredSolid:
     """The OCC shape of the height field ``spline``: a solid down to ``z = base`` if given, else the surface.
 
     Parameters
@@ -106,6 +113,9 @@ def make_brep(spline: TriSpline, base: float | None = None, surface: str = "auto
     tolerance : float, optional
         Largest deviation of the B-spline surface (``surface='bspline'``, or
         ``'auto'`` on big grids).
+    check : DataCheck, optional
+        B-spline faces: the coarsest that keep the part within a tolerance of the *data*
+        (:class:`~trispline_cad.brep.bspline.DataCheck`; what :func:`trispline_cad.parts.make_part` asks).
 
     Returns
     -------
@@ -122,6 +132,6 @@ def make_brep(spline: TriSpline, base: float | None = None, surface: str = "auto
     if surface == "exact":
         return make_shell(spline) if base is None else make_solid(spline, base)
     if base is None:
-        return make_bspline_shell(spline, tolerance)
-    return make_bspline_solid(spline, base, tolerance)
+        return make_bspline_shell(spline, tolerance, check=check)
+    return make_bspline_solid(spline, base, tolerance, check=check)
 

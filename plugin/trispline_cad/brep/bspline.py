@@ -13,6 +13,7 @@ faces than the exact mode, so faster booleans; for the spline itself see
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from OCP.Geom import Geom_BSplineSurface
@@ -32,7 +33,8 @@ from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_arra
 from ._validation import check_base, check_spline
 from .measured import MeasuredFace, MeasuredShell, MeasuredSolid, measured
 
-__all__ = ["make_bspline_face", "make_bspline_shell", "make_bspline_solid", "bspline_solid_volume", "MAX_BSPLINE_POLES",
+__all__ = ["DataCheck", "make_bspline_face", "make_bspline_shell", "make_bspline_solid", "bspline_solid_volume",
+           "MAX_BSPLINE_POLES",
            "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
 
 #: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
@@ -118,33 +120,97 @@ def _exact_advice(m: int, n: int) -> str:
     return ", the exact mode" if 2 * m * n <= MAX_EXACT_FACES else ""
 
 
-def _approximate(spline: TriSpline, tolerance: float):
+@dataclass(frozen=True)
+class DataCheck:
+    """A B-spline part accepted by its deviation from the *data* rather than from the spline: the
+    ``norm`` (``'rms'`` or ``'max'``) of ``B − z`` over the data points is at most ``tolerance``.
+
+    ``x, y`` are the points' coordinates and ``z`` their values (NaN: no data), or with
+    ``grid=True`` the axes of a data grid and its ``(len(x), len(y))`` values.  What
+    :mod:`trispline_cad.parts` asks of the faces: the part within the tolerance at the data,
+    measured there, so that the faces need no more refinement than the data call for.
+    """
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    norm: str
+    tolerance: float
+    grid: bool = False
+
+    def deviation(self, tx, ty, coef) -> float:
+        """The norm of ``B − z`` at the data for the B-spline ``(tx, ty, coef)`` (bicubic)."""
+        rms, largest = self.deviations(tx, ty, coef)
+        return rms if self.norm == "rms" else largest
+
+    def deviations(self, tx, ty, coef) -> tuple[float, float]:
+        """``(rms, max)`` of ``|B − z|`` at the data for the B-spline ``(tx, ty, coef)``."""
+        if self.grid:
+            values = (BSpline.design_matrix(self.x, tx, 3) @ coef) @ BSpline.design_matrix(self.y, ty, 3).T.toarray()
+            r = (np.asarray(values) - self.z).ravel()
+        else:
+            from scipy.interpolate import NdBSpline
+            r = NdBSpline((tx, ty), coef, 3)(np.c_[self.x, self.y]) - self.z
+        r = r[np.isfinite(r)]
+        if not r.size:
+            return 0.0, 0.0
+        return float(np.sqrt(np.mean(r ** 2))), float(np.abs(r).max())
+
+
+def _approximate_for_data(spline: TriSpline, tolerance: float, check: DataCheck):
+    """The B-spline of the coarsest refinement ``r = 1, 2, …`` whose part meets ``check`` at the
+    data (and stays within ``tolerance`` of the spline); refused with the deviation measured at the
+    finest refinement that fits, which a tolerance of at least that meets."""
     m, n = spline.cells
-
-    def fits(rx, ry):
-        return (m * rx + 3) * (n * ry + 3) <= MAX_BSPLINE_POLES
-
-    def finest(rx, ry):
-        """The largest factor f with ``fits(rx f, ry f)`` (>= 1 when ``fits(rx, ry)``), by bisection."""
-        low, high = 1, math.isqrt(MAX_BSPLINE_POLES) + 1          # fits(rx·high, ry·high) is False
-        while high - low > 1:
-            mid = (low + high) // 2
-            low, high = (mid, high) if fits(rx * mid, ry * mid) else (low, mid)
-        return low
-
-    def refuse(best, why):
-        raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
-                         f"{MAX_BSPLINE_POLES} poles: {why}; choose a tolerance above {best:.3g}"
-                         f"{_exact_advice(m, n)}, or a mesh (.stl)")
-
-    rx, ry = max(1, -(-3 // m)), max(1, -(-3 // n))
-    if not fits(rx, ry):
+    bx, by = max(1, -(-3 // m)), max(1, -(-3 // n))
+    r = 1
+    while (m * bx * (r + 1) + 3) * (n * by * (r + 1) + 3) <= MAX_BSPLINE_POLES:
+        r += 1
+    r_max = r if (m * bx + 3) * (n * by + 3) <= MAX_BSPLINE_POLES else 0
+    if r_max == 0:
         raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
                          f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
-    # Every pass multiplies the refinement by >= 2 within the pole limit: at most log2(√MAX_BSPLINE_POLES)
-    # passes.  A tolerance out of reach is refused from the decay seen so far, before the costly finest pass.
-    previous, probes = None, 0
+    for r in range(1, r_max + 1):
+        rx, ry = bx * r, by * r
+        tx, ty, coef = _fit(spline, rx, ry)
+        at_data = check.deviation(tx, ty, coef)
+        if at_data <= check.tolerance:
+            deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
+            if deviation <= _SAFETY * tolerance:
+                return tx, ty, coef, deviation
+    raise ValueError(f"the B-spline faces cannot keep the part within {check.norm.upper()} {check.tolerance:.4g} of "
+                     f"the data with at most MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
+                     f"that fits ({bx * r_max}×{by * r_max} per cell) deviates by {at_data:.4g} there; choose a "
+                     f"tolerance of at least {_round_up(at_data)}{_exact_advice(m, n)}, or a mesh (.stl)")
+
+
+def _approximate(spline: TriSpline, tolerance: float, check: DataCheck | None = None):
+    if check is not None:
+        return _approximate_for_data(spline, tolerance, check)
+    return _approximate_spline(spline, tolerance)
+
+
+def _approximate_spline(spline: TriSpline, tolerance: float):
+    """The bicubic interpolant of S on the coarsest refinement of its cells (``bx r × by r`` per cell,
+    ``r = 1, 2, 3, …``) within ``tolerance``; every refinement that fits :data:`MAX_BSPLINE_POLES`
+    may be tried, and a tolerance out of reach is refused with the deviation *measured* at the
+    finest of them, so that the advice (a tolerance of at least that) is met there."""
+    m, n = spline.cells
+    bx, by = max(1, -(-3 // m)), max(1, -(-3 // n))          # at least 4 poles per direction
+
+    def fits(r):
+        return (m * bx * r + 3) * (n * by * r + 3) <= MAX_BSPLINE_POLES
+
+    if not fits(1):
+        raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
+                         f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
+    low, high = 1, math.isqrt(MAX_BSPLINE_POLES) + 1            # fits(low), not fits(high)
+    while high - low > 1:
+        mid = (low + high) // 2
+        low, high = (mid, high) if fits(mid) else (low, mid)
+    r_max = low
+    r, previous = 1, None
     while True:
+        rx, ry = bx * r, by * r
         tx, ty, coef = _fit(spline, rx, ry)
         deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
         if not math.isfinite(deviation):
@@ -152,39 +218,42 @@ def _approximate(spline: TriSpline, tolerance: float):
                              f"values (|z| up to {float(np.abs(spline.z).max()):.3g}) are too large for floating "
                              "point; rescale z")
         if deviation <= _SAFETY * tolerance:
-            break
-        limit = finest(rx, ry)
-        # A cubic interpolant's error falls at most like r⁻⁴ under refinement; S is C¹ only, so the rate
-        # falls to r⁻² once the jumps of its second derivatives dominate, and a rate measured in [2, 4]
-        # bounds the rest (margins 16 and 4 cover a pre-asymptotic start).  Never below rounding.
-        rate, margin = 4.0, 16.0
-        if previous is not None and previous[0] > deviation > 0:
-            seen = math.log(previous[0] / deviation) / math.log(rx / previous[1])
-            if 2.0 <= seen <= 4.0:
-                rate, margin = seen, 4.0
-        rounding = 64 * np.finfo(float).eps * float(np.abs(coef).max())
-        best = max(deviation / (margin * float(limit) ** rate), rounding)
-        if _SAFETY * tolerance < best:
-            refuse(best,
-                   f"{rx}×{ry} per cell deviates by {deviation:.3g}, and the finest refinement that fits "
-                   f"({rx * limit}×{ry * limit}) reaches about {best:.3g} at best (the deviation falls like "
-                   f"r^-{rate:.2g} at most; floating point resolves {rounding:.3g} on this surface)")
-        wanted = max(2, math.ceil(math.sqrt(deviation / (_SAFETY * tolerance))))
-        if wanted > limit and probes < 3 and limit > 2:
-            factor, probes = 2, probes + 1        # a cheap pass to measure the decay before the finest one
-        else:
-            factor = min(wanted, limit)
-        if factor == 1:
-            refuse(deviation,
-                   f"the finest refinement that fits ({rx}×{ry} per cell) deviates by {deviation:.3g}")
-        previous = (deviation, rx)
-        rx, ry = rx * factor, ry * factor
-    return tx, ty, coef, deviation
+            return tx, ty, coef, deviation
+        if r >= r_max:
+            reach = deviation / _SAFETY
+            raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
+                             f"{MAX_BSPLINE_POLES} poles: the finest refinement that fits ({rx}×{ry} per cell) "
+                             f"deviates by {deviation:.4g}; choose a tolerance of at least {_round_up(reach)}"
+                             f"{_exact_advice(m, n)}, or a mesh (.stl)")
+        # The interpolant's error falls like r^-p, p between 2 (S is C¹ only: the jumps of its second
+        # derivatives) and 4 (a cubic); the next r from the decay seen so far, p = 2 before any.
+        p = 2.0
+        if previous is not None and previous[1] > deviation > 0:
+            seen = math.log(previous[1] / deviation) / math.log(r / previous[0])
+            p = min(4.0, max(2.0, seen))
+        wanted = math.ceil(r * (deviation / (_SAFETY * tolerance)) ** (1.0 / p))
+        previous = (r, deviation)
+        r = min(r_max, max(r + 1, wanted))
 
 
-def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep):
+def _round_up(value: float) -> str:
+    """``value`` rounded up to 4 significant digits, as text (a tolerance at least ``value``)."""
+    if value <= 0:
+        return "0"
+    exponent = math.floor(math.log10(value)) - 3
+    return f"{math.ceil(value / 10 ** exponent) * 10 ** exponent:.4g}"
+
+
+def _with_data(shape, check: DataCheck | None, tx, ty, coef):
+    """``shape`` with ``data_deviation``: ``(rms, max)`` of its part's deviation at the data of ``check``
+    (None without)."""
+    shape.data_deviation = None if check is None else check.deviations(tx, ty, coef)
+    return shape
+
+
+def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep, check: DataCheck | None = None):
     """The single face: ``(face, deviation, boundary for the walls, lowest pole)``."""
-    tx, ty, coef, deviation = _approximate(spline, tolerance)
+    tx, ty, coef, deviation = _approximate(spline, tolerance, check)
     surface = _bspline_surface(tx, ty, coef, spline)
     deviation = max(deviation, _occ_deviation(_surface_values(surface), spline))
     x0, x1, y0, y1 = spline.bounds
@@ -209,17 +278,19 @@ def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep):
             (e_left, RV, Geom2d_Line(gp_Pnt2d(x0, 0.0), gp_Dir2d(0.0, 1.0))))
     face = brep.face(surface, loop)
     sides = [[(e_bottom, True, bottom)], [(e_right, True, right)], [(e_top, False, top)], [(e_left, False, left)]]
-    return face, deviation, (cv, corners_p, sides), float(coef.min())
+    return face, deviation, (cv, corners_p, sides), float(coef.min()), (tx, ty, coef)
 
 
-def _build_patches(spline: TriSpline, tolerance: float, brep: Brep, per_face: int) -> tuple[Patches, float]:
+def _build_patches(spline: TriSpline, tolerance: float, brep: Brep, per_face: int,
+                   check: DataCheck | None = None) -> tuple[Patches, float]:
     """The same B-spline as :func:`_build_bspline_face`, cut into faces of ``<= per_face`` spans each way."""
-    tx, ty, coef, deviation = _approximate(spline, tolerance)
+    tx, ty, coef, deviation = _approximate(spline, tolerance, check)
     patches = Patches(tx, ty, coef, brep, per_face)
-    return patches, max(deviation, _occ_deviation(patches.values, spline))
+    return patches, max(deviation, _occ_deviation(patches.values, spline)), (tx, ty, coef)
 
 
-def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredFace:
+def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *,
+                      check: DataCheck | None = None) -> MeasuredFace:
     """One bicubic B-spline face approximating ``spline`` within ``tolerance``.
 
     Parameters
@@ -258,12 +329,12 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -
     check_height_field(spline, "make_bspline_face")
     check_spline(spline)
     tolerance = check_tolerance(tolerance)
-    face, deviation, _, _ = _build_bspline_face(spline, tolerance, Brep())
-    return measured(face, deviation)
+    face, deviation, _, _, tck = _build_bspline_face(spline, tolerance, Brep(), check)
+    return _with_data(measured(face, deviation), check, *tck)
 
 
 def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE, *,
-                       _spans_per_face: int | None = SPANS_PER_FACE) -> MeasuredSolid:
+                       check: DataCheck | None = None, _spans_per_face: int | None = SPANS_PER_FACE) -> MeasuredSolid:
     """Solid under the B-spline of :func:`make_bspline_face`, cut into faces of a few knot spans, down to ``z = base``.
 
     Parameters
@@ -274,6 +345,10 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
         B-spline (whose convex hull bounds it).
     tolerance : float, optional
         Largest allowed ``|B(x, y) - S(x, y)|``, as in :func:`make_bspline_face`.
+    check : DataCheck, optional
+        Accept the coarsest refinement whose part meets this check at the data (its RMS or
+        largest deviation from the data points) instead of the smallest one within ``tolerance``
+        of the spline (which then only caps the deviation); what :mod:`trispline_cad.parts` uses.
 
     Returns
     -------
@@ -303,11 +378,11 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     base = check_base(spline, base)
     brep = Brep()
     if _spans_per_face is None:            # one face of every knot span (benchmarks compare with it)
-        face, deviation, boundary, low = _build_bspline_face(spline, tolerance, brep)
+        face, deviation, boundary, low, tck = _build_bspline_face(spline, tolerance, brep, check)
         faces = [face]
     else:
         with gc_paused():
-            patches, deviation = _build_patches(spline, tolerance, brep, _spans_per_face)
+            patches, deviation, tck = _build_patches(spline, tolerance, brep, _spans_per_face, check)
         faces = [f for row in patches.faces for f in row]
         boundary, low = patches.boundary, patches.lowest_pole
     if base >= low:     # the B-spline may dip below S by up to `deviation`
@@ -317,10 +392,11 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     brep.b.MakeShell(shell)
     for face in faces:
         brep.b.Add(shell, face)
-    return measured(close_with_walls(brep, shell, base, *boundary), deviation)
+    return _with_data(measured(close_with_walls(brep, shell, base, *boundary), deviation), check, *tck)
 
 
-def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) -> MeasuredShell:
+def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *,
+                       check: DataCheck | None = None) -> MeasuredShell:
     """The open surface of :func:`make_bspline_solid`: the B-spline cut into faces of at most
     ``SPANS_PER_FACE`` knot spans, sharing their edges, as one shell.
 
@@ -335,14 +411,14 @@ def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE) 
     tolerance = check_tolerance(tolerance)
     brep = Brep()
     with gc_paused():
-        patches, deviation = _build_patches(spline, tolerance, brep, SPANS_PER_FACE)
+        patches, deviation, tck = _build_patches(spline, tolerance, brep, SPANS_PER_FACE, check)
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     for row in patches.faces:
         for face in row:
             brep.b.Add(shell, face)
     shell.Closed(False)
-    return measured(shell, deviation)
+    return _with_data(measured(shell, deviation), check, *tck)
 
 
 def _real_sequence(seq) -> np.ndarray:
