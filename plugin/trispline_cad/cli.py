@@ -92,7 +92,7 @@ _TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more t
 _NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples", "--z-scale")
 #: A negative number as float() reads it; argparse's own test (``-5``, ``-.5``) misses ``-1e-3`` and ``-inf``
 #: and then takes the number for an option ("expected one argument").
-_NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?|-(inf|infinity|nan)", re.IGNORECASE)
+_NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?%?|-(inf|infinity|nan)", re.IGNORECASE)
 
 
 def _join_negative_numbers(argv: list[str]) -> list[str]:

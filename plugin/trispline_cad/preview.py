@@ -770,7 +770,7 @@ MAX_FOOTPRINT_POINTS = 20_000
 
 
 def _draw_footprint(fig: Figure, footprint, spline) -> None:
-    """An inset in the lower right corner: the points in plan view, and the spline grid's outline."""
+    """An inset in the upper left corner: the points in plan view, and the spline grid's outline."""
     try:
         xs, ys = (np.asarray(a, dtype=float).ravel() for a in footprint)
     except (TypeError, ValueError):
@@ -778,7 +778,7 @@ def _draw_footprint(fig: Figure, footprint, spline) -> None:
     if xs.shape != ys.shape or xs.size == 0:
         raise ValueError(f"`footprint` must be two arrays of equal length, got {xs.shape} and {ys.shape}")
     step = max(1, xs.size // MAX_FOOTPRINT_POINTS)
-    ax = fig.add_axes((0.70, 0.04, 0.28, 0.28))
+    ax = fig.add_axes((0.02, 0.68, 0.26, 0.26))
     ax.scatter(xs[::step], ys[::step], s=0.3, c="#1f4e79", linewidths=0, alpha=0.6, rasterized=True)
     if spline is not None:
         x0, x1, y0, y1 = float(spline.x[0]), float(spline.x[-1]), float(spline.y[0]), float(spline.y[-1])

@@ -226,12 +226,16 @@ def _approximate_spline(spline: TriSpline, tolerance: float):
                              f"deviates by {deviation:.4g}; choose a tolerance of at least {_round_up(reach)}"
                              f"{_exact_advice(m, n)}, or a mesh (.stl)")
         # The interpolant's error falls like r^-p, p between 2 (S is C¹ only: the jumps of its second
-        # derivatives) and 4 (a cubic); the next r from the decay seen so far, p = 2 before any.
+        # derivatives) and 4 (a cubic); the next r from the decay seen so far, p = 2 before any.  When
+        # even the fastest decay (p = 4, from 16 times below) cannot reach the tolerance at r_max, go
+        # there at once: its measured deviation is what the refusal names (no passes in between).
         p = 2.0
         if previous is not None and previous[1] > deviation > 0:
             seen = math.log(previous[1] / deviation) / math.log(r / previous[0])
             p = min(4.0, max(2.0, seen))
-        wanted = math.ceil(r * (deviation / (_SAFETY * tolerance)) ** (1.0 / p))
+        rounding = 64 * np.finfo(float).eps * float(np.abs(coef).max())
+        hopeless = max(deviation / 16.0 * (r / r_max) ** 4, rounding) > _SAFETY * tolerance
+        wanted = r_max if hopeless else math.ceil(r * (deviation / (_SAFETY * tolerance)) ** (1.0 / p))
         previous = (r, deviation)
         r = min(r_max, max(r + 1, wanted))
 

@@ -72,9 +72,12 @@ def test_bspline_refines_for_a_smaller_tolerance(make_spline):
 
 def test_bspline_unreachable_tolerance_is_refused(small_spline, monkeypatch):
     monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached.*choose a tolerance above "
-                                         r"\S+, the exact mode, or a mesh"):
+    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached.*choose a tolerance of at least "
+                                         r"(\S+), the exact mode, or a mesh") as info:
         make_bspline_face(small_spline, 1e-12)
+    advised = float(info.value.args[0].split("choose a tolerance of at least ")[1].split(",")[0])
+    face = make_bspline_face(small_spline, advised)                  # the advice works
+    assert face.deviation <= advised
 
 
 def test_bspline_refusal_does_not_advise_an_exact_mode_that_refuses_the_grid():
@@ -137,18 +140,20 @@ def test_bspline_solid_base_checks(make_spline):
         make_bspline_solid(s, 1e-6)
 
 
-def test_bspline_tolerance_far_out_of_reach_is_refused_after_one_pass(small_spline, monkeypatch):
-    """The decay of the first pass bounds what the finest refinement can reach: no costly passes."""
+def test_bspline_tolerance_far_out_of_reach_is_refused_after_the_finest_pass_only(small_spline, monkeypatch):
+    """The decay of the first pass says the finest refinement cannot reach the tolerance: it goes
+    there at once (no passes in between) and names the deviation measured there, which works."""
     monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
     passes = []
     fit = bspline._fit
     monkeypatch.setattr(bspline, "_fit", lambda s, rx, ry: passes.append((rx, ry)) or fit(s, rx, ry))
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-09 cannot be reached.*reaches about (\S+) at best.*"
-                                         r"choose a tolerance above") as info:
+    with pytest.raises(ValueError, match=r"`tolerance` = 1e-09 cannot be reached.*the finest refinement that fits "
+                                         r"\(9×9 per cell\) deviates by .*choose a tolerance of at least") as info:
         make_bspline_face(small_spline, 1e-9)
-    assert passes == [(1, 1)]
-    best = float(info.value.args[0].split("choose a tolerance above ")[1].split(",")[0])
+    assert passes == [(1, 1), (9, 9)]
+    best = float(info.value.args[0].split("choose a tolerance of at least ")[1].split(",")[0])
     assert 1e-9 < best < 1e-3
+    assert make_bspline_face(small_spline, best).deviation <= best
 
 
 def test_bspline_tolerance_below_rounding_is_refused_at_once():
@@ -164,7 +169,7 @@ def test_bspline_tolerance_below_rounding_is_refused_at_once():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=root)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "`tolerance` = 1e-300 cannot be reached" in out.stdout
-    best = float(out.stdout.split("choose a tolerance above ")[1].split(",")[0])
+    best = float(out.stdout.split("choose a tolerance of at least ")[1].split(",")[0])
     assert 1e-300 < best < 1e-3
 
 
