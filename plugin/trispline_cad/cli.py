@@ -408,31 +408,6 @@ def _size(path: pathlib.Path) -> str:
 
 # --------------------------------------------------------------------------- work
 
-def _fit(x, y, z, method: str, smoothing, quiet: bool = True) -> tuple[TriSpline, FitReport]:
-    """The spline of ``--method``/``--smoothing`` and its report (:func:`trispline_core.fit`, the
-    same policy from Python; the summary line shows ``report.summary()``).  The recursion's ringing warning
-    (``--method recursion``) becomes one CLI-worded line."""
-    from trispline_core import RecursionRingingWarning, fit
-    voids = int(np.isnan(z).any(axis=2).sum() if z.ndim == 3 else np.isnan(z).sum())
-    if voids and smoothing is None and method != "auto":        # the core's refusal, in the CLI's words
-        what, fix = (("the recursion needs every node", "--method auto or --method global --smoothing auto")
-                     if method == "recursion" else
-                     ("--method global without --smoothing interpolates every node", "--smoothing auto (or a λ)"))
-        raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NODATA or NaN) and {what}; "
-                         f"use {fix} to fill them")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RecursionRingingWarning)
-        spline, report = fit(x, y, z, method=method, smoothing=smoothing)
-    if any(issubclass(w.category, RecursionRingingWarning) for w in caught) and not quiet:
-        print(f"{_PROG}: warning: the recursion's surface overshoots the data range by {report.overshoot:.1%} "
-              "(it rings on noisy or measured grids); use --method auto or --method global --smoothing auto",
-              file=sys.stderr)
-    for w in caught:
-        if not issubclass(w.category, RecursionRingingWarning):
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    return spline, report
-
-
 def _notes(notes, quiet: bool) -> None:
     """Reader notes as one ``trispline: note:`` line each; other warnings as they are."""
     for note in notes:

@@ -20,7 +20,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from trispline_cad.files import is_valid, read_brep, read_step
 from trispline_cad.grids import load_grid
 
-from trispline_core import TriSpline
+from trispline_core import TriSpline, fit
 
 from .conftest import grid_data
 
@@ -58,7 +58,7 @@ def out(tmp_path):
 def exact_volume(path, base):
     """The exact volume under the spline that the default ``--method auto`` fits (on this coarse
     6×5-cell grid the recursion overshoots by 5.2 %, so that is the smoothing fit)."""
-    s, _ = cli._fit(*load_grid(path), "auto", None)
+    s, _ = fit(*load_grid(path), method="auto")
     x0, x1, y0, y1 = s.bounds
     return s.integral() - base * (x1 - x0) * (y1 - y0)
 
@@ -103,7 +103,7 @@ def test_build_bspline_solid_with_preview(capsys, grid, out):
                "--tolerance", "1e-3", "--preview", str(out / "b.png")])
     assert rc == 0
     text = capsys.readouterr().out
-    assert "B-spline solid, deviation" in text and "b.png: preview" in text
+    assert "B-spline solid" in text and "deviation at the data" in text and "b.png: preview" in text
     shape = read_step(out / "b.stp")
     assert solids(shape) == 1 and is_valid(shape)
     area = np.ptp(grid_data()[0]) * np.ptp(grid_data()[1])

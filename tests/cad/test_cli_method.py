@@ -11,10 +11,11 @@ import warnings
 import numpy as np
 import pytest
 
-from trispline_core import RecursionRingingWarning, TriSpline, interpolate
+from trispline_core import RecursionRingingWarning, TriSpline, fit, interpolate
 from trispline_core.scheme.ringing import RINGING_THRESHOLD
 
 cli = importlib.import_module("trispline_cad.cli")
+parts = importlib.import_module("trispline_cad.parts")
 main = cli.main
 EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples"
 PARAMETERS = ("z", "sx", "sy", "sxy")
@@ -39,14 +40,16 @@ def _grid(tmp_path, name, noise=0.0, n=41):
 
 @pytest.fixture
 def fits(monkeypatch):
-    """The splines the CLI fitted, in order (a spy on ``cli._fit``)."""
+    """The splines and reports the CLI fitted, in order (a spy on ``parts.plan_grid_part``, which
+    the CLI calls for grids)."""
     seen = []
-    fit = cli._fit
+    plan_grid_part = parts.plan_grid_part
 
     def spy(*args, **kwargs):
-        seen.append(fit(*args, **kwargs))
-        return seen[-1]
-    monkeypatch.setattr(cli, "_fit", spy)
+        plan = plan_grid_part(*args, **kwargs)
+        seen.append((plan.spline, plan.report))
+        return plan
+    monkeypatch.setattr(parts, "plan_grid_part", spy)
     return seen
 
 
@@ -173,7 +176,7 @@ def test_silent_on_the_demo_grid_and_the_examples_grids():
             warnings.simplefilter("error", RecursionRingingWarning)
             s = TriSpline(x, y, z)
         assert s.overshoot() < RINGING_THRESHOLD, name
-        spline, report = cli._fit(x, y, z, "auto", None)
+        spline, report = fit(x, y, z, method="auto")
         assert report.method == "recursion" and report.summary().startswith("method recursion"), name
         for p in PARAMETERS:
             assert np.array_equal(getattr(spline, p), getattr(s, p)), (name, p)

@@ -31,7 +31,7 @@ from .energy import quadratic_part
 from .knots import is_uniform_axis, resolve_knots, search, uniform
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
-from .report import FitReport
+from .report import FitReport, round_up
 from .smoothing import _filled, gcv_lambda, is_uniform
 from .solvers import DIRECT_SMOOTHING_MAX_NODES, solve
 from .uneven_knots import UnevenSystem, gcv_uneven, solve_uneven
@@ -855,7 +855,7 @@ def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None =
     spline, report = fits[(m, n)]
     asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
     if value > 1.0:
-        reach = [f"RMS {report.rms:.4g}" if targets["rms"] else "", f"max {report.max_deviation:.4g}"
+        reach = [f"RMS {round_up(report.rms)}" if targets["rms"] else "", f"max {round_up(report.max_deviation)}"
                  if targets["max_deviation"] else ""]
         raise ValueError(f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
                          f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the data; choose a "

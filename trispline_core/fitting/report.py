@@ -2,11 +2,24 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["FitReport"]
+__all__ = ["FitReport", "round_up"]
+
+
+def round_up(value: float, digits: int = 4) -> str:
+    """``value`` rounded *up* to ``digits`` significant digits, as text.
+
+    Messages that advise a reachable tolerance print it with this: a deviation rounded
+    to nearest may print below what was reached, and the advice would then fail.
+    """
+    if not value > 0:
+        return "0"
+    exponent = math.floor(math.log10(value)) - (digits - 1)
+    return f"{math.ceil(value / 10 ** exponent) * 10 ** exponent:.{digits}g}"
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .data_term import DataTerm, SplineGrid
+from .report import round_up
 
 __all__ = ["smooth_scattered", "approximate_scattered", "CHUNK", "POINTS_PER_CELL", "MAX_DEFAULT_CELLS", "check_points",
            "bounding_box", "default_knots",
@@ -378,8 +379,8 @@ def approximate_scattered(x, y, z, *, rms: float | None = None, max_deviation: f
     spline, report = fits[(m, n)]
     asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
     if value > 1.0:
-        reach = [f"RMS {report.rms:.4g}" if targets["rms"] else "",
-                 f"max {report.max_deviation:.4g}" if targets["max_deviation"] else ""]
+        reach = [f"RMS {round_up(report.rms)}" if targets["rms"] else "",
+                 f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else ""]
         raise ValueError(f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
                          f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the points; choose a "
                          "tolerance at or above that, or allow more cells (max_cells)")

@@ -25,6 +25,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from trispline_core import TriSpline
 from trispline_core.evaluator.geometry import refined_axis
+from trispline_core.fitting.report import round_up
 
 from ..checks import check_tolerance
 from ..splines import check_height_field
@@ -180,7 +181,7 @@ def _approximate_for_data(spline: TriSpline, tolerance: float, check: DataCheck)
     raise ValueError(f"the B-spline faces cannot keep the part within {check.norm.upper()} {check.tolerance:.4g} of "
                      f"the data with at most MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
                      f"that fits ({bx * r_max}×{by * r_max} per cell) deviates by {at_data:.4g} there; choose a "
-                     f"tolerance of at least {_round_up(at_data)}{_exact_advice(m, n)}, or a mesh (.stl)")
+                     f"tolerance of at least {round_up(at_data)}{_exact_advice(m, n)}, or a mesh (.stl)")
 
 
 def _approximate(spline: TriSpline, tolerance: float, check: DataCheck | None = None):
@@ -223,7 +224,7 @@ def _approximate_spline(spline: TriSpline, tolerance: float):
             reach = deviation / _SAFETY
             raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
                              f"{MAX_BSPLINE_POLES} poles: the finest refinement that fits ({rx}×{ry} per cell) "
-                             f"deviates by {deviation:.4g}; choose a tolerance of at least {_round_up(reach)}"
+                             f"deviates by {deviation:.4g}; choose a tolerance of at least {round_up(reach)}"
                              f"{_exact_advice(m, n)}, or a mesh (.stl)")
         # The interpolant's error falls like r^-p, p between 2 (S is C¹ only: the jumps of its second
         # derivatives) and 4 (a cubic); the next r from the decay seen so far, p = 2 before any.  When
@@ -238,14 +239,6 @@ def _approximate_spline(spline: TriSpline, tolerance: float):
         wanted = r_max if hopeless else math.ceil(r * (deviation / (_SAFETY * tolerance)) ** (1.0 / p))
         previous = (r, deviation)
         r = min(r_max, max(r + 1, wanted))
-
-
-def _round_up(value: float) -> str:
-    """``value`` rounded up to 4 significant digits, as text (a tolerance at least ``value``)."""
-    if value <= 0:
-        return "0"
-    exponent = math.floor(math.log10(value)) - 3
-    return f"{math.ceil(value / 10 ** exponent) * 10 ** exponent:.4g}"
 
 
 def _with_data(shape, check: DataCheck | None, tx, ty, coef):

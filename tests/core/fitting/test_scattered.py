@@ -22,7 +22,9 @@ def smooth_field(x, y):
 @pytest.mark.parametrize("knots", [None, (7, 5), (np.r_[0, 0.3, 1.1, 2.0], np.r_[-1, -0.2, 0.4, 1.0])])
 def test_quadratics_are_reproduced(knots):
     s, report = smooth_scattered(XP, YP, quadratic(XP, YP), smoothing=1.0, knots=knots)
-    xq, yq = RNG.uniform([0, -1], [2, 1], (500, 2)).T
+    # inside the spline's grid: given knots span [0, 2]×[-1, 1], the chosen ones the points' box
+    low, high = [max(XP.min(), s.x[0]), max(YP.min(), s.y[0])], [min(XP.max(), s.x[-1]), min(YP.max(), s.y[-1])]
+    xq, yq = np.random.default_rng(3).uniform(low, high, (500, 2)).T
     assert np.abs(s(xq, yq) - quadratic(xq, yq)).max() < 1e-10
     assert report.max_deviation < 1e-10 and report.residuals.shape == (3000,)
 
