@@ -89,10 +89,12 @@ _TOO_MANY_FACES = ("an exact B-rep of {m}×{n} cells has {faces:,} faces, more t
 
 
 #: The options that take a number (possibly negative).
-_NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples", "--z-scale")
+_NUMERIC_OPTIONS = ("--dx", "--dy", "--smoothing", "--base", "--tolerance", "--samples", "--z-scale", "--curvature",
+                    "--bbox")
 #: A negative number as float() reads it; argparse's own test (``-5``, ``-.5``) misses ``-1e-3`` and ``-inf``
 #: and then takes the number for an option ("expected one argument").
-_NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?%?|-(inf|infinity|nan)", re.IGNORECASE)
+_NEGATIVE_NUMBER = re.compile(r"-(\d+\.?\d*|\.\d+)(e[+-]?\d+)?%?|-(inf|infinity|nan)|-[\d.][^\s]*,[^\s]*",
+                              re.IGNORECASE)          # the last: a list such as --bbox -10,-5,10,5
 
 
 def _join_negative_numbers(argv: list[str]) -> list[str]:
@@ -420,6 +422,10 @@ def _notes(notes, quiet: bool) -> None:
 def _spline(args, progress: _Progress, mesh: bool = False) -> tuple[TriSpline, FitReport, Plan]:
     """Read the input (a grid, or scattered points) and fit the spline the part needs
     (:mod:`trispline_cad.parts`: the spline grid, the fit and the surface for ``--tolerance``)."""
+    suffix = pathlib.Path(args.input).suffix.lower()
+    if pathlib.Path(args.input).is_file() and suffix not in GRID_READERS and suffix not in SCATTERED_READERS:
+        raise ValueError(f"{str(args.input)!r}: unknown input extension {suffix or '(none)'!r}; grids: "
+                         f"{', '.join(GRID_READERS)}; scattered points: {', '.join(SCATTERED_READERS)}")
     scattered = holds_scattered(args.input)
     if not scattered:
         for option, value in (("--columns", args.columns), ("--bbox", args.bbox)):

@@ -167,9 +167,14 @@ def test_missing_corrupt_and_truncated_input(capsys, tmp_path, grid, out):
     cut.write_bytes(grid.read_bytes()[: grid.stat().st_size // 2])
     assert "cut.npz" in fails(capsys, ["build", cut, *target], out)
     assert "is a directory" in fails(capsys, ["build", tmp_path, *target], out)
-    wrong = tmp_path / "grid.txt"
+    wrong = tmp_path / "grid.dat"
     wrong.write_text("1,2\n3,4\n")
-    assert "unknown grid extension '.txt'" in fails(capsys, ["build", wrong, *target], out)
+    line = fails(capsys, ["build", wrong, *target], out)
+    assert "unknown input extension '.dat'; grids: .npz" in line and "scattered points: .xyz" in line
+    wrong = tmp_path / "grid.txt"                       # .txt holds x, y, z columns
+    wrong.write_text("1,2\n3,4\n")
+    assert "line 1 has 2 columns; scattered points need three (x, y, z)" in fails(
+        capsys, ["build", wrong, *target], out)
 
 
 def test_wrong_shapes_nan_and_bad_axes(capsys, tmp_path, out):
@@ -199,11 +204,17 @@ def test_object_arrays_are_never_unpickled(capsys, tmp_path, out):
 
 def test_csv_errors(capsys, tmp_path, out):
     (tmp_path / "text.csv").write_text("1, 2, 3\n4, five, 6\n")
-    assert "line 2, column 2: 'five' is not a number" in fails(
+    assert "line 2, column 2 (y): 'five' is not a number" in fails(
         capsys, ["build", tmp_path / "text.csv", "-o", out / "s.stl"], out)
-    (tmp_path / "ragged.csv").write_text("1, 2, 3\n4, 5\n")
-    assert "line 2 has 2 values but the first row has 3" in fails(
+    (tmp_path / "ragged.csv").write_text("1, 2, 3\n4, 5\n")                # three columns: x, y, z points
+    assert "line 2 has 2 fields, the columns chosen need 3" in fails(
         capsys, ["build", tmp_path / "ragged.csv", "-o", out / "s.stl"], out)
+    (tmp_path / "grid.csv").write_text("1, 2, 3, 4\n4, 5, 6\n")             # four columns: a height grid
+    assert "line 2 has 3 values but the first row has 4" in fails(
+        capsys, ["build", tmp_path / "grid.csv", "-o", out / "s.stl"], out)
+    (tmp_path / "word.csv").write_text("1, 2, 3, 4\n4, five, 6, 7\n")
+    assert "line 2, column 2: 'five' is not a number" in fails(
+        capsys, ["build", tmp_path / "word.csv", "-o", out / "s.stl"], out)
 
 
 def test_bad_outputs(capsys, tmp_path, grid, out):
@@ -247,8 +258,6 @@ def test_inconsistent_options(capsys, grid, out):
         capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out)
     assert "--surface applies to B-rep outputs" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--surface", "exact"], out)
-    assert "--tolerance applies to B-spline faces" in fails(
-        capsys, ["build", grid, "-o", out / "s.step", "--tolerance", "0.1", "--surface", "exact"], out)
     assert "--samples must be an integer >= 1, got 0" in fails(
         capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
     assert "needs method='global'" in fails(
@@ -277,13 +286,20 @@ def test_mode_auto_is_exact_on_small_grids_and_bspline_beyond_and_says_why(capsy
     assert cli.main(["build", str(grid), "-o", str(out / "a.step"), "--base", "0"]) == 0, capsys.readouterr()
     said = capsys.readouterr()
     text = said.out + said.err
-    assert "exact solid" in text and "--surface auto: 60 faces <= 5000" in text
+    assert "exact solid" in text and "--surface auto: 60 faces <= 5000" in text and "spline grid 6×5 cells" in text
     brep = importlib.import_module("trispline_cad.brep")
-    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)        # the data grid's part is too big: a compact grid
     assert cli.main(["build", str(grid), "-o", str(out / "b.step"), "--base", "0", "--tolerance", "0.01"]) == 0
-    said = capsys.readouterr()
-    text = said.out + said.err
-    assert "B-spline solid" in text and "60 exact faces would be more than 50" in text
+    text = capsys.readouterr().out
+    assert "exact solid" in text and "the data grid's 6×5 cells would be 60 exact faces" in text
+    cells = [int(v) for v in text.split("spline grid ")[1].split(" cells")[0].split("×")]
+    assert 2 * cells[0] * cells[1] <= 50
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 10)        # even the compact grid's: B-spline faces
+    assert cli.main(["build", str(grid), "-o", str(out / "c.step"), "--base", "0", "--tolerance", "0.01"]) == 0
+    text = capsys.readouterr().out
+    assert "B-spline solid" in text and "exact faces would be more than 10" in text
+    rms = float(text.split("deviation at the data RMS ")[1].split(",")[0])
+    assert rms <= 0.01
 
 
 def test_a_failure_after_writing_removes_the_written_files(capsys, grid, out, monkeypatch):
@@ -409,7 +425,7 @@ def test_negative_numbers_with_exponents_are_option_values(argv, value):
     assert args.base == value
 
 
-@pytest.mark.parametrize("option, message", [("--tolerance", "must be a positive number"),
+@pytest.mark.parametrize("option, message", [("--tolerance", "must be a number > 0 (units of z) or a percentage"),
                                              ("--dx", "must be a positive number"),
                                              ("--dy", "must be a positive number"),
                                              ("--smoothing", "must be a number >= 0"),
@@ -422,7 +438,8 @@ def test_negative_numbers_reach_every_numeric_options_own_check(capsys, out, opt
 
 
 def test_every_numeric_option_is_listed_for_negative_numbers():
-    numeric = {cli._positive, cli._finite, cli._smoothing, cli._nonzero, int}
+    numeric = {cli._positive, cli._finite, cli._smoothing, cli._nonzero, cli._tolerance, cli._finite_nonneg,
+               cli._bbox, int}
     parser = cli.build_parser()
     found = set()
     for sub in parser._subparsers._group_actions[0].choices.values():

@@ -46,7 +46,8 @@ def _start_and_wait_for_part(tmp_path: pathlib.Path) -> tuple[subprocess.Popen, 
     grid = _grid(tmp_path, 80)
     out = tmp_path / "out"
     out.mkdir()
-    process = subprocess.Popen(CLI + ["build", str(grid), "-o", str(out / "out.step"), "--surface", "exact"],
+    process = subprocess.Popen(CLI + ["build", str(grid), "-o", str(out / "out.step"), "--surface", "exact",
+                                      "--grid", "data"],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 240
     while not _parts(out):
