@@ -145,6 +145,36 @@ def _guard_numba_caching():
     Dispatcher.enable_caching = enable_caching
 
 
+#: The threading layers numba tries, in this order, unless the user chose (see
+#: :func:`_choose_threading_layer`): OpenMP, else the built-in workqueue (always
+#: available, so TBB, listed last because numba wants all three, is never reached).
+_THREADING_LAYER_PRIORITY = ("omp", "workqueue", "tbb")
+
+
+def _choose_threading_layer():
+    """numba's parallel kernels run on OpenMP or workqueue, never TBB, unless the user chose.
+
+    numba's own default tries TBB first; with Debian's ``libtbb12`` installed, processes
+    that ran a smoothing fit could hang at exit in TBB's finalisation (issue 24 item 5).
+    A choice by the user wins: ``NUMBA_THREADING_LAYER`` or ``NUMBA_THREADING_LAYER_PRIORITY``
+    in the environment, or numba's config changed before this import (e.g. by
+    ``.numba_config.yaml`` or by code).  Nothing changes once numba has started its layer.
+    """
+    if _os.environ.get("NUMBA_THREADING_LAYER") or _os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
+        return
+    import numba.core.config as config
+    if str(config.THREADING_LAYER).lower() != "default" or \
+            list(config.THREADING_LAYER_PRIORITY) != ["tbb", "omp", "workqueue"]:
+        return
+    try:
+        from numba.np.ufunc import parallel
+        if parallel._is_initialized:
+            return
+    except (ImportError, AttributeError):
+        pass
+    config.THREADING_LAYER_PRIORITY = list(_THREADING_LAYER_PRIORITY)
+
+
 _CACHE_NOTE_SHOWN = False
 _dir = _numba_cache_dir()
 if _dir is not None:
@@ -152,6 +182,7 @@ if _dir is not None:
     import numba.core.config as _numba_config
     _numba_config.reload_config()     # numba may have been imported before us
 _guard_numba_caching()
+_choose_threading_layer()             # after any reload_config, which would undo it
 del _dir
 
 from ._validation import as_axis as check_axis  # noqa: E402
