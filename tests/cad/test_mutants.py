@@ -2,7 +2,9 @@
 
 * every interior edge of an exact shell, diagonals included, carries a G1 mark;
 * the CLI's all-or-nothing publish removes staged outputs on KeyboardInterrupt too;
-* the printed volume of a solid with a nonzero base is ``integral − base · area``.
+* the printed volume of a solid with a nonzero base is ``integral − base · area``;
+* issue 24: the B-spline safety margin, the local cut's window, the exact/B-spline limit, the
+  STEP compaction of complex instances, a live process of another user (EPERM).
 """
 
 from __future__ import annotations
@@ -98,3 +100,75 @@ def test_printed_volume_with_a_nonzero_base(tmp_path, grid, capsys, ext, mode):
     assert exact > s.integral() + 1                       # the base term matters
     # exact and B-spline: from the spline / adaptive integration; mesh: O(h²/samples²)
     assert printed == pytest.approx(exact, rel=1e-8 if ext == ".step" else 1e-2)
+
+
+# ---------------------------------------------------------------- issue 24 item 6: CAD mutants
+def _wavy(m=6, n=5):
+    x, y = np.linspace(0, 3, m + 1), np.linspace(0, 2, n + 1)
+    z = np.sin(2 * x[:, None]) * np.cos(3 * y[None, :])
+    return TriSpline(x, y, z)
+
+
+def test_a_bspline_face_keeps_a_margin_below_the_tolerance():
+    """The B-spline refinement accepts a *sampled* deviation only up to 0.9 tolerance (the sample
+    may miss ~1 %).  A tolerance just above the coarsest refinement's sampled deviation must
+    therefore refine further (fails with the margin 1.0)."""
+    from trispline_cad.brep import bspline
+    spline = _wavy()
+    tx, ty, coef = bspline._fit(spline, 1, 1)
+    coarse = bspline._measure(spline, tx, ty, coef, bspline._SAMPLES_PER_SPAN)
+    tolerance = coarse / 0.95
+    face = bspline.make_bspline_face(spline, tolerance)
+    assert face.deviation <= 0.9 * tolerance
+    assert face.deviation < coarse
+
+
+@pytest.mark.parametrize("lo, hi", [(1.3, 1.7), (1.5, 2.5), (1.95, 2.05), (2.5, 2.5000001), (2.2, 3.0)])
+@pytest.mark.parametrize("margin", [1, 2])
+def test_the_local_cuts_window_has_its_margin_on_both_sides(lo, hi, margin):
+    """cut_solid's cell window covers the tool's box with ``margin`` whole cells each side (fails when
+    either end of the window is one cell short)."""
+    from trispline_cad.brep.exact import _cell_range
+    nodes = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0])
+    a, b = _cell_range(nodes, lo, hi, margin)
+    assert nodes[a + margin] <= lo and nodes[a + margin + 1] > lo       # margin cells below, no more
+    assert nodes[b - margin] >= hi and nodes[b - margin - 1] < hi       # margin cells above, no more
+    assert _cell_range(nodes, 0.2, 1.0, 1) is None                      # the margin would leave the grid
+
+
+def test_the_surface_choice_keeps_exact_faces_up_to_the_limit(monkeypatch):
+    """surface='auto' is exact up to and *including* AUTO_EXACT_FACES faces (fails with ``<``)."""
+    import trispline_cad.brep as brep
+    spline = _wavy(4, 3)                                  # 24 faces
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 24)
+    assert brep.choose_surface(spline)[0] == "exact"
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 23)
+    assert brep.choose_surface(spline)[0] == "bspline"
+
+
+def test_step_compaction_merges_only_the_parametric_context():
+    """Among complex instances, only the 2-D parametric context is merged: units and the 3-D
+    context (each a complex instance) are kept as written (fails when the test forgets the
+    parametric context)."""
+    from trispline_cad.stepfiles import _mergeable
+    assert _mergeable("( GEOMETRIC_REPRESENTATION_CONTEXT(2) PARAMETRIC_REPRESENTATION_CONTEXT() "
+                      "REPRESENTATION_CONTEXT('2D SPACE','') )")
+    assert not _mergeable("( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) )")
+    assert not _mergeable("( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNCERTAINTY_ASSIGNED_CONTEXT((#1)) "
+                          "GLOBAL_UNIT_ASSIGNED_CONTEXT((#2,#3,#4)) REPRESENTATION_CONTEXT('Context #1','3D') )")
+
+
+def test_a_part_file_of_another_users_live_process_is_not_stale(monkeypatch):
+    """os.kill(pid, 0) raising EPERM means the process exists (another user's): its .part file is
+    not removed (fails when that branch answers 'not alive')."""
+    from trispline_cad import outputs
+
+    def kill(pid, sig):
+        raise PermissionError(1, "Operation not permitted")
+    monkeypatch.setattr(outputs.os, "kill", kill)
+    assert outputs._alive(12345)
+
+    def gone(pid, sig):
+        raise ProcessLookupError(3, "No such process")
+    monkeypatch.setattr(outputs.os, "kill", gone)
+    assert not outputs._alive(12345)
