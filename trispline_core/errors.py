@@ -10,7 +10,7 @@ code written for the plain ``ValueError`` that they used to be keeps working.
 from __future__ import annotations
 
 __all__ = ["FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
-           "RecursionRingingWarning"]
+           "RecursionRingingWarning", "ClosedGridWarning"]
 
 
 class FitError(ValueError):
@@ -44,4 +44,15 @@ class RecursionRingingWarning(UserWarning):
     The paper's recursion is only marginally stable, so noise in the data or in
     the boundary data travels through the whole grid; the global method is the
     stable alternative.
+    """
+
+
+class ClosedGridWarning(UserWarning):
+    """A closed grid (``periodic=``) has no exact C¹ interpolant, so it was fitted in the
+    least-squares sense in the C¹ space instead; the warning and the report's ``fallback``
+    name the largest deviation at the points.
+
+    Around a closed direction the C¹ conditions of the patches form a cycle; on unevenly
+    spaced nodes that cycle generally over-determines the node values, so interpolation
+    and exact C¹ smoothness cannot both hold.  Evenly spaced nodes always interpolate.
     """

@@ -647,7 +647,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
                          f"by the global fit{extra}")
     if args.no_pcurves and suffix not in _PCURVE_FORMATS:
         raise ValueError(f"--no-pcurves applies to STEP outputs ({', '.join(_PCURVE_FORMATS)}), not to {suffix}")
-    from trispline_core import fit, grid_parameters
+    from trispline_core import ClosedGridWarning, fit, grid_parameters
     from trispline_core.fitting.problem import close_data
 
     from .brep.points import make_point_shell, make_point_solid
@@ -661,7 +661,9 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
             points = close_data(points, periodic, array="points", axes=("u", "v"))
             with progress.stage("fitting spline"):
                 u, v = grid_parameters(points, kind)
-                spline, report = fit(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", ClosedGridWarning)      # said below, in the summary
+                    spline, report = fit(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
             with progress.stage("building exact B-rep"):
                 shape = make_point_solid(spline) if all(periodic) else make_point_shell(spline)
             what = f"exact {'solid' if all(periodic) else 'shell'}, {_face_count(shape)} faces"
@@ -676,7 +678,15 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     finally:
         progress.close()
     closed = f", closed along {args.periodic}" if args.periodic else ""
-    fitted = "interpolating" if args.smoothing is None else f"smoothing λ = {report.smoothing:.3g}"
+    if args.smoothing is not None:
+        fitted = f"smoothing λ = {report.smoothing:.3g}"
+    elif report.method == "smoothing":             # a closed grid without an exact C¹ interpolant
+        fitted = (f"least squares in the C¹ space (no exact C¹ interpolant on these parameters), largest deviation "
+                  f"{report.max_deviation:.3g} at the points")
+        if not args.quiet:
+            print(f"{_PROG}: warning: {report.fallback}; --parameters uniform interpolates", file=sys.stderr)
+    else:
+        fitted = "interpolating"
     _say(args.quiet, f"{output}: {what}; through {points.shape[0]}×{points.shape[1]} points{closed}; "
                      f"{kind} parameters, {fitted}; {_size(output)}")
     if preview is not None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import zipfile
@@ -638,6 +639,33 @@ def test_build_points_writes_the_exact_surface_through_them(tmp_path, capsys):
     np.savez(torus, points=T)
     assert cli.main(["build", str(torus), "-o", str(tmp_path / "torus.stl"), "--periodic", "uv"]) == 0
     assert "exact solid, 192 faces, volume" in capsys.readouterr().out
+
+
+def test_build_points_on_an_uneven_closed_grid_fits_and_says_how_far_it_is(tmp_path, capsys):
+    """A bottle with uneven angular steps has no exact C¹ interpolant on chord parameters (issue 24
+    item 4): the summary names the least-squares fit's largest deviation, the warning the way to an
+    interpolant, and following it (--parameters uniform) interpolates."""
+    from trispline_cad import cli
+    rng = np.random.default_rng(0)
+    t = np.linspace(0, 2 * np.pi, 21)
+    t[1:-1] += 0.05 * (2 * np.pi / 20) * rng.uniform(-1, 1, 19)
+    h = np.linspace(0, 60, 21)
+    r = 10 + 15 * np.sin(np.pi * h / 60) ** 2
+    P = np.stack([r[None, :] * np.cos(t[:, None]), r[None, :] * np.sin(t[:, None]),
+                  np.broadcast_to(h, (21, 21))], -1)
+    P[-1] = P[0]
+    path = tmp_path / "bottle.npz"
+    np.savez(path, points=P)
+    assert cli.main(["build", str(path), "-o", str(tmp_path / "b.step"), "--periodic", "u"]) == 0
+    said = capsys.readouterr()
+    deviation = float(re.search(r"least squares in the C¹ space .*largest deviation ([0-9.e+-]+) at the points",
+                                said.out).group(1))
+    assert 0 < deviation < 1e-2
+    assert "warning: the closed grid has no exact C¹ interpolant" in said.err and "--parameters uniform" in said.err
+    assert cli.main(["build", str(path), "-o", str(tmp_path / "u.step"), "--periodic", "u",
+                     "--parameters", "uniform"]) == 0
+    said = capsys.readouterr()
+    assert "uniform parameters, interpolating" in said.out and "warning" not in said.err
 
 
 def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):

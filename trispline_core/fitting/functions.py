@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_axis, as_values, check_choice, check_fitted, check_scale
+from ..errors import ClosedGridWarning, ConstraintError
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
@@ -106,9 +107,12 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
         solve (``solver='auto'`` falls back to it where the grid allows).
     periodic : (bool, bool), optional (global)
         Close the grid along x and/or y: the last node row (column) repeats the first, and S is
-        C¹ across the seam too (a tube, a ring).  Closed in both directions, the space
-        interpolates on evenly spaced nodes only (on uneven ones :func:`smooth` with
-        ``smoothing=1e-6`` fits in the least-squares sense, exactly C¹).
+        C¹ across the seam too (a tube, a ring).  Evenly spaced nodes around a closed direction
+        always interpolate; on uneven ones the C¹ conditions around the loop may leave no
+        interpolant (closed in both directions they never do): the fit is then the least-squares
+        fit in the C¹ space (:data:`CLOSED_LEAST_SQUARES_SMOOTHING`), exactly C¹, with a
+        :class:`~trispline_core.ClosedGridWarning` and the report's ``fallback`` naming the
+        largest deviation at the points.
     solver : {'auto', 'direct', 'iterative'}, optional (global)
         See :mod:`trispline_core.fitting.solvers` (the decision table and the size limits).
     tol : float, optional (global, iterative solver)
@@ -179,7 +183,37 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
                              f"all slopes itself (got {name}={value!r}); {fix}")
     x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
     why = "method='auto': options only the global method takes" if method == "auto" else ""
-    return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
+    closed = periodic is not None and slopes is None and solver in ("auto", "direct")
+    if closed and np.all(np.atleast_1d(periodic)) and np.size(periodic) == 2 and not (is_uniform(x) and is_uniform(y)):
+        return _closed_least_squares(x, y, z, periodic, solver, tol, why,
+                                     "closed both ways on unevenly spaced nodes, the C¹ conditions leave "
+                                     f"m + n − 3 = {len(x) + len(y) - 5} linear conditions on the node values")
+    try:
+        return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
+    except ConstraintError as exc:
+        if not (closed and np.any(np.atleast_1d(periodic))):
+            raise
+        return _closed_least_squares(x, y, z, periodic, solver, tol, why, exc.args[0].split(";")[0].split(": ")[-1])
+
+
+#: The unit-free λ of the least-squares fit that replaces interpolation on a closed grid without
+#: an exact C¹ interpolant (:class:`~trispline_core.ClosedGridWarning`): small enough that the
+#: fit is the least-squares fit of the points in the C¹ space, to well below its own deviation.
+CLOSED_LEAST_SQUARES_SMOOTHING = 1e-9
+
+
+def _closed_least_squares(x, y, z, periodic, solver, tol, why, cause: str) -> tuple[TriSpline, FitReport]:
+    """The closed grid's fit when its C¹ conditions leave no interpolant: least squares, reported and warned."""
+    import warnings
+    spline, report = _global(x, y, z, CLOSED_LEAST_SQUARES_SMOOTHING, None, None, periodic, solver, tol, why=why)
+    size = float(np.ptp(np.asarray(z, dtype=float).reshape(-1, *np.shape(z)[2:]), axis=0).max())
+    relative = report.max_deviation / size if size > 0 else 0.0
+    fallback = (f"the closed grid has no exact C¹ interpolant ({cause}): "
+                f"least squares in the C¹ space (smoothing={CLOSED_LEAST_SQUARES_SMOOTHING:g}), largest deviation "
+                f"{report.max_deviation:.3g} at the points ({relative:.2g} of the data's extent); evenly spaced "
+                "nodes around the closed direction interpolate exactly")
+    warnings.warn(fallback, ClosedGridWarning, stacklevel=_user_stacklevel())
+    return spline, _replace(report, fallback="; ".join(f for f in (report.fallback, fallback) if f))
 
 
 _PACKAGE = os.path.dirname(os.path.dirname(os.path.abspath(__file__))) + os.sep

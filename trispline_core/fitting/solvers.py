@@ -159,11 +159,13 @@ def refusal(solver: str, p: Problem) -> str | None:
     # direct
     limit = DIRECT_MAX_NODES if p.interpolates else DIRECT_SMOOTHING_MAX_NODES
     if nodes > limit:
-        what = "interpolate with smoothing=None, which uses the iterative solver, or " if p.interpolates else ""
+        what = ("interpolate with smoothing=None, which uses the iterative solver, or "
+                if p.interpolates and not any(p.periodic) else "")
         size = "about 401² nodes" if p.interpolates else "about 301² nodes with smoothing"
         return (f"the direct global solve is limited to {limit} nodes ({size}; its time and memory grow like "
                 f"N^1.5, see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells): {what}use "
-                "a coarser grid, or evenly spaced nodes (smoothing on a uniform grid has no size limit)")
+                + ("a coarser grid (closed grids are solved directly only)" if any(p.periodic) else
+                   "a coarser grid, or evenly spaced nodes (smoothing on a uniform grid has no size limit)"))
     if p.smoothing == "auto" and nodes > AUTO_MAX_NODES:
         return (f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the system for about 20 "
                 f"values of λ; see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells) with "

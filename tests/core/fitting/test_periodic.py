@@ -4,7 +4,7 @@ and the limits of the space said plainly (no C¹ interpolant on a doubly closed 
 import numpy as np
 import pytest
 
-from trispline_core import ConstraintError, TriSpline, interpolate, smooth
+from trispline_core import ClosedGridWarning, TriSpline, interpolate, smooth
 
 R, r = 3.0, 1.0
 
@@ -66,11 +66,29 @@ def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
     a, c, P = torus(24, 18)                                  # uneven nodes
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
-    with pytest.raises(ValueError, match=r"evenly spaced nodes only.*m \+ n − 3 = 39.*'uniform'.*smoothing=1e-6"):
-        interpolate(a, c, P, method="global", periodic=(True, True))
+    with pytest.warns(ClosedGridWarning, match=r"no exact C¹ interpolant.*m \+ n − 3 = 39.*largest deviation"):
+        s, report = interpolate(a, c, P, method="global", periodic=(True, True))
+    _check_closed_least_squares(s, report, a, c, P, (True, True))
     s, _ = smooth(a, c, P, periodic=(True, True), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-11 and _seam_jump(s, False) < 1e-11
     assert np.abs(s(a[:, None], c[None, :]) - P).max() < 2e-3        # least squares, near the points
+
+
+def _check_closed_least_squares(s, report, a, c, P, periodic):
+    """interpolate()'s answer on a closed grid without a C¹ interpolant: the least-squares fit of
+    smooth(smoothing=CLOSED_LEAST_SQUARES_SMOOTHING), exactly C¹ across the seams, its largest
+    deviation at the points measured and named in the report (issue 24 item 4)."""
+    from trispline_core.fitting.functions import CLOSED_LEAST_SQUARES_SMOOTHING
+    assert report.method == "smoothing" and "no exact C¹ interpolant" in report.fallback
+    t, _ = smooth(a, c, P, periodic=periodic, smoothing=CLOSED_LEAST_SQUARES_SMOOTHING)
+    np.testing.assert_array_equal(s.z, t.z)
+    for closed, along_x in zip(periodic, (True, False)):
+        if closed:
+            assert _seam_jump(s, along_x) < 1e-10
+    deviation = np.linalg.norm(s(a[:, None], c[None, :]) - P, axis=-1).max()
+    assert deviation == pytest.approx(report.max_deviation, rel=1e-9)
+    assert f"largest deviation {report.max_deviation:.3g} at the points" in report.fallback
+    assert 0 < deviation < 1e-3 * np.ptp(P.reshape(-1, 3), axis=0).max()       # near the points
 
 
 def test_functions_constant_along_the_closed_direction_are_reproduced():
@@ -169,7 +187,7 @@ def test_closing_is_checked_per_component_of_vector_data():
         interpolate(a, c, Q, method="global", periodic=(True, False))
 
 
-def test_a_closed_grid_without_a_usable_interpolant_raises_and_smoothing_fits_it():
+def test_a_closed_grid_without_a_usable_interpolant_is_fitted_in_least_squares_and_says_so():
     """8 cells around, 11 along, chord parameters: the closed C¹ conditions come near a resonance
     (a dense least-squares solve misses them by 5.6e-6); before, the fit returned a seam jump of 1.7e-5."""
     from trispline_core import grid_parameters
@@ -180,7 +198,8 @@ def test_a_closed_grid_without_a_usable_interpolant_raises_and_smoothing_fits_it
     P = np.stack([r * np.cos(T) * (1 + 0.2 * ZZ), r * np.sin(T), ZZ + 0.1 * np.sin(T)], -1)
     P[-1] = P[0]
     u, v = grid_parameters(P)
-    with pytest.raises(ConstraintError, match="no usable C¹ solution.*smoothing=1e-6"):
-        interpolate(u, v, P, method="global", periodic=(True, False))
+    with pytest.warns(ClosedGridWarning, match="C¹ conditions are missed by .* largest deviation"):
+        s, report = interpolate(u, v, P, method="global", periodic=(True, False))
+    _check_closed_least_squares(s, report, u, v, P, (True, False))
     s, _ = smooth(u, v, P, periodic=(True, False), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-10
