@@ -6,7 +6,6 @@ import re
 
 import numpy as np
 import pytest
-
 from trispline_cad import read_step
 from trispline_cad.cli import main
 from trispline_cad.files import is_valid

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from OCP.BRepCheck import BRepCheck_Analyzer
-
 from trispline_cad.brep import AUTO_EXACT_FACES, bspline
 from trispline_cad.brep.bspline import DataCheck, make_bspline_solid
 from trispline_cad.parts import DEFAULT_TOLERANCE, FIT_SHARE, make_part, parse_tolerance, plan_grid_part
+
 from trispline_core import TriSpline, interpolate
 
 
