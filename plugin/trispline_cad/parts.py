@@ -5,8 +5,10 @@ grow with the spline's cells, not the data's, so the spline grid is chosen for t
 
 * ``grid="auto"`` (default): the data grid when its exact part is small (at most
   :data:`~trispline_cad.brep.AUTO_EXACT_FACES` faces: designed heights are interpolated as
-  they are) or for a mesh; else the coarsest evenly spaced grid whose fit meets the
-  tolerance at the data (:func:`trispline_core.approximate`).  Scattered points: that
+  they are) or for a mesh, as long as its fit (:func:`trispline_core.fit`: the recursion, or
+  GCV smoothing where it rings) stays within the tolerance; else the coarsest evenly spaced
+  grid whose fit meets the tolerance at the data (:func:`trispline_core.approximate`; where
+  none does, noise above the tolerance, the data grid's smoothing stands).  Scattered points: that
   coarsest grid, or the smoothing fit on about 4 points per cell where the tolerance is
   out of reach (noise above it), with a note;
 * ``"data"``, ``"compact"`` (the coarsest grid; an unreachable tolerance is refused with the
@@ -164,20 +166,37 @@ def plan_grid_part(x, y, z, *, tolerance=DEFAULT_TOLERANCE, norm: str = "rms", g
     else:
         why = ""
     share = 1.0 if surface == "exact" else FIT_SHARE
+    data_fit = None
     if grid == "data":
         spline, report = fit(x, y, z, method=method, smoothing=smoothing)
         chosen, grid_why = "data", why or "the data grid, as asked"
-    elif grid == "compact":
+        missed = report.rms if norm == "rms" else report.max_deviation
+        if why and smoothing is None and method == "auto" and not mesh and missed > T:
+            # grid='auto' took the small data grid, but its fit (GCV smoothing where the recursion rang)
+            # is farther from the data than the tolerance: the fit that meets it instead
+            grid, data_fit = "compact", (spline, report)
+            why = (f"the data grid's fit ({report.method}) deviates by {norm.upper()} {missed:.3g} at the data, "
+                   f"more than the tolerance {T:.3g}")
+    if grid == "compact":
         if method == "recursion":
             raise ValueError("method='recursion' interpolates the data grid; a compact grid is fitted by least "
                              "squares: give method='auto' (or grid='data')")
         norm_kw = _norms(norm, share * T)
         lam = {} if smoothing in (None, "auto") else {"smoothing": smoothing}
         max_cells = MAX_EXACT_FACES // 2 if surface == "exact" else None
-        spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
-        grid_why = ((why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
-                    f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1 else ""))
-        chosen = "compact"
+        try:
+            spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
+            grid_why = ((why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
+                        f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1
+                                                         else ""))
+            chosen = "compact"
+        except ValueError as exc:
+            if data_fit is None or "cannot be met" not in str(exc):
+                raise
+            spline, report = data_fit                     # noise above the tolerance: GCV's smoothing stands
+            chosen, grid_why = "data", f"the data grid ({why}; no grid meets the tolerance: {exc})"
+    elif grid == "data":
+        pass                                                  # fitted above
     elif grid[0] == "x":
         spline, report = smooth(x, y, z, knots=grid[1], smoothing="auto" if smoothing is None else smoothing,
                                 curvature=curvature)
