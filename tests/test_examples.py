@@ -49,4 +49,5 @@ def test_demo_data_generator_is_reproducible():
     grid = runpy.run_path(str(EXAMPLES / "make_demo_data.py"))["make_grid"]()
     bundled = np.load(pathlib.Path(__file__).resolve().parents[1] / "plugin/trispline_cad/data/demo_grid.npz")
     for key, fresh in zip(("x", "y", "z"), grid):
-        np.testing.assert_array_equal(bundled[key], fresh)
+        # to the last bits only: numpy's exp and sin differ by an ulp between CPUs (SIMD paths)
+        np.testing.assert_allclose(bundled[key], fresh, rtol=1e-14, atol=0)
