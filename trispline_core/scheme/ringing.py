@@ -24,6 +24,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import RecursionRingingWarning
+from ..evaluator.kernels import _serialised
 from .patches import BERNSTEIN, MONOMIALS, fill_local_data
 
 __all__ = ["surface_range", "overshoot", "warn_if_ringing", "RINGING_THRESHOLD", "RINGING_ADVICE"]
@@ -46,38 +47,91 @@ RINGING_ADVICE = 'method="global", smoothing="auto"'
 _ORDINATES = np.ascontiguousarray(BERNSTEIN @ MONOMIALS)
 
 
-@nb.njit(cache=True, nogil=True)
-def _range_kernel(x, y, z, sx, sy, sxy, L):
+#: Largest row sum of ``|_ORDINATES|`` over the derivative data ``A, B`` (columns 3–8) and
+#: over ``C`` (column 9): every ordinate lies within ``_A_B * max|A, B| + _C * |C|`` of the
+#: triangle's node values' range (the columns of F sum to 1 in every row; see :func:`_range_pruned`).
+_A_B = float(np.abs(_ORDINATES[:, 3:9]).sum(axis=1).max())
+_C = float(np.abs(_ORDINATES[:, 9]).max())
+#: Relative allowance for rounding in the cheap bound (the ordinates' own rounding and
+#: the F columns' 1e-16 deviations from a convex combination are far below it).
+_SLACK = 1e-12
+
+
+@nb.njit(cache=True, nogil=True, parallel=True)
+def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
+    """``(lo, hi)``: the extreme Bézier ordinates of the triangles that may reach below
+    ``tlo`` or above ``thi``; ``(inf, -inf)`` if none may.
+
+    A cheap bound first, per cell (both triangles): the ordinates lie in
+    ``[min F − e, max F + e]``, ``e = a_b · max|A, B| + c_coef · |C|`` over the cell's four
+    nodes (the convex hull of the node values, widened by the derivative terms, plus a
+    rounding allowance).  Only cells whose bound crosses a threshold (or is NaN) get their
+    ten ordinates computed, exactly as :func:`_range_kernel` computes them (same
+    operations, same order), so the extremes found are bit-identical to the full pass's
+    wherever they lie beyond the thresholds.  ``tlo = inf, thi = -inf`` is the full pass.
+    """
     m = x.shape[0] - 1
     n = y.shape[0] - 1
-    lo = np.inf
-    hi = -np.inf
-    d = np.empty(10)
-    for i in range(m):
+    row_lo = np.full(m, np.inf)
+    row_hi = np.full(m, -np.inf)
+    for i in nb.prange(m):
         h = x[i + 1] - x[i]
+        d = np.empty(10)
+        lo = np.inf
+        hi = -np.inf
         for j in range(n):
             k = y[j + 1] - y[j]
-            for tri in range(2):
-                fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d)
-                for r in range(10):
-                    b = 0.0
-                    for q in range(10):
-                        b += L[r, q] * d[q]
-                    if b < lo:
-                        lo = b
-                    if b > hi:
-                        hi = b
+            f00 = z[i, j]
+            f01 = z[i, j + 1]
+            f10 = z[i + 1, j]
+            f11 = z[i + 1, j + 1]
+            fmin = min(min(f00, f01), min(f10, f11))
+            fmax = max(max(f00, f01), max(f10, f11))
+            dab = max(max(max(abs(h * sx[i, j]), abs(h * sx[i, j + 1])),
+                          max(abs(h * sx[i + 1, j]), abs(h * sx[i + 1, j + 1]))),
+                      max(max(abs(k * sy[i, j]), abs(k * sy[i, j + 1])),
+                          max(abs(k * sy[i + 1, j]), abs(k * sy[i + 1, j + 1]))))
+            e = a_b * dab + c_coef * abs(h * k * sxy[i, j])
+            e += slack * (max(abs(fmin), abs(fmax)) + e)
+            # negated comparisons: NaN anywhere sends the cell to the exact pass
+            if not (fmin - e >= tlo and fmax + e <= thi):
+                for tri in range(2):
+                    fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d)
+                    for r in range(10):
+                        b = 0.0
+                        for q in range(10):
+                            b += L[r, q] * d[q]
+                        if b < lo:
+                            lo = b
+                        if b > hi:
+                            hi = b
+        row_lo[i] = lo
+        row_hi[i] = hi
+    lo = np.inf
+    hi = -np.inf
+    for i in range(m):
+        if row_lo[i] < lo:
+            lo = row_lo[i]
+        if row_hi[i] > hi:
+            hi = row_hi[i]
     return lo, hi
+
+
+_range_launch = _serialised(_range_pruned)
+
+
+def _contiguous(arrays):
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 def surface_range(x, y, z, sx, sy, sxy) -> tuple[float, float]:
     """``(lo, hi)`` with ``lo <= S <= hi`` on the whole grid: the extreme Bézier ordinates.
 
     Exact bounds (the convex hull property); equal to ``min``/``max`` of
-    :meth:`TriSpline.bezier_ordinates` without building that array.
+    :meth:`TriSpline.bezier_ordinates` without building that array (every triangle's
+    ordinates, one parallel compiled pass).
     """
-    lo, hi = _range_kernel(*(np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, z, sx, sy, sxy)),
-                           _ORDINATES)
+    lo, hi = _range_launch(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, np.inf, -np.inf, _A_B, _C, _SLACK)
     return float(lo), float(hi)
 
 
@@ -91,7 +145,10 @@ def overshoot(x, y, z, sx, sy, sxy, data=None) -> float:
     """
     data = z if data is None else data
     dmin, dmax = float(np.nanmin(data)), float(np.nanmax(data))
-    lo, hi = surface_range(x, y, z, sx, sy, sxy)
+    # Only ordinates beyond [dmin, dmax] change the result: the compiled pass computes
+    # them exactly where a cheap bound says they may lie (bit-identical to the full pass).
+    lo, hi = _range_launch(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, dmin, dmax, _A_B, _C, _SLACK)
+    lo, hi = float(lo), float(hi)
     excess = max(dmin - lo, hi - dmax, 0.0)
     span = dmax - dmin
     if span > 0:
