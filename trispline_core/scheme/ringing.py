@@ -57,44 +57,106 @@ _C = float(np.abs(_ORDINATES[:, 9]).max())
 _SLACK = 1e-12
 
 
+@nb.njit(inline="always", cache=True, nogil=True)
+def _min(a, b):
+    return a if a < b else b
+
+
+@nb.njit(inline="always", cache=True, nogil=True)
+def _max(a, b):
+    return a if a > b else b
+
+
+@nb.njit(cache=True, nogil=True, parallel=True)
+def _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack):
+    """Per cell row ``i``: how many of its cells may have ordinates below ``tlo`` or above ``thi``.
+
+    The cheap bound, per cell (both triangles): every ordinate lies in ``[min F − e, max F + e]``,
+    ``e = a_b · max|A, B| + c_coef · |C|`` over the cell's four nodes (F, A, B, C the local data
+    of :mod:`.patches`; the F columns of each ordinate sum to 1), widened by ``slack`` relative
+    for rounding.  NaN in a cell's data counts it.
+    """
+    m = x.shape[0] - 1
+    n = y.shape[0] - 1
+    count = np.zeros(m, np.int64)
+    for i in nb.prange(m):
+        h = x[i + 1] - x[i]
+        z0, z1, a0, a1, b0, b1, c0 = z[i], z[i + 1], sx[i], sx[i + 1], sy[i], sy[i + 1], sxy[i]
+        # the cell's left node column (j) is the previous cell's right one (j + 1)
+        chk_l = z0[0] + z1[0] + a0[0] + a1[0] + b0[0] + b1[0]
+        zl_min = _min(z0[0], z1[0])
+        zl_max = _max(z0[0], z1[0])
+        al = h * _max(abs(a0[0]), abs(a1[0]))
+        bl = _max(abs(b0[0]), abs(b1[0]))
+        c = 0
+        for j in range(n):
+            k = y[j + 1] - y[j]
+            zr0 = z0[j + 1]
+            zr1 = z1[j + 1]
+            # NaN in any of the cell's data (a sum of finite values never is NaN) counts the
+            # cell: _min/_max do not propagate NaN
+            chk_r = zr0 + zr1 + a0[j + 1] + a1[j + 1] + b0[j + 1] + b1[j + 1]
+            chk = chk_l + chk_r + c0[j]
+            zr_min = _min(zr0, zr1)
+            zr_max = _max(zr0, zr1)
+            ar = h * _max(abs(a0[j + 1]), abs(a1[j + 1]))
+            br = _max(abs(b0[j + 1]), abs(b1[j + 1]))
+            fmin = _min(zl_min, zr_min)
+            fmax = _max(zl_max, zr_max)
+            e = a_b * _max(_max(al, ar), k * _max(bl, br)) + c_coef * abs(h * k * c0[j])
+            e += slack * (_max(abs(fmin), abs(fmax)) + e)
+            zl_min, zl_max, al, bl, chk_l = zr_min, zr_max, ar, br, chk_r
+            if chk != chk or not (fmin - e >= tlo and fmax + e <= thi):
+                c += 1
+        count[i] = c
+    return count
+
+
+@nb.njit(inline="always", cache=True, nogil=True)
+def _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
+    """The cheap bound of :func:`_rows_to_check` for one cell (True: compute its ordinates)."""
+    f00, f01, f10, f11 = z[i, j], z[i, j + 1], z[i + 1, j], z[i + 1, j + 1]
+    chk = (f00 + f01 + f10 + f11 + sx[i, j] + sx[i, j + 1] + sx[i + 1, j] + sx[i + 1, j + 1]
+           + sy[i, j] + sy[i, j + 1] + sy[i + 1, j] + sy[i + 1, j + 1] + sxy[i, j])
+    fmin = _min(_min(f00, f01), _min(f10, f11))
+    fmax = _max(_max(f00, f01), _max(f10, f11))
+    a = h * _max(_max(abs(sx[i, j]), abs(sx[i, j + 1])), _max(abs(sx[i + 1, j]), abs(sx[i + 1, j + 1])))
+    b = k * _max(_max(abs(sy[i, j]), abs(sy[i, j + 1])), _max(abs(sy[i + 1, j]), abs(sy[i + 1, j + 1])))
+    e = a_b * _max(a, b) + c_coef * abs(h * k * sxy[i, j])
+    e += slack * (_max(abs(fmin), abs(fmax)) + e)
+    return chk != chk or not (fmin - e >= tlo and fmax + e <= thi)
+
+
 @nb.njit(cache=True, nogil=True, parallel=True)
 def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
     """``(lo, hi)``: the extreme Bézier ordinates of the triangles that may reach below
     ``tlo`` or above ``thi``; ``(inf, -inf)`` if none may.
 
-    A cheap bound first, per cell (both triangles): the ordinates lie in
-    ``[min F − e, max F + e]``, ``e = a_b · max|A, B| + c_coef · |C|`` over the cell's four
-    nodes (the convex hull of the node values, widened by the derivative terms, plus a
-    rounding allowance).  Only cells whose bound crosses a threshold (or is NaN) get their
-    ten ordinates computed, exactly as :func:`_range_kernel` computes them (same
-    operations, same order), so the extremes found are bit-identical to the full pass's
-    wherever they lie beyond the thresholds.  ``tlo = inf, thi = -inf`` is the full pass.
+    The cheap bound (:func:`_rows_to_check`) picks the cell rows, then the cells, that need
+    their ordinates; those are computed exactly as the full pass computes them (the same
+    operations in the same order: ``b = Σ_q L[r, q] d[q]``), so the extremes found are
+    bit-identical to the full pass's wherever they lie beyond the thresholds.
+    ``tlo = inf, thi = -inf`` is the full pass.
     """
     m = x.shape[0] - 1
     n = y.shape[0] - 1
+    full = not (tlo <= thi)
+    if full:
+        count = np.ones(m, np.int64)
+    else:
+        count = _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack)
     row_lo = np.full(m, np.inf)
     row_hi = np.full(m, -np.inf)
     for i in nb.prange(m):
+        if count[i] == 0:
+            continue
         h = x[i + 1] - x[i]
         d = np.empty(10)
         lo = np.inf
         hi = -np.inf
         for j in range(n):
             k = y[j + 1] - y[j]
-            f00 = z[i, j]
-            f01 = z[i, j + 1]
-            f10 = z[i + 1, j]
-            f11 = z[i + 1, j + 1]
-            fmin = min(min(f00, f01), min(f10, f11))
-            fmax = max(max(f00, f01), max(f10, f11))
-            dab = max(max(max(abs(h * sx[i, j]), abs(h * sx[i, j + 1])),
-                          max(abs(h * sx[i + 1, j]), abs(h * sx[i + 1, j + 1]))),
-                      max(max(abs(k * sy[i, j]), abs(k * sy[i, j + 1])),
-                          max(abs(k * sy[i + 1, j]), abs(k * sy[i + 1, j + 1]))))
-            e = a_b * dab + c_coef * abs(h * k * sxy[i, j])
-            e += slack * (max(abs(fmin), abs(fmax)) + e)
-            # negated comparisons: NaN anywhere sends the cell to the exact pass
-            if not (fmin - e >= tlo and fmax + e <= thi):
+            if full or _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
                 for tri in range(2):
                     fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d)
                     for r in range(10):

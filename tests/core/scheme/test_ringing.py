@@ -133,3 +133,169 @@ def test_from_parameters_has_an_overshoot_and_does_not_warn():
         warnings.simplefilter("error", RecursionRingingWarning)
         t = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
     assert t.overshoot() == s.overshoot()
+
+
+# --------------------------------------------------------------------------- the pruned pass
+# ``overshoot`` computes the Bézier ordinates only where a cheap bound says they may leave the
+# data's range.  The reference below is the full pass it replaced (every triangle's ten
+# ordinates, the same sums in the same order): the numbers must agree bit for bit.
+
+import numba as nb  # noqa: E402
+
+from trispline_core.scheme import ringing as _r  # noqa: E402
+from trispline_core.scheme.patches import fill_local_data  # noqa: E402
+
+
+@nb.njit(cache=False)
+def _full_range(x, y, z, sx, sy, sxy, L):
+    lo, hi = np.inf, -np.inf
+    d = np.empty(10)
+    for i in range(x.shape[0] - 1):
+        h = x[i + 1] - x[i]
+        for j in range(y.shape[0] - 1):
+            k = y[j + 1] - y[j]
+            for tri in range(2):
+                fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d)
+                for r in range(10):
+                    b = 0.0
+                    for q in range(10):
+                        b += L[r, q] * d[q]
+                    if b < lo:
+                        lo = b
+                    if b > hi:
+                        hi = b
+    return lo, hi
+
+
+def _old_overshoot(x, y, z, sx, sy, sxy, data=None):
+    """``overshoot`` as it was: the extremes of every triangle's ordinates."""
+    data = z if data is None else data
+    dmin, dmax = float(np.nanmin(data)), float(np.nanmax(data))
+    lo, hi = _full_range(*(np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, z, sx, sy, sxy)), _r._ORDINATES)
+    excess = max(dmin - float(lo), float(hi) - dmax, 0.0)
+    span = dmax - dmin
+    if span > 0:
+        return excess / span
+    return 0.0 if excess <= 1e-12 * max(abs(dmax), 1e-300) else np.inf
+
+
+def _grids():
+    """Recursion fits that ring and that do not, uniform and uneven, tall and wide."""
+    rng = np.random.default_rng(7)
+    g = np.linspace(0.0, 1.0, 201)
+    out = {"franke-201": (g, g, franke(g[:, None], g[None, :])),
+           "franke-17": _franke(17), "franke-33-1%": _franke(33, 0.01), "franke-65-0.3%": _franke(65, 0.003),
+           "franke-129-1%": _franke(129, 0.01)}
+    x, y = np.linspace(0, 3, 40), np.linspace(-1, 1, 23)
+    out["sin5cos6-17"] = (np.linspace(0, 3, 17), np.linspace(-1, 1, 17),
+                          np.sin(5 * np.linspace(0, 3, 17))[:, None] * np.cos(6 * np.linspace(-1, 1, 17))[None, :])
+    out["sin-y-plateau"] = (x, y, 0 * x[:, None] + np.sin(np.pi * y / 2)[None, :])     # max along a whole side
+    out["cubic"] = (x, y, 1 + x[:, None] - 2 * y[None, :] + x[:, None] ** 3)
+    out["constant"] = (x, y, np.full((40, 23), 2.5))
+    xu, yu = random_axis(rng, 30, start=-5.0, span=2.0), random_axis(rng, 51, start=1e3, span=7.0)
+    out["uneven-franke"] = (xu, yu, 1e4 * franke((xu[:, None] + 5) / 2, (yu[None, :] - 1e3) / 7))
+    out["random-12x5"] = (np.linspace(0, 1, 12), np.linspace(0, 2, 5), rng.normal(size=(12, 5)))
+    out["random-3x3"] = (np.linspace(0, 1, 3), np.linspace(0, 1, 3), rng.normal(size=(3, 3)))
+    out["tall"] = (np.linspace(0, 1, 300), np.linspace(0, 1, 4), franke(np.linspace(0, 1, 300)[:, None],
+                                                                         np.linspace(0, 1, 4)[None, :]))
+    return out
+
+
+def _fit(x, y, z):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RecursionRingingWarning)
+        return TriSpline(x, y, z)
+
+
+@pytest.mark.parametrize("name", list(_grids()))
+def test_overshoot_is_bit_identical_to_the_full_pass(name):
+    x, y, z = _grids()[name]
+    s = _fit(x, y, z)
+    params = (s.x, s.y, s.z, s.sx, s.sy, s.sxy)
+    assert overshoot(*params) == _old_overshoot(*params)
+    b = s.bezier_ordinates()
+    lo, hi = surface_range(*params)
+    assert (lo, hi) == _full_range(*params, _r._ORDINATES)              # the full pass, parallel
+    assert lo == pytest.approx(b.min(), rel=1e-13, abs=1e-300) and hi == pytest.approx(b.max(), rel=1e-13)
+    # other data ranges (the smoothing fits' and the part's use): inside, around, shifted, one-sided
+    zmin, zmax = float(np.min(z)), float(np.max(z))
+    span = max(zmax - zmin, 1.0)
+    for data in ([zmin + 0.3 * span, zmax - 0.3 * span], [zmin - span, zmax + span], [zmin + 0.1 * span, zmax + 1],
+                 [lo, hi], [lo, zmax], [zmin, hi], [np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf)],
+                 [zmin, np.nan, zmax]):
+        data = np.array(data)
+        assert overshoot(*params, data=data) == _old_overshoot(*params, data=data), data
+
+
+def test_the_pruned_extremes_equal_the_full_ones_beyond_any_thresholds(rng):
+    """For thresholds anywhere in the surface's range, the extremes beyond them are the full pass's."""
+    s = _fit(*_franke(33, 0.01))
+    args = _r._contiguous((s.x, s.y, s.z, s.sx, s.sy, s.sxy))
+    lo, hi = _full_range(*args, _r._ORDINATES)
+    for q in np.linspace(0.0, 1.0, 41):
+        t = lo + q * (hi - lo)
+        plo, phi = _r._range_pruned(*args, _r._ORDINATES, t, t, _r._A_B, _r._C, _r._SLACK)
+        assert plo == lo and phi == hi                  # both extremes lie beyond t (or on it)
+        plo, phi = _r._range_pruned(*args, _r._ORDINATES, lo, hi, _r._A_B, _r._C, _r._SLACK)
+        assert plo >= lo and phi <= hi
+
+
+def _cell_ordinate_ranges(s):
+    b = s.bezier_ordinates()                       # (m, n, 2, 10)
+    return b.min(axis=(2, 3)), b.max(axis=(2, 3))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_cheap_bound_holds_on_every_cell(seed):
+    """Every cell whose ordinates leave [tlo, thi] is counted and marked (the bound is a bound);
+    a bound made a little too tight is caught by the same check."""
+    rng = np.random.default_rng(seed)
+    m, n = 9 + seed, 14 - seed
+    x, y = random_axis(rng, m - 1, span=rng.uniform(0.01, 100)), random_axis(rng, n - 1, start=-3.0)
+    z = rng.normal(size=(m, n)) * 10.0 ** rng.uniform(-3, 3)
+    s = _fit(x, y, z)
+    args = _r._contiguous((s.x, s.y, s.z, s.sx, s.sy, s.sxy))
+    cmin, cmax = _cell_ordinate_ranges(s)
+    h, k = np.diff(s.x), np.diff(s.y)
+    caught_tight = False
+    for q in np.linspace(0.02, 0.98, 25):
+        tlo = np.quantile(cmin, q)
+        thi = np.quantile(cmax, 1 - q)
+        need = (cmin < tlo) | (cmax > thi)
+        marks = np.array([[_r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, _r._A_B, _r._C, _r._SLACK)
+                           for j in range(n - 1)] for i in range(m - 1)])
+        assert marks[need].all()
+        counts = _r._rows_to_check(*args, tlo, thi, _r._A_B, _r._C, _r._SLACK)
+        assert np.array_equal(counts, marks.sum(axis=1))
+        tight = np.array([[_r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, 0.5 * _r._A_B, 0.0, 0.0)
+                           for j in range(n - 1)] for i in range(m - 1)])
+        caught_tight |= not tight[need].all()
+    assert caught_tight                             # the check can fail
+
+
+def test_the_cheap_bound_sends_nan_cells_to_the_exact_pass():
+    x = y = np.linspace(0.0, 1.0, 6)
+    s = _fit(x, y, np.add.outer(x, y))
+    args = list(_r._contiguous((s.x, s.y, s.z, s.sx, s.sy, s.sxy)))
+    for a, (i, j) in ((3, (2, 4)), (4, (5, 1)), (5, (3, 3)), (2, (0, 0))):
+        bad = [arr.copy() for arr in args]
+        bad[a][i, j] = np.nan
+        counts = _r._rows_to_check(*bad, -1e300, 1e300, _r._A_B, _r._C, _r._SLACK)
+        cell_row = min(i, 4) if a != 5 else i       # sxy[i, j] belongs to cell (i, j) only
+        assert counts[cell_row] >= 1
+        assert overshoot(*bad) == _old_overshoot(*bad)
+
+
+@pytest.mark.parametrize("name", list(_grids()))
+def test_the_warning_fires_exactly_where_the_full_pass_says(name):
+    x, y, z = _grids()[name]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s, report = interpolate(x, y, z)
+    old = _old_overshoot(s.x, s.y, s.z, s.sx, s.sy, s.sxy)
+    rings = [w for w in caught if issubclass(w.category, RecursionRingingWarning)]
+    assert len(rings) == (1 if old > RINGING_THRESHOLD else 0)
+    assert report.overshoot == old
+    auto, auto_report = interpolate(x, y, z, method="auto") if min(z.shape) >= 3 else (None, None)
+    if auto_report is not None:
+        assert (auto_report.method == "global") == (old > RINGING_THRESHOLD), auto_report.fallback
