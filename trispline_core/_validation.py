@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba as nb
 import numpy as np
 
 __all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "check_scale", "check_fitted",
@@ -29,6 +30,39 @@ MAX_VALUE = 1e150
 
 #: Largest ``|z| / step³`` accepted (slopes, twists and third derivatives scale like |z|/step … |z|/step³).
 _MAX_DERIVATIVE = 1e300
+
+
+_EXPONENT = np.uint64(0x7FF0000000000000)       # all exponent bits: inf (no mantissa) or NaN
+_MAGNITUDE = np.uint64(0x7FFFFFFFFFFFFFFF)      # everything but the sign bit
+
+
+@nb.njit(cache=True, nogil=True)
+def _scan_bits(bits):
+    """One pass over float64 values seen as ``uint64`` bits: the bits of the largest finite
+    ``|value|`` (0 if none), and whether any value is NaN or infinite.
+
+    Integer comparisons of the magnitude bits order non-negative floats exactly as their
+    values, so the maximum is exact (and the loop vectorises).
+    """
+    best = np.uint64(0)
+    nan = False
+    inf = False
+    for i in range(bits.shape[0]):
+        a = bits[i] & _MAGNITUDE
+        finite = a < _EXPONENT
+        best = max(best, a if finite else np.uint64(0))
+        nan |= a > _EXPONENT
+        inf |= a == _EXPONENT
+    return best, nan, inf
+
+
+def _scan(arr: np.ndarray) -> tuple[float, bool, bool]:
+    """``(max |finite entry| or 0.0, any NaN, any ±inf)`` of a float64 array, one compiled pass."""
+    flat = np.ravel(arr)
+    if flat.dtype != np.float64:
+        flat = flat.astype(np.float64)
+    best, nan, inf = _scan_bits(flat.view(np.uint64))
+    return float(np.array([best], dtype=np.uint64).view(np.float64)[0]), bool(nan), bool(inf)
 
 
 def as_float_array(value, name: str) -> np.ndarray:
@@ -114,13 +148,15 @@ def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None
         if trailing and arr.ndim > len(shape):
             what += f" or {what[:-1]}, d) for values of d components"
         raise ValueError(f"`{name}` must have shape {what}, got {arr.shape}{hint}")
-    bad = np.isinf(arr) if voids == "allow" else ~np.isfinite(arr)
-    if bad.any():
+    out = np.array(arr, order="C")
+    _, has_nan, has_inf = _scan(out)
+    if has_inf or (has_nan and voids != "allow"):
+        bad = np.isinf(arr) if voids == "allow" else ~np.isfinite(arr)
         idx = tuple(int(a[0]) for a in np.nonzero(bad))
         idx_txt = ", ".join(map(str, idx))
         advice = f" ({voids})" if voids not in (None, "allow") and np.isnan(arr[idx]) else ""
         raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}{advice}")
-    return np.array(arr, order="C")
+    return out
 
 
 def _power_of_ten(value: float) -> float:
@@ -132,8 +168,7 @@ def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
 
     ``x``, ``y`` checked axes; ``z`` checked values (NaN voids ignored).
     """
-    finite = np.abs(z[np.isfinite(z)])
-    zmax = float(finite.max()) if finite.size else 0.0
+    zmax = _scan(z)[0]                          # the largest finite |z|, 0 if there is none
     if zmax > MAX_VALUE:
         raise ValueError(f"`z` reaches {zmax:.3g}, beyond {MAX_VALUE:g}: the fit squares the values, which "
                          f"overflow; rescale z (e.g. divide it by {_power_of_ten(zmax):g})")
@@ -148,7 +183,8 @@ def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
 def check_fitted(x, y, z, sx, sy, sxy) -> None:
     """ValueError naming a scale problem if a fit returned non-finite node parameters."""
     for name, arr in (("z", z), ("sx", sx), ("sy", sy), ("sxy", sxy)):
-        if not np.isfinite(arr).all():
+        _, has_nan, has_inf = _scan(arr)
+        if has_nan or has_inf:
             data = np.abs(z[np.isfinite(z)])
             zmax = float(data.max()) if data.size else float("nan")
             step = float(min(np.diff(x).min(), np.diff(y).min()))
