@@ -9,7 +9,10 @@ Accuracy: Franke's function on uniform grids, max error on a 1001×1001 sample
 grid, for the paper's scheme with exact and with 'auto' boundary data, scipy's
 RectBivariateSpline (bicubic, s=0) and CloughTocher2DInterpolator.
 
-Speed: best of several runs (time.perf_counter), numba kernels warmed up first.
+Speed: best of several runs (time.perf_counter), numba kernels warmed up first; each
+trispline timing twice, with numba's default number of threads and with one
+(numba.set_num_threads), beside scipy's and the targets of issue 23 (build ≤ 0.1×,
+10^6 evaluations ≤ 0.05× scipy's).
 """
 
 from __future__ import annotations
@@ -80,9 +83,29 @@ def accuracy():
           + "   (64 → 128 cells)")
 
 
+#: The targets of issue 23 item 0 (trispline / scipy), printed beside the ratios.
+BUILD_TARGET = 0.1
+EVAL_TARGET = 0.05
+
+
+def _with_threads(threads, func):
+    """``func()`` with numba's parallel kernels on ``threads`` threads (None: the default)."""
+    import numba
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads or numba.config.NUMBA_NUM_THREADS)
+    try:
+        return func()
+    finally:
+        numba.set_num_threads(before)
+
+
 def speed():
+    """Build and evaluation beside scipy, with numba's default threads and with one thread."""
+    import numba
     rng = np.random.default_rng(0)
-    print("\n## Speed (best of 5, seconds; ratio = trispline / scipy)")
+    threads = numba.config.NUMBA_NUM_THREADS
+    print(f"\n## Speed (best of 5, seconds; ratio = trispline / scipy; numba {numba.__version__}, "
+          f"threading layer chosen at the first launch)")
     n = 2001
     x = np.linspace(0, 1, n)
     z = franke(x[:, None], x[None, :])
@@ -91,32 +114,39 @@ def speed():
     b.update(sy_left=fy, sxy_left=fxy)
     b["sxy_left"][0] = b["sxy_bottom"][0]
     TriSpline(x[:50], x[:50], z[:50, :50])            # compile / load the kernels
-    t_rbs = best(lambda: RectBivariateSpline(x, x, z), 3)
-    t_given = best(lambda: TriSpline(x, x, z, boundary=b))
-    t_auto = best(lambda: TriSpline(x, x, z))
-    print(f"build {n}×{n} nodes:  RectBivariateSpline {t_rbs:.3f}   trispline (given boundary) "
-          f"{t_given:.3f}  ratio {t_given / t_rbs:.3f}   trispline ('auto') {t_auto:.3f}  ratio "
-          f"{t_auto / t_rbs:.3f}")
-
-    n = 1001
-    x = np.linspace(0, 1, n)
-    z = franke(x[:, None], x[None, :])
-    s = TriSpline(x, x, z)
+    s = TriSpline(x, x, z, boundary=b)
     r = RectBivariateSpline(x, x, z)
     xq, yq = rng.uniform(0, 1, 10**6), rng.uniform(0, 1, 10**6)
     s(xq[:10], yq[:10])
     s.value_and_gradient(xq[:10], yq[:10])
-    t_rbs = best(lambda: r.ev(xq, yq))
-    t_s = best(lambda: s(xq, yq))
-    print(f"10^6 scattered values on {n}×{n}:  RBS.ev {t_rbs:.3f}   trispline {t_s:.3f}  ratio {t_s / t_rbs:.3f}")
-    t_rbs3 = best(lambda: (r.ev(xq, yq), r.ev(xq, yq, dx=1), r.ev(xq, yq, dy=1)))
-    t_s3 = best(lambda: s.value_and_gradient(xq, yq))
-    print(f"10^6 values + gradient:  RBS.ev ×3 {t_rbs3:.3f}   trispline value_and_gradient {t_s3:.3f}  "
-          f"ratio {t_s3 / t_rbs3:.3f}")
     g = np.linspace(0, 1, 1000)
-    t_rbsg = best(lambda: r(g, g))
-    t_sg = best(lambda: s.grid(g, g))
-    print(f"1000×1000 tensor grid:  RBS(x, y) {t_rbsg:.3f}   trispline.grid {t_sg:.3f}  ratio {t_sg / t_rbsg:.3f}")
+    s.grid(g[:10], g[:10])
+    print(f"layer: {numba.threading_layer()}")
+
+    rows = [  # (what, scipy, trispline, target)
+        (f"build {n}×{n}, given boundary", "RectBivariateSpline", lambda: RectBivariateSpline(x, x, z),
+         lambda: TriSpline(x, x, z, boundary=b), BUILD_TARGET),
+        (f"build {n}×{n}, 'auto' boundary", "RectBivariateSpline", None, lambda: TriSpline(x, x, z), BUILD_TARGET),
+        ("10^6 scattered values", "RBS.ev", lambda: r.ev(xq, yq), lambda: s(xq, yq), EVAL_TARGET),
+        ("10^6 values + gradient", "RBS.ev ×3", lambda: (r.ev(xq, yq), r.ev(xq, yq, dx=1), r.ev(xq, yq, dy=1)),
+         lambda: s.value_and_gradient(xq, yq), None),
+        ("1000×1000 tensor grid", "RBS(x, y)", lambda: r(g, g), lambda: s.grid(g, g), None),
+    ]
+    print(f"{'':33}{'scipy':>30}  {f'trispline, {threads} threads':>20}  {'trispline, 1 thread':>20}  target")
+    print(f"{'':33}{'':>30}  {'seconds':>10}{'ratio':>10}  {'seconds':>10}{'ratio':>10}")
+    t_scipy = None
+    for what, name, scipy_call, ours, target in rows:
+        if scipy_call is not None:
+            t_scipy = best(scipy_call, 3 if what.startswith("build") else 5)
+        t_default = _with_threads(None, lambda: best(ours))
+        t_one = _with_threads(1, lambda: best(ours))
+
+        def ratio(t):
+            mark = "" if not target else (" ok" if t / t_scipy <= target else "  !")
+            return f"{t:>10.4f}{t / t_scipy:>7.3f}{mark:3}"
+
+        print(f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default)}  {ratio(t_one)}  "
+              f"{f'≤ {target:g}' if target else ''}")
 
 
 def memory():
@@ -143,7 +173,7 @@ def memory():
 
 def main(argv):
     print(f"# trispline_core benchmark — {time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
+          f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f}), Python {platform.python_version()}, numpy {np.__version__}")
     parts = argv[1:] or ["accuracy", "speed", "memory"]
     for part in parts:
         {"accuracy": accuracy, "speed": speed, "memory": memory}[part]()
