@@ -3,12 +3,20 @@
 The paper's recursion is only marginally stable: noise in ``z`` (or in the
 boundary data) is carried across the grid without decay, and the surface
 overshoots the data between the nodes.  :func:`surface_range` bounds the
-surface exactly and cheaply by the convex-hull property of the Bernstein–Bézier
-form: on every triangle the cubic lies between the smallest and the largest of
-its ten Bézier ordinates (one compiled pass over the cells, O(1) memory, about
-50 ms per million nodes).  :func:`overshoot` turns that into a fraction of the
-data range, and :func:`warn_if_ringing` issues
-:class:`~trispline_core.RecursionRingingWarning` above :data:`RINGING_THRESHOLD`.
+surface exactly by the convex-hull property of the Bernstein–Bézier form: on
+every triangle the cubic lies between the smallest and the largest of its ten
+Bézier ordinates (one parallel compiled pass over the cells, O(1) memory).
+:func:`overshoot` turns that into a fraction of the data range, and
+:func:`warn_if_ringing` issues :class:`~trispline_core.RecursionRingingWarning`
+above :data:`RINGING_THRESHOLD`.
+
+Only ordinates beyond the data's range change the overshoot, so :func:`overshoot`
+computes them only where a cheap bound says they may lie: a cell's ordinates lie
+within its four node values' range widened by ``2/3 max(h|S10|, k|S01|) + hk|S11|/6``
+(:func:`_rows_to_check`, a few operations per cell, no ordinates).  On smooth data
+that leaves a handful of cells near the data's extremes; the number reported is
+bit-identical to the full pass's (the same sums, in the same order, on every cell
+that can matter).
 
 The bound is an upper bound of the true overshoot (the control net lies
 outside the surface by O(h²) of the second derivatives), exact at the nodes
