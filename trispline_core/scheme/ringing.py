@@ -5,7 +5,7 @@ boundary data) is carried across the grid without decay, and the surface
 overshoots the data between the nodes.  :func:`surface_range` bounds the
 surface exactly by the convex-hull property of the Bernstein–Bézier form: on
 every triangle the cubic lies between the smallest and the largest of its ten
-Bézier ordinates (one parallel compiled pass over the cells, O(1) memory).
+Bézier ordinates (one parallel compiled pass over the cells, memory O(rows)).
 :func:`overshoot` turns that into a fraction of the data range, and
 :func:`warn_if_ringing` issues :class:`~trispline_core.RecursionRingingWarning`
 above :data:`RINGING_THRESHOLD`.
