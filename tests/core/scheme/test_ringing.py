@@ -299,3 +299,45 @@ def test_the_warning_fires_exactly_where_the_full_pass_says(name):
     auto, auto_report = interpolate(x, y, z, method="auto") if min(z.shape) >= 3 else (None, None)
     if auto_report is not None:
         assert (auto_report.method == "global") == (old > RINGING_THRESHOLD), auto_report.fallback
+
+
+_THREADS_SCRIPT = r"""
+import threading, warnings
+import numba
+import numpy as np
+from trispline_core import RecursionRingingWarning, interpolate
+x = np.linspace(0, 1, 151)
+zs = [np.sin(3 * x[:, None]) * np.cos(2 * x[None, :]) + 0.01 * r * np.random.default_rng(r).standard_normal((151, 151))
+      for r in range(4)]
+warnings.simplefilter("ignore", RecursionRingingWarning)
+ref = [interpolate(x, x, z)[1].overshoot for z in zs]
+failures = []
+start = threading.Barrier(4)
+def work(r):
+    try:
+        start.wait()
+        for _ in range(10):
+            assert interpolate(x, x, zs[r])[1].overshoot == ref[r]
+    except BaseException as exc:
+        failures.append(repr(exc))
+threads = [threading.Thread(target=work, args=(r,)) for r in range(4)]
+for t in threads:
+    t.start()
+for t in threads:
+    t.join()
+print(numba.threading_layer(), failures)
+assert not failures
+"""
+
+
+def test_four_threads_fit_at_once_under_workqueue():
+    """The ringing pass is a parallel kernel: its launches are serialised under workqueue
+    (which aborts the process on concurrent launches)."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2")
+    done = subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.startswith("workqueue")
