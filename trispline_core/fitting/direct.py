@@ -107,7 +107,14 @@ class KKT:
             raise SingularSystemError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
 
     def solve_once(self, rhs: np.ndarray) -> np.ndarray:
-        """``(K − εI_c)⁻¹ rhs`` from the factors, no refinement (``rhs`` 1-D or 2-D)."""
+        """``(K − εI_c)⁻¹ rhs`` from the factors, no refinement (``rhs`` 1-D or 2-D).
+
+        The columns of a 2-D ``rhs`` are solved one at a time: SuperLU's multi-column solve goes
+        through other BLAS kernels, whose rounding differs from the single-column solve's by
+        ~1e-11 on some machines, and a vector fit must be its components' fits bit for bit."""
+        if rhs.ndim == 2:
+            return np.stack([self.solve_once(np.ascontiguousarray(rhs[:, c])) for c in range(rhs.shape[1])],
+                            axis=1)
         if self.perm is None:
             return self.lu.solve(rhs)
         out = np.empty_like(rhs)
