@@ -240,9 +240,11 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     flat = data.reshape((N,) + data.shape[2:])
     d = np.where(np.isfinite(flat), flat, 0.0) - q0[:N]
     data_scale = max(float(np.abs(np.where(np.isfinite(flat), flat, 0.0)).max()), 1e-300)
-    # closed grids: COLAMD with partial pivoting (the nested order's diagonal pivots were measured 2e-4 off in
-    # S10 on a closed tube, where the seam rows make the constraints nearly dependent)
-    factor = dict(order="colamd" if any(lay.periodic) and order == "nested" else order, slopes_given=bool(labels))
+    # every grid, closed ones included, is factorised in the caller's order first (nested dissection: 12 s
+    # against COLAMD's 74 s of CPU on a closed 153² torus) and again with COLAMD and partial pivoting when
+    # the solution misses its rows (the nested order's diagonal pivots were once measured 2e-4 off in S10
+    # on a closed tube, where the seam rows make the constraints nearly dependent): see attempt()
+    factor = dict(order=order, slopes_given=bool(labels))
     w = None
     if not interpolate:
         w = np.ones(N) if weights is None else weights.ravel()
