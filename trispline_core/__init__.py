@@ -188,11 +188,11 @@ del _dir
 from ._validation import as_axis as check_axis  # noqa: E402
 from ._validation import as_values as check_values  # noqa: E402
 from .errors import (  # noqa: E402
+    ClosedGridWarning,
     ConstraintError,
     ConvergenceError,
     FitError,
     RecursionRingingWarning,
-    ClosedGridWarning,
     SingularSystemError,
     UnsupportedSlopesError,
 )

@@ -30,6 +30,8 @@ Where to find what:
   ``make_bspline_shell``, ``make_bspline_solid``), surfaces through 3-D points
   (``make_point_shell``, ``make_point_solid``), thin walls (``thicken``,
   ``make_offset_solid``), ``check_solid``
+* :mod:`.parts`       — ``make_part``: from data to a part within a tolerance, the spline
+  grid, the fit and the surface chosen together (``plan_grid_part``, ``plan_scattered_part``)
 * :mod:`.mesh`        — ``to_mesh`` (trimesh, sampled from the exact patches)
 * :mod:`.files`       — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
   ``read_step``, ``read_brep``, ``shape_to_mesh``
@@ -71,6 +73,7 @@ _LAZY = {
     "MAX_EXACT_FACES": ".brep", "cut_solid": ".brep", "check_solid": ".brep",
     "thicken": ".brep.sheets", "make_offset_solid": ".brep.sheets",
     "make_point_shell": ".brep", "make_point_solid": ".brep",
+    "make_part": ".parts", "plan_grid_part": ".parts", "plan_scattered_part": ".parts",
     "to_mesh": ".mesh",
     "export": ".files", "read_step": ".files", "read_brep": ".files", "shape_to_mesh": ".files",
     "render": ".preview",
@@ -88,6 +91,8 @@ __all__ = [
     # brep
     "make_brep", "choose_surface", "make_shell", "make_solid", "make_bspline_face", "make_bspline_shell",
     "make_bspline_solid", "MAX_EXACT_FACES",
+    # from data to a part within a tolerance (what `trispline build` does)
+    "make_part", "plan_grid_part", "plan_scattered_part",
     # mesh
     "to_mesh",
     # files
