@@ -80,6 +80,11 @@ def coarse_levels(lam: float, m: int = 0, n: int = 0) -> int:
 COARSE_MAX_NODES = 70_000
 
 
+#: From this λ on the solve deflates the energy's null space (:func:`deflated_pcg`).
+DEFLATE_FROM = 1e6
+#: Least data weight of the deflated preconditioner's coarse grid, relative to its energy's.
+DEFLATED_DATA_FLOOR = 1e-10
+
 #: Relative spread of the steps below which an axis counts as uniform.
 UNIFORM_RTOL = 1e-9
 
@@ -164,13 +169,18 @@ class Preconditioner:
     boundary layers that the mirror misses.
     """
 
-    def __init__(self, m: int, n: int, w: np.ndarray, lam: float, levels: int):
+    def __init__(self, m: int, n: int, w: np.ndarray, lam: float, levels: int, deflated: bool = False):
         self.shape = M, N = m + 2, n + 2
         self.pad = _fast_length(M), _fast_length(N)
         sd, se = interior_stencils()
         wbar = float(w.mean())
         sym = wbar * dct_symbol(sd, *self.pad) + lam * dct_symbol(se, *self.pad)
         self.inv = (1.0 / sym).astype(np.float32)
+        if deflated:
+            # the constants (the zero frequency, the only one the energy's symbol leaves to the data)
+            # belong to the null space that :func:`deflated_pcg` solves exactly: at λ ~ 1e14 and up their
+            # 1/wbar would swamp the rest (1/λ) in single precision
+            self.inv[0, 0] = 0.0
         self.coarse = None
         while levels > 0 and min(m, n) < 8 * 2 ** levels:
             levels -= 1
@@ -182,7 +192,13 @@ class Preconditioner:
             # each coarse node stands for the c × c fine nodes around it: their mean weight
             wc = uniform_filter(wc, size=c + 1, mode="nearest")[::c, ::c]
             Zc = value_map(mc, nc)
-            Kc = (c * c * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c ** -4 * energy_matrix(mc, nc)).tocsr()
+            data_weight = c * c
+            if deflated:
+                # the coarse null space (the quadratics) is projected out around the preconditioner; a data
+                # weight of at least DEFLATED_DATA_FLOOR times the energy's keeps the coarse LU well
+                # conditioned at any λ (the modes it damps have less energy than that: CG takes them)
+                data_weight = max(data_weight, DEFLATED_DATA_FLOOR * lam * c ** -4)
+            Kc = (data_weight * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c ** -4 * energy_matrix(mc, nc)).tocsr()
             # SPD: nested dissection of the coarse grid (:mod:`.ordering`), diagonal pivots
             A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
             self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
@@ -233,6 +249,46 @@ def pcg(apply, b, prec, tol, maxiter):
         p += z
         rz = rz_new
     return x, maxiter, rn / bn
+
+
+def null_basis(m: int, n: int) -> np.ndarray:
+    """Orthonormal columns spanning the energy's null space in the node elements' coefficients:
+    the quadratics, whose control points ``g(a, b)`` are the quadratics of ``(a, b)`` (a biquadratic
+    tensor spline reproduces them, and the value's twelfth of the mixed difference only adds a
+    constant).  E of every column is zero to rounding (``tests/core/fitting/test_extreme.py``)."""
+    a, b = np.meshgrid(np.arange(m + 2.0) - (m + 1) / 2, np.arange(n + 2.0) - (n + 1) / 2, indexing="ij")
+    a, b = a / max(1.0, (m + 1) / 2), b / max(1.0, (n + 1) / 2)
+    cols = np.stack([np.ones_like(a), a, b, a * a, a * b, b * b], axis=-1).reshape(-1, 6)
+    return np.linalg.qr(cols)[0]
+
+
+def deflated_pcg(op, rhs, prec, basis, data_images, tol, maxiter):
+    """``K c = rhs`` by PCG with the energy's null space split off exactly: ``(c, iterations, residual)``.
+
+    ``K = Zᵀ W Z + λ Bᵀ H B`` and ``basis`` (orthonormal, :func:`null_basis`) spans the null
+    space of ``Bᵀ H B``, so ``K basis = Zᵀ W Z basis = data_images`` exactly, with no λ in it.
+    With ``c = basis a + y``, ``y ⊥ basis``, ``a`` is eliminated (a 6 × 6 system of the data
+    alone) and CG runs on the Schur complement in ``y``, projected, where ``λ Bᵀ H B`` is
+    definite: its condition no longer grows with λ (without the split it does like λ, the
+    preconditioner's mirror sides cannot carry the linear functions, and CG stalls from
+    λ ≈ 1e10 on small grids, 1e14 on big ones).  ``op`` is never applied to a vector of the
+    null space, so λ's rounding is relative to the part that λ acts on.
+    """
+    V, KV = basis, data_images
+    G = V.T @ KV
+    G = 0.5 * (G + G.T)
+    Gi = np.linalg.pinv(G, rcond=1e-13, hermitian=True)
+
+    def project(v):
+        return v - V @ (V.T @ v)
+
+    def apply(y):
+        return project(op(y) - KV @ (Gi @ (KV.T @ y)))
+
+    b = project(rhs - KV @ (Gi @ (V.T @ rhs)))
+    y, it, res = pcg(apply, b, lambda r: project(prec(project(r))), tol, maxiter)
+    a = Gi @ (V.T @ rhs - KV.T @ y)
+    return V @ a + y, it, res
 
 
 #: Smallest λ of the local solver: below it the fit is the interpolant to rounding, which
@@ -420,8 +476,16 @@ def _solve(m: int, n: int, w: np.ndarray, r: np.ndarray, lam: float, auto: bool,
     tenfold, at most :data:`AUTO_RAISES` times (the λ used is returned)."""
     for attempt in range(AUTO_RAISES + 1 if auto else 1):
         op = StencilOperator(m, n, w, lam) if min(m, n) >= 2 * MARGIN - 1 else Operator(m, n, w, lam)
-        prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n))
-        c, it, res = pcg(op, op.rhs(r), prec, tol, AUTO_MAXITER if auto else MAXITER)
+        deflated = lam >= DEFLATE_FROM
+        prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n), deflated)
+        maxiter = AUTO_MAXITER if auto else MAXITER
+        if deflated:
+            V = null_basis(m, n)
+            Z = value_map(m, n)
+            KV = np.stack([op.rhs((Z @ V[:, j]).reshape(m + 1, n + 1)) for j in range(V.shape[1])], axis=1)
+            c, it, res = deflated_pcg(op, op.rhs(r), prec, V, KV, tol, maxiter)
+        else:
+            c, it, res = pcg(op, op.rhs(r), prec, tol, maxiter)
         if res <= tol:
             return c, it, res, lam
         if auto and attempt < AUTO_RAISES:
