@@ -243,6 +243,18 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
             w = w * _first_copies(m, n, lay.periodic)
             w = w / w[w > 0].mean()
 
+    if smoothing is not None and not isinstance(smoothing, str) and np.isposinf(smoothing):
+        # λ = ∞: the limit of the smoothing fits, the weighted least-squares quadratic of the data (the
+        # energy's null space, E = 0 exactly on quadratics and only on them), with the weights the
+        # finite-λ fits use (a closed direction's repeated row counted once)
+        if labels or _seam_sides(seams):
+            raise ValueError("smoothing=inf is the least-squares quadratic, which cannot meet prescribed `slopes` "
+                             "in general: give a finite λ (any up to 1e30), or no slopes")
+        wq = w.reshape(shape)
+        parts = [quadratic_part(x, y, np.where(np.isfinite(f), f, 0.0), wq, lay.periodic) for f in comps]
+        q = parts[0] if not vector else np.stack(parts, axis=-1)
+        return _solution(q, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
+
     def attempt(A, b):
         """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
         solve that misses its rows (diagonal pivots on ill-conditioned constraints: very
@@ -287,8 +299,14 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
             if not kept:
                 result = None
     q, lam, gcv = result if result is not None else attempt(A, b)
+    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)
+
+
+def _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim) -> DirectSolution:
+    """The :class:`DirectSolution` of the node parameters ``q = (z, S10, S01)`` (twists by (7))."""
     p = T @ q
     tail = q.shape[1:]
+    vector = bool(tail)
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(shape + tail) for r in range(3))
     cell = p[3 * N:].reshape((m, n) + tail)
     if vector:

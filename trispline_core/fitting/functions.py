@@ -252,8 +252,12 @@ def _component_boundary(boundary, r: int, dims: int):
 def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: str = "",
             fallback: str = "") -> tuple[TriSpline, FitReport]:
     """The global method or smoothing through the decision table of :mod:`.solvers`."""
-    problem = make_problem(x, y, z, smoothing=smoothing, weights=weights, slopes=slopes, periodic=periodic,
-                           solver=solver, tol=tol)
+    infinite = _is_infinite(smoothing)
+    problem = make_problem(x, y, z, smoothing=1.0 if infinite else smoothing, weights=weights, slopes=slopes,
+                           periodic=periodic, solver=solver, tol=tol)
+    if infinite:                       # λ = ∞: the limit of every smoothing, validated like any λ > 0
+        from dataclasses import replace
+        problem = replace(problem, smoothing=float("inf"))
     sol = solve(problem)
     check_fitted(x, y, sol.z, sol.sx, sol.sy, sol.sxy)
     spline = TriSpline._trusted(x, y, sol.z, sol.sx, sol.sy, sol.sxy, problem.periodic)
@@ -283,6 +287,12 @@ def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: 
     return spline, report
 
 
+def _is_infinite(smoothing) -> bool:
+    """True for ``smoothing = +inf`` (a float or numpy float): the weighted least-squares quadratic."""
+    return (isinstance(smoothing, (float, np.floating)) and not isinstance(smoothing, bool)
+            and bool(np.isposinf(smoothing)))
+
+
 # --------------------------------------------------------------------------- smooth
 
 def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weights=None, knots=None, slopes=None,
@@ -303,9 +313,12 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weight
     x, y, z : array_like
         As for :func:`interpolate`; NaN in ``z`` (or masked entries of ``numpy.ma`` input)
         marks a void: weight 0 there, and the surface fills it smoothly.
-    smoothing : float >= 0 or 'auto', optional
+    smoothing : float >= 0, inf or 'auto', optional
         λ, or ``'auto'`` (default): λ by generalised cross-validation on the data.  λ = 0
-        is the interpolant (no voids then); a huge λ tends to the least-squares quadratic.
+        is the interpolant (no voids then).  As λ grows the fit tends to the weighted
+        least-squares quadratic of the data (the energy vanishes exactly on quadratics), which
+        ``smoothing=float('inf')`` gives exactly (on the data grid; not with ``slopes``); any
+        finite λ up to 1e30 is solved in the usual time (the quadratics are split off exactly).
     weights : (m+1, n+1) array_like, optional
         Node weights >= 0 of the data term (None: all 1); one per node for vector data.
     knots : None, int or (X, Y), optional
