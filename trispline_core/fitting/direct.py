@@ -221,11 +221,20 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     # solve for the remainder; quadratics are then reproduced to rounding in every mode
     vector = data.ndim == 3
     comps = [data] if not vector else [data[..., r] for r in range(data.shape[2])]
-    q0s = [quadratic_part(x, y, f, weights, lay.periodic) for f in comps]
+    interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
+    w = None
+    if not interpolate:
+        w = np.ones(N) if weights is None else weights.ravel()
+        if any(lay.periodic):          # a repeated node is its first copy: its data count once
+            w = w * _first_copies(m, n, lay.periodic)
+            w = w / w[w > 0].mean()
+    # smoothing: the quadratic with the data term's own weights, so that the remainder is orthogonal to
+    # the energy's null space in the data term's metric (the solve then leaves that null space alone: on a
+    # closed grid the double-counted seam row made λ >= 1e9 lose the data's part there, measured 0.13 off)
+    q0s = [quadratic_part(x, y, f, weights if interpolate else w.reshape(shape), lay.periodic) for f in comps]
     q0 = q0s[0] if not vector else np.stack(q0s, axis=-1)
     b = np.concatenate([np.zeros((A.shape[0] - C.shape[0],) + q0.shape[1:]), c - C @ q0])
     c1_count = A.shape[0] - C.shape[0]
-    interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
     free_dim = _free_dimension(m, n, lay.periodic) + (0 if interpolate else N)
     if C.shape[0] > free_dim:
         raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
@@ -236,12 +245,6 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     # closed grids: COLAMD with partial pivoting (the nested order's diagonal pivots were measured 2e-4 off in
     # S10 on a closed tube, where the seam rows make the constraints nearly dependent)
     factor = dict(order="colamd" if any(lay.periodic) and order == "nested" else order, slopes_given=bool(labels))
-    w = None
-    if not interpolate:
-        w = np.ones(N) if weights is None else weights.ravel()
-        if any(lay.periodic):          # a repeated node is its first copy: its data count once
-            w = w * _first_copies(m, n, lay.periodic)
-            w = w / w[w > 0].mean()
 
     if smoothing is not None and not isinstance(smoothing, str) and np.isposinf(smoothing):
         # λ = ∞: the limit of the smoothing fits, the weighted least-squares quadratic of the data (the
@@ -250,10 +253,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         if labels or _seam_sides(seams):
             raise ValueError("smoothing=inf is the least-squares quadratic, which cannot meet prescribed `slopes` "
                              "in general: give a finite λ (any up to 1e30), or no slopes")
-        wq = w.reshape(shape)
-        parts = [quadratic_part(x, y, np.where(np.isfinite(f), f, 0.0), wq, lay.periodic) for f in comps]
-        q = parts[0] if not vector else np.stack(parts, axis=-1)
-        return _solution(q, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
+        return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
     def attempt(A, b):
         """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
