@@ -268,3 +268,19 @@ def test_auto_on_pure_noise_is_the_least_squares_quadratic():
     B = np.stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y], axis=-1).reshape(-1, 6)
     q = (B @ np.linalg.lstsq(B, z.ravel(), rcond=None)[0]).reshape(z.shape)
     assert np.abs(s.z - q).max() < 1e-12
+
+
+def test_a_grid_uneven_by_1e_minus_4_is_not_treated_as_uniform():
+    """The local solver assumes equal steps (grid units u = i); a grid whose steps differ by a relative
+    1e-4 must go to the direct solve, which reproduces quadratics of x, y exactly: on the local path the
+    nodes would sit 1e-4 of a step off and the quadratic would be missed by about that much."""
+    x = np.linspace(0.0, 1.0, 11)
+    x[5] += 1e-4 * (x[1] - x[0])                   # one step longer, the next shorter, by 1e-4
+    y = np.linspace(0.0, 2.0, 9)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    z = 1.0 + 2 * X - Y + 3 * X * X + X * Y - 2 * Y * Y
+    for lam in (1.0, "auto"):
+        s, report = smooth(x, y, z, smoothing=lam)
+        assert report.solver == "direct"
+        np.testing.assert_allclose(s.grid(x, y), z, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(s.sx, 2 + 6 * X + Y, rtol=0, atol=1e-9)
