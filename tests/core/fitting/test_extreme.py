@@ -161,9 +161,15 @@ def test_infinite_smoothing_of_vector_data_and_closed_grids():
     closed = z.copy()
     closed[:, -1] = closed[:, 0]
     lim, _ = smooth(x, y, closed, smoothing=np.inf, periodic=(False, True))
-    big, _ = smooth(x, y, closed, smoothing=1e30, periodic=(False, True))
-    np.testing.assert_allclose(lim.grid(x, y), big.grid(x, y), atol=1e-11)
-    assert np.ptp(lim.grid(x, y), axis=1).max() < 1e-12          # constant along the closed direction
+    # closed along y, the energy's null space is the quadratics of x alone; the repeated column counts once
+    B = np.stack([np.ones_like(x), x, x * x], axis=1)
+    a = np.linalg.lstsq(np.repeat(B, y.size - 1, axis=0), closed[:, :-1].ravel(), rcond=None)[0]
+    np.testing.assert_allclose(lim.grid(x, y), np.repeat((B @ a)[:, None], y.size, axis=1), atol=1e-12)
+    gaps = []
+    for lam in (1e3, 1e9, 1e15, 1e30):
+        big, _ = smooth(x, y, closed, smoothing=lam, periodic=(False, True))
+        gaps.append(np.abs(big.grid(x, y) - lim.grid(x, y)).max())
+    assert gaps[-1] < 1e-12 and np.all(np.diff(gaps) < 0), gaps
 
 
 def test_infinite_smoothing_with_slopes_is_refused_with_advice():
