@@ -195,8 +195,9 @@ class Preconditioner:
             data_weight = c * c
             if deflated:
                 # the coarse null space (the quadratics) is projected out around the preconditioner; a data
-                # weight of at least DEFLATED_DATA_FLOOR times the energy's keeps the coarse LU well
-                # conditioned at any λ (the modes it damps have less energy than that: CG takes them)
+                # weight of at least DEFLATED_DATA_FLOOR times the energy's bounds the coarse LU's condition
+                # at any λ (a safeguard: without it 101×81 still converged at λ = 1e30, in 44 iterations
+                # instead of 43; the modes it damps have less energy than that, CG takes them)
                 data_weight = max(data_weight, DEFLATED_DATA_FLOOR * lam * c ** -4)
             Kc = (data_weight * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c ** -4 * energy_matrix(mc, nc)).tocsr()
             # SPD: nested dissection of the coarse grid (:mod:`.ordering`), diagonal pivots
