@@ -228,11 +228,20 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     # solve for the remainder; quadratics are then reproduced to rounding in every mode
     vector = data.ndim == 3
     comps = [data] if not vector else [data[..., r] for r in range(data.shape[2])]
-    q0s = [quadratic_part(x, y, f, weights, lay.periodic) for f in comps]
+    interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
+    w = None
+    if not interpolate:
+        w = np.ones(N) if weights is None else weights.ravel()
+        if any(lay.periodic):          # a repeated node is its first copy: its data count once
+            w = w * _first_copies(m, n, lay.periodic)
+            w = w / w[w > 0].mean()
+    # smoothing: the quadratic with the data term's own weights, so that the remainder is orthogonal to
+    # the energy's null space in the data term's metric (the solve then leaves that null space alone: on a
+    # closed grid the double-counted seam row made λ >= 1e9 lose the data's part there, measured 0.13 off)
+    q0s = [quadratic_part(x, y, f, weights if interpolate else w.reshape(shape), lay.periodic) for f in comps]
     q0 = q0s[0] if not vector else np.stack(q0s, axis=-1)
     b = np.concatenate([np.zeros((A.shape[0] - C.shape[0],) + q0.shape[1:]), c - C @ q0])
     c1_count = A.shape[0] - C.shape[0]
-    interpolate = smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
     free_dim = _free_dimension(m, n, lay.periodic) + (0 if interpolate else N)
     if C.shape[0] > free_dim:
         raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
@@ -245,12 +254,15 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     # the solution misses its rows (the nested order's diagonal pivots were once measured 2e-4 off in S10
     # on a closed tube, where the seam rows make the constraints nearly dependent): see attempt()
     factor = dict(order=order, slopes_given=bool(labels))
-    w = None
-    if not interpolate:
-        w = np.ones(N) if weights is None else weights.ravel()
-        if any(lay.periodic):          # a repeated node is its first copy: its data count once
-            w = w * _first_copies(m, n, lay.periodic)
-            w = w / w[w > 0].mean()
+
+    if smoothing is not None and not isinstance(smoothing, str) and np.isposinf(smoothing):
+        # λ = ∞: the limit of the smoothing fits, the weighted least-squares quadratic of the data (the
+        # energy's null space, E = 0 exactly on quadratics and only on them), with the weights the
+        # finite-λ fits use (a closed direction's repeated row counted once)
+        if labels or _seam_sides(seams):
+            raise ValueError("smoothing=inf is the least-squares quadratic, which cannot meet prescribed `slopes` "
+                             "in general: give a finite λ (any up to 1e30), or no slopes")
+        return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
     def attempt(A, b):
         """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
@@ -296,8 +308,14 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
             if not kept:
                 result = None
     q, lam, gcv = result if result is not None else attempt(A, b)
+    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)
+
+
+def _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim) -> DirectSolution:
+    """The :class:`DirectSolution` of the node parameters ``q = (z, S10, S01)`` (twists by (7))."""
     p = T @ q
     tail = q.shape[1:]
+    vector = bool(tail)
     z, sx, sy = (q[r * N:(r + 1) * N].reshape(shape + tail) for r in range(3))
     cell = p[3 * N:].reshape((m, n) + tail)
     if vector:

@@ -162,7 +162,9 @@ def test_bad_options_raise():
     with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
         smooth(x, y, z, smoothing=-1.0)
     with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
-        smooth(x, y, z, smoothing=np.inf)
+        smooth(x, y, z, smoothing=np.nan)          # (+inf is the least-squares quadratic: test_extreme.py)
+    with pytest.raises(ValueError, match="`smoothing` must be a finite float >= 0"):
+        smooth(x, y, z, smoothing=-np.inf)
     with pytest.raises(TypeError, match="`smoothing` must be None"):
         smooth(x, y, z, smoothing=True)
     with pytest.raises(TypeError, match="`smoothing` must be None"):
