@@ -216,7 +216,8 @@ from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 __all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "approximate", "smooth_scattered",
            "approximate_scattered", "grid_parameters",
            "FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
-           "RecursionRingingWarning", "ClosedGridWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS", "DERIVATIVES",
+           "RecursionRingingWarning", "ClosedGridWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS",
+           "DERIVATIVES",
            "BB_INDICES", "MONOMIAL_POWERS", "RINGING_THRESHOLD", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
            "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "ITERATIVE_FROM", "LOCAL_MAX_NODES", "check_axis",
            "check_values"]

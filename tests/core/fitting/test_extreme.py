@@ -12,7 +12,7 @@ import pytest
 import scipy.linalg as sl
 
 from trispline_core import smooth
-from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, quadratic_part, twist_map
+from trispline_core.fitting.energy import Layout, c1_rows, energy_rows, twist_map
 from trispline_core.fitting.smoothing import null_basis
 from trispline_core.fitting.smoothing_operator import Operator, value_map
 

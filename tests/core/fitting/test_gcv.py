@@ -26,7 +26,8 @@ def _uneven_data(nx, ny, seed=0, sigma=0.05):
     x = np.cumsum(np.r_[0.0, 0.6 + rng.random(nx - 1)])
     y = np.cumsum(np.r_[0.0, 0.6 + rng.random(ny - 1)])
     x, y = x / x[-1], 2 * y / y[-1]
-    f = np.sin(3 * x)[:, None] * np.cos(2 * y)[None, :] + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (y[None, :] - 1.1) ** 2) * 8)
+    f = (np.sin(3 * x)[:, None] * np.cos(2 * y)[None, :]
+         + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (y[None, :] - 1.1) ** 2) * 8))
     return x, y, f + sigma * rng.standard_normal(f.shape)
 
 
@@ -128,7 +129,8 @@ def test_local_gcv_is_close_to_the_minimiser_of_the_exact_score():
     best point a decade away)."""
     x = np.linspace(0.0, 1.0, 13)
     rng = np.random.default_rng(7)
-    f = np.sin(3 * x)[:, None] * np.cos(2 * x)[None, :] + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (x[None, :] - 0.4) ** 2) * 8)
+    f = (np.sin(3 * x)[:, None] * np.cos(2 * x)[None, :]
+         + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (x[None, :] - 0.4) ** 2) * 8))
     z = f + 0.05 * rng.standard_normal(f.shape)
     s, report = smooth(x, x, z, smoothing="auto")
     assert report.solver == "local" and report.smoothing_by == "gcv"
