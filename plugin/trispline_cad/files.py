@@ -19,6 +19,7 @@ same directory.
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
 import pathlib
@@ -137,8 +138,9 @@ def _quiet_occ():
 
 
 def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compact: bool = True) -> None:
-    """OCC's STEP writer (AP214, pcurves or not), then :func:`.stepfiles.compact_step` unless
-    ``compact`` is False (the benchmark's and the tests' 'before')."""
+    """OCC's STEP writer (AP214, pcurves or not) into memory, compacted by
+    :func:`.stepfiles.compact_step_bytes` and written to ``tmp`` once; with ``compact`` False,
+    OCC's writer straight to ``tmp`` (the benchmark's and the tests' 'before')."""
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.Interface import Interface_Static
     from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
@@ -154,11 +156,20 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
                 writer = STEPControl_Writer()
                 if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
                     raise ValueError("the STEP translator could not transfer the shape")
-                if writer.Write(str(tmp)) != IFSelect_RetDone:
+                if not compact:
+                    if writer.Write(str(tmp)) != IFSelect_RetDone:
+                        raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
+                    return
+                stream = io.BytesIO()
+                if writer.WriteStream(stream) != IFSelect_RetDone:
                     raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
-            if compact:
-                from .stepfiles import compact_step
-                compact_step(tmp, in_place=True)     # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
+                del writer
+            from .stepfiles import compact_step_bytes
+            raw = stream.getvalue()
+            del stream
+            data = compact_step_bytes(raw)       # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
+            with open(tmp, "wb") as handle:
+                handle.write(raw if data is None else data)
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)

@@ -22,7 +22,10 @@ import os
 import pathlib
 import re
 
-__all__ = ["compact_step", "MERGEABLE"]
+import numba as nb
+import numpy as np
+
+__all__ = ["compact_step", "compact_step_bytes", "MERGEABLE"]
 
 #: Entity types that are pure geometry or representation: equal text means equal meaning.
 MERGEABLE = frozenset({
@@ -67,24 +70,61 @@ def compact_step(path: str | os.PathLike, *, in_place: bool = False) -> tuple[in
     ``in_place`` overwritten where it is (for a staging file that nobody reads yet, so
     that no second scratch file can be left behind by a kill).  A file
     this function does not recognise as one ``DATA`` section of ``#n = ...;``
-    entities is left as it is.
+    entities is left as it is.  :func:`compact_step_bytes` does the same to a file's
+    bytes in memory (the one pass of :func:`trispline_cad.files.export`).
     """
     path = pathlib.Path(path)
-    text = path.read_text(encoding="latin-1")
-    before = len(text.encode("latin-1"))
+    raw = path.read_bytes()
+    before = len(raw)
+    compact = compact_step_bytes(raw)
+    del raw
+    if compact is None:
+        return before, before
+    tmp = path if in_place else path.with_name(path.name + ".compact")
+    with open(tmp, "wb") as out:
+        out.write(compact)
+    if not in_place:
+        os.replace(tmp, path)
+    return before, path.stat().st_size
+
+
+def compact_step_bytes(raw: bytes) -> bytes | None:
+    """The compacted bytes of the STEP file ``raw`` (see :func:`compact_step`), or None if ``raw``
+    is not recognised as one ``DATA`` section of ``#n = ...;`` entities.
+
+    Compiled (:func:`_scan`, :func:`_merge`): 84 MB of OCC's output at 100 × 100 exact cells
+    in well under a second where the regular expressions of :func:`_compact_text` took
+    about 10 s.  A file outside what the compiled path handles exactly (non-ASCII
+    whitespace, an unterminated string, a dangling or repeated entity number, ...) goes
+    through :func:`_compact_text`, which gives the same bytes wherever both apply.
+    """
+    head, sep, rest = raw.partition(b"\nDATA;")
+    data, sep2, tail = rest.partition(b"\nENDSEC;")
+    if not sep or not sep2:
+        return None
+    fast = _compact_data(data)
+    if fast is None:
+        text = _compact_text(raw.decode("latin-1"))
+        return None if text is None else text.encode("latin-1")
+    return b"".join((head, b"\nDATA;\n", fast, b"ENDSEC;", tail))
+
+
+def _compact_text(text: str) -> str | None:
+    """:func:`compact_step_bytes` by regular expressions, on the file's text (latin-1): the
+    reference of the compiled path, and its fallback."""
     head, sep, rest = text.partition("\nDATA;")
     del text
     data, sep2, tail = rest.partition("\nENDSEC;")
     del rest
     if not sep or not sep2:
-        return before, before
+        return None
     bodies: dict[int, str] = {}
     order: list[int] = []
     start = 0
     for end in _ends(data):
         match = _ENTITY.match(data, start, end)
         if match is None:
-            return before, before
+            return None
         ident = int(match.group(1))
         bodies[ident] = _normalised(data[match.end():end])
         order.append(ident)
@@ -112,17 +152,13 @@ def compact_step(path: str | os.PathLike, *, in_place: bool = False) -> tuple[in
 
     for ident in order:
         resolve(ident)
-    tmp = path if in_place else path.with_name(path.name + ".compact")
-    with open(tmp, "w", encoding="latin-1", newline="\n") as out:
-        out.write(head + "\nDATA;\n")
-        for ident in order:
-            if canonical[ident] == ident:
-                body = bodies[ident]
-                out.write(f"#{ident}={body if _mergeable(body) else _rewrite(body, resolve)};\n")
-        out.write("ENDSEC;" + tail)
-    if not in_place:
-        os.replace(tmp, path)
-    return before, path.stat().st_size
+    out = [head, "\nDATA;\n"]
+    for ident in order:
+        if canonical[ident] == ident:
+            body = bodies[ident]
+            out.append(f"#{ident}={body if _mergeable(body) else _rewrite(body, resolve)};\n")
+    out.append("ENDSEC;" + tail)
+    return "".join(out)
 
 
 def _ends(data: str):
@@ -139,3 +175,327 @@ def _rewrite(body: str, resolve) -> str:
     if _plain(body):
         return _REF.sub(lambda m: f"#{resolve(int(m.group(1)))}", body)
     return _TOKEN.sub(lambda m: m.group(0) if m.group(2) is None else f"#{resolve(int(m.group(2)))}", body)
+
+
+# --------------------------------------------------------------------------- the compiled path
+#
+# The same algorithm as _compact_text on the DATA section's bytes, in two kernels: _scan
+# splits the entities (``#n = body;``), normalises their bodies (no whitespace outside
+# strings) and finds their references; _merge resolves the geometry depth first in the
+# order _compact_text's recursion does (so that the first of equal texts is the same one),
+# merges equal texts through a hash table (compared byte for byte) and writes the section.
+# Either returns a negative status where _compact_text would not run the same way; then
+# that is used.
+
+_WS = np.zeros(256, np.bool_)
+_WS[[0x20, 0x09, 0x0D, 0x0A]] = True                          # what both paths remove
+_EXOTIC = np.zeros(256, np.bool_)                           # Python's \s beyond ASCII's: fall back
+_EXOTIC[[0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0]] = True
+_TYPECHAR = np.zeros(256, np.bool_)                         # [A-Z_0-9]
+_TYPECHAR[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZ_0123456789"]] = True
+_NAMES = sorted(MERGEABLE)
+_NAME_TABLE = np.zeros((len(_NAMES), max(map(len, _NAMES))), np.uint8)
+_NAME_LENGTHS = np.array([len(n) for n in _NAMES], np.int64)
+for _i, _n in enumerate(_NAMES):
+    _NAME_TABLE[_i, :len(_n)] = np.frombuffer(_n.encode(), np.uint8)
+_QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("(")
+
+
+@nb.njit(cache=True, nogil=True)
+def _scan(data, ws, exotic, typechar, names, name_lengths):
+    """Entities of ``data``: (status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
+    count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex instance (decided by the caller)."""
+    n = data.size
+    norm = np.empty(n, np.uint8)
+    cap = n // 4 + 16
+    idents = np.empty(cap, np.int64)
+    starts = np.empty(cap, np.int64)
+    ends = np.empty(cap, np.int64)
+    kinds = np.zeros(cap, np.uint8)
+    ref_first = np.empty(cap + 1, np.int64)
+    rcap = n // 2 + 16
+    ref_pos = np.empty(rcap, np.int64)
+    ref_len = np.empty(rcap, np.int64)
+    ref_val = np.empty(rcap, np.int64)
+    count = 0
+    refs = 0
+    m = 0
+    pos = 0
+    empty = (np.int64(0), norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
+             np.int64(0), np.int64(0), np.int64(0))
+    for i in range(n):
+        if exotic[data[i]]:
+            return (np.int64(-1),) + empty[1:]
+    while True:
+        while pos < n and ws[data[pos]]:
+            pos += 1
+        if pos == n:
+            break
+        # the header: '#', digits, whitespace, '=', whitespace (as _ENTITY)
+        if data[pos] != _HASH:
+            return (np.int64(-2),) + empty[1:]
+        pos += 1
+        ident = 0
+        digits = 0
+        while pos < n and 48 <= data[pos] <= 57:
+            ident = ident * 10 + (data[pos] - 48)
+            digits += 1
+            pos += 1
+            if digits > 12:
+                return (np.int64(-3),) + empty[1:]
+        if digits == 0:
+            return (np.int64(-2),) + empty[1:]
+        while pos < n and ws[data[pos]]:
+            pos += 1
+        if pos == n or data[pos] != _EQ:
+            return (np.int64(-2),) + empty[1:]
+        pos += 1
+        while pos < n and ws[data[pos]]:
+            pos += 1
+        # the body, up to the ';' outside strings that whitespace and '#' or the end follow (as _END)
+        start = m
+        quoted = False
+        closed = False
+        while pos < n:
+            c = data[pos]
+            if quoted:
+                norm[m] = c
+                m += 1
+                if c == _QUOTE:
+                    quoted = False
+                pos += 1
+                continue
+            if c == _QUOTE:
+                quoted = True
+                norm[m] = c
+                m += 1
+                pos += 1
+                continue
+            if ws[c]:
+                pos += 1
+                continue
+            if c == _SEMI:
+                look = pos + 1
+                while look < n and ws[data[look]]:
+                    look += 1
+                if look == n or data[look] == _HASH:
+                    pos += 1
+                    closed = True
+                    break
+            norm[m] = c
+            m += 1
+            pos += 1
+        if not closed:                                  # an unterminated string or entity
+            return (np.int64(-4),) + empty[1:]
+        if count == cap:
+            return (np.int64(-5),) + empty[1:]
+        idents[count] = ident
+        starts[count] = start
+        ends[count] = m
+        ref_first[count] = refs
+        # references in the normalised body (as _REF / _TOKEN)
+        quoted = False
+        k = start
+        while k < m:
+            c = norm[k]
+            if c == _QUOTE:
+                quoted = not quoted
+                k += 1
+                continue
+            if not quoted and c == _HASH and k + 1 < m and 48 <= norm[k + 1] <= 57:
+                j = k + 1
+                value = 0
+                while j < m and 48 <= norm[j] <= 57:
+                    value = value * 10 + (norm[j] - 48)
+                    j += 1
+                    if j - k > 13:
+                        return (np.int64(-3),) + empty[1:]
+                if refs == rcap:
+                    return (np.int64(-5),) + empty[1:]
+                ref_pos[refs] = k
+                ref_len[refs] = j - k
+                ref_val[refs] = value
+                refs += 1
+                k = j
+                continue
+            k += 1
+        # the kind (as _mergeable): a complex instance, or the leading [A-Z_0-9]+ among the names
+        if start < m and norm[start] == _OPEN:
+            kinds[count] = 2
+        else:
+            t = start
+            while t < m and typechar[norm[t]]:
+                t += 1
+            length = t - start
+            for a in range(names.shape[0]):
+                if name_lengths[a] == length:
+                    same = True
+                    for b in range(length):
+                        if names[a, b] != norm[start + b]:
+                            same = False
+                            break
+                    if same:
+                        kinds[count] = 1
+                        break
+        count += 1
+    ref_first[count] = refs
+    return (np.int64(0), norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
+            np.int64(count), np.int64(refs), np.int64(m))
+
+
+@nb.njit(cache=True, nogil=True)
+def _put_int(out, o, value):
+    """Write ``value`` (≥ 0) in decimal at ``out[o:]``; return the new end."""
+    digits = 1
+    v = value
+    while v >= 10:
+        v //= 10
+        digits += 1
+    for d in range(digits):
+        out[o + digits - 1 - d] = 48 + value % 10
+        value //= 10
+    return o + digits
+
+
+@nb.njit(cache=True, nogil=True)
+def _body(out, o, norm, s, e, r0, r1, ref_pos, ref_len, ref_val, canon, index):
+    """Write the body ``norm[s:e]`` with its references replaced by their representatives."""
+    p = s
+    for r in range(r0, r1):
+        q = ref_pos[r]
+        out[o:o + q - p] = norm[p:q]
+        o += q - p
+        out[o] = _HASH
+        o = _put_int(out, o + 1, canon[index[ref_val[r]]])
+        p = q + ref_len[r]
+    out[o:o + e - p] = norm[p:e]
+    return o + e - p
+
+
+@nb.njit(cache=True, nogil=True)
+def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size):
+    """The compacted DATA section (status, bytes, length); status < 0: a dangling or repeated number."""
+    top = 0
+    for e in range(count):
+        top = max(top, idents[e])
+    for r in range(refs):
+        top = max(top, ref_val[r])
+    if top > 4 * count + (1 << 20):                 # sparse numbers: the dictionaries of _compact_text
+        return np.int64(-8), norm[:0], np.int64(0)
+    index = np.full(top + 1, -1, np.int64)
+    for e in range(count):
+        if index[idents[e]] >= 0:
+            return np.int64(-6), norm[:0], np.int64(0)
+        index[idents[e]] = e
+    for r in range(refs):
+        if index[ref_val[r]] < 0:
+            return np.int64(-7), norm[:0], np.int64(0)
+    # room for every body, its '#n=' and ';\n', and references that grow to 13 digits
+    room = size + count * 16 + refs * 14 + 16
+    keys = np.empty(room, np.uint8)
+    key_start = np.zeros(count, np.int64)
+    key_end = np.zeros(count, np.int64)
+    canon = idents.copy()
+    state = np.zeros(count, np.uint8)               # 0 new, 1 being resolved, 2 resolved
+    width = 1
+    while width < 2 * count + 2:
+        width *= 2
+    table = np.full(width, -1, np.int64)
+    hashes = np.zeros(count, np.uint64)
+    stack = np.empty(count + 1, np.int64)
+    cursor = np.empty(count + 1, np.int64)
+    o = 0
+    for first in range(count):
+        if state[first] != 0:
+            continue
+        if kinds[first] != 1:
+            state[first] = 2
+            continue
+        depth = 0
+        stack[0] = first
+        cursor[0] = ref_first[first]
+        state[first] = 1
+        while depth >= 0:
+            t = stack[depth]
+            c = cursor[depth]
+            if c < ref_first[t + 1]:
+                cursor[depth] = c + 1
+                j = index[ref_val[c]]
+                if state[j] == 0:
+                    if kinds[j] == 1:
+                        depth += 1
+                        stack[depth] = j
+                        cursor[depth] = ref_first[j]
+                        state[j] = 1
+                    else:
+                        state[j] = 2
+                continue
+            # every reference resolved: the key, then the first entity with the same key
+            k0 = o
+            o = _body(keys, o, norm, starts[t], ends[t], ref_first[t], ref_first[t + 1],
+                      ref_pos, ref_len, ref_val, canon, index)
+            h = np.uint64(14695981039346656037)
+            for b in range(k0, o):
+                h = (h ^ np.uint64(keys[b])) * np.uint64(1099511628211)
+            slot = np.int64(h & np.uint64(width - 1))
+            rep = -1
+            while table[slot] >= 0:
+                other = table[slot]
+                if hashes[other] == h and key_end[other] - key_start[other] == o - k0:
+                    same = True
+                    a0 = key_start[other]
+                    for b in range(o - k0):
+                        if keys[a0 + b] != keys[k0 + b]:
+                            same = False
+                            break
+                    if same:
+                        rep = other
+                        break
+                slot = (slot + 1) & (width - 1)
+            if rep >= 0:
+                canon[t] = idents[rep]
+                o = k0                                # the key is not kept
+            else:
+                table[slot] = t
+                hashes[t] = h
+                key_start[t] = k0
+                key_end[t] = o
+            state[t] = 2
+            depth -= 1
+    out = np.empty(room, np.uint8)
+    w = 0
+    for e in range(count):
+        if canon[e] != idents[e]:
+            continue
+        out[w] = _HASH
+        w = _put_int(out, w + 1, idents[e])
+        out[w] = _EQ
+        w += 1
+        if kinds[e] == 1:
+            length = key_end[e] - key_start[e]
+            out[w:w + length] = keys[key_start[e]:key_end[e]]
+            w += length
+        else:
+            w = _body(out, w, norm, starts[e], ends[e], ref_first[e], ref_first[e + 1],
+                      ref_pos, ref_len, ref_val, canon, index)
+        out[w] = _SEMI
+        out[w + 1] = 10
+        w += 2
+    return np.int64(0), out, np.int64(w)
+
+
+def _compact_data(data: bytes) -> bytes | None:
+    """The compacted DATA section (what follows ``DATA;`` up to ``ENDSEC;``), or None: use _compact_text."""
+    array = np.frombuffer(data, np.uint8)
+    status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = \
+        _scan(array, _WS, _EXOTIC, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
+    if status < 0:
+        return None
+    for e in np.flatnonzero(kinds[:count] == 2).tolist():     # complex instances: the 2-D context only
+        body = norm[starts[e]:ends[e]].tobytes()
+        kinds[e] = b"PARAMETRIC_REPRESENTATION_CONTEXT" in body and b"GLOBAL_UNCERTAINTY" not in body
+    status, out, length = _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
+                                 count, refs, size)
+    if status < 0:
+        return None
+    return out[:length].tobytes()
