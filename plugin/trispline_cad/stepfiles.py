@@ -98,15 +98,16 @@ def compact_step_bytes(raw: bytes) -> bytes | None:
     whitespace, an unterminated string, a dangling or repeated entity number, ...) goes
     through :func:`_compact_text`, which gives the same bytes wherever both apply.
     """
-    head, sep, rest = raw.partition(b"\nDATA;")
-    data, sep2, tail = rest.partition(b"\nENDSEC;")
-    if not sep or not sep2:
+    begin = raw.find(b"\nDATA;")
+    end = raw.find(b"\nENDSEC;", begin + 6) if begin >= 0 else -1
+    if end < 0:
         return None
-    fast = _compact_data(data)
+    fast = _compact_data(raw, begin + 6, end)
     if fast is None:
         text = _compact_text(raw.decode("latin-1"))
         return None if text is None else text.encode("latin-1")
-    return b"".join((head, b"\nDATA;\n", fast, b"ENDSEC;", tail))
+    view = memoryview(raw)
+    return b"".join((view[:begin], b"\nDATA;\n", fast, view[end + 1:]))
 
 
 def _compact_text(text: str) -> str | None:
@@ -189,8 +190,7 @@ def _rewrite(body: str, resolve) -> str:
 
 _WS = np.zeros(256, np.bool_)
 _WS[[0x20, 0x09, 0x0D, 0x0A]] = True                          # what both paths remove
-_EXOTIC = np.zeros(256, np.bool_)                           # Python's \s beyond ASCII's: fall back
-_EXOTIC[[0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0]] = True
+_EXOTIC = [bytes([c]) for c in (0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0)]   # Python's \s beyond ASCII's
 _TYPECHAR = np.zeros(256, np.bool_)                         # [A-Z_0-9]
 _TYPECHAR[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZ_0123456789"]] = True
 _NAMES = sorted(MERGEABLE)
@@ -202,7 +202,7 @@ _QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("
 
 
 @nb.njit(cache=True, nogil=True)
-def _scan(data, ws, exotic, typechar, names, name_lengths):
+def _scan(data, ws, typechar, names, name_lengths):
     """Entities of ``data``: (status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
     count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex instance (decided by the caller)."""
     n = data.size
@@ -223,9 +223,6 @@ def _scan(data, ws, exotic, typechar, names, name_lengths):
     pos = 0
     empty = (np.int64(0), norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
              np.int64(0), np.int64(0), np.int64(0))
-    for i in range(n):
-        if exotic[data[i]]:
-            return (np.int64(-1),) + empty[1:]
     while True:
         while pos < n and ws[data[pos]]:
             pos += 1
@@ -484,11 +481,14 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
     return np.int64(0), out, np.int64(w)
 
 
-def _compact_data(data: bytes) -> bytes | None:
-    """The compacted DATA section (what follows ``DATA;`` up to ``ENDSEC;``), or None: use _compact_text."""
-    array = np.frombuffer(data, np.uint8)
+def _compact_data(raw: bytes, begin: int, end: int) -> bytes | None:
+    """The compacted DATA section ``raw[begin:end]`` (what follows ``DATA;`` up to ``ENDSEC;``), or None:
+    use _compact_text."""
+    if any(raw.find(c, begin, end) >= 0 for c in _EXOTIC):
+        return None
+    array = np.frombuffer(raw, np.uint8)[begin:end]
     status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = \
-        _scan(array, _WS, _EXOTIC, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
+        _scan(array, _WS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
     if status < 0:
         return None
     for e in np.flatnonzero(kinds[:count] == 2).tolist():     # complex instances: the 2-D context only
