@@ -1,7 +1,7 @@
 """Build times of the OCC B-reps of a TriSpline, next to CadQuery's own spline approximation.
 
 Run: ``python benchmarks/bench_occ.py [--sizes 20 50 100] [--tolerance 1e-3] [--check] [--booleans 100]
-[--thicken 20]``
+[--thicken 20] [--step 100]``
 
 For each grid of ``N × N`` cells (random nonuniform spacing, smooth data with
 exact boundary derivatives) it times
@@ -32,6 +32,13 @@ CadQuery ``Workplane.cut`` (``clean=True``, the default, and ``clean=False``),
 removed volumes (they agree).  ``--thicken N`` (default 20, 0 skips) times
 :func:`trispline_cad.thicken` and OCC's own ``MakeThickSolid`` on the README dome
 trimmed by an elliptic cylinder (where OCC's result is wrong).
+
+``--step N`` (default 100, 0 skips) splits the compact STEP write of the exact ``N × N``
+solid (issue 23, item 6) into OCC's transfer, OCC's write and the compaction, for the
+two-pass path (OCC writes the file, the regular-expression compaction reads it back and
+rewrites it: what ``export`` did before) and the one pass of ``export`` now (OCC writes
+into memory, :func:`trispline_cad.stepfiles.compact_step_bytes` compacts it, the file is
+written once), wall and CPU seconds, with the ratio and whether the bytes agree.
 """
 
 from __future__ import annotations
@@ -228,6 +235,84 @@ def thickening(cells: int) -> None:
           f"valid={BRepCheck_Analyzer(sheet).IsValid()}  volume {_volume(sheet):.1f}, offset deviation {dev:.1e}")
 
 
+def _step_paths(solid, folder):
+    """Both STEP paths on ``solid``, step by step: {path: [(step, wall s, cpu s), ...]}, and the two files' bytes."""
+    import io
+    import re
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
+    from trispline_cad.files import _quiet_occ
+    from trispline_cad.stepfiles import _compact_text, compact_step_bytes
+
+    STEPControl_Controller.Init_s()
+    Interface_Static.SetCVal_s("write.step.schema", "AP214IS")        # as files._write_step
+    Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)
+    compact_step_bytes(b"ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.));\nENDSEC;\n")   # compiled (cached)
+    steps, files = {}, {}
+    for name in ("two passes (before)", "one pass (export now)"):
+        out, rows = folder / f"split_{len(files)}.step", []
+        with _quiet_occ():
+            writer, t = timed(lambda: STEPControl_Writer())
+            _, t = timed(writer.Transfer, solid, STEPControl_AsIs)
+            rows.append(("OCC transfer", t, timed.cpu))
+            if name.startswith("two"):
+                _, t = timed(writer.Write, str(out))
+                rows.append(("OCC write (file)", t, timed.cpu))
+            else:
+                stream = io.BytesIO()
+                _, t = timed(writer.WriteStream, stream)
+                rows.append(("OCC write (memory)", t, timed.cpu))
+        if name.startswith("two"):
+            def compact():
+                text = _compact_text(out.read_text(encoding="latin-1"))
+                with open(out, "w", encoding="latin-1", newline="\n") as handle:
+                    handle.write(text)
+            _, t = timed(compact)
+            rows.append(("read, compact, rewrite", t, timed.cpu))
+        else:
+            def compact():
+                data = compact_step_bytes(stream.getvalue())
+                with open(out, "wb") as handle:
+                    handle.write(data)
+            _, t = timed(compact)
+            rows.append(("compact, write once", t, timed.cpu))
+        steps[name] = rows
+        stamp = re.compile(rb"'\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d'|(?<=STEP translator )[\d.]+ \d+")
+        files[name] = stamp.sub(b"", out.read_bytes())
+        out.unlink()
+    return steps, files
+
+
+def step_split(size: int) -> None:
+    """The compact STEP write of the exact ``size²`` solid, step by step: two passes against one (issue 23.6)."""
+    import tempfile
+    from pathlib import Path
+    from trispline_cad.brep import make_solid
+
+    spline = make_data(size)
+    solid = make_solid(spline, float(spline.z.min()) - 5.0)
+    folder = Path(tempfile.mkdtemp(prefix="bench_step_"))
+    try:
+        steps, files = _step_paths(solid, folder)
+    finally:
+        for path in folder.iterdir():
+            path.unlink()
+        folder.rmdir()
+    (old, old_rows), (new, new_rows) = steps.items()
+    print(f"\ncompact STEP of the exact {size}x{size} solid ({2 * size * size + 5} faces, pcurves): "
+          f"{len(files[new]) / 1e6:.1f} MB, same bytes: {files[old] == files[new]} (time stamp masked)")
+    print("before: OCC writes the file, the regex compaction reads it back and rewrites it; "
+          "now: OCC writes into memory, compact_step_bytes, one write")
+    print(f"{'step':<12} | {'before wall':>11} | {'before cpu':>10} | {'now wall':>8} | {'now cpu':>7} | cpu now/before")
+    for label, (_, wa, ca), (_, wb, cb) in zip(("transfer", "write", "compaction"), old_rows, new_rows):
+        print(f"{label:<12} | {wa:>11.2f} | {ca:>10.2f} | {wb:>8.2f} | {cb:>7.2f} | {cb / ca:.2f}")
+    wo, co = sum(r[1] for r in old_rows), sum(r[2] for r in old_rows)
+    wn, cn = sum(r[1] for r in new_rows), sum(r[2] for r in new_rows)
+    occ = sum(r[2] for r in new_rows[:2])
+    print(f"{'total':<12} | {wo:>11.2f} | {co:>10.2f} | {wn:>8.2f} | {cn:>7.2f} | {cn / co:.2f} "
+          f"(wall {wn / wo:.2f}); now / OCC's transfer + write alone (cpu): {cn / occ:.2f}")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[20, 50, 100])
@@ -235,6 +320,7 @@ def main(argv=None) -> None:
     parser.add_argument("--check", action="store_true", help="also time BRepCheck on the exact solid")
     parser.add_argument("--booleans", type=int, default=100, help="cells per side of the boolean test (0: skip)")
     parser.add_argument("--thicken", type=int, default=20, help="cells per side of the hollowing test (0: skip)")
+    parser.add_argument("--step", type=int, default=100, help="cells per side of the STEP write split (0: skip)")
     args = parser.parse_args(argv)
 
     from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
@@ -281,6 +367,8 @@ def main(argv=None) -> None:
         booleans(args.booleans)
     if args.thicken:
         thickening(args.thicken)
+    if args.step:
+        step_split(args.step)
 
 
 if __name__ == "__main__":
