@@ -170,6 +170,9 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
             data = compact_step_bytes(raw)       # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
             with open(tmp, "wb") as handle:
                 handle.write(raw if data is None else data)
+        if compact:
+            from .stepfiles import load_kernels
+            load_kernels()                       # here, not once in every forked child
         run_isolated(write)                      # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)

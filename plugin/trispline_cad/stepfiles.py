@@ -25,7 +25,7 @@ import re
 import numba as nb
 import numpy as np
 
-__all__ = ["compact_step", "compact_step_bytes", "MERGEABLE"]
+__all__ = ["compact_step", "compact_step_bytes", "load_kernels", "MERGEABLE"]
 
 #: Entity types that are pure geometry or representation: equal text means equal meaning.
 MERGEABLE = frozenset({
@@ -190,6 +190,10 @@ def _rewrite(body: str, resolve) -> str:
 
 _WS = np.zeros(256, np.bool_)
 _WS[[0x20, 0x09, 0x0D, 0x0A]] = True                          # what both paths remove
+_CLASS = np.zeros(256, np.uint8)                            # 1 space, 2 quote, 3 ';', 4 digit, 5 '#'
+_CLASS[_WS] = 1
+_CLASS[ord("'")], _CLASS[ord(";")], _CLASS[ord("#")] = 2, 3, 5
+_CLASS[ord("0"):ord("9") + 1] = 4
 _EXOTIC = [bytes([c]) for c in (0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0)]   # Python's \s beyond ASCII's
 _TYPECHAR = np.zeros(256, np.bool_)                         # [A-Z_0-9]
 _TYPECHAR[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZ_0123456789"]] = True
@@ -202,7 +206,7 @@ _QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("
 
 
 @nb.njit(cache=True, nogil=True)
-def _scan(data, ws, typechar, names, name_lengths):
+def _scan(data, ws, cls, typechar, names, name_lengths):
     """Entities of ``data``: (status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
     count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex instance (decided by the caller)."""
     n = data.size
@@ -249,73 +253,70 @@ def _scan(data, ws, typechar, names, name_lengths):
         pos += 1
         while pos < n and ws[data[pos]]:
             pos += 1
-        # the body, up to the ';' outside strings that whitespace and '#' or the end follow (as _END)
+        # the body, up to the ';' outside strings that whitespace and '#' or the end follow (as _END),
+        # without whitespace outside strings, and its references '#' digits (as _REF / _TOKEN) on the way
         start = m
+        if count == cap:
+            return (np.int64(-5),) + empty[1:]
+        ref_first[count] = refs
         quoted = False
         closed = False
+        hash_at = -1                                    # the '#' of a reference being read, in norm
+        value = 0
         while pos < n:
             c = data[pos]
+            pos += 1
             if quoted:
                 norm[m] = c
                 m += 1
                 if c == _QUOTE:
                     quoted = False
-                pos += 1
                 continue
-            if c == _QUOTE:
-                quoted = True
-                norm[m] = c
-                m += 1
-                pos += 1
+            k = cls[c]
+            if k == 1:                                  # whitespace: dropped, a reference goes on
                 continue
-            if ws[c]:
-                pos += 1
-                continue
-            if c == _SEMI:
-                look = pos + 1
+            if hash_at >= 0:
+                if k == 4:                              # a digit of the reference
+                    value = value * 10 + (c - 48)
+                    norm[m] = c
+                    m += 1
+                    if m - hash_at > 13:
+                        return (np.int64(-3),) + empty[1:]
+                    continue
+                if m - hash_at > 1:                     # '#' and digits: a reference
+                    if refs == rcap:
+                        return (np.int64(-5),) + empty[1:]
+                    ref_pos[refs] = hash_at
+                    ref_len[refs] = m - hash_at
+                    ref_val[refs] = value
+                    refs += 1
+                hash_at = -1
+            if k == 3:                                  # ';'
+                look = pos
                 while look < n and ws[data[look]]:
                     look += 1
                 if look == n or data[look] == _HASH:
-                    pos += 1
                     closed = True
                     break
+            elif k == 2:
+                quoted = True
+            elif k == 5:
+                hash_at = m
+                value = 0
             norm[m] = c
             m += 1
-            pos += 1
+        if hash_at >= 0 and m - hash_at > 1:
+            if refs == rcap:
+                return (np.int64(-5),) + empty[1:]
+            ref_pos[refs] = hash_at
+            ref_len[refs] = m - hash_at
+            ref_val[refs] = value
+            refs += 1
         if not closed:                                  # an unterminated string or entity
             return (np.int64(-4),) + empty[1:]
-        if count == cap:
-            return (np.int64(-5),) + empty[1:]
         idents[count] = ident
         starts[count] = start
         ends[count] = m
-        ref_first[count] = refs
-        # references in the normalised body (as _REF / _TOKEN)
-        quoted = False
-        k = start
-        while k < m:
-            c = norm[k]
-            if c == _QUOTE:
-                quoted = not quoted
-                k += 1
-                continue
-            if not quoted and c == _HASH and k + 1 < m and 48 <= norm[k + 1] <= 57:
-                j = k + 1
-                value = 0
-                while j < m and 48 <= norm[j] <= 57:
-                    value = value * 10 + (norm[j] - 48)
-                    j += 1
-                    if j - k > 13:
-                        return (np.int64(-3),) + empty[1:]
-                if refs == rcap:
-                    return (np.int64(-5),) + empty[1:]
-                ref_pos[refs] = k
-                ref_len[refs] = j - k
-                ref_val[refs] = value
-                refs += 1
-                k = j
-                continue
-            k += 1
         # the kind (as _mergeable): a complex instance, or the leading [A-Z_0-9]+ among the names
         if start < m and norm[start] == _OPEN:
             kinds[count] = 2
@@ -340,7 +341,7 @@ def _scan(data, ws, typechar, names, name_lengths):
             np.int64(count), np.int64(refs), np.int64(m))
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def _put_int(out, o, value):
     """Write ``value`` (≥ 0) in decimal at ``out[o:]``; return the new end."""
     digits = 1
@@ -354,19 +355,24 @@ def _put_int(out, o, value):
     return o + digits
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, inline="always")
 def _body(out, o, norm, s, e, r0, r1, ref_pos, ref_len, ref_val, canon, index):
     """Write the body ``norm[s:e]`` with its references replaced by their representatives."""
     p = s
     for r in range(r0, r1):
         q = ref_pos[r]
-        out[o:o + q - p] = norm[p:q]
-        o += q - p
+        while p < q:                                    # byte loops: the pieces are short
+            out[o] = norm[p]
+            o += 1
+            p += 1
         out[o] = _HASH
         o = _put_int(out, o + 1, canon[index[ref_val[r]]])
         p = q + ref_len[r]
-    out[o:o + e - p] = norm[p:e]
-    return o + e - p
+    while p < e:
+        out[o] = norm[p]
+        o += 1
+        p += 1
+    return o
 
 
 @nb.njit(cache=True, nogil=True)
@@ -397,8 +403,7 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
     width = 1
     while width < 2 * count + 2:
         width *= 2
-    table = np.full(width, -1, np.int64)
-    hashes = np.zeros(count, np.uint64)
+    table = np.full(2 * width, -1, np.int64)         # per slot: the key's hash, then its entity (one cache line)
     stack = np.empty(count + 1, np.int64)
     cursor = np.empty(count + 1, np.int64)
     o = 0
@@ -434,11 +439,12 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
             h = np.uint64(14695981039346656037)
             for b in range(k0, o):
                 h = (h ^ np.uint64(keys[b])) * np.uint64(1099511628211)
+            hk = np.int64(h >> np.uint64(1))              # ≥ 0: -1 marks an empty slot
             slot = np.int64(h & np.uint64(width - 1))
             rep = -1
-            while table[slot] >= 0:
-                other = table[slot]
-                if hashes[other] == h and key_end[other] - key_start[other] == o - k0:
+            while table[2 * slot + 1] >= 0:
+                other = table[2 * slot + 1]
+                if table[2 * slot] == hk and key_end[other] - key_start[other] == o - k0:
                     same = True
                     a0 = key_start[other]
                     for b in range(o - k0):
@@ -453,8 +459,8 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
                 canon[t] = idents[rep]
                 o = k0                                # the key is not kept
             else:
-                table[slot] = t
-                hashes[t] = h
+                table[2 * slot] = hk
+                table[2 * slot + 1] = t
                 key_start[t] = k0
                 key_end[t] = o
             state[t] = 2
@@ -469,9 +475,9 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
         out[w] = _EQ
         w += 1
         if kinds[e] == 1:
-            length = key_end[e] - key_start[e]
-            out[w:w + length] = keys[key_start[e]:key_end[e]]
-            w += length
+            for b in range(key_start[e], key_end[e]):
+                out[w] = keys[b]
+                w += 1
         else:
             w = _body(out, w, norm, starts[e], ends[e], ref_first[e], ref_first[e + 1],
                       ref_pos, ref_len, ref_val, canon, index)
@@ -488,7 +494,7 @@ def _compact_data(raw: bytes, begin: int, end: int) -> bytes | None:
         return None
     array = np.frombuffer(raw, np.uint8)[begin:end]
     status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = \
-        _scan(array, _WS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
+        _scan(array, _WS, _CLASS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
     if status < 0:
         return None
     for e in np.flatnonzero(kinds[:count] == 2).tolist():     # complex instances: the 2-D context only
@@ -499,3 +505,10 @@ def _compact_data(raw: bytes, begin: int, end: int) -> bytes | None:
     if status < 0:
         return None
     return out[:length].tobytes()
+
+
+def load_kernels() -> None:
+    """Load (or compile, the first time on a machine) the compiled path: about 0.3 s once a process.
+    :func:`trispline_cad.files.export` calls it before it forks a writer, so that every
+    write's child has them already."""
+    _compact_data(b"\n#1=CARTESIAN_POINT('',(0.));", 0, 29)
