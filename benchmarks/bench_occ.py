@@ -239,6 +239,7 @@ def _step_paths(solid, folder):
     """Both STEP paths on ``solid``, step by step: {path: [(step, wall s, cpu s), ...]}, and the two files' bytes."""
     import io
     import re
+
     from OCP.Interface import Interface_Static
     from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
     from trispline_cad.files import _quiet_occ
@@ -287,6 +288,7 @@ def step_split(size: int) -> None:
     """The compact STEP write of the exact ``size²`` solid, step by step: two passes against one (issue 23.6)."""
     import tempfile
     from pathlib import Path
+
     from trispline_cad.brep import make_solid
 
     spline = make_data(size)
@@ -303,7 +305,8 @@ def step_split(size: int) -> None:
           f"{len(files[new]) / 1e6:.1f} MB, same bytes: {files[old] == files[new]} (time stamp masked)")
     print("before: OCC writes the file, the regex compaction reads it back and rewrites it; "
           "now: OCC writes into memory, compact_step_bytes, one write")
-    print(f"{'step':<12} | {'before wall':>11} | {'before cpu':>10} | {'now wall':>8} | {'now cpu':>7} | cpu now/before")
+    print(f"{'step':<12} | {'before wall':>11} | {'before cpu':>10} | {'now wall':>8} | {'now cpu':>7} "
+          "| cpu now/before")
     for label, (_, wa, ca), (_, wb, cb) in zip(("transfer", "write", "compaction"), old_rows, new_rows):
         print(f"{label:<12} | {wa:>11.2f} | {ca:>10.2f} | {wb:>8.2f} | {cb:>7.2f} | {cb / ca:.2f}")
     wo, co = sum(r[1] for r in old_rows), sum(r[2] for r in old_rows)

@@ -14,6 +14,11 @@ every use (STEP Part 21 allows any instance to be referenced many times); then
 the entities are renumbered and written one per line without spaces.  Topology
 (vertices, edges, loops, faces, shells) is never merged, and numbers are kept
 digit for digit, so the model read back is the same B-rep.
+:func:`compact_step_bytes` does it to the bytes OCC's writer leaves in memory, so that
+:func:`trispline_cad.files.export` writes a STEP file once (issue 23, item 6): compiled,
+0.14× the CPU time of the regular expressions it replaces at 100 × 100 exact cells
+(``benchmarks/bench_occ.py --step 100``), with the same bytes; those regular expressions
+(:func:`_compact_text`) stay as its reference and its fallback for files it does not handle.
 """
 
 from __future__ import annotations
