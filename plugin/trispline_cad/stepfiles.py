@@ -211,18 +211,19 @@ _QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("
 
 
 @nb.njit(cache=True, nogil=True)
-def _scan(data, ws, cls, typechar, names, name_lengths):
-    """Entities of ``data``: (status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
-    count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex instance (decided by the caller)."""
+def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
+    """Entities of ``data`` (holding ``hashes`` '#'): (status, norm, idents, starts, ends, kinds, ref_first,
+    ref_pos, ref_len, ref_val, count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex
+    instance (decided by the caller)."""
     n = data.size
     norm = np.empty(n, np.uint8)
-    cap = n // 4 + 16
+    cap = hashes + 1                                   # every entity and every reference has its '#'
     idents = np.empty(cap, np.int64)
     starts = np.empty(cap, np.int64)
     ends = np.empty(cap, np.int64)
     kinds = np.zeros(cap, np.uint8)
     ref_first = np.empty(cap + 1, np.int64)
-    rcap = n // 2 + 16
+    rcap = hashes + 1
     ref_pos = np.empty(rcap, np.int64)
     ref_len = np.empty(rcap, np.int64)
     ref_val = np.empty(rcap, np.int64)
@@ -499,7 +500,7 @@ def _compact_data(raw: bytes, begin: int, end: int) -> bytes | None:
         return None
     array = np.frombuffer(raw, np.uint8)[begin:end]
     status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = \
-        _scan(array, _WS, _CLASS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
+        _scan(array, raw.count(b"#", begin, end), _WS, _CLASS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
     if status < 0:
         return None
     for e in np.flatnonzero(kinds[:count] == 2).tolist():     # complex instances: the 2-D context only
