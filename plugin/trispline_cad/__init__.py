@@ -29,16 +29,16 @@ Where to find what:
   (``make_shell``, ``make_solid``, ``cut_solid``), B-spline (``make_bspline_face``,
   ``make_bspline_shell``, ``make_bspline_solid``), surfaces through 3-D points
   (``make_point_shell``, ``make_point_solid``), thin walls (``thicken``,
-  ``make_offset_solid``), ``check_solid``
+  ``make_offset_solid``), hollow parts (``hollow``: ``shell`` done right), ``check_solid``
 * :mod:`.mesh`        — ``to_mesh`` (trimesh, sampled from the exact patches)
 * :mod:`.files`       — ``export`` (the table of writers: STEP, BREP, STL, PLY, GLB, 3MF, OBJ),
   ``read_step``, ``read_brep``, ``shape_to_mesh``
 * :mod:`.readers`     — ``load_grid``: grids from .npz/.npy/.csv, GeoTIFF, ESRI ASCII and
   PNG/TIFF heightmaps (the table ``GRID_READERS``); ``load_points`` for point grids;
   ``load_scattered``/``iter_scattered`` for scattered points (.xyz/.csv/.txt, .npy/.npz, LAS/LAZ)
-* :mod:`.adapters`    — ``adapters.cadquery``: ``cq.Workplane.trispline`` and
-  ``cq.Workplane.trisurface`` (registered on import); ``adapters.build123d``:
-  ``TriSplineSolid``, ``build123d_trispline_surface``, ``build123d_trisurface``
+* :mod:`.adapters`    — ``adapters.cadquery``: ``cq.Workplane.trispline``,
+  ``cq.Workplane.trisurface`` and ``cq.Workplane.trishell`` (registered on import); ``adapters.build123d``:
+  ``TriSplineSolid``, ``build123d_trispline_surface``, ``build123d_trisurface``, ``build123d_trishell``
   (imported on first use)
 * :mod:`.preview`     — ``render``, ``part_triangles``, ``c0_twin`` (matplotlib; imported on first use)
 * :mod:`.cli`         — ``main``, the ``trispline`` command (imported on first use)
@@ -78,6 +78,8 @@ _LAZY = {
     "TriSplineSolid": ".adapters.build123d",
     "build123d_trispline_surface": ".adapters.build123d",
     "build123d_trisurface": ".adapters.build123d",
+    "build123d_trishell": ".adapters.build123d",
+    "hollow": ".brep.hollow",
     "grid_parameters": "trispline_core",
     "load_grid": ".readers", "load_points": ".readers", "RasterNote": ".readers", "ReaderNote": ".readers",
     "load_scattered": ".readers", "iter_scattered": ".readers", "holds_scattered": ".readers",
@@ -95,13 +97,13 @@ __all__ = [
     # lazy
     "render", "main",
     # build123d (CadQuery: cq.Workplane.trispline and cq.Workplane.trisurface, registered on import)
-    "TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface",
+    "TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface", "build123d_trishell",
     # surfaces through 3-D points
     "make_point_shell", "make_point_solid", "grid_parameters",
     # readers: height grids, grids of 3-D points, scattered points
     "load_grid", "load_points", "RasterNote", "ReaderNote", "load_scattered", "iter_scattered", "holds_scattered",
     # after user operations: thin walls, fast booleans on exact solids, checks
-    "thicken", "make_offset_solid", "cut_solid", "check_solid",
+    "thicken", "make_offset_solid", "cut_solid", "check_solid", "hollow",
 ]
 
 

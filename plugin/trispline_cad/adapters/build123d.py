@@ -27,7 +27,7 @@ from ..brep.points import make_point_shell, make_point_solid
 from ..checks import check_tolerance
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface"]
+__all__ = ["TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface", "build123d_trishell"]
 
 
 class TriSplineSolid(BasePartObject):
@@ -159,3 +159,63 @@ def build123d_trisurface(points, *, kind: str | None = None, periodic=(False, Fa
     if all(spline.periodic):
         return Solid(make_point_solid(spline))
     return Shell(make_point_shell(spline))
+
+
+def build123d_trishell(part, amount: float, openings=None, *, spline: TriSpline | None = None,
+                       base: float | None = None, tolerance: float = 1e-3) -> Solid:
+    """A trispline part hollowed to a wall of ``|amount|``: build123d's ``offset(part, -t, openings)`` done right.
+
+    OCC's thick solid (build123d ``offset`` with ``openings``, ``Solid.offset_3d``) can
+    return, on these parts, an invalid solid, one whose STEP file re-reads invalid, or
+    one with no cavity (``docs/shell_offset.md``); this builds the cavity from the
+    spline's exact offset (:func:`trispline_cad.brep.hollow.hollow`) and checks the
+    result, a STEP round trip included.
+
+    >>> ts = TriSplineSolid(x, y, z, base=0)                                   # doctest: +SKIP
+    >>> part = ts & Cylinder(20, 50)                                           # doctest: +SKIP
+    >>> hollow = build123d_trishell(part, -2, part.faces().sort_by(Axis.Z)[0],
+    ...                             spline=ts.spline, base=ts.base)            # doctest: +SKIP
+
+    Parameters
+    ----------
+    part : build123d Part or Solid (or any shape the plugin takes)
+        The trispline solid down to ``base`` (a :class:`TriSplineSolid`), trimmed by a
+        vertical prism or not, in the spline's own coordinates.
+    amount : float
+        Wall thickness, inward: ``-2`` as in ``offset(part, -2, openings)`` (positive,
+        outward, is refused).
+    openings : Face or list of Face, optional
+        The part's flat bottom (``part.faces().sort_by(Axis.Z)[0]``) for an open base;
+        None for a closed cavity.
+    spline, base : optional
+        The spline and base the part was built from; default: ``part.spline`` and
+        ``part.base`` (a :class:`TriSplineSolid` has them; a part trimmed from one
+        does not: pass them).
+    tolerance : float, optional
+        Largest deviation of the cavity's offset face from the true offset surface.
+
+    Returns
+    -------
+    build123d.Solid
+    """
+    from ..brep.hollow import footprint_faces, hollow
+    from ..checks import check_real
+    from ..shapes import occ_shape
+    amount = check_real(amount, "amount")
+    if amount > 0:
+        raise ValueError(f"build123d_trishell(amount={amount!r}): outward shells are not supported; the wall goes "
+                         f"inside the part: use amount={-amount!r} (as offset(part, -t)), or build the part larger")
+    spline = getattr(part, "spline", None) if spline is None else spline
+    base = getattr(part, "base", None) if base is None else base
+    if spline is None or base is None:
+        raise TypeError("build123d_trishell needs the `spline` and `base` the part was built from "
+                        "(TriSplineSolid(...).spline and .base): a trimmed part does not carry them")
+    shape = occ_shape(part, "part", "to hollow")
+    base = check_base(base, optional=False)
+    if openings is not None:
+        faces = list(openings) if isinstance(openings, (list, tuple)) else [openings]
+        feet = footprint_faces(shape, base)
+        if not all(any(occ_shape(f, "openings").IsPartner(g) for g in feet) for f in faces):
+            raise ValueError("build123d_trishell opens only the part's flat bottom (the plane z = base, "
+                             "part.faces().sort_by(Axis.Z)[0]); pass it, or openings=None for a closed cavity")
+    return Solid(hollow(spline, amount, base, shape, open_base=openings is not None, tolerance=tolerance))

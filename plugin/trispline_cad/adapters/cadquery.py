@@ -35,7 +35,7 @@ from ..brep.points import make_point_shell, make_point_solid
 from ..checks import check_tolerance
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
-__all__ = ["trispline", "trisurface", "SURFACES", "COMBINE_MODES", "context_solid"]
+__all__ = ["trispline", "trisurface", "trishell", "SURFACES", "COMBINE_MODES", "context_solid"]
 
 COMBINE_MODES = (True, False, "a", "s", "cut")
 """Values of ``combine`` accepted by CadQuery's own solids (``box`` …)."""
@@ -111,9 +111,19 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     # As box() does, except that a lone solid with no context solid is returned as built:
     # fusing a compound of one solid with itself and cleaning it would cost a boolean over
     # all its 2·m·n faces.  Surfaces are never combined.
+    locations: list[cq.Location] = []
+
+    def place(loc: cq.Location) -> cq.Shape:
+        locations.append(loc)
+        return shape.moved(loc)
     if base is None or combine is False or (points == 1 and context_solid(self) is None):
-        return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
-    return self.eachpoint(lambda loc: shape.moved(loc), True, combine, clean)
+        result = self.eachpoint(place, True, False, False)
+    else:
+        result = self.eachpoint(place, True, combine, clean)
+    # what Workplane.trishell needs later in the chain (found through the parents)
+    result._trispline_source = (spline, base, tuple(locations), combine is not False and
+                                (points > 1 or context_solid(self) is not None))
+    return result
 
 
 def context_solid(workplane: cq.Workplane) -> cq.Shape | None:
@@ -171,5 +181,79 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
     return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
 
 
+# ---------------------------------------------------------------- hollowing
+def _source(workplane: cq.Workplane):
+    while workplane is not None:
+        source = getattr(workplane, "_trispline_source", None)
+        if source is not None:
+            return source
+        workplane = workplane.parent
+    return None
+
+
+def trishell(self: cq.Workplane, thickness: float, *, tolerance: float = 1e-3) -> cq.Workplane:
+    """The trispline solid up the chain hollowed to a wall of ``|thickness|``: ``shell`` done right.
+
+    Registered as ``cq.Workplane.trishell``.  Use it where you would write
+    ``shell``: ``part.faces("<Z").trishell(-2)`` opens the bottom, ``part.trishell(-2)``
+    leaves a closed cavity.  OCC's own ``shell`` (``BRepOffsetAPI_MakeThickSolid``) can
+    return, on these parts, an invalid solid, one whose STEP file re-reads invalid, or
+    one with no cavity (``docs/shell_offset.md``); this builds the cavity from the
+    spline's exact offset (:func:`trispline_cad.brep.hollow.hollow`) and checks the
+    result, a STEP round trip included.
+
+    Parameters
+    ----------
+    thickness : float
+        Wall thickness.  The wall is inside the part: ``-2`` as in ``shell(-2)``
+        (a positive value, an outward shell, is refused).
+    tolerance : float, optional
+        Largest deviation of the cavity's offset face from the true offset surface.
+
+    Returns
+    -------
+    cadquery.Workplane
+        The hollow solid, as ``shell`` returns it.
+
+    Raises
+    ------
+    ValueError
+        If no ``Workplane.trispline(..., base=...)`` solid is up the chain (or it was
+        placed at several points or fused with another solid), if the faces on the
+        stack are not the part's flat bottom, if the part is not the trispline solid
+        trimmed by a vertical prism, or as :func:`~trispline_cad.brep.hollow.hollow`.
+    """
+    from ..brep.hollow import footprint_faces, hollow
+    from ..checks import check_real
+    thickness = check_real(thickness, "thickness")
+    if thickness > 0:
+        raise ValueError(f"trishell({thickness!r}): outward shells are not supported; the wall goes inside the "
+                         f"part: use trishell({-thickness!r}) (as shell(-t)), or build the part larger")
+    source = _source(self)
+    if source is None:
+        raise ValueError("trishell: no solid made by Workplane.trispline(..., base=...) is up this Workplane's "
+                         "chain; call trishell on the chain that built the part (or use "
+                         "trispline_cad.brep.hollow.hollow(spline, t, base, part))")
+    spline, base, locations, combined = source
+    if base is None:
+        raise ValueError("trishell: the trispline up the chain is a surface (no `base`), not a solid")
+    if len(locations) != 1 or combined:
+        raise ValueError("trishell: the trispline solid up the chain was placed at several points or combined "
+                         "with another solid; build the part from one trispline solid (trimmed as you like by "
+                         "vertical prisms) and hollow that")
+    loc = locations[0]
+    solid = self.findSolid()
+    local = solid.moved(loc.inverse)
+    faces = [f for f in self.objects if isinstance(f, cq.Face)]
+    feet = footprint_faces(local.wrapped, base)
+    if faces:
+        if not all(any(f.wrapped.IsPartner(g) for g in feet) for f in faces):
+            raise ValueError("trishell opens only the part's flat bottom (the plane z = base, faces(\"<Z\")); "
+                             "select it, or no face for a closed cavity")
+    result = hollow(spline, thickness, base, local.wrapped, open_base=bool(faces), tolerance=tolerance)
+    return self.newObject([cq.Solid(result).moved(loc)])
+
+
 cq.Workplane.trispline = trispline
+cq.Workplane.trishell = trishell
 cq.Workplane.trisurface = trisurface

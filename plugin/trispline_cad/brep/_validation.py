@@ -89,26 +89,100 @@ def surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40)
     return False, upper      # base is within rounding of the minimum
 
 
-def check_solid(shape, what: str, volume: float | None = None, rel: float = 1e-4) -> TopoDS_Shape:
+#: What check_solid tells a user whose framework shell/offset of a trispline part failed.
+SHELL_ADVICE = ("OCC's thick-solid offset (CadQuery Workplane.shell, build123d offset/Solid.offset_3d) gets "
+                "trispline parts wrong; hollow them with the plugin instead: in CadQuery "
+                "`part.faces(\"<Z\").trishell(-t)` on the Workplane chain that called .trispline(...), in build123d "
+                "`build123d_trishell(part, -t, spline=..., base=...)` (trispline_cad), or "
+                "trispline_cad.brep.hollow.hollow(spline, t, base, part)")
+
+
+def _volume(shape) -> float:
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props)
+    return props.Mass()
+
+
+def _step_round_trip(shape):
+    """``shape`` written to a temporary STEP file and read back (the plugin's writer and reader)."""
+    import tempfile
+    from pathlib import Path
+
+    from ..files import export, read_step
+    with tempfile.TemporaryDirectory(prefix="trispline_check_") as folder:
+        path = Path(folder) / "check.step"
+        export(shape, path)
+        return read_step(path)
+
+
+def check_solid(shape, what: str = "solid", volume: float | None = None, rel: float = 1e-4, *,
+                step: bool | None = None, shelled_from=None, thickness: float | None = None) -> TopoDS_Shape:
     """``shape`` if it is a valid solid (BRepCheck) of positive volume (near ``volume`` if given), else ValueError.
 
     The check the plugin makes on what it builds with OCC's help (``thicken``,
-    ``make_offset_solid``); use it on the results of OCC's own operations too:
-    a fillet or shell that OCC returns without error may be invalid, or may not
-    have removed any volume.
+    ``make_offset_solid``, ``hollow``); use it on the results of OCC's own operations
+    too: a fillet or shell that OCC returns without error may be invalid, may not
+    survive a STEP file, or may not have removed any volume.
+
+    Parameters
+    ----------
+    shape
+        OCC, CadQuery or build123d shape, or a Workplane.
+    what : str, optional
+        Named in the error.
+    volume, rel : float, optional
+        The expected volume and the relative tolerance on it.
+    step : bool, optional
+        Also write ``shape`` to a STEP file and check that it re-reads as a valid
+        shape of the same volume (OCC can accept a solid whose STEP file it then
+        rejects).  Default: on when ``shelled_from`` is given.
+    shelled_from : shape, optional
+        The solid a shell/offset (CadQuery ``shell``, build123d ``offset``) was made
+        from: then ``shape`` must also have a cavity, a volume smaller than the
+        original's and at most ``1.25 · area · |thickness|`` (``thickness`` given),
+        and every failure names the plugin's method to call instead
+        (:data:`SHELL_ADVICE`).
+    thickness : float, optional
+        The wall thickness of the shell (with ``shelled_from``).
     """
     from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.BRepGProp import BRepGProp
-    from OCP.GProp import GProp_GProps
     shape = occ_shape(shape, "shape") or shape              # cadquery / build123d shapes, Workplanes
+    advice = "" if shelled_from is None else "; " + SHELL_ADVICE
+    if step is None:
+        step = shelled_from is not None
     if not BRepCheck_Analyzer(shape).IsValid():
-        raise ValueError(f"{what}: OCC built an invalid solid (BRepCheck_Analyzer)")
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(shape, props)
-    got = props.Mass()
+        raise ValueError(f"{what}: OCC built an invalid solid (BRepCheck_Analyzer){advice}")
+    got = _volume(shape)
     if not got > 0 or (volume is not None and abs(got - volume) > rel * abs(volume)):
         expected = "" if volume is None else f", expected {volume:.6g}"
-        raise ValueError(f"{what}: the solid's volume is {got:.6g}{expected}")
+        raise ValueError(f"{what}: the solid's volume is {got:.6g}{expected}{advice}")
+    if shelled_from is not None:
+        from OCP.BRepGProp import BRepGProp
+        from OCP.GProp import GProp_GProps
+        original = occ_shape(shelled_from, "shelled_from")
+        before = _volume(original)
+        if not got < (1 - 1e-3) * before:
+            raise ValueError(f"{what}: not hollow: the shell's volume {got:.6g} is {got / before:.3f} of the "
+                             f"original's {before:.6g} (no cavity was cut){advice}")
+        if thickness is not None:
+            props = GProp_GProps()
+            BRepGProp.SurfaceProperties_s(original, props)
+            bound = 1.25 * props.Mass() * abs(check_real(thickness, "thickness"))
+            if got > bound:
+                raise ValueError(f"{what}: not hollow: the shell's volume {got:.6g} exceeds 1.25 × area × "
+                                 f"thickness = {bound:.6g} (a wall of {abs(thickness):g} cannot hold it: the "
+                                 f"cavity is missing or partial){advice}")
+    if step:
+        back = _step_round_trip(shape)
+        if not BRepCheck_Analyzer(back).IsValid():
+            raise ValueError(f"{what}: OCC accepts the solid but its STEP file re-reads invalid "
+                             f"(BRepCheck_Analyzer on the re-read shape){advice}")
+        again = _volume(back)
+        if abs(again - got) > max(rel, 1e-6) * abs(got):
+            raise ValueError(f"{what}: the solid's STEP file re-reads with volume {again:.6g} instead of "
+                             f"{got:.6g}{advice}")
     return shape
 
 
