@@ -113,8 +113,8 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     # all its 2·m·n faces.  Surfaces are never combined.
     locations: list[cq.Location] = []
 
-    def place(loc: cq.Location) -> cq.Shape:
-        locations.append(loc)
+    def place(loc: cq.Location) -> cq.Shape:          # loc is local: eachpoint then moves by the plane's
+        locations.append(self.plane.location * loc)
         return shape.moved(loc)
     if base is None or combine is False or (points == 1 and context_solid(self) is None):
         result = self.eachpoint(place, True, False, False)

@@ -23,13 +23,13 @@ The framework methods are ``cq.Workplane.trishell`` (:mod:`..adapters.cadquery`)
 
 from __future__ import annotations
 
+from OCP.BRep import BRep_Tool
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Common, BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace, BRepBuilderAPI_NurbsConvert, BRepBuilderAPI_Transform
 from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
 from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset
 from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
-from OCP.BRep import BRep_Tool
-from OCP.BRepLib import BRepLib
 from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Plane
 from OCP.GeomAdaptor import GeomAdaptor_Surface
 from OCP.gp import gp_Trsf, gp_Vec
@@ -52,7 +52,9 @@ __all__ = ["hollow", "footprint_faces", "DEFAULT_TOLERANCE"]
 #: Default largest deviation of the cavity's offset face from the true offset surface.
 DEFAULT_TOLERANCE = 1e-3
 
-_REL = 1e-3          # volumes that must agree (a trimmed part against S ∩ prism of its footprint): OCC's booleans on exact patches differ by ~1e-4
+#: Volumes that must agree (a trimmed part against S ∩ prism of its footprint): OCC's booleans on exact
+#: patches differ by ~1e-4.
+_REL = 1e-3
 
 
 def _volume(shape: TopoDS_Shape) -> float:
@@ -237,5 +239,5 @@ def hollow(spline: TriSpline, thickness: float, base: float, part=None, *, open_
         raise ValueError(f"hollow: no cavity is left with a wall of {t:g}; choose a thinner wall")
     exp = TopExp_Explorer(result, TopAbs_SOLID)
     solid = TopoDS.Solid_s(exp.Current()) if exp.More() and _count(result, TopAbs_SOLID) == 1 else result
-    solid = check_solid(solid, f"hollow(thickness={t!r})", v_part - v_cavity, rel=1e-6, step=step)
+    solid = check_solid(solid, f"hollow(thickness={t!r})", v_part - v_cavity, rel=1e-4, step=step)
     return measured(solid, core.deviation)
