@@ -75,7 +75,7 @@ def expected_volume(spline, base, t, trim, part_volume, nx=1000, ny=600):
     X, Y = np.meshgrid(mx, my, indexing="ij")
     inside = _inside(trim, t, X, Y, spline.bounds)
     g = offset_heights(spline, t, X[inside], Y[inside])
-    return part_volume - float((g - base).sum()) * (gx[1] - gx[0]) * (gy[1] - gy[0])
+    return part_volume - float(np.maximum(g - base, 0.0).sum()) * (gx[1] - gx[0]) * (gy[1] - gy[0])
 
 
 def _step_valid(shape) -> tuple[bool, float]:

@@ -45,12 +45,13 @@ def _inside_ellipse(X, Y, t=T):
 
 
 def cavity_volume(spline, inside, floor, nx=1000, ny=600):
-    """∫∫ (g − floor) over the points where ``inside`` (midpoint rule), g the offset surface at T."""
+    """∫∫ max(g − floor, 0) over the points where ``inside`` (midpoint rule), g the offset surface at T."""
     x0, x1, y0, y1 = spline.bounds
     gx, gy = np.linspace(x0, x1, nx + 1), np.linspace(y0, y1, ny + 1)
     X, Y = np.meshgrid((gx[1:] + gx[:-1]) / 2, (gy[1:] + gy[:-1]) / 2, indexing="ij")
     keep = inside(X, Y)
-    return float((offset_heights(spline, T, X[keep], Y[keep]) - floor).sum()) * (gx[1] - gx[0]) * (gy[1] - gy[0])
+    height = np.maximum(offset_heights(spline, T, X[keep], Y[keep]) - floor, 0.0)     # no cavity where g < floor
+    return float(height.sum()) * (gx[1] - gx[0]) * (gy[1] - gy[0])
 
 
 def _rectangle(spline):

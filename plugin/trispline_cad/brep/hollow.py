@@ -211,7 +211,13 @@ def hollow(spline: TriSpline, thickness: float, base: float, part=None, *, open_
     height = top - low + 2.0
     prisms = [_prism(face, low - 1.0, height + 1.0, base) for face in feet]
     v_part = _volume(part)
-    if part is not full:
+    def area(face) -> float:
+        props = GProp_GProps()
+        BRepGProp.SurfaceProperties_s(face, props)
+        return abs(props.Mass())
+    untouched = (abs(v_part - _volume(full)) <= _REL * v_part and len(feet) == 1
+                 and abs(area(feet[0]) - (x1 - x0) * (y1 - y0)) <= _REL * (x1 - x0) * (y1 - y0))
+    if part is not full and not untouched:        # S itself (moved back, or re-read) needs no boolean
         reach = prisms[0]
         for p in prisms[1:]:
             reach = _boolean(BRepAlgoAPI_Fuse, reach, p, "of the footprint prisms")
@@ -231,9 +237,7 @@ def hollow(spline: TriSpline, thickness: float, base: float, part=None, *, open_
         cavity = _boolean(BRepAlgoAPI_Common, core, inner, "offset core ∩ inset prism")
         v_cavity += _volume(cavity)
         if open_base:            # the cavity reaches down to the core's bottom at `low`, below the part
-            props = GProp_GProps()
-            BRepGProp.SurfaceProperties_s(inset, props)
-            v_cavity -= abs(props.Mass()) * (base - low)
+            v_cavity -= area(inset) * (base - low)
         result = _boolean(BRepAlgoAPI_Cut, result, cavity, "part − cavity")
     if v_cavity <= 0:
         raise ValueError(f"hollow: no cavity is left with a wall of {t:g}; choose a thinner wall")
