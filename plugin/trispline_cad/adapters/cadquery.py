@@ -120,8 +120,9 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
         result = self.eachpoint(place, True, False, False)
     else:
         result = self.eachpoint(place, True, combine, clean)
-    # what Workplane.trishell needs later in the chain (found through the parents)
-    result._trispline_source = (spline, base, tuple(locations), combine is not False and
+    # what Workplane.trishell needs later in the chain (found through the parents): spline, base,
+    # placements, combined with other solids
+    result.trispline_source = (spline, base, tuple(locations), combine is not False and
                                 (points > 1 or context_solid(self) is not None))
     return result
 
@@ -184,7 +185,7 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
 # ---------------------------------------------------------------- hollowing
 def _source(workplane: cq.Workplane):
     while workplane is not None:
-        source = getattr(workplane, "_trispline_source", None)
+        source = getattr(workplane, "trispline_source", None)
         if source is not None:
             return source
         workplane = workplane.parent
