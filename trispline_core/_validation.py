@@ -56,13 +56,45 @@ def _scan_bits(bits):
     return best, nan, inf
 
 
+@nb.njit(cache=True, nogil=True)
+def _copy_scan_bits(src, dst):
+    """:func:`_scan_bits` of ``src`` while copying it into ``dst`` (one pass instead of two)."""
+    best = np.uint64(0)
+    nan = False
+    inf = False
+    for i in range(src.shape[0]):
+        b = src[i]
+        dst[i] = b
+        a = b & _MAGNITUDE
+        finite = a < _EXPONENT
+        best = max(best, a if finite else np.uint64(0))
+        nan |= a > _EXPONENT
+        inf |= a == _EXPONENT
+    return best, nan, inf
+
+
+def _as_float(bits) -> float:
+    return float(np.array([bits], dtype=np.uint64).view(np.float64)[0])
+
+
+def _copy_scan(arr: np.ndarray) -> tuple[np.ndarray, float, bool, bool]:
+    """A C-contiguous float64 copy of ``arr`` and its :func:`_scan`, in one pass where ``arr``
+    is itself C-contiguous float64 (else a copy, then the scan)."""
+    if arr.dtype == np.float64 and arr.flags.c_contiguous:
+        out = np.empty(arr.shape)
+        best, nan, inf = _copy_scan_bits(arr.reshape(-1).view(np.uint64), out.reshape(-1).view(np.uint64))
+        return out, _as_float(best), bool(nan), bool(inf)
+    out = np.array(arr, dtype=np.float64, order="C")
+    return (out,) + _scan(out)
+
+
 def _scan(arr: np.ndarray) -> tuple[float, bool, bool]:
     """``(max |finite entry| or 0.0, any NaN, any ±inf)`` of a float64 array, one compiled pass."""
     flat = np.ravel(arr)
     if flat.dtype != np.float64:
         flat = flat.astype(np.float64)
     best, nan, inf = _scan_bits(flat.view(np.uint64))
-    return float(np.array([best], dtype=np.uint64).view(np.float64)[0]), bool(nan), bool(inf)
+    return _as_float(best), bool(nan), bool(inf)
 
 
 def as_float_array(value, name: str) -> np.ndarray:
@@ -136,6 +168,13 @@ def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None
     ``voids``: None refuses NaN; ``'allow'`` lets NaN through (infinities are still
     refused); any other string refuses NaN with that advice appended.
     """
+    return values_and_max(value, name, shape, voids, trailing)[0]
+
+
+def values_and_max(value, name: str, shape: tuple[int, ...], voids: str | None = None,
+                   trailing: bool = False) -> tuple[np.ndarray, float]:
+    """:func:`as_values` and the largest finite ``|value|`` (0.0 if none), from the same pass:
+    hand it to :func:`check_scale` to spare that check its own pass over the values."""
     arr = as_float_array(value, name)
     if trailing and arr.ndim == len(shape) + 1 and arr.shape[:-1] == shape and arr.shape[-1] >= 1:
         pass
@@ -148,27 +187,28 @@ def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None
         if trailing and arr.ndim > len(shape):
             what += f" or {what[:-1]}, d) for values of d components"
         raise ValueError(f"`{name}` must have shape {what}, got {arr.shape}{hint}")
-    out = np.array(arr, order="C")
-    _, has_nan, has_inf = _scan(out)
+    out, vmax, has_nan, has_inf = _copy_scan(arr)
     if has_inf or (has_nan and voids != "allow"):
         bad = np.isinf(arr) if voids == "allow" else ~np.isfinite(arr)
         idx = tuple(int(a[0]) for a in np.nonzero(bad))
         idx_txt = ", ".join(map(str, idx))
         advice = f" ({voids})" if voids not in (None, "allow") and np.isnan(arr[idx]) else ""
         raise ValueError(f"`{name}` must be finite; {name}[{idx_txt}] = {arr[idx]}{advice}")
-    return out
+    return out, vmax
 
 
 def _power_of_ten(value: float) -> float:
     return 10.0 ** round(float(np.log10(value)))
 
 
-def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> None:
+def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray, zmax: float | None = None) -> None:
     """ValueError if the values are too large for the fit, alone or over the smallest step.
 
-    ``x``, ``y`` checked axes; ``z`` checked values (NaN voids ignored).
+    ``x``, ``y`` checked axes; ``z`` checked values (NaN voids ignored).  ``zmax``: the
+    largest finite ``|z|`` if already known (:func:`values_and_max`), else found here.
     """
-    zmax = _scan(z)[0]                          # the largest finite |z|, 0 if there is none
+    if zmax is None:
+        zmax = _scan(z)[0]                      # the largest finite |z|, 0 if there is none
     if zmax > MAX_VALUE:
         raise ValueError(f"`z` reaches {zmax:.3g}, beyond {MAX_VALUE:g}: the fit squares the values, which "
                          f"overflow; rescale z (e.g. divide it by {_power_of_ten(zmax):g})")

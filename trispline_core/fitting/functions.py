@@ -22,7 +22,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_axis, as_values, check_choice, check_fitted, check_scale
+from .._validation import as_axis, as_values, check_choice, check_fitted, check_scale, values_and_max
 from ..errors import ClosedGridWarning, ConstraintError
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
@@ -52,8 +52,8 @@ _VOIDS_NEED_SMOOTHING = ("NaN marks a void: interpolation needs every node; smoo
 def _axes_and_values(x, y, z, voids: str):
     x = as_axis(x, "x")
     y = as_axis(y, "y")
-    z = as_values(z, "z", (x.size, y.size), voids, trailing=True)
-    check_scale(x, y, z)
+    z, zmax = values_and_max(z, "z", (x.size, y.size), voids, trailing=True)
+    check_scale(x, y, z, zmax)
     return x, y, z
 
 
@@ -233,7 +233,7 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
     """The paper's recursion (vector values: the same recursion for each component)."""
     start = time.perf_counter()
     if z.ndim == 2:
-        order, used, sx, sy, sxy = fit_recursion(x, y, z, boundary=boundary, order=order)
+        order, used, sx, sy, sxy, finite = fit_recursion(x, y, z, boundary=boundary, order=order)
     else:
         dims = z.shape[2]
         fits = [fit_recursion(x, y, np.ascontiguousarray(z[..., r]), boundary=_component_boundary(boundary, r, dims),
@@ -241,7 +241,9 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
         order = fits[0][0]
         used = {key: np.stack([f[1][key] for f in fits], axis=-1) for key in fits[0][1]}
         sx, sy, sxy = (np.stack([f[a] for f in fits], axis=-1) for a in (2, 3, 4))
-    check_fitted(x, y, z, sx, sy, sxy)
+        finite = all(f[5] for f in fits)
+    if not finite:                  # the kernels saw a non-finite parameter (a NaN or inf z makes one too)
+        check_fitted(x, y, z, sx, sy, sxy)
     spline = TriSpline._trusted(x, y, z, sx, sy, sxy)
     seconds = time.perf_counter() - start
     overshoot = 0.0

@@ -48,30 +48,82 @@ def _twist(z, sxy, i, j, h, k):
               - sxy[i - 1, j - 1]) - 0.5 * sxy[i - 1, j]) - 0.5 * sxy[i, j - 1])
 
 
+@nb.njit(inline="always", **_JIT)
+def _row_finite(a, i):
+    """Whether every entry of row ``i`` of ``a`` is finite (one vectorised pass over the row)."""
+    ok = True
+    for j in range(a.shape[1]):
+        ok &= abs(a[i, j]) < np.inf      # False for ±inf and NaN
+    return ok
+
+
+@nb.njit(inline="always", **_JIT)
+def _all_finite(a):
+    ok = True
+    for i in range(a.shape[0]):
+        ok &= _row_finite(a, i)
+    return ok
+
+
 @nb.njit(**_JIT)
 def march_columns(x, y, z, sx, sy, sxy):
     """March column by column (x = x_1, x_2, …), filling sx, sy, sxy in place.
 
     On entry ``sx[:, 0], sxy[:, 0]`` (bottom line) and ``sy[0, :], sxy[0, :]``
-    (left line) hold the boundary data.
+    (left line) hold the boundary data.  Returns whether every entry of sx, sy,
+    sxy came out finite.
+
+    One pass per grid line ``x = x_i``: its twists, its S01 and the S10 of the line
+    before (now final) are computed together, so each array is streamed once; the
+    twist chain along the line and the S10 running sum are independent dependency
+    chains that overlap.  Every value is the theorem's expression, in the same
+    order of operations as :func:`march_rows`: ``½ h`` and ``½ k`` are exact
+    (a power of two), so ``0.5 * h * a`` is ``(½ h) · a`` either way.
     """
     m = x.shape[0] - 1
     n = y.shape[0] - 1
+    k = np.empty(n + 1)
+    half_k = np.empty(n + 1)
+    k[0] = 0.0
+    half_k[0] = 0.0
+    for j in range(1, n + 1):
+        k[j] = y[j] - y[j - 1]
+        half_k[j] = 0.5 * k[j]
+    finite = _row_finite(sy, 0) & _row_finite(sxy, 0)
     for i in range(1, m + 1):
         h = x[i] - x[i - 1]
+        half_h = 0.5 * h
+        z1 = z[i]
+        z0 = z[i - 1]
+        t1 = sxy[i]
+        t0 = sxy[i - 1]
+        sy1 = sy[i]
+        sy0 = sy[i - 1]
+        sx0 = sx[i - 1]
+        sy1[0] = sy0[0] + half_h * (t1[0] + t0[0])
+        below = t1[0]
+        run = sx0[0]
         for j in range(1, n + 1):
-            sxy[i, j] = _twist(z, sxy, i, j, h, y[j] - y[j - 1])
-        for j in range(n + 1):
-            sy[i, j] = sy[i - 1, j] + 0.5 * h * (sxy[i, j] + sxy[i - 1, j])
-        for j in range(1, n + 1):
-            sx[i - 1, j] = sx[i - 1, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[i - 1, j] + sxy[i - 1, j - 1])
+            t = (((3.0 * (z1[j] - z0[j] + z0[j - 1] - z1[j - 1]) / (h * k[j])
+                   - t0[j - 1]) - 0.5 * t0[j]) - 0.5 * below)
+            t1[j] = t
+            below = t
+            sy1[j] = sy0[j] + half_h * (t + t0[j])
+            run = run + half_k[j] * (t0[j] + t0[j - 1])
+            sx0[j] = run
+        finite &= _row_finite(sxy, i) & _row_finite(sy, i) & _row_finite(sx, i - 1)
+    t1 = sxy[m]
+    sx1 = sx[m]
     for j in range(1, n + 1):
-        sx[m, j] = sx[m, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[m, j] + sxy[m, j - 1])
+        sx1[j] = sx1[j - 1] + half_k[j] * (t1[j] + t1[j - 1])
+    return finite & _row_finite(sx, m)
 
 
 @nb.njit(**_JIT)
 def march_rows(x, y, z, sx, sy, sxy):
-    """March row by row (y = y_1, y_2, …); the same arithmetic as :func:`march_columns`."""
+    """March row by row (y = y_1, y_2, …); the same arithmetic as :func:`march_columns`
+    (the same expressions on the same operands), so the same numbers, bit for bit.
+    Returns whether every entry of sx, sy, sxy came out finite."""
     m = x.shape[0] - 1
     n = y.shape[0] - 1
     for j in range(1, n + 1):
@@ -84,6 +136,7 @@ def march_rows(x, y, z, sx, sy, sxy):
             sy[i, j - 1] = sy[i - 1, j - 1] + 0.5 * (x[i] - x[i - 1]) * (sxy[i, j - 1] + sxy[i - 1, j - 1])
     for i in range(1, m + 1):
         sy[i, n] = sy[i - 1, n] + 0.5 * (x[i] - x[i - 1]) * (sxy[i, n] + sxy[i - 1, n])
+    return _all_finite(sx) & _all_finite(sy) & _all_finite(sxy)
 
 
 
@@ -106,24 +159,31 @@ def march(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left,
 
     Inputs must already be validated float64 arrays (see :class:`TriSpline`).
     """
+    return _march(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left, order)[:3]
+
+
+def _march(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left, order):
+    """:func:`march` and whether every parameter came out finite: ``(sx, sy, sxy, finite)``."""
     sx, sy, sxy = _start(x, y, sx_bottom, sxy_bottom, sy_left, sxy_left)
     kernel = march_columns if order == "columns" else march_rows
-    kernel(x, y, z, sx, sy, sxy)
-    return sx, sy, sxy
+    finite = kernel(x, y, z, sx, sy, sxy)
+    return sx, sy, sxy, bool(finite)
 
 
 def fit_recursion(x, y, z, *, boundary="auto", order: str | None = None):
-    """The recursion from the user's options: ``(order, boundary, sx, sy, sxy)``.
+    """The recursion from the user's options: ``(order, boundary, sx, sy, sxy, finite)``.
 
     ``x, y, z`` must already be validated; ``order`` is ``'columns'`` (the default,
     also for None) or ``'rows'``, ``boundary`` anything :func:`.boundary.resolve_boundary`
     takes.  Returns the order and the boundary data actually used with the node
-    parameters.
+    parameters, and whether every parameter came out finite (found by the marching
+    kernel itself, so the caller needs no pass of its own over the three arrays;
+    a non-finite ``z`` makes a non-finite twist, so it is caught too).
     """
     order = check_choice("columns" if order is None else order, "order", ORDERS)
     b = resolve_boundary(boundary, x, y, z)
-    sx, sy, sxy = march(x, y, z, b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"], order)
-    return order, b, sx, sy, sxy
+    sx, sy, sxy, finite = _march(x, y, z, b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"], order)
+    return order, b, sx, sy, sxy, finite
 
 
 def march_reference(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left):

@@ -74,3 +74,77 @@ def test_marginal_stability_is_real(rng):
     t = TriSpline(x, y, z, boundary=b).sxy
     # the disturbance is still of order one far away from where it entered
     assert 0.1 < np.abs(t[:, -1]).max() < 10
+
+
+# --------------------------------------------------------------------------- the saved reference kernel
+# The marching kernel as it was before it was fused into one pass per grid line (kept verbatim,
+# compiled here without the disk cache): the fast path must give its numbers bit for bit.
+
+def _frozen_march_columns():
+    import numba as nb
+
+    @nb.njit(inline="always", error_model="numpy")
+    def _twist(z, sxy, i, j, h, k):
+        return (((3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
+                  - sxy[i - 1, j - 1]) - 0.5 * sxy[i - 1, j]) - 0.5 * sxy[i, j - 1])
+
+    @nb.njit(error_model="numpy")
+    def march_columns(x, y, z, sx, sy, sxy):
+        m = x.shape[0] - 1
+        n = y.shape[0] - 1
+        for i in range(1, m + 1):
+            h = x[i] - x[i - 1]
+            for j in range(1, n + 1):
+                sxy[i, j] = _twist(z, sxy, i, j, h, y[j] - y[j - 1])
+            for j in range(n + 1):
+                sy[i, j] = sy[i - 1, j] + 0.5 * h * (sxy[i, j] + sxy[i - 1, j])
+            for j in range(1, n + 1):
+                sx[i - 1, j] = sx[i - 1, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[i - 1, j] + sxy[i - 1, j - 1])
+        for j in range(1, n + 1):
+            sx[m, j] = sx[m, j - 1] + 0.5 * (y[j] - y[j - 1]) * (sxy[m, j] + sxy[m, j - 1])
+
+    return march_columns
+
+
+@pytest.mark.parametrize("m,n,scale", [(1, 1, 1.0), (1, 9, 1e-3), (7, 1, 1e3), (13, 8, 1.0),
+                                       (120, 97, 1e-6), (40, 300, 1e6)])
+@pytest.mark.parametrize("order", ["columns", "rows"])
+def test_march_is_bit_identical_to_the_saved_reference_kernel(rng, m, n, scale, order):
+    from trispline_core.scheme.recursion import _start
+    x, y, z, b = _case(rng, m, n, scale)
+    args = (b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"])
+    want = _start(x, y, *args)
+    _frozen_march_columns()(x, y, z, *want)
+    got = march(x, y, z, *args, order=order)
+    for g, w in zip(got, want):
+        np.testing.assert_array_equal(g, w)
+        assert np.array_equal(g.view(np.uint64), w.view(np.uint64))     # bits, not just values (±0)
+
+
+def test_march_reports_non_finite_parameters(rng):
+    from trispline_core.scheme.recursion import _march
+    x, y, z, b = _case(rng, 6, 5)
+    args = (b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"])
+    for order in ("columns", "rows"):
+        assert _march(x, y, z, *args, order)[3] is True
+        for where in [(0, 0), (3, 2), (6, 5), (0, 5), (6, 0)]:
+            for bad in (np.inf, -np.inf, np.nan):
+                zz = z.copy()
+                zz[where] = bad
+                assert _march(x, y, zz, *args, order)[3] is False
+        huge = np.full_like(z, 1e308)
+        huge[::2] *= -1
+        assert _march(x, y, huge, *args, order)[3] is False          # overflow inside the march
+
+
+def test_a_non_finite_fit_still_names_the_array(rng):
+    """The kernel's finiteness flag replaces the check's passes, not its message."""
+    from trispline_core.fitting import functions as F
+    x, y, z, b = _case(rng, 6, 5)
+    z = z.copy()
+    z[2, 3] = np.nan
+    with pytest.raises(ValueError, match=r"\(`z` is not finite\)"):
+        F._recursion(x, y, z, b, None, warn=False)
+    z = np.where(np.arange(6 + 1)[:, None] % 2, -1.0, 1.0) * np.full((7, 6), 1e308)
+    with pytest.raises(ValueError, match=r"\(`sx` is not finite\)|\(`sy` is not finite\)|\(`sxy` is not finite\)"):
+        F._recursion(x, y, z, b, None, warn=False)
