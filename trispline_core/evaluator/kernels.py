@@ -22,7 +22,8 @@ import threading
 import numba as nb
 import numpy as np
 
-__all__ = ["evaluate", "evaluate_grid", "evaluate_with_gradient"]
+__all__ = ["evaluate", "evaluate_grid", "evaluate_with_gradient", "evaluate_packed",
+           "evaluate_with_gradient_packed", "pack_parameters"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -216,6 +217,88 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
             out[2, p] = ds
 
 
+# --------------------------------------------------------------------------- packed node parameters
+# Scattered points land in random cells: with z, sx, sy, sxy in four arrays a point's cell reads
+# eight separate places in memory (two nodes in each of two rows, in four arrays).  Packed per
+# node, ``p[i, j] = (z, sx, sy, sxy)`` of node (i, j), the cell's four nodes are two runs of
+# 64 contiguous bytes.  The kernels below are the ones above on that layout: the same
+# expressions on the same numbers, so the same results bit for bit.
+
+@nb.njit(parallel=True, **_JIT)
+def pack(z, sx, sy, sxy):
+    """``(m+1, n+1, 4)`` array of ``(z, sx, sy, sxy)`` per node."""
+    p = np.empty(z.shape + (4,))
+    for i in nb.prange(z.shape[0]):
+        for j in range(z.shape[1]):
+            p[i, j, 0] = z[i, j]
+            p[i, j, 1] = sx[i, j]
+            p[i, j, 2] = sy[i, j]
+            p[i, j, 3] = sxy[i, j]
+    return p
+
+
+@nb.njit(inline="always", **_JIT)
+def _local_packed(x, y, p, i, j, xq, yq):
+    """:func:`_local` reading the packed parameters ``p``."""
+    h = x[i + 1] - x[i]
+    k = y[j + 1] - y[j]
+    u = (xq - x[i]) / h
+    v = (yq - y[j]) / k
+    a = p[i, j]
+    d = p[i + 1, j + 1]
+    C = h * k * a[3]
+    if v >= u:
+        b = p[i, j + 1]
+        return (u, v, h, k, True, a[0], b[0], d[0],
+                h * a[1], h * b[1], h * d[1],
+                k * a[2], k * b[2], k * d[2], C)
+    c = p[i + 1, j]
+    return (v, u, k, h, False, a[0], c[0], d[0],
+            k * a[2], k * c[2], k * d[2],
+            h * a[1], h * c[1], h * d[1], C)
+
+
+@nb.njit(parallel=True, **_JIT)
+def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
+    """:func:`_evaluate_parallel` on the packed parameters ``p``."""
+    for q in nb.prange(xq.shape[0]):
+        xp = xq[q]
+        yp = yq[q]
+        if not (np.isfinite(xp) and np.isfinite(yp)):
+            out[q] = np.nan
+            continue
+        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
+            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp)
+        if first:
+            out[q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        else:
+            out[q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+
+
+@nb.njit(parallel=True, **_JIT)
+def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
+    """:func:`_evaluate_with_gradient_parallel` on the packed parameters ``p``."""
+    for q in nb.prange(xq.shape[0]):
+        xp = xq[q]
+        yp = yq[q]
+        if not (np.isfinite(xp) and np.isfinite(yp)):
+            out[0, q] = np.nan
+            out[1, q] = np.nan
+            out[2, q] = np.nan
+            continue
+        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
+            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp)
+        out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        if first:
+            out[1, q] = ds
+            out[2, q] = dt
+        else:
+            out[1, q] = dt
+            out[2, q] = ds
+
+
 # --------------------------------------------------------------------------- thread safety
 
 _LAUNCH = threading.Lock()
@@ -250,3 +333,6 @@ def _serialised(kernel):
 evaluate = _serialised(_evaluate_parallel)
 evaluate_grid = _serialised(_evaluate_grid_parallel)
 evaluate_with_gradient = _serialised(_evaluate_with_gradient_parallel)
+evaluate_packed = _serialised(_evaluate_packed_parallel)
+evaluate_with_gradient_packed = _serialised(_evaluate_with_gradient_packed_parallel)
+pack_parameters = _serialised(pack)

@@ -142,6 +142,23 @@ class TriSpline:
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
         # contiguous (z, sx, sy, sxy) of each component for the compiled kernels
         self._parts = list(_components(self.z, self.sx, self.sy, self.sxy))
+        self._packed_parts = None          # built at the first scattered evaluation (_packed)
+
+    def _packed(self) -> list:
+        """Each component's node parameters packed per node, ``(m+1, n+1, 4)`` arrays of
+        ``(z, sx, sy, sxy)``, built once at the first scattered evaluation: a point's cell
+        then reads two contiguous runs of memory instead of eight scattered places (the
+        same numbers, so the same results bit for bit).  It copies the parameters: change
+        them in place after evaluating and this copy goes stale (build a new spline)."""
+        packed = getattr(self, "_packed_parts", None)
+        if packed is None:
+            packed = self._packed_parts = [_kernels.pack_parameters(*part) for part in self._parts]
+        return packed
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_packed_parts"] = None      # a cache: rebuilt after unpickling, not stored
+        return state
 
     @property
     def value_shape(self) -> tuple:
@@ -220,10 +237,10 @@ class TriSpline:
         nu_t = self._check_nu(nu)
         xf, yf, shape = self._points(xq, yq, extrapolate)
         outs = []
-        for z, sx, sy, sxy in self._parts:
+        for packed in self._packed():
             out = np.empty(xf.shape)
-            _kernels.evaluate(self.x, self.y, z, sx, sy, sxy, xf, yf,
-                              nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
+            _kernels.evaluate_packed(self.x, self.y, packed, xf, yf,
+                                     nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
             outs.append(out.reshape(shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
@@ -232,10 +249,10 @@ class TriSpline:
         (plus :attr:`value_shape`)."""
         xf, yf, shape = self._points(xq, yq, extrapolate)
         outs = []
-        for z, sx, sy, sxy in self._parts:
+        for packed in self._packed():
             out = np.empty((3, xf.size))
-            _kernels.evaluate_with_gradient(self.x, self.y, z, sx, sy, sxy,
-                                            xf, yf, self._uniform[0], self._uniform[1], out)
+            _kernels.evaluate_with_gradient_packed(self.x, self.y, packed,
+                                                   xf, yf, self._uniform[0], self._uniform[1], out)
             outs.append(out.reshape((3,) + shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 

@@ -1,0 +1,113 @@
+"""Scattered evaluation reads the node parameters packed per node (``TriSpline._packed``):
+bit for bit the results of the kernels on the four separate arrays, for every derivative,
+scalar and vector values, uniform and uneven grids, inside and outside (extrapolation),
+on nodes, edges and diagonals, and NaN."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from trispline_core import TriSpline
+from trispline_core.evaluator import kernels as K
+from trispline_core.evaluator.spline import DERIVATIVES
+
+from ..conftest import random_axis
+
+
+def _spline(rng, uniform: bool, dims: int | None, m=23, n=17):
+    if uniform:
+        x, y = np.linspace(-1.0, 2.0, m + 1), np.linspace(0.5, 1.5, n + 1)
+    else:
+        x, y = random_axis(rng, m, start=-1.0, span=3.0), random_axis(rng, n, start=0.5, span=1.0)
+    shape = (m + 1, n + 1) if dims is None else (m + 1, n + 1, dims)
+    z, sx, sy, sxy = (rng.normal(size=shape) for _ in range(4))
+    return TriSpline(x, y, z, sx, sy, sxy)
+
+
+def _points(rng, s, count=4000):
+    x0, x1, y0, y1 = s.bounds
+    xq = rng.uniform(x0 - 0.3, x1 + 0.3, count)
+    yq = rng.uniform(y0 - 0.3, y1 + 0.3, count)
+    # nodes, node lines, cell diagonals and the far corners, where the cell and triangle rules decide
+    i = rng.integers(0, s.x.size, 300)
+    j = rng.integers(0, s.y.size, 300)
+    xq[:300], yq[:300] = s.x[i], s.y[j]
+    c = rng.integers(0, s.x.size - 1, 300)
+    d = rng.integers(0, s.y.size - 1, 300)
+    w = rng.uniform(0, 1, 300)
+    xq[300:600] = s.x[c] + w * (s.x[c + 1] - s.x[c])
+    yq[300:600] = s.y[d] + w * (s.y[d + 1] - s.y[d])
+    xq[600:620] = np.nan
+    yq[620:640] = np.inf
+    xq[640:660] = -1e300
+    return xq, yq
+
+
+def _old_values(s, xq, yq, nu):
+    outs = []
+    for z, sx, sy, sxy in s._parts:
+        out = np.empty(xq.size)
+        K.evaluate(s.x, s.y, z, sx, sy, sxy, xq, yq, nu[0], nu[1], s._uniform[0], s._uniform[1], out)
+        outs.append(out)
+    return outs[0] if not s.value_shape else np.stack(outs, axis=-1)
+
+
+def _old_gradient(s, xq, yq):
+    outs = []
+    for z, sx, sy, sxy in s._parts:
+        out = np.empty((3, xq.size))
+        K.evaluate_with_gradient(s.x, s.y, z, sx, sy, sxy, xq, yq, s._uniform[0], s._uniform[1], out)
+        outs.append(out)
+    return outs[0] if not s.value_shape else np.stack(outs, axis=-1)
+
+
+def _same_bits(a, b):
+    assert a.shape == b.shape and a.dtype == b.dtype
+    assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+@pytest.mark.parametrize("uniform", [True, False])
+@pytest.mark.parametrize("dims", [None, 1, 3])
+def test_packed_evaluation_is_the_separate_arrays_bit_for_bit(rng, uniform, dims):
+    s = _spline(rng, uniform, dims)
+    assert s._uniform == (uniform, uniform)
+    xq, yq = _points(rng, s)
+    for nu in DERIVATIVES:
+        _same_bits(s(xq, yq, nu=nu, extrapolate=True), _old_values(s, xq, yq, nu))
+    _same_bits(s.value_and_gradient(xq, yq, extrapolate=True), _old_gradient(s, xq, yq))
+
+
+def test_packed_layout(rng):
+    s = _spline(rng, False, 2, m=5, n=4)
+    packed = s._packed()
+    assert len(packed) == 2 and packed is s._packed()                 # built once
+    for r, p in enumerate(packed):
+        assert p.shape == (6, 5, 4) and p.flags.c_contiguous and p.dtype == np.float64
+        for a, name in enumerate(("z", "sx", "sy", "sxy")):
+            _same_bits(p[..., a], np.ascontiguousarray(getattr(s, name)[..., r]))
+
+
+def test_packed_copy_is_a_cache_not_state(rng):
+    s = _spline(rng, True, None, m=6, n=5)
+    xq, yq = _points(rng, s, 700)
+    before = s(xq, yq, extrapolate=True)
+    t = pickle.loads(pickle.dumps(s))
+    assert t._packed_parts is None
+    _same_bits(t(xq, yq, extrapolate=True), before)
+    u = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)                     # a new spline packs its own
+    _same_bits(u(xq, yq, extrapolate=True), before)
+
+
+def test_packed_kernels_on_a_big_uneven_grid(rng):
+    """Cells far apart in memory (a grid bigger than the caches) and points in random order."""
+    x = random_axis(rng, 700, span=5.0)
+    y = random_axis(rng, 300, start=-2.0, span=1.0)
+    z, sx, sy, sxy = (rng.normal(size=(701, 301)) for _ in range(4))
+    s = TriSpline(x, y, z, sx, sy, sxy)
+    xq, yq = rng.uniform(0, 5, 50_000), rng.uniform(-2, -1, 50_000)
+    for nu in ((0, 0), (1, 1)):
+        _same_bits(s(xq, yq, nu=nu), _old_values(s, xq, yq, nu))
+    _same_bits(s.value_and_gradient(xq, yq), _old_gradient(s, xq, yq))
