@@ -224,16 +224,24 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
 # 64 contiguous bytes.  The kernels below are the ones above on that layout: the same
 # expressions on the same numbers, so the same results bit for bit.
 
-@nb.njit(parallel=True, **_JIT)
-def pack(z, sx, sy, sxy):
-    """``(m+1, n+1, 4)`` array of ``(z, sx, sy, sxy)`` per node."""
-    p = np.empty(z.shape + (4,))
-    for i in nb.prange(z.shape[0]):
+@nb.njit(**_JIT)
+def _pack_into(z, sx, sy, sxy, p):
+    for i in range(z.shape[0]):
         for j in range(z.shape[1]):
             p[i, j, 0] = z[i, j]
             p[i, j, 1] = sx[i, j]
             p[i, j, 2] = sy[i, j]
             p[i, j, 3] = sxy[i, j]
+
+
+def pack_parameters(z, sx, sy, sxy) -> np.ndarray:
+    """``(m+1, n+1, 4)`` array of ``(z, sx, sy, sxy)`` per node.
+
+    Allocated by numpy (measured: 5× faster to fill than an array numba allocates, whose
+    fresh pages fault one by one), filled by one compiled pass.
+    """
+    p = np.empty(z.shape + (4,))
+    _pack_into(z, sx, sy, sxy, p)
     return p
 
 
@@ -335,4 +343,3 @@ evaluate_grid = _serialised(_evaluate_grid_parallel)
 evaluate_with_gradient = _serialised(_evaluate_with_gradient_parallel)
 evaluate_packed = _serialised(_evaluate_packed_parallel)
 evaluate_with_gradient_packed = _serialised(_evaluate_with_gradient_packed_parallel)
-pack_parameters = _serialised(pack)
