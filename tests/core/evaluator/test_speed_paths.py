@@ -117,3 +117,28 @@ def test_a_build_through_the_fast_paths_matches_the_parameters_route():
     assert t.overshoot() == s.overshoot()
     q = rng.uniform(0, 1, (2, 5000)) * [[2.0], [2.0]] - [[0.0], [1.0]]
     assert np.array_equal(s(q[0], q[1]), t(q[0], q[1]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_values_and_max_copies_and_scans_in_one_pass(seed):
+    """The copying scan of ``as_values`` gives the copy and the scan the two passes gave, for
+    C-contiguous, Fortran, strided, other-dtype and vector input, and the same largest |z|
+    ``check_scale`` finds itself."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(6, 7)) * 10.0 ** rng.uniform(-300, 150, size=(6, 7))
+    a.reshape(-1)[rng.integers(42, size=seed)] = np.nan
+    for value in (a, np.asfortranarray(a), np.repeat(a, 2, axis=1)[:, ::2], np.clip(a, -1e30, 1e30).astype(np.float32),
+                  np.round(np.nan_to_num(a) * 0).astype(np.int64) + seed):
+        out, vmax = V.values_and_max(value, "z", (6, 7), "allow")
+        assert out.flags.c_contiguous and out.dtype == np.float64 and out is not value
+        assert np.array_equal(out, np.asarray(value, dtype=np.float64), equal_nan=True)
+        assert vmax == V._scan(out)[0] == _numpy_scan(value)[0]
+        assert np.array_equal(V.as_values(value, "z", (6, 7), "allow"), out, equal_nan=True)
+    vec = rng.normal(size=(6, 7, 3))
+    out, vmax = V.values_and_max(vec, "z", (6, 7), trailing=True)
+    assert np.array_equal(out, vec) and out is not vec and vmax == np.abs(vec).max()
+    big = np.zeros((6, 7))
+    big[3, 4] = -3e150
+    _, vmax = V.values_and_max(big, "z", (6, 7))
+    assert _error(V.check_scale, np.arange(6.0), np.arange(7.0), big, vmax) == \
+        _error(V.check_scale, np.arange(6.0), np.arange(7.0), big)
