@@ -9,10 +9,11 @@ Accuracy: Franke's function on uniform grids, max error on a 1001×1001 sample
 grid, for the paper's scheme with exact and with 'auto' boundary data, scipy's
 RectBivariateSpline (bicubic, s=0) and CloughTocher2DInterpolator.
 
-Speed: best of several runs (time.perf_counter), numba kernels warmed up first; each
-trispline timing twice, with numba's default number of threads and with one
-(numba.set_num_threads), beside scipy's and the targets of issue 23 (build ≤ 0.1×,
-10^6 evaluations ≤ 0.05× scipy's).
+Speed: best of several runs, numba kernels warmed up first; each trispline timing with
+numba's default number of threads and with one (numba.set_num_threads), as wall-clock time
+(time.perf_counter), and the one-thread run also as CPU time (time.process_time, beside
+scipy's CPU time: scipy's calls are single-threaded), the steadier ratio on a loaded
+machine; beside the targets of issue 23 (build ≤ 0.1×, 10^6 evaluations ≤ 0.05× scipy's).
 """
 
 from __future__ import annotations
@@ -51,13 +52,19 @@ def franke_derivatives(x, y):
     return fx, fy, fxy
 
 
-def best(func, repeat=5):
+def best(func, repeat=5, clock=time.perf_counter):
     times = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = clock()
         func()
-        times.append(time.perf_counter() - t)
+        times.append(clock() - t)
     return min(times)
+
+
+def best_cpu(func, repeat=5):
+    """Best CPU time of the process (``time.process_time``): with one thread, the cost of a
+    call without the waits a loaded machine adds to its wall-clock time."""
+    return best(func, repeat, time.process_time)
 
 
 def accuracy():
@@ -132,21 +139,31 @@ def speed():
          lambda: s.value_and_gradient(xq, yq), None),
         ("1000×1000 tensor grid", "RBS(x, y)", lambda: r(g, g), lambda: s.grid(g, g), None),
     ]
-    print(f"{'':33}{'scipy':>30}  {f'trispline, {threads} threads':>20}  {'trispline, 1 thread':>20}  target")
-    print(f"{'':33}{'':>30}  {'seconds':>10}{'ratio':>10}  {'seconds':>10}{'ratio':>10}")
-    t_scipy = None
+    print(f"{'':33}{'scipy, wall':>30}  {f'trispline, {threads} threads':>20}  {'trispline, 1 thread':>20}"
+          f"  {'scipy, CPU':>10}  {'trispline, 1 thread':>20}  target")
+    print(f"{'':33}{'':>30}  {'wall s':>10}{'ratio':>10}  {'wall s':>10}{'ratio':>10}"
+          f"  {'':>10}  {'CPU s':>10}{'ratio':>10}")
+    t_scipy = c_scipy = None
     for what, name, scipy_call, ours, target in rows:
         if scipy_call is not None:
-            t_scipy = best(scipy_call, 3 if what.startswith("build") else 5)
+            repeat = 3 if what.startswith("build") else 5
+            t_scipy = best(scipy_call, repeat)
+            c_scipy = best_cpu(scipy_call, repeat)
         t_default = _with_threads(None, lambda: best(ours))
         t_one = _with_threads(1, lambda: best(ours))
+        c_one = _with_threads(1, lambda: best_cpu(ours))
 
-        def ratio(t):
-            mark = "" if not target else (" ok" if t / t_scipy <= target else "  !")
-            return f"{t:>10.4f}{t / t_scipy:>7.3f}{mark:3}"
+        def ratio(t, base):
+            mark = "" if not target else (" ok" if t / base <= target else "  !")
+            return f"{t:>10.4f}{t / base:>7.3f}{mark:3}"
 
-        print(f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default)}  {ratio(t_one)}  "
-              f"{f'≤ {target:g}' if target else ''}")
+        print(f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default, t_scipy)}  {ratio(t_one, t_scipy)}  "
+              f"{c_scipy:>10.4f}  {ratio(c_one, c_scipy)}  {f'≤ {target:g}' if target else ''}")
+    fresh = TriSpline(x, x, z, boundary=b)
+    t = time.perf_counter()
+    fresh(xq[:1], yq[:1])
+    print(f"(a spline's first scattered evaluation packs its parameters per node, once: "
+          f"{time.perf_counter() - t:.4f} s wall here, not in the timings above)")
 
 
 def memory():
