@@ -142,11 +142,12 @@ class TriSpline:
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
         # contiguous (z, sx, sy, sxy) of each component for the compiled kernels
         self._parts = list(_components(self.z, self.sx, self.sy, self.sxy))
-        self._packed_parts = None          # built at the first scattered evaluation (_packed)
+        self._packed_parts = None          # built by the first big scattered evaluation (_packed)
 
     def _packed(self) -> list:
         """Each component's node parameters packed per node, ``(m+1, n+1, 4)`` arrays of
-        ``(z, sx, sy, sxy)``, built once at the first scattered evaluation: a point's cell
+        ``(z, sx, sy, sxy)``, built once by the first big scattered evaluation
+        (:meth:`_pays_to_pack`): a point's cell
         then reads two contiguous runs of memory instead of eight scattered places (the
         same numbers, so the same results bit for bit).  It copies the parameters: change
         them in place after evaluating and this copy goes stale (build a new spline)."""
@@ -154,6 +155,13 @@ class TriSpline:
         if packed is None:
             packed = self._packed_parts = [_kernels.pack_parameters(*part) for part in self._parts]
         return packed
+
+    def _pays_to_pack(self, points: int) -> bool:
+        """Whether scattered evaluation at ``points`` points reads the packed parameters: once
+        they exist, or when the call is big enough to repay packing them (a few ns per node;
+        random cells on a grid beyond the caches save ~100 ns per point, measured on 2001²
+        nodes).  Small calls on big grids keep to the separate arrays, without the copy."""
+        return getattr(self, "_packed_parts", None) is not None or 16 * points >= self.x.size * self.y.size
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -237,11 +245,17 @@ class TriSpline:
         nu_t = self._check_nu(nu)
         xf, yf, shape = self._points(xq, yq, extrapolate)
         outs = []
-        for packed in self._packed():
-            out = np.empty(xf.shape)
-            _kernels.evaluate_packed(self.x, self.y, packed, xf, yf,
-                                     nu_t[0], nu_t[1], self._uniform[0], self._uniform[1], out)
-            outs.append(out.reshape(shape))
+        ux, uy = self._uniform
+        if self._pays_to_pack(xf.size):
+            for packed in self._packed():
+                out = np.empty(xf.shape)
+                _kernels.evaluate_packed(self.x, self.y, packed, xf, yf, nu_t[0], nu_t[1], ux, uy, out)
+                outs.append(out.reshape(shape))
+        else:
+            for z, sx, sy, sxy in self._parts:
+                out = np.empty(xf.shape)
+                _kernels.evaluate(self.x, self.y, z, sx, sy, sxy, xf, yf, nu_t[0], nu_t[1], ux, uy, out)
+                outs.append(out.reshape(shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
     def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
@@ -249,10 +263,14 @@ class TriSpline:
         (plus :attr:`value_shape`)."""
         xf, yf, shape = self._points(xq, yq, extrapolate)
         outs = []
-        for packed in self._packed():
+        ux, uy = self._uniform
+        packed = self._packed() if self._pays_to_pack(xf.size) else [None] * len(self._parts)
+        for p, (z, sx, sy, sxy) in zip(packed, self._parts):
             out = np.empty((3, xf.size))
-            _kernels.evaluate_with_gradient_packed(self.x, self.y, packed,
-                                                   xf, yf, self._uniform[0], self._uniform[1], out)
+            if p is not None:
+                _kernels.evaluate_with_gradient_packed(self.x, self.y, p, xf, yf, ux, uy, out)
+            else:
+                _kernels.evaluate_with_gradient(self.x, self.y, z, sx, sy, sxy, xf, yf, ux, uy, out)
             outs.append(out.reshape((3,) + shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 

@@ -78,6 +78,7 @@ def test_packed_evaluation_is_the_separate_arrays_bit_for_bit(rng, uniform, dims
     for nu in DERIVATIVES:
         _same_bits(s(xq, yq, nu=nu, extrapolate=True), _old_values(s, xq, yq, nu))
     _same_bits(s.value_and_gradient(xq, yq, extrapolate=True), _old_gradient(s, xq, yq))
+    assert s._packed_parts is not None                                  # the packed path was taken
 
 
 def test_packed_layout(rng):
@@ -111,3 +112,22 @@ def test_packed_kernels_on_a_big_uneven_grid(rng):
     for nu in ((0, 0), (1, 1)):
         _same_bits(s(xq, yq, nu=nu), _old_values(s, xq, yq, nu))
     _same_bits(s.value_and_gradient(xq, yq), _old_gradient(s, xq, yq))
+    assert s._packed_parts is not None
+
+
+def test_small_calls_on_big_grids_do_not_pack(rng):
+    """Packing is a copy of the parameters: a call too small to repay it uses the separate
+    arrays; a big call packs, and from then on every call reads the packed copy (same bits)."""
+    s = _spline(rng, False, None, m=79, n=63)                           # 5120 nodes
+    xq, yq = _points(rng, s, 800)
+    few = [s(xq[:300], yq[:300], nu=nu, extrapolate=True) for nu in DERIVATIVES]
+    grad = s.value_and_gradient(xq[:300], yq[:300], extrapolate=True)
+    assert s._packed_parts is None
+    s(xq, yq, extrapolate=True)                                         # 800 · 16 >= 5120: packs
+    assert s._packed_parts is not None
+    for nu, before in zip(DERIVATIVES, few):
+        _same_bits(s(xq[:300], yq[:300], nu=nu, extrapolate=True), before)
+    _same_bits(s.value_and_gradient(xq[:300], yq[:300], extrapolate=True), grad)
+    t = _spline(rng, True, 3, m=79, n=63)
+    t.value_and_gradient(xq, yq, extrapolate=True)
+    assert t._packed_parts is not None and len(t._packed_parts) == 3
