@@ -160,11 +160,15 @@ def speed():
         print(f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default, t_scipy)}  {ratio(t_one, t_scipy)}  "
               f"{c_scipy:>10.4f}  {ratio(c_one, c_scipy)}  {f'≤ {target:g}' if target else ''}")
     fresh = TriSpline(x, x, z, boundary=b)
-    t = time.process_time()
-    fresh(xq, yq)
-    first = time.process_time() - t
+
+    def first_call():
+        t = time.process_time()
+        fresh(xq, yq)
+        return time.process_time() - t
+
+    first = _with_threads(1, first_call)
     print(f"(a spline's first big scattered evaluation also packs its parameters per node, once: the first "
-          f"10^6 values of a fresh spline took {first:.4f} s CPU; best-of-5 timings above leave it out)")
+          f"10^6 values of a fresh spline took {first:.4f} s CPU on 1 thread; best-of-5 timings above leave it out)")
 
 
 def memory():
