@@ -195,7 +195,8 @@ def memory():
 
 def main(argv):
     print(f"# trispline_core benchmark — {time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f}), Python {platform.python_version()}, numpy {np.__version__}")
+          f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f}), Python {platform.python_version()}, "
+          f"numpy {np.__version__}")
     parts = argv[1:] or ["accuracy", "speed", "memory"]
     for part in parts:
         {"accuracy": accuracy, "speed": speed, "memory": memory}[part]()

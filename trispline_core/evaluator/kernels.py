@@ -325,7 +325,7 @@ def _needs_lock() -> bool:
     return not _safe_layer
 
 
-def _serialised(kernel):
+def serialised(kernel):
     """``kernel`` (a ``parallel=True`` dispatcher), launched under :data:`_LAUNCH` when
     the threading layer is not thread-safe (see the module docstring)."""
     @functools.wraps(kernel.py_func)
@@ -338,8 +338,8 @@ def _serialised(kernel):
     return launch
 
 
-evaluate = _serialised(_evaluate_parallel)
-evaluate_grid = _serialised(_evaluate_grid_parallel)
-evaluate_with_gradient = _serialised(_evaluate_with_gradient_parallel)
-evaluate_packed = _serialised(_evaluate_packed_parallel)
-evaluate_with_gradient_packed = _serialised(_evaluate_with_gradient_packed_parallel)
+evaluate = serialised(_evaluate_parallel)
+evaluate_grid = serialised(_evaluate_grid_parallel)
+evaluate_with_gradient = serialised(_evaluate_with_gradient_parallel)
+evaluate_packed = serialised(_evaluate_packed_parallel)
+evaluate_with_gradient_packed = serialised(_evaluate_with_gradient_packed_parallel)

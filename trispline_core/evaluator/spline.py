@@ -76,7 +76,8 @@ class TriSpline:
     Attributes
     ----------
     x, y, z, sx, sy, sxy : ndarray
-        The grid and node parameters (float64).
+        The grid and node parameters (float64); ``z, sx, sy, sxy`` are read-only (the
+        evaluator keeps contiguous and packed copies of them): build a new spline to change them.
     periodic : (bool, bool)
     value_shape : tuple
         ``()`` for scalar values, ``(d,)`` for vector values.
@@ -134,6 +135,8 @@ class TriSpline:
         return self
 
     def _set(self, x, y, z, sx, sy, sxy, periodic):
+        for own in (z, sx, sy, sxy):       # the spline's own parameters (copies or a fit's output):
+            own.flags.writeable = False    # read-only, so that no cache (_parts, _packed) goes stale
         self.x, self.y, self.z, self.sx, self.sy, self.sxy = x, y, z, sx, sy, sxy
         self.periodic = periodic
         self._init_lookup()
@@ -149,8 +152,8 @@ class TriSpline:
         ``(z, sx, sy, sxy)``, built once by the first big scattered evaluation
         (:meth:`_pays_to_pack`): a point's cell
         then reads two contiguous runs of memory instead of eight scattered places (the
-        same numbers, so the same results bit for bit).  It copies the parameters: change
-        them in place after evaluating and this copy goes stale (build a new spline)."""
+        same numbers, so the same results bit for bit).  It copies the parameters, which are
+        read-only for that reason (:meth:`_set`)."""
         packed = getattr(self, "_packed_parts", None)
         if packed is None:
             packed = self._packed_parts = [_kernels.pack_parameters(*part) for part in self._parts]
@@ -167,6 +170,11 @@ class TriSpline:
         state = dict(self.__dict__)
         state["_packed_parts"] = None      # a cache: rebuilt after unpickling, not stored
         return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        for name in ("z", "sx", "sy", "sxy"):
+            getattr(self, name).flags.writeable = False
 
     @property
     def value_shape(self) -> tuple:

@@ -22,7 +22,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_axis, as_values, check_choice, check_fitted, check_scale, values_and_max
+from .._validation import as_axis, check_choice, check_fitted, check_scale, values_and_max
 from ..errors import ClosedGridWarning, ConstraintError
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing

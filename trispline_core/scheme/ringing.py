@@ -32,7 +32,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import RecursionRingingWarning
-from ..evaluator.kernels import _serialised
+from ..evaluator.kernels import serialised
 from .patches import BERNSTEIN, MONOMIALS, fill_local_data
 
 __all__ = ["surface_range", "overshoot", "warn_if_ringing", "RINGING_THRESHOLD", "RINGING_ADVICE"]
@@ -187,7 +187,7 @@ def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
     return lo, hi
 
 
-_range_launch = _serialised(_range_pruned)
+_range_launch = serialised(_range_pruned)
 
 
 def _contiguous(arrays):

@@ -131,3 +131,20 @@ def test_small_calls_on_big_grids_do_not_pack(rng):
     t = _spline(rng, True, 3, m=79, n=63)
     t.value_and_gradient(xq, yq, extrapolate=True)
     assert t._packed_parts is not None and len(t._packed_parts) == 3
+
+
+def test_the_parameters_are_read_only_so_no_cache_goes_stale():
+    """The evaluator keeps packed and contiguous copies of z, sx, sy, sxy: changing them in place
+    would leave those stale (a silently wrong surface), so they are read-only, also after
+    pickling; the caller's own arrays stay writeable."""
+    from trispline_core import interpolate
+    x = np.linspace(0, 1, 21)
+    z = np.add.outer(np.sin(x), x ** 2)
+    s, _ = interpolate(x, x, z)
+    s(np.random.default_rng(0).uniform(0, 1, 10_000), 0.5)            # big enough to pack
+    for spline in (s, pickle.loads(pickle.dumps(s)), TriSpline(x, x, z)):
+        for name in ("z", "sx", "sy", "sxy"):
+            with pytest.raises(ValueError, match="read-only"):
+                getattr(spline, name)[0, 0] = 1.0
+    z[0, 0] = 2.0                                                      # the caller's array is untouched
+    assert s.z[0, 0] != 2.0
