@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 import numba as nb
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "check_scale", "check_fitted",
            "MIN_RELATIVE_STEP", "MAX_COORDINATE", "MIN_STEP", "MAX_VALUE"]
@@ -123,7 +124,7 @@ def as_float_array(value, name: str) -> np.ndarray:
     return np.asarray(arr, dtype=np.float64)
 
 
-def as_axis(value, name: str) -> np.ndarray:
+def as_axis(value: ArrayLike, name: str) -> np.ndarray:
     """A strictly increasing, finite, 1-D axis of at least two nodes."""
     arr = as_float_array(value, name)
     if arr.ndim != 1:
@@ -161,7 +162,7 @@ def as_axis(value, name: str) -> np.ndarray:
     return np.array(arr, order="C")
 
 
-def as_values(value, name: str, shape: tuple[int, ...], voids: str | None = None,
+def as_values(value: ArrayLike, name: str, shape: tuple[int, ...], voids: str | None = None,
               trailing: bool = False) -> np.ndarray:
     """A finite float64 array of exactly ``shape`` (``trailing``: or ``shape + (d,)``, vector values).
 

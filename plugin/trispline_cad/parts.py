@@ -27,8 +27,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["Plan", "plan_grid_part", "plan_scattered_part", "make_part", "parse_tolerance", "DEFAULT_TOLERANCE",
            "FIT_SHARE", "GRIDS"]
@@ -39,6 +41,8 @@ DEFAULT_TOLERANCE = "1%"
 FIT_SHARE = 0.8
 #: The words of ``grid`` (besides ``(m, n)`` cells and ``("x", r)``).
 GRIDS = ("auto", "data", "compact")
+#: A ``grid`` argument: one of :data:`GRIDS`, cells ``(m, n)`` or ``("x", r)``.
+GridChoice = str | tuple[int, int] | tuple[str, int]
 
 
 @dataclass
@@ -139,8 +143,9 @@ def _norms(norm: str, value: float) -> dict:
     return {"rms": value} if norm == "rms" else {"max_deviation": value}
 
 
-def plan_grid_part(x, y, z, *, tolerance=DEFAULT_TOLERANCE, norm: str = "rms", grid="auto", surface: str = "auto",
-                   method: str = "auto", smoothing=None, curvature: float = 0.0, mesh: bool = False) -> Plan:
+def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float | str = DEFAULT_TOLERANCE,
+                   norm: str = "rms", grid: GridChoice = "auto", surface: str = "auto", method: str = "auto",
+                   smoothing: str | float | None = None, curvature: float = 0.0, mesh: bool = False) -> Plan:
     """The spline of gridded data ``z[i, j]`` at ``(x[i], y[j])`` for a part within ``tolerance``
     (see the module docstring); ``mesh``: the part will be a mesh (the data grid then serves)."""
     from trispline_core import approximate, fit, smooth
@@ -214,8 +219,9 @@ def plan_grid_part(x, y, z, *, tolerance=DEFAULT_TOLERANCE, norm: str = "rms", g
     return Plan(spline, report, chosen, grid_why, surf, surf_why, T, norm, T, check=check)
 
 
-def plan_scattered_part(x, y, z, *, tolerance=DEFAULT_TOLERANCE, norm: str = "rms", grid="auto",
-                        surface: str = "auto", smoothing=None, mesh: bool = False) -> Plan:
+def plan_scattered_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float | str = DEFAULT_TOLERANCE,
+                        norm: str = "rms", grid: GridChoice = "auto", surface: str = "auto",
+                        smoothing: str | float | None = None, mesh: bool = False) -> Plan:
     """The spline of scattered points ``(x_k, y_k, z_k)`` for a part within ``tolerance``."""
     from trispline_core import approximate_scattered, smooth_scattered
     from trispline_core.fitting.scattered import bounding_box, default_knots
@@ -257,9 +263,10 @@ def plan_scattered_part(x, y, z, *, tolerance=DEFAULT_TOLERANCE, norm: str = "rm
     return Plan(spline, report, chosen, why, surf, surf_why, T, norm, T, notes, check, (x, y))
 
 
-def make_part(x, y, z, *, base: float | None = None, tolerance=DEFAULT_TOLERANCE, norm: str = "rms", grid="auto",
-              surface: str = "auto", method: str = "auto", smoothing=None, curvature: float = 0.0,
-              scattered: bool = False):
+def make_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, base: float | None = None,
+              tolerance: float | str = DEFAULT_TOLERANCE, norm: str = "rms", grid: GridChoice = "auto",
+              surface: str = "auto", method: str = "auto", smoothing: str | float | None = None, curvature: float = 0.0,
+              scattered: bool = False) -> Any:
     """The OCC part of the data within ``tolerance``: a solid down to ``base`` if given, else the surface.
 
     Gridded data ``z[i, j]`` at ``(x[i], y[j])``, or with ``scattered=True`` points

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 import sys
 from typing import Any
 
@@ -41,6 +42,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.image import NonUniformImage
 from matplotlib.ticker import MaxNLocator
+from numpy.typing import ArrayLike
 
 from trispline_core import TriSpline
 from trispline_core.evaluator.geometry import refined_axis
@@ -669,9 +671,10 @@ def _part(obj):
 
 # --------------------------------------------------------------------------- public
 
-def render(spline, path=None, *, style: str = "shaded", size: tuple[int, int] = (800, 600),
-           dpi: float = 100, samples: int | None = None, show_grid: bool = True,
-           view: tuple[float, float] | None = None, title: str | None = None, footprint=None) -> Figure:
+def render(spline: Any, path: str | os.PathLike | None = None, *, style: str = "shaded",
+           size: tuple[int, int] = (800, 600), dpi: float = 100, samples: int | None = None, show_grid: bool = True,
+           view: tuple[float, float] | None = None, title: str | None = None,
+           footprint: tuple[ArrayLike, ArrayLike] | None = None) -> Figure:
     """Draw a picture of the surface z = S(x, y), or of a finished part; optionally write it as a PNG.
 
     Parameters

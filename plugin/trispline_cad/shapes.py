@@ -27,7 +27,10 @@ if TYPE_CHECKING:
     import trimesh
     from OCP.TopoDS import TopoDS_Shape
 
-__all__ = ["occ_shape", "shape_or_mesh", "SHAPE_KINDS"]
+__all__ = ["occ_shape", "shape_or_mesh", "SHAPE_KINDS", "ShapeLike"]
+
+#: Any object :func:`occ_shape` takes (see :data:`SHAPE_KINDS`); an annotation, not a check.
+ShapeLike = Any
 
 #: What :func:`occ_shape` accepts, as its errors word it.
 SHAPE_KINDS = ("an OCC TopoDS_Shape, a CadQuery Workplane or Shape, a build123d shape, part or builder "

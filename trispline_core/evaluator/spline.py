@@ -8,8 +8,11 @@ documented convenience for ``interpolate(x, y, z)[0]``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from .._types import ArrayLike, Periodic
 from .._validation import as_axis, as_float_array, as_values, check_scale
 from ..scheme import patches as _patches
 from ..scheme import ringing as _ringing
@@ -98,7 +101,9 @@ class TriSpline:
     True
     """
 
-    def __init__(self, x, y, z, sx=None, sy=None, sxy=None, *, periodic=None, **fit_options):
+    def __init__(self, x: ArrayLike, y: ArrayLike, z: ArrayLike, sx: ArrayLike | None = None,
+                 sy: ArrayLike | None = None, sxy: ArrayLike | None = None, *, periodic: Periodic = None,
+                 **fit_options: Any):
         given = [a is not None for a in (sx, sy, sxy)]
         if not any(given):
             for word in ("smoothing", "weights"):
@@ -266,7 +271,7 @@ class TriSpline:
                 outs.append(out.reshape(shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
-    def value_and_gradient(self, xq, yq, *, extrapolate: bool = False) -> np.ndarray:
+    def value_and_gradient(self, xq: ArrayLike, yq: ArrayLike, *, extrapolate: bool = False) -> np.ndarray:
         """``S, ∂S/∂x, ∂S/∂y`` in one pass, stacked: shape ``(3,) + broadcast shape``
         (plus :attr:`value_shape`)."""
         xf, yf, shape = self._points(xq, yq, extrapolate)
@@ -282,7 +287,8 @@ class TriSpline:
             outs.append(out.reshape((3,) + shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
-    def grid(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
+    def grid(self, xq: ArrayLike, yq: ArrayLike, *, nu: tuple[int, int] = (0, 0),
+             extrapolate: bool = False) -> np.ndarray:
         """S on the tensor grid ``xq × yq`` (1-D each): shape ``(len(xq), len(yq))``.
 
         Like ``RectBivariateSpline.__call__(xq, yq, grid=True)``.
@@ -345,7 +351,7 @@ class TriSpline:
         """
         return self._per_component(_patches.bicubic_control_points)
 
-    def overshoot(self, data=None) -> float:
+    def overshoot(self, data: ArrayLike | None = None) -> float:
         """How far S leaves the range of ``data`` (default: the node values ``z``), as a
         fraction of that range (an upper bound).
 
@@ -368,7 +374,7 @@ class TriSpline:
         return _ringing.overshoot(*self._params(), data=data)
 
 
-    def integral(self):
+    def integral(self) -> float | np.ndarray:
         """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its
         area times the mean of its ten Bézier ordinates); one per component for vector values."""
         area = 0.5 * np.outer(np.diff(self.x), np.diff(self.y))

@@ -22,6 +22,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._types import Boundary, Knots, Periodic, Slopes, Smoothing, Weights
 from .._validation import as_axis, check_choice, check_fitted, check_scale, values_and_max
 from ..errors import ClosedGridWarning, ConstraintError
 from ..evaluator.spline import TriSpline
@@ -59,8 +60,8 @@ def _axes_and_values(x, y, z, voids: str):
 
 # --------------------------------------------------------------------------- interpolate
 
-def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recursion", boundary="auto",
-                order: str | None = None, slopes=None, periodic=None, solver: str = "auto",
+def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recursion", boundary: Boundary = "auto",
+                order: str | None = None, slopes: Slopes = None, periodic: Periodic = None, solver: str = "auto",
                 tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic interpolant through every node of a rectangular grid.
 
@@ -331,9 +332,9 @@ def _is_infinite(smoothing) -> bool:
 
 # --------------------------------------------------------------------------- smooth
 
-def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing="auto", weights=None, knots=None, slopes=None,
-           periodic=None, curvature: float = 0.0, solver: str = "auto",
-           tol: float | None = None) -> tuple[TriSpline, FitReport]:
+def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smoothing = "auto", weights: Weights = None,
+           knots: Knots = None, slopes: Slopes = None, periodic: Periodic = None, curvature: float = 0.0,
+           solver: str = "auto", tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of gridded data: least squares plus λ·energy.
 
     Minimises, over the paper's C¹ space on the grid,
@@ -656,8 +657,9 @@ def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, va
 
 # --------------------------------------------------------------------------- fit: the policy
 
-def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoothing=None, weights=None,
-        boundary="auto", order: str | None = None, slopes=None, periodic=None, solver: str = "auto",
+def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoothing: Smoothing = None,
+        weights: Weights = None, boundary: Boundary = "auto", order: str | None = None, slopes: Slopes = None,
+        periodic: Periodic = None, solver: str = "auto",
         tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """The spline for gridded data of any kind: interpolate what is smooth, smooth what is measured.
 
@@ -824,7 +826,7 @@ def _check_cells(max_cells, cells_data: tuple[int, int]) -> int:
 
 
 def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None = None,
-                max_deviation: float | None = None, weights=None, max_cells: int | None = None,
+                max_deviation: float | None = None, weights: Weights = None, max_cells: int | None = None,
                 smoothing: float = APPROXIMATE_SMOOTHING, solver: str = "auto",
                 tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """The C¹ spline on the coarsest evenly spaced grid that meets a tolerance at the data.

@@ -10,6 +10,7 @@ column averaged over the columns, and likewise for rows).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import as_float_array, check_choice
 
@@ -49,7 +50,7 @@ def _direction(points: np.ndarray, exponent: float, axis_name: str, index_name: 
     return t
 
 
-def grid_parameters(points, kind: str = "chord") -> tuple[np.ndarray, np.ndarray]:
+def grid_parameters(points: ArrayLike, kind: str = "chord") -> tuple[np.ndarray, np.ndarray]:
     """Node parameters ``(u, v)`` of a grid of points, increasing from 0 to 1.
 
     Parameters

@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._types import ArrayLike, Knots, Smoothing, Weights
+from ..evaluator.spline import TriSpline
 from .data_term import DataTerm, SplineGrid
-from .report import round_up
+from .report import FitReport, round_up
 
 __all__ = ["smooth_scattered", "approximate_scattered", "CHUNK", "POINTS_PER_CELL", "MAX_DEFAULT_CELLS", "check_points",
            "bounding_box", "default_knots",
@@ -267,8 +269,9 @@ def _residuals(x, y, z, w, spline):
                                  None if w is None else w[lo:lo + CHUNK]) for lo in range(0, len(x), CHUNK)])
 
 
-def smooth_scattered(x, y, z, *, smoothing="auto", weights=None, knots=None, solver: str = "auto",
-                     tol: float | None = None):
+def smooth_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smoothing = "auto",
+                     weights: Weights = None, knots: Knots = None, solver: str = "auto",
+                     tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of scattered points: least squares plus λ·energy.
 
     Minimises ``Σ_k w_k (S(x_k, y_k) − z_k)² + λ E(S)`` over the paper's C¹ space on evenly
@@ -329,9 +332,10 @@ def smooth_scattered(x, y, z, *, smoothing="auto", weights=None, knots=None, sol
     return _fit(x, y, z, w, X, Y, smoothing, solver, tol, why=why, start=start)
 
 
-def approximate_scattered(x, y, z, *, rms: float | None = None, max_deviation: float | None = None, weights=None,
+def approximate_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None = None,
+                          max_deviation: float | None = None, weights: Weights = None,
                           max_cells: int | None = None, smoothing: float = 1e-6, solver: str = "auto",
-                          tol: float | None = None):
+                          tol: float | None = None) -> tuple[TriSpline, FitReport]:
     """The C¹ spline on the coarsest evenly spaced grid (square cells over the points) within a tolerance.
 
     :func:`~trispline_core.approximate` for scattered points: the spline grid grows until

@@ -17,6 +17,8 @@ framework, beside CadQuery's ``Workplane.trispline`` and ``Workplane.trisurface`
 
 from __future__ import annotations
 
+from typing import Any
+
 from build123d import Align, BasePartObject, BuildPart, Mode, RotationLike, Shell, Solid
 from numpy.typing import ArrayLike
 
@@ -25,6 +27,7 @@ from trispline_core import TriSpline
 from ..brep import DEFAULT_TOLERANCE, check_surface, choose_surface, make_brep
 from ..brep.points import make_point_shell, make_point_solid
 from ..checks import check_tolerance
+from ..shapes import ShapeLike
 from ._shared import check_base, resolve_point_spline, resolve_spline
 
 __all__ = ["TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface", "build123d_trishell"]
@@ -84,7 +87,7 @@ class TriSplineSolid(BasePartObject):
                  z: ArrayLike | None = None, *, base: float, surface: str = "auto",
                  tolerance: float = DEFAULT_TOLERANCE, rotation: RotationLike = (0, 0, 0),
                  align: Align | tuple[Align, Align, Align] | None = None,
-                 mode: Mode = Mode.ADD, **spline_options):
+                 mode: Mode = Mode.ADD, **spline_options: Any):
         surface = check_surface(surface, "surface")
         base = check_base(base, optional=False)
         tolerance = check_tolerance(tolerance)
@@ -103,7 +106,7 @@ class TriSplineSolid(BasePartObject):
 
 def build123d_trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
                                 z: ArrayLike | None = None, *, surface: str = "auto",
-                                tolerance: float = DEFAULT_TOLERANCE, **spline_options) -> Shell:
+                                tolerance: float = DEFAULT_TOLERANCE, **spline_options: Any) -> Shell:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact faces, or B-spline faces of a few
     knot spans each).
 
@@ -140,8 +143,8 @@ def build123d_trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = 
     return shell
 
 
-def build123d_trisurface(points, *, kind: str | None = None, periodic=(False, False),
-                         **spline_options) -> Shell | Solid:
+def build123d_trisurface(points: ArrayLike, *, kind: str | None = None,
+                         periodic: tuple[bool, bool] = (False, False), **spline_options: Any) -> Shell | Solid:
     """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
     (a ``Solid`` when closed in both directions).
 
@@ -161,8 +164,9 @@ def build123d_trisurface(points, *, kind: str | None = None, periodic=(False, Fa
     return Shell(make_point_shell(spline))
 
 
-def build123d_trishell(part, amount: float, openings=None, *, spline: TriSpline | None = None,
-                       base: float | None = None, tolerance: float = 1e-3) -> Solid:
+def build123d_trishell(part: ShapeLike, amount: float, openings: ShapeLike | None = None, *,
+                       spline: TriSpline | None = None, base: float | None = None,
+                       tolerance: float = 1e-3) -> Solid:
     """A trispline part hollowed to a wall of ``|amount|``: build123d's ``offset(part, -t, openings)`` done right.
 
     OCC's thick solid (build123d ``offset`` with ``openings``, ``Solid.offset_3d``) can

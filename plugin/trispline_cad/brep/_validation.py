@@ -14,7 +14,7 @@ import numpy as np
 from trispline_core import BB_INDICES, MONOMIAL_POWERS, TriSpline
 
 from ..checks import MAX_BASE, check_real
-from ..shapes import occ_shape
+from ..shapes import ShapeLike, occ_shape
 
 if TYPE_CHECKING:
     from OCP.TopoDS import TopoDS_Shape
@@ -117,8 +117,9 @@ def _step_round_trip(shape):
         return read_step(path)
 
 
-def check_solid(shape, what: str = "solid", volume: float | None = None, rel: float = 1e-4, *,
-                step: bool | None = None, shelled_from=None, thickness: float | None = None) -> TopoDS_Shape:
+def check_solid(shape: ShapeLike, what: str = "solid", volume: float | None = None, rel: float = 1e-4, *,
+                step: bool | None = None, shelled_from: ShapeLike | None = None,
+                thickness: float | None = None) -> TopoDS_Shape:
     """``shape`` if it is a valid solid (BRepCheck) of positive volume (near ``volume`` if given), else ValueError.
 
     The check the plugin makes on what it builds with OCC's help (``thicken``,

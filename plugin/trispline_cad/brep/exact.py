@@ -26,7 +26,7 @@ from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 from trispline_core import TriSpline
 from trispline_core.evaluator.geometry import edge_control_points, patch_control_points
 
-from ..shapes import occ_shape
+from ..shapes import ShapeLike, occ_shape
 from ..splines import check_height_field
 from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_with_walls, gc_paused
 from ._validation import check_base, check_spline
@@ -323,7 +323,7 @@ def _cut_everything(solid: TopoDS_Solid, tool) -> MeasuredSolid:
     return measured(result, None)
 
 
-def cut_solid(spline: TriSpline, base: float, tool, *, margin: int = 1) -> MeasuredSolid:
+def cut_solid(spline: TriSpline, base: float, tool: ShapeLike, *, margin: int = 1) -> MeasuredSolid:
     """The exact solid of :func:`make_solid` minus ``tool``, the boolean done only where the tool is.
 
     The solid is built in two parts sharing their topology: the cells under the

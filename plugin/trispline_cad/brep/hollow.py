@@ -42,7 +42,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from trispline_core import TriSpline
 
 from ..checks import check_real, check_tolerance
-from ..shapes import occ_shape
+from ..shapes import ShapeLike, occ_shape
 from ..splines import check_height_field
 from ._validation import check_solid
 from .measured import MeasuredSolid, measured
@@ -147,7 +147,7 @@ def _inset(face, thickness: float):
     return BRepBuilderAPI_NurbsConvert(inset, True).Shape()
 
 
-def hollow(spline: TriSpline, thickness: float, base: float, part=None, *, open_base: bool = True,
+def hollow(spline: TriSpline, thickness: float, base: float, part: ShapeLike | None = None, *, open_base: bool = True,
            surface: str = "auto", tolerance: float = DEFAULT_TOLERANCE, step: bool = True) -> MeasuredSolid:
     """The trispline part hollowed to a wall of ``|thickness|``: what ``shell(-t)`` should give.
 
