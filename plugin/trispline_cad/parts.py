@@ -6,9 +6,9 @@ grow with the spline's cells, not the data's, so the spline grid is chosen for t
 * ``grid="auto"`` (default): the data grid when its exact part is small (at most
   :data:`~trispline_cad.brep.AUTO_EXACT_FACES` faces: designed heights are interpolated as
   they are) or for a mesh, as long as its fit (:func:`trispline_core.fit`: the recursion, or
-  GCV smoothing where it rings) stays within the tolerance; else the coarsest evenly spaced
-  grid whose fit meets the tolerance at the data (:func:`trispline_core.approximate`; where
-  none does, noise above the tolerance, the data grid's smoothing stands).  Scattered points: that
+  GCV smoothing where it rings; beyond the tolerance, the largest λ within it on the same grid);
+  else the coarsest evenly spaced grid whose fit meets the tolerance at the data
+  (:func:`trispline_core.approximate`).  Scattered points: that
   coarsest grid, or the smoothing fit on about 4 points per cell where the tolerance is
   out of reach (noise above it), with a note;
 * ``"data"``, ``"compact"`` (the coarsest grid; an unreachable tolerance is refused with the
@@ -171,17 +171,18 @@ def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float
     else:
         why = ""
     share = 1.0 if surface == "exact" else FIT_SHARE
-    data_fit = None
     if grid == "data":
         spline, report = fit(x, y, z, method=method, smoothing=smoothing)
         chosen, grid_why = "data", why or "the data grid, as asked"
         missed = report.rms if norm == "rms" else report.max_deviation
         if why and smoothing is None and method == "auto" and not mesh and missed > T:
-            # grid='auto' took the small data grid, but its fit (GCV smoothing where the recursion rang)
-            # is farther from the data than the tolerance: the fit that meets it instead
-            grid, data_fit = "compact", (spline, report)
-            why = (f"the data grid's fit ({report.method}) deviates by {norm.upper()} {missed:.3g} at the data, "
-                   f"more than the tolerance {T:.3g}")
+            # grid='auto' took the small data grid, but its fit (GCV smoothing where the recursion rang) is
+            # farther from the data than the tolerance: on the same grid, the smoothest fit within it (a
+            # coarser grid would be nearly as fine as the data, its least squares barely determined)
+            gcv = report.smoothing
+            spline, report = _smooth_within(x, y, z, norm, T, gcv, curvature)
+            grid_why = (f"{why}; GCV's smoothing (λ = {gcv:.3g}) deviates by {norm.upper()} {missed:.3g} at the "
+                        f"data, more than the tolerance {T:.3g}: the largest λ within it")
     if grid == "compact":
         if method == "recursion":
             raise ValueError("method='recursion' interpolates the data grid; a compact grid is fitted by least "
@@ -189,17 +190,10 @@ def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float
         norm_kw = _norms(norm, share * T)
         lam = {} if smoothing in (None, "auto") else {"smoothing": smoothing}
         max_cells = MAX_EXACT_FACES // 2 if surface == "exact" else None
-        try:
-            spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
-            grid_why = ((why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
-                        f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1
-                                                         else ""))
-            chosen = "compact"
-        except ValueError as exc:
-            if data_fit is None or "cannot be met" not in str(exc):
-                raise
-            spline, report = data_fit                     # noise above the tolerance: GCV's smoothing stands
-            chosen, grid_why = "data", f"the data grid ({why}; no grid meets the tolerance: {exc})"
+        spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
+        grid_why = ((why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
+                    f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1 else ""))
+        chosen = "compact"
     elif grid == "data":
         pass                                                  # fitted above
     elif grid[0] == "x":
@@ -217,6 +211,28 @@ def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float
         from .brep.bspline import DataCheck
         check = DataCheck(np.asarray(x, dtype=float), np.asarray(y, dtype=float), zz, norm, T, grid=True)
     return Plan(spline, report, chosen, grid_why, surf, surf_why, T, norm, T, check=check)
+
+
+def _smooth_within(x, y, z, norm: str, T: float, lam_gcv: float, curvature: float):
+    """The smoothing fit on the data grid with the largest λ (below GCV's) whose deviation at the data
+    (``norm``) is within ``T``: bisection on log λ (the deviation grows with λ; λ → 0 interpolates)."""
+    from trispline_core import smooth
+
+    def deviation(rep) -> float:
+        return rep.rms if norm == "rms" else rep.max_deviation
+
+    lo, hi = -12.0, math.log10(max(lam_gcv, 1e-12))
+    best = smooth(x, y, z, smoothing=10.0 ** lo, curvature=curvature)
+    for _ in range(24):
+        if hi - lo < 0.05:
+            break
+        mid = 0.5 * (lo + hi)
+        trial = smooth(x, y, z, smoothing=10.0 ** mid, curvature=curvature)
+        if deviation(trial[1]) <= T:
+            lo, best = mid, trial
+        else:
+            hi = mid
+    return best
 
 
 def plan_scattered_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float | str = DEFAULT_TOLERANCE,

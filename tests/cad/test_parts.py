@@ -51,16 +51,19 @@ def test_a_small_designed_grid_keeps_its_data_grid_and_is_interpolated():
 
 def test_a_small_under_resolved_dem_is_fitted_within_the_tolerance_not_left_to_gcv():
     """Every 12th node of the DEM (29×34, a small exact part): the recursion rings and GCV smooths
-    by RMS 57 m, far beyond the 1 % tolerance (7.8 m); grid='auto' then fits within it (the
-    README's second example).  grid='data' keeps the data grid and says how far it is."""
+    by RMS 57 m, far beyond the 1 % tolerance (7.8 m); grid='auto' then takes the largest λ within
+    it on the same grid (the README's second example).  grid='data' keeps GCV's fit and says how
+    far it is."""
     x, y, z = dem(12)
     T = 0.01 * float(np.ptp(z))
     data = plan_grid_part(x, y, z, grid="data")
     assert data.grid == "data" and data.report.rms > T
     plan = plan_grid_part(x, y, z)
     rms = float(np.sqrt(np.mean((plan.spline.grid(x, y) - z) ** 2)))
-    assert plan.grid == "compact" and rms <= T and plan.report.rms == pytest.approx(rms, rel=1e-9)
-    assert "the data grid's fit (smoothing) deviates by RMS" in plan.grid_why
+    assert plan.grid == "data" and plan.spline.cells == (len(x) - 1, len(y) - 1)
+    assert 0.8 * T < rms <= T and plan.report.rms == pytest.approx(rms, rel=1e-9)     # the largest λ: near T
+    assert plan.report.smoothing < data.report.smoothing
+    assert "deviates by RMS" in plan.grid_why and "the largest λ within it" in plan.grid_why
 
 
 def test_a_dem_gets_a_compact_grid_within_the_tolerance_at_every_node():

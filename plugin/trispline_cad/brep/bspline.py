@@ -73,7 +73,8 @@ def _measure(spline: TriSpline, tx, ty, coef, per_cell: int) -> float:
     (``u = v`` lattice points); it is evaluated in blocks of rows to bound memory.
     """
     qx, qy = refined_axis(spline.x, per_cell), refined_axis(spline.y, per_cell)
-    by_c = (BSpline.design_matrix(qy, ty, 3) @ coef.T).T          # (Nx, len(qy))
+    # (Nx, len(qy)), C-contiguous: a transposed operand makes every block's sparse product copy it whole
+    by_c = np.ascontiguousarray((BSpline.design_matrix(qy, ty, 3) @ coef.T).T)
     rows = max(1, _BLOCK // qy.size)
     worst = 0.0
     for start in range(0, qx.size, rows):
