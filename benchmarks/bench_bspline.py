@@ -74,6 +74,7 @@ def measure(spline, base, tolerance, spans, folder: Path, name: str) -> dict:
     import cadquery as cq
     from trispline_cad.brep import make_bspline_solid
     from trispline_cad.files import export
+
     solid, wall, cpu = timed(make_bspline_solid, spline, base, tolerance, _spans_per_face=spans)
     deviation = solid.deviation
     part = cq.Solid(solid)
@@ -81,20 +82,30 @@ def measure(spline, base, tolerance, spans, folder: Path, name: str) -> dict:
     c = part.Center()
     bottom = cq.Workplane().add(part).faces("<Z").val()
     path, swall, _ = timed(export, solid, folder / f"{name}.step")
-    out = dict(build=wall, cpu=cpu, faces=len(part.Faces()), deviation=deviation,
-               error=volume / exact_volume(spline, base) - 1, vtime=vwall,
-               centre=float(np.linalg.norm(np.array([c.x, c.y, c.z]) - centroid(spline, base))),
-               base_ok=bottom.geomType() == "PLANE" and abs(bottom.Center().z - base) < 1e-6,
-               step_mb=path.stat().st_size / 1e6, step_s=swall)
+    out = dict(
+        build=wall,
+        cpu=cpu,
+        faces=len(part.Faces()),
+        deviation=deviation,
+        error=volume / exact_volume(spline, base) - 1,
+        vtime=vwall,
+        centre=float(np.linalg.norm(np.array([c.x, c.y, c.z]) - centroid(spline, base))),
+        base_ok=bottom.geomType() == "PLANE" and abs(bottom.Center().z - base) < 1e-6,
+        step_mb=path.stat().st_size / 1e6,
+        step_s=swall,
+    )
     path.unlink()
     return out
 
 
 def terrain_table(steps, tolerance: float, folder: Path) -> None:
     from trispline_cad.brep.bspline import SPANS_PER_FACE
+
     print(f"1. jacksboro_fault_dem, B-spline within {tolerance} m, base 50 m below the lowest node")
-    head = (f"{'nodes':>9} | {'faces':<11} | {'build s (cpu)':>14} | {'deviation':>9} | {'Volume() error':>14} | "
-            f"{'Volume() s':>10} | {'Center() off':>12} | {'<Z base':>7} | {'STEP':>17}")
+    head = (
+        f"{'nodes':>9} | {'faces':<11} | {'build s (cpu)':>14} | {'deviation':>9} | {'Volume() error':>14} | "
+        f"{'Volume() s':>10} | {'Center() off':>12} | {'<Z base':>7} | {'STEP':>17}"
+    )
     print(head)
     print("-" * len(head))
     for step in steps:
@@ -103,28 +114,35 @@ def terrain_table(steps, tolerance: float, folder: Path) -> None:
         rows = {}
         for what, spans in (("one face", None), ("cut", SPANS_PER_FACE)):
             r = rows[what] = measure(spline, base, tolerance, spans, folder, f"{label}_{what.replace(' ', '_')}")
-            print(f"{label:>9} | {what:<4} {r['faces']:>6} | {r['build']:>6.2f} ({r['cpu']:>5.2f}) | "
-                  f"{r['deviation']:>9.3g} | {r['error']:>14.2e} | {r['vtime']:>10.2f} | {r['centre']:>10.2f} m | "
-                  f"{'yes' if r['base_ok'] else 'NO':>7} | {r['step_mb']:>6.1f} MB {r['step_s']:>5.2f} s")
+            print(
+                f"{label:>9} | {what:<4} {r['faces']:>6} | {r['build']:>6.2f} ({r['cpu']:>5.2f}) | "
+                f"{r['deviation']:>9.3g} | {r['error']:>14.2e} | {r['vtime']:>10.2f} | {r['centre']:>10.2f} m | "
+                f"{'yes' if r['base_ok'] else 'NO':>7} | {r['step_mb']:>6.1f} MB {r['step_s']:>5.2f} s"
+            )
         old, new = rows["one face"], rows["cut"]
-        print(f"{'':>9} | ratio cut / one face: build {new['build'] / old['build']:.2f} (cpu "
-              f"{new['cpu'] / old['cpu']:.2f}), |Volume() error| {abs(new['error']) / abs(old['error']):.1e}, "
-              f"Volume() time {new['vtime'] / old['vtime']:.0f}, STEP size {new['step_mb'] / old['step_mb']:.2f}")
+        print(
+            f"{'':>9} | ratio cut / one face: build {new['build'] / old['build']:.2f} (cpu "
+            f"{new['cpu'] / old['cpu']:.2f}), |Volume() error| {abs(new['error']) / abs(old['error']):.1e}, "
+            f"Volume() time {new['vtime'] / old['vtime']:.0f}, STEP size {new['step_mb'] / old['step_mb']:.2f}"
+        )
 
 
 def sweep(step: int, tolerance: float, spans_list) -> None:
     import cadquery as cq
     from trispline_cad.brep import bspline, make_bspline_solid
+
     spline, base = terrain(step)
     tx, ty, coef, _ = bspline._approximate(spline, tolerance)
     wx, wy = (tx[4:] - tx[:-4]) / 4, (ty[4:] - ty[:-4]) / 4
     x0, x1, y0, y1 = spline.bounds
     own = float(wx @ coef @ wy) - base * (x1 - x0) * (y1 - y0)
     exact = exact_volume(spline, base)
-    print(f"\n2. spans per face, DEM every {step}th node ({spline.x.size}×{spline.y.size} nodes), "
-          f"within {tolerance} m: "
-          f"{np.unique(tx).size - 1}×{np.unique(ty).size - 1} knot spans; the B-spline's own volume differs from "
-          f"the spline's by {own / exact - 1:.1e}")
+    print(
+        f"\n2. spans per face, DEM every {step}th node ({spline.x.size}×{spline.y.size} nodes), "
+        f"within {tolerance} m: "
+        f"{np.unique(tx).size - 1}×{np.unique(ty).size - 1} knot spans; the B-spline's own volume differs from "
+        f"the spline's by {own / exact - 1:.1e}"
+    )
     head = f"{'spans/face':>10} | {'faces':>6} | {'error vs S':>10} | {'vs own':>9} | {'Volume() s':>10}"
     print(head)
     print("-" * len(head))
@@ -132,20 +150,25 @@ def sweep(step: int, tolerance: float, spans_list) -> None:
         solid = make_bspline_solid(spline, base, tolerance, _spans_per_face=spans)
         part = cq.Solid(solid)
         volume, wall, _ = timed(part.Volume)
-        print(f"{spans if spans else 'all':>10} | {len(part.Faces()):>6} | {volume / exact - 1:>10.2e} | "
-              f"{volume / own - 1:>9.2e} | {wall:>10.2f}")
+        print(
+            f"{spans if spans else 'all':>10} | {len(part.Faces()):>6} | {volume / exact - 1:>10.2e} | "
+            f"{volume / own - 1:>9.2e} | {wall:>10.2f}"
+        )
 
 
 def smooth_table(sizes) -> None:
     import cadquery as cq
     from trispline_cad.brep import make_bspline_solid
     from trispline_cad.brep.bspline import SPANS_PER_FACE
+
     print("\n3. smooth grids of bench_occ.py, within 1e-3 (build: best of 3)")
-    head = (f"{'cells':>9} | {'faces old/new':>13} | {'build old s':>11} | {'build new s':>11} | {'ratio':>5} | "
-            f"{'Volume() error old / new':>24} | {'Volume() s old / new':>20}")
+    head = (
+        f"{'cells':>9} | {'faces old/new':>13} | {'build old s':>11} | {'build new s':>11} | {'ratio':>5} | "
+        f"{'Volume() error old / new':>24} | {'Volume() s old / new':>20}"
+    )
     print(head)
     print("-" * len(head))
-    make_bspline_solid(make_data(3), 0.0, 1e-2)            # warm up
+    make_bspline_solid(make_data(3), 0.0, 1e-2)  # warm up
     for size in sizes:
         spline = make_data(size)
         base = float(spline.z.min()) - 5.0
@@ -160,8 +183,10 @@ def smooth_table(sizes) -> None:
             volume, vtime, _ = timed(part.Volume)
             best[key] = (min(times), len(part.Faces()), volume / exact - 1, vtime)
         old, new = best["old"], best["new"]
-        print(f"{f'{size}×{size}':>9} | {f'{old[1]}/{new[1]}':>13} | {old[0]:>11.3f} | {new[0]:>11.3f} | "
-              f"{new[0] / old[0]:>5.2f} | {old[2]:>11.1e} / {new[2]:>8.1e} | {old[3]:>9.3f} / {new[3]:>8.3f}")
+        print(
+            f"{f'{size}×{size}':>9} | {f'{old[1]}/{new[1]}':>13} | {old[0]:>11.3f} | {new[0]:>11.3f} | "
+            f"{new[0] / old[0]:>5.2f} | {old[2]:>11.1e} / {new[2]:>8.1e} | {old[3]:>9.3f} / {new[3]:>8.3f}"
+        )
 
 
 def main(argv=None) -> None:

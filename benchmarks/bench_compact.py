@@ -47,15 +47,17 @@ def fitpack(x, y, z, target):
     """RectBivariateSpline with s = N target²: (spline, coefficients, seconds, RMS reached)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r, sec = timed(RectBivariateSpline, x, y, z, s=z.size * target ** 2)
+        r, sec = timed(RectBivariateSpline, x, y, z, s=z.size * target**2)
     tx, ty, c = r.tck
     return r, len(c), sec, rms(r(x, y) - z), (len(tx), len(ty))
 
 
 # --------------------------------------------------------------------------- STEP sizes
 
+
 def _step_bytes(shape) -> int:
     from trispline_cad import export
+
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "part.step")
         export(shape, path)
@@ -64,6 +66,7 @@ def _step_bytes(shape) -> int:
 
 def _brep(spline, base, mode, tolerance):
     from trispline_cad.brep import make_brep
+
     out = make_brep(spline, base, mode, tolerance) if mode == "bspline" else make_brep(spline, base, mode)
     return out[0] if isinstance(out, tuple) else out
 
@@ -75,6 +78,7 @@ def fitpack_face(r):
     from OCP.gp import gp_Pnt
     from OCP.TColgp import TColgp_Array2OfPnt
     from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+
     tx, ty, c = r.tck
     nu, nv = len(tx) - 4, len(ty) - 4
     gx = np.array([(tx[i + 1] + tx[i + 2] + tx[i + 3]) / 3 for i in range(nu)])
@@ -93,6 +97,7 @@ def fitpack_face(r):
             k.SetValue(a + 1, float(v))
             mlt.SetValue(a + 1, int(n))
         return k, mlt
+
     ku, mu = knots(tx)
     kv, mv = knots(ty)
     surface = Geom_BSplineSurface(poles, ku, kv, mu, mv, 3, 3)
@@ -101,11 +106,14 @@ def fitpack_face(r):
 
 # --------------------------------------------------------------------------- 1. compact
 
+
 def compact(step: bool, datasets) -> dict:
     rows = {}
     print("\n## 1. The coarsest spline grid within an RMS at the data, against FITPACK\n")
-    print("| data | RMS target | trispline grid | DOF | exact faces | fit (s) | RMS | FITPACK coefficients | "
-          "FITPACK (s) | RMS | DOF ratio | time ratio |")
+    print(
+        "| data | RMS target | trispline grid | DOF | exact faces | fit (s) | RMS | FITPACK coefficients | "
+        "FITPACK (s) | RMS | DOF ratio | time ratio |"
+    )
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, (x, y, z) in datasets.items():
         span = float(np.ptp(z))
@@ -116,9 +124,12 @@ def compact(step: bool, datasets) -> dict:
             dof = (m + 2) * (n + 2)
             r, coef, fsec, frms, nk = fitpack(x, y, z, target)
             rows[(name, frac)] = dict(spline=s, report=report, sec=sec, dof=dof, fitpack=r, coef=coef, fsec=fsec)
-            print(f"| {name} | {100 * frac:g} % = {target:.3g} | {m}×{n} | {dof:,} | {2 * m * n:,} | {sec:.2f} | "
-                  f"{report.rms:.3g} | {coef:,} ({nk[0]}×{nk[1]} knots) | {fsec:.2f} | {frms:.3g} | "
-                  f"{dof / coef:.2f} | {sec / fsec:.2f} |", flush=True)
+            print(
+                f"| {name} | {100 * frac:g} % = {target:.3g} | {m}×{n} | {dof:,} | {2 * m * n:,} | {sec:.2f} | "
+                f"{report.rms:.3g} | {coef:,} ({nk[0]}×{nk[1]} knots) | {fsec:.2f} | {frms:.3g} | "
+                f"{dof / coef:.2f} | {sec / fsec:.2f} |",
+                flush=True,
+            )
     if step:
         print("\n### STEP files (solid down to 5 % below the lowest node; B-spline within a tenth of the tolerance)\n")
         print("| data | RMS target | exact faces | exact STEP | B-spline STEP | B-spline faces | FITPACK face STEP |")
@@ -135,23 +146,29 @@ def compact(step: bool, datasets) -> dict:
                 exact = f"{_step_bytes(_brep(s, base, 'exact', None)) / 1e6:.1f} MB"
             solid = _brep(s, base, "bspline", 0.1 * frac * float(np.ptp(z)))
             from trispline_cad.cli import _face_count
+
             bs = f"{_step_bytes(solid) / 1e6:.2f} MB"
             fp = f"{_step_bytes(fitpack_face(row['fitpack'])) / 1e6:.2f} MB"
-            print(f"| {name} | {100 * frac:g} % | {2 * m * n:,} | {exact} | {bs} | {_face_count(solid)} | {fp} |",
-                  flush=True)
+            print(
+                f"| {name} | {100 * frac:g} % | {2 * m * n:,} | {exact} | {bs} | {_face_count(solid)} | {fp} |",
+                flush=True,
+            )
     return rows
 
 
 # --------------------------------------------------------------------------- 2. hold-out
 
+
 def holdout() -> dict:
     x, y, z = dem()
-    x, y, z = x[:343], y[:403], z[:343, :403]               # odd sizes: the subsample spans the grid
+    x, y, z = x[:343], y[:403], z[:343, :403]  # odd sizes: the subsample spans the grid
     xs, ys, zs = x[::2], y[::2], z[::2, ::2]
     held = np.ones(z.shape, bool)
     held[::2, ::2] = False
-    print(f"\n## 2. Hold-out on the DEM: fit on z[::2, ::2] ({zs.shape[0]}×{zs.shape[1]}), RMS at the other "
-          f"{held.sum()} nodes\n")
+    print(
+        f"\n## 2. Hold-out on the DEM: fit on z[::2, ::2] ({zs.shape[0]}×{zs.shape[1]}), RMS at the other "
+        f"{held.sum()} nodes\n"
+    )
     fits = {}
     fits["trispline, data grid (GCV)"] = timed(lambda: smooth(xs, ys, zs)[0].grid)
     fits["trispline, knots=2, curvature=10 (GCV)"] = timed(lambda: smooth(xs, ys, zs, knots=2, curvature=10)[0].grid)
@@ -159,16 +176,20 @@ def holdout() -> dict:
     fits["scipy RectBivariateSpline s=0 (bicubic)"] = timed(lambda: RectBivariateSpline(xs, ys, zs))
     try:
         from csaps import NdGridCubicSmoothingSpline
+
         fits["csaps NdGridCubicSmoothingSpline (auto)"] = timed(
-            lambda: (lambda sp: (lambda a, b: sp([a, b])))(NdGridCubicSmoothingSpline([xs, ys], zs)))
+            lambda: (lambda sp: lambda a, b: sp([a, b]))(NdGridCubicSmoothingSpline([xs, ys], zs))
+        )
     except ImportError:
         print("(csaps not installed: pip install trispline[bench])")
     if have_gmt():
         XS, YS = np.meshgrid(xs, ys, indexing="ij")
         for t in (0.0, 0.25, 0.35):
+
             def run(t=t):
                 grid = gmt_surface(XS.ravel(), YS.ravel(), zs.ravel(), x, y, tension=t)
                 return lambda a, b: grid
+
             fits[f"GMT surface -T{t:g}"] = timed(run)
     else:
         print("(GMT not installed: apt install gmt)")
@@ -187,9 +208,11 @@ def holdout() -> dict:
 
 # --------------------------------------------------------------------------- 3. voids
 
+
 def voids() -> dict:
     from trispline_core.fitting.data_term import DataTerm, SplineGrid
     from trispline_core.fitting.least_squares import solve_least_squares
+
     x, y, z = dem()
     X, Y = np.meshgrid(x, y, indexing="ij")
     out = {}
@@ -197,8 +220,10 @@ def voids() -> dict:
     random = rng.uniform(size=z.shape) < 0.05
     block = np.zeros(z.shape, bool)
     block[150:190, 180:220] = True
-    print(f"\n## 3. Voids in the DEM: RMS (m) of the fill at the void nodes\n\n40 × 40 block: {np.ptp(z[block]):.0f} m "
-          f"of relief inside; random: {random.sum()} single nodes (5 %)\n")
+    print(
+        f"\n## 3. Voids in the DEM: RMS (m) of the fill at the void nodes\n\n40 × 40 block: {np.ptp(z[block]):.0f} m "
+        f"of relief inside; random: {random.sum()} single nodes (5 %)\n"
+    )
     print("| method | 40×40 block | ratio | seconds | 5 % random | ratio | seconds |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     results = {}
@@ -206,7 +231,9 @@ def voids() -> dict:
         zv = np.where(hole, np.nan, z)
         (s, report), sec = timed(smooth, x, y, zv)
         results.setdefault("trispline smooth (GCV; curvature in the voids by held-out blocks)", {})[label] = (
-            rms((s.grid(x, y) - z)[hole]), sec)
+            rms((s.grid(x, y) - z)[hole]),
+            sec,
+        )
         grid = SplineGrid.from_axes(x, y)
         w = (~hole).ravel().astype(float)
         t0 = time.perf_counter()
@@ -214,7 +241,9 @@ def voids() -> dict:
         fit = solve_least_squares(term, report.smoothing, void_curvature=0.0)
         t = TriSpline(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
         results.setdefault("trispline, the same λ, no curvature term (the energy alone)", {})[label] = (
-            rms((t.grid(x, y) - z)[hole]), time.perf_counter() - t0)
+            rms((t.grid(x, y) - z)[hole]),
+            time.perf_counter() - t0,
+        )
         pts = np.c_[X[~hole], Y[~hole]]
         (ct, sec) = timed(CloughTocher2DInterpolator, pts, z[~hole])
         results.setdefault("scipy CloughTocher2DInterpolator", {})[label] = (rms(ct(X[hole], Y[hole]) - z[hole]), sec)
@@ -222,12 +251,16 @@ def voids() -> dict:
             for tension in (0.0, 0.35):
                 g, sec = timed(gmt_surface, X[~hole], Y[~hole], z[~hole], x, y, tension)
                 results.setdefault(f"GMT surface -T{tension:g}", {})[label] = (rms(g[hole] - z[hole]), sec)
-    best = {label: min(v[label][0] for k, v in results.items() if not k.startswith("trispline")) for label in
-            ("block", "random")}
+    best = {
+        label: min(v[label][0] for k, v in results.items() if not k.startswith("trispline"))
+        for label in ("block", "random")
+    }
     for name, r in results.items():
         b, rnd = r["block"], r["random"]
-        print(f"| {name} | {b[0]:.1f} | {b[0] / best['block']:.2f} | {b[1]:.1f} | {rnd[0]:.2f} | "
-              f"{rnd[0] / best['random']:.2f} | {rnd[1]:.1f} |")
+        print(
+            f"| {name} | {b[0]:.1f} | {b[0] / best['block']:.2f} | {b[1]:.1f} | {rnd[0]:.2f} | "
+            f"{rnd[0] / best['random']:.2f} | {rnd[1]:.1f} |"
+        )
     print("\n(ratios to the best peer)")
     out.update(results)
     return out
@@ -235,8 +268,10 @@ def voids() -> dict:
 
 def picture(path: str, spline, x, y, z) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=110)
     ax.imshow(z.T, origin="lower", extent=(x[0], x[-1], y[0], y[-1]), cmap="terrain", aspect="equal")
     for xi in spline.x:
@@ -244,8 +279,9 @@ def picture(path: str, spline, x, y, z) -> None:
     for yj in spline.y:
         ax.axhline(yj, color="k", lw=0.25, alpha=0.6)
     m, n = spline.cells
-    ax.set_title(f"spline grid within RMS 1 % of the range: {m}×{n} cells\n(data: {z.shape[0]}×{z.shape[1]} nodes)",
-                 fontsize=9)
+    ax.set_title(
+        f"spline grid within RMS 1 % of the range: {m}×{n} cells\n(data: {z.shape[0]}×{z.shape[1]} nodes)", fontsize=9
+    )
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     fig.tight_layout()

@@ -30,10 +30,12 @@ from trispline_core import TriSpline
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def franke_derivatives(x, y):
@@ -42,7 +44,7 @@ def franke_derivatives(x, y):
     e1 = 0.75 * np.exp(-((a - 2) ** 2 + (b - 2) ** 2) / 4)
     e2 = 0.75 * np.exp(-((a + 1) ** 2) / 49 - (b + 1) / 10)
     e3 = 0.5 * np.exp(-((a - 7) ** 2 + (b - 3) ** 2) / 4)
-    e4 = -0.2 * np.exp(-(a - 4) ** 2 - (b - 7) ** 2)
+    e4 = -0.2 * np.exp(-((a - 4) ** 2) - (b - 7) ** 2)
     gx = [-(a - 2) / 2, -2 * (a + 1) / 49, -(a - 7) / 2, -2 * (a - 4)]
     gy = [-(b - 2) / 2, -0.1 + 0 * b, -(b - 3) / 2, -2 * (b - 7)]
     terms = [e1, e2, e3, e4]
@@ -77,8 +79,7 @@ def accuracy():
     for cells in (16, 32, 64, 128):
         x = np.linspace(0, 1, cells + 1)
         z = franke(x[:, None], x[None, :])
-        errs = [np.abs(TriSpline(x, x, z, boundary=b).grid(g, g) - truth).max()
-                for b in (franke_derivatives, "auto")]
+        errs = [np.abs(TriSpline(x, x, z, boundary=b).grid(g, g) - truth).max() for b in (franke_derivatives, "auto")]
         errs.append(np.abs(RectBivariateSpline(x, x, z)(g, g) - truth).max())
         X, Y = np.meshgrid(x, x, indexing="ij")
         ct = CloughTocher2DInterpolator(np.c_[X.ravel(), Y.ravel()], z.ravel())
@@ -86,8 +87,9 @@ def accuracy():
         rows.append(errs)
         print(f"{cells:>6} " + " ".join(f"{e:>12.3e}" for e in errs[:3]) + f" {errs[3]:>14.3e}")
     orders = np.log2(np.array(rows[-2]) / np.array(rows[-1]))
-    print(f"{'order':>6} " + " ".join(f"{o:>12.2f}" for o in orders[:3]) + f" {orders[3]:>14.2f}"
-          + "   (64 → 128 cells)")
+    print(
+        f"{'order':>6} " + " ".join(f"{o:>12.2f}" for o in orders[:3]) + f" {orders[3]:>14.2f}" + "   (64 → 128 cells)"
+    )
 
 
 #: The targets of issue 23 item 0 (trispline / scipy), printed beside the ratios.
@@ -98,6 +100,7 @@ EVAL_TARGET = 0.05
 def _with_threads(threads, func):
     """``func()`` with numba's parallel kernels on ``threads`` threads (None: the default)."""
     import numba
+
     before = numba.get_num_threads()
     numba.set_num_threads(threads or numba.config.NUMBA_NUM_THREADS)
     try:
@@ -109,10 +112,13 @@ def _with_threads(threads, func):
 def speed():
     """Build and evaluation beside scipy, with numba's default threads and with one thread."""
     import numba
+
     rng = np.random.default_rng(0)
     threads = numba.config.NUMBA_NUM_THREADS
-    print(f"\n## Speed (best of 5, seconds; ratio = trispline / scipy; numba {numba.__version__}, "
-          f"threading layer chosen at the first launch)")
+    print(
+        f"\n## Speed (best of 5, seconds; ratio = trispline / scipy; numba {numba.__version__}, "
+        f"threading layer chosen at the first launch)"
+    )
     n = 2001
     x = np.linspace(0, 1, n)
     z = franke(x[:, None], x[None, :])
@@ -120,7 +126,7 @@ def speed():
     fx, fy, fxy = franke_derivatives(0 * x, x)
     b.update(sy_left=fy, sxy_left=fxy)
     b["sxy_left"][0] = b["sxy_bottom"][0]
-    TriSpline(x[:50], x[:50], z[:50, :50])            # compile / load the kernels
+    TriSpline(x[:50], x[:50], z[:50, :50])  # compile / load the kernels
     s = TriSpline(x, x, z, boundary=b)
     r = RectBivariateSpline(x, x, z)
     xq, yq = rng.uniform(0, 1, 10**6), rng.uniform(0, 1, 10**6)
@@ -131,18 +137,32 @@ def speed():
     print(f"layer: {numba.threading_layer()}")
 
     rows = [  # (what, scipy, trispline, target)
-        (f"build {n}×{n}, given boundary", "RectBivariateSpline", lambda: RectBivariateSpline(x, x, z),
-         lambda: TriSpline(x, x, z, boundary=b), BUILD_TARGET),
+        (
+            f"build {n}×{n}, given boundary",
+            "RectBivariateSpline",
+            lambda: RectBivariateSpline(x, x, z),
+            lambda: TriSpline(x, x, z, boundary=b),
+            BUILD_TARGET,
+        ),
         (f"build {n}×{n}, 'auto' boundary", "RectBivariateSpline", None, lambda: TriSpline(x, x, z), BUILD_TARGET),
         ("10^6 scattered values", "RBS.ev", lambda: r.ev(xq, yq), lambda: s(xq, yq), EVAL_TARGET),
-        ("10^6 values + gradient", "RBS.ev ×3", lambda: (r.ev(xq, yq), r.ev(xq, yq, dx=1), r.ev(xq, yq, dy=1)),
-         lambda: s.value_and_gradient(xq, yq), None),
+        (
+            "10^6 values + gradient",
+            "RBS.ev ×3",
+            lambda: (r.ev(xq, yq), r.ev(xq, yq, dx=1), r.ev(xq, yq, dy=1)),
+            lambda: s.value_and_gradient(xq, yq),
+            None,
+        ),
         ("1000×1000 tensor grid", "RBS(x, y)", lambda: r(g, g), lambda: s.grid(g, g), None),
     ]
-    print(f"{'':33}{'scipy, wall':>30}  {f'trispline, {threads} threads':>20}  {'trispline, 1 thread':>20}"
-          f"  {'scipy, CPU':>10}  {'trispline, 1 thread':>20}  target")
-    print(f"{'':33}{'':>30}  {'wall s':>10}{'ratio':>10}  {'wall s':>10}{'ratio':>10}"
-          f"  {'':>10}  {'CPU s':>10}{'ratio':>10}")
+    print(
+        f"{'':33}{'scipy, wall':>30}  {f'trispline, {threads} threads':>20}  {'trispline, 1 thread':>20}"
+        f"  {'scipy, CPU':>10}  {'trispline, 1 thread':>20}  target"
+    )
+    print(
+        f"{'':33}{'':>30}  {'wall s':>10}{'ratio':>10}  {'wall s':>10}{'ratio':>10}"
+        f"  {'':>10}  {'CPU s':>10}{'ratio':>10}"
+    )
     t_scipy = c_scipy = None
     for what, name, scipy_call, ours, target in rows:
         if scipy_call is not None:
@@ -157,8 +177,10 @@ def speed():
             mark = "" if not target else (" ok" if t / base <= target else "  !")
             return f"{t:>10.4f}{t / base:>7.3f}{mark:3}"
 
-        print(f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default, t_scipy)}  {ratio(t_one, t_scipy)}  "
-              f"{c_scipy:>10.4f}  {ratio(c_one, c_scipy)}  {f'≤ {target:g}' if target else ''}")
+        print(
+            f"{what:33}{name:>20}{t_scipy:>10.4f}  {ratio(t_default, t_scipy)}  {ratio(t_one, t_scipy)}  "
+            f"{c_scipy:>10.4f}  {ratio(c_one, c_scipy)}  {f'≤ {target:g}' if target else ''}"
+        )
     fresh = TriSpline(x, x, z, boundary=b)
 
     def first_call():
@@ -167,14 +189,17 @@ def speed():
         return time.process_time() - t
 
     first = _with_threads(1, first_call)
-    print(f"(a spline's first big scattered evaluation also packs its parameters per node, once: the first "
-          f"10^6 values of a fresh spline took {first:.4f} s CPU on 1 thread; best-of-5 timings above leave it out)")
+    print(
+        f"(a spline's first big scattered evaluation also packs its parameters per node, once: the first "
+        f"10^6 values of a fresh spline took {first:.4f} s CPU on 1 thread; best-of-5 timings above leave it out)"
+    )
 
 
 def memory():
     """Peak traced memory (tracemalloc: numpy reports its buffers) of building and
     evaluating a 4001×4001-node spline, beside the size of its parameter arrays."""
     import tracemalloc
+
     n = 4001
     x = np.linspace(0, 1, n)
     z = np.sin(7 * x)[:, None] * np.cos(5 * x)[None, :]
@@ -188,15 +213,19 @@ def memory():
     params = 3 * s.sx.nbytes
     mib = 2.0**20
     print("\n## Memory, 4001×4001 nodes (tracemalloc peak; the caller's z is not counted)")
-    print(f"parameter arrays sx, sy, sxy: {params / mib:.0f} MiB;  peak while building: {peak_build / mib:.0f} MiB "
-          f"= {peak_build / params:.2f}×;  with 10^6 evaluations: {peak / mib:.0f} MiB = {peak / params:.2f}×  "
-          "(the spline keeps its own copy of z)")
+    print(
+        f"parameter arrays sx, sy, sxy: {params / mib:.0f} MiB;  peak while building: {peak_build / mib:.0f} MiB "
+        f"= {peak_build / params:.2f}×;  with 10^6 evaluations: {peak / mib:.0f} MiB = {peak / params:.2f}×  "
+        "(the spline keeps its own copy of z)"
+    )
 
 
 def main(argv):
-    print(f"# trispline_core benchmark — {time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f}), Python {platform.python_version()}, "
-          f"numpy {np.__version__}")
+    print(
+        f"# trispline_core benchmark — {time.strftime('%Y-%m-%d')}, {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} cores (load average {os.getloadavg()[0]:.1f}), Python {platform.python_version()}, "
+        f"numpy {np.__version__}"
+    )
     parts = argv[1:] or ["accuracy", "speed", "memory"]
     for part in parts:
         {"accuracy": accuracy, "speed": speed, "memory": memory}[part]()

@@ -34,10 +34,12 @@ MODES = ("interp", "smooth", "auto")
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def problem(n: int):
@@ -54,6 +56,7 @@ def problem(n: int):
 def run_case(n: int, mode: str, order: str, out: str) -> None:
     """One fit in this process; writes timings, memory and the node parameters to ``out``."""
     from trispline_core.fitting.direct import fit_direct  # no size limits: measure beyond them
+
     x, y, z = problem(n)
     smoothing = {"interp": None, "smooth": 1e-6, "auto": "auto"}[mode]
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -71,8 +74,12 @@ def run_case(n: int, mode: str, order: str, out: str) -> None:
 def measure(n, mode, order, timeout, tmp):
     out = os.path.join(tmp, f"{n}_{mode}_{order}")
     try:
-        subprocess.run([sys.executable, __file__, "--case", str(n), mode, order, out], check=True,
-                       timeout=timeout, capture_output=True)
+        subprocess.run(
+            [sys.executable, __file__, "--case", str(n), mode, order, out],
+            check=True,
+            timeout=timeout,
+            capture_output=True,
+        )
     except subprocess.TimeoutExpired:
         return None, f"> {timeout:.0f} s"
     except subprocess.CalledProcessError as exc:
@@ -95,8 +102,10 @@ def main(argv=None) -> None:
         run_case(int(n), mode, order, out)
         return
     print(f"direct global solve, {os.cpu_count()} cores, numpy {np.__version__}")
-    print(f"{'nodes':>9} {'mode':>7} | {'COLAMD s':>9} {'MB':>7} | {'nested s':>9} {'MB':>7} | "
-          f"{'speed-up':>8} {'agree':>8}")
+    print(
+        f"{'nodes':>9} {'mode':>7} | {'COLAMD s':>9} {'MB':>7} | {'nested s':>9} {'MB':>7} | "
+        f"{'speed-up':>8} {'agree':>8}"
+    )
     cases = [(n, m) for n in args.sizes for m in ("interp", "smooth")]
     cases += [(n, "auto") for n in args.auto_sizes]
     with tempfile.TemporaryDirectory() as tmp:

@@ -42,7 +42,7 @@ from trispline_core import fit, smooth
 
 try:
     import csaps
-except ImportError:                # benchmark-only extra
+except ImportError:  # benchmark-only extra
     csaps = None
 
 REPO = Path(__file__).resolve().parent.parent
@@ -52,11 +52,14 @@ M_PER_DEG = 111_320.0
 
 # --------------------------------------------------------------------------- data
 
+
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def noisy_franke(nodes: int, seed: int = 0):
@@ -69,19 +72,21 @@ def noisy_franke(nodes: int, seed: int = 0):
 def dem():
     """x (rows, m), y (columns, m), elevation (m) of matplotlib's jacksboro_fault_dem."""
     from matplotlib import cbook
+
     d = cbook.get_sample_data("jacksboro_fault_dem.npz")
     z = d["elevation"].astype(float)
     lat = np.radians(0.5 * (float(d["ymin"]) + float(d["ymax"])))
-    hx = float(d["dy"]) * M_PER_DEG                    # rows run along latitude
-    hy = float(d["dx"]) * M_PER_DEG * np.cos(lat)      # columns along longitude
+    hx = float(d["dy"]) * M_PER_DEG  # rows run along latitude
+    hy = float(d["dx"]) * M_PER_DEG * np.cos(lat)  # columns along longitude
     return np.arange(z.shape[0]) * hx, np.arange(z.shape[1]) * hy, z
 
 
 # --------------------------------------------------------------------------- methods
 
+
 def short(exc: BaseException, width: int = 90) -> str:
     text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: " + (text if len(text) <= width else text[:width - 1] + "…")
+    return f"{type(exc).__name__}: " + (text if len(text) <= width else text[: width - 1] + "…")
 
 
 def _trispline(**kw):
@@ -95,13 +100,15 @@ def _trispline(**kw):
         notes.append(report.solver)
         notes += [f"warns {type(w.message).__name__}" for w in caught]
         return s.grid, ", ".join(notes)
+
     return fitted
 
 
 def _rbs(smooth: bool):
     def fit(x, y, z, sigma):
-        r = RectBivariateSpline(x, y, z, s=z.size * sigma ** 2 if smooth else 0)
+        r = RectBivariateSpline(x, y, z, s=z.size * sigma**2 if smooth else 0)
         return r, ""
+
     return fit
 
 
@@ -162,19 +169,30 @@ def rms(a) -> float:
 
 # --------------------------------------------------------------------------- sections
 
+
 def holdout(results: dict) -> None:
     x, y, z = dem()
-    print(f"\n1. hold-out on the real DEM (jacksboro_fault_dem, {z.shape[0]}×{z.shape[1]} nodes, spacing "
-          f"{x[1]:.1f} m × {y[1]:.1f} m, elevation {z.min():.0f}–{z.max():.0f} m)")
+    print(
+        f"\n1. hold-out on the real DEM (jacksboro_fault_dem, {z.shape[0]}×{z.shape[1]} nodes, spacing "
+        f"{x[1]:.1f} m × {y[1]:.1f} m, elevation {z.min():.0f}–{z.max():.0f} m)"
+    )
     m, n = 2 * ((z.shape[0] - 1) // 2) + 1, 2 * ((z.shape[1] - 1) // 2) + 1
-    x, y, z = x[:m], y[:n], z[:m, :n]                   # odd sizes: the subsample spans the grid
+    x, y, z = x[:m], y[:n], z[:m, :n]  # odd sizes: the subsample spans the grid
     xs, ys, zs = x[::2], y[::2], z[::2, ::2]
     held = np.ones(z.shape, bool)
     held[::2, ::2] = False
-    print(f"   cropped to {m}×{n}; fit on z[::2, ::2] ({zs.shape[0]}×{zs.shape[1]} = {zs.size} nodes), "
-          f"RMS at the other {held.sum()} nodes; excursion beyond the fitted data's range on a 4× finer grid")
-    names = ["trispline recursion", "trispline global", "trispline auto", "scipy RBS s=0",
-             "scipy CloughTocher", "csaps NdGrid auto"]
+    print(
+        f"   cropped to {m}×{n}; fit on z[::2, ::2] ({zs.shape[0]}×{zs.shape[1]} = {zs.size} nodes), "
+        f"RMS at the other {held.sum()} nodes; excursion beyond the fitted data's range on a 4× finer grid"
+    )
+    names = [
+        "trispline recursion",
+        "trispline global",
+        "trispline auto",
+        "scipy RBS s=0",
+        "scipy CloughTocher",
+        "csaps NdGrid auto",
+    ]
     fits = run(names, xs, ys, zs)
     xf, yf = refined(xs, 4), refined(ys, 4)
     lo, hi = zs.min(), zs.max()
@@ -204,8 +222,7 @@ def noisy(results: dict) -> None:
     x, y, z, sigma = noisy_franke(257)
     xe = np.linspace(0, 1, 1001)
     fe = franke(xe[:, None], xe[None, :])
-    print(f"\n2. Franke + 1 % noise (σ = {sigma:.4g}, seed 0) on 257² nodes; error against the true Franke "
-          "on 1001²")
+    print(f"\n2. Franke + 1 % noise (σ = {sigma:.4g}, seed 0) on 257² nodes; error against the true Franke on 1001²")
     fits = run(list(METHODS), x, y, z, sigma)
     rows = {}
     for name, (ev, sec, note) in fits.items():
@@ -213,8 +230,10 @@ def noisy(results: dict) -> None:
             e = ev(xe, xe) - fe
             rows[name] = (float(np.nanmax(np.abs(e))), rms(e[np.isfinite(e)]), sec)
     ref = rows.get("scipy RBS s=Nσ²")
-    print(f"   {'method':20s} {'max err':>10s} {'/RBS σ':>7s} {'RMS err':>10s} {'/RBS σ':>7s} {'fit s':>8s}  notes "
-          "(ratios to scipy RBS s=Nσ², given the true σ)")
+    print(
+        f"   {'method':20s} {'max err':>10s} {'/RBS σ':>7s} {'RMS err':>10s} {'/RBS σ':>7s} {'fit s':>8s}  notes "
+        "(ratios to scipy RBS s=Nσ², given the true σ)"
+    )
     for name, (ev, sec, note) in fits.items():
         if name not in rows:
             print(f"   {name:20s} {'—':>10s} {'':7s} {'—':>10s} {'':7s} {sec:8.2f}  {note}")
@@ -232,11 +251,13 @@ def voids(results: dict) -> None:
     mask = np.zeros(z.shape, bool)
     for _ in range(3):
         ci, cj = rng.integers(20, z.shape[0] - 20), rng.integers(20, z.shape[1] - 20)
-        mask |= (I - ci) ** 2 + (J - cj) ** 2 <= 8 ** 2
+        mask |= (I - ci) ** 2 + (J - cj) ** 2 <= 8**2
     zn = z.copy()
     zn[mask] = np.nan
-    print(f"\n3. voids: 3 NaN discs of radius 8 nodes (seed 12) in the full DEM, {mask.sum()} of {z.size} nodes; "
-          "RMS inside the voids against the removed elevations")
+    print(
+        f"\n3. voids: 3 NaN discs of radius 8 nodes (seed 12) in the full DEM, {mask.sum()} of {z.size} nodes; "
+        "RMS inside the voids against the removed elevations"
+    )
     fits = run(["trispline global", "trispline auto", "scipy CloughTocher"], x, y, zn)
     rows = {}
     for name, (ev, sec, note) in fits.items():
@@ -246,7 +267,7 @@ def voids(results: dict) -> None:
     print(f"   {'method':20s} {'RMS m':>9s} {'/CT':>6s} {'fit s':>8s}  notes")
     for name, (ev, sec, note) in fits.items():
         if name not in rows:
-            if "must be finite" in note:               # the validation of z, before NaN voids existed
+            if "must be finite" in note:  # the validation of z, before NaN voids existed
                 note = "not supported yet — " + note
             print(f"   {name:20s} {'—':>9s} {'':6s} {sec:8.2f}  {note}")
             continue
@@ -259,7 +280,7 @@ def _worker(method: str, nodes: int) -> None:
     """One timing in a fresh process: prints a JSON line with seconds, peak RSS and the note."""
     x, y, z, _ = noisy_franke(nodes, seed=1)
     if method == "trispline":
-        w = np.linspace(0, 1, 33)                      # compile the numba kernels outside the timing
+        w = np.linspace(0, 1, 33)  # compile the numba kernels outside the timing
         try:
             smooth(w, w, franke(w[:, None], w[None, :]))[0].grid(w, w)
         except ValueError:
@@ -310,9 +331,11 @@ def _peak_kb() -> int:
 
 def scale(results: dict, quick: bool) -> None:
     sizes = (257, 501) if quick else (257, 501, 1001)
-    print(f"\n4. scale: smoothing='auto' vs csaps NdGridCubicSmoothingSpline, Franke + 1 % noise, fit + "
-          f"evaluation at the nodes, one subprocess each (peak = VmHWM after a reset, i.e. the peak RSS during "
-          f"the fit; growth = peak − RSS before the fit){'; --quick: no 1001²' if quick else ''}")
+    print(
+        f"\n4. scale: smoothing='auto' vs csaps NdGridCubicSmoothingSpline, Franke + 1 % noise, fit + "
+        f"evaluation at the nodes, one subprocess each (peak = VmHWM after a reset, i.e. the peak RSS during "
+        f"the fit; growth = peak − RSS before the fit){'; --quick: no 1001²' if quick else ''}"
+    )
     print(f"   {'nodes':>7s} {'method':10s} {'seconds':>9s} {'peak MB':>8s} {'growth MB':>9s} {'tri/csaps':>9s}  notes")
     out = {}
     for n in sizes:
@@ -322,8 +345,13 @@ def scale(results: dict, quick: bool) -> None:
                 row[method] = dict(seconds=None, peak_mb=0, growth_mb=0, note="csaps not installed")
                 continue
             try:
-                proc = subprocess.run([sys.executable, __file__, "--worker", method, str(n)],
-                                      capture_output=True, text=True, timeout=3600, cwd=REPO)
+                proc = subprocess.run(
+                    [sys.executable, __file__, "--worker", method, str(n)],
+                    capture_output=True,
+                    text=True,
+                    timeout=3600,
+                    cwd=REPO,
+                )
                 row[method] = json.loads(proc.stdout.strip().splitlines()[-1])
             except subprocess.TimeoutExpired:
                 row[method] = dict(seconds=None, peak_mb=0, growth_mb=0, note="timed out after 3600 s")
@@ -336,17 +364,21 @@ def scale(results: dict, quick: bool) -> None:
             ratio = ""
             if method == "trispline" and r["seconds"] is not None and row["csaps"]["seconds"]:
                 ratio = f"{r['seconds'] / row['csaps']['seconds']:9.1f}"
-            print(f"   {n:5d}² {method:10s} {sec} {r['peak_mb']:8.0f} {r['growth_mb']:9.0f} {ratio:>9s}  {r['note']}",
-                  flush=True)
+            print(
+                f"   {n:5d}² {method:10s} {sec} {r['peak_mb']:8.0f} {r['growth_mb']:9.0f} {ratio:>9s}  {r['note']}",
+                flush=True,
+            )
         out[n] = row
     results["scale"] = out
 
 
 def units(results: dict) -> None:
     x, y, z = dem()
-    c = 1e-3                                           # metres → kilometres, for x, y and z
-    print("\n5. units: the DEM in metres and in kilometres (x, y and z); max |S_m − 1000·S_km| / range(z) "
-          "on a 2× finer grid (target ≤ 1e-6)")
+    c = 1e-3  # metres → kilometres, for x, y and z
+    print(
+        "\n5. units: the DEM in metres and in kilometres (x, y and z); max |S_m − 1000·S_km| / range(z) "
+        "on a 2× finer grid (target ≤ 1e-6)"
+    )
     print(f"   {'case':28s} {'diff/range':>10s} {'λ (m)':>10s} {'λ (km)':>10s} {'fit s (m, km)':>14s}")
     lam_m = _units_case("auto, full DEM", x, y, z, "auto", c)
     # a fixed λ: the one 'auto' chose in metres, else 1e-8
@@ -375,15 +407,19 @@ def _units_case(label, x, y, z, lam, c):
 
 # --------------------------------------------------------------------------- plot
 
+
 def plot(results: dict, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.4))
     hold = results.get("holdout", {})
     names = list(hold)
-    a.barh(range(len(names)), [hold[k] for k in names],
-           color=["C0" if k.startswith("trispline") else "C7" for k in names])
+    a.barh(
+        range(len(names)), [hold[k] for k in names], color=["C0" if k.startswith("trispline") else "C7" for k in names]
+    )
     a.set_yticks(range(len(names)), [k.replace("trispline ", "tri ") for k in names], fontsize=8)
     for k, name in enumerate(names):
         a.text(hold[name], k, f" {hold[name]:.1f}", va="center", fontsize=7)
@@ -398,8 +434,12 @@ def plot(results: dict, path: Path) -> None:
     for method, style in (("trispline", "o-C0"), ("csaps", "s-C7")):
         pts = [(n * n, r[method]["seconds"]) for n, r in sc.items() if r[method]["seconds"] is not None]
         if pts:
-            b.loglog(*zip(*pts, strict=True), style[:-2], color=style[-2:],
-                     label=f"{'trispline auto' if method == 'trispline' else 'csaps NdGrid'}")
+            b.loglog(
+                *zip(*pts, strict=True),
+                style[:-2],
+                color=style[-2:],
+                label=f"{'trispline auto' if method == 'trispline' else 'csaps NdGrid'}",
+            )
         else:
             b.plot([], [], style[:-2], color=style[-2:], label=f"{method}: refused at every size")
     b.set_xlabel("nodes")
@@ -417,18 +457,24 @@ def plot(results: dict, path: Path) -> None:
 
 # --------------------------------------------------------------------------- main
 
+
 def header() -> None:
     try:
-        rev = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=REPO, capture_output=True,
-                             text=True).stdout.strip()
+        rev = subprocess.run(
+            ["git", "describe", "--always", "--dirty"], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
     except OSError:
         rev = "?"
     print(f"bench_measured.py  {datetime.datetime.now().isoformat(timespec='seconds')}")
-    print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
-          f"{os.cpu_count()} CPUs; Python {platform.python_version()}")
-    print(f"trispline {trispline_core.__version__} (git {rev}), numpy {np.__version__}, scipy {scipy.__version__}, "
-          f"csaps {getattr(csaps, '__version__', 'not installed')}; "
-          f"AUTO_MAX_NODES = {getattr(trispline_core, 'AUTO_MAX_NODES', 'none')}")
+    print(
+        f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} CPUs; Python {platform.python_version()}"
+    )
+    print(
+        f"trispline {trispline_core.__version__} (git {rev}), numpy {np.__version__}, scipy {scipy.__version__}, "
+        f"csaps {getattr(csaps, '__version__', 'not installed')}; "
+        f"AUTO_MAX_NODES = {getattr(trispline_core, 'AUTO_MAX_NODES', 'none')}"
+    )
 
 
 def main(argv) -> None:

@@ -44,10 +44,12 @@ from trispline_core import TriSpline
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def spline_on(cells_x: int, cells_y: int) -> TriSpline:
@@ -71,38 +73,50 @@ def timed(function, repeat: int) -> tuple[list[float], list[float]]:
 
 def bench_mesh() -> None:
     s = spline_on(1000, 1000)
-    to_mesh(spline_on(4, 4), samples=1)                  # warm the kernels
-    print(f"to_mesh on 1000×1000 cells (Franke), seconds: wall median / best of 5, CPU median "
-          f"(load average {os.getloadavg()[0]:.1f})")
+    to_mesh(spline_on(4, 4), samples=1)  # warm the kernels
+    print(
+        f"to_mesh on 1000×1000 cells (Franke), seconds: wall median / best of 5, CPU median "
+        f"(load average {os.getloadavg()[0]:.1f})"
+    )
     for samples in (1, 2):
         for base in (None, -1.0):
             times, cpu = timed(lambda: to_mesh(s, base=base, samples=samples), 5)
             probe = to_mesh(s, base=base, samples=samples)
             kind = "solid" if base is not None else "surface"
-            print(f"  samples={samples} {kind:7s}: {statistics.median(times):6.3f} / {min(times):6.3f}, "
-                  f"CPU {statistics.median(cpu):6.3f}   "
-                  f"({len(probe.vertices):,} vertices, {len(probe.faces):,} triangles)")
+            print(
+                f"  samples={samples} {kind:7s}: {statistics.median(times):6.3f} / {min(times):6.3f}, "
+                f"CPU {statistics.median(cpu):6.3f}   "
+                f"({len(probe.vertices):,} vertices, {len(probe.faces):,} triangles)"
+            )
             del probe
     small = spline_on(100, 100)
     solid = to_mesh(small, base=-1.0, samples=2)
     exact = small.integral() + 1.0
-    print(f"  volume check, 100×100 cells, samples=2: relative error {abs(solid.volume - exact) / exact:.2e}, "
-          f"watertight={solid.is_watertight}")
+    print(
+        f"  volume check, 100×100 cells, samples=2: relative error {abs(solid.volume - exact) / exact:.2e}, "
+        f"watertight={solid.is_watertight}"
+    )
 
 
 def bench_files() -> None:
     from trispline_cad.brep import make_solid
     from trispline_cad.cli import demo_grid_path
     from trispline_cad.grids import load_grid
+
     s = TriSpline(*load_grid(demo_grid_path()))
     solid = make_solid(s, 0.0)
     mesh = to_mesh(s, base=0.0, samples=2)
-    print(f"files for the demo grid ({s.cells[0]}×{s.cells[1]} cells, {2 * s.cells[0] * s.cells[1] + 5} faces; "
-          f"mesh {len(mesh.vertices):,} vertices): size, write time")
+    print(
+        f"files for the demo grid ({s.cells[0]}×{s.cells[1]} cells, {2 * s.cells[0] * s.cells[1] + 5} faces; "
+        f"mesh {len(mesh.vertices):,} vertices): size, write time"
+    )
     with tempfile.TemporaryDirectory() as folder:
         folder = pathlib.Path(folder)
-        jobs = [("demo.step", solid, {}), ("demo_nopcurves.step", solid, {"pcurves": False}),
-                ("demo.brep", solid, {})] + [(f"demo.{ext}", mesh, {}) for ext in ("stl", "ply", "glb", "3mf")]
+        jobs = [
+            ("demo.step", solid, {}),
+            ("demo_nopcurves.step", solid, {"pcurves": False}),
+            ("demo.brep", solid, {}),
+        ] + [(f"demo.{ext}", mesh, {}) for ext in ("stl", "ply", "glb", "3mf")]
         for name, obj, options in jobs:
             start = time.perf_counter()
             path = export(obj, folder / name, **options)
@@ -138,8 +152,9 @@ TARGET_BYTES = 2e9
 def _peak(cells: int, ext: str, *extra: str) -> tuple[int, float]:
     """Peak resident bytes and wall seconds of one ``trispline build`` job in a fresh process."""
     start = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _MEMORY_JOB, str(cells), ext, *extra],
-                         check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [sys.executable, "-c", _MEMORY_JOB, str(cells), ext, *extra], check=True, capture_output=True, text=True
+    ).stdout
     return int(out), time.perf_counter() - start
 
 
@@ -150,22 +165,31 @@ def _solid_vertices(cells: int) -> int:
 def bench_memory() -> None:
     from trispline_cad.files import MESH_FORMATS as formats
     from trispline_cad.mesh import MAX_MESH_VERTICES, MESH_BYTES_PER_VERTEX, mesh_memory
-    print("peak resident memory (VmHWM) of a whole `trispline build GRID -o OUT --base -2 --samples 2` "
-          "in a fresh process: total MB, and the cost per added vertex from 1e5 to 1e6 vertices")
+
+    print(
+        "peak resident memory (VmHWM) of a whole `trispline build GRID -o OUT --base -2 --samples 2` "
+        "in a fresh process: total MB, and the cost per added vertex from 1e5 to 1e6 vertices"
+    )
     worst, fixed = 0.0, 0.0
     for ext in formats:
         (v0, p0), (v1, p1) = ((_solid_vertices(cells), _peak(cells, ext)[0]) for cells in (158, 500))
         slope = (p1 - p0) / (v1 - v0)
         if slope > worst:
             worst, fixed = slope, p0 - slope * v0
-        print(f"  {ext[1:]:4s}: {p0 / 1e6:6.0f} MB at {v0:,} vertices, {p1 / 1e6:6.0f} MB at {v1:,}; "
-              f"{slope:5.0f} B per vertex ({p1 / v1:5.0f} B per vertex in all at 1e6)")
-    print(f"  largest: {worst:.0f} B per vertex beyond {fixed / 1e9:.2f} GB; MESH_BYTES_PER_VERTEX = "
-          f"{MESH_BYTES_PER_VERTEX}, MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,} (estimated peak "
-          f"{mesh_memory(MAX_MESH_VERTICES) / 1e9:.1f} GB)")
+        print(
+            f"  {ext[1:]:4s}: {p0 / 1e6:6.0f} MB at {v0:,} vertices, {p1 / 1e6:6.0f} MB at {v1:,}; "
+            f"{slope:5.0f} B per vertex ({p1 / v1:5.0f} B per vertex in all at 1e6)"
+        )
+    print(
+        f"  largest: {worst:.0f} B per vertex beyond {fixed / 1e9:.2f} GB; MESH_BYTES_PER_VERTEX = "
+        f"{MESH_BYTES_PER_VERTEX}, MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,} (estimated peak "
+        f"{mesh_memory(MAX_MESH_VERTICES) / 1e9:.1f} GB)"
+    )
     cells = 1000
-    print(f"the target job: {cells}×{cells} cells, {_solid_vertices(cells):,} vertices, "
-          f"peak against {TARGET_BYTES / 1e9:.0f} GB (ratio = peak / target, at most 1)")
+    print(
+        f"the target job: {cells}×{cells} cells, {_solid_vertices(cells):,} vertices, "
+        f"peak against {TARGET_BYTES / 1e9:.0f} GB (ratio = peak / target, at most 1)"
+    )
     jobs = [(ext, ()) for ext in formats] + [(".3mf", ("before",))]
     for ext, extra in jobs:
         peak, took = _peak(cells, ext, *extra)

@@ -24,10 +24,12 @@ from trispline_core import TriSpline, interpolate, smooth
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def step(x, y):
@@ -42,7 +44,7 @@ def methods(x, y, z, sigma):
         "global": interpolate(x, y, z, method="global")[0].grid,
         "global auto": smooth(x, y, z)[0].grid,
         "RBS s=0": RectBivariateSpline(x, y, z, s=0),
-        "RBS s=N σ²": RectBivariateSpline(x, y, z, s=z.size * sigma ** 2),
+        "RBS s=N σ²": RectBivariateSpline(x, y, z, s=z.size * sigma**2),
         "CloughTocher": lambda a, b: ct(a[:, None], b[None, :]),
     }
     return out
@@ -59,8 +61,11 @@ def big_iterative(rng, huge: bool):
         z = F + 0.01 * np.ptp(F) * rng.standard_normal(F.shape)
         t0 = time.perf_counter()
         _, info = interpolate(x, y, z, method="global", solver="iterative")
-        print(f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations "
-              f"({info.free} free values, relative residual {info.residual_norm:.1e})", flush=True)
+        print(
+            f"  {nodes:5d}² nodes: {time.perf_counter() - t0:7.2f} s, {info.iterations} CG iterations "
+            f"({info.free} free values, relative residual {info.residual_norm:.1e})",
+            flush=True,
+        )
     # meeting a neighbour tangentially along the left side (both derivatives) and the bottom
     # (cross derivative), on the iterative path
     nodes = 1001 if huge else 301
@@ -73,10 +78,12 @@ def big_iterative(rng, huge: bool):
     slopes = {"sx_left": fx[0], "sy_left": fy[0], "sy_bottom": fy[:, 0]}
     t0 = time.perf_counter()
     fit, info = interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
-    miss = max(np.abs(fit.sx[0] - fx[0]).max(), np.abs(fit.sy[0] - fy[0]).max(),
-               np.abs(fit.sy[:, 0] - fy[:, 0]).max())
-    print(f"  {nodes:5d}² nodes with slopes sx_left, sy_left, sy_bottom: {time.perf_counter() - t0:7.2f} s, "
-          f"{info.iterations} CG iterations, largest slope miss {miss:.1e}", flush=True)
+    miss = max(np.abs(fit.sx[0] - fx[0]).max(), np.abs(fit.sy[0] - fy[0]).max(), np.abs(fit.sy[:, 0] - fy[:, 0]).max())
+    print(
+        f"  {nodes:5d}² nodes with slopes sx_left, sy_left, sy_bottom: {time.perf_counter() - t0:7.2f} s, "
+        f"{info.iterations} CG iterations, largest slope miss {miss:.1e}",
+        flush=True,
+    )
     x = y = np.linspace(0, 1, 65)
     X, Y = np.meshgrid(x, y, indexing="ij")
     F = franke(X, Y)
@@ -89,10 +96,14 @@ def big_iterative(rng, huge: bool):
         t0 = time.perf_counter()
         fit, info = interpolate(x, y, z, method="global", solver=solver)
         grids[solver] = fit.grid(xe, xe)
-        print(f"    {solver:9s} {np.abs(grids[solver] - fe).max():.4e}  "
-              f"({time.perf_counter() - t0:.2f} s, {info.iterations} iterations)")
-    print(f"    max |direct − iterative| / range(z) = "
-          f"{np.abs(grids['direct'] - grids['iterative']).max() / np.ptp(z):.2e}")
+        print(
+            f"    {solver:9s} {np.abs(grids[solver] - fe).max():.4e}  "
+            f"({time.perf_counter() - t0:.2f} s, {info.iterations} iterations)"
+        )
+    print(
+        f"    max |direct − iterative| / range(z) = "
+        f"{np.abs(grids['direct'] - grids['iterative']).max() / np.ptp(z):.2e}"
+    )
 
 
 def main(argv):
@@ -119,7 +130,7 @@ def main(argv):
     # hold-out: fit on every second node of a noisy terrain, RMS on the others
     x = y = np.linspace(0, 1, 65)
     X, Y = np.meshgrid(x, y, indexing="ij")
-    terrain = (np.sin(5 * X) * np.cos(4 * Y) + 0.5 * np.sin(13 * X + 7 * Y) + 0.3 * X * Y)
+    terrain = np.sin(5 * X) * np.cos(4 * Y) + 0.5 * np.sin(13 * X + 7 * Y) + 0.3 * X * Y
     noisy = terrain + 0.02 * np.ptp(terrain) * rng.standard_normal(X.shape)
     xs, ys, zs = x[::2], y[::2], noisy[::2, ::2]
     held = np.ones(X.shape, bool)
@@ -142,8 +153,10 @@ def main(argv):
         print(f"  direct time ~ N^{slope:.2f} (benchmarks/bench_direct.py has the details)")
         big_iterative(rng, "--huge" in argv)
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(8, 4))
     names = ["recursion", "global", "global auto", "RBS s=0", "RBS s=N σ²", "CloughTocher"]
     cases = [(c, n) for c in (32, 64) for n in ("franke", "franke 1%", "step")]

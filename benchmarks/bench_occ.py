@@ -60,9 +60,11 @@ def make_data(cells: int, seed: int = 0) -> TriSpline:
 
     x, y = axis(0.0, 100.0), axis(0.0, 80.0)
     f = lambda X, Y: 5 * np.sin(X / 15) * np.cos(Y / 12) + 0.01 * X * Y / 8 + 10
-    d = lambda X, Y: (5 / 15 * np.cos(X / 15) * np.cos(Y / 12) + 0.01 * Y / 8,
-                      -5 / 12 * np.sin(X / 15) * np.sin(Y / 12) + 0.01 * X / 8,
-                      -5 / 180 * np.cos(X / 15) * np.sin(Y / 12) + 0.01 / 8)
+    d = lambda X, Y: (
+        5 / 15 * np.cos(X / 15) * np.cos(Y / 12) + 0.01 * Y / 8,
+        -5 / 12 * np.sin(X / 15) * np.sin(Y / 12) + 0.01 * X / 8,
+        -5 / 180 * np.cos(X / 15) * np.sin(Y / 12) + 0.01 / 8,
+    )
     return TriSpline(x, y, f(x[:, None], y[None, :]), boundary=d)
 
 
@@ -77,6 +79,7 @@ def timed(fn, *args, **kwargs):
 def count_faces(shape) -> int:
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
+
     exp, n = TopExp_Explorer(shape, TopAbs_FACE), 0
     while exp.More():
         n += 1
@@ -89,15 +92,18 @@ def cadquery_approx(spline: TriSpline, tolerance: float):
     import cadquery as cq
     from OCP.BRep import BRep_Tool
 
-    points = [[cq.Vector(float(xi), float(yj), float(spline.z[i, j])) for j, yj in enumerate(spline.y)]
-              for i, xi in enumerate(spline.x)]
+    points = [
+        [cq.Vector(float(xi), float(yj), float(spline.z[i, j])) for j, yj in enumerate(spline.y)]
+        for i, xi in enumerate(spline.x)
+    ]
     face, seconds = timed(cq.Face.makeSplineApprox, points, tol=tolerance)
     surface = BRep_Tool.Surface_s(face.wrapped)
     u0, u1, v0, v1 = surface.Bounds()
     m, n = spline.cells
     us, vs = np.linspace(u0, u1, 8 * m + 1), np.linspace(v0, v1, 8 * n + 1)
-    pts = np.array([[(p.X(), p.Y(), p.Z()) for p in (surface.Value(u, v) for v in vs.tolist())]
-                    for u in us.tolist()]).reshape(-1, 3)
+    pts = np.array(
+        [[(p.X(), p.Y(), p.Z()) for p in (surface.Value(u, v) for v in vs.tolist())] for u in us.tolist()]
+    ).reshape(-1, 3)
     deviation = float(np.abs(pts[:, 2] - spline(pts[:, 0], pts[:, 1], extrapolate=True)).max())
     return face, seconds, deviation
 
@@ -109,6 +115,7 @@ def row(label: str, what: str, faces, seconds: float, deviation: str, step: str 
 def _raw_step(shape, path, pcurves: bool):
     """trispline's STEP writer without compact_step (what it wrote before): the 'before' rows."""
     from trispline_cad.files import _write_step
+
     _write_step(shape, path, pcurves=pcurves, compact=False)
     return path
 
@@ -117,6 +124,7 @@ def step_report(shape, folder, name: str, pcurves: bool = True, compact: bool = 
     """Write ``shape`` as STEP; '<size> MB in <seconds> s, <bytes> B/face'.  ``compact``: by
     ``trispline_cad.export`` (OCC's writer, then compact_step); else OCC's writer alone (before)."""
     from trispline_cad.files import export
+
     cpu = getattr(timed, "cpu", 0.0)
     if compact:
         path, t = timed(export, shape, folder / f"{name}.step", pcurves=pcurves)
@@ -132,6 +140,7 @@ def step_report(shape, folder, name: str, pcurves: bool = True, compact: bool = 
 def _volume(shape) -> float:
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
+
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(shape, props)
     return props.Mass()
@@ -140,6 +149,7 @@ def _volume(shape) -> float:
 def _occ_cut(solid, tool, *, obb=False, parallel=False, non_destructive=False):
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.TopTools import TopTools_ListOfShape
+
     op = BRepAlgoAPI_Cut()
     args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
     args.Append(solid)
@@ -165,16 +175,23 @@ def booleans(size: int) -> None:
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
     tools = {
         "through hole 6 mm": cq.Workplane("XY").workplane(offset=base - 1).center(cx, cy).circle(3).extrude(100),
-        "blind hole 6 mm x 6": cq.Workplane("XY").workplane(offset=base - 1).center(cx - 20, cy - 20)
-                                 .circle(3).extrude(7),
+        "blind hole 6 mm x 6": cq.Workplane("XY")
+        .workplane(offset=base - 1)
+        .center(cx - 20, cy - 20)
+        .circle(3)
+        .extrude(7),
         "box pocket 8 x 6": cq.Workplane("XY").box(8, 6, 100).translate((cx + 20, cy + 10, 0)),
     }
     solid, t_build = timed(make_solid, spline, base)
     v0 = _volume(solid)
-    print(f"\nbooleans on the exact {size}x{size} solid ({2 * size * size + 5} faces, built in {t_build:.2f} s); "
-          "seconds, removed volume")
-    print(f"{'tool':<22} | {'cq clean=True':>14} | {'cq clean=False':>14} | {'OCC plain':>10} | "
-          f"{'OBB':>7} | {'parallel':>8} | {'non-destr.':>10} | {'cut_solid*':>10} | removed")
+    print(
+        f"\nbooleans on the exact {size}x{size} solid ({2 * size * size + 5} faces, built in {t_build:.2f} s); "
+        "seconds, removed volume"
+    )
+    print(
+        f"{'tool':<22} | {'cq clean=True':>14} | {'cq clean=False':>14} | {'OCC plain':>10} | "
+        f"{'OBB':>7} | {'parallel':>8} | {'non-destr.':>10} | {'cut_solid*':>10} | removed"
+    )
     work = cq.Workplane(obj=cq.Solid(solid))
     for name, tool in tools.items():
         wrapped = tool.val().wrapped
@@ -213,26 +230,35 @@ def thickening(cells: int) -> None:
 
     cylinder = cq.Workplane("XY").workplane(offset=base - 10).ellipse(a, b).extrude(100)
     part = cq.Workplane(obj=cq.Solid(make_solid(spline, base))).intersect(cylinder)
-    print(f"\nhollowing the {cells}x{cells}-cell dome ∩ elliptic cylinder {a:g} x {b:g} by {wall:g} mm "
-          f"(trimmed volume {part.val().Volume():.1f})")
+    print(
+        f"\nhollowing the {cells}x{cells}-cell dome ∩ elliptic cylinder {a:g} x {b:g} by {wall:g} mm "
+        f"(trimmed volume {part.val().Volume():.1f})"
+    )
     try:
         shelled, t = timed(lambda: part.faces("<Z").shell(-wall).val())
-        print(f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   {t:7.2f} s  valid={shelled.isValid()}  "
-              f"volume {shelled.Volume():.1f}")
-    except Exception as error:          # OCC: StdFail_NotDone
+        print(
+            f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   {t:7.2f} s  valid={shelled.isValid()}  "
+            f"volume {shelled.Volume():.1f}"
+        )
+    except Exception as error:  # OCC: StdFail_NotDone
         print(f"  CadQuery shell(-{wall:g}) (OCC MakeThickSolid)   failed: {error}")
 
     def hollow():
         core = make_offset_solid(spline, wall, base - 1.0)
         cavity = cq.Workplane(obj=cq.Solid(core)).intersect(prism(wall))
         return part.cut(cavity).val()
+
     hollowed, t = timed(hollow)
-    print(f"  make_offset_solid ∩ inset prism, cut           {t:7.2f} s  valid={hollowed.isValid()}  "
-          f"volume {hollowed.Volume():.1f}")
+    print(
+        f"  make_offset_solid ∩ inset prism, cut           {t:7.2f} s  valid={hollowed.isValid()}  "
+        f"volume {hollowed.Volume():.1f}"
+    )
     sheet, t = timed(thicken, spline, wall)
     dev = sheet.deviation
-    print(f"  thicken(spline, {wall:g}) (the whole sheet)         {t:7.2f} s  "
-          f"valid={BRepCheck_Analyzer(sheet).IsValid()}  volume {_volume(sheet):.1f}, offset deviation {dev:.1e}")
+    print(
+        f"  thicken(spline, {wall:g}) (the whole sheet)         {t:7.2f} s  "
+        f"valid={BRepCheck_Analyzer(sheet).IsValid()}  volume {_volume(sheet):.1f}, offset deviation {dev:.1e}"
+    )
 
 
 def _step_paths(solid, folder):
@@ -246,9 +272,9 @@ def _step_paths(solid, folder):
     from trispline_cad.stepfiles import _compact_text, compact_step_bytes
 
     STEPControl_Controller.Init_s()
-    Interface_Static.SetCVal_s("write.step.schema", "AP214IS")        # as files._write_step
+    Interface_Static.SetCVal_s("write.step.schema", "AP214IS")  # as files._write_step
     Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)
-    compact_step_bytes(b"ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.));\nENDSEC;\n")   # compiled (cached)
+    compact_step_bytes(b"ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.));\nENDSEC;\n")  # compiled (cached)
     steps, files = {}, {}
     for name in ("two passes (before)", "one pass (export now)"):
         out, rows = folder / f"split_{len(files)}.step", []
@@ -264,17 +290,21 @@ def _step_paths(solid, folder):
                 _, t = timed(writer.WriteStream, stream)
                 rows.append(("OCC write (memory)", t, timed.cpu))
         if name.startswith("two"):
+
             def compact():
                 text = _compact_text(out.read_text(encoding="latin-1"))
                 with open(out, "w", encoding="latin-1", newline="\n") as handle:
                     handle.write(text)
+
             _, t = timed(compact)
             rows.append(("read, compact, rewrite", t, timed.cpu))
         else:
+
             def compact():
                 data = compact_step_bytes(stream.getvalue())
                 with open(out, "wb") as handle:
                     handle.write(data)
+
             _, t = timed(compact)
             rows.append(("compact, write once", t, timed.cpu))
         steps[name] = rows
@@ -301,19 +331,26 @@ def step_split(size: int) -> None:
             path.unlink()
         folder.rmdir()
     (old, old_rows), (new, new_rows) = steps.items()
-    print(f"\ncompact STEP of the exact {size}x{size} solid ({2 * size * size + 5} faces, pcurves): "
-          f"{len(files[new]) / 1e6:.1f} MB, same bytes: {files[old] == files[new]} (time stamp masked)")
-    print("before: OCC writes the file, the regex compaction reads it back and rewrites it; "
-          "now: OCC writes into memory, compact_step_bytes, one write")
-    print(f"{'step':<12} | {'before wall':>11} | {'before cpu':>10} | {'now wall':>8} | {'now cpu':>7} "
-          "| cpu now/before")
+    print(
+        f"\ncompact STEP of the exact {size}x{size} solid ({2 * size * size + 5} faces, pcurves): "
+        f"{len(files[new]) / 1e6:.1f} MB, same bytes: {files[old] == files[new]} (time stamp masked)"
+    )
+    print(
+        "before: OCC writes the file, the regex compaction reads it back and rewrites it; "
+        "now: OCC writes into memory, compact_step_bytes, one write"
+    )
+    print(
+        f"{'step':<12} | {'before wall':>11} | {'before cpu':>10} | {'now wall':>8} | {'now cpu':>7} | cpu now/before"
+    )
     for label, (_, wa, ca), (_, wb, cb) in zip(("transfer", "write", "compaction"), old_rows, new_rows):
         print(f"{label:<12} | {wa:>11.2f} | {ca:>10.2f} | {wb:>8.2f} | {cb:>7.2f} | {cb / ca:.2f}")
     wo, co = sum(r[1] for r in old_rows), sum(r[2] for r in old_rows)
     wn, cn = sum(r[1] for r in new_rows), sum(r[2] for r in new_rows)
     occ = sum(r[2] for r in new_rows[:2])
-    print(f"{'total':<12} | {wo:>11.2f} | {co:>10.2f} | {wn:>8.2f} | {cn:>7.2f} | {cn / co:.2f} "
-          f"(wall {wn / wo:.2f}); now / OCC's transfer + write alone (cpu): {cn / occ:.2f}")
+    print(
+        f"{'total':<12} | {wo:>11.2f} | {co:>10.2f} | {wn:>8.2f} | {cn:>7.2f} | {cn / co:.2f} "
+        f"(wall {wn / wo:.2f}); now / OCC's transfer + write alone (cpu): {cn / occ:.2f}"
+    )
 
 
 def main(argv=None) -> None:
@@ -328,13 +365,15 @@ def main(argv=None) -> None:
 
     from trispline_cad.brep import make_bspline_solid, make_shell, make_solid
 
-    make_shell(make_data(2))          # warm up numba and OCC
-    header = (f"{'cells':>9} | {'what':<26} | {'faces':>6} | {'wall s':>8} | {'cpu s':>7} | {'max |dev|':>10} "
-              "| STEP written")
+    make_shell(make_data(2))  # warm up numba and OCC
+    header = (
+        f"{'cells':>9} | {'what':<26} | {'faces':>6} | {'wall s':>8} | {'cpu s':>7} | {'max |dev|':>10} | STEP written"
+    )
     print(header)
     print("-" * len(header))
     import tempfile
     from pathlib import Path
+
     folder = Path(tempfile.mkdtemp(prefix="bench_occ_"))
     for size in args.sizes:
         spline = make_data(size)
@@ -349,10 +388,17 @@ def main(argv=None) -> None:
         row(label, "exact solid", count_faces(solid), t, "0 (exact)", step)
         row(label, "  exact solid, no pcurves", "", 0.0, "", step_report(solid, folder, label, False))
         row(label, "  exact solid, compacted", "", 0.0, "", step_report(solid, folder, label + "_c", compact=True))
-        row(label, "  compacted, no pcurves", "", 0.0, "",
-            step_report(solid, folder, label + "_cn", False, compact=True))
+        row(
+            label,
+            "  compacted, no pcurves",
+            "",
+            0.0,
+            "",
+            step_report(solid, folder, label + "_cn", False, compact=True),
+        )
         if args.check:
             from OCP.BRepCheck import BRepCheck_Analyzer
+
             valid, t = timed(lambda s: BRepCheck_Analyzer(s).IsValid(), solid)
             row(label, f"  BRepCheck (valid={valid})", "", t, "")
         bsolid, t = timed(make_bspline_solid, spline, base, args.tolerance)

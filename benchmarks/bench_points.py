@@ -56,12 +56,12 @@ def tube(a, c):
 
 def _naca(t):
     """NACA 0012 half thickness at chord position t in [0, 1] (closed trailing edge)."""
-    return 0.6 * (0.2969 * np.sqrt(t) - 0.1260 * t - 0.3516 * t ** 2 + 0.2843 * t ** 3 - 0.1036 * t ** 4)
+    return 0.6 * (0.2969 * np.sqrt(t) - 0.1260 * t - 0.3516 * t**2 + 0.2843 * t**3 - 0.1036 * t**4)
 
 
 def wing(a, c):
     """a: span 0..1; c: around the section 0..1 (upper surface TE→LE, then lower LE→TE)."""
-    t = np.abs(1 - 2 * c)                      # chord position, cosine-like spacing from the grid
+    t = np.abs(1 - 2 * c)  # chord position, cosine-like spacing from the grid
     t = 0.5 * (1 - np.cos(np.pi * t))
     yz = np.where(c < 0.5, 1, -1) * _naca(t)
     chord = 1.0 - 0.4 * a
@@ -89,8 +89,7 @@ def true_distance(name, truth, bounds, Q):
     """Distance of points Q (..., 3) to the true surface."""
     if name == "torus patch":
         return np.abs(np.hypot(np.hypot(Q[..., 0], Q[..., 1]) - R, Q[..., 2]) - r)
-    a, c = np.meshgrid(np.linspace(bounds[0], bounds[1], 700), np.linspace(bounds[2], bounds[3], 1500),
-                       indexing="ij")
+    a, c = np.meshgrid(np.linspace(bounds[0], bounds[1], 700), np.linspace(bounds[2], bounds[3], 1500), indexing="ij")
     tree = cKDTree(truth(a, c).reshape(-1, 3))
     return tree.query(Q.reshape(-1, 3))[0].reshape(Q.shape[:-1])
 
@@ -99,6 +98,7 @@ def true_distance(name, truth, bounds, Q):
 def step_size(shape) -> int:
     """Bytes of the STEP file that ``trispline_cad.files.export`` writes (pcurves included)."""
     from trispline_cad.files import export
+
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "shape.step")
         export(shape, path)
@@ -113,6 +113,7 @@ def worst_edge_angle(shape) -> float:
     from OCP.TopExp import TopExp
     from OCP.TopoDS import TopoDS
     from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
     emap = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, emap)
     worst = 0.0
@@ -139,6 +140,7 @@ def worst_edge_angle(shape) -> float:
 def surface_samples(surface, lattice: int = 10):
     """Points and unit normals of a Geom surface on a lattice of its parameter box."""
     from OCP.GeomLProp import GeomLProp_SLProps
+
     u0, u1, v0, v1 = surface.Bounds()
     us, vs = np.linspace(u0, u1, lattice), np.linspace(v0, v1, lattice)
     pts, nrm = np.empty((lattice, lattice, 3)), np.empty((lattice, lattice, 3))
@@ -158,6 +160,7 @@ def surface_samples(surface, lattice: int = 10):
 def node_error(surface, P) -> float:
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Pnt
+
     worst = 0.0
     for p in P.reshape(-1, 3):
         proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*map(float, p)), surface)
@@ -170,6 +173,7 @@ def seam_angle(surface, closed_v: bool) -> float:
     if not closed_v:
         return float("nan")
     from OCP.GeomLProp import GeomLProp_SLProps
+
     u0, u1, v0, v1 = surface.Bounds()
     worst = 0.0
     for u in np.linspace(u0, u1, 9):
@@ -182,6 +186,7 @@ def seam_angle(surface, closed_v: bool) -> float:
 
 def run_trispline(name, P, periodic, truth, bounds):
     from trispline_cad.brep.points import make_point_shell
+
     start = time.perf_counter()
     u, v = grid_parameters(P)
     s = TriSpline(u, v, P, method="global", periodic=periodic)
@@ -191,26 +196,42 @@ def run_trispline(name, P, periodic, truth, bounds):
     dev = float(true_distance(name, truth, bounds, s(uq, vq)).max())
     nodes = float(np.linalg.norm(s(u[:, None], v[None, :]) - P, axis=-1).max())
     m, n = s.cells
-    return dict(nodes=nodes, g1=worst_edge_angle(shell), dev=dev, faces=2 * m * n, seconds=seconds,
-                step=step_size(shell), shape=shell, spline=s)
+    return dict(
+        nodes=nodes,
+        g1=worst_edge_angle(shell),
+        dev=dev,
+        faces=2 * m * n,
+        seconds=seconds,
+        step=step_size(shell),
+        shape=shell,
+        spline=s,
+    )
 
 
 def _peer(name, P, periodic, truth, bounds, build):
     from OCP.BRep import BRep_Tool
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+
     start = time.perf_counter()
     surface = build(P)
     face = BRepBuilderAPI_MakeFace(surface, 1e-6).Face()
     seconds = time.perf_counter() - start
     pts, _ = surface_samples(BRep_Tool.Surface_s(face), 10 * max(P.shape[:2]))
-    return dict(nodes=node_error(surface, P), g1=seam_angle(surface, periodic[1]),
-                dev=float(true_distance(name, truth, bounds, pts).max()), faces=1, seconds=seconds,
-                step=step_size(face), shape=face)
+    return dict(
+        nodes=node_error(surface, P),
+        g1=seam_angle(surface, periodic[1]),
+        dev=float(true_distance(name, truth, bounds, pts).max()),
+        faces=1,
+        seconds=seconds,
+        step=step_size(face),
+        shape=face,
+    )
 
 
 def _points_array(P):
     from OCP.gp import gp_Pnt
     from OCP.TColgp import TColgp_Array2OfPnt
+
     arr = TColgp_Array2OfPnt(1, P.shape[0], 1, P.shape[1])
     for i in range(P.shape[0]):
         for j in range(P.shape[1]):
@@ -220,6 +241,7 @@ def _points_array(P):
 
 def build_interpolate(P):
     from OCP.GeomAPI import GeomAPI_PointsToBSplineSurface
+
     api = GeomAPI_PointsToBSplineSurface()
     api.Interpolate(_points_array(P))
     return api.Surface()
@@ -228,14 +250,17 @@ def build_interpolate(P):
 def build_approx(P):
     import cadquery as cq
     from OCP.BRep import BRep_Tool
+
     face = cq.Face.makeSplineApprox([[cq.Vector(*map(float, p)) for p in row] for row in P])
     return BRep_Tool.Surface_s(face.wrapped)
 
 
 def plot(results, path):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     views = {"torus patch": (35, -40), "closed tube": (20, 15), "wing": (12, -58)}
     fig = plt.figure(figsize=(13, 5.2))
     for k, (name, res) in enumerate(results.items()):
@@ -243,24 +268,26 @@ def plot(results, path):
         s = res["trispline"]["spline"]
         uq, vq = np.meshgrid(np.linspace(0, 1, 80), np.linspace(0, 1, 80), indexing="ij")
         Q = s(uq, vq)
-        ax.plot_surface(Q[..., 0], Q[..., 1], Q[..., 2], color="#c6dbef", linewidth=0, antialiased=True,
-                        shade=True)
+        ax.plot_surface(Q[..., 0], Q[..., 1], Q[..., 2], color="#c6dbef", linewidth=0, antialiased=True, shade=True)
         u, v = s.x, s.y
         t = np.linspace(0, 1, 40)
         lines = [s(np.full_like(t, a), t) for a in u] + [s(t, np.full_like(t, b)) for b in v]
-        for i in range(len(u) - 1):                    # the diagonals: every face is a cubic triangle
+        for i in range(len(u) - 1):  # the diagonals: every face is a cubic triangle
             for j in range(len(v) - 1):
                 lines.append(s(u[i] + (u[i + 1] - u[i]) * t[::4], v[j] + (v[j + 1] - v[j]) * t[::4]))
         for e in lines:
             ax.plot(e[:, 0], e[:, 1], e[:, 2], color="#08306b", lw=0.35)
-        if any(s.periodic):                            # the shared seam
+        if any(s.periodic):  # the shared seam
             e = s(t, np.zeros_like(t)) if s.periodic[1] else s(np.zeros_like(t), t)
             ax.plot(e[:, 0], e[:, 1], e[:, 2], color="#cb181d", lw=2.0, zorder=10)
         ts, ap, ip = (res[key]["dev"] for key in ("trispline", "approx", "interpolate"))
         seam = "  (red: the closed seam, G1)" if any(s.periodic) else ""
-        ax.set_title(f"{name}: {len(u)}×{len(v)} points, {res['trispline']['faces']} exact faces{seam}\n"
-                     f"max deviation from the true surface {ts:.1e}\n"
-                     f"(makeSplineApprox {ap:.1e}, OCC Interpolate {ip:.1e})", fontsize=8.5)
+        ax.set_title(
+            f"{name}: {len(u)}×{len(v)} points, {res['trispline']['faces']} exact faces{seam}\n"
+            f"max deviation from the true surface {ts:.1e}\n"
+            f"(makeSplineApprox {ap:.1e}, OCC Interpolate {ip:.1e})",
+            fontsize=8.5,
+        )
         ax.set_box_aspect(np.ptp(Q.reshape(-1, 3), axis=0))
         ax.view_init(*views.get(name, (30, -60)))
         ax.set_axis_off()
@@ -274,11 +301,14 @@ def main(argv=None):
     parser.add_argument("--plot", help="write a picture of the three trispline surfaces to this PNG")
     args = parser.parse_args(argv)
     from OCP.Message import Message, Message_Gravity
-    for printer in Message.DefaultMessenger_s().Printers():     # the STEP writer's chatter
+
+    for printer in Message.DefaultMessenger_s().Printers():  # the STEP writer's chatter
         printer.SetTraceLevel(Message_Gravity.Message_Fail)
     results = {}
-    header = (f"{'surface':12s} {'method':12s} {'node err':>9s} {'G1 angle':>9s} {'deviation':>10s} "
-              f"{'dev/ts':>7s} {'faces':>6s} {'seconds':>8s} {'STEP KB':>8s}")
+    header = (
+        f"{'surface':12s} {'method':12s} {'node err':>9s} {'G1 angle':>9s} {'deviation':>10s} "
+        f"{'dev/ts':>7s} {'faces':>6s} {'seconds':>8s} {'STEP KB':>8s}"
+    )
     print(header)
     for name, P, periodic, truth, bounds, _ in cases():
         res = {"points": P}
@@ -288,11 +318,15 @@ def main(argv=None):
         base = res["trispline"]["dev"]
         for method in ("trispline", "approx", "interpolate"):
             q = res[method]
-            print(f"{name:12s} {method:12s} {q['nodes']:9.1e} {q['g1']:9.1e} {q['dev']:10.2e} "
-                  f"{q['dev'] / base:7.2f} {q['faces']:6d} {q['seconds']:8.3f} {q['step'] / 1e3:8.0f}")
+            print(
+                f"{name:12s} {method:12s} {q['nodes']:9.1e} {q['g1']:9.1e} {q['dev']:10.2e} "
+                f"{q['dev'] / base:7.2f} {q['faces']:6d} {q['seconds']:8.3f} {q['step'] / 1e3:8.0f}"
+            )
         results[name] = res
-    print("G1 angle: radians between neighbouring faces' normals along shared edges (trispline), or "
-          "across the seam where a single-face surface meets itself (closed tube; nan: no seam)")
+    print(
+        "G1 angle: radians between neighbouring faces' normals along shared edges (trispline), or "
+        "across the seam where a single-face surface meets itself (closed tube; nan: no seam)"
+    )
     if args.plot:
         plot(results, args.plot)
 

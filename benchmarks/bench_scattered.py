@@ -93,9 +93,14 @@ def gmt(x, y, z, box, sigma):
     return (lambda a, b: f(np.c_[a, b])), f"{cells}² grid, -T0.25"
 
 
-METHODS = {"trispline smooth_scattered (GCV)": trispline, "scipy CloughTocher2DInterpolator": clough_tocher,
-           "scipy griddata cubic": cubic_griddata, "scipy LSQBivariateSpline": lsq_fitpack,
-           "scipy SmoothBivariateSpline": smooth_fitpack, "GMT surface": gmt}
+METHODS = {
+    "trispline smooth_scattered (GCV)": trispline,
+    "scipy CloughTocher2DInterpolator": clough_tocher,
+    "scipy griddata cubic": cubic_griddata,
+    "scipy LSQBivariateSpline": lsq_fitpack,
+    "scipy SmoothBivariateSpline": smooth_fitpack,
+    "GMT surface": gmt,
+}
 LIMITS = {"scipy LSQBivariateSpline": 200_000, "scipy SmoothBivariateSpline": 20_000}
 
 
@@ -122,7 +127,7 @@ def run(sizes) -> None:
                     try:
                         ev, note = fit(x, y, z, box, sigma)
                         err = rms(ev(hx, hy) - ht)
-                    except Exception as exc:         # a peer that fails is reported, not fatal
+                    except Exception as exc:  # a peer that fails is reported, not fatal
                         rows[method] = (np.nan, time.perf_counter() - t, f"failed: {type(exc).__name__}")
                         continue
                     rows[method] = (err, time.perf_counter() - t, note)
@@ -130,8 +135,11 @@ def run(sizes) -> None:
                 best = min(v[0] for v in peers.values()) if peers else np.nan
                 fastest = min(v[1] for v in peers.values()) if peers else np.nan
                 for method, (err, sec, note) in rows.items():
-                    print(f"| {name} | {n:,} | {100 * noise:g} % | {method} | {err:.4g} | {err / best:.2f} | "
-                          f"{sec:.1f} | {sec / fastest:.2f} | {note} |", flush=True)
+                    print(
+                        f"| {name} | {n:,} | {100 * noise:g} % | {method} | {err:.4g} | {err / best:.2f} | "
+                        f"{sec:.1f} | {sec / fastest:.2f} | {note} |",
+                        flush=True,
+                    )
 
 
 def main(argv=None) -> int:

@@ -36,6 +36,7 @@ import numpy as np
 
 def _cases():
     from trispline_core import TriSpline
+
     x, y = np.linspace(-50, 50, 21), np.linspace(-30, 30, 21)
     dome = TriSpline(x, y, 8 * np.exp(-(x[:, None] ** 2 + y[None, :] ** 2) / 400))
     data = np.load(Path(__file__).resolve().parents[1] / "plugin" / "trispline_cad" / "data" / "demo_grid.npz")
@@ -60,6 +61,7 @@ def _inside(trim, t, X, Y, bounds):
     if a == b:
         return np.hypot(X - cx, Y - cy) < a - t
     from scipy.spatial import cKDTree
+
     rim = np.linspace(0, 2 * np.pi, 40001)
     tree = cKDTree(np.stack([cx + a * np.cos(rim), cy + b * np.sin(rim)], axis=-1))
     d, _ = tree.query(np.stack([X.ravel(), Y.ravel()], axis=-1))
@@ -69,6 +71,7 @@ def _inside(trim, t, X, Y, bounds):
 def expected_volume(spline, base, t, trim, part_volume, nx=1000, ny=600):
     """The part's volume minus the cavity ``∫∫_{inset footprint} (g − base)`` (midpoint rule)."""
     from trispline_cad.brep.thicken import offset_heights
+
     x0, x1, y0, y1 = spline.bounds
     gx, gy = np.linspace(x0, x1, nx + 1), np.linspace(y0, y1, ny + 1)
     mx, my = (gx[1:] + gx[:-1]) / 2, (gy[1:] + gy[:-1]) / 2
@@ -84,6 +87,7 @@ def _step_valid(shape) -> tuple[bool, float]:
     from OCP.BRepCheck import BRepCheck_Analyzer
     from trispline_cad.brep.hollow import _volume
     from trispline_cad.files import export, read_step
+
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "shell.step"
         export(shape, path)
@@ -94,6 +98,7 @@ def _step_valid(shape) -> tuple[bool, float]:
 def run(case: str, surface: str, trimmed: bool, method: str, spec: dict) -> dict:
     import cadquery as cq
     import trispline_cad
+
     spline, base, t, trim = spec["spline"], spec["base"], spec["t"], spec["trim"] if trimmed else None
     part = cq.Workplane().trispline(spline, base=base, surface=surface)
     if trim is not None:
@@ -107,12 +112,13 @@ def run(case: str, surface: str, trimmed: bool, method: str, spec: dict) -> dict
             result = part.faces("<Z").shell(-t).val()
         elif method == "b123d":
             import build123d as bd
+
             solid = bd.Solid(part.val().wrapped)
             result = bd.offset(solid, -t, openings=solid.faces().sort_by(bd.Axis.Z)[0])
             result = cq.Shape.cast(result.wrapped)
         else:
             result = part.faces("<Z").trishell(-t).val()
-    except Exception as error:          # OCC: StdFail_NotDone, Standard_ConstructionError …
+    except Exception as error:  # OCC: StdFail_NotDone, Standard_ConstructionError …
         row.update(ok=f"no: {type(error).__name__}", seconds=time.perf_counter() - start)
         return row
     row["seconds"] = time.perf_counter() - start
@@ -123,8 +129,14 @@ def run(case: str, surface: str, trimmed: bool, method: str, spec: dict) -> dict
         verdict = "passes"
     except ValueError as error:
         verdict = "caught: " + str(error).split(": ", 1)[1].split(";")[0][:48]
-    row.update(ok="yes", valid=result.isValid(), step=step_valid and abs(step_volume - volume) < 1e-6 * volume,
-               ratio=volume / expected, cavity=volume < 0.99 * part_volume, check=verdict)
+    row.update(
+        ok="yes",
+        valid=result.isValid(),
+        step=step_valid and abs(step_volume - volume) < 1e-6 * volume,
+        ratio=volume / expected,
+        cavity=volume < 0.99 * part_volume,
+        check=verdict,
+    )
     return row
 
 
@@ -138,9 +150,12 @@ def main(argv=None) -> None:
     import cadquery as cq
     import OCP
     import trispline_cad  # noqa: F401  (registers Workplane.trispline / trishell)
+
     print(f"{datetime.date.today()}  cadquery {cq.__version__}, OCP {getattr(OCP, '__version__', '?')}")
-    print("| part | surface | trimmed | method | returned | OCC valid | STEP re-read valid | V / V_expected "
-          "| cavity | check_solid | s |")
+    print(
+        "| part | surface | trimmed | method | returned | OCC valid | STEP re-read valid | V / V_expected "
+        "| cavity | check_solid | s |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     cases = _cases()
     for case in args.cases:
@@ -149,11 +164,17 @@ def main(argv=None) -> None:
                 for method in args.methods:
                     r = run(case, surface, trimmed == "yes", method, cases[case])
                     if r["ok"] != "yes":
-                        print(f"| {case} | {surface} | {r['trimmed']} | {method} | {r['ok']} | – | – | – | – | – "
-                              f"| {r['seconds']:.1f} |", flush=True)
+                        print(
+                            f"| {case} | {surface} | {r['trimmed']} | {method} | {r['ok']} | – | – | – | – | – "
+                            f"| {r['seconds']:.1f} |",
+                            flush=True,
+                        )
                         continue
-                    print(f"| {case} | {surface} | {r['trimmed']} | {method} | yes | {r['valid']} | {r['step']} "
-                          f"| {r['ratio']:.4f} | {r['cavity']} | {r['check']} | {r['seconds']:.1f} |", flush=True)
+                    print(
+                        f"| {case} | {surface} | {r['trimmed']} | {method} | yes | {r['valid']} | {r['step']} "
+                        f"| {r['ratio']:.4f} | {r['cavity']} | {r['check']} | {r['seconds']:.1f} |",
+                        flush=True,
+                    )
 
 
 if __name__ == "__main__":

@@ -33,23 +33,27 @@ from trispline_cad.preview import c0_twin, render
 from trispline_core import TriSpline, interpolate
 
 SIZE = (700, 500)
-HALF = (350, 420)           # one side of a comparison picture
+HALF = (350, 420)  # one side of a comparison picture
 
 
 def terrain(x, y):
     """A smooth demo part: two hills, a hollow and a gentle slope."""
-    return (0.55 * np.exp(-((x - 0.9) ** 2 + (y - 1.0) ** 2) / 0.18)
-            + 0.35 * np.exp(-((x - 2.1) ** 2 + (y - 0.6) ** 2) / 0.12)
-            - 0.25 * np.exp(-((x - 1.9) ** 2 + (y - 1.5) ** 2) / 0.08)
-            + 0.08 * x)
+    return (
+        0.55 * np.exp(-((x - 0.9) ** 2 + (y - 1.0) ** 2) / 0.18)
+        + 0.35 * np.exp(-((x - 2.1) ** 2 + (y - 0.6) ** 2) / 0.12)
+        - 0.25 * np.exp(-((x - 1.9) ** 2 + (y - 1.5) ** 2) / 0.08)
+        + 0.08 * x
+    )
 
 
 def franke(x, y):
     """Franke's test function on the unit square."""
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def _save(images: list[Image.Image], out: Path) -> Path:
@@ -96,17 +100,18 @@ def main(outdir: str | os.PathLike = DOCS_IMG) -> list[Path]:
     with tempfile.TemporaryDirectory() as work:
         work = Path(work)
         for name, style, title in (
-                ("demo_shaded.png", "shaded", "demo part: C¹ trispline, 24 × 16 cells"),
-                ("demo_zebra.png", "zebra", "zebra stripes from the exact normals (C¹: continuous)"),
-                ("demo_curvature.png", "curvature", None)):
+            ("demo_shaded.png", "shaded", "demo part: C¹ trispline, 24 × 16 cells"),
+            ("demo_zebra.png", "zebra", "zebra stripes from the exact normals (C¹: continuous)"),
+            ("demo_curvature.png", "curvature", None),
+        ):
             size = (700, 380) if style == "curvature" else SIZE
-            written.append(_save([_picture(work, demo, style=style, size=size, title=title)],
-                                 outdir / name))
+            written.append(_save([_picture(work, demo, style=style, size=size, title=title)], outdir / name))
 
         twin = c0_twin(demo)
-        sides = [_picture(work, surface, style="zebra", size=(350, 290), dpi=70, title=title)
-                 for surface, title in ((demo, "C¹ spline (recursion twists)"),
-                                        (twin, "C⁰ twin (twists dropped)"))]
+        sides = [
+            _picture(work, surface, style="zebra", size=(350, 290), dpi=70, title=title)
+            for surface, title in ((demo, "C¹ spline (recursion twists)"), (twin, "C⁰ twin (twists dropped)"))
+        ]
         written.append(_save(sides, outdir / "zebra_c1_vs_c0.png"))
 
         n = np.linspace(0.0, 1.0, 33)
@@ -115,9 +120,10 @@ def main(outdir: str | os.PathLike = DOCS_IMG) -> list[Path]:
         noisy = f + 0.01 * np.ptp(f) * rng.standard_normal(f.shape)
         recursion = TriSpline(n, n, noisy)
         stable, _ = interpolate(n, n, noisy, method="global")
-        sides = [_picture(work, surface, style="contours", size=HALF, dpi=70, title=title)
-                 for surface, title in ((recursion, "recursion: the noise rings"),
-                                        (stable, "global method, same data"))]
+        sides = [
+            _picture(work, surface, style="contours", size=HALF, dpi=70, title=title)
+            for surface, title in ((recursion, "recursion: the noise rings"), (stable, "global method, same data"))
+        ]
         written.append(_save(sides, outdir / "recursion_vs_global.png"))
         print(f"recursion on noisy Franke data: max |twist| = {np.abs(recursion.sxy).max():.3g}")
 

@@ -29,14 +29,14 @@ out.mkdir(parents=True, exist_ok=True)
 # --- a picture: a ring and a dot, top-left brighter (rows run top to bottom, as in any image)
 rows, cols = 64, 96
 r, c = np.mgrid[0:rows, 0:cols]
-ring = np.exp(-((np.hypot(r - 32, c - 48) - 20) / 4.0) ** 2)
-dot = np.exp(-(np.hypot(r - 16, c - 20) / 6.0) ** 2)
+ring = np.exp(-(((np.hypot(r - 32, c - 48) - 20) / 4.0) ** 2))
+dot = np.exp(-((np.hypot(r - 16, c - 20) / 6.0) ** 2))
 grey = np.clip(0.8 * ring + 0.6 * dot, 0, 1)
 picture = out / "relief.png"
 Image.fromarray(np.round(grey * 65535).astype(np.uint16)).save(picture)
 
 # --- the plaque
-x, y, z = load_grid(picture, size=100.0, z_scale=3.0)          # 100 mm wide, white = 3 mm
+x, y, z = load_grid(picture, size=100.0, z_scale=3.0)  # 100 mm wide, white = 3 mm
 s, report = smooth(x, y, z)
 surface, why = choose_surface(s)
 solid = make_brep(s, base=-2.0, surface=surface, tolerance=0.01)
@@ -45,6 +45,8 @@ export(to_mesh(s, base=-2.0), out / "relief.3mf")
 north = y[-1]
 print(f"{picture.name}: {cols}×{rows} pixels -> x in [0, {x[-1]:g}] mm, y in [0, {north:g}] mm (top row = north)")
 print(f"fit: smoothing λ = {report.smoothing:.3g} (GCV), overshoot {100 * report.overshoot:.2f} % of the height range")
-print(f"relief.step: {surface} solid ({why})"
-      + ("" if solid.deviation is None else f", deviation {solid.deviation:.2g} mm"))
+print(
+    f"relief.step: {surface} solid ({why})"
+    + ("" if solid.deviation is None else f", deviation {solid.deviation:.2g} mm")
+)
 print(f"relief.3mf: a mesh sampled from the same spline -> {out}")

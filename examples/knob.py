@@ -18,15 +18,15 @@ import numpy as np
 import trispline_cad  # noqa: F401  (registers cq.Workplane.trispline)
 from trispline_cad import export
 
-RADIUS = 15.0          # knob radius [mm]
-SIDE = 12.0            # height of the cylindrical side [mm]
-DOME = 4.0             # extra height of the dome at the centre [mm]
-SHAFT = 6.0            # shaft hole diameter [mm]
+RADIUS = 15.0  # knob radius [mm]
+SIDE = 12.0  # height of the cylindrical side [mm]
+DOME = 4.0  # extra height of the dome at the centre [mm]
+SHAFT = 6.0  # shaft hole diameter [mm]
 
 
 def dome_height(x, y):
     """Height of the top: a smooth dome, flat-ish at the rim, lowest in the grid corners."""
-    r2 = (x ** 2 + y ** 2) / RADIUS ** 2
+    r2 = (x**2 + y**2) / RADIUS**2
     return SIDE + DOME * (1.0 - r2) * (1.0 + 0.3 * r2)
 
 
@@ -63,16 +63,16 @@ def build_knob() -> cq.Workplane:
     knob = _try_fillet(knob, "rim", 1.0, lambda k: k.faces("%CYLINDER").edges(_Rim()))
 
     # twenty grip flutes around the side
-    flutes = (cq.Workplane("XY").polarArray(RADIUS + 0.6, 0, 360, 20)
-              .circle(1.2).extrude(0.8 * SIDE))
+    flutes = cq.Workplane("XY").polarArray(RADIUS + 0.6, 0, 360, 20).circle(1.2).extrude(0.8 * SIDE)
     knob = knob.cut(flutes)
 
     # the shaft hole from below
     knob = knob.faces("<Z").workplane().hole(SHAFT, depth=0.75 * SIDE)
 
     # soften the outer bottom edges (the largest-radius arcs of the bottom face)
-    knob = _try_fillet(knob, "bottom", 0.8, lambda k: k.faces("<Z").edges(
-        cq.selectors.RadiusNthSelector(0, directionMax=True)))
+    knob = _try_fillet(
+        knob, "bottom", 0.8, lambda k: k.faces("<Z").edges(cq.selectors.RadiusNthSelector(0, directionMax=True))
+    )
     return knob
 
 
@@ -82,8 +82,10 @@ def main(outdir: Path) -> None:
     knob = build_knob()
     solid = knob.val()
     faces = len(solid.Faces())
-    print(f"knob: valid={solid.isValid()}, {faces} faces, volume {solid.Volume():.1f} mm^3, "
-          f"built in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"knob: valid={solid.isValid()}, {faces} faces, volume {solid.Volume():.1f} mm^3, "
+        f"built in {time.perf_counter() - t0:.1f} s"
+    )
     for name in ("knob.step", "knob.stl"):
         path = export(knob, outdir / name)
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")

@@ -26,11 +26,11 @@ import numpy as np
 from build123d import Align, Box, Pos
 from trispline_cad import TriSpline, TriSplineSolid, export
 
-LENGTH, WIDTH = 40.0, 30.0      # the bump's footprint [mm], from the origin
-LEVEL = 5.0                     # height of the flat neighbours [mm]
-BUMP = 8.0                      # height of the bump above them [mm]
-BASE = 0.0                      # z of the flat bottom [mm]
-PLATE = 15.0                    # width of the neighbouring plates [mm]
+LENGTH, WIDTH = 40.0, 30.0  # the bump's footprint [mm], from the origin
+LEVEL = 5.0  # height of the flat neighbours [mm]
+BUMP = 8.0  # height of the bump above them [mm]
+BASE = 0.0  # z of the flat bottom [mm]
+PLATE = 15.0  # width of the neighbouring plates [mm]
 
 
 def bump_data():
@@ -38,7 +38,7 @@ def bump_data():
     rng = np.random.default_rng(3)
     x = np.sort(np.r_[0.0, rng.uniform(0, LENGTH, 9), LENGTH])
     y = np.sort(np.r_[0.0, rng.uniform(0, WIDTH, 7), WIDTH])
-    gx = np.sin(0.5 * np.pi * x / LENGTH) ** 2          # 0 with zero slope at x = 0
+    gx = np.sin(0.5 * np.pi * x / LENGTH) ** 2  # 0 with zero slope at x = 0
     gy = np.sin(0.5 * np.pi * y / WIDTH) ** 2
     return x, y, LEVEL + BUMP * gx[:, None] * gy[None, :]
 
@@ -54,12 +54,14 @@ def edge_slopes(s: TriSpline) -> tuple[float, float]:
 
 def main(outdir: Path) -> None:
     x, y, z = bump_data()
-    flat = dict(sx_bottom=np.zeros_like(x),      # ∂S/∂x along the bottom line (S is LEVEL there)
-                sxy_bottom=np.zeros_like(x),     # twist on the bottom line: ∂S/∂y stays 0 along it
-                sy_left=np.zeros_like(y),        # ∂S/∂y along the left line
-                sxy_left=np.zeros_like(y))       # twist on the left line: ∂S/∂x stays 0 along it
+    flat = dict(
+        sx_bottom=np.zeros_like(x),  # ∂S/∂x along the bottom line (S is LEVEL there)
+        sxy_bottom=np.zeros_like(x),  # twist on the bottom line: ∂S/∂y stays 0 along it
+        sy_left=np.zeros_like(y),  # ∂S/∂y along the left line
+        sxy_left=np.zeros_like(y),
+    )  # twist on the left line: ∂S/∂x stays 0 along it
     prescribed = TriSpline(x, y, z, boundary=flat)
-    estimated = TriSpline(x, y, z)               # boundary="auto": slopes estimated from z
+    estimated = TriSpline(x, y, z)  # boundary="auto": slopes estimated from z
 
     print(f"{prescribed}")
     print("max cross slope on the edges   bottom |dS/dy|   left |dS/dx|")
@@ -76,10 +78,11 @@ def main(outdir: Path) -> None:
     part = left_plate + bottom_plate + TriSplineSolid(prescribed, base=BASE)
 
     solids = part.solids()
-    expected = (prescribed.integral() - BASE * LENGTH * WIDTH
-                + thickness * PLATE * (WIDTH + PLATE + LENGTH))
-    print(f"part: {len(solids)} solid, valid={solids[0].is_valid}, {len(part.faces())} faces, "
-          f"volume {part.volume:.3f} mm^3 (expected {expected:.3f})")
+    expected = prescribed.integral() - BASE * LENGTH * WIDTH + thickness * PLATE * (WIDTH + PLATE + LENGTH)
+    print(
+        f"part: {len(solids)} solid, valid={solids[0].is_valid}, {len(part.faces())} faces, "
+        f"volume {part.volume:.3f} mm^3 (expected {expected:.3f})"
+    )
 
     outdir.mkdir(parents=True, exist_ok=True)
     path = export(part, outdir / "prescribed_slopes.step")

@@ -16,9 +16,9 @@ from trispline_core import TriSpline
 
 def main(outdir: Path) -> None:
     # --- the three lines -------------------------------------------------------
-    x = np.linspace(0.0, 2.0, 21)                        # 21 nodes along x (20 cells)
-    y = np.linspace(0.0, 1.0, 11)                        # 11 nodes along y (10 cells)
-    z = np.sin(np.pi * x[:, None]) * np.cos(np.pi * y[None, :])   # z[i, j] = f(x[i], y[j])
+    x = np.linspace(0.0, 2.0, 21)  # 21 nodes along x (20 cells)
+    y = np.linspace(0.0, 1.0, 11)  # 11 nodes along y (10 cells)
+    z = np.sin(np.pi * x[:, None]) * np.cos(np.pi * y[None, :])  # z[i, j] = f(x[i], y[j])
     s = TriSpline(x, y, z)
     print(s)
 
@@ -26,12 +26,18 @@ def main(outdir: Path) -> None:
     xq, yq = 0.37, 0.61
     exact = np.sin(np.pi * xq) * np.cos(np.pi * yq)
     print(f"S({xq}, {yq})       = {float(s(xq, yq)):+.6f}   (f = {exact:+.6f})")
-    print(f"dS/dx               = {float(s(xq, yq, nu=(1, 0))):+.6f}   "
-          f"(f_x = {np.pi * np.cos(np.pi * xq) * np.cos(np.pi * yq):+.6f})")
-    print(f"dS/dy               = {float(s(xq, yq, nu=(0, 1))):+.6f}   "
-          f"(f_y = {-np.pi * np.sin(np.pi * xq) * np.sin(np.pi * yq):+.6f})")
-    print(f"d2S/dxdy            = {float(s(xq, yq, nu=(1, 1))):+.6f}   "
-          f"(f_xy = {-np.pi ** 2 * np.cos(np.pi * xq) * np.sin(np.pi * yq):+.6f})")
+    print(
+        f"dS/dx               = {float(s(xq, yq, nu=(1, 0))):+.6f}   "
+        f"(f_x = {np.pi * np.cos(np.pi * xq) * np.cos(np.pi * yq):+.6f})"
+    )
+    print(
+        f"dS/dy               = {float(s(xq, yq, nu=(0, 1))):+.6f}   "
+        f"(f_y = {-np.pi * np.sin(np.pi * xq) * np.sin(np.pi * yq):+.6f})"
+    )
+    print(
+        f"d2S/dxdy            = {float(s(xq, yq, nu=(1, 1))):+.6f}   "
+        f"(f_xy = {-(np.pi**2) * np.cos(np.pi * xq) * np.sin(np.pi * yq):+.6f})"
+    )
 
     # the spline interpolates the data at every node
     print(f"max |S - z| at the nodes: {np.abs(s.grid(x, y) - z).max():.1e}")

@@ -18,13 +18,12 @@ import trispline_cad  # noqa: F401  (registers cq.Workplane.trispline)
 from scipy.ndimage import gaussian_filter
 from trispline_cad import TriSpline, export
 
-LENGTH, WIDTH = 120.0, 80.0     # plaque footprint [mm]
-MARGIN_HEIGHT = 6.0             # terrain height at the flat margin [mm]
-HOLE_INSET = 8.0                # hole centres from the plaque edges [mm]
+LENGTH, WIDTH = 120.0, 80.0  # plaque footprint [mm]
+MARGIN_HEIGHT = 6.0  # terrain height at the flat margin [mm]
+HOLE_INSET = 8.0  # hole centres from the plaque edges [mm]
 
 # (x, y, width, height) of the hills [mm]
-HILLS = [(-25.0, 10.0, 14.0, 9.0), (15.0, -8.0, 18.0, 7.0), (30.0, 18.0, 10.0, 5.0),
-         (-5.0, -20.0, 9.0, 4.0)]
+HILLS = [(-25.0, 10.0, 14.0, 9.0), (15.0, -8.0, 18.0, 7.0), (30.0, 18.0, 10.0, 5.0), (-5.0, -20.0, 9.0, 4.0)]
 
 
 def terrain(seed: int = 7):
@@ -32,7 +31,7 @@ def terrain(seed: int = 7):
     x = np.linspace(-LENGTH / 2, LENGTH / 2, 37)
     y = np.linspace(-WIDTH / 2, WIDTH / 2, 25)
     X, Y = np.meshgrid(x, y, indexing="ij")
-    hills = sum(h * np.exp(-((X - cx) ** 2 + (Y - cy) ** 2) / (2 * w ** 2)) for cx, cy, w, h in HILLS)
+    hills = sum(h * np.exp(-((X - cx) ** 2 + (Y - cy) ** 2) / (2 * w**2)) for cx, cy, w, h in HILLS)
     # roughness: correlated over about a cell (white noise would make any
     # interpolant ring), 0.15 mm rms, faded out towards the margin
     rng = np.random.default_rng(seed)
@@ -47,10 +46,12 @@ def build_plaque(spline: TriSpline) -> cq.Workplane:
     # counterbores cut from a plane just above the corners, so that they start
     # above the (nearly flat) margin and reach 2.5 mm into it
     above = MARGIN_HEIGHT + 1.0
-    return (plaque.copyWorkplane(cq.Workplane("XY", origin=(0, 0, above)))
-            .rect(LENGTH - 2 * HOLE_INSET, WIDTH - 2 * HOLE_INSET, forConstruction=True)
-            .vertices()
-            .cboreHole(4.5, 9.0, above - MARGIN_HEIGHT + 2.5, clean=False))
+    return (
+        plaque.copyWorkplane(cq.Workplane("XY", origin=(0, 0, above)))
+        .rect(LENGTH - 2 * HOLE_INSET, WIDTH - 2 * HOLE_INSET, forConstruction=True)
+        .vertices()
+        .cboreHole(4.5, 9.0, above - MARGIN_HEIGHT + 2.5, clean=False)
+    )
 
 
 def main(outdir: Path) -> None:
@@ -62,8 +63,10 @@ def main(outdir: Path) -> None:
     print(f"{spline}; data {z.min():.2f}..{z.max():.2f} mm, surface {fine.min():.2f}..{fine.max():.2f} mm")
     plaque = build_plaque(spline)
     solid = plaque.val()
-    print(f"plaque: valid={solid.isValid()}, {len(solid.Faces())} faces, "
-          f"volume {solid.Volume() / 1000:.1f} cm^3, built in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"plaque: valid={solid.isValid()}, {len(solid.Faces())} faces, "
+        f"volume {solid.Volume() / 1000:.1f} cm^3, built in {time.perf_counter() - t0:.1f} s"
+    )
     for name in ("terrain_plaque.step", "terrain_plaque.stl"):
         path = export(plaque, outdir / name)
         print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KiB)")

@@ -39,7 +39,7 @@ def _prose(text: str) -> str:
 
 def slug(heading: str) -> str:
     """GitHub's anchor of a heading: lower case, markup and punctuation dropped, spaces to hyphens."""
-    text = re.sub(r"!?\[([^\]]*)\]\([^)]*\)", r"\1", heading)       # links keep their text
+    text = re.sub(r"!?\[([^\]]*)\]\([^)]*\)", r"\1", heading)  # links keep their text
     text = text.replace("`", "").strip().lower()
     text = re.sub(r"[^\w\- ]", "", text)
     return text.replace(" ", "-")
@@ -58,8 +58,11 @@ def anchors(page: pathlib.Path) -> set[str]:
 
 def links(page: pathlib.Path) -> list[str]:
     """The relative link targets of a page (external links and e-mail addresses left out)."""
-    return [t for t in _LINK.findall(_prose(page.read_text(encoding="utf-8")))
-            if not re.match(r"[a-z][a-z0-9+.-]*:", t, re.I)]
+    return [
+        t
+        for t in _LINK.findall(_prose(page.read_text(encoding="utf-8")))
+        if not re.match(r"[a-z][a-z0-9+.-]*:", t, re.I)
+    ]
 
 
 def link_problems(page: pathlib.Path) -> list[str]:
@@ -117,34 +120,43 @@ def test_every_docs_page_is_linked_from_the_index_or_the_readme():
             path = target.partition("#")[0]
             if path:
                 linked.add((page.parent / path).resolve())
-    orphans = [p.name for p in sorted((ROOT / "docs").glob("*.md"))
-               if p.name != "index.md" and p.resolve() not in linked]
+    orphans = [
+        p.name for p in sorted((ROOT / "docs").glob("*.md")) if p.name != "index.md" and p.resolve() not in linked
+    ]
     assert orphans == [], f"docs pages linked from neither docs/index.md nor README.md: {orphans}"
 
 
 def test_the_checks_catch_wrong_paths(tmp_path, monkeypatch):
     """A moved file, a wrong link, a missing anchor or test: each is reported (so the tests above can fail)."""
     page = tmp_path / "page.md"
-    page.write_text("# Title\n\n## A section\n\n"
-                    "See `trispline_core/scheme/_basis.py`, `python benchmarks/bench_none.py --all`,\n"
-                    "`tests/core/scheme/test_recursion.py::test_no_such_test`, `fitting/global_fit.py` and\n"
-                    "[the scheme](scheme.md), [a section](#a-section), [nothing](#no-section),\n"
-                    "![a picture](img/none.png), <https://example.org> [web](https://example.org/x.md).\n"
-                    "Not paths: `demo_out/demo.step`, `data/*.npz`, `s.grid`, `1/ℓ_e`.\n\n"
-                    "```bash\ntrispline build terrain/none.npz -o examples/none.step\n```\n",
-                    encoding="utf-8")
-    assert sorted(path_problems(page)) == sorted([
-        "page.md: `trispline_core/scheme/_basis.py`: no such file or folder in the repository",
-        "page.md: `benchmarks/bench_none.py`: no such file or folder in the repository",
-        "page.md: `tests/core/scheme/test_recursion.py::test_no_such_test`: "
-        "tests/core/scheme/test_recursion.py has no test_no_such_test",
-        "page.md: `fitting/global_fit.py`: no such file or folder in the repository",
-    ])
-    assert sorted(link_problems(page)) == sorted([
-        "page.md: link to 'scheme.md': no such file",
-        "page.md: link to '#no-section': no heading with that anchor in page.md",
-        "page.md: link to 'img/none.png': no such file",
-    ])
+    page.write_text(
+        "# Title\n\n## A section\n\n"
+        "See `trispline_core/scheme/_basis.py`, `python benchmarks/bench_none.py --all`,\n"
+        "`tests/core/scheme/test_recursion.py::test_no_such_test`, `fitting/global_fit.py` and\n"
+        "[the scheme](scheme.md), [a section](#a-section), [nothing](#no-section),\n"
+        "![a picture](img/none.png), <https://example.org> [web](https://example.org/x.md).\n"
+        "Not paths: `demo_out/demo.step`, `data/*.npz`, `s.grid`, `1/ℓ_e`.\n\n"
+        "```bash\ntrispline build terrain/none.npz -o examples/none.step\n```\n",
+        encoding="utf-8",
+    )
+    assert sorted(path_problems(page)) == sorted(
+        [
+            "page.md: `trispline_core/scheme/_basis.py`: no such file or folder in the repository",
+            "page.md: `benchmarks/bench_none.py`: no such file or folder in the repository",
+            "page.md: `tests/core/scheme/test_recursion.py::test_no_such_test`: "
+            "tests/core/scheme/test_recursion.py has no test_no_such_test",
+            "page.md: `fitting/global_fit.py`: no such file or folder in the repository",
+        ]
+    )
+    assert sorted(link_problems(page)) == sorted(
+        [
+            "page.md: link to 'scheme.md': no such file",
+            "page.md: link to '#no-section': no heading with that anchor in page.md",
+            "page.md: link to 'img/none.png': no such file",
+        ]
+    )
     assert slug("Why `--surface auto` switches at 5 000 faces") == "why---surface-auto-switches-at-5-000-faces"
-    assert slug("Noisy data: the recursion, the global method, smoothing") == \
-        "noisy-data-the-recursion-the-global-method-smoothing"
+    assert (
+        slug("Noisy data: the recursion, the global method, smoothing")
+        == "noisy-data-the-recursion-the-global-method-smoothing"
+    )

@@ -24,23 +24,23 @@ def _private(part: str) -> bool:
 
 
 def _inside(folder: tuple[str, ...], owner: tuple[str, ...]) -> bool:
-    return folder[:len(owner)] == owner
+    return folder[: len(owner)] == owner
 
 
 def violations(module: str, is_package: bool, source: str) -> list[str]:
     """The private imports across folders in ``source``, the text of ``module`` (dotted name)."""
     parts = tuple(module.split("."))
-    folder = parts if is_package else parts[:-1]          # the package the module lies in
+    folder = parts if is_package else parts[:-1]  # the package the module lies in
     found = []
 
     def check(target: tuple[str, ...], names: list[str], line: int) -> None:
-        if target[0] not in PACKAGES:                     # other libraries: their business
+        if target[0] not in PACKAGES:  # other libraries: their business
             return
         for k, part in enumerate(target):
             if _private(part) and not _inside(folder, target[:k]):
-                found.append(f"{module}:{line} imports the private module {'.'.join(target[:k + 1])}")
+                found.append(f"{module}:{line} imports the private module {'.'.join(target[: k + 1])}")
                 return
-        for name in names:                               # a private name belongs to its module's folder
+        for name in names:  # a private name belongs to its module's folder
             owner = target if _is_package(target) else target[:-1]
             if _private(name) and not _is_submodule(target, name) and not _inside(folder, owner):
                 found.append(f"{module}:{line} imports the private name {name} from {'.'.join(target)}")
@@ -53,7 +53,7 @@ def violations(module: str, is_package: bool, source: str) -> list[str]:
                 check(tuple(alias.name.split(".")), [], node.lineno)
         elif isinstance(node, ast.ImportFrom):
             if node.level:
-                base = folder[:len(folder) - (node.level - 1)]
+                base = folder[: len(folder) - (node.level - 1)]
                 target = base + (tuple(node.module.split(".")) if node.module else ())
             else:
                 target = tuple(node.module.split("."))
@@ -87,33 +87,52 @@ def _modules():
 
 @pytest.mark.parametrize("package", list(PACKAGES))
 def test_no_module_imports_a_private_name_from_another_folder(package):
-    found = [v for name, is_package, file in _modules() if name.split(".")[0] == package
-             for v in violations(name, is_package, file.read_text(encoding="utf-8"))]
+    found = [
+        v
+        for name, is_package, file in _modules()
+        if name.split(".")[0] == package
+        for v in violations(name, is_package, file.read_text(encoding="utf-8"))
+    ]
     assert not found, "private imports across folders:\n" + "\n".join(found)
 
 
-@pytest.mark.parametrize("module, source, bad", [
-    ("trispline_cad.files", "from .brep._step import compact_step", "private module trispline_cad.brep._step"),
-    ("trispline_cad.adapters._shared", "from trispline_core._validation import as_float_array",
-     "private module trispline_core._validation"),
-    ("trispline_cad.adapters.cadquery", "from ..brep.exact import _build_exact",
-     "private name _build_exact from trispline_cad.brep.exact"),
-    ("trispline_cad.cli", "from .readers import _base", "private module trispline_cad.readers._base"),
-    ("trispline_cad.mesh", "import trispline_core._validation", "private module trispline_core._validation"),
-    ("trispline_cad.brep.exact", "def f():\n    from ..readers._base import fail\n",
-     "private module trispline_cad.readers._base"),
-])
+@pytest.mark.parametrize(
+    "module, source, bad",
+    [
+        ("trispline_cad.files", "from .brep._step import compact_step", "private module trispline_cad.brep._step"),
+        (
+            "trispline_cad.adapters._shared",
+            "from trispline_core._validation import as_float_array",
+            "private module trispline_core._validation",
+        ),
+        (
+            "trispline_cad.adapters.cadquery",
+            "from ..brep.exact import _build_exact",
+            "private name _build_exact from trispline_cad.brep.exact",
+        ),
+        ("trispline_cad.cli", "from .readers import _base", "private module trispline_cad.readers._base"),
+        ("trispline_cad.mesh", "import trispline_core._validation", "private module trispline_core._validation"),
+        (
+            "trispline_cad.brep.exact",
+            "def f():\n    from ..readers._base import fail\n",
+            "private module trispline_cad.readers._base",
+        ),
+    ],
+)
 def test_the_rule_flags_private_imports_across_folders(module, source, bad):
     assert any(bad in v for v in violations(module, False, source))
 
 
-@pytest.mark.parametrize("module, source", [
-    ("trispline_cad.brep.thicken", "from .exact import _build_exact"),                # the same folder
-    ("trispline_cad.brep.thicken", "from ._builder import line_edge"),
-    ("trispline_core.fitting.problem", "from .._validation import as_float_array"),   # a folder it lies in
-    ("trispline_cad.readers.images", "from . import _base"),
-    ("trispline_cad.cli", "import numpy._core"),                                      # another library's business
-    ("trispline_cad.brep.exact", "from ..shapes import occ_shape"),
-])
+@pytest.mark.parametrize(
+    "module, source",
+    [
+        ("trispline_cad.brep.thicken", "from .exact import _build_exact"),  # the same folder
+        ("trispline_cad.brep.thicken", "from ._builder import line_edge"),
+        ("trispline_core.fitting.problem", "from .._validation import as_float_array"),  # a folder it lies in
+        ("trispline_cad.readers.images", "from . import _base"),
+        ("trispline_cad.cli", "import numpy._core"),  # another library's business
+        ("trispline_cad.brep.exact", "from ..shapes import occ_shape"),
+    ],
+)
 def test_the_rule_lets_public_and_same_folder_imports_through(module, source):
     assert violations(module, False, source) == []

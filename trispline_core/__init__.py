@@ -67,6 +67,7 @@ import os as _os
 def _writable(path):
     """Can this process create ``path`` (if missing) and write a file in it?"""
     import tempfile
+
     try:
         _os.makedirs(path, mode=0o700, exist_ok=True)
         tempfile.TemporaryFile(dir=path).close()
@@ -82,13 +83,18 @@ def _private_dir(path):
     cache index is a pickle.
     """
     import stat
+
     try:
         _os.makedirs(path, mode=0o700, exist_ok=True)
         st = _os.lstat(path)
     except OSError:
         return False
-    return (stat.S_ISDIR(st.st_mode) and st.st_uid == _os.getuid()
-            and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH) and _writable(path))
+    return (
+        stat.S_ISDIR(st.st_mode)
+        and st.st_uid == _os.getuid()
+        and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+        and _writable(path)
+    )
 
 
 def _numba_cache_dir():
@@ -104,12 +110,13 @@ def _numba_cache_dir():
     if all(_writable(_os.path.join(here, sub, "__pycache__")) for sub in ("", "scheme", "evaluator", "fitting")):
         return None
     import tempfile
+
     home = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
     if _os.path.isabs(home) and _writable(_os.path.join(home, "trispline")):
         return _os.path.join(home, "trispline")
     try:
         shared = _os.path.join(tempfile.gettempdir(), f"trispline-numba-{_os.getuid()}")
-    except (OSError, AttributeError):    # no usable temporary folder; no getuid (Windows)
+    except (OSError, AttributeError):  # no usable temporary folder; no getuid (Windows)
         return None
     return shared if _private_dir(shared) else None
 
@@ -123,6 +130,7 @@ def _guard_numba_caching():
     trispline_core only.  tests/core/test_install.py fails if numba changes this.
     """
     from numba.core.dispatcher import Dispatcher
+
     original = Dispatcher.enable_caching
     if getattr(original, "_trispline_guard", False):
         return
@@ -138,8 +146,13 @@ def _guard_numba_caching():
             if not _CACHE_NOTE_SHOWN:
                 _CACHE_NOTE_SHOWN = True
                 import warnings
-                warnings.warn("trispline: no writable folder for numba's cache (set NUMBA_CACHE_DIR to one); "
-                              "the kernels are compiled afresh in this process", RuntimeWarning, stacklevel=1)
+
+                warnings.warn(
+                    "trispline: no writable folder for numba's cache (set NUMBA_CACHE_DIR to one); "
+                    "the kernels are compiled afresh in this process",
+                    RuntimeWarning,
+                    stacklevel=1,
+                )
 
     enable_caching._trispline_guard = True
     Dispatcher.enable_caching = enable_caching
@@ -163,11 +176,16 @@ def _choose_threading_layer():
     if _os.environ.get("NUMBA_THREADING_LAYER") or _os.environ.get("NUMBA_THREADING_LAYER_PRIORITY"):
         return
     import numba.core.config as config
-    if str(config.THREADING_LAYER).lower() != "default" or \
-            list(config.THREADING_LAYER_PRIORITY) != ["tbb", "omp", "workqueue"]:
+
+    if str(config.THREADING_LAYER).lower() != "default" or list(config.THREADING_LAYER_PRIORITY) != [
+        "tbb",
+        "omp",
+        "workqueue",
+    ]:
         return
     try:
         from numba.np.ufunc import parallel
+
         if parallel._is_initialized:
             return
     except (ImportError, AttributeError):
@@ -180,9 +198,10 @@ _dir = _numba_cache_dir()
 if _dir is not None:
     _os.environ["NUMBA_CACHE_DIR"] = _dir
     import numba.core.config as _numba_config
-    _numba_config.reload_config()     # numba may have been imported before us
+
+    _numba_config.reload_config()  # numba may have been imported before us
 _guard_numba_caching()
-_choose_threading_layer()             # after any reload_config, which would undo it
+_choose_threading_layer()  # after any reload_config, which would undo it
 del _dir
 
 from ._validation import as_axis as check_axis  # noqa: E402
@@ -213,12 +232,37 @@ from .fitting.solvers import (  # noqa: E402
 from .scheme.patches import BB_INDICES, MONOMIAL_POWERS  # noqa: E402
 from .scheme.ringing import RINGING_THRESHOLD  # noqa: E402
 
-__all__ = ["TriSpline", "FitReport", "interpolate", "smooth", "fit", "approximate", "smooth_scattered",
-           "approximate_scattered", "grid_parameters",
-           "FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
-           "RecursionRingingWarning", "ClosedGridWarning", "INTERPOLATION_METHODS", "FIT_METHODS", "SOLVERS",
-           "DERIVATIVES",
-           "BB_INDICES", "MONOMIAL_POWERS", "RINGING_THRESHOLD", "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES",
-           "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES", "ITERATIVE_FROM", "LOCAL_MAX_NODES", "check_axis",
-           "check_values"]
+__all__ = [
+    "TriSpline",
+    "FitReport",
+    "interpolate",
+    "smooth",
+    "fit",
+    "approximate",
+    "smooth_scattered",
+    "approximate_scattered",
+    "grid_parameters",
+    "FitError",
+    "ConvergenceError",
+    "SingularSystemError",
+    "ConstraintError",
+    "UnsupportedSlopesError",
+    "RecursionRingingWarning",
+    "ClosedGridWarning",
+    "INTERPOLATION_METHODS",
+    "FIT_METHODS",
+    "SOLVERS",
+    "DERIVATIVES",
+    "BB_INDICES",
+    "MONOMIAL_POWERS",
+    "RINGING_THRESHOLD",
+    "DIRECT_MAX_NODES",
+    "DIRECT_SMOOTHING_MAX_NODES",
+    "ITERATIVE_MAX_NODES",
+    "AUTO_MAX_NODES",
+    "ITERATIVE_FROM",
+    "LOCAL_MAX_NODES",
+    "check_axis",
+    "check_values",
+]
 __version__ = "0.1.0"

@@ -12,8 +12,18 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["as_axis", "as_values", "as_float_array", "check_choice", "check_scale", "check_fitted",
-           "MIN_RELATIVE_STEP", "MAX_COORDINATE", "MIN_STEP", "MAX_VALUE"]
+__all__ = [
+    "as_axis",
+    "as_values",
+    "as_float_array",
+    "check_choice",
+    "check_scale",
+    "check_fitted",
+    "MIN_RELATIVE_STEP",
+    "MAX_COORDINATE",
+    "MIN_STEP",
+    "MAX_VALUE",
+]
 
 #: Smallest node spacing accepted, relative to the axis span.  The recursion's
 #: rounding error grows like 1e-16 · span / (smallest step) relative to the data
@@ -33,8 +43,8 @@ MAX_VALUE = 1e150
 _MAX_DERIVATIVE = 1e300
 
 
-_EXPONENT = np.uint64(0x7FF0000000000000)       # all exponent bits: inf (no mantissa) or NaN
-_MAGNITUDE = np.uint64(0x7FFFFFFFFFFFFFFF)      # everything but the sign bit
+_EXPONENT = np.uint64(0x7FF0000000000000)  # all exponent bits: inf (no mantissa) or NaN
+_MAGNITUDE = np.uint64(0x7FFFFFFFFFFFFFFF)  # everything but the sign bit
 
 
 @nb.njit(cache=True, nogil=True)
@@ -102,7 +112,7 @@ def as_float_array(value, name: str) -> np.ndarray:
     """``value`` as a float64 array; TypeError if it is not numeric."""
     if isinstance(value, (str, bytes)):
         raise TypeError(f"`{name}` must be numeric, got a {type(value).__name__}")
-    if isinstance(value, np.ma.MaskedArray):     # masked entries are missing: NaN (a void where allowed)
+    if isinstance(value, np.ma.MaskedArray):  # masked entries are missing: NaN (a void where allowed)
         arr = as_float_array(np.ma.getdata(value), name).copy()
         arr[np.ma.getmaskarray(value)] = np.nan
         return arr
@@ -138,32 +148,43 @@ def as_axis(value: ArrayLike, name: str) -> np.ndarray:
     bad = np.flatnonzero(~(steps > 0))
     if bad.size:
         b = bad[0]
-        raise ValueError(f"`{name}` must be strictly increasing; {name}[{b + 1}] = {float(arr[b + 1])!r} "
-                         f"is not greater than {name}[{b}] = {float(arr[b])!r}")
+        raise ValueError(
+            f"`{name}` must be strictly increasing; {name}[{b + 1}] = {float(arr[b + 1])!r} "
+            f"is not greater than {name}[{b}] = {float(arr[b])!r}"
+        )
     scale = max(abs(arr[0]), abs(arr[-1]))
     if scale > MAX_COORDINATE:
-        raise ValueError(f"`{name}` reaches {float(scale):g}, beyond {MAX_COORDINATE:g}: the patches multiply "
-                         "two cell sizes and would overflow; rescale the coordinates")
+        raise ValueError(
+            f"`{name}` reaches {float(scale):g}, beyond {MAX_COORDINATE:g}: the patches multiply "
+            "two cell sizes and would overflow; rescale the coordinates"
+        )
     if steps.min() <= 64 * np.finfo(float).eps * scale:
         b = int(np.argmin(steps))
-        raise ValueError(f"`{name}` has nodes too close to tell apart in float64: "
-                         f"{name}[{b + 1}] - {name}[{b}] = {float(steps[b])!r} at magnitude {scale:g}")
+        raise ValueError(
+            f"`{name}` has nodes too close to tell apart in float64: "
+            f"{name}[{b + 1}] - {name}[{b}] = {float(steps[b])!r} at magnitude {scale:g}"
+        )
     if steps.min() < MIN_STEP:
-        raise ValueError(f"`{name}` has steps down to {float(steps.min()):.3g}, below {MIN_STEP:g}: the patches "
-                         f"multiply two and three steps, which underflow; rescale the coordinates (e.g. multiply "
-                         f"{name} by {_power_of_ten(1 / steps.min()):g})")
+        raise ValueError(
+            f"`{name}` has steps down to {float(steps.min()):.3g}, below {MIN_STEP:g}: the patches "
+            f"multiply two and three steps, which underflow; rescale the coordinates (e.g. multiply "
+            f"{name} by {_power_of_ten(1 / steps.min()):g})"
+        )
     span = arr[-1] - arr[0]
     if steps.min() < MIN_RELATIVE_STEP * span:
         b = int(np.argmin(steps))
-        raise ValueError(f"`{name}` has near-duplicate nodes: {name}[{b + 1}] - {name}[{b}] = "
-                         f"{float(steps[b])!r} is below {MIN_RELATIVE_STEP:g} of the axis span "
-                         f"{float(span):g}; the recursion divides by the spacing and would lose all "
-                         "accuracy there: merge or drop the near-duplicate nodes")
+        raise ValueError(
+            f"`{name}` has near-duplicate nodes: {name}[{b + 1}] - {name}[{b}] = "
+            f"{float(steps[b])!r} is below {MIN_RELATIVE_STEP:g} of the axis span "
+            f"{float(span):g}; the recursion divides by the spacing and would lose all "
+            "accuracy there: merge or drop the near-duplicate nodes"
+        )
     return np.array(arr, order="C")
 
 
-def as_values(value: ArrayLike, name: str, shape: tuple[int, ...], voids: str | None = None,
-              trailing: bool = False) -> np.ndarray:
+def as_values(
+    value: ArrayLike, name: str, shape: tuple[int, ...], voids: str | None = None, trailing: bool = False
+) -> np.ndarray:
     """A finite float64 array of exactly ``shape`` (``trailing``: or ``shape + (d,)``, vector values).
 
     ``voids``: None refuses NaN; ``'allow'`` lets NaN through (infinities are still
@@ -172,8 +193,9 @@ def as_values(value: ArrayLike, name: str, shape: tuple[int, ...], voids: str | 
     return values_and_max(value, name, shape, voids, trailing)[0]
 
 
-def values_and_max(value, name: str, shape: tuple[int, ...], voids: str | None = None,
-                   trailing: bool = False) -> tuple[np.ndarray, float]:
+def values_and_max(
+    value, name: str, shape: tuple[int, ...], voids: str | None = None, trailing: bool = False
+) -> tuple[np.ndarray, float]:
     """:func:`as_values` and the largest finite ``|value|`` (0.0 if none), from the same pass:
     hand it to :func:`check_scale` to spare that check its own pass over the values."""
     arr = as_float_array(value, name)
@@ -182,8 +204,9 @@ def values_and_max(value, name: str, shape: tuple[int, ...], voids: str | None =
     elif arr.shape != shape:
         hint = ""
         if arr.ndim == 2 and arr.shape == shape[::-1]:
-            hint = (" (it looks transposed: the convention is z[i, j] = f(x[i], y[j]), "
-                    "as in scipy's RectBivariateSpline)")
+            hint = (
+                " (it looks transposed: the convention is z[i, j] = f(x[i], y[j]), as in scipy's RectBivariateSpline)"
+            )
         what = f"{shape}"
         if trailing and arr.ndim > len(shape):
             what += f" or {what[:-1]}, d) for values of d components"
@@ -209,16 +232,20 @@ def check_scale(x: np.ndarray, y: np.ndarray, z: np.ndarray, zmax: float | None 
     largest finite ``|z|`` if already known (:func:`values_and_max`), else found here.
     """
     if zmax is None:
-        zmax = _scan(z)[0]                      # the largest finite |z|, 0 if there is none
+        zmax = _scan(z)[0]  # the largest finite |z|, 0 if there is none
     if zmax > MAX_VALUE:
-        raise ValueError(f"`z` reaches {zmax:.3g}, beyond {MAX_VALUE:g}: the fit squares the values, which "
-                         f"overflow; rescale z (e.g. divide it by {_power_of_ten(zmax):g})")
+        raise ValueError(
+            f"`z` reaches {zmax:.3g}, beyond {MAX_VALUE:g}: the fit squares the values, which "
+            f"overflow; rescale z (e.g. divide it by {_power_of_ten(zmax):g})"
+        )
     step = float(min(np.diff(x).min(), np.diff(y).min()))
     if zmax > 0 and np.log10(zmax) - 3 * np.log10(step) > np.log10(_MAX_DERIVATIVE):
-        raise ValueError(f"the node parameters would overflow: |z| up to {zmax:.3g} with steps down to "
-                         f"{step:.3g} (derivatives scale like |z|/step³ = 1e{np.log10(zmax) - 3 * np.log10(step):.0f}, "
-                         f"beyond {_MAX_DERIVATIVE:g}); rescale z or the coordinates (e.g. divide z by "
-                         f"{_power_of_ten(zmax):g}, or multiply x and y by {_power_of_ten(1 / step):g})")
+        raise ValueError(
+            f"the node parameters would overflow: |z| up to {zmax:.3g} with steps down to "
+            f"{step:.3g} (derivatives scale like |z|/step³ = 1e{np.log10(zmax) - 3 * np.log10(step):.0f}, "
+            f"beyond {_MAX_DERIVATIVE:g}); rescale z or the coordinates (e.g. divide z by "
+            f"{_power_of_ten(zmax):g}, or multiply x and y by {_power_of_ten(1 / step):g})"
+        )
 
 
 def check_fitted(x, y, z, sx, sy, sxy) -> None:
@@ -229,17 +256,19 @@ def check_fitted(x, y, z, sx, sy, sxy) -> None:
             data = np.abs(z[np.isfinite(z)])
             zmax = float(data.max()) if data.size else float("nan")
             step = float(min(np.diff(x).min(), np.diff(y).min()))
-            hints = ([f"divide z by {_power_of_ten(zmax):g}"] if zmax > 1e10 else []) + \
-                ([f"multiply x and y by {_power_of_ten(1 / step):g}"] if step < 1e-10 else [])
+            hints = ([f"divide z by {_power_of_ten(zmax):g}"] if zmax > 1e10 else []) + (
+                [f"multiply x and y by {_power_of_ten(1 / step):g}"] if step < 1e-10 else []
+            )
             hint = f" (e.g. {', or '.join(hints)})" if hints else ""
-            raise ValueError(f"the node parameters overflow (`{name}` is not finite): |z| up to {zmax:.3g} "
-                             f"and steps down to {step:.3g} are beyond what float64 carries through the fit; "
-                             f"rescale z or the coordinates{hint}")
+            raise ValueError(
+                f"the node parameters overflow (`{name}` is not finite): |z| up to {zmax:.3g} "
+                f"and steps down to {step:.3g} are beyond what float64 carries through the fit; "
+                f"rescale z or the coordinates{hint}"
+            )
 
 
 def check_choice(value, name: str, allowed: Sequence[str]) -> str:
     """``value`` if it is one of ``allowed`` (strings), else a ValueError listing them."""
     if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"unknown `{name}` {value!r}; choose one of "
-                         + ", ".join(repr(a) for a in allowed))
+        raise ValueError(f"unknown `{name}` {value!r}; choose one of " + ", ".join(repr(a) for a in allowed))
     return value

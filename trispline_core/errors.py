@@ -9,8 +9,15 @@ code written for the plain ``ValueError`` that they used to be keeps working.
 
 from __future__ import annotations
 
-__all__ = ["FitError", "ConvergenceError", "SingularSystemError", "ConstraintError", "UnsupportedSlopesError",
-           "RecursionRingingWarning", "ClosedGridWarning"]
+__all__ = [
+    "FitError",
+    "ConvergenceError",
+    "SingularSystemError",
+    "ConstraintError",
+    "UnsupportedSlopesError",
+    "RecursionRingingWarning",
+    "ClosedGridWarning",
+]
 
 
 class FitError(ValueError):

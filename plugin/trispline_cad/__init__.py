@@ -68,14 +68,28 @@ __version__ = "0.1.0"
 # (:func:`_register_cadquery`).
 _LAZY = {
     "TriSpline": "trispline_core",
-    "make_brep": ".brep", "choose_surface": ".brep", "make_shell": ".brep", "make_solid": ".brep",
-    "make_bspline_face": ".brep", "make_bspline_shell": ".brep", "make_bspline_solid": ".brep",
-    "MAX_EXACT_FACES": ".brep", "cut_solid": ".brep", "check_solid": ".brep",
-    "thicken": ".brep.sheets", "make_offset_solid": ".brep.sheets",
-    "make_point_shell": ".brep", "make_point_solid": ".brep",
-    "make_part": ".parts", "plan_grid_part": ".parts", "plan_scattered_part": ".parts",
+    "make_brep": ".brep",
+    "choose_surface": ".brep",
+    "make_shell": ".brep",
+    "make_solid": ".brep",
+    "make_bspline_face": ".brep",
+    "make_bspline_shell": ".brep",
+    "make_bspline_solid": ".brep",
+    "MAX_EXACT_FACES": ".brep",
+    "cut_solid": ".brep",
+    "check_solid": ".brep",
+    "thicken": ".brep.sheets",
+    "make_offset_solid": ".brep.sheets",
+    "make_point_shell": ".brep",
+    "make_point_solid": ".brep",
+    "make_part": ".parts",
+    "plan_grid_part": ".parts",
+    "plan_scattered_part": ".parts",
     "to_mesh": ".mesh",
-    "export": ".files", "read_step": ".files", "read_brep": ".files", "shape_to_mesh": ".files",
+    "export": ".files",
+    "read_step": ".files",
+    "read_brep": ".files",
+    "shape_to_mesh": ".files",
     "render": ".preview",
     "main": ".cli",
     "TriSplineSolid": ".adapters.build123d",
@@ -84,31 +98,63 @@ _LAZY = {
     "build123d_trishell": ".adapters.build123d",
     "hollow": ".brep.hollow",
     "grid_parameters": "trispline_core",
-    "load_grid": ".readers", "load_points": ".readers", "RasterNote": ".readers", "ReaderNote": ".readers",
-    "load_scattered": ".readers", "iter_scattered": ".readers", "holds_scattered": ".readers",
+    "load_grid": ".readers",
+    "load_points": ".readers",
+    "RasterNote": ".readers",
+    "ReaderNote": ".readers",
+    "load_scattered": ".readers",
+    "iter_scattered": ".readers",
+    "holds_scattered": ".readers",
 }
 
 __all__ = [
     "TriSpline",
     # brep
-    "make_brep", "choose_surface", "make_shell", "make_solid", "make_bspline_face", "make_bspline_shell",
-    "make_bspline_solid", "MAX_EXACT_FACES",
+    "make_brep",
+    "choose_surface",
+    "make_shell",
+    "make_solid",
+    "make_bspline_face",
+    "make_bspline_shell",
+    "make_bspline_solid",
+    "MAX_EXACT_FACES",
     # from data to a part within a tolerance (what `trispline build` does)
-    "make_part", "plan_grid_part", "plan_scattered_part",
+    "make_part",
+    "plan_grid_part",
+    "plan_scattered_part",
     # mesh
     "to_mesh",
     # files
-    "export", "read_step", "read_brep", "shape_to_mesh",
+    "export",
+    "read_step",
+    "read_brep",
+    "shape_to_mesh",
     # lazy
-    "render", "main",
+    "render",
+    "main",
     # build123d (CadQuery: cq.Workplane.trispline and cq.Workplane.trisurface, registered on import)
-    "TriSplineSolid", "build123d_trispline_surface", "build123d_trisurface", "build123d_trishell",
+    "TriSplineSolid",
+    "build123d_trispline_surface",
+    "build123d_trisurface",
+    "build123d_trishell",
     # surfaces through 3-D points
-    "make_point_shell", "make_point_solid", "grid_parameters",
+    "make_point_shell",
+    "make_point_solid",
+    "grid_parameters",
     # readers: height grids, grids of 3-D points, scattered points
-    "load_grid", "load_points", "RasterNote", "ReaderNote", "load_scattered", "iter_scattered", "holds_scattered",
+    "load_grid",
+    "load_points",
+    "RasterNote",
+    "ReaderNote",
+    "load_scattered",
+    "iter_scattered",
+    "holds_scattered",
     # after user operations: thin walls, fast booleans on exact solids, checks
-    "thicken", "make_offset_solid", "cut_solid", "check_solid", "hollow",
+    "thicken",
+    "make_offset_solid",
+    "cut_solid",
+    "check_solid",
+    "hollow",
 ]
 
 
@@ -131,7 +177,7 @@ class _CadQueryHook(importlib.abc.MetaPathFinder):
     def find_spec(self, fullname, path, target=None):
         if fullname != "cadquery":
             return None
-        sys.meta_path.remove(self)                 # find the real spec, once
+        sys.meta_path.remove(self)  # find the real spec, once
         spec = importlib.util.find_spec("cadquery")
         if spec is None or spec.loader is None:
             return spec
@@ -140,6 +186,7 @@ class _CadQueryHook(importlib.abc.MetaPathFinder):
         def exec_and_register(module):
             exec_module(module)
             importlib.import_module(".adapters.cadquery", __name__)
+
         spec.loader.exec_module = exec_and_register
         return spec
 

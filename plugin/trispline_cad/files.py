@@ -40,13 +40,24 @@ if TYPE_CHECKING:
     import trimesh
     from OCP.TopoDS import TopoDS_Shape
 
-__all__ = ["export", "read_step", "read_brep", "shape_to_mesh", "is_valid",
-           "WRITERS", "Writer", "FORMATS", "SHAPE_FORMATS", "MESH_FORMATS"]
+__all__ = [
+    "export",
+    "read_step",
+    "read_brep",
+    "shape_to_mesh",
+    "is_valid",
+    "WRITERS",
+    "Writer",
+    "FORMATS",
+    "SHAPE_FORMATS",
+    "MESH_FORMATS",
+]
 
 PathLike = str | os.PathLike
 
 
 # --------------------------------------------------------------------------- meshing shapes
+
 
 def face_triangulations(shape: TopoDS_Shape, deflection: float, angular_deflection: float):
     """Mesh ``shape`` (``BRepMesh_IncrementalMesh``, stored on it) and yield ``(nodes, corners)``
@@ -58,6 +69,7 @@ def face_triangulations(shape: TopoDS_Shape, deflection: float, angular_deflecti
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
+
     BRepMesh_IncrementalMesh(shape, float(deflection), False, float(angular_deflection), True)
     explorer = TopExp_Explorer(shape, TopAbs_FACE)
     while explorer.More():
@@ -69,15 +81,16 @@ def face_triangulations(shape: TopoDS_Shape, deflection: float, angular_deflecti
             continue
         trsf = location.Transformation()
         nodes = np.array([tri.Node(i).Transformed(trsf).Coord() for i in range(1, tri.NbNodes() + 1)])
-        corners = np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)],
-                           dtype=np.int64).reshape(-1, 3) - 1
+        corners = (
+            np.array([tri.Triangle(i).Get() for i in range(1, tri.NbTriangles() + 1)], dtype=np.int64).reshape(-1, 3)
+            - 1
+        )
         if face.Orientation() == TopAbs_REVERSED:
             corners = corners[:, ::-1]
         yield nodes, corners
 
 
-def shape_to_mesh(shape: Any, deflection: float | None = None,
-                  angular_deflection: float = 0.3) -> trimesh.Trimesh:
+def shape_to_mesh(shape: Any, deflection: float | None = None, angular_deflection: float = 0.3) -> trimesh.Trimesh:
     """Triangulate a shape (``BRepMesh_IncrementalMesh``) into one merged trimesh.
 
     Parameters
@@ -98,10 +111,12 @@ def shape_to_mesh(shape: Any, deflection: float | None = None,
         a watertight mesh.
     """
     import trimesh
+
     shape = occ_shape(shape, "shape", "to mesh")
     if deflection is None:
         from OCP.Bnd import Bnd_Box
         from OCP.BRepBndLib import BRepBndLib
+
         box = Bnd_Box()
         BRepBndLib.Add_s(shape, box)
         if box.IsVoid():
@@ -122,10 +137,12 @@ def shape_to_mesh(shape: Any, deflection: float | None = None,
 
 # --------------------------------------------------------------------------- writers
 
+
 @contextlib.contextmanager
 def _quiet_occ():
     """Silence OCC's messenger (the STEP translator's statistics on stdout) for the block."""
     from OCP.Message import Message, Message_Gravity
+
     printers = list(Message.DefaultMessenger_s().Printers())
     levels = [p.GetTraceLevel() for p in printers]
     for p in printers:
@@ -144,7 +161,8 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.Interface import Interface_Static
     from OCP.STEPControl import STEPControl_AsIs, STEPControl_Controller, STEPControl_Writer
-    STEPControl_Controller.Init_s()              # registers the write.* parameters
+
+    STEPControl_Controller.Init_s()  # registers the write.* parameters
     saved_mode = Interface_Static.IVal_s("write.surfacecurve.mode")
     saved_schema = Interface_Static.CVal_s("write.step.schema")
     try:
@@ -165,15 +183,18 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
                     raise OSError(f"the STEP writer failed to write {str(tmp)!r}")
                 del writer
             from .stepfiles import compact_step_bytes
+
             raw = stream.getvalue()
             del stream
-            data = compact_step_bytes(raw)       # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
+            data = compact_step_bytes(raw)  # OCC's repeated geometry once: 4.2 -> 1.6 KB per exact face
             with open(tmp, "wb") as handle:
                 handle.write(raw if data is None else data)
+
         if compact:
             from .stepfiles import load_kernels
-            load_kernels()                       # here, not once in every forked child
-        run_isolated(write)                      # a signal can interrupt it (see run_isolated)
+
+            load_kernels()  # here, not once in every forked child
+        run_isolated(write)  # a signal can interrupt it (see run_isolated)
     finally:
         Interface_Static.SetIVal_s("write.surfacecurve.mode", saved_mode)
         if saved_schema:
@@ -182,9 +203,11 @@ def _write_step(shape: TopoDS_Shape, tmp: pathlib.Path, *, pcurves: bool, compac
 
 def _write_brep(shape: TopoDS_Shape, tmp: pathlib.Path) -> None:
     from OCP.BRepTools import BRepTools
+
     def write() -> None:
         if not BRepTools.Write_s(shape, str(tmp)):
             raise OSError(f"BRepTools could not write {str(tmp)!r}")
+
     run_isolated(write)
 
 
@@ -195,34 +218,37 @@ def _write_3mf(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> 
         '<Types xmlns="http://schemas.openxmlformats.org/package/2006/content-types">'
         '<Default Extension="rels" ContentType="application/vnd.openxmlformats-package.relationships+xml"/>'
         '<Default Extension="model" ContentType="application/vnd.ms-package.3dmanufacturing-3dmodel+xml"/>'
-        '</Types>')
+        "</Types>"
+    )
     rels = (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<Relationships xmlns="http://schemas.openxmlformats.org/package/2006/relationships">'
         '<Relationship Target="/3D/3dmodel.model" Id="rel0" '
         'Type="http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel"/>'
-        '</Relationships>')
+        "</Relationships>"
+    )
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int64)
     with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=5) as archive:
         archive.writestr("[Content_Types].xml", content_types)
         archive.writestr("_rels/.rels", rels)
         with archive.open("3D/3dmodel.model", "w") as model:
-            model.write(b'<?xml version="1.0" encoding="UTF-8"?>\n'
-                        b'<model unit="millimeter" xml:lang="en-US" '
-                        b'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
-                        b'<resources><object id="1" type="model"><mesh><vertices>')
+            model.write(
+                b'<?xml version="1.0" encoding="UTF-8"?>\n'
+                b'<model unit="millimeter" xml:lang="en-US" '
+                b'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">'
+                b'<resources><object id="1" type="model"><mesh><vertices>'
+            )
             for start in range(0, len(vertices), batch):
-                chunk = vertices[start:start + batch]
-                model.write((('<vertex x="%r" y="%r" z="%r"/>' * len(chunk))
-                             % tuple(chunk.ravel().tolist())).encode())
+                chunk = vertices[start : start + batch]
+                model.write((('<vertex x="%r" y="%r" z="%r"/>' * len(chunk)) % tuple(chunk.ravel().tolist())).encode())
             model.write(b"</vertices><triangles>")
             for start in range(0, len(faces), batch):
-                chunk = faces[start:start + batch]
-                model.write((('<triangle v1="%d" v2="%d" v3="%d"/>' * len(chunk))
-                             % tuple(chunk.ravel().tolist())).encode())
-            model.write(b'</triangles></mesh></object></resources>'
-                        b'<build><item objectid="1"/></build></model>')
+                chunk = faces[start : start + batch]
+                model.write(
+                    (('<triangle v1="%d" v2="%d" v3="%d"/>' * len(chunk)) % tuple(chunk.ravel().tolist())).encode()
+                )
+            model.write(b'</triangles></mesh></object></resources><build><item objectid="1"/></build></model>')
 
 
 def _write_obj(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> None:
@@ -236,10 +262,10 @@ def _write_obj(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 65536) -> 
         for prefix, rows in (("v", vertices), ("vn", normals)):
             line = f"{prefix} %r %r %r\n"
             for start in range(0, len(rows), batch):
-                chunk = rows[start:start + batch]
+                chunk = rows[start : start + batch]
                 handle.write((line * len(chunk)) % tuple(chunk.ravel().tolist()))
         for start in range(0, len(faces), batch):
-            chunk = np.repeat(faces[start:start + batch], 2, axis=1)
+            chunk = np.repeat(faces[start : start + batch], 2, axis=1)
             handle.write(("f %d//%d %d//%d %d//%d\n" * len(chunk)) % tuple(chunk.ravel().tolist()))
 
 
@@ -260,14 +286,14 @@ def _write_stl(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 1 << 16) -
     with open(tmp, "wb") as handle:
         handle.write(bytes(80) + np.array(len(faces), dtype="<u4").tobytes())
         for start in range(0, len(faces), batch):
-            corners = vertices[faces[start:start + batch]]               # (k, 3, 3)
+            corners = vertices[faces[start : start + batch]]  # (k, 3, 3)
             normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 1])
-            scale = np.sqrt(np.dot(normals * normals, [1.0, 1.0, 1.0]))       # as trimesh.util.unitize
+            scale = np.sqrt(np.dot(normals * normals, [1.0, 1.0, 1.0]))  # as trimesh.util.unitize
             valid = scale > 100 * np.finfo(np.float64).resolution
             scale[valid] **= -1
             normals *= scale[:, None]
-            normals[~valid] = 0.0                                         # trimesh pads with zeros
-            out = records[:len(corners)]
+            normals[~valid] = 0.0  # trimesh pads with zeros
+            out = records[: len(corners)]
             out["normal"] = normals
             out["corners"] = corners
             handle.write(out.tobytes())
@@ -275,10 +301,12 @@ def _write_stl(mesh: trimesh.Trimesh, tmp: pathlib.Path, batch: int = 1 << 16) -
 
 def _trimesh_writer(file_type: str) -> Callable[[trimesh.Trimesh, pathlib.Path], None]:
     """A writer that lets trimesh encode ``file_type``."""
+
     def write(mesh: trimesh.Trimesh, tmp: pathlib.Path) -> None:
         data = mesh.export(file_type=file_type)
         with open(tmp, "wb") as handle:
             handle.write(data.encode() if isinstance(data, str) else data)
+
     write.__name__ = f"_write_{file_type}"
     return write
 
@@ -317,8 +345,7 @@ SHAPE_FORMATS = tuple(ext for ext, w in WRITERS.items() if w.takes == "shape")
 MESH_FORMATS = tuple(ext for ext, w in WRITERS.items() if w.takes == "mesh")
 
 
-def export(obj: Any, path: PathLike, *, pcurves: bool = True,
-           deflection: float | None = None) -> pathlib.Path:
+def export(obj: Any, path: PathLike, *, pcurves: bool = True, deflection: float | None = None) -> pathlib.Path:
     """Write a shape or mesh to ``path``; the extension picks the format.
 
     Parameters
@@ -365,6 +392,7 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     'box.step'
     """
     import trimesh
+
     path, suffix = check_destination(path, FORMATS)
     if not isinstance(pcurves, bool):
         raise TypeError(f"`pcurves` must be True or False, got {pcurves!r}")
@@ -374,8 +402,10 @@ def export(obj: Any, path: PathLike, *, pcurves: bool = True,
     writer = WRITERS[suffix]
     data: Any = shape_or_mesh(obj, "obj", "to export")
     if isinstance(data, trimesh.Trimesh) and writer.takes == "shape":
-        raise TypeError(f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
-                        "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS))
+        raise TypeError(
+            f"a trimesh.Trimesh cannot be written as {suffix}; pass an OCC "
+            "shape (make_shell / make_solid) or choose one of " + ", ".join(MESH_FORMATS)
+        )
     options = {name: value for name, value in (("pcurves", pcurves),) if name in writer.options}
     with atomic_output(path) as tmp:
         if writer.takes == "mesh" and not isinstance(data, trimesh.Trimesh):
@@ -391,12 +421,15 @@ def _check_finite_mesh(mesh: trimesh.Trimesh, suffix: str) -> None:
     vertices = np.asarray(mesh.vertices)
     worst = float(np.abs(vertices).max()) if vertices.size else 0.0
     if not np.isfinite(vertices).all() or not worst < float(np.finfo(np.float32).max):
-        raise ValueError(f"the mesh's coordinates reach {worst:.3g}, beyond what a {suffix} mesh holds "
-                         "(32-bit floats, up to 3.4e+38); "
-                         "nothing written: rescale the grid or choose a nearer base")
+        raise ValueError(
+            f"the mesh's coordinates reach {worst:.3g}, beyond what a {suffix} mesh holds "
+            "(32-bit floats, up to 3.4e+38); "
+            "nothing written: rescale the grid or choose a nearer base"
+        )
 
 
 # --------------------------------------------------------------------------- readers
+
 
 def _existing_file(path: PathLike) -> pathlib.Path:
     path = pathlib.Path(os.fspath(path))
@@ -417,6 +450,7 @@ def read_step(path: PathLike) -> TopoDS_Shape:
     """
     from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPControl import STEPControl_Reader
+
     path = _existing_file(path)
     reader = STEPControl_Reader()
     if reader.ReadFile(str(path)) != IFSelect_RetDone:
@@ -440,6 +474,7 @@ def read_brep(path: PathLike) -> TopoDS_Shape:
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools
     from OCP.TopoDS import TopoDS_Shape
+
     path = _existing_file(path)
     shape = TopoDS_Shape()
     if not BRepTools.Read_s(shape, str(path), BRep_Builder()) or shape.IsNull():
@@ -450,4 +485,5 @@ def read_brep(path: PathLike) -> TopoDS_Shape:
 def is_valid(shape: Any) -> bool:
     """``BRepCheck_Analyzer(shape).IsValid()`` of any form :func:`trispline_cad.shapes.occ_shape` takes."""
     from OCP.BRepCheck import BRepCheck_Analyzer
+
     return bool(BRepCheck_Analyzer(occ_shape(shape, "shape", "to check")).IsValid())

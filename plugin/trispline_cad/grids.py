@@ -17,5 +17,18 @@ from .readers import (
     load_scattered,
 )
 
-__all__ = ["load_grid", "load_points", "holds_points", "load_scattered", "iter_scattered", "holds_scattered",
-           "MAX_NODES", "MAX_READ_BYTES", "GRID_FORMATS", "GRID_READERS", "GridReader", "RasterNote", "ReaderNote"]
+__all__ = [
+    "load_grid",
+    "load_points",
+    "holds_points",
+    "load_scattered",
+    "iter_scattered",
+    "holds_scattered",
+    "MAX_NODES",
+    "MAX_READ_BYTES",
+    "GRID_FORMATS",
+    "GRID_READERS",
+    "GridReader",
+    "RasterNote",
+    "ReaderNote",
+]

@@ -32,8 +32,7 @@ from trispline_core.evaluator.geometry import refined_axis
 from .checks import check_count, check_real
 from .splines import check_height_field
 
-__all__ = ["to_mesh", "SampledMesh", "mass_properties", "MAX_MESH_VERTICES",
-           "MESH_BYTES_PER_VERTEX", "mesh_memory"]
+__all__ = ["to_mesh", "SampledMesh", "mass_properties", "MAX_MESH_VERTICES", "MESH_BYTES_PER_VERTEX", "mesh_memory"]
 
 #: Peak memory of a whole mesh job (``trispline build … --samples``: fit, :func:`to_mesh`,
 #: the volume, the write), bytes per mesh vertex beyond a fixed ~0.22 GB (imports), for
@@ -74,7 +73,7 @@ def _block_integrals(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     g0 = f2 + (a + f1) * a
     g1 = f2 + (b + f1) * b
     g2 = f2 + (c + f1) * c
-    shift = [1, 2, 0]                                  # row i times coordinate (i + 1) mod 3
+    shift = [1, 2, 0]  # row i times coordinate (i + 1) mod 3
     mixed = a[shift] * g0 + b[shift] * g1 + c[shift] * g2
     out = np.empty(10)
     out[0] = np.einsum("i,i->", crosses[0], f1[0])
@@ -84,8 +83,9 @@ def _block_integrals(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return out
 
 
-def mass_properties(vertices: np.ndarray, faces: np.ndarray, *, density: float | None = None,
-                    center_mass: np.ndarray | None = None) -> MassProperties:
+def mass_properties(
+    vertices: np.ndarray, faces: np.ndarray, *, density: float | None = None, center_mass: np.ndarray | None = None
+) -> MassProperties:
     """Volume, centre of mass and inertia of a closed triangle mesh, in blocks of faces.
 
     The same surface integrals as ``trimesh.triangles.mass_properties``
@@ -122,16 +122,15 @@ def mass_properties(vertices: np.ndarray, faces: np.ndarray, *, density: float |
     faces = np.asarray(faces)
     density = 1.0 if density is None else float(density)
     if len(faces) == 0:
-        return MassProperties(density=density, mass=0.0, volume=0.0, center_mass=np.zeros(3),
-                              inertia=np.zeros((3, 3)))
+        return MassProperties(density=density, mass=0.0, volume=0.0, center_mass=np.zeros(3), inertia=np.zeros((3, 3)))
     if center_mass is None:
         offset = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
     else:
         offset = np.zeros(3)
     integrated = np.zeros(10)
-    rows = vertices.T                                  # (3, V), a view
+    rows = vertices.T  # (3, V), a view
     for start in range(0, len(faces), _FACES_PER_BLOCK):
-        block = faces[start:start + _FACES_PER_BLOCK]
+        block = faces[start : start + _FACES_PER_BLOCK]
         corners = [rows[:, block[:, k]] for k in range(3)]
         for corner in corners:
             corner -= offset[:, None]
@@ -139,8 +138,7 @@ def mass_properties(vertices: np.ndarray, faces: np.ndarray, *, density: float |
     integrated /= _INTEGRAL_SCALE
     volume = float(integrated[0])
     com = integrated[1:4] / volume if center_mass is None else np.asarray(center_mass, dtype=float)
-    result = MassProperties(density=density, mass=density * volume, volume=volume,
-                            center_mass=com + offset)
+    result = MassProperties(density=density, mass=density * volume, volume=volume, center_mass=com + offset)
     inertia = np.empty((3, 3))
     inertia[0, 0] = integrated[5] + integrated[6] - volume * (com[1] ** 2 + com[2] ** 2)
     inertia[1, 1] = integrated[4] + integrated[6] - volume * (com[0] ** 2 + com[2] ** 2)
@@ -168,8 +166,12 @@ class SampledMesh(trimesh.Trimesh):
         # trimesh keeps the overrides in its data store and its own mass_properties reads them
         # there; test_mass_properties_honour_density_and_centre_overrides fails if that changes
         data = self._data.data
-        return mass_properties(self.vertices.view(np.ndarray), self.faces.view(np.ndarray),
-                               density=data.get("density"), center_mass=data.get("center_mass"))
+        return mass_properties(
+            self.vertices.view(np.ndarray),
+            self.faces.view(np.ndarray),
+            density=data.get("density"),
+            center_mass=data.get("center_mass"),
+        )
 
 
 def _grid_faces(rows: int, cols: int, out: np.ndarray) -> None:
@@ -190,12 +192,14 @@ def _boundary_ring(rows: int, cols: int) -> np.ndarray:
     """Indices of the grid's border vertices, counter-clockwise seen from +z,
     starting at (0, 0); length ``2 (rows - 1) + 2 (cols - 1)``."""
     idx = np.arange(rows * cols, dtype=np.int64).reshape(rows, cols)
-    return np.concatenate([
-        idx[:-1, 0],          # bottom, y = y0, x increasing
-        idx[-1, :-1],         # right,  x = x_m, y increasing
-        idx[:0:-1, -1],       # top,    y = y_n, x decreasing
-        idx[0, :0:-1],        # left,   x = x0,  y decreasing
-    ])
+    return np.concatenate(
+        [
+            idx[:-1, 0],  # bottom, y = y0, x increasing
+            idx[-1, :-1],  # right,  x = x_m, y increasing
+            idx[:0:-1, -1],  # top,    y = y_n, x decreasing
+            idx[0, :0:-1],  # left,   x = x0,  y decreasing
+        ]
+    )
 
 
 def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -> SampledMesh:
@@ -261,11 +265,13 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     rows, cols = m * samples + 1, n * samples + 1
     count = rows * cols + (0 if base is None else 2 * (rows + cols) - 3)
     if count > MAX_MESH_VERTICES:
-        raise ValueError(f"a mesh of {m}×{n} cells at `samples` = {samples} would have {count:,} "
-                         f"vertices, more than MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,}: it would need "
-                         f"about {mesh_memory(count) / 1e9:.0f} GB of memory to build and write (the limit "
-                         f"keeps a job within about {mesh_memory(MAX_MESH_VERTICES) / 1e9:.0f} GB); "
-                         "lower `samples`")
+        raise ValueError(
+            f"a mesh of {m}×{n} cells at `samples` = {samples} would have {count:,} "
+            f"vertices, more than MAX_MESH_VERTICES = {MAX_MESH_VERTICES:,}: it would need "
+            f"about {mesh_memory(count) / 1e9:.0f} GB of memory to build and write (the limit "
+            f"keeps a job within about {mesh_memory(MAX_MESH_VERTICES) / 1e9:.0f} GB); "
+            "lower `samples`"
+        )
     if base is not None:
         base = check_real(base, "base")
 
@@ -275,13 +281,13 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     ring_size = 2 * (rows - 1) + 2 * (cols - 1)
     vertices = np.empty((count, 3))
     normals = np.empty((count, 3))
-    top = vertices[:rows * cols]
+    top = vertices[: rows * cols]
     grid = top.reshape(rows, cols, 3)
-    unit = normals[:rows * cols].reshape(rows, cols, 3)
+    unit = normals[: rows * cols].reshape(rows, cols, 3)
     grid[..., 0] = xs[:, None]
     grid[..., 1] = ys[None, :]
     step = max(1, _POINTS_PER_BLOCK // cols)
-    for start in range(0, rows, step):               # straight into the mesh, block by block
+    for start in range(0, rows, step):  # straight into the mesh, block by block
         block = slice(start, start + step)
         s, sx, sy = spline.value_and_gradient(xs[block, None], ys[None, :])
         grid[block, :, 2] = s
@@ -293,8 +299,7 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
     if base is not None:
         lowest = float(grid[..., 2].min())
         if not base < lowest:
-            raise ValueError(f"`base` = {base!r} must lie below the surface; its sampled "
-                             f"minimum is {lowest!r}")
+            raise ValueError(f"`base` = {base!r} must lie below the surface; its sampled minimum is {lowest!r}")
 
     faces = np.empty((surface_faces + (0 if base is None else 3 * ring_size), 3), dtype=np.int64)
     _grid_faces(rows, cols, faces[:surface_faces])
@@ -310,10 +315,9 @@ def to_mesh(spline: TriSpline, *, base: float | None = None, samples: int = 2) -
         vertices[centre, :2] = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
         normals[first:] = (0.0, 0.0, -1.0)
         nxt = np.roll(np.arange(ring_size), -1)
-        walls = faces[surface_faces:surface_faces + 2 * ring_size].reshape(ring_size, 2, 3)
+        walls = faces[surface_faces : surface_faces + 2 * ring_size].reshape(ring_size, 2, 3)
         walls[:, 0] = np.stack([ring, bottom, bottom[nxt]], axis=1)
         walls[:, 1] = np.stack([ring, bottom[nxt], ring[nxt]], axis=1)
-        faces[surface_faces + 2 * ring_size:] = np.stack([np.full(ring_size, centre), bottom[nxt], bottom], axis=1)
+        faces[surface_faces + 2 * ring_size :] = np.stack([np.full(ring_size, centre), bottom[nxt], bottom], axis=1)
 
-    return SampledMesh(vertices=vertices, faces=faces, vertex_normals=normals,
-                       process=False, validate=False)
+    return SampledMesh(vertices=vertices, faces=faces, vertex_normals=normals, process=False, validate=False)

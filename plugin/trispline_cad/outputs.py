@@ -53,8 +53,9 @@ def check_destination(path: PathLike, formats: tuple[str, ...] | None = None) ->
         raise ValueError(f"output path {str(path)!r} is a directory; give a file name")
     suffix = path.suffix.lower()
     if formats is not None and suffix not in formats:
-        raise ValueError(f"unknown output extension {path.suffix!r} of {str(path)!r}; "
-                         "choose one of " + ", ".join(formats))
+        raise ValueError(
+            f"unknown output extension {path.suffix!r} of {str(path)!r}; choose one of " + ", ".join(formats)
+        )
     parent = path.parent
     if not parent.exists():
         raise ValueError(f"output directory {str(parent)!r} does not exist")
@@ -88,7 +89,7 @@ def _alive(pid: int) -> bool:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except OSError:                              # EPERM: it exists, as another user's process
+    except OSError:  # EPERM: it exists, as another user's process
         return True
     return True
 
@@ -151,11 +152,9 @@ def atomic_output(path: PathLike) -> Iterator[pathlib.Path]:
     path, _ = check_destination(path)
     _remove_stale_parts(path.parent)
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.{_host()}-{os.getpid()}.", suffix=".part",
-                                    dir=path.parent)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.{_host()}-{os.getpid()}.", suffix=".part", dir=path.parent)
     except OSError as exc:
-        raise OSError(exc.errno, f"cannot write in directory {str(path.parent)!r}: "
-                      f"{exc.strerror}") from None
+        raise OSError(exc.errno, f"cannot write in directory {str(path.parent)!r}: {exc.strerror}") from None
     tmp = pathlib.Path(name)
     _STAGED.add(tmp)
     try:

@@ -32,8 +32,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Plan", "plan_grid_part", "plan_scattered_part", "make_part", "parse_tolerance", "DEFAULT_TOLERANCE",
-           "FIT_SHARE", "GRIDS"]
+__all__ = [
+    "Plan",
+    "plan_grid_part",
+    "plan_scattered_part",
+    "make_part",
+    "parse_tolerance",
+    "DEFAULT_TOLERANCE",
+    "FIT_SHARE",
+    "GRIDS",
+]
 
 #: The default tolerance: 1 % of the data's z range, RMS at the data.
 DEFAULT_TOLERANCE = "1%"
@@ -48,6 +56,7 @@ GridChoice = str | tuple[int, int] | tuple[str, int]
 @dataclass
 class Plan:
     """A part's spline and how it was chosen (:func:`plan_grid_part`, :func:`plan_scattered_part`)."""
+
     spline: object
     """The :class:`~trispline_core.TriSpline`."""
     report: object
@@ -73,9 +82,11 @@ class Plan:
     def summary(self) -> str:
         m, n = self.spline.cells
         r = self.report
-        text = (f"spline grid {m}×{n} cells ({self.grid_why}); deviation at the data RMS {r.rms:.3g}, "
-                f"max {r.max_deviation:.3g} (tolerance {self.norm.upper() if self.norm == 'rms' else 'max'} "
-                f"{self.tolerance:.3g})")
+        text = (
+            f"spline grid {m}×{n} cells ({self.grid_why}); deviation at the data RMS {r.rms:.3g}, "
+            f"max {r.max_deviation:.3g} (tolerance {self.norm.upper() if self.norm == 'rms' else 'max'} "
+            f"{self.tolerance:.3g})"
+        )
         return text
 
 
@@ -94,31 +105,39 @@ def parse_tolerance(value, z_range: float) -> float:
             number = float(text)
         except ValueError as exc:
             if str(exc) == "flat":
-                raise ValueError(f"`tolerance` {value!r} is relative to the data's z range, which is 0 (flat data): "
-                                 "give an absolute tolerance") from None
-            raise ValueError(f"`tolerance` must be a number > 0 (units of z) or a percentage of the data's z "
-                             f"range such as '1%', got {value!r}") from None
+                raise ValueError(
+                    f"`tolerance` {value!r} is relative to the data's z range, which is 0 (flat data): "
+                    "give an absolute tolerance"
+                ) from None
+            raise ValueError(
+                f"`tolerance` must be a number > 0 (units of z) or a percentage of the data's z "
+                f"range such as '1%', got {value!r}"
+            ) from None
         value = number
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"`tolerance` must be a number > 0 or a string such as '1%', got {type(value).__name__}")
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"`tolerance` must be a finite number > 0 (units of z) or a percentage such as '1%', "
-                         f"got {value!r}")
+        raise ValueError(
+            f"`tolerance` must be a finite number > 0 (units of z) or a percentage such as '1%', got {value!r}"
+        )
     return value
 
 
 def _check_grid(grid):
     if isinstance(grid, str):
         if grid not in GRIDS:
-            raise ValueError(f"unknown `grid` {grid!r}; give one of {', '.join(map(repr, GRIDS))}, cells (m, n) or "
-                             "('x', r) for the data grid refined r times")
+            raise ValueError(
+                f"unknown `grid` {grid!r}; give one of {', '.join(map(repr, GRIDS))}, cells (m, n) or "
+                "('x', r) for the data grid refined r times"
+            )
         return grid
     try:
         a, b = grid
     except (TypeError, ValueError):
-        raise ValueError(f"`grid` must be {', '.join(map(repr, GRIDS))}, cells (m, n) or ('x', r), got "
-                         f"{grid!r}") from None
+        raise ValueError(
+            f"`grid` must be {', '.join(map(repr, GRIDS))}, cells (m, n) or ('x', r), got {grid!r}"
+        ) from None
     if a == "x" and isinstance(b, (int, np.integer)) and not isinstance(b, bool) and b >= 1:
         return ("x", int(b))
     if all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 2 for v in (a, b)):
@@ -128,13 +147,16 @@ def _check_grid(grid):
 
 def _surface_for(cells: tuple[int, int], surface: str) -> tuple[str, str]:
     from .brep import AUTO_EXACT_FACES
+
     faces = 2 * cells[0] * cells[1]
     if surface != "auto":
         return surface, "as asked"
     if faces <= AUTO_EXACT_FACES:
         return "exact", f"{faces} faces <= {AUTO_EXACT_FACES}"
-    return "bspline", (f"{faces:,} exact faces would be more than {AUTO_EXACT_FACES} (slow booleans, large STEP): "
-                       "B-spline faces within the tolerance instead")
+    return "bspline", (
+        f"{faces:,} exact faces would be more than {AUTO_EXACT_FACES} (slow booleans, large STEP): "
+        "B-spline faces within the tolerance instead"
+    )
 
 
 def _norms(norm: str, value: float) -> dict:
@@ -143,15 +165,27 @@ def _norms(norm: str, value: float) -> dict:
     return {"rms": value} if norm == "rms" else {"max_deviation": value}
 
 
-def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float | str = DEFAULT_TOLERANCE,
-                   norm: str = "rms", grid: GridChoice = "auto", surface: str = "auto", method: str = "auto",
-                   smoothing: str | float | None = None, curvature: float = 0.0, mesh: bool = False) -> Plan:
+def plan_grid_part(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    tolerance: float | str = DEFAULT_TOLERANCE,
+    norm: str = "rms",
+    grid: GridChoice = "auto",
+    surface: str = "auto",
+    method: str = "auto",
+    smoothing: str | float | None = None,
+    curvature: float = 0.0,
+    mesh: bool = False,
+) -> Plan:
     """The spline of gridded data ``z[i, j]`` at ``(x[i], y[j])`` for a part within ``tolerance``
     (see the module docstring); ``mesh``: the part will be a mesh (the data grid then serves)."""
     from trispline_core import approximate, fit, smooth
     from trispline_core.fitting.knots import uniform
 
     from .brep import AUTO_EXACT_FACES, MAX_EXACT_FACES, check_surface
+
     surface = check_surface(surface)
     grid = _check_grid(grid)
     zz = np.asarray(z, dtype=float)
@@ -162,9 +196,13 @@ def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float
     if grid == "auto":
         if mesh or data_faces <= AUTO_EXACT_FACES or method == "recursion":
             grid = "data"
-            why = ("the data grid: a mesh output" if mesh else "the data grid: --method recursion interpolates it"
-                   if method == "recursion" and data_faces > AUTO_EXACT_FACES else
-                   f"the data grid: {data_faces} exact faces <= {AUTO_EXACT_FACES}")
+            why = (
+                "the data grid: a mesh output"
+                if mesh
+                else "the data grid: --method recursion interpolates it"
+                if method == "recursion" and data_faces > AUTO_EXACT_FACES
+                else f"the data grid: {data_faces} exact faces <= {AUTO_EXACT_FACES}"
+            )
         else:
             grid = "compact"
             why = f"the data grid's {m}×{n} cells would be {data_faces:,} exact faces"
@@ -181,34 +219,43 @@ def plan_grid_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float
             # coarser grid would be nearly as fine as the data, its least squares barely determined)
             gcv = report.smoothing
             spline, report = _smooth_within(x, y, z, norm, T, gcv, curvature)
-            grid_why = (f"{why}; GCV's smoothing (λ = {gcv:.3g}) deviates by {norm.upper()} {missed:.3g} at the "
-                        f"data, more than the tolerance {T:.3g}: the largest λ within it")
+            grid_why = (
+                f"{why}; GCV's smoothing (λ = {gcv:.3g}) deviates by {norm.upper()} {missed:.3g} at the "
+                f"data, more than the tolerance {T:.3g}: the largest λ within it"
+            )
     if grid == "compact":
         if method == "recursion":
-            raise ValueError("method='recursion' interpolates the data grid; a compact grid is fitted by least "
-                             "squares: give method='auto' (or grid='data')")
+            raise ValueError(
+                "method='recursion' interpolates the data grid; a compact grid is fitted by least "
+                "squares: give method='auto' (or grid='data')"
+            )
         norm_kw = _norms(norm, share * T)
         lam = {} if smoothing in (None, "auto") else {"smoothing": smoothing}
         max_cells = MAX_EXACT_FACES // 2 if surface == "exact" else None
         spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
-        grid_why = ((why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
-                    f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1 else ""))
+        grid_why = (
+            (why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
+            f"{share * T:.3g} at the data" + (f" = {100 * share:g} % of the tolerance" if share < 1 else "")
+        )
         chosen = "compact"
     elif grid == "data":
-        pass                                                  # fitted above
+        pass  # fitted above
     elif grid[0] == "x":
-        spline, report = smooth(x, y, z, knots=grid[1], smoothing="auto" if smoothing is None else smoothing,
-                                curvature=curvature)
+        spline, report = smooth(
+            x, y, z, knots=grid[1], smoothing="auto" if smoothing is None else smoothing, curvature=curvature
+        )
         chosen, grid_why = "refined", f"the data grid refined {grid[1]} times, as asked"
     else:
         knots = (uniform(float(x[0]), float(x[-1]), grid[0]), uniform(float(y[0]), float(y[-1]), grid[1]))
-        spline, report = smooth(x, y, z, knots=knots, smoothing="auto" if smoothing is None else smoothing,
-                                curvature=curvature)
+        spline, report = smooth(
+            x, y, z, knots=knots, smoothing="auto" if smoothing is None else smoothing, curvature=curvature
+        )
         chosen, grid_why = "cells", f"{grid[0]}×{grid[1]} cells, as asked"
     surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck
+
         check = DataCheck(np.asarray(x, dtype=float), np.asarray(y, dtype=float), zz, norm, T, grid=True)
     return Plan(spline, report, chosen, grid_why, surf, surf_why, T, norm, T, check=check)
 
@@ -222,12 +269,12 @@ def _smooth_within(x, y, z, norm: str, T: float, lam_gcv: float, curvature: floa
         return rep.rms if norm == "rms" else rep.max_deviation
 
     lo, hi = -12.0, math.log10(max(lam_gcv, 1e-12))
-    best = smooth(x, y, z, smoothing=10.0 ** lo, curvature=curvature)
+    best = smooth(x, y, z, smoothing=10.0**lo, curvature=curvature)
     for _ in range(24):
         if hi - lo < 0.05:
             break
         mid = 0.5 * (lo + hi)
-        trial = smooth(x, y, z, smoothing=10.0 ** mid, curvature=curvature)
+        trial = smooth(x, y, z, smoothing=10.0**mid, curvature=curvature)
         if deviation(trial[1]) <= T:
             lo, best = mid, trial
         else:
@@ -235,14 +282,24 @@ def _smooth_within(x, y, z, norm: str, T: float, lam_gcv: float, curvature: floa
     return best
 
 
-def plan_scattered_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: float | str = DEFAULT_TOLERANCE,
-                        norm: str = "rms", grid: GridChoice = "auto", surface: str = "auto",
-                        smoothing: str | float | None = None, mesh: bool = False) -> Plan:
+def plan_scattered_part(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    tolerance: float | str = DEFAULT_TOLERANCE,
+    norm: str = "rms",
+    grid: GridChoice = "auto",
+    surface: str = "auto",
+    smoothing: str | float | None = None,
+    mesh: bool = False,
+) -> Plan:
     """The spline of scattered points ``(x_k, y_k, z_k)`` for a part within ``tolerance``."""
     from trispline_core import approximate_scattered, smooth_scattered
     from trispline_core.fitting.scattered import bounding_box, default_knots
 
     from .brep import MAX_EXACT_FACES, check_surface
+
     surface = check_surface(surface)
     grid = _check_grid(grid)
     if grid == "data" or (isinstance(grid, tuple) and grid[0] == "x"):
@@ -268,21 +325,35 @@ def plan_scattered_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, tolerance: 
                 raise
             spline, report = smooth_scattered(x, y, z, smoothing="auto" if smoothing is None else smoothing)
             chosen = "smoothing"
-            why = (f"the tolerance is out of reach within {budget:,} cells (noise above it?): the smoothing fit on "
-                   f"about 4 points per cell instead")
+            why = (
+                f"the tolerance is out of reach within {budget:,} cells (noise above it?): the smoothing fit on "
+                f"about 4 points per cell instead"
+            )
             notes.append(str(exc))
     surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck
+
         check = DataCheck(np.asarray(x, dtype=float), np.asarray(y, dtype=float), zz, norm, T)
     return Plan(spline, report, chosen, why, surf, surf_why, T, norm, T, notes, check, (x, y))
 
 
-def make_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, base: float | None = None,
-              tolerance: float | str = DEFAULT_TOLERANCE, norm: str = "rms", grid: GridChoice = "auto",
-              surface: str = "auto", method: str = "auto", smoothing: str | float | None = None, curvature: float = 0.0,
-              scattered: bool = False) -> Any:
+def make_part(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    base: float | None = None,
+    tolerance: float | str = DEFAULT_TOLERANCE,
+    norm: str = "rms",
+    grid: GridChoice = "auto",
+    surface: str = "auto",
+    method: str = "auto",
+    smoothing: str | float | None = None,
+    curvature: float = 0.0,
+    scattered: bool = False,
+) -> Any:
     """The OCC part of the data within ``tolerance``: a solid down to ``base`` if given, else the surface.
 
     Gridded data ``z[i, j]`` at ``(x[i], y[j])``, or with ``scattered=True`` points
@@ -297,12 +368,24 @@ def make_part(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, base: float | None = 
     >>> solid.plan.summary()                                           # doctest: +SKIP
     """
     from .brep import make_brep
+
     if scattered:
-        plan = plan_scattered_part(x, y, z, tolerance=tolerance, norm=norm, grid=grid, surface=surface,
-                                   smoothing=smoothing)
+        plan = plan_scattered_part(
+            x, y, z, tolerance=tolerance, norm=norm, grid=grid, surface=surface, smoothing=smoothing
+        )
     else:
-        plan = plan_grid_part(x, y, z, tolerance=tolerance, norm=norm, grid=grid, surface=surface, method=method,
-                              smoothing=smoothing, curvature=curvature)
+        plan = plan_grid_part(
+            x,
+            y,
+            z,
+            tolerance=tolerance,
+            norm=norm,
+            grid=grid,
+            surface=surface,
+            method=method,
+            smoothing=smoothing,
+            curvature=curvature,
+        )
     shape = make_brep(plan.spline, base, plan.surface, plan.bspline_tolerance, check=plan.check)
     shape.plan = plan
     return shape

@@ -50,8 +50,7 @@ from trispline_core.evaluator.geometry import refined_axis
 from .outputs import atomic_output, check_destination
 from .shapes import SHAPE_KINDS, occ_shape, shape_or_mesh
 
-__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles",
-           "MAX_DRAWN_TRIANGLES"]
+__all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", "part_triangles", "MAX_DRAWN_TRIANGLES"]
 
 #: The picture styles of :func:`render`.
 #:
@@ -62,16 +61,16 @@ __all__ = ["render", "STYLES", "zebra_image", "curvature", "c0_twin", "C0Twin", 
 STYLES = ("shaded", "zebra", "curvature", "contours")
 
 # default samples per cell: (target samples along the longer axis, most per cell)
-_DEFAULT_SAMPLING = {"shaded": (100, 8), "zebra": (640, 48), "curvature": (320, 24),
-                     "contours": (240, 16)}
+_DEFAULT_SAMPLING = {"shaded": (100, 8), "zebra": (640, 48), "curvature": (320, 24), "contours": (240, 16)}
 # most samples along one axis (per style); beyond it the axis is sampled uniformly
 _MAX_SAMPLES = {"shaded": 161, "zebra": 2049, "curvature": 1025, "contours": 1025}
-_MAX_GRID_LINES = 64          # cells per side up to which the triangles are drawn
+_MAX_GRID_LINES = 64  # cells per side up to which the triangles are drawn
 #: Most triangles of a mesh :func:`render` draws (matplotlib: about 3 s per 400 000 drawn).
 MAX_DRAWN_TRIANGLES = 2_000_000
 
 
 # --------------------------------------------------------------------------- checks
+
 
 def _has_surface_interface(spline) -> bool:
     return callable(spline) and all(hasattr(spline, name) for name in ("x", "y", "value_and_gradient"))
@@ -82,20 +81,25 @@ def _check_surface(spline) -> tuple[np.ndarray, np.ndarray]:
     missing = [name for name in ("x", "y", "value_and_gradient") if not hasattr(spline, name)]
     if missing or not callable(spline):
         what = ", ".join(missing) if missing else "__call__"
-        raise TypeError(f"`spline` must have the evaluation interface of TriSpline (x, y, "
-                        f"__call__(xq, yq, nu=), value_and_gradient); {type(spline).__name__} "
-                        f"lacks {what} (render also draws finished parts: {SHAPE_KINDS}, or a "
-                        "trimesh.Trimesh)")
+        raise TypeError(
+            f"`spline` must have the evaluation interface of TriSpline (x, y, "
+            f"__call__(xq, yq, nu=), value_and_gradient); {type(spline).__name__} "
+            f"lacks {what} (render also draws finished parts: {SHAPE_KINDS}, or a "
+            "trimesh.Trimesh)"
+        )
     if getattr(spline, "value_shape", ()):
-        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}): it is a surface "
-                         "through 3-D points, which render draws as its B-rep, "
-                         "render(make_point_shell(spline)); the spline styles take a height field z = S(x, y)")
+        raise ValueError(
+            f"`spline` has vector values (value shape {spline.value_shape}): it is a surface "
+            "through 3-D points, which render draws as its B-rep, "
+            "render(make_point_shell(spline)); the spline styles take a height field z = S(x, y)"
+        )
     x = np.asarray(spline.x, dtype=float)
     y = np.asarray(spline.y, dtype=float)
     for name, t in (("x", x), ("y", y)):
         if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
-            raise ValueError(f"`spline.{name}` must be a strictly increasing 1-D axis of at "
-                             f"least 2 nodes; got shape {t.shape}")
+            raise ValueError(
+                f"`spline.{name}` must be a strictly increasing 1-D axis of at least 2 nodes; got shape {t.shape}"
+            )
     return x, y
 
 
@@ -125,6 +129,7 @@ def _check_path(path):
 
 # --------------------------------------------------------------------------- sampling
 
+
 def _sample_axis(nodes: np.ndarray, per_cell: int, cap: int) -> np.ndarray:
     """``per_cell`` samples per cell including every node; uniform if above ``cap``."""
     if (nodes.size - 1) * per_cell + 1 > cap:
@@ -151,6 +156,7 @@ def _unit_normals(sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- measures
+
 
 def curvature(spline, xq, yq) -> tuple[np.ndarray, np.ndarray]:
     """Mean and Gaussian curvature of the graph z = S(x, y), from exact derivatives.
@@ -183,7 +189,7 @@ def curvature(spline, xq, yq) -> tuple[np.ndarray, np.ndarray]:
     sxy = spline(xq, yq, nu=(1, 1))
     syy = spline(xq, yq, nu=(0, 2))
     g = 1.0 + sx * sx + sy * sy
-    H = ((1 + sy * sy) * sxx - 2 * sx * sy * sxy + (1 + sx * sx) * syy) / (2 * g ** 1.5)
+    H = ((1 + sy * sy) * sxx - 2 * sx * sy * sxy + (1 + sx * sx) * syy) / (2 * g**1.5)
     K = (sxx * syy - sxy * sxy) / (g * g)
     return H, K
 
@@ -194,13 +200,16 @@ def _direction_vector(direction) -> np.ndarray:
         return np.array([math.cos(a), math.sin(a), 0.0])
     d = np.asarray(direction, dtype=float) if not isinstance(direction, (str, bytes)) else None
     if d is None or d.shape != (3,) or not np.all(np.isfinite(d)) or not np.linalg.norm(d) > 0:
-        raise ValueError(f"`direction` must be an angle in degrees (a light direction in the "
-                         f"xy-plane) or a non-zero 3-vector, got {direction!r}")
+        raise ValueError(
+            f"`direction` must be an angle in degrees (a light direction in the "
+            f"xy-plane) or a non-zero 3-vector, got {direction!r}"
+        )
     return d / np.linalg.norm(d)
 
 
-def zebra_image(spline, *, samples_per_cell: int | None = None, stripes: int = 12,
-                direction: Any = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def zebra_image(
+    spline, *, samples_per_cell: int | None = None, stripes: int = 12, direction: Any = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Zebra stripes of the exact unit normal, sampled on a plan-view grid.
 
     The stripe value at a point is ``cos(2π N n·d / (hi − lo)) >= 0`` with n
@@ -249,6 +258,7 @@ def zebra_image(spline, *, samples_per_cell: int | None = None, stripes: int = 1
 
 
 # --------------------------------------------------------------------------- the C⁰ twin
+
 
 class C0Twin(TriSpline):
     """A spline with other cell twists than its fit: continuous, in general not C¹.
@@ -307,17 +317,23 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
     """
     x, y = _check_surface(spline)
     if isinstance(spline, C0Twin):
-        raise TypeError("`spline` is already a C0Twin; make the twin from the fitted spline (its `.base`), "
-                        "whose node twists `sxy` are those of the fit")
+        raise TypeError(
+            "`spline` is already a C0Twin; make the twin from the fitted spline (its `.base`), "
+            "whose node twists `sxy` are those of the fit"
+        )
     parameters = [getattr(spline, name, None) for name in ("z", "sx", "sy", "sxy")]
     if any(p is None or np.shape(p) != (x.size, y.size) for p in parameters):
-        raise TypeError(f"`spline` must carry the node values `z`, slopes `sx`, `sy` and twists `sxy` of "
-                        f"shape {(x.size, y.size)}; {type(spline).__name__} does not")
+        raise TypeError(
+            f"`spline` must carry the node values `z`, slopes `sx`, `sy` and twists `sxy` of "
+            f"shape {(x.size, y.size)}; {type(spline).__name__} does not"
+        )
     try:
         new = np.broadcast_to(np.asarray(twists, dtype=float), (x.size - 1, y.size - 1))
     except (TypeError, ValueError):
-        raise ValueError(f"`twists` must be a number or an array of shape {(x.size - 1, y.size - 1)} "
-                         f"(one per cell), got {np.shape(twists)}") from None
+        raise ValueError(
+            f"`twists` must be a number or an array of shape {(x.size - 1, y.size - 1)} "
+            f"(one per cell), got {np.shape(twists)}"
+        ) from None
     if not np.all(np.isfinite(new)):
         raise ValueError("`twists` must be finite")
     z, sx, sy, sxy = (np.array(p, dtype=float) for p in parameters)
@@ -329,14 +345,14 @@ def c0_twin(spline, twists: Any = 0.0) -> C0Twin:
 
 # --------------------------------------------------------------------------- drawing
 
+
 def _grid_segments(x, y, show_grid):
     """Cell edges and diagonals as 2-D segments (or none for big grids)."""
     if not show_grid or max(x.size, y.size) - 1 > _MAX_GRID_LINES:
         return [], []
     x0, x1, y0, y1 = x[0], x[-1], y[0], y[-1]
     edges = [((xi, y0), (xi, y1)) for xi in x] + [((x0, yj), (x1, yj)) for yj in y]
-    diagonals = [((x[i], y[j]), (x[i + 1], y[j + 1]))
-                 for i in range(x.size - 1) for j in range(y.size - 1)]
+    diagonals = [((x[i], y[j]), (x[i + 1], y[j + 1])) for i in range(x.size - 1) for j in range(y.size - 1)]
     return edges, diagonals
 
 
@@ -352,11 +368,9 @@ def _plan_axes(ax, spline, show_grid, title, colour="k"):
         ax.set_title(title, fontsize=10)
     edges, diagonals = _grid_segments(x, y, show_grid)
     if edges:
-        faint = min(1.0, max(0.3, 16 / max(x.size - 1, y.size - 1)))     # fainter on dense grids
-        ax.add_collection(LineCollection(edges, colors=colour, linewidths=0.4, alpha=0.35 * faint,
-                                         zorder=3))
-        ax.add_collection(LineCollection(diagonals, colors=colour, linewidths=0.3, alpha=0.2 * faint,
-                                         zorder=3))
+        faint = min(1.0, max(0.3, 16 / max(x.size - 1, y.size - 1)))  # fainter on dense grids
+        ax.add_collection(LineCollection(edges, colors=colour, linewidths=0.4, alpha=0.35 * faint, zorder=3))
+        ax.add_collection(LineCollection(diagonals, colors=colour, linewidths=0.3, alpha=0.2 * faint, zorder=3))
     return ax
 
 
@@ -367,8 +381,7 @@ def _colorbar(fig, mappable, ax, label):
 
 
 def _image(ax, X, Y, values, cmap, norm):
-    im = NonUniformImage(ax, interpolation="nearest", cmap=cmap, norm=norm,
-                         extent=(X[0], X[-1], Y[0], Y[-1]))
+    im = NonUniformImage(ax, interpolation="nearest", cmap=cmap, norm=norm, extent=(X[0], X[-1], Y[0], Y[-1]))
     im.set_data(X, Y, values.T)
     ax.add_image(im)
     return im
@@ -385,7 +398,7 @@ def _symmetric_norm(values, floor: float) -> Normalize:
     """Colours symmetric about 0, clipped at the 99.5th percentile of |values| (at least ``floor``)."""
     finite = np.abs(values[np.isfinite(values)])
     top = float(np.percentile(finite, 99.5)) if finite.size else 0.0
-    top = max(top, floor)                     # rounding noise of a flat surface stays white
+    top = max(top, floor)  # rounding noise of a flat surface stays white
     return Normalize(-top, top)
 
 
@@ -394,14 +407,16 @@ def _draw_curvature(fig, spline, samples, show_grid, title):
     H, K = curvature(spline, X[:, None], Y[None, :])
     cmap = colormaps["RdBu_r"]
     extent = max(X[-1] - X[0], Y[-1] - Y[0])
-    for ax, name, values, floor in zip(fig.subplots(1, 2), ("mean curvature H", "Gaussian curvature K"),
-                                       (H, K), (1e-9 / extent, 1e-9 / extent ** 2)):
+    for ax, name, values, floor in zip(
+        fig.subplots(1, 2), ("mean curvature H", "Gaussian curvature K"), (H, K), (1e-9 / extent, 1e-9 / extent**2)
+    ):
         _plan_axes(ax, spline, show_grid, name)
         norm = _symmetric_norm(values, floor)
         _image(ax, X, Y, values, cmap, norm)
         _colorbar(fig, ScalarMappable(norm, cmap), ax, name.split()[-1])
-    fig.suptitle(title or "curvature from exact second derivatives (colours clipped at the "
-                 "99.5th percentile of |·|)", fontsize=9)
+    fig.suptitle(
+        title or "curvature from exact second derivatives (colours clipped at the 99.5th percentile of |·|)", fontsize=9
+    )
 
 
 def _draw_contours(fig, spline, samples, show_grid, title):
@@ -461,7 +476,7 @@ def _draw_shaded(fig, spline, samples, show_grid, title, view):
     span[2] = min(max(zhi - zlo, 0.25 * span[:2].max()), span[:2].max())
     light = _light(elev, azim)
     scale = np.array([1.0, 1.0, 1.0]) / np.maximum(span, 1e-300) * span.max()
-    n_box = normals / scale                       # normals of the stretched picture
+    n_box = normals / scale  # normals of the stretched picture
     n_box /= np.linalg.norm(n_box, axis=-1, keepdims=True)
     shade = _shade(n_box, light)
     norm = Normalize(zlo, zhi if zhi > zlo else zlo + 1.0)
@@ -471,13 +486,23 @@ def _draw_shaded(fig, spline, samples, show_grid, title, view):
 
     ax = _shaded_axes(fig)
     XX, YY = np.meshgrid(X, Y, indexing="ij")
-    ax.plot_surface(XX, YY, S, facecolors=colours, rcount=X.size, ccount=Y.size,
-                    shade=False, linewidth=0, antialiased=False, zorder=1)
+    ax.plot_surface(
+        XX,
+        YY,
+        S,
+        facecolors=colours,
+        rcount=X.size,
+        ccount=Y.size,
+        shade=False,
+        linewidth=0,
+        antialiased=False,
+        zorder=1,
+    )
     lines = _surface_lines(spline, show_grid, _eye(elev, azim) / scale)
     if lines is not None:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
-        ax.add_collection3d(Line3DCollection(lines, colors="k", linewidths=0.35, alpha=0.35,
-                                             zorder=2))
+
+        ax.add_collection3d(Line3DCollection(lines, colors="k", linewidths=0.35, alpha=0.35, zorder=2))
     _finish_shaded(fig, ax, span, elev, azim, norm, cmap, title or "shaded (exact normals)")
 
 
@@ -489,14 +514,14 @@ def _surface_lines(spline, show_grid, eye):
     x, y = np.asarray(spline.x, float), np.asarray(spline.y, float)
     if not show_grid or max(x.size, y.size) - 1 > _MAX_GRID_LINES:
         return None
-    pieces = 8                                           # segments per cell side
+    pieces = 8  # segments per cell side
     m, n = x.size - 1, y.size - 1
     ty = refined_axis(y, pieces)
     tx = refined_axis(x, pieces)
     t = np.linspace(0.0, 1.0, pieces + 1)
     groups = [
-        np.broadcast_arrays(x[:, None], ty[None, :]),                      # lines x = x_i
-        np.broadcast_arrays(tx[None, :], y[:, None]),                      # lines y = y_j
+        np.broadcast_arrays(x[:, None], ty[None, :]),  # lines x = x_i
+        np.broadcast_arrays(tx[None, :], y[:, None]),  # lines y = y_j
     ]
     i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
     i, j = i.ravel(), j.ravel()
@@ -505,8 +530,8 @@ def _surface_lines(spline, show_grid, eye):
     for gx, gy in groups:
         Z, sx, sy = spline.value_and_gradient(gx, gy)
         facing = (_unit_normals(sx, sy) @ eye) > 0
-        xyz = np.stack([gx, gy, Z], axis=-1)                               # (L, P, 3)
-        segs = np.stack([xyz[:, :-1], xyz[:, 1:]], axis=2)                 # (L, P-1, 2, 3)
+        xyz = np.stack([gx, gy, Z], axis=-1)  # (L, P, 3)
+        segs = np.stack([xyz[:, :-1], xyz[:, 1:]], axis=2)  # (L, P-1, 2, 3)
         keep = facing[:, :-1] & facing[:, 1:]
         out.append(segs[keep])
     segs = np.concatenate(out)
@@ -518,8 +543,10 @@ _DRAW = {"zebra": _draw_zebra, "curvature": _draw_curvature, "contours": _draw_c
 
 # --------------------------------------------------------------------------- finished parts
 
-def part_triangles(part, deflection: float | None = None,
-                   angular_deflection: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+
+def part_triangles(
+    part, deflection: float | None = None, angular_deflection: float = 0.25
+) -> tuple[np.ndarray, np.ndarray]:
     """Triangles of a finished part's faces, outward, from OCC's tessellation.
 
     Parameters
@@ -553,6 +580,7 @@ def part_triangles(part, deflection: float | None = None,
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
     from .files import face_triangulations
+
     shape = occ_shape(part, "part", "to draw")
     box = Bnd_Box()
     BRepBndLib.Add_s(shape, box)
@@ -561,9 +589,10 @@ def part_triangles(part, deflection: float | None = None,
     x0, y0, z0, x1, y1, z1 = box.Get()
     if deflection is None:
         deflection = math.dist((x0, y0, z0), (x1, y1, z1)) / 500 or 1e-3
-    copy = BRepBuilderAPI_Copy(shape, False, False).Shape()     # new topology, shared geometry
-    pieces = [nodes[corners] for nodes, corners in face_triangulations(copy, deflection, angular_deflection)
-              if len(corners)]
+    copy = BRepBuilderAPI_Copy(shape, False, False).Shape()  # new topology, shared geometry
+    pieces = [
+        nodes[corners] for nodes, corners in face_triangulations(copy, deflection, angular_deflection) if len(corners)
+    ]
     if not pieces:
         raise ValueError("`part` has no faces to draw")
     triangles = np.concatenate(pieces)
@@ -580,18 +609,21 @@ def _triangle_normals(triangles: np.ndarray) -> np.ndarray:
 
 def _as_mesh(obj):
     """``obj`` if it is a trimesh.Trimesh (ValueError beyond :data:`MAX_DRAWN_TRIANGLES`), else None."""
-    trimesh = sys.modules.get("trimesh")                     # a mesh exists only if trimesh is loaded
+    trimesh = sys.modules.get("trimesh")  # a mesh exists only if trimesh is loaded
     if trimesh is None or not isinstance(obj, trimesh.Trimesh):
         return None
     if len(obj.faces) > MAX_DRAWN_TRIANGLES:
-        raise ValueError(f"`spline`: the mesh has {len(obj.faces):,} triangles, more than "
-                         f"MAX_DRAWN_TRIANGLES = {MAX_DRAWN_TRIANGLES:,} that a picture draws; draw the "
-                         "spline it was sampled from, or a coarser mesh")
+        raise ValueError(
+            f"`spline`: the mesh has {len(obj.faces):,} triangles, more than "
+            f"MAX_DRAWN_TRIANGLES = {MAX_DRAWN_TRIANGLES:,} that a picture draws; draw the "
+            "spline it was sampled from, or a coarser mesh"
+        )
     return obj
 
 
-def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
-                budget: int = 200_000) -> tuple[np.ndarray, np.ndarray]:
+def _split_long(
+    triangles: np.ndarray, normals: np.ndarray, longest: float, budget: int = 200_000
+) -> tuple[np.ndarray, np.ndarray]:
     """Cut triangles with an edge longer than ``longest`` into four (at the edge midpoints),
     repeatedly, while the count stays within ``budget``: a flat colour per small triangle
     follows the height across big planar faces, and the painter's sort of matplotlib's
@@ -603,8 +635,9 @@ def _split_long(triangles: np.ndarray, normals: np.ndarray, longest: float,
             break
         a, b, c = (triangles[long, k] for k in range(3))
         ab, bc, ca = 0.5 * (a + b), 0.5 * (b + c), 0.5 * (c + a)
-        quads = np.stack([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))],
-                         axis=1).reshape(-1, 3, 3)
+        quads = np.stack(
+            [np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], axis=1
+        ).reshape(-1, 3, 3)
         triangles = np.concatenate([triangles[~long], quads])
         normals = np.concatenate([normals[~long], np.repeat(normals[long], 4, axis=0)])
     return triangles, normals
@@ -615,6 +648,7 @@ def _draw_shaded_part(fig, part, title, view):
     light and colours (viridis by height), one flat colour per triangle; a solid's back faces are left
     out, an open surface shows both sides."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
     elev, azim = (30.0, -60.0) if view is None else view
     mesh = _as_mesh(part)
     if mesh is not None:
@@ -625,10 +659,10 @@ def _draw_shaded_part(fig, part, title, view):
     lo, hi = triangles.reshape(-1, 3).min(axis=0), triangles.reshape(-1, 3).max(axis=0)
     span = np.maximum(hi - lo, 1e-3 * float((hi - lo).max()))
     facing = normals @ _eye(elev, azim)
-    if _encloses(part, mesh):          # a solid: its back faces are hidden behind its front ones
+    if _encloses(part, mesh):  # a solid: its back faces are hidden behind its front ones
         front = facing > 0
         triangles, normals = triangles[front], normals[front]
-    else:                              # an open surface: both sides can be seen, lit from the viewer's side
+    else:  # an open surface: both sides can be seen, lit from the viewer's side
         normals = np.where((facing < 0)[:, None], -normals, normals)
     triangles, normals = _split_long(triangles, normals, float(span.max()) / 32)
     norm = Normalize(lo[2], hi[2] if hi[2] > lo[2] else lo[2] + 1.0)
@@ -636,15 +670,24 @@ def _draw_shaded_part(fig, part, title, view):
     colours = np.ones((len(triangles), 4))
     colours[:, :3] = cmap(norm(triangles[:, :, 2].mean(axis=1)))[:, :3] * _shade(normals, _light(elev, azim))[:, None]
     ax = _shaded_axes(fig)
-    ax.add_collection3d(Poly3DCollection(triangles, facecolors=colours, edgecolors="none", linewidths=0,
-                                         antialiased=False, zorder=1))
+    ax.add_collection3d(
+        Poly3DCollection(triangles, facecolors=colours, edgecolors="none", linewidths=0, antialiased=False, zorder=1)
+    )
     centre = 0.5 * (lo + hi)
     half = 0.5 * span
     ax.set_xlim(centre[0] - half[0], centre[0] + half[0])
     ax.set_ylim(centre[1] - half[1], centre[1] + half[1])
     ax.set_zlim(centre[2] - half[2], centre[2] + half[2])
-    _finish_shaded(fig, ax, span, elev, azim, norm, cmap,
-                   title or ("shaded (triangle mesh)" if mesh is not None else "shaded (tessellated B-rep)"))
+    _finish_shaded(
+        fig,
+        ax,
+        span,
+        elev,
+        azim,
+        norm,
+        cmap,
+        title or ("shaded (triangle mesh)" if mesh is not None else "shaded (tessellated B-rep)"),
+    )
 
 
 def _encloses(part, mesh) -> bool:
@@ -653,6 +696,7 @@ def _encloses(part, mesh) -> bool:
         return bool(mesh.is_watertight)
     from OCP.TopAbs import TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
+
     return TopExp_Explorer(occ_shape(part, "part", "to draw"), TopAbs_SOLID).More()
 
 
@@ -664,17 +708,27 @@ def _part(obj):
     try:
         part = shape_or_mesh(obj, "spline", "to draw")
     except TypeError:
-        _check_surface(obj)                  # not a part either: the spline interface's own TypeError
+        _check_surface(obj)  # not a part either: the spline interface's own TypeError
         raise
     return _as_mesh(part) or part
 
 
 # --------------------------------------------------------------------------- public
 
-def render(spline: Any, path: str | os.PathLike | None = None, *, style: str = "shaded",
-           size: tuple[int, int] = (800, 600), dpi: float = 100, samples: int | None = None, show_grid: bool = True,
-           view: tuple[float, float] | None = None, title: str | None = None,
-           footprint: tuple[ArrayLike, ArrayLike] | None = None) -> Figure:
+
+def render(
+    spline: Any,
+    path: str | os.PathLike | None = None,
+    *,
+    style: str = "shaded",
+    size: tuple[int, int] = (800, 600),
+    dpi: float = 100,
+    samples: int | None = None,
+    show_grid: bool = True,
+    view: tuple[float, float] | None = None,
+    title: str | None = None,
+    footprint: tuple[ArrayLike, ArrayLike] | None = None,
+) -> Figure:
     """Draw a picture of the surface z = S(x, y), or of a finished part; optionally write it as a PNG.
 
     Parameters
@@ -737,8 +791,10 @@ def render(spline: Any, path: str | os.PathLike | None = None, *, style: str = "
     if part is None:
         _check_surface(spline)
     elif style != "shaded":
-        raise ValueError(f"`style` {style!r} needs a spline's exact derivatives; a finished part "
-                         f"({type(spline).__name__}) is drawn 'shaded' only")
+        raise ValueError(
+            f"`style` {style!r} needs a spline's exact derivatives; a finished part "
+            f"({type(spline).__name__}) is drawn 'shaded' only"
+        )
     if samples is not None:
         _positive_int(samples, "samples")
     if view is not None:

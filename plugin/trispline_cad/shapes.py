@@ -33,8 +33,10 @@ __all__ = ["occ_shape", "shape_or_mesh", "SHAPE_KINDS", "ShapeLike"]
 ShapeLike = Any
 
 #: What :func:`occ_shape` accepts, as its errors word it.
-SHAPE_KINDS = ("an OCC TopoDS_Shape, a CadQuery Workplane or Shape, a build123d shape, part or builder "
-               "(BuildPart, BuildSketch, BuildLine), or a list of them")
+SHAPE_KINDS = (
+    "an OCC TopoDS_Shape, a CadQuery Workplane or Shape, a build123d shape, part or builder "
+    "(BuildPart, BuildSketch, BuildLine), or a list of them"
+)
 
 #: The public attribute holding what a build123d builder has built, per builder class name.
 _BUILDER_RESULTS = {"BuildPart": "part", "BuildSketch": "sketch", "BuildLine": "line"}
@@ -46,7 +48,7 @@ def _refuse(obj: Any, name: str, also: str) -> TypeError:
 
 
 def _is_mesh(obj: Any) -> bool:
-    trimesh = sys.modules.get("trimesh")            # a mesh exists only if trimesh is loaded
+    trimesh = sys.modules.get("trimesh")  # a mesh exists only if trimesh is loaded
     return trimesh is not None and isinstance(obj, trimesh.Trimesh)
 
 
@@ -55,6 +57,7 @@ def _compound(shapes: list) -> TopoDS_Shape:
         return shapes[0]
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Compound
+
     compound, builder = TopoDS_Compound(), BRep_Builder()
     builder.MakeCompound(compound)
     for shape in shapes:
@@ -90,15 +93,16 @@ def occ_shape(obj: Any, name: str = "obj", purpose: str = "to use", *, also: str
         It is a null shape, or a Workplane, builder or list without any shape.
     """
     from OCP.TopoDS import TopoDS_Shape
+
     build123d = sys.modules.get("build123d")
     if isinstance(obj, TopoDS_Shape):
         shape = obj
-    elif build123d is not None and isinstance(obj, build123d.Shape):     # Part, Solid, Sketch, part objects …
-        if not obj:                                       # build123d: no shape held (its .wrapped asserts)
+    elif build123d is not None and isinstance(obj, build123d.Shape):  # Part, Solid, Sketch, part objects …
+        if not obj:  # build123d: no shape held (its .wrapped asserts)
             raise ValueError(f"`{name}` is an empty build123d {type(obj).__name__}: there is no shape {purpose}")
         shape = obj.wrapped
     elif isinstance(getattr(obj, "wrapped", None), TopoDS_Shape):
-        shape = obj.wrapped                                   # CadQuery shapes
+        shape = obj.wrapped  # CadQuery shapes
     else:
         return _gathered(obj, name, purpose, also)
     if shape.IsNull():
@@ -110,19 +114,23 @@ def _gathered(obj: Any, name: str, purpose: str, also: str) -> TopoDS_Shape:
     """The shapes a Workplane, a build123d builder or a list holds, as one shape."""
     cadquery, build123d = sys.modules.get("cadquery"), sys.modules.get("build123d")
     if cadquery is not None and isinstance(obj, cadquery.Workplane):
-        items = [item for item in obj.vals() if isinstance(item, cadquery.Shape)]   # not points, locations
+        items = [item for item in obj.vals() if isinstance(item, cadquery.Shape)]  # not points, locations
         if not items:
-            raise ValueError(f"`{name}`: the Workplane holds no shape {purpose} ({len(obj.vals())} objects on "
-                             "its stack, none of them a solid, face or other shape)")
+            raise ValueError(
+                f"`{name}`: the Workplane holds no shape {purpose} ({len(obj.vals())} objects on "
+                "its stack, none of them a solid, face or other shape)"
+            )
         return _compound([occ_shape(item, name, purpose) for item in items])
     if build123d is not None and isinstance(obj, build123d.Builder):
         attribute = next((a for cls, a in _BUILDER_RESULTS.items() if type(obj).__name__ == cls), None)
         if attribute is None:
             raise _refuse(obj, name, also)
         built = getattr(obj, attribute)
-        if not built:                                     # None, or a build123d shape holding nothing
-            raise ValueError(f"`{name}`: the {type(obj).__name__} holds no shape {purpose} (nothing was "
-                             f"built in it: its .{attribute} is empty)")
+        if not built:  # None, or a build123d shape holding nothing
+            raise ValueError(
+                f"`{name}`: the {type(obj).__name__} holds no shape {purpose} (nothing was "
+                f"built in it: its .{attribute} is empty)"
+            )
         return occ_shape(built, name, purpose)
     if isinstance(obj, (list, tuple)) and not _is_mesh(obj):
         if not obj:
@@ -131,8 +139,9 @@ def _gathered(obj: Any, name: str, purpose: str, also: str) -> TopoDS_Shape:
     raise _refuse(obj, name, also)
 
 
-def shape_or_mesh(obj: Any, name: str = "obj", purpose: str = "to use", *,
-                  also: str = "") -> TopoDS_Shape | trimesh.Trimesh:
+def shape_or_mesh(
+    obj: Any, name: str = "obj", purpose: str = "to use", *, also: str = ""
+) -> TopoDS_Shape | trimesh.Trimesh:
     """``obj`` itself if it is a ``trimesh.Trimesh`` with faces, else :func:`occ_shape` of it.
 
     Raises ValueError for a mesh without faces, and what :func:`occ_shape` raises

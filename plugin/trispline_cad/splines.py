@@ -19,8 +19,10 @@ from trispline_core import TriSpline
 __all__ = ["check_height_field", "check_point_spline", "POINT_BUILDERS"]
 
 #: The builders of vector splines, as the refusals name them.
-POINT_BUILDERS = ("make_point_shell (make_point_solid when it is closed in both directions; in CadQuery "
-                  "Workplane.trisurface, in build123d build123d_trisurface)")
+POINT_BUILDERS = (
+    "make_point_shell (make_point_solid when it is closed in both directions; in CadQuery "
+    "Workplane.trisurface, in build123d build123d_trisurface)"
+)
 
 
 def _check_type(spline: Any) -> TriSpline:
@@ -33,9 +35,11 @@ def check_height_field(spline: Any, builder: str) -> TriSpline:
     """``spline`` if it is a scalar :class:`TriSpline` (a height field); TypeError or ValueError naming ``builder``."""
     _check_type(spline)
     if spline.value_shape:
-        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}): it is a surface "
-                         f"through 3-D points, which {POINT_BUILDERS} builds; {builder} takes a height "
-                         "field z = S(x, y)")
+        raise ValueError(
+            f"`spline` has vector values (value shape {spline.value_shape}): it is a surface "
+            f"through 3-D points, which {POINT_BUILDERS} builds; {builder} takes a height "
+            "field z = S(x, y)"
+        )
     return spline
 
 
@@ -43,8 +47,10 @@ def check_point_spline(spline: Any, builder: str) -> TriSpline:
     """``spline`` if it is a :class:`TriSpline` of 3 components; TypeError or ValueError naming ``builder``."""
     _check_type(spline)
     if spline.value_shape != (3,):
-        raise ValueError(f"`spline` must have values of 3 components (a surface through a grid of points of "
-                         f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: {builder} "
-                         "takes surfaces through points, build a height field with make_shell / make_solid "
-                         "(or make_brep) instead")
+        raise ValueError(
+            f"`spline` must have values of 3 components (a surface through a grid of points of "
+            f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: {builder} "
+            "takes surfaces through points, build a height field with make_shell / make_solid "
+            "(or make_brep) instead"
+        )
     return spline

@@ -33,11 +33,25 @@ import numpy as np
 __all__ = ["compact_step", "compact_step_bytes", "load_kernels", "MERGEABLE"]
 
 #: Entity types that are pure geometry or representation: equal text means equal meaning.
-MERGEABLE = frozenset({
-    "CARTESIAN_POINT", "DIRECTION", "VECTOR", "LINE", "CIRCLE", "ELLIPSE",
-    "B_SPLINE_CURVE_WITH_KNOTS", "B_SPLINE_SURFACE_WITH_KNOTS", "BEZIER_CURVE", "BEZIER_SURFACE",
-    "DEFINITIONAL_REPRESENTATION", "PCURVE", "AXIS2_PLACEMENT_2D", "AXIS2_PLACEMENT_3D", "PLANE",
-})
+MERGEABLE = frozenset(
+    {
+        "CARTESIAN_POINT",
+        "DIRECTION",
+        "VECTOR",
+        "LINE",
+        "CIRCLE",
+        "ELLIPSE",
+        "B_SPLINE_CURVE_WITH_KNOTS",
+        "B_SPLINE_SURFACE_WITH_KNOTS",
+        "BEZIER_CURVE",
+        "BEZIER_SURFACE",
+        "DEFINITIONAL_REPRESENTATION",
+        "PCURVE",
+        "AXIS2_PLACEMENT_2D",
+        "AXIS2_PLACEMENT_3D",
+        "PLANE",
+    }
+)
 
 _ENTITY = re.compile(r"\s*#(\d+)\s*=\s*", re.S)
 _END = re.compile(r"'(?:[^']|'')*'|(;)(?=\s*(?:#|$))")
@@ -62,7 +76,7 @@ def _normalised(body: str) -> str:
 
 
 def _mergeable(body: str) -> bool:
-    if body.startswith("("):          # a complex instance: only the 2-D parametric context
+    if body.startswith("("):  # a complex instance: only the 2-D parametric context
         return "PARAMETRIC_REPRESENTATION_CONTEXT" in body and "GLOBAL_UNCERTAINTY" not in body
     kind = _TYPE.match(body)
     return kind is not None and kind.group(0) in MERGEABLE
@@ -112,7 +126,7 @@ def compact_step_bytes(raw: bytes) -> bytes | None:
         text = _compact_text(raw.decode("latin-1"))
         return None if text is None else text.encode("latin-1")
     view = memoryview(raw)
-    return b"".join((view[:begin], b"\nDATA;\n", fast, view[end + 1:]))
+    return b"".join((view[:begin], b"\nDATA;\n", fast, view[end + 1 :]))
 
 
 def _compact_text(text: str) -> str | None:
@@ -132,7 +146,7 @@ def _compact_text(text: str) -> str | None:
         if match is None:
             return None
         ident = int(match.group(1))
-        bodies[ident] = _normalised(data[match.end():end])
+        bodies[ident] = _normalised(data[match.end() : end])
         order.append(ident)
         start = end + 1
     del data
@@ -149,7 +163,7 @@ def _compact_text(text: str) -> str | None:
         if not _mergeable(body):
             canonical[ident] = ident
             return ident
-        canonical[ident] = ident                 # no cycles in geometry; guards a malformed file
+        canonical[ident] = ident  # no cycles in geometry; guards a malformed file
         key = _rewrite(body, resolve)
         rep = seen.setdefault(key, ident)
         bodies[ident] = key
@@ -194,19 +208,19 @@ def _rewrite(body: str, resolve) -> str:
 # that is used.
 
 _WS = np.zeros(256, np.bool_)
-_WS[[0x20, 0x09, 0x0D, 0x0A]] = True                          # what both paths remove
-_CLASS = np.zeros(256, np.uint8)                            # 1 space, 2 quote, 3 ';', 4 digit, 5 '#'
+_WS[[0x20, 0x09, 0x0D, 0x0A]] = True  # what both paths remove
+_CLASS = np.zeros(256, np.uint8)  # 1 space, 2 quote, 3 ';', 4 digit, 5 '#'
 _CLASS[_WS] = 1
 _CLASS[ord("'")], _CLASS[ord(";")], _CLASS[ord("#")] = 2, 3, 5
-_CLASS[ord("0"):ord("9") + 1] = 4
-_EXOTIC = [bytes([c]) for c in (0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0)]   # Python's \s beyond ASCII's
-_TYPECHAR = np.zeros(256, np.bool_)                         # [A-Z_0-9]
+_CLASS[ord("0") : ord("9") + 1] = 4
+_EXOTIC = [bytes([c]) for c in (0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x1F, 0x85, 0xA0)]  # Python's \s beyond ASCII's
+_TYPECHAR = np.zeros(256, np.bool_)  # [A-Z_0-9]
 _TYPECHAR[[ord(c) for c in "ABCDEFGHIJKLMNOPQRSTUVWXYZ_0123456789"]] = True
 _NAMES = sorted(MERGEABLE)
 _NAME_TABLE = np.zeros((len(_NAMES), max(map(len, _NAMES))), np.uint8)
 _NAME_LENGTHS = np.array([len(n) for n in _NAMES], np.int64)
 for _i, _n in enumerate(_NAMES):
-    _NAME_TABLE[_i, :len(_n)] = np.frombuffer(_n.encode(), np.uint8)
+    _NAME_TABLE[_i, : len(_n)] = np.frombuffer(_n.encode(), np.uint8)
 _QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("(")
 
 
@@ -217,7 +231,7 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
     instance (decided by the caller)."""
     n = data.size
     norm = np.empty(n, np.uint8)
-    cap = hashes + 1                                   # every entity and every reference has its '#'
+    cap = hashes + 1  # every entity and every reference has its '#'
     idents = np.empty(cap, np.int64)
     starts = np.empty(cap, np.int64)
     ends = np.empty(cap, np.int64)
@@ -231,8 +245,21 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
     refs = 0
     m = 0
     pos = 0
-    empty = (np.int64(0), norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
-             np.int64(0), np.int64(0), np.int64(0))
+    empty = (
+        np.int64(0),
+        norm,
+        idents,
+        starts,
+        ends,
+        kinds,
+        ref_first,
+        ref_pos,
+        ref_len,
+        ref_val,
+        np.int64(0),
+        np.int64(0),
+        np.int64(0),
+    )
     while True:
         while pos < n and ws[data[pos]]:
             pos += 1
@@ -267,7 +294,7 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
         ref_first[count] = refs
         quoted = False
         closed = False
-        hash_at = -1                                    # the '#' of a reference being read, in norm
+        hash_at = -1  # the '#' of a reference being read, in norm
         value = 0
         while pos < n:
             c = data[pos]
@@ -279,17 +306,17 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
                     quoted = False
                 continue
             k = cls[c]
-            if k == 1:                                  # whitespace: dropped, a reference goes on
+            if k == 1:  # whitespace: dropped, a reference goes on
                 continue
             if hash_at >= 0:
-                if k == 4:                              # a digit of the reference
+                if k == 4:  # a digit of the reference
                     value = value * 10 + (c - 48)
                     norm[m] = c
                     m += 1
                     if m - hash_at > 13:
                         return (np.int64(-3),) + empty[1:]
                     continue
-                if m - hash_at > 1:                     # '#' and digits: a reference
+                if m - hash_at > 1:  # '#' and digits: a reference
                     if refs == rcap:
                         return (np.int64(-5),) + empty[1:]
                     ref_pos[refs] = hash_at
@@ -297,7 +324,7 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
                     ref_val[refs] = value
                     refs += 1
                 hash_at = -1
-            if k == 3:                                  # ';'
+            if k == 3:  # ';'
                 look = pos
                 while look < n and ws[data[look]]:
                     look += 1
@@ -318,7 +345,7 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
             ref_len[refs] = m - hash_at
             ref_val[refs] = value
             refs += 1
-        if not closed:                                  # an unterminated string or entity
+        if not closed:  # an unterminated string or entity
             return (np.int64(-4),) + empty[1:]
         idents[count] = ident
         starts[count] = start
@@ -343,8 +370,21 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
                         break
         count += 1
     ref_first[count] = refs
-    return (np.int64(0), norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
-            np.int64(count), np.int64(refs), np.int64(m))
+    return (
+        np.int64(0),
+        norm,
+        idents,
+        starts,
+        ends,
+        kinds,
+        ref_first,
+        ref_pos,
+        ref_len,
+        ref_val,
+        np.int64(count),
+        np.int64(refs),
+        np.int64(m),
+    )
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -367,7 +407,7 @@ def _body(out, o, norm, s, e, r0, r1, ref_pos, ref_len, ref_val, canon, index):
     p = s
     for r in range(r0, r1):
         q = ref_pos[r]
-        while p < q:                                    # byte loops: the pieces are short
+        while p < q:  # byte loops: the pieces are short
             out[o] = norm[p]
             o += 1
             p += 1
@@ -389,7 +429,7 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
         top = max(top, idents[e])
     for r in range(refs):
         top = max(top, ref_val[r])
-    if top > 4 * count + (1 << 20):                 # sparse numbers: the dictionaries of _compact_text
+    if top > 4 * count + (1 << 20):  # sparse numbers: the dictionaries of _compact_text
         return np.int64(-8), norm[:0], np.int64(0)
     index = np.full(top + 1, -1, np.int64)
     for e in range(count):
@@ -405,11 +445,11 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
     key_start = np.zeros(count, np.int64)
     key_end = np.zeros(count, np.int64)
     canon = idents.copy()
-    state = np.zeros(count, np.uint8)               # 0 new, 1 being resolved, 2 resolved
+    state = np.zeros(count, np.uint8)  # 0 new, 1 being resolved, 2 resolved
     width = 1
     while width < 2 * count + 2:
         width *= 2
-    table = np.full(2 * width, -1, np.int64)         # per slot: the key's hash, then its entity (one cache line)
+    table = np.full(2 * width, -1, np.int64)  # per slot: the key's hash, then its entity (one cache line)
     stack = np.empty(count + 1, np.int64)
     cursor = np.empty(count + 1, np.int64)
     o = 0
@@ -440,12 +480,24 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
                 continue
             # every reference resolved: the key, then the first entity with the same key
             k0 = o
-            o = _body(keys, o, norm, starts[t], ends[t], ref_first[t], ref_first[t + 1],
-                      ref_pos, ref_len, ref_val, canon, index)
+            o = _body(
+                keys,
+                o,
+                norm,
+                starts[t],
+                ends[t],
+                ref_first[t],
+                ref_first[t + 1],
+                ref_pos,
+                ref_len,
+                ref_val,
+                canon,
+                index,
+            )
             h = np.uint64(14695981039346656037)
             for b in range(k0, o):
                 h = (h ^ np.uint64(keys[b])) * np.uint64(1099511628211)
-            hk = np.int64(h >> np.uint64(1))              # ≥ 0: -1 marks an empty slot
+            hk = np.int64(h >> np.uint64(1))  # ≥ 0: -1 marks an empty slot
             slot = np.int64(h & np.uint64(width - 1))
             rep = -1
             while table[2 * slot + 1] >= 0:
@@ -463,7 +515,7 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
                 slot = (slot + 1) & (width - 1)
             if rep >= 0:
                 canon[t] = idents[rep]
-                o = k0                                # the key is not kept
+                o = k0  # the key is not kept
             else:
                 table[2 * slot] = hk
                 table[2 * slot + 1] = t
@@ -485,8 +537,20 @@ def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_v
                 out[w] = keys[b]
                 w += 1
         else:
-            w = _body(out, w, norm, starts[e], ends[e], ref_first[e], ref_first[e + 1],
-                      ref_pos, ref_len, ref_val, canon, index)
+            w = _body(
+                out,
+                w,
+                norm,
+                starts[e],
+                ends[e],
+                ref_first[e],
+                ref_first[e + 1],
+                ref_pos,
+                ref_len,
+                ref_val,
+                canon,
+                index,
+            )
         out[w] = _SEMI
         out[w + 1] = 10
         w += 2
@@ -499,15 +563,17 @@ def _compact_data(raw: bytes, begin: int, end: int) -> bytes | None:
     if any(raw.find(c, begin, end) >= 0 for c in _EXOTIC):
         return None
     array = np.frombuffer(raw, np.uint8)[begin:end]
-    status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = \
-        _scan(array, raw.count(b"#", begin, end), _WS, _CLASS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS)
+    status, norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size = _scan(
+        array, raw.count(b"#", begin, end), _WS, _CLASS, _TYPECHAR, _NAME_TABLE, _NAME_LENGTHS
+    )
     if status < 0:
         return None
-    for e in np.flatnonzero(kinds[:count] == 2).tolist():     # complex instances: the 2-D context only
-        body = norm[starts[e]:ends[e]].tobytes()
+    for e in np.flatnonzero(kinds[:count] == 2).tolist():  # complex instances: the 2-D context only
+        body = norm[starts[e] : ends[e]].tobytes()
         kinds[e] = b"PARAMETRIC_REPRESENTATION_CONTEXT" in body and b"GLOBAL_UNCERTAINTY" not in body
-    status, out, length = _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val,
-                                 count, refs, size)
+    status, out, length = _merge(
+        norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size
+    )
     if status < 0:
         return None
     return out[:length].tobytes()

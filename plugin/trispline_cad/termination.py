@@ -54,6 +54,7 @@ def handle_termination(signals: tuple[str, ...] = ("SIGTERM", "SIGHUP")) -> Iter
     """
     global _isolate
     import threading
+
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -61,7 +62,7 @@ def handle_termination(signals: tuple[str, ...] = ("SIGTERM", "SIGHUP")) -> Iter
     hit = []
 
     def handler(signum, frame):
-        if hit:                                  # already unwinding: do not interrupt the cleanup
+        if hit:  # already unwinding: do not interrupt the cleanup
             return
         hit.append(signum)
         raise Terminated(signum)
@@ -75,7 +76,7 @@ def handle_termination(signals: tuple[str, ...] = ("SIGTERM", "SIGHUP")) -> Iter
     try:
         yield
     finally:
-        remove_staged()                          # normally none are left: atomic_output unwinds
+        remove_staged()  # normally none are left: atomic_output unwinds
         _isolate = isolate
         for number, old in previous.items():
             signal.signal(number, old)
@@ -85,8 +86,9 @@ def _die_with_parent() -> None:
     """Linux: have the kernel SIGKILL this (child) process when its parent dies."""
     with contextlib.suppress(Exception):
         import ctypes
+
         libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGKILL)            # PR_SET_PDEATHSIG
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
         if os.getppid() == 1:
             os._exit(1)
 
@@ -110,9 +112,9 @@ def run_isolated(function: Callable[[], None]) -> None:
     sys.stdout.flush()
     sys.stderr.flush()
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)   # "multi-threaded, fork() may deadlock"
+        warnings.simplefilter("ignore", DeprecationWarning)  # "multi-threaded, fork() may deadlock"
         pid = os.fork()
-    if pid == 0:                                 # the child: write, report, never return
+    if pid == 0:  # the child: write, report, never return
         status = 0
         try:
             os.close(read)

@@ -33,9 +33,11 @@ def random_axis(rng: np.random.Generator, cells: int, lo: float, hi: float) -> n
 
 def _smooth(rng):
     f = lambda X, Y: np.sin(2 * X) * np.cos(Y) + 0.3 * X * Y + 1.0
-    d = lambda X, Y: (2 * np.cos(2 * X) * np.cos(Y) + 0.3 * Y,
-                      -np.sin(2 * X) * np.sin(Y) + 0.3 * X,
-                      -2 * np.cos(2 * X) * np.sin(Y) + 0.3)
+    d = lambda X, Y: (
+        2 * np.cos(2 * X) * np.cos(Y) + 0.3 * Y,
+        -np.sin(2 * X) * np.sin(Y) + 0.3 * X,
+        -2 * np.cos(2 * X) * np.sin(Y) + 0.3,
+    )
     return f, d
 
 
@@ -43,12 +45,22 @@ def _cubic(rng):
     c = rng.normal(size=10)
 
     def f(X, Y):
-        return (c[0] + c[1] * X + c[2] * Y + c[3] * X ** 2 + c[4] * X * Y + c[5] * Y ** 2
-                + c[6] * X ** 3 + c[7] * X ** 2 * Y + c[8] * X * Y ** 2 + c[9] * Y ** 3)
+        return (
+            c[0]
+            + c[1] * X
+            + c[2] * Y
+            + c[3] * X**2
+            + c[4] * X * Y
+            + c[5] * Y**2
+            + c[6] * X**3
+            + c[7] * X**2 * Y
+            + c[8] * X * Y**2
+            + c[9] * Y**3
+        )
 
     def d(X, Y):
-        fx = c[1] + 2 * c[3] * X + c[4] * Y + 3 * c[6] * X ** 2 + 2 * c[7] * X * Y + c[8] * Y ** 2
-        fy = c[2] + c[4] * X + 2 * c[5] * Y + c[7] * X ** 2 + 2 * c[8] * X * Y + 3 * c[9] * Y ** 2
+        fx = c[1] + 2 * c[3] * X + c[4] * Y + 3 * c[6] * X**2 + 2 * c[7] * X * Y + c[8] * Y**2
+        fy = c[2] + c[4] * X + 2 * c[5] * Y + c[7] * X**2 + 2 * c[8] * X * Y + 3 * c[9] * Y**2
         fxy = c[4] + 2 * c[7] * X + 2 * c[8] * Y
         return fx, fy, fxy
 
@@ -71,7 +83,7 @@ def build_spline(m: int = 4, n: int = 5, seed: int = 0, kind: str = "smooth") ->
     y = random_axis(rng, n, *Y_RANGE)
     f, d = KINDS[kind](rng)
     spline = TriSpline(x, y, f(x[:, None], y[None, :]), boundary=d)
-    spline.reference = f      # the function interpolated (exact for kind="cubic")
+    spline.reference = f  # the function interpolated (exact for kind="cubic")
     return spline
 
 
@@ -92,7 +104,7 @@ def dome_grid(m=4, n=5, half=10.0, seed=0, top=4.0):
     rng = np.random.default_rng(seed)
     x = np.sort(np.r_[-half, rng.uniform(-half, half, m - 1), half])
     y = np.sort(np.r_[-half, rng.uniform(-half, half, n - 1), half])
-    c = 0.48 * top / half ** 2
+    c = 0.48 * top / half**2
     z = top - c * (x[:, None] ** 2 + y[None, :] ** 2) + 0.05 * c * x[:, None] * y[None, :]
     return x, y, z
 

@@ -81,6 +81,7 @@ def fails(capsys, argv, folder, code=2):
 
 # --------------------------------------------------------------------------- build: outputs
 
+
 def test_build_step_solid(capsys, grid, out):
     rc = main(["build", str(grid), "--output", str(out / "s.step"), "--base", "0"])
     assert rc == 0
@@ -100,8 +101,22 @@ def test_build_brep_shell_without_base(capsys, grid, out):
 
 
 def test_build_bspline_solid_with_preview(capsys, grid, out):
-    rc = main(["build", str(grid), "-o", str(out / "b.stp"), "--base", "1", "--surface", "bspline",
-               "--tolerance", "1e-3", "--preview", str(out / "b.png")])
+    rc = main(
+        [
+            "build",
+            str(grid),
+            "-o",
+            str(out / "b.stp"),
+            "--base",
+            "1",
+            "--surface",
+            "bspline",
+            "--tolerance",
+            "1e-3",
+            "--preview",
+            str(out / "b.png"),
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "B-spline solid" in text and "deviation at the data" in text and "b.png: preview" in text
@@ -134,8 +149,21 @@ def test_build_from_npy_and_csv_with_spacing(capsys, tmp_path, out):
     np.save(tmp_path / "z.npy", z)
     np.savetxt(tmp_path / "z.csv", z, delimiter=",")
     for name in ("z.npy", "z.csv"):
-        rc = main(["build", str(tmp_path / name), "-o", str(out / f"{name}.stl"), "--dx", "0.5",
-                   "--dy", "2", "--base", "0", "-q"])
+        rc = main(
+            [
+                "build",
+                str(tmp_path / name),
+                "-o",
+                str(out / f"{name}.stl"),
+                "--dx",
+                "0.5",
+                "--dy",
+                "2",
+                "--base",
+                "0",
+                "-q",
+            ]
+        )
         assert rc == 0
         mesh = trimesh.load(out / f"{name}.stl", force="mesh")
         np.testing.assert_allclose(mesh.bounds[:, :2], [[0, 0], [3.0, 10.0]], atol=1e-6)
@@ -158,6 +186,7 @@ def test_help_and_exit_codes(capsys):
 
 # --------------------------------------------------------------------------- build: bad input
 
+
 def test_missing_corrupt_and_truncated_input(capsys, tmp_path, grid, out):
     target = ["-o", out / "s.step"]
     assert "no such file" in fails(capsys, ["build", tmp_path / "none.npz", *target], out)
@@ -172,18 +201,21 @@ def test_missing_corrupt_and_truncated_input(capsys, tmp_path, grid, out):
     wrong.write_text("1,2\n3,4\n")
     line = fails(capsys, ["build", wrong, *target], out)
     assert "unknown input extension '.dat'; grids: .npz" in line and "scattered points: .xyz" in line
-    wrong = tmp_path / "grid.txt"                       # .txt holds x, y, z columns
+    wrong = tmp_path / "grid.txt"  # .txt holds x, y, z columns
     wrong.write_text("1,2\n3,4\n")
     assert "line 1 has 2 columns; scattered points need three (x, y, z)" in fails(
-        capsys, ["build", wrong, *target], out)
+        capsys, ["build", wrong, *target], out
+    )
 
 
 def test_wrong_shapes_nan_and_bad_axes(capsys, tmp_path, out):
     x, y, z = grid_data()
     cases = {
         "shape.npz": (dict(x=x, y=y, z=z[:-1]), "`z` must have shape (7, 6), got (6, 6)"),
-        "nan.npz": (dict(x=x, y=y, z=np.where(np.arange(z.size).reshape(z.shape) == 9, np.nan, z)),
-                    "`z` must be finite; z[1, 3] = nan"),
+        "nan.npz": (
+            dict(x=x, y=y, z=np.where(np.arange(z.size).reshape(z.shape) == 9, np.nan, z)),
+            "`z` must be finite; z[1, 3] = nan",
+        ),
         "order.npz": (dict(x=x[[0, 2, 1, 3, 4, 5, 6]], y=y, z=z), "`x` must be strictly increasing; x[2]"),
         "extra.npz": (dict(x=x, y=y, z=z, w=z), "unexpected 'w'"),
         "missing.npz": (dict(x=x, z=z), "missing 'y'"),
@@ -206,16 +238,20 @@ def test_object_arrays_are_never_unpickled(capsys, tmp_path, out):
 def test_csv_errors(capsys, tmp_path, out):
     (tmp_path / "text.csv").write_text("1, 2, 3\n4, five, 6\n")
     assert "line 2, column 2 (y): 'five' is not a number" in fails(
-        capsys, ["build", tmp_path / "text.csv", "-o", out / "s.stl"], out)
-    (tmp_path / "ragged.csv").write_text("1, 2, 3\n4, 5\n")                # three columns: x, y, z points
+        capsys, ["build", tmp_path / "text.csv", "-o", out / "s.stl"], out
+    )
+    (tmp_path / "ragged.csv").write_text("1, 2, 3\n4, 5\n")  # three columns: x, y, z points
     assert "line 2 has 2 fields, the columns chosen need 3" in fails(
-        capsys, ["build", tmp_path / "ragged.csv", "-o", out / "s.stl"], out)
-    (tmp_path / "grid.csv").write_text("1, 2, 3, 4\n4, 5, 6\n")             # four columns: a height grid
+        capsys, ["build", tmp_path / "ragged.csv", "-o", out / "s.stl"], out
+    )
+    (tmp_path / "grid.csv").write_text("1, 2, 3, 4\n4, 5, 6\n")  # four columns: a height grid
     assert "line 2 has 3 values but the first row has 4" in fails(
-        capsys, ["build", tmp_path / "grid.csv", "-o", out / "s.stl"], out)
+        capsys, ["build", tmp_path / "grid.csv", "-o", out / "s.stl"], out
+    )
     (tmp_path / "word.csv").write_text("1, 2, 3, 4\n4, five, 6, 7\n")
     assert "line 2, column 2: 'five' is not a number" in fails(
-        capsys, ["build", tmp_path / "word.csv", "-o", out / "s.stl"], out)
+        capsys, ["build", tmp_path / "word.csv", "-o", out / "s.stl"], out
+    )
 
 
 def test_bad_outputs(capsys, tmp_path, grid, out):
@@ -256,15 +292,20 @@ def test_base_above_the_surface(capsys, grid, out):
 
 def test_inconsistent_options(capsys, grid, out):
     assert "--samples applies to mesh outputs" in fails(
-        capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out)
+        capsys, ["build", grid, "-o", out / "s.step", "--samples", "3"], out
+    )
     assert "--surface applies to B-rep outputs" in fails(
-        capsys, ["build", grid, "-o", out / "s.stl", "--surface", "exact"], out)
+        capsys, ["build", grid, "-o", out / "s.stl", "--surface", "exact"], out
+    )
     assert "--samples must be an integer >= 1, got 0" in fails(
-        capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out)
+        capsys, ["build", grid, "-o", out / "s.stl", "--samples", "0"], out
+    )
     assert "needs method='global'" in fails(
-        capsys, ["build", grid, "-o", out / "s.stl", "--method", "recursion", "--smoothing", "0.5"], out)
+        capsys, ["build", grid, "-o", out / "s.stl", "--method", "recursion", "--smoothing", "0.5"], out
+    )
     assert "must be a number >= 0 or 'auto'" in fails(
-        capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "lots"], out)
+        capsys, ["build", grid, "-o", out / "s.stl", "--smoothing", "lots"], out
+    )
     assert "invalid choice: 'fast'" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--method", "fast"], out)
     assert "must be a positive number" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--dx", "-1"], out)
     assert "do not give dx/dy" in fails(capsys, ["build", grid, "-o", out / "s.stl", "--dx", "2"], out)
@@ -284,18 +325,19 @@ def test_exact_brep_size_limit_is_checked_before_building(capsys, grid, out, mon
 
 def test_mode_auto_is_exact_on_small_grids_and_bspline_beyond_and_says_why(capsys, grid, out, monkeypatch):
     from trispline_cad import cli
+
     assert cli.main(["build", str(grid), "-o", str(out / "a.step"), "--base", "0"]) == 0, capsys.readouterr()
     said = capsys.readouterr()
     text = said.out + said.err
     assert "exact solid" in text and "--surface auto: 60 faces <= 5000" in text and "spline grid 6×5 cells" in text
     brep = importlib.import_module("trispline_cad.brep")
-    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)        # the data grid's part is too big: a compact grid
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 50)  # the data grid's part is too big: a compact grid
     assert cli.main(["build", str(grid), "-o", str(out / "b.step"), "--base", "0", "--tolerance", "0.01"]) == 0
     text = capsys.readouterr().out
     assert "exact solid" in text and "the data grid's 6×5 cells would be 60 exact faces" in text
     cells = [int(v) for v in text.split("spline grid ")[1].split(" cells")[0].split("×")]
     assert 2 * cells[0] * cells[1] <= 50
-    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 10)        # even the compact grid's: B-spline faces
+    monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 10)  # even the compact grid's: B-spline faces
     assert cli.main(["build", str(grid), "-o", str(out / "c.step"), "--base", "0", "--tolerance", "0.01"]) == 0
     text = capsys.readouterr().out
     assert "B-spline solid" in text and "exact faces would be more than 10" in text
@@ -308,6 +350,7 @@ def test_a_failure_after_writing_removes_the_written_files(capsys, grid, out, mo
 
     def broken(*args, **kwargs):
         raise ValueError("no room for pictures")
+
     monkeypatch.setattr(preview, "render", broken)
     line = fails(capsys, ["build", grid, "-o", out / "s.stl", "--preview", out / "s.png"], out)
     assert "no room for pictures" in line
@@ -321,6 +364,7 @@ def test_a_late_failure_keeps_the_users_existing_files(capsys, grid, out, monkey
 
     def broken(*args, **kwargs):
         raise ValueError("no room for pictures")
+
     monkeypatch.setattr(preview, "render", broken)
     fails(capsys, ["build", grid, "-o", out / "keep.stl", "--preview", out / "keep.png"], out)
     assert (out / "keep.stl").read_text() == "OLD"
@@ -332,10 +376,10 @@ def test_unexpected_errors_one_line_or_traceback_with_debug(capsys, grid, out, m
 
     def broken(*args, **kwargs):
         raise RuntimeError("kernel\npanic")
+
     monkeypatch.setattr(mesh, "to_mesh", broken)
     line = fails(capsys, ["build", grid, "-o", out / "s.stl"], out, code=1)
-    assert line == ("trispline: error: unexpected RuntimeError: kernel panic "
-                    "(run with --debug for the traceback)")
+    assert line == ("trispline: error: unexpected RuntimeError: kernel panic (run with --debug for the traceback)")
     with pytest.raises(RuntimeError, match="kernel"):
         main(["build", str(grid), "-o", str(out / "s.stl"), "--debug"])
     assert os.listdir(out) == []
@@ -351,11 +395,12 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
 
         def flush(self):
             pass
+
     monkeypatch.setattr(sys, "stderr", Terminal())
     assert not cli._Progress(3, quiet=False).bar.disable
     assert cli._Progress(3, quiet=True).bar.disable
     monkeypatch.undo()
-    assert cli._Progress(3, quiet=False).bar.disable      # pytest's stderr is no terminal
+    assert cli._Progress(3, quiet=False).bar.disable  # pytest's stderr is no terminal
 
 
 def test_demo_refuses_a_file_as_outdir(capsys, tmp_path):
@@ -365,16 +410,18 @@ def test_demo_refuses_a_file_as_outdir(capsys, tmp_path):
 
 # --------------------------------------------------------------------------- the real console script
 
+
 @pytest.mark.slow
 def test_demo_console_script(tmp_path):
     script = pathlib.Path(sys.executable).with_name("trispline")
     if not script.exists():
         pytest.skip("the trispline console script is not installed next to this Python")
     outdir = tmp_path / "demo"
-    run = subprocess.run([str(script), "demo", "--outdir", str(outdir)], capture_output=True, text=True,
-                         timeout=300, cwd=tmp_path)
+    run = subprocess.run(
+        [str(script), "demo", "--outdir", str(outdir)], capture_output=True, text=True, timeout=300, cwd=tmp_path
+    )
     assert run.returncode == 0, run.stderr
-    assert run.stderr == ""                                  # no progress bar without a terminal
+    assert run.stderr == ""  # no progress bar without a terminal
     for name in ("demo.step", "demo.stl", "demo.png"):
         assert str(outdir / name) in run.stdout
     assert "exact solid, 773 faces" in run.stdout
@@ -390,6 +437,7 @@ def test_demo_console_script(tmp_path):
 def test_method_and_smoothing_are_passed_to_the_core_policy(capsys, grid, out, monkeypatch):
     seen = []
     import trispline_core
+
     policy = trispline_core.fit
 
     def recorder(x, y, z, **options):
@@ -397,12 +445,16 @@ def test_method_and_smoothing_are_passed_to_the_core_policy(capsys, grid, out, m
         result = policy(x, y, z, **options)
         seen.append(result[1])
         return result
-    monkeypatch.setattr(trispline_core, "fit", recorder)      # the CLI imports it when it fits
+
+    monkeypatch.setattr(trispline_core, "fit", recorder)  # the CLI imports it when it fits
     assert main(["build", str(grid), "-o", str(out / "a.stl"), "--method", "global", "--smoothing", "auto", "-q"]) == 0
     assert main(["build", str(grid), "-o", str(out / "b.stl"), "--method", "global", "--smoothing", "0.25", "-q"]) == 0
     assert main(["preview", str(grid), "-o", str(out / "c.png"), "-q"]) == 0
-    assert seen[0::2] == [{"method": "global", "smoothing": "auto"}, {"method": "global", "smoothing": 0.25},
-                          {"method": "auto", "smoothing": None}]
+    assert seen[0::2] == [
+        {"method": "global", "smoothing": "auto"},
+        {"method": "global", "smoothing": 0.25},
+        {"method": "auto", "smoothing": None},
+    ]
     assert seen[1].smoothing_by == "gcv" and seen[3].smoothing == 0.25
     # preview's default --method auto: the recursion, then (it overshoots on this coarse grid) smoothing
     assert seen[5].method == "smoothing" and "recursion overshot" in seen[5].fallback
@@ -415,23 +467,37 @@ def test_build_step_without_pcurves_is_smaller_and_valid(capsys, grid, out):
     shape = read_step(out / "without.step")
     assert is_valid(shape)
     assert "--no-pcurves applies to STEP outputs" in fails(
-        capsys, ["build", grid, "-o", out / "a.stl", "--no-pcurves"], out)
+        capsys, ["build", grid, "-o", out / "a.stl", "--no-pcurves"], out
+    )
 
 
-@pytest.mark.parametrize("argv, value", [(["--base", "-1e-3"], -1e-3), (["--base", "-5"], -5.0),
-                                         (["--base=-1e-3"], -1e-3), (["--base", "-1E+2"], -100.0),
-                                         (["--base", "-.5e1"], -5.0), (["--bas", "-2e-1"], -0.2)])
+@pytest.mark.parametrize(
+    "argv, value",
+    [
+        (["--base", "-1e-3"], -1e-3),
+        (["--base", "-5"], -5.0),
+        (["--base=-1e-3"], -1e-3),
+        (["--base", "-1E+2"], -100.0),
+        (["--base", "-.5e1"], -5.0),
+        (["--bas", "-2e-1"], -0.2),
+    ],
+)
 def test_negative_numbers_with_exponents_are_option_values(argv, value):
     args = cli.build_parser().parse_args(["build", "g.npz", "-o", "a.stl", *argv])
     assert args.base == value
 
 
-@pytest.mark.parametrize("option, message", [("--tolerance", "must be a number > 0 (units of z) or a percentage"),
-                                             ("--dx", "must be a positive number"),
-                                             ("--dy", "must be a positive number"),
-                                             ("--smoothing", "must be a number >= 0"),
-                                             ("--samples", "invalid int value"),
-                                             ("--base", "must be finite")])
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        ("--tolerance", "must be a number > 0 (units of z) or a percentage"),
+        ("--dx", "must be a positive number"),
+        ("--dy", "must be a positive number"),
+        ("--smoothing", "must be a number >= 0"),
+        ("--samples", "invalid int value"),
+        ("--base", "must be finite"),
+    ],
+)
 def test_negative_numbers_reach_every_numeric_options_own_check(capsys, out, option, message):
     value = "-inf" if option == "--base" else "-1e-3"
     line = fails(capsys, ["build", "g.npz", "-o", out / "a.stl", option, value], out)
@@ -439,8 +505,16 @@ def test_negative_numbers_reach_every_numeric_options_own_check(capsys, out, opt
 
 
 def test_every_numeric_option_is_listed_for_negative_numbers():
-    numeric = {cli._positive, cli._finite, cli._smoothing, cli._nonzero, cli._tolerance, cli._finite_nonneg,
-               cli._bbox, int}
+    numeric = {
+        cli._positive,
+        cli._finite,
+        cli._smoothing,
+        cli._nonzero,
+        cli._tolerance,
+        cli._finite_nonneg,
+        cli._bbox,
+        int,
+    }
     parser = cli.build_parser()
     found = set()
     for sub in parser._subparsers._group_actions[0].choices.values():
@@ -461,6 +535,7 @@ def test_a_base_too_far_for_finite_geometry_is_refused(capsys, grid, out, name):
 
 def test_a_base_too_far_is_refused_by_the_brep_api(small_spline):
     from trispline_cad.brep import make_solid
+
     with pytest.raises(ValueError, match=r"`base` = -1e\+300 is beyond ±1e\+100"):
         make_solid(small_spline, -1e300)
 
@@ -469,6 +544,7 @@ def test_the_clis_copies_of_core_constants_agree():
     from trispline_cad import brep, cli
 
     import trispline_core
+
     assert cli._FIT_METHODS == tuple(trispline_core.FIT_METHODS)
     assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
     assert cli._SURFACES == tuple(brep.SURFACES)
@@ -478,13 +554,16 @@ def test_the_clis_copies_of_core_constants_agree():
 def test_help_and_argument_errors_import_neither_numba_nor_occ():
     import subprocess
     import sys
-    code = ("import sys\nfrom trispline_cad.cli import main\n"
-            "for argv in (['--help'], ['build', 'missing.npz', '-o', 'x.stl', '--base', 'abc'],\n"
-            "             ['build', 'missing.tif', '-o', 'x.obj'], ['build', 'a.png', '-o', 'x.stl', '--size', 'x']):\n"
-            "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
-            "heavy = sorted(m for m in ('numba', 'OCP', 'cadquery', 'trimesh', 'trispline_core', 'tifffile', 'PIL')\n"
-            "               if m in sys.modules)\n"
-            "print('HEAVY', heavy)\n")
+
+    code = (
+        "import sys\nfrom trispline_cad.cli import main\n"
+        "for argv in (['--help'], ['build', 'missing.npz', '-o', 'x.stl', '--base', 'abc'],\n"
+        "             ['build', 'missing.tif', '-o', 'x.obj'], ['build', 'a.png', '-o', 'x.stl', '--size', 'x']):\n"
+        "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
+        "heavy = sorted(m for m in ('numba', 'OCP', 'cadquery', 'trimesh', 'trispline_core', 'tifffile', 'PIL')\n"
+        "               if m in sys.modules)\n"
+        "print('HEAVY', heavy)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert "HEAVY []" in out.stdout, out.stdout + out.stderr
 
@@ -492,12 +571,14 @@ def test_help_and_argument_errors_import_neither_numba_nor_occ():
 def test_importing_the_package_before_cadquery_still_registers_the_workplane_method():
     import subprocess
     import sys
+
     code = "import trispline_cad\nimport cadquery as cq\nprint(hasattr(cq.Workplane, 'trispline'))\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == "True", out.stderr
 
 
 # --------------------------------------------------------------------------- rasters and OBJ
+
 
 def test_build_obj_solid(capsys, grid, out):
     assert main(["build", str(grid), "-o", str(out / "part.obj"), "--base", "0"]) == 0
@@ -514,6 +595,7 @@ def _geotiff(path, rows, nodata=None):
     if nodata is not None:
         tags.append((42113, "s", 0, nodata, True))
     import tifffile
+
     tifffile.imwrite(path, np.asarray(rows, dtype=np.float32), extratags=tags)
     return path
 
@@ -521,12 +603,12 @@ def _geotiff(path, rows, nodata=None):
 def test_build_geotiff_comes_out_north_up(capsys, tmp_path, out):
     xc = 500 + 2.0 * (np.arange(6) + 0.5)
     yc = 800 - 3.0 * (np.arange(5) + 0.5)
-    rows = xc[None, :] + 10 * yc[:, None] - 8000         # z = x + 10 y - 8000: north is higher
+    rows = xc[None, :] + 10 * yc[:, None] - 8000  # z = x + 10 y - 8000: north is higher
     dem = _geotiff(tmp_path / "dem.tif", rows)
     assert main(["build", str(dem), "-o", str(out / "dem.stl"), "--method", "recursion", "-q"]) == 0
     mesh = trimesh.load(out / "dem.stl", force="mesh")
     np.testing.assert_allclose(mesh.bounds[:, :2], [[501, 786.5], [511, 798.5]], rtol=1e-6)
-    v = mesh.vertices                                     # a plane is reproduced: z = x + 10 y - 8000
+    v = mesh.vertices  # a plane is reproduced: z = x + 10 y - 8000
     np.testing.assert_allclose(v[:, 2], v[:, 0] + 10 * v[:, 1] - 8000, atol=1e-3)
     assert main(["build", str(dem), "-o", str(out / "flip.stl"), "--flip-y", "--method", "recursion", "-q"]) == 0
     v = trimesh.load(out / "flip.stl", force="mesh").vertices
@@ -549,17 +631,30 @@ def test_build_asc_with_voids_fills_them_and_interpolation_is_refused(capsys, tm
     bad = tmp_path / "bad.asc"
     bad.write_text("ncols 6\nnrows five\n")
     assert "bad.asc': line 2: header field 'nrows' needs one number, got 'five'" in fails(
-        capsys, ["build", bad, "-o", out / "b.stl"], out)
+        capsys, ["build", bad, "-o", out / "b.stl"], out
+    )
 
 
 def test_build_png_heightmap_with_size_and_z_scale(capsys, tmp_path, out):
     from PIL import Image
+
     picture = np.zeros((3, 5), dtype=np.uint16)
-    picture[0, -1] = 65535                                # the top right corner is white
+    picture[0, -1] = 65535  # the top right corner is white
     Image.fromarray(picture).save(tmp_path / "h.png")
     for flip, corner in ((False, [40.0, 20.0]), (True, [40.0, 0.0])):
-        argv = ["build", str(tmp_path / "h.png"), "-o", str(out / "h.obj"), "--size", "40x20", "--z-scale", "3",
-                "--method", "recursion", "-q"] + (["--flip-y"] if flip else [])
+        argv = [
+            "build",
+            str(tmp_path / "h.png"),
+            "-o",
+            str(out / "h.obj"),
+            "--size",
+            "40x20",
+            "--z-scale",
+            "3",
+            "--method",
+            "recursion",
+            "-q",
+        ] + (["--flip-y"] if flip else [])
         assert main(argv) == 0
         mesh = trimesh.load(out / "h.obj", force="mesh", process=False)
         np.testing.assert_allclose(mesh.bounds[:, :2], [[0, 0], [40, 20]])
@@ -569,6 +664,7 @@ def test_build_png_heightmap_with_size_and_z_scale(capsys, tmp_path, out):
 
 def test_colour_notes_are_printed_unless_quiet(capsys, tmp_path, out):
     from PIL import Image
+
     rgb = np.zeros((3, 4, 3), dtype=np.uint8)
     rgb[1, 1] = (200, 10, 10)
     Image.fromarray(rgb).save(tmp_path / "c.png")
@@ -583,19 +679,25 @@ def test_raster_option_and_input_errors(capsys, tmp_path, out):
     rows = np.arange(12.0).reshape(3, 4)
     dem = _geotiff(tmp_path / "dem.tif", rows)
     assert "dem.tif': a GeoTIFF carries its own x, y and heights; do not give z_scale" in fails(
-        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "2"], out)
+        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "2"], out
+    )
     assert "must be WIDTH or WIDTHxHEIGHT" in fails(capsys, ["build", dem, "-o", out / "a.stl", "--size", "4x-1"], out)
     assert "must be a nonzero finite number, got '0'" in fails(
-        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "0"], out)
-    for name, data in (("junk.tif", b"II*\x00junk"), ("junk.png", b"\x89PNG\r\n\x1a\n" + bytes(30)),
-                       ("junk.asc", b"\xff\xfe")):
+        capsys, ["build", dem, "-o", out / "a.stl", "--z-scale", "0"], out
+    )
+    for name, data in (
+        ("junk.tif", b"II*\x00junk"),
+        ("junk.png", b"\x89PNG\r\n\x1a\n" + bytes(30)),
+        ("junk.asc", b"\xff\xfe"),
+    ):
         (tmp_path / name).write_bytes(data)
         line = fails(capsys, ["build", tmp_path / name, "-o", out / "a.stl"], out)
         assert name in line
 
 
-@pytest.mark.parametrize("text, value", [("100", 100.0), ("100x60", (100.0, 60.0)), ("2.5X1e1", (2.5, 10.0)),
-                                         ("100 × 60", (100.0, 60.0))])
+@pytest.mark.parametrize(
+    "text, value", [("100", 100.0), ("100x60", (100.0, 60.0)), ("2.5X1e1", (2.5, 10.0)), ("100 × 60", (100.0, 60.0))]
+)
 def test_size_option(text, value):
     assert cli.build_parser().parse_args(["build", "a.png", "-o", "a.stl", "--size", text]).size == value
 
@@ -625,6 +727,7 @@ def _tube_points(tmp_path, closed=True):
 def test_build_points_writes_the_exact_surface_through_them(tmp_path, capsys):
     from OCP.BRepCheck import BRepCheck_Analyzer
     from trispline_cad import cli, read_step
+
     path, P = _tube_points(tmp_path)
     out = tmp_path / "tube.step"
     assert cli.main(["build", str(path), "-o", str(out), "--periodic", "v"]) == 0
@@ -646,35 +749,41 @@ def test_build_points_on_an_uneven_closed_grid_fits_and_says_how_far_it_is(tmp_p
     item 4): the summary names the least-squares fit's largest deviation, the warning the way to an
     interpolant, and following it (--parameters uniform) interpolates."""
     from trispline_cad import cli
+
     rng = np.random.default_rng(0)
     t = np.linspace(0, 2 * np.pi, 21)
     t[1:-1] += 0.05 * (2 * np.pi / 20) * rng.uniform(-1, 1, 19)
     h = np.linspace(0, 60, 21)
     r = 10 + 15 * np.sin(np.pi * h / 60) ** 2
-    P = np.stack([r[None, :] * np.cos(t[:, None]), r[None, :] * np.sin(t[:, None]),
-                  np.broadcast_to(h, (21, 21))], -1)
+    P = np.stack([r[None, :] * np.cos(t[:, None]), r[None, :] * np.sin(t[:, None]), np.broadcast_to(h, (21, 21))], -1)
     P[-1] = P[0]
     path = tmp_path / "bottle.npz"
     np.savez(path, points=P)
     assert cli.main(["build", str(path), "-o", str(tmp_path / "b.step"), "--periodic", "u"]) == 0
     said = capsys.readouterr()
-    deviation = float(re.search(r"least squares in the C¹ space .*largest deviation ([0-9.e+-]+) at the points",
-                                said.out).group(1))
+    deviation = float(
+        re.search(r"least squares in the C¹ space .*largest deviation ([0-9.e+-]+) at the points", said.out).group(1)
+    )
     assert 0 < deviation < 1e-2
     assert "warning: the closed grid has no exact C¹ interpolant" in said.err and "--parameters uniform" in said.err
-    assert cli.main(["build", str(path), "-o", str(tmp_path / "u.step"), "--periodic", "u",
-                     "--parameters", "uniform"]) == 0
+    assert (
+        cli.main(["build", str(path), "-o", str(tmp_path / "u.step"), "--periodic", "u", "--parameters", "uniform"])
+        == 0
+    )
     said = capsys.readouterr()
     assert "uniform parameters, interpolating" in said.out and "warning" not in said.err
 
 
 def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
     from trispline_cad import cli
+
     path, _ = _tube_points(tmp_path, closed=False)
     out = tmp_path / "t.step"
-    for extra, message in ((["--base", "0"], "--base does not apply to a grid of 3-D points"),
-                           (["--surface", "bspline"], "--surface bspline does not apply"),
-                           (["--periodic", "v"], "periodic along v needs the last node column to repeat the first")):
+    for extra, message in (
+        (["--base", "0"], "--base does not apply to a grid of 3-D points"),
+        (["--surface", "bspline"], "--surface bspline does not apply"),
+        (["--periodic", "v"], "periodic along v needs the last node column to repeat the first"),
+    ):
         assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2
         assert message in capsys.readouterr().err
         assert not out.exists()
@@ -691,6 +800,7 @@ def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
 def test_step_writing_is_quiet(tmp_path, capfd):
     """OCC's translator statistics must not reach the user's terminal."""
     from trispline_cad import cli
+
     path, _ = _tube_points(tmp_path)
     assert cli.main(["build", str(path), "-o", str(tmp_path / "q.step"), "--periodic", "v", "-q"]) == 0
     out, err = capfd.readouterr()
@@ -700,16 +810,20 @@ def test_step_writing_is_quiet(tmp_path, capfd):
 def test_preview_shows_the_part_that_was_written(tmp_path, capsys, monkeypatch, grid, out):
     from OCP.TopoDS import TopoDS_Shape
     from trispline_cad import cli
+
     preview = importlib.import_module("trispline_cad.preview")
     drawn = []
     real = preview.render
     monkeypatch.setattr(preview, "render", lambda obj, path, **kw: (drawn.append(obj), real(obj, path, **kw))[1])
-    assert cli.main(["build", str(grid), "-o", str(out / "p.step"), "--base", "0",
-                     "--preview", str(out / "p.png")]) == 0
+    assert (
+        cli.main(["build", str(grid), "-o", str(out / "p.step"), "--base", "0", "--preview", str(out / "p.png")]) == 0
+    )
     assert isinstance(drawn[-1], TopoDS_Shape) and (out / "p.png").stat().st_size > 0
     path, _ = _tube_points(tmp_path)
-    assert cli.main(["build", str(path), "-o", str(out / "t.step"), "--periodic", "v",
-                     "--preview", str(out / "t.png")]) == 0
+    assert (
+        cli.main(["build", str(path), "-o", str(out / "t.step"), "--periodic", "v", "--preview", str(out / "t.png")])
+        == 0
+    )
     assert isinstance(drawn[-1], TopoDS_Shape) and "t.png: preview" in capsys.readouterr().out
 
 
@@ -717,4 +831,4 @@ def test_the_old_mode_flag_is_refused_with_its_new_name(capsys, grid, out):
     line = fails(capsys, ["build", grid, "-o", out / "s.step", "--mode", "bspline"], out)
     assert "--mode is now --surface (auto, exact or bspline): use --surface bspline" in line
     assert main(["build", "--help"]) == 0
-    assert "--surface" in capsys.readouterr().out.replace("--mode", "")      # the help shows only the new name
+    assert "--surface" in capsys.readouterr().out.replace("--mode", "")  # the help shows only the new name

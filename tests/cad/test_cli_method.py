@@ -22,10 +22,12 @@ PARAMETERS = ("z", "sx", "sy", "sxy")
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def _grid(tmp_path, name, noise=0.0, n=41):
@@ -49,6 +51,7 @@ def fits(monkeypatch):
         plan = plan_grid_part(*args, **kwargs)
         seen.append((plan.spline, plan.report))
         return plan
+
     monkeypatch.setattr(parts, "plan_grid_part", spy)
     return seen
 
@@ -77,7 +80,7 @@ def test_the_default_is_auto_and_help_says_so(capsys):
 def test_default_on_smooth_data_is_the_recursion_bit_for_bit(capsys, tmp_path, fits):
     path, (x, y, z) = _grid(tmp_path, "smooth")
     line = _summary(capsys, ["build", path, "-o", tmp_path / "s.stl"])
-    (spline, report), = fits
+    ((spline, report),) = fits
     with warnings.catch_warnings():
         warnings.simplefilter("error", RecursionRingingWarning)
         paper = TriSpline(x, y, z)
@@ -93,12 +96,12 @@ def test_default_on_noisy_data_smooths_and_stays_in_range(capsys, tmp_path, fits
     path, (x, y, z) = _grid(tmp_path, "noisy", noise=0.01)
     with pytest.warns(RecursionRingingWarning):
         ringing = TriSpline(x, y, z).overshoot()
-    assert ringing > RINGING_THRESHOLD                 # the recursion rings on these data
+    assert ringing > RINGING_THRESHOLD  # the recursion rings on these data
     line = _summary(capsys, ["build", path, "-o", tmp_path / "n.stl"])
-    (spline, report), = fits
+    ((spline, report),) = fits
     assert report.method == "smoothing" and report.smoothing_by == "gcv" and report.smoothing > 0
     assert spline.overshoot(data=z) <= 0.02
-    np.testing.assert_allclose(report.residuals + spline.z, z, rtol=0, atol=1e-12)   # fitted to the data as read
+    np.testing.assert_allclose(report.residuals + spline.z, z, rtol=0, atol=1e-12)  # fitted to the data as read
     assert "method smoothing" in line and f"the recursion overshot the data range by {ringing:.1%}" in line
     assert f"smoothing λ = {report.smoothing:.3g}" in line
     assert _overshoot_percent(line) <= 2.0
@@ -118,7 +121,7 @@ def test_method_recursion_is_kept_on_noisy_data_and_warns_in_one_line(capsys, tm
     path, (x, y, z) = _grid(tmp_path, "noisy", noise=0.01)
     assert main(["build", str(path), "-o", str(tmp_path / "r.stl"), "--method", "recursion"]) == 0
     captured = capsys.readouterr()
-    (spline, _), = fits
+    ((spline, _),) = fits
     with pytest.warns(RecursionRingingWarning):
         paper = TriSpline(x, y, z)
     for name in PARAMETERS:
@@ -139,7 +142,7 @@ def test_method_global_and_smoothing_as_before(capsys, tmp_path, fits):
     assert "method global" in line and "λ" not in line and "recursion overshot" not in line
     line = _summary(capsys, ["build", path, "-o", tmp_path / "a.stl", "--method", "global", "--smoothing", "auto"])
     assert fits[-1][1].smoothing > 0 and "smoothing λ = " in line and "(GCV)" in line
-    line = _summary(capsys, ["build", path, "-o", tmp_path / "b.stl", "--smoothing", "auto"])     # implies global
+    line = _summary(capsys, ["build", path, "-o", tmp_path / "b.stl", "--smoothing", "auto"])  # implies global
     assert fits[-1][1].method == "smoothing" and fits[-1][1].smoothing > 0 and "recursion overshot" not in line
 
 
@@ -166,7 +169,7 @@ def _example_grids():
     gallery = _example("gallery")
     x, y = np.linspace(0.0, 3.0, 25), np.linspace(0.0, 2.0, 17)
     yield "gallery", (x, y, gallery.terrain(x[:, None], y[None, :]))
-    x, y = np.linspace(0.0, 2.0, 21), np.linspace(0.0, 1.0, 11)        # quickstart.py
+    x, y = np.linspace(0.0, 2.0, 21), np.linspace(0.0, 1.0, 11)  # quickstart.py
     yield "quickstart", (x, y, np.sin(np.pi * x[:, None]) * np.cos(np.pi * y[None, :]))
 
 

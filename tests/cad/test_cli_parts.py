@@ -13,6 +13,7 @@ from trispline_cad.files import is_valid
 
 def _dem(tmp_path, step: int = 1):
     from matplotlib import cbook
+
     d = cbook.get_sample_data("jacksboro_fault_dem.npz")
     z = d["elevation"].astype(float)[::step, ::step]
     x, y = np.arange(z.shape[0]) * 92.6 * step, np.arange(z.shape[1]) * 74.4 * step
@@ -48,8 +49,9 @@ def test_the_default_command_on_a_real_dem_writes_a_valid_compact_solid(capsys, 
 
 def test_an_exact_dem_solid_within_a_tolerance(capsys, tmp_path):
     path, (x, y, z) = _dem(tmp_path, 2)
-    line = _run(capsys, ["build", path, "-o", tmp_path / "e.step", "--base", "0", "--surface", "exact",
-                         "--tolerance", "2%"])
+    line = _run(
+        capsys, ["build", path, "-o", tmp_path / "e.step", "--base", "0", "--surface", "exact", "--tolerance", "2%"]
+    )
     assert line.split(": ", 1)[1].startswith("exact solid")
     m, n = (int(v) for v in re.search(r"spline grid (\d+)×(\d+) cells", line).groups())
     assert 2 * m * n <= 20_000
@@ -99,11 +101,11 @@ def test_las_points_ground_class_by_default(capsys, tmp_path):
     las = laspy.LasData(header)
     las.x, las.y, las.z = x, y, z
     cls = np.full(x.size, 2, dtype=np.uint8)
-    cls[::5] = 5                                        # vegetation, 100 m up: left out by the class filter
+    cls[::5] = 5  # vegetation, 100 m up: left out by the class filter
     las.z = np.where(cls == 5, z + 100.0, z)
     las.classification = cls
     path = tmp_path / "cloud.las"
     las.write(path)
     line = _run(capsys, ["build", path, "-o", tmp_path / "c.stl", "--base", "0"])
     assert "mesh" in line
-    assert _number(line, r"deviation at the data RMS ([0-9.e+-]+)") < 1.0          # the vegetation is not in it
+    assert _number(line, r"deviation at the data RMS ([0-9.e+-]+)") < 1.0  # the vegetation is not in it

@@ -42,8 +42,7 @@ def count(shape, kind) -> int:
 @pytest.fixture(scope="module")
 def part():
     """A cadquery solid with planar and cylindrical (fillet, hole) faces."""
-    return (cq.Workplane().box(10, 6, 4).edges("|Z").fillet(1.5)
-            .faces(">Z").workplane().hole(2.0).val())
+    return cq.Workplane().box(10, 6, 4).edges("|Z").fillet(1.5).faces(">Z").workplane().hole(2.0).val()
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +63,7 @@ def files(folder) -> list[str]:
 
 
 # --------------------------------------------------------------------------- STEP
+
 
 @pytest.mark.parametrize("name", ["part.step", "part.stp", "PART.STEP"])
 def test_step_round_trip_is_one_valid_solid_of_the_same_volume(tmp_path, part, name):
@@ -101,6 +101,7 @@ def test_wrappers_and_workplanes_are_accepted(tmp_path, part):
 
 # --------------------------------------------------------------------------- BREP
 
+
 def test_brep_round_trip_is_exact(tmp_path, part):
     back = read_brep(export(part, tmp_path / "part.brep"))
     assert is_valid(back)
@@ -115,12 +116,12 @@ def test_brep_round_trip_is_exact(tmp_path, part):
 def test_brep_of_binary_fractions_is_bit_exact(tmp_path):
     box = cq.Workplane().box(1.5, 2.25, 0.75).val()
     back = read_brep(export(box, tmp_path / "b.brep"))
-    assert sorted(v.toTuple() for v in cq.Shape.cast(back).Vertices()) == \
-        sorted(v.toTuple() for v in box.Vertices())
+    assert sorted(v.toTuple() for v in cq.Shape.cast(back).Vertices()) == sorted(v.toTuple() for v in box.Vertices())
     assert volume(back) == volume(box.wrapped)
 
 
 # --------------------------------------------------------------------------- meshes
+
 
 @pytest.mark.parametrize("ext", ["stl", "ply", "glb"])
 def test_mesh_formats_reload_with_the_same_vertices_and_volume(tmp_path, solid_mesh, ext):
@@ -128,7 +129,7 @@ def test_mesh_formats_reload_with_the_same_vertices_and_volume(tmp_path, solid_m
     back = trimesh.load(out, force="mesh")
     assert len(back.vertices) == len(solid_mesh.vertices)
     assert len(back.faces) == len(solid_mesh.faces)
-    rel = 1e-6                                   # trimesh writes float32 coordinates
+    rel = 1e-6  # trimesh writes float32 coordinates
     assert back.volume == pytest.approx(solid_mesh.volume, rel=rel)
     assert back.is_watertight
 
@@ -140,8 +141,7 @@ def read_3mf(path):
         root = ET.fromstring(archive.read("3D/3dmodel.model"))
     ns = {"m": "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"}
     vertices = np.array([[float(v.get(k)) for k in "xyz"] for v in root.iterfind(".//m:vertex", ns)])
-    triangles = np.array([[int(t.get(k)) for k in ("v1", "v2", "v3")]
-                          for t in root.iterfind(".//m:triangle", ns)])
+    triangles = np.array([[int(t.get(k)) for k in ("v1", "v2", "v3")] for t in root.iterfind(".//m:triangle", ns)])
     assert root.find("m:build/m:item", ns).get("objectid") == "1"
     return vertices, triangles
 
@@ -149,7 +149,7 @@ def read_3mf(path):
 def test_3mf_is_exact_and_reloads(tmp_path, solid_mesh):
     out = export(solid_mesh, tmp_path / "m.3mf")
     vertices, triangles = read_3mf(out)
-    np.testing.assert_array_equal(vertices, solid_mesh.vertices)      # repr() round trip
+    np.testing.assert_array_equal(vertices, solid_mesh.vertices)  # repr() round trip
     np.testing.assert_array_equal(triangles, solid_mesh.faces)
     pytest.importorskip("lxml")
     pytest.importorskip("networkx")
@@ -178,9 +178,9 @@ def read_obj(path):
 def test_obj_is_exact_with_the_exact_normals_and_reloads(tmp_path, solid_mesh):
     out = export(solid_mesh, tmp_path / "m.obj")
     vertices, normals, triangles, normal_index = read_obj(out)
-    np.testing.assert_array_equal(vertices, solid_mesh.vertices)      # repr() round trip
+    np.testing.assert_array_equal(vertices, solid_mesh.vertices)  # repr() round trip
     np.testing.assert_array_equal(normals, solid_mesh.vertex_normals)  # to_mesh's exact normals
-    np.testing.assert_array_equal(triangles, solid_mesh.faces)        # 1-based in the file
+    np.testing.assert_array_equal(triangles, solid_mesh.faces)  # 1-based in the file
     np.testing.assert_array_equal(normal_index, solid_mesh.faces)
     back = trimesh.load(out, force="mesh", process=False)
     assert len(back.faces) == len(solid_mesh.faces)
@@ -191,8 +191,13 @@ def test_obj_is_exact_with_the_exact_normals_and_reloads(tmp_path, solid_mesh):
 @pytest.mark.parametrize("ext", ["stl", "3mf", "obj"])
 def test_occ_shapes_are_meshed_watertight(tmp_path, part, ext):
     out = export(part, tmp_path / f"p.{ext}", deflection=0.01)
-    back = (trimesh.load(out, force="mesh") if ext == "stl" else trimesh.Trimesh(*read_3mf(out)) if ext == "3mf"
-            else trimesh.Trimesh(read_obj(out)[0], read_obj(out)[2]))
+    back = (
+        trimesh.load(out, force="mesh")
+        if ext == "stl"
+        else trimesh.Trimesh(*read_3mf(out))
+        if ext == "3mf"
+        else trimesh.Trimesh(read_obj(out)[0], read_obj(out)[2])
+    )
     back.merge_vertices()
     assert back.is_watertight
     assert back.volume == pytest.approx(volume(part.wrapped), rel=1e-2)
@@ -208,10 +213,12 @@ def test_shape_to_mesh_gets_finer_with_the_deflection(part):
 
 # --------------------------------------------------------------------------- atomic writes
 
+
 def test_a_failing_writer_leaves_nothing_behind(tmp_path, solid_mesh, monkeypatch):
     def broken(mesh, tmp):
         tmp.write_bytes(b"partial")
         raise OSError("disk full")
+
     monkeypatch.setitem(WRITERS, ".stl", Writer("mesh", broken, "a writer that fails"))
     with pytest.raises(OSError, match="disk full"):
         export(solid_mesh, tmp_path / "m.stl")
@@ -233,9 +240,13 @@ def test_written_files_get_ordinary_permissions(tmp_path, part):
 
 # --------------------------------------------------------------------------- validation
 
+
 def test_unknown_extension_lists_the_allowed_ones(tmp_path, part):
-    with pytest.raises(ValueError, match=r"unknown output extension '\.iges'.*choose one of \.step, \.stp, "
-                                         r"\.brep, \.stl, \.ply, \.glb, \.3mf, \.obj"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown output extension '\.iges'.*choose one of \.step, \.stp, "
+        r"\.brep, \.stl, \.ply, \.glb, \.3mf, \.obj",
+    ):
         export(part, tmp_path / "p.iges")
     with pytest.raises(ValueError, match="unknown output extension ''"):
         export(part, tmp_path / "noext")
@@ -330,10 +341,11 @@ def test_stl_is_byte_for_byte_trimesh_s_encoding(tmp_path):
     """The streamed writer must write what trimesh's encoder writes (degenerate triangles included)."""
     import trimesh
     from trispline_cad import export
+
     rng = np.random.default_rng(0)
     v = rng.standard_normal((300, 3))
     f = rng.integers(0, 300, (1000, 3))
-    f[:5, 1] = f[:5, 0]                                  # degenerate: a zero normal
+    f[:5, 1] = f[:5, 0]  # degenerate: a zero normal
     mesh = trimesh.Trimesh(v, f, process=False)
     path = export(mesh, tmp_path / "m.stl")
     assert path.read_bytes() == trimesh.Trimesh(v, f, process=False).export(file_type="stl")

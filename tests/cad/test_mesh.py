@@ -29,9 +29,11 @@ def random_spline(seed, m=7, n=5):
     x = uneven_axis(rng, m, rng.uniform(1.0, 3.0)) + rng.uniform(-2, 2)
     y = uneven_axis(rng, n, rng.uniform(1.0, 3.0)) + rng.uniform(-2, 2)
     a, b = rng.uniform(0.5, 1.5, 2)
-    exact = lambda X, Y: (a * np.cos(a * X) * np.cos(b * Y) + 0.2 * Y,
-                          -b * np.sin(a * X) * np.sin(b * Y) + 0.2 * X,
-                          -a * b * np.cos(a * X) * np.sin(b * Y) + 0.2)
+    exact = lambda X, Y: (
+        a * np.cos(a * X) * np.cos(b * Y) + 0.2 * Y,
+        -b * np.sin(a * X) * np.sin(b * Y) + 0.2 * X,
+        -a * b * np.cos(a * X) * np.sin(b * Y) + 0.2,
+    )
     return TriSpline(x, y, smooth(x[:, None], y[None, :], a, b), boundary=exact)
 
 
@@ -46,8 +48,8 @@ def test_vertices_shared_and_sampled_from_the_patches(samples):
     surface = to_mesh(s, samples=samples)
     rows, cols = m * samples + 1, n * samples + 1
     assert surface.vertices.shape == (rows * cols, 3)
-    assert surface.faces.shape == (2 * m * n * samples ** 2, 3)
-    assert len(np.unique(surface.vertices[:, :2], axis=0)) == rows * cols     # no duplicates
+    assert surface.faces.shape == (2 * m * n * samples**2, 3)
+    assert len(np.unique(surface.vertices[:, :2], axis=0)) == rows * cols  # no duplicates
     assert np.all(np.bincount(surface.faces.ravel(), minlength=rows * cols) > 0)
     xs, ys = refined_axis(s.x, samples), refined_axis(s.y, samples)
     grid = surface.vertices.reshape(rows, cols, 3)
@@ -73,15 +75,15 @@ def test_vertex_normals_are_the_exact_unit_normals():
 def test_triangles_follow_the_cell_diagonals(seed):
     s = random_spline(seed)
     surface = to_mesh(s, samples=3)
-    corners = surface.vertices[surface.faces]                   # (F, 3, 3)
+    corners = surface.vertices[surface.faces]  # (F, 3, 3)
     centre = corners.mean(axis=1)
     i, j = cell_of(s.x, centre[:, 0]), cell_of(s.y, centre[:, 1])
     u = (corners[..., 0] - s.x[i, None]) / np.diff(s.x)[i, None]
     v = (corners[..., 1] - s.y[j, None]) / np.diff(s.y)[j, None]
-    assert np.all((u > -1e-9) & (u < 1 + 1e-9) & (v > -1e-9) & (v < 1 + 1e-9))   # inside one cell
-    above = np.all(v >= u - 1e-9, axis=1)          # triangle I
-    below = np.all(u >= v - 1e-9, axis=1)          # triangle II
-    assert np.all(above ^ below)                   # each face in exactly one triangle
+    assert np.all((u > -1e-9) & (u < 1 + 1e-9) & (v > -1e-9) & (v < 1 + 1e-9))  # inside one cell
+    above = np.all(v >= u - 1e-9, axis=1)  # triangle I
+    below = np.all(u >= v - 1e-9, axis=1)  # triangle II
+    assert np.all(above ^ below)  # each face in exactly one triangle
     assert above.sum() == below.sum() == len(surface.faces) // 2
     assert np.all(surface.face_normals[:, 2] > 0)  # counter-clockwise seen from above
 
@@ -127,7 +129,7 @@ def test_volume_error_falls_like_samples_squared():
     errors = [abs(to_mesh(s, base=base, samples=k).volume - exact) for k in (2, 4, 8)]
     assert errors[0] > 0
     for coarse, fine in zip(errors, errors[1:]):
-        assert 2.5 < coarse / fine < 6          # second order in 1/samples
+        assert 2.5 < coarse / fine < 6  # second order in 1/samples
 
 
 def test_planar_data_gives_the_exact_volume():
@@ -135,8 +137,12 @@ def test_planar_data_gives_the_exact_volume():
     x = np.sort(rng.uniform(0, 2, 6))
     y = np.sort(rng.uniform(0, 1, 5))
     a, b, c = rng.uniform(-1, 1, 3)
-    s = TriSpline(x, y, c + a * x[:, None] + b * y[None, :],
-                  boundary=lambda X, Y: (np.full_like(X, a), np.full_like(X, b), np.zeros_like(X)))
+    s = TriSpline(
+        x,
+        y,
+        c + a * x[:, None] + b * y[None, :],
+        boundary=lambda X, Y: (np.full_like(X, a), np.full_like(X, b), np.zeros_like(X)),
+    )
     base = -5.0
     area = (x[-1] - x[0]) * (y[-1] - y[0])
     exact = s.integral() - base * area
@@ -154,7 +160,7 @@ def test_solid_vertex_layout_and_input_not_mutated():
     ring = 2 * (rows - 1) + 2 * (cols - 1)
     assert len(solid.vertices) == rows * cols + ring + 1
     assert len(np.unique(solid.vertices, axis=0)) == len(solid.vertices)
-    np.testing.assert_array_equal(solid.vertex_normals[rows * cols:], [[0, 0, -1]] * (ring + 1))
+    np.testing.assert_array_equal(solid.vertex_normals[rows * cols :], [[0, 0, -1]] * (ring + 1))
     np.testing.assert_array_equal(s.z, z_before)
 
 
@@ -177,6 +183,7 @@ def test_returns_a_trimesh_in_mesh_order():
 
 
 # --------------------------------------------------------------------------- validation
+
 
 def test_rejects_bad_samples():
     s = random_spline(10, m=2, n=2)
@@ -213,11 +220,12 @@ def test_rejects_bad_spline_and_huge_meshes(monkeypatch):
 
 # --------------------------------------------------------------------------- blocks
 
+
 def test_block_wise_evaluation_gives_the_same_mesh(monkeypatch):
     """The surface is evaluated a few rows at a time: the blocks' seams change nothing."""
     s = random_spline(13, m=6, n=5)
     whole = to_mesh(s, base=float(s.z.min()) - 1.0, samples=3)
-    for points in (1, 17, 2 * 16 + 5):                     # one row per block; rows of 16 points
+    for points in (1, 17, 2 * 16 + 5):  # one row per block; rows of 16 points
         monkeypatch.setattr(mesh_module, "_POINTS_PER_BLOCK", points)
         blocks = to_mesh(s, base=float(s.z.min()) - 1.0, samples=3)
         np.testing.assert_array_equal(blocks.vertices, whole.vertices)
@@ -232,8 +240,7 @@ def _assert_same_mass_properties(mine, theirs, scale):
     assert mine.mass == pytest.approx(theirs.mass, rel=1e-12)
     assert mine.density == theirs.density
     np.testing.assert_allclose(mine.center_mass, theirs.center_mass, rtol=0, atol=1e-12 * scale)
-    np.testing.assert_allclose(mine.inertia, theirs.inertia, rtol=0,
-                               atol=1e-11 * np.abs(theirs.inertia).max())
+    np.testing.assert_allclose(mine.inertia, theirs.inertia, rtol=0, atol=1e-11 * np.abs(theirs.inertia).max())
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -251,8 +258,11 @@ def test_mass_properties_are_trimeshs(seed, monkeypatch):
     sphere.apply_translation(np.random.default_rng(seed).uniform(-1e3, 1e3, 3))
     for faces_per_block in (1, 7, 1 << 13):
         monkeypatch.setattr(mesh_module, "_FACES_PER_BLOCK", faces_per_block)
-        _assert_same_mass_properties(mesh_module.mass_properties(sphere.vertices, sphere.faces),
-                                     trimesh.triangles.mass_properties(sphere.triangles), 1e3)
+        _assert_same_mass_properties(
+            mesh_module.mass_properties(sphere.vertices, sphere.faces),
+            trimesh.triangles.mass_properties(sphere.triangles),
+            1e3,
+        )
 
 
 def test_mass_properties_honour_density_and_centre_overrides():
@@ -272,6 +282,7 @@ def test_mass_properties_honour_density_and_centre_overrides():
 def test_the_volume_does_not_use_trimeshs_whole_mesh_integration(monkeypatch):
     """trimesh's integration gathers the (F, 3, 3) triangles and a dozen (F, 3) temporaries at once
     (most of a mesh job's memory): the sampled mesh never calls it."""
+
     def whole_mesh(*args, **kwargs):
         raise AssertionError("trimesh.triangles.mass_properties was called")
 

@@ -63,9 +63,11 @@ def grid(tmp_path):
 def test_keyboard_interrupt_in_a_writer_leaves_no_file(tmp_path, monkeypatch, capsys):
     """The demo stages demo.step, then writes demo.stl: a KeyboardInterrupt there must take the
     staged STEP file away too (an ``except Exception`` would leave it)."""
+
     def interrupted(mesh, tmp, **options):
         tmp.write_bytes(b"partial")
         raise KeyboardInterrupt
+
     monkeypatch.setitem(files.WRITERS, ".stl", files.WRITERS[".stl"]._replace(write=interrupted))
     outdir = tmp_path / "demo"
     assert main(["demo", "--outdir", str(outdir)]) == 130
@@ -78,6 +80,7 @@ def test_keyboard_interrupt_in_build_with_preview_leaves_no_file(tmp_path, grid,
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(preview, "render", interrupted)
     out = tmp_path / "out"
     out.mkdir()
@@ -97,7 +100,7 @@ def test_printed_volume_with_a_nonzero_base(tmp_path, grid, capsys, ext, mode):
     s = TriSpline(data["x"], data["y"], data["z"])
     x0, x1, y0, y1 = s.bounds
     exact = s.integral() - base * (x1 - x0) * (y1 - y0)
-    assert exact > s.integral() + 1                       # the base term matters
+    assert exact > s.integral() + 1  # the base term matters
     # exact and B-spline: from the spline / adaptive integration; mesh: O(h²/samples²)
     assert printed == pytest.approx(exact, rel=1e-8 if ext == ".step" else 1e-2)
 
@@ -114,6 +117,7 @@ def test_a_bspline_face_keeps_a_margin_below_the_tolerance():
     may miss ~1 %).  A tolerance just above the coarsest refinement's sampled deviation must
     therefore refine further (fails with the margin 1.0)."""
     from trispline_cad.brep import bspline
+
     spline = _wavy()
     tx, ty, coef = bspline._fit(spline, 1, 1)
     coarse = bspline._measure(spline, tx, ty, coef, bspline._SAMPLES_PER_SPAN)
@@ -129,17 +133,19 @@ def test_the_local_cuts_window_has_its_margin_on_both_sides(lo, hi, margin):
     """cut_solid's cell window covers the tool's box with ``margin`` whole cells each side (fails when
     either end of the window is one cell short)."""
     from trispline_cad.brep.exact import _cell_range
+
     nodes = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0])
     a, b = _cell_range(nodes, lo, hi, margin)
-    assert nodes[a + margin] <= lo and nodes[a + margin + 1] > lo       # margin cells below, no more
-    assert nodes[b - margin] >= hi and nodes[b - margin - 1] < hi       # margin cells above, no more
-    assert _cell_range(nodes, 0.2, 1.0, 1) is None                      # the margin would leave the grid
+    assert nodes[a + margin] <= lo and nodes[a + margin + 1] > lo  # margin cells below, no more
+    assert nodes[b - margin] >= hi and nodes[b - margin - 1] < hi  # margin cells above, no more
+    assert _cell_range(nodes, 0.2, 1.0, 1) is None  # the margin would leave the grid
 
 
 def test_the_surface_choice_keeps_exact_faces_up_to_the_limit(monkeypatch):
     """surface='auto' is exact up to and *including* AUTO_EXACT_FACES faces (fails with ``<``)."""
     import trispline_cad.brep as brep
-    spline = _wavy(4, 3)                                  # 24 faces
+
+    spline = _wavy(4, 3)  # 24 faces
     monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 24)
     assert brep.choose_surface(spline)[0] == "exact"
     monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 23)
@@ -151,11 +157,16 @@ def test_step_compaction_merges_only_the_parametric_context():
     context (each a complex instance) are kept as written (fails when the test forgets the
     parametric context)."""
     from trispline_cad.stepfiles import _mergeable
-    assert _mergeable("( GEOMETRIC_REPRESENTATION_CONTEXT(2) PARAMETRIC_REPRESENTATION_CONTEXT() "
-                      "REPRESENTATION_CONTEXT('2D SPACE','') )")
+
+    assert _mergeable(
+        "( GEOMETRIC_REPRESENTATION_CONTEXT(2) PARAMETRIC_REPRESENTATION_CONTEXT() "
+        "REPRESENTATION_CONTEXT('2D SPACE','') )"
+    )
     assert not _mergeable("( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) )")
-    assert not _mergeable("( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNCERTAINTY_ASSIGNED_CONTEXT((#1)) "
-                          "GLOBAL_UNIT_ASSIGNED_CONTEXT((#2,#3,#4)) REPRESENTATION_CONTEXT('Context #1','3D') )")
+    assert not _mergeable(
+        "( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNCERTAINTY_ASSIGNED_CONTEXT((#1)) "
+        "GLOBAL_UNIT_ASSIGNED_CONTEXT((#2,#3,#4)) REPRESENTATION_CONTEXT('Context #1','3D') )"
+    )
 
 
 def test_a_part_file_of_another_users_live_process_is_not_stale(monkeypatch):
@@ -165,10 +176,12 @@ def test_a_part_file_of_another_users_live_process_is_not_stale(monkeypatch):
 
     def kill(pid, sig):
         raise PermissionError(1, "Operation not permitted")
+
     monkeypatch.setattr(outputs.os, "kill", kill)
     assert outputs._alive(12345)
 
     def gone(pid, sig):
         raise ProcessLookupError(3, "No such process")
+
     monkeypatch.setattr(outputs.os, "kill", gone)
     assert not outputs._alive(12345)

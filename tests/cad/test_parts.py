@@ -14,6 +14,7 @@ from trispline_core import TriSpline, interpolate
 
 def dem(step: int = 2):
     from matplotlib import cbook
+
     d = cbook.get_sample_data("jacksboro_fault_dem.npz")
     z = d["elevation"].astype(float)[::step, ::step]
     return np.arange(z.shape[0]) * 92.6 * step, np.arange(z.shape[1]) * 74.4 * step, z
@@ -23,6 +24,7 @@ def faces(shape) -> int:
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp
     from OCP.TopTools import TopTools_IndexedMapOfShape
+
     found = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(shape, TopAbs_FACE, found)
     return found.Extent()
@@ -61,7 +63,7 @@ def test_a_small_under_resolved_dem_is_fitted_within_the_tolerance_not_left_to_g
     plan = plan_grid_part(x, y, z)
     rms = float(np.sqrt(np.mean((plan.spline.grid(x, y) - z) ** 2)))
     assert plan.grid == "data" and plan.spline.cells == (len(x) - 1, len(y) - 1)
-    assert 0.8 * T < rms <= T and plan.report.rms == pytest.approx(rms, rel=1e-9)     # the largest λ: near T
+    assert 0.8 * T < rms <= T and plan.report.rms == pytest.approx(rms, rel=1e-9)  # the largest λ: near T
     assert plan.report.smoothing < data.report.smoothing
     assert "deviates by RMS" in plan.grid_why and "the largest λ within it" in plan.grid_why
 
@@ -73,7 +75,7 @@ def test_a_dem_gets_a_compact_grid_within_the_tolerance_at_every_node():
     m, n = plan.spline.cells
     assert plan.grid == "compact" and 2 * m * n < 2 * (len(x) - 1) * (len(y) - 1)
     residual = np.abs(plan.spline.grid(x, y) - z)
-    assert residual.max() <= 0.02 * span                      # met at every data node (exact faces: the whole)
+    assert residual.max() <= 0.02 * span  # met at every data node (exact faces: the whole)
     assert plan.report.max_deviation == pytest.approx(residual.max(), rel=1e-9)
 
 
@@ -84,7 +86,7 @@ def test_the_default_part_of_a_dem_is_a_valid_solid_within_the_tolerance_at_the_
     assert BRepCheck_Analyzer(solid).IsValid()
     assert plan.grid == "compact" and plan.tolerance == pytest.approx(0.01 * float(np.ptp(z)))
     assert plan.report.rms <= FIT_SHARE * plan.tolerance
-    if plan.surface == "bspline":                             # the faces' part at the data, measured
+    if plan.surface == "bspline":  # the faces' part at the data, measured
         rms, largest = solid.data_deviation
         assert rms <= plan.tolerance and solid.deviation is not None
         assert faces(solid) < 2 * plan.spline.cells[0] * plan.spline.cells[1]
@@ -105,6 +107,7 @@ def test_data_check_measures_the_faces_at_the_data():
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
+
     top = []
     explorer = TopExp_Explorer(solid, TopAbs_FACE)
     while explorer.More():
@@ -133,12 +136,14 @@ def test_the_advice_of_an_unreachable_bspline_tolerance_works(monkeypatch, with_
     x, y, z = dem(8)
     from trispline_core import smooth
     from trispline_core.fitting.knots import uniform
+
     s, _ = smooth(x, y, z, knots=(uniform(x[0], x[-1], 17), uniform(y[0], y[-1], 19)), smoothing=1e-6)
     base = float(z.min() - np.ptp(z))
     check = (lambda t: DataCheck(x, y, z, "max", t, grid=True)) if with_check else (lambda t: None)
     with pytest.raises(ValueError, match=r"choose a tolerance of at least ([0-9.e+-]+)") as info:
         make_bspline_solid(s, base, 0.01 if not with_check else 1e6, check=check(20.0))
     import re
+
     advised = float(re.search(r"choose a tolerance of at least ([0-9.e+-]+)", str(info.value)).group(1))
     solid = make_bspline_solid(s, base, advised if not with_check else 1e6, check=check(advised))
     assert BRepCheck_Analyzer(solid).IsValid()
@@ -165,8 +170,11 @@ def test_grid_words_and_cells():
     assert plan_grid_part(x, y, z, grid=(10, 8)).spline.cells == (10, 8)
     refined = plan_grid_part(x, y, z, grid=("x", 2), smoothing=1e-3)
     assert refined.spline.cells == (80, 60) and refined.grid == "refined"
-    for bad, match in (("coarse", r"unknown `grid` 'coarse'"), ((1, 5), r"two integers >= 2"),
-                       (("x", 0), r"\('x', r\) with r >= 1")):
+    for bad, match in (
+        ("coarse", r"unknown `grid` 'coarse'"),
+        ((1, 5), r"two integers >= 2"),
+        (("x", 0), r"\('x', r\) with r >= 1"),
+    ):
         with pytest.raises(ValueError, match=match):
             plan_grid_part(x, y, z, grid=bad)
     assert isinstance(plan_grid_part(x, y, z, grid="data").spline, TriSpline)

@@ -18,7 +18,7 @@ def bump(x, y):
 @pytest.fixture(scope="module")
 def spline():
     x = np.linspace(0.0, 2.0, 7)
-    y = np.array([0.0, 0.2, 0.5, 0.7, 1.0, 1.4])          # nonuniform on purpose
+    y = np.array([0.0, 0.2, 0.5, 0.7, 1.0, 1.4])  # nonuniform on purpose
     return TriSpline(x, y, bump(x[:, None], y[None, :]))
 
 
@@ -30,6 +30,7 @@ def _pixels(path):
 
 # --------------------------------------------------------------------------- pictures
 
+
 @pytest.mark.parametrize("style", STYLES)
 def test_every_style_writes_a_png_of_the_requested_size(tmp_path, spline, style):
     path = tmp_path / f"{style}.png"
@@ -37,16 +38,15 @@ def test_every_style_writes_a_png_of_the_requested_size(tmp_path, spline, style)
     assert fig.get_size_inches() * fig.dpi == pytest.approx((321, 243))
     size, rgb = _pixels(path)
     assert size == (321, 243)
-    assert rgb.std() > 20.0                                  # not a blank canvas
+    assert rgb.std() > 20.0  # not a blank canvas
     colours = np.unique(rgb.reshape(-1, 3).astype(np.uint8), axis=0)
     assert len(colours) > 8
-    assert [p.name for p in tmp_path.iterdir()] == [f"{style}.png"]   # no temporary left over
+    assert [p.name for p in tmp_path.iterdir()] == [f"{style}.png"]  # no temporary left over
 
 
 def test_render_without_path_writes_nothing_and_accepts_options(tmp_path, spline, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    fig = render(spline, style="shaded", size=(200, 150), samples=2, view=(50, 20),
-                 title="demo", show_grid=False)
+    fig = render(spline, style="shaded", size=(200, 150), samples=2, view=(50, 20), title="demo", show_grid=False)
     assert fig.axes and list(tmp_path.iterdir()) == []
     assert fig.get_suptitle() == "demo"
 
@@ -67,7 +67,7 @@ def test_render_accepts_any_object_with_the_interface(tmp_path, spline):
 @pytest.mark.parametrize("style", STYLES)
 def test_flat_and_long_grids_render(style):
     flat = TriSpline([0.0, 1.0, 2.0], [0.0, 1.0], np.full((3, 2), 0.25))
-    long = np.linspace(0.0, 50.0, 201)                   # 200 cells: no grid lines, uniform sampling
+    long = np.linspace(0.0, 50.0, 201)  # 200 cells: no grid lines, uniform sampling
     wavy = TriSpline(long, [0.0, 0.5, 1.0], np.sin(long)[:, None] * np.ones(3))
     for surface in (flat, wavy):
         fig = render(surface, style=style, size=(320, 200))
@@ -77,14 +77,16 @@ def test_flat_and_long_grids_render(style):
 
 # --------------------------------------------------------------------------- failures
 
+
 @pytest.mark.parametrize("style", ["Shaded", "zebras", "", 3])
 def test_unknown_style_lists_the_styles(spline, style):
     with pytest.raises(ValueError, match="unknown `style`.*shaded, zebra, curvature, contours"):
         render(spline, style=style)
 
 
-@pytest.mark.parametrize("size", [(0, 100), (100,), (100, 100, 3), (10.5, 100), "800x600",
-                                  (True, 100), (100, 10 ** 5), None])
+@pytest.mark.parametrize(
+    "size", [(0, 100), (100,), (100, 100, 3), (10.5, 100), "800x600", (True, 100), (100, 10**5), None]
+)
 def test_bad_size(spline, size):
     with pytest.raises(ValueError, match="`size`"):
         render(spline, size=size)
@@ -109,14 +111,17 @@ def test_bad_paths(tmp_path, spline):
     assert not (tmp_path / "missing").exists() and not (tmp_path / "p.jpg").exists()
 
 
-@pytest.mark.parametrize("kwargs, error, match", [
-    (dict(samples=0), ValueError, "`samples`"),
-    (dict(samples=2.5), TypeError, "`samples`"),
-    (dict(view=(30,)), ValueError, "`view`"),
-    (dict(view="top"), ValueError, "`view`"),
-    (dict(view=(np.nan, 0)), ValueError, "`view`"),
-    (dict(title=3), TypeError, "`title`"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        (dict(samples=0), ValueError, "`samples`"),
+        (dict(samples=2.5), TypeError, "`samples`"),
+        (dict(view=(30,)), ValueError, "`view`"),
+        (dict(view="top"), ValueError, "`view`"),
+        (dict(view=(np.nan, 0)), ValueError, "`view`"),
+        (dict(title=3), TypeError, "`title`"),
+    ],
+)
 def test_bad_options(spline, kwargs, error, match):
     with pytest.raises(error, match=match):
         render(spline, **kwargs)
@@ -149,6 +154,7 @@ def test_failed_write_leaves_no_partial_file(tmp_path, spline, monkeypatch):
 
 # --------------------------------------------------------------------------- zebra
 
+
 def _mismatches(image, col):
     """Rows whose stripe colour differs between the sample columns either side of ``col``."""
     return int(np.count_nonzero(image[col - 1] != image[col + 1]))
@@ -157,18 +163,20 @@ def _mismatches(image, col):
 def test_zebra_breaks_along_c0_seams_only():
     x = np.linspace(0.0, 1.0, 7)
     y = np.linspace(0.0, 1.0, 7)
-    z = np.sin(3 * x[:, None] + 1) * np.cos(2.5 * y[None, :])         # twists far from 0
+    z = np.sin(3 * x[:, None] + 1) * np.cos(2.5 * y[None, :])  # twists far from 0
     s = TriSpline(x, y, z)
     per_cell = 80
-    seams = [c * per_cell for c in range(1, 6)]                         # columns on x = x_1 … x_5
-    middles = [c * per_cell + per_cell // 2 for c in range(6)]          # columns mid-cell
+    seams = [c * per_cell for c in range(1, 6)]  # columns on x = x_1 … x_5
+    middles = [c * per_cell + per_cell // 2 for c in range(6)]  # columns mid-cell
     counts = {}
     for name, surface in (("C1", s), ("C0", c0_twin(s))):
         X, Y, image = zebra_image(surface, samples_per_cell=per_cell, stripes=8)
         np.testing.assert_array_equal(X[seams], x[1:-1])
         assert set(np.unique(image)) <= {0.0, 1.0}
-        counts[name] = (np.array([_mismatches(image, c) for c in seams]),
-                        np.array([_mismatches(image, c) for c in middles]))
+        counts[name] = (
+            np.array([_mismatches(image, c) for c in seams]),
+            np.array([_mismatches(image, c) for c in middles]),
+        )
     c1_seam, c1_mid = counts["C1"]
     c0_seam, c0_mid = counts["C0"]
     # C¹: a seam looks like any other column; C⁰: stripes break along every seam
@@ -179,7 +187,7 @@ def test_zebra_breaks_along_c0_seams_only():
 
 def test_zebra_depends_on_the_normal_line_only(spline):
     X, Y, a = zebra_image(spline, samples_per_cell=6, direction=30.0)
-    _, _, b = zebra_image(spline, samples_per_cell=6, direction=210.0)      # d -> -d
+    _, _, b = zebra_image(spline, samples_per_cell=6, direction=210.0)  # d -> -d
     _, _, c = zebra_image(spline, samples_per_cell=6, direction=(np.cos(np.pi / 6), 0.5, 0.0))
     assert a.shape == (X.size, Y.size) == (6 * 6 + 1, 5 * 6 + 1)
     np.testing.assert_array_equal(a, b)
@@ -187,14 +195,17 @@ def test_zebra_depends_on_the_normal_line_only(spline):
     assert 0.1 < a.mean() < 0.9
 
 
-@pytest.mark.parametrize("kwargs, error, match", [
-    (dict(stripes=0), ValueError, "`stripes`"),
-    (dict(stripes=2.0), TypeError, "`stripes`"),
-    (dict(samples_per_cell=-1), ValueError, "`samples_per_cell`"),
-    (dict(direction=(0, 0, 0)), ValueError, "`direction`"),
-    (dict(direction=(1, 0)), ValueError, "`direction`"),
-    (dict(direction="x"), ValueError, "`direction`"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        (dict(stripes=0), ValueError, "`stripes`"),
+        (dict(stripes=2.0), TypeError, "`stripes`"),
+        (dict(samples_per_cell=-1), ValueError, "`samples_per_cell`"),
+        (dict(direction=(0, 0, 0)), ValueError, "`direction`"),
+        (dict(direction=(1, 0)), ValueError, "`direction`"),
+        (dict(direction="x"), ValueError, "`direction`"),
+    ],
+)
 def test_zebra_bad_arguments(spline, kwargs, error, match):
     with pytest.raises(error, match=match):
         zebra_image(spline, **kwargs)
@@ -202,35 +213,36 @@ def test_zebra_bad_arguments(spline, kwargs, error, match):
 
 # --------------------------------------------------------------------------- curvature
 
+
 def test_curvature_of_reproduced_cubics_matches_the_formula():
     rng = np.random.default_rng(6)
     a = rng.normal(size=7)
 
     def derivatives(X, Y):
-        fx = 2 * a[0] * X + a[1] * Y + 3 * a[3] * X ** 2 + 2 * a[4] * X * Y
-        fy = a[1] * X + 2 * a[2] * Y + a[4] * X ** 2 + 3 * a[5] * Y ** 2
+        fx = 2 * a[0] * X + a[1] * Y + 3 * a[3] * X**2 + 2 * a[4] * X * Y
+        fy = a[1] * X + 2 * a[2] * Y + a[4] * X**2 + 3 * a[5] * Y**2
         return fx, fy, a[1] + 2 * a[4] * X
 
     x = np.sort(np.concatenate([[0, 1], rng.uniform(0, 1, 4)]))
     y = np.linspace(-1, 1, 5)
     X, Y = x[:, None], y[None, :]
-    z = a[0] * X ** 2 + a[1] * X * Y + a[2] * Y ** 2 + a[3] * X ** 3 + a[4] * X ** 2 * Y + a[5] * Y ** 3 + a[6]
+    z = a[0] * X**2 + a[1] * X * Y + a[2] * Y**2 + a[3] * X**3 + a[4] * X**2 * Y + a[5] * Y**3 + a[6]
     s = TriSpline(x, y, z, boundary=derivatives)
     xq, yq = rng.uniform(0, 1, 200), rng.uniform(-1, 1, 200)
     H, K = curvature(s, xq, yq)
     fx, fy, fxy = derivatives(xq, yq)
     fxx = 2 * a[0] + 6 * a[3] * xq + 2 * a[4] * yq
     fyy = 2 * a[2] + 6 * a[5] * yq
-    g = 1 + fx ** 2 + fy ** 2
-    np.testing.assert_allclose(K, (fxx * fyy - fxy ** 2) / g ** 2, rtol=1e-8, atol=1e-8)
-    np.testing.assert_allclose(H, ((1 + fy ** 2) * fxx - 2 * fx * fy * fxy + (1 + fx ** 2) * fyy)
-                               / (2 * g ** 1.5), rtol=1e-8, atol=1e-8)
+    g = 1 + fx**2 + fy**2
+    np.testing.assert_allclose(K, (fxx * fyy - fxy**2) / g**2, rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(
+        H, ((1 + fy**2) * fxx - 2 * fx * fy * fxy + (1 + fx**2) * fyy) / (2 * g**1.5), rtol=1e-8, atol=1e-8
+    )
 
 
 def test_curvature_of_a_paraboloid_at_its_apex_and_of_a_plane():
     x = y = np.linspace(-1, 1, 5)
-    para = TriSpline(x, y, 0.5 * (x[:, None] ** 2 + y[None, :] ** 2),
-                     boundary=lambda X, Y: (X, Y, np.zeros_like(X)))
+    para = TriSpline(x, y, 0.5 * (x[:, None] ** 2 + y[None, :] ** 2), boundary=lambda X, Y: (X, Y, np.zeros_like(X)))
     H, K = curvature(para, [0.0], [0.0])
     np.testing.assert_allclose([H[0], K[0]], [1.0, 1.0], atol=1e-12)
     plane = TriSpline(x, y, 2 * x[:, None] - y[None, :] + 0 * y[None, :])
@@ -242,12 +254,12 @@ def test_curvature_of_a_paraboloid_at_its_apex_and_of_a_plane():
 
 # --------------------------------------------------------------------------- the C⁰ twin
 
+
 def test_c0_twin_keeps_node_data_and_breaks_slopes_between_nodes(spline):
     twin = c0_twin(spline)
     assert isinstance(twin, C0Twin) and twin.x is not None and "C0Twin" in repr(twin)
     X, Y = np.meshgrid(spline.x, spline.y, indexing="ij")
-    np.testing.assert_allclose(twin.value_and_gradient(X, Y), spline.value_and_gradient(X, Y),
-                               atol=1e-12)
+    np.testing.assert_allclose(twin.value_and_gradient(X, Y), spline.value_and_gradient(X, Y), atol=1e-12)
     # across x = x_3, half-way between two nodes
     xe, ye = spline.x[3], 0.5 * (spline.y[2] + spline.y[3])
     eps = 1e-9
@@ -276,9 +288,13 @@ def test_c0_twin_derivatives_are_those_of_its_values(spline):
     xq = spline.x[i] + u * np.diff(spline.x)[i]
     yq = spline.y[j] + v * np.diff(spline.y)[j]
     d = 1e-6
-    for nu, (dx, dy), lower in (((1, 0), (d, 0), (0, 0)), ((0, 1), (0, d), (0, 0)),
-                                ((2, 0), (d, 0), (1, 0)), ((1, 1), (0, d), (1, 0)),
-                                ((0, 2), (0, d), (0, 1))):
+    for nu, (dx, dy), lower in (
+        ((1, 0), (d, 0), (0, 0)),
+        ((0, 1), (0, d), (0, 0)),
+        ((2, 0), (d, 0), (1, 0)),
+        ((1, 1), (0, d), (1, 0)),
+        ((0, 2), (0, d), (0, 1)),
+    ):
         fd = (twin(xq + dx, yq + dy, nu=lower) - twin(xq - dx, yq - dy, nu=lower)) / (2 * d)
         np.testing.assert_allclose(twin(xq, yq, nu=nu), fd, rtol=1e-5, atol=1e-5)
 
@@ -291,15 +307,17 @@ def test_c0_twin_bad_twists(spline, twists):
 
 # --------------------------------------------------------------------------- finished parts
 
+
 def _plate(hole: bool):
     cq = pytest.importorskip("cadquery")
-    plate = cq.Workplane().box(40.0, 30.0, 8.0)                      # top face at z = 4
+    plate = cq.Workplane().box(40.0, 30.0, 8.0)  # top face at z = 4
     return plate.faces(">Z").workplane().hole(10.0) if hole else plate
 
 
 def _rgb_at(fig, point):
     """The drawn colour at the projection of the 3-D ``point`` into the figure's first (3-D) axes."""
     from mpl_toolkits.mplot3d import proj3d
+
     fig.canvas.draw()
     ax = fig.axes[0]
     xp, yp, _ = proj3d.proj_transform(*point, ax.get_proj())
@@ -309,7 +327,7 @@ def _rgb_at(fig, point):
 
 
 def _is_background(rgb):
-    return rgb.min() > 200 and np.ptp(rgb) < 12                     # the light grey pane, or white
+    return rgb.min() > 200 and np.ptp(rgb) < 12  # the light grey pane, or white
 
 
 def test_a_holed_part_renders_with_its_hole(tmp_path):
@@ -320,7 +338,7 @@ def test_a_holed_part_renders_with_its_hole(tmp_path):
     plain = render(_plate(False), **top)
     size, rgb = _pixels(tmp_path / "holed.png")
     assert size == (400, 300) and rgb.std() > 20.0
-    centre = (2.0, 2.5, 4.0)               # in the hole (radius 5), off the axes' grid lines
+    centre = (2.0, 2.5, 4.0)  # in the hole (radius 5), off the axes' grid lines
     on_plate, corner = (12.0, 8.0, 4.0), (-17.0, -12.0, 4.0)
     assert _is_background(_rgb_at(holed, centre))
     assert not _is_background(_rgb_at(plain, centre))
@@ -328,7 +346,7 @@ def test_a_holed_part_renders_with_its_hole(tmp_path):
         colour = _rgb_at(holed, point)
         assert not _is_background(colour)
         np.testing.assert_allclose(colour, _rgb_at(plain, point), atol=2)
-        np.testing.assert_allclose(colour, _rgb_at(plain, centre), atol=2)   # the top face: one colour
+        np.testing.assert_allclose(colour, _rgb_at(plain, centre), atol=2)  # the top face: one colour
     # the top is lit and coloured as the highest height of the colour map (viridis' yellow)
     yellow = _rgb_at(holed, on_plate)
     assert yellow[0] > 150 and yellow[1] > 150 and yellow[2] < 100
@@ -342,7 +360,7 @@ def test_a_holed_part_in_the_default_view_shows_its_inner_wall(tmp_path):
     _, rgb = _pixels(path)
     assert len(np.unique(rgb.reshape(-1, 3).astype(np.uint8), axis=0)) > 8
     inner, top = _rgb_at(holed, (0.0, 0.0, 4.0)), _rgb_at(plain, (0.0, 0.0, 4.0))
-    assert not _is_background(inner) and np.abs(inner - top).max() > 30     # a lower, darker wall
+    assert not _is_background(inner) and np.abs(inner - top).max() > 30  # a lower, darker wall
     np.testing.assert_allclose(_rgb_at(holed, (15.0, -10.0, 4.0)), _rgb_at(plain, (15.0, -10.0, 4.0)), atol=2)
 
 
@@ -350,8 +368,13 @@ def test_every_kind_of_part_gives_the_same_picture():
     b3d = pytest.importorskip("build123d")
     workplane = _plate(True)
     expected = None
-    for part in (workplane, workplane.val(), workplane.val().wrapped, b3d.Part(workplane.val().wrapped),
-                 [workplane.val()]):
+    for part in (
+        workplane,
+        workplane.val(),
+        workplane.val().wrapped,
+        b3d.Part(workplane.val().wrapped),
+        [workplane.val()],
+    ):
         fig = render(part, size=(240, 180))
         fig.canvas.draw()
         image = np.asarray(fig.canvas.buffer_rgba()).copy()
@@ -379,6 +402,7 @@ def test_part_triangles_are_outward_and_leave_the_part_untouched():
     from OCP.TopLoc import TopLoc_Location
     from OCP.TopoDS import TopoDS
     from trispline_cad.preview import part_triangles
+
     shape = _plate(True).val()
     triangles, normals = part_triangles(shape)
     assert triangles.shape[1:] == (3, 3) and normals.shape == (len(triangles), 3)
@@ -389,7 +413,7 @@ def test_part_triangles_are_outward_and_leave_the_part_untouched():
     top = np.isclose(triangles[..., 2], 4.0).all(axis=1)
     np.testing.assert_allclose(normals[top], [[0, 0, 1]] * top.sum(), atol=1e-12)
     explorer = TopExp_Explorer(shape.wrapped, TopAbs_FACE)
-    while explorer.More():                                   # no triangulation left on the user's part
+    while explorer.More():  # no triangulation left on the user's part
         assert BRep_Tool.Triangulation_s(TopoDS.Face_s(explorer.Current()), TopLoc_Location()) is None
         explorer.Next()
 
@@ -402,6 +426,7 @@ def test_parts_are_drawn_shaded_only_and_must_hold_a_shape():
     with pytest.raises(ValueError, match="the Workplane holds no shape to draw"):
         render(cq.Workplane())
     from OCP.TopoDS import TopoDS_Shape
+
     with pytest.raises(ValueError, match="null OCC shape"):
         render(TopoDS_Shape())
     with pytest.raises(TypeError, match="render also draws finished parts"):
@@ -413,9 +438,10 @@ def test_a_sampled_solid_mesh_renders_like_the_part_it_approximates(monkeypatch)
     colours; a mesh beyond MAX_DRAWN_TRIANGLES is refused with the advice to draw the spline."""
     from trispline_cad import preview
     from trispline_cad.mesh import to_mesh
+
     x = np.linspace(-20.0, 20.0, 9)
     y = np.linspace(-15.0, 15.0, 7)
-    s = TriSpline(x, y, 4.0 + 0.0 * x[:, None] * y[None, :])            # a flat top at z = 4
+    s = TriSpline(x, y, 4.0 + 0.0 * x[:, None] * y[None, :])  # a flat top at z = 4
     solid = to_mesh(s, base=-4.0, samples=2)
     fig = render(solid, view=(90.0, -90.0), size=(400, 300))
     assert fig.get_suptitle() == "shaded (triangle mesh)"
@@ -433,6 +459,7 @@ def test_an_open_surface_shows_both_sides_and_a_solid_only_its_front(monkeypatch
     import cadquery as cq
     from trispline_cad import preview
     from trispline_cad.preview import part_triangles
+
     kept = []
     split = preview._split_long
     monkeypatch.setattr(preview, "_split_long", lambda t, n, length: (kept.append(len(t)), split(t, n, length))[1])

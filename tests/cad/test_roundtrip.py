@@ -81,8 +81,11 @@ def _base_below(s: TriSpline) -> float:
     return float(bb.min() - np.ptp(bb))
 
 
-@settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.too_slow,
-                                                                        HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(small_splines())
 def test_solid_step_brep_and_mesh_round_trips(tmp_path_factory, s):
     tmp = tmp_path_factory.mktemp("rt")
@@ -104,7 +107,7 @@ def test_solid_step_brep_and_mesh_round_trips(tmp_path_factory, s):
     assert volume(brep) == pytest.approx(vol, rel=1e-12)
     np.testing.assert_allclose(vertices(brep), vertices(solid), rtol=1e-14, atol=1e-14 * span)
 
-    mesh = to_mesh(s, base=base, samples=16)     # sampling error ~ 1/samples², noisy data curves a lot
+    mesh = to_mesh(s, base=base, samples=16)  # sampling error ~ 1/samples², noisy data curves a lot
     assert mesh.is_watertight and mesh.is_winding_consistent
     assert mesh.volume == pytest.approx(want, rel=1e-3)
 

@@ -38,6 +38,7 @@ def _bump() -> TriSpline:
 def _occ_box():
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     from OCP.gp import gp_Pnt
+
     return BRepPrimAPI_MakeBox(gp_Pnt(-SIDE / 2, -SIDE / 2, -1), SIDE, SIDE, SIDE).Solid()
 
 
@@ -53,8 +54,7 @@ KINDS = {
     "TopoDS_Solid": (_occ_box, False),
     "cq.Solid": (lambda: cq.Solid(_occ_box()), False),
     "cq.Workplane": (lambda: cq.Workplane().box(SIDE, SIDE, SIDE), False),
-    "cq.Workplane of two": (lambda: cq.Workplane().pushPoints([(-1, 0), (1, 0)]).box(2, 2, 2, combine=False),
-                            False),
+    "cq.Workplane of two": (lambda: cq.Workplane().pushPoints([(-1, 0), (1, 0)]).box(2, 2, 2, combine=False), False),
     "bd.Part (Box)": (lambda: bd.Box(SIDE, SIDE, SIDE), False),
     "bd.Solid": (lambda: bd.Solid(_occ_box()), False),
     "bd.BuildPart": (_build_part, False),
@@ -80,6 +80,7 @@ def _render(obj, tmp_path):
 
 def _part_triangles(obj, tmp_path):
     from trispline_cad.preview import part_triangles
+
     return len(part_triangles(obj)[0]) >= 12
 
 
@@ -89,6 +90,7 @@ def _shape_to_mesh(obj, tmp_path):
 
 def _is_valid(obj, tmp_path):
     from trispline_cad.files import is_valid
+
     return is_valid(obj)
 
 
@@ -138,12 +140,16 @@ def test_every_entry_point_refuses_what_is_not_a_shape_by_name(entry, tmp_path):
 
 
 @pytest.mark.parametrize("entry", list(ENTRY_POINTS))
-@pytest.mark.parametrize("empty, message", [
-    (lambda: cq.Workplane(), "the Workplane holds no shape"),
-    (lambda: bd.BuildPart(), r"the BuildPart holds no shape .*\(nothing was built in it"),
-    (lambda: [], "empty list"),
-    (lambda: bd.Part(), "empty build123d Part"),
-], ids=["Workplane", "BuildPart", "list", "Part"])
+@pytest.mark.parametrize(
+    "empty, message",
+    [
+        (lambda: cq.Workplane(), "the Workplane holds no shape"),
+        (lambda: bd.BuildPart(), r"the BuildPart holds no shape .*\(nothing was built in it"),
+        (lambda: [], "empty list"),
+        (lambda: bd.Part(), "empty build123d Part"),
+    ],
+    ids=["Workplane", "BuildPart", "list", "Part"],
+)
 def test_every_entry_point_refuses_an_empty_holder_by_name(entry, empty, message, tmp_path):
     call, _ = ENTRY_POINTS[entry]
     with pytest.raises(ValueError, match=message):
@@ -152,11 +158,12 @@ def test_every_entry_point_refuses_an_empty_holder_by_name(entry, empty, message
 
 def test_a_workplane_or_list_of_several_shapes_is_one_compound():
     from OCP.TopAbs import TopAbs_COMPOUND
+
     two = KINDS["cq.Workplane of two"][0]()
     assert shapes.occ_shape(two).ShapeType() == TopAbs_COMPOUND
     assert shapes.occ_shape([cq.Solid(_occ_box()), _occ_box()]).ShapeType() == TopAbs_COMPOUND
     one = cq.Workplane().box(1, 1, 1)
-    assert shapes.occ_shape(one).IsSame(one.val().wrapped)       # one shape: itself, no compound
+    assert shapes.occ_shape(one).IsSame(one.val().wrapped)  # one shape: itself, no compound
 
 
 def test_a_list_names_the_item_that_is_not_a_shape():

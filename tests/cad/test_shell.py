@@ -38,9 +38,11 @@ def _ellipse(z0=BASE - 10):
 
 def _inside_ellipse(X, Y, t=T):
     from scipy.spatial import cKDTree
+
     rim = np.linspace(0, 2 * np.pi, 40001)
     d, _ = cKDTree(np.stack([A * np.cos(rim), B * np.sin(rim)], axis=-1)).query(
-        np.stack([X.ravel(), Y.ravel()], axis=-1))
+        np.stack([X.ravel(), Y.ravel()], axis=-1)
+    )
     return ((X / A) ** 2 + (Y / B) ** 2 < 1) & (d.reshape(X.shape) >= t)
 
 
@@ -50,7 +52,7 @@ def cavity_volume(spline, inside, floor, nx=1000, ny=600):
     gx, gy = np.linspace(x0, x1, nx + 1), np.linspace(y0, y1, ny + 1)
     X, Y = np.meshgrid((gx[1:] + gx[:-1]) / 2, (gy[1:] + gy[:-1]) / 2, indexing="ij")
     keep = inside(X, Y)
-    height = np.maximum(offset_heights(spline, T, X[keep], Y[keep]) - floor, 0.0)     # no cavity where g < floor
+    height = np.maximum(offset_heights(spline, T, X[keep], Y[keep]) - floor, 0.0)  # no cavity where g < floor
     return float(height.sum()) * (gx[1] - gx[0]) * (gy[1] - gy[0])
 
 
@@ -81,16 +83,16 @@ def test_trishell_is_registered():
     assert cq.Workplane.trishell is trispline_cad.adapters.cadquery.trishell
 
 
-def test_trishell_of_the_trimmed_exact_dome_is_hollow_valid_and_survives_step(dome, trimmed, trimmed_hollow,
-                                                                              tmp_path):
+def test_trishell_of_the_trimmed_exact_dome_is_hollow_valid_and_survives_step(dome, trimmed, trimmed_hollow, tmp_path):
     hollow = trimmed_hollow.val()
     assert isinstance(hollow, cq.Solid) and hollow.isValid()
     expected = trimmed.val().Volume() - cavity_volume(dome, _inside_ellipse, BASE)
-    assert hollow.Volume() == pytest.approx(expected, rel=2e-4)          # measured 4e-5
+    assert hollow.Volume() == pytest.approx(expected, rel=2e-4)  # measured 4e-5
     assert hollow.Volume() < 0.5 * trimmed.val().Volume()
     back = assert_survives_step(hollow.wrapped, tmp_path / "hollow.step")
     assert trispline_cad.hollow.__module__ == "trispline_cad.brep.hollow"
     from trispline_cad.brep.hollow import _volume
+
     assert _volume(back) == pytest.approx(hollow.Volume(), rel=1e-6)
     trispline_cad.check_solid(hollow, "trishell", shelled_from=trimmed, thickness=T)
 
@@ -129,7 +131,7 @@ def test_trishell_refuses_what_it_cannot_do(dome, trimmed):
 def test_check_solid_catches_cadquerys_shell_and_its_advice_works(dome, trimmed, trimmed_hollow):
     try:
         shelled = trimmed.faces("<Z").shell(-T)
-    except Exception:                     # OCC may also refuse outright: nothing to export then
+    except Exception:  # OCC may also refuse outright: nothing to export then
         pytest.skip("CadQuery's shell raised on this OCC build")
     with pytest.raises(ValueError) as caught:
         trispline_cad.check_solid(shelled, "shell(-2)", shelled_from=trimmed, thickness=T)
@@ -147,7 +149,7 @@ def test_check_solid_finds_a_missing_cavity_and_a_bad_step_volume(trimmed):
         trispline_cad.check_solid(trimmed, "shell", shelled_from=trimmed)
     box = cq.Workplane().box(10, 10, 10)
     thin = box.faces(">Z").shell(-1)
-    trispline_cad.check_solid(thin, "box shell", shelled_from=box, thickness=1)       # a correct shell passes
+    trispline_cad.check_solid(thin, "box shell", shelled_from=box, thickness=1)  # a correct shell passes
     with pytest.raises(ValueError, match="exceeds 1.25 × area × thickness"):
         trispline_cad.check_solid(thin, "box shell", shelled_from=box, thickness=0.1)
     assert trispline_cad.check_solid(box, "box", step=True) is not None
@@ -157,13 +159,14 @@ def test_check_solid_finds_a_missing_cavity_and_a_bad_step_volume(trimmed):
 def test_build123d_trishell_matches_and_is_valid(dome, trimmed_hollow, tmp_path):
     bd = pytest.importorskip("build123d")
     from trispline_cad import TriSplineSolid, build123d_trishell
+
     ts = TriSplineSolid(dome, base=BASE, surface="exact")
     part = ts & bd.Pos(0, 0, BASE - 10) * bd.extrude(bd.Ellipse(A, B), 200)
     hollow = build123d_trishell(part, -T, part.faces().sort_by(bd.Axis.Z)[0], spline=ts.spline, base=ts.base)
     assert isinstance(hollow, bd.Solid) and hollow.is_valid
     assert hollow.volume == pytest.approx(trimmed_hollow.val().Volume(), rel=1e-5)
     assert_survives_step(hollow.wrapped, tmp_path / "b123d.step")
-    closed = build123d_trishell(ts, -T)           # a TriSplineSolid carries its spline and base
+    closed = build123d_trishell(ts, -T)  # a TriSplineSolid carries its spline and base
     expected = ts.volume - cavity_volume(dome, _rectangle(dome), BASE + T)
     assert closed.volume == pytest.approx(expected, rel=2e-4)
     with pytest.raises(TypeError, match="needs the `spline` and `base`"):

@@ -46,19 +46,24 @@ def _start_and_wait_for_part(tmp_path: pathlib.Path) -> tuple[subprocess.Popen, 
     grid = _grid(tmp_path, 80)
     out = tmp_path / "out"
     out.mkdir()
-    process = subprocess.Popen(CLI + ["build", str(grid), "-o", str(out / "out.step"), "--surface", "exact",
-                                      "--grid", "data"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        CLI + ["build", str(grid), "-o", str(out / "out.step"), "--surface", "exact", "--grid", "data"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 240
     while not _parts(out):
         if process.poll() is not None:
-            pytest.fail(f"the command ended (status {process.returncode}) before its part file appeared: "
-                        f"{process.stderr.read()}")
+            pytest.fail(
+                f"the command ended (status {process.returncode}) before its part file appeared: "
+                f"{process.stderr.read()}"
+            )
         if time.monotonic() > deadline:
             process.kill()
             pytest.fail("no part file appeared")
         time.sleep(0.005)
-    time.sleep(0.2)                              # inside the writer
+    time.sleep(0.2)  # inside the writer
     return process, out
 
 
@@ -69,7 +74,7 @@ def test_signal_during_step_write_leaves_nothing(tmp_path, name, status):
     assert process.poll() is None, "the write ended before the signal; use a bigger grid"
     process.send_signal(getattr(signal, name))
     try:
-        _, err = process.communicate(timeout=60)     # promptly: not after the whole write
+        _, err = process.communicate(timeout=60)  # promptly: not after the whole write
     except subprocess.TimeoutExpired:
         process.kill()
         raise
@@ -80,7 +85,7 @@ def test_signal_during_step_write_leaves_nothing(tmp_path, name, status):
 @pytest.mark.slow
 def test_sigkill_leftover_is_removed_by_the_next_write(tmp_path):
     process, out = _start_and_wait_for_part(tmp_path)
-    process.kill()                               # as the OOM killer would: no handler runs
+    process.kill()  # as the OOM killer would: no handler runs
     process.wait(60)
     (left,) = _parts(out)
     assert f".{outputs._host()}-{process.pid}." in left
@@ -101,14 +106,14 @@ def _dead_pid() -> int:
 def test_stale_parts_only_of_dead_writers_of_this_host(tmp_path):
     host, dead, old = outputs._host(), _dead_pid(), time.time() - STALE_PART_SECONDS - 1
     names = {
-        f".a.step.{host}-{dead}.abc_12.part": False,           # dead and old: removed
+        f".a.step.{host}-{dead}.abc_12.part": False,  # dead and old: removed
         f"..a.step.1234abcd.step.{host}-{dead}.x9.part": False,  # the CLI's staged name, too
-        f".a.step.{host}-{os.getppid()}.abc.part": True,        # a live writer
-        f".a.step.otherhost-{dead}.abc.part": True,             # another machine's writer
-        f".a.step.{host}-{dead}.young.part": True,              # too young
-        f"a.step.{host}-{dead}.abc.part": True,                 # not one of ours (not hidden)
-        f".a.step.{host}-{dead}.abc.step": True,                # not a part file
-        f".a.step.{host}-{dead}.0a1b2c3d.staged.step": False,   # a CLI output staged by a killed run
+        f".a.step.{host}-{os.getppid()}.abc.part": True,  # a live writer
+        f".a.step.otherhost-{dead}.abc.part": True,  # another machine's writer
+        f".a.step.{host}-{dead}.young.part": True,  # too young
+        f"a.step.{host}-{dead}.abc.part": True,  # not one of ours (not hidden)
+        f".a.step.{host}-{dead}.abc.step": True,  # not a part file
+        f".a.step.{host}-{dead}.0a1b2c3d.staged.step": False,  # a CLI output staged by a killed run
     }
     for name in names:
         (tmp_path / name).write_text("partial")
@@ -140,6 +145,7 @@ def _signalling_writer(signum):
         os.kill(os.getpid(), signum)
         time.sleep(5)
         raise AssertionError("the signal did not interrupt the writer")
+
     return write
 
 
@@ -170,7 +176,9 @@ def test_run_isolated_reports_the_childs_error():
     def fail(kind):
         def function():
             raise kind("the writer failed: disk full")
+
         return function
+
     with handle_termination():
         for kind, expected in ((ValueError, ValueError), (OSError, OSError), (KeyError, RuntimeError)):
             with pytest.raises(expected, match="disk full"):

@@ -21,9 +21,11 @@ import tempfile
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-CODE = ("import trispline_core, numpy as np\n"
-        "s = trispline_core.TriSpline(np.arange(4.), np.arange(5.), np.ones((4, 5)))\n"
-        "print(float(s(1.5, 2.5)))\n")
+CODE = (
+    "import trispline_core, numpy as np\n"
+    "s = trispline_core.TriSpline(np.arange(4.), np.arange(5.), np.ones((4, 5)))\n"
+    "print(float(s(1.5, 2.5)))\n"
+)
 NOTE = "RuntimeWarning: trispline: no writable folder"
 
 
@@ -31,16 +33,20 @@ def _as_nobody(python, env, code=CODE):
     # su resets nothing we rely on: env is passed explicitly through `env -i`
     assignments = " ".join(f"{k}={v}" for k, v in env.items())
     cmd = f"cd / && env -i {assignments} {python} -c '{code}'"
-    return subprocess.run(["su", "nobody", "-s", "/bin/sh", "-c", cmd], capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run(["su", "nobody", "-s", "/bin/sh", "-c", cmd], capture_output=True, text=True, timeout=300)
 
 
 def _interpreter_for_nobody(site):
     """An interpreter of this Python version that ``nobody`` can run with ``site`` on its path."""
     version = f"{sys.version_info.major}.{sys.version_info.minor}"
-    candidates = [sys.executable, getattr(sys, "_base_executable", ""), os.path.realpath(sys.executable),
-                  shutil.which(f"python{version}") or "", f"/usr/bin/python{version}",
-                  f"/usr/local/bin/python{version}"]
+    candidates = [
+        sys.executable,
+        getattr(sys, "_base_executable", ""),
+        os.path.realpath(sys.executable),
+        shutil.which(f"python{version}") or "",
+        f"/usr/bin/python{version}",
+        f"/usr/local/bin/python{version}",
+    ]
     for python in dict.fromkeys(c for c in candidates if c):
         out = _as_nobody(python, {"PYTHONPATH": site}, "import sys, numpy, numba, scipy; print(sys.version_info[:2])")
         if out.returncode == 0 and out.stdout.strip() == str(sys.version_info[:2]):
@@ -62,14 +68,18 @@ def readonly_install():
     try:
         base.chmod(0o755)
         target = base / "site"
-        built = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target",
-                                str(target), str(ROOT)], capture_output=True, timeout=300)
-        if built.returncode != 0:                       # no build backend at hand (offline): the same files
+        built = subprocess.run(
+            [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(ROOT)],
+            capture_output=True,
+            timeout=300,
+        )
+        if built.returncode != 0:  # no build backend at hand (offline): the same files
             shutil.rmtree(target, ignore_errors=True)
-            shutil.copytree(ROOT / "trispline_core", target / "trispline_core",
-                            ignore=shutil.ignore_patterns("__pycache__"))
+            shutil.copytree(
+                ROOT / "trispline_core", target / "trispline_core", ignore=shutil.ignore_patterns("__pycache__")
+            )
         assert not list((target / "trispline_core").rglob("*.nbi")), "the install carries a numba cache"
-        for path in [target, *target.rglob("*")]:       # read-only for everybody, root's own files
+        for path in [target, *target.rglob("*")]:  # read-only for everybody, root's own files
             mode = path.lstat().st_mode
             if not stat.S_ISLNK(mode):
                 path.chmod(mode & ~0o222 | 0o444 | (0o111 if stat.S_ISDIR(mode) else 0))
@@ -97,7 +107,7 @@ def test_readonly_install_without_home_caches_in_a_private_temporary_folder(read
     python, site, base, nobody = readonly_install
     tmp = _shared_tmp(base, "tmp")
     env = {"HOME": "/nonexistent", "PYTHONPATH": site, "TMPDIR": str(tmp), "PATH": "/usr/bin:/bin"}
-    for _ in range(2):                                  # the second run loads what the first cached
+    for _ in range(2):  # the second run loads what the first cached
         out = _as_nobody(python, env)
         assert out.returncode == 0, out.stderr[-2000:]
         assert float(out.stdout.strip()) == 1.0
@@ -111,8 +121,7 @@ def test_readonly_install_without_home_caches_in_a_private_temporary_folder(read
 @pytest.mark.slow
 def test_readonly_install_with_no_writable_cache_folder_compiles_uncached_with_one_note(readonly_install):
     python, site, base, nobody = readonly_install
-    env = {"HOME": "/nonexistent", "PYTHONPATH": site, "NUMBA_CACHE_DIR": "/nonexistent/cache",
-           "PATH": "/usr/bin:/bin"}
+    env = {"HOME": "/nonexistent", "PYTHONPATH": site, "NUMBA_CACHE_DIR": "/nonexistent/cache", "PATH": "/usr/bin:/bin"}
     out = _as_nobody(python, env)
     assert out.returncode == 0, out.stderr[-2000:]
     assert float(out.stdout.strip()) == 1.0
@@ -124,7 +133,7 @@ def test_readonly_install_refuses_a_cache_folder_planted_by_another_user(readonl
     python, site, base, nobody = readonly_install
     tmp = _shared_tmp(base, "planted")
     planted = tmp / f"trispline-numba-{nobody}"
-    planted.mkdir(mode=0o777)                           # root's, writable by all: must not be used
+    planted.mkdir(mode=0o777)  # root's, writable by all: must not be used
     planted.chmod(0o777)
     env = {"HOME": "/nonexistent", "PYTHONPATH": site, "TMPDIR": str(tmp), "PATH": "/usr/bin:/bin"}
     out = _as_nobody(python, env)
@@ -140,6 +149,7 @@ def test_the_cache_guard_wraps_numbas_only_entry_for_cache_true():
     from numba.core.dispatcher import Dispatcher
 
     import trispline_core  # noqa: F401  (installs the guard)
+
     assert getattr(Dispatcher.enable_caching, "_trispline_guard", False)
     calls = []
     original = Dispatcher.enable_caching

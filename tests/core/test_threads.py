@@ -67,8 +67,13 @@ print(numba.threading_layer())
 
 def _run(script, **env):
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_THREADING_LAYER")} | env
-    return subprocess.run([sys.executable, "-c", script], env=dict(env, NUMBA_NUM_THREADS="2"),
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-c", script],
+        env=dict(env, NUMBA_NUM_THREADS="2"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def test_smoothing_fit_exits_and_never_runs_on_tbb():
@@ -87,10 +92,14 @@ def test_the_users_threading_layer_wins():
 
 
 def test_the_layer_priority_never_reaches_tbb():
-    script = ("import trispline_core, numba.core.config as c; "
-              "p = list(c.THREADING_LAYER_PRIORITY); print(p); assert p.index('workqueue') < p.index('tbb')")
+    script = (
+        "import trispline_core, numba.core.config as c; "
+        "p = list(c.THREADING_LAYER_PRIORITY); print(p); assert p.index('workqueue') < p.index('tbb')"
+    )
     done = _run(script)
     assert done.returncode == 0, done.stderr[-2000:]
-    done = _run("import trispline_core, numba.core.config as c; print(' '.join(c.THREADING_LAYER_PRIORITY))",
-                NUMBA_THREADING_LAYER_PRIORITY="tbb workqueue omp")
+    done = _run(
+        "import trispline_core, numba.core.config as c; print(' '.join(c.THREADING_LAYER_PRIORITY))",
+        NUMBA_THREADING_LAYER_PRIORITY="tbb workqueue omp",
+    )
     assert done.stdout.split() == ["tbb", "workqueue", "omp"], done.stderr[-2000:]

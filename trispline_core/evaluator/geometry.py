@@ -21,8 +21,14 @@ import numpy as np
 from ..scheme.patches import BB_INDICES
 from .spline import TriSpline
 
-__all__ = ["refined_axis", "edge_ordinates", "edge_control_points", "patch_control_points", "solid_volume",
-           "enclosed_volume"]
+__all__ = [
+    "refined_axis",
+    "edge_ordinates",
+    "edge_control_points",
+    "patch_control_points",
+    "solid_volume",
+    "enclosed_volume",
+]
 
 _BB = {abc: r for r, abc in enumerate(BB_INDICES)}
 #: Ordinates of an edge's cubic, from node a to node b of a triangle, t = 0..3.
@@ -90,11 +96,11 @@ def edge_ordinates(b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     m, n = b.shape[:2]
     tail = b.shape[4:]
     hz = np.empty((m, n + 1, 4) + tail)
-    hz[:, :n] = np.take(b[:, :, 1], _EDGE_01, axis=2)           # bottom edge of triangle II
-    hz[:, n] = np.take(b[:, n - 1, 0], _EDGE_12, axis=1)        # top edge of triangle I, last row
+    hz[:, :n] = np.take(b[:, :, 1], _EDGE_01, axis=2)  # bottom edge of triangle II
+    hz[:, n] = np.take(b[:, n - 1, 0], _EDGE_12, axis=1)  # top edge of triangle I, last row
     vz = np.empty((m + 1, n, 4) + tail)
-    vz[:m] = np.take(b[:, :, 0], _EDGE_01, axis=2)              # left edge of triangle I
-    vz[m] = np.take(b[m - 1, :, 1], _EDGE_12, axis=1)           # right edge of triangle II, last column
+    vz[:m] = np.take(b[:, :, 0], _EDGE_01, axis=2)  # left edge of triangle I
+    vz[m] = np.take(b[m - 1, :, 1], _EDGE_12, axis=1)  # right edge of triangle II, last column
     return hz, vz, np.take(b[:, :, 0], _EDGE_02, axis=2)
 
 
@@ -107,8 +113,8 @@ def edge_control_points(spline: TriSpline) -> tuple[np.ndarray, np.ndarray, np.n
     x, y = spline.x, spline.y
     hz, vz, dz = edge_ordinates(spline.bezier_ordinates())
     t = np.arange(4) / 3.0
-    xt = x[:-1, None] + np.diff(x)[:, None] * t            # (m, 4)
-    yt = y[:-1, None] + np.diff(y)[:, None] * t            # (n, 4)
+    xt = x[:-1, None] + np.diff(x)[:, None] * t  # (m, 4)
+    yt = y[:-1, None] + np.diff(y)[:, None] * t  # (n, 4)
     horiz = np.stack(np.broadcast_arrays(xt[:, None, :], y[None, :, None], hz), axis=-1)
     vert = np.stack(np.broadcast_arrays(x[:, None, None], yt[None, :, :], vz), axis=-1)
     diag = np.stack(np.broadcast_arrays(xt[:, None, :], yt[None, :, :], dz), axis=-1)
@@ -143,9 +149,11 @@ def solid_volume(spline: TriSpline, base: float) -> float:
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a TriSpline, got {type(spline).__name__}")
     if spline.value_shape:
-        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}): a solid down to a "
-                         "base needs a height field z = S(x, y); for a surface closed in both directions use "
-                         "enclosed_volume")
+        raise ValueError(
+            f"`spline` has vector values (value shape {spline.value_shape}): a solid down to a "
+            "base needs a height field z = S(x, y); for a surface closed in both directions use "
+            "enclosed_volume"
+        )
     x0, x1, y0, y1 = spline.bounds
     return spline.integral() - float(base) * (x1 - x0) * (y1 - y0)
 
@@ -172,16 +180,20 @@ def enclosed_volume(spline: TriSpline) -> float:
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a TriSpline, got {type(spline).__name__}")
     if spline.value_shape != (3,):
-        raise ValueError("`spline` must have values of 3 components (a surface through a grid of points of "
-                         f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: the volume "
-                         "under a height field down to a base is solid_volume(spline, base)")
+        raise ValueError(
+            "`spline` must have values of 3 components (a surface through a grid of points of "
+            f"shape (m+1, n+1, 3)); this one has value shape {spline.value_shape}: the volume "
+            "under a height field down to a base is solid_volume(spline, base)"
+        )
     if not all(spline.periodic):
-        raise ValueError(f"the enclosed volume needs a surface closed in both directions; this one has "
-                         f"periodic={spline.periodic}: fit it with periodic=(True, True)")
+        raise ValueError(
+            f"the enclosed volume needs a surface closed in both directions; this one has "
+            f"periodic={spline.periodic}: fit it with periodic=(True, True)"
+        )
     g, w = np.polynomial.legendre.leggauss(5)
     g, w = 0.5 * (g + 1), 0.5 * w
     a, c = np.meshgrid(g, g, indexing="ij")
-    wa = np.outer(w, w) * (1 - a)                       # Duffy: (s, t) = (a, c (1 − a)) on s + t <= 1
+    wa = np.outer(w, w) * (1 - a)  # Duffy: (s, t) = (a, c (1 − a)) on s + t <= 1
     s, t = a.ravel(), (c * (1 - a)).ravel()
     wa = wa.ravel()
     total = 0.0
@@ -195,6 +207,6 @@ def enclosed_volume(spline: TriSpline) -> float:
             U = np.broadcast_to(uu, ku.shape)
             val, du, dv = spline.value_and_gradient(U, ku)
             cross = np.cross(du, dv)
-            jac = h * np.diff(y)[:, None]               # du dv = h k ds dt for both triangles
+            jac = h * np.diff(y)[:, None]  # du dv = h k ds dt for both triangles
             total += float(np.sum(np.einsum("...c,...c->...", val, cross) * wa * jac))
     return total / 3.0

@@ -22,13 +22,20 @@ import threading
 import numba as nb
 import numpy as np
 
-__all__ = ["evaluate", "evaluate_grid", "evaluate_with_gradient", "evaluate_packed",
-           "evaluate_with_gradient_packed", "pack_parameters"]
+__all__ = [
+    "evaluate",
+    "evaluate_grid",
+    "evaluate_with_gradient",
+    "evaluate_packed",
+    "evaluate_with_gradient_packed",
+    "pack_parameters",
+]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
 # --------------------------------------------------------------------------- evaluation
+
 
 @nb.njit(inline="always", **_JIT)
 def _locate(nodes, q, uniform):
@@ -37,7 +44,7 @@ def _locate(nodes, q, uniform):
     last = nodes.shape[0] - 2
     if uniform:
         g = (q - nodes[0]) / (nodes[last + 1] - nodes[0]) * (last + 1)
-        g = min(max(g, 0.0), float(last))          # clamp in float: no int overflow far outside
+        g = min(max(g, 0.0), float(last))  # clamp in float: no int overflow far outside
         c = int(g)
         # the guess may be one off by rounding: apply the same rule as the search below
         if c > 0 and q < nodes[c]:
@@ -70,12 +77,40 @@ def _local(x, y, z, sx, sy, sxy, i, j, xq, yq):
     v = (yq - y[j]) / k
     C = h * k * sxy[i, j]
     if v >= u:
-        return (u, v, h, k, True, z[i, j], z[i, j + 1], z[i + 1, j + 1],
-                h * sx[i, j], h * sx[i, j + 1], h * sx[i + 1, j + 1],
-                k * sy[i, j], k * sy[i, j + 1], k * sy[i + 1, j + 1], C)
-    return (v, u, k, h, False, z[i, j], z[i + 1, j], z[i + 1, j + 1],
-            k * sy[i, j], k * sy[i + 1, j], k * sy[i + 1, j + 1],
-            h * sx[i, j], h * sx[i + 1, j], h * sx[i + 1, j + 1], C)
+        return (
+            u,
+            v,
+            h,
+            k,
+            True,
+            z[i, j],
+            z[i, j + 1],
+            z[i + 1, j + 1],
+            h * sx[i, j],
+            h * sx[i, j + 1],
+            h * sx[i + 1, j + 1],
+            k * sy[i, j],
+            k * sy[i, j + 1],
+            k * sy[i + 1, j + 1],
+            C,
+        )
+    return (
+        v,
+        u,
+        k,
+        h,
+        False,
+        z[i, j],
+        z[i + 1, j],
+        z[i + 1, j + 1],
+        k * sy[i, j],
+        k * sy[i + 1, j],
+        k * sy[i + 1, j + 1],
+        h * sx[i, j],
+        h * sx[i + 1, j],
+        h * sx[i + 1, j + 1],
+        C,
+    )
 
 
 @nb.njit(inline="always", **_JIT)
@@ -89,40 +124,69 @@ def _derivative(ns, nt, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C):
     0 or 1, so values and slopes are reproduced there to the last bit.
     """
     if ns == 0 and nt == 0:
-        return (F0 * (1 - 3 * t * t + 2 * t * t * t)
-                + F1 * (-3 * s * s + 3 * t * t + 2 * s * s * s - 2 * t * t * t)
-                + F2 * (s * s * (3 - 2 * s))
-                + A0 * (s * (1 - 2 * s + 2 * s * t - t * t))
-                + A1 * (s * (s - t) * (s - t))
-                + A2 * (s * s * (s - 1))
-                + B0 * (t * (1 - t) * (1 - t))
-                + B1 * ((s * s - t * t) * (1 - t))
-                + B2 * (s * s * (t - 1))
-                + C * (s * (1 - t) * (t - s)))
+        return (
+            F0 * (1 - 3 * t * t + 2 * t * t * t)
+            + F1 * (-3 * s * s + 3 * t * t + 2 * s * s * s - 2 * t * t * t)
+            + F2 * (s * s * (3 - 2 * s))
+            + A0 * (s * (1 - 2 * s + 2 * s * t - t * t))
+            + A1 * (s * (s - t) * (s - t))
+            + A2 * (s * s * (s - 1))
+            + B0 * (t * (1 - t) * (1 - t))
+            + B1 * ((s * s - t * t) * (1 - t))
+            + B2 * (s * s * (t - 1))
+            + C * (s * (1 - t) * (t - s))
+        )
     if ns == 1 and nt == 0:
-        return (F1 * (6 * s * (s - 1)) + F2 * (6 * s * (1 - s))
-                + A0 * (1 - 4 * s + 4 * s * t - t * t) + A1 * ((s - t) * (3 * s - t))
-                + A2 * (s * (3 * s - 2)) + B1 * (2 * s * (1 - t)) + B2 * (2 * s * (t - 1))
-                + C * (t - 2 * s - t * t + 2 * s * t)) / hs
+        return (
+            F1 * (6 * s * (s - 1))
+            + F2 * (6 * s * (1 - s))
+            + A0 * (1 - 4 * s + 4 * s * t - t * t)
+            + A1 * ((s - t) * (3 * s - t))
+            + A2 * (s * (3 * s - 2))
+            + B1 * (2 * s * (1 - t))
+            + B2 * (2 * s * (t - 1))
+            + C * (t - 2 * s - t * t + 2 * s * t)
+        ) / hs
     if ns == 0 and nt == 1:
-        return (F0 * (6 * t * (t - 1)) + F1 * (6 * t * (1 - t))
-                + A0 * (2 * s * (s - t)) + A1 * (-2 * s * (s - t))
-                + B0 * ((1 - t) * (1 - 3 * t)) + B1 * (-2 * t - s * s + 3 * t * t) + B2 * (s * s)
-                + C * (s - 2 * s * t + s * s)) / ht
+        return (
+            F0 * (6 * t * (t - 1))
+            + F1 * (6 * t * (1 - t))
+            + A0 * (2 * s * (s - t))
+            + A1 * (-2 * s * (s - t))
+            + B0 * ((1 - t) * (1 - 3 * t))
+            + B1 * (-2 * t - s * s + 3 * t * t)
+            + B2 * (s * s)
+            + C * (s - 2 * s * t + s * s)
+        ) / ht
     if ns == 2:
-        return (F1 * (12 * s - 6) + F2 * (6 - 12 * s) + A0 * (4 * t - 4) + A1 * (6 * s - 4 * t)
-                + A2 * (6 * s - 2) + B1 * (2 - 2 * t) + B2 * (2 * t - 2) + C * (2 * t - 2)) / (hs * hs)
+        return (
+            F1 * (12 * s - 6)
+            + F2 * (6 - 12 * s)
+            + A0 * (4 * t - 4)
+            + A1 * (6 * s - 4 * t)
+            + A2 * (6 * s - 2)
+            + B1 * (2 - 2 * t)
+            + B2 * (2 * t - 2)
+            + C * (2 * t - 2)
+        ) / (hs * hs)
     if nt == 2:
-        return (F0 * (12 * t - 6) + F1 * (6 - 12 * t) + A0 * (-2 * s) + A1 * (2 * s)
-                + B0 * (6 * t - 4) + B1 * (6 * t - 2) + C * (-2 * s)) / (ht * ht)
-    return (A0 * (4 * s - 2 * t) + A1 * (2 * t - 4 * s) + B1 * (-2 * s) + B2 * (2 * s)
-            + C * (1 - 2 * t + 2 * s)) / (hs * ht)
+        return (
+            F0 * (12 * t - 6)
+            + F1 * (6 - 12 * t)
+            + A0 * (-2 * s)
+            + A1 * (2 * s)
+            + B0 * (6 * t - 4)
+            + B1 * (6 * t - 2)
+            + C * (-2 * s)
+        ) / (ht * ht)
+    return (A0 * (4 * s - 2 * t) + A1 * (2 * t - 4 * s) + B1 * (-2 * s) + B2 * (2 * s) + C * (1 - 2 * t + 2 * s)) / (
+        hs * ht
+    )
 
 
 @nb.njit(inline="always", **_JIT)
 def _value_at(x, y, z, sx, sy, sxy, i, j, xp, yp, nu_x, nu_y):
-    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(
-        x, y, z, sx, sy, sxy, i, j, xp, yp)
+    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(x, y, z, sx, sy, sxy, i, j, xp, yp)
     if first:
         return _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
     return _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
@@ -141,8 +205,7 @@ def _evaluate_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
         if not (np.isfinite(xp) and np.isfinite(yp)):
             out[p] = np.nan
             continue
-        out[p] = _value_at(x, y, z, sx, sy, sxy, _locate(x, xp, ux), _locate(y, yp, uy),
-                           xp, yp, nu_x, nu_y)
+        out[p] = _value_at(x, y, z, sx, sy, sxy, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp, nu_x, nu_y)
 
 
 @nb.njit(**_JIT)
@@ -182,13 +245,43 @@ def _evaluate_grid_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, ou
             k = y[j + 1] - y[j]
             C = h * k * sxy[i, j]
             if v >= u:
-                out[a, b] = _derivative(nu_x, nu_y, u, v, h, k, z[i, j], z[i, j + 1], z[i + 1, j + 1],
-                                        h * sx[i, j], h * sx[i, j + 1], h * sx[i + 1, j + 1],
-                                        k * sy[i, j], k * sy[i, j + 1], k * sy[i + 1, j + 1], C)
+                out[a, b] = _derivative(
+                    nu_x,
+                    nu_y,
+                    u,
+                    v,
+                    h,
+                    k,
+                    z[i, j],
+                    z[i, j + 1],
+                    z[i + 1, j + 1],
+                    h * sx[i, j],
+                    h * sx[i, j + 1],
+                    h * sx[i + 1, j + 1],
+                    k * sy[i, j],
+                    k * sy[i, j + 1],
+                    k * sy[i + 1, j + 1],
+                    C,
+                )
             else:
-                out[a, b] = _derivative(nu_y, nu_x, v, u, k, h, z[i, j], z[i + 1, j], z[i + 1, j + 1],
-                                        k * sy[i, j], k * sy[i + 1, j], k * sy[i + 1, j + 1],
-                                        h * sx[i, j], h * sx[i + 1, j], h * sx[i + 1, j + 1], C)
+                out[a, b] = _derivative(
+                    nu_y,
+                    nu_x,
+                    v,
+                    u,
+                    k,
+                    h,
+                    z[i, j],
+                    z[i + 1, j],
+                    z[i + 1, j + 1],
+                    k * sy[i, j],
+                    k * sy[i + 1, j],
+                    k * sy[i + 1, j + 1],
+                    h * sx[i, j],
+                    h * sx[i + 1, j],
+                    h * sx[i + 1, j + 1],
+                    C,
+                )
 
 
 @nb.njit(parallel=True, **_JIT)
@@ -204,8 +297,7 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
             continue
         i = _locate(x, xp, ux)
         j = _locate(y, yp, uy)
-        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(
-            x, y, z, sx, sy, sxy, i, j, xp, yp)
+        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(x, y, z, sx, sy, sxy, i, j, xp, yp)
         out[0, p] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
@@ -223,6 +315,7 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
 # node, ``p[i, j] = (z, sx, sy, sxy)`` of node (i, j), the cell's four nodes are two runs of
 # 64 contiguous bytes.  The kernels below are the ones above on that layout: the same
 # expressions on the same numbers, so the same results bit for bit.
+
 
 @nb.njit(**_JIT)
 def _pack_into(z, sx, sy, sxy, p):
@@ -257,13 +350,9 @@ def _local_packed(x, y, p, i, j, xq, yq):
     C = h * k * a[3]
     if v >= u:
         b = p[i, j + 1]
-        return (u, v, h, k, True, a[0], b[0], d[0],
-                h * a[1], h * b[1], h * d[1],
-                k * a[2], k * b[2], k * d[2], C)
+        return (u, v, h, k, True, a[0], b[0], d[0], h * a[1], h * b[1], h * d[1], k * a[2], k * b[2], k * d[2], C)
     c = p[i + 1, j]
-    return (v, u, k, h, False, a[0], c[0], d[0],
-            k * a[2], k * c[2], k * d[2],
-            h * a[1], h * c[1], h * d[1], C)
+    return (v, u, k, h, False, a[0], c[0], d[0], k * a[2], k * c[2], k * d[2], h * a[1], h * c[1], h * d[1], C)
 
 
 @nb.njit(parallel=True, **_JIT)
@@ -276,7 +365,8 @@ def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
             out[q] = np.nan
             continue
         s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
-            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp)
+            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp
+        )
         if first:
             out[q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         else:
@@ -295,7 +385,8 @@ def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
             out[2, q] = np.nan
             continue
         s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
-            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp)
+            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp
+        )
         out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
         dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
@@ -310,7 +401,7 @@ def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
 # --------------------------------------------------------------------------- thread safety
 
 _LAUNCH = threading.Lock()
-_safe_layer = False                        # True once numba runs a thread-safe layer (omp, tbb)
+_safe_layer = False  # True once numba runs a thread-safe layer (omp, tbb)
 
 
 def _needs_lock() -> bool:
@@ -319,7 +410,7 @@ def _needs_lock() -> bool:
         return False
     try:
         layer = nb.threading_layer()
-    except ValueError:                     # no parallel launch yet: the layer is not chosen
+    except ValueError:  # no parallel launch yet: the layer is not chosen
         return True
     _safe_layer = layer != "workqueue"
     return not _safe_layer
@@ -328,12 +419,14 @@ def _needs_lock() -> bool:
 def serialised(kernel):
     """``kernel`` (a ``parallel=True`` dispatcher), launched under :data:`_LAUNCH` when
     the threading layer is not thread-safe (see the module docstring)."""
+
     @functools.wraps(kernel.py_func)
     def launch(*args):
         if _needs_lock():
             with _LAUNCH:
                 return kernel(*args)
         return kernel(*args)
+
     launch.kernel = kernel
     return launch
 

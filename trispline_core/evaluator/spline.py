@@ -29,9 +29,11 @@ def _check_inside(name: str, q: np.ndarray, shape: tuple, nodes: np.ndarray) -> 
     if outside.any():
         p = int(np.flatnonzero(outside)[0])
         where = "[" + ", ".join(map(str, np.unravel_index(p, shape))) + "]" if shape else ""
-        raise ValueError(f"`{name}` has a point outside the grid: {name}{where} = {float(q[p])!r} "
-                         f"is not in [{float(nodes[0])!r}, {float(nodes[-1])!r}]; pass "
-                         "extrapolate=True to use the nearest cell's patch")
+        raise ValueError(
+            f"`{name}` has a point outside the grid: {name}{where} = {float(q[p])!r} "
+            f"is not in [{float(nodes[0])!r}, {float(nodes[-1])!r}]; pass "
+            "extrapolate=True to use the nearest cell's patch"
+        )
 
 
 def _is_uniform(t: np.ndarray) -> bool:
@@ -101,16 +103,28 @@ class TriSpline:
     True
     """
 
-    def __init__(self, x: ArrayLike, y: ArrayLike, z: ArrayLike, sx: ArrayLike | None = None,
-                 sy: ArrayLike | None = None, sxy: ArrayLike | None = None, *, periodic: Periodic = None,
-                 **fit_options: Any):
+    def __init__(
+        self,
+        x: ArrayLike,
+        y: ArrayLike,
+        z: ArrayLike,
+        sx: ArrayLike | None = None,
+        sy: ArrayLike | None = None,
+        sxy: ArrayLike | None = None,
+        *,
+        periodic: Periodic = None,
+        **fit_options: Any,
+    ):
         given = [a is not None for a in (sx, sy, sxy)]
         if not any(given):
             for word in ("smoothing", "weights"):
                 if word in fit_options:
-                    raise TypeError(f"TriSpline(x, y, z) interpolates and takes no `{word}`; use "
-                                    f"smooth(x, y, z, {word}=...) (it returns the spline and its report)")
+                    raise TypeError(
+                        f"TriSpline(x, y, z) interpolates and takes no `{word}`; use "
+                        f"smooth(x, y, z, {word}=...) (it returns the spline and its report)"
+                    )
             from ..fitting.functions import interpolate
+
             if periodic is not None:
                 fit_options["periodic"] = periodic
             spline, _ = interpolate(x, y, z, **fit_options)
@@ -118,19 +132,29 @@ class TriSpline:
             return
         if not all(given):
             missing = [n for n, g in zip(("sx", "sy", "sxy"), given) if not g]
-            raise TypeError(f"give all three node parameters sx, sy, sxy (or none, to interpolate); "
-                            f"{', '.join(missing)} missing")
+            raise TypeError(
+                f"give all three node parameters sx, sy, sxy (or none, to interpolate); {', '.join(missing)} missing"
+            )
         if fit_options:
-            raise TypeError(f"TriSpline(x, y, z, sx, sy, sxy) builds the evaluator from node parameters and takes "
-                            f"no fitting options (got {', '.join(sorted(fit_options))}); fit with "
-                            "trispline_core.interpolate() or smooth()")
+            raise TypeError(
+                f"TriSpline(x, y, z, sx, sy, sxy) builds the evaluator from node parameters and takes "
+                f"no fitting options (got {', '.join(sorted(fit_options))}); fit with "
+                "trispline_core.interpolate() or smooth()"
+            )
         x = as_axis(x, "x")
         y = as_axis(y, "y")
         z = as_values(z, "z", (x.size, y.size), trailing=True)
         check_scale(x, y, z)
         shape = z.shape
-        self._set(x, y, z, as_values(sx, "sx", shape), as_values(sy, "sy", shape), as_values(sxy, "sxy", shape),
-                  _check_closed(periodic))
+        self._set(
+            x,
+            y,
+            z,
+            as_values(sx, "sx", shape),
+            as_values(sy, "sy", shape),
+            as_values(sxy, "sxy", shape),
+            _check_closed(periodic),
+        )
 
     @classmethod
     def _trusted(cls, x, y, z, sx, sy, sxy, periodic=(False, False)) -> TriSpline:
@@ -140,8 +164,8 @@ class TriSpline:
         return self
 
     def _set(self, x, y, z, sx, sy, sxy, periodic):
-        for own in (z, sx, sy, sxy):       # the spline's own parameters (copies or a fit's output):
-            own.flags.writeable = False    # read-only, so that no cache (_parts, _packed) goes stale
+        for own in (z, sx, sy, sxy):  # the spline's own parameters (copies or a fit's output):
+            own.flags.writeable = False  # read-only, so that no cache (_parts, _packed) goes stale
         self.x, self.y, self.z, self.sx, self.sy, self.sxy = x, y, z, sx, sy, sxy
         self.periodic = periodic
         self._init_lookup()
@@ -150,7 +174,7 @@ class TriSpline:
         self._uniform = (_is_uniform(self.x), _is_uniform(self.y))
         # contiguous (z, sx, sy, sxy) of each component for the compiled kernels
         self._parts = list(_components(self.z, self.sx, self.sy, self.sxy))
-        self._packed_parts = None          # built by the first big scattered evaluation (_packed)
+        self._packed_parts = None  # built by the first big scattered evaluation (_packed)
 
     def _packed(self) -> list:
         """Each component's node parameters packed per node, ``(m+1, n+1, 4)`` arrays of
@@ -173,7 +197,7 @@ class TriSpline:
 
     def __getstate__(self):
         state = dict(self.__dict__)
-        state["_packed_parts"] = None      # a cache: rebuilt after unpickling, not stored
+        state["_packed_parts"] = None  # a cache: rebuilt after unpickling, not stored
         return state
 
     def __setstate__(self, state):
@@ -202,8 +226,10 @@ class TriSpline:
         x0, x1, y0, y1 = self.bounds
         values = f", values of {self.value_shape[0]} components" if self.value_shape else ""
         closed = f", periodic={self.periodic}" if any(self.periodic) else ""
-        return (f"TriSpline({m}×{n} cells, {2 * m * n} triangles, x in [{x0:g}, {x1:g}], "
-                f"y in [{y0:g}, {y1:g}]{values}{closed})")
+        return (
+            f"TriSpline({m}×{n} cells, {2 * m * n} triangles, x in [{x0:g}, {x1:g}], "
+            f"y in [{y0:g}, {y1:g}]{values}{closed})"
+        )
 
     # ------------------------------------------------------------------ evaluation
     def _points(self, xq, yq, extrapolate: bool):
@@ -212,8 +238,7 @@ class TriSpline:
         try:
             xq, yq = np.broadcast_arrays(xq, yq)
         except ValueError:
-            raise ValueError(f"`xq` and `yq` must broadcast together; got shapes "
-                             f"{xq.shape} and {yq.shape}") from None
+            raise ValueError(f"`xq` and `yq` must broadcast together; got shapes {xq.shape} and {yq.shape}") from None
         shape = xq.shape
         xf = np.ascontiguousarray(xq).ravel()
         yf = np.ascontiguousarray(yq).ravel()
@@ -231,8 +256,7 @@ class TriSpline:
         except (TypeError, ValueError):
             nu_t = None
         if nu_t not in DERIVATIVES:
-            raise ValueError(f"unsupported `nu` {nu!r}; choose one of "
-                             + ", ".join(map(str, DERIVATIVES)))
+            raise ValueError(f"unsupported `nu` {nu!r}; choose one of " + ", ".join(map(str, DERIVATIVES)))
         return nu_t
 
     def __call__(self, xq, yq, *, nu=(0, 0), extrapolate: bool = False) -> np.ndarray:
@@ -287,8 +311,9 @@ class TriSpline:
             outs.append(out.reshape((3,) + shape))
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
-    def grid(self, xq: ArrayLike, yq: ArrayLike, *, nu: tuple[int, int] = (0, 0),
-             extrapolate: bool = False) -> np.ndarray:
+    def grid(
+        self, xq: ArrayLike, yq: ArrayLike, *, nu: tuple[int, int] = (0, 0), extrapolate: bool = False
+    ) -> np.ndarray:
         """S on the tensor grid ``xq × yq`` (1-D each): shape ``(len(xq), len(yq))``.
 
         Like ``RectBivariateSpline.__call__(xq, yq, grid=True)``.
@@ -305,8 +330,9 @@ class TriSpline:
         outs = []
         for z, sx, sy, sxy in self._parts:
             out = np.empty((xq.size, yq.size))
-            _kernels.evaluate_grid(self.x, self.y, z, sx, sy, sxy, xq, yq,
-                                   nu[0], nu[1], self._uniform[0], self._uniform[1], out)
+            _kernels.evaluate_grid(
+                self.x, self.y, z, sx, sy, sxy, xq, yq, nu[0], nu[1], self._uniform[0], self._uniform[1], out
+            )
             outs.append(out)
         return outs[0] if not self.value_shape else np.stack(outs, axis=-1)
 
@@ -368,19 +394,23 @@ class TriSpline:
         0.0
         """
         data = self.z if data is None else as_float_array(data, "data")
-        if self.value_shape:           # vector values: the worst component
-            return max(_ringing.overshoot(self.x, self.y, *part, data=data[..., r])
-                       for r, part in enumerate(self._parts))
+        if self.value_shape:  # vector values: the worst component
+            return max(
+                _ringing.overshoot(self.x, self.y, *part, data=data[..., r]) for r, part in enumerate(self._parts)
+            )
         return _ringing.overshoot(*self._params(), data=data)
-
 
     def integral(self) -> float | np.ndarray:
         """Exact ∫∫ S dx dy over the grid (a cubic's integral over a triangle is its
         area times the mean of its ten Bézier ordinates); one per component for vector values."""
         area = 0.5 * np.outer(np.diff(self.x), np.diff(self.y))
         if self.value_shape:
-            return np.array([float(np.sum(area * _patches.bezier_ordinates(self.x, self.y, *part)
-                                          .mean(axis=-1).sum(axis=-1))) for part in self._parts])
+            return np.array(
+                [
+                    float(np.sum(area * _patches.bezier_ordinates(self.x, self.y, *part).mean(axis=-1).sum(axis=-1)))
+                    for part in self._parts
+                ]
+            )
         return float(np.sum(area * self.bezier_ordinates().mean(axis=-1).sum(axis=-1)))
 
 

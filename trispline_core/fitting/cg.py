@@ -69,6 +69,7 @@ _SAMPLES = 9
 @dataclass
 class SolverInfo:
     """What the iterative solve did (``TriSpline.solver_info``)."""
+
     solver: str
     iterations: int
     residual: float
@@ -155,7 +156,7 @@ class NullSpace:
         self._scatter(self._full(q), *bufs)
         march_kernel(self.x, self.y, self._zero, *bufs, self.rules, False)
         _, gsx, gsy, gt = self.hessian(self._zero, *bufs)
-        return self._adjoint_in_place(gsx, gsy, gt)           # the hessian's own buffers
+        return self._adjoint_in_place(gsx, gsy, gt)  # the hessian's own buffers
 
     def gradient_at(self, z: np.ndarray, q: np.ndarray, fixed: np.ndarray | None = None) -> np.ndarray:
         """``Bᵀ H march(z, q, fixed)``: half the gradient of E over q."""
@@ -169,7 +170,7 @@ class NullSpace:
         hn = node_spacing(self.x)[:, None] * np.ones((1, self.n + 1))
         kn = np.ones((self.m + 1, 1)) * node_spacing(self.y)[None, :]
         hk = np.zeros((self.m + 1, self.n + 1))
-        hk[:self.m, :self.n] = np.diff(self.x)[:, None] * np.diff(self.y)[None, :]
+        hk[: self.m, : self.n] = np.diff(self.x)[:, None] * np.diff(self.y)[None, :]
         return hn, kn, hk
 
     def column_norms(self, samples: int = _SAMPLES) -> np.ndarray:
@@ -189,8 +190,11 @@ class NullSpace:
                 if members.size == 0:
                     continue
                 L = members.size
-                pick = np.unique(np.r_[0, 1, 2, L - 3, L - 2, L - 1,
-                                       np.linspace(0, L - 1, samples).round()].clip(0, L - 1).astype(int))
+                pick = np.unique(
+                    np.r_[0, 1, 2, L - 3, L - 2, L - 1, np.linspace(0, L - 1, samples).round()]
+                    .clip(0, L - 1)
+                    .astype(int)
+                )
                 vals = np.empty(pick.size)
                 for r, a in enumerate(pick):
                     e = np.zeros(self.size)
@@ -208,11 +212,24 @@ class NullSpace:
             self._gram_buffers = tuple(np.empty((self.m + 1, self.n + 1)) for _ in range(3))
             self._gram_full = np.zeros(len(self.kind))
             self._gram_out = np.empty(len(self.kind))
-            self._columns = (np.searchsorted(np.sort(self.fi), np.arange(self.m + 2)),
-                             np.argsort(self.fi, kind="stable"))
+            self._columns = (
+                np.searchsorted(np.sort(self.fi), np.arange(self.m + 2)),
+                np.argsort(self.fi, kind="stable"),
+            )
         self._gram_full[self.free] = q
-        gram_kernel(self.x, self.y, self.kind, self.fi, self.fj, *self._columns, self._gram_full,
-                    self.rules, self._w, *self._gram_buffers, self._gram_out)
+        gram_kernel(
+            self.x,
+            self.y,
+            self.kind,
+            self.fi,
+            self.fj,
+            *self._columns,
+            self._gram_full,
+            self.rules,
+            self._w,
+            *self._gram_buffers,
+            self._gram_out,
+        )
         return self._gram_out[self.free]
 
     def _gram_solve(self, r: np.ndarray, dinv: np.ndarray, steps: int) -> np.ndarray:
@@ -223,7 +240,7 @@ class NullSpace:
         s = dinv * res
         d = s.copy()
         rs = float(res @ s)
-        stop = (INNER_TOL ** 2) * rs
+        stop = (INNER_TOL**2) * rs
         self.inner_steps = 0
         for _ in range(steps):
             if rs <= stop:
@@ -243,8 +260,14 @@ class NullSpace:
         return y
 
     # ----------------------------------------------------------------- the solve
-    def minimise(self, z: np.ndarray, tol: float = TOL, maxiter: int | None = None,
-                 inner: int | None = None, fixed: np.ndarray | None = None):
+    def minimise(
+        self,
+        z: np.ndarray,
+        tol: float = TOL,
+        maxiter: int | None = None,
+        inner: int | None = None,
+        fixed: np.ndarray | None = None,
+    ):
         """Free seeds q minimising ``E(march(z, q, fixed))`` by preconditioned conjugate gradients.
 
         Flexible CG on ``Bᵀ H B q = −Bᵀ H march(z, 0, fixed)``.  The preconditioner is
@@ -277,18 +300,19 @@ class NullSpace:
             r_new = r - alpha * Ad
             rel = float(np.linalg.norm(r_new)) / b_norm
             if rel <= tol:
-                return q, SolverInfo("iterative", it, rel, tol, self.size, time.perf_counter() - start,
-                                     total_inner)
+                return q, SolverInfo("iterative", it, rel, tol, self.size, time.perf_counter() - start, total_inner)
             s_new = self._gram_solve(r_new, dinv, inner)
             total_inner += self.inner_steps
-            beta = float(s_new @ (r_new - r)) / rs          # Polak–Ribière: the preconditioner varies
+            beta = float(s_new @ (r_new - r)) / rs  # Polak–Ribière: the preconditioner varies
             d = s_new + max(beta, 0.0) * d
             r, s = r_new, s_new
-        raise ConvergenceError(f"the iterative global solve did not reach the relative residual {tol:g} in "
-                         f"{maxiter} conjugate-gradient iterations (reached {rel:.3g}) on this "
-                               f"{self.m}×{self.n}-cell grid; use solver='direct' (grids up to "
-                               "DIRECT_MAX_NODES nodes), or smooth (smoothing='auto'), which measured "
-                               "data need anyway")
+        raise ConvergenceError(
+            f"the iterative global solve did not reach the relative residual {tol:g} in "
+            f"{maxiter} conjugate-gradient iterations (reached {rel:.3g}) on this "
+            f"{self.m}×{self.n}-cell grid; use solver='direct' (grids up to "
+            "DIRECT_MAX_NODES nodes), or smooth (smoothing='auto'), which measured "
+            "data need anyway"
+        )
 
 
 def fit_iterative(x, y, z, sxn, syn, quadratic, tol: float, seeds: Seeds):
@@ -304,7 +328,7 @@ def fit_iterative(x, y, z, sxn, syn, quadratic, tol: float, seeds: Seeds):
     for kind, arr in ((SX, sxn - sx0), (SY, syn - sy0)):
         sel = (space.kind == kind) & ~seeds.free
         fixed[sel] = arr[space.fi[sel], space.fj[sel]]
-    if not np.all(np.isfinite(fixed)):            # a seed marked fixed without a value: a bug
+    if not np.all(np.isfinite(fixed)):  # a seed marked fixed without a value: a bug
         raise RuntimeError("internal error: a fixed seed of the march has no prescribed value")
     d = np.ascontiguousarray(z - z0)
     q, info = space.minimise(d, tol, fixed=fixed)

@@ -38,6 +38,7 @@ _p1, _p2, _p3, _p4, _p5, _p6, _p7, _p8, _p9, _p10 = _phi
 @dataclass(frozen=True)
 class SplineGrid:
     """Evenly spaced knots: ``m × n`` cells of size ``h × k`` from ``(x0, y0)``."""
+
     x0: float
     y0: float
     h: float
@@ -48,8 +49,7 @@ class SplineGrid:
     @classmethod
     def from_axes(cls, x: np.ndarray, y: np.ndarray) -> SplineGrid:
         m, n = len(x) - 1, len(y) - 1
-        return cls(float(x[0]), float(y[0]), (float(x[-1]) - float(x[0])) / m, (float(y[-1]) - float(y[0])) / n,
-                   m, n)
+        return cls(float(x[0]), float(y[0]), (float(x[-1]) - float(x[0])) / m, (float(y[-1]) - float(y[0])) / n, m, n)
 
     @property
     def x(self) -> np.ndarray:
@@ -75,7 +75,7 @@ def _coefficients(s, t, G):
     z00 = z01 = z10 = z11 = 0.0
     a00 = a01 = a10 = a11 = 0.0
     b00 = b01 = b10 = b11 = 0.0
-    if t >= s:                 # triangle I: nodes (0,0), (0,1), (1,1)
+    if t >= s:  # triangle I: nodes (0,0), (0,1), (1,1)
         z00 = _p1(t)
         z01 = _p2(s, t)
         z11 = _p3(s)
@@ -86,7 +86,7 @@ def _coefficients(s, t, G):
         b01 = _p7(s, t)
         b11 = _p9(s, t)
         tw = _p10(s, t)
-    else:                      # triangle II: nodes (0,0), (1,0), (1,1)
+    else:  # triangle II: nodes (0,0), (1,0), (1,1)
         z00 = _p1(s)
         z10 = _p2(t, s)
         z11 = _p3(t)
@@ -241,10 +241,29 @@ class DataTerm:
         ww = np.ones(u.shape[0]) if w is None else np.asarray(w, dtype=float)
         threads = max(1, min(nb.get_num_threads(), (u.shape[0] + 99_999) // 100_000))
         M, N = g.shape_g
-        bufs = [np.zeros((threads,) + shape) for shape in ((M, N, 5, 5), (M, N, self.dims), (M, N, 6), (6, 6),
-                                                            (6, self.dims), (self.dims,), (2,), (g.m, g.n))]
-        _accumulate(np.ascontiguousarray(u), np.ascontiguousarray(v), np.ascontiguousarray(zz),
-                    np.ascontiguousarray(ww), g.m, g.n, *bufs, threads)
+        bufs = [
+            np.zeros((threads,) + shape)
+            for shape in (
+                (M, N, 5, 5),
+                (M, N, self.dims),
+                (M, N, 6),
+                (6, 6),
+                (6, self.dims),
+                (self.dims,),
+                (2,),
+                (g.m, g.n),
+            )
+        ]
+        _accumulate(
+            np.ascontiguousarray(u),
+            np.ascontiguousarray(v),
+            np.ascontiguousarray(zz),
+            np.ascontiguousarray(ww),
+            g.m,
+            g.n,
+            *bufs,
+            threads,
+        )
         D, r, C, Mbb, Mbz, szz, sw, cells = (b.sum(axis=0) for b in bufs)
         self.cells += cells
         self.D += D
@@ -276,7 +295,7 @@ class DataTerm:
         out = np.ones_like(empty)
         for a in range(3):
             for b in range(3):
-                out &= padded[a:a + m, b:b + n]
+                out &= padded[a : a + m, b : b + n]
         return out
 
     def __add__(self, other: DataTerm) -> DataTerm:

@@ -43,9 +43,9 @@ KKT_ORDERS = ("nested", "colamd")
 #: Relative tolerance for "prescribed slopes are met" (also the corner-agreement tolerance).
 SLOPE_TOL = 1e-9
 
-_EPS = 1e-13          # multiplier-block regularisation (relative, after scaling)
-_REFINE = 4           # steps of iterative refinement against the unregularised KKT matrix
-_PIVOT_THRESH = 0.0   # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
+_EPS = 1e-13  # multiplier-block regularisation (relative, after scaling)
+_REFINE = 4  # steps of iterative refinement against the unregularised KKT matrix
+_PIVOT_THRESH = 0.0  # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
 #: What makes a solve be retried (COLAMD after the nested order; fewer seam sides): the system or its
 #: constraints failed, nothing else (a bug raising ValueError propagates).
 _RETRY = (ConstraintError, SingularSystemError)
@@ -53,6 +53,7 @@ _RETRY = (ConstraintError, SingularSystemError)
 
 class DirectSolution(NamedTuple):
     """Node parameters of :func:`fit_direct` and what it used."""
+
     z: np.ndarray
     sx: np.ndarray
     sy: np.ndarray
@@ -65,6 +66,7 @@ class DirectSolution(NamedTuple):
 
 
 # --------------------------------------------------------------------------- linear algebra
+
 
 class KKT:
     """Factorised ``[[H, Aᵀ], [A, −εI]]`` with refinement against ε = 0.
@@ -80,8 +82,16 @@ class KKT:
     whether prescribed slopes may be the cause.
     """
 
-    def __init__(self, H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int] | None = None,
-                 perm: np.ndarray | None = None, *, order: str = "nested", slopes_given: bool = False):
+    def __init__(
+        self,
+        H: sp.spmatrix,
+        A: sp.spmatrix,
+        shape: tuple[int, int] | None = None,
+        perm: np.ndarray | None = None,
+        *,
+        order: str = "nested",
+        slopes_given: bool = False,
+    ):
         if order not in KKT_ORDERS:
             raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
         self.nv, self.nc = H.shape[0], A.shape[0]
@@ -95,15 +105,18 @@ class KKT:
             else:
                 self.perm = _saddle_order(H, A, shape) if perm is None else perm
                 Kp = (K + reg).tocsr()[self.perm][:, self.perm].tocsc()
-                self.lu = splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=_PIVOT_THRESH,
-                               options=dict(SymmetricMode=True))
+                self.lu = splu(
+                    Kp, permc_spec="NATURAL", diag_pivot_thresh=_PIVOT_THRESH, options=dict(SymmetricMode=True)
+                )
         except RuntimeError as exc:
             what = "is singular" if "singular" in str(exc).lower() else "could not be factorised"
-            why = ("the prescribed `slopes` cannot be honoured together with the C¹ conditions"
-                   if slopes_given else
-                   "no `slopes` were given, so this is a numerical breakdown of the factorisation "
-                   "(very unequal grid steps?); make the steps more even, or on measured data "
-                   "smooth (smoothing='auto')")
+            why = (
+                "the prescribed `slopes` cannot be honoured together with the C¹ conditions"
+                if slopes_given
+                else "no `slopes` were given, so this is a numerical breakdown of the factorisation "
+                "(very unequal grid steps?); make the steps more even, or on measured data "
+                "smooth (smoothing='auto')"
+            )
             raise SingularSystemError(f"the KKT matrix of the global fit {what} (SuperLU: {exc}): {why}") from None
 
     def solve_once(self, rhs: np.ndarray) -> np.ndarray:
@@ -113,8 +126,7 @@ class KKT:
         through other BLAS kernels, whose rounding differs from the single-column solve's by
         ~1e-11 on some machines, and a vector fit must be its components' fits bit for bit."""
         if rhs.ndim == 2:
-            return np.stack([self.solve_once(np.ascontiguousarray(rhs[:, c])) for c in range(rhs.shape[1])],
-                            axis=1)
+            return np.stack([self.solve_once(np.ascontiguousarray(rhs[:, c])) for c in range(rhs.shape[1])], axis=1)
         if self.perm is None:
             return self.lu.solve(rhs)
         out = np.empty_like(rhs)
@@ -148,8 +160,9 @@ def _saddle_order(H: sp.spmatrix, A: sp.spmatrix, shape: tuple[int, int]) -> np.
     interpolation = H.shape[0] == 2 * nodes
     if not interpolation:
         pattern = (pattern + Ab.T @ Ab).tocsr()
-    return saddle_point_order(pattern.indptr, pattern.indices, Ab.indptr, Ab.indices, points,
-                              constraints_last=not interpolation)
+    return saddle_point_order(
+        pattern.indptr, pattern.indices, Ab.indptr, Ab.indices, points, constraints_last=not interpolation
+    )
 
 
 def _normalise_rows(A: sp.csr_matrix, b: np.ndarray):
@@ -181,9 +194,19 @@ def slope_constraints(layout: Layout, prescribed):
 
 # --------------------------------------------------------------------------- the fit
 
-def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, prescribed=None,
-               order: str = "nested", weights: np.ndarray | None = None,
-               periodic: tuple[bool, bool] = (False, False), seams=None) -> DirectSolution:
+
+def fit_direct(
+    x: np.ndarray,
+    y: np.ndarray,
+    data: np.ndarray,
+    *,
+    smoothing=None,
+    prescribed=None,
+    order: str = "nested",
+    weights: np.ndarray | None = None,
+    periodic: tuple[bool, bool] = (False, False),
+    seams=None,
+) -> DirectSolution:
     """Node parameters of the global method by one KKT solve (no size limits checked here).
 
     ``x, y, data`` validated (``m, n >= 2``); ``data`` of shape ``(m+1, n+1)`` or
@@ -232,7 +255,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     w = None
     if not interpolate:
         w = np.ones(N) if weights is None else weights.ravel()
-        if any(lay.periodic):          # a repeated node is its first copy: its data count once
+        if any(lay.periodic):  # a repeated node is its first copy: its data count once
             w = w * _first_copies(m, n, lay.periodic)
             w = w / w[w > 0].mean()
     # smoothing: the quadratic with the data term's own weights, so that the remainder is orthogonal to
@@ -244,8 +267,10 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     c1_count = A.shape[0] - C.shape[0]
     free_dim = _free_dimension(m, n, lay.periodic) + (0 if interpolate else N)
     if C.shape[0] > free_dim:
-        raise ValueError(f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
-                         f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides")
+        raise ValueError(
+            f"`slopes` prescribe {C.shape[0]} independent values but the C¹ space leaves "
+            f"only {free_dim} free parameters here ({m}×{n} cells); prescribe fewer sides"
+        )
     flat = data.reshape((N,) + data.shape[2:])
     d = np.where(np.isfinite(flat), flat, 0.0) - q0[:N]
     data_scale = max(float(np.abs(np.where(np.isfinite(flat), flat, 0.0)).max()), 1e-300)
@@ -260,8 +285,10 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
         # energy's null space, E = 0 exactly on quadratics and only on them), with the weights the
         # finite-λ fits use (a closed direction's repeated row counted once)
         if labels or _seam_sides(seams):
-            raise ValueError("smoothing=inf is the least-squares quadratic, which cannot meet prescribed `slopes` "
-                             "in general: give a finite λ (any up to 1e30), or no slopes")
+            raise ValueError(
+                "smoothing=inf is the least-squares quadratic, which cannot meet prescribed `slopes` "
+                "in general: give a finite λ (any up to 1e30), or no slopes"
+            )
         return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
     def attempt(A, b):
@@ -297,7 +324,7 @@ def fit_direct(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None
     if sides:
         try:
             result = with_seams(_seam_subset(seams, sides))
-        except _RETRY:             # the midpoints over-determine the space: keep the sides that fit
+        except _RETRY:  # the midpoints over-determine the space: keep the sides that fit
             kept = []
             for side in sorted(sides, key=("right", "top", "left", "bottom").index):
                 try:
@@ -316,15 +343,15 @@ def _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim) -> DirectSol
     p = T @ q
     tail = q.shape[1:]
     vector = bool(tail)
-    z, sx, sy = (q[r * N:(r + 1) * N].reshape(shape + tail) for r in range(3))
-    cell = p[3 * N:].reshape((m, n) + tail)
+    z, sx, sy = (q[r * N : (r + 1) * N].reshape(shape + tail) for r in range(3))
+    cell = p[3 * N :].reshape((m, n) + tail)
     if vector:
-        sxy = np.stack([fill_twists(x, y, cell[..., r], sx[..., r], sy[..., r]) for r in range(tail[0])],
-                       axis=-1)
+        sxy = np.stack([fill_twists(x, y, cell[..., r], sx[..., r], sy[..., r]) for r in range(tail[0])], axis=-1)
     else:
         sxy = fill_twists(x, y, cell, sx, sy)
-    return DirectSolution(np.ascontiguousarray(z), np.ascontiguousarray(sx), np.ascontiguousarray(sy),
-                          sxy, lam, gcv, used, free_dim)
+    return DirectSolution(
+        np.ascontiguousarray(z), np.ascontiguousarray(sx), np.ascontiguousarray(sy), sxy, lam, gcv, used, free_dim
+    )
 
 
 def _free_dimension(m: int, n: int, periodic: tuple[bool, bool]) -> int:
@@ -357,7 +384,7 @@ def _interpolating_solve(G, A, b, d, N, shape, factor) -> np.ndarray:
     scale = 1.0 / H.diagonal().mean()
     kkt = KKT(scale * H, As, shape, **factor)
     rhs = np.r_[-scale * (Gs.T @ (G[:, :N] @ d)), b - A[:, :N] @ d]
-    return kkt.solve(rhs)[:2 * N]
+    return kkt.solve(rhs)[: 2 * N]
 
 
 def _seam_sides(seams) -> list:
@@ -378,6 +405,7 @@ def _seam_subset(seams, sides):
 def _seam_system(lay: Layout, seams, T, D, q0):
     """Rows ``M q~ = t`` (scaled unknowns) of the prescribed seam midpoints, or (None, None)."""
     from .energy import side_midpoint_rows
+
     if not seams:
         return None, None
     vector = isinstance(seams[0], list)
@@ -415,12 +443,13 @@ def _smoothing_solve(G, A, b, d, x, y, smoothing, factor, w):
     HD = (P.T @ sp.diags(w) @ P).tocsr() / N
     gcv = None
     if smoothing == "auto":
-        lam, gcv = choose_by_gcv(HD, HE, A, b, d, m, n, w,
-                                 lambda lam, perm=None: smoothing_kkt(HD, HE, A, lam, shape, perm, **factor))
+        lam, gcv = choose_by_gcv(
+            HD, HE, A, b, d, m, n, w, lambda lam, perm=None: smoothing_kkt(HD, HE, A, lam, shape, perm, **factor)
+        )
     else:
         lam = smoothing
     kkt, scale = smoothing_kkt(HD, HE, A, lam, shape, **factor)
-    return kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[:3 * N], lam, gcv
+    return kkt.solve(np.r_[scale * (HD[:, :N] @ d), b])[: 3 * N], lam, gcv
 
 
 #: Residual of the C¹ rows (rows scaled to unit size, so in units of z), relative to the data's size,
@@ -435,11 +464,13 @@ def _check_c1_met(A, b, qt, rows: int, data_scale: float) -> None:
     system has no C¹ solution of the data's size."""
     err = np.abs((A @ qt - b)[:rows])
     if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * data_scale):
-        raise ConstraintError(f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
-                         f"{float(err.max()) / data_scale:.2g} of the data's size; these values and slopes "
-                         "over-determine the space, or a closed grid meets a resonance of the C¹ conditions "
-                         "(which also makes the recursion ring): fit with smoothing (e.g. smoothing=1e-6, exactly "
-                         "C¹), or prescribe fewer slopes")
+        raise ConstraintError(
+            f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
+            f"{float(err.max()) / data_scale:.2g} of the data's size; these values and slopes "
+            "over-determine the space, or a closed grid meets a resonance of the C¹ conditions "
+            "(which also makes the recursion ring): fit with smoothing (e.g. smoothing=1e-6, exactly "
+            "C¹), or prescribe fewer slopes"
+        )
 
 
 def _check_slopes_met(C, c, labels, q) -> None:
@@ -451,6 +482,8 @@ def _check_slopes_met(C, c, labels, q) -> None:
     tol = SLOPE_TOL * max(1.0, float(np.abs(c).max()))
     worst = int(np.argmax(err))
     if err[worst] > tol or not np.all(np.isfinite(q)):
-        raise ConstraintError(f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
-                         f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
-                         "over-determine the C¹ space or contradict each other)")
+        raise ConstraintError(
+            f"the prescribed `slopes` cannot all be honoured with the C¹ conditions: "
+            f"{labels[worst]} is missed by {float(err[worst]):.3g} (the prescribed sides "
+            "over-determine the C¹ space or contradict each other)"
+        )

@@ -36,9 +36,23 @@ import scipy.sparse as sp
 
 from ..scheme.patches import MONOMIAL_POWERS, MONOMIALS
 
-__all__ = ["BETA", "Layout", "functional", "energy_rows", "curvature_rows", "c1_rows", "twist_map", "node_spacing",
-           "quadratic_part", "seam_rows", "side_midpoint_rows", "SIDES", "twists_from_7", "fill_twists",
-           "QUADRATIC_FLOOR"]
+__all__ = [
+    "BETA",
+    "Layout",
+    "functional",
+    "energy_rows",
+    "curvature_rows",
+    "c1_rows",
+    "twist_map",
+    "node_spacing",
+    "quadratic_part",
+    "seam_rows",
+    "side_midpoint_rows",
+    "SIDES",
+    "twists_from_7",
+    "fill_twists",
+    "QUADRATIC_FLOOR",
+]
 
 #: Weight β of the Hessian-jump part of the energy (used by :func:`energy_rows` and by the
 #: compiled kernels of :mod:`.energy_kernels`).
@@ -50,8 +64,12 @@ def functional(ds: int, dt: int, s: float, t: float) -> np.ndarray:
     out = np.zeros(10)
     for r, (a, b) in enumerate(MONOMIAL_POWERS):
         if a >= ds and b >= dt:
-            out[r] = (factorial(a) // factorial(a - ds)) * (factorial(b) // factorial(b - dt)) \
-                * s ** (a - ds) * t ** (b - dt)
+            out[r] = (
+                (factorial(a) // factorial(a - ds))
+                * (factorial(b) // factorial(b - dt))
+                * s ** (a - ds)
+                * t ** (b - dt)
+            )
     return out @ MONOMIALS
 
 
@@ -123,14 +141,16 @@ class _Rows:
     def matrix(self) -> sp.csr_matrix:
         if not self.rows:
             return sp.csr_matrix((self.count, self.lay.size))
-        return sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows),
-                              np.concatenate(self.cols))), shape=(self.count, self.lay.size))
+        return sp.csr_matrix(
+            (np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
+            shape=(self.count, self.lay.size),
+        )
 
 
 def _derivative(acc: _Rows, rows, tris, tri: int, nx: int, ny: int, s: float, t: float, h, k, coef=1.0):
     """Add ``coef · ∂^(nx+ny) S/∂x^nx ∂y^ny`` of triangle type ``tri`` at local ``(s, t)``."""
     ds, dt = (nx, ny) if tri == 0 else (ny, nx)
-    acc.add(rows, tris, functional(ds, dt, s, t), coef / (h ** nx * k ** ny))
+    acc.add(rows, tris, functional(ds, dt, s, t), coef / (h**nx * k**ny))
 
 
 def energy_rows(layout: Layout) -> sp.csr_matrix:
@@ -144,8 +164,7 @@ def energy_rows(layout: Layout) -> sp.csr_matrix:
         tris = lay.tri(I, J, tri)
         for nx in range(4):
             rows = acc.new(m * n)
-            _derivative(acc, rows, tris, tri, nx, 3 - nx, 0.0, 0.0, H, K,
-                        np.sqrt(0.5 * H * K * comb(3, nx)))
+            _derivative(acc, rows, tris, tri, nx, 3 - nx, 0.0, 0.0, H, K, np.sqrt(0.5 * H * K * comb(3, nx)))
 
     def jump(pairs, w0, w1):
         """Rows √β (a0 + a1)/2 and √β (a0 − a1)/√12 for one family of edges."""
@@ -160,33 +179,45 @@ def energy_rows(layout: Layout) -> sp.csr_matrix:
         I2, J2 = np.meshgrid(np.arange(1, m), np.arange(n), indexing="ij")
         right, left = lay.tri(I2, J2, 0), lay.tri(I2 - 1, J2, 1)
         hr, hl, kk = lay.h[I2], lay.h[I2 - 1], lay.k[J2]
-        jump(right.size, [(1, right, 0, 2, 0, (0, 0), (0, 1), hr, kk, 1.0)],
-             [(-1, left, 1, 2, 0, (0, 1), (1, 1), hl, kk, 1.0)])
+        jump(
+            right.size,
+            [(1, right, 0, 2, 0, (0, 0), (0, 1), hr, kk, 1.0)],
+            [(-1, left, 1, 2, 0, (0, 1), (1, 1), hl, kk, 1.0)],
+        )
     # horizontal interior edges y = y_j (j = 1…n−1): II_{i,j} (above) minus I_{i,j−1} (below), [Syy]
     if n > 1:
         I2, J2 = np.meshgrid(np.arange(m), np.arange(1, n), indexing="ij")
         above, below = lay.tri(I2, J2, 1), lay.tri(I2, J2 - 1, 0)
         hh, ka, kb = lay.h[I2], lay.k[J2], lay.k[J2 - 1]
-        jump(above.size, [(1, above, 1, 0, 2, (0, 0), (0, 1), hh, ka, 1.0)],
-             [(-1, below, 0, 0, 2, (0, 1), (1, 1), hh, kb, 1.0)])
+        jump(
+            above.size,
+            [(1, above, 1, 0, 2, (0, 0), (0, 1), hh, ka, 1.0)],
+            [(-1, below, 0, 0, 2, (0, 1), (1, 1), hh, kb, 1.0)],
+        )
     # seams of closed directions: x = x_0 = x_m between I_{0,j} (right) and II_{m−1,j} (left), and
     # y = y_0 = y_n between II_{i,0} (above) and I_{i,n−1} (below); the same rows as interior edges
     if lay.periodic[0]:
         J2 = np.arange(n)
         right, left = lay.tri(0, J2, 0), lay.tri(m - 1, J2, 1)
-        jump(n, [(1, right, 0, 2, 0, (0, 0), (0, 1), lay.h[0], lay.k, 1.0)],
-             [(-1, left, 1, 2, 0, (0, 1), (1, 1), lay.h[m - 1], lay.k, 1.0)])
+        jump(
+            n,
+            [(1, right, 0, 2, 0, (0, 0), (0, 1), lay.h[0], lay.k, 1.0)],
+            [(-1, left, 1, 2, 0, (0, 1), (1, 1), lay.h[m - 1], lay.k, 1.0)],
+        )
     if lay.periodic[1]:
         I2 = np.arange(m)
         above, below = lay.tri(I2, 0, 1), lay.tri(I2, n - 1, 0)
-        jump(m, [(1, above, 1, 0, 2, (0, 0), (0, 1), lay.h, lay.k[0], 1.0)],
-             [(-1, below, 0, 0, 2, (0, 1), (1, 1), lay.h, lay.k[n - 1], 1.0)])
+        jump(
+            m,
+            [(1, above, 1, 0, 2, (0, 0), (0, 1), lay.h, lay.k[0], 1.0)],
+            [(-1, below, 0, 0, 2, (0, 1), (1, 1), lay.h, lay.k[n - 1], 1.0)],
+        )
     # diagonals: I minus II, [S_nn] with n ⟂ (h, k): S_nn = (k² Sxx − 2 h k Sxy + h² Syy) / ℓ²
-    l2 = H ** 2 + K ** 2
+    l2 = H**2 + K**2
     terms = []
     for sign, tri in ((1, 0), (-1, 1)):
         tris = lay.tri(I, J, tri)
-        for nx, ny, f in ((2, 0, K ** 2 / l2), (1, 1, -2 * H * K / l2), (0, 2, H ** 2 / l2)):
+        for nx, ny, f in ((2, 0, K**2 / l2), (1, 1, -2 * H * K / l2), (0, 2, H**2 / l2)):
             terms.append((sign, tris, tri, nx, ny, (0, 0), (1, 1), H, K, f))
     jump(m * n, terms[:3], terms[3:])
     return acc.matrix()
@@ -207,7 +238,7 @@ def curvature_rows(layout: Layout) -> sp.csr_matrix:
     H, K = lay.h[I], lay.k[J]
     for tri in (0, 1):
         tris = lay.tri(I, J, tri)
-        for s, t in ((0.0, 0.5), (0.5, 1.0), (0.5, 0.5)):          # edge midpoints of (0,0), (0,1), (1,1)
+        for s, t in ((0.0, 0.5), (0.5, 1.0), (0.5, 0.5)):  # edge midpoints of (0,0), (0,1), (1,1)
             for nx, ny, c in ((2, 0, 1.0), (1, 1, 2.0), (0, 2, 1.0)):
                 rows = acc.new(m * n)
                 _derivative(acc, rows, tris, tri, nx, ny, s, t, H, K, np.sqrt(0.5 * H * K / 3.0 * c))
@@ -237,12 +268,12 @@ def c1_rows(layout: Layout) -> sp.csr_matrix:
         hh = lay.h[I2]
         _derivative(acc, rows, lay.tri(I2, J2, 1), 1, 0, 1, 0.0, 0.5, hh, lay.k[J2], hh)
         _derivative(acc, rows, lay.tri(I2, J2 - 1, 0), 0, 0, 1, 0.5, 1.0, hh, lay.k[J2 - 1], -hh)
-    if lay.periodic[0]:                 # the seam x = x_0 = x_m: I_{0,j} against II_{m−1,j}
+    if lay.periodic[0]:  # the seam x = x_0 = x_m: I_{0,j} against II_{m−1,j}
         J2 = np.arange(n)
         rows = acc.new(n)
         _derivative(acc, rows, lay.tri(0, J2, 0), 0, 1, 0, 0.0, 0.5, lay.h[0], lay.k, lay.k)
         _derivative(acc, rows, lay.tri(m - 1, J2, 1), 1, 1, 0, 0.5, 1.0, lay.h[m - 1], lay.k, -lay.k)
-    if lay.periodic[1]:                 # the seam y = y_0 = y_n: II_{i,0} against I_{i,n−1}
+    if lay.periodic[1]:  # the seam y = y_0 = y_n: II_{i,0} against I_{i,n−1}
         I2 = np.arange(m)
         rows = acc.new(m)
         _derivative(acc, rows, lay.tri(I2, 0, 1), 1, 0, 1, 0.0, 0.5, lay.h, lay.k[0], lay.h)
@@ -298,8 +329,10 @@ def seam_rows(layout: Layout) -> sp.csr_matrix:
     rows = np.arange(3 * own.size)
     cols_own = np.concatenate([own + r * N for r in range(3)])
     cols_can = np.concatenate([canon + r * N for r in range(3)])
-    return sp.csr_matrix((np.r_[np.ones(rows.size), -np.ones(rows.size)],
-                          (np.r_[rows, rows], np.r_[cols_own, cols_can])), shape=(rows.size, 3 * N))
+    return sp.csr_matrix(
+        (np.r_[np.ones(rows.size), -np.ones(rows.size)], (np.r_[rows, rows], np.r_[cols_own, cols_can])),
+        shape=(rows.size, 3 * N),
+    )
 
 
 def twist_map(layout: Layout) -> sp.csr_matrix:
@@ -334,8 +367,13 @@ def node_spacing(t: np.ndarray) -> np.ndarray:
 QUADRATIC_FLOOR = 1e-13
 
 
-def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None = None,
-                   periodic: tuple[bool, bool] = (False, False)) -> np.ndarray:
+def quadratic_part(
+    x: np.ndarray,
+    y: np.ndarray,
+    data: np.ndarray,
+    weights: np.ndarray | None = None,
+    periodic: tuple[bool, bool] = (False, False),
+) -> np.ndarray:
     """``q = (z, S10, S01)`` of the least-squares quadratic through the nodes' data.
 
     E vanishes on it, so both solvers split it off and add it back exactly.  A closed
@@ -349,10 +387,10 @@ def quadratic_part(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.n
     U, V = U.ravel(), V.ravel()
     B = np.stack([np.ones_like(U), U, V, U * U, U * V, V * V], axis=1)
     closed = [1, 3, 4] * periodic[0] + [2, 4, 5] * periodic[1]
-    B[:, closed] = 0.0                 # lstsq gives those coefficients 0
+    B[:, closed] = 0.0  # lstsq gives those coefficients 0
     if weights is None:
         a = np.linalg.lstsq(B, data.ravel(), rcond=None)[0]
-    else:                              # weighted (zero weights: voids, whatever their value)
+    else:  # weighted (zero weights: voids, whatever their value)
         sw = np.sqrt(weights.ravel())
         a = np.linalg.lstsq(B * sw[:, None], np.where(sw > 0, data.ravel(), 0.0) * sw, rcond=None)[0]
     z0 = B @ a
@@ -365,8 +403,11 @@ def twists_from_7(x, y, z, sx, sy) -> np.ndarray:
     """Cell twists by condition (7) (see :func:`twist_map`), from node arrays."""
     h = np.diff(x)[:, None]
     k = np.diff(y)[None, :]
-    return (3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / (h * k)
-            + (sx[1:, :-1] - sx[1:, 1:]) / k + (sy[:-1, 1:] - sy[1:, 1:]) / h)
+    return (
+        3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / (h * k)
+        + (sx[1:, :-1] - sx[1:, 1:]) / k
+        + (sy[:-1, 1:] - sy[1:, 1:]) / h
+    )
 
 
 def fill_twists(x: np.ndarray, y: np.ndarray, cell: np.ndarray, sx: np.ndarray, sy: np.ndarray) -> np.ndarray:

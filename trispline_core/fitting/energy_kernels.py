@@ -158,11 +158,11 @@ def _coefficient_gradient(x, y, c, w, g):
             a = 0.5 * h * k
             # third derivatives: E_T = (h k / 2) (Sxxx² + 3 Sxxy² + 3 Sxyy² + Syyy²), constant on T
             for tri in range(2):
-                hs, ht = (h, k) if tri == 0 else (k, h)     # lengths along s and t
-                f3 = 6 / hs ** 3
+                hs, ht = (h, k) if tri == 0 else (k, h)  # lengths along s and t
+                f3 = 6 / hs**3
                 f2 = 2 / (hs * hs * ht)
                 f1 = 2 / (hs * ht * ht)
-                f0 = 6 / ht ** 3
+                f0 = 6 / ht**3
                 for r in range(6):
                     g[i, j, tri, r] = 0.0
                 g[i, j, tri, 6] = a * f3 * f3 * c[i, j, tri, 6]

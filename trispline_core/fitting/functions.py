@@ -38,16 +38,24 @@ from .smoothing import _filled, gcv_lambda, is_uniform
 from .solvers import DIRECT_SMOOTHING_MAX_NODES, solve
 from .uneven_knots import UnevenSystem, gcv_uneven, solve_uneven
 
-__all__ = ["interpolate", "smooth", "fit", "approximate", "INTERPOLATION_METHODS", "FIT_METHODS",
-           "APPROXIMATE_SMOOTHING"]
+__all__ = [
+    "interpolate",
+    "smooth",
+    "fit",
+    "approximate",
+    "INTERPOLATION_METHODS",
+    "FIT_METHODS",
+    "APPROXIMATE_SMOOTHING",
+]
 
 #: Values of ``method`` for :func:`interpolate`.
 INTERPOLATION_METHODS = ("recursion", "global", "auto")
 #: Values of ``method`` for :func:`fit` (the command line's ``--method``).
 FIT_METHODS = ("auto", "recursion", "global")
 
-_VOIDS_NEED_SMOOTHING = ("NaN marks a void: interpolation needs every node; smooth(x, y, z) (smoothing='auto') "
-                         "fills voids")
+_VOIDS_NEED_SMOOTHING = (
+    "NaN marks a void: interpolation needs every node; smooth(x, y, z) (smoothing='auto') fills voids"
+)
 
 
 def _axes_and_values(x, y, z, voids: str):
@@ -60,9 +68,20 @@ def _axes_and_values(x, y, z, voids: str):
 
 # --------------------------------------------------------------------------- interpolate
 
-def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recursion", boundary: Boundary = "auto",
-                order: str | None = None, slopes: Slopes = None, periodic: Periodic = None, solver: str = "auto",
-                tol: float | None = None) -> tuple[TriSpline, FitReport]:
+
+def interpolate(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    method: str = "recursion",
+    boundary: Boundary = "auto",
+    order: str | None = None,
+    slopes: Slopes = None,
+    periodic: Periodic = None,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic interpolant through every node of a rectangular grid.
 
     Parameters
@@ -164,8 +183,9 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
     if method == "recursion" or (method == "auto" and all(v is None for v in global_only.values())):
         for name, value in global_only.items():
             if value is not None:
-                raise ValueError(f"`{name}` needs method='global'; the recursion interpolates and takes its "
-                                 "slopes from `boundary`")
+                raise ValueError(
+                    f"`{name}` needs method='global'; the recursion interpolates and takes its slopes from `boundary`"
+                )
         x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
         if method == "recursion":
             return _recursion(x, y, z, boundary, order, warn=True)
@@ -173,22 +193,37 @@ def interpolate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "recu
         if report.overshoot <= _ringing.RINGING_THRESHOLD:
             return spline, report
         why = "method='auto': the recursion rang"
-        fallback = (f"the recursion's surface overshot the data range by {report.overshoot:.1%} (more than "
-                    f"{_ringing.RINGING_THRESHOLD:.0%}): the global interpolant instead")
+        fallback = (
+            f"the recursion's surface overshot the data range by {report.overshoot:.1%} (more than "
+            f"{_ringing.RINGING_THRESHOLD:.0%}): the global interpolant instead"
+        )
         return _global(x, y, z, None, None, None, None, "auto", None, why=why, fallback=fallback)
     for name, value in recursion_only.items():
         if value is not None:
-            fix = ("prescribe side derivatives with `slopes=` instead" if name == "boundary" else
-                   "leave it out (it is the recursion's marching order)")
-            raise ValueError(f"`{name}` belongs to the recursion (method='recursion'); method='global' chooses "
-                             f"all slopes itself (got {name}={value!r}); {fix}")
+            fix = (
+                "prescribe side derivatives with `slopes=` instead"
+                if name == "boundary"
+                else "leave it out (it is the recursion's marching order)"
+            )
+            raise ValueError(
+                f"`{name}` belongs to the recursion (method='recursion'); method='global' chooses "
+                f"all slopes itself (got {name}={value!r}); {fix}"
+            )
     x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
     why = "method='auto': options only the global method takes" if method == "auto" else ""
     closed = periodic is not None and slopes is None and solver in ("auto", "direct")
     if closed and np.all(np.atleast_1d(periodic)) and np.size(periodic) == 2 and not (is_uniform(x) and is_uniform(y)):
-        return _closed_least_squares(x, y, z, periodic, solver, tol, why,
-                                     "closed both ways on unevenly spaced nodes, the C¹ conditions leave "
-                                     f"m + n − 3 = {len(x) + len(y) - 5} linear conditions on the node values")
+        return _closed_least_squares(
+            x,
+            y,
+            z,
+            periodic,
+            solver,
+            tol,
+            why,
+            "closed both ways on unevenly spaced nodes, the C¹ conditions leave "
+            f"m + n − 3 = {len(x) + len(y) - 5} linear conditions on the node values",
+        )
     try:
         return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
     except ConstraintError as exc:
@@ -206,13 +241,16 @@ CLOSED_LEAST_SQUARES_SMOOTHING = 1e-9
 def _closed_least_squares(x, y, z, periodic, solver, tol, why, cause: str) -> tuple[TriSpline, FitReport]:
     """The closed grid's fit when its C¹ conditions leave no interpolant: least squares, reported and warned."""
     import warnings
+
     spline, report = _global(x, y, z, CLOSED_LEAST_SQUARES_SMOOTHING, None, None, periodic, solver, tol, why=why)
     size = float(np.ptp(np.asarray(z, dtype=float).reshape(-1, *np.shape(z)[2:]), axis=0).max())
     relative = report.max_deviation / size if size > 0 else 0.0
-    fallback = (f"the closed grid has no exact C¹ interpolant ({cause}): "
-                f"least squares in the C¹ space (smoothing={CLOSED_LEAST_SQUARES_SMOOTHING:g}), largest deviation "
-                f"{report.max_deviation:.3g} at the points ({relative:.2g} of the data's extent); evenly spaced "
-                "nodes around the closed direction interpolate exactly")
+    fallback = (
+        f"the closed grid has no exact C¹ interpolant ({cause}): "
+        f"least squares in the C¹ space (smoothing={CLOSED_LEAST_SQUARES_SMOOTHING:g}), largest deviation "
+        f"{report.max_deviation:.3g} at the points ({relative:.2g} of the data's extent); evenly spaced "
+        "nodes around the closed direction interpolate exactly"
+    )
     warnings.warn(fallback, ClosedGridWarning, stacklevel=_user_stacklevel())
     return spline, _replace(report, fallback="; ".join(f for f in (report.fallback, fallback) if f))
 
@@ -237,13 +275,17 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
         order, used, sx, sy, sxy, finite = fit_recursion(x, y, z, boundary=boundary, order=order)
     else:
         dims = z.shape[2]
-        fits = [fit_recursion(x, y, np.ascontiguousarray(z[..., r]), boundary=_component_boundary(boundary, r, dims),
-                              order=order) for r in range(dims)]
+        fits = [
+            fit_recursion(
+                x, y, np.ascontiguousarray(z[..., r]), boundary=_component_boundary(boundary, r, dims), order=order
+            )
+            for r in range(dims)
+        ]
         order = fits[0][0]
         used = {key: np.stack([f[1][key] for f in fits], axis=-1) for key in fits[0][1]}
         sx, sy, sxy = (np.stack([f[a] for f in fits], axis=-1) for a in (2, 3, 4))
         finite = all(f[5] for f in fits)
-    if not finite:                  # the kernels saw a non-finite parameter (a NaN or inf z makes one too)
+    if not finite:  # the kernels saw a non-finite parameter (a NaN or inf z makes one too)
         check_fitted(x, y, z, sx, sy, sxy)
     spline = TriSpline._trusted(x, y, z, sx, sy, sxy)
     seconds = time.perf_counter() - start
@@ -254,10 +296,29 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
             overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=stacklevel))
         else:
             overshoot = max(overshoot, _ringing.overshoot(x, y, *part))
-    report = FitReport(method="recursion", solver="recursion", why="the paper's recursion", fallback="",
-                       smoothing=0.0, smoothing_by="none", gcv=float("nan"), residuals=np.zeros(z.shape),
-                       rms=0.0, max_deviation=0.0, overshoot=overshoot, voids=0, iterations=0, residual_norm=0.0,
-                       tol=0.0, free=0, seconds=seconds, order=order, boundary=used, slopes={}, seam_angles={})
+    report = FitReport(
+        method="recursion",
+        solver="recursion",
+        why="the paper's recursion",
+        fallback="",
+        smoothing=0.0,
+        smoothing_by="none",
+        gcv=float("nan"),
+        residuals=np.zeros(z.shape),
+        rms=0.0,
+        max_deviation=0.0,
+        overshoot=overshoot,
+        voids=0,
+        iterations=0,
+        residual_norm=0.0,
+        tol=0.0,
+        free=0,
+        seconds=seconds,
+        order=order,
+        boundary=used,
+        slopes={},
+        seam_angles={},
+    )
     return spline, report
 
 
@@ -267,6 +328,7 @@ def _component_boundary(boundary, r: int, dims: int):
     if isinstance(boundary, str) or boundary is None:
         return boundary
     if callable(boundary):
+
         def pick(X, Y):
             out = boundary(X, Y)
             try:
@@ -275,25 +337,41 @@ def _component_boundary(boundary, r: int, dims: int):
                 parts = []
             shape = np.shape(X) + (dims,)
             if len(parts) != 3 or any(p.shape != shape for p in parts):
-                raise ValueError(f"for vector values the `boundary` callable must return (fx, fy, fxy), each of "
-                                 f"shape {shape} (the points' shape plus {dims} components)")
+                raise ValueError(
+                    f"for vector values the `boundary` callable must return (fx, fy, fxy), each of "
+                    f"shape {shape} (the points' shape plus {dims} components)"
+                )
             return tuple(p[..., r] for p in parts)
+
         return pick
     try:
         return {key: np.asarray(value, dtype=float)[..., r] for key, value in boundary.items()}
     except (AttributeError, TypeError, IndexError):
-        raise ValueError(f"for vector values each `boundary` array needs a last axis of length {dims}, "
-                         "e.g. sx_bottom of shape (m+1, d)") from None
+        raise ValueError(
+            f"for vector values each `boundary` array needs a last axis of length {dims}, "
+            "e.g. sx_bottom of shape (m+1, d)"
+        ) from None
 
 
-def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: str = "",
-            fallback: str = "") -> tuple[TriSpline, FitReport]:
+def _global(
+    x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: str = "", fallback: str = ""
+) -> tuple[TriSpline, FitReport]:
     """The global method or smoothing through the decision table of :mod:`.solvers`."""
     infinite = _is_infinite(smoothing)
-    problem = make_problem(x, y, z, smoothing=1.0 if infinite else smoothing, weights=weights, slopes=slopes,
-                           periodic=periodic, solver=solver, tol=tol)
-    if infinite:                       # λ = ∞: the limit of every smoothing, validated like any λ > 0
+    problem = make_problem(
+        x,
+        y,
+        z,
+        smoothing=1.0 if infinite else smoothing,
+        weights=weights,
+        slopes=slopes,
+        periodic=periodic,
+        solver=solver,
+        tol=tol,
+    )
+    if infinite:  # λ = ∞: the limit of every smoothing, validated like any λ > 0
         from dataclasses import replace
+
         problem = replace(problem, smoothing=float("inf"))
     sol = solve(problem)
     check_fitted(x, y, sol.z, sol.sx, sol.sy, sol.sxy)
@@ -303,38 +381,71 @@ def _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol, *, why: 
     has_data = np.isfinite(data) if data.ndim == 2 else np.isfinite(data).all(axis=2)
     if problem.weights is not None:
         has_data &= problem.weights > 0
-    r = residuals if data.ndim == 2 else np.sqrt(np.sum(residuals ** 2, axis=2))
+    r = residuals if data.ndim == 2 else np.sqrt(np.sum(residuals**2, axis=2))
     r = np.abs(r[has_data])
-    overshoot = max(_ringing.overshoot(x, y, *part, data=data if data.ndim == 2 else data[..., c])
-                    for c, part in enumerate(spline._parts))
+    overshoot = max(
+        _ringing.overshoot(x, y, *part, data=data if data.ndim == 2 else data[..., c])
+        for c, part in enumerate(spline._parts)
+    )
     smoothing_value = 0.0 if sol.smoothing is None else float(sol.smoothing)
-    smoothing_by = ("none" if problem.interpolates else "gcv" if problem.smoothing == "auto" else "given")
+    smoothing_by = "none" if problem.interpolates else "gcv" if problem.smoothing == "auto" else "given"
     info = sol.info
-    boundary = dict(sx_bottom=sol.sx[:, 0].copy(), sxy_bottom=sol.sxy[:, 0].copy(),
-                    sy_left=sol.sy[0, :].copy(), sxy_left=sol.sxy[0, :].copy())
+    boundary = dict(
+        sx_bottom=sol.sx[:, 0].copy(),
+        sxy_bottom=sol.sxy[:, 0].copy(),
+        sy_left=sol.sy[0, :].copy(),
+        sxy_left=sol.sxy[0, :].copy(),
+    )
     report = FitReport(
-        method="global" if problem.interpolates else "smoothing", solver=info.solver,
-        why="; ".join(w for w in (why, sol.why) if w), fallback="; ".join(f for f in (fallback, sol.fallback) if f),
-        smoothing=smoothing_value, smoothing_by=smoothing_by,
-        gcv=float("nan") if sol.gcv is None else float(sol.gcv), residuals=residuals,
-        rms=float(np.sqrt(np.mean(r ** 2))) if r.size else 0.0, max_deviation=float(r.max()) if r.size else 0.0,
-        overshoot=overshoot, voids=problem.voids, iterations=int(info.iterations), residual_norm=float(info.residual),
-        tol=float(info.tol), free=int(info.free), seconds=float(info.seconds), order="", boundary=boundary,
-        slopes=sol.slopes, seam_angles=seam_angles(spline, slopes))
+        method="global" if problem.interpolates else "smoothing",
+        solver=info.solver,
+        why="; ".join(w for w in (why, sol.why) if w),
+        fallback="; ".join(f for f in (fallback, sol.fallback) if f),
+        smoothing=smoothing_value,
+        smoothing_by=smoothing_by,
+        gcv=float("nan") if sol.gcv is None else float(sol.gcv),
+        residuals=residuals,
+        rms=float(np.sqrt(np.mean(r**2))) if r.size else 0.0,
+        max_deviation=float(r.max()) if r.size else 0.0,
+        overshoot=overshoot,
+        voids=problem.voids,
+        iterations=int(info.iterations),
+        residual_norm=float(info.residual),
+        tol=float(info.tol),
+        free=int(info.free),
+        seconds=float(info.seconds),
+        order="",
+        boundary=boundary,
+        slopes=sol.slopes,
+        seam_angles=seam_angles(spline, slopes),
+    )
     return spline, report
 
 
 def _is_infinite(smoothing) -> bool:
     """True for ``smoothing = +inf`` (a float or numpy float): the weighted least-squares quadratic."""
-    return (isinstance(smoothing, (float, np.floating)) and not isinstance(smoothing, bool)
-            and bool(np.isposinf(smoothing)))
+    return (
+        isinstance(smoothing, (float, np.floating)) and not isinstance(smoothing, bool) and bool(np.isposinf(smoothing))
+    )
 
 
 # --------------------------------------------------------------------------- smooth
 
-def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smoothing = "auto", weights: Weights = None,
-           knots: Knots = None, slopes: Slopes = None, periodic: Periodic = None, curvature: float = 0.0,
-           solver: str = "auto", tol: float | None = None) -> tuple[TriSpline, FitReport]:
+
+def smooth(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    smoothing: Smoothing = "auto",
+    weights: Weights = None,
+    knots: Knots = None,
+    slopes: Slopes = None,
+    periodic: Periodic = None,
+    curvature: float = 0.0,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of gridded data: least squares plus λ·energy.
 
     Minimises, over the paper's C¹ space on the grid,
@@ -400,41 +511,63 @@ def smooth(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smoothing = "
     ('gcv', True)
     """
     if smoothing is None:
-        raise ValueError("smooth() needs `smoothing`: a λ >= 0 or 'auto' (GCV); to pass through every node, "
-                         "use interpolate(x, y, z)")
+        raise ValueError(
+            "smooth() needs `smoothing`: a λ >= 0 or 'auto' (GCV); to pass through every node, use interpolate(x, y, z)"
+        )
     x, y, z = _axes_and_values(x, y, z, "allow")
     grid = resolve_knots(knots, x, y)
     own_grid = grid is not None and not (np.array_equal(grid[0], x) and np.array_equal(grid[1], y))
     curvature = _check_curvature(curvature)
     if curvature and not own_grid and not (is_uniform(x) and is_uniform(y)):
-        raise ValueError("`curvature` needs evenly spaced knots: the data grid here is uneven; give knots=(X, Y) "
-                         "evenly spaced, or curvature=0")
+        raise ValueError(
+            "`curvature` needs evenly spaced knots: the data grid here is uneven; give knots=(X, Y) "
+            "evenly spaced, or curvature=0"
+        )
     if own_grid or curvature or _fills_voids(z, weights, slopes, periodic, solver, smoothing, x, y):
         for name, value in (("slopes", slopes), ("periodic", periodic)):
             if value is not None:
-                raise ValueError(f"`{name}` needs the data grid as the spline grid (knots=None); a spline grid of "
-                                 "its own takes neither slopes nor closed directions")
+                raise ValueError(
+                    f"`{name}` needs the data grid as the spline grid (knots=None); a spline grid of "
+                    "its own takes neither slopes nor closed directions"
+                )
         smoothing = check_smoothing(smoothing)
         w = check_weights(weights, z, smoothing if smoothing != 0 else 1.0)
         if not own_grid:
-            why = ("least squares on the data grid with the curvature energy" if curvature else
-                   "voids on evenly spaced nodes: the curvature energy fills them (least squares on the data grid)")
-            return _least_squares_grid(x, y, z, w, (x, y), smoothing, solver, tol, why=why, refinement=1,
-                                       curvature=curvature)
+            why = (
+                "least squares on the data grid with the curvature energy"
+                if curvature
+                else "voids on evenly spaced nodes: the curvature energy fills them (least squares on the data grid)"
+            )
+            return _least_squares_grid(
+                x, y, z, w, (x, y), smoothing, solver, tol, why=why, refinement=1, curvature=curvature
+            )
         refinement = knots if isinstance(knots, (int, np.integer)) and not isinstance(knots, bool) else None
-        return _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, why="a spline grid of its own (knots=)",
-                                   refinement=refinement, curvature=curvature)
+        return _least_squares_grid(
+            x,
+            y,
+            z,
+            w,
+            grid,
+            smoothing,
+            solver,
+            tol,
+            why="a spline grid of its own (knots=)",
+            refinement=refinement,
+            curvature=curvature,
+        )
     return _global(x, y, z, smoothing, weights, slopes, periodic, solver, tol)
 
 
 def _check_curvature(value) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"`curvature` must be a number >= 0 (the weight of the curvature energy), got "
-                        f"{type(value).__name__}")
+        raise TypeError(
+            f"`curvature` must be a number >= 0 (the weight of the curvature energy), got {type(value).__name__}"
+        )
     value = float(value)
     if not (np.isfinite(value) and value >= 0):
-        raise ValueError(f"`curvature` must be a finite number >= 0 (the weight of the curvature energy), got "
-                         f"{value!r}")
+        raise ValueError(
+            f"`curvature` must be a finite number >= 0 (the weight of the curvature energy), got {value!r}"
+        )
     return value
 
 
@@ -471,10 +604,25 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
     model = None
     if smoothing == "auto" and refinement is not None and is_uniform(x) and is_uniform(y):
+
         def model():
             return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid, curvature)
-    return _least_squares(grid[0], grid[1], xp, yp, zp, wp, smoothing, solver, tol, why=why,
-                          values_shape=z.shape, gcv_model=model, curvature=curvature)
+
+    return _least_squares(
+        grid[0],
+        grid[1],
+        xp,
+        yp,
+        zp,
+        wp,
+        smoothing,
+        solver,
+        tol,
+        why=why,
+        values_shape=z.shape,
+        gcv_model=model,
+        curvature=curvature,
+    )
 
 
 def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0) -> tuple[float, float]:
@@ -490,15 +638,15 @@ def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0) -> tuple[flo
         d = np.where(w > 0, f, 0.0)
         z0 = quadratic_part(u, v, d, w)[:N].reshape(m + 1, n + 1)
         parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
-    lam, score, _ = gcv_lambda(parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r,
-                               curvature=curvature)
+    lam, score, _ = gcv_lambda(
+        parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r, curvature=curvature
+    )
     # the model weighs each data node r²; _least_squares weighs it (spline nodes) / (weighted points)
     nodes = len(grid[0]) * len(grid[1])
     return lam * nodes / (np.count_nonzero(w) * r * r), score
 
 
-def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None,
-                   curvature: float = 0.0):
+def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None, curvature: float = 0.0):
     """``(spline, λ, gcv score, SolverInfo)`` of the least-squares fit on knots ``X × Y``.
 
     Evenly spaced knots solve ``term`` (a :class:`.data_term.DataTerm`, weights normalised to
@@ -507,15 +655,17 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
     of the fit itself.
     """
     if solver not in ("auto", "direct", "iterative"):
-        raise ValueError(f"a spline grid of its own is solved with solver='auto', 'direct' or 'iterative', got "
-                         f"solver={solver!r}")
+        raise ValueError(
+            f"a spline grid of its own is solved with solver='auto', 'direct' or 'iterative', got solver={solver!r}"
+        )
     gcv = float("nan")
     tol = TOL if tol is None else tol
     note = ""
     if term is not None:
         if smoothing == "auto":
-            lam, gcv = gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol,
-                                                                       curvature=curvature)
+            lam, gcv = (
+                gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
+            )
         else:
             lam = float(smoothing)
         in_voids = VOID_CURVATURE
@@ -528,9 +678,11 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
         if solver == "iterative":
             raise ValueError("unevenly spaced knots are solved directly: give solver='auto' or 'direct'")
         if nodes > DIRECT_SMOOTHING_MAX_NODES:
-            raise ValueError(f"unevenly spaced knots are solved by the direct KKT system, limited to "
-                             f"{DIRECT_SMOOTHING_MAX_NODES} nodes; these have {nodes}: use fewer knots, or evenly "
-                             "spaced ones (no size limit)")
+            raise ValueError(
+                f"unevenly spaced knots are solved by the direct KKT system, limited to "
+                f"{DIRECT_SMOOTHING_MAX_NODES} nodes; these have {nodes}: use fewer knots, or evenly "
+                "spaced ones (no size limit)"
+            )
         system = UnevenSystem(X, Y, xp, yp, zp, wn, _point_quadratic(xp, yp, zp, wn, X, Y))
         if smoothing == "auto":
             lam, gcv = gcv_uneven(system)
@@ -547,8 +699,9 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
 CV_BLOCKS = 3
 
 
-def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol,
-                         curvature: float = 0.0) -> tuple[float, str]:
+def void_curvature_by_cv(
+    term: DataTerm, points, lam: float, solver: str, tol, curvature: float = 0.0
+) -> tuple[float, str]:
     """The weight of the curvature term in the voids (0 or :data:`.least_squares.VOID_CURVATURE`)
     that predicts held-out data best: up to :data:`CV_BLOCKS` blocks of the size of the largest
     void (at most a quarter of the grid per axis), where the data are complete, are held out, each
@@ -557,6 +710,7 @@ def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol,
     rough data (terrain) far better (``benchmarks/bench_compact.py --voids``): the data say which.
     Returns ``(weight, a note for the report)``."""
     from scipy.ndimage import find_objects, label
+
     grid = term.grid
     voids = term.void_cells()
     labels, count = label(voids)
@@ -593,19 +747,23 @@ def void_curvature_by_cv(term: DataTerm, points, lam: float, solver: str, tol,
     train = DataTerm(grid, zp.shape[1]).add(xp, yp, zp, np.where(held, 0.0, wn))
     errors = {}
     for weight in (0.0, VOID_CURVATURE):
-        fit = solve_least_squares(train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight,
-                                  curvature=curvature)
+        fit = solve_least_squares(
+            train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight, curvature=curvature
+        )
         s = TriSpline._trusted(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
         pred = s(xp[held], yp[held], extrapolate=True).reshape(int(held.sum()), -1)
         errors[weight] = float(np.sqrt(np.mean(np.sum((pred - zp[held]) ** 2, axis=1))))
     best = min(errors, key=errors.get)
-    note = (f"curvature in the voids {best:g} (held-out blocks of {bi}×{bj} cells: RMS {errors[VOID_CURVATURE]:.3g} "
-            f"with it, {errors[0.0]:.3g} without)")
+    note = (
+        f"curvature in the voids {best:g} (held-out blocks of {bi}×{bj} cells: RMS {errors[VOID_CURVATURE]:.3g} "
+        f"with it, {errors[0.0]:.3g} without)"
+    )
     return best, note
 
 
-def least_squares_report(spline, lam, gcv, info, *, smoothing, why, fallback, residuals, rms, max_deviation, voids,
-                         data_range, start) -> FitReport:
+def least_squares_report(
+    spline, lam, gcv, info, *, smoothing, why, fallback, residuals, rms, max_deviation, voids, data_range, start
+) -> FitReport:
     """The :class:`FitReport` of a least-squares fit on a spline grid; ``data_range`` (lo, hi) per
     component (rows) of the data for the overshoot."""
     over = 0.0
@@ -614,17 +772,49 @@ def least_squares_report(spline, lam, gcv, info, *, smoothing, why, fallback, re
         over = max(over, _ringing.overshoot(spline.x, spline.y, *part, data=np.array([lo, hi])))
     sx, sy, sxy = spline.sx, spline.sy, spline.sxy
     return FitReport(
-        method="smoothing", solver=info.solver, why=why, fallback=fallback, smoothing=float(lam),
-        smoothing_by="gcv" if smoothing == "auto" else "given", gcv=float(gcv), residuals=residuals, rms=float(rms),
-        max_deviation=float(max_deviation), overshoot=over, voids=int(voids), iterations=int(info.iterations),
-        residual_norm=float(info.residual), tol=float(info.tol), free=int(info.free),
-        seconds=time.perf_counter() - start, order="",
-        boundary=dict(sx_bottom=sx[:, 0].copy(), sxy_bottom=sxy[:, 0].copy(), sy_left=sy[0, :].copy(),
-                      sxy_left=sxy[0, :].copy()), slopes={}, seam_angles={})
+        method="smoothing",
+        solver=info.solver,
+        why=why,
+        fallback=fallback,
+        smoothing=float(lam),
+        smoothing_by="gcv" if smoothing == "auto" else "given",
+        gcv=float(gcv),
+        residuals=residuals,
+        rms=float(rms),
+        max_deviation=float(max_deviation),
+        overshoot=over,
+        voids=int(voids),
+        iterations=int(info.iterations),
+        residual_norm=float(info.residual),
+        tol=float(info.tol),
+        free=int(info.free),
+        seconds=time.perf_counter() - start,
+        order="",
+        boundary=dict(
+            sx_bottom=sx[:, 0].copy(), sxy_bottom=sxy[:, 0].copy(), sy_left=sy[0, :].copy(), sxy_left=sxy[0, :].copy()
+        ),
+        slopes={},
+        seam_angles={},
+    )
 
 
-def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, values_shape,
-                   fallback: str = "", gcv_model=None, curvature: float = 0.0) -> tuple[TriSpline, FitReport]:
+def _least_squares(
+    X,
+    Y,
+    xp,
+    yp,
+    zp,
+    wp,
+    smoothing,
+    solver,
+    tol,
+    *,
+    why: str,
+    values_shape,
+    fallback: str = "",
+    gcv_model=None,
+    curvature: float = 0.0,
+) -> tuple[TriSpline, FitReport]:
     """The least-squares fit on the spline grid ``X × Y`` to points ``(xp, yp)`` in memory with
     values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
     residuals' shape and the vector/scalar value shape)."""
@@ -634,33 +824,56 @@ def _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, *, why: str, va
     wsum = float(wp.sum())
     if not wsum > 0:
         raise ValueError("no data carry weight (every value is a void or has weight 0)")
-    wn = wp * (nodes / wsum)              # Σ w = the spline's nodes: λ weighs as on the data grid
+    wn = wp * (nodes / wsum)  # Σ w = the spline's nodes: λ weighs as on the data grid
     term = None
     if is_uniform_axis(X) and is_uniform_axis(Y):
         term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
-    spline, lam, gcv, info, note = solve_on_knots(X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model,
-                                                  curvature)
+    spline, lam, gcv, info, note = solve_on_knots(
+        X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model, curvature
+    )
     why = f"{why}; {note}" if note else why
     fitted = spline(xp, yp, extrapolate=True)
     res = zp - (fitted if fitted.ndim == 2 else fitted[:, None])
     keep = wp > 0
-    length = np.sqrt(np.sum(res ** 2, axis=1))[keep]
+    length = np.sqrt(np.sum(res**2, axis=1))[keep]
     residuals = np.where(keep[:, None], res, np.nan).reshape(values_shape)
     kept = zp[keep]
     data_range = np.stack([kept.min(axis=0), kept.max(axis=0)], axis=1)
     return spline, least_squares_report(
-        spline, lam, gcv, info, smoothing=smoothing, why=why, fallback=fallback, residuals=residuals,
-        rms=np.sqrt(np.mean(length ** 2)) if length.size else 0.0,
-        max_deviation=length.max() if length.size else 0.0, voids=np.count_nonzero(~keep), data_range=data_range,
-        start=start)
+        spline,
+        lam,
+        gcv,
+        info,
+        smoothing=smoothing,
+        why=why,
+        fallback=fallback,
+        residuals=residuals,
+        rms=np.sqrt(np.mean(length**2)) if length.size else 0.0,
+        max_deviation=length.max() if length.size else 0.0,
+        voids=np.count_nonzero(~keep),
+        data_range=data_range,
+        start=start,
+    )
 
 
 # --------------------------------------------------------------------------- fit: the policy
 
-def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoothing: Smoothing = None,
-        weights: Weights = None, boundary: Boundary = "auto", order: str | None = None, slopes: Slopes = None,
-        periodic: Periodic = None, solver: str = "auto",
-        tol: float | None = None) -> tuple[TriSpline, FitReport]:
+
+def fit(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    method: str = "auto",
+    smoothing: Smoothing = None,
+    weights: Weights = None,
+    boundary: Boundary = "auto",
+    order: str | None = None,
+    slopes: Slopes = None,
+    periodic: Periodic = None,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """The spline for gridded data of any kind: interpolate what is smooth, smooth what is measured.
 
     The policy of the command line's ``--method`` (``trispline build``), for data whose kind
@@ -699,14 +912,25 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
             name = "smoothing" if smoothing is not None else "weights"
             raise ValueError(f"`{name}` needs method='global' or 'auto'; the recursion interpolates")
         _reject_recursion_options(boundary, order)
-        spline, report = smooth(x, y, z, smoothing="auto" if smoothing is None else smoothing, weights=weights,
-                                slopes=slopes, periodic=periodic, solver=solver, tol=tol)
+        spline, report = smooth(
+            x,
+            y,
+            z,
+            smoothing="auto" if smoothing is None else smoothing,
+            weights=weights,
+            slopes=slopes,
+            periodic=periodic,
+            solver=solver,
+            tol=tol,
+        )
         return spline, _replace(report, why=f"method={method!r} with smoothing; {report.why}".rstrip("; "))
     voids = _count_voids(z)
     if voids and method != "auto":
-        what, fix = (("the recursion needs every node", "method='auto' or smooth(x, y, z)")
-                     if method == "recursion" else
-                     ("method='global' without smoothing interpolates every node", "smoothing='auto' (or a λ)"))
+        what, fix = (
+            ("the recursion needs every node", "method='auto' or smooth(x, y, z)")
+            if method == "recursion"
+            else ("method='global' without smoothing interpolates every node", "smoothing='auto' (or a λ)")
+        )
         raise ValueError(f"the grid has {voids:,} void{'s' * (voids > 1)} (NaN) and {what}; use {fix} to fill them")
     if method == "recursion":
         return interpolate(x, y, z, method="recursion", boundary=boundary, order=order, **_only_given(given))
@@ -728,12 +952,17 @@ def fit(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, method: str = "auto", smoot
     ringing = report.overshoot
     try:
         spline, smoothed = smooth(x, y, z)
-        return spline, _replace(smoothed, why=f"method='auto': the recursion rang; {smoothed.why}".rstrip("; "),
-                                fallback=f"the recursion overshot the data range by {ringing:.1%}")
+        return spline, _replace(
+            smoothed,
+            why=f"method='auto': the recursion rang; {smoothed.why}".rstrip("; "),
+            fallback=f"the recursion overshot the data range by {ringing:.1%}",
+        )
     except ValueError as exc:
-        raise ValueError(f"the recursion's surface overshoots the data range by {ringing:.1%} (it rings), and the "
-                         f"fallback smooth(x, y, z) failed: {exc}; pass method='recursion' to keep the ringing "
-                         "surface") from exc
+        raise ValueError(
+            f"the recursion's surface overshoots the data range by {ringing:.1%} (it rings), and the "
+            f"fallback smooth(x, y, z) failed: {exc}; pass method='recursion' to keep the ringing "
+            "surface"
+        ) from exc
 
 
 def _only_given(options: dict) -> dict:
@@ -746,15 +975,17 @@ def _only_given(options: dict) -> dict:
 
 def _reject_recursion_options(boundary, order) -> None:
     if order is not None or not (isinstance(boundary, str) and boundary == "auto"):
-        raise ValueError("`boundary` and `order` belong to the recursion; the global method and smoothing choose "
-                         "all slopes themselves (prescribe side derivatives with `slopes=` instead)")
+        raise ValueError(
+            "`boundary` and `order` belong to the recursion; the global method and smoothing choose "
+            "all slopes themselves (prescribe side derivatives with `slopes=` instead)"
+        )
 
 
 def _count_voids(z) -> int:
     """NaN nodes of ``z`` as given (0 for what is no float array: the validation then names the problem)."""
     try:
         arr = np.ma.filled(np.ma.asarray(z, dtype=float), np.nan) if np.ma.isMaskedArray(z) else np.asarray(z)
-    except (TypeError, ValueError):    # ragged, or no numbers
+    except (TypeError, ValueError):  # ragged, or no numbers
         return 0
     if arr.dtype.kind not in "fc":
         return 0
@@ -764,6 +995,7 @@ def _count_voids(z) -> int:
 
 def _replace(report: FitReport, **changes) -> FitReport:
     from dataclasses import replace
+
     return replace(report, **changes)
 
 
@@ -784,18 +1016,21 @@ def _point_quadratic(xp, yp, zp, wp, X, Y):
     Bw = Bp[keep] * sw[keep, None]
     sv = np.linalg.svd(Bw, compute_uv=False)
     if keep.sum() < 6 or sv[-1] <= 1e-10 * sv[0]:
-        raise ValueError("the data do not determine a quadratic (fewer than 6 points with weight > 0, or all on a "
-                         "line or a conic): give points that spread over the area in both directions")
-    a = np.linalg.lstsq(Bw, zp[keep] * sw[keep, None], rcond=None)[0]          # (6, d)
+        raise ValueError(
+            "the data do not determine a quadratic (fewer than 6 points with weight > 0, or all on a "
+            "line or a conic): give points that spread over the area in both directions"
+        )
+    a = np.linalg.lstsq(Bw, zp[keep] * sw[keep, None], rcond=None)[0]  # (6, d)
 
     def quadratic(xg, yg, ugp, vgp):
         U, V = np.meshgrid(xg, yg, indexing="ij")
         Bn = basis(U, V)
         uu, vv = 2 * U / m - 1, 2 * V / n - 1
         z0 = Bn @ a
-        su0 = ((a[1] + 2 * a[3] * uu[..., None] + a[4] * vv[..., None]) * (2.0 / m))
-        sv0 = ((a[2] + a[4] * uu[..., None] + 2 * a[5] * vv[..., None]) * (2.0 / n))
+        su0 = (a[1] + 2 * a[3] * uu[..., None] + a[4] * vv[..., None]) * (2.0 / m)
+        sv0 = (a[2] + a[4] * uu[..., None] + 2 * a[5] * vv[..., None]) * (2.0 / n)
         return z0, su0, sv0, Bp @ a
+
     return quadratic
 
 
@@ -825,10 +1060,19 @@ def _check_cells(max_cells, cells_data: tuple[int, int]) -> int:
     return int(max_cells)
 
 
-def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None = None,
-                max_deviation: float | None = None, weights: Weights = None, max_cells: int | None = None,
-                smoothing: float = APPROXIMATE_SMOOTHING, solver: str = "auto",
-                tol: float | None = None) -> tuple[TriSpline, FitReport]:
+def approximate(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    rms: float | None = None,
+    max_deviation: float | None = None,
+    weights: Weights = None,
+    max_cells: int | None = None,
+    smoothing: float = APPROXIMATE_SMOOTHING,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """The C¹ spline on the coarsest evenly spaced grid that meets a tolerance at the data.
 
     What FITPACK's ``RectBivariateSpline(x, y, z, s=...)`` does with its knots, for the
@@ -878,13 +1122,15 @@ def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None =
     """
     targets = {"rms": _check_tolerance(rms, "rms"), "max_deviation": _check_tolerance(max_deviation, "max_deviation")}
     if all(v is None for v in targets.values()):
-        raise ValueError("approximate() needs a tolerance: `rms` and/or `max_deviation` (deviations at the data, "
-                         "in the units of z)")
+        raise ValueError(
+            "approximate() needs a tolerance: `rms` and/or `max_deviation` (deviations at the data, in the units of z)"
+        )
     x, y, z = _axes_and_values(x, y, z, "allow")
     smoothing = check_smoothing(smoothing)
     if smoothing in (None, "auto") or smoothing <= 0:
-        raise ValueError(f"`smoothing` of approximate() must be a λ > 0 (it fills cells without data), got "
-                         f"{smoothing!r}")
+        raise ValueError(
+            f"`smoothing` of approximate() must be a λ > 0 (it fills cells without data), got {smoothing!r}"
+        )
     w = check_weights(weights, z, smoothing)
     cells_data = (len(x) - 1, len(y) - 1)
     budget = _check_cells(max_cells, cells_data)
@@ -899,18 +1145,26 @@ def approximate(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None =
         fitted = _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, why="", values_shape=z.shape)
         fits[(m, n)] = fitted
         report = fitted[1]
-        return max(report.rms / targets["rms"] if targets["rms"] else 0.0,
-                   report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0)
+        return max(
+            report.rms / targets["rms"] if targets["rms"] else 0.0,
+            report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0,
+        )
 
     m, n, value, tried = search(measure, 1.0, (top_m, top_n), aspect, start=max(2, min(8, top_m)))
     spline, report = fits[(m, n)]
     asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
     if value > 1.0:
-        reach = [f"RMS {round_up(report.rms)}" if targets["rms"] else "", f"max {round_up(report.max_deviation)}"
-                 if targets["max_deviation"] else ""]
-        raise ValueError(f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
-                         f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the data; choose a "
-                         "tolerance at or above that, or allow more cells (max_cells)")
-    why = (f"the coarsest evenly spaced spline grid within {asked} at the data: {m}×{n} cells "
-           f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)")
+        reach = [
+            f"RMS {round_up(report.rms)}" if targets["rms"] else "",
+            f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
+        ]
+        raise ValueError(
+            f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
+            f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the data; choose a "
+            "tolerance at or above that, or allow more cells (max_cells)"
+        )
+    why = (
+        f"the coarsest evenly spaced spline grid within {asked} at the data: {m}×{n} cells "
+        f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)"
+    )
     return spline, _replace(report, why=why)

@@ -14,11 +14,11 @@ import numpy as np
 
 __all__ = ["choose_by_gcv"]
 
-_EXACT_TRACE = 300    # up to this many nodes GCV uses the exact trace (N solves per λ)
-_PROBES = 24          # Hutchinson probes above that
-_SCAN_STEP = 2.0      # GCV scan step in decades of λ (GCV is smooth in log λ; a 1-decade scan chose
-                      # the same λ to 0.01 decade on five datasets, in 28 solves instead of 20)
-_GOLDEN_STEPS = 8     # golden-section steps after the scan
+_EXACT_TRACE = 300  # up to this many nodes GCV uses the exact trace (N solves per λ)
+_PROBES = 24  # Hutchinson probes above that
+_SCAN_STEP = 2.0  # GCV scan step in decades of λ (GCV is smooth in log λ; a 1-decade scan chose
+# the same λ to 0.01 decade on five datasets, in 28 solves instead of 20)
+_GOLDEN_STEPS = 8  # golden-section steps after the scan
 
 
 def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
@@ -37,15 +37,15 @@ def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
     of ``HD + λ HE`` (scaled by ``scale``), in the order ``perm`` if given
     (:func:`.direct.smoothing_kkt`).
     """
-    N = d.shape[0]                  # vector data (N, components): one λ, GCV summed over components
+    N = d.shape[0]  # vector data (N, components): one λ, GCV summed over components
     wd = w if d.ndim == 1 else w[:, None]
     rng = np.random.default_rng(0)
     probes = None if N <= _EXACT_TRACE else rng.choice([-1.0, 1.0], size=(N, _PROBES))
     nv = 3 * N
-    known = []                      # the pattern of HD + λ HE does not depend on λ > 0: order once
+    known = []  # the pattern of HD + λ HE does not depend on λ > 0: order once
 
     def score(loglam):
-        lam = 10.0 ** loglam
+        lam = 10.0**loglam
         kkt, scale = factorise(lam, known[0] if known else None)
         if not known and kkt.perm is not None:
             known.append(kkt.perm)
@@ -83,4 +83,4 @@ def choose_by_gcv(HD, HE, A, b, d, m, n, w, factorise):
             f2 = score(p2)
     cands = [(scores[best], grid[best]), (f1, p1), (f2, p2)]
     g, loglam = min(cands)
-    return float(10.0 ** loglam), float(g)
+    return float(10.0**loglam), float(g)

@@ -182,7 +182,7 @@ def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy,
         _g_seed(i, kind, fj, col_ptr, col_idx, q, sx, sy, t)
         _g_bottom(i, h, chain_bottom, sy, t)
         pa, aa = t[i, 0], sx[i, 0]
-        if i + 1 < m:                       # two columns, one row apart
+        if i + 1 < m:  # two columns, one row apart
             h2 = x[i + 1] - x[i]
             _g_seed(i + 1, kind, fj, col_ptr, col_idx, q, sx, sy, t)
             _g_bottom(i + 1, h2, chain_bottom, sy, t)
@@ -210,7 +210,7 @@ def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy,
             sy[m, j] = h * (r - sx[m, j] / k[j])
     # ---------------------------------------------------------------- the reverse sweep
     gx = np.empty((2, n + 1))
-    gy = np.zeros((3, n + 1))               # column c's S01 and twist gradients in row c % 3
+    gy = np.zeros((3, n + 1))  # column c's S01 and twist gradients in row c % 3
     gt = np.zeros((3, n + 1))
     _r_weigh(m, m, n, wx, wy, wtx, wty, sx, sy, t, gx[0], gy[m % 3], gt[m % 3])
     for j in range(n, 0, -1):
@@ -232,7 +232,7 @@ def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy,
         _r_weigh(i, m, n, wx, wy, wtx, wty, sx, sy, t, gx[0], gy[ca], gt[ca])
         _r_top(h, k[n], n, swap_top[i], gx[0], gy[ca], gy[pa_], gt[pa_])
         sa = (0.0, 0.0, 0.0, 0.0)
-        if i - 1 > 0:                       # two columns, one row apart
+        if i - 1 > 0:  # two columns, one row apart
             h2 = x[i - 1] - x[i - 2]
             cb = (i - 2) % 3
             _r_weigh(i - 1, m, n, wx, wy, wtx, wty, sx, sy, t, gx[1], gy[pa_], gt[pa_])

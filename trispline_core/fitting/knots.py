@@ -57,8 +57,9 @@ def resolve_knots(knots, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.n
     if knots is None:
         return None
     if isinstance(knots, (bool, np.bool_)):
-        raise TypeError(f"`knots` must be None, a positive integer (refine the data grid) or a pair of "
-                        f"axes (X, Y), got {knots!r}")
+        raise TypeError(
+            f"`knots` must be None, a positive integer (refine the data grid) or a pair of axes (X, Y), got {knots!r}"
+        )
     if isinstance(knots, (int, np.integer)):
         r = int(knots)
         if r < 1:
@@ -67,22 +68,27 @@ def resolve_knots(knots, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.n
     try:
         X, Y = knots
     except (TypeError, ValueError):
-        raise TypeError("`knots` must be None, a positive integer (refine the data grid) or a pair of axes "
-                        f"(X, Y), got {type(knots).__name__}") from None
+        raise TypeError(
+            "`knots` must be None, a positive integer (refine the data grid) or a pair of axes "
+            f"(X, Y), got {type(knots).__name__}"
+        ) from None
     X, Y = as_axis(X, "knots[0]"), as_axis(Y, "knots[1]")
     for t, data, name, what in ((X, x, "knots[0]", "x"), (Y, y, "knots[1]", "y")):
         if t.size < 2:
             raise ValueError(f"`{name}` needs at least 2 knots (one cell), got {t.size}")
         span = max(float(data[-1] - data[0]), float(np.abs(data).max()), 1e-300)
         if t[0] > data[0] + KNOT_RTOL * span or t[-1] < data[-1] - KNOT_RTOL * span:
-            raise ValueError(f"`{name}` = [{float(t[0])!r} … {float(t[-1])!r}] must cover the data's {what} range "
-                             f"[{float(data[0])!r} … {float(data[-1])!r}]: the spline is defined on its grid only; "
-                             f"extend the knots to the data's {what} range")
+            raise ValueError(
+                f"`{name}` = [{float(t[0])!r} … {float(t[-1])!r}] must cover the data's {what} range "
+                f"[{float(data[0])!r} … {float(data[-1])!r}]: the spline is defined on its grid only; "
+                f"extend the knots to the data's {what} range"
+            )
     return X, Y
 
 
-def search(measure: Callable[[int, int], float], target: float, cells_max: tuple[int, int], aspect: float,
-           start: int = 8) -> tuple[int, int, float, list]:
+def search(
+    measure: Callable[[int, int], float], target: float, cells_max: tuple[int, int], aspect: float, start: int = 8
+) -> tuple[int, int, float, list]:
     """The coarsest ``(m, n)`` cells (ratio ``n/m`` about ``aspect``, at most ``cells_max``) whose
     ``measure(m, n)`` (a deviation at the data, decreasing with the grid's size) is ``<= target``.
 
@@ -107,8 +113,8 @@ def search(measure: Callable[[int, int], float], target: float, cells_max: tuple
         return tried[key]
 
     top = max(M, N / aspect)
-    bottom = 2.0 / min(1.0, aspect)            # 2 cells along the shorter axis
-    lo, hi = None, None                       # cell counts (along x) failing / meeting the target
+    bottom = 2.0 / min(1.0, aspect)  # 2 cells along the shorter axis
+    lo, hi = None, None  # cell counts (along x) failing / meeting the target
     a = float(min(max(start, bottom), top))
     while True:
         value = at(a)
@@ -116,13 +122,13 @@ def search(measure: Callable[[int, int], float], target: float, cells_max: tuple
             hi = a
             if lo is not None or cells(a) == cells(bottom):
                 break
-            a = max(bottom, a / 2.0)          # met at the first try: look coarser
+            a = max(bottom, a / 2.0)  # met at the first try: look coarser
             continue
         lo = a
         if hi is not None or cells(a) == cells(top):
             break
         a = min(top, a * 2.0)
-    if hi is None:                            # not even the finest grid allowed
+    if hi is None:  # not even the finest grid allowed
         m, n = cells(top)
         return m, n, tried[(m, n)], [(k[0], k[1], v) for k, v in tried.items()]
     while lo is not None and hi / lo > 1.03 and cells(lo) != cells(hi) and len(tried) < 24:

@@ -40,8 +40,17 @@ from .ordering import nested_dissection
 from .smoothing import _chaikin, _fast_length, dct_symbol, interior_stencils
 from .smoothing_operator import MARGIN, RADIUS, Operator, classes, curvature_table, energy_matrix, energy_table
 
-__all__ = ["LeastSquaresFit", "solve_least_squares", "gcv_least_squares", "void_energy", "DIRECT_MAX_ELEMENTS", "TOL",
-           "MAXITER", "VOID_CURVATURE", "PROBES"]
+__all__ = [
+    "LeastSquaresFit",
+    "solve_least_squares",
+    "gcv_least_squares",
+    "void_energy",
+    "DIRECT_MAX_ELEMENTS",
+    "TOL",
+    "MAXITER",
+    "VOID_CURVATURE",
+    "PROBES",
+]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -68,6 +77,7 @@ def _cell_curvature() -> np.ndarray:
     block for every cell of an evenly spaced grid."""
     if not _CELL_E2:
         from .energy import Layout, curvature_rows
+
         basis = LocalBasis(1, 1, False, False)
         lay = Layout(np.arange(2.0), np.arange(2.0))
         B = np.empty((lay.size, 9))
@@ -106,6 +116,7 @@ def void_energy(voids: np.ndarray, weight: float) -> sp.csr_matrix | None:
 @dataclass
 class LeastSquaresFit:
     """Node parameters of a least-squares fit on a spline grid, and what the solve did."""
+
     x: np.ndarray
     y: np.ndarray
     z: np.ndarray
@@ -198,14 +209,15 @@ class Preconditioner:
     and data that are dense in one place and absent in another.
     """
 
-    def __init__(self, K: sp.csr_matrix, D: np.ndarray, lam: float, m: int, n: int, levels: int,
-                 curvature: float = 0.0):
+    def __init__(
+        self, K: sp.csr_matrix, D: np.ndarray, lam: float, m: int, n: int, levels: int, curvature: float = 0.0
+    ):
         self.shape = M, N = m + 2, n + 2
         self.pad = _fast_length(M), _fast_length(N)
         _, se = interior_stencils()
         if curvature:
             se = se.copy()
-            se[4 - RADIUS:5 + RADIUS, 4 - RADIUS:5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
+            se[4 - RADIUS : 5 + RADIUS, 4 - RADIUS : 5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
         inner = D[2:-2, 2:-2] if min(M, N) > 8 else D
         sd = np.zeros((9, 9))
         sd[2:7, 2:7] = inner.reshape(-1, 5, 5).mean(axis=0)
@@ -213,18 +225,22 @@ class Preconditioner:
         floor = 1e-12 * float(sym.max())
         self.inv = (1.0 / np.maximum(sym, floor)).astype(np.float32)
         self.coarse = None
-        while levels > 0 and min(m, n) < 4 * 2 ** levels:
+        while levels > 0 and min(m, n) < 4 * 2**levels:
             levels -= 1
         if levels > 0:
-            c = 2 ** levels
+            c = 2**levels
             mc, nc = -(-m // c), -(-n // c)
             Px, Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
             P = sp.kron(Px, Py, format="csr")
             Kc = (P.T @ K @ P).tocsr()
             A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
             self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            self.lu = splu(Kc[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                           options=dict(SymmetricMode=True))
+            self.lu = splu(
+                Kc[self.perm][:, self.perm].tocsc(),
+                permc_spec="NATURAL",
+                diag_pivot_thresh=0.0,
+                options=dict(SymmetricMode=True),
+            )
             self.Px, self.Py = Px, Py
             self.PxT, self.PyT = Px.T.tocsr(), Py.T.tocsr()
             self.cshape = (mc + 2, nc + 2)
@@ -286,9 +302,11 @@ def _quadratic(term: DataTerm) -> np.ndarray:
     Ms = Mbb / np.outer(scale, scale)
     w = np.linalg.eigvalsh(Ms)
     if term.count < 6 or w[0] <= 1e-10 * w[-1]:
-        raise FitError(f"the data do not determine a quadratic ({term.count} points with weight > 0, lying on a "
-                       "line or a conic): the fit is not unique; give points that spread over the area in both "
-                       "directions (at least 6, not on one curve of degree 2)")
+        raise FitError(
+            f"the data do not determine a quadratic ({term.count} points with weight > 0, lying on a "
+            "line or a conic): the fit is not unique; give points that spread over the area in both "
+            "directions (at least 6, not on one curve of degree 2)"
+        )
     return np.linalg.solve(Ms, term.Mbz / scale[:, None]) / scale[:, None]
 
 
@@ -302,16 +320,23 @@ def _quadratic_parameters(grid: SplineGrid, a: np.ndarray):
     return z, su, sv
 
 
-def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver: str = "auto",
-                        maxiter: int = MAXITER, curvature: float = 0.0,
-                        void_curvature: float = VOID_CURVATURE) -> LeastSquaresFit:
+def solve_least_squares(
+    term: DataTerm,
+    lam: float,
+    *,
+    tol: float = TOL,
+    solver: str = "auto",
+    maxiter: int = MAXITER,
+    curvature: float = 0.0,
+    void_curvature: float = VOID_CURVATURE,
+) -> LeastSquaresFit:
     """The fit of :mod:`this module <.least_squares>` for ``λ = lam`` >= 0 (λ = 0 needs data that
     determine every node element; λ = ∞ is the data's least-squares quadratic)."""
     start = time.perf_counter()
     grid = term.grid
     m, n = grid.m, grid.n
     M, N = grid.shape_g
-    a = _quadratic(term)                                   # (6, d)
+    a = _quadratic(term)  # (6, d)
     rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(M * N, -1)
     scale = float(np.abs(rhs).max())
     D = term.D
@@ -323,19 +348,25 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
     g = np.zeros_like(rhs)
     it, res = 0, 0.0
     which = "direct" if (solver == "direct" or (solver == "auto" and M * N <= DIRECT_MAX_ELEMENTS)) else "iterative"
-    if scale > 0 and np.isfinite(lam):         # λ = ∞: the least-squares quadratic alone
+    if scale > 0 and np.isfinite(lam):  # λ = ∞: the least-squares quadratic alone
         K = (Dm + lam * E).tocsr()
         if which == "direct":
             A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
             perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
             try:
-                lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                          options=dict(SymmetricMode=True))
+                lu = splu(
+                    K[perm][:, perm].tocsc(),
+                    permc_spec="NATURAL",
+                    diag_pivot_thresh=0.0,
+                    options=dict(SymmetricMode=True),
+                )
             except RuntimeError as exc:
-                raise FitError(f"the least-squares system is singular ({exc}): the data leave part of the spline "
-                               "grid undetermined and λ = 0; give smoothing > 0") from None
+                raise FitError(
+                    f"the least-squares system is singular ({exc}): the data leave part of the spline "
+                    "grid undetermined and λ = 0; give smoothing > 0"
+                ) from None
             g[perm] = lu.solve(np.ascontiguousarray(rhs[perm]))
-            for _ in range(2):                                   # iterative refinement
+            for _ in range(2):  # iterative refinement
                 g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
             res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
         else:
@@ -351,9 +382,11 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
             g, it, res = _pcg(apply, rhs / scale, prec, tol, maxiter)
             g *= scale
             if res > tol:
-                raise ConvergenceError(f"the least-squares solve did not converge: relative residual {res:.2g} "
-                                       f"after {it} conjugate-gradient iterations on {m}×{n} cells (λ = {lam:.3g}); "
-                                       "a larger smoothing converges faster")
+                raise ConvergenceError(
+                    f"the least-squares solve did not converge: relative residual {res:.2g} "
+                    f"after {it} conjugate-gradient iterations on {m}×{n} cells (λ = {lam:.3g}); "
+                    "a larger smoothing converges faster"
+                )
     basis = LocalBasis(m, n, sides=False, ridges=False)
     dims = rhs.shape[1]
     u, v = np.arange(m + 1.0), np.arange(n + 1.0)
@@ -373,8 +406,9 @@ def solve_least_squares(term: DataTerm, lam: float, *, tol: float = TOL, solver:
         Dg = Dm @ g[:, c]
         objective += float(rem - 2 * g[:, c] @ rhs[:, c] + g[:, c] @ Dg)
     stack = (lambda i: parts[0][i]) if dims == 1 else (lambda i: np.stack([p[i] for p in parts], axis=-1))
-    info = SolverInfo(which, int(it), float(res), float(tol if which == "iterative" else 0.0), M * N,
-                      time.perf_counter() - start)
+    info = SolverInfo(
+        which, int(it), float(res), float(tol if which == "iterative" else 0.0), M * N, time.perf_counter() - start
+    )
     return LeastSquaresFit(grid.x, grid.y, stack(0), stack(1), stack(2), stack(3), info, max(objective, 0.0))
 
 
@@ -413,9 +447,17 @@ def _minimise(score, lo: float, hi: float, step: float = 1.0, golden_steps: int 
     return float(loglam), float(value)
 
 
-def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL, lo: float | None = None,
-                      hi: float | None = None, curvature: float = 0.0,
-                      void_curvature: float = VOID_CURVATURE, method: str = "auto") -> tuple[float, float]:
+def gcv_least_squares(
+    term: DataTerm,
+    *,
+    solver: str = "auto",
+    tol: float = TOL,
+    lo: float | None = None,
+    hi: float | None = None,
+    curvature: float = 0.0,
+    void_curvature: float = VOID_CURVATURE,
+    method: str = "auto",
+) -> tuple[float, float]:
     """``(λ, score)`` minimising GCV(λ) = n Σ w (S − z)² / (n − tr H_λ)² of the fit on ``term``.
 
     ``n`` is the number of points with weight > 0 and ``tr H_λ = tr((D + λE)⁻¹ D)`` the
@@ -433,8 +475,9 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
     n_data = float(term.count)
     a = _quadratic(term)
     rhs = (term.r - np.einsum("abq,qd->abd", term.C, a)).reshape(size, -1)
-    rem = float(sum(term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c]
-                    for c in range(rhs.shape[1])))
+    rem = float(
+        sum(term.szz[c] - 2 * a[:, c] @ term.Mbz[:, c] + a[:, c] @ term.Mbb @ a[:, c] for c in range(rhs.shape[1]))
+    )
     lo = LOG_LAMBDA[0] if lo is None else lo
     hi = LOG_LAMBDA[1] if hi is None else hi
     if method == "auto":
@@ -450,15 +493,16 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
         E = E + Ev
     if method == "dense":
         from scipy.linalg import eigh
+
         Dd, Ed = Dm.toarray(), E.toarray()
-        gam, V = eigh(Ed, Dd + Ed)                       # Vᵀ(D + E)V = I, VᵀEV = diag(γ), VᵀDV = I − diag(γ)
+        gam, V = eigh(Ed, Dd + Ed)  # Vᵀ(D + E)V = I, VᵀEV = diag(γ), VᵀDV = I − diag(γ)
         gam = np.clip(gam, 0.0, 1.0)
         b2 = np.sum((V.T @ rhs) ** 2, axis=1)
 
         def score(loglam):
-            lam = 10.0 ** loglam
+            lam = 10.0**loglam
             den = (1.0 - gam) + lam * gam
-            rss = rem - float(np.sum(b2 * (2.0 / den - (1.0 - gam) / den ** 2)))
+            rss = rem - float(np.sum(b2 * (2.0 / den - (1.0 - gam) / den**2)))
             return gcv(rss, 6.0 + float(np.sum((1.0 - gam) / den)))
     else:
         rng = np.random.default_rng(0)
@@ -469,19 +513,22 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
 
         def score(loglam):
             nonlocal perm
-            K = (Dm + 10.0 ** loglam * E).tocsr()
+            K = (Dm + 10.0**loglam * E).tocsr()
             if perm is None:
                 perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                      options=dict(SymmetricMode=True))
+            lu = splu(
+                K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
+            )
 
             def inv(b):
                 out = np.empty_like(b)
                 out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
                 return out
+
             g = inv(rhs)
             rss = rem - 2 * float(np.sum(g * rhs)) + float(np.sum(g * (Dm @ g)))
             return gcv(rss, 6.0 + float(np.mean(np.sum(probes * inv(Dp), axis=0))))
+
     cache: dict[float, float] = {}
 
     def cached(loglam):
@@ -491,4 +538,4 @@ def gcv_least_squares(term: DataTerm, *, solver: str = "auto", tol: float = TOL,
         return cache[key]
 
     loglam, value = _minimise(cached, lo, hi, step=1.0 if method != "probes" else 2.0)
-    return float(10.0 ** loglam), float(value)
+    return float(10.0**loglam), float(value)

@@ -53,7 +53,8 @@ class LocalBasis:
         sizes = [(m + 2) * (n + 2), (n + 1) * sides, (m + 1) * sides, (m + 1) * ridges, (n + 1) * ridges]
         edges = np.cumsum([0] + sizes)
         self.g, self.right, self.top, self.ridge_x, self.ridge_y = (
-            slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]))
+            slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])
+        )
         self.size = int(edges[-1])
 
     def split(self, c: np.ndarray, out: bool = False):

@@ -95,7 +95,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
         h = x[i] - x[i - 1]
         if i == m:
             for j in range(1, n + 1):
-                r = (sx[i, j - 1] / k[j] + sy[i - 1, j] / h - t[i - 1, j - 1])
+                r = sx[i, j - 1] / k[j] + sy[i - 1, j] / h - t[i - 1, j - 1]
                 if source:
                     r += _source(z, i, j, h, k[j])
                 if swap_right[j]:
@@ -104,7 +104,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
                     sy[i, j] = h * (r - sx[i, j] / k[j])
             break
         hh = 0.5 * h
-        if chain_bottom:        # S01 given on the bottom side: (5) gives the twist instead
+        if chain_bottom:  # S01 given on the bottom side: (5) gives the twist instead
             t[i, 0] = 2.0 * (sy[i, 0] - sy[i - 1, 0]) / h - t[i - 1, 0]
         else:
             sy[i, 0] = sy[i - 1, 0] + hh * (t[i - 1, 0] + t[i, 0])

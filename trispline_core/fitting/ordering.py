@@ -49,8 +49,9 @@ __all__ = ["LEAF_SIZE", "nested_dissection", "saddle_point_order", "grid_order"]
 LEAF_SIZE = 64
 
 
-def nested_dissection(indptr: np.ndarray, indices: np.ndarray, points: np.ndarray, *,
-                      leaf_size: int = LEAF_SIZE) -> np.ndarray:
+def nested_dissection(
+    indptr: np.ndarray, indices: np.ndarray, points: np.ndarray, *, leaf_size: int = LEAF_SIZE
+) -> np.ndarray:
     """Nested-dissection permutation of a symmetric sparsity graph with vertex coordinates.
 
     Parameters
@@ -81,13 +82,13 @@ def nested_dissection(indptr: np.ndarray, indices: np.ndarray, points: np.ndarra
     cols = np.asarray(indices, dtype=np.int64)
     keep = rows != cols
     u, v = rows[keep], cols[keep]
-    domain = np.zeros(n, dtype=np.int64)          # −1: ordered (separator or leaf)
-    digits = []                                   # per level: 0/1 = half, 2 = ends here
+    domain = np.zeros(n, dtype=np.int64)  # −1: ordered (separator or leaf)
+    digits = []  # per level: 0/1 = half, 2 = ends here
     if n <= leaf_size:
         domain[:] = -1
     while np.any(domain >= 0):
         active = np.flatnonzero(domain >= 0)
-        _, dom = np.unique(domain[active], return_inverse=True)     # domains numbered 0, 1, …
+        _, dom = np.unique(domain[active], return_inverse=True)  # domains numbered 0, 1, …
         count = np.bincount(dom)
         # bounding boxes and the longer axis of every domain
         lo = np.full((count.size, 2), np.inf)
@@ -96,20 +97,20 @@ def nested_dissection(indptr: np.ndarray, indices: np.ndarray, points: np.ndarra
             np.minimum.at(lo[:, a], dom, points[active, a])
             np.maximum.at(hi[:, a], dom, points[active, a])
         axis = np.argmax(hi - lo, axis=1)
-        point_like = (hi - lo).max(axis=1) == 0      # all vertices at one point: cannot be cut
+        point_like = (hi - lo).max(axis=1) == 0  # all vertices at one point: cannot be cut
         coord = points[active, axis[dom]]
         # median cut along that axis
         order = np.lexsort((coord, dom))
         start = np.r_[0, np.cumsum(count)[:-1]]
         cut = coord[order[start + count // 2]]
         low = lo[np.arange(count.size), axis]
-        flat = cut == low                        # the median sits on the lowest line
+        flat = cut == low  # the median sits on the lowest line
         side_a = np.where(flat[dom], coord > cut[dom], coord >= cut[dom]).astype(np.int8)
         side = np.zeros(n, dtype=np.int8)
         side[active] = side_a
         # separator: vertices of one half with a neighbour in the other half, same domain
         inside = (domain[u] >= 0) & (domain[u] == domain[v])
-        u, v = u[inside], v[inside]              # edges between domains are never needed again
+        u, v = u[inside], v[inside]  # edges between domains are never needed again
         cross = side[u] != side[v]
         touch = np.zeros(n, dtype=bool)
         touch[u[cross]] = True
@@ -137,9 +138,16 @@ def nested_dissection(indptr: np.ndarray, indices: np.ndarray, points: np.ndarra
     return np.lexsort(keys).astype(np.int64)
 
 
-def saddle_point_order(h_indptr: np.ndarray, h_indices: np.ndarray, a_indptr: np.ndarray,
-                       a_indices: np.ndarray, points: np.ndarray, *, constraints_last: bool = True,
-                       leaf_size: int = LEAF_SIZE) -> np.ndarray:
+def saddle_point_order(
+    h_indptr: np.ndarray,
+    h_indices: np.ndarray,
+    a_indptr: np.ndarray,
+    a_indices: np.ndarray,
+    points: np.ndarray,
+    *,
+    constraints_last: bool = True,
+    leaf_size: int = LEAF_SIZE,
+) -> np.ndarray:
     """Nested-dissection order of ``K = [[H, Aᵀ], [A, −εI]]`` from the unknowns' grid positions.
 
     Parameters
@@ -179,8 +187,9 @@ def saddle_point_order(h_indptr: np.ndarray, h_indices: np.ndarray, a_indptr: np
         rows = np.r_[h_rows, a_indices, nv + a_rows]
         cols = np.r_[h_cols, nv + a_rows, a_indices]
         size = np.maximum(np.bincount(a_rows, minlength=nc), 1)
-        centre = np.stack([np.bincount(a_rows, weights=points[a_indices, k], minlength=nc) / size
-                           for k in (0, 1)], axis=1)
+        centre = np.stack(
+            [np.bincount(a_rows, weights=points[a_indices, k], minlength=nc) / size for k in (0, 1)], axis=1
+        )
         indptr, indices = _csr_pattern(rows, cols, nv + nc)
         return nested_dissection(indptr, indices, np.vstack([points, centre]), leaf_size=leaf_size)
     order = nested_dissection(h_indptr, h_cols, points, leaf_size=leaf_size)
@@ -227,6 +236,7 @@ def grid_order(M: int, N: int, radius: int = 3, leaf_size: int = LEAF_SIZE) -> n
             order_parts.append((a0, a1, mid, mid + radius))
 
     import sys
+
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 10_000))
     try:

@@ -23,27 +23,31 @@ PARAMETER_KINDS = {"chord": 1.0, "centripetal": 0.5, "uniform": 0.0}
 def _direction(points: np.ndarray, exponent: float, axis_name: str, index_name: str) -> np.ndarray:
     """Averaged parameters along axis 0 of ``points`` (lines along axis 1 are averaged)."""
     rows = points.shape[0]
-    steps = np.linalg.norm(np.diff(points, axis=0), axis=-1)          # (rows-1, lines)
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=-1)  # (rows-1, lines)
     lengths = steps.sum(axis=0)
     scale = float(np.abs(points).max()) or 1.0
-    collapsed = lengths <= 1e-14 * scale                              # a pole: every point equal
+    collapsed = lengths <= 1e-14 * scale  # a pole: every point equal
     if collapsed.all():
-        raise ValueError(f"`points` do not move along {axis_name}: every line of nodes along it is a "
-                         "single repeated point, so there is no parameter to measure")
+        raise ValueError(
+            f"`points` do not move along {axis_name}: every line of nodes along it is a "
+            "single repeated point, so there is no parameter to measure"
+        )
     live = steps[:, ~collapsed]
     small = live <= 1e-12 * lengths[~collapsed]
     if small.any():
         r, c = np.argwhere(small)[0]
         line = int(np.flatnonzero(~collapsed)[c])
         a, b = ((r, line), (r + 1, line)) if axis_name == "u" else ((line, r), (line, r + 1))
-        raise ValueError(f"`points[{a[0]}, {a[1]}]` and `points[{b[0]}, {b[1]}]` coincide (consecutive "
-                         f"nodes along {axis_name}, {index_name} = {r} and {r + 1}): a surface cannot pass through "
-                         "one point twice at two parameters; "
-                         "remove the repeated node, or collapse the whole line to a single point (a pole)")
+        raise ValueError(
+            f"`points[{a[0]}, {a[1]}]` and `points[{b[0]}, {b[1]}]` coincide (consecutive "
+            f"nodes along {axis_name}, {index_name} = {r} and {r + 1}): a surface cannot pass through "
+            "one point twice at two parameters; "
+            "remove the repeated node, or collapse the whole line to a single point (a pole)"
+        )
     if exponent == 0.0:
         t = np.linspace(0.0, 1.0, rows)
     else:
-        w = live ** exponent
+        w = live**exponent
         cum = np.vstack([np.zeros((1, w.shape[1])), np.cumsum(w, axis=0)])
         t = (cum / cum[-1]).mean(axis=1)
         t[0], t[-1] = 0.0, 1.0
@@ -91,8 +95,10 @@ def grid_parameters(points: ArrayLike, kind: str = "chord") -> tuple[np.ndarray,
     exponent = PARAMETER_KINDS[check_choice(kind, "kind", tuple(PARAMETER_KINDS))]
     p = as_float_array(points, "points")
     if p.ndim != 3 or p.shape[2] < 2 or p.shape[0] < 2 or p.shape[1] < 2:
-        raise ValueError(f"`points` must have shape (m+1, n+1, d) with m, n >= 1 and d >= 2 (e.g. 3 for "
-                         f"points in space), got {p.shape}")
+        raise ValueError(
+            f"`points` must have shape (m+1, n+1, d) with m, n >= 1 and d >= 2 (e.g. 3 for "
+            f"points in space), got {p.shape}"
+        )
     bad = np.argwhere(~np.isfinite(p))
     if bad.size:
         i, j, c = bad[0]

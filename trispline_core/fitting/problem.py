@@ -19,15 +19,29 @@ from .cg import TOL as CG_TOL
 from .direct import SLOPE_TOL
 from .smoothing import UNIFORM_RTOL, is_uniform
 
-__all__ = ["Problem", "make_problem", "SLOPE_KEYS", "CROSS_KEYS", "CLOSE_TOL", "check_smoothing", "check_tol",
-           "check_weights", "check_periodic", "close_data", "prescribed", "component_slopes", "seam_targets",
-           "slope_functions", "seam_angles", "interpolates", "is_uniform", "UNIFORM_RTOL"]
+__all__ = [
+    "Problem",
+    "make_problem",
+    "SLOPE_KEYS",
+    "CROSS_KEYS",
+    "CLOSE_TOL",
+    "check_smoothing",
+    "check_tol",
+    "check_weights",
+    "check_periodic",
+    "close_data",
+    "prescribed",
+    "component_slopes",
+    "seam_targets",
+    "slope_functions",
+    "seam_angles",
+    "interpolates",
+    "is_uniform",
+    "UNIFORM_RTOL",
+]
 
 #: Keys of ``slopes``: derivative (``sx`` = ∂S/∂x, ``sy`` = ∂S/∂y) and side.
-SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top",
-              "sy_left", "sy_right", "sy_bottom", "sy_top")
-
-
+SLOPE_KEYS = ("sx_left", "sx_right", "sx_bottom", "sx_top", "sy_left", "sy_right", "sy_bottom", "sy_top")
 
 
 def check_smoothing(smoothing):
@@ -54,13 +68,16 @@ def _slope_values(key: str, value, t: np.ndarray) -> np.ndarray:
         try:
             nodes = np.array(np.broadcast_to(v, t.shape))
         except ValueError:
-            raise ValueError(f"`slopes['{key}']` callable must return a scalar or shape ({t.size},) "
-                             f"(values at the side's nodes), got shape {v.shape}") from None
+            raise ValueError(
+                f"`slopes['{key}']` callable must return a scalar or shape ({t.size},) "
+                f"(values at the side's nodes), got shape {v.shape}"
+            ) from None
     else:
         nodes = as_float_array(value, f"slopes['{key}']")
         if nodes.shape != t.shape:
-            raise ValueError(f"`slopes['{key}']` must have shape ({t.size},) (values at the side's "
-                             f"nodes), got {nodes.shape}")
+            raise ValueError(
+                f"`slopes['{key}']` must have shape ({t.size},) (values at the side's nodes), got {nodes.shape}"
+            )
     if not np.all(np.isfinite(nodes)):
         raise ValueError(f"`slopes['{key}']` must be finite; got {nodes[~np.isfinite(nodes)][0]}")
     return nodes
@@ -84,8 +101,7 @@ def prescribed(x: np.ndarray, y: np.ndarray, slopes):
         raise TypeError(f"`slopes` must be None or a mapping, got {type(slopes).__name__}")
     unknown = sorted(str(k) for k in slopes if k not in SLOPE_KEYS)
     if unknown:
-        raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: "
-                         + ", ".join(SLOPE_KEYS))
+        raise ValueError(f"unknown `slopes` key(s) {', '.join(map(repr, unknown))}; allowed: " + ", ".join(SLOPE_KEYS))
     for key in SLOPE_KEYS:
         if key not in slopes:
             continue
@@ -98,12 +114,14 @@ def prescribed(x: np.ndarray, y: np.ndarray, slopes):
         for r, v in enumerate(values):
             i, j = (fixed, r) if along_y else (r, fixed)
             label = labels.get((d, i, j))
-            if label is not None:                 # a corner shared by two sides
+            if label is not None:  # a corner shared by two sides
                 v0 = float(nodes[d][i, j])
                 if abs(v - v0) > SLOPE_TOL * max(1.0, abs(v), abs(v0)):
-                    raise ValueError(f"inconsistent `slopes` at a corner: {label} = {v0!r} but "
-                                     f"slopes['{key}'][{r}] = {float(v)!r} prescribe the same "
-                                     "derivative at the same node")
+                    raise ValueError(
+                        f"inconsistent `slopes` at a corner: {label} = {v0!r} but "
+                        f"slopes['{key}'][{r}] = {float(v)!r} prescribe the same "
+                        "derivative at the same node"
+                    )
                 continue
             nodes[d][i, j] = v
             labels[(d, i, j)] = f"slopes['{key}'][{r}]"
@@ -111,8 +129,9 @@ def prescribed(x: np.ndarray, y: np.ndarray, slopes):
 
 
 def check_tol(tol) -> float:
-    if tol is not None and (isinstance(tol, (bool, np.bool_))
-                            or not isinstance(tol, (int, float, np.integer, np.floating))):
+    if tol is not None and (
+        isinstance(tol, (bool, np.bool_)) or not isinstance(tol, (int, float, np.integer, np.floating))
+    ):
         raise TypeError(f"`tol` must be a float in (0, 1), got {type(tol).__name__}")
     tol = CG_TOL if tol is None else float(tol)
     if not (np.isfinite(tol) and 0 < tol < 1):
@@ -120,20 +139,21 @@ def check_tol(tol) -> float:
     return tol
 
 
-
 def check_size(x: np.ndarray, y: np.ndarray) -> None:
     m, n = len(x) - 1, len(y) - 1
     if m < 2 or n < 2:
-        raise ValueError(f"method='global' needs at least 2 cells along each axis (else a quadratic "
-                         f"vanishing at every node makes the fit non-unique); got {m}×{n} cells")
+        raise ValueError(
+            f"method='global' needs at least 2 cells along each axis (else a quadratic "
+            f"vanishing at every node makes the fit non-unique); got {m}×{n} cells"
+        )
 
 
 # --------------------------------------------------------------------------- which solver
 
+
 def interpolates(smoothing) -> bool:
     """True when ``smoothing`` asks for the interpolant (None or 0)."""
     return smoothing is None or (not isinstance(smoothing, str) and smoothing == 0)
-
 
 
 def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
@@ -158,14 +178,14 @@ def check_weights(weights, data: np.ndarray, smoothing) -> np.ndarray | None:
     w = np.where(voids, 0.0, w)
     if interpolates(smoothing) and (voids.any() or not np.all(w > 0)):
         what = "NaN voids in z" if voids.any() else "zero `weights`"
-        raise ValueError(f"{what} need smoothing: interpolation passes through every node; give "
-                         "smoothing='auto' (or a λ > 0)")
+        raise ValueError(
+            f"{what} need smoothing: interpolation passes through every node; give smoothing='auto' (or a λ > 0)"
+        )
     if np.count_nonzero(w) < 6:
-        raise ValueError(f"only {np.count_nonzero(w)} nodes carry data (finite z, weight > 0); the fit "
-                         "needs at least 6")
-    return w / w[w > 0].mean()         # only ratios matter: mean 1 over the nodes with data
-
-
+        raise ValueError(
+            f"only {np.count_nonzero(w)} nodes carry data (finite z, weight > 0); the fit needs at least 6"
+        )
+    return w / w[w > 0].mean()  # only ratios matter: mean 1 over the nodes with data
 
 
 def check_periodic(periodic, x: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
@@ -177,13 +197,14 @@ def check_periodic(periodic, x: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
     except TypeError:
         pair = ()
     if len(pair) != 2 or not all(isinstance(p, (bool, np.bool_)) for p in pair):
-        raise ValueError(f"`periodic` must be a pair of bools (closed along x, closed along y), got "
-                         f"{periodic!r}")
+        raise ValueError(f"`periodic` must be a pair of bools (closed along x, closed along y), got {periodic!r}")
     pair = (bool(pair[0]), bool(pair[1]))
     for closed, t, name in ((pair[0], x, "x"), (pair[1], y, "y")):
         if closed and len(t) - 1 < 3:
-            raise ValueError(f"a closed direction needs at least 3 cells; `{name}` has {len(t) - 1}: "
-                             f"give more nodes along {name}, or do not close it")
+            raise ValueError(
+                f"a closed direction needs at least 3 cells; `{name}` has {len(t) - 1}: "
+                f"give more nodes along {name}, or do not close it"
+            )
     return pair
 
 
@@ -191,8 +212,9 @@ def check_periodic(periodic, x: np.ndarray, y: np.ndarray) -> tuple[bool, bool]:
 CLOSE_TOL = 1e-9
 
 
-def close_data(data: np.ndarray, periodic: tuple[bool, bool], array: str = "z",
-               axes: tuple[str, str] = ("x", "y")) -> np.ndarray:
+def close_data(
+    data: np.ndarray, periodic: tuple[bool, bool], array: str = "z", axes: tuple[str, str] = ("x", "y")
+) -> np.ndarray:
     """``data`` with the repeated row (column) of a closed direction checked against the first
     and made equal to it (ValueError naming the first node that differs, as ``array[i, j]``,
     and the direction by ``axes``)."""
@@ -213,12 +235,18 @@ def close_data(data: np.ndarray, periodic: tuple[bool, bool], array: str = "z",
         bad = np.argwhere(np.abs(first - last) > CLOSE_TOL * scale)
         if bad.size:
             at = tuple(int(a) for a in bad[0])
-            where = ", ".join(map(str, (("-1",) + tuple(map(str, at))) if axis == 0 else
-                                       ((str(at[0]), "-1") + tuple(map(str, at[1:])))))
+            where = ", ".join(
+                map(
+                    str,
+                    (("-1",) + tuple(map(str, at))) if axis == 0 else ((str(at[0]), "-1") + tuple(map(str, at[1:]))),
+                )
+            )
             line = "row" if axis == 0 else "column"
-            raise ValueError(f"periodic along {name} needs the last node {line} to repeat the first (as scipy's "
-                             f"CubicSpline(bc_type='periodic') does): {array}[{where}] = {float(last[at])!r} but "
-                             f"the first is {float(first[at])!r}; append the first {line} to close the grid")
+            raise ValueError(
+                f"periodic along {name} needs the last node {line} to repeat the first (as scipy's "
+                f"CubicSpline(bc_type='periodic') does): {array}[{where}] = {float(last[at])!r} but "
+                f"the first is {float(first[at])!r}; append the first {line} to close the grid"
+            )
         if axis == 0:
             out[-1] = out[0]
         else:
@@ -236,18 +264,23 @@ def component_slopes(slopes, r: int, dims: int):
     out = {}
     for key, value in slopes.items():
         if callable(value):
+
             def pick(t, f=value, key=key):
                 v = np.asarray(f(t), dtype=float)
                 if v.shape not in (np.shape(t) + (dims,), (dims,)):
-                    raise ValueError(f"for vector data `slopes['{key}']` must return shape {np.shape(t) + (dims,)} "
-                                     f"(the side's points plus {dims} components) or ({dims},), got {v.shape}")
+                    raise ValueError(
+                        f"for vector data `slopes['{key}']` must return shape {np.shape(t) + (dims,)} "
+                        f"(the side's points plus {dims} components) or ({dims},), got {v.shape}"
+                    )
                 return v[..., r]
+
             out[key] = pick
         else:
             v = as_float_array(value, f"slopes['{key}']")
             if v.ndim != 2 or v.shape[1] != dims:
-                raise ValueError(f"`slopes['{key}']` of vector data must have shape (side nodes, {dims}), "
-                                 f"got {v.shape}")
+                raise ValueError(
+                    f"`slopes['{key}']` of vector data must have shape (side nodes, {dims}), got {v.shape}"
+                )
             out[key] = v[:, r]
     return out
 
@@ -272,6 +305,7 @@ def seam_targets(x: np.ndarray, y: np.ndarray, slopes) -> list:
     <= 3 in the side's coordinate, so targets of degree <= 2 are met along whole edges).
     """
     from scipy.interpolate import make_interp_spline
+
     out = []
     if not slopes:
         return out
@@ -282,8 +316,7 @@ def seam_targets(x: np.ndarray, y: np.ndarray, slopes) -> list:
         mid = 0.5 * (t[:-1] + t[1:])
         value = slopes[key]
         if callable(value):
-            values = np.array(np.broadcast_to(as_float_array(value(mid.copy()), f"slopes['{key}'](t)"),
-                                              mid.shape))
+            values = np.array(np.broadcast_to(as_float_array(value(mid.copy()), f"slopes['{key}'](t)"), mid.shape))
         else:
             nodes = as_float_array(value, f"slopes['{key}']")
             values = make_interp_spline(t, nodes, k=min(3, t.size - 1))(mid)
@@ -297,11 +330,15 @@ def slope_functions(x: np.ndarray, y: np.ndarray, slopes) -> dict:
     """Each ``slopes`` entry as a function of the side's coordinate: callables as given, node
     values by the cubic spline through them (the interpolant :func:`seam_targets` uses)."""
     from scipy.interpolate import make_interp_spline
+
     out = {}
     for key, value in (slopes or {}).items():
         t = y if key.endswith(("_left", "_right")) else x
-        out[key] = value if callable(value) else make_interp_spline(
-            t, as_float_array(value, f"slopes['{key}']"), k=min(3, t.size - 1))
+        out[key] = (
+            value
+            if callable(value)
+            else make_interp_spline(t, as_float_array(value, f"slopes['{key}']"), k=min(3, t.size - 1))
+        )
     return out
 
 
@@ -331,7 +368,6 @@ def slopes_in_grid_units(given, h: float, k: float):
     return sxn * h, syn * k, used, labels
 
 
-
 # --------------------------------------------------------------------------- the problem
 
 #: Values of ``solver`` (:mod:`.solvers` holds the table that decides between them).
@@ -341,6 +377,7 @@ SOLVERS = ("auto", "direct", "iterative", "local")
 @dataclass
 class Problem:
     """A fit's data and options, validated (made by :func:`make_problem`)."""
+
     x: np.ndarray
     """(m+1,) strictly increasing."""
     y: np.ndarray
@@ -395,8 +432,18 @@ class Problem:
         return float(max(h.max() / k.min(), k.max() / h.min()))
 
 
-def make_problem(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=None, weights=None, slopes=None,
-                 periodic=None, solver: str = "auto", tol=None) -> Problem:
+def make_problem(
+    x: np.ndarray,
+    y: np.ndarray,
+    data: np.ndarray,
+    *,
+    smoothing=None,
+    weights=None,
+    slopes=None,
+    periodic=None,
+    solver: str = "auto",
+    tol=None,
+) -> Problem:
     """The :class:`Problem` of a global fit (``x, y, data`` already validated axes and values)."""
     check_size(x, y)
     smoothing = check_smoothing(smoothing)
@@ -405,19 +452,36 @@ def make_problem(x: np.ndarray, y: np.ndarray, data: np.ndarray, *, smoothing=No
     periodic = check_periodic((False, False) if periodic is None else periodic, x, y)
     if tol is not None:
         tol = check_tol(tol)
-    if any(periodic):                  # the repeated row first (a void in one copy takes the other's value)
+    if any(periodic):  # the repeated row first (a void in one copy takes the other's value)
         data = close_data(data, periodic)
         if isinstance(slopes, Mapping):
-            seam = [key for key in slopes if (periodic[0] and key.endswith(("_left", "_right")))
-                    or (periodic[1] and key.endswith(("_bottom", "_top")))]
+            seam = [
+                key
+                for key in slopes
+                if (periodic[0] and key.endswith(("_left", "_right")))
+                or (periodic[1] and key.endswith(("_bottom", "_top")))
+            ]
             if seam:
-                raise ValueError(f"`slopes` key {seam[0]!r} names a side that the closed direction turns into "
-                                 "a seam (no side to prescribe there): drop it, or do not close that direction")
+                raise ValueError(
+                    f"`slopes` key {seam[0]!r} names a side that the closed direction turns into "
+                    "a seam (no side to prescribe there): drop it, or do not close that direction"
+                )
     w = check_weights(weights, data, smoothing)
     given = prescribed_all(x, y, data, slopes)
     seams = seams_all(x, y, data, slopes)
-    return Problem(x=x, y=y, data=data, smoothing=smoothing, weights=w, slopes=slopes, given=given, seams=seams,
-                   periodic=periodic, solver=solver, tol=tol)
+    return Problem(
+        x=x,
+        y=y,
+        data=data,
+        smoothing=smoothing,
+        weights=w,
+        slopes=slopes,
+        given=given,
+        seams=seams,
+        periodic=periodic,
+        solver=solver,
+        tol=tol,
+    )
 
 
 def seam_angles(spline, slopes, samples: int = 16) -> dict:
@@ -440,8 +504,9 @@ def seam_angles(spline, slopes, samples: int = 16) -> dict:
         if not keys:
             continue
         along = y if side in ("left", "right") else x
-        t = np.concatenate([np.linspace(a, b, samples, endpoint=False) for a, b in zip(along[:-1], along[1:])]
-                           + [along[-1:]])
+        t = np.concatenate(
+            [np.linspace(a, b, samples, endpoint=False) for a, b in zip(along[:-1], along[1:])] + [along[-1:]]
+        )
         fixed = {"left": x[0], "right": x[-1], "bottom": y[0], "top": y[-1]}[side]
         xq, yq = (np.full_like(t, fixed), t) if side in ("left", "right") else (t, np.full_like(t, fixed))
         _, sx, sy = spline.value_and_gradient(xq, yq)

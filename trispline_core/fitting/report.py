@@ -19,7 +19,7 @@ def round_up(value: float, digits: int = 4) -> str:
     if not value > 0:
         return "0"
     exponent = math.floor(math.log10(value)) - (digits - 1)
-    return f"{math.ceil(value / 10 ** exponent) * 10 ** exponent:.{digits}g}"
+    return f"{math.ceil(value / 10**exponent) * 10**exponent:.{digits}g}"
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +101,7 @@ class FitReport:
     >>> bool(report.seam_angles["bottom"] < 1e-9)                  # tangent along the whole side
     True
     """
+
     method: str
     solver: str
     why: str

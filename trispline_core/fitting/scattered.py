@@ -23,9 +23,23 @@ from ..evaluator.spline import TriSpline
 from .data_term import DataTerm, SplineGrid
 from .report import FitReport, round_up
 
-__all__ = ["smooth_scattered", "approximate_scattered", "CHUNK", "POINTS_PER_CELL", "MAX_DEFAULT_CELLS", "check_points",
-           "bounding_box", "default_knots",
-           "accumulate", "deviations", "is_dask", "gcv_on_tiles", "TILE_GCV_FROM", "TILE_CELLS", "TILES"]
+__all__ = [
+    "smooth_scattered",
+    "approximate_scattered",
+    "CHUNK",
+    "POINTS_PER_CELL",
+    "MAX_DEFAULT_CELLS",
+    "check_points",
+    "bounding_box",
+    "default_knots",
+    "accumulate",
+    "deviations",
+    "is_dask",
+    "gcv_on_tiles",
+    "TILE_GCV_FROM",
+    "TILE_CELLS",
+    "TILES",
+]
 
 #: Points handled at a time (temporaries of a few tens of bytes per point).
 CHUNK = 1_000_000
@@ -42,6 +56,7 @@ def is_dask(a) -> bool:
 def _as_points(value, name: str, n: int | None = None, trailing: bool = False):
     """``value`` as float64 (numpy) or as is (dask), with its shape checked."""
     from .._validation import as_float_array
+
     if is_dask(value):
         arr = value.astype(float)
     else:
@@ -67,8 +82,10 @@ def check_points(x, y, z, weights=None):
         for arr, name in ((x, "x"), (y, "y")):
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
-                raise ValueError(f"`{name}` must be finite; {name}[{bad[0]}] = {float(arr[bad[0]])!r} (drop the "
-                                 "point, or give it a finite position)")
+                raise ValueError(
+                    f"`{name}` must be finite; {name}[{bad[0]}] = {float(arr[bad[0]])!r} (drop the "
+                    "point, or give it a finite position)"
+                )
         if w is not None:
             bad = np.flatnonzero(~(np.isfinite(w) & (w >= 0)))
             if bad.size:
@@ -79,13 +96,15 @@ def check_points(x, y, z, weights=None):
 def bounding_box(x, y) -> tuple[float, float, float, float]:
     if is_dask(x):
         import dask
+
         lo_x, hi_x, lo_y, hi_y = dask.compute(x.min(), x.max(), y.min(), y.max())
         return float(lo_x), float(hi_x), float(lo_y), float(hi_y)
     return float(x.min()), float(x.max()), float(y.min()), float(y.max())
 
 
-def default_knots(box, count: int, points_per_cell: float = POINTS_PER_CELL,
-                  max_cells: int = MAX_DEFAULT_CELLS) -> tuple[int, int]:
+def default_knots(
+    box, count: int, points_per_cell: float = POINTS_PER_CELL, max_cells: int = MAX_DEFAULT_CELLS
+) -> tuple[int, int]:
     """Cells ``(m, n)`` of square cells over ``box`` holding about ``points_per_cell`` points each."""
     x0, x1, y0, y1 = box
     wx, wy = max(x1 - x0, 1e-300), max(y1 - y0, 1e-300)
@@ -113,14 +132,17 @@ def accumulate(x, y, z, w, grid: SplineGrid, scale: float = 1.0) -> DataTerm:
     if is_dask(x):
         import dask
         import dask.array as da
+
         zz = z if z.ndim == 2 else z[:, None]
-        parts = [x.to_delayed().ravel(), y.rechunk(x.chunks).to_delayed().ravel(),
-                 zz.rechunk((x.chunks[0], zz.shape[1])).to_delayed().ravel()]
-        wparts = (w.rechunk(x.chunks).to_delayed().ravel() if w is not None else [None] * len(parts[0]))
-        terms = [dask.delayed(_chunk_term)(a, b, c, d, grid, dims, scale) for a, b, c, d in
-                 zip(*parts, wparts)]
-        while len(terms) > 1:                      # a tree of additions: no single task holds them all
-            terms = [dask.delayed(_add)(*terms[i:i + 2]) for i in range(0, len(terms), 2)]
+        parts = [
+            x.to_delayed().ravel(),
+            y.rechunk(x.chunks).to_delayed().ravel(),
+            zz.rechunk((x.chunks[0], zz.shape[1])).to_delayed().ravel(),
+        ]
+        wparts = w.rechunk(x.chunks).to_delayed().ravel() if w is not None else [None] * len(parts[0])
+        terms = [dask.delayed(_chunk_term)(a, b, c, d, grid, dims, scale) for a, b, c, d in zip(*parts, wparts)]
+        while len(terms) > 1:  # a tree of additions: no single task holds them all
+            terms = [dask.delayed(_add)(*terms[i : i + 2]) for i in range(0, len(terms), 2)]
         del da
         return terms[0].compute()
     term = DataTerm(grid, dims)
@@ -144,44 +166,65 @@ def _chunk_deviations(xc, yc, zc, wc, spline):
     fitted = spline(np.asarray(xc, dtype=float), np.asarray(yc, dtype=float), extrapolate=True)
     fitted = fitted.reshape(len(xc), -1)
     length = np.sqrt(np.sum((zc - fitted) ** 2, axis=1))[keep]
-    return np.array([float(np.sum(length ** 2)), float(length.max()) if length.size else 0.0, float(length.size)])
+    return np.array([float(np.sum(length**2)), float(length.max()) if length.size else 0.0, float(length.size)])
 
 
 def deviations(x, y, z, w, spline) -> tuple[float, float, int]:
     """``(rms, max, points)`` of ``|S − z|`` over the points with data and weight > 0."""
     if is_dask(x):
         import dask
+
         zz = z if z.ndim == 2 else z[:, None]
-        parts = [x.to_delayed().ravel(), y.rechunk(x.chunks).to_delayed().ravel(),
-                 zz.rechunk((x.chunks[0], zz.shape[1])).to_delayed().ravel()]
-        wparts = (w.rechunk(x.chunks).to_delayed().ravel() if w is not None else [None] * len(parts[0]))
-        sums = dask.compute(*[dask.delayed(_chunk_deviations)(a, b, c, d, spline)
-                              for a, b, c, d in zip(*parts, wparts)])
+        parts = [
+            x.to_delayed().ravel(),
+            y.rechunk(x.chunks).to_delayed().ravel(),
+            zz.rechunk((x.chunks[0], zz.shape[1])).to_delayed().ravel(),
+        ]
+        wparts = w.rechunk(x.chunks).to_delayed().ravel() if w is not None else [None] * len(parts[0])
+        sums = dask.compute(
+            *[dask.delayed(_chunk_deviations)(a, b, c, d, spline) for a, b, c, d in zip(*parts, wparts)]
+        )
         total = np.array(sums)
     else:
         n = x.shape[0]
-        total = np.array([_chunk_deviations(x[lo:lo + CHUNK], y[lo:lo + CHUNK], z[lo:lo + CHUNK],
-                                            None if w is None else w[lo:lo + CHUNK], spline)
-                          for lo in range(0, n, CHUNK)])
+        total = np.array(
+            [
+                _chunk_deviations(
+                    x[lo : lo + CHUNK],
+                    y[lo : lo + CHUNK],
+                    z[lo : lo + CHUNK],
+                    None if w is None else w[lo : lo + CHUNK],
+                    spline,
+                )
+                for lo in range(0, n, CHUNK)
+            ]
+        )
     ss, mx, cnt = total[:, 0].sum(), total[:, 1].max(), total[:, 2].sum()
     return (float(np.sqrt(ss / cnt)) if cnt else 0.0), float(mx), int(cnt)
 
 
 # --------------------------------------------------------------------------- the fitting functions
 
+
 def _knots_for(knots, box, count):
     """``(X, Y)`` knots from ``knots`` (None: :func:`default_knots`; ``(m, n)`` cells over the box; or the
     two axes), checked to cover the points' box."""
     from .knots import resolve_knots, uniform
+
     x0, x1, y0, y1 = box
     if x1 <= x0 or y1 <= y0:
-        raise ValueError(f"the points span no area (x in [{x0!r}, {x1!r}], y in [{y0!r}, {y1!r}]): scattered points "
-                         "need extent in both x and y")
+        raise ValueError(
+            f"the points span no area (x in [{x0!r}, {x1!r}], y in [{y0!r}, {y1!r}]): scattered points "
+            "need extent in both x and y"
+        )
     if knots is None:
         m, n = default_knots(box, count)
         return uniform(x0, x1, m), uniform(y0, y1, n)
-    if (isinstance(knots, tuple | list) and len(knots) == 2
-            and all(isinstance(k, int | np.integer) and not isinstance(k, bool) for k in knots)):
+    if (
+        isinstance(knots, tuple | list)
+        and len(knots) == 2
+        and all(isinstance(k, int | np.integer) and not isinstance(k, bool) for k in knots)
+    ):
         m, n = (int(k) for k in knots)
         if m < 2 or n < 2:
             raise ValueError(f"`knots` as cells (m, n) needs at least 2 cells per axis, got {knots!r}")
@@ -196,13 +239,14 @@ def _fit(x, y, z, w, X, Y, smoothing, solver, tol, *, why, start, fallback=""):
     from .data_term import SplineGrid
     from .functions import least_squares_report, solve_on_knots
     from .knots import is_uniform_axis
+
     nodes = len(X) * len(Y)
     dims = 1 if z.ndim == 1 else int(z.shape[1])
     if is_uniform_axis(X) and is_uniform_axis(Y):
         raw = accumulate(x, y, z, w, SplineGrid.from_axes(X, Y))
         if raw.count == 0 or not raw.weight > 0:
             raise ValueError("no point carries data (every z is NaN or every weight 0)")
-        term, points = raw.scaled(nodes / raw.weight), None      # Σ w = the spline's nodes
+        term, points = raw.scaled(nodes / raw.weight), None  # Σ w = the spline's nodes
     else:
         if is_dask(x):
             raise ValueError("dask points need evenly spaced knots (the uneven solve holds every point)")
@@ -219,7 +263,8 @@ def _fit(x, y, z, w, X, Y, smoothing, solver, tol, *, why, start, fallback=""):
 
         def model():
             return lam_tiles[:2]
-    if points is None and not is_dask(x) and term.void_cells().any():        # in memory: the curvature by CV
+
+    if points is None and not is_dask(x) and term.void_cells().any():  # in memory: the curvature by CV
         zz = z.reshape(len(x), -1)
         ww = np.ones(len(x)) if w is None else np.asarray(w, dtype=float)
         ww = np.where(np.isfinite(zz).all(axis=1), ww, 0.0) * (nodes / raw.weight)
@@ -231,9 +276,21 @@ def _fit(x, y, z, w, X, Y, smoothing, solver, tol, *, why, start, fallback=""):
     rms, mx, used = deviations(x, y, z, w, spline)
     residuals = _residuals(x, y, z, w, spline)
     lo_hi = _data_range(z, dims)
-    report = least_squares_report(spline, lam, gcv, info, smoothing=smoothing, why=why, fallback=fallback,
-                                  residuals=residuals, rms=rms, max_deviation=mx, voids=0, data_range=lo_hi,
-                                  start=start)
+    report = least_squares_report(
+        spline,
+        lam,
+        gcv,
+        info,
+        smoothing=smoothing,
+        why=why,
+        fallback=fallback,
+        residuals=residuals,
+        rms=rms,
+        max_deviation=mx,
+        voids=0,
+        data_range=lo_hi,
+        start=start,
+    )
     return spline, report
 
 
@@ -241,6 +298,7 @@ def _data_range(z, dims):
     if is_dask(z):
         import dask
         import dask.array as da
+
         zz = z if z.ndim == 2 else z[:, None]
         lo, hi = dask.compute(da.nanmin(zz, axis=0), da.nanmax(zz, axis=0))
     else:
@@ -251,27 +309,43 @@ def _data_range(z, dims):
 
 def _residuals(x, y, z, w, spline):
     """``z − S(x, y)`` per point (NaN where no data): an array for numpy points, a lazy dask array for dask ones."""
+
     def block(xc, yc, zc, wc=None):
         fitted = spline(np.asarray(xc, dtype=float), np.asarray(yc, dtype=float), extrapolate=True)
         out = np.asarray(zc, dtype=float) - fitted.reshape(np.shape(zc))
         if wc is not None:
             out = np.where((np.asarray(wc) > 0).reshape((-1,) + (1,) * (out.ndim - 1)), out, np.nan)
         return out
+
     if is_dask(x):
         import dask.array as da
+
         zz = z.rechunk((x.chunks[0],) + z.chunks[1:]) if z.ndim == 2 else z.rechunk(x.chunks)
         args = [x, y.rechunk(x.chunks), zz] + ([] if w is None else [w.rechunk(x.chunks)])
         if z.ndim == 2:
-            return da.map_blocks(lambda a, b, c, *d: block(a, b, c, *d), *[a if a.ndim == 2 else a[:, None]
-                                 for a in args], dtype=float)
+            return da.map_blocks(
+                lambda a, b, c, *d: block(a, b, c, *d), *[a if a.ndim == 2 else a[:, None] for a in args], dtype=float
+            )
         return da.map_blocks(block, *args, dtype=float)
-    return np.concatenate([block(x[lo:lo + CHUNK], y[lo:lo + CHUNK], z[lo:lo + CHUNK],
-                                 None if w is None else w[lo:lo + CHUNK]) for lo in range(0, len(x), CHUNK)])
+    return np.concatenate(
+        [
+            block(x[lo : lo + CHUNK], y[lo : lo + CHUNK], z[lo : lo + CHUNK], None if w is None else w[lo : lo + CHUNK])
+            for lo in range(0, len(x), CHUNK)
+        ]
+    )
 
 
-def smooth_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smoothing = "auto",
-                     weights: Weights = None, knots: Knots = None, solver: str = "auto",
-                     tol: float | None = None) -> tuple[TriSpline, FitReport]:
+def smooth_scattered(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    smoothing: Smoothing = "auto",
+    weights: Weights = None,
+    knots: Knots = None,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """C¹ piecewise-cubic smoothing spline of scattered points: least squares plus λ·energy.
 
     Minimises ``Σ_k w_k (S(x_k, y_k) − z_k)² + λ E(S)`` over the paper's C¹ space on evenly
@@ -320,6 +394,7 @@ def smooth_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smo
     import time
 
     from .problem import check_smoothing
+
     start = time.perf_counter()
     x, y, z, w = check_points(x, y, z, weights)
     smoothing = check_smoothing(smoothing)
@@ -328,14 +403,24 @@ def smooth_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, smoothing: Smo
     box = bounding_box(x, y)
     X, Y = _knots_for(knots, box, int(x.shape[0]))
     why = f"scattered points on a spline grid of {len(X) - 1}×{len(Y) - 1} cells" + (
-        f" (about {POINTS_PER_CELL:g} points per cell)" if knots is None else "")
+        f" (about {POINTS_PER_CELL:g} points per cell)" if knots is None else ""
+    )
     return _fit(x, y, z, w, X, Y, smoothing, solver, tol, why=why, start=start)
 
 
-def approximate_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: float | None = None,
-                          max_deviation: float | None = None, weights: Weights = None,
-                          max_cells: int | None = None, smoothing: float = 1e-6, solver: str = "auto",
-                          tol: float | None = None) -> tuple[TriSpline, FitReport]:
+def approximate_scattered(
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    *,
+    rms: float | None = None,
+    max_deviation: float | None = None,
+    weights: Weights = None,
+    max_cells: int | None = None,
+    smoothing: float = 1e-6,
+    solver: str = "auto",
+    tol: float | None = None,
+) -> tuple[TriSpline, FitReport]:
     """The C¹ spline on the coarsest evenly spaced grid (square cells over the points) within a tolerance.
 
     :func:`~trispline_core.approximate` for scattered points: the spline grid grows until
@@ -356,11 +441,14 @@ def approximate_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: floa
 
     from .functions import _check_cells, _check_tolerance
     from .knots import search, uniform
+
     start = time.perf_counter()
     targets = {"rms": _check_tolerance(rms, "rms"), "max_deviation": _check_tolerance(max_deviation, "max_deviation")}
     if all(v is None for v in targets.values()):
-        raise ValueError("approximate_scattered() needs a tolerance: `rms` and/or `max_deviation` (deviations at the "
-                         "points, in the units of z)")
+        raise ValueError(
+            "approximate_scattered() needs a tolerance: `rms` and/or `max_deviation` (deviations at the "
+            "points, in the units of z)"
+        )
     if not (isinstance(smoothing, float | int) and not isinstance(smoothing, bool) and smoothing > 0):
         raise ValueError(f"`smoothing` of approximate_scattered() must be a λ > 0, got {smoothing!r}")
     x, y, z, w = check_points(x, y, z, weights)
@@ -376,21 +464,30 @@ def approximate_scattered(x: ArrayLike, y: ArrayLike, z: ArrayLike, *, rms: floa
         X, Y = uniform(box[0], box[1], m), uniform(box[2], box[3], n)
         fits[(m, n)] = _fit(x, y, z, w, X, Y, float(smoothing), solver, tol, why="", start=start)
         report = fits[(m, n)][1]
-        return max(report.rms / targets["rms"] if targets["rms"] else 0.0,
-                   report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0)
+        return max(
+            report.rms / targets["rms"] if targets["rms"] else 0.0,
+            report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0,
+        )
 
     m, n, value, tried = search(measure, 1.0, (top_m, top_n), aspect)
     spline, report = fits[(m, n)]
     asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
     if value > 1.0:
-        reach = [f"RMS {round_up(report.rms)}" if targets["rms"] else "",
-                 f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else ""]
-        raise ValueError(f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
-                         f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the points; choose a "
-                         "tolerance at or above that, or allow more cells (max_cells)")
+        reach = [
+            f"RMS {round_up(report.rms)}" if targets["rms"] else "",
+            f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
+        ]
+        raise ValueError(
+            f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
+            f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the points; choose a "
+            "tolerance at or above that, or allow more cells (max_cells)"
+        )
     from dataclasses import replace
-    why = (f"the coarsest evenly spaced spline grid within {asked} at the points: {m}×{n} cells "
-           f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)")
+
+    why = (
+        f"the coarsest evenly spaced spline grid within {asked} at the points: {m}×{n} cells "
+        f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)"
+    )
     return spline, replace(report, why=why, seconds=time.perf_counter() - start)
 
 
@@ -409,14 +506,19 @@ def gcv_on_tiles(x, y, z, w, grid: SplineGrid, scale: float, tol: float | None =
     the grid's scale, which a tile of a statistically homogeneous field sees as the whole does.
     Returns ``(λ, mean score, description)``."""
     from .least_squares import gcv_least_squares
+
     T = min(TILE_CELLS, grid.m, grid.n)
     starts_i = np.unique(np.linspace(0, grid.m - T, 3).round().astype(int))
     starts_j = np.unique(np.linspace(0, grid.n - T, 3).round().astype(int))
     candidates = []
     for i0 in starts_i:
         for j0 in starts_j:
-            box = (grid.x0 + i0 * grid.h, grid.x0 + (i0 + T) * grid.h,
-                   grid.y0 + j0 * grid.k, grid.y0 + (j0 + T) * grid.k)
+            box = (
+                grid.x0 + i0 * grid.h,
+                grid.x0 + (i0 + T) * grid.h,
+                grid.y0 + j0 * grid.k,
+                grid.y0 + (j0 + T) * grid.k,
+            )
             candidates.append((i0, j0, box))
     dims = 1 if z.ndim == 1 else int(z.shape[1])
     found = []
@@ -424,6 +526,7 @@ def gcv_on_tiles(x, y, z, w, grid: SplineGrid, scale: float, tol: float | None =
         inside = (x >= box[0]) & (x <= box[1]) & (y >= box[2]) & (y <= box[3])
         if is_dask(x):
             import dask
+
             xs, ys, zs = dask.compute(x[inside], y[inside], z[inside])
             ws = None if w is None else dask.compute(w[inside])[0]
         else:
@@ -433,13 +536,13 @@ def gcv_on_tiles(x, y, z, w, grid: SplineGrid, scale: float, tol: float | None =
     found.sort(key=lambda f: -f[0])
     lams, scores = [], []
     for count, box, (xs, ys, zs, ws) in found[:TILES]:
-        if count < 6 * T:                          # too few points to say anything
+        if count < 6 * T:  # too few points to say anything
             continue
         tile = SplineGrid(box[0], box[2], grid.h, grid.k, T, T)
         term = _chunk_term(xs, ys, zs, ws, tile, dims, scale)
         try:
             lam, score = gcv_least_squares(term)
-        except ValueError:                         # a tile whose points do not determine a quadratic
+        except ValueError:  # a tile whose points do not determine a quadratic
             continue
         lams.append(lam)
         scores.append(score)

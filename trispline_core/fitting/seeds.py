@@ -59,6 +59,7 @@ class Seeds:
     raises ``ValueError`` (:func:`plan` turns it into :class:`~trispline_core.UnsupportedSlopesError`; the direct
     solve takes such sets).
     """
+
     layout: np.ndarray
     free: np.ndarray
     chain_bottom: bool
@@ -124,19 +125,25 @@ class Seeds:
                 add(SX, i, n, True)
             else:
                 add(SY, i, n, g("sy_top"))
-        return cls(np.array(rows, dtype=np.int64), ~np.array(fixed), chain_bottom, chain_left,
-                   swap_right, swap_top)
+        return cls(np.array(rows, dtype=np.int64), ~np.array(fixed), chain_bottom, chain_left, swap_right, swap_top)
 
 
-
-_SIDES = {"left": lambda a: a[0, :], "right": lambda a: a[-1, :],
-          "bottom": lambda a: a[:, 0], "top": lambda a: a[:, -1]}
+_SIDES = {
+    "left": lambda a: a[0, :],
+    "right": lambda a: a[-1, :],
+    "bottom": lambda a: a[:, 0],
+    "top": lambda a: a[:, -1],
+}
 
 
 def _given(sxn: np.ndarray, syn: np.ndarray) -> frozenset:
     """Keys of the sides whose every node has a prescribed value."""
-    return frozenset(f"{d}_{side}" for d, arr in (("sx", sxn), ("sy", syn))
-                     for side, cut in _SIDES.items() if np.all(np.isfinite(cut(arr))))
+    return frozenset(
+        f"{d}_{side}"
+        for d, arr in (("sx", sxn), ("sy", syn))
+        for side, cut in _SIDES.items()
+        if np.all(np.isfinite(cut(arr)))
+    )
 
 
 def plan(sxn: np.ndarray, syn: np.ndarray) -> Seeds:
@@ -146,6 +153,8 @@ def plan(sxn: np.ndarray, syn: np.ndarray) -> Seeds:
     try:
         return Seeds.plan(sxn.shape[0] - 1, sxn.shape[1] - 1, given)
     except ValueError as exc:
-        raise UnsupportedSlopesError(f"solver='iterative' cannot honour these `slopes` ({', '.join(sorted(given))}: "
-                         f"{exc}): its march takes both derivatives on the left and bottom sides, and "
-                         "one on the right and top (not both at the top-right corner)") from None
+        raise UnsupportedSlopesError(
+            f"solver='iterative' cannot honour these `slopes` ({', '.join(sorted(given))}: "
+            f"{exc}): its march takes both derivatives on the left and bottom sides, and "
+            "one on the right and top (not both at the top-right corner)"
+        ) from None

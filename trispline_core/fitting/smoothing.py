@@ -72,7 +72,7 @@ def coarse_levels(lam: float, m: int = 0, n: int = 0) -> int:
     length = max(lam, 1e-300) ** (1 / 6)
     levels = int(min(COARSE_LEVELS, max(0, np.floor(np.log2(length)))))
     while levels > 1 and (m // 2 ** (levels - 1) + 2) * (n // 2 ** (levels - 1) + 2) <= COARSE_MAX_NODES:
-        levels -= 1                    # a finer coarse grid still factorises quickly: fewer iterations
+        levels -= 1  # a finer coarse grid still factorises quickly: fewer iterations
     return levels
 
 
@@ -98,14 +98,15 @@ def interior_stencils():
         table = energy_table()
         r = RADIUS
         en = np.zeros((9, 9))
-        en[4 - r:5 + r, 4 - r:5 + r] = table[MARGIN, MARGIN]
+        en[4 - r : 5 + r, 4 - r : 5 + r] = table[MARGIN, MARGIN]
         # Zᵀ Z of z(i, j) = (g00 + g11)/3 + (g10 + g01)/6: the autocorrelation of that 2 × 2 stencil
         z = np.array([[1 / 3, 1 / 6], [1 / 6, 1 / 3]])
         data = np.zeros((9, 9))
         for p in range(-1, 2):
             for q in range(-1, 2):
-                data[4 + p, 4 + q] = sum(z[a, b] * z[a + p, b + q] for a in range(2) for b in range(2)
-                                         if 0 <= a + p < 2 and 0 <= b + q < 2)
+                data[4 + p, 4 + q] = sum(
+                    z[a, b] * z[a + p, b + q] for a in range(2) for b in range(2) if 0 <= a + p < 2 and 0 <= b + q < 2
+                )
         _SYMBOLS["data"], _SYMBOLS["energy"] = data, en
     return _SYMBOLS["data"], _SYMBOLS["energy"]
 
@@ -121,8 +122,8 @@ def symbol(stencil: np.ndarray, th: np.ndarray, ph: np.ndarray) -> np.ndarray:
     make the preconditioner indefinite and GCV's μ exceed 1, so it is cut to 0."""
     r = stencil.shape[0] // 2
     offsets = np.arange(-r, r + 1)
-    eu = np.exp(1j * np.outer(th, offsets))          # (len(th), 2r+1)
-    ev = np.exp(1j * np.outer(offsets, ph))          # (2r+1, len(ph))
+    eu = np.exp(1j * np.outer(th, offsets))  # (len(th), 2r+1)
+    ev = np.exp(1j * np.outer(offsets, ph))  # (2r+1, len(ph))
     return np.maximum((eu @ stencil @ ev).real, 0.0)
 
 
@@ -182,13 +183,13 @@ class Preconditioner:
             # 1/wbar would swamp the rest (1/λ) in single precision
             self.inv[0, 0] = 0.0
         self.coarse = None
-        while levels > 0 and min(m, n) < 8 * 2 ** levels:
+        while levels > 0 and min(m, n) < 8 * 2**levels:
             levels -= 1
         if levels > 0:
-            c = 2 ** levels
+            c = 2**levels
             mc, nc = -(-m // c), -(-n // c)
             wc = np.zeros((mc * c + 1, nc * c + 1))
-            wc[:m + 1, :n + 1] = w
+            wc[: m + 1, : n + 1] = w
             # each coarse node stands for the c × c fine nodes around it: their mean weight
             wc = uniform_filter(wc, size=c + 1, mode="nearest")[::c, ::c]
             Zc = value_map(mc, nc)
@@ -198,13 +199,17 @@ class Preconditioner:
                 # weight of at least DEFLATED_DATA_FLOOR times the energy's bounds the coarse LU's condition
                 # at any λ (a safeguard: without it 101×81 still converged at λ = 1e30, in 44 iterations
                 # instead of 43; the modes it damps have less energy than that, CG takes them)
-                data_weight = max(data_weight, DEFLATED_DATA_FLOOR * lam * c ** -4)
-            Kc = (data_weight * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c ** -4 * energy_matrix(mc, nc)).tocsr()
+                data_weight = max(data_weight, DEFLATED_DATA_FLOOR * lam * c**-4)
+            Kc = (data_weight * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c**-4 * energy_matrix(mc, nc)).tocsr()
             # SPD: nested dissection of the coarse grid (:mod:`.ordering`), diagonal pivots
             A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
             self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            self.lu = splu(Kc[self.perm][:, self.perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                           options=dict(SymmetricMode=True))
+            self.lu = splu(
+                Kc[self.perm][:, self.perm].tocsc(),
+                permc_spec="NATURAL",
+                diag_pivot_thresh=0.0,
+                options=dict(SymmetricMode=True),
+            )
             self.Px, self.Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
             self.PxT, self.PyT = self.Px.T.tocsr(), self.Py.T.tocsr()
             self.cshape = (mc + 2, nc + 2)
@@ -219,7 +224,7 @@ class Preconditioner:
         spec *= self.inv
         out = fft.idctn(spec, norm="ortho", workers=-1)[:M, :N].astype(np.float64).ravel()
         if self.coarse:
-            rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()      # Pᵀ r, one axis at a time
+            rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()  # Pᵀ r, one axis at a time
             sol = np.empty_like(rc)
             sol[self.perm] = self.lu.solve(rc[self.perm])
             out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
@@ -332,14 +337,15 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: in
     M, N = d.shape[:2]
     window = np.outer(np.hanning(M), np.hanning(N))
     sd, se = interior_stencils()
-    if curvature:                      # the energy E + curvature · E2 (:func:`.energy.curvature_rows`)
+    if curvature:  # the energy E + curvature · E2 (:func:`.energy.curvature_rows`)
         from .smoothing_operator import curvature_table
+
         se = se.copy()
-        se[4 - RADIUS:5 + RADIUS, 4 - RADIUS:5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
+        se[4 - RADIUS : 5 + RADIUS, 4 - RADIUS : 5 + RADIUS] += curvature * curvature_table()[MARGIN, MARGIN]
     if refinement == 1:
         q2 = fft_symbol(sd, M, N).ravel()
         e = fft_symbol(se, M, N).ravel()
-    else:                              # Q = Σ_k q̂²/ê over the aliases, as q2/e with e = 1
+    else:  # Q = Σ_k q̂²/ê over the aliases, as q2/e with e = 1
         r = int(refinement)
         th0, ph0 = 2 * np.pi * np.fft.fftfreq(M), 2 * np.pi * np.fft.rfftfreq(N)
         q2 = np.zeros((M, N // 2 + 1))
@@ -353,17 +359,17 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: in
         e = np.ones_like(q2)
     if d.ndim == 2:
         power = (np.abs(np.fft.rfft2(d * window)) ** 2).ravel()
-    else:                              # vector data (M, N, components): one λ, the spectra summed
+    else:  # vector data (M, N, components): one λ, the spectra summed
         spectra = np.fft.rfft2(d * window[:, :, None], axes=(0, 1))
         power = (np.abs(spectra) ** 2).sum(axis=2).ravel()
-    twice = np.ones((M, N // 2 + 1))            # rfft2 keeps half of the spectrum
-    twice[:, 1:(N + 1) // 2] = 2.0
+    twice = np.ones((M, N // 2 + 1))  # rfft2 keeps half of the spectrum
+    twice[:, 1 : (N + 1) // 2] = 2.0
     twice = twice.ravel()
     size = float(M * N)
 
     def score(ll):
         with np.errstate(invalid="ignore"):
-            mu = np.where(np.isinf(q2), 1.0, q2 / (q2 + 10.0 ** ll * e))
+            mu = np.where(np.isinf(q2), 1.0, q2 / (q2 + 10.0**ll * e))
         return float(np.dot(twice * (1 - mu) ** 2, power)) / (size - float(np.dot(twice, mu))) ** 2
 
     grid = np.arange(lo, hi + 1e-9, 0.25)
@@ -374,9 +380,10 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: in
         # to rounding (the curve is flat up there): the limit λ → ∞, the least-squares
         # quadratic itself, whose solve is exact (CG does not converge at λ ~ 1e17)
         return float("inf"), float(s[-1]), False
-    res = minimize_scalar(score, bounds=(grid[max(b - 1, 0)], grid[min(b + 1, grid.size - 1)]),
-                          method="bounded", options=dict(xatol=1e-3))
-    return float(10.0 ** res.x), float(res.fun), b == 0
+    res = minimize_scalar(
+        score, bounds=(grid[max(b - 1, 0)], grid[min(b + 1, grid.size - 1)]), method="bounded", options=dict(xatol=1e-3)
+    )
+    return float(10.0**res.x), float(res.fun), b == 0
 
 
 def is_uniform(t: np.ndarray) -> bool:
@@ -390,12 +397,14 @@ def _filled(d: np.ndarray, w: np.ndarray) -> np.ndarray:
     if np.all(w > 0):
         return d
     from scipy.ndimage import distance_transform_edt
+
     idx = distance_transform_edt(w <= 0, return_distances=False, return_indices=True)
     return d[tuple(idx)]
 
 
-def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None, smoothing,
-                  tol: float = TOL):
+def fit_smoothing(
+    x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.ndarray | None, smoothing, tol: float = TOL
+):
     """The smoothing fit on a uniform grid: ``(z, sx, sy, sxy, λ, gcv, SolverInfo)``.
 
     ``x, y`` validated uniform axes, ``data`` finite where ``weights > 0``,
@@ -412,12 +421,12 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     u, v = np.arange(m + 1.0), np.arange(n + 1.0)
     w = np.ones(data.shape) if weights is None else weights
     d = np.where(w > 0, data, 0.0)
-    q0 = quadratic_part(u, v, d, w)                         # in grid units
-    z0, su0, sv0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
+    q0 = quadratic_part(u, v, d, w)  # in grid units
+    z0, su0, sv0 = (q0[r * N : (r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     r = np.where(w > 0, d - z0, 0.0)
     scale = float(np.abs(r).max())
     if scale <= QUADRATIC_FLOOR * max(float(np.abs(d).max()), float(np.ptp(d[w > 0]))):
-        scale = 0.0                    # a quadratic to rounding: nothing to smooth
+        scale = 0.0  # a quadratic to rounding: nothing to smooth
         r = np.zeros_like(r)
     gcv = None
     if smoothing == "auto":
@@ -426,12 +435,14 @@ def fit_smoothing(x: np.ndarray, y: np.ndarray, data: np.ndarray, weights: np.nd
     else:
         lam = float(smoothing)
     if lam < MIN_SMOOTHING:
-        raise ValueError(f"`smoothing` = {lam:.3g} is below {MIN_SMOOTHING:g}, where the smoothing fit is "
-                         "the interpolant and cannot be solved stably: interpolate with smoothing=None, "
-                         "or give a λ >= 1e-6")
+        raise ValueError(
+            f"`smoothing` = {lam:.3g} is below {MIN_SMOOTHING:g}, where the smoothing fit is "
+            "the interpolant and cannot be solved stably: interpolate with smoothing=None, "
+            "or give a λ >= 1e-6"
+        )
     basis = LocalBasis(m, n, sides=False, ridges=False)
     c, it, res = np.zeros(basis.size), 0, 0.0
-    if scale > 0 and np.isfinite(lam):                      # λ = ∞ ('auto'): the quadratic alone
+    if scale > 0 and np.isfinite(lam):  # λ = ∞ ('auto'): the quadratic alone
         c, it, res, lam = _solve(m, n, w, r / scale, lam, smoothing == "auto", tol)
         c *= scale
     zr, su, sv, tw = basis.parameters(c)
@@ -465,8 +476,14 @@ def _fit_smoothing_vector(x, y, data, weights, smoothing, tol):
     fits = [fit_smoothing(x, y, data[..., r], weights, smoothing, tol) for r in range(data.shape[2])]
     z, sx, sy, sxy = (np.stack([f[a] for f in fits], axis=-1) for a in range(4))
     infos = [f[6] for f in fits]
-    info = SolverInfo("local", sum(i.iterations for i in infos), max(i.residual for i in infos), tol,
-                      infos[0].free, time.perf_counter() - start)
+    info = SolverInfo(
+        "local",
+        sum(i.iterations for i in infos),
+        max(i.residual for i in infos),
+        tol,
+        infos[0].free,
+        time.perf_counter() - start,
+    )
     return z, sx, sy, sxy, smoothing, gcv, info
 
 
@@ -490,9 +507,14 @@ def _solve(m: int, n: int, w: np.ndarray, r: np.ndarray, lam: float, auto: bool,
         if res <= tol:
             return c, it, res, lam
         if auto and attempt < AUTO_RAISES:
-            lam *= 10.0                # the next λ that the solver reaches (reported in s.smoothing)
-    what = (f"; with 'auto', GCV's λ was raised tenfold {AUTO_RAISES} times" if auto
-            else "; a larger `smoothing` converges faster")
-    raise ConvergenceError(f"the smoothing solve did not converge: relative residual {res:.2g} after "
-                           f"{it} conjugate-gradient iterations (λ = {lam:.3g}){what}; give more data "
-                           "weight (fewer or smaller voids) or a larger λ")
+            lam *= 10.0  # the next λ that the solver reaches (reported in s.smoothing)
+    what = (
+        f"; with 'auto', GCV's λ was raised tenfold {AUTO_RAISES} times"
+        if auto
+        else "; a larger `smoothing` converges faster"
+    )
+    raise ConvergenceError(
+        f"the smoothing solve did not converge: relative residual {res:.2g} after "
+        f"{it} conjugate-gradient iterations (λ = {lam:.3g}){what}; give more data "
+        "weight (fewer or smaller voids) or a larger λ"
+    )

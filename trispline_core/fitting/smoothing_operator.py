@@ -27,8 +27,16 @@ import scipy.sparse as sp
 from .energy_kernels import energy_apply
 from .local_basis import LocalBasis
 
-__all__ = ["Operator", "StencilOperator", "energy_table", "curvature_table", "energy_matrix", "value_map", "MARGIN",
-           "RADIUS"]
+__all__ = [
+    "Operator",
+    "StencilOperator",
+    "energy_table",
+    "curvature_table",
+    "energy_matrix",
+    "value_map",
+    "MARGIN",
+    "RADIUS",
+]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -37,7 +45,7 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 RADIUS = 3
 #: Rows at this distance from a side (in node elements) or more have the interior stencil.
 MARGIN = 6
-_SMALL = 2 * MARGIN + 1            # node elements per side of the grid the table is measured on
+_SMALL = 2 * MARGIN + 1  # node elements per side of the grid the table is measured on
 
 
 class Operator:
@@ -124,6 +132,7 @@ def curvature_table() -> np.ndarray:
     :func:`.energy.curvature_rows` on the node elements, in grid units."""
     if not _CURVATURE:
         from .energy import Layout, curvature_rows
+
         cells = _SMALL - 2
         basis = LocalBasis(cells, cells, False, False)
         size = _SMALL * _SMALL
@@ -188,12 +197,11 @@ def _apply(g, table, ca, cb, lam, w, wz, out):
                             continue
                         acc += table[ia, ib, p + r, q + r] * g[aa, bb]
                 out[a, b] = lam * acc + _data_part(wz, a, b, M, N)
-            else:                                   # the interior stencil, no bounds to check
+            else:  # the interior stencil, no bounds to check
                 for p in range(2 * r + 1):
                     for q in range(2 * r + 1):
                         acc += st[p, q] * g[a + p - r, b + q - r]
-                out[a, b] = (lam * acc + (wz[a, b] + wz[a - 1, b - 1]) / 3.0
-                             + (wz[a - 1, b] + wz[a, b - 1]) / 6.0)
+                out[a, b] = lam * acc + (wz[a, b] + wz[a - 1, b - 1]) / 3.0 + (wz[a - 1, b] + wz[a, b - 1]) / 6.0
 
 
 class StencilOperator:
@@ -258,5 +266,4 @@ def energy_matrix(m: int, n: int, table: np.ndarray | None = None) -> sp.csr_mat
             rows.append((A[ok] * N + B[ok])[keep])
             cols.append(((A[ok] + p) * N + B[ok] + q)[keep])
             vals.append(v[keep])
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(M * N, M * N))
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(M * N, M * N))

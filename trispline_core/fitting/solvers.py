@@ -43,9 +43,22 @@ from .seeds import plan
 from .smoothing import MIN_SMOOTHING, fit_smoothing
 from .smoothing import TOL as LOCAL_TOL
 
-__all__ = ["Rule", "AUTO_RULES", "Solution", "choose", "refusal", "solve", "ITERATIVE_FROM", "ASPECT_ITERATIVE",
-           "DIRECT_MAX_NODES", "DIRECT_SMOOTHING_MAX_NODES", "ITERATIVE_MAX_NODES", "AUTO_MAX_NODES",
-           "LOCAL_MAX_NODES", "FALLBACK_ERRORS"]
+__all__ = [
+    "Rule",
+    "AUTO_RULES",
+    "Solution",
+    "choose",
+    "refusal",
+    "solve",
+    "ITERATIVE_FROM",
+    "ASPECT_ITERATIVE",
+    "DIRECT_MAX_NODES",
+    "DIRECT_SMOOTHING_MAX_NODES",
+    "ITERATIVE_MAX_NODES",
+    "AUTO_MAX_NODES",
+    "LOCAL_MAX_NODES",
+    "FALLBACK_ERRORS",
+]
 
 #: From this many nodes on, ``solver='auto'`` interpolates with the matrix-free iterative solve.
 ITERATIVE_FROM = 6_000
@@ -87,28 +100,41 @@ FALLBACK_ERRORS = (ConvergenceError, UnsupportedSlopesError)
 @dataclass(frozen=True)
 class Rule:
     """One row of the decision table: ``when`` in words, its ``test``, the ``solver`` it picks."""
+
     when: str
     test: Callable[[Problem], bool]
     solver: str
 
 
 def _tiny_lambda(p: Problem) -> bool:
-    return (not p.interpolates and p.smoothing != "auto" and p.smoothing < MIN_SMOOTHING
-            and p.nodes <= DIRECT_SMOOTHING_MAX_NODES)
+    return (
+        not p.interpolates
+        and p.smoothing != "auto"
+        and p.smoothing < MIN_SMOOTHING
+        and p.nodes <= DIRECT_SMOOTHING_MAX_NODES
+    )
 
 
 #: ``solver='auto'``: the first rule whose test holds picks the solver.
 AUTO_RULES = (
     Rule("closed directions: the seams' rows belong to the KKT system", lambda p: any(p.periodic), "direct"),
-    Rule(f"0 < λ < {MIN_SMOOTHING:g}: all but the interpolant, which only the KKT system solves stably",
-         _tiny_lambda, "direct"),
-    Rule("smoothing on evenly spaced nodes without slopes: the local basis, any size",
-         lambda p: not p.interpolates and p.slopes is None and p.uniform, "local"),
+    Rule(
+        f"0 < λ < {MIN_SMOOTHING:g}: all but the interpolant, which only the KKT system solves stably",
+        _tiny_lambda,
+        "direct",
+    ),
+    Rule(
+        "smoothing on evenly spaced nodes without slopes: the local basis, any size",
+        lambda p: not p.interpolates and p.slopes is None and p.uniform,
+        "local",
+    ),
     Rule("smoothing on unevenly spaced nodes or with slopes", lambda p: not p.interpolates, "direct"),
-    Rule(f"interpolation of {ITERATIVE_FROM} nodes or more, cells of aspect <= {ASPECT_ITERATIVE} (or beyond the "
-         "direct limit): the march's free seeds by CG, cost like N",
-         lambda p: p.nodes >= ITERATIVE_FROM and (p.aspect <= ASPECT_ITERATIVE or p.nodes > DIRECT_MAX_NODES),
-         "iterative"),
+    Rule(
+        f"interpolation of {ITERATIVE_FROM} nodes or more, cells of aspect <= {ASPECT_ITERATIVE} (or beyond the "
+        "direct limit): the march's free seeds by CG, cost like N",
+        lambda p: p.nodes >= ITERATIVE_FROM and (p.aspect <= ASPECT_ITERATIVE or p.nodes > DIRECT_MAX_NODES),
+        "iterative",
+    ),
     Rule("interpolation of a smaller grid, or of elongated cells", lambda p: True, "direct"),
 )
 
@@ -131,62 +157,88 @@ def refusal(solver: str, p: Problem) -> str | None:
     """Why ``solver`` cannot take ``p`` (the message, with the fix), or None."""
     cells, nodes = p.cells, p.nodes
     if any(p.periodic) and solver != "direct":
-        return (f"closed directions (periodic={p.periodic}) are solved directly: give solver='auto' or "
-                f"'direct', got solver={solver!r}")
+        return (
+            f"closed directions (periodic={p.periodic}) are solved directly: give solver='auto' or "
+            f"'direct', got solver={solver!r}"
+        )
     if solver == "local":
         if p.interpolates:
-            return ("solver='local' smooths: give smoothing > 0 or 'auto' (interpolation uses solver='direct' "
-                    f"or 'iterative'); got smoothing={p.smoothing!r}")
+            return (
+                "solver='local' smooths: give smoothing > 0 or 'auto' (interpolation uses solver='direct' "
+                f"or 'iterative'); got smoothing={p.smoothing!r}"
+            )
         if nodes > LOCAL_MAX_NODES:
-            return (f"the local smoothing solve is limited to {LOCAL_MAX_NODES} nodes (about 1 KB each); this "
-                    f"grid has {nodes} nodes ({cells} cells): subsample it, e.g. z[::2, ::2]")
+            return (
+                f"the local smoothing solve is limited to {LOCAL_MAX_NODES} nodes (about 1 KB each); this "
+                f"grid has {nodes} nodes ({cells} cells): subsample it, e.g. z[::2, ::2]"
+            )
         if p.slopes is not None or not p.uniform:
             why = "prescribed `slopes`" if p.slopes is not None else "unevenly spaced nodes"
-            return (f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: use "
-                    "solver='auto' or 'direct'")
+            return (
+                f"solver='local' needs evenly spaced nodes and no `slopes`; this fit has {why}: use "
+                "solver='auto' or 'direct'"
+            )
         return None
     if solver == "iterative":
         if not p.interpolates:
-            return ("solver='iterative' interpolates (with or without slopes): give smoothing=None, or leave "
-                    "solver='auto' (uniform grids smooth with the local solver at any size); got "
-                    f"smoothing={p.smoothing!r} on {cells} cells")
+            return (
+                "solver='iterative' interpolates (with or without slopes): give smoothing=None, or leave "
+                "solver='auto' (uniform grids smooth with the local solver at any size); got "
+                f"smoothing={p.smoothing!r} on {cells} cells"
+            )
         if nodes > ITERATIVE_MAX_NODES:
-            return (f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about 1449²; its time "
-                    f"grows like N, see benchmarks/bench_noisy.py --iterative); this grid has {nodes} nodes "
-                    f"({cells} cells): use a coarser grid, or smooth (smoothing='auto' on a uniform grid has no "
-                    "size limit)")
+            return (
+                f"the iterative global solve is limited to {ITERATIVE_MAX_NODES} nodes (about 1449²; its time "
+                f"grows like N, see benchmarks/bench_noisy.py --iterative); this grid has {nodes} nodes "
+                f"({cells} cells): use a coarser grid, or smooth (smoothing='auto' on a uniform grid has no "
+                "size limit)"
+            )
         return None
     # direct
     limit = DIRECT_MAX_NODES if p.interpolates else DIRECT_SMOOTHING_MAX_NODES
     if nodes > limit:
-        what = ("interpolate with smoothing=None, which uses the iterative solver, or "
-                if p.interpolates and not any(p.periodic) else "")
+        what = (
+            "interpolate with smoothing=None, which uses the iterative solver, or "
+            if p.interpolates and not any(p.periodic)
+            else ""
+        )
         size = "about 401² nodes" if p.interpolates else "about 301² nodes with smoothing"
-        return (f"the direct global solve is limited to {limit} nodes ({size}; its time and memory grow like "
-                f"N^1.5, see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells): {what}use "
-                + ("a coarser grid (closed grids are solved directly only)" if any(p.periodic) else
-                   "a coarser grid, or evenly spaced nodes (smoothing on a uniform grid has no size limit)"))
+        return (
+            f"the direct global solve is limited to {limit} nodes ({size}; its time and memory grow like "
+            f"N^1.5, see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells): {what}use "
+            + (
+                "a coarser grid (closed grids are solved directly only)"
+                if any(p.periodic)
+                else "a coarser grid, or evenly spaced nodes (smoothing on a uniform grid has no size limit)"
+            )
+        )
     if p.smoothing == "auto" and nodes > AUTO_MAX_NODES:
-        return (f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the system for about 20 "
-                f"values of λ; see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells) with "
-                "uneven spacing: resample it to evenly spaced nodes (the local solver then takes any size), or "
-                "use a coarser grid")
+        return (
+            f"smoothing='auto' is limited to {AUTO_MAX_NODES} nodes (it factorises the system for about 20 "
+            f"values of λ; see benchmarks/bench_direct.py); this grid has {nodes} nodes ({cells} cells) with "
+            "uneven spacing: resample it to evenly spaced nodes (the local solver then takes any size), or "
+            "use a coarser grid"
+        )
     if all(p.periodic) and p.interpolates and not p.uniform:
         m, n = len(p.x) - 1, len(p.y) - 1
-        return ("a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on evenly spaced "
-                "nodes only: on uneven ones the C¹ conditions leave "
-                f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured as a rank "
-                "deficit), which data rarely meet; give evenly spaced parameters (e.g. grid_parameters(points, "
-                "'uniform')), or fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across "
-                "both seams")
+        return (
+            "a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on evenly spaced "
+            "nodes only: on uneven ones the C¹ conditions leave "
+            f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured as a rank "
+            "deficit), which data rarely meet; give evenly spaced parameters (e.g. grid_parameters(points, "
+            "'uniform')), or fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across "
+            "both seams"
+        )
     return None
 
 
 # --------------------------------------------------------------------------- the solve
 
+
 @dataclass
 class Solution:
     """Node parameters of a solve and what the solver did."""
+
     z: np.ndarray
     sx: np.ndarray
     sy: np.ndarray
@@ -221,7 +273,8 @@ def solve(p: Problem) -> Solution:
                 raise UnsupportedSlopesError(
                     f"{exc}; the direct solve that takes them is limited to {DIRECT_MAX_NODES} nodes and this grid "
                     f"has {p.nodes}: prescribe both derivatives on the left and bottom sides only (mirror the "
-                    "coordinates so that the shared sides are those), or use a coarser grid") from None
+                    "coordinates so that the shared sides are those), or use a coarser grid"
+                ) from None
             raise UnsupportedSlopesError(f"{exc}: use solver='direct' (up to {DIRECT_MAX_NODES} nodes)") from None
         raise
     return _stamped(sol, why)
@@ -245,9 +298,15 @@ def _direct_interpolation(p: Problem, start: float) -> Solution:
     x, y = p.x, p.y
     m, n = len(x) - 1, len(y) - 1
     h = k = float(np.sqrt((x[-1] - x[0]) / m * (y[-1] - y[0]) / n))
-    sol = fit_direct((x - x[0]) / h, (y - y[0]) / k, p.data, smoothing=p.smoothing,
-                     prescribed=slopes_in_grid_units(p.given, h, k), periodic=p.periodic,
-                     seams=seams_in_grid_units(p.seams, h, k))
+    sol = fit_direct(
+        (x - x[0]) / h,
+        (y - y[0]) / k,
+        p.data,
+        smoothing=p.smoothing,
+        prescribed=slopes_in_grid_units(p.given, h, k),
+        periodic=p.periodic,
+        seams=seams_in_grid_units(p.seams, h, k),
+    )
     return _from_direct(sol, h, k, sol.smoothing, start)
 
 
@@ -263,22 +322,37 @@ def _direct_smoothing(p: Problem, start: float) -> Solution:
     h, k = (x[-1] - x[0]) / m, (y[-1] - y[0]) / n
     factor = p.nodes * m * n
     inner = p.smoothing if p.smoothing == "auto" else p.smoothing / factor
-    sol = fit_direct((x - x[0]) / h, (y - y[0]) / k, p.data, smoothing=inner,
-                     prescribed=slopes_in_grid_units(p.given, h, k), weights=p.weights, periodic=p.periodic,
-                     seams=seams_in_grid_units(p.seams, h, k))
+    sol = fit_direct(
+        (x - x[0]) / h,
+        (y - y[0]) / k,
+        p.data,
+        smoothing=inner,
+        prescribed=slopes_in_grid_units(p.given, h, k),
+        weights=p.weights,
+        periodic=p.periodic,
+        seams=seams_in_grid_units(p.seams, h, k),
+    )
     return _from_direct(sol, h, k, sol.smoothing * factor, start)
 
 
 def _from_direct(sol, h: float, k: float, smoothing, start: float) -> Solution:
     """The solution of a direct solve made in coordinates divided by ``h`` (x) and ``k`` (y)."""
-    return Solution(z=sol.z, sx=sol.sx / h, sy=sol.sy / k, sxy=sol.sxy / (h * k), smoothing=smoothing,
-                    gcv=sol.gcv, slopes=sol.slopes,
-                    info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start))
+    return Solution(
+        z=sol.z,
+        sx=sol.sx / h,
+        sy=sol.sy / k,
+        sxy=sol.sxy / (h * k),
+        smoothing=smoothing,
+        gcv=sol.gcv,
+        slopes=sol.slopes,
+        info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start),
+    )
 
 
 def _local(p: Problem, start: float) -> Solution:
-    z, sx, sy, sxy, lam, gcv, info = fit_smoothing(p.x, p.y, p.data, p.weights, p.smoothing,
-                                                   LOCAL_TOL if p.tol is None else p.tol)
+    z, sx, sy, sxy, lam, gcv, info = fit_smoothing(
+        p.x, p.y, p.data, p.weights, p.smoothing, LOCAL_TOL if p.tol is None else p.tol
+    )
     return Solution(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=lam, gcv=gcv, slopes={}, info=info)
 
 
@@ -286,15 +360,25 @@ def _iterative(p: Problem, start: float) -> Solution:
     """Interpolation by the matrix-free null-space solve (:func:`.cg.fit_iterative`), component by
     component for vector data (the same march and operator for each)."""
     from .cg import TOL
+
     tol = TOL if p.tol is None else p.tol
     if not p.vector:
         return _iterative_scalar(p.x, p.y, p.data, p.smoothing, tol, p.given)
-    fits = [_iterative_scalar(p.x, p.y, np.ascontiguousarray(p.data[..., r]), p.smoothing, tol, p.given[r])
-            for r in range(p.data.shape[2])]
+    fits = [
+        _iterative_scalar(p.x, p.y, np.ascontiguousarray(p.data[..., r]), p.smoothing, tol, p.given[r])
+        for r in range(p.data.shape[2])
+    ]
     z, sx, sy, sxy = (np.stack([getattr(f, a) for f in fits], axis=-1) for a in ("z", "sx", "sy", "sxy"))
     infos = [f.info for f in fits]
-    info = SolverInfo(infos[0].solver, sum(i.iterations for i in infos), max(i.residual for i in infos),
-                      infos[0].tol, infos[0].free, time.perf_counter() - start, sum(i.inner for i in infos))
+    info = SolverInfo(
+        infos[0].solver,
+        sum(i.iterations for i in infos),
+        max(i.residual for i in infos),
+        infos[0].tol,
+        infos[0].free,
+        time.perf_counter() - start,
+        sum(i.inner for i in infos),
+    )
     used = {key: np.stack([f.slopes[key] for f in fits], axis=-1) for key in fits[0].slopes}
     return Solution(z=z, sx=sx, sy=sy, sxy=sxy, smoothing=fits[0].smoothing, gcv=None, slopes=used, info=info)
 
@@ -307,18 +391,26 @@ def _iterative_scalar(x, y, data, smoothing, tol, given) -> Solution:
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
     q0 = quadratic_part(x, y, data)
-    z0, sx0, sy0 = (q0[r * N:(r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
+    z0, sx0, sy0 = (q0[r * N : (r + 1) * N].reshape(m + 1, n + 1) for r in range(3))
     scale = max(float(np.ptp(data)), float(np.abs(data).max()))
     if np.abs(data - z0).max() <= QUADRATIC_FLOOR * scale and not used:
-        z0 = data               # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
+        z0 = data  # a quadratic to rounding: E = 0 at q = 0, nothing to iterate on
     sx, sy, info = fit_iterative(x, y, data, sxn, syn, (z0, sx0, sy0), tol, seeds)
     # cell twists of the sum from (7) (the quadratic's own twist is added exactly)
     z = np.ascontiguousarray(data)
     cell = twists_from_7(x, y, z, sx, sy)
     sxy = fill_twists(x, y, cell, sx, sy)
     lam = None if smoothing is None else 0.0
-    return Solution(z=z.copy(), sx=np.ascontiguousarray(sx), sy=np.ascontiguousarray(sy), sxy=sxy,
-                    smoothing=lam, gcv=None, slopes=used, info=info)
+    return Solution(
+        z=z.copy(),
+        sx=np.ascontiguousarray(sx),
+        sy=np.ascontiguousarray(sy),
+        sxy=sxy,
+        smoothing=lam,
+        gcv=None,
+        slopes=used,
+        info=info,
+    )
 
 
 _RUNNERS = {"direct": _direct, "iterative": _iterative, "local": _local}

@@ -38,11 +38,11 @@ def value_rows(layout: Layout, xp: np.ndarray, yp: np.ndarray) -> sp.csr_matrix:
     j = np.clip(np.searchsorted(y, yp, side="right") - 1, 0, n - 1)
     u = (xp - x[i]) / (x[i + 1] - x[i])
     v = (yp - y[j]) / (y[j + 1] - y[j])
-    upper = v >= u                                     # triangle I: (s, t) = (u, v); II: (v, u)
+    upper = v >= u  # triangle I: (s, t) = (u, v); II: (v, u)
     s = np.where(upper, u, v)
     t = np.where(upper, v, u)
-    mono = np.stack([s ** a * t ** b for a, b in MONOMIAL_POWERS], axis=1)      # (npts, 10)
-    coef = mono @ MONOMIALS                                                     # on the local data
+    mono = np.stack([s**a * t**b for a, b in MONOMIAL_POWERS], axis=1)  # (npts, 10)
+    coef = mono @ MONOMIALS  # on the local data
     tris = layout.tri(i, j, np.where(upper, 0, 1))
     rows = np.repeat(np.arange(xp.size), 10)
     cols = layout.idx[tris].ravel()
@@ -63,7 +63,7 @@ class UnevenSystem:
         self.X, self.Y = X, Y
         self.m, self.n = m, n = len(X) - 1, len(Y) - 1
         self.h, self.k = (X[-1] - X[0]) / m, (Y[-1] - Y[0]) / n
-        xg, yg = (X - X[0]) / self.h, (Y - Y[0]) / self.k     # grid units: the mean cell is the unit square
+        xg, yg = (X - X[0]) / self.h, (Y - Y[0]) / self.k  # grid units: the mean cell is the unit square
         ug, vg = (xp - X[0]) / self.h, (yp - Y[0]) / self.k
         self.lay = lay = Layout(xg, yg)
         self.N = N = lay.N
@@ -79,7 +79,7 @@ class UnevenSystem:
         self.HD = (Vq.T @ sp.diags(wp) @ Vq).tocsr()
         self.HE = (G.T @ G).tocsr()
         self.z0, self.su0, self.sv0, at_points = quadratic(xg, yg, ug, vg)
-        self.d = zp - at_points                               # the data less their quadratic
+        self.d = zp - at_points  # the data less their quadratic
         self.g = Vq.T @ (wp[:, None] * self.d)
         self.count = int(np.count_nonzero(wp))
         self._perm = None
@@ -94,31 +94,31 @@ class UnevenSystem:
     def solve(self, lam: float):
         """``(scaled unknowns (3N, d), Σ w (S − z)²)`` for λ = ``lam``."""
         kkt, scale = self.factorise(lam)
-        sol = kkt.solve(np.concatenate([scale * self.g, self.b]))[:3 * self.N]
+        sol = kkt.solve(np.concatenate([scale * self.g, self.b]))[: 3 * self.N]
         resid = self.Vq @ sol - self.d
-        return sol, float(np.sum(self.wp[:, None] * resid ** 2)), kkt, scale
+        return sol, float(np.sum(self.wp[:, None] * resid**2)), kkt, scale
 
     def gcv(self, lam: float, probes: np.ndarray) -> float:
         """GCV(λ) = n Σ w r² / (n − tr H)², the trace by the Rademacher ``probes`` (3N, p)."""
         sol, rss, kkt, scale = self.solve(lam)
         rhs = np.zeros((3 * self.N + self.A.shape[0], probes.shape[1]))
-        rhs[:3 * self.N] = scale * (self.HD @ probes)
-        tr = float(np.mean(np.sum(probes * kkt.solve_once(rhs)[:3 * self.N], axis=0)))
+        rhs[: 3 * self.N] = scale * (self.HD @ probes)
+        tr = float(np.mean(np.sum(probes * kkt.solve_once(rhs)[: 3 * self.N], axis=0)))
         n = float(self.count)
         return n * rss / max(n - tr, 1e-9 * n) ** 2
 
     def parameters(self, sol: np.ndarray):
         """Node parameters ``(z, sx, sy, sxy)`` (each with the trailing value axis if d > 1)."""
         m, n, N = self.m, self.n, self.N
-        q = self.Dq @ sol                                    # (z, h̄ S10, k̄ S01) of the remainder
+        q = self.Dq @ sol  # (z, h̄ S10, k̄ S01) of the remainder
         dims = q.shape[1]
         parts = []
         for c in range(dims):
-            zr, sur, svr = (q[r * N:(r + 1) * N, c].reshape(m + 1, n + 1) for r in range(3))
+            zr, sur, svr = (q[r * N : (r + 1) * N, c].reshape(m + 1, n + 1) for r in range(3))
             z = self.z0[..., c] + zr
             su, sv = self.su0[..., c] + sur, self.sv0[..., c] + svr
             p = self.T @ np.r_[z.ravel(), su.ravel(), sv.ravel()]
-            cell = p[3 * N:].reshape(m, n)
+            cell = p[3 * N :].reshape(m, n)
             sx, sy = su / self.h, sv / self.k
             sxy = fill_twists(self.X, self.Y, cell / (self.h * self.k), sx, sy)
             parts.append((z, sx, sy, sxy))
@@ -145,7 +145,7 @@ def gcv_uneven(system: UnevenSystem, lo: float = -8.0, hi: float = 8.0, probes: 
     def score(ll):
         key = round(ll, 6)
         if key not in cache:
-            cache[key] = system.gcv(10.0 ** ll, P)
+            cache[key] = system.gcv(10.0**ll, P)
         return cache[key]
 
     grid = np.arange(lo, hi + 1e-9, 1.0)
@@ -160,4 +160,4 @@ def gcv_uneven(system: UnevenSystem, lo: float = -8.0, hi: float = 8.0, probes: 
         else:
             a = p1
     value, ll = min((score(g), g) for g in list(cache) + [])
-    return float(10.0 ** ll), float(value)
+    return float(10.0**ll), float(value)

@@ -12,8 +12,16 @@ calls them).  Functions of one variable take one argument.
 from __future__ import annotations
 
 __all__ = [
-    "phi1", "phi2", "phi3", "phi4", "phi5",
-    "phi6", "phi7", "phi8", "phi9", "phi10",
+    "phi1",
+    "phi2",
+    "phi3",
+    "phi4",
+    "phi5",
+    "phi6",
+    "phi7",
+    "phi8",
+    "phi9",
+    "phi10",
 ]
 
 

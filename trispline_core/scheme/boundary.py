@@ -35,8 +35,8 @@ __all__ = ["BOUNDARY_KEYS", "resolve_boundary", "estimate_boundary"]
 
 BOUNDARY_KEYS = ("sx_bottom", "sxy_bottom", "sy_left", "sxy_left")
 
-_WINDOW = 8      # nodes used across a side for the normal derivative
-_DEGREE = 5      # degree of the 1-D splines
+_WINDOW = 8  # nodes used across a side for the normal derivative
+_DEGREE = 5  # degree of the 1-D splines
 
 
 def _derivative_at_nodes(t: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -56,8 +56,8 @@ def estimate_boundary(x, y, z) -> dict[str, np.ndarray]:
     """The ``"auto"`` boundary data: high-order spline estimates from the grid values."""
     sx_bottom = _derivative_at_nodes(x, z[:, 0])
     sy_left = _derivative_at_nodes(y, z[0, :])
-    fy_bottom = _normal_derivative(y, z.T)       # ∂f/∂y at (x_i, y_0)
-    fx_left = _normal_derivative(x, z)           # ∂f/∂x at (x_0, y_j)
+    fy_bottom = _normal_derivative(y, z.T)  # ∂f/∂y at (x_i, y_0)
+    fx_left = _normal_derivative(x, z)  # ∂f/∂x at (x_0, y_j)
     sxy_bottom = _derivative_at_nodes(x, fy_bottom)
     sxy_left = _derivative_at_nodes(y, fx_left)
     corner = 0.5 * (sxy_bottom[0] + sxy_left[0])
@@ -75,10 +75,10 @@ def _from_callable(func: Callable, x, y) -> dict[str, np.ndarray]:
         except Exception as exc:
             raise ValueError(f"`boundary` callable failed on the {side} line: {exc}") from exc
         if not isinstance(result, (tuple, list)) or len(result) != 3:
-            raise TypeError("`boundary` callable must return a tuple (fx, fy, fxy), "
-                            f"got {type(result).__name__}")
-        fx, fy, fxy = (np.broadcast_to(as_float_array(r, f"boundary(X, Y)[{n}]"), X.shape)
-                       for n, r in enumerate(result))
+            raise TypeError(f"`boundary` callable must return a tuple (fx, fy, fxy), got {type(result).__name__}")
+        fx, fy, fxy = (
+            np.broadcast_to(as_float_array(r, f"boundary(X, Y)[{n}]"), X.shape) for n, r in enumerate(result)
+        )
         if side == "bottom":
             out["sx_bottom"], out["sxy_bottom"] = fx, fxy
         else:
@@ -90,8 +90,10 @@ def resolve_boundary(boundary, x, y, z) -> dict[str, np.ndarray]:
     """Turn the user's ``boundary`` argument into the four validated arrays."""
     if isinstance(boundary, str):
         if boundary != "auto":
-            raise ValueError(f"unknown `boundary` {boundary!r}; give 'auto', a mapping with keys "
-                             f"{', '.join(BOUNDARY_KEYS)}, or a callable (X, Y) -> (fx, fy, fxy)")
+            raise ValueError(
+                f"unknown `boundary` {boundary!r}; give 'auto', a mapping with keys "
+                f"{', '.join(BOUNDARY_KEYS)}, or a callable (X, Y) -> (fx, fy, fxy)"
+            )
         data = estimate_boundary(x, y, z)
     elif isinstance(boundary, Mapping):
         keys = set(boundary)
@@ -103,14 +105,14 @@ def resolve_boundary(boundary, x, y, z) -> dict[str, np.ndarray]:
                 parts.append("missing " + ", ".join(missing))
             if extra:
                 parts.append("unexpected " + ", ".join(extra))
-            raise ValueError(f"`boundary` mapping must have exactly the keys {', '.join(BOUNDARY_KEYS)}; "
-                             + "; ".join(parts))
+            raise ValueError(
+                f"`boundary` mapping must have exactly the keys {', '.join(BOUNDARY_KEYS)}; " + "; ".join(parts)
+            )
         data = dict(boundary)
     elif callable(boundary):
         data = _from_callable(boundary, x, y)
     else:
-        raise TypeError("`boundary` must be 'auto', a mapping or a callable, "
-                        f"got {type(boundary).__name__}")
+        raise TypeError(f"`boundary` must be 'auto', a mapping or a callable, got {type(boundary).__name__}")
 
     sizes = {"sx_bottom": len(x), "sxy_bottom": len(x), "sy_left": len(y), "sxy_left": len(y)}
     out = {}
@@ -124,7 +126,9 @@ def resolve_boundary(boundary, x, y, z) -> dict[str, np.ndarray]:
         out[key] = np.array(arr)
     a, b = out["sxy_bottom"][0], out["sxy_left"][0]
     if not np.isclose(a, b, rtol=1e-9, atol=1e-12 * max(1.0, abs(a), abs(b))):
-        raise ValueError("the corner twists must agree: boundary['sxy_bottom'][0] = "
-                         f"{float(a)!r} but boundary['sxy_left'][0] = {float(b)!r}")
+        raise ValueError(
+            "the corner twists must agree: boundary['sxy_bottom'][0] = "
+            f"{float(a)!r} but boundary['sxy_left'][0] = {float(b)!r}"
+        )
     out["sxy_left"][0] = out["sxy_bottom"][0]
     return out

@@ -35,8 +35,17 @@ import numpy as np
 from .basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
 
 __all__ = [
-    "patch_I", "patch_II", "MONOMIAL_POWERS", "MONOMIALS", "BB_INDICES", "BERNSTEIN",
-    "local_data", "fill_local_data", "monomial_coefficients", "bezier_ordinates", "bicubic_control_points",
+    "patch_I",
+    "patch_II",
+    "MONOMIAL_POWERS",
+    "MONOMIALS",
+    "BB_INDICES",
+    "BERNSTEIN",
+    "local_data",
+    "fill_local_data",
+    "monomial_coefficients",
+    "bezier_ordinates",
+    "bicubic_control_points",
 ]
 
 
@@ -47,18 +56,26 @@ def patch_I(u, v, f, sx, sy, sxy, h, k):
     ``(1, 0)``, unused here) to the node values; ``sxy`` is the twist at ``(i, j)``.
     Works on floats, arrays and sympy symbols.
     """
-    return (f[0, 0] * phi1(v) + f[0, 1] * phi2(u, v) + f[1, 1] * phi3(u)
-            + h * (sx[0, 0] * phi4(u, v) + sx[0, 1] * phi6(u, v) + sx[1, 1] * phi8(u))
-            + k * (sy[0, 0] * phi5(v) + sy[0, 1] * phi7(u, v) + sy[1, 1] * phi9(u, v))
-            + h * k * sxy * phi10(u, v))
+    return (
+        f[0, 0] * phi1(v)
+        + f[0, 1] * phi2(u, v)
+        + f[1, 1] * phi3(u)
+        + h * (sx[0, 0] * phi4(u, v) + sx[0, 1] * phi6(u, v) + sx[1, 1] * phi8(u))
+        + k * (sy[0, 0] * phi5(v) + sy[0, 1] * phi7(u, v) + sy[1, 1] * phi9(u, v))
+        + h * k * sxy * phi10(u, v)
+    )
 
 
 def patch_II(u, v, f, sx, sy, sxy, h, k):
     """S_II of the paper on triangle II of a cell (literal formula)."""
-    return (f[0, 0] * phi1(u) + f[1, 0] * phi2(v, u) + f[1, 1] * phi3(v)
-            + h * (sx[0, 0] * phi5(u) + sx[1, 0] * phi7(v, u) + sx[1, 1] * phi9(v, u))
-            + k * (sy[0, 0] * phi4(v, u) + sy[1, 0] * phi6(v, u) + sy[1, 1] * phi8(v))
-            + h * k * sxy * phi10(v, u))
+    return (
+        f[0, 0] * phi1(u)
+        + f[1, 0] * phi2(v, u)
+        + f[1, 1] * phi3(v)
+        + h * (sx[0, 0] * phi5(u) + sx[1, 0] * phi7(v, u) + sx[1, 1] * phi9(v, u))
+        + k * (sy[0, 0] * phi4(v, u) + sy[1, 0] * phi6(v, u) + sy[1, 1] * phi8(v))
+        + h * k * sxy * phi10(v, u)
+    )
 
 
 #: Powers ``(a, b)`` of the monomials ``s^a t^b``, in the order of :data:`MONOMIALS`' rows.
@@ -66,19 +83,22 @@ MONOMIAL_POWERS = ((0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2), (3, 0), (2, 1
 
 #: ``coefficients = MONOMIALS @ d`` with ``d = (F0, F1, F2, A0, A1, A2, B0, B1, B2, C)``.
 #: Expanded by hand from the basis functions; the tests prove it symbolically.
-MONOMIALS = np.array([
-    #  F0  F1  F2  A0  A1  A2  B0  B1  B2   C
-    [1, 0, 0, 0, 0, 0, 0, 0, 0, 0],        # 1
-    [0, 0, 0, 1, 0, 0, 0, 0, 0, 0],        # s
-    [0, 0, 0, 0, 0, 0, 1, 0, 0, 0],        # t
-    [0, -3, 3, -2, 0, -1, 0, 1, -1, -1],   # s²
-    [0, 0, 0, 0, 0, 0, 0, 0, 0, 1],        # s t
-    [-3, 3, 0, 0, 0, 0, -2, -1, 0, 0],     # t²
-    [0, 2, -2, 0, 1, 1, 0, 0, 0, 0],       # s³
-    [0, 0, 0, 2, -2, 0, 0, -1, 1, 1],      # s² t
-    [0, 0, 0, -1, 1, 0, 0, 0, 0, -1],      # s t²
-    [2, -2, 0, 0, 0, 0, 1, 1, 0, 0],       # t³
-], dtype=float)
+MONOMIALS = np.array(
+    [
+        #  F0  F1  F2  A0  A1  A2  B0  B1  B2   C
+        [1, 0, 0, 0, 0, 0, 0, 0, 0, 0],  # 1
+        [0, 0, 0, 1, 0, 0, 0, 0, 0, 0],  # s
+        [0, 0, 0, 0, 0, 0, 1, 0, 0, 0],  # t
+        [0, -3, 3, -2, 0, -1, 0, 1, -1, -1],  # s²
+        [0, 0, 0, 0, 0, 0, 0, 0, 0, 1],  # s t
+        [-3, 3, 0, 0, 0, 0, -2, -1, 0, 0],  # t²
+        [0, 2, -2, 0, 1, 1, 0, 0, 0, 0],  # s³
+        [0, 0, 0, 2, -2, 0, 0, -1, 1, 1],  # s² t
+        [0, 0, 0, -1, 1, 0, 0, 0, 0, -1],  # s t²
+        [2, -2, 0, 0, 0, 0, 1, 1, 0, 0],  # t³
+    ],
+    dtype=float,
+)
 
 #: Multi-indices ``(a, b, c)``, ``a + b + c = 3``, of the Bernstein–Bézier ordinates
 #: ``b_abc``: ``a, b, c`` are the powers of the barycentric coordinates of the
@@ -100,9 +120,9 @@ def _bernstein_matrix() -> np.ndarray:
     for col, (p, q) in enumerate(MONOMIAL_POWERS):
         r = 3 - p - q
         # (λ1 + λ2)^q (λ0 + λ1 + λ2)^r, times λ2^p
-        for q2 in range(q + 1):                      # λ2 power taken from (λ1 + λ2)^q
-            for a in range(r + 1):                   # λ0 power from the last factor
-                for b2 in range(r - a + 1):          # λ1 power from the last factor
+        for q2 in range(q + 1):  # λ2 power taken from (λ1 + λ2)^q
+            for a in range(r + 1):  # λ0 power from the last factor
+                for b2 in range(r - a + 1):  # λ1 power from the last factor
                     c2 = r - a - b2
                     coef = comb(q, q2) * comb(r, a) * comb(r - a, b2)
                     abc = (a, (q - q2) + b2, p + q2 + c2)
@@ -114,8 +134,7 @@ def _bernstein_matrix() -> np.ndarray:
 BERNSTEIN = _bernstein_matrix()
 
 # u^a = sum_{p >= a} C(p, a) / C(3, a) B_p(u)  (degree-3 Bernstein basis)
-_POWER_TO_BERNSTEIN = np.array([[comb(p, a) / comb(3, a) if p >= a else 0.0
-                                 for p in range(4)] for a in range(4)])
+_POWER_TO_BERNSTEIN = np.array([[comb(p, a) / comb(3, a) if p >= a else 0.0 for p in range(4)] for a in range(4)])
 
 
 def local_data(x, y, z, sx, sy, sxy) -> np.ndarray:
@@ -144,9 +163,9 @@ def local_data(x, y, z, sx, sy, sxy) -> np.ndarray:
 def fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d):
     """:func:`local_data` of one triangle (``tri`` 0 = I, 1 = II) of cell ``(i, j)``,
     written into ``d`` (10,), for the compiled loops that walk the triangles."""
-    ci = i + tri                           # the corner: (i, j+1) for triangle I, (i+1, j) for II
+    ci = i + tri  # the corner: (i, j+1) for triangle I, (i+1, j) for II
     cj = j + 1 - tri
-    if tri == 0:                           # along the triangle's own s and t: (x, y) for I, (y, x) for II
+    if tri == 0:  # along the triangle's own s and t: (x, y) for I, (y, x) for II
         a, la, b, lb = sx, h, sy, k
     else:
         a, la, b, lb = sy, k, sx, h
@@ -184,6 +203,6 @@ def bicubic_control_points(x, y, z, sx, sy, sxy) -> np.ndarray:
     c = monomial_coefficients(x, y, z, sx, sy, sxy)
     grid = np.zeros(c.shape[:3] + (4, 4))
     for r, (a, b) in enumerate(MONOMIAL_POWERS):
-        grid[..., 0, a, b] = c[..., 0, r]      # triangle I: (s, t) = (u, v)
-        grid[..., 1, b, a] = c[..., 1, r]      # triangle II: (s, t) = (v, u)
+        grid[..., 0, a, b] = c[..., 0, r]  # triangle I: (s, t) = (u, v)
+        grid[..., 1, b, a] = c[..., 1, r]  # triangle II: (s, t) = (v, u)
     return np.einsum("ap,...ab,bq->...pq", _POWER_TO_BERNSTEIN, grid, _POWER_TO_BERNSTEIN)

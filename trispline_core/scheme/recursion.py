@@ -35,6 +35,7 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 # --------------------------------------------------------------------------- compiled kernels
 
+
 @nb.njit(inline="always", **_JIT)
 def _twist(z, sxy, i, j, h, k):
     """Theorem, first line: S11(i, j) from the three twists behind it.
@@ -44,8 +45,10 @@ def _twist(z, sxy, i, j, h, k):
     is one multiply and one subtract (twice as fast as the paper's order of terms).
     Both marching orders use this same expression, so they agree bit for bit.
     """
-    return (((3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
-              - sxy[i - 1, j - 1]) - 0.5 * sxy[i - 1, j]) - 0.5 * sxy[i, j - 1])
+    return (
+        (3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k) - sxy[i - 1, j - 1])
+        - 0.5 * sxy[i - 1, j]
+    ) - 0.5 * sxy[i, j - 1]
 
 
 @nb.njit(inline="always", **_JIT)
@@ -53,7 +56,7 @@ def _row_finite(a, i):
     """Whether every entry of row ``i`` of ``a`` is finite (one vectorised pass over the row)."""
     ok = True
     for j in range(a.shape[1]):
-        ok &= abs(a[i, j]) < np.inf      # False for ±inf and NaN
+        ok &= abs(a[i, j]) < np.inf  # False for ±inf and NaN
     return ok
 
 
@@ -104,8 +107,7 @@ def march_columns(x, y, z, sx, sy, sxy):
         below = t1[0]
         run = sx0[0]
         for j in range(1, n + 1):
-            t = (((3.0 * (z1[j] - z0[j] + z0[j - 1] - z1[j - 1]) / (h * k[j])
-                   - t0[j - 1]) - 0.5 * t0[j]) - 0.5 * below)
+            t = ((3.0 * (z1[j] - z0[j] + z0[j - 1] - z1[j - 1]) / (h * k[j]) - t0[j - 1]) - 0.5 * t0[j]) - 0.5 * below
             t1[j] = t
             below = t
             sy1[j] = sy0[j] + half_h * (t + t0[j])
@@ -139,8 +141,6 @@ def march_rows(x, y, z, sx, sy, sxy):
     return _all_finite(sx) & _all_finite(sy) & _all_finite(sxy)
 
 
-
-
 def _start(x, y, sx_bottom, sxy_bottom, sy_left, sxy_left):
     shape = (len(x), len(y))
     sx = np.empty(shape)
@@ -153,8 +153,7 @@ def _start(x, y, sx_bottom, sxy_bottom, sy_left, sxy_left):
     return sx, sy, sxy
 
 
-def march(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left,
-          order: Literal["columns", "rows"] = "columns"):
+def march(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left, order: Literal["columns", "rows"] = "columns"):
     """Node parameters ``(sx, sy, sxy)``, each ``(m+1, n+1)``, by the recursion.
 
     Inputs must already be validated float64 arrays (see :class:`TriSpline`).
@@ -193,8 +192,12 @@ def march_reference(x, y, z, sx_bottom, sxy_bottom, sy_left, sxy_left):
     for i in range(1, m + 1):
         for j in range(1, n + 1):
             h, k = x[i] - x[i - 1], y[j] - y[j - 1]
-            sxy[i, j] = (3 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
-                         - sxy[i - 1, j - 1] - 0.5 * sxy[i, j - 1] - 0.5 * sxy[i - 1, j])
+            sxy[i, j] = (
+                3 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
+                - sxy[i - 1, j - 1]
+                - 0.5 * sxy[i, j - 1]
+                - 0.5 * sxy[i - 1, j]
+            )
     for j in range(n + 1):
         for i in range(1, m + 1):
             sy[i, j] = sy[i - 1, j] + 0.5 * (x[i] - x[i - 1]) * (sxy[i, j] + sxy[i - 1, j])

@@ -124,8 +124,21 @@ def _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack):
 def _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
     """The cheap bound of :func:`_rows_to_check` for one cell (True: compute its ordinates)."""
     f00, f01, f10, f11 = z[i, j], z[i, j + 1], z[i + 1, j], z[i + 1, j + 1]
-    chk = (f00 + f01 + f10 + f11 + sx[i, j] + sx[i, j + 1] + sx[i + 1, j] + sx[i + 1, j + 1]
-           + sy[i, j] + sy[i, j + 1] + sy[i + 1, j] + sy[i + 1, j + 1] + sxy[i, j])
+    chk = (
+        f00
+        + f01
+        + f10
+        + f11
+        + sx[i, j]
+        + sx[i, j + 1]
+        + sx[i + 1, j]
+        + sx[i + 1, j + 1]
+        + sy[i, j]
+        + sy[i, j + 1]
+        + sy[i + 1, j]
+        + sy[i + 1, j + 1]
+        + sxy[i, j]
+    )
     fmin = _min(_min(f00, f01), _min(f10, f11))
     fmax = _max(_max(f00, f01), _max(f10, f11))
     a = h * _max(_max(abs(sx[i, j]), abs(sx[i, j + 1])), _max(abs(sx[i + 1, j]), abs(sx[i + 1, j + 1])))
@@ -235,5 +248,7 @@ def warn_if_ringing(x, y, z, sx, sy, sxy, *, stacklevel: int = 2) -> float:
             f"{RINGING_THRESHOLD:.0%}): the paper's recursion carries errors in the data and in its boundary "
             f"estimate across the grid without decay, so it rings on measured, noisy or very coarse grids; "
             f"use {RINGING_ADVICE} for them",
-            RecursionRingingWarning, stacklevel=stacklevel + 1)
+            RecursionRingingWarning,
+            stacklevel=stacklevel + 1,
+        )
     return value

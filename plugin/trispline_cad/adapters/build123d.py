@@ -83,17 +83,28 @@ class TriSplineSolid(BasePartObject):
 
     _applies_to = [BuildPart._tag]
 
-    def __init__(self, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
-                 z: ArrayLike | None = None, *, base: float, surface: str = "auto",
-                 tolerance: float = DEFAULT_TOLERANCE, rotation: RotationLike = (0, 0, 0),
-                 align: Align | tuple[Align, Align, Align] | None = None,
-                 mode: Mode = Mode.ADD, **spline_options: Any):
+    def __init__(
+        self,
+        x: ArrayLike | TriSpline,
+        y: ArrayLike | None = None,
+        z: ArrayLike | None = None,
+        *,
+        base: float,
+        surface: str = "auto",
+        tolerance: float = DEFAULT_TOLERANCE,
+        rotation: RotationLike = (0, 0, 0),
+        align: Align | tuple[Align, Align, Align] | None = None,
+        mode: Mode = Mode.ADD,
+        **spline_options: Any,
+    ):
         surface = check_surface(surface, "surface")
         base = check_base(base, optional=False)
         tolerance = check_tolerance(tolerance)
         if not isinstance(mode, Mode):
-            raise TypeError(f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
-                            f"got {mode!r}; the exact/B-spline choice is `surface`")
+            raise TypeError(
+                f"`mode` must be a build123d Mode (Mode.ADD, Mode.SUBTRACT, ...), "
+                f"got {mode!r}; the exact/B-spline choice is `surface`"
+            )
         spline = resolve_spline(x, y, z, spline_options, "TriSplineSolid")
         surface, _ = choose_surface(spline, surface)
         topods = make_brep(spline, base, surface, tolerance)
@@ -104,9 +115,15 @@ class TriSplineSolid(BasePartObject):
         super().__init__(part=Solid(topods), rotation=rotation, align=align, mode=mode)
 
 
-def build123d_trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = None,
-                                z: ArrayLike | None = None, *, surface: str = "auto",
-                                tolerance: float = DEFAULT_TOLERANCE, **spline_options: Any) -> Shell:
+def build123d_trispline_surface(
+    x: TriSpline | ArrayLike,
+    y: ArrayLike | None = None,
+    z: ArrayLike | None = None,
+    *,
+    surface: str = "auto",
+    tolerance: float = DEFAULT_TOLERANCE,
+    **spline_options: Any,
+) -> Shell:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact faces, or B-spline faces of a few
     knot spans each).
 
@@ -143,8 +160,9 @@ def build123d_trispline_surface(x: TriSpline | ArrayLike, y: ArrayLike | None = 
     return shell
 
 
-def build123d_trisurface(points: ArrayLike, *, kind: str | None = None,
-                         periodic: tuple[bool, bool] = (False, False), **spline_options: Any) -> Shell | Solid:
+def build123d_trisurface(
+    points: ArrayLike, *, kind: str | None = None, periodic: tuple[bool, bool] = (False, False), **spline_options: Any
+) -> Shell | Solid:
     """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
     (a ``Solid`` when closed in both directions).
 
@@ -157,16 +175,23 @@ def build123d_trisurface(points: ArrayLike, *, kind: str | None = None,
     >>> from build123d import Part                                          # doctest: +SKIP
     >>> shell = build123d_trisurface(points)                                # doctest: +SKIP
     """
-    spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
-                                  else (periodic, periodic), spline_options)
+    spline = resolve_point_spline(
+        points, kind, tuple(periodic) if not isinstance(periodic, bool) else (periodic, periodic), spline_options
+    )
     if all(spline.periodic):
         return Solid(make_point_solid(spline))
     return Shell(make_point_shell(spline))
 
 
-def build123d_trishell(part: ShapeLike, amount: float, openings: ShapeLike | None = None, *,
-                       spline: TriSpline | None = None, base: float | None = None,
-                       tolerance: float = 1e-3) -> Solid:
+def build123d_trishell(
+    part: ShapeLike,
+    amount: float,
+    openings: ShapeLike | None = None,
+    *,
+    spline: TriSpline | None = None,
+    base: float | None = None,
+    tolerance: float = 1e-3,
+) -> Solid:
     """A trispline part hollowed to a wall of ``|amount|``: build123d's ``offset(part, -t, openings)`` done right.
 
     OCC's thick solid (build123d ``offset`` with ``openings``, ``Solid.offset_3d``) can
@@ -205,21 +230,28 @@ def build123d_trishell(part: ShapeLike, amount: float, openings: ShapeLike | Non
     from ..brep.hollow import footprint_faces, hollow
     from ..checks import check_real
     from ..shapes import occ_shape
+
     amount = check_real(amount, "amount")
     if amount > 0:
-        raise ValueError(f"build123d_trishell(amount={amount!r}): outward shells are not supported; the wall goes "
-                         f"inside the part: use amount={-amount!r} (as offset(part, -t)), or build the part larger")
+        raise ValueError(
+            f"build123d_trishell(amount={amount!r}): outward shells are not supported; the wall goes "
+            f"inside the part: use amount={-amount!r} (as offset(part, -t)), or build the part larger"
+        )
     spline = getattr(part, "spline", None) if spline is None else spline
     base = getattr(part, "base", None) if base is None else base
     if spline is None or base is None:
-        raise TypeError("build123d_trishell needs the `spline` and `base` the part was built from "
-                        "(TriSplineSolid(...).spline and .base): a trimmed part does not carry them")
+        raise TypeError(
+            "build123d_trishell needs the `spline` and `base` the part was built from "
+            "(TriSplineSolid(...).spline and .base): a trimmed part does not carry them"
+        )
     shape = occ_shape(part, "part", "to hollow")
     base = check_base(base, optional=False)
     if openings is not None:
         faces = list(openings) if isinstance(openings, (list, tuple)) else [openings]
         feet = footprint_faces(shape, base)
         if not all(any(occ_shape(f, "openings").IsPartner(g) for g in feet) for f in faces):
-            raise ValueError("build123d_trishell opens only the part's flat bottom (the plane z = base, "
-                             "part.faces().sort_by(Axis.Z)[0]); pass it, or openings=None for a closed cavity")
+            raise ValueError(
+                "build123d_trishell opens only the part's flat bottom (the plane z = base, "
+                "part.faces().sort_by(Axis.Z)[0]); pass it, or openings=None for a closed cavity"
+            )
     return Solid(hollow(spline, amount, base, shape, open_base=openings is not None, tolerance=tolerance))

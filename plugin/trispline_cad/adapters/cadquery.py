@@ -42,10 +42,19 @@ COMBINE_MODES = (True, False, "a", "s", "cut")
 
 
 # ---------------------------------------------------------------- the Workplane method
-def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None = None,
-              z: ArrayLike | None = None, *, base: float | None = None,
-              surface: str = "auto", tolerance: float = DEFAULT_TOLERANCE, combine=True,
-              clean: bool = True, **spline_options) -> cq.Workplane:
+def trispline(
+    self: cq.Workplane,
+    x: ArrayLike | TriSpline,
+    y: ArrayLike | None = None,
+    z: ArrayLike | None = None,
+    *,
+    base: float | None = None,
+    surface: str = "auto",
+    tolerance: float = DEFAULT_TOLERANCE,
+    combine=True,
+    clean: bool = True,
+    **spline_options,
+) -> cq.Workplane:
     """A C¹ triangular-spline surface or solid at each point on the stack.
 
     Registered as ``cq.Workplane.trispline`` by ``import trispline_cad``.
@@ -101,29 +110,33 @@ def trispline(self: cq.Workplane, x: ArrayLike | TriSpline, y: ArrayLike | None 
     base = check_base(base)
     tolerance = check_tolerance(tolerance)
     if not any(combine is c or (isinstance(combine, str) and combine == c) for c in COMBINE_MODES):
-        raise ValueError(f"unknown `combine` {combine!r}; choose one of "
-                         + ", ".join(repr(c) for c in COMBINE_MODES))
+        raise ValueError(f"unknown `combine` {combine!r}; choose one of " + ", ".join(repr(c) for c in COMBINE_MODES))
     spline = resolve_spline(x, y, z, spline_options, "Workplane.trispline")
     topods = make_brep(spline, base, surface, tolerance)
 
     shape: cq.Shape = cq.Shell(topods) if base is None else cq.Solid(topods)
-    points = len(self.objects) or 1                # eachpoint places one copy per object, or one at the origin
+    points = len(self.objects) or 1  # eachpoint places one copy per object, or one at the origin
     # As box() does, except that a lone solid with no context solid is returned as built:
     # fusing a compound of one solid with itself and cleaning it would cost a boolean over
     # all its 2·m·n faces.  Surfaces are never combined.
     locations: list[cq.Location] = []
 
-    def place(loc: cq.Location) -> cq.Shape:          # loc is local: eachpoint then moves by the plane's
+    def place(loc: cq.Location) -> cq.Shape:  # loc is local: eachpoint then moves by the plane's
         locations.append(self.plane.location * loc)
         return shape.moved(loc)
+
     if base is None or combine is False or (points == 1 and context_solid(self) is None):
         result = self.eachpoint(place, True, False, False)
     else:
         result = self.eachpoint(place, True, combine, clean)
     # what Workplane.trishell needs later in the chain (found through the parents): spline, base,
     # placements, combined with other solids
-    result.trispline_source = (spline, base, tuple(locations), combine is not False and
-                                (points > 1 or context_solid(self) is not None))
+    result.trispline_source = (
+        spline,
+        base,
+        tuple(locations),
+        combine is not False and (points > 1 or context_solid(self) is not None),
+    )
     return result
 
 
@@ -138,8 +151,9 @@ def context_solid(workplane: cq.Workplane) -> cq.Shape | None:
         return None
 
 
-def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=(False, False),
-               **spline_options) -> cq.Workplane:
+def trisurface(
+    self: cq.Workplane, points, *, kind: str | None = None, periodic=(False, False), **spline_options
+) -> cq.Workplane:
     """The exact C¹ surface through a grid of 3-D points, at each point on the stack.
 
     Registered as ``cq.Workplane.trisurface`` (like ``Workplane.parametricSurface``,
@@ -175,10 +189,10 @@ def trisurface(self: cq.Workplane, points, *, kind: str | None = None, periodic=
     >>> tube = np.stack([np.cos(b), np.sin(b), 5 * a], axis=-1)           # doctest: +SKIP
     >>> wp = cq.Workplane().trisurface(tube, periodic=(False, True))      # doctest: +SKIP
     """
-    spline = resolve_point_spline(points, kind, tuple(periodic) if not isinstance(periodic, bool)
-                                  else (periodic, periodic), spline_options)
-    shape: cq.Shape = (cq.Solid(make_point_solid(spline)) if all(spline.periodic)
-                       else cq.Shell(make_point_shell(spline)))
+    spline = resolve_point_spline(
+        points, kind, tuple(periodic) if not isinstance(periodic, bool) else (periodic, periodic), spline_options
+    )
+    shape: cq.Shape = cq.Solid(make_point_solid(spline)) if all(spline.periodic) else cq.Shell(make_point_shell(spline))
     return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
 
 
@@ -226,22 +240,29 @@ def trishell(self: cq.Workplane, thickness: float, *, tolerance: float = 1e-3) -
     """
     from ..brep.hollow import footprint_faces, hollow
     from ..checks import check_real
+
     thickness = check_real(thickness, "thickness")
     if thickness > 0:
-        raise ValueError(f"trishell({thickness!r}): outward shells are not supported; the wall goes inside the "
-                         f"part: use trishell({-thickness!r}) (as shell(-t)), or build the part larger")
+        raise ValueError(
+            f"trishell({thickness!r}): outward shells are not supported; the wall goes inside the "
+            f"part: use trishell({-thickness!r}) (as shell(-t)), or build the part larger"
+        )
     source = _source(self)
     if source is None:
-        raise ValueError("trishell: no solid made by Workplane.trispline(..., base=...) is up this Workplane's "
-                         "chain; call trishell on the chain that built the part (or use "
-                         "trispline_cad.brep.hollow.hollow(spline, t, base, part))")
+        raise ValueError(
+            "trishell: no solid made by Workplane.trispline(..., base=...) is up this Workplane's "
+            "chain; call trishell on the chain that built the part (or use "
+            "trispline_cad.brep.hollow.hollow(spline, t, base, part))"
+        )
     spline, base, locations, combined = source
     if base is None:
         raise ValueError("trishell: the trispline up the chain is a surface (no `base`), not a solid")
     if len(locations) != 1 or combined:
-        raise ValueError("trishell: the trispline solid up the chain was placed at several points or combined "
-                         "with another solid; build the part from one trispline solid (trimmed as you like by "
-                         "vertical prisms) and hollow that")
+        raise ValueError(
+            "trishell: the trispline solid up the chain was placed at several points or combined "
+            "with another solid; build the part from one trispline solid (trimmed as you like by "
+            "vertical prisms) and hollow that"
+        )
     loc = locations[0]
     solid = self.findSolid()
     local = solid.moved(loc.inverse)
@@ -249,8 +270,10 @@ def trishell(self: cq.Workplane, thickness: float, *, tolerance: float = 1e-3) -
     feet = footprint_faces(local.wrapped, base)
     if faces:
         if not all(any(f.wrapped.IsPartner(g) for g in feet) for f in faces):
-            raise ValueError("trishell opens only the part's flat bottom (the plane z = base, faces(\"<Z\")); "
-                             "select it, or no face for a closed cavity")
+            raise ValueError(
+                'trishell opens only the part\'s flat bottom (the plane z = base, faces("<Z")); '
+                "select it, or no face for a closed cavity"
+            )
     result = hollow(spline, thickness, base, local.wrapped, open_base=bool(faces), tolerance=tolerance)
     return self.newObject([cq.Solid(result).moved(loc)])
 

@@ -44,10 +44,31 @@ from .exact import MAX_EXACT_FACES, cut_solid, make_shell, make_solid
 from .measured import Measured, MeasuredCompound, MeasuredFace, MeasuredShell, MeasuredSolid
 from .points import make_point_shell, make_point_solid
 
-__all__ = ["make_brep", "choose_surface", "check_surface", "SURFACES", "AUTO_EXACT_FACES", "make_shell", "make_solid",
-           "make_bspline_face", "make_bspline_shell", "make_bspline_solid", "make_point_shell", "make_point_solid",
-           "cut_solid", "check_solid", "Measured", "MeasuredShell", "MeasuredSolid", "MeasuredFace",
-           "MeasuredCompound", "MAX_EXACT_FACES", "MAX_BSPLINE_POLES", "TOLERANCE", "DEFAULT_TOLERANCE"]
+__all__ = [
+    "make_brep",
+    "choose_surface",
+    "check_surface",
+    "SURFACES",
+    "AUTO_EXACT_FACES",
+    "make_shell",
+    "make_solid",
+    "make_bspline_face",
+    "make_bspline_shell",
+    "make_bspline_solid",
+    "make_point_shell",
+    "make_point_solid",
+    "cut_solid",
+    "check_solid",
+    "Measured",
+    "MeasuredShell",
+    "MeasuredSolid",
+    "MeasuredFace",
+    "MeasuredCompound",
+    "MAX_EXACT_FACES",
+    "MAX_BSPLINE_POLES",
+    "TOLERANCE",
+    "DEFAULT_TOLERANCE",
+]
 
 SURFACES = ("auto", "exact", "bspline")
 """How the surface becomes OCC geometry: the values of ``surface=`` (``--surface`` on the command line).
@@ -79,25 +100,33 @@ def choose_surface(spline: TriSpline, surface: str = "auto") -> tuple[str, str]:
     if surface != "auto":
         return surface, "as asked"
     from . import exact
+
     m, n = spline.cells
     faces = 2 * m * n
-    limit = min(AUTO_EXACT_FACES, exact.MAX_EXACT_FACES)     # never a surface that would be refused
+    limit = min(AUTO_EXACT_FACES, exact.MAX_EXACT_FACES)  # never a surface that would be refused
     if faces <= limit:
         return "exact", f"{faces} faces <= {limit}"
-    return "bspline", (f"{faces} exact faces would be more than {limit} (slow booleans, large STEP): "
-                       "B-spline faces within the tolerance instead")
+    return "bspline", (
+        f"{faces} exact faces would be more than {limit} (slow booleans, large STEP): "
+        "B-spline faces within the tolerance instead"
+    )
 
 
 def check_surface(value, name: str = "surface") -> str:
     """``value`` if it is one of :data:`SURFACES`, else ValueError naming ``name``."""
     if not isinstance(value, str) or value not in SURFACES:
-        raise ValueError(f"unknown `{name}` {value!r}; choose one of "
-                         + ", ".join(repr(m) for m in SURFACES))
+        raise ValueError(f"unknown `{name}` {value!r}; choose one of " + ", ".join(repr(m) for m in SURFACES))
     return value
 
 
-def make_brep(spline: TriSpline, base: float | None = None, surface: str = "auto",
-              tolerance: float = DEFAULT_TOLERANCE, *, check: DataCheck | None = None) -> MeasuredShell | MeasuredSolid:
+def make_brep(
+    spline: TriSpline,
+    base: float | None = None,
+    surface: str = "auto",
+    tolerance: float = DEFAULT_TOLERANCE,
+    *,
+    check: DataCheck | None = None,
+) -> MeasuredShell | MeasuredSolid:
     """The OCC shape of the height field ``spline``: a solid down to ``z = base`` if given, else the surface.
 
     Parameters
@@ -134,4 +163,3 @@ def make_brep(spline: TriSpline, base: float | None = None, surface: str = "auto
     if base is None:
         return make_bspline_shell(spline, tolerance, check=check)
     return make_bspline_solid(spline, base, tolerance, check=check)
-

@@ -110,7 +110,7 @@ def split_axis(t: np.ndarray, coef: np.ndarray, per_face: int, axis: int) -> tup
     knots = np.unique(t)
     spans = knots.size - 1
     cut_values = knots[cut_positions(spans, per_face)]
-    ks = np.searchsorted(t, cut_values)                         # t[k] == ξ, simple
+    ks = np.searchsorted(t, cut_values)  # t[k] == ξ, simple
     if np.any(t[ks + 1] == t[ks]):
         raise ValueError("cut knots must be simple")
     xi = t[ks]
@@ -127,9 +127,9 @@ def split_axis(t: np.ndarray, coef: np.ndarray, per_face: int, axis: int) -> tup
     pieces, breaks, previous = [], [0], 0
     size = 0
     for s, k in enumerate(ks.tolist()):
-        pieces += [c[previous:k - 2], A[s:s + 1], C[s:s + 1], D[s:s + 1]]
+        pieces += [c[previous : k - 2], A[s : s + 1], C[s : s + 1], D[s : s + 1]]
         size += (k - 2 - previous) + 1
-        breaks.append(size)                                     # the index of C
+        breaks.append(size)  # the index of C
         size += 2
         previous = k - 1
     pieces.append(c[previous:])
@@ -190,50 +190,100 @@ class Patches:
         self.ax, self.ay = ax, ay
         gx, gy, bx, by = ax.greville, ay.greville, ax.breaks, ay.breaks
         px, py = ax.pieces, ay.pieces
-        V = [[brep.vertex((ax.cuts[i], ay.cuts[j], z[bx[i], by[j]])) for j in range(py + 1)]
-             for i in range(px + 1)]
+        V = [[brep.vertex((ax.cuts[i], ay.cuts[j], z[bx[i], by[j]])) for j in range(py + 1)] for i in range(px + 1)]
         kx = [ax.knots_mults(i) for i in range(px)]
         ky = [ay.knots_mults(j) for j in range(py)]
-        ox = [_occ_knots(*k) for k in kx]          # OCC arrays made once per piece, shared by its curves
+        ox = [_occ_knots(*k) for k in kx]  # OCC arrays made once per piece, shared by its curves
         oy = [_occ_knots(*k) for k in ky]
 
-        def row(i, j):      # poles of the curve along x at y = cy[j], piece i
-            return np.stack([gx[bx[i]:bx[i + 1] + 1], np.full(bx[i + 1] - bx[i] + 1, ay.cuts[j]),
-                             z[bx[i]:bx[i + 1] + 1, by[j]]], axis=-1)
+        def row(i, j):  # poles of the curve along x at y = cy[j], piece i
+            return np.stack(
+                [
+                    gx[bx[i] : bx[i + 1] + 1],
+                    np.full(bx[i + 1] - bx[i] + 1, ay.cuts[j]),
+                    z[bx[i] : bx[i + 1] + 1, by[j]],
+                ],
+                axis=-1,
+            )
 
-        def column(i, j):   # poles of the curve along y at x = cx[i], piece j
-            return np.stack([np.full(by[j + 1] - by[j] + 1, ax.cuts[i]), gy[by[j]:by[j + 1] + 1],
-                             z[bx[i], by[j]:by[j + 1] + 1]], axis=-1)
+        def column(i, j):  # poles of the curve along y at x = cx[i], piece j
+            return np.stack(
+                [
+                    np.full(by[j + 1] - by[j] + 1, ax.cuts[i]),
+                    gy[by[j] : by[j + 1] + 1],
+                    z[bx[i], by[j] : by[j + 1] + 1],
+                ],
+                axis=-1,
+            )
 
         # H[i][j]: along x at y = cy[j], piece i;  E[i][j]: along y at x = cx[i], piece j
-        H = [[brep.edge(_curve(row(i, j), ox[i]), V[i][j], V[i + 1][j], ax.cuts[i], ax.cuts[i + 1])
-              for j in range(py + 1)] for i in range(px)]
-        E = [[brep.edge(_curve(column(i, j), oy[j]), V[i][j], V[i][j + 1], ay.cuts[j], ay.cuts[j + 1])
-              for j in range(py)] for i in range(px + 1)]
+        H = [
+            [
+                brep.edge(_curve(row(i, j), ox[i]), V[i][j], V[i + 1][j], ax.cuts[i], ax.cuts[i + 1])
+                for j in range(py + 1)
+            ]
+            for i in range(px)
+        ]
+        E = [
+            [
+                brep.edge(_curve(column(i, j), oy[j]), V[i][j], V[i][j + 1], ay.cuts[j], ay.cuts[j + 1])
+                for j in range(py)
+            ]
+            for i in range(px + 1)
+        ]
         # one pcurve object per grid line, shared by the faces on either side (OCC never edits geometry)
         along_x = [Geom2d_Line(gp_Pnt2d(0.0, float(c)), gp_Dir2d(1.0, 0.0)) for c in ay.cuts]
         along_y = [Geom2d_Line(gp_Pnt2d(float(c), 0.0), gp_Dir2d(0.0, 1.0)) for c in ax.cuts]
-        self.surfaces = [[_surface(gx[bx[i]:bx[i + 1] + 1], gy[by[j]:by[j + 1] + 1],
-                                   z[bx[i]:bx[i + 1] + 1, by[j]:by[j + 1] + 1], ox[i], oy[j])
-                          for j in range(py)] for i in range(px)]
-        self.faces = [[brep.face(self.surfaces[i][j],
-                                 ((H[i][j], FW, along_x[j]), (E[i + 1][j], FW, along_y[i + 1]),
-                                  (H[i][j + 1], RV, along_x[j + 1]), (E[i][j], RV, along_y[i])))
-                       for j in range(py)] for i in range(px)]
+        self.surfaces = [
+            [
+                _surface(
+                    gx[bx[i] : bx[i + 1] + 1],
+                    gy[by[j] : by[j + 1] + 1],
+                    z[bx[i] : bx[i + 1] + 1, by[j] : by[j + 1] + 1],
+                    ox[i],
+                    oy[j],
+                )
+                for j in range(py)
+            ]
+            for i in range(px)
+        ]
+        self.faces = [
+            [
+                brep.face(
+                    self.surfaces[i][j],
+                    (
+                        (H[i][j], FW, along_x[j]),
+                        (E[i + 1][j], FW, along_y[i + 1]),
+                        (H[i][j + 1], RV, along_x[j + 1]),
+                        (E[i][j], RV, along_y[i]),
+                    ),
+                )
+                for j in range(py)
+            ]
+            for i in range(px)
+        ]
         b = brep.b
-        for i in range(px):            # the B-spline is C² across every cut
+        for i in range(px):  # the B-spline is C² across every cut
             for j in range(py):
                 if j > 0:
                     b.Continuity(H[i][j], self.faces[i][j], self.faces[i][j - 1], GeomAbs_C2)
                 if i > 0:
                     b.Continuity(E[i][j], self.faces[i][j], self.faces[i - 1][j], GeomAbs_C2)
         corners_v = [V[0][0], V[px][0], V[px][py], V[0][py]]
-        corners_p = np.array([[ax.cuts[0], ay.cuts[0], z[0, 0]], [ax.cuts[-1], ay.cuts[0], z[-1, 0]],
-                              [ax.cuts[-1], ay.cuts[-1], z[-1, -1]], [ax.cuts[0], ay.cuts[-1], z[0, -1]]])
-        sides = [[(H[i][0], True, Curve(row(i, 0), kx[i])) for i in range(px)],
-                 [(E[px][j], True, Curve(column(px, j), ky[j])) for j in range(py)],
-                 [(H[i][py], False, Curve(row(i, py), kx[i])) for i in range(px - 1, -1, -1)],
-                 [(E[0][j], False, Curve(column(0, j), ky[j])) for j in range(py - 1, -1, -1)]]
+        corners_p = np.array(
+            [
+                [ax.cuts[0], ay.cuts[0], z[0, 0]],
+                [ax.cuts[-1], ay.cuts[0], z[-1, 0]],
+                [ax.cuts[-1], ay.cuts[-1], z[-1, -1]],
+                [ax.cuts[0], ay.cuts[-1], z[0, -1]],
+            ]
+        )
+        sides = [
+            [(H[i][0], True, Curve(row(i, 0), kx[i])) for i in range(px)],
+            [(E[px][j], True, Curve(column(px, j), ky[j])) for j in range(py)],
+            [(H[i][py], False, Curve(row(i, py), kx[i])) for i in range(px - 1, -1, -1)],
+            [(E[0][j], False, Curve(column(0, j), ky[j])) for j in range(py - 1, -1, -1)],
+        ]
         self.boundary = (corners_v, corners_p, sides)
         self.lowest_pole = float(z.min())
 
@@ -247,6 +297,6 @@ class Patches:
         out = np.empty(x.size)
         for k in np.flatnonzero(np.diff(starts)).tolist():
             value = self.surfaces[k // self.ay.pieces][k % self.ay.pieces].Value
-            at = order[starts[k]:starts[k + 1]]
+            at = order[starts[k] : starts[k + 1]]
             out[at] = [value(u, v).Z() for u, v in zip(x[at].tolist(), y[at].tolist())]
         return out

@@ -131,8 +131,8 @@ class Brep:
         e = TopoDS_Edge()
         b = self.b
         b.MakeEdge(e, curve, TOLERANCE)
-        b.Add(e, v0)                 # vertices are FORWARD: the start
-        b.Add(e, v1.Reversed())      # REVERSED: the end
+        b.Add(e, v0)  # vertices are FORWARD: the start
+        b.Add(e, v1.Reversed())  # REVERSED: the end
         b.Range(e, first, last)
         b.SameParameter(e, True)
         b.SameRange(e, True)
@@ -153,6 +153,7 @@ class Brep:
             b.Add(f, w)
         return f
 
+
 # ---------------------------------------------------------------------------- walls and base
 def line_edge(brep: Brep, p0: np.ndarray, p1: np.ndarray, v0, v1):
     """A straight edge ``p0 -> p1`` parametrised by arc length; returns (edge, length, unit direction)."""
@@ -167,8 +168,9 @@ def plane_coords(points: np.ndarray, origin: np.ndarray, xdir: np.ndarray, ydir:
     return np.stack([rel @ xdir, rel @ ydir], axis=-1)
 
 
-def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, corners_p, sides, *,
-                     holes=(), parts: dict | None = None) -> TopoDS_Solid:
+def close_with_walls(
+    brep: Brep, shell: TopoDS_Shell, base: float, corners_v, corners_p, sides, *, holes=(), parts: dict | None = None
+) -> TopoDS_Solid:
     """Add four planar walls and the base face to ``shell`` and make the solid.
 
     ``holes``: rims (``parts["rims"]`` of an earlier call: four base edges
@@ -189,11 +191,13 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
         k1 = (k + 1) % 4
         origin = low[k]
         xdir = rims[k][2]
-        normal = np.cross(xdir, zdir)                       # outward
+        normal = np.cross(xdir, zdir)  # outward
         plane = Geom_Plane(gp_Ax3(pnt(origin), gp_Dir(*normal.tolist()), gp_Dir(*xdir.tolist())))
         width = rims[k][1]
-        loop = [(rims[k][0], FW, Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0))),
-                (posts[k1][0], FW, Geom2d_Line(gp_Pnt2d(width, 0.0), gp_Dir2d(0.0, 1.0)))]
+        loop = [
+            (rims[k][0], FW, Geom2d_Line(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0))),
+            (posts[k1][0], FW, Geom2d_Line(gp_Pnt2d(width, 0.0), gp_Dir2d(0.0, 1.0))),
+        ]
         for edge, along, curve in reversed(sides[k]):
             uv = plane_coords(curve.poles, origin, xdir, zdir)
             loop.append((edge, RV if along else FW, curve.curve2d(uv)))
@@ -203,14 +207,22 @@ def close_with_walls(brep: Brep, shell: TopoDS_Shell, base: float, corners_v, co
     # the base: normal -z, x axis +x, so plane y axis is -y
     origin, xdir, ydir = low[0], np.array([1.0, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])
     plane = Geom_Plane(gp_Ax3(pnt(origin), gp_Dir(0.0, 0.0, -1.0), gp_Dir(1.0, 0.0, 0.0)))
+
     def rim_loop(rims, order, orient):
-        return [(rims[k][0], orient, Geom2d_Line(gp_Pnt2d(*plane_coords(rims[k][3], origin, xdir, ydir).tolist()),
-                                                  gp_Dir2d(*plane_coords(rims[k][2], np.zeros(3), xdir,
-                                                                          ydir).tolist())))
-                for k in order]
+        return [
+            (
+                rims[k][0],
+                orient,
+                Geom2d_Line(
+                    gp_Pnt2d(*plane_coords(rims[k][3], origin, xdir, ydir).tolist()),
+                    gp_Dir2d(*plane_coords(rims[k][2], np.zeros(3), xdir, ydir).tolist()),
+                ),
+            )
+            for k in order
+        ]
+
     rims = [r + (low[k],) for k, r in enumerate(rims)]
-    base_face = brep.face(plane, rim_loop(rims, (3, 2, 1, 0), RV),
-                          [rim_loop(h, (0, 1, 2, 3), FW) for h in holes])
+    base_face = brep.face(plane, rim_loop(rims, (3, 2, 1, 0), RV), [rim_loop(h, (0, 1, 2, 3), FW) for h in holes])
     b.Add(shell, base_face)
     if parts is not None:
         parts.update(rims=rims, walls=walls, base=base_face)

@@ -25,9 +25,11 @@ def check_spline(spline) -> TriSpline:
     if not isinstance(spline, TriSpline):
         raise TypeError(f"`spline` must be a trispline_core.TriSpline, got {type(spline).__name__}")
     if spline.value_shape:
-        raise ValueError(f"`spline` has vector values (value shape {spline.value_shape}); solids, walls and "
-                         "B-spline faces are built from height fields z = S(x, y): for a surface through 3-D "
-                         "points use make_shell / make_brep (a shell, or a solid when closed in both directions)")
+        raise ValueError(
+            f"`spline` has vector values (value shape {spline.value_shape}); solids, walls and "
+            "B-spline faces are built from height fields z = S(x, y): for a surface through 3-D "
+            "points use make_shell / make_brep (a shell, or a solid when closed in both directions)"
+        )
     return spline
 
 
@@ -72,7 +74,7 @@ def surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40)
         ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
         tri = np.concatenate([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
         owner = np.tile(owner, 4)
-        pts = np.einsum("rk,tkd->trd", lam, tri)                   # (T, 10, 2) lattice points
+        pts = np.einsum("rk,tkd->trd", lam, tri)  # (T, 10, 2) lattice points
         vals = np.zeros(pts.shape[:2])
         for r, (p, q) in enumerate(MONOMIAL_POWERS):
             vals += coef[owner, r][:, None] * pts[..., 0] ** p * pts[..., 1] ** q
@@ -86,20 +88,23 @@ def surface_minimum_exceeds(spline: TriSpline, base: float, max_depth: int = 40)
         if low.sum() > 500_000:
             break
         tri, owner = tri[low], owner[low]
-    return False, upper      # base is within rounding of the minimum
+    return False, upper  # base is within rounding of the minimum
 
 
 #: What check_solid tells a user whose framework shell/offset of a trispline part failed.
-SHELL_ADVICE = ("OCC's thick-solid offset (CadQuery Workplane.shell, build123d offset/Solid.offset_3d) gets "
-                "trispline parts wrong; hollow them with the plugin instead: in CadQuery "
-                "`part.faces(\"<Z\").trishell(-t)` on the Workplane chain that called .trispline(...), in build123d "
-                "`build123d_trishell(part, -t, spline=..., base=...)` (trispline_cad), or "
-                "trispline_cad.brep.hollow.hollow(spline, t, base, part)")
+SHELL_ADVICE = (
+    "OCC's thick-solid offset (CadQuery Workplane.shell, build123d offset/Solid.offset_3d) gets "
+    "trispline parts wrong; hollow them with the plugin instead: in CadQuery "
+    '`part.faces("<Z").trishell(-t)` on the Workplane chain that called .trispline(...), in build123d '
+    "`build123d_trishell(part, -t, spline=..., base=...)` (trispline_cad), or "
+    "trispline_cad.brep.hollow.hollow(spline, t, base, part)"
+)
 
 
 def _volume(shape) -> float:
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
+
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(shape, props)
     return props.Mass()
@@ -111,15 +116,23 @@ def _step_round_trip(shape):
     from pathlib import Path
 
     from ..files import export, read_step
+
     with tempfile.TemporaryDirectory(prefix="trispline_check_") as folder:
         path = Path(folder) / "check.step"
         export(shape, path)
         return read_step(path)
 
 
-def check_solid(shape: ShapeLike, what: str = "solid", volume: float | None = None, rel: float = 1e-4, *,
-                step: bool | None = None, shelled_from: ShapeLike | None = None,
-                thickness: float | None = None) -> TopoDS_Shape:
+def check_solid(
+    shape: ShapeLike,
+    what: str = "solid",
+    volume: float | None = None,
+    rel: float = 1e-4,
+    *,
+    step: bool | None = None,
+    shelled_from: ShapeLike | None = None,
+    thickness: float | None = None,
+) -> TopoDS_Shape:
     """``shape`` if it is a valid solid (BRepCheck) of positive volume (near ``volume`` if given), else ValueError.
 
     The check the plugin makes on what it builds with OCC's help (``thicken``,
@@ -149,7 +162,8 @@ def check_solid(shape: ShapeLike, what: str = "solid", volume: float | None = No
         The wall thickness of the shell (with ``shelled_from``).
     """
     from OCP.BRepCheck import BRepCheck_Analyzer
-    shape = occ_shape(shape, "shape") or shape              # cadquery / build123d shapes, Workplanes
+
+    shape = occ_shape(shape, "shape") or shape  # cadquery / build123d shapes, Workplanes
     advice = "" if shelled_from is None else "; " + SHELL_ADVICE
     if step is None:
         step = shelled_from is not None
@@ -162,38 +176,49 @@ def check_solid(shape: ShapeLike, what: str = "solid", volume: float | None = No
     if shelled_from is not None:
         from OCP.BRepGProp import BRepGProp
         from OCP.GProp import GProp_GProps
+
         original = occ_shape(shelled_from, "shelled_from")
         before = _volume(original)
         if not got < (1 - 1e-3) * before:
-            raise ValueError(f"{what}: not hollow: the shell's volume {got:.6g} is {got / before:.3f} of the "
-                             f"original's {before:.6g} (no cavity was cut){advice}")
+            raise ValueError(
+                f"{what}: not hollow: the shell's volume {got:.6g} is {got / before:.3f} of the "
+                f"original's {before:.6g} (no cavity was cut){advice}"
+            )
         if thickness is not None:
             props = GProp_GProps()
             BRepGProp.SurfaceProperties_s(original, props)
             bound = 1.25 * props.Mass() * abs(check_real(thickness, "thickness"))
             if got > bound:
-                raise ValueError(f"{what}: not hollow: the shell's volume {got:.6g} exceeds 1.25 × area × "
-                                 f"thickness = {bound:.6g} (a wall of {abs(thickness):g} cannot hold it: the "
-                                 f"cavity is missing or partial){advice}")
+                raise ValueError(
+                    f"{what}: not hollow: the shell's volume {got:.6g} exceeds 1.25 × area × "
+                    f"thickness = {bound:.6g} (a wall of {abs(thickness):g} cannot hold it: the "
+                    f"cavity is missing or partial){advice}"
+                )
     if step:
         back = _step_round_trip(shape)
         if not BRepCheck_Analyzer(back).IsValid():
-            raise ValueError(f"{what}: OCC accepts the solid but its STEP file re-reads invalid "
-                             f"(BRepCheck_Analyzer on the re-read shape){advice}")
+            raise ValueError(
+                f"{what}: OCC accepts the solid but its STEP file re-reads invalid "
+                f"(BRepCheck_Analyzer on the re-read shape){advice}"
+            )
         again = _volume(back)
         if abs(again - got) > max(rel, 1e-6) * abs(got):
-            raise ValueError(f"{what}: the solid's STEP file re-reads with volume {again:.6g} instead of "
-                             f"{got:.6g}{advice}")
+            raise ValueError(
+                f"{what}: the solid's STEP file re-reads with volume {again:.6g} instead of {got:.6g}{advice}"
+            )
     return shape
 
 
 def check_base(spline: TriSpline, base) -> float:
     base = check_real(base, "base")
     if abs(base) > MAX_BASE:
-        raise ValueError(f"`base` = {base!r} is beyond ±{MAX_BASE:g}: the solid's walls and volume would not be "
-                         "finite; choose a base nearer the surface")
+        raise ValueError(
+            f"`base` = {base!r} is beyond ±{MAX_BASE:g}: the solid's walls and volume would not be "
+            "finite; choose a base nearer the surface"
+        )
     below, upper = surface_minimum_exceeds(spline, base)
     if not below:
-        raise ValueError(f"`base` = {base!r} must lie below the surface minimum (about {upper!r}); "
-                         "choose a smaller base")
+        raise ValueError(
+            f"`base` = {base!r} must lie below the surface minimum (about {upper!r}); choose a smaller base"
+        )
     return base

@@ -34,9 +34,16 @@ from ._builder import FW, RV, Brep, Curve, close_with_walls, gc_paused, int_arra
 from ._validation import check_base, check_spline
 from .measured import MeasuredFace, MeasuredShell, MeasuredSolid, measured
 
-__all__ = ["DataCheck", "make_bspline_face", "make_bspline_shell", "make_bspline_solid", "bspline_solid_volume",
-           "MAX_BSPLINE_POLES",
-           "DEFAULT_TOLERANCE", "SPANS_PER_FACE"]
+__all__ = [
+    "DataCheck",
+    "make_bspline_face",
+    "make_bspline_shell",
+    "make_bspline_solid",
+    "bspline_solid_volume",
+    "MAX_BSPLINE_POLES",
+    "DEFAULT_TOLERANCE",
+    "SPANS_PER_FACE",
+]
 
 #: Largest number of poles of the B-spline surface of :func:`make_bspline_face` (a smoothed
 #: 344×403 DEM needs 1.25 M for a deviation of 1 m; about 100 MB in OCC).
@@ -45,10 +52,9 @@ MAX_BSPLINE_POLES = 2_000_000
 #: Default largest deviation of the B-spline surface from the spline.
 DEFAULT_TOLERANCE = 1e-3
 
-_SAMPLES_PER_SPAN = 8     # lattice steps per knot span when measuring the deviation
-_SAFETY = 0.9             # accept a sampled deviation up to 0.9 tolerance (the sample may miss ~1 %)
-_BLOCK = 250_000          # lattice points evaluated at once
-
+_SAMPLES_PER_SPAN = 8  # lattice steps per knot span when measuring the deviation
+_SAFETY = 0.9  # accept a sampled deviation up to 0.9 tolerance (the sample may miss ~1 %)
+_BLOCK = 250_000  # lattice points evaluated at once
 
 
 def _fit(spline: TriSpline, rx: int, ry: int):
@@ -57,7 +63,7 @@ def _fit(spline: TriSpline, rx: int, ry: int):
     values = spline.grid(sx, sy)
     along_x = make_interp_spline(sx, values, k=3, axis=0)
     both = make_interp_spline(sy, along_x.c, k=3, axis=1)
-    return along_x.t, both.t, both.c.T        # knots in x, knots in y, coefficients (Nx, Ny)
+    return along_x.t, both.t, both.c.T  # knots in x, knots in y, coefficients (Nx, Ny)
 
 
 def _greville(t: np.ndarray, exact_ends: tuple[float, float]) -> np.ndarray:
@@ -78,7 +84,7 @@ def _measure(spline: TriSpline, tx, ty, coef, per_cell: int) -> float:
     rows = max(1, _BLOCK // qy.size)
     worst = 0.0
     for start in range(0, qx.size, rows):
-        block = qx[start:start + rows]
+        block = qx[start : start + rows]
         fitted = BSpline.design_matrix(block, tx, 3) @ by_c
         worst = max(worst, float(np.abs(fitted - spline.grid(block, qy)).max()))
     return worst
@@ -106,7 +112,7 @@ def _occ_deviation(values, spline: TriSpline, samples: int = 2000) -> float:
     i = rng.integers(0, m, samples)
     j = rng.integers(0, n, samples)
     u = rng.random(samples)
-    v = np.where(rng.random(samples) < 0.5, u, rng.random(samples))      # half of them on diagonals
+    v = np.where(rng.random(samples) < 0.5, u, rng.random(samples))  # half of them on diagonals
     x = spline.x[i] + np.diff(spline.x)[i] * u
     y = spline.y[j] + np.diff(spline.y)[j] * v
     return float(np.abs(values(x, y) - spline(x, y)).max())
@@ -117,8 +123,9 @@ def _surface_values(surface: Geom_BSplineSurface):
 
 
 def _exact_advice(m: int, n: int) -> str:
-    """", the exact mode" where the exact mode takes this grid, else nothing."""
+    """ ", the exact mode" where the exact mode takes this grid, else nothing."""
     from .exact import MAX_EXACT_FACES
+
     return ", the exact mode" if 2 * m * n <= MAX_EXACT_FACES else ""
 
 
@@ -132,6 +139,7 @@ class DataCheck:
     :mod:`trispline_cad.parts` asks of the faces: the part within the tolerance at the data,
     measured there, so that the faces need no more refinement than the data call for.
     """
+
     x: np.ndarray
     y: np.ndarray
     z: np.ndarray
@@ -151,11 +159,12 @@ class DataCheck:
             r = (np.asarray(values) - self.z).ravel()
         else:
             from scipy.interpolate import NdBSpline
+
             r = NdBSpline((tx, ty), coef, 3)(np.c_[self.x, self.y]) - self.z
         r = r[np.isfinite(r)]
         if not r.size:
             return 0.0, 0.0
-        return float(np.sqrt(np.mean(r ** 2))), float(np.abs(r).max())
+        return float(np.sqrt(np.mean(r**2))), float(np.abs(r).max())
 
 
 def _approximate_for_data(spline: TriSpline, tolerance: float, check: DataCheck):
@@ -169,8 +178,10 @@ def _approximate_for_data(spline: TriSpline, tolerance: float, check: DataCheck)
         r += 1
     r_max = r if (m * bx + 3) * (n * by + 3) <= MAX_BSPLINE_POLES else 0
     if r_max == 0:
-        raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
-                         f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
+        raise ValueError(
+            f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
+            f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead"
+        )
     for r in range(1, r_max + 1):
         rx, ry = bx * r, by * r
         tx, ty, coef = _fit(spline, rx, ry)
@@ -179,10 +190,12 @@ def _approximate_for_data(spline: TriSpline, tolerance: float, check: DataCheck)
             deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
             if deviation <= _SAFETY * tolerance:
                 return tx, ty, coef, deviation
-    raise ValueError(f"the B-spline faces cannot keep the part within {check.norm.upper()} {check.tolerance:.4g} of "
-                     f"the data with at most MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
-                     f"that fits ({bx * r_max}×{by * r_max} per cell) deviates by {at_data:.4g} there; choose a "
-                     f"tolerance of at least {round_up(at_data)}{_exact_advice(m, n)}, or a mesh (.stl)")
+    raise ValueError(
+        f"the B-spline faces cannot keep the part within {check.norm.upper()} {check.tolerance:.4g} of "
+        f"the data with at most MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles: the finest refinement "
+        f"that fits ({bx * r_max}×{by * r_max} per cell) deviates by {at_data:.4g} there; choose a "
+        f"tolerance of at least {round_up(at_data)}{_exact_advice(m, n)}, or a mesh (.stl)"
+    )
 
 
 def _approximate(spline: TriSpline, tolerance: float, check: DataCheck | None = None):
@@ -197,15 +210,17 @@ def _approximate_spline(spline: TriSpline, tolerance: float):
     may be tried, and a tolerance out of reach is refused with the deviation *measured* at the
     finest of them, so that the advice (a tolerance of at least that) is met there."""
     m, n = spline.cells
-    bx, by = max(1, -(-3 // m)), max(1, -(-3 // n))          # at least 4 poles per direction
+    bx, by = max(1, -(-3 // m)), max(1, -(-3 // n))  # at least 4 poles per direction
 
     def fits(r):
         return (m * bx * r + 3) * (n * by * r + 3) <= MAX_BSPLINE_POLES
 
     if not fits(1):
-        raise ValueError(f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
-                         f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead")
-    low, high = 1, math.isqrt(MAX_BSPLINE_POLES) + 1            # fits(low), not fits(high)
+        raise ValueError(
+            f"`spline` has {m}×{n} cells, too many for one B-spline face of at most "
+            f"MAX_BSPLINE_POLES = {MAX_BSPLINE_POLES} poles; use a mesh instead"
+        )
+    low, high = 1, math.isqrt(MAX_BSPLINE_POLES) + 1  # fits(low), not fits(high)
     while high - low > 1:
         mid = (low + high) // 2
         low, high = (mid, high) if fits(mid) else (low, mid)
@@ -216,17 +231,21 @@ def _approximate_spline(spline: TriSpline, tolerance: float):
         tx, ty, coef = _fit(spline, rx, ry)
         deviation = _measure(spline, tx, ty, coef, _SAMPLES_PER_SPAN * max(rx, ry))
         if not math.isfinite(deviation):
-            raise ValueError(f"the B-spline approximation is not finite (deviation {deviation}): the surface's "
-                             f"values (|z| up to {float(np.abs(spline.z).max()):.3g}) are too large for floating "
-                             "point; rescale z")
+            raise ValueError(
+                f"the B-spline approximation is not finite (deviation {deviation}): the surface's "
+                f"values (|z| up to {float(np.abs(spline.z).max()):.3g}) are too large for floating "
+                "point; rescale z"
+            )
         if deviation <= _SAFETY * tolerance:
             return tx, ty, coef, deviation
         if r >= r_max:
             reach = deviation / _SAFETY
-            raise ValueError(f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
-                             f"{MAX_BSPLINE_POLES} poles: the finest refinement that fits ({rx}×{ry} per cell) "
-                             f"deviates by {deviation:.4g}; choose a tolerance of at least {round_up(reach)}"
-                             f"{_exact_advice(m, n)}, or a mesh (.stl)")
+            raise ValueError(
+                f"`tolerance` = {tolerance!r} cannot be reached with at most MAX_BSPLINE_POLES = "
+                f"{MAX_BSPLINE_POLES} poles: the finest refinement that fits ({rx}×{ry} per cell) "
+                f"deviates by {deviation:.4g}; choose a tolerance of at least {round_up(reach)}"
+                f"{_exact_advice(m, n)}, or a mesh (.stl)"
+            )
         # The interpolant's error falls like r^-p, p between 2 (S is C¹ only: the jumps of its second
         # derivatives) and 4 (a cubic); the next r from the decay seen so far, p = 2 before any.  When
         # even the fastest decay (p = 4, from 16 times below) cannot reach the tolerance at r_max, go
@@ -263,32 +282,35 @@ def _build_bspline_face(spline: TriSpline, tolerance: float, brep: Brep, check: 
     top = Curve(np.stack([gx, np.full_like(gx, y1), coef[:, -1]], axis=-1), kx)
     left = Curve(np.stack([np.full_like(gy, x0), gy, coef[0, :]], axis=-1), ky)
     right = Curve(np.stack([np.full_like(gy, x1), gy, coef[-1, :]], axis=-1), ky)
-    corners_p = np.array([[x0, y0, coef[0, 0]], [x1, y0, coef[-1, 0]], [x1, y1, coef[-1, -1]],
-                          [x0, y1, coef[0, -1]]])
+    corners_p = np.array([[x0, y0, coef[0, 0]], [x1, y0, coef[-1, 0]], [x1, y1, coef[-1, -1]], [x0, y1, coef[0, -1]]])
     cv = [brep.vertex(p) for p in corners_p]
     e_bottom = brep.edge(bottom.curve3d(), cv[0], cv[1], x0, x1)
     e_right = brep.edge(right.curve3d(), cv[1], cv[2], y0, y1)
     e_top = brep.edge(top.curve3d(), cv[3], cv[2], x0, x1)
     e_left = brep.edge(left.curve3d(), cv[0], cv[3], y0, y1)
-    loop = ((e_bottom, FW, Geom2d_Line(gp_Pnt2d(0.0, y0), gp_Dir2d(1.0, 0.0))),
-            (e_right, FW, Geom2d_Line(gp_Pnt2d(x1, 0.0), gp_Dir2d(0.0, 1.0))),
-            (e_top, RV, Geom2d_Line(gp_Pnt2d(0.0, y1), gp_Dir2d(1.0, 0.0))),
-            (e_left, RV, Geom2d_Line(gp_Pnt2d(x0, 0.0), gp_Dir2d(0.0, 1.0))))
+    loop = (
+        (e_bottom, FW, Geom2d_Line(gp_Pnt2d(0.0, y0), gp_Dir2d(1.0, 0.0))),
+        (e_right, FW, Geom2d_Line(gp_Pnt2d(x1, 0.0), gp_Dir2d(0.0, 1.0))),
+        (e_top, RV, Geom2d_Line(gp_Pnt2d(0.0, y1), gp_Dir2d(1.0, 0.0))),
+        (e_left, RV, Geom2d_Line(gp_Pnt2d(x0, 0.0), gp_Dir2d(0.0, 1.0))),
+    )
     face = brep.face(surface, loop)
     sides = [[(e_bottom, True, bottom)], [(e_right, True, right)], [(e_top, False, top)], [(e_left, False, left)]]
     return face, deviation, (cv, corners_p, sides), float(coef.min()), (tx, ty, coef)
 
 
-def _build_patches(spline: TriSpline, tolerance: float, brep: Brep, per_face: int,
-                   check: DataCheck | None = None) -> tuple[Patches, float]:
+def _build_patches(
+    spline: TriSpline, tolerance: float, brep: Brep, per_face: int, check: DataCheck | None = None
+) -> tuple[Patches, float]:
     """The same B-spline as :func:`_build_bspline_face`, cut into faces of ``<= per_face`` spans each way."""
     tx, ty, coef, deviation = _approximate(spline, tolerance, check)
     patches = Patches(tx, ty, coef, brep, per_face)
     return patches, max(deviation, _occ_deviation(patches.values, spline)), (tx, ty, coef)
 
 
-def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *,
-                      check: DataCheck | None = None) -> MeasuredFace:
+def make_bspline_face(
+    spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *, check: DataCheck | None = None
+) -> MeasuredFace:
     """One bicubic B-spline face approximating ``spline`` within ``tolerance``.
 
     Parameters
@@ -331,8 +353,14 @@ def make_bspline_face(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *
     return _with_data(measured(face, deviation), check, *tck)
 
 
-def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAULT_TOLERANCE, *,
-                       check: DataCheck | None = None, _spans_per_face: int | None = SPANS_PER_FACE) -> MeasuredSolid:
+def make_bspline_solid(
+    spline: TriSpline,
+    base: float,
+    tolerance: float = DEFAULT_TOLERANCE,
+    *,
+    check: DataCheck | None = None,
+    _spans_per_face: int | None = SPANS_PER_FACE,
+) -> MeasuredSolid:
     """Solid under the B-spline of :func:`make_bspline_face`, cut into faces of a few knot spans, down to ``z = base``.
 
     Parameters
@@ -375,7 +403,7 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     tolerance = check_tolerance(tolerance)
     base = check_base(spline, base)
     brep = Brep()
-    if _spans_per_face is None:            # one face of every knot span (benchmarks compare with it)
+    if _spans_per_face is None:  # one face of every knot span (benchmarks compare with it)
         face, deviation, boundary, low, tck = _build_bspline_face(spline, tolerance, brep, check)
         faces = [face]
     else:
@@ -383,9 +411,11 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
             patches, deviation, tck = _build_patches(spline, tolerance, brep, _spans_per_face, check)
         faces = [f for row in patches.faces for f in row]
         boundary, low = patches.boundary, patches.lowest_pole
-    if base >= low:     # the B-spline may dip below S by up to `deviation`
-        raise ValueError(f"`base` = {base!r} must lie below the surface minimum: below S, and below the "
-                         f"lowest pole {low!r} of its B-spline approximation; choose a smaller base")
+    if base >= low:  # the B-spline may dip below S by up to `deviation`
+        raise ValueError(
+            f"`base` = {base!r} must lie below the surface minimum: below S, and below the "
+            f"lowest pole {low!r} of its B-spline approximation; choose a smaller base"
+        )
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     for face in faces:
@@ -393,8 +423,9 @@ def make_bspline_solid(spline: TriSpline, base: float, tolerance: float = DEFAUL
     return _with_data(measured(close_with_walls(brep, shell, base, *boundary), deviation), check, *tck)
 
 
-def make_bspline_shell(spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *,
-                       check: DataCheck | None = None) -> MeasuredShell:
+def make_bspline_shell(
+    spline: TriSpline, tolerance: float = DEFAULT_TOLERANCE, *, check: DataCheck | None = None
+) -> MeasuredShell:
     """The open surface of :func:`make_bspline_solid`: the B-spline cut into faces of at most
     ``SPANS_PER_FACE`` knot spans, sharing their edges, as one shell.
 
@@ -435,20 +466,23 @@ def bspline_solid_volume(solid: TopoDS_Solid, base: float) -> float:
     from OCP.TopAbs import TopAbs_FACE
     from OCP.TopExp import TopExp_Explorer
     from OCP.TopoDS import TopoDS
+
     total, umin, umax, vmin, vmax = 0.0, np.inf, -np.inf, np.inf, -np.inf
     faces = TopExp_Explorer(solid, TopAbs_FACE)
     while faces.More():
         surface = BRep_Tool.Surface_s(TopoDS.Face_s(faces.Current()))
         faces.Next()
         if not isinstance(surface, Geom_BSplineSurface):
-            continue                               # a wall or the base: a plane
+            continue  # a wall or the base: a plane
         if surface.IsURational() or surface.IsVRational():
             raise ValueError("bspline_solid_volume takes the solids of make_bspline_solid (non-rational tops)")
         p, q = surface.UDegree(), surface.VDegree()
         nu, nv = surface.NbUPoles(), surface.NbVPoles()
         ku, kv = _real_sequence(surface.UKnotSequence()), _real_sequence(surface.VKnotSequence())
         z = np.array([[surface.Pole(i, j).Z() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
-        total += float((ku[p + 1:p + 1 + nu] - ku[:nu]) / (p + 1) @ z @ ((kv[q + 1:q + 1 + nv] - kv[:nv]) / (q + 1)))
+        total += float(
+            (ku[p + 1 : p + 1 + nu] - ku[:nu]) / (p + 1) @ z @ ((kv[q + 1 : q + 1 + nv] - kv[:nv]) / (q + 1))
+        )
         u0, u1, v0, v1 = surface.Bounds()
         umin, umax, vmin, vmax = min(umin, u0), max(umax, u1), min(vmin, v0), max(vmax, v1)
     return total - base * (umax - umin) * (vmax - vmin)

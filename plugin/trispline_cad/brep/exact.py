@@ -32,8 +32,16 @@ from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_w
 from ._validation import check_base, check_spline
 from .measured import MeasuredShell, MeasuredSolid, measured
 
-__all__ = ["make_shell", "make_solid", "cut_solid", "check_exact_size", "build_exact", "grid_topology", "add_faces",
-           "MAX_EXACT_FACES"]
+__all__ = [
+    "make_shell",
+    "make_solid",
+    "cut_solid",
+    "check_exact_size",
+    "build_exact",
+    "grid_topology",
+    "add_faces",
+    "MAX_EXACT_FACES",
+]
 
 #: Largest number of faces (``2 m n``, two triangles per cell) an exact B-rep may have.
 #: Beyond it :func:`make_shell` and :func:`make_solid` refuse before allocating anything:
@@ -42,8 +50,10 @@ __all__ = ["make_shell", "make_solid", "cut_solid", "check_exact_size", "build_e
 MAX_EXACT_FACES = 200_000
 
 #: How :func:`check_exact_size` words a refusal for callers of the Python API.
-_TOO_MANY_FACES = ("`spline` has {m}×{n} cells, i.e. {faces} exact faces, more than "
-                  "MAX_EXACT_FACES = {limit}; use make_bspline_solid (surface='bspline') or a mesh instead")
+_TOO_MANY_FACES = (
+    "`spline` has {m}×{n} cells, i.e. {faces} exact faces, more than "
+    "MAX_EXACT_FACES = {limit}; use make_bspline_solid (surface='bspline') or a mesh instead"
+)
 
 
 def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES) -> None:
@@ -65,9 +75,13 @@ def _unit_pcurves() -> dict[str, Geom2d_BezierCurve]:
     ``Geom2d`` objects are shared (OCC treats geometry as immutable and
     replaces, never edits, a pcurve); this saves ~0.3 s per 10⁴ faces.
     """
-    return {"v=0": bezier_curve2d([(0, 0), (1, 0)]), "v=1": bezier_curve2d([(0, 1), (1, 1)]),
-            "u=0": bezier_curve2d([(0, 0), (0, 1)]), "u=1": bezier_curve2d([(1, 0), (1, 1)]),
-            "u=v": bezier_curve2d([(0, 0), (1, 1)])}
+    return {
+        "v=0": bezier_curve2d([(0, 0), (1, 0)]),
+        "v=1": bezier_curve2d([(0, 1), (1, 1)]),
+        "u=0": bezier_curve2d([(0, 0), (0, 1)]),
+        "u=1": bezier_curve2d([(1, 0), (1, 1)]),
+        "u=v": bezier_curve2d([(0, 0), (1, 1)]),
+    }
 
 
 def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None):
@@ -139,8 +153,9 @@ def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bo
     return V, H, Ve, D
 
 
-def add_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D,
-              periodic: tuple[bool, bool] = (False, False)) -> list:
+def add_faces(
+    brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D, periodic: tuple[bool, bool] = (False, False)
+) -> list:
     """Add one trimmed bicubic Bézier face per triangle to ``shell``; return ``F[i][j][tri]``.
 
     ``poles`` the control nets ``(m, n, 2, 4, 4, 3)`` (:func:`~trispline_core.evaluator.geometry.
@@ -164,9 +179,9 @@ def add_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, D,
                     for q in range(4):
                         arr.SetValue(p + 1, q + 1, gp_Pnt(*row[q]))
                 surface = Geom_BezierSurface(arr)
-                if tri == 0:     # triangle I: (0,0) -> (1,1) -> (0,1) -> (0,0)
+                if tri == 0:  # triangle I: (0,0) -> (1,1) -> (0,1) -> (0,0)
                     loop = ((D[i][j], FW, pc["u=v"]), (H[i][j + 1], RV, pc["v=1"]), (Ve[i][j], RV, pc["u=0"]))
-                else:            # triangle II: (0,0) -> (1,0) -> (1,1) -> (0,0)
+                else:  # triangle II: (0,0) -> (1,0) -> (1,1) -> (0,0)
                     loop = ((H[i][j], FW, pc["v=0"]), (Ve[i + 1][j], FW, pc["u=1"]), (D[i][j], RV, pc["u=v"]))
                 face = F[i][j][tri] = brep.face(surface, loop)
                 b.Add(shell, face)
@@ -304,6 +319,7 @@ def _cut_everything(solid: TopoDS_Solid, tool) -> MeasuredSolid:
     """OCC's whole boolean ``solid − tool``: the one solid it holds, or its compound if it holds several."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.TopTools import TopTools_ListOfShape
+
     op = BRepAlgoAPI_Cut()
     args, tools = TopTools_ListOfShape(), TopTools_ListOfShape()
     args.Append(solid)
@@ -319,6 +335,7 @@ def _cut_everything(solid: TopoDS_Solid, tool) -> MeasuredSolid:
     if _solids(result) == 1:
         from OCP.TopAbs import TopAbs_SOLID
         from OCP.TopExp import TopExp_Explorer
+
         result = TopExp_Explorer(result, TopAbs_SOLID).Current()
     return measured(result, None)
 
@@ -382,7 +399,7 @@ def cut_solid(spline: TriSpline, base: float, tool: ShapeLike, *, margin: int = 
         g: dict = {}
         outer = build_exact(spline, brep, top, g)
         H, Ve, V, nodes, horiz, vert, F = g["H"], g["Ve"], g["V"], g["nodes"], g["horiz"], g["vert"], g["F"]
-        del top                                           # its faces go to the two parts below
+        del top  # its faces go to the two parts below
         rest, part = TopoDS_Shell(), TopoDS_Shell()
         b.MakeShell(rest)
         b.MakeShell(part)
@@ -391,10 +408,12 @@ def cut_solid(spline: TriSpline, base: float, tool: ShapeLike, *, margin: int = 
             for j in range(n):
                 for face in F[i][j]:
                     b.Add(part if i0 <= i < i1 and j0 <= j < j1 else rest, face)
-        sides = [[(H[i][j0], True, Curve(horiz[i, j0])) for i in range(i0, i1)],
-                 [(Ve[i1][j], True, Curve(vert[i1, j])) for j in range(j0, j1)],
-                 [(H[i][j1], False, Curve(horiz[i, j1])) for i in range(i1 - 1, i0 - 1, -1)],
-                 [(Ve[i0][j], False, Curve(vert[i0, j])) for j in range(j1 - 1, j0 - 1, -1)]]
+        sides = [
+            [(H[i][j0], True, Curve(horiz[i, j0])) for i in range(i0, i1)],
+            [(Ve[i1][j], True, Curve(vert[i1, j])) for j in range(j0, j1)],
+            [(H[i][j1], False, Curve(horiz[i, j1])) for i in range(i1 - 1, i0 - 1, -1)],
+            [(Ve[i0][j], False, Curve(vert[i0, j])) for j in range(j1 - 1, j0 - 1, -1)],
+        ]
         corners_v = [V[i0][j0], V[i1][j0], V[i1][j1], V[i0][j1]]
         corners_p = np.array([nodes[i0][j0], nodes[i1][j0], nodes[i1][j1], nodes[i0][j1]])
         inner: dict = {}
@@ -425,18 +444,22 @@ def cut_solid(spline: TriSpline, base: float, tool: ShapeLike, *, margin: int = 
     edges = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(result, TopAbs_EDGE, edges)
     seam = [e for side in sides for e, _, _ in side] + [r[0] for r in inner["rims"]]
-    if (walls != 4 or not all(edges.Contains(e) for e in seam) or _solids(result) != 1
-            or not BRepCheck_Analyzer(result).IsValid()):
-        return _cut_everything(make_solid(spline, base), tool)         # the tool reached an inner wall
+    if (
+        walls != 4
+        or not all(edges.Contains(e) for e in seam)
+        or _solids(result) != 1
+        or not BRepCheck_Analyzer(result).IsValid()
+    ):
+        return _cut_everything(make_solid(spline, base), tool)  # the tool reached an inner wall
     return measured(solid, None)
 
 
 def _solids(shape) -> int:
     from OCP.TopAbs import TopAbs_SOLID
     from OCP.TopExp import TopExp_Explorer
+
     exp, count = TopExp_Explorer(shape, TopAbs_SOLID), 0
     while exp.More():
         count += 1
         exp.Next()
     return count
-

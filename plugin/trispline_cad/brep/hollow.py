@@ -118,8 +118,10 @@ def _inset(face, thickness: float):
     algo = BRepOffsetAPI_MakeOffset(face, GeomAbs_Arc)
     algo.Perform(-thickness)
     if not algo.IsDone():
-        raise ValueError(f"hollow: the footprint cannot be inset by {thickness:g} (the wall is thicker than "
-                         "half the part's width somewhere); choose a thinner wall")
+        raise ValueError(
+            f"hollow: the footprint cannot be inset by {thickness:g} (the wall is thicker than "
+            "half the part's width somewhere); choose a thinner wall"
+        )
     wires = []
     exp = TopExp_Explorer(algo.Shape(), TopAbs_WIRE)
     while exp.More():
@@ -128,12 +130,14 @@ def _inset(face, thickness: float):
     if not wires:
         raise ValueError(f"hollow: nothing is left of the footprint inset by {thickness:g}; choose a thinner wall")
     surface = BRep_Tool.Surface_s(face)
+
     # the outer wire is the one enclosing the largest area
     def area(wire):
         f = BRepBuilderAPI_MakeFace(surface, wire, True).Face()
         props = GProp_GProps()
         BRepGProp.SurfaceProperties_s(f, props)
         return abs(props.Mass())
+
     wires.sort(key=area, reverse=True)
     maker = BRepBuilderAPI_MakeFace(surface, wires[0], True)
     for wire in wires[1:]:
@@ -147,8 +151,17 @@ def _inset(face, thickness: float):
     return BRepBuilderAPI_NurbsConvert(inset, True).Shape()
 
 
-def hollow(spline: TriSpline, thickness: float, base: float, part: ShapeLike | None = None, *, open_base: bool = True,
-           surface: str = "auto", tolerance: float = DEFAULT_TOLERANCE, step: bool = True) -> MeasuredSolid:
+def hollow(
+    spline: TriSpline,
+    thickness: float,
+    base: float,
+    part: ShapeLike | None = None,
+    *,
+    open_base: bool = True,
+    surface: str = "auto",
+    tolerance: float = DEFAULT_TOLERANCE,
+    step: bool = True,
+) -> MeasuredSolid:
     """The trispline part hollowed to a wall of ``|thickness|``: what ``shell(-t)`` should give.
 
     Parameters
@@ -190,6 +203,7 @@ def hollow(spline: TriSpline, thickness: float, base: float, part: ShapeLike | N
     """
     from . import make_brep
     from .sheets import make_offset_solid
+
     check_height_field(spline, "hollow")
     t = abs(check_real(thickness, "thickness"))
     if t == 0:
@@ -202,31 +216,40 @@ def hollow(spline: TriSpline, thickness: float, base: float, part: ShapeLike | N
         raise ValueError(f"hollow: the part must be one solid, got {_count(part, TopAbs_SOLID)}")
     feet = footprint_faces(part, base)
     if not feet:
-        raise ValueError(f"hollow: the part has no flat bottom face at z = base = {base!r}: trishell hollows "
-                         "the solid under a trispline surface (Workplane.trispline / TriSplineSolid with that "
-                         "base), trimmed by a vertical prism or not")
+        raise ValueError(
+            f"hollow: the part has no flat bottom face at z = base = {base!r}: trishell hollows "
+            "the solid under a trispline surface (Workplane.trispline / TriSplineSolid with that "
+            "base), trimmed by a vertical prism or not"
+        )
     x0, x1, y0, y1 = spline.bounds
     top = float(spline.bezier_ordinates().max())
     low = base - t - 1.0
     height = top - low + 2.0
     prisms = [_prism(face, low - 1.0, height + 1.0, base) for face in feet]
     v_part = _volume(part)
+
     def area(face) -> float:
         props = GProp_GProps()
         BRepGProp.SurfaceProperties_s(face, props)
         return abs(props.Mass())
-    untouched = (abs(v_part - _volume(full)) <= _REL * v_part and len(feet) == 1
-                 and abs(area(feet[0]) - (x1 - x0) * (y1 - y0)) <= _REL * (x1 - x0) * (y1 - y0))
-    if part is not full and not untouched:        # S itself (moved back, or re-read) needs no boolean
+
+    untouched = (
+        abs(v_part - _volume(full)) <= _REL * v_part
+        and len(feet) == 1
+        and abs(area(feet[0]) - (x1 - x0) * (y1 - y0)) <= _REL * (x1 - x0) * (y1 - y0)
+    )
+    if part is not full and not untouched:  # S itself (moved back, or re-read) needs no boolean
         reach = prisms[0]
         for p in prisms[1:]:
             reach = _boolean(BRepAlgoAPI_Fuse, reach, p, "of the footprint prisms")
         v_check = _volume(_boolean(BRepAlgoAPI_Common, full, reach, "S ∩ prism(footprint)"))
         if abs(v_check - v_part) > _REL * max(v_part, 1.0) + 1e-9 * (x1 - x0) * (y1 - y0) * height:
-            raise ValueError(f"hollow: the part (volume {v_part:.6g}) is not the trispline solid trimmed by the "
-                             f"vertical prism of its bottom face (that would be {v_check:.6g}); trishell hollows "
-                             "parts whose sides are vertical (a plaque cut to any outline), with the trispline "
-                             "surface on top")
+            raise ValueError(
+                f"hollow: the part (volume {v_part:.6g}) is not the trispline solid trimmed by the "
+                f"vertical prism of its bottom face (that would be {v_check:.6g}); trishell hollows "
+                "parts whose sides are vertical (a plaque cut to any outline), with the trispline "
+                "surface on top"
+            )
     core = make_offset_solid(spline, t, low, tolerance)
     cavity_from = low - 1.0 if open_base else base + t
     result = part
@@ -236,7 +259,7 @@ def hollow(spline: TriSpline, thickness: float, base: float, part: ShapeLike | N
         inner = _prism(inset, cavity_from, top + 1.0 - cavity_from, base)
         cavity = _boolean(BRepAlgoAPI_Common, core, inner, "offset core ∩ inset prism")
         v_cavity += _volume(cavity)
-        if open_base:            # the cavity reaches down to the core's bottom at `low`, below the part
+        if open_base:  # the cavity reaches down to the core's bottom at `low`, below the part
             v_cavity -= area(inset) * (base - low)
         result = _boolean(BRepAlgoAPI_Cut, result, cavity, "part − cavity")
     if v_cavity <= 0:

@@ -60,8 +60,12 @@ class MeasuredCompound(Measured, TopoDS_Compound):
     """A ``TopoDS_Compound`` with ``deviation``."""
 
 
-_BY_TYPE = {TopAbs_SHELL: MeasuredShell, TopAbs_SOLID: MeasuredSolid, TopAbs_FACE: MeasuredFace,
-            TopAbs_COMPOUND: MeasuredCompound}
+_BY_TYPE = {
+    TopAbs_SHELL: MeasuredShell,
+    TopAbs_SOLID: MeasuredSolid,
+    TopAbs_FACE: MeasuredFace,
+    TopAbs_COMPOUND: MeasuredCompound,
+}
 
 
 def _share(out: TopoDS_Shape, shape: TopoDS_Shape) -> None:

@@ -38,8 +38,10 @@ def _check_point_spline(spline, builder: str) -> TriSpline:
     check_point_spline(spline, builder)
     m, n = spline.cells
     if 2 * m * n > MAX_EXACT_FACES:
-        raise ValueError(f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than "
-                         f"MAX_EXACT_FACES = {MAX_EXACT_FACES}: use fewer points (e.g. points[::2, ::2])")
+        raise ValueError(
+            f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than "
+            f"MAX_EXACT_FACES = {MAX_EXACT_FACES}: use fewer points (e.g. points[::2, ::2])"
+        )
     return spline
 
 
@@ -48,22 +50,28 @@ def _check_no_pole(spline: TriSpline, horiz, vert) -> None:
     scale = float(np.ptp(spline.z.reshape(-1, 3), axis=0).max()) or 1.0
     nodes = spline.z
     for axis, name, what in ((0, "u", "points[:, {}]"), (1, "v", "points[{}, :]")):
-        spread = np.ptp(nodes, axis=axis).max(axis=-1)           # per line along this axis
+        spread = np.ptp(nodes, axis=axis).max(axis=-1)  # per line along this axis
         bad = np.flatnonzero(spread <= 1e-9 * scale)
         if bad.size:
-            raise ValueError(f"{what.format(int(bad[0]))} are all one point (a pole: edges of zero length "
-                             f"along {name}), which the exact B-rep does not support; end the grid at a small "
-                             "circle around the pole (a cap) or leave that line out")
-    for name, poles, index in (("u", horiz, "points[{0}, {1}] to points[{2}, {1}]"),
-                               ("v", vert, "points[{0}, {1}] to points[{0}, {2}]")):
+            raise ValueError(
+                f"{what.format(int(bad[0]))} are all one point (a pole: edges of zero length "
+                f"along {name}), which the exact B-rep does not support; end the grid at a small "
+                "circle around the pole (a cap) or leave that line out"
+            )
+    for name, poles, index in (
+        ("u", horiz, "points[{0}, {1}] to points[{2}, {1}]"),
+        ("v", vert, "points[{0}, {1}] to points[{0}, {2}]"),
+    ):
         length = np.linalg.norm(np.diff(poles, axis=-2), axis=-1).sum(axis=-1)
         bad = np.argwhere(length <= 1e-9 * scale)
         if bad.size:
             i, j = (int(a) for a in bad[0])
             where = index.format(i, j, (i + 1) if name == "u" else (j + 1))
-            raise ValueError(f"the surface has an edge of zero length along {name} ({where}): a row of equal "
-                             "points (a pole) is not supported by the exact B-rep; end the grid at a small "
-                             "circle around the pole (a cap) or leave that row out")
+            raise ValueError(
+                f"the surface has an edge of zero length along {name} ({where}): a row of equal "
+                "points (a pole) is not supported by the exact B-rep; end the grid at a small "
+                "circle around the pole (a cap) or leave that row out"
+            )
 
 
 def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell) -> None:
@@ -117,9 +125,11 @@ def make_point_solid(spline: TriSpline) -> MeasuredSolid:
     """
     _check_point_spline(spline, "make_point_solid")
     if not all(spline.periodic):
-        raise ValueError(f"a solid needs a surface closed in both directions; this one has "
-                         f"periodic={spline.periodic}: fit it with periodic=(True, True), or use "
-                         "make_point_shell for an open surface (and thicken it in your CAD tool)")
+        raise ValueError(
+            f"a solid needs a surface closed in both directions; this one has "
+            f"periodic={spline.periodic}: fit it with periodic=(True, True), or use "
+            "make_point_shell for an open surface (and thicken it in your CAD tool)"
+        )
     shell = make_point_shell(spline)
     solid = TopoDS_Solid()
     b = BRep_Builder()
@@ -127,7 +137,7 @@ def make_point_solid(spline: TriSpline) -> MeasuredSolid:
     b.Add(solid, shell)
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid, props)
-    if props.Mass() < 0:                       # faces point inwards: turn the shell round
+    if props.Mass() < 0:  # faces point inwards: turn the shell round
         solid = TopoDS_Solid()
         b.MakeSolid(solid)
         b.Add(solid, shell.Reversed())

@@ -54,8 +54,9 @@ def thicken(spline: TriSpline, thickness: float, tolerance: float = DEFAULT_TOLE
     return measured(solid, deviation)
 
 
-def make_offset_solid(spline: TriSpline, distance: float, base: float,
-                      tolerance: float = DEFAULT_TOLERANCE) -> MeasuredSolid:
+def make_offset_solid(
+    spline: TriSpline, distance: float, base: float, tolerance: float = DEFAULT_TOLERANCE
+) -> MeasuredSolid:
     """The solid under the offset surface of ``spline`` (at ``distance`` below it) down to ``z = base``.
 
     The core a shell operation removes (see :func:`.thicken.make_offset_solid`): one

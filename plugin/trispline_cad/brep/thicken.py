@@ -57,15 +57,21 @@ from ._validation import check_base, check_solid, check_spline
 from .exact import build_exact as _build_exact
 from .exact import check_exact_size
 
-__all__ = ["thicken", "make_offset_solid", "make_offset_shell", "offset_heights", "DEFAULT_TOLERANCE",
-           "CELLS_PER_PATCH"]
+__all__ = [
+    "thicken",
+    "make_offset_solid",
+    "make_offset_shell",
+    "offset_heights",
+    "DEFAULT_TOLERANCE",
+    "CELLS_PER_PATCH",
+]
 
 #: Default largest deviation of the offset face from the true offset surface.
 DEFAULT_TOLERANCE = 1e-3
 
-_MAX_ITERATIONS = 200        # fixed-point steps for the foot points
-_SAMPLES_PER_SPAN = 4        # lattice steps per knot span when measuring the deviation
-_SAFETY = 0.9                # accept a sampled deviation up to 0.9 tolerance
+_MAX_ITERATIONS = 200  # fixed-point steps for the foot points
+_SAMPLES_PER_SPAN = 4  # lattice steps per knot span when measuring the deviation
+_SAFETY = 0.9  # accept a sampled deviation up to 0.9 tolerance
 _MAX_POLES = 2_000_000
 
 #: Grid cells per side of one B-spline patch of the offset surface (see :func:`_offset_faces`).
@@ -105,8 +111,10 @@ def offset_heights(spline: TriSpline, distance: float, xq, yq) -> np.ndarray:
         if moved <= step:
             z, sx, sy = spline.value_and_gradient(u, v, extrapolate=True)
             return z - distance / np.sqrt(1.0 + sx * sx + sy * sy)
-    raise ValueError(f"the offset at distance {distance!r} folds over itself: |distance| exceeds the surface's "
-                     "smallest radius of curvature somewhere; choose a thinner wall or a smoother surface")
+    raise ValueError(
+        f"the offset at distance {distance!r} folds over itself: |distance| exceeds the surface's "
+        "smallest radius of curvature somewhere; choose a thinner wall or a smoother surface"
+    )
 
 
 def _tensor_values(tx, ty, coef, xs, ys) -> np.ndarray:
@@ -124,7 +132,7 @@ def _fit_offset(spline: TriSpline, distance: float, tolerance: float):
         values = offset_heights(spline, distance, sx[:, None], sy[None, :])
         along_x = make_interp_spline(sx, values, k=3, axis=0)
         both = make_interp_spline(sy, along_x.c, k=3, axis=1)
-        tx, ty, coef = along_x.t, both.t, both.c.T          # coef: (Nx, Ny)
+        tx, ty, coef = along_x.t, both.t, both.c.T  # coef: (Nx, Ny)
         lx = refined_axis(sx, _SAMPLES_PER_SPAN)
         ly = refined_axis(sy, _SAMPLES_PER_SPAN)
         truth = offset_heights(spline, distance, lx[:, None], ly[None, :])
@@ -133,8 +141,10 @@ def _fit_offset(spline: TriSpline, distance: float, tolerance: float):
             return tx, ty, coef, deviation
         refine *= 2
         if (m * refine + 3) * (n * refine + 3) > _MAX_POLES:
-            raise ValueError(f"the offset surface needs more than {_MAX_POLES} poles for `tolerance` = "
-                             f"{tolerance!r} (reached {deviation:.3g}); choose a larger tolerance")
+            raise ValueError(
+                f"the offset surface needs more than {_MAX_POLES} poles for `tolerance` = "
+                f"{tolerance!r} (reached {deviation:.3g}); choose a larger tolerance"
+            )
 
 
 def _greville(t: np.ndarray, ends: tuple[float, float]) -> np.ndarray:
@@ -156,8 +166,14 @@ def _breaks(nodes: np.ndarray, cells_per_patch: int) -> list[float]:
     return nodes[idx].tolist()
 
 
-def _offset_faces(spline: TriSpline, distance: float, tolerance: float, brep: Brep, shell: TopoDS_Shell,
-                  cells_per_patch: int = CELLS_PER_PATCH):
+def _offset_faces(
+    spline: TriSpline,
+    distance: float,
+    tolerance: float,
+    brep: Brep,
+    shell: TopoDS_Shell,
+    cells_per_patch: int = CELLS_PER_PATCH,
+):
     """Add the offset surface to ``shell`` as B-spline patches; return ``(deviation, boundary for the walls)``.
 
     One bicubic B-spline surface parametrised by ``(u, v) = (x, y)`` (poles at
@@ -186,32 +202,37 @@ def _offset_faces(spline: TriSpline, distance: float, tolerance: float, brep: Br
     P, Q = len(X) - 1, len(Y) - 1
     points = [[surface.Value(xa, yb) for yb in Y] for xa in X]
     V = [[brep.vertex((p.X(), p.Y(), p.Z())) for p in row] for row in points]
-    uiso = [surface.UIso(xa) for xa in X]           # curves x = X[a], parameter y
-    viso = [surface.VIso(yb) for yb in Y]           # curves y = Y[b], parameter x
+    uiso = [surface.UIso(xa) for xa in X]  # curves x = X[a], parameter y
+    viso = [surface.VIso(yb) for yb in Y]  # curves y = Y[b], parameter x
     H = [[brep.edge(viso[b], V[a][b], V[a + 1][b], X[a], X[a + 1]) for b in range(Q + 1)] for a in range(P)]
     E = [[brep.edge(uiso[a], V[a][b], V[a][b + 1], Y[b], Y[b + 1]) for b in range(Q)] for a in range(P + 1)]
     for a in range(P):
         for b in range(Q):
             patch = surface.Copy()
             patch.Segment(X[a], X[a + 1], Y[b], Y[b + 1])
-            loop = ((H[a][b], FW, Geom2d_Line(gp_Pnt2d(0.0, Y[b]), gp_Dir2d(1.0, 0.0))),
-                    (E[a + 1][b], FW, Geom2d_Line(gp_Pnt2d(X[a + 1], 0.0), gp_Dir2d(0.0, 1.0))),
-                    (H[a][b + 1], RV, Geom2d_Line(gp_Pnt2d(0.0, Y[b + 1]), gp_Dir2d(1.0, 0.0))),
-                    (E[a][b], RV, Geom2d_Line(gp_Pnt2d(X[a], 0.0), gp_Dir2d(0.0, 1.0))))
+            loop = (
+                (H[a][b], FW, Geom2d_Line(gp_Pnt2d(0.0, Y[b]), gp_Dir2d(1.0, 0.0))),
+                (E[a + 1][b], FW, Geom2d_Line(gp_Pnt2d(X[a + 1], 0.0), gp_Dir2d(0.0, 1.0))),
+                (H[a][b + 1], RV, Geom2d_Line(gp_Pnt2d(0.0, Y[b + 1]), gp_Dir2d(1.0, 0.0))),
+                (E[a][b], RV, Geom2d_Line(gp_Pnt2d(X[a], 0.0), gp_Dir2d(0.0, 1.0))),
+            )
             brep.b.Add(shell, brep.face(patch, loop))
     corners_v = [V[0][0], V[P][0], V[P][Q], V[0][Q]]
     corners_p = np.array([[p.X(), p.Y(), p.Z()] for p in (points[0][0], points[P][0], points[P][Q], points[0][Q])])
     c_bottom, c_top = _iso_curve(viso[0]), _iso_curve(viso[Q])
     c_left, c_right = _iso_curve(uiso[0]), _iso_curve(uiso[P])
-    sides = [[(H[a][0], True, c_bottom) for a in range(P)],
-             [(E[P][b], True, c_right) for b in range(Q)],
-             [(H[a][Q], False, c_top) for a in range(P - 1, -1, -1)],
-             [(E[0][b], False, c_left) for b in range(Q - 1, -1, -1)]]
+    sides = [
+        [(H[a][0], True, c_bottom) for a in range(P)],
+        [(E[P][b], True, c_right) for b in range(Q)],
+        [(H[a][Q], False, c_top) for a in range(P - 1, -1, -1)],
+        [(E[0][b], False, c_left) for b in range(Q - 1, -1, -1)],
+    ]
     return deviation, (corners_v, corners_p, sides)
 
 
-def make_offset_shell(spline: TriSpline, distance: float,
-                      tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Shell, float]:
+def make_offset_shell(
+    spline: TriSpline, distance: float, tolerance: float = DEFAULT_TOLERANCE
+) -> tuple[TopoDS_Shell, float]:
     """The offset surface of ``spline`` at ``distance`` (> 0: below) as a shell of B-spline patches over the grid.
 
     Returns ``(shell, deviation)``, the deviation being the measured max vertical
@@ -266,7 +287,7 @@ def _walls(brep: Brep, shell: TopoDS_Shell, lower, upper) -> None:
         xdir[2] = 0.0
         width = float(np.linalg.norm(xdir))
         xdir /= width
-        normal = np.cross(xdir, zdir)                        # outward
+        normal = np.cross(xdir, zdir)  # outward
         plane = Geom_Plane(gp_Ax3(pnt(origin), gp_Dir(*normal.tolist()), gp_Dir(*xdir.tolist())))
         loop = []
         for edge, along, curve in lsides[k]:
@@ -332,7 +353,7 @@ def thicken(spline: TriSpline, thickness: float, tolerance: float = DEFAULT_TOLE
         exact_faces = TopoDS_Shell()
         brep.b.MakeShell(exact_faces)
         cv, cp, sides = _build_exact(spline, brep, exact_faces)
-        if thickness > 0:           # exact surface on top: its faces as built, the offset face upside down
+        if thickness > 0:  # exact surface on top: its faces as built, the offset face upside down
             _add_all(brep, shell, exact_faces)
             _add_reversed(brep, shell, offset)
             _walls(brep, shell, offset_boundary, (cv, cp, sides))
@@ -347,8 +368,9 @@ def thicken(spline: TriSpline, thickness: float, tolerance: float = DEFAULT_TOLE
     return check_solid(solid, f"thicken(thickness={thickness!r})"), deviation
 
 
-def make_offset_solid(spline: TriSpline, distance: float, base: float,
-                      tolerance: float = DEFAULT_TOLERANCE) -> tuple[TopoDS_Solid, float]:
+def make_offset_solid(
+    spline: TriSpline, distance: float, base: float, tolerance: float = DEFAULT_TOLERANCE
+) -> tuple[TopoDS_Solid, float]:
     """The solid under the offset surface of ``spline`` (at ``distance`` below it) down to ``z = base``.
 
     It is the core a shell operation removes: for a part ``make_solid(spline, b) ∩ T``
@@ -368,10 +390,12 @@ def make_offset_solid(spline: TriSpline, distance: float, base: float,
         brep.b.MakeShell(shell)
         deviation, boundary = _offset_faces(spline, distance, tolerance, brep, shell)
         base = check_real(base, "base")
-        try:      # g >= min S - max(distance, 0), and the face is within `deviation` of g
+        try:  # g >= min S - max(distance, 0), and the face is within `deviation` of g
             check_base(spline, base + max(distance, 0.0) + deviation)
         except ValueError:
-            raise ValueError(f"`base` = {base!r} must lie below the offset surface: below the surface minimum "
-                             f"minus {max(distance, 0.0) + deviation:.6g}; choose a smaller base") from None
+            raise ValueError(
+                f"`base` = {base!r} must lie below the offset surface: below the surface minimum "
+                f"minus {max(distance, 0.0) + deviation:.6g}; choose a smaller base"
+            ) from None
         solid = close_with_walls(brep, shell, base, *boundary)
     return check_solid(solid, f"make_offset_solid(distance={distance!r})"), deviation

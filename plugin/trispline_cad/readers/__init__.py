@@ -53,12 +53,25 @@ from .table import GRID_FORMATS, GRID_READERS, GridReader, load_grid
 
 __all__ = [
     # height grids
-    "load_grid", "GRID_READERS", "GRID_FORMATS", "GridReader", "MAX_NODES", "MAX_READ_BYTES",
+    "load_grid",
+    "GRID_READERS",
+    "GRID_FORMATS",
+    "GridReader",
+    "MAX_NODES",
+    "MAX_READ_BYTES",
     # grids of 3-D points
-    "load_points", "holds_points",
+    "load_points",
+    "holds_points",
     # scattered points
-    "load_scattered", "iter_scattered", "holds_scattered", "ScatteredPoints", "SCATTERED_READERS",
-    "SCATTERED_FORMATS", "MIN_POINTS", "CHUNK_POINTS",
+    "load_scattered",
+    "iter_scattered",
+    "holds_scattered",
+    "ScatteredPoints",
+    "SCATTERED_READERS",
+    "SCATTERED_FORMATS",
+    "MIN_POINTS",
+    "CHUNK_POINTS",
     # notes
-    "ReaderNote", "RasterNote",
+    "ReaderNote",
+    "RasterNote",
 ]

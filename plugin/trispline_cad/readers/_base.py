@@ -105,15 +105,21 @@ def size_text(nbytes: float) -> str:
 def check_read_bytes(path: pathlib.Path, what: str, nbytes: float, fix: str) -> None:
     """Refuse a file whose declared data (``what``, ``nbytes``) is more than :data:`MAX_READ_BYTES`."""
     if nbytes > MAX_READ_BYTES:
-        raise fail(path, f"{what} = {size_text(nbytes)}, more than the reading limit of "
-                         f"{size_text(MAX_READ_BYTES)} (MAX_READ_BYTES: a quarter of this machine's memory); {fix}")
+        raise fail(
+            path,
+            f"{what} = {size_text(nbytes)}, more than the reading limit of "
+            f"{size_text(MAX_READ_BYTES)} (MAX_READ_BYTES: a quarter of this machine's memory); {fix}",
+        )
 
 
 def check_nodes(path: pathlib.Path, cols: int, rows: int) -> None:
     """Refuse rasters of more than :data:`MAX_NODES` nodes or fewer than 2 × 2."""
     if rows * cols > MAX_NODES:
-        raise fail(path, f"a raster of {cols:,} × {rows:,} pixels = {rows * cols:,} nodes, more than the "
-                         f"limit of {MAX_NODES:,}; resample it first (e.g. gdal_translate -outsize)")
+        raise fail(
+            path,
+            f"a raster of {cols:,} × {rows:,} pixels = {rows * cols:,} nodes, more than the "
+            f"limit of {MAX_NODES:,}; resample it first (e.g. gdal_translate -outsize)",
+        )
     if rows < 2 or cols < 2:
         raise fail(path, f"a raster of {cols} × {rows} pixels; at least 2 × 2 are needed (one cell)")
 
@@ -158,6 +164,7 @@ def refuse_options(path: pathlib.Path, options: Options, names: tuple[str, ...],
 
 # --------------------------------------------------------------------------- .npy headers
 
+
 class ArrayHeader(NamedTuple):
     """An ``.npy`` array as its header declares it."""
 
@@ -181,21 +188,31 @@ def read_npy_header(handle, path: pathlib.Path, name: str) -> ArrayHeader:
     return ArrayHeader(tuple(int(n) for n in shape), dtype, bool(fortran))
 
 
-def check_array_header(path: pathlib.Path, name: str, header: ArrayHeader, ndim: int, limit: int | None,
-                       kinds: str = "biuf") -> None:
+def check_array_header(
+    path: pathlib.Path, name: str, header: ArrayHeader, ndim: int, limit: int | None, kinds: str = "biuf"
+) -> None:
     """Refuse object and non-numeric dtypes, the wrong number of dimensions and shapes of more than
     ``limit`` values (None: only :data:`MAX_READ_BYTES`)."""
     shape, dtype = header.shape, header.dtype
     if dtype.hasobject:
-        raise fail(path, f"array {name!r} holds Python objects (dtype {dtype}); only numeric "
-                         "arrays are read (pickles are never loaded)")
+        raise fail(
+            path,
+            f"array {name!r} holds Python objects (dtype {dtype}); only numeric "
+            "arrays are read (pickles are never loaded)",
+        )
     if dtype.kind not in kinds:
         raise fail(path, f"array {name!r} must be real numbers, got dtype {dtype}")
     if len(shape) != ndim:
         raise fail(path, f"array {name!r} must be {ndim}-D, got shape {tuple(shape)}")
     size = math.prod(shape)
     if limit is not None and size > limit:
-        raise fail(path, f"array {name!r} declares shape {tuple(shape)} = {size:,} values, more than "
-                         f"the limit of {limit:,} nodes")
-    check_read_bytes(path, f"array {name!r} declares shape {tuple(shape)} of {dtype}, {size:,} values",
-                     8.0 * size, "read a part of it")
+        raise fail(
+            path,
+            f"array {name!r} declares shape {tuple(shape)} = {size:,} values, more than the limit of {limit:,} nodes",
+        )
+    check_read_bytes(
+        path,
+        f"array {name!r} declares shape {tuple(shape)} of {dtype}, {size:,} values",
+        8.0 * size,
+        "read a part of it",
+    )

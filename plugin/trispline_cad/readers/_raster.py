@@ -18,8 +18,9 @@ from ._base import Grid, fail
 
 __all__ = ["from_rows", "nodata_value", "voids"]
 
-_NODATA_FIX = ("set one the pixels can hold (gdal_edit.py -a_nodata VALUE file) or remove it "
-               "(gdal_edit.py -unsetnodata file)")
+_NODATA_FIX = (
+    "set one the pixels can hold (gdal_edit.py -a_nodata VALUE file) or remove it (gdal_edit.py -unsetnodata file)"
+)
 
 
 def from_rows(rows: np.ndarray, xs: np.ndarray, ys: np.ndarray, voids: bool) -> Grid:
@@ -27,7 +28,7 @@ def from_rows(rows: np.ndarray, xs: np.ndarray, ys: np.ndarray, voids: bool) -> 
     z = np.asarray(rows, dtype=float)
     if xs[-1] < xs[0]:
         xs, z = xs[::-1], z[:, ::-1]
-    if ys[-1] < ys[0]:                           # north-up: the first row is the northern edge
+    if ys[-1] < ys[0]:  # north-up: the first row is the northern edge
         ys, z = ys[::-1], z[::-1, :]
     return Grid(np.array(xs, dtype=float), np.array(ys, dtype=float), np.ascontiguousarray(z.T), voids)
 
@@ -48,10 +49,12 @@ def nodata_value(path: pathlib.Path, text: str, dtype: np.dtype, field: str) -> 
         if math.isnan(number):
             return None
         with np.errstate(over="ignore"):
-            value = dtype.type(number)           # rounded to the nearest value of the pixels' type
+            value = dtype.type(number)  # rounded to the nearest value of the pixels' type
         if math.isfinite(number) and not np.isfinite(value):
-            raise fail(path, f"{what} (beyond ±{float(np.finfo(dtype).max):g}), so which cells are voids is "
-                             f"unclear; {_NODATA_FIX}")
+            raise fail(
+                path,
+                f"{what} (beyond ±{float(np.finfo(dtype).max):g}), so which cells are voids is unclear; {_NODATA_FIX}",
+            )
         return value
     if dtype.kind == "b":
         low, high = 0, 1
@@ -59,7 +62,7 @@ def nodata_value(path: pathlib.Path, text: str, dtype: np.dtype, field: str) -> 
         info = np.iinfo(dtype)
         low, high = int(info.min), int(info.max)
     try:
-        whole = int(text.strip())                 # exact, beyond 2**53
+        whole = int(text.strip())  # exact, beyond 2**53
     except ValueError:
         whole = int(number) if math.isfinite(number) and number == int(number) else None
     if whole is None or not low <= whole <= high:
@@ -75,6 +78,7 @@ def voids(path: pathlib.Path, data: np.ndarray, nodata: np.generic | None, label
     if nodata is not None:
         z[data == nodata] = np.nan
     if np.isnan(z).all():
-        raise fail(path, "every cell is a void ("
-                         + ("NaN" if label is None else label) + "); there are no heights to fit")
+        raise fail(
+            path, "every cell is a void (" + ("NaN" if label is None else label) + "); there are no heights to fit"
+        )
     return z

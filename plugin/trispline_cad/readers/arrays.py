@@ -19,8 +19,19 @@ import numpy as np
 from . import _base
 from ._base import ArrayHeader, Grid, Options, check_array_header, fail, is_number, one_line, read_npy_header
 
-__all__ = ["read_npz", "read_npy", "read_csv", "holds_points", "load_points", "npz_headers", "npz_header", "npz_kind",
-           "load_npz_arrays", "no_image_options", "MAX_CSV_LINE"]
+__all__ = [
+    "read_npz",
+    "read_npy",
+    "read_csv",
+    "holds_points",
+    "load_points",
+    "npz_headers",
+    "npz_header",
+    "npz_kind",
+    "load_npz_arrays",
+    "no_image_options",
+    "MAX_CSV_LINE",
+]
 
 _NPZ_KEYS = ("x", "y", "z")
 
@@ -97,8 +108,11 @@ def read_npz(path: pathlib.Path, options: Options) -> Grid:
         raise fail(path, "an .npz grid must hold exactly the arrays 'x', 'y', 'z'; " + " and ".join(parts) + hint)
     if npz_kind(headers) == "scattered":
         shape = npz_header(headers, "z").shape
-        raise fail(path, f"its 'z' is 1-D (shape {shape}): scattered points x, y, z, not a grid "
-                         "(z[i, j] = f(x[i], y[j]) is 2-D); read them with load_scattered")
+        raise fail(
+            path,
+            f"its 'z' is 1-D (shape {shape}): scattered points x, y, z, not a grid "
+            "(z[i, j] = f(x[i], y[j]) is 2-D); read them with load_scattered",
+        )
     for key, ndim in zip(_NPZ_KEYS, (1, 1, 2)):
         check_array_header(path, key, npz_header(headers, key), ndim, _base.MAX_NODES)
     arrays = load_npz_arrays(path, _NPZ_KEYS)
@@ -134,8 +148,11 @@ def load_csv(path: pathlib.Path) -> np.ndarray:
         with open(path, encoding="utf-8-sig", newline="") as handle:
             for number, line in enumerate(iter(lambda: handle.readline(MAX_CSV_LINE + 1), ""), start=1):
                 if len(line) > MAX_CSV_LINE:
-                    raise fail(path, f"line {number} is longer than {MAX_CSV_LINE:,} characters; a .csv grid "
-                                     "holds one row of numbers per line")
+                    raise fail(
+                        path,
+                        f"line {number} is longer than {MAX_CSV_LINE:,} characters; a .csv grid "
+                        "holds one row of numbers per line",
+                    )
                 text = line.strip()
                 if not text:
                     continue
@@ -147,16 +164,23 @@ def load_csv(path: pathlib.Path) -> np.ndarray:
                     hint = ""
                     if not rows:
                         from .scattered import holds_scattered
+
                         if holds_scattered(path):
-                            hint = ("; a header line: scattered points (x, y, z columns) are read by "
-                                    "load_scattered, a .csv grid holds numbers only")
-                    raise fail(path, f"line {number}, column {column}: {cells[column - 1][:40]!r} "
-                                     f"is not a number{hint}") from None
+                            hint = (
+                                "; a header line: scattered points (x, y, z columns) are read by "
+                                "load_scattered, a .csv grid holds numbers only"
+                            )
+                    raise fail(
+                        path, f"line {number}, column {column}: {cells[column - 1][:40]!r} is not a number{hint}"
+                    ) from None
                 if width is None:
                     width = row.size
                 elif row.size != width:
-                    raise fail(path, f"line {number} has {row.size} values but the first row has "
-                                     f"{width}; every row must be equally long")
+                    raise fail(
+                        path,
+                        f"line {number} has {row.size} values but the first row has "
+                        f"{width}; every row must be equally long",
+                    )
                 total += row.size
                 if total > _base.MAX_NODES:
                     raise fail(path, f"more than the limit of {_base.MAX_NODES:,} nodes")
@@ -170,13 +194,18 @@ def load_csv(path: pathlib.Path) -> np.ndarray:
 
 def no_image_options(path: pathlib.Path, options: Options, what: str) -> None:
     """Refuse ``z_scale`` and ``size`` for a file that holds heights rather than an image."""
-    _base.refuse_options(path, options, ("z_scale", "size"),
-                         f"{what} holds heights, not an image; z_scale and size are for heightmap images "
-                         "(.png, or a .tif without geo tags)")
+    _base.refuse_options(
+        path,
+        options,
+        ("z_scale", "size"),
+        f"{what} holds heights, not an image; z_scale and size are for heightmap images "
+        "(.png, or a .tif without geo tags)",
+    )
 
 
 def _matrix_reader(load: Callable[[pathlib.Path], np.ndarray], what: str) -> Callable[..., Grid]:
     """A reader of a bare z matrix (``.npy``, ``.csv``) on nodes spaced by ``dx``/``dy``."""
+
     def read(path: pathlib.Path, options: Options) -> Grid:
         no_image_options(path, options, what)
         z = np.asarray(load(path), dtype=float)
@@ -185,6 +214,7 @@ def _matrix_reader(load: Callable[[pathlib.Path], np.ndarray], what: str) -> Cal
         step_x = 1.0 if options.dx is None else options.dx
         step_y = 1.0 if options.dy is None else options.dy
         return Grid(step_x * np.arange(z.shape[0], dtype=float), step_y * np.arange(z.shape[1], dtype=float), z)
+
     read.__doc__ = f"The grid of {what}: the z matrix on nodes spaced by dx/dy (default 1)."
     return read
 
@@ -194,6 +224,7 @@ read_csv = _matrix_reader(load_csv, "a .csv grid")
 
 
 # --------------------------------------------------------------------------- grids of 3-D points
+
 
 def holds_points(path: str | os.PathLike) -> bool:
     """True when ``path`` is an ``.npz`` archive holding a grid of 3-D points: an array ``points``,
@@ -220,12 +251,18 @@ def load_points(path: str | os.PathLike) -> np.ndarray:
         raise fail(path, f"cannot be read ({exc.strerror or one_line(exc)})") from None
     if set(headers) != {"points"}:
         extra = sorted(set(headers) - {"points"})
-        raise fail(path, "a point-grid .npz must hold exactly one array 'points' of shape (m+1, n+1, 3)"
-                         + (f"; unexpected {', '.join(map(repr, extra))}" if extra else ""))
+        raise fail(
+            path,
+            "a point-grid .npz must hold exactly one array 'points' of shape (m+1, n+1, 3)"
+            + (f"; unexpected {', '.join(map(repr, extra))}" if extra else ""),
+        )
     header = npz_header(headers, "points")
     if npz_kind(headers) == "scattered":
-        raise fail(path, f"`points` has shape {header.shape}: scattered points, not a grid of shape "
-                         "(m+1, n+1, 3); read them with load_scattered")
+        raise fail(
+            path,
+            f"`points` has shape {header.shape}: scattered points, not a grid of shape "
+            "(m+1, n+1, 3); read them with load_scattered",
+        )
     check_array_header(path, "points", header, 3, _base.MAX_NODES)
     shape = header.shape
     if shape[2] != 3 or shape[0] < 2 or shape[1] < 2:

@@ -31,18 +31,18 @@ __all__ = ["open_columns", "csv_holds_scattered", "TextLayout", "sniff"]
 
 _DELIMITERS = (";", ",", "|", "\t")
 _SNIFF_BYTES = 1 << 16
-_SNIFF_LIMIT = 1 << 20          # how far the header and first data line are looked for
+_SNIFF_LIMIT = 1 << 20  # how far the header and first data line are looked for
 _DECIMAL_COMMA = re.compile(r"^[+-]?\d+,\d+$")
 
 
 class TextLayout(NamedTuple):
     """How a text file of columns is laid out, from its first lines."""
 
-    delimiter: str | None      #: None: any whitespace
-    names: tuple[str, ...] | None   #: the header's column names, or None without a header
-    width: int                 #: fields on the first data line
-    skip: int                  #: lines before the first data line (comments, blank lines, the header)
-    first_data_line: int       #: its number (1-based)
+    delimiter: str | None  #: None: any whitespace
+    names: tuple[str, ...] | None  #: the header's column names, or None without a header
+    width: int  #: fields on the first data line
+    skip: int  #: lines before the first data line (comments, blank lines, the header)
+    first_data_line: int  #: its number (1-based)
 
 
 def _strip_comment(line: str) -> str:
@@ -104,8 +104,11 @@ def sniff(path: pathlib.Path, delimiter: str | None = None) -> TextLayout:
     """The layout of a text file of columns: delimiter, header names, width and where the data start."""
     found = _first_lines(path)
     if not found:
-        raise fail(path, "holds no data lines (only comments or blank lines) in its first MiB; scattered points "
-                         "are lines of x, y, z")
+        raise fail(
+            path,
+            "holds no data lines (only comments or blank lines) in its first MiB; scattered points "
+            "are lines of x, y, z",
+        )
     (first_number, first), second = found[0], (found[1] if len(found) > 1 else None)
     if delimiter is None:
         delimiter = _sniff_delimiter(second[1] if second else first)
@@ -148,27 +151,42 @@ def _choose(path: pathlib.Path, layout: TextLayout, columns: Sequence[str | int]
         if layout.width == 3:
             return 0, 1, 2
         if layout.width < 3:
-            raise fail(path, f"line {layout.first_data_line} has {layout.width} column"
-                             f"{'s' if layout.width != 1 else ''}; scattered points need three (x, y, z)"
-                             + ("" if layout.delimiter is None else f", separated by {layout.delimiter!r}"))
-        raise fail(path, f"line {layout.first_data_line} has {layout.width} columns and no header names them; "
-                         f"{how} (e.g. columns=(1, 2, 3) for 'id x y z ...')")
+            raise fail(
+                path,
+                f"line {layout.first_data_line} has {layout.width} column"
+                f"{'s' if layout.width != 1 else ''}; scattered points need three (x, y, z)"
+                + ("" if layout.delimiter is None else f", separated by {layout.delimiter!r}"),
+            )
+        raise fail(
+            path,
+            f"line {layout.first_data_line} has {layout.width} columns and no header names them; "
+            f"{how} (e.g. columns=(1, 2, 3) for 'id x y z ...')",
+        )
     chosen = []
     for role, column in zip("xyz", columns):
         if isinstance(column, str):
             if names is None:
-                raise fail(path, f"columns names {column!r} but the file has no header line; give 0-based "
-                                 f"indices (0 to {layout.width - 1}), e.g. columns=(0, 1, 2)")
+                raise fail(
+                    path,
+                    f"columns names {column!r} but the file has no header line; give 0-based "
+                    f"indices (0 to {layout.width - 1}), e.g. columns=(0, 1, 2)",
+                )
             matches = [i for i, n in enumerate(names) if n.lower() == column.lower()]
             if len(matches) != 1:
-                raise fail(path, f"its header ({shown}) has {'no' if not matches else 'several'} column "
-                                 f"{column!r} for {role}; {how}")
+                raise fail(
+                    path,
+                    f"its header ({shown}) has {'no' if not matches else 'several'} column "
+                    f"{column!r} for {role}; {how}",
+                )
             chosen.append(matches[0])
         else:
             if not 0 <= column < layout.width:
-                raise fail(path, f"columns asks for column index {column} for {role}, but line "
-                                 f"{layout.first_data_line} has {layout.width} columns (indices 0 to "
-                                 f"{layout.width - 1})")
+                raise fail(
+                    path,
+                    f"columns asks for column index {column} for {role}, but line "
+                    f"{layout.first_data_line} has {layout.width} columns (indices 0 to "
+                    f"{layout.width - 1})",
+                )
             chosen.append(column)
     return tuple(chosen)
 
@@ -181,9 +199,10 @@ class _Parser(NamedTuple):
 
     def parse(self, lines: list[str]) -> np.ndarray:
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)          # "input contained no data"
-            return np.loadtxt(lines, dtype=float, delimiter=self.delimiter, usecols=self.columns, comments="#",
-                              ndmin=2, quotechar='"')
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
+            return np.loadtxt(
+                lines, dtype=float, delimiter=self.delimiter, usecols=self.columns, comments="#", ndmin=2, quotechar='"'
+            )
 
     def first_failure(self, lines: list[str]) -> int:
         """The index of the first line of ``lines`` that numpy cannot read (halving the block)."""
@@ -203,17 +222,23 @@ class _Parser(NamedTuple):
         fields = _split(line, self.delimiter)
         need = max(self.columns) + 1
         if len(fields) < need:
-            return fail(self.path, f"line {number} has {len(fields)} field{'s' if len(fields) != 1 else ''}, "
-                                   f"the columns chosen need {need}")
+            return fail(
+                self.path,
+                f"line {number} has {len(fields)} field{'s' if len(fields) != 1 else ''}, "
+                f"the columns chosen need {need}",
+            )
         for column, label in zip(self.columns, self.labels):
             token = fields[column]
             if not _reads(token):
                 hint = ""
                 if _DECIMAL_COMMA.match(token):
-                    hint = ("; a decimal comma? trispline reads decimal points: replace the commas in numbers "
-                            "by points (and separate the columns by ';', tabs or spaces)")
-                return fail(self.path, f"line {number}, column {column + 1} ({label}): {token[:40]!r} is not a "
-                                       f"number{hint}")
+                    hint = (
+                        "; a decimal comma? trispline reads decimal points: replace the commas in numbers "
+                        "by points (and separate the columns by ';', tabs or spaces)"
+                    )
+                return fail(
+                    self.path, f"line {number}, column {column + 1} ({label}): {token[:40]!r} is not a number{hint}"
+                )
         return fail(self.path, f"line {number} cannot be read: {line.strip()[:60]!r}")
 
     def data_line(self, lines: list[str], row: int) -> int:
@@ -227,8 +252,9 @@ class _Parser(NamedTuple):
         raise AssertionError("row beyond the block")
 
 
-def open_columns(path: pathlib.Path, *, columns: Sequence[str | int] | None, delimiter: str | None,
-                 chunk_points: int) -> tuple[int, Callable[..., Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]]]:
+def open_columns(
+    path: pathlib.Path, *, columns: Sequence[str | int] | None, delimiter: str | None, chunk_points: int
+) -> tuple[int, Callable[..., Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]]]:
     """The file's size in bytes and a function of a progress bar yielding ``(x, y, z)`` blocks."""
     layout = sniff(path, delimiter)
     chosen = _choose(path, layout, columns)
@@ -237,7 +263,7 @@ def open_columns(path: pathlib.Path, *, columns: Sequence[str | int] | None, del
 
     def chunks(bar) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         with open(path, encoding="utf-8-sig", errors="surrogateescape", newline=None) as handle:
-            before = layout.skip                    # lines before the current block
+            before = layout.skip  # lines before the current block
             for _ in itertools.islice(handle, layout.skip):
                 pass
             while lines := list(itertools.islice(handle, chunk_points)):
@@ -250,8 +276,11 @@ def open_columns(path: pathlib.Path, *, columns: Sequence[str | int] | None, del
                 if not finite.all():
                     row, column = np.argwhere(~finite)[0]
                     number = before + parser.data_line(lines, row) + 1
-                    raise fail(path, f"line {number}, column {chosen[column] + 1} ({labels[column]}): "
-                                     f"{data[row, column]} is not finite; remove or fix that point")
+                    raise fail(
+                        path,
+                        f"line {number}, column {chosen[column] + 1} ({labels[column]}): "
+                        f"{data[row, column]} is not finite; remove or fix that point",
+                    )
                 bar.update(sum(map(len, lines)))
                 before += len(lines)
                 if len(data):

@@ -23,10 +23,22 @@ from ._raster import from_rows, voids
 __all__ = ["read_asc", "ASC_FIELDS"]
 
 #: The header fields of an ESRI ASCII grid (lower case; the file may use any case).
-ASC_FIELDS = ("ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize", "dx", "dy",
-              "nodata_value")
-_ASC_HELP = ("an ESRI ASCII grid header holds ncols, nrows, xllcorner or xllcenter, yllcorner or yllcenter, "
-             "cellsize (or dx and dy) and optionally NODATA_value, one 'name value' per line")
+ASC_FIELDS = (
+    "ncols",
+    "nrows",
+    "xllcorner",
+    "xllcenter",
+    "yllcorner",
+    "yllcenter",
+    "cellsize",
+    "dx",
+    "dy",
+    "nodata_value",
+)
+_ASC_HELP = (
+    "an ESRI ASCII grid header holds ncols, nrows, xllcorner or xllcenter, yllcorner or yllcenter, "
+    "cellsize (or dx and dy) and optionally NODATA_value, one 'name value' per line"
+)
 _BLOCK_LINES = 4096
 
 
@@ -52,8 +64,9 @@ def _read_header(path: pathlib.Path, handle) -> tuple[_Header, int, str]:
         if name in header:
             raise fail(path, f"line {number}: header field {tokens[0]!r} given twice")
         if len(tokens) != 2 or not is_number(tokens[1]):
-            raise fail(path, f"line {number}: header field {tokens[0]!r} needs one number, got "
-                             f"{' '.join(tokens[1:])[:40]!r}")
+            raise fail(
+                path, f"line {number}: header field {tokens[0]!r} needs one number, got {' '.join(tokens[1:])[:40]!r}"
+            )
         header[name] = (float(tokens[1]), tokens[1][:40], number)
     return header, number, ""
 
@@ -62,8 +75,9 @@ def _field(path: pathlib.Path, header: _Header, *names: str) -> tuple[str, float
     found = [name for name in names if name in header]
     if len(found) != 1:
         which = " or ".join(names)
-        raise fail(path, (f"the header lacks {which}" if not found else f"the header gives both {which}")
-                         + f"; {_ASC_HELP}")
+        raise fail(
+            path, (f"the header lacks {which}" if not found else f"the header gives both {which}") + f"; {_ASC_HELP}"
+        )
     return (found[0], *header[found[0]])
 
 
@@ -73,8 +87,11 @@ def _count(path: pathlib.Path, header: _Header, name: str) -> int:
     if not (math.isfinite(value) and value == math.floor(value) and value >= 2):
         raise fail(path, f"line {line}: header field {name} = {text} must be a whole number >= 2")
     if value > _base.MAX_NODES:
-        raise fail(path, f"line {line}: header field {name} = {text} is more than the limit of "
-                         f"{_base.MAX_NODES:,} nodes; resample it first (e.g. gdal_translate -outsize)")
+        raise fail(
+            path,
+            f"line {line}: header field {name} = {text} is more than the limit of "
+            f"{_base.MAX_NODES:,} nodes; resample it first (e.g. gdal_translate -outsize)",
+        )
     return int(value)
 
 
@@ -100,12 +117,15 @@ def _geometry(path: pathlib.Path, header: _Header) -> tuple[int, int, np.ndarray
     (x_kind, x_ll, _, _), (y_kind, y_ll, _, _) = corners
     step_x, step_y = steps[0][1], steps[1][1]
     if not (math.isfinite(x_ll + step_x * cols) and math.isfinite(y_ll + step_y * rows)):
-        raise fail(path, f"its header puts the far corner at ({x_ll + step_x * cols:g}, {y_ll + step_y * rows:g}): "
-                         "cell size or corner out of range")
+        raise fail(
+            path,
+            f"its header puts the far corner at ({x_ll + step_x * cols:g}, {y_ll + step_y * rows:g}): "
+            "cell size or corner out of range",
+        )
     x_centre = 0.5 if x_kind == "xllcorner" else 0.0
     y_centre = 0.5 if y_kind == "yllcorner" else 0.0
     xs = x_ll + step_x * (np.arange(cols) + x_centre)
-    ys = y_ll + step_y * (np.arange(rows - 1, -1, -1) + y_centre)   # the first data row is the northernmost
+    ys = y_ll + step_y * (np.arange(rows - 1, -1, -1) + y_centre)  # the first data row is the northernmost
     return rows, cols, xs, ys
 
 
@@ -114,7 +134,7 @@ def _values(path: pathlib.Path, handle, first_line: str, first: int, rows: int, 
     total = rows * cols
     values = np.empty(total)
     filled = 0
-    number = first                                   # lines before the current block
+    number = first  # lines before the current block
     lines = itertools.chain([first_line] if first_line else [], handle)
     while block := list(itertools.islice(lines, _BLOCK_LINES)):
         tokens = " ".join(block).split()
@@ -129,26 +149,31 @@ def _values(path: pathlib.Path, handle, first_line: str, first: int, rows: int, 
         if filled + numbers.size > total:
             extra = total - filled
             line = next(i for i, n in enumerate(itertools.accumulate(len(b.split()) for b in block)) if n > extra)
-            raise fail(path, f"the header promises nrows × ncols = {rows} × {cols} = {total:,} values, line "
-                             f"{number + line + 1} holds more")
-        values[filled:filled + numbers.size] = numbers
+            raise fail(
+                path,
+                f"the header promises nrows × ncols = {rows} × {cols} = {total:,} values, line "
+                f"{number + line + 1} holds more",
+            )
+        values[filled : filled + numbers.size] = numbers
         filled += numbers.size
         number += len(block)
     if filled != total:
-        raise fail(path, f"the header promises nrows × ncols = {rows} × {cols} = {total:,} values, the file "
-                         f"holds {filled:,}")
+        raise fail(
+            path, f"the header promises nrows × ncols = {rows} × {cols} = {total:,} values, the file holds {filled:,}"
+        )
     return values.reshape(rows, cols)
 
 
 def read_asc(path: pathlib.Path, options: Options) -> Grid:
     """The grid of an ESRI ASCII grid file; NODATA cells are NaN voids."""
-    refuse_options(path, options, ("dx", "dy", "z_scale", "size"),
-                   "an ESRI ASCII grid carries its own x, y and heights")
+    refuse_options(
+        path, options, ("dx", "dy", "z_scale", "size"), "an ESRI ASCII grid carries its own x, y and heights"
+    )
     try:
         with open(path, encoding="utf-8-sig") as handle:
             header, first, line = _read_header(path, handle)
             rows, cols, xs, ys = _geometry(path, header)
-            values = _values(path, handle, line, first, rows, cols)   # only once the size is known
+            values = _values(path, handle, line, first, rows, cols)  # only once the size is known
     except UnicodeDecodeError:
         raise fail(path, "not a text file (an ESRI ASCII grid is text)") from None
     nodata = None

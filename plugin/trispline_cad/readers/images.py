@@ -33,16 +33,18 @@ def grey(path: pathlib.Path, pixels: np.ndarray) -> np.ndarray:
     samples = pixels.shape[2]
     if samples in (2, 4):
         note(path, "its alpha (transparency) channel is ignored")
-        pixels = pixels[..., :samples - 1]
+        pixels = pixels[..., : samples - 1]
     if pixels.shape[2] == 1:
         return pixels[..., 0]
     if pixels.shape[2] != 3:
-        raise fail(path, f"an image with {samples} samples per pixel; heightmaps are grey, grey + alpha, "
-                         "RGB or RGBA")
-    if (pixels == pixels[..., :1]).all():       # grey stored as RGB: exact
+        raise fail(path, f"an image with {samples} samples per pixel; heightmaps are grey, grey + alpha, RGB or RGBA")
+    if (pixels == pixels[..., :1]).all():  # grey stored as RGB: exact
         return pixels[..., 0]
-    note(path, "a colour image: its heights are the luminance "
-               f"{LUMA[0]} R + {LUMA[1]} G + {LUMA[2]} B (save it as grey to choose otherwise)")
+    note(
+        path,
+        "a colour image: its heights are the luminance "
+        f"{LUMA[0]} R + {LUMA[1]} G + {LUMA[2]} B (save it as grey to choose otherwise)",
+    )
     return pixels.astype(float) @ np.array(LUMA)
 
 
@@ -80,13 +82,13 @@ def heightmap(path: pathlib.Path, pixels: np.ndarray, full_white: float, options
 def read_png(path: pathlib.Path, options: Options) -> Grid:
     """The grid of a PNG heightmap: 8- or 16-bit grey, colour read as luminance."""
     from PIL import Image, UnidentifiedImageError
+
     with open(path, "rb") as handle:
         head = handle.read(26)
     if not head.startswith(_PNG_SIGNATURE):
         raise fail(path, "not a PNG file (no PNG signature)")
     if len(head) < 26:
-        raise fail(path, f"truncated inside its header ({len(head)} bytes; a PNG's signature and image "
-                         "header take 33)")
+        raise fail(path, f"truncated inside its header ({len(head)} bytes; a PNG's signature and image header take 33)")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
@@ -106,8 +108,11 @@ def read_png(path: pathlib.Path, options: Options) -> Grid:
             raise fail(path, f"truncated: its pixel data ends early ({why}); copy the file again") from None
         raise fail(path, f"not a readable PNG image ({why})") from None
     _base.check_nodes(path, cols, rows)
-    full_white = 65535.0 if mode.startswith("I") else white(pixels.dtype)   # Pillow: "I"/"I;16" for 16-bit grey
+    full_white = 65535.0 if mode.startswith("I") else white(pixels.dtype)  # Pillow: "I"/"I;16" for 16-bit grey
     if head[24] == 16 and head[25] in (2, 6) and pixels.dtype == np.uint8:
-        note(path, "a 16-bit colour PNG, which Pillow reads as 8 bits per channel; save it as 16-bit grey "
-                   "for the full height resolution")
+        note(
+            path,
+            "a 16-bit colour PNG, which Pillow reads as 8 bits per channel; save it as 16-bit grey "
+            "for the full height resolution",
+        )
     return heightmap(path, pixels, full_white, options)

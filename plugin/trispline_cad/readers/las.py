@@ -27,10 +27,25 @@ __all__ = ["open_las", "ASPRS_CLASSES", "GROUND"]
 
 #: The ASPRS standard point classes (LAS 1.4, table 17), for messages.
 ASPRS_CLASSES = {
-    0: "never classified", 1: "unclassified", 2: "ground", 3: "low vegetation", 4: "medium vegetation",
-    5: "high vegetation", 6: "building", 7: "low point (noise)", 8: "model key-point", 9: "water", 10: "rail",
-    11: "road surface", 12: "overlap", 13: "wire guard", 14: "wire conductor", 15: "transmission tower",
-    16: "wire connector", 17: "bridge deck", 18: "high noise",
+    0: "never classified",
+    1: "unclassified",
+    2: "ground",
+    3: "low vegetation",
+    4: "medium vegetation",
+    5: "high vegetation",
+    6: "building",
+    7: "low point (noise)",
+    8: "model key-point",
+    9: "water",
+    10: "rail",
+    11: "road surface",
+    12: "overlap",
+    13: "wire guard",
+    14: "wire conductor",
+    15: "transmission tower",
+    16: "wire connector",
+    17: "bridge deck",
+    18: "high noise",
 }
 #: The ground class, kept by ``classes="auto"``.
 GROUND = 2
@@ -39,21 +54,29 @@ GROUND = 2
 def _laspy():
     try:
         import laspy
-    except ImportError:                          # a dependency; a broken install still says what to do
+    except ImportError:  # a dependency; a broken install still says what to do
         raise ImportError("reading LAS/LAZ files needs laspy and lazrs: pip install laspy lazrs") from None
     return laspy
 
 
 def _errors(laspy) -> tuple[type[BaseException], ...]:
     """What laspy and lazrs raise on a bad file (lazrs' LazrsError is a RuntimeError)."""
-    return (laspy.errors.LaspyException, ValueError, OSError, EOFError, RuntimeError, KeyError, IndexError,
-            OverflowError, TypeError)
+    return (
+        laspy.errors.LaspyException,
+        ValueError,
+        OSError,
+        EOFError,
+        RuntimeError,
+        KeyError,
+        IndexError,
+        OverflowError,
+        TypeError,
+    )
 
 
 def class_list(counts: np.ndarray) -> str:
     """``'1 (unclassified): 5,000, 6 (building): 3,000'`` for the nonzero counts by class."""
-    return ", ".join(f"{c} ({ASPRS_CLASSES.get(c, 'user class')}): {int(counts[c]):,}"
-                     for c in np.flatnonzero(counts))
+    return ", ".join(f"{c} ({ASPRS_CLASSES.get(c, 'user class')}): {int(counts[c]):,}" for c in np.flatnonzero(counts))
 
 
 def _no_decompressor(path: pathlib.Path, why: str) -> ValueError:
@@ -73,14 +96,21 @@ def _check_header(path: pathlib.Path, header) -> None:
         raise fail(path, "holds no points (its header's point count is 0)")
     for axis, scale, offset in zip("xyz", header.scales, header.offsets):
         if not (math.isfinite(scale) and scale != 0):
-            raise fail(path, f"header field {axis} scale = {scale:g} must be a nonzero finite number: a corrupt "
-                             "header, copy the file again")
+            raise fail(
+                path,
+                f"header field {axis} scale = {scale:g} must be a nonzero finite number: a corrupt "
+                "header, copy the file again",
+            )
         if not math.isfinite(offset):
-            raise fail(path, f"header field {axis} offset = {offset:g} must be finite: a corrupt header, copy the "
-                             "file again")
-        if not math.isfinite(abs(scale) * 2.0 ** 31 + abs(offset)) or abs(scale) * 2.0 ** 31 + abs(offset) > 1e100:
-            raise fail(path, f"header fields {axis} scale = {scale:g} and offset = {offset:g} put coordinates "
-                             "beyond ±1e100: a corrupt header, copy the file again")
+            raise fail(
+                path, f"header field {axis} offset = {offset:g} must be finite: a corrupt header, copy the file again"
+            )
+        if not math.isfinite(abs(scale) * 2.0**31 + abs(offset)) or abs(scale) * 2.0**31 + abs(offset) > 1e100:
+            raise fail(
+                path,
+                f"header fields {axis} scale = {scale:g} and offset = {offset:g} put coordinates "
+                "beyond ±1e100: a corrupt header, copy the file again",
+            )
 
 
 def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Callable]:
@@ -106,9 +136,12 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
         size = path.stat().st_size
         complete = max(0, size - header.offset_to_point_data) // record
         if complete < total:
-            raise fail(path, f"truncated: its header declares {total:,} points of {record} bytes from byte "
-                             f"{header.offset_to_point_data:,}, the file holds {complete:,} complete points; "
-                             "copy the file again")
+            raise fail(
+                path,
+                f"truncated: its header declares {total:,} points of {record} bytes from byte "
+                f"{header.offset_to_point_data:,}, the file holds {complete:,} complete points; "
+                "copy the file again",
+            )
     wanted = None if classes is None else (GROUND,) if classes == "auto" else tuple(classes)
 
     def passes(bar) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
@@ -124,11 +157,15 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
         except errors as exc:
             if "LazBackend" in one_line(exc):
                 raise _no_decompressor(path, one_line(exc)) from None
-            raise fail(path, f"corrupt or truncated point data after point {read:,} of {total:,} "
-                             f"({one_line(exc)}); copy the file again") from None
+            raise fail(
+                path,
+                f"corrupt or truncated point data after point {read:,} of {total:,} "
+                f"({one_line(exc)}); copy the file again",
+            ) from None
         if read < total:
-            raise fail(path, f"truncated: its header declares {total:,} points, the file holds {read:,}; "
-                             "copy the file again")
+            raise fail(
+                path, f"truncated: its header declares {total:,} points, the file holds {read:,}; copy the file again"
+            )
 
     def chunks(bar) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
         counts = np.zeros(256, dtype=np.int64)
@@ -148,20 +185,31 @@ def open_las(path: pathlib.Path, *, classes, chunk_points: int) -> tuple[int, Ca
             for _, x, y, z in passes(bar):
                 yield x, y, z
             if has_classes:
-                note(path, f"no ground (class 2) points, so all {total:,} points are kept: classes "
-                           f"{class_list(counts)}; choose with classes=(…)", ReaderNote)
+                note(
+                    path,
+                    f"no ground (class 2) points, so all {total:,} points are kept: classes "
+                    f"{class_list(counts)}; choose with classes=(…)",
+                    ReaderNote,
+                )
             return
         if kept == 0:
             present = tuple(int(c) for c in np.flatnonzero(counts))
-            raise fail(path, f"no points of {_classes_text(wanted)}: its {total:,} points are of classes "
-                             f"{class_list(counts)}; "
-                             f"choose among them with classes={present if len(present) > 1 else present[0]!r}, "
-                             "or classes=None for every point")
+            raise fail(
+                path,
+                f"no points of {_classes_text(wanted)}: its {total:,} points are of classes "
+                f"{class_list(counts)}; "
+                f"choose among them with classes={present if len(present) > 1 else present[0]!r}, "
+                "or classes=None for every point",
+            )
         if kept < total:
             kind = "ground points (class 2)" if classes == "auto" else f"points of {_classes_text(wanted)}"
             left = counts.copy()
             left[list(wanted)] = 0
-            note(path, f"kept {kept:,} {kind} of {total:,}; left out classes {class_list(left)}; "
-                       "classes=None keeps every point", ReaderNote)
+            note(
+                path,
+                f"kept {kept:,} {kind} of {total:,}; left out classes {class_list(left)}; "
+                "classes=None keeps every point",
+                ReaderNote,
+            )
 
     return total, chunks

@@ -53,8 +53,17 @@ from .arrays import load_npz_arrays, npz_header, npz_headers, npz_kind
 from .columns import csv_holds_scattered, open_columns
 from .las import open_las
 
-__all__ = ["ScatteredPoints", "iter_scattered", "load_scattered", "holds_scattered", "SCATTERED_READERS",
-           "SCATTERED_FORMATS", "ScatteredReader", "MIN_POINTS", "CHUNK_POINTS"]
+__all__ = [
+    "ScatteredPoints",
+    "iter_scattered",
+    "load_scattered",
+    "holds_scattered",
+    "SCATTERED_READERS",
+    "SCATTERED_FORMATS",
+    "ScatteredReader",
+    "MIN_POINTS",
+    "CHUNK_POINTS",
+]
 
 #: Points (text: lines) read at a time.
 CHUNK_POINTS = 1_000_000
@@ -97,21 +106,34 @@ class ScatteredReader(NamedTuple):
 
 # --------------------------------------------------------------------------- arrays
 
+
 def _check_points_header(path: pathlib.Path, name: str, header: _base.ArrayHeader) -> int:
     """The number of points of an ``(N, 3)`` array, refusing other shapes and dtypes."""
     shape, dtype = header.shape, header.dtype
     if dtype.hasobject:
-        raise fail(path, f"array {name!r} holds Python objects (dtype {dtype}); only numeric arrays are read "
-                         "(pickles are never loaded)")
+        raise fail(
+            path,
+            f"array {name!r} holds Python objects (dtype {dtype}); only numeric arrays are read "
+            "(pickles are never loaded)",
+        )
     if dtype.kind not in "iuf":
-        raise fail(path, f"array {name!r} must be real numbers, got dtype {dtype}"
-                         + ("; save np.column_stack([a['x'], a['y'], a['z']])" if dtype.names else ""))
+        raise fail(
+            path,
+            f"array {name!r} must be real numbers, got dtype {dtype}"
+            + ("; save np.column_stack([a['x'], a['y'], a['z']])" if dtype.names else ""),
+        )
     if len(shape) == 2 and shape[0] == 3 and shape[1] != 3:
-        raise fail(path, f"array {name!r} has shape {shape}: scattered points are (N, 3), one row (x, y, z) per "
-                         "point; save its transpose (a.T)")
+        raise fail(
+            path,
+            f"array {name!r} has shape {shape}: scattered points are (N, 3), one row (x, y, z) per "
+            "point; save its transpose (a.T)",
+        )
     if len(shape) != 2 or shape[1] != 3:
-        raise fail(path, f"array {name!r} has shape {shape}; scattered points are an (N, 3) array, one row "
-                         "(x, y, z) per point (a height grid is read by load_grid)")
+        raise fail(
+            path,
+            f"array {name!r} has shape {shape}; scattered points are an (N, 3) array, one row "
+            "(x, y, z) per point (a height grid is read by load_grid)",
+        )
     return shape[0]
 
 
@@ -119,8 +141,11 @@ def _finite_rows(path: pathlib.Path, block: np.ndarray, start: int, name: str) -
     finite = np.isfinite(block)
     if not finite.all():
         row, column = np.argwhere(~finite)[0]
-        raise fail(path, f"{name}[{start + row}] = ({', '.join(f'{v:g}' for v in block[row])}): its "
-                         f"{'xyz'[column]} is not finite; remove or fix that point")
+        raise fail(
+            path,
+            f"{name}[{start + row}] = ({', '.join(f'{v:g}' for v in block[row])}): its "
+            f"{'xyz'[column]} is not finite; remove or fix that point",
+        )
 
 
 def _open_npy(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
@@ -130,14 +155,17 @@ def _open_npy(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
     count = _check_points_header(path, "points", header)
     need = start + count * 3 * header.dtype.itemsize
     if path.stat().st_size < need:
-        raise fail(path, f"truncated: its header declares {count:,} points ({need:,} bytes with the header), "
-                         f"the file has {path.stat().st_size:,} bytes; copy it again")
+        raise fail(
+            path,
+            f"truncated: its header declares {count:,} points ({need:,} bytes with the header), "
+            f"the file has {path.stat().st_size:,} bytes; copy it again",
+        )
 
     def chunks(bar):
         data = np.load(path, mmap_mode="r", allow_pickle=False)
         step = options.chunk_points
         for first in range(0, count, step):
-            block = np.asarray(data[first:first + step], dtype=float)
+            block = np.asarray(data[first : first + step], dtype=float)
             _finite_rows(path, block, first, "points")
             bar.update(len(block))
             yield block[:, 0].copy(), block[:, 1].copy(), block[:, 2].copy()
@@ -154,8 +182,11 @@ def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
     if kind == "points":
         raise fail(path, "holds a grid of 3-D points ('points' of shape (m+1, n+1, 3)): read it with load_points")
     if kind is None:
-        raise fail(path, "an .npz of scattered points holds one (N, 3) array, or exactly the 1-D arrays x, y, z "
-                         f"of equal length; it holds {', '.join(map(repr, sorted(headers))) or 'no arrays'}")
+        raise fail(
+            path,
+            "an .npz of scattered points holds one (N, 3) array, or exactly the 1-D arrays x, y, z "
+            f"of equal length; it holds {', '.join(map(repr, sorted(headers))) or 'no arrays'}",
+        )
     if set(headers) == {"x", "y", "z"}:
         lengths = {}
         for key in "xyz":
@@ -164,17 +195,28 @@ def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
                 raise fail(path, f"array {key!r} must be real numbers, got dtype {header.dtype}")
             lengths[key] = header.shape[0]
         if len(set(lengths.values())) != 1:
-            raise fail(path, "the arrays x, y, z must have equal lengths, got "
-                             + ", ".join(f"{k}: {n:,}" for k, n in lengths.items()))
+            raise fail(
+                path,
+                "the arrays x, y, z must have equal lengths, got "
+                + ", ".join(f"{k}: {n:,}" for k, n in lengths.items()),
+            )
         count = lengths["x"]
-        check_read_bytes(path, f"its arrays declare {count:,} points", 48.0 * count,
-                         "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks")
+        check_read_bytes(
+            path,
+            f"its arrays declare {count:,} points",
+            48.0 * count,
+            "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks",
+        )
         names = ("x", "y", "z")
     else:
         (name,) = headers
         count = _check_points_header(path, name, npz_header(headers, name))
-        check_read_bytes(path, f"array {name!r} declares {count:,} points", 48.0 * count,
-                         "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks")
+        check_read_bytes(
+            path,
+            f"array {name!r} declares {count:,} points",
+            48.0 * count,
+            "an .npz is loaded whole: save the points as an (N, 3) .npy, which is read in chunks",
+        )
         names = (name,)
 
     def chunks(bar):
@@ -188,7 +230,7 @@ def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
             label = None
         step = options.chunk_points
         for first in range(0, count, step):
-            x, y, z = (np.asarray(c[first:first + step], dtype=float).copy() for c in columns)
+            x, y, z = (np.asarray(c[first : first + step], dtype=float).copy() for c in columns)
             for key, values in zip("xyz", (x, y, z)):
                 bad = np.flatnonzero(~np.isfinite(values))
                 if bad.size:
@@ -201,8 +243,9 @@ def _open_npz(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
 
 
 def _open_text(path: pathlib.Path, options: _Options) -> tuple[int, str, Chunks]:
-    size, chunks = open_columns(path, columns=options.columns, delimiter=options.delimiter,
-                                chunk_points=options.chunk_points)
+    size, chunks = open_columns(
+        path, columns=options.columns, delimiter=options.delimiter, chunk_points=options.chunk_points
+    )
     return size, "B", chunks
 
 
@@ -217,12 +260,12 @@ _TEXT = "text columns x y z: header or not, delimiter sniffed, columns= by name 
 SCATTERED_READERS: dict[str, ScatteredReader] = {
     ".xyz": ScatteredReader(_open_text, _TEXT, ("columns", "delimiter")),
     ".txt": ScatteredReader(_open_text, _TEXT, ("columns", "delimiter")),
-    ".csv": ScatteredReader(_open_text, _TEXT + " (a .csv with a header or three columns)",
-                            ("columns", "delimiter")),
+    ".csv": ScatteredReader(_open_text, _TEXT + " (a .csv with a header or three columns)", ("columns", "delimiter")),
     ".npy": ScatteredReader(_open_npy, "an (N, 3) array, a row x, y, z per point", ()),
     ".npz": ScatteredReader(_open_npz, "one (N, 3) array, or 1-D arrays x, y, z of equal length", ()),
-    ".las": ScatteredReader(_open_las, "a LAS point cloud: ground (class 2) when it has any, classes= chooses",
-                            ("classes",)),
+    ".las": ScatteredReader(
+        _open_las, "a LAS point cloud: ground (class 2) when it has any, classes= chooses", ("classes",)
+    ),
     ".laz": ScatteredReader(_open_las, "a compressed LAS point cloud (lazrs), as .las", ("classes",)),
 }
 #: Extensions :func:`iter_scattered` reads.
@@ -231,19 +274,24 @@ SCATTERED_FORMATS = tuple(SCATTERED_READERS)
 
 # --------------------------------------------------------------------------- options
 
+
 def _check_columns(columns) -> tuple[str | int, str | int, str | int] | None:
     if columns is None:
         return None
     if isinstance(columns, (str, bytes)) or not isinstance(columns, Sequence) or len(columns) != 3:
-        raise ValueError(f"`columns` must be three column names or 0-based indices (x, y, z), e.g. "
-                         f"columns=('x', 'y', 'z') or columns=(0, 1, 2), got {columns!r}")
+        raise ValueError(
+            f"`columns` must be three column names or 0-based indices (x, y, z), e.g. "
+            f"columns=('x', 'y', 'z') or columns=(0, 1, 2), got {columns!r}"
+        )
     chosen = []
     for role, column in zip("xyz", columns):
         if isinstance(column, str):
             chosen.append(column.strip())
         elif isinstance(column, (bool, np.bool_)) or not isinstance(column, (int, np.integer)):
-            raise TypeError(f"`columns` for {role} must be a name (str) or a 0-based index (int), got "
-                            f"{type(column).__name__} {column!r}")
+            raise TypeError(
+                f"`columns` for {role} must be a name (str) or a 0-based index (int), got "
+                f"{type(column).__name__} {column!r}"
+            )
         elif column < 0:
             raise ValueError(f"`columns` for {role} must be a 0-based index >= 0, got {column}")
         else:
@@ -258,9 +306,11 @@ def _check_delimiter(delimiter) -> str | None:
         return None
     if not isinstance(delimiter, str):
         raise TypeError(f"`delimiter` must be one character (or None: sniffed), got {type(delimiter).__name__}")
-    if len(delimiter) != 1 or delimiter in "\n\r\"#.0123456789+-eE":
-        raise ValueError(f"`delimiter` must be one character such as ',', ';', '\\t' or '|' (or None: sniffed; "
-                         f"whitespace is sniffed as any run of spaces and tabs), got {delimiter!r}")
+    if len(delimiter) != 1 or delimiter in '\n\r"#.0123456789+-eE':
+        raise ValueError(
+            f"`delimiter` must be one character such as ',', ';', '\\t' or '|' (or None: sniffed; "
+            f"whitespace is sniffed as any run of spaces and tabs), got {delimiter!r}"
+        )
     return None if delimiter == " " else delimiter
 
 
@@ -273,13 +323,16 @@ def _check_classes(classes) -> Literal["auto"] | tuple[int, ...] | None:
     values = list(values)
     for value in values:
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-            raise TypeError(f"`classes` must hold class numbers (ints 0 to 255, e.g. 2 for ground), got "
-                            f"{type(value).__name__} {value!r}")
+            raise TypeError(
+                f"`classes` must hold class numbers (ints 0 to 255, e.g. 2 for ground), got "
+                f"{type(value).__name__} {value!r}"
+            )
         if not 0 <= value <= 255:
             raise ValueError(f"`classes` must hold class numbers from 0 to 255 (e.g. 2 for ground), got {value}")
     if not values:
-        raise ValueError("`classes` is empty; give class numbers (e.g. classes=(2,) for ground), or None for every "
-                         "point")
+        raise ValueError(
+            "`classes` is empty; give class numbers (e.g. classes=(2,) for ground), or None for every point"
+        )
     return tuple(sorted({int(v) for v in values}))
 
 
@@ -289,6 +342,7 @@ def _check_bbox(bbox) -> tuple[float, float, float, float] | None:
     if isinstance(bbox, (str, bytes)) or not isinstance(bbox, Sequence) or len(bbox) != 4:
         raise ValueError(f"`bbox` must be (xmin, ymin, xmax, ymax), got {bbox!r}")
     from ..checks import check_real
+
     xmin, ymin, xmax, ymax = (check_real(v, f"bbox[{i}]") for i, v in enumerate(bbox))
     if not (xmin < xmax and ymin < ymax):
         raise ValueError(f"`bbox` must be (xmin, ymin, xmax, ymax) with xmin < xmax and ymin < ymax, got {bbox!r}")
@@ -306,12 +360,14 @@ def _check_chunk(chunk_points) -> int:
 
 def _check_progress(progress) -> bool | None:
     if progress is not None and not isinstance(progress, (bool, np.bool_)):
-        raise TypeError(f"`progress` must be True, False or None (a bar on a terminal for reads over a "
-                        f"second), got {progress!r}")
+        raise TypeError(
+            f"`progress` must be True, False or None (a bar on a terminal for reads over a second), got {progress!r}"
+        )
     return None if progress is None else bool(progress)
 
 
 # --------------------------------------------------------------------------- reading
+
 
 def holds_scattered(path: str | os.PathLike) -> bool:
     """True when ``path`` holds scattered points rather than a height grid (see the module docstring:
@@ -340,11 +396,20 @@ def _describe(box: tuple[float, float, float, float]) -> str:
     return f"bbox (xmin, ymin, xmax, ymax) = ({', '.join(map(number_text, box))})"
 
 
-def _iterate(path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, progress: bool | None
-             ) -> Iterator[ScatteredPoints]:
+def _iterate(
+    path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, progress: bool | None
+) -> Iterator[ScatteredPoints]:
     from tqdm import tqdm
-    bar = tqdm(total=total, unit=unit, unit_scale=True, desc=path.name, leave=False,
-               disable=None if progress is None else not progress, delay=1.0 if progress is None else 0.0)
+
+    bar = tqdm(
+        total=total,
+        unit=unit,
+        unit_scale=True,
+        desc=path.name,
+        leave=False,
+        disable=None if progress is None else not progress,
+        delay=1.0 if progress is None else 0.0,
+    )
     blocks = chunks(bar)
     seen = kept = 0
     span = [math.inf, -math.inf, math.inf, -math.inf]
@@ -352,8 +417,12 @@ def _iterate(path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, pro
         for x, y, z in blocks:
             seen += len(x)
             if box is not None and len(x):
-                span = [min(span[0], float(x.min())), max(span[1], float(x.max())),
-                        min(span[2], float(y.min())), max(span[3], float(y.max()))]
+                span = [
+                    min(span[0], float(x.min())),
+                    max(span[1], float(x.max())),
+                    min(span[2], float(y.min())),
+                    max(span[3], float(y.max())),
+                ]
                 inside = (x >= box[0]) & (x <= box[2]) & (y >= box[1]) & (y <= box[3])
                 if not inside.all():
                     x, y, z = x[inside], y[inside], z[inside]
@@ -366,21 +435,34 @@ def _iterate(path: pathlib.Path, total: int, unit: str, chunks: Chunks, box, pro
         blocks.close()
         bar.close()
     if box is not None and seen and kept < MIN_POINTS:
-        extent = (f"x {number_text(span[0])} to {number_text(span[1])}, "
-                  f"y {number_text(span[2])} to {number_text(span[3])}")
-        raise fail(path, f"{'none' if not kept else f'only {kept}'} of the {seen:,} points read "
-                         f"lie{'s' if kept == 1 else ''} inside {_describe(box)}; they span {extent}")
+        extent = (
+            f"x {number_text(span[0])} to {number_text(span[1])}, y {number_text(span[2])} to {number_text(span[3])}"
+        )
+        raise fail(
+            path,
+            f"{'none' if not kept else f'only {kept}'} of the {seen:,} points read "
+            f"lie{'s' if kept == 1 else ''} inside {_describe(box)}; they span {extent}",
+        )
     if kept < MIN_POINTS:
-        raise fail(path, f"holds {'no' if not kept else f'only {kept}'} point{'s' if kept != 1 else ''}; at least "
-                         f"{MIN_POINTS} are needed (six determine a quadratic, what heavy smoothing tends to)")
+        raise fail(
+            path,
+            f"holds {'no' if not kept else f'only {kept}'} point{'s' if kept != 1 else ''}; at least "
+            f"{MIN_POINTS} are needed (six determine a quadratic, what heavy smoothing tends to)",
+        )
     if box is not None and kept < seen:
         note(path, f"kept the {kept:,} of its {seen:,} points inside {_describe(box)}", ReaderNote)
 
 
-def iter_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | None = None,
-                   delimiter: str | None = None, classes: Classes = "auto",
-                   bbox: Sequence[float] | None = None, chunk_points: int = CHUNK_POINTS,
-                   progress: bool | None = None) -> Iterator[ScatteredPoints]:
+def iter_scattered(
+    path: str | os.PathLike,
+    *,
+    columns: Sequence[str | int] | None = None,
+    delimiter: str | None = None,
+    classes: Classes = "auto",
+    bbox: Sequence[float] | None = None,
+    chunk_points: int = CHUNK_POINTS,
+    progress: bool | None = None,
+) -> Iterator[ScatteredPoints]:
     """Scattered points of a file, chunk by chunk: an iterator of :class:`ScatteredPoints`.
 
     The arguments and the file's header are checked at once (ValueError now); the points are read
@@ -425,24 +507,32 @@ def iter_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | No
     ReaderNote
         What a class filter or ``bbox`` left out.
     """
-    opts = _Options(_check_columns(columns), _check_delimiter(delimiter), _check_classes(classes),
-                    _check_chunk(chunk_points))
+    opts = _Options(
+        _check_columns(columns), _check_delimiter(delimiter), _check_classes(classes), _check_chunk(chunk_points)
+    )
     box = _check_bbox(bbox)
     show = _check_progress(progress)
     path = check_file(path)
     suffix = path.suffix.lower()
     if suffix not in SCATTERED_READERS:
-        raise fail(path, f"unknown extension {path.suffix!r} for scattered points; choose one of "
-                         + ", ".join(SCATTERED_FORMATS))
+        raise fail(
+            path,
+            f"unknown extension {path.suffix!r} for scattered points; choose one of " + ", ".join(SCATTERED_FORMATS),
+        )
     reader = SCATTERED_READERS[suffix]
-    given = {"columns": opts.columns is not None, "delimiter": delimiter is not None,
-             "classes": opts.classes != "auto"}
+    given = {"columns": opts.columns is not None, "delimiter": delimiter is not None, "classes": opts.classes != "auto"}
     refused = [name for name, set_ in given.items() if set_ and name not in reader.takes]
     if refused:
-        takes = {"columns": "text files (.xyz, .txt, .csv)", "delimiter": "text files (.xyz, .txt, .csv)",
-                 "classes": "LAS/LAZ files"}
-        raise fail(path, "; ".join(f"{name} applies to {takes[name]}" for name in refused)
-                         + f", not to {suffix}: do not give {'/'.join(refused)}")
+        takes = {
+            "columns": "text files (.xyz, .txt, .csv)",
+            "delimiter": "text files (.xyz, .txt, .csv)",
+            "classes": "LAS/LAZ files",
+        }
+        raise fail(
+            path,
+            "; ".join(f"{name} applies to {takes[name]}" for name in refused)
+            + f", not to {suffix}: do not give {'/'.join(refused)}",
+        )
     try:
         total, unit, chunks = reader.open(path, opts)
     except OSError as exc:
@@ -450,10 +540,16 @@ def iter_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | No
     return _iterate(path, total, unit, chunks, box, show)
 
 
-def load_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | None = None,
-                   delimiter: str | None = None, classes: Classes = "auto",
-                   bbox: Sequence[float] | None = None, chunk_points: int = CHUNK_POINTS,
-                   progress: bool | None = None) -> ScatteredPoints:
+def load_scattered(
+    path: str | os.PathLike,
+    *,
+    columns: Sequence[str | int] | None = None,
+    delimiter: str | None = None,
+    classes: Classes = "auto",
+    bbox: Sequence[float] | None = None,
+    chunk_points: int = CHUNK_POINTS,
+    progress: bool | None = None,
+) -> ScatteredPoints:
     """All the scattered points of a file: ``x, y, z = load_scattered(path)``.
 
     The arguments are those of :func:`iter_scattered`, which reads the chunks; they are joined at
@@ -479,20 +575,34 @@ def load_scattered(path: str | os.PathLike, *, columns: Sequence[str | int] | No
     parts: tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]] = ([], [], [])
     count = 0
     file = pathlib.Path(os.fspath(path))
-    for chunk in iter_scattered(path, columns=columns, delimiter=delimiter, classes=classes, bbox=bbox,
-                                chunk_points=chunk_points, progress=progress):
+    for chunk in iter_scattered(
+        path,
+        columns=columns,
+        delimiter=delimiter,
+        classes=classes,
+        bbox=bbox,
+        chunk_points=chunk_points,
+        progress=progress,
+    ):
         count += len(chunk.x)
-        check_read_bytes(file, f"the {count:,} points kept so far take", 32.0 * count,
-                         "read it in chunks with iter_scattered, or keep fewer points with bbox= or classes=")
+        check_read_bytes(
+            file,
+            f"the {count:,} points kept so far take",
+            32.0 * count,
+            "read it in chunks with iter_scattered, or keep fewer points with bbox= or classes=",
+        )
         for part, values in zip(parts, chunk):
             part.append(values)
     joined = []
     for part in parts:
         joined.append(np.concatenate(part))
-        part.clear()                              # free each coordinate's chunks once joined
+        part.clear()  # free each coordinate's chunks once joined
     x, y, z = joined
     for name, values in (("x", x), ("y", y)):
         if values.min() == values.max():
-            raise fail(file, f"all its {count:,} points have {name} = {number_text(values[0])}; scattered points must "
-                             "span an area (x and y each take several values)")
+            raise fail(
+                file,
+                f"all its {count:,} points have {name} = {number_text(values[0])}; scattered points must "
+                "span an area (x and y each take several values)",
+            )
     return ScatteredPoints(x, y, z)

@@ -62,8 +62,7 @@ def _check_z_scale(z_scale) -> float | None:
         return None
     value = check_real(z_scale, "z_scale")
     if value == 0:
-        raise ValueError("`z_scale` must be nonzero (the height of full white; negative puts white lowest), "
-                         "got 0")
+        raise ValueError("`z_scale` must be nonzero (the height of full white; negative puts white lowest), got 0")
     return value
 
 
@@ -71,6 +70,7 @@ def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray,
     """The core's own checks of a grid (one rule set for the API and the CLI), naming the file."""
     try:
         from trispline_core import check_axis, check_values  # (numba: only once a grid is read)
+
         x = check_axis(x, "x")
         y = check_axis(y, "y")
         check_values(z, "z", (x.size, y.size), "allow" if voids else None)
@@ -78,9 +78,15 @@ def _check_grid(path: pathlib.Path, x: np.ndarray, y: np.ndarray, z: np.ndarray,
         raise fail(path, str(exc)) from None
 
 
-def load_grid(path: str | os.PathLike, *, dx: float | None = None, dy: float | None = None,
-              flip_y: bool = False, z_scale: float | None = None,
-              size: float | tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def load_grid(
+    path: str | os.PathLike,
+    *,
+    dx: float | None = None,
+    dy: float | None = None,
+    flip_y: bool = False,
+    z_scale: float | None = None,
+    size: float | tuple[float, float] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Read the nodes and data of a grid from a file; the extension picks the format.
 
     Parameters

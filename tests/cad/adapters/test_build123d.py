@@ -23,7 +23,7 @@ def test_builder_mode_on_a_box():
     x, y, z = dome_grid()
     s = TriSpline(x, y, z)
     with BuildPart() as bp:
-        Box(20, 20, 5, align=(Align.CENTER, Align.CENTER, Align.MAX))   # top face at z = 0
+        Box(20, 20, 5, align=(Align.CENTER, Align.CENTER, Align.MAX))  # top face at z = 0
         obj = TriSplineSolid(x, y, z, base=0)
     solid = one_valid_solid(bp.part)
     assert solid.volume == pytest.approx(2000 + cap_volume(s, 0), rel=1e-6)
@@ -52,7 +52,7 @@ def test_algebra_mode():
 
 
 def test_subtract_dome_pocket_from_below():
-    x, y, z = dome_grid(4, 4, half=5.0, seed=3, top=3.0)    # 0 < S <= 3, footprint [-5, 5]²
+    x, y, z = dome_grid(4, 4, half=5.0, seed=3, top=3.0)  # 0 < S <= 3, footprint [-5, 5]²
     s = TriSpline(x, y, z)
     with BuildPart() as bp:
         Box(20, 20, 10, align=(Align.CENTER, Align.CENTER, Align.MIN))  # z in [0, 10]
@@ -64,7 +64,7 @@ def test_subtract_dome_pocket_from_below():
 def test_rotated_dome_pocket_in_algebra_mode():
     x, y, z = dome_grid(4, 3, half=5.0, seed=4, top=3.0)
     s = TriSpline(x, y, z)
-    block = Box(20, 20, 10, align=(Align.CENTER, Align.CENTER, Align.MAX))   # z in [-10, 0]
+    block = Box(20, 20, 10, align=(Align.CENTER, Align.CENTER, Align.MAX))  # z in [-10, 0]
     # upside down: the spline becomes the floor of the pocket, z = -S(x, -y) <= 0
     tool = TriSplineSolid(s, base=-2, rotation=(180, 0, 0))
     bb = tool.bounding_box()
@@ -98,10 +98,10 @@ def test_build123d_trispline_surface_is_a_shell_either_way():
     x, y, z = dome_grid(3, 4, seed=7)
     shell = build123d_trispline_surface(x, y, z)
     assert isinstance(shell, bd.Shell) and len(shell.faces()) == 2 * 3 * 4 and shell.is_valid
-    assert shell.deviation is None                           # exact faces
+    assert shell.deviation is None  # exact faces
     s = TriSpline(x, y, z)
     few = build123d_trispline_surface(s, surface="bspline", tolerance=1e-3)
-    assert isinstance(few, bd.Shell) and len(few.faces()) == 1          # few knot spans: a shell of one face
+    assert isinstance(few, bd.Shell) and len(few.faces()) == 1  # few knot spans: a shell of one face
     assert 0 < few.deviation <= 1e-3
     assert few.area == pytest.approx(shell.area, rel=1e-3)
 
@@ -116,11 +116,11 @@ def test_bad_inputs():
     with pytest.raises(TypeError, match="build123d_trispline_surface has no option `mode`"):
         build123d_trispline_surface(s, mode="exact")
     with pytest.raises(TypeError, match="base"):
-        TriSplineSolid(s)                                  # base is required
+        TriSplineSolid(s)  # base is required
     with pytest.raises(TypeError, match="`base` is required"):
         TriSplineSolid(s, base=None)
     with pytest.raises(ValueError, match="base"):
-        TriSplineSolid(s, base=100.0)                      # above the surface
+        TriSplineSolid(s, base=100.0)  # above the surface
     with pytest.raises(TypeError, match="`y` must not be given"):
         TriSplineSolid(s, y, base=0)
     with pytest.raises(ValueError, match="`tolerance` must be a positive finite number, got 0.0"):
@@ -139,6 +139,7 @@ def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     import numpy as np
     from build123d import Shell, Solid, thicken
     from trispline_cad import build123d_trisurface
+
     a, b = np.meshgrid(np.linspace(0, np.pi / 2, 7), np.linspace(0, np.pi / 2, 6), indexing="ij")
     sheet = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
     shell = build123d_trisurface(sheet)
@@ -148,8 +149,8 @@ def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     a, b = np.meshgrid(np.linspace(0, 2 * np.pi, 13), np.linspace(0, 2 * np.pi, 9), indexing="ij")
     torus = np.stack([(3 + np.cos(b)) * np.cos(a), (3 + np.cos(b)) * np.sin(a), np.sin(b)], axis=-1)
     torus[-1], torus[:, -1] = torus[0], torus[:, 0]
-    solid = build123d_trisurface(torus, periodic=(True, True))          # evenly spaced parameters: through the points
+    solid = build123d_trisurface(torus, periodic=(True, True))  # evenly spaced parameters: through the points
     assert isinstance(solid, Solid) and solid.is_valid
     verts = np.array([tuple(v) for v in solid.vertices()])
     assert np.linalg.norm(torus.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1).max() < 1e-9
-    assert abs(solid.volume - 2 * np.pi ** 2 * 3) < 0.05 * solid.volume
+    assert abs(solid.volume - 2 * np.pi**2 * 3) < 0.05 * solid.volume

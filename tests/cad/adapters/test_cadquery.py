@@ -53,15 +53,16 @@ def test_z_follows_the_workplane_normal():
     bb = cq.Workplane("XZ").trispline(s, base=-1).val().BoundingBox()
     assert (bb.xmin, bb.zmin, bb.zmax) == pytest.approx((-2, -2, 2), abs=1e-6)
     assert bb.ymax == pytest.approx(1.0, abs=1e-6)
-    assert bb.ymin == pytest.approx(-float(s(np.linspace(-2, 2, 201)[:, None], np.linspace(-2, 2, 201)).max()),
-                                    abs=1e-3)
+    assert bb.ymin == pytest.approx(
+        -float(s(np.linspace(-2, 2, 201)[:, None], np.linspace(-2, 2, 201)).max()), abs=1e-3
+    )
 
 
 def test_lone_solid_is_returned_as_built():
     x, y, z = dome_grid(3, 4, seed=9)
     solid = cq.Workplane().trispline(x, y, z, base=0).val()
     assert isinstance(solid, cq.Solid)
-    assert len(solid.Faces()) == 2 * 3 * 4 + 5          # surface, four walls, base
+    assert len(solid.Faces()) == 2 * 3 * 4 + 5  # surface, four walls, base
 
 
 def test_rarray_places_one_copy_per_point_and_fuses():
@@ -75,8 +76,7 @@ def test_rarray_places_one_copy_per_point_and_fuses():
 
     separate = top.trispline(s, base=0, combine=False).vals()
     assert len(separate) == 4
-    centers = sorted((round(v.BoundingBox().center.x, 6), round(v.BoundingBox().center.y, 6))
-                     for v in separate)
+    centers = sorted((round(v.BoundingBox().center.x, 6), round(v.BoundingBox().center.y, 6)) for v in separate)
     assert centers == [(-10, -10), (-10, 10), (10, -10), (10, 10)]
     # built once: every copy shares the same OCC geometry, only the location differs
     assert all(v.wrapped.IsPartner(separate[0].wrapped) for v in separate)
@@ -84,8 +84,8 @@ def test_rarray_places_one_copy_per_point_and_fuses():
 
 def test_combine_cut_makes_a_pocket():
     x, y, z = dome_grid(3, 4, half=5.0, seed=2)
-    s = TriSpline(x, y, z)           # 0 < S <= 4, footprint [-5, 5]²
-    block = cq.Workplane().box(20, 20, 10, centered=(True, True, False))   # z in [0, 10]
+    s = TriSpline(x, y, z)  # 0 < S <= 4, footprint [-5, 5]²
+    block = cq.Workplane().box(20, 20, 10, centered=(True, True, False))  # z in [0, 10]
     # a workplane on the bottom face, facing up: the stack is empty, the block is the context solid
     pocket = block.faces("<Z").workplane(invert=True).trispline(s, base=-1, combine="cut")
     assert pocket.val().isValid()
@@ -100,7 +100,7 @@ def test_hole_through_trispline_solid_is_valid():
     drilled = part.faces("<Z").workplane(centerOption="CenterOfBoundBox").hole(3)
     solid = drilled.val()
     assert solid.isValid() and len(drilled.solids().vals()) == 1
-    r2 = math.pi * 1.5 ** 2
+    r2 = math.pi * 1.5**2
     # the removed column runs from the bottom (z = -2.5) to the surface (2.5 + S)
     samples = 2.5 + 2.5 + s(np.linspace(-1.5, 1.5, 7)[:, None], np.linspace(-1.5, 1.5, 7))
     assert r2 * samples.min() * 0.999 < before - solid.Volume() < r2 * samples.max() * 1.001
@@ -121,7 +121,7 @@ def test_surface_without_base():
     assert len(shell.Faces()) == 2 * 3 * 4
     assert shell.isValid()
     bspline = cq.Workplane().trispline(x, y, z, surface="bspline", tolerance=1e-3).val()
-    assert isinstance(bspline, cq.Shell) and len(bspline.Faces()) == 1     # a shell, even of one face
+    assert isinstance(bspline, cq.Shell) and len(bspline.Faces()) == 1  # a shell, even of one face
     # surface area agrees with the exact shell to the approximation tolerance
     assert bspline.Area() == pytest.approx(shell.Area(), rel=1e-3)
 
@@ -166,7 +166,7 @@ def test_bad_mode_base_combine():
     with pytest.raises(TypeError, match=r"Workplane.trispline has no option `mode` .* is `surface`"):
         cq.Workplane().trispline(s, mode="bspline")
     with pytest.raises(ValueError, match="base"):
-        cq.Workplane().trispline(s, base=10.0)          # above the surface
+        cq.Workplane().trispline(s, base=10.0)  # above the surface
     with pytest.raises(ValueError, match="`base` must be finite"):
         cq.Workplane().trispline(s, base=float("nan"))
     with pytest.raises(TypeError, match="`base` must be a real number"):
@@ -181,6 +181,7 @@ def test_bad_mode_base_combine():
 
 def test_trisurface_puts_the_exact_surface_through_points_on_the_stack():
     import numpy as np
+
     a, b = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 2 * np.pi, 13), indexing="ij")
     tube = np.stack([np.cos(b) * (1 + 0.2 * a), np.sin(b) * (1 + 0.2 * a), 3 * a], axis=-1)
     tube[:, -1] = tube[:, 0]
@@ -203,19 +204,26 @@ def test_the_adapter_uses_no_private_cadquery_api():
     import inspect
 
     from trispline_cad.adapters import cadquery as adapter
+
     tree = ast.parse(inspect.getsource(adapter))
-    private = sorted({node.attr for node in ast.walk(tree) if isinstance(node, ast.Attribute)
-                      and node.attr.startswith("_") and not node.attr.startswith("__")})
+    private = sorted(
+        {
+            node.attr
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
+        }
+    )
     assert private == []
 
 
 def test_context_solid_is_what_combine_fuses_with():
     """findSolid's contract, which the adapter relies on: the solid on the stack or a parent, ValueError if none."""
     from trispline_cad.adapters.cadquery import context_solid
+
     assert context_solid(cq.Workplane()) is None
     assert context_solid(cq.Workplane().rect(2, 2)) is None
     box = cq.Workplane().box(2, 2, 2)
     assert context_solid(box).Volume() == pytest.approx(8.0)
-    assert context_solid(box.faces(">Z").workplane()).Volume() == pytest.approx(8.0)   # found among the parents
+    assert context_solid(box.faces(">Z").workplane()).Volume() == pytest.approx(8.0)  # found among the parents
     with pytest.raises(ValueError):
         cq.Workplane().findSolid()

@@ -31,8 +31,10 @@ def edge_faces(shape) -> list:
     """``[(edge, [faces])]`` for every unique edge of ``shape``."""
     table = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, table)
-    return [(TopoDS.Edge_s(table.FindKey(i)), [TopoDS.Face_s(f) for f in table.FindFromIndex(i)])
-            for i in range(1, table.Extent() + 1)]
+    return [
+        (TopoDS.Edge_s(table.FindKey(i)), [TopoDS.Face_s(f) for f in table.FindFromIndex(i)])
+        for i in range(1, table.Extent() + 1)
+    ]
 
 
 def volume(shape) -> float:
@@ -55,7 +57,7 @@ def unit_normal(face, u: float, v: float) -> np.ndarray:
 
 
 def curve_points(edge, ts) -> np.ndarray:
-    curve = BRep_Tool.Curve_s(edge, 0.0, 0.0)        # OCP returns the curve only
+    curve = BRep_Tool.Curve_s(edge, 0.0, 0.0)  # OCP returns the curve only
     first, last = BRep_Tool.Range_s(edge)
     pts = [curve.Value(first + t * (last - first)) for t in ts]
     return np.array([[p.X(), p.Y(), p.Z()] for p in pts])

@@ -38,7 +38,7 @@ def occ_deviation(face, spline, per_cell: int = 32) -> float:
     ys = np.unique((spline.y[:-1, None] + np.diff(spline.y)[:, None] * t).ravel())
     X, Y = (a.ravel() for a in np.meshgrid(xs, ys, indexing="ij"))
     pts = np.array([(p.X(), p.Y(), p.Z()) for p in map(surface.Value, X.tolist(), Y.tolist())])
-    np.testing.assert_allclose(pts[:, :2], np.stack([X, Y], axis=1), atol=1e-12)     # (u, v) = (x, y)
+    np.testing.assert_allclose(pts[:, :2], np.stack([X, Y], axis=1), atol=1e-12)  # (u, v) = (x, y)
     return float(np.abs(pts[:, 2] - spline(X, Y)).max())
 
 
@@ -56,8 +56,8 @@ def test_bspline_face_deviation_is_honest(make_spline, tolerance):
     r = max((surface.NbUPoles() - 1) // 6, (surface.NbVPoles() - 1) // 5)
     measured = occ_deviation(face, s, per_cell=16 * r)
     assert measured <= tolerance
-    assert measured <= 1.05 * deviation           # the reported number is a faithful measurement ...
-    assert measured >= 0.95 * deviation           # ... and not a loose bound
+    assert measured <= 1.05 * deviation  # the reported number is a faithful measurement ...
+    assert measured >= 0.95 * deviation  # ... and not a loose bound
 
 
 def test_bspline_refines_for_a_smaller_tolerance(make_spline):
@@ -72,18 +72,22 @@ def test_bspline_refines_for_a_smaller_tolerance(make_spline):
 
 def test_bspline_unreachable_tolerance_is_refused(small_spline, monkeypatch):
     monkeypatch.setattr(bspline, "MAX_BSPLINE_POLES", 2_000)
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-12 cannot be reached.*choose a tolerance of at least "
-                                         r"(\S+), the exact mode, or a mesh") as info:
+    with pytest.raises(
+        ValueError,
+        match=r"`tolerance` = 1e-12 cannot be reached.*choose a tolerance of at least "
+        r"(\S+), the exact mode, or a mesh",
+    ) as info:
         make_bspline_face(small_spline, 1e-12)
     advised = float(info.value.args[0].split("choose a tolerance of at least ")[1].split(",")[0])
-    face = make_bspline_face(small_spline, advised)                  # the advice works
+    face = make_bspline_face(small_spline, advised)  # the advice works
     assert face.deviation <= advised
 
 
 def test_bspline_refusal_does_not_advise_an_exact_mode_that_refuses_the_grid():
     from trispline_cad.brep import exact
+
     assert bspline._exact_advice(10, 10) == ", the exact mode"
-    assert bspline._exact_advice(400, 400) == ""      # 320 000 faces > MAX_EXACT_FACES
+    assert bspline._exact_advice(400, 400) == ""  # 320 000 faces > MAX_EXACT_FACES
     assert 2 * 400 * 400 > exact.MAX_EXACT_FACES
 
 
@@ -98,7 +102,7 @@ def test_bspline_solid_is_valid_closed(make_spline):
     deviation = solid.deviation
     assert BRepCheck_Analyzer(solid).IsValid()
     tops = bspline_faces(solid)
-    assert len(faces_of(solid)) == len(tops) + 5 and len(tops) > 1      # 25 × 20 knot spans: cut into faces
+    assert len(faces_of(solid)) == len(tops) + 5 and len(tops) > 1  # 25 × 20 knot spans: cut into faces
     for f in tops:
         surface = BRep_Tool.Surface_s(f)
         assert max(surface.NbUKnots(), surface.NbVKnots()) - 1 <= bspline.SPANS_PER_FACE
@@ -124,7 +128,7 @@ def test_bspline_solid_and_face_are_the_same_surface(make_spline):
     face_deviation = face.deviation
     solid = make_bspline_solid(s, float(s.z.min()) - 0.5, 1e-4)
     deviation = solid.deviation
-    assert deviation == pytest.approx(face_deviation, rel=0.05)      # the same lattice; OCC's samples differ
+    assert deviation == pytest.approx(face_deviation, rel=0.05)  # the same lattice; OCC's samples differ
     whole = BRep_Tool.Surface_s(face)
     rng = np.random.default_rng(1)
     for f in bspline_faces(solid):
@@ -147,8 +151,11 @@ def test_bspline_tolerance_far_out_of_reach_is_refused_after_the_finest_pass_onl
     passes = []
     fit = bspline._fit
     monkeypatch.setattr(bspline, "_fit", lambda s, rx, ry: passes.append((rx, ry)) or fit(s, rx, ry))
-    with pytest.raises(ValueError, match=r"`tolerance` = 1e-09 cannot be reached.*the finest refinement that fits "
-                                         r"\(9×9 per cell\) deviates by .*choose a tolerance of at least") as info:
+    with pytest.raises(
+        ValueError,
+        match=r"`tolerance` = 1e-09 cannot be reached.*the finest refinement that fits "
+        r"\(9×9 per cell\) deviates by .*choose a tolerance of at least",
+    ) as info:
         make_bspline_face(small_spline, 1e-9)
     assert passes == [(1, 1), (9, 9)]
     best = float(info.value.args[0].split("choose a tolerance of at least ")[1].split(",")[0])
@@ -158,13 +165,15 @@ def test_bspline_tolerance_far_out_of_reach_is_refused_after_the_finest_pass_onl
 
 def test_bspline_tolerance_below_rounding_is_refused_at_once():
     """1e-300 once iterated a refinement factor of about 1e149 in Python (a hang): run it in a child."""
-    code = ("import sys; sys.path.insert(0, 'tests/cad')\n"
-            "from conftest import build_spline\n"
-            "from trispline_cad.brep import make_bspline_face\n"
-            "try:\n"
-            "    make_bspline_face(build_spline(4, 5, seed=0), 1e-300)\n"
-            "except ValueError as e:\n"
-            "    print(e)\n")
+    code = (
+        "import sys; sys.path.insert(0, 'tests/cad')\n"
+        "from conftest import build_spline\n"
+        "from trispline_cad.brep import make_bspline_face\n"
+        "try:\n"
+        "    make_bspline_face(build_spline(4, 5, seed=0), 1e-300)\n"
+        "except ValueError as e:\n"
+        "    print(e)\n"
+    )
     root = pathlib.Path(__file__).resolve().parents[3]
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=root)
     assert out.returncode == 0, out.stderr[-2000:]

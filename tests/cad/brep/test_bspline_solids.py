@@ -34,7 +34,7 @@ from .conftest import edge_faces, faces_of, unique
 
 cq = pytest.importorskip("cadquery")
 
-TOLERANCE = 1.0          # metres: the terrain's B-spline has about 250 × 300 knot spans
+TOLERANCE = 1.0  # metres: the terrain's B-spline has about 250 × 300 knot spans
 
 
 # ---------------------------------------------------------------------------- data and references
@@ -45,7 +45,7 @@ def terrain():
     d = cbook.get_sample_data("jacksboro_fault_dem.npz")
     z = d["elevation"].astype(float)[::8, ::8]
     lat = np.radians(0.5 * (float(d["ymin"]) + float(d["ymax"])))
-    x = np.arange(z.shape[0]) * float(d["dy"]) * 111_320.0 * 8       # metres, rows along latitude
+    x = np.arange(z.shape[0]) * float(d["dy"]) * 111_320.0 * 8  # metres, rows along latitude
     y = np.arange(z.shape[1]) * float(d["dx"]) * 111_320.0 * np.cos(lat) * 8
     spline, _ = smooth(x, y, z)
     base = float(z.min()) - 50.0
@@ -64,8 +64,9 @@ def moments(spline: TriSpline, base: float, per_cell: int = 16):
     wy = np.concatenate([[0], np.diff(ys)]) / 2 + np.concatenate([np.diff(ys), [0]]) / 2
     w = wx[:, None] * wy[None, :]
     volume = float((w * h).sum())
-    centre = np.array([(w * h * xs[:, None]).sum(), (w * h * ys[None, :]).sum(),
-                       (w * h * (h / 2 + base)).sum()]) / volume
+    centre = (
+        np.array([(w * h * xs[:, None]).sum(), (w * h * ys[None, :]).sum(), (w * h * (h / 2 + base)).sum()]) / volume
+    )
     return volume, centre
 
 
@@ -86,10 +87,10 @@ def test_rough_terrain_volume_and_centre_with_occ_defaults(terrain):
     spline, base, solid, deviation = terrain
     exact = exact_volume(spline, base)
     part = cq.Solid(solid)
-    assert abs(part.Volume() / exact - 1) < 1e-4               # the old single face: 6.5e-3
+    assert abs(part.Volume() / exact - 1) < 1e-4  # the old single face: 6.5e-3
     reference_volume, reference_centre = moments(spline, base)
-    assert reference_volume == pytest.approx(exact, rel=1e-5)   # the reference itself is sound
-    c = part.Center()                                          # the old single face: off by (35, -51, -1.7) m
+    assert reference_volume == pytest.approx(exact, rel=1e-5)  # the reference itself is sound
+    c = part.Center()  # the old single face: off by (35, -51, -1.7) m
     np.testing.assert_allclose([c.x, c.y], reference_centre[:2], atol=1.0)
     assert c.z == pytest.approx(reference_centre[2], abs=0.05)
 
@@ -136,7 +137,7 @@ def test_rough_terrain_solid_is_one_closed_shell_of_shared_edges(terrain):
     for f in tops:
         surface = BRep_Tool.Surface_s(f)
         assert surface.NbUKnots() - 1 <= SPANS_PER_FACE and surface.NbVKnots() - 1 <= SPANS_PER_FACE
-    assert all(len(fs) == 2 for _, fs in edge_faces(solid))             # no free edges
+    assert all(len(fs) == 2 for _, fs in edge_faces(solid))  # no free edges
 
 
 def test_patch_faces_share_their_edges_exactly(make_spline):
@@ -155,8 +156,9 @@ def test_patch_faces_share_their_edges_exactly(make_spline):
         for f in fs:
             pcurve = BRep_Tool.CurveOnSurface_s(edge, f, 0.0, 0.0)
             surface = BRep_Tool.Surface_s(f)
-            on = np.array([[q.X(), q.Y(), q.Z()] for q in (surface.Value(pcurve.Value(t).X(), pcurve.Value(t).Y())
-                                                           for t in ts)])
+            on = np.array(
+                [[q.X(), q.Y(), q.Z()] for q in (surface.Value(pcurve.Value(t).X(), pcurve.Value(t).Y()) for t in ts)]
+            )
             np.testing.assert_allclose(on, p3, atol=1e-12)
         if all(any(f.IsSame(t) for t in tops) for f in fs):
             seams += 1
@@ -166,23 +168,24 @@ def test_patch_faces_share_their_edges_exactly(make_spline):
 
 def test_split_axis_keeps_the_function_and_shares_the_cut_poles():
     from scipy.interpolate import BSpline, make_interp_spline
+
     rng = np.random.default_rng(3)
     x = np.sort(rng.random(60))
     spline = make_interp_spline(x, rng.standard_normal((60, 2)), k=3)
     axis, coef = split_axis(spline.t, spline.c, 9, 0)
-    assert axis.pieces == 7                            # 57 spans in pieces of at most 9
+    assert axis.pieces == 7  # 57 spans in pieces of at most 9
     q = np.linspace(x[0], x[-1], 3001)
     np.testing.assert_allclose(BSpline(axis.t, coef, 3)(q), spline(q), atol=1e-12)
     for r in range(axis.pieces):
         knots, mults = axis.knots_mults(r)
         assert 1 <= knots.size - 1 <= 9
-        piece = BSpline(np.repeat(knots, mults), coef[axis.breaks[r]:axis.breaks[r + 1] + 1], 3)
+        piece = BSpline(np.repeat(knots, mults), coef[axis.breaks[r] : axis.breaks[r + 1] + 1], 3)
         inside = q[(q >= knots[0]) & (q <= knots[-1])]
         np.testing.assert_allclose(piece(inside), spline(inside), atol=1e-12)
-        np.testing.assert_allclose(coef[axis.breaks[r]], spline(knots[0]), atol=1e-12)   # interpolating ends
+        np.testing.assert_allclose(coef[axis.breaks[r]], spline(knots[0]), atol=1e-12)  # interpolating ends
     linear = make_interp_spline(x, x, k=3)
     _, gx = split_axis(linear.t, linear.c, 9, 0)
-    np.testing.assert_allclose(axis.greville, gx, atol=1e-14)   # (u, v) = (x, y) stays exact
+    np.testing.assert_allclose(axis.greville, gx, atol=1e-14)  # (u, v) = (x, y) stays exact
     assert np.all(axis.greville[axis.breaks] == axis.cuts)
     with pytest.raises(ValueError, match="`per_face` must be >= 4"):
         split_axis(spline.t, spline.c, 3, 0)
@@ -192,6 +195,7 @@ def test_split_axis_keeps_the_function_and_shares_the_cut_poles():
 @pytest.fixture(scope="module")
 def terrain_step(terrain, tmp_path_factory):
     from trispline_cad import export
+
     path = tmp_path_factory.mktemp("bspline") / "terrain.step"
     export(terrain[2], path)
     return path
@@ -241,15 +245,20 @@ def test_a_hole_drilled_through_a_plaque(plaque):
     spline, base, solid = plaque
     x0, x1, y0, y1 = spline.bounds
     radius = 2.0
-    drilled = cq.Workplane().add(cq.Solid(solid)).faces("<Z").workplane(centerOption="CenterOfMass") \
-        .hole(2 * radius).val()
+    drilled = (
+        cq.Workplane().add(cq.Solid(solid)).faces("<Z").workplane(centerOption="CenterOfMass").hole(2 * radius).val()
+    )
     assert drilled.isValid()
     nodes, weights = np.polynomial.legendre.leggauss(48)
     r, wr = (nodes + 1) / 2 * radius, weights / 2 * radius
     theta = np.linspace(0, 2 * np.pi, 256, endpoint=False)
     R, T = np.meshgrid(r, theta, indexing="ij")
-    column = float(((spline((x0 + x1) / 2 + R * np.cos(T), (y0 + y1) / 2 + R * np.sin(T)) - base)
-                    * (wr * r)[:, None]).sum() * 2 * np.pi / theta.size)
+    column = float(
+        ((spline((x0 + x1) / 2 + R * np.cos(T), (y0 + y1) / 2 + R * np.sin(T)) - base) * (wr * r)[:, None]).sum()
+        * 2
+        * np.pi
+        / theta.size
+    )
     removed = exact_volume(spline, base) - drilled.Volume()
     assert removed == pytest.approx(column, rel=2e-3)
 
@@ -258,6 +267,7 @@ def test_gmsh_meshes_a_rough_plaque(plaque, tmp_path):
     """The plaque's STEP in gmsh: same volume, and a 3-D mesh whose tets fill it."""
     gmsh = pytest.importorskip("gmsh")
     from trispline_cad import export
+
     spline, base, solid = plaque
     path = tmp_path / "plaque.step"
     export(solid, path)
@@ -271,7 +281,7 @@ def test_gmsh_meshes_a_rough_plaque(plaque, tmp_path):
         gmsh.option.setNumber("Mesh.MeshSizeMax", 1.0)
         gmsh.model.mesh.generate(3)
         types, _, nodes = gmsh.model.mesh.getElements(3)
-        assert list(types) == [4]                       # linear tetrahedra
+        assert list(types) == [4]  # linear tetrahedra
         tags, coords, _ = gmsh.model.mesh.getNodes()
     finally:
         gmsh.finalize()
@@ -287,6 +297,7 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
     from trispline_cad.brep.bspline import bspline_solid_volume, make_bspline_solid
+
     rng = np.random.default_rng(5)
     x = np.linspace(0, 30, 12)
     y = np.linspace(0, 20, 10)
@@ -295,10 +306,10 @@ def test_bspline_solid_volume_is_the_exact_integral_of_its_faces():
     solid = make_bspline_solid(s, 0.0, 1e-3)
     deviation = solid.deviation
     props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(solid, props, 1e-9)           # OCC's adaptive integration, tight
+    BRepGProp.VolumeProperties_s(solid, props, 1e-9)  # OCC's adaptive integration, tight
     exact = bspline_solid_volume(solid, 0.0)
     assert abs(exact - props.Mass()) <= 1e-8 * props.Mass()
-    assert abs(exact - s.integral()) <= deviation * 30 * 20    # within the certified deviation of S
+    assert abs(exact - s.integral()) <= deviation * 30 * 20  # within the certified deviation of S
     assert abs(bspline_solid_volume(solid, -2.0) - exact - 2.0 * 30 * 20) < 1e-6 * exact
 
 
@@ -306,12 +317,13 @@ def test_open_bspline_surface_of_rough_data_has_the_right_area_with_occ_defaults
     """make_brep(surface='bspline') without a base: cut faces too, so Area() and Center() are right."""
     import cadquery as cq
     from trispline_cad.brep import make_brep
+
     rng = np.random.default_rng(3)
     x = np.linspace(0, 60, 41)
     y = np.linspace(0, 50, 36)
     z = 3 * np.sin(x[:, None] / 7) * np.cos(y[None, :] / 5) + 0.3 * rng.standard_normal((41, 36))
     s, _ = interpolate(x, y, z, method="global")
-    shape = make_brep(s, None, "bspline", 0.1)          # one face of it: Area() 4.3 % off (measured)
+    shape = make_brep(s, None, "bspline", 0.1)  # one face of it: Area() 4.3 % off (measured)
     surface = cq.Shape.cast(shape)
     assert isinstance(surface, cq.Shell) and len(surface.Faces()) > 1
     exact = cq.Shape.cast(make_brep(s, None, "exact"))

@@ -55,7 +55,7 @@ def test_edge_curves_are_the_spline_and_pcurves_share_the_parameter(make_spline,
         assert isinstance(curve, Geom_BezierCurve) and curve.Degree() == 3
         assert BRep_Tool.Range_s(edge) == (0.0, 1.0)
         pts = curve_points(edge, ts)
-        assert np.linalg.norm(pts[-1] - pts[0]) > 1e-3            # not collapsed
+        assert np.linalg.norm(pts[-1] - pts[0]) > 1e-3  # not collapsed
         np.testing.assert_allclose(pts[:, 2], s(pts[:, 0], pts[:, 1]), atol=1e-12 * scale(s))
         for face in faces:
             pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
@@ -82,16 +82,16 @@ def test_normals_agree_along_interior_edges(make_spline, m, n, seed):
                 pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
                 uv = pcurve.Value(t)
                 normals.append(unit_normal(face, uv.X(), uv.Y()))
-            assert normals[0][2] > 0 and normals[1][2] > 0            # consistent orientation: up
+            assert normals[0][2] > 0 and normals[1][2] > 0  # consistent orientation: up
             worst = max(worst, float(np.linalg.norm(normals[0] - normals[1])))
             checked += 1
     assert checked == 5 * (m * (n - 1) + (m - 1) * n + m * n)
-    assert worst < 1e-11          # measured about 1e-13: the faces share exact edge curves
+    assert worst < 1e-11  # measured about 1e-13: the faces share exact edge curves
 
 
 def test_shell_is_invariant_under_shifting_the_grid(make_spline):
     s = make_spline(3, 4, 5)
-    shifted = type(s)(s.x + 10.0, s.y - 3.0, s.z + 2.0, s.sx, s.sy, s.sxy)   # the same parameters, moved
+    shifted = type(s)(s.x + 10.0, s.y - 3.0, s.z + 2.0, s.sx, s.sy, s.sxy)  # the same parameters, moved
     a, b = make_shell(s), make_shell(shifted)
     fa, fb = faces_of(a), faces_of(b)
     for face_a, face_b in zip(fa, fb):
@@ -142,7 +142,7 @@ def test_base_must_lie_below_the_surface(make_spline):
     with pytest.raises(ValueError, match=r"`base` = .* must lie below the surface minimum"):
         make_solid(s, float(s.z.max()))
     with pytest.raises(ValueError, match=r"`base` = .* must lie below the surface minimum"):
-        make_solid(s, float(s.z.min()))                 # touching at a node
+        make_solid(s, float(s.z.min()))  # touching at a node
     with pytest.raises(ValueError, match="`base` must be finite"):
         make_solid(s, math.nan)
     with pytest.raises(ValueError, match="`base` must be finite"):
@@ -159,11 +159,11 @@ def test_base_against_a_minimum_inside_a_cell(make_spline, seed):
     s = make_spline(5, 6, seed, kind="bowl")
     node_min = float(s.z.min())
     assert node_min > 1e-4
-    above = min(node_min / 2, 1e-5)                 # above the true minimum, below every node
+    above = min(node_min / 2, 1e-5)  # above the true minimum, below every node
     with pytest.raises(ValueError, match="must lie below the surface minimum"):
         make_solid(s, above)
     with pytest.raises(ValueError, match="must lie below the surface minimum"):
-        make_solid(s, 1e-12)                        # subdivision must get this close
+        make_solid(s, 1e-12)  # subdivision must get this close
     below = -1e-9
     solid = make_solid(s, below)
     assert BRepCheck_Analyzer(solid).IsValid()
@@ -236,8 +236,9 @@ def test_cadquery_fillets(make_spline):
     post = cq.Workplane(obj=solid).edges("|Z").vals()[0]
     rounded = solid.fillet(0.02, [post])
     assert rounded.isValid() and rounded.Volume() < solid.Volume()
-    chain = [e for e in solid.Edges()
-             if e.geomType() == "BEZIER" and abs(e.Center().y - s.y[0]) < 1e-9]       # wall/top edges at y0
+    chain = [
+        e for e in solid.Edges() if e.geomType() == "BEZIER" and abs(e.Center().y - s.y[0]) < 1e-9
+    ]  # wall/top edges at y0
     assert len(chain) == 4
     rounded = solid.fillet(0.05, chain)
     assert rounded.isValid() and rounded.Volume() < solid.Volume()
@@ -245,6 +246,7 @@ def test_cadquery_fillets(make_spline):
 
 def test_garbage_collector_state_is_restored(small_spline):
     import gc
+
     assert gc.isenabled()
     make_shell(small_spline)
     assert gc.isenabled()

@@ -26,14 +26,16 @@ def block(x, y, dx, dy, z0, dz):
 
 @pytest.fixture(scope="module")
 def spline():
-    return build_spline(12, 10, seed=4)           # on [0, 1] x [0, 1.2]
+    return build_spline(12, 10, seed=4)  # on [0, 1] x [0, 1.2]
 
 
 def tools(base):
-    return {"through hole": drill(0.5, 0.6, base - 1, 0.05, 10),
-            "blind hole": drill(0.4, 0.5, base - 1, 0.04, 1.2),
-            "pocket from the top": block(0.45, 0.55, 0.1, 0.12, base + 0.6, 10),
-            "at the side (whole solid)": drill(0.0, 0.6, base - 1, 0.05, 10)}
+    return {
+        "through hole": drill(0.5, 0.6, base - 1, 0.05, 10),
+        "blind hole": drill(0.4, 0.5, base - 1, 0.04, 1.2),
+        "pocket from the top": block(0.45, 0.55, 0.1, 0.12, base + 0.6, 10),
+        "at the side (whole solid)": drill(0.0, 0.6, base - 1, 0.05, 10),
+    }
 
 
 @pytest.mark.parametrize("name", ["through hole", "blind hole", "pocket from the top", "at the side (whole solid)"])
@@ -61,6 +63,7 @@ def test_local_cut_equals_the_whole_boolean(spline, name, monkeypatch):
 
 def test_local_cut_survives_step(spline, tmp_path):
     from trispline_cad.files import export, read_step
+
     base = float(spline.z.min()) - 0.5
     result = cut_solid(spline, base, tools(base)["through hole"])
     export(result, tmp_path / "drilled.step")

@@ -27,13 +27,16 @@ def solid():
 
 
 def top_boundary(solid, sides):
-    tests = {"y0": lambda c: abs(c.y + 30) < 1e-9, "y1": lambda c: abs(c.y - 30) < 1e-9,
-             "x0": lambda c: abs(c.x + 50) < 1e-9, "x1": lambda c: abs(c.x - 50) < 1e-9}
-    return [e for e in solid.Edges()
-            if e.geomType() == "BEZIER" and any(tests[k](e.Center()) for k in sides)]
+    tests = {
+        "y0": lambda c: abs(c.y + 30) < 1e-9,
+        "y1": lambda c: abs(c.y - 30) < 1e-9,
+        "x0": lambda c: abs(c.x + 50) < 1e-9,
+        "x1": lambda c: abs(c.x - 50) < 1e-9,
+    }
+    return [e for e in solid.Edges() if e.geomType() == "BEZIER" and any(tests[k](e.Center()) for k in sides)]
 
 
-@pytest.mark.parametrize("sides", [("y0", "x1"), ("y1", "x0")])       # corners without a diagonal
+@pytest.mark.parametrize("sides", [("y0", "x1"), ("y1", "x0")])  # corners without a diagonal
 @pytest.mark.parametrize("radius", [0.5, 2.0, 4.0])
 def test_fillet_chains_through_corners_without_a_diagonal(solid, sides, radius):
     edges = top_boundary(solid, sides)
@@ -44,7 +47,7 @@ def test_fillet_chains_through_corners_without_a_diagonal(solid, sides, radius):
 
 
 def test_check_solid_catches_the_invalid_fillet_at_a_diagonal_corner(solid):
-    rounded = solid.fillet(4.0, top_boundary(solid, ("y0", "x0")))      # OCC reports no error
+    rounded = solid.fillet(4.0, top_boundary(solid, ("y0", "x0")))  # OCC reports no error
     with pytest.raises(ValueError, match="fillet: OCC built an invalid solid"):
         check_solid(rounded.wrapped, "fillet")
 

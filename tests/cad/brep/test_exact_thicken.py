@@ -20,7 +20,7 @@ from trispline_core import TriSpline
 
 from .conftest import faces_of, volume
 
-A, B, BASE, T = 30.0, 20.0, -2.0, 2.0          # ellipse semi-axes, base, wall
+A, B, BASE, T = 30.0, 20.0, -2.0, 2.0  # ellipse semi-axes, base, wall
 
 
 @pytest.fixture(scope="module")
@@ -44,6 +44,7 @@ def midpoint_volume(spline, distance, inside=None, lower=None, nx=800, ny=480):
 
 def step_round_trip(shape, path):
     from trispline_cad.files import export, read_step
+
     export(shape, path)
     return read_step(path)
 
@@ -58,8 +59,9 @@ def test_offset_points_lie_at_the_distance_from_the_surface(dome, distance):
     r = abs(distance) + 1.0
     for xi, yi, gi in zip(x, y, g):
         sx, sy = np.linspace(xi - r, xi + r, 481), np.linspace(yi - r, yi + r, 481)
-        pts = np.stack(np.broadcast_arrays(sx[:, None], sy[None, :], dome.grid(sx, sy, extrapolate=True)),
-                       axis=-1).reshape(-1, 3)
+        pts = np.stack(
+            np.broadcast_arrays(sx[:, None], sy[None, :], dome.grid(sx, sy, extrapolate=True)), axis=-1
+        ).reshape(-1, 3)
         assert np.linalg.norm(pts - [xi, yi, gi], axis=-1).min() == pytest.approx(abs(distance), abs=5e-5)
     assert np.all(np.sign(dome(x, y) - g) == np.sign(distance))
 
@@ -118,6 +120,7 @@ def _elliptic_prism(cq, a, b, z0, height, inset=0.0):
     writer drops: they are converted first.)
     """
     from OCP.BRepBuilderAPI import BRepBuilderAPI_NurbsConvert
+
     profile = cq.Workplane("XY").workplane(offset=z0).ellipse(a, b)
     if inset:
         profile = profile.offset2D(-inset)
@@ -143,8 +146,8 @@ def test_hollow_trimmed_exact_dome_is_hollow_and_survives_step(dome, tmp_path):
 
     cavity_volume = midpoint_volume(dome, T, inside=inside, lower=BASE, nx=1000, ny=600)
     removed = part.val().Volume() - hollow.Volume()
-    assert removed == pytest.approx(cavity_volume, rel=2e-4)        # measured 4e-5
-    assert hollow.Volume() < 0.5 * part.val().Volume()               # OCC's shell left 7313 of 11377
+    assert removed == pytest.approx(cavity_volume, rel=2e-4)  # measured 4e-5
+    assert hollow.Volume() < 0.5 * part.val().Volume()  # OCC's shell left 7313 of 11377
 
     path = tmp_path / "hollow.step"
     back = step_round_trip(hollow.wrapped, path)

@@ -82,6 +82,7 @@ def test_the_deviation_is_what_the_builder_measured():
 def test_a_measured_shape_is_the_same_shape_and_its_deviation_stays_in_the_frameworks():
     cq = pytest.importorskip("cadquery")
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+
     box = BRepPrimAPI_MakeBox(1.0, 2.0, 3.0).Solid()
     out = measured(box, 0.25)
     assert out.IsSame(box) and out.IsEqual(box) and out.deviation == 0.25

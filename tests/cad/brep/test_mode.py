@@ -14,13 +14,13 @@ def _spline(cells=6):
 
 
 def test_auto_is_exact_up_to_the_threshold_and_bspline_beyond(monkeypatch):
-    s = _spline(6)                                         # 72 faces
+    s = _spline(6)  # 72 faces
     assert brep.choose_surface(s) == ("exact", "72 faces <= 5000")
     assert brep.choose_surface(s, "bspline")[0] == "bspline"
     monkeypatch.setattr(brep, "AUTO_EXACT_FACES", 71)
     surface, why = brep.choose_surface(s)
     assert surface == "bspline" and "72 exact faces would be more than 71" in why
-    shape = brep.make_brep(s, 0.0)                        # the default surface is 'auto'
+    shape = brep.make_brep(s, 0.0)  # the default surface is 'auto'
     assert shape.deviation is not None and shape.deviation <= brep.DEFAULT_TOLERANCE
 
 

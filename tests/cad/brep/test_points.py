@@ -92,7 +92,7 @@ def test_torus_patch_from_a_nonuniform_grid():
     d = np.linalg.norm(P.reshape(-1, 1, 3) - vertices[None], axis=-1).min(axis=1)
     assert d.max() < 1e-9
     angle, shared = _worst_normal_angle(shell)
-    assert shared == 24 * 19 + 25 * 18 + 24 * 18 - 2 * (24 + 18)     # interior edges only
+    assert shared == 24 * 19 + 25 * 18 + 24 * 18 - 2 * (24 + 18)  # interior edges only
     assert angle < 1e-6
     # small deviation from the torus (measured ~1e-3 of r; the benchmark prints it)
     uq, vq = np.meshgrid(np.linspace(0, 1, 61), np.linspace(0, 1, 47), indexing="ij")
@@ -110,14 +110,15 @@ def test_closed_tube_shares_its_seam_and_has_free_edges_only_at_its_ends():
     closed = make_point_shell(interpolate(u, v, P, method="global", periodic=(False, True))[0])
     opened = make_point_shell(interpolate(u, v, P, method="global")[0])
     assert BRepCheck_Analyzer(closed).IsValid()
-    assert _free_edges(closed) == 2 * n                    # the two end circles
-    assert _free_edges(opened) == 2 * n + 2 * m            # plus both sides of the seam
+    assert _free_edges(closed) == 2 * n  # the two end circles
+    assert _free_edges(opened) == 2 * n + 2 * m  # plus both sides of the seam
     angle, _ = _worst_normal_angle(closed)
-    assert angle < 1e-6                                    # the seam included
+    assert angle < 1e-6  # the seam included
 
 
-@pytest.mark.parametrize("jitter, options", [(0.0, {}), (0.3, dict(smoothing=1e-6))],
-                         ids=["even-interpolating", "uneven-smoothing"])
+@pytest.mark.parametrize(
+    "jitter, options", [(0.0, {}), (0.3, dict(smoothing=1e-6))], ids=["even-interpolating", "uneven-smoothing"]
+)
 def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     P = torus_points(24, 18, 2 * np.pi, 2 * np.pi, jitter=jitter)
     P[-1] = P[0]
@@ -130,11 +131,12 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     assert BRepCheck_Analyzer(solid).IsValid()
     assert _free_edges(solid) == 0
     props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(solid, props)              # OCC's defaults
+    BRepGProp.VolumeProperties_s(solid, props)  # OCC's defaults
     from trispline_core.evaluator.geometry import enclosed_volume
+
     exact = enclosed_volume(s)
     assert abs(props.Mass() - abs(exact)) <= 1e-9 * abs(exact)
-    assert abs(props.Mass() - 2 * np.pi ** 2 * R * r ** 2) <= 2e-3 * props.Mass()
+    assert abs(props.Mass() - 2 * np.pi**2 * R * r**2) <= 2e-3 * props.Mass()
     assert _worst_normal_angle(solid)[0] < 1e-6
 
 
@@ -143,21 +145,29 @@ def test_every_height_field_builder_refuses_point_splines_and_names_the_point_bu
     import trispline_cad
     from trispline_cad.brep import make_bspline_face, make_bspline_shell, make_bspline_solid, make_shell, make_solid
     from trispline_cad.mesh import to_mesh
+
     P = torus_points(6, 4, np.pi, np.pi)
     u, v = grid_parameters(P)
     s = interpolate(u, v, P, method="global")[0]
     assert _count(make_point_shell(s), TopAbs_FACE) == 2 * 6 * 4
-    builders = {"make_shell": lambda: make_shell(s), "make_solid": lambda: make_solid(s, 0.0),
-                "make_brep": lambda: make_brep(s), "make_bspline_face": lambda: make_bspline_face(s),
-                "make_bspline_shell": lambda: make_bspline_shell(s),
-                "make_bspline_solid": lambda: make_bspline_solid(s, 0.0),
-                "cut_solid": lambda: trispline_cad.cut_solid(s, 0.0, make_point_shell(s)),
-                "thicken": lambda: trispline_cad.thicken(s, 0.1),
-                "make_offset_solid": lambda: trispline_cad.make_offset_solid(s, 0.1, -1.0),
-                "to_mesh": lambda: to_mesh(s)}
+    builders = {
+        "make_shell": lambda: make_shell(s),
+        "make_solid": lambda: make_solid(s, 0.0),
+        "make_brep": lambda: make_brep(s),
+        "make_bspline_face": lambda: make_bspline_face(s),
+        "make_bspline_shell": lambda: make_bspline_shell(s),
+        "make_bspline_solid": lambda: make_bspline_solid(s, 0.0),
+        "cut_solid": lambda: trispline_cad.cut_solid(s, 0.0, make_point_shell(s)),
+        "thicken": lambda: trispline_cad.thicken(s, 0.1),
+        "make_offset_solid": lambda: trispline_cad.make_offset_solid(s, 0.1, -1.0),
+        "to_mesh": lambda: to_mesh(s),
+    }
     for name, build in builders.items():
-        with pytest.raises(ValueError, match=rf"vector values .* which make_point_shell \(make_point_solid when "
-                                             rf"it is closed in both directions.*; {name} takes a height field"):
+        with pytest.raises(
+            ValueError,
+            match=rf"vector values .* which make_point_shell \(make_point_solid when "
+            rf"it is closed in both directions.*; {name} takes a height field",
+        ):
             build()
     with pytest.raises(ValueError, match=r"vector values .* render\(make_point_shell\(spline\)\)"):
         trispline_cad.render(s)
@@ -172,7 +182,7 @@ def test_errors_name_the_fix():
     with pytest.raises(ValueError, match="3 components.*make_point_shell takes surfaces through points"):
         make_point_shell(interpolate(u, v, P[..., :2], method="global")[0])
     cone = P.copy()
-    cone[:, 0] = 0.0                                   # a pole: the first column collapses
+    cone[:, 0] = 0.0  # a pole: the first column collapses
     uc, vc = grid_parameters(cone)
     with pytest.raises(ValueError, match=r"points\[:, 0\] are all one point \(a pole"):
         make_point_shell(interpolate(uc, vc, cone, method="global")[0])

@@ -33,9 +33,10 @@ def test_load_grid_csv_rows_run_along_x(tmp_path):
 
 def test_load_grid_refuses_huge_declared_shapes_before_reading(tmp_path):
     path = tmp_path / "huge.npy"
-    with open(path, "wb") as handle:                     # a header that promises 10¹⁰ values, no data
-        np.lib.format.write_array_header_1_0(handle, {"descr": "<f8", "fortran_order": False,
-                                                      "shape": (100_000, 100_000)})
+    with open(path, "wb") as handle:  # a header that promises 10¹⁰ values, no data
+        np.lib.format.write_array_header_1_0(
+            handle, {"descr": "<f8", "fortran_order": False, "shape": (100_000, 100_000)}
+        )
     with pytest.raises(ValueError, match=f"declares shape \\(100000, 100000\\).*limit of {MAX_NODES:,}"):
         load_grid(path)
     truncated = tmp_path / "short.npy"

@@ -26,6 +26,7 @@ _PACK = {SHORT: "H", LONG: "I", DOUBLE: "d"}
 
 # --------------------------------------------------------------------------- file makers
 
+
 def raw_tiff(tags: dict[int, tuple[int, list]], data: bytes = b"") -> bytes:
     """A little-endian classic TIFF: header, ``data`` at byte 8, one image directory of ``tags``
     (code → (type, values)), longer values after it."""
@@ -48,9 +49,18 @@ def raw_tiff(tags: dict[int, tuple[int, list]], data: bytes = b"") -> bytes:
 def strip_tiff(width, height, *, bits=8, fmt=1, spp=1, photometric=1, data=None, **more) -> bytes:
     """One uncompressed strip of ``data`` (zeros of the declared size by default)."""
     data = bytes(width * height * spp * max(bits // 8, 1)) if data is None else data
-    tags = {256: (LONG, [width]), 257: (LONG, [height]), 258: (SHORT, [bits]), 259: (SHORT, [1]),
-            262: (SHORT, [photometric]), 273: (LONG, [8]), 277: (SHORT, [spp]), 278: (LONG, [height]),
-            279: (LONG, [max(len(data), 1)]), 339: (SHORT, [fmt])}
+    tags = {
+        256: (LONG, [width]),
+        257: (LONG, [height]),
+        258: (SHORT, [bits]),
+        259: (SHORT, [1]),
+        262: (SHORT, [photometric]),
+        273: (LONG, [8]),
+        277: (SHORT, [spp]),
+        278: (LONG, [height]),
+        279: (LONG, [max(len(data), 1)]),
+        339: (SHORT, [fmt]),
+    }
     tags.update({int(code[1:]): value for code, value in more.items()})
     return raw_tiff(tags, data)
 
@@ -73,6 +83,7 @@ def good_tiff(tmp_path) -> bytes:
 
 def png_bytes(rows) -> bytes:
     import io
+
     buffer = io.BytesIO()
     Image.fromarray(np.asarray(rows, dtype=np.uint8)).save(buffer, format="png")
     return buffer.getvalue()
@@ -93,6 +104,7 @@ def asc_text(**fields) -> str:
 
 def npy_header(shape, descr="<f8") -> bytes:
     import io
+
     buffer = io.BytesIO()
     np.lib.format.write_array_header_1_0(buffer, {"descr": descr, "fortran_order": False, "shape": shape})
     return buffer.getvalue()
@@ -100,138 +112,231 @@ def npy_header(shape, descr="<f8") -> bytes:
 
 def write(name, content):
     """A maker writing ``content`` (bytes, str, or a function of tmp_path giving either) as ``name``."""
+
     def make(tmp_path):
         value = content(tmp_path) if callable(content) else content
         path = tmp_path / name
         (path.write_text if isinstance(value, str) else path.write_bytes)(value)
         return path
+
     return make
 
 
 def save(name, writer):
     """A maker calling ``writer(path)``."""
+
     def make(tmp_path):
         path = tmp_path / name
         writer(path)
         return path
+
     return make
 
 
 FIX_NODATA = r"gdal_edit.py -a_nodata VALUE file\) or remove it \(gdal_edit.py -unsetnodata file\)"
-HUGE = 8.0 * 5000 * 4000 * 58000                  # 1.16e12 float64 samples: 8.44 TiB
+HUGE = 8.0 * 5000 * 4000 * 58000  # 1.16e12 float64 samples: 8.44 TiB
 
 CASES = {
     # ESRI ASCII grids: header numbers that are not finite, not whole or absurd, named with their line
-    "asc ncols inf": (write("inf.asc", asc_text(ncols="inf") + "1 2 3\n"),
-                      r"line 1: header field ncols = inf must be a whole number >= 2"),
+    "asc ncols inf": (
+        write("inf.asc", asc_text(ncols="inf") + "1 2 3\n"),
+        r"line 1: header field ncols = inf must be a whole number >= 2",
+    ),
     "asc ncols nan": (write("nan.asc", asc_text(ncols="nan")), r"line 1: header field ncols = nan must be a whole"),
     "asc ncols -inf": (write("minf.asc", asc_text(ncols="-inf")), r"ncols = -inf must be a whole number >= 2"),
-    "asc nrows 1e300": (write("absurd.asc", asc_text(nrows="1e300")),
-                        r"line 2: header field nrows = 1e300 is more than the limit of 20,000,000 nodes; resample"),
-    "asc xllcorner inf": (write("corner.asc", asc_text(xllcorner="inf") + "1 2 3\n4 5 6\n"),
-                          r"line 3: header field xllcorner = inf must be a finite position"),
-    "asc yllcenter nan": (write("centre.asc", asc_text(yllcorner=None, yllcenter="nan") + "1 2 3\n4 5 6\n"),
-                          r"header field yllcenter = nan must be a finite position"),
+    "asc nrows 1e300": (
+        write("absurd.asc", asc_text(nrows="1e300")),
+        r"line 2: header field nrows = 1e300 is more than the limit of 20,000,000 nodes; resample",
+    ),
+    "asc xllcorner inf": (
+        write("corner.asc", asc_text(xllcorner="inf") + "1 2 3\n4 5 6\n"),
+        r"line 3: header field xllcorner = inf must be a finite position",
+    ),
+    "asc yllcenter nan": (
+        write("centre.asc", asc_text(yllcorner=None, yllcenter="nan") + "1 2 3\n4 5 6\n"),
+        r"header field yllcenter = nan must be a finite position",
+    ),
     "asc cellsize inf": (write("cell.asc", asc_text(cellsize="inf")), r"cellsize = inf must be a positive cell size"),
     "asc cellsize nan": (write("celln.asc", asc_text(cellsize="nan")), r"cellsize = nan must be a positive cell"),
-    "asc far corner overflows": (write("far.asc", asc_text(xllcorner="1e308", cellsize="1e308") + "1 2 3\n4 5 6\n"),
-                                 r"far corner at \(inf, .*cell size or corner out of range"),
+    "asc far corner overflows": (
+        write("far.asc", asc_text(xllcorner="1e308", cellsize="1e308") + "1 2 3\n4 5 6\n"),
+        r"far corner at \(inf, .*cell size or corner out of range",
+    ),
     "asc header truncated": (write("cut.asc", "ncols 3\nnrows"), r"line 2: header field 'nrows' needs one number"),
     "asc no data": (write("empty.asc", asc_text()), r"promises nrows × ncols = 2 × 3 = 6 values, the file holds 0"),
-    "asc too many values": (write("more.asc", asc_text() + "1 2 3\n4 5 6\n7\n"),
-                            r"promises nrows × ncols = 2 × 3 = 6 values, line 8 holds more"),
+    "asc too many values": (
+        write("more.asc", asc_text() + "1 2 3\n4 5 6\n7\n"),
+        r"promises nrows × ncols = 2 × 3 = 6 values, line 8 holds more",
+    ),
     "asc windows infinity": (write("win.asc", asc_text() + "1 2 3\n4 1.#INF 6\n"), r"line 7: '1.#INF' is not a number"),
     # GeoTIFF NODATA the pixels cannot hold (tifffile warned, then int(inf) overflowed)
-    "int16 nodata inf": (save("ndinf.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="inf")),
-                         r"GDAL_NODATA tag 'inf' is not a value its int16 pixels can hold \(-32768 to 32767\), "
-                         r"so which cells are voids is unclear; set one the pixels can hold \(" + FIX_NODATA),
-    "int16 nodata nan": (save("ndnan.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="nan")),
-                         r"GDAL_NODATA tag 'nan' is not a value its int16 pixels can hold"),
-    "uint8 nodata 256": (save("nd256.tif", lambda p: geotiff(p, np.ones((3, 3), np.uint8), nodata="256")),
-                         r"GDAL_NODATA tag '256' is not a value its uint8 pixels can hold \(0 to 255\)"),
-    "int16 nodata 1.5": (save("ndhalf.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="1.5")),
-                         r"GDAL_NODATA tag '1.5' is not a value its int16 pixels"),
-    "float32 nodata 1e39": (save("nd39.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), nodata="1e39")),
-                            r"GDAL_NODATA tag '1e39' is not a value its float32 pixels can hold "
-                            r"\(beyond ±3.40282e\+38\)"),
-    "bool nodata 2": (save("ndbool.tif", lambda p: geotiff(p, np.ones((3, 3), bool), nodata="2")),
-                      r"GDAL_NODATA tag '2' is not a value its bool pixels can hold \(0 to 1\)"),
+    "int16 nodata inf": (
+        save("ndinf.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="inf")),
+        r"GDAL_NODATA tag 'inf' is not a value its int16 pixels can hold \(-32768 to 32767\), "
+        r"so which cells are voids is unclear; set one the pixels can hold \(" + FIX_NODATA,
+    ),
+    "int16 nodata nan": (
+        save("ndnan.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="nan")),
+        r"GDAL_NODATA tag 'nan' is not a value its int16 pixels can hold",
+    ),
+    "uint8 nodata 256": (
+        save("nd256.tif", lambda p: geotiff(p, np.ones((3, 3), np.uint8), nodata="256")),
+        r"GDAL_NODATA tag '256' is not a value its uint8 pixels can hold \(0 to 255\)",
+    ),
+    "int16 nodata 1.5": (
+        save("ndhalf.tif", lambda p: geotiff(p, np.ones((3, 3), np.int16), nodata="1.5")),
+        r"GDAL_NODATA tag '1.5' is not a value its int16 pixels",
+    ),
+    "float32 nodata 1e39": (
+        save("nd39.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), nodata="1e39")),
+        r"GDAL_NODATA tag '1e39' is not a value its float32 pixels can hold "
+        r"\(beyond ±3.40282e\+38\)",
+    ),
+    "bool nodata 2": (
+        save("ndbool.tif", lambda p: geotiff(p, np.ones((3, 3), bool), nodata="2")),
+        r"GDAL_NODATA tag '2' is not a value its bool pixels can hold \(0 to 1\)",
+    ),
     # TIFF truncated in its header, its directory, its strips
-    "tiff cut in header": (write("cut6.tif", lambda t: good_tiff(t)[:6]),
-                           r"truncated inside its header \(6 bytes; a TIFF header takes 8\); copy the file again"),
-    "bigtiff cut in header": (write("cut12.tif", b"II+\0\x08\0\0\0\0\0\0\0"),
-                              r"truncated inside its header \(12 bytes; a BigTIFF header takes 16\)"),
-    "tiff directory beyond the end": (write("far.tif", b"II*\0\xff\xff\xff\x00" + bytes(30)),
-                                      r"truncated or corrupt: its header puts the first image directory at byte "
-                                      r"16,777,215, beyond the file's 38 bytes"),
-    "tiff cut in directory": (write("cutifd.tif", lambda t: strip_tiff(4, 4)[:40]),
-                              r"truncated inside its first image directory \(10 entries from byte 24; the file has "
-                              r"40 bytes\)"),
-    "tiff cut in strip": (write("cutstrip.tif", lambda t: good_tiff(t)[:-40]),     # tifffile puts the pixels last
-                          r"truncated: strip 1 of 1 spans bytes 352–472 but the file ends at 432; copy the file again"),
-    "tiff strip bytes too few": (write("short.tif", strip_tiff(4, 4, data=bytes(8))),
-                                 r"truncated or corrupt: its uncompressed strips hold 8 B but its pixels need 16 B"),
-    "tiff tag values cut off": (write("tags.tif", lambda t: strip_tiff(4, 4, bits=32, fmt=3, t33550=(DOUBLE, [1, 1, 0]),
-                                                                   t33922=(DOUBLE, [0] * 6))[:-40]),
-                                r"truncated: the values of its tag 33922 \(ModelTiepointTag\) lie at bytes 246–294, "
-                                r"beyond the file's 254 bytes"),
-    "tiff strips missing": (write("strips.tif", strip_tiff(4, 4, t278=(LONG, [1]))),
-                            r"its image needs 4 strips but lists 1 offsets and 1 byte counts: a corrupt file"),
+    "tiff cut in header": (
+        write("cut6.tif", lambda t: good_tiff(t)[:6]),
+        r"truncated inside its header \(6 bytes; a TIFF header takes 8\); copy the file again",
+    ),
+    "bigtiff cut in header": (
+        write("cut12.tif", b"II+\0\x08\0\0\0\0\0\0\0"),
+        r"truncated inside its header \(12 bytes; a BigTIFF header takes 16\)",
+    ),
+    "tiff directory beyond the end": (
+        write("far.tif", b"II*\0\xff\xff\xff\x00" + bytes(30)),
+        r"truncated or corrupt: its header puts the first image directory at byte "
+        r"16,777,215, beyond the file's 38 bytes",
+    ),
+    "tiff cut in directory": (
+        write("cutifd.tif", lambda t: strip_tiff(4, 4)[:40]),
+        r"truncated inside its first image directory \(10 entries from byte 24; the file has "
+        r"40 bytes\)",
+    ),
+    "tiff cut in strip": (
+        write("cutstrip.tif", lambda t: good_tiff(t)[:-40]),  # tifffile puts the pixels last
+        r"truncated: strip 1 of 1 spans bytes 352–472 but the file ends at 432; copy the file again",
+    ),
+    "tiff strip bytes too few": (
+        write("short.tif", strip_tiff(4, 4, data=bytes(8))),
+        r"truncated or corrupt: its uncompressed strips hold 8 B but its pixels need 16 B",
+    ),
+    "tiff tag values cut off": (
+        write(
+            "tags.tif",
+            lambda t: strip_tiff(4, 4, bits=32, fmt=3, t33550=(DOUBLE, [1, 1, 0]), t33922=(DOUBLE, [0] * 6))[:-40],
+        ),
+        r"truncated: the values of its tag 33922 \(ModelTiepointTag\) lie at bytes 246–294, "
+        r"beyond the file's 254 bytes",
+    ),
+    "tiff strips missing": (
+        write("strips.tif", strip_tiff(4, 4, t278=(LONG, [1]))),
+        r"its image needs 4 strips but lists 1 offsets and 1 byte counts: a corrupt file",
+    ),
     # declared sizes beyond the memory limit, refused from the tags (the 8.45 TiB MemoryError)
-    "1.16e12 samples": (write("huge.tif", strip_tiff(4000, 5000, bits=64, fmt=3, spp=58000, data=bytes(8))),
-                        r"its first image declares 5000 × 4000 × 58000 samples of float64 = 8.44 TiB, more than the "
-                        r"reading limit of .* \(MAX_READ_BYTES: a quarter of this machine's memory\)"),
-    "2^40 samples per tile": (write("tile.tif", strip_tiff(4, 4, bits=64, fmt=3, t322=(LONG, [1 << 20]),
-                                                           t323=(LONG, [1 << 20]), t324=(LONG, [8]),
-                                                           t325=(LONG, [128]))),
-                              r"one tile declares 1048576 × 1048576 samples of float64 = 8 TiB, more than the reading "
-                              r"limit .*gdal_translate -co TILED=YES"),
-    "1e12 pixels": (write("wide.tif", strip_tiff(1_000_000, 1_000_000, data=bytes(8))),
-                    r"a raster of 1,000,000 × 1,000,000 pixels = 1,000,000,000,000 nodes, more than the limit"),
+    "1.16e12 samples": (
+        write("huge.tif", strip_tiff(4000, 5000, bits=64, fmt=3, spp=58000, data=bytes(8))),
+        r"its first image declares 5000 × 4000 × 58000 samples of float64 = 8.44 TiB, more than the "
+        r"reading limit of .* \(MAX_READ_BYTES: a quarter of this machine's memory\)",
+    ),
+    "2^40 samples per tile": (
+        write(
+            "tile.tif",
+            strip_tiff(
+                4,
+                4,
+                bits=64,
+                fmt=3,
+                t322=(LONG, [1 << 20]),
+                t323=(LONG, [1 << 20]),
+                t324=(LONG, [8]),
+                t325=(LONG, [128]),
+            ),
+        ),
+        r"one tile declares 1048576 × 1048576 samples of float64 = 8 TiB, more than the reading "
+        r"limit .*gdal_translate -co TILED=YES",
+    ),
+    "1e12 pixels": (
+        write("wide.tif", strip_tiff(1_000_000, 1_000_000, data=bytes(8))),
+        r"a raster of 1,000,000 × 1,000,000 pixels = 1,000,000,000,000 nodes, more than the limit",
+    ),
     # sample formats that are not heights, or that tifffile cannot read, named as such
-    "complex float samples": (save("cf.tif", lambda p: tifffile.imwrite(p, np.ones((3, 3), np.complex64))),
-                              r"unsupported sample format: complex floating-point samples \(SampleFormat 6\) are not "
-                              r"heights; .*gdal_translate -ot Float32"),
-    "complex integer samples": (write("ci.tif", strip_tiff(4, 4, bits=16, fmt=5)),
-                                r"unsupported sample format: complex integer samples \(SampleFormat 5\)"),
-    "1-bit signed samples": (write("s1.tif", strip_tiff(8, 4, bits=1, fmt=2)),
-                             r"unsupported sample format: 1-bit signed integer samples \(SampleFormat 2, "
-                             r"BitsPerSample 1\)"),
-    "8-bit float samples": (write("f8.tif", strip_tiff(4, 4, bits=8, fmt=3)),
-                            r"unsupported sample format: 8-bit floating-point samples"),
+    "complex float samples": (
+        save("cf.tif", lambda p: tifffile.imwrite(p, np.ones((3, 3), np.complex64))),
+        r"unsupported sample format: complex floating-point samples \(SampleFormat 6\) are not "
+        r"heights; .*gdal_translate -ot Float32",
+    ),
+    "complex integer samples": (
+        write("ci.tif", strip_tiff(4, 4, bits=16, fmt=5)),
+        r"unsupported sample format: complex integer samples \(SampleFormat 5\)",
+    ),
+    "1-bit signed samples": (
+        write("s1.tif", strip_tiff(8, 4, bits=1, fmt=2)),
+        r"unsupported sample format: 1-bit signed integer samples \(SampleFormat 2, "
+        r"BitsPerSample 1\)",
+    ),
+    "8-bit float samples": (
+        write("f8.tif", strip_tiff(4, 4, bits=8, fmt=3)),
+        r"unsupported sample format: 8-bit floating-point samples",
+    ),
     "volume": (write("vol.tif", strip_tiff(4, 4, t32997=(LONG, [3]))), r"a volume TIFF \(3 slices\)"),
-    "cmyk heightmap": (write("cmyk.tif", strip_tiff(4, 4, spp=4, photometric=5)),
-                       r"photometric interpretation is SEPARATED, not grey or RGB; save it as a grey picture"),
+    "cmyk heightmap": (
+        write("cmyk.tif", strip_tiff(4, 4, spp=4, photometric=5)),
+        r"photometric interpretation is SEPARATED, not grey or RGB; save it as a grey picture",
+    ),
     "nine samples": (write("nine.tif", strip_tiff(4, 4, spp=9, photometric=1)), r"an image with 9 samples per pixel"),
     # georeferencing that is not finite
-    "pixel scale nan": (save("snan.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), scale=(np.nan, 1.0))),
-                        r"pixel size nan × 1; the pixel scale must be nonzero and finite"),
-    "tie point inf": (save("tinf.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), tie=(np.inf, 0.0))),
-                      r"corner at \(inf, 0\); the tie point \(or transformation\) must be finite"),
-    "transformation nan": (save("tnan.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32),
-                                                              transform=[1, 0, 0, np.nan, 0, -1, 0, 0] + [0] * 8)),
-                           r"corner at \(nan, 0\)"),
+    "pixel scale nan": (
+        save("snan.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), scale=(np.nan, 1.0))),
+        r"pixel size nan × 1; the pixel scale must be nonzero and finite",
+    ),
+    "tie point inf": (
+        save("tinf.tif", lambda p: geotiff(p, np.ones((3, 3), np.float32), tie=(np.inf, 0.0))),
+        r"corner at \(inf, 0\); the tie point \(or transformation\) must be finite",
+    ),
+    "transformation nan": (
+        save(
+            "tnan.tif",
+            lambda p: geotiff(p, np.ones((3, 3), np.float32), transform=[1, 0, 0, np.nan, 0, -1, 0, 0] + [0] * 8),
+        ),
+        r"corner at \(nan, 0\)",
+    ),
     # PNG
-    "png cut in header": (write("cut.png", lambda t: png_bytes(np.zeros((3, 3)))[:20]),
-                          r"truncated inside its header \(20 bytes"),
-    "png cut in pixels": (write("cutpix.png", lambda t: png_bytes(np.random.default_rng(0).integers(0, 255, (64, 64)))
-                                [:-300]),
-                          r"truncated: its pixel data ends early"),
-    "png 1e10 pixels": (write("bomb.png", png_declaring(100_000, 100_000)),
-                        r"an image of more than the limit of 20,000,000 nodes"),
-    "png 1e8 pixels": (write("wide.png", png_declaring(10_000, 10_000)),
-                       r"a raster of 10,000 × 10,000 pixels = 100,000,000 nodes, more than the limit"),
+    "png cut in header": (
+        write("cut.png", lambda t: png_bytes(np.zeros((3, 3)))[:20]),
+        r"truncated inside its header \(20 bytes",
+    ),
+    "png cut in pixels": (
+        write("cutpix.png", lambda t: png_bytes(np.random.default_rng(0).integers(0, 255, (64, 64)))[:-300]),
+        r"truncated: its pixel data ends early",
+    ),
+    "png 1e10 pixels": (
+        write("bomb.png", png_declaring(100_000, 100_000)),
+        r"an image of more than the limit of 20,000,000 nodes",
+    ),
+    "png 1e8 pixels": (
+        write("wide.png", png_declaring(10_000, 10_000)),
+        r"a raster of 10,000 × 10,000 pixels = 100,000,000 nodes, more than the limit",
+    ),
     # arrays
     "npy cut in header": (write("cut.npy", lambda t: npy_header((3, 3))[:20]), r"array 'z' is not a valid .npy array"),
-    "npy 1e10 values": (write("huge.npy", npy_header((100_000, 100_000))),
-                        r"array 'z' declares shape \(100000, 100000\) = 10,000,000,000 values, more than the limit"),
-    "npy complex": (write("c.npy", npy_header((3, 3), "<c16") + bytes(144)),
-                    r"array 'z' must be real numbers, got dtype complex128"),
+    "npy 1e10 values": (
+        write("huge.npy", npy_header((100_000, 100_000))),
+        r"array 'z' declares shape \(100000, 100000\) = 10,000,000,000 values, more than the limit",
+    ),
+    "npy complex": (
+        write("c.npy", npy_header((3, 3), "<c16") + bytes(144)),
+        r"array 'z' must be real numbers, got dtype complex128",
+    ),
     "npy objects": (write("o.npy", npy_header((3, 3), "|O") + bytes(72)), r"array 'z' holds Python objects"),
     "npy cut in data": (write("cutdata.npy", npy_header((40, 40)) + bytes(100)), r"corrupt or truncated .npy data"),
     "npz not a zip": (write("junk.npz", b"PK\x03\x04 not really"), r"not a valid .npz archive"),
-    "npz member not npy": (save("member.npz", lambda p: _zip(p, {"x.npy": b"abc", "y.npy": b"", "z.npy": b""})),
-                           r"array 'x' is not a valid .npy array"),
+    "npz member not npy": (
+        save("member.npz", lambda p: _zip(p, {"x.npy": b"abc", "y.npy": b"", "z.npy": b""})),
+        r"array 'x' is not a valid .npy array",
+    ),
     "csv nan": (write("nan.csv", "1,2\nnan,3\n"), r"`z` must be finite; z\[1, 0\] = nan"),
     "csv ragged": (write("ragged.csv", "1,2,3\n4,5\n"), r"line 2 has 2 values but the first row has 3"),
     "csv binary": (write("bin.csv", b"\xff\xfe\x00\x01"), r"not a UTF-8 text file"),
@@ -240,6 +345,7 @@ CASES = {
 
 def _zip(path, members):
     import zipfile
+
     with zipfile.ZipFile(path, "w") as archive:
         for name, data in members.items():
             archive.writestr(name, data)
@@ -260,11 +366,21 @@ def test_hostile_grid_files_are_refused_by_name(tmp_path, case):
     assert text.startswith(f"{str(path)!r}: "), text
     assert "unexpected" not in text
     assert caught.match(message)
-    assert peak < 64 << 20, f"{peak / 2**20:.0f} MiB allocated before refusing"     # nothing of the declared size
+    assert peak < 64 << 20, f"{peak / 2**20:.0f} MiB allocated before refusing"  # nothing of the declared size
 
 
-@pytest.mark.parametrize("case", ["asc ncols inf", "int16 nodata inf", "tiff cut in header", "1.16e12 samples",
-                                  "complex integer samples", "png 1e10 pixels", "bool nodata 2"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "asc ncols inf",
+        "int16 nodata inf",
+        "tiff cut in header",
+        "1.16e12 samples",
+        "complex integer samples",
+        "png 1e10 pixels",
+        "bool nodata 2",
+    ],
+)
 def test_the_command_line_reports_them_as_input_errors(tmp_path, capsys, case):
     make, message = CASES[case]
     path = make(tmp_path)
@@ -278,20 +394,24 @@ def test_the_memory_limit_refuses_what_a_tiff_declares_before_reading(tmp_path, 
     path = geotiff(tmp_path / "dem.tif", np.ones((20, 30), np.float64))
     assert load_grid(path)[2].shape == (30, 20)
     monkeypatch.setattr(_base, "MAX_READ_BYTES", 4000)
-    with pytest.raises(ValueError, match=r"dem.tif.*declares 20 × 30 samples of float64 = 4.69 KiB, more than the "
-                                         r"reading limit of 3.91 KiB"):
+    with pytest.raises(
+        ValueError,
+        match=r"dem.tif.*declares 20 × 30 samples of float64 = 4.69 KiB, more than the "
+        r"reading limit of 3.91 KiB",
+    ):
         load_grid(path)
 
 
 def test_the_memory_limit_scales_with_the_machine(monkeypatch):
     import os
     import pathlib
+
     assert _base.MAX_READ_BYTES == _base._machine_memory() // 4
     monkeypatch.setattr(os, "sysconf", lambda name: {"SC_PAGE_SIZE": 4096, "SC_PHYS_PAGES": 1 << 20}[name])
     limits = {"max": 4 << 30, "1073741824": 1 << 30, "": 4 << 30}
     for text, expected in limits.items():
         monkeypatch.setattr(pathlib.Path, "read_text", lambda self, text=text: text + "\n")
-        assert _base._machine_memory() == expected       # physical memory, or a smaller cgroup limit
+        assert _base._machine_memory() == expected  # physical memory, or a smaller cgroup limit
 
 
 def test_a_csv_line_beyond_the_limit_is_refused(tmp_path, monkeypatch):
@@ -306,14 +426,18 @@ def test_tifffile_complaints_accompany_the_error(tmp_path):
     reader's message, not printed on its own."""
     path = tmp_path / "planes.tif"
     path.write_bytes(strip_tiff(4, 4, spp=3, photometric=2, data=bytes(48), t284=(SHORT, [2])))
-    with pytest.raises(ValueError, match=r"planes.tif.*needs 3 strips but lists 1 offsets.*"
-                                         r"\(tifffile: .*incorrect StripByteCounts"):
+    with pytest.raises(
+        ValueError,
+        match=r"planes.tif.*needs 3 strips but lists 1 offsets.*"
+        r"\(tifffile: .*incorrect StripByteCounts",
+    ):
         load_grid(path)
 
 
 @pytest.mark.skipif(__import__("shutil").which("gdal_edit.py") is None, reason="needs GDAL's gdal_edit.py")
 def test_the_advice_for_a_nodata_the_pixels_cannot_hold_works(tmp_path):
     import subprocess
+
     rows = np.arange(9, dtype=np.int16).reshape(3, 3)
     rows[0, 0] = -32768
     for advice, voids in ((["-a_nodata", "-32768"], 1), (["-unsetnodata"], 0)):
@@ -326,4 +450,5 @@ def test_the_advice_for_a_nodata_the_pixels_cannot_hold_works(tmp_path):
 
 def re_escape(text):
     import re
+
     return re.escape(text)

@@ -40,9 +40,12 @@ def mixed(n=300):
 def test_ground_is_kept_by_default_with_a_note(tmp_path, name):
     classes = mixed()
     x, y, z = write_las(tmp_path / name, classes=classes)
-    with pytest.warns(ReaderNote, match=rf"{name}': kept 100 ground points \(class 2\) of 300; left out classes "
-                                        r"1 \(unclassified\): 100, 6 \(building\): 100; classes=None keeps every "
-                                        r"point"):
+    with pytest.warns(
+        ReaderNote,
+        match=rf"{name}': kept 100 ground points \(class 2\) of 300; left out classes "
+        r"1 \(unclassified\): 100, 6 \(building\): 100; classes=None keeps every "
+        r"point",
+    ):
         got = load_scattered(tmp_path / name, chunk_points=64)
     ground = classes == 2
     np.testing.assert_array_equal(got.x, x[ground])
@@ -50,7 +53,7 @@ def test_ground_is_kept_by_default_with_a_note(tmp_path, name):
     np.testing.assert_array_equal(got.z, z[ground])
     with warnings.catch_warnings():
         warnings.simplefilter("error", ReaderNote)
-        assert len(load_scattered(tmp_path / name, classes=None).x) == 300            # every point, no note
+        assert len(load_scattered(tmp_path / name, classes=None).x) == 300  # every point, no note
     with pytest.warns(ReaderNote, match=r"kept 200 points of classes 1 \(unclassified\) and 6 \(building\) of 300"):
         assert len(load_scattered(tmp_path / name, classes=(1, 6)).x) == 200
     assert holds_scattered(tmp_path / name)
@@ -58,11 +61,14 @@ def test_ground_is_kept_by_default_with_a_note(tmp_path, name):
 
 def test_without_ground_every_point_is_kept(tmp_path):
     write_las(tmp_path / "roofs.laz", classes=np.array([1, 6, 6] * 100))
-    with pytest.warns(ReaderNote, match=r"roofs.laz': no ground \(class 2\) points, so all 300 points are kept: "
-                                        r"classes 1 \(unclassified\): 100, 6 \(building\): 200; choose with classes="):
+    with pytest.warns(
+        ReaderNote,
+        match=r"roofs.laz': no ground \(class 2\) points, so all 300 points are kept: "
+        r"classes 1 \(unclassified\): 100, 6 \(building\): 200; choose with classes=",
+    ):
         points = load_scattered(tmp_path / "roofs.laz", chunk_points=50)
     assert len(points.x) == 300
-    write_las(tmp_path / "raw.las", classes=np.zeros(300))                               # never classified
+    write_las(tmp_path / "raw.las", classes=np.zeros(300))  # never classified
     with warnings.catch_warnings():
         warnings.simplefilter("error", ReaderNote)
         assert len(load_scattered(tmp_path / "raw.las").x) == 300
@@ -80,12 +86,15 @@ def test_las_14_extended_classes_and_chunks(tmp_path):
 
 def test_classes_that_leave_nothing_say_which_the_file_has_and_the_advice_works(tmp_path):
     write_las(tmp_path / "c.las", classes=mixed())
-    with pytest.raises(ValueError, match=r"c.las': no points of class 9 \(water\): its 300 points are of classes "
-                                         r"1 \(unclassified\): 100, 2 \(ground\): 100, 6 \(building\): 100; choose "
-                                         r"among them with classes=\(1, 2, 6\), or classes=None for every point"):
+    with pytest.raises(
+        ValueError,
+        match=r"c.las': no points of class 9 \(water\): its 300 points are of classes "
+        r"1 \(unclassified\): 100, 2 \(ground\): 100, 6 \(building\): 100; choose "
+        r"among them with classes=\(1, 2, 6\), or classes=None for every point",
+    ):
         load_scattered(tmp_path / "c.las", classes=9)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", ReaderNote)                  # every point kept: no note
+        warnings.simplefilter("error", ReaderNote)  # every point kept: no note
         assert len(load_scattered(tmp_path / "c.las", classes=(1, 2, 6)).x) == 300
     with pytest.raises(ValueError, match=r"no points of classes 9 \(water\) and 17 \(bridge deck\)"):
         load_scattered(tmp_path / "c.las", classes=(9, 17))
@@ -99,8 +108,11 @@ def test_bbox_on_a_cloud(tmp_path):
     inside = (x >= box[0]) & (x <= box[2]) & (y >= box[1]) & (y <= box[3])
     np.testing.assert_array_equal(got.x, x[inside])
     assert "inside bbox (xmin, ymin, xmax, ymax) = (500020, 4000010, 500070, 4000090)" in str(notes[0].message)
-    with pytest.raises(ValueError, match=r"none of the 300 points read lie inside bbox .*; they span x 5000.* to "
-                                         r"5000.*, y 40000.* to 40000"):
+    with pytest.raises(
+        ValueError,
+        match=r"none of the 300 points read lie inside bbox .*; they span x 5000.* to "
+        r"5000.*, y 40000.* to 40000",
+    ):
         load_scattered(tmp_path / "c.laz", bbox=(0, 0, 1, 1), classes=None)
 
 
@@ -109,19 +121,29 @@ def test_damaged_clouds_are_named(tmp_path):
     write_las(tmp_path / "good.laz", n=50)
     good, packed = (tmp_path / "good.las").read_bytes(), (tmp_path / "good.laz").read_bytes()
     cases = {
-        "cut.las": (good[:-100], r"truncated: its header declares 50 points of 34 bytes from byte 227, the file holds "
-                                 r"47 complete points; copy the file again"),
+        "cut.las": (
+            good[:-100],
+            r"truncated: its header declares 50 points of 34 bytes from byte 227, the file holds "
+            r"47 complete points; copy the file again",
+        ),
         "cut.laz": (packed[:-40], r"corrupt or truncated point data after point 0 of 50 \(.*\); copy the file again"),
         "head.las": (good[:100], r"truncated inside its header"),
         "empty.las": (b"", r"truncated inside its header"),
         "sign.las": (b"LASX" + good[4:], r"not a readable LAS/LAZ file \(Invalid file signature"),
         "format.las": (good[:104] + bytes([99]) + good[105:], r"not a readable LAS/LAZ file"),
     }
-    for what, offset, value, message in (("x scale", 131, 0.0, r"header field x scale = 0 must be a nonzero finite"),
-                                         ("y scale", 139, np.nan, r"header field y scale = nan must be a nonzero"),
-                                         ("z offset", 171, np.inf, r"header field z offset = inf must be finite"),
-                                         ("x huge", 131, 1e95, r"header fields x scale = 1e\+95 and offset = 500000 "
-                                                               r"put coordinates beyond ±1e100")):
+    for what, offset, value, message in (
+        ("x scale", 131, 0.0, r"header field x scale = 0 must be a nonzero finite"),
+        ("y scale", 139, np.nan, r"header field y scale = nan must be a nonzero"),
+        ("z offset", 171, np.inf, r"header field z offset = inf must be finite"),
+        (
+            "x huge",
+            131,
+            1e95,
+            r"header fields x scale = 1e\+95 and offset = 500000 "
+            r"put coordinates beyond ±1e100",
+        ),
+    ):
         data = bytearray(good)
         struct.pack_into("<d", data, offset, value)
         cases[what.replace(" ", "_") + ".las"] = (bytes(data), message)
@@ -146,8 +168,11 @@ def test_a_missing_laz_decompressor_is_named(tmp_path, monkeypatch):
         return original(source, *args, **kwargs)
 
     monkeypatch.setattr(laspy, "open", no_backend)
-    with pytest.raises(ValueError, match=r"c.laz': a compressed LAZ file, and no LAZ decompressor is installed .*: "
-                                         r"pip install lazrs"):
+    with pytest.raises(
+        ValueError,
+        match=r"c.laz': a compressed LAZ file, and no LAZ decompressor is installed .*: "
+        r"pip install lazrs",
+    ):
         load_scattered(tmp_path / "c.laz")
 
 

@@ -24,8 +24,19 @@ def plane(x, y):
     return x + 10 * y
 
 
-def geotiff(path, rows, *, scale=(2.0, 3.0), tie=(100.0, 200.0), nodata=None, point=False, geographic=False,
-            transform=None, dtype=np.float32, tie_pixel=(0.0, 0.0)):
+def geotiff(
+    path,
+    rows,
+    *,
+    scale=(2.0, 3.0),
+    tie=(100.0, 200.0),
+    nodata=None,
+    point=False,
+    geographic=False,
+    transform=None,
+    dtype=np.float32,
+    tie_pixel=(0.0, 0.0),
+):
     """Write ``rows`` (row 0 = north) as a GeoTIFF with the given georeferencing tags."""
     tags = []
     if transform is not None:
@@ -51,17 +62,18 @@ def north_up(x_centres, y_centres_north_to_south, f=plane):
 
 # --------------------------------------------------------------------------- GeoTIFF
 
+
 def test_geotiff_north_is_plus_y_and_nodes_are_pixel_centres(tmp_path):
     cols, rows = 5, 4
-    xc = 100 + 2.0 * (np.arange(cols) + 0.5)     # pixel is area (the default): centres
-    yc = 200 - 3.0 * (np.arange(rows) + 0.5)     # row 0 is the northern edge
+    xc = 100 + 2.0 * (np.arange(cols) + 0.5)  # pixel is area (the default): centres
+    yc = 200 - 3.0 * (np.arange(rows) + 0.5)  # row 0 is the northern edge
     path = geotiff(tmp_path / "dem.tif", north_up(xc, yc))
     x, y, z = load_grid(path)
     np.testing.assert_allclose(x, xc)
-    np.testing.assert_allclose(y, yc[::-1])      # increasing: south to north
+    np.testing.assert_allclose(y, yc[::-1])  # increasing: south to north
     assert z.shape == (cols, rows) and z.dtype == np.float64
     np.testing.assert_allclose(z, plane(x[:, None], y[None, :]))
-    assert z[0, -1] > z[0, 0]                    # north (+y) is higher on z = x + 10 y
+    assert z[0, -1] > z[0, 0]  # north (+y) is higher on z = x + 10 y
 
 
 def test_geotiff_pixel_is_point_puts_nodes_on_the_tie_points(tmp_path):
@@ -80,14 +92,15 @@ def test_geotiff_scale_and_tie_point_come_from_the_tags(tmp_path):
     np.testing.assert_allclose(np.diff(y), 0.5)
     assert (x[0], y[-1]) == pytest.approx((-49.875, 6.75))
     # the tie point may be any raster point: here the corner of pixel (column 2, row 1)
-    x2, y2, z2 = load_grid(geotiff(tmp_path / "t.tif", north_up(xc, yc), scale=(0.25, 0.5), tie=(-49.5, 6.5),
-                                   tie_pixel=(2.0, 1.0)))
+    x2, y2, z2 = load_grid(
+        geotiff(tmp_path / "t.tif", north_up(xc, yc), scale=(0.25, 0.5), tie=(-49.5, 6.5), tie_pixel=(2.0, 1.0))
+    )
     np.testing.assert_allclose(x2, x)
     np.testing.assert_allclose(y2, y)
 
 
 def test_geotiff_whose_tags_say_south_up_is_read_as_the_tags_say(tmp_path):
-    yc = 200 + 3.0 * (np.arange(4) + 0.5)        # negative y scale: rows run south to north
+    yc = 200 + 3.0 * (np.arange(4) + 0.5)  # negative y scale: rows run south to north
     xc = 100 + 2.0 * (np.arange(3) + 0.5)
     x, y, z = load_grid(geotiff(tmp_path / "south.tif", north_up(xc, yc), scale=(2.0, -3.0)))
     np.testing.assert_allclose(y, yc)
@@ -110,7 +123,7 @@ def test_geotiff_nodata_cells_are_nan_voids_in_the_right_place(tmp_path):
     xc = 100 + 2.0 * (np.arange(5) + 0.5)
     yc = 200 - 3.0 * (np.arange(4) + 0.5)
     rows = north_up(xc, yc)
-    rows[0, 1] = -9999                           # the northern row, second column
+    rows[0, 1] = -9999  # the northern row, second column
     x, y, z = load_grid(geotiff(tmp_path / "v.tif", rows, nodata="-9999"))
     assert np.isnan(z).sum() == 1 and np.isnan(z[1, -1])
     # float32 NODATA as GDAL writes it is compared in float32; NaN pixels are voids too
@@ -142,8 +155,9 @@ def test_geotiff_refusals_name_the_file_and_the_fix(tmp_path):
         load_grid(geotiff(tmp_path / "bands.tif", bands))
     good = geotiff(tmp_path / "good.tif", rows)
     for option in ({"dx": 2.0}, {"z_scale": 2.0}, {"size": 10.0}):
-        with pytest.raises(ValueError, match=f"good.tif.*carries its own x, y and heights; do not give "
-                                             f"{next(iter(option))}"):
+        with pytest.raises(
+            ValueError, match=f"good.tif.*carries its own x, y and heights; do not give {next(iter(option))}"
+        ):
             load_grid(good, **option)
     inf = rows.copy()
     inf[0, 0] = np.inf
@@ -172,8 +186,8 @@ def test_flip_y_mirrors_north_south_on_the_same_nodes(tmp_path):
     np.testing.assert_array_equal(fx, x)
     np.testing.assert_allclose(fy, y)
     np.testing.assert_array_equal(fz, z[:, ::-1])
-    assert fz[0, 0] > fz[0, -1]                  # now the south is higher
-    np.save(tmp_path / "z.npy", z)               # and on arrays: on uneven nodes, the mirror image
+    assert fz[0, 0] > fz[0, -1]  # now the south is higher
+    np.save(tmp_path / "z.npy", z)  # and on arrays: on uneven nodes, the mirror image
     nx, ny, nz = load_grid(tmp_path / "z.npy", flip_y=True, dy=0.5)
     np.testing.assert_array_equal(nz, z[:, ::-1])
     np.savez(tmp_path / "u.npz", x=x, y=np.array([0.0, 1.0, 3.0, 7.0]), z=z)
@@ -185,6 +199,7 @@ def test_flip_y_mirrors_north_south_on_the_same_nodes(tmp_path):
 
 
 # --------------------------------------------------------------------------- ESRI ASCII
+
 
 def asc(path, body, **header):
     fields = {"ncols": 4, "nrows": 3, "xllcorner": 1000, "yllcorner": 2000, "cellsize": 10, **header}
@@ -205,8 +220,16 @@ def test_asc_first_row_is_north_and_corner_means_pixel_centres(tmp_path):
     np.testing.assert_allclose(x, [1005, 1015, 1025, 1035])
     np.testing.assert_allclose(y, [2005, 2015, 2025])
     np.testing.assert_allclose(z, plane(x[:, None], y[None, :]))
-    x, y, z = load_grid(asc(tmp_path / "c.asc", asc_rows(x0=1000, y_top=2020), xllcorner=None,
-                            yllcorner=None, xllcenter=1000, yllcenter=2000))
+    x, y, z = load_grid(
+        asc(
+            tmp_path / "c.asc",
+            asc_rows(x0=1000, y_top=2020),
+            xllcorner=None,
+            yllcorner=None,
+            xllcenter=1000,
+            yllcenter=2000,
+        )
+    )
     np.testing.assert_allclose(x, [1000, 1010, 1020, 1030])
     np.testing.assert_allclose(z, plane(x[:, None], y[None, :]))
 
@@ -232,21 +255,24 @@ def test_asc_nodata_cells_are_voids(tmp_path):
     x, y, z = load_grid(asc(tmp_path / "v.asc", "\n".join(rows) + "\n", NODATA_value=-9999))
     assert np.isnan(z).sum() == 1 and np.isnan(z[2, -1])
     assert np.isnan(load_grid(asc(tmp_path / "f.asc", "\n".join(rows) + "\n", NODATA_value="-9999.0"))[2][2, -1])
-    _, _, z = load_grid(asc(tmp_path / "no.asc", "\n".join(rows) + "\n"))   # no NODATA_value: a height
+    _, _, z = load_grid(asc(tmp_path / "no.asc", "\n".join(rows) + "\n"))  # no NODATA_value: a height
     assert z[2, -1] == -9999
 
 
-@pytest.mark.parametrize("header, body, message", [
-    ({"ncols": None}, None, r"the header lacks ncols"),
-    ({"nrows": "three"}, None, r"line 2: header field 'nrows' needs one number, got 'three'"),
-    ({"ncols": 4.5}, None, r"ncols = 4.5 must be a whole number >= 2"),
-    ({"cellsize": -1}, None, r"cellsize = -1 must be a positive cell size"),
-    ({"cellsize": None}, None, r"the header lacks cellsize \(or dx and dy\)"),
-    ({"xllcenter": 3}, None, r"the header gives both xllcorner or xllcenter"),
-    ({"colour": 3}, None, r"line 6: unknown header field 'colour'"),
-    ({}, "1 2 3 4\n5 6 7 8\n", r"promises nrows × ncols = 3 × 4 = 12 values, the file holds 8"),
-    ({}, "1 2 3 4\n5 6 x 8\n9 10 11 12\n", r"line 7: 'x' is not a number"),
-])
+@pytest.mark.parametrize(
+    "header, body, message",
+    [
+        ({"ncols": None}, None, r"the header lacks ncols"),
+        ({"nrows": "three"}, None, r"line 2: header field 'nrows' needs one number, got 'three'"),
+        ({"ncols": 4.5}, None, r"ncols = 4.5 must be a whole number >= 2"),
+        ({"cellsize": -1}, None, r"cellsize = -1 must be a positive cell size"),
+        ({"cellsize": None}, None, r"the header lacks cellsize \(or dx and dy\)"),
+        ({"xllcenter": 3}, None, r"the header gives both xllcorner or xllcenter"),
+        ({"colour": 3}, None, r"line 6: unknown header field 'colour'"),
+        ({}, "1 2 3 4\n5 6 7 8\n", r"promises nrows × ncols = 3 × 4 = 12 values, the file holds 8"),
+        ({}, "1 2 3 4\n5 6 x 8\n9 10 11 12\n", r"line 7: 'x' is not a number"),
+    ],
+)
 def test_asc_malformed_headers_and_data_name_the_line_or_field(tmp_path, header, body, message):
     path = asc(tmp_path / "bad.asc", asc_rows() if body is None else body, **header)
     with pytest.raises(ValueError, match="bad.asc.*" + message):
@@ -268,14 +294,15 @@ def test_asc_refusals(tmp_path):
 
 # --------------------------------------------------------------------------- heightmaps
 
+
 def picture(rows_top_down, path, mode=None):
     Image.fromarray(np.asarray(rows_top_down), mode=mode).save(path)
     return path
 
 
 def test_png_16_bit_top_row_is_north_white_is_z_scale(tmp_path):
-    xs, ys = np.arange(5.0), np.arange(3.0)[::-1]           # picture row 0 = the top = largest y
-    rows = (north_up(xs, ys) * 1000).astype(np.uint16)       # z = x + 10 y, in thousandths
+    xs, ys = np.arange(5.0), np.arange(3.0)[::-1]  # picture row 0 = the top = largest y
+    rows = (north_up(xs, ys) * 1000).astype(np.uint16)  # z = x + 10 y, in thousandths
     x, y, z = load_grid(picture(rows, tmp_path / "h.png"), z_scale=65.535)
     np.testing.assert_array_equal(x, xs)
     np.testing.assert_array_equal(y, [0.0, 1.0, 2.0])
@@ -286,7 +313,7 @@ def test_png_16_bit_top_row_is_north_white_is_z_scale(tmp_path):
 
 def test_png_8_bit_size_sets_the_extent(tmp_path):
     rows = np.zeros((3, 5), dtype=np.uint8)
-    rows[0, -1] = 255                                        # top right: north-east
+    rows[0, -1] = 255  # top right: north-east
     path = picture(rows, tmp_path / "g.png")
     x, y, z = load_grid(path, size=40.0, z_scale=3.0)
     np.testing.assert_allclose(x, [0, 10, 20, 30, 40])
@@ -299,7 +326,7 @@ def test_png_8_bit_size_sets_the_extent(tmp_path):
     with pytest.raises(ValueError, match="g.png.*give the image's size or its pixel spacing dx/dy, not both"):
         load_grid(path, size=4.0, dx=1.0)
     _, _, z = load_grid(path, flip_y=True, z_scale=-1.0)
-    assert z[-1, 0] == -1.0                                  # mirrored; negative: white lowest
+    assert z[-1, 0] == -1.0  # mirrored; negative: white lowest
 
 
 def test_colour_and_alpha_are_noted(tmp_path):
@@ -310,7 +337,7 @@ def test_colour_and_alpha_are_noted(tmp_path):
     np.testing.assert_allclose(z, 0.299)
     grey = np.repeat(np.full((2, 3, 1), 51, dtype=np.uint8), 3, axis=2)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", RasterNote)          # grey stored as RGB: exact, no note
+        warnings.simplefilter("error", RasterNote)  # grey stored as RGB: exact, no note
         assert load_grid(picture(grey, tmp_path / "grey.png"))[2].max() == pytest.approx(0.2)
     la = np.zeros((2, 3, 2), dtype=np.uint8)
     with pytest.warns(RasterNote, match="alpha"):
@@ -318,12 +345,12 @@ def test_colour_and_alpha_are_noted(tmp_path):
 
 
 def test_tiff_heightmaps_without_geo_tags(tmp_path):
-    rows = np.array([[0, 65535, 0], [0, 0, 0]], dtype=np.uint16)   # white at the top centre
+    rows = np.array([[0, 65535, 0], [0, 0, 0]], dtype=np.uint16)  # white at the top centre
     tifffile.imwrite(tmp_path / "h.tif", rows)
     x, y, z = load_grid(tmp_path / "h.tif", z_scale=4.0)
     assert z.shape == (3, 2) and z[1, 1] == 4.0 and z.sum() == 4.0
     Image.fromarray(rows.astype(np.float32)).save(tmp_path / "lzw.tiff", compression="tiff_lzw")
-    _, _, z = load_grid(tmp_path / "lzw.tiff")                # LZW: decoded by Pillow if tifffile cannot
+    _, _, z = load_grid(tmp_path / "lzw.tiff")  # LZW: decoded by Pillow if tifffile cannot
     assert z[1, 1] == 65535.0
 
 
@@ -361,6 +388,7 @@ def test_the_formats_table():
 
 # --------------------------------------------------------------------------- mutants of issue 24
 
+
 def test_nodata_is_compared_in_the_pixels_own_type(tmp_path):
     """GDAL compares NODATA with pixels in the band's type.  Through float64, int64's 2**53 and 2**53 + 1
     (and uint64's largest values) would be one number, and the GDAL float32 literal would miss."""
@@ -373,13 +401,13 @@ def test_nodata_is_compared_in_the_pixels_own_type(tmp_path):
     assert np.isnan(z).sum() == 1 and np.isnan(z[0, 1])
     rows = np.ones((2, 2), dtype=np.float32)
     rows[0, 0] = -np.finfo(np.float32).max
-    _, _, z = load_grid(geotiff(tmp_path / "f32.tif", rows, nodata="-3.40282346638529e+38"))   # as GDAL writes it
+    _, _, z = load_grid(geotiff(tmp_path / "f32.tif", rows, nodata="-3.40282346638529e+38"))  # as GDAL writes it
     assert np.isnan(z).sum() == 1 and np.isnan(z[0, 1])
 
 
 def test_the_alpha_channel_is_the_last_sample_and_is_dropped(tmp_path):
     la = np.zeros((2, 3, 2), dtype=np.uint8)
-    la[..., 0], la[..., 1] = 204, 51                          # grey 0.8, alpha 0.2
+    la[..., 0], la[..., 1] = 204, 51  # grey 0.8, alpha 0.2
     with pytest.warns(RasterNote, match="alpha"):
         _, _, z = load_grid(picture(la, tmp_path / "la.png"))
     np.testing.assert_allclose(z, 0.8)

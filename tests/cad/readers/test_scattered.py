@@ -38,13 +38,14 @@ def lines(x, y, z, sep=",", fmt="{:.3f}"):
 
 # --------------------------------------------------------------------------- text columns
 
+
 def test_text_files_with_and_without_headers_and_any_delimiter(tmp_path):
     x, y, z = cloud()
     files = {
         "h.csv": "x,y,z\n" + lines(x, y, z),
         "plain.xyz": lines(x, y, z, sep=" "),
-        "tabs.txt": "X\tY\tZ\n" + lines(x, y, z, sep="\t"),                       # names in any case
-        "semi.csv": "z;y;x\n" + lines(z, y, x, sep=";"),                          # columns found by name
+        "tabs.txt": "X\tY\tZ\n" + lines(x, y, z, sep="\t"),  # names in any case
+        "semi.csv": "z;y;x\n" + lines(z, y, x, sep=";"),  # columns found by name
         "pipes.txt": "# exported\n\n" + lines(x, y, z, sep="|"),
         "spaces.xyz": "".join(f"  {a:.3f}   {b:.3f}\t{c:.3f}  # ok\n" for a, b, c in zip(x, y, z)),
         "crlf.csv": ("x,y,z\n" + lines(x, y, z)).replace("\n", "\r\n"),
@@ -103,25 +104,34 @@ def test_a_non_number_on_line_1234_is_named_with_its_line_and_column(tmp_path):
         load_scattered(path, chunk_points=500)
 
 
-@pytest.mark.parametrize("text, message", [
-    ("x,y,z\n1,2,3\n4,5\n", r"line 3 has 2 fields, the columns chosen need 3"),
-    ("x;y;z\n1,5;2,5;3,5\n", r"line 2, column 1 \(x, 'x'\): '1,5' is not a number; a decimal comma\? trispline reads "
-                             r"decimal points"),
-    ("x,y,z\n1,2,nan\n", r"line 2, column 3 \(z, 'z'\): nan is not finite; remove or fix that point"),
-    ("1 2 3\n4 5 6\n7 inf 9\n", r"line 3, column 2 \(y\): inf is not finite"),
-    ("1 2 3\n4 5 1e999\n", r"line 2, column 3 \(z\): inf is not finite"),
-    ("1 2 3\n4 5 1_000\n", r"line 2, column 3 \(z\): '1_000' is not a number"),
-    ("", r"the file is empty; scattered points are lines of x, y, z"),
-    ("# only\n\n# comments\n", r"holds no data lines \(only comments or blank lines\)"),
-    ("x,y,z\n", r"holds a header \(line 1\) but no data lines"),
-    ("x,y,z\n1,2,3\n4,5,6\n", r"holds only 2 points; at least 6 are needed"),
-    ("id,east,north,height\n1,2,3,4\n", r"its header \('id', 'east', 'north', 'height'\) has no columns named x, y and "
-                                        r"z; say which hold x, y and z: columns=\(x, y, z\) with names of the header "
-                                        r"or 0-based indices"),
-    ("1 2 3 4 5\n6 7 8 9 10\n", r"line 1 has 5 columns and no header names them; say which hold x, y and z"),
-    ("1,2\n3,4\n", r"line 1 has 2 columns; scattered points need three \(x, y, z\), separated by ','"),
-    ("x,x,y,z\n1,2,3,4\n", r"its header \('x', 'x', 'y', 'z'\) has no columns named x, y and z"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("x,y,z\n1,2,3\n4,5\n", r"line 3 has 2 fields, the columns chosen need 3"),
+        (
+            "x;y;z\n1,5;2,5;3,5\n",
+            r"line 2, column 1 \(x, 'x'\): '1,5' is not a number; a decimal comma\? trispline reads "
+            r"decimal points",
+        ),
+        ("x,y,z\n1,2,nan\n", r"line 2, column 3 \(z, 'z'\): nan is not finite; remove or fix that point"),
+        ("1 2 3\n4 5 6\n7 inf 9\n", r"line 3, column 2 \(y\): inf is not finite"),
+        ("1 2 3\n4 5 1e999\n", r"line 2, column 3 \(z\): inf is not finite"),
+        ("1 2 3\n4 5 1_000\n", r"line 2, column 3 \(z\): '1_000' is not a number"),
+        ("", r"the file is empty; scattered points are lines of x, y, z"),
+        ("# only\n\n# comments\n", r"holds no data lines \(only comments or blank lines\)"),
+        ("x,y,z\n", r"holds a header \(line 1\) but no data lines"),
+        ("x,y,z\n1,2,3\n4,5,6\n", r"holds only 2 points; at least 6 are needed"),
+        (
+            "id,east,north,height\n1,2,3,4\n",
+            r"its header \('id', 'east', 'north', 'height'\) has no columns named x, y and "
+            r"z; say which hold x, y and z: columns=\(x, y, z\) with names of the header "
+            r"or 0-based indices",
+        ),
+        ("1 2 3 4 5\n6 7 8 9 10\n", r"line 1 has 5 columns and no header names them; say which hold x, y and z"),
+        ("1,2\n3,4\n", r"line 1 has 2 columns; scattered points need three \(x, y, z\), separated by ','"),
+        ("x,x,y,z\n1,2,3,4\n", r"its header \('x', 'x', 'y', 'z'\) has no columns named x, y and z"),
+    ],
+)
 def test_text_refusals_name_the_line_column_and_fix(tmp_path, text, message):
     path = tmp_path / "bad.csv"
     path.write_text(text)
@@ -131,8 +141,9 @@ def test_text_refusals_name_the_line_column_and_fix(tmp_path, text, message):
 
 def test_the_advice_of_the_column_messages_works(tmp_path):
     x, y, z = cloud()
-    (tmp_path / "a.csv").write_text("id,east,north,height\n" + "".join(
-        f"{i},{a},{b},{c}\n" for i, (a, b, c) in enumerate(zip(x, y, z))))
+    (tmp_path / "a.csv").write_text(
+        "id,east,north,height\n" + "".join(f"{i},{a},{b},{c}\n" for i, (a, b, c) in enumerate(zip(x, y, z)))
+    )
     with pytest.raises(ValueError, match=r"columns=\(x, y, z\) with names of the header or 0-based indices"):
         load_scattered(tmp_path / "a.csv")
     np.testing.assert_allclose(load_scattered(tmp_path / "a.csv", columns=("east", "north", "height")).z, z)
@@ -148,44 +159,53 @@ def test_column_choices_that_do_not_fit_the_file(tmp_path):
     (tmp_path / "n.xyz").write_text(lines(*cloud(), sep=" "))
     with pytest.raises(ValueError, match=r"h.csv': its header \('x', 'y', 'z'\) has no column 'h' for z"):
         load_scattered(tmp_path / "h.csv", columns=("x", "y", "h"))
-    with pytest.raises(ValueError, match=r"n.xyz': columns names 'x' but the file has no header line; give 0-based "
-                                         r"indices \(0 to 2\), e.g. columns=\(0, 1, 2\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"n.xyz': columns names 'x' but the file has no header line; give 0-based "
+        r"indices \(0 to 2\), e.g. columns=\(0, 1, 2\)",
+    ):
         load_scattered(tmp_path / "n.xyz", columns=("x", "y", "z"))
-    with pytest.raises(ValueError, match=r"columns asks for column index 3 for z, but line 1 has 3 columns "
-                                         r"\(indices 0 to 2\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"columns asks for column index 3 for z, but line 1 has 3 columns "
+        r"\(indices 0 to 2\)",
+    ):
         load_scattered(tmp_path / "n.xyz", columns=(0, 1, 3))
     (tmp_path / "bin.txt").write_bytes(b"1 2 3\n\x00\x01\x02")
     with pytest.raises(ValueError, match=r"bin.txt': not a text file \(it holds NUL bytes: binary data\)"):
         load_scattered(tmp_path / "bin.txt")
 
 
-@pytest.mark.parametrize("options, error, message", [
-    ({"columns": "xyz"}, ValueError, r"`columns` must be three column names or 0-based indices"),
-    ({"columns": (0, 1)}, ValueError, r"`columns` must be three column names"),
-    ({"columns": (0, 1, 1)}, ValueError, r"`columns` must name three different columns"),
-    ({"columns": (0, 1, -1)}, ValueError, r"`columns` for z must be a 0-based index >= 0, got -1"),
-    ({"columns": (0, 1, 2.0)}, TypeError, r"`columns` for z must be a name \(str\) or a 0-based index \(int\)"),
-    ({"columns": (True, 1, 2)}, TypeError, r"`columns` for x must be a name"),
-    ({"delimiter": ",,"}, ValueError, r"`delimiter` must be one character"),
-    ({"delimiter": "."}, ValueError, r"`delimiter` must be one character"),
-    ({"delimiter": 44}, TypeError, r"`delimiter` must be one character"),
-    ({"classes": "ground"}, TypeError, r"`classes` must be 'auto', None, a class number or a sequence of them"),
-    ({"classes": (2, 256)}, ValueError, r"`classes` must hold class numbers from 0 to 255"),
-    ({"classes": (2.0,)}, TypeError, r"`classes` must hold class numbers \(ints 0 to 255"),
-    ({"classes": ()}, ValueError, r"`classes` is empty"),
-    ({"bbox": (0, 0, 1)}, ValueError, r"`bbox` must be \(xmin, ymin, xmax, ymax\)"),
-    ({"bbox": (0, 0, np.nan, 1)}, ValueError, r"`bbox\[2\]` must be finite"),
-    ({"bbox": (1, 0, 0, 1)}, ValueError, r"with xmin < xmax and ymin < ymax"),
-    ({"bbox": (0, 0, "1", 1)}, TypeError, r"`bbox\[2\]` must be a real number"),
-    ({"chunk_points": 0}, ValueError, r"`chunk_points` must be an int >= 1, got 0"),
-    ({"chunk_points": 1.5}, TypeError, r"`chunk_points` must be an int >= 1"),
-    ({"chunk_points": True}, TypeError, r"`chunk_points` must be an int >= 1"),
-    ({"progress": "yes"}, TypeError, r"`progress` must be True, False or None"),
-])
+@pytest.mark.parametrize(
+    "options, error, message",
+    [
+        ({"columns": "xyz"}, ValueError, r"`columns` must be three column names or 0-based indices"),
+        ({"columns": (0, 1)}, ValueError, r"`columns` must be three column names"),
+        ({"columns": (0, 1, 1)}, ValueError, r"`columns` must name three different columns"),
+        ({"columns": (0, 1, -1)}, ValueError, r"`columns` for z must be a 0-based index >= 0, got -1"),
+        ({"columns": (0, 1, 2.0)}, TypeError, r"`columns` for z must be a name \(str\) or a 0-based index \(int\)"),
+        ({"columns": (True, 1, 2)}, TypeError, r"`columns` for x must be a name"),
+        ({"delimiter": ",,"}, ValueError, r"`delimiter` must be one character"),
+        ({"delimiter": "."}, ValueError, r"`delimiter` must be one character"),
+        ({"delimiter": 44}, TypeError, r"`delimiter` must be one character"),
+        ({"classes": "ground"}, TypeError, r"`classes` must be 'auto', None, a class number or a sequence of them"),
+        ({"classes": (2, 256)}, ValueError, r"`classes` must hold class numbers from 0 to 255"),
+        ({"classes": (2.0,)}, TypeError, r"`classes` must hold class numbers \(ints 0 to 255"),
+        ({"classes": ()}, ValueError, r"`classes` is empty"),
+        ({"bbox": (0, 0, 1)}, ValueError, r"`bbox` must be \(xmin, ymin, xmax, ymax\)"),
+        ({"bbox": (0, 0, np.nan, 1)}, ValueError, r"`bbox\[2\]` must be finite"),
+        ({"bbox": (1, 0, 0, 1)}, ValueError, r"with xmin < xmax and ymin < ymax"),
+        ({"bbox": (0, 0, "1", 1)}, TypeError, r"`bbox\[2\]` must be a real number"),
+        ({"chunk_points": 0}, ValueError, r"`chunk_points` must be an int >= 1, got 0"),
+        ({"chunk_points": 1.5}, TypeError, r"`chunk_points` must be an int >= 1"),
+        ({"chunk_points": True}, TypeError, r"`chunk_points` must be an int >= 1"),
+        ({"progress": "yes"}, TypeError, r"`progress` must be True, False or None"),
+    ],
+)
 def test_option_refusals(tmp_path, options, error, message):
     (tmp_path / "p.xyz").write_text(lines(*cloud(), sep=" "))
     with pytest.raises(error, match=message):
-        iter_scattered(tmp_path / "p.xyz", **options)             # refused at once, before iterating
+        iter_scattered(tmp_path / "p.xyz", **options)  # refused at once, before iterating
 
 
 def test_options_a_format_does_not_take_are_refused(tmp_path):
@@ -193,11 +213,17 @@ def test_options_a_format_does_not_take_are_refused(tmp_path):
     np.save(tmp_path / "p.npy", np.column_stack(cloud()))
     with pytest.raises(ValueError, match=r"p.xyz': classes applies to LAS/LAZ files, not to .xyz: do not give classes"):
         load_scattered(tmp_path / "p.xyz", classes=2)
-    with pytest.raises(ValueError, match=r"p.npy': columns applies to text files \(.xyz, .txt, .csv\); delimiter "
-                                         r"applies to text files .*do not give columns/delimiter"):
+    with pytest.raises(
+        ValueError,
+        match=r"p.npy': columns applies to text files \(.xyz, .txt, .csv\); delimiter "
+        r"applies to text files .*do not give columns/delimiter",
+    ):
         load_scattered(tmp_path / "p.npy", columns=(0, 1, 2), delimiter=",")
-    with pytest.raises(ValueError, match=r"p.png': unknown extension '.png' for scattered points; choose one of "
-                                         r"\.xyz, \.txt, \.csv, \.npy, \.npz, \.las, \.laz"):
+    with pytest.raises(
+        ValueError,
+        match=r"p.png': unknown extension '.png' for scattered points; choose one of "
+        r"\.xyz, \.txt, \.csv, \.npy, \.npz, \.las, \.laz",
+    ):
         (tmp_path / "p.png").write_bytes(b"")
         load_scattered(tmp_path / "p.png")
     with pytest.raises(ValueError, match=r"none.xyz': no such file"):
@@ -207,6 +233,7 @@ def test_options_a_format_does_not_take_are_refused(tmp_path):
 
 
 # --------------------------------------------------------------------------- arrays
+
 
 def test_arrays_of_points(tmp_path):
     x, y, z = cloud()
@@ -232,12 +259,12 @@ def test_array_refusals(tmp_path):
     np.save(tmp_path / "s.npy", np.zeros(10, dtype=[("x", "f8"), ("y", "f8"), ("z", "f8")]))
     cases = {
         "four.npy": r"array 'points' has shape \(10, 4\); scattered points are an \(N, 3\) array, one row \(x, y, z\) "
-                    r"per point \(a height grid is read by load_grid\)",
+        r"per point \(a height grid is read by load_grid\)",
         "wide.npy": r"array 'points' has shape \(3, 10\): scattered points are \(N, 3\), one row \(x, y, z\) per "
-                    r"point; save its transpose \(a.T\)",
+        r"point; save its transpose \(a.T\)",
         "c.npy": r"array 'points' must be real numbers, got dtype complex128",
         "s.npy": r"array 'points' must be real numbers, got dtype .*; "
-                 r"save np.column_stack\(\[a\['x'\], a\['y'\], a\['z'\]\]\)",
+        r"save np.column_stack\(\[a\['x'\], a\['y'\], a\['z'\]\]\)",
     }
     for name, message in cases.items():
         with pytest.raises(ValueError, match=f"{name}': {message}"):
@@ -245,13 +272,19 @@ def test_array_refusals(tmp_path):
     bad = np.column_stack([x, y, z])
     bad[13, 1] = np.nan
     np.save(tmp_path / "nan.npy", bad)
-    with pytest.raises(ValueError, match=r"nan.npy': points\[13\] = \(.*, nan, .*\): its y is not finite; "
-                                         r"remove or fix"):
+    with pytest.raises(
+        ValueError,
+        match=r"nan.npy': points\[13\] = \(.*, nan, .*\): its y is not finite; "
+        r"remove or fix",
+    ):
         load_scattered(tmp_path / "nan.npy", chunk_points=5)
     np.save(tmp_path / "cut.npy", bad)
     (tmp_path / "cut.npy").write_bytes((tmp_path / "cut.npy").read_bytes()[:-8])
-    with pytest.raises(ValueError, match=r"cut.npy': truncated: its header declares 20 points \(608 bytes with the "
-                                         r"header\), the file has 600 bytes"):
+    with pytest.raises(
+        ValueError,
+        match=r"cut.npy': truncated: its header declares 20 points \(608 bytes with the "
+        r"header\), the file has 600 bytes",
+    ):
         load_scattered(tmp_path / "cut.npy")
     np.savez(tmp_path / "len.npz", x=x, y=y[:-1], z=z)
     with pytest.raises(ValueError, match=r"len.npz': the arrays x, y, z must have equal lengths, got x: 20, y: 19"):
@@ -262,15 +295,21 @@ def test_array_refusals(tmp_path):
     with pytest.raises(ValueError, match=r"inf.npz': z\[4\] = inf: its z is not finite"):
         load_scattered(tmp_path / "inf.npz")
     np.savez(tmp_path / "grid.npz", x=np.arange(3.0), y=np.arange(4.0), z=np.ones((3, 4)))
-    with pytest.raises(ValueError, match=r"grid.npz': holds a height grid \(x, y 1-D, z 2-D\), not scattered points: "
-                                         r"read it with load_grid"):
+    with pytest.raises(
+        ValueError,
+        match=r"grid.npz': holds a height grid \(x, y 1-D, z 2-D\), not scattered points: "
+        r"read it with load_grid",
+    ):
         load_scattered(tmp_path / "grid.npz")
     np.savez(tmp_path / "pgrid.npz", points=np.ones((3, 4, 3)))
     with pytest.raises(ValueError, match=r"pgrid.npz': holds a grid of 3-D points .*read it with load_points"):
         load_scattered(tmp_path / "pgrid.npz")
     np.savez(tmp_path / "two.npz", a=np.ones((5, 3)), b=np.ones(5))
-    with pytest.raises(ValueError, match=r"two.npz': an .npz of scattered points holds one \(N, 3\) array, or exactly "
-                                         r"the 1-D arrays x, y, z of equal length; it holds 'a', 'b'"):
+    with pytest.raises(
+        ValueError,
+        match=r"two.npz': an .npz of scattered points holds one \(N, 3\) array, or exactly "
+        r"the 1-D arrays x, y, z of equal length; it holds 'a', 'b'",
+    ):
         load_scattered(tmp_path / "two.npz")
 
 
@@ -279,7 +318,7 @@ def test_the_whole_file_must_hold_points_spanning_an_area(tmp_path):
     np.save(tmp_path / "line.npy", np.column_stack([np.full(8, 3.0), y, z]))
     with pytest.raises(ValueError, match=r"line.npy': all its 8 points have x = 3; scattered points must span an area"):
         load_scattered(tmp_path / "line.npy")
-    np.save(tmp_path / "few.npy", np.column_stack([x, y, z])[:MIN_POINTS - 1])
+    np.save(tmp_path / "few.npy", np.column_stack([x, y, z])[: MIN_POINTS - 1])
     with pytest.raises(ValueError, match=r"few.npy': holds only 5 points; at least 6 are needed"):
         load_scattered(tmp_path / "few.npy")
 
@@ -289,30 +328,36 @@ def test_bbox_keeps_the_points_inside_and_says_so(tmp_path):
     np.save(tmp_path / "p.npy", np.column_stack([x, y, z]))
     box = (120.0, -20.0, 180.0, 30.5)
     inside = (x >= box[0]) & (x <= box[2]) & (y >= box[1]) & (y <= box[3])
-    with pytest.warns(ReaderNote, match=rf"p.npy': kept the {inside.sum()} of its 200 points inside bbox "
-                                        r"\(xmin, ymin, xmax, ymax\) = \(120, -20, 180, 30.5\)"):
+    with pytest.warns(
+        ReaderNote,
+        match=rf"p.npy': kept the {inside.sum()} of its 200 points inside bbox "
+        r"\(xmin, ymin, xmax, ymax\) = \(120, -20, 180, 30.5\)",
+    ):
         got = load_scattered(tmp_path / "p.npy", bbox=box, chunk_points=17)
     np.testing.assert_array_equal(got.x, x[inside])
     np.testing.assert_array_equal(got.z, z[inside])
     edge = (float(x.min()), float(y.min()), float(x.max()), float(y.max()))
     with warnings.catch_warnings():
-        warnings.simplefilter("error", ReaderNote)                  # bounds included: nothing dropped, no note
+        warnings.simplefilter("error", ReaderNote)  # bounds included: nothing dropped, no note
         assert len(load_scattered(tmp_path / "p.npy", bbox=edge).x) == 200
-    with pytest.raises(ValueError, match=r"p.npy': none of the 200 points read lie inside bbox \(xmin, ymin, xmax, "
-                                         r"ymax\) = \(0, 0, 1, 1\); they span x 1.*, y -4.*"):
+    with pytest.raises(
+        ValueError,
+        match=r"p.npy': none of the 200 points read lie inside bbox \(xmin, ymin, xmax, "
+        r"ymax\) = \(0, 0, 1, 1\); they span x 1.*, y -4.*",
+    ):
         load_scattered(tmp_path / "p.npy", bbox=(0, 0, 1, 1))
 
 
 def test_iteration_is_lazy_but_the_header_is_checked_at_once(tmp_path):
     np.save(tmp_path / "bad.npy", np.ones((4, 4)))
     with pytest.raises(ValueError, match="has shape"):
-        iter_scattered(tmp_path / "bad.npy")                         # no next() needed
+        iter_scattered(tmp_path / "bad.npy")  # no next() needed
     x, y, z = cloud(30)
     np.save(tmp_path / "p.npy", np.column_stack([x, y, z]))
     chunks = iter_scattered(tmp_path / "p.npy", chunk_points=10)
     first = next(chunks)
     np.testing.assert_array_equal(first.x, x[:10])
-    chunks.close()                                                  # stopping early is fine
+    chunks.close()  # stopping early is fine
 
 
 def test_a_progress_bar_on_request(tmp_path, capsys):
@@ -320,7 +365,7 @@ def test_a_progress_bar_on_request(tmp_path, capsys):
     load_scattered(tmp_path / "p.npy", progress=True, chunk_points=10)
     assert "p.npy" in capsys.readouterr().err
     load_scattered(tmp_path / "p.npy", progress=False, chunk_points=10)
-    load_scattered(tmp_path / "p.npy", chunk_points=10)              # default: only on a terminal, after 1 s
+    load_scattered(tmp_path / "p.npy", chunk_points=10)  # default: only on a terminal, after 1 s
     assert capsys.readouterr().err == ""
 
 
@@ -328,16 +373,20 @@ def test_load_scattered_refuses_to_keep_more_than_the_memory_limit(tmp_path, mon
     x, y, z = cloud(100)
     (tmp_path / "p.xyz").write_text(lines(x, y, z, sep=" "))
     monkeypatch.setattr(_base, "MAX_READ_BYTES", 32 * 50)
-    with pytest.raises(ValueError, match=r"p.xyz': the 60 points kept so far take = 1.88 KiB, more than the reading "
-                                         r"limit of 1.56 KiB .*read it in chunks with iter_scattered, or keep fewer "
-                                         r"points with bbox= or classes="):
+    with pytest.raises(
+        ValueError,
+        match=r"p.xyz': the 60 points kept so far take = 1.88 KiB, more than the reading "
+        r"limit of 1.56 KiB .*read it in chunks with iter_scattered, or keep fewer "
+        r"points with bbox= or classes=",
+    ):
         load_scattered(tmp_path / "p.xyz", chunk_points=20)
-    assert sum(len(c.x) for c in iter_scattered(tmp_path / "p.xyz", chunk_points=20)) == 100   # the advice works
+    assert sum(len(c.x) for c in iter_scattered(tmp_path / "p.xyz", chunk_points=20)) == 100  # the advice works
     with pytest.warns(ReaderNote, match="inside bbox"):
-        assert len(load_scattered(tmp_path / "p.xyz", bbox=(100, -50, 140, 50)).x) < 50        # so does the other
+        assert len(load_scattered(tmp_path / "p.xyz", bbox=(100, -50, 140, 50)).x) < 50  # so does the other
 
 
 # --------------------------------------------------------------------------- points or grid?
+
 
 def test_holds_scattered_decides_from_extension_shape_and_first_lines(tmp_path):
     x, y, z = cloud()
@@ -346,33 +395,52 @@ def test_holds_scattered_decides_from_extension_shape_and_first_lines(tmp_path):
         "a.txt": lambda p: p.write_text("whatever"),
         "a.las": lambda p: p.write_bytes(b""),
         "n3.npy": lambda p: np.save(p, np.ones((20, 3))),
-        "n33.npy": lambda p: np.save(p, np.ones((3, 3))),            # ambiguous: (N, 3) wins
+        "n33.npy": lambda p: np.save(p, np.ones((3, 3))),  # ambiguous: (N, 3) wins
         "n4.npy": lambda p: np.save(p, np.ones((20, 4))),
         "t3.npy": lambda p: np.save(p, np.ones((3, 20))),
         "v.npy": lambda p: np.save(p, np.ones(20)),
         "pts.npz": lambda p: np.savez(p, points=np.ones((20, 3))),
         "any.npz": lambda p: np.savez(p, cloud=np.ones((20, 3))),
         "xyz1.npz": lambda p: np.savez(p, x=x, y=y, z=z),
-        "xyz2.npz": lambda p: np.savez(p, x=x, y=y[:-1], z=z),       # 1-D of two lengths: a (bad) grid
+        "xyz2.npz": lambda p: np.savez(p, x=x, y=y[:-1], z=z),  # 1-D of two lengths: a (bad) grid
         "grid.npz": lambda p: np.savez(p, x=np.arange(3.0), y=np.arange(4.0), z=np.ones((3, 4))),
         "pgrid.npz": lambda p: np.savez(p, points=np.ones((3, 4, 3))),
         "two.npz": lambda p: np.savez(p, a=np.ones((20, 3)), b=np.ones((20, 3))),
         "four.npz": lambda p: np.savez(p, a=np.ones((20, 4))),
         "header.csv": lambda p: p.write_text("x,y,z\n" + lines(x, y, z)),
-        "three.csv": lambda p: p.write_text(lines(x, y, z)),         # ambiguous: three columns are points
+        "three.csv": lambda p: p.write_text(lines(x, y, z)),  # ambiguous: three columns are points
         "four.csv": lambda p: p.write_text(lines(x, y, z, fmt="{},1")),
         "empty.csv": lambda p: p.write_text(""),
         "a.png": lambda p: p.write_bytes(b""),
     }
-    expected = {"a.xyz": True, "a.txt": True, "a.las": True, "n3.npy": True, "n33.npy": True, "n4.npy": False,
-                "t3.npy": False, "v.npy": False, "pts.npz": True, "any.npz": True, "xyz1.npz": True, "xyz2.npz": False,
-                "grid.npz": False, "pgrid.npz": False, "two.npz": False, "four.npz": False, "header.csv": True,
-                "three.csv": True, "four.csv": False, "empty.csv": False, "a.png": False}
+    expected = {
+        "a.xyz": True,
+        "a.txt": True,
+        "a.las": True,
+        "n3.npy": True,
+        "n33.npy": True,
+        "n4.npy": False,
+        "t3.npy": False,
+        "v.npy": False,
+        "pts.npz": True,
+        "any.npz": True,
+        "xyz1.npz": True,
+        "xyz2.npz": False,
+        "grid.npz": False,
+        "pgrid.npz": False,
+        "two.npz": False,
+        "four.npz": False,
+        "header.csv": True,
+        "three.csv": True,
+        "four.csv": False,
+        "empty.csv": False,
+        "a.png": False,
+    }
     for name, write in make.items():
         write(tmp_path / name)
     assert {name: holds_scattered(tmp_path / name) for name in make} == expected
     assert not holds_scattered(tmp_path / "missing.xyz") and not holds_scattered(tmp_path)
-    assert holds_points(tmp_path / "pgrid.npz") and not holds_points(tmp_path / "pts.npz")   # one rule for both
+    assert holds_points(tmp_path / "pgrid.npz") and not holds_points(tmp_path / "pts.npz")  # one rule for both
 
 
 def test_the_ambiguous_cases_read_as_the_caller_asks(tmp_path):
@@ -390,19 +458,28 @@ def test_the_ambiguous_cases_read_as_the_caller_asks(tmp_path):
 def test_grid_readers_point_to_the_scattered_reader(tmp_path):
     x, y, z = cloud()
     (tmp_path / "pts.csv").write_text("x,y,z\n" + lines(x, y, z))
-    with pytest.raises(ValueError, match=r"pts.csv': line 1, column 1: 'x' is not a number; a header line: scattered "
-                                         r"points \(x, y, z columns\) are read by load_scattered"):
+    with pytest.raises(
+        ValueError,
+        match=r"pts.csv': line 1, column 1: 'x' is not a number; a header line: scattered "
+        r"points \(x, y, z columns\) are read by load_scattered",
+    ):
         load_grid(tmp_path / "pts.csv")
     np.savez(tmp_path / "one.npz", points=np.column_stack([x, y, z]))
-    with pytest.raises(ValueError, match=r"one.npz': an .npz grid must hold exactly the arrays 'x', 'y', 'z'; missing "
-                                         r".*; it holds scattered points \(an \(N, 3\) array\): read them with "
-                                         r"load_scattered"):
+    with pytest.raises(
+        ValueError,
+        match=r"one.npz': an .npz grid must hold exactly the arrays 'x', 'y', 'z'; missing "
+        r".*; it holds scattered points \(an \(N, 3\) array\): read them with "
+        r"load_scattered",
+    ):
         load_grid(tmp_path / "one.npz")
     with pytest.raises(ValueError, match=r"one.npz': `points` has shape \(20, 3\): scattered points, not a grid"):
         load_points(tmp_path / "one.npz")
     np.savez(tmp_path / "xyz.npz", x=x, y=y, z=z)
-    with pytest.raises(ValueError, match=r"xyz.npz': its 'z' is 1-D \(shape \(20,\)\): scattered points x, y, z, not a "
-                                         r"grid .*read them with load_scattered"):
+    with pytest.raises(
+        ValueError,
+        match=r"xyz.npz': its 'z' is 1-D \(shape \(20,\)\): scattered points x, y, z, not a "
+        r"grid .*read them with load_scattered",
+    ):
         load_grid(tmp_path / "xyz.npz")
     assert len(load_scattered(tmp_path / "pts.csv").x) == len(load_scattered(tmp_path / "one.npz").x) == 20
 
@@ -410,8 +487,8 @@ def test_grid_readers_point_to_the_scattered_reader(tmp_path):
 def test_a_header_after_many_comment_lines_is_found(tmp_path):
     x, y, z = cloud()
     path = tmp_path / "long.xyz"
-    path.write_text("# exported by a scanner\n" * 10_000 + "x y z\n" + lines(x, y, z, sep=" "))   # 240 KB first
+    path.write_text("# exported by a scanner\n" * 10_000 + "x y z\n" + lines(x, y, z, sep=" "))  # 240 KB first
     np.testing.assert_allclose(load_scattered(path).z, z)
-    path.write_text("# exported by a scanner\n" * 50_000 + lines(x, y, z, sep=" "))             # beyond 1 MiB
+    path.write_text("# exported by a scanner\n" * 50_000 + lines(x, y, z, sep=" "))  # beyond 1 MiB
     with pytest.raises(ValueError, match=r"long.xyz': holds no data lines \(only comments or blank lines\)"):
         load_scattered(path)

@@ -22,7 +22,7 @@ def _bernstein(t: np.ndarray) -> np.ndarray:
     """The cubic Bernstein polynomials at ``t``, shape ``t.shape + (4,)``."""
     t = np.asarray(t, dtype=float)[..., None]
     k = np.arange(4)
-    return np.array([1, 3, 3, 1]) * t ** k * (1 - t) ** (3 - k)
+    return np.array([1, 3, 3, 1]) * t**k * (1 - t) ** (3 - k)
 
 
 @pytest.fixture
@@ -52,11 +52,11 @@ def test_edge_control_points_are_the_spline_along_every_edge(spline):
     horiz, vert, diag = edge_control_points(spline)
     m, n = spline.cells
     t = np.linspace(0, 1, 7)
-    b = _bernstein(t)                                                   # (7, 4)
+    b = _bernstein(t)  # (7, 4)
     for poles, shape in ((horiz, (m, n + 1)), (vert, (m + 1, n)), (diag, (m, n))):
         assert poles.shape == shape + (4, 3)
-        points = np.einsum("tk,ijkc->ijtc", b, poles)                    # (…, 7, 3) along each edge
-        values = spline(points[..., 0], points[..., 1], extrapolate=True)      # ends within rounding of the grid
+        points = np.einsum("tk,ijkc->ijtc", b, poles)  # (…, 7, 3) along each edge
+        values = spline(points[..., 0], points[..., 1], extrapolate=True)  # ends within rounding of the grid
         np.testing.assert_allclose(points[..., 2], values, atol=1e-12)
     # the ends are the nodes; x and y run linearly from node to node
     np.testing.assert_allclose(horiz[:, :, 0, :2], np.stack(np.meshgrid(spline.x[:-1], spline.y, indexing="ij"), -1))
@@ -69,13 +69,14 @@ def test_edge_ordinates_of_the_two_triangles_along_an_interior_edge_agree(spline
     b = spline.bezier_ordinates()
     _, _, diag = edge_ordinates(b)
     from trispline_core.evaluator.geometry import _EDGE_02  # noqa: PLC0415  (the table under test)
+
     np.testing.assert_allclose(np.take(b[:, :, 1], _EDGE_02, axis=2), diag, atol=1e-12)
 
 
 def test_edge_ordinates_carry_vector_values_as_a_last_axis():
     u = np.linspace(0, 1, 4)
     v = np.linspace(0, 1, 3)
-    P = np.stack(np.broadcast_arrays(u[:, None], v[None, :], np.add.outer(u ** 2, v)), axis=-1)
+    P = np.stack(np.broadcast_arrays(u[:, None], v[None, :], np.add.outer(u**2, v)), axis=-1)
     s = interpolate(u, v, P, method="global")[0]
     hz, vz, dz = edge_ordinates(s.bezier_ordinates())
     assert hz.shape == (3, 3, 4, 3) and vz.shape == (4, 2, 4, 3) and dz.shape == (3, 2, 4, 3)
@@ -121,16 +122,23 @@ def _torus(m: int, n: int, R: float = 3.0, r: float = 1.0) -> TriSpline:
 
 
 def test_enclosed_volume_of_a_torus_converges_to_2_pi_squared_R_r_squared():
-    exact = 2 * math.pi ** 2 * 3.0 * 1.0 ** 2
+    exact = 2 * math.pi**2 * 3.0 * 1.0**2
     coarse, fine = (abs(enclosed_volume(_torus(m, n))) for m, n in ((12, 8), (24, 16)))
-    assert abs(fine - exact) < abs(coarse - exact) / 8            # a fourth-order surface: about 16 times closer
+    assert abs(fine - exact) < abs(coarse - exact) / 8  # a fourth-order surface: about 16 times closer
     assert abs(fine - exact) < 2e-3 * exact
 
 
 def test_enclosed_volume_changes_sign_with_the_orientation():
     s = _torus(12, 8)
-    flipped = TriSpline(s.y, s.x, np.swapaxes(s.z, 0, 1), np.swapaxes(s.sy, 0, 1), np.swapaxes(s.sx, 0, 1),
-                        np.swapaxes(s.sxy, 0, 1), periodic=(True, True))
+    flipped = TriSpline(
+        s.y,
+        s.x,
+        np.swapaxes(s.z, 0, 1),
+        np.swapaxes(s.sy, 0, 1),
+        np.swapaxes(s.sx, 0, 1),
+        np.swapaxes(s.sxy, 0, 1),
+        periodic=(True, True),
+    )
     assert enclosed_volume(flipped) == pytest.approx(-enclosed_volume(s), rel=1e-12)
 
 

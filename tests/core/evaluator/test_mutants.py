@@ -30,8 +30,9 @@ def _patch_derivative(coef, ds, dt, s, t):
 def _random_spline(seed, x, y):
     rng = np.random.default_rng(seed)
     shape = (len(x), len(y))
-    return TriSpline(x, y, rng.normal(size=shape), rng.normal(size=shape), rng.normal(size=shape),
-                     rng.normal(size=shape))
+    return TriSpline(
+        x, y, rng.normal(size=shape), rng.normal(size=shape), rng.normal(size=shape), rng.normal(size=shape)
+    )
 
 
 @pytest.mark.parametrize("nu", [(2, 0), (1, 1), (0, 2)])
@@ -51,7 +52,7 @@ def test_second_derivatives_on_the_diagonal_are_triangle_ones(nu):
     expected /= h ** nu[0] * h ** nu[1]
     other = np.array([_patch_derivative(coef[c, c, 1], nu[1], nu[0], uu, uu) for c, uu in zip(i, u)])
     other /= h ** nu[0] * h ** nu[1]
-    assert np.min(np.abs(expected - other)) > 1e-3        # the two triangles disagree there
+    assert np.min(np.abs(expected - other)) > 1e-3  # the two triangles disagree there
     np.testing.assert_allclose(s(q, q, nu=nu), expected, rtol=1e-11, atol=1e-11)
     np.testing.assert_allclose(np.diagonal(s.grid(q, q, nu=nu)), expected, rtol=1e-11, atol=1e-11)
 
@@ -79,7 +80,7 @@ def test_graded_grid_evaluates_as_the_binary_search_does():
     first = v >= u
     ss, tt = np.where(first, u, v), np.where(first, v, u)
     c = coef[i, j, np.where(first, 0, 1)]
-    reference = sum(c[:, r] * ss ** a * tt ** b for r, (a, b) in enumerate(MONOMIAL_POWERS))
+    reference = sum(c[:, r] * ss**a * tt**b for r, (a, b) in enumerate(MONOMIAL_POWERS))
     scale = np.abs(reference).max()
     np.testing.assert_allclose(s(xq, yq), reference, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(s.value_and_gradient(xq, yq)[0], reference, rtol=0, atol=1e-12 * scale)

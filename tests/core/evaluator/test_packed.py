@@ -78,13 +78,13 @@ def test_packed_evaluation_is_the_separate_arrays_bit_for_bit(rng, uniform, dims
     for nu in DERIVATIVES:
         _same_bits(s(xq, yq, nu=nu, extrapolate=True), _old_values(s, xq, yq, nu))
     _same_bits(s.value_and_gradient(xq, yq, extrapolate=True), _old_gradient(s, xq, yq))
-    assert s._packed_parts is not None                                  # the packed path was taken
+    assert s._packed_parts is not None  # the packed path was taken
 
 
 def test_packed_layout(rng):
     s = _spline(rng, False, 2, m=5, n=4)
     packed = s._packed()
-    assert len(packed) == 2 and packed is s._packed()                 # built once
+    assert len(packed) == 2 and packed is s._packed()  # built once
     for r, p in enumerate(packed):
         assert p.shape == (6, 5, 4) and p.flags.c_contiguous and p.dtype == np.float64
         for a, name in enumerate(("z", "sx", "sy", "sxy")):
@@ -98,7 +98,7 @@ def test_packed_copy_is_a_cache_not_state(rng):
     t = pickle.loads(pickle.dumps(s))
     assert t._packed_parts is None
     _same_bits(t(xq, yq, extrapolate=True), before)
-    u = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)                     # a new spline packs its own
+    u = TriSpline(s.x, s.y, s.z, s.sx, s.sy, s.sxy)  # a new spline packs its own
     _same_bits(u(xq, yq, extrapolate=True), before)
 
 
@@ -118,12 +118,12 @@ def test_packed_kernels_on_a_big_uneven_grid(rng):
 def test_small_calls_on_big_grids_do_not_pack(rng):
     """Packing is a copy of the parameters: a call too small to repay it uses the separate
     arrays; a big call packs, and from then on every call reads the packed copy (same bits)."""
-    s = _spline(rng, False, None, m=79, n=63)                           # 5120 nodes
+    s = _spline(rng, False, None, m=79, n=63)  # 5120 nodes
     xq, yq = _points(rng, s, 800)
     few = [s(xq[:300], yq[:300], nu=nu, extrapolate=True) for nu in DERIVATIVES]
     grad = s.value_and_gradient(xq[:300], yq[:300], extrapolate=True)
     assert s._packed_parts is None
-    s(xq, yq, extrapolate=True)                                         # 800 · 16 >= 5120: packs
+    s(xq, yq, extrapolate=True)  # 800 · 16 >= 5120: packs
     assert s._packed_parts is not None
     for nu, before in zip(DERIVATIVES, few):
         _same_bits(s(xq[:300], yq[:300], nu=nu, extrapolate=True), before)
@@ -138,13 +138,14 @@ def test_the_parameters_are_read_only_so_no_cache_goes_stale():
     would leave those stale (a silently wrong surface), so they are read-only, also after
     pickling; the caller's own arrays stay writeable."""
     from trispline_core import interpolate
+
     x = np.linspace(0, 1, 21)
-    z = np.add.outer(np.sin(x), x ** 2)
+    z = np.add.outer(np.sin(x), x**2)
     s, _ = interpolate(x, x, z)
-    s(np.random.default_rng(0).uniform(0, 1, 10_000), 0.5)            # big enough to pack
+    s(np.random.default_rng(0).uniform(0, 1, 10_000), 0.5)  # big enough to pack
     for spline in (s, pickle.loads(pickle.dumps(s)), TriSpline(x, x, z)):
         for name in ("z", "sx", "sy", "sxy"):
             with pytest.raises(ValueError, match="read-only"):
                 getattr(spline, name)[0, 0] = 1.0
-    z[0, 0] = 2.0                                                      # the caller's array is untouched
+    z[0, 0] = 2.0  # the caller's array is untouched
     assert s.z[0, 0] != 2.0

@@ -21,17 +21,15 @@ from trispline_core import TriSpline  # noqa: E402
 
 from .test_spline import max_gradient_jump  # noqa: E402
 
-settings.register_profile("default", max_examples=25, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("long", max_examples=500, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("long", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 @st.composite
 def axes(draw, max_cells=30):
     cells = draw(st.integers(1, max_cells))
-    log_steps = draw(st.lists(st.floats(0, 4), min_size=cells, max_size=cells))   # ratio up to 1e4
+    log_steps = draw(st.lists(st.floats(0, 4), min_size=cells, max_size=cells))  # ratio up to 1e4
     scale = draw(st.sampled_from([1e-3, 1.0, 1e3]))
     offset = draw(st.sampled_from([0.0, -7.5, 1e5]))
     steps = scale * 10.0 ** np.array(log_steps)

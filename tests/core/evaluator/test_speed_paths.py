@@ -12,8 +12,21 @@ import pytest
 from trispline_core import RecursionRingingWarning, TriSpline
 from trispline_core import _validation as V
 
-SPECIALS = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 1.0, -1.0, 1e308, -1.7976931348623157e308,
-            np.inf, -np.inf, np.nan, -np.nan]
+SPECIALS = [
+    0.0,
+    -0.0,
+    5e-324,
+    -5e-324,
+    2.2250738585072014e-308,
+    1.0,
+    -1.0,
+    1e308,
+    -1.7976931348623157e308,
+    np.inf,
+    -np.inf,
+    np.nan,
+    -np.nan,
+]
 
 
 def _numpy_scan(a):
@@ -28,7 +41,7 @@ def test_scan_agrees_with_numpy(seed):
     shape = [(1,), (7,), (5, 9), (31, 17), (4, 6, 3)][seed % 5]
     a = rng.normal(size=shape) * 10.0 ** rng.uniform(-300, 300, size=shape)
     flat = a.reshape(-1)
-    for _ in range(seed % 4):                                  # sprinkle special values
+    for _ in range(seed % 4):  # sprinkle special values
         flat[rng.integers(flat.size)] = SPECIALS[rng.integers(len(SPECIALS))]
     got = V._scan(a)
     want = _numpy_scan(a)
@@ -76,7 +89,7 @@ def test_check_scale_uses_the_largest_finite_value():
     x = y = np.linspace(0.0, 1.0, 5)
     z = np.zeros((5, 5))
     z[1, 1] = np.nan
-    V.check_scale(x, y, z)                                    # NaN voids ignored
+    V.check_scale(x, y, z)  # NaN voids ignored
     z[2, 2] = -3e150
     msg = _error(V.check_scale, x, y, z)
     assert msg.startswith("`z` reaches 3e+150, beyond 1e+150")
@@ -85,7 +98,7 @@ def test_check_scale_uses_the_largest_finite_value():
     tiny = np.linspace(0.0, 1e-60, 5)
     msg = _error(V.check_scale, tiny, tiny, z)
     assert re.match(r"the node parameters would overflow: \|z\| up to 1e\+140 with steps down to 2\.5e-61", msg)
-    V.check_scale(tiny, tiny, np.full((5, 5), np.nan))        # nothing finite: zmax 0, no error
+    V.check_scale(tiny, tiny, np.full((5, 5), np.nan))  # nothing finite: zmax 0, no error
 
 
 def test_check_fitted_names_the_first_non_finite_array():
@@ -127,8 +140,13 @@ def test_values_and_max_copies_and_scans_in_one_pass(seed):
     rng = np.random.default_rng(seed)
     a = rng.normal(size=(6, 7)) * 10.0 ** rng.uniform(-300, 150, size=(6, 7))
     a.reshape(-1)[rng.integers(42, size=seed)] = np.nan
-    for value in (a, np.asfortranarray(a), np.repeat(a, 2, axis=1)[:, ::2], np.clip(a, -1e30, 1e30).astype(np.float32),
-                  np.round(np.nan_to_num(a) * 0).astype(np.int64) + seed):
+    for value in (
+        a,
+        np.asfortranarray(a),
+        np.repeat(a, 2, axis=1)[:, ::2],
+        np.clip(a, -1e30, 1e30).astype(np.float32),
+        np.round(np.nan_to_num(a) * 0).astype(np.int64) + seed,
+    ):
         out, vmax = V.values_and_max(value, "z", (6, 7), "allow")
         assert out.flags.c_contiguous and out.dtype == np.float64 and out is not value
         assert np.array_equal(out, np.asarray(value, dtype=np.float64), equal_nan=True)
@@ -140,5 +158,6 @@ def test_values_and_max_copies_and_scans_in_one_pass(seed):
     big = np.zeros((6, 7))
     big[3, 4] = -3e150
     _, vmax = V.values_and_max(big, "z", (6, 7))
-    assert _error(V.check_scale, np.arange(6.0), np.arange(7.0), big, vmax) == \
-        _error(V.check_scale, np.arange(6.0), np.arange(7.0), big)
+    assert _error(V.check_scale, np.arange(6.0), np.arange(7.0), big, vmax) == _error(
+        V.check_scale, np.arange(6.0), np.arange(7.0), big
+    )

@@ -40,11 +40,11 @@ def max_gradient_jump(s, samples=5):
             # diagonal of cell (i, j)
             a, b = triangle_poly(s, i, j, 0, t, t), triangle_poly(s, i, j, 1, t, t)
             worst = max(worst, *(np.abs(p - q).max() for p, q in zip(a, b)))
-            if i + 1 < m:   # vertical edge x = x_{i+1}: II of (i, j) | I of (i+1, j)
+            if i + 1 < m:  # vertical edge x = x_{i+1}: II of (i, j) | I of (i+1, j)
                 a = triangle_poly(s, i, j, 1, np.ones_like(t), t)
                 b = triangle_poly(s, i + 1, j, 0, np.zeros_like(t), t)
                 worst = max(worst, *(np.abs(p - q).max() for p, q in zip(a, b)))
-            if j + 1 < n:   # horizontal edge y = y_{j+1}: I of (i, j) | II of (i, j+1)
+            if j + 1 < n:  # horizontal edge y = y_{j+1}: I of (i, j) | II of (i, j+1)
                 a = triangle_poly(s, i, j, 0, t, np.ones_like(t))
                 b = triangle_poly(s, i, j + 1, 1, t, np.zeros_like(t))
                 worst = max(worst, *(np.abs(p - q).max() for p, q in zip(a, b)))
@@ -109,6 +109,7 @@ def _monomial_boundary(a, b):
         fy = b * X**a * Y ** max(b - 1, 0)
         fxy = a * b * X ** max(a - 1, 0) * Y ** max(b - 1, 0)
         return fx, fy, fxy
+
     return exact
 
 
@@ -124,8 +125,9 @@ def test_reproduces_every_cubic_with_exact_boundary_data(rng, a, b):
 
 def test_does_not_reproduce_quartic_x2y2(rng):
     x, y = _grid(rng, 7, 6)
-    s = TriSpline(x, y, x[:, None] ** 2 * y[None, :] ** 2, boundary=lambda X, Y: (
-        2 * X * Y**2, 2 * X**2 * Y, 4 * X * Y))
+    s = TriSpline(
+        x, y, x[:, None] ** 2 * y[None, :] ** 2, boundary=lambda X, Y: (2 * X * Y**2, 2 * X**2 * Y, 4 * X * Y)
+    )
     xq, yq = rng.uniform(0, 1, 200), rng.uniform(0, 1, 200)
     assert np.abs(s(xq, yq) - xq**2 * yq**2).max() > 1e-6
 
@@ -138,8 +140,9 @@ def test_invariant_under_shifting_and_scaling_the_grid(rng):
     t = TriSpline(ax * x + bx, ay * y + by, c * z)
     xq, yq = rng.uniform(0, 1, 300), rng.uniform(0, 1, 300)
     np.testing.assert_allclose(t(ax * xq + bx, ay * yq + by), c * s(xq, yq), rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(t(ax * xq + bx, ay * yq + by, nu=(1, 0)), c / ax * s(xq, yq, nu=(1, 0)),
-                               rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(
+        t(ax * xq + bx, ay * yq + by, nu=(1, 0)), c / ax * s(xq, yq, nu=(1, 0)), rtol=1e-8, atol=1e-8
+    )
 
 
 def test_pickle_round_trip(rng):
@@ -170,6 +173,7 @@ def test_exact_boundary_from_a_callable(franke_derivatives):
 
 # ---------------------------------------------------------------- exact polynomial forms
 
+
 def test_bezier_ordinates_evaluate_to_the_spline(rng):
     x, y = _grid(rng, 3, 4)
     s = TriSpline(x, y, rng.normal(size=(4, 5)))
@@ -182,8 +186,10 @@ def test_bezier_ordinates_evaluate_to_the_spline(rng):
         tri = 0 if v >= u else 1
         s_, t_ = (u, v) if tri == 0 else (v, u)
         lam = (1 - t_, t_ - s_, s_)
-        val = sum(w * o * lam[0] ** a * lam[1] ** b * lam[2] ** c
-                  for w, o, (a, b, c) in zip(weights, bb[i, j, tri], BB_INDICES))
+        val = sum(
+            w * o * lam[0] ** a * lam[1] ** b * lam[2] ** c
+            for w, o, (a, b, c) in zip(weights, bb[i, j, tri], BB_INDICES)
+        )
         want = s(x[i] + u * (x[i + 1] - x[i]), y[j] + v * (y[j + 1] - y[j]))
         np.testing.assert_allclose(val, want, rtol=1e-12, atol=1e-12)
     # corner ordinates are the node values
@@ -193,6 +199,7 @@ def test_bezier_ordinates_evaluate_to_the_spline(rng):
 
 def test_bicubic_control_points_evaluate_to_the_spline(rng):
     from math import comb
+
     x, y = _grid(rng, 3, 3)
     s = TriSpline(x, y, rng.normal(size=(4, 4)))
     cp = s.bicubic_control_points()
@@ -210,11 +217,12 @@ def test_integral_is_exact(rng):
     x, y = _grid(rng, 5, 4)
     z = 1 + x[:, None] ** 2 * y[None, :] - y[None, :] ** 3
     s = TriSpline(x, y, z, boundary=lambda X, Y: (2 * X * Y, X**2 - 3 * Y**2, 2 * X))
-    want = 1 + 1 / 6 - 1 / 4      # ∫∫ over the unit square
+    want = 1 + 1 / 6 - 1 / 4  # ∫∫ over the unit square
     assert abs(s.integral() - want) <= 1e-13
 
 
 # ---------------------------------------------------------------- evaluation semantics
+
 
 def test_broadcasting_scalars_and_nan(rng):
     x, y = _grid(rng, 3, 3)
@@ -276,6 +284,7 @@ def test_grid_evaluation_matches_pointwise(rng):
 def test_uniform_fast_path_locates_like_the_binary_search(n):
     """On node lines the triangle of the cell to the right is used, whatever the spacing."""
     from trispline_core.evaluator import kernels as _kernels
+
     x = np.linspace(0.1, 0.3, n)
     xq = np.concatenate([x, np.nextafter(x, -np.inf), np.nextafter(x, np.inf), [-1e300, 1e300, -5.0, 5.0]])
     fast = [_kernels._locate.py_func(x, q, True) for q in xq]
@@ -288,10 +297,9 @@ def test_second_derivatives_on_node_lines_do_not_depend_on_uniformity():
     y = np.linspace(0, 1, 5)
     z = np.random.default_rng(3).normal(size=(11, 5))
     s = TriSpline(x, y, z)
-    t = TriSpline(x + np.r_[0, 1e-9, np.zeros(9)], y, z)      # no longer uniform: binary search
+    t = TriSpline(x + np.r_[0, 1e-9, np.zeros(9)], y, z)  # no longer uniform: binary search
     xq = x[1:-1]
-    np.testing.assert_allclose(s(xq, 0.55, nu=(2, 0)), t(xq + np.r_[1e-9, np.zeros(8)], 0.55, nu=(2, 0)),
-                               rtol=1e-5)
+    np.testing.assert_allclose(s(xq, 0.55, nu=(2, 0)), t(xq + np.r_[1e-9, np.zeros(8)], 0.55, nu=(2, 0)), rtol=1e-5)
 
 
 def test_far_extrapolation_uses_the_last_cell():

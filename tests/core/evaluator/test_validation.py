@@ -18,17 +18,20 @@ def _boundary(**changes):
     return b
 
 
-@pytest.mark.parametrize("x,match", [
-    ([0, 0.5, 0.5, 1], r"`x` must be strictly increasing; x\[2\] = 0.5 is not greater than x\[1\] = 0.5"),
-    ([0, 0.6, 0.5, 1], r"`x` must be strictly increasing; x\[2\]"),
-    ([1, 0.6, 0.5, 0], r"`x` must be strictly increasing"),
-    ([0, np.nan, 0.5, 1], r"`x` must be finite; x\[1\] = nan"),
-    ([0, 0.2, 0.5, np.inf], r"`x` must be finite; x\[3\] = inf"),
-    ([[0, 1], [2, 3]], r"`x` must be 1-D"),
-    ([0.0], r"`x` needs at least 2 nodes"),
-    (5.0, r"`x` must be 1-D"),
-    ([1e5, 1e5 + 1e-10, 1e5 + 2, 1e5 + 3], r"`x` has nodes too close to tell apart"),
-])
+@pytest.mark.parametrize(
+    "x,match",
+    [
+        ([0, 0.5, 0.5, 1], r"`x` must be strictly increasing; x\[2\] = 0.5 is not greater than x\[1\] = 0.5"),
+        ([0, 0.6, 0.5, 1], r"`x` must be strictly increasing; x\[2\]"),
+        ([1, 0.6, 0.5, 0], r"`x` must be strictly increasing"),
+        ([0, np.nan, 0.5, 1], r"`x` must be finite; x\[1\] = nan"),
+        ([0, 0.2, 0.5, np.inf], r"`x` must be finite; x\[3\] = inf"),
+        ([[0, 1], [2, 3]], r"`x` must be 1-D"),
+        ([0.0], r"`x` needs at least 2 nodes"),
+        (5.0, r"`x` must be 1-D"),
+        ([1e5, 1e5 + 1e-10, 1e5 + 2, 1e5 + 3], r"`x` has nodes too close to tell apart"),
+    ],
+)
 def test_bad_x(x, match):
     z = np.zeros((np.size(x) if np.ndim(x) == 1 else 4, 3))
     with pytest.raises(ValueError, match=match):
@@ -53,13 +56,16 @@ def test_non_numeric_axes_and_values():
         TriSpline(X, Y, "zeros")
 
 
-@pytest.mark.parametrize("z,match", [
-    (np.zeros((3, 4)), r"`z` must have shape \(4, 3\), got \(3, 4\) \(it looks transposed"),
-    (np.zeros((4, 4)), r"`z` must have shape \(4, 3\), got \(4, 4\)$"),
-    (np.zeros(12), r"`z` must have shape \(4, 3\), got \(12,\)"),
-    (np.where(np.eye(4, 3) > 0, np.nan, 0.0), r"`z` must be finite; z\[0, 0\] = nan"),
-    (np.pad(np.zeros((4, 2)), ((0, 0), (0, 1)), constant_values=np.inf), r"`z` must be finite; z\[0, 2\] = inf"),
-])
+@pytest.mark.parametrize(
+    "z,match",
+    [
+        (np.zeros((3, 4)), r"`z` must have shape \(4, 3\), got \(3, 4\) \(it looks transposed"),
+        (np.zeros((4, 4)), r"`z` must have shape \(4, 3\), got \(4, 4\)$"),
+        (np.zeros(12), r"`z` must have shape \(4, 3\), got \(12,\)"),
+        (np.where(np.eye(4, 3) > 0, np.nan, 0.0), r"`z` must be finite; z\[0, 0\] = nan"),
+        (np.pad(np.zeros((4, 2)), ((0, 0), (0, 1)), constant_values=np.inf), r"`z` must be finite; z\[0, 2\] = inf"),
+    ],
+)
 def test_bad_z(z, match):
     with pytest.raises(ValueError, match=match):
         TriSpline(X, Y, z)
@@ -70,19 +76,22 @@ def test_ragged_z():
         TriSpline(X, Y, [[0, 0, 0], [0, 0], [0, 0, 0], [0, 0, 0]])
 
 
-@pytest.mark.parametrize("boundary,exc,match", [
-    ("natural", ValueError, r"unknown `boundary` 'natural'; give 'auto'"),
-    (42, TypeError, r"`boundary` must be 'auto', a mapping or a callable, got int"),
-    ({k: v for k, v in _boundary().items() if k != "sy_left"}, ValueError, r"missing sy_left"),
-    (dict(_boundary(), extra=np.zeros(3)), ValueError, r"unexpected extra"),
-    (_boundary(sx_bottom=np.zeros(5)), ValueError, r"`boundary\['sx_bottom'\]` must have shape \(4,\), got \(5,\)"),
-    (_boundary(sxy_left=np.zeros((3, 1))), ValueError, r"`boundary\['sxy_left'\]` must have shape \(3,\)"),
-    (_boundary(sxy_left=np.array([1.0, 0, 0])), ValueError, r"the corner twists must agree"),
-    (_boundary(sy_left=np.array([0, np.nan, 0])), ValueError, r"`boundary\['sy_left'\]` must be finite"),
-    (_boundary(sx_bottom=["a"] * 4), TypeError, r"`boundary\['sx_bottom'\]` must be numeric"),
-    (lambda X, Y: (X, Y), TypeError, r"must return a tuple \(fx, fy, fxy\)"),
-    (lambda X, Y: 1 / 0, ValueError, r"`boundary` callable failed on the bottom line"),
-])
+@pytest.mark.parametrize(
+    "boundary,exc,match",
+    [
+        ("natural", ValueError, r"unknown `boundary` 'natural'; give 'auto'"),
+        (42, TypeError, r"`boundary` must be 'auto', a mapping or a callable, got int"),
+        ({k: v for k, v in _boundary().items() if k != "sy_left"}, ValueError, r"missing sy_left"),
+        (dict(_boundary(), extra=np.zeros(3)), ValueError, r"unexpected extra"),
+        (_boundary(sx_bottom=np.zeros(5)), ValueError, r"`boundary\['sx_bottom'\]` must have shape \(4,\), got \(5,\)"),
+        (_boundary(sxy_left=np.zeros((3, 1))), ValueError, r"`boundary\['sxy_left'\]` must have shape \(3,\)"),
+        (_boundary(sxy_left=np.array([1.0, 0, 0])), ValueError, r"the corner twists must agree"),
+        (_boundary(sy_left=np.array([0, np.nan, 0])), ValueError, r"`boundary\['sy_left'\]` must be finite"),
+        (_boundary(sx_bottom=["a"] * 4), TypeError, r"`boundary\['sx_bottom'\]` must be numeric"),
+        (lambda X, Y: (X, Y), TypeError, r"must return a tuple \(fx, fy, fxy\)"),
+        (lambda X, Y: 1 / 0, ValueError, r"`boundary` callable failed on the bottom line"),
+    ],
+)
 def test_bad_boundary(boundary, exc, match):
     with pytest.raises(exc, match=match):
         TriSpline(X, Y, Z, boundary=boundary)
@@ -90,19 +99,28 @@ def test_bad_boundary(boundary, exc, match):
 
 def test_unknown_method_and_order():
     for make in (interpolate, TriSpline):
-        with pytest.raises(ValueError, match=r"unknown `method` 'spline'; choose one of 'recursion', 'global', "
-                                             r"'auto'"):
+        with pytest.raises(
+            ValueError,
+            match=r"unknown `method` 'spline'; choose one of 'recursion', 'global', "
+            r"'auto'",
+        ):
             make(X, Y, Z, method="spline")
         with pytest.raises(ValueError, match=r"unknown `order` 'diagonal'; choose one of 'columns', 'rows'"):
             make(X, Y, Z, order="diagonal")
 
 
 def test_options_that_need_the_global_method():
-    with pytest.raises(TypeError, match=r"TriSpline\(x, y, z\) interpolates and takes no `smoothing`; use "
-                                        r"smooth\(x, y, z, smoothing=\.\.\.\)"):
+    with pytest.raises(
+        TypeError,
+        match=r"TriSpline\(x, y, z\) interpolates and takes no `smoothing`; use "
+        r"smooth\(x, y, z, smoothing=\.\.\.\)",
+    ):
         TriSpline(X, Y, Z, smoothing=1.0)
-    with pytest.raises(ValueError, match=r"`smoothing` needs method='global' or 'auto'; the "
-                                         "recursion interpolates"):
+    with pytest.raises(
+        ValueError,
+        match=r"`smoothing` needs method='global' or 'auto'; the "
+        "recursion interpolates",
+    ):
         fit(X, Y, Z, method="recursion", smoothing=1.0)
     for make in (interpolate, TriSpline):
         with pytest.raises(ValueError, match=r"`slopes` needs method='global'"):
@@ -129,8 +147,7 @@ def test_close_but_accepted_nodes_keep_documented_accuracy():
     f = lambda X, Y: X**3 - 2 * X * Y**2 + Y
     x = np.array([0, 0.2, 0.3, 0.3 + 1e-8, 0.6, 0.8, 1.0])
     y = np.linspace(0, 1, 8)
-    s = TriSpline(x, y, f(x[:, None], y[None, :]),
-                  boundary=lambda X, Y: (3 * X**2 - 2 * Y**2, -4 * X * Y + 1, -4 * Y))
+    s = TriSpline(x, y, f(x[:, None], y[None, :]), boundary=lambda X, Y: (3 * X**2 - 2 * Y**2, -4 * X * Y + 1, -4 * Y))
     g = np.linspace(0, 1, 101)
     assert np.abs(s.grid(g, g) - f(g[:, None], g[None, :])).max() < 1e-7
 
@@ -187,7 +204,7 @@ def test_masked_z_entries_are_missing_not_their_hidden_value():
     masked[3, 3] = 1e20
     masked[3, 3] = np.ma.masked
     with pytest.raises(ValueError, match=r"z\[3, 3\] = nan \(NaN marks a void"):
-        TriSpline(x, y, masked)                                  # the recursion needs every node
+        TriSpline(x, y, masked)  # the recursion needs every node
     voids = z.copy()
     voids[3, 3] = np.nan
     fitted, _ = smooth(x, y, masked, smoothing="auto")
@@ -203,15 +220,18 @@ def test_huge_values_are_refused_as_a_scale_problem(method):
     x, y, z = _data()
     with pytest.raises(ValueError, match=r"`z` reaches 2e\+300.*rescale z \(e.g. divide it by 1e\+300\)"):
         interpolate(x, y, z * 1e300, method=method)
-    s, _ = interpolate(x, y, z * 1e140, method=method)         # large but representable
+    s, _ = interpolate(x, y, z * 1e140, method=method)  # large but representable
     assert all(np.isfinite(a).all() for a in (s.z, s.sx, s.sy, s.sxy))
 
 
 @pytest.mark.parametrize("method", ["recursion", "global"])
 def test_tiny_spacings_are_refused_as_a_scale_problem(method):
     x, y, z = _data()
-    with pytest.raises(ValueError, match=r"`x` has steps down to 1e-170.*rescale the coordinates \(e.g. multiply "
-                                         r"x by 1e\+170\)") as info:
+    with pytest.raises(
+        ValueError,
+        match=r"`x` has steps down to 1e-170.*rescale the coordinates \(e.g. multiply "
+        r"x by 1e\+170\)",
+    ) as info:
         interpolate(x * 1e-170, y * 1e-170, z, method=method)
     assert "boundary" not in str(info.value) and "slopes" not in str(info.value)
     s, _ = interpolate(x * 1e-90, y * 1e-90, z, method=method)
@@ -220,8 +240,11 @@ def test_tiny_spacings_are_refused_as_a_scale_problem(method):
 
 def test_values_over_tiny_steps_are_refused_before_they_overflow():
     x, y, z = _data()
-    with pytest.raises(ValueError, match=r"node parameters would overflow: \|z\| up to .* steps down to 1e-60.*"
-                                         r"rescale z or the coordinates"):
+    with pytest.raises(
+        ValueError,
+        match=r"node parameters would overflow: \|z\| up to .* steps down to 1e-60.*"
+        r"rescale z or the coordinates",
+    ):
         TriSpline(x * 1e-60, y * 1e-60, z * 1e130)
     with pytest.raises(ValueError, match="node parameters would overflow"):
         TriSpline(x * 1e-60, y * 1e-60, z * 1e130, z, z, z)
@@ -229,20 +252,28 @@ def test_values_over_tiny_steps_are_refused_before_they_overflow():
 
 def test_a_fit_that_overflows_is_reported_as_a_scale_problem():
     from trispline_core._validation import check_fitted
+
     x, y, z = _data()
     sx = z.copy()
     sx[1, 1] = np.inf
-    with pytest.raises(ValueError, match=r"node parameters overflow \(`sx` is not finite\): \|z\| up to 2 .*"
-                                         "rescale z or the coordinates"):
+    with pytest.raises(
+        ValueError,
+        match=r"node parameters overflow \(`sx` is not finite\): \|z\| up to 2 .*"
+        "rescale z or the coordinates",
+    ):
         check_fitted(x, y, z, sx, z, z)
     check_fitted(x, y, z, z, z, z)
 
 
 # --------------------------------------------------------------------------- the evaluator from node parameters
 
+
 def test_node_parameters_come_all_three_or_none():
-    with pytest.raises(TypeError, match=r"give all three node parameters sx, sy, sxy \(or none, to interpolate\); "
-                                        r"sxy missing"):
+    with pytest.raises(
+        TypeError,
+        match=r"give all three node parameters sx, sy, sxy \(or none, to interpolate\); "
+        r"sxy missing",
+    ):
         TriSpline(X, Y, Z, Z, Z)
     with pytest.raises(TypeError, match=r"sy, sxy missing"):
         TriSpline(X, Y, Z, sx=Z)
@@ -251,9 +282,12 @@ def test_node_parameters_come_all_three_or_none():
 
 
 def test_node_parameters_take_no_fitting_options():
-    with pytest.raises(TypeError, match=r"builds the evaluator from node parameters and takes no fitting "
-                                        r"options \(got method, solver\); fit with "
-                                        r"trispline_core.interpolate\(\) or smooth\(\)"):
+    with pytest.raises(
+        TypeError,
+        match=r"builds the evaluator from node parameters and takes no fitting "
+        r"options \(got method, solver\); fit with "
+        r"trispline_core.interpolate\(\) or smooth\(\)",
+    ):
         TriSpline(X, Y, Z, Z, Z, Z, method="global", solver="direct")
     with pytest.raises(TypeError, match=r"takes no `weights`; use smooth\(x, y, z, weights=\.\.\.\)"):
         TriSpline(X, Y, Z, weights=np.ones((4, 3)))
@@ -275,8 +309,11 @@ def test_the_evaluators_closed_directions():
     assert s.periodic == (False, False)
     assert TriSpline(X, Y, Z, Z, Z, Z, periodic=(True, False)).periodic == (True, False)
     assert TriSpline(X, Y, Z, Z, Z, Z, periodic=True).periodic == (True, True)
-    with pytest.raises(ValueError, match=r"`periodic` must be a pair of bools \(closed along x, closed along y\), "
-                                         r"got \(1, 0\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"`periodic` must be a pair of bools \(closed along x, closed along y\), "
+        r"got \(1, 0\)",
+    ):
         TriSpline(X, Y, Z, Z, Z, Z, periodic=(1, 0))
 
 

@@ -9,9 +9,9 @@ from trispline_core import TriSpline, interpolate, smooth
 X = np.linspace(0.0, 1.0, 9)
 Y = np.linspace(0.0, 2.0, 11)
 XG, YG = np.meshgrid(X, Y, indexing="ij")
-VALUES = np.stack([np.sin(2 * XG) * YG, np.cos(XG + YG), XG * YG ** 2 + 0.3 * XG ** 3], axis=-1)
+VALUES = np.stack([np.sin(2 * XG) * YG, np.cos(XG + YG), XG * YG**2 + 0.3 * XG**3], axis=-1)
 
-MODES = {                # the fitting function and its options
+MODES = {  # the fitting function and its options
     "recursion": (interpolate, dict()),
     "recursion-rows": (interpolate, dict(order="rows")),
     "global-direct": (interpolate, dict(method="global", solver="direct")),
@@ -58,10 +58,15 @@ def test_shapes_of_vector_evaluation():
     assert s.bicubic_control_points().shape == (8, 10, 2, 4, 4, 3)
 
 
-@pytest.mark.parametrize("fit, options", [(smooth, dict(smoothing="auto")),
-                                          (smooth, dict(smoothing="auto", solver="direct")),
-                                          (interpolate, dict(method="global"))],
-                         ids=["auto-local", "auto-direct", "interp"])
+@pytest.mark.parametrize(
+    "fit, options",
+    [
+        (smooth, dict(smoothing="auto")),
+        (smooth, dict(smoothing="auto", solver="direct")),
+        (interpolate, dict(method="global")),
+    ],
+    ids=["auto-local", "auto-direct", "interp"],
+)
 def test_rotating_and_scaling_the_values_rotates_and_scales_the_fit(fit, options):
     """One λ for all components ('auto' included): a per-component λ would break this."""
     rng = np.random.default_rng(0)
@@ -85,7 +90,7 @@ def test_vector_auto_shares_one_lambda_not_the_per_component_ones():
 
 def test_vector_voids_are_nodes_and_weights_are_per_node():
     data = VALUES.copy()
-    data[4, 5, 1] = np.nan             # one component missing: the node is a void for all
+    data[4, 5, 1] = np.nan  # one component missing: the node is a void for all
     s, _ = smooth(X, Y, data, smoothing=1e-2)
     w = np.ones((9, 11))
     w[4, 5] = 0.0
@@ -108,7 +113,7 @@ def test_vector_boundary_and_parameters_round_trip():
 
 
 def test_vector_near_interpolating_smoothing_and_scalar_style_boundaries():
-    s, _ = smooth(X, Y, VALUES, smoothing=1e-7)          # crashed: the direct path's slopes
+    s, _ = smooth(X, Y, VALUES, smoothing=1e-7)  # crashed: the direct path's slopes
     c, _ = smooth(X, Y, np.ascontiguousarray(VALUES[..., 1]), smoothing=1e-7)
     np.testing.assert_array_equal(s.z[..., 1], c.z)
     scalar_style = lambda XX, YY: (np.cos(XX) * (1 + YY), np.sin(XX) + YY, 0 * XX)

@@ -32,14 +32,24 @@ def _dense_march(space):
     return np.array(cols).T
 
 
-SIDE_SETS = [(), ("sx_bottom",), ("sy_bottom",), ("sx_left",), ("sy_left",), ("sx_right",), ("sy_right",),
-             ("sx_top",), ("sy_top",), ("sx_left", "sy_left", "sx_bottom", "sy_bottom"),
-             ("sy_bottom", "sx_left", "sy_right", "sy_top"), ("sx_right", "sx_top", "sx_bottom")]
+SIDE_SETS = [
+    (),
+    ("sx_bottom",),
+    ("sy_bottom",),
+    ("sx_left",),
+    ("sy_left",),
+    ("sx_right",),
+    ("sy_right",),
+    ("sx_top",),
+    ("sy_top",),
+    ("sx_left", "sy_left", "sx_bottom", "sy_bottom"),
+    ("sy_bottom", "sx_left", "sy_right", "sy_top"),
+    ("sx_right", "sx_top", "sx_bottom"),
+]
 
 
 @settings(max_examples=12, deadline=None)
-@given(seed=st.integers(0, 10_000), m=st.integers(2, 8), n=st.integers(2, 8),
-       sides=st.sampled_from(SIDE_SETS))
+@given(seed=st.integers(0, 10_000), m=st.integers(2, 8), n=st.integers(2, 8), sides=st.sampled_from(SIDE_SETS))
 def test_march_with_every_rule_is_exactly_c1(seed, m, n, sides):
     rng, x, y = _grid(seed, m, n)
     seeds = Seeds.plan(m, n, frozenset(sides))
@@ -50,14 +60,13 @@ def test_march_with_every_rule_is_exactly_c1(seed, m, n, sides):
     lay = Layout(x, y)
     p = np.r_[z.ravel(), sx.ravel(), sy.ravel(), t[:m, :n].ravel()]
     scale = np.abs(p).max()
-    assert np.abs(c1_rows(lay) @ p).max() < 1e-11 * scale                       # (5), (6)
-    assert np.abs((twist_map(lay) @ p[:3 * lay.N])[3 * lay.N:] - p[3 * lay.N:]).max() < 1e-11 * scale  # (7)
+    assert np.abs(c1_rows(lay) @ p).max() < 1e-11 * scale  # (5), (6)
+    assert np.abs((twist_map(lay) @ p[: 3 * lay.N])[3 * lay.N :] - p[3 * lay.N :]).max() < 1e-11 * scale  # (7)
     # every seed, free or fixed, is met exactly where the march put it
     for kind, arr in ((SX, sx), (SY, sy), (TW, t)):
         sel = space.kind == kind
         full = fixed.copy()
-        np.testing.assert_array_equal(arr[space.fi[sel], space.fj[sel]][~seeds.free[sel]],
-                                      full[sel][~seeds.free[sel]])
+        np.testing.assert_array_equal(arr[space.fi[sel], space.fj[sel]][~seeds.free[sel]], full[sel][~seeds.free[sel]])
 
 
 @pytest.mark.parametrize("sides", SIDE_SETS)
@@ -69,7 +78,7 @@ def test_free_seeds_span_the_constrained_c1_space(sides):
     B = _dense_march(space)
     lay = Layout(x, y)
     N = lay.N
-    diagonal = np.hstack([twist_map(lay)[3 * N:].toarray(), -np.eye(lay.m * lay.n)])
+    diagonal = np.hstack([twist_map(lay)[3 * N :].toarray(), -np.eye(lay.m * lay.n)])
     A = np.vstack([c1_rows(lay).toarray(), diagonal])[:, N:]
     rows = []
     for key in sides:
@@ -85,7 +94,7 @@ def test_free_seeds_span_the_constrained_c1_space(sides):
 
 
 @pytest.mark.parametrize("sides", SIDE_SETS)
-@pytest.mark.parametrize("m, n", [(7, 6), (8, 2), (2, 5)])      # pairs of columns, an odd one, none
+@pytest.mark.parametrize("m, n", [(7, 6), (8, 2), (2, 5)])  # pairs of columns, an odd one, none
 def test_adjoint_and_gram_are_the_transposes(sides, m, n):
     rng, x, y = _grid(5, m, n)
     space = NullSpace(x, y, Seeds.plan(m, n, frozenset(sides)))
@@ -93,16 +102,15 @@ def test_adjoint_and_gram_are_the_transposes(sides, m, n):
     g = rng.standard_normal(B.shape[0])
     N = (m + 1) * (n + 1)
     gt = np.zeros((m + 1, n + 1))
-    gt[:m, :n] = g[2 * N:].reshape(m, n)
-    adj = space.adjoint(g[:N].reshape(m + 1, n + 1), g[N:2 * N].reshape(m + 1, n + 1), gt)
+    gt[:m, :n] = g[2 * N :].reshape(m, n)
+    adj = space.adjoint(g[:N].reshape(m + 1, n + 1), g[N : 2 * N].reshape(m + 1, n + 1), gt)
     np.testing.assert_allclose(adj, B.T @ g, rtol=0, atol=1e-12 * np.abs(B.T @ g).max())
     hx, ky = _node_spacing(x), _node_spacing(y)
-    w = np.r_[np.repeat(hx ** 2, n + 1), np.tile(ky ** 2, m + 1),
-              np.outer(np.diff(x) ** 2, np.diff(y) ** 2).ravel()]
+    w = np.r_[np.repeat(hx**2, n + 1), np.tile(ky**2, m + 1), np.outer(np.diff(x) ** 2, np.diff(y) ** 2).ravel()]
     q = rng.standard_normal(space.size)
     ref = B.T @ (w * (B @ q))
     np.testing.assert_allclose(space.gram(q), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
-    for _ in range(2):                      # the buffered product, twice (buffers reused)
+    for _ in range(2):  # the buffered product, twice (buffers reused)
         q = rng.standard_normal(space.size)
         _, gsx, gsy, gt = space.hessian(space._zero, *space.march(space._zero, q))
         ref = space.adjoint(gsx, gsy, gt)
@@ -116,35 +124,43 @@ def test_transposition_is_a_symmetry_and_the_half_turn_is_not():
     a, _ = interpolate(x, y, z, method="global", solver="direct")
     t, _ = interpolate(y, x, z.T.copy(), method="global", solver="direct")
     assert np.abs(a.sx - t.sy.T).max() < 1e-9 * np.abs(a.sx).max()
-    h, _ = interpolate(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), method="global", solver="direct")   # the half turn
+    h, _ = interpolate(-x[::-1], -y[::-1], z[::-1, ::-1].copy(), method="global", solver="direct")  # the half turn
     assert np.abs(a.sx + h.sx[::-1, ::-1]).max() > 1e-3 * np.abs(a.sx).max()
 
 
 def _side_values(key, x, y):
-    fx = lambda a, b: 2 * np.cos(2 * a + b) + 0.3 * b ** 2
+    fx = lambda a, b: 2 * np.cos(2 * a + b) + 0.3 * b**2
     fy = lambda a, b: np.cos(2 * a + b) + 0.6 * a * b
     deriv, side = key.split("_")
     f = fx if deriv == "sx" else fy
     return {"left": f(x[0], y), "right": f(x[-1], y), "bottom": f(x, y[0]), "top": f(x, y[-1])}[side]
 
 
-COMBOS = [("sx_left",), ("sy_top",), ("sx_right", "sx_left"), ("sx_left", "sy_left"),
-          ("sx_bottom", "sy_bottom", "sx_left", "sy_left"), ("sx_top", "sy_bottom"),
-          ("sy_bottom", "sx_bottom", "sy_right"),          # both on the bottom, one on the right
-          ("sy_left", "sy_right", "sx_bottom"), ("sx_bottom", "sx_top", "sy_left")]
+COMBOS = [
+    ("sx_left",),
+    ("sy_top",),
+    ("sx_right", "sx_left"),
+    ("sx_left", "sy_left"),
+    ("sx_bottom", "sy_bottom", "sx_left", "sy_left"),
+    ("sx_top", "sy_bottom"),
+    ("sy_bottom", "sx_bottom", "sy_right"),  # both on the bottom, one on the right
+    ("sy_left", "sy_right", "sx_bottom"),
+    ("sx_bottom", "sx_top", "sy_left"),
+]
 
 
 @pytest.mark.parametrize("combo", COMBOS)
 def test_iterative_slopes_agree_with_direct_and_are_met(combo):
     rng, x, y = _grid(11, 9, 7)
     X, Y = np.meshgrid(x, y, indexing="ij")
-    z = np.sin(2 * X + Y) + 0.3 * X * Y ** 2 + 0.02 * rng.standard_normal(X.shape)
+    z = np.sin(2 * X + Y) + 0.3 * X * Y**2 + 0.02 * rng.standard_normal(X.shape)
     slopes = {k: _side_values(k, x, y) for k in combo}
-    plan(*_nodes(x, y, slopes))                                 # the march takes them
+    plan(*_nodes(x, y, slopes))  # the march takes them
     it, _ = interpolate(x, y, z, method="global", slopes=slopes, solver="iterative", tol=1e-11)
     # the iterative solve meets slopes at the nodes only: compare with the direct solve of
     # the same problem (solver='direct' also prescribes the cross slope's edge midpoints)
     from trispline_core.fitting.direct import fit_direct
+
     d = fit_direct(x, y, z, prescribed=prescribed(x, y, slopes))
     for name in ("sx", "sy", "sxy"):
         ref = getattr(d, name)
@@ -163,17 +179,27 @@ def _nodes(x, y, slopes):
     return sxn, syn
 
 
-@pytest.mark.parametrize("combo", [("sx_right", "sy_right"), ("sx_right", "sy_top"), ("sx_top", "sy_top"),
-                                   ("sx_left", "sy_left", "sx_right", "sy_right")])
+@pytest.mark.parametrize(
+    "combo",
+    [
+        ("sx_right", "sy_right"),
+        ("sx_right", "sy_top"),
+        ("sx_top", "sy_top"),
+        ("sx_left", "sy_left", "sx_right", "sy_right"),
+    ],
+)
 def test_iterative_refuses_what_its_march_cannot_take(combo):
     rng, x, y = _grid(12, 6, 6)
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(X + Y)
     slopes = {k: _side_values(k, x, y) for k in combo}
-    with pytest.raises(UnsupportedSlopesError, match=r"solver='iterative' cannot honour these `slopes` \(.*\): "
-                                                     r".*use solver='direct'"):
+    with pytest.raises(
+        UnsupportedSlopesError,
+        match=r"solver='iterative' cannot honour these `slopes` \(.*\): "
+        r".*use solver='direct'",
+    ):
         interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
-    d, _ = interpolate(x, y, z, method="global", slopes=slopes, solver="direct")     # the KKT system takes them
+    d, _ = interpolate(x, y, z, method="global", slopes=slopes, solver="direct")  # the KKT system takes them
     for key in combo:
         deriv, side = key.split("_")
         arr = d.sx if deriv == "sx" else d.sy
@@ -191,38 +217,46 @@ def test_corner_conflicts_in_slopes_are_refused_on_the_iterative_path():
 
 def test_auto_routes_elongated_cells_and_failed_solves_to_the_direct_solve(monkeypatch):
     from trispline_core.fitting import cg, solvers
-    x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)          # 6601 nodes, cells 4:1
+
+    x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)  # 6601 nodes, cells 4:1
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = np.sin(3 * X + 2 * Y)
     assert x.size * y.size >= solvers.ITERATIVE_FROM and make_problem(x, y, z).aspect > solvers.ASPECT_ITERATIVE
     _, report = interpolate(x, y, z, method="global")
     assert report.solver == "direct"
-    xs = np.linspace(0, 1, 81)                                      # square cells, 6561 nodes
+    xs = np.linspace(0, 1, 81)  # square cells, 6561 nodes
     zs = np.sin(3 * xs[:, None] + 2 * xs[None, :])
     assert interpolate(xs, xs, zs, method="global")[1].solver == "iterative"
-    monkeypatch.setattr(cg, "MAXITER", 2)                           # CG cannot converge now
+    monkeypatch.setattr(cg, "MAXITER", 2)  # CG cannot converge now
     with pytest.raises(ConvergenceError, match="did not reach the relative residual"):
         interpolate(xs, xs, zs, method="global", solver="iterative")
-    fit, report = interpolate(xs, xs, zs, method="global")          # 'auto' falls back
+    fit, report = interpolate(xs, xs, zs, method="global")  # 'auto' falls back
     assert report.solver == "direct" and "did not reach the relative residual" in report.fallback
     np.testing.assert_allclose(fit.z, zs, rtol=0, atol=1e-12)
 
 
 def test_slopes_the_march_cannot_take_get_advice_that_fits_the_grid(monkeypatch):
     from trispline_core.fitting import solvers
+
     x = np.linspace(0, 1, 80)
     y = np.linspace(0, 1, 81)
     z = np.zeros((80, 81))
     slopes = {"sx_right": np.zeros(81), "sy_right": np.zeros(81)}
-    with pytest.raises(ValueError, match=r"cannot honour these `slopes` \(sx_right, sy_right: both derivatives "
-                                         r"on the right side\).*use solver='direct' \(up to"):
+    with pytest.raises(
+        ValueError,
+        match=r"cannot honour these `slopes` \(sx_right, sy_right: both derivatives "
+        r"on the right side\).*use solver='direct' \(up to",
+    ):
         interpolate(x, y, z, method="global", slopes=slopes, solver="iterative")
-    _, report = interpolate(x, y, z, method="global", slopes=slopes)               # 'auto' falls back
+    _, report = interpolate(x, y, z, method="global", slopes=slopes)  # 'auto' falls back
     assert report.solver == "direct" and "cannot honour these `slopes`" in report.fallback
     monkeypatch.setattr(solvers, "DIRECT_MAX_NODES", 5000)
-    with pytest.raises(ValueError, match=r"the direct solve that takes them is limited to 5000 nodes and "
-                                         r"this grid has 6480: prescribe both derivatives on the left and "
-                                         r"bottom sides only"):
+    with pytest.raises(
+        ValueError,
+        match=r"the direct solve that takes them is limited to 5000 nodes and "
+        r"this grid has 6480: prescribe both derivatives on the left and "
+        r"bottom sides only",
+    ):
         interpolate(x, y, z, method="global", slopes=slopes)
 
 
@@ -234,6 +268,9 @@ def test_tol_and_slope_callables_are_checked_on_every_path():
             interpolate(x, y, z, method="global", solver=solver, tol=5.0)
         with pytest.raises(TypeError, match=r"`tol` must be a float in \(0, 1\), got str"):
             interpolate(x, y, z, method="global", solver=solver, tol="x")
-    with pytest.raises(ValueError, match=r"`slopes\['sx_left'\]` callable must return a scalar or shape "
-                                         r"\(5,\) \(values at the side's nodes\), got shape \(3,\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"`slopes\['sx_left'\]` callable must return a scalar or shape "
+        r"\(5,\) \(values at the side's nodes\), got shape \(3,\)",
+    ):
         interpolate(x, y, z, method="global", slopes={"sx_left": lambda t: np.zeros(3)})

@@ -34,7 +34,7 @@ def _symbolic_energy(s: TriSpline):
     """E of ``s`` by sympy: ∫∫ |D³S|² over every triangle + β ∫ [S_nn]² dτ along every interior edge,
     from exact rationals of the monomial coefficients and nodes."""
     X, Y, tau = sp.symbols("X Y tau")
-    beta = 1                                     # the documented weight of the jump part
+    beta = 1  # the documented weight of the jump part
     R = lambda v: sp.Rational(float(v))
     coef = s.monomial_coefficients()
     xs, ys = [R(v) for v in s.x], [R(v) for v in s.y]
@@ -45,13 +45,18 @@ def _symbolic_energy(s: TriSpline):
             h, k = xs[i + 1] - xs[i], ys[j + 1] - ys[j]
             u, v = (X - xs[i]) / h, (Y - ys[j]) / k
             for tri, (a_, b_) in ((0, (u, v)), (1, (v, u))):
-                patch[i, j, tri] = sp.expand(sum(R(c) * a_ ** a * b_ ** b
-                                                 for c, (a, b) in zip(coef[i, j, tri], MONOMIAL_POWERS)))
+                patch[i, j, tri] = sp.expand(
+                    sum(R(c) * a_**a * b_**b for c, (a, b) in zip(coef[i, j, tri], MONOMIAL_POWERS))
+                )
     total = sp.Integer(0)
     for (i, j, tri), P in patch.items():
         h, k = xs[i + 1] - xs[i], ys[j + 1] - ys[j]
-        d3 = (sp.diff(P, X, 3) ** 2 + 3 * sp.diff(P, X, 2, Y, 1) ** 2 + 3 * sp.diff(P, X, 1, Y, 2) ** 2
-              + sp.diff(P, Y, 3) ** 2)
+        d3 = (
+            sp.diff(P, X, 3) ** 2
+            + 3 * sp.diff(P, X, 2, Y, 1) ** 2
+            + 3 * sp.diff(P, X, 1, Y, 2) ** 2
+            + sp.diff(P, Y, 3) ** 2
+        )
         # triangle I: above the diagonal, y_j + k (X − x_i)/h <= Y <= y_{j+1}; II: below it
         line = ys[j] + k * (X - xs[i]) / h
         lo, hi = (line, ys[j + 1]) if tri == 0 else (ys[j], line)
@@ -71,18 +76,20 @@ def _symbolic_energy(s: TriSpline):
                 P = patch[i, j, tri]
                 jump[tri] = nx * nx * sp.diff(P, X, 2) + 2 * nx * ny * sp.diff(P, X, Y) + ny * ny * sp.diff(P, Y, 2)
             total += beta * along(jump[0] - jump[1], xs[i], ys[j], xs[i + 1], ys[j + 1])
-            if i > 0:        # vertical edge x = x_i: triangle I of (i, j) against II of (i-1, j)
-                total += beta * along(sp.diff(patch[i, j, 0] - patch[i - 1, j, 1], X, 2),
-                                      xs[i], ys[j], xs[i], ys[j + 1])
-            if j > 0:        # horizontal edge y = y_j: triangle II of (i, j) against I of (i, j-1)
-                total += beta * along(sp.diff(patch[i, j, 1] - patch[i, j - 1, 0], Y, 2),
-                                      xs[i], ys[j], xs[i + 1], ys[j])
+            if i > 0:  # vertical edge x = x_i: triangle I of (i, j) against II of (i-1, j)
+                total += beta * along(
+                    sp.diff(patch[i, j, 0] - patch[i - 1, j, 1], X, 2), xs[i], ys[j], xs[i], ys[j + 1]
+                )
+            if j > 0:  # horizontal edge y = y_j: triangle II of (i, j) against I of (i, j-1)
+                total += beta * along(
+                    sp.diff(patch[i, j, 1] - patch[i, j - 1, 0], Y, 2), xs[i], ys[j], xs[i + 1], ys[j]
+                )
     return sp.nsimplify(total)
 
 
-@pytest.mark.parametrize("x, y", [([0.0, 1.0], [0.0, 1.0]),
-                                  ([0.0, 1.5], [0.25, 0.75]),
-                                  ([0.0, 1.0, 1.5], [0.0, 0.5, 1.25])])
+@pytest.mark.parametrize(
+    "x, y", [([0.0, 1.0], [0.0, 1.0]), ([0.0, 1.5], [0.25, 0.75]), ([0.0, 1.0, 1.5], [0.0, 0.5, 1.25])]
+)
 def test_energy_rows_against_sympy(x, y):
     x, y = np.array(x), np.array(y)
     shape = (len(x), len(y))
@@ -97,9 +104,9 @@ def test_energy_rows_against_sympy(x, y):
         q = Z @ (Z.T @ q)
     p = twist_map(lay) @ q
     N = lay.N
-    z, sx, sy = (p[a * N:(a + 1) * N].reshape(shape) for a in range(3))
+    z, sx, sy = (p[a * N : (a + 1) * N].reshape(shape) for a in range(3))
     sxy = np.zeros(shape)
-    sxy[:-1, :-1] = p[3 * N:].reshape(len(x) - 1, len(y) - 1)
+    sxy[:-1, :-1] = p[3 * N :].reshape(len(x) - 1, len(y) - 1)
     s = TriSpline(x, y, z, sx, sy, sxy)
     G = energy_rows(lay)
     numeric = float(np.sum((G @ p) ** 2))
@@ -109,6 +116,7 @@ def test_energy_rows_against_sympy(x, y):
 
 
 # --------------------------------------------------------------------------- the smoothing objective
+
 
 def _noisy(x, y, seed):
     rng = np.random.default_rng(seed)
@@ -128,13 +136,13 @@ def _gradients(lay, p, data, lam):
     """Gradients in p of the data term Σ (S − z)² and of λ E."""
     G = energy_rows(lay)
     g_data = np.zeros(lay.size)
-    g_data[:lay.N] = 2 * (p[:lay.N] - data.ravel())
+    g_data[: lay.N] = 2 * (p[: lay.N] - data.ravel())
     return g_data, 2 * lam * (G.T @ (G @ p))
 
 
 def _objective(lay, p, data, lam):
     G = energy_rows(lay)
-    return float(np.sum((p[:lay.N] - data.ravel()) ** 2) + lam * np.sum((G @ p) ** 2))
+    return float(np.sum((p[: lay.N] - data.ravel()) ** 2) + lam * np.sum((G @ p) ** 2))
 
 
 def test_direct_smoothing_minimises_the_grid_unit_objective():
@@ -152,7 +160,7 @@ def test_direct_smoothing_minimises_the_grid_unit_objective():
     assert np.abs(c1_rows(lay) @ p).max() < 1e-9 * np.abs(p).max()
     g_data, g_energy = _gradients(lay, p, data, lam)
     scale = np.linalg.norm(Z.T @ g_data) + np.linalg.norm(Z.T @ g_energy)
-    assert np.linalg.norm(Z.T @ g_data) > 1e-2           # smoothing is at work
+    assert np.linalg.norm(Z.T @ g_data) > 1e-2  # smoothing is at work
     assert np.linalg.norm(Z.T @ (g_data + g_energy)) < 1e-8 * scale
     # a λ off by a factor (e.g. a missing area) would not be stationary
     assert np.linalg.norm(Z.T @ (g_data + 2 * g_energy)) > 1e-2 * scale
@@ -181,9 +189,9 @@ def test_local_smoothing_minimises_the_grid_unit_objective_over_its_space():
     for trial in range(6):
         c = np.zeros(basis.size)
         if trial < 3:
-            c[rng.integers(basis.size)] = 1.0            # one node element
+            c[rng.integers(basis.size)] = 1.0  # one node element
         else:
-            c[:] = rng.normal(size=basis.size)           # a mixture
+            c[:] = rng.normal(size=basis.size)  # a mixture
         d = _parameter_vector(*basis.parameters(c))
         slope_data, slope_energy = g_data @ d, g_energy @ d
         assert abs(slope_data + slope_energy) < 1e-5 * (abs(slope_data) + abs(slope_energy)) + 1e-12

@@ -69,7 +69,7 @@ def test_the_energy_vanishes_exactly_on_the_quadratics_in_both_spaces():
     ev2, V2 = np.linalg.eigh(G.T @ G)
     kernel2 = ev2 < 1e-12 * ev2[-1]
     assert kernel2.sum() == 6 and ev2[6] > 1e-7 * ev2[-1]
-    z = (C1 @ V2[:, kernel2])[:(m + 1) * (n + 1)]
+    z = (C1 @ V2[:, kernel2])[: (m + 1) * (n + 1)]
     assert np.abs(_quadratic_values(m, n, z)).max() < 1e-10
 
 
@@ -82,7 +82,7 @@ def test_huge_and_infinite_smoothing_is_the_weighted_least_squares_quadratic(sha
     for lam in (1e18, 1e24, 1e30, np.inf, float("inf")):
         s, report = smooth(x, y, z, smoothing=lam, weights=w)
         assert report.solver == ("direct" if uneven else "local")
-        assert report.smoothing == lam                      # the λ used is the λ asked for
+        assert report.smoothing == lam  # the λ used is the λ asked for
         np.testing.assert_allclose(s.grid(x, y), value, rtol=0, atol=1e-11 * scale)
         np.testing.assert_allclose(s.sx, sx, rtol=0, atol=1e-10 * scale)
         np.testing.assert_allclose(s.sy, sy, rtol=0, atol=1e-10 * scale)
@@ -103,8 +103,8 @@ def test_the_fit_tends_to_the_limit_monotonically(uneven):
         assert report.smoothing == lam
         gaps.append(np.abs(s.grid(x, y) - value).max())
     gaps = np.array(gaps)
-    assert np.all(np.diff(gaps) <= 1e-14), gaps            # never further from the limit as λ grows
-    big = gaps > 1e-11                                     # above rounding, the gap falls like 1/λ
+    assert np.all(np.diff(gaps) <= 1e-14), gaps  # never further from the limit as λ grows
+    big = gaps > 1e-11  # above rounding, the gap falls like 1/λ
     ratios = gaps[1:][big[1:]] / gaps[:-1][big[1:]]
     assert ratios.size >= 2 and np.all(ratios < 0.05), gaps
     assert gaps[-1] < 1e-13 and gaps[0] > 1e-3

@@ -26,14 +26,15 @@ def _uneven_data(nx, ny, seed=0, sigma=0.05):
     x = np.cumsum(np.r_[0.0, 0.6 + rng.random(nx - 1)])
     y = np.cumsum(np.r_[0.0, 0.6 + rng.random(ny - 1)])
     x, y = x / x[-1], 2 * y / y[-1]
-    f = (np.sin(3 * x)[:, None] * np.cos(2 * y)[None, :]
-         + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (y[None, :] - 1.1) ** 2) * 8))
+    f = np.sin(3 * x)[:, None] * np.cos(2 * y)[None, :] + 0.5 * np.exp(
+        -((x[:, None] - 0.6) ** 2 + (y[None, :] - 1.1) ** 2) * 8
+    )
     return x, y, f + sigma * rng.standard_normal(f.shape)
 
 
 def _weights(shape, seed=1):
     rng = np.random.default_rng(seed)
-    w = np.exp(1.2 * rng.standard_normal(shape))        # weights over a factor of ~50
+    w = np.exp(1.2 * rng.standard_normal(shape))  # weights over a factor of ~50
     return w / w.mean()
 
 
@@ -58,7 +59,7 @@ def score(x, y, z, lam, w, solver="auto"):
 
 def scan(x, y, z, w, lo, hi, step, solver="auto"):
     grid = np.arange(lo, hi + 1e-9, step)
-    return grid, np.array([score(x, y, z, 10.0 ** g, w, solver) for g in grid])
+    return grid, np.array([score(x, y, z, 10.0**g, w, solver) for g in grid])
 
 
 def brute_force_minimum(x, y, z, w, centre, solver="auto", half=1.0):
@@ -90,7 +91,7 @@ def test_direct_gcv_finds_the_minimiser_of_its_score(weighted):
     assert report.gcv <= vbest * (1 + 1e-3)
     # and a local minimum: a sixth of a decade either way scores higher
     for step in (-1 / 6, 1 / 6):
-        assert score(x, y, z, lam * 10 ** step, w) > report.gcv
+        assert score(x, y, z, lam * 10**step, w) > report.gcv
 
 
 def test_direct_gcv_weights_enter_the_choice():
@@ -101,7 +102,7 @@ def test_direct_gcv_weights_enter_the_choice():
     _, weighted = smooth(x, y, z, smoothing="auto", weights=w)
     best_plain, _ = brute_force_minimum(x, y, z, None, np.log10(plain.smoothing))
     best_w, _ = brute_force_minimum(x, y, z, w, np.log10(weighted.smoothing))
-    assert abs(best_plain - best_w) > 0.3                  # the weights move the optimum ...
+    assert abs(best_plain - best_w) > 0.3  # the weights move the optimum ...
     assert abs(np.log10(plain.smoothing) - best_plain) < 0.1
     assert abs(np.log10(weighted.smoothing) - best_w) < 0.1  # ... and GCV moves with it
 
@@ -119,7 +120,7 @@ def test_direct_gcv_with_the_trace_estimate_finds_the_minimiser():
     assert report.gcv == pytest.approx(exact, rel=0.05)
     # a local minimum of the exact score at the estimate's resolution (each exact score is 323 solves)
     for step in (-0.5, 0.5):
-        assert score(x, y, z, lam * 10 ** step, w) > exact
+        assert score(x, y, z, lam * 10**step, w) > exact
 
 
 def test_local_gcv_is_close_to_the_minimiser_of_the_exact_score():
@@ -129,8 +130,9 @@ def test_local_gcv_is_close_to_the_minimiser_of_the_exact_score():
     best point a decade away)."""
     x = np.linspace(0.0, 1.0, 13)
     rng = np.random.default_rng(7)
-    f = (np.sin(3 * x)[:, None] * np.cos(2 * x)[None, :]
-         + 0.5 * np.exp(-((x[:, None] - 0.6) ** 2 + (x[None, :] - 0.4) ** 2) * 8))
+    f = np.sin(3 * x)[:, None] * np.cos(2 * x)[None, :] + 0.5 * np.exp(
+        -((x[:, None] - 0.6) ** 2 + (x[None, :] - 0.4) ** 2) * 8
+    )
     z = f + 0.05 * rng.standard_normal(f.shape)
     s, report = smooth(x, x, z, smoothing="auto")
     assert report.solver == "local" and report.smoothing_by == "gcv"

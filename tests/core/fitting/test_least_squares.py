@@ -16,20 +16,20 @@ Y = np.linspace(-1.0, 1.0, 21)
 
 
 def quadratic(x, y):
-    return 1 + 2 * x - y + 0.5 * x ** 2 - x * y + 3 * y ** 2
+    return 1 + 2 * x - y + 0.5 * x**2 - x * y + 3 * y**2
 
 
 def c1_jump(s: TriSpline) -> float:
     """Largest gradient jump across the cell edges and diagonals, sampled, relative to the gradient's size."""
     worst, scale = 0.0, 1e-300
     for t in np.linspace(0.05, 0.95, 7):
-        for i in range(1, len(s.x) - 1):               # vertical edges
+        for i in range(1, len(s.x) - 1):  # vertical edges
             yq = s.y[:-1] + t * np.diff(s.y)
             a = s.value_and_gradient(np.full_like(yq, s.x[i] - 1e-9), yq)[1:]
             b = s.value_and_gradient(np.full_like(yq, s.x[i] + 1e-9), yq)[1:]
             worst = max(worst, float(np.abs(a - b).max()))
             scale = max(scale, float(np.abs(a).max()))
-        for j in range(1, len(s.y) - 1):               # horizontal edges
+        for j in range(1, len(s.y) - 1):  # horizontal edges
             xq = s.x[:-1] + t * np.diff(s.x)
             a = s.value_and_gradient(xq, np.full_like(xq, s.y[j] - 1e-9))[1:]
             b = s.value_and_gradient(xq, np.full_like(xq, s.y[j] + 1e-9))[1:]
@@ -48,24 +48,32 @@ def test_point_coefficients_are_the_patches_of_the_node_elements():
     G = g.reshape(m + 2, n + 2)
     for p, q in rng.uniform(0, 1, (50, 2)) * [m, n]:
         i, j = min(int(p), m - 1), min(int(q), n - 1)
-        assert (point_coefficients(p - i, q - j) * G[i:i + 3, j:j + 3]).sum() == pytest.approx(float(s(p, q)),
-                                                                                             abs=1e-13)
+        assert (point_coefficients(p - i, q - j) * G[i : i + 3, j : j + 3]).sum() == pytest.approx(
+            float(s(p, q)), abs=1e-13
+        )
 
 
-@pytest.mark.parametrize("knots", [(np.linspace(0, 3, 5), np.linspace(-1, 1, 4)),            # coarser
-                                   (np.linspace(0, 3, 46), np.linspace(-1, 1, 41)),          # finer, not aligned
-                                   (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0]),   # uneven
-                                   2])
+@pytest.mark.parametrize(
+    "knots",
+    [
+        (np.linspace(0, 3, 5), np.linspace(-1, 1, 4)),  # coarser
+        (np.linspace(0, 3, 46), np.linspace(-1, 1, 41)),  # finer, not aligned
+        (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0]),  # uneven
+        2,
+    ],
+)
 def test_quadratics_are_reproduced_on_any_spline_grid(knots):
     q = quadratic(X[:, None], Y[None, :])
-    s, report = smooth(X, Y, q, knots=knots, smoothing=1.0)          # λ large: the energy cannot bend it
+    s, report = smooth(X, Y, q, knots=knots, smoothing=1.0)  # λ large: the energy cannot bend it
     xq, yq = np.random.default_rng(1).uniform([0, -1], [3, 1], (200, 2)).T
     assert np.abs(s(xq, yq) - quadratic(xq, yq)).max() < 1e-11
     assert report.max_deviation < 1e-11 and report.method == "smoothing"
 
 
-@pytest.mark.parametrize("knots", [(np.linspace(0, 3, 7), np.linspace(-1, 1, 6)),
-                                   (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0])])
+@pytest.mark.parametrize(
+    "knots",
+    [(np.linspace(0, 3, 7), np.linspace(-1, 1, 6)), (np.r_[0, 0.2, 0.9, 1.5, 2.6, 3.0], np.r_[-1, -0.5, 0.3, 1.0])],
+)
 def test_a_spline_grid_of_its_own_is_c1(knots):
     z = np.sin(2 * X)[:, None] * np.cos(3 * Y)[None, :]
     s, _ = smooth(X, Y, z, knots=knots, smoothing=1e-3)
@@ -104,7 +112,7 @@ def test_voids_and_weights_behave_as_on_the_data_grid():
     knots = (np.linspace(0, 3, 13), np.linspace(-1, 1, 9))
     w = rng.uniform(0.5, 2.0, z.shape)
     base, _ = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=w)
-    scaled, _ = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=7.0 * w)       # only ratios matter
+    scaled, _ = smooth(X, Y, z, knots=knots, smoothing=0.01, weights=7.0 * w)  # only ratios matter
     np.testing.assert_allclose(scaled.z, base.z, rtol=1e-10, atol=1e-12)
     # a zero weight and a void (NaN) are the same thing
     w0, zv = w.copy(), z.copy()
@@ -155,9 +163,9 @@ def test_the_curvature_term_acts_in_the_void_cells_only():
     without, _ = _void_fill(z, hole, 0.0)
     assert VOID_CURVATURE > 0 and term.void_cells().sum() == 15 * 15 and term.void_cells()[13:28, 13:28].all()
     rms = lambda fit: np.sqrt(np.mean((fit.z - z)[hole] ** 2))
-    assert rms(with_term) < 0.8 * rms(without)                   # rough data: the curvature term fills better
+    assert rms(with_term) < 0.8 * rms(without)  # rough data: the curvature term fills better
     far = np.ones(z.shape, bool)
-    far[6:36, 6:36] = False                                      # nodes with data, away from the void
+    far[6:36, 6:36] = False  # nodes with data, away from the void
     np.testing.assert_allclose(with_term.z[far], without.z[far], atol=2e-3 * np.ptp(z))
 
 
@@ -181,8 +189,11 @@ def test_the_curvature_of_the_voids_is_chosen_by_held_out_blocks(kind, expect):
 def test_knots_must_cover_the_data():
     with pytest.raises(ValueError, match=r"`knots\[0\]` = \[0\.5 … 3\.0\] must cover the data's x range"):
         smooth(X, Y, np.zeros((31, 21)), knots=(np.linspace(0.5, 3, 5), Y))
-    with pytest.raises(ValueError, match=r"`knots` as an integer refines the data grid r times per cell and must be "
-                                         r">= 1, got 0"):
+    with pytest.raises(
+        ValueError,
+        match=r"`knots` as an integer refines the data grid r times per cell and must be "
+        r">= 1, got 0",
+    ):
         smooth(X, Y, np.zeros((31, 21)), knots=0)
     with pytest.raises(ValueError, match=r"`slopes` needs the data grid as the spline grid"):
         smooth(X, Y, np.zeros((31, 21)), knots=2, slopes=dict(sx_left=np.zeros(21)))

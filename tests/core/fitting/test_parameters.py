@@ -45,7 +45,7 @@ def test_coincident_points_are_named_and_a_pole_is_left_out():
     with pytest.raises(ValueError, match=r"`points\[2, 2\]` and `points\[3, 2\]` coincide"):
         grid_parameters(bad)
     pole = P.copy()
-    pole[:, 0] = pole[0, 0]                  # column 0 collapses to one point: no u there
+    pole[:, 0] = pole[0, 0]  # column 0 collapses to one point: no u there
     u, _ = grid_parameters(pole)
     u_rest, _ = grid_parameters(P[:, 1:])
     np.testing.assert_allclose(u, u_rest)

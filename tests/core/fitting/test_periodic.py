@@ -53,7 +53,7 @@ def test_closed_along_y_is_the_transpose_of_closed_along_x():
     assert _seam_jump(t, False) < 1e-12
     q = np.random.default_rng(0).uniform(0, 1, (2, 40))
     xq, yq = a[0] + q[0] * (a[-1] - a[0]), c[0] + q[1] * (c[-1] - c[0])
-    np.testing.assert_allclose(t(yq, xq), s(xq, yq), rtol=0, atol=1e-8)   # KKT rounding: ~1e-9
+    np.testing.assert_allclose(t(yq, xq), s(xq, yq), rtol=0, atol=1e-8)  # KKT rounding: ~1e-9
 
 
 def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
@@ -63,7 +63,7 @@ def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
     s, _ = interpolate(a, c, P, method="global", periodic=(True, True))
     assert np.abs(s(a[:, None], c[None, :]) - P).max() < 1e-12
     assert _seam_jump(s, True) < 1e-12 and _seam_jump(s, False) < 1e-12
-    a, c, P = torus(24, 18)                                  # uneven nodes
+    a, c, P = torus(24, 18)  # uneven nodes
     P[-1] = P[0]
     P[:, -1] = P[:, 0]
     with pytest.warns(ClosedGridWarning, match=r"no exact C¹ interpolant.*m \+ n − 3 = 39.*largest deviation"):
@@ -71,7 +71,7 @@ def test_both_closed_interpolates_on_even_nodes_and_smooths_on_uneven_ones():
     _check_closed_least_squares(s, report, a, c, P, (True, True))
     s, _ = smooth(a, c, P, periodic=(True, True), smoothing=1e-6)
     assert _seam_jump(s, True) < 1e-11 and _seam_jump(s, False) < 1e-11
-    assert np.abs(s(a[:, None], c[None, :]) - P).max() < 2e-3        # least squares, near the points
+    assert np.abs(s(a[:, None], c[None, :]) - P).max() < 2e-3  # least squares, near the points
 
 
 def _check_closed_least_squares(s, report, a, c, P, periodic):
@@ -79,6 +79,7 @@ def _check_closed_least_squares(s, report, a, c, P, periodic):
     smooth(smoothing=CLOSED_LEAST_SQUARES_SMOOTHING), exactly C¹ across the seams, its largest
     deviation at the points measured and named in the report (issue 24 item 4)."""
     from trispline_core.fitting.functions import CLOSED_LEAST_SQUARES_SMOOTHING
+
     assert report.method == "smoothing" and "no exact C¹ interpolant" in report.fallback
     t, _ = smooth(a, c, P, periodic=periodic, smoothing=CLOSED_LEAST_SQUARES_SMOOTHING)
     np.testing.assert_array_equal(s.z, t.z)
@@ -88,16 +89,16 @@ def _check_closed_least_squares(s, report, a, c, P, periodic):
     deviation = np.linalg.norm(s(a[:, None], c[None, :]) - P, axis=-1).max()
     assert deviation == pytest.approx(report.max_deviation, rel=1e-9)
     assert f"largest deviation {report.max_deviation:.3g} at the points" in report.fallback
-    assert 0 < deviation < 1e-3 * np.ptp(P.reshape(-1, 3), axis=0).max()       # near the points
+    assert 0 < deviation < 1e-3 * np.ptp(P.reshape(-1, 3), axis=0).max()  # near the points
 
 
 def test_functions_constant_along_the_closed_direction_are_reproduced():
     x = np.linspace(0, 1, 9)
     y = np.linspace(-1, 2, 7)
-    z = np.broadcast_to(1 + 2 * y - 0.5 * y ** 2, (9, 7)).copy()
+    z = np.broadcast_to(1 + 2 * y - 0.5 * y**2, (9, 7)).copy()
     s, _ = interpolate(x, y, z, method="global", periodic=(True, False))
     xq, yq = np.meshgrid(np.linspace(0, 1, 17), np.linspace(-1, 2, 13), indexing="ij")
-    np.testing.assert_allclose(s(xq, yq), 1 + 2 * yq - 0.5 * yq ** 2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s(xq, yq), 1 + 2 * yq - 0.5 * yq**2, rtol=0, atol=1e-12)
 
 
 def test_closed_data_errors_name_the_fix():
@@ -106,13 +107,16 @@ def test_closed_data_errors_name_the_fix():
     z = np.cos(2 * np.pi * x)[:, None] + y[None, :]
     bad = z.copy()
     bad[-1, 2] += 0.1
-    with pytest.raises(ValueError, match=r"periodic along x needs the last node row to repeat the first.*"
-                                         r"z\[-1, 2\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"periodic along x needs the last node row to repeat the first.*"
+        r"z\[-1, 2\]",
+    ):
         interpolate(x, y, bad, method="global", periodic=(True, False))
     with pytest.raises(ValueError, match="periodic.*needs method='global'"):
         interpolate(x, y, z, periodic=(True, False))
     with pytest.raises(ValueError, match="periodic.*needs method='global'"):
-        TriSpline(x, y, z, periodic=(True, False))                      # the shorthand of interpolate()
+        TriSpline(x, y, z, periodic=(True, False))  # the shorthand of interpolate()
     with pytest.raises(ValueError, match="a pair of bools"):
         interpolate(x, y, z, method="global", periodic=(1, 0))
     with pytest.raises(ValueError, match="at least 3 cells; `y` has 2"):
@@ -134,7 +138,7 @@ def test_closed_smoothing_counts_the_repeated_row_once():
     # shifting the seam by whole cells gives the same fit, shifted
     k = 5
     x2 = x.copy()
-    z2 = np.vstack([z[k:-1], z[:k + 1]])
+    z2 = np.vstack([z[k:-1], z[: k + 1]])
     t, _ = smooth(x2, y, z2, periodic=(True, False), smoothing=1.0)
     np.testing.assert_allclose(t.z[:-1], np.vstack([s.z[k:-1], s.z[:k]]), rtol=0, atol=1e-9)
 
@@ -150,7 +154,7 @@ def test_doubly_closed_c1_conditions_constrain_the_values_on_uneven_nodes_only(m
         lay = Layout(xa, ya, periodic)
         N = lay.N
         P = seam_rows(lay).toarray()
-        moving = np.abs(P[:, N:]).sum(axis=1) > 0           # leave out z's identity rows: closed data
+        moving = np.abs(P[:, N:]).sum(axis=1) > 0  # leave out z's identity rows: closed data
         A = np.vstack([(c1_rows(lay) @ twist_map(lay)).toarray(), P[moving]])
         I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
         canon = ((I % m if periodic[0] else I) * (n + 1) + (J % n if periodic[1] else J)).ravel()
@@ -172,7 +176,7 @@ def test_a_void_in_the_first_copy_of_the_repeated_row_takes_the_last_copy():
     y = np.linspace(0, 1, 6)
     z = np.cos(2 * np.pi * x)[:, None] + y[None, :] ** 2
     holed = z.copy()
-    holed[0, 3] = np.nan                                  # the other copy, holed[-1, 3], is there
+    holed[0, 3] = np.nan  # the other copy, holed[-1, 3], is there
     s, _ = smooth(x, y, holed, periodic=(True, False), smoothing=1e-4)
     t, _ = smooth(x, y, z, periodic=(True, False), smoothing=1e-4)
     np.testing.assert_allclose(s.z, t.z, rtol=0, atol=1e-12)
@@ -182,7 +186,7 @@ def test_closing_is_checked_per_component_of_vector_data():
     a, c, P = torus(8, 5, dv=np.pi)
     P[-1] = P[0]
     Q = np.stack([P[..., 0], 1e-3 * P[..., 1], 1e7 + 0 * P[..., 2]], axis=-1)
-    Q[-1, :, 1] += 1e-3                                    # 100 % of the small component
+    Q[-1, :, 1] += 1e-3  # 100 % of the small component
     with pytest.raises(ValueError, match="last node row to repeat the first"):
         interpolate(a, c, Q, method="global", periodic=(True, False))
 
@@ -191,6 +195,7 @@ def test_a_closed_grid_without_a_usable_interpolant_is_fitted_in_least_squares_a
     """8 cells around, 11 along, chord parameters: the closed C¹ conditions come near a resonance
     (a dense least-squares solve misses them by 5.6e-6); before, the fit returned a seam jump of 1.7e-5."""
     from trispline_core import grid_parameters
+
     th = np.linspace(0, 2 * np.pi, 9)
     zz = np.linspace(0, 2, 12)
     T, ZZ = np.meshgrid(th, zz, indexing="ij")

@@ -15,17 +15,17 @@ from trispline_core.fitting.problem import SLOPE_KEYS
 X = np.linspace(0.0, 1.0, 9)
 Y = np.linspace(0.0, 2.0, 11)
 XG, YG = np.meshgrid(X, Y, indexing="ij")
-SMOOTH = np.sin(2 * XG) * YG + 0.3 * XG ** 3
+SMOOTH = np.sin(2 * XG) * YG + 0.3 * XG**3
 NOISY = SMOOTH + 0.01 * np.random.default_rng(0).standard_normal(SMOOTH.shape)
-VECTOR = np.stack([np.sin(2 * XG) * YG, np.cos(XG + YG), XG * YG ** 2 + 0.3 * XG ** 3], axis=-1)
+VECTOR = np.stack([np.sin(2 * XG) * YG, np.cos(XG + YG), XG * YG**2 + 0.3 * XG**3], axis=-1)
 _rng = np.random.default_rng(1)
-XU = np.cumsum(np.r_[0.0, _rng.uniform(0.5, 1.5, 8)])          # unevenly spaced: the direct path
+XU = np.cumsum(np.r_[0.0, _rng.uniform(0.5, 1.5, 8)])  # unevenly spaced: the direct path
 YU = np.cumsum(np.r_[0.0, _rng.uniform(0.5, 1.5, 10)])
-CLOSED = np.vstack([NOISY[:-1], NOISY[:1]])                      # the last row repeats the first
+CLOSED = np.vstack([NOISY[:-1], NOISY[:1]])  # the last row repeats the first
 VOIDS = NOISY.copy()
 VOIDS[3:5, 6] = np.nan
 SLOPES = dict(sx_left=np.zeros(11), sy_bottom=np.ones(9))
-RINGING = np.random.default_rng(9).normal(size=(9, 11))         # the recursion rings on it
+RINGING = np.random.default_rng(9).normal(size=(9, 11))  # the recursion rings on it
 
 #: name: (fitting function, data, options, method, solver)
 CASES = {
@@ -38,21 +38,36 @@ CASES = {
     "smoothing-direct-gcv": (smooth, NOISY, dict(uneven=True), "smoothing", "direct"),
     "smoothing-direct": (smooth, NOISY, dict(uneven=True, smoothing=0.5), "smoothing", "direct"),
     "smoothing-zero": (smooth, NOISY, dict(smoothing=0.0), "global", "direct"),
-    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "direct"),      # least squares, curvature in voids
-    "weights": (smooth, NOISY, dict(smoothing=1.0, weights=np.linspace(0.5, 2, 99).reshape(9, 11)), "smoothing",
-                "local"),
+    "voids": (smooth, VOIDS, dict(smoothing="auto"), "smoothing", "direct"),  # least squares, curvature in voids
+    "weights": (
+        smooth,
+        NOISY,
+        dict(smoothing=1.0, weights=np.linspace(0.5, 2, 99).reshape(9, 11)),
+        "smoothing",
+        "local",
+    ),
     "vector-recursion": (interpolate, VECTOR, dict(), "recursion", "recursion"),
     "vector-direct": (interpolate, VECTOR, dict(method="global", solver="direct"), "global", "direct"),
     "vector-iterative": (interpolate, VECTOR, dict(method="global", solver="iterative"), "global", "iterative"),
     "vector-smoothing-local": (smooth, VECTOR, dict(smoothing=1e-2), "smoothing", "local"),
     "vector-smoothing-gcv": (smooth, VECTOR, dict(smoothing="auto", solver="direct"), "smoothing", "direct"),
-    "vector-slopes": (interpolate, VECTOR, dict(method="global", slopes=dict(sx_left=np.zeros((11, 3)))), "global",
-                      "direct"),
+    "vector-slopes": (
+        interpolate,
+        VECTOR,
+        dict(method="global", slopes=dict(sx_left=np.zeros((11, 3)))),
+        "global",
+        "direct",
+    ),
     "closed": (interpolate, CLOSED, dict(method="global", periodic=(True, False)), "global", "direct"),
     "closed-smoothing": (smooth, CLOSED, dict(smoothing=1.0, periodic=(True, False)), "smoothing", "direct"),
     "slopes-direct": (interpolate, NOISY, dict(method="global", slopes=SLOPES), "global", "direct"),
-    "slopes-iterative": (interpolate, NOISY, dict(method="global", slopes=SLOPES, solver="iterative"), "global",
-                         "iterative"),
+    "slopes-iterative": (
+        interpolate,
+        NOISY,
+        dict(method="global", slopes=SLOPES, solver="iterative"),
+        "global",
+        "iterative",
+    ),
     "slopes-smoothing": (smooth, NOISY, dict(smoothing=1e-3, slopes=SLOPES), "smoothing", "direct"),
     "auto-recursion": (interpolate, SMOOTH, dict(method="auto"), "recursion", "recursion"),
     "auto-fallback": (interpolate, RINGING, dict(method="auto"), "global", "direct"),
@@ -102,7 +117,7 @@ def test_every_field_means_what_its_documentation_says(name):
     has_data = np.isfinite(data) if data.ndim == 2 else np.isfinite(data).all(axis=2)
     # λ: 0.0 and 'none' for interpolants, 'given' or 'gcv' otherwise; the GCV score only with GCV
     if method == "smoothing":
-        given = options.get("smoothing", "auto")          # smooth() and fit()'s fallback: 'auto'
+        given = options.get("smoothing", "auto")  # smooth() and fit()'s fallback: 'auto'
         assert report.smoothing_by == ("gcv" if given == "auto" else "given")
         if report.smoothing_by == "given":
             assert report.smoothing == given
@@ -114,11 +129,11 @@ def test_every_field_means_what_its_documentation_says(name):
     assert report.residuals.shape == data.shape
     np.testing.assert_array_equal(np.isnan(report.residuals), np.isnan(data))
     np.testing.assert_array_equal(report.residuals[has_data], (data - spline.z)[has_data])
-    r = report.residuals if data.ndim == 2 else np.sqrt(np.sum(report.residuals ** 2, axis=2))
+    r = report.residuals if data.ndim == 2 else np.sqrt(np.sum(report.residuals**2, axis=2))
     r = np.abs(r[has_data & (np.asarray(options.get("weights", 1.0)) > 0)])
-    assert report.rms == pytest.approx(np.sqrt(np.mean(r ** 2)), rel=1e-12, abs=1e-300)
+    assert report.rms == pytest.approx(np.sqrt(np.mean(r**2)), rel=1e-12, abs=1e-300)
     assert report.max_deviation == pytest.approx(r.max(), rel=1e-12, abs=1e-300)
-    if method != "smoothing":                   # interpolants: zero (the direct solve's node values to rounding)
+    if method != "smoothing":  # interpolants: zero (the direct solve's node values to rounding)
         assert report.rms <= report.max_deviation <= 1e-12 * np.nanmax(np.abs(data))
         if solver in ("recursion", "iterative"):
             assert report.max_deviation == 0.0
@@ -126,8 +141,7 @@ def test_every_field_means_what_its_documentation_says(name):
         assert 0 < report.rms <= report.max_deviation
     assert report.voids == int((~has_data).sum())
     # overshoot against the data's range (NaN ignored), as the spline computes it
-    assert report.overshoot >= 0 and report.overshoot == pytest.approx(spline.overshoot(data), rel=1e-12,
-                                                                       abs=1e-15)
+    assert report.overshoot >= 0 and report.overshoot == pytest.approx(spline.overshoot(data), rel=1e-12, abs=1e-15)
     # the solver's numbers: zero where they do not apply
     if solver in ("iterative", "local"):
         assert report.iterations > 0 and 0 < report.residual_norm <= report.tol < 1
@@ -139,7 +153,7 @@ def test_every_field_means_what_its_documentation_says(name):
     elif method == "global" and "slopes" not in options:
         assert report.free == free_c1
     elif method == "smoothing" and solver == "direct" and "least squares" not in report.why:
-        assert report.free == free_c1 + (m + 1) * (n + 1)         # the KKT system: every node value too
+        assert report.free == free_c1 + (m + 1) * (n + 1)  # the KKT system: every node value too
     else:
         assert 0 < report.free <= free_c1 + (m + 1) * (n + 1)
     assert report.seconds >= 0
@@ -147,8 +161,9 @@ def test_every_field_means_what_its_documentation_says(name):
     # boundary: the node parameters on the bottom and left lines
     assert set(report.boundary) == {"sx_bottom", "sxy_bottom", "sy_left", "sxy_left"}
     for key, value in report.boundary.items():
-        assert isinstance(value, np.ndarray) and value.shape == ((m + 1,) if key.endswith("bottom") else (n + 1,)) \
-            + values, key
+        assert (
+            isinstance(value, np.ndarray) and value.shape == ((m + 1,) if key.endswith("bottom") else (n + 1,)) + values
+        ), key
     np.testing.assert_array_equal(report.boundary["sx_bottom"], spline.sx[:, 0])
     np.testing.assert_array_equal(report.boundary["sxy_bottom"], spline.sxy[:, 0])
     np.testing.assert_array_equal(report.boundary["sy_left"], spline.sy[0, :])

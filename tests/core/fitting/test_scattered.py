@@ -36,7 +36,7 @@ def test_smooth_field_with_noise_is_recovered_and_the_report_is_at_the_points():
     assert np.sqrt(np.mean((s(xq, yq) - smooth_field(xq, yq)) ** 2)) < 0.006
     assert report.smoothing_by == "gcv" and report.method == "smoothing"
     r = z - s(XP, YP)
-    assert report.rms == pytest.approx(float(np.sqrt(np.mean(r ** 2))), rel=1e-9)
+    assert report.rms == pytest.approx(float(np.sqrt(np.mean(r**2))), rel=1e-9)
     assert report.max_deviation == pytest.approx(float(np.abs(r).max()), rel=1e-9)
     np.testing.assert_allclose(report.residuals, r, rtol=0, atol=1e-12)
 
@@ -63,14 +63,14 @@ def test_weights_scale_free_and_zero_weight_is_no_point():
     w0[:500] = 0.0
     c, rc = smooth_scattered(XP, YP, z, weights=w0, smoothing=0.01, knots=(10, 10))
     zn = z.copy()
-    zn[:500] = np.nan                                     # NaN in z: a point without data, the same thing
+    zn[:500] = np.nan  # NaN in z: a point without data, the same thing
     d, rd = smooth_scattered(XP, YP, zn, weights=w, smoothing=0.01, knots=(10, 10))
     np.testing.assert_allclose(c.z, d.z, rtol=1e-10, atol=1e-12)
     assert np.isnan(rd.residuals[:500]).all() and np.isfinite(rd.residuals[500:]).all()
 
 
 def test_empty_cells_are_filled_smoothly():
-    keep = (XP - 1.0) ** 2 + YP ** 2 > 0.4 ** 2             # a round hole without points
+    keep = (XP - 1.0) ** 2 + YP**2 > 0.4**2  # a round hole without points
     x, y = XP[keep], YP[keep]
     s, _ = smooth_scattered(x, y, smooth_field(x, y), knots=(20, 20), smoothing=1e-4)
     t = np.linspace(0, 2 * np.pi, 50)
@@ -95,7 +95,7 @@ def test_the_tolerance_is_met_at_every_point():
     assert np.abs(s(XP, YP) - z).max() <= 2e-3
     assert report.max_deviation <= 2e-3 and "the coarsest evenly spaced spline grid" in report.why
     coarser = smooth_scattered(XP, YP, z, knots=(max(2, s.cells[0] - 2), max(2, s.cells[1] - 2)), smoothing=1e-6)[1]
-    assert coarser.max_deviation > 2e-3 * 0.9                # and the grid is about the coarsest that does
+    assert coarser.max_deviation > 2e-3 * 0.9  # and the grid is about the coarsest that does
 
 
 def test_an_unreachable_tolerance_names_what_is_reachable_and_that_works():
@@ -103,16 +103,22 @@ def test_an_unreachable_tolerance_names_what_is_reachable_and_that_works():
     with pytest.raises(ValueError, match=r"choose a tolerance at or above that") as info:
         approximate_scattered(XP, YP, z, rms=1e-4, max_cells=64)
     reached = float(str(info.value).split("RMS ")[-1].split(" ")[0])
-    s, report = approximate_scattered(XP, YP, z, rms=reached, max_cells=64)        # the advice works
+    s, report = approximate_scattered(XP, YP, z, rms=reached, max_cells=64)  # the advice works
     assert report.rms <= reached
 
 
-@pytest.mark.parametrize("args, match", [
-    ((np.r_[0.0, np.nan, 1.0], np.zeros(3), np.zeros(3)), r"`x` must be finite; x\[1\] = nan"),
-    ((np.zeros(3), np.zeros(4), np.zeros(3)), r"`y` must have shape \(3,\)"),
-    ((np.linspace(0, 1, 50), np.linspace(0, 1, 50), np.zeros(50)), r"span no area|do not determine a quadratic"),
-    ((np.r_[0.0, 1.0, 0.0, 1.0, 0.5], np.r_[0.0, 0.0, 1.0, 1.0, 0.5], np.zeros(5)), r"do not determine a quadratic"),
-])
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        ((np.r_[0.0, np.nan, 1.0], np.zeros(3), np.zeros(3)), r"`x` must be finite; x\[1\] = nan"),
+        ((np.zeros(3), np.zeros(4), np.zeros(3)), r"`y` must have shape \(3,\)"),
+        ((np.linspace(0, 1, 50), np.linspace(0, 1, 50), np.zeros(50)), r"span no area|do not determine a quadratic"),
+        (
+            (np.r_[0.0, 1.0, 0.0, 1.0, 0.5], np.r_[0.0, 0.0, 1.0, 1.0, 0.5], np.zeros(5)),
+            r"do not determine a quadratic",
+        ),
+    ],
+)
 def test_bad_points_are_refused_by_name(args, match):
     with pytest.raises(ValueError, match=match):
         smooth_scattered(*args, smoothing=0.1, knots=(3, 3))
@@ -122,9 +128,14 @@ def test_dask_arrays_give_the_in_memory_fit():
     da = pytest.importorskip("dask.array")
     z = smooth_field(XP, YP) + 0.01 * RNG.standard_normal(XP.size)
     a, ra = smooth_scattered(XP, YP, z, smoothing=0.02, knots=(15, 12))
-    chunks = 700                                          # five chunks, the last one short
-    b, rb = smooth_scattered(da.from_array(XP, chunks=chunks), da.from_array(YP, chunks=chunks),
-                             da.from_array(z, chunks=chunks), smoothing=0.02, knots=(15, 12))
+    chunks = 700  # five chunks, the last one short
+    b, rb = smooth_scattered(
+        da.from_array(XP, chunks=chunks),
+        da.from_array(YP, chunks=chunks),
+        da.from_array(z, chunks=chunks),
+        smoothing=0.02,
+        knots=(15, 12),
+    )
     for name in ("z", "sx", "sy", "sxy"):
         np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-12)
     assert rb.rms == pytest.approx(ra.rms, rel=1e-12) and rb.max_deviation == pytest.approx(ra.max_deviation)

@@ -10,10 +10,12 @@ from trispline_core.fitting.smoothing import gcv_lambda
 
 
 def franke(x, y):
-    return (0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
-            + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
-            + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
-            - 0.2 * np.exp(-(9 * x - 4) ** 2 - (9 * y - 7) ** 2))
+    return (
+        0.75 * np.exp(-((9 * x - 2) ** 2 + (9 * y - 2) ** 2) / 4)
+        + 0.75 * np.exp(-((9 * x + 1) ** 2) / 49 - (9 * y + 1) / 10)
+        + 0.5 * np.exp(-((9 * x - 7) ** 2 + (9 * y - 3) ** 2) / 4)
+        - 0.2 * np.exp(-((9 * x - 4) ** 2) - (9 * y - 7) ** 2)
+    )
 
 
 def noisy(nodes, seed=1, sigma=0.01):
@@ -39,12 +41,12 @@ def test_local_basis_is_exactly_c1_and_spans_the_space():
         e = np.zeros(full.size)
         e[r] = 1.0
         p = _parameter_vector(full, e)
-        assert np.abs(C @ p).max() < 1e-13                               # (5), (6)
-        assert np.abs((T7 @ p[:3 * N])[3 * N:] - p[3 * N:]).max() < 1e-13  # (7)
+        assert np.abs(C @ p).max() < 1e-13  # (5), (6)
+        assert np.abs((T7 @ p[: 3 * N])[3 * N :] - p[3 * N :]).max() < 1e-13  # (7)
         cols.append(p)
     assert np.linalg.matrix_rank(np.array(cols).T, tol=1e-9) == N + 3 * m + 3 * n + 2
     nodes_only = LocalBasis(m, n, sides=False, ridges=False)
-    assert np.linalg.matrix_rank(np.array(cols[:nodes_only.size]).T, tol=1e-9) == (m + 2) * (n + 2)
+    assert np.linalg.matrix_rank(np.array(cols[: nodes_only.size]).T, tol=1e-9) == (m + 2) * (n + 2)
 
 
 def test_local_basis_adjoint_is_the_transpose():
@@ -124,7 +126,7 @@ def test_nan_voids_are_weight_zero_and_are_filled_smoothly():
     b, _ = smooth(x, x, np.where(voids, 1e6, z), smoothing=2.0, weights=w)
     assert np.all(np.isfinite(a.z))
     assert np.abs(a.z - b.z).max() <= 1e-9 * np.ptp(z)
-    assert np.sqrt(np.mean((a.z - f)[voids] ** 2)) < 0.02        # the void follows Franke
+    assert np.sqrt(np.mean((a.z - f)[voids] ** 2)) < 0.02  # the void follows Franke
     assert np.all(np.isnan(report.residuals[voids]))
 
 
@@ -150,7 +152,7 @@ def test_tiny_smoothing_goes_to_the_direct_solve_or_is_refused_with_advice():
     assert smooth(x, x, z, smoothing=1e-9)[1].solver == "direct"
     with pytest.raises(ValueError, match=r"below 1e-06.*smoothing=None"):
         smooth(x, x, z, smoothing=1e-9, solver="local")
-    _, report = smooth(x, x, np.outer(x, x) ** 3, smoothing="auto")                # smooth data
+    _, report = smooth(x, x, np.outer(x, x) ** 3, smoothing="auto")  # smooth data
     assert report.smoothing >= 1e-6
 
 
@@ -176,13 +178,17 @@ def test_quadratics_are_reproduced_by_every_smoothing():
         assert np.abs(s.z - q).max() < 1e-12 * np.ptp(q)
 
 
-@pytest.mark.parametrize("fit, kwargs, match", [
-    (smooth, dict(weights=np.ones((3, 3))), r"`weights` must have the shape of the node grid"),
-    (smooth, dict(smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
-    (smooth, dict(smoothing=0.0, weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
-    (smooth, dict(smoothing=1.0, solver="local", slopes={"sx_left": np.zeros(9)}), r"solver='local' needs"),
-    (interpolate, dict(method="global", solver="local"), r"solver='local' smooths"),
-], ids=["weights-shape", "weights-negative", "weights-zero-interpolating", "local-slopes", "local-interpolating"])
+@pytest.mark.parametrize(
+    "fit, kwargs, match",
+    [
+        (smooth, dict(weights=np.ones((3, 3))), r"`weights` must have the shape of the node grid"),
+        (smooth, dict(smoothing=1.0, weights=-np.ones((9, 9))), r"`weights` must be finite and >= 0"),
+        (smooth, dict(smoothing=0.0, weights=np.zeros((9, 9)) + np.eye(9)), r"zero `weights` need smoothing"),
+        (smooth, dict(smoothing=1.0, solver="local", slopes={"sx_left": np.zeros(9)}), r"solver='local' needs"),
+        (interpolate, dict(method="global", solver="local"), r"solver='local' smooths"),
+    ],
+    ids=["weights-shape", "weights-negative", "weights-zero-interpolating", "local-slopes", "local-interpolating"],
+)
 def test_bad_smoothing_options(fit, kwargs, match):
     x = np.linspace(0, 1, 9)
     with pytest.raises(ValueError, match=match):
@@ -194,8 +200,11 @@ def test_nan_messages_name_the_way_out():
     z = np.outer(x, x)
     z[3, 4] = np.nan
     for method in ("recursion", "global", "auto"):
-        with pytest.raises(ValueError, match=r"z\[3, 4\] = nan \(NaN marks a void: interpolation needs every node; "
-                                             r"smooth\(x, y, z\) \(smoothing='auto'\) fills voids\)"):
+        with pytest.raises(
+            ValueError,
+            match=r"z\[3, 4\] = nan \(NaN marks a void: interpolation needs every node; "
+            r"smooth\(x, y, z\) \(smoothing='auto'\) fills voids\)",
+        ):
             interpolate(x, x, z, method=method)
     with pytest.raises(ValueError, match=r"z\[3, 4\] = nan .*smooth\(x, y, z\)"):
         TriSpline(x, x, z)
@@ -206,6 +215,7 @@ def test_nan_messages_name_the_way_out():
 @pytest.mark.parametrize("m, n", [(11, 11), (12, 17), (40, 37)])
 def test_the_stencil_table_operator_is_the_exact_operator(m, n):
     from trispline_core.fitting.smoothing_operator import Operator, StencilOperator, energy_matrix, value_map
+
     rng = np.random.default_rng(m * n)
     w = rng.uniform(0, 2, (m + 1, n + 1))
     exact, fast = Operator(m, n, w, 0.7), StencilOperator(m, n, w, 0.7)
@@ -213,6 +223,7 @@ def test_the_stencil_table_operator_is_the_exact_operator(m, n):
     ref = exact(c)
     assert np.abs(fast(c) - ref).max() <= 1e-13 * np.abs(ref).max()
     import scipy.sparse as sp
+
     Z = value_map(m, n)
     K = Z.T @ sp.diags(w.ravel()) @ Z + 0.7 * energy_matrix(m, n)
     assert np.abs(K @ c - ref).max() <= 1e-13 * np.abs(ref).max()
@@ -275,7 +286,7 @@ def test_a_grid_uneven_by_1e_minus_4_is_not_treated_as_uniform():
     1e-4 must go to the direct solve, which reproduces quadratics of x, y exactly: on the local path the
     nodes would sit 1e-4 of a step off and the quadratic would be missed by about that much."""
     x = np.linspace(0.0, 1.0, 11)
-    x[5] += 1e-4 * (x[1] - x[0])                   # one step longer, the next shorter, by 1e-4
+    x[5] += 1e-4 * (x[1] - x[0])  # one step longer, the next shorter, by 1e-4
     y = np.linspace(0.0, 2.0, 9)
     X, Y = np.meshgrid(x, y, indexing="ij")
     z = 1.0 + 2 * X - Y + 3 * X * X + X * Y - 2 * Y * Y

@@ -45,25 +45,33 @@ def _closed(m=12, n=8):
 # row of AUTO_RULES, and a fit that row is the first to take
 CASES = {
     "closed-interpolation": (0, lambda: interpolate(*_closed(), method="global", periodic=(True, False))),
-    "closed-smoothing": (0, lambda: smooth(*_closed(), smoothing=1.0, periodic=(True, False))),   # not 'local'
+    "closed-smoothing": (0, lambda: smooth(*_closed(), smoothing=1.0, periodic=(True, False))),  # not 'local'
     "tiny-lambda": (1, lambda: smooth(*_uniform(16), smoothing=1e-9)),
     "uniform-smoothing": (2, lambda: smooth(*_uniform(16), smoothing=1.0)),
     "uniform-gcv": (2, lambda: smooth(*_uniform(24, 16))),
     "uneven-smoothing": (3, lambda: smooth(*_uneven(14, 12), smoothing=0.5)),
     "slopes-smoothing": (3, lambda: smooth(*_uniform(16), smoothing=1.0, slopes=dict(sx_left=np.zeros(17)))),
     "big-interpolation": (4, lambda: interpolate(*_uniform(80), method="global")),
-    "big-interpolation-slopes": (4, lambda: interpolate(*_uniform(80), method="global",
-                                                       slopes=dict(sy_bottom=np.zeros(81)))),
+    "big-interpolation-slopes": (
+        4,
+        lambda: interpolate(*_uniform(80), method="global", slopes=dict(sy_bottom=np.zeros(81))),
+    ),
     "small-interpolation": (5, lambda: interpolate(*_uniform(16), method="global")),
-    "elongated-interpolation": (5, lambda: interpolate(np.linspace(0, 1, 41), np.linspace(0, 1, 161),
-                                                       np.zeros((41, 161)) + np.linspace(0, 1, 161) ** 3,
-                                                       method="global")),
+    "elongated-interpolation": (
+        5,
+        lambda: interpolate(
+            np.linspace(0, 1, 41),
+            np.linspace(0, 1, 161),
+            np.zeros((41, 161)) + np.linspace(0, 1, 161) ** 3,
+            method="global",
+        ),
+    ),
 }
 
 
 def test_every_row_of_the_decision_table_has_a_case():
     assert {row for row, _ in CASES.values()} == set(range(len(AUTO_RULES)))
-    assert AUTO_RULES[-1].test(None)                                    # the last row takes every problem
+    assert AUTO_RULES[-1].test(None)  # the last row takes every problem
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -79,13 +87,16 @@ def test_the_first_row_that_holds_picks_the_solver_and_says_why(case):
 def test_the_rows_solver_is_held_to_its_limits(monkeypatch):
     x, y, z = _uniform(16)
     monkeypatch.setattr(solvers, "LOCAL_MAX_NODES", 100)
-    with pytest.raises(ValueError, match=r"the local smoothing solve is limited to 100 nodes.*this grid has 289 "
-                                         r"nodes \(16×16 cells\): subsample it"):
+    with pytest.raises(
+        ValueError,
+        match=r"the local smoothing solve is limited to 100 nodes.*this grid has 289 "
+        r"nodes \(16×16 cells\): subsample it",
+    ):
         smooth(x, y, z, smoothing=1.0)
 
 
 def test_beyond_the_direct_limit_elongated_cells_go_to_the_iterative_solve(monkeypatch):
-    x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)             # 6601 nodes, cells 4:1
+    x, y = np.linspace(0, 1, 41), np.linspace(0, 1, 161)  # 6601 nodes, cells 4:1
     p = make_problem(x, y, np.zeros((41, 161)))
     assert p.aspect > solvers.ASPECT_ITERATIVE
     assert solvers.choose(p) == ("direct", AUTO_RULES[5].when)
@@ -101,14 +112,19 @@ def test_a_solver_asked_for_by_name_is_used_as_asked(solver):
 
 # --------------------------------------------------------------------------- the iterative solve's fallback
 
-@pytest.mark.parametrize("error", [ValueError("bug"), TypeError("bug"), IndexError("bug"), RuntimeError("bug"),
-                                   FloatingPointError("bug")], ids=lambda e: type(e).__name__)
+
+@pytest.mark.parametrize(
+    "error",
+    [ValueError("bug"), TypeError("bug"), IndexError("bug"), RuntimeError("bug"), FloatingPointError("bug")],
+    ids=lambda e: type(e).__name__,
+)
 def test_a_fault_inside_the_iterative_solve_propagates(monkeypatch, error):
     """Only the FitError kinds of FALLBACK_ERRORS fall back; a bug is no reason to solve otherwise."""
     x, y, z = _uniform(80)
 
     def fault(*args, **kw):
         raise error
+
     monkeypatch.setattr(solvers, "fit_iterative", fault)
     with pytest.raises(type(error), match="bug"):
         interpolate(x, y, z, method="global")
@@ -116,20 +132,24 @@ def test_a_fault_inside_the_iterative_solve_propagates(monkeypatch, error):
         interpolate(x, y, z, method="global", slopes=dict(sy_bottom=np.zeros(81)))
 
 
-@pytest.mark.parametrize("error", [ConvergenceError("did not converge"), UnsupportedSlopesError("cannot take")],
-                         ids=lambda e: type(e).__name__)
+@pytest.mark.parametrize(
+    "error",
+    [ConvergenceError("did not converge"), UnsupportedSlopesError("cannot take")],
+    ids=lambda e: type(e).__name__,
+)
 def test_the_fit_errors_of_the_iterative_solve_fall_back_to_the_direct_one(monkeypatch, error):
     x, y, z = _uniform(80)
 
     def fails(*args, **kw):
         raise error
+
     monkeypatch.setattr(solvers, "fit_iterative", fails)
     s, report = interpolate(x, y, z, method="global")
     assert report.solver == "direct" and report.why == AUTO_RULES[4].when
     assert report.fallback == f"the iterative solve failed ({error}); solved directly"
     np.testing.assert_allclose(s.z, z, rtol=0, atol=1e-12)
     with pytest.raises(type(error)):
-        interpolate(x, y, z, method="global", solver="iterative")     # asked for by name: no fallback
+        interpolate(x, y, z, method="global", solver="iterative")  # asked for by name: no fallback
 
 
 def test_a_fault_while_smoothing_propagates_through_the_policy(monkeypatch):
@@ -137,10 +157,11 @@ def test_a_fault_while_smoothing_propagates_through_the_policy(monkeypatch):
     from trispline_core import fit
 
     x, y, z = _uniform(32)
-    z = z + 0.05 * np.random.default_rng(1).standard_normal(z.shape)     # the recursion rings on it
+    z = z + 0.05 * np.random.default_rng(1).standard_normal(z.shape)  # the recursion rings on it
 
     def fault(*args, **kw):
         raise ValueError("bug in the local solver")
+
     monkeypatch.setattr(solvers, "fit_smoothing", fault)
     with pytest.raises(ValueError, match="bug in the local solver") as info:
         fit(x, y, z)
@@ -150,6 +171,7 @@ def test_a_fault_while_smoothing_propagates_through_the_policy(monkeypatch):
 
 
 # --------------------------------------------------------------------------- the direct solve's retries
+
 
 def _fail_first(monkeypatch, name, *errors):
     """Replace ``direct.<name>`` by a function that raises ``errors[k]`` on its call k, then works."""
@@ -161,12 +183,17 @@ def _fail_first(monkeypatch, name, *errors):
         if len(calls) <= len(errors):
             raise errors[len(calls) - 1]
         return real(*args, **kw)
+
     monkeypatch.setattr(direct, name, first_fails)
     return calls
 
 
-CHECKS = [("_check_c1_met", None), ("_check_c1_met", dict(sx_right=np.zeros(10))),
-          ("_check_slopes_met", dict(sx_right=np.zeros(10))), ("_check_slopes_met", dict(sy_top=np.ones(11)))]
+CHECKS = [
+    ("_check_c1_met", None),
+    ("_check_c1_met", dict(sx_right=np.zeros(10))),
+    ("_check_slopes_met", dict(sx_right=np.zeros(10))),
+    ("_check_slopes_met", dict(sy_top=np.ones(11))),
+]
 
 
 @pytest.mark.parametrize("name, slopes", CHECKS)
@@ -175,7 +202,7 @@ def test_a_fault_in_the_direct_solves_checks_propagates(monkeypatch, name, slope
     calls = _fail_first(monkeypatch, name, ValueError("bug"))
     with pytest.raises(ValueError, match="^bug$"):
         interpolate(x, y, z, method="global", slopes=slopes)
-    assert len(calls) == 1                                              # not retried
+    assert len(calls) == 1  # not retried
 
 
 @pytest.mark.parametrize("name, slopes", CHECKS)
@@ -184,7 +211,7 @@ def test_a_missed_constraint_is_solved_again_with_colamd(monkeypatch, name, slop
     reference, _ = interpolate(x, y, z, method="global", slopes=slopes)
     calls = _fail_first(monkeypatch, name, ConstraintError("missed"))
     s, report = interpolate(x, y, z, method="global", slopes=slopes)
-    assert len(calls) == 2                                              # the retry
+    assert len(calls) == 2  # the retry
     for key, value in (slopes or {}).items():
         nu = (1, 0) if key.startswith("sx") else (0, 1)
         px, py = (x[-1], y) if key.endswith("right") else (x, y[-1])
@@ -201,6 +228,7 @@ def _kkt_fails_first(monkeypatch, error):
         if len(calls) == 1:
             raise error
         real(self, *args, **kw)
+
     monkeypatch.setattr(direct.KKT, "__init__", first_fails)
     return calls
 
@@ -232,11 +260,12 @@ def test_a_fault_while_meeting_the_seams_propagates(monkeypatch):
     calls = _fail_first(monkeypatch, "_check_rows_met", ValueError("bug"))
     with pytest.raises(ValueError, match="^bug$"):
         interpolate(x, y, z, method="global", slopes=slopes)
-    assert len(calls) == 1                                              # no side dropped, nothing retried
+    assert len(calls) == 1  # no side dropped, nothing retried
     monkeypatch.undo()
-    calls = _fail_first(monkeypatch, "_check_rows_met", ConstraintError("the seam midpoints cannot be met"),
-                        ValueError("bug"))
-    with pytest.raises(ValueError, match="^bug$"):                      # while trying the sides one by one
+    calls = _fail_first(
+        monkeypatch, "_check_rows_met", ConstraintError("the seam midpoints cannot be met"), ValueError("bug")
+    )
+    with pytest.raises(ValueError, match="^bug$"):  # while trying the sides one by one
         interpolate(x, y, z, method="global", slopes=slopes)
     assert len(calls) == 2
 
@@ -246,5 +275,5 @@ def test_seams_that_cannot_all_be_met_are_met_side_by_side(monkeypatch):
     slopes = dict(sx_left=np.zeros_like(y), sy_bottom=np.zeros_like(x))
     calls = _fail_first(monkeypatch, "_check_rows_met", ConstraintError("the seam midpoints cannot be met"))
     _, report = interpolate(x, y, z, method="global", slopes=slopes)
-    assert len(calls) == 3                                              # both sides, then one, then both again
+    assert len(calls) == 3  # both sides, then one, then both again
     assert set(report.seam_angles) == {"left", "bottom"} and max(report.seam_angles.values()) < 1e-9

@@ -27,9 +27,9 @@ def node_symbols(name, rows=3, cols=3):
 
 
 F, SX, SY = node_symbols("f"), node_symbols("sx"), node_symbols("sy")
-T = {(a, b): sp.Symbol(f"t_{a}{b}") for a in range(2) for b in range(2)}     # twist per cell
-H = sp.symbols("h1 h2", positive=True)     # H[i] = width of cell column i
-K = sp.symbols("k1 k2", positive=True)     # K[j] = height of cell row j
+T = {(a, b): sp.Symbol(f"t_{a}{b}") for a in range(2) for b in range(2)}  # twist per cell
+H = sp.symbols("h1 h2", positive=True)  # H[i] = width of cell column i
+K = sp.symbols("k1 k2", positive=True)  # K[j] = height of cell row j
 X0 = {0: 0, 1: H[0], 2: H[0] + H[1]}
 Y0 = {0: 0, 1: K[0], 2: K[0] + K[1]}
 x, y = sp.symbols("x y")
@@ -51,10 +51,16 @@ def cell_patches(i, j):
 def test_basis_functions_are_the_papers():
     s, t = sp.symbols("s t")
     expected = {
-        "phi1": 1 - 3 * s**2 + 2 * s**3, "phi2": -3 * s**2 + 3 * t**2 + 2 * s**3 - 2 * t**3,
-        "phi3": s**2 * (3 - 2 * s), "phi4": s * (1 - 2 * s + 2 * s * t - t**2),
-        "phi5": s * (1 - s) ** 2, "phi6": s * (s - t) ** 2, "phi7": (s**2 - t**2) * (1 - t),
-        "phi8": s**2 * (s - 1), "phi9": s**2 * (t - 1), "phi10": s * (1 - t) * (t - s),
+        "phi1": 1 - 3 * s**2 + 2 * s**3,
+        "phi2": -3 * s**2 + 3 * t**2 + 2 * s**3 - 2 * t**3,
+        "phi3": s**2 * (3 - 2 * s),
+        "phi4": s * (1 - 2 * s + 2 * s * t - t**2),
+        "phi5": s * (1 - s) ** 2,
+        "phi6": s * (s - t) ** 2,
+        "phi7": (s**2 - t**2) * (1 - t),
+        "phi8": s**2 * (s - 1),
+        "phi9": s**2 * (t - 1),
+        "phi10": s * (1 - t) * (t - s),
     }
     for name, expr in expected.items():
         func = getattr(_basis, name)
@@ -89,13 +95,33 @@ def test_monomial_matrix_is_the_expanded_patches():
     s_, t_ = sp.symbols("s t")
     for tri, patch in (("I", patch_I), ("II", patch_II)):
         if tri == "I":
-            d = [f[0, 0], f[0, 1], f[1, 1], h * sx[0, 0], h * sx[0, 1], h * sx[1, 1],
-                 k * sy[0, 0], k * sy[0, 1], k * sy[1, 1], h * k * t]
-            literal = patch(s_, t_, f, sx, sy, t, h, k)            # (s, t) = (u, v)
+            d = [
+                f[0, 0],
+                f[0, 1],
+                f[1, 1],
+                h * sx[0, 0],
+                h * sx[0, 1],
+                h * sx[1, 1],
+                k * sy[0, 0],
+                k * sy[0, 1],
+                k * sy[1, 1],
+                h * k * t,
+            ]
+            literal = patch(s_, t_, f, sx, sy, t, h, k)  # (s, t) = (u, v)
         else:
-            d = [f[0, 0], f[1, 0], f[1, 1], k * sy[0, 0], k * sy[1, 0], k * sy[1, 1],
-                 h * sx[0, 0], h * sx[1, 0], h * sx[1, 1], h * k * t]
-            literal = patch(t_, s_, f, sx, sy, t, h, k)            # (s, t) = (v, u)
+            d = [
+                f[0, 0],
+                f[1, 0],
+                f[1, 1],
+                k * sy[0, 0],
+                k * sy[1, 0],
+                k * sy[1, 1],
+                h * sx[0, 0],
+                h * sx[1, 0],
+                h * sx[1, 1],
+                h * k * t,
+            ]
+            literal = patch(t_, s_, f, sx, sy, t, h, k)  # (s, t) = (v, u)
         coeffs = M * sp.Matrix(d)
         poly = sum(c * s_**a * t_**b for c, (a, b) in zip(coeffs, MONOMIAL_POWERS))
         assert sp.expand(poly - literal) == 0, tri
@@ -129,8 +155,12 @@ def residual_6(i, j):
 
 def residual_7(i, j):
     h, k = H[i], K[j]
-    return (3 * (F[i + 1, j + 1] - F[i, j + 1] + F[i, j] - F[i + 1, j]) / (h * k)
-            + (SX[i + 1, j] - SX[i + 1, j + 1]) / k + (SY[i, j + 1] - SY[i + 1, j + 1]) / h - T[(i, j)])
+    return (
+        3 * (F[i + 1, j + 1] - F[i, j + 1] + F[i, j] - F[i + 1, j]) / (h * k)
+        + (SX[i + 1, j] - SX[i + 1, j + 1]) / k
+        + (SY[i, j + 1] - SY[i + 1, j + 1]) / h
+        - T[(i, j)]
+    )
 
 
 def _vanishes_only_under(jumps, residual, unknown):
@@ -165,7 +195,7 @@ def test_diagonal_jump_is_2t_t_minus_1_times_residual_7():
     r = residual_7(0, 0)
     # the jump of the gradient along the diagonal is 2 t (t − 1) · residual, times ±k resp. ±h
     ratios = [sp.simplify(j / (2 * tt * (tt - 1) * r)) for j in jumps]
-    assert all(sp.diff(q, tt) == 0 for q in ratios)             # constant along the edge
+    assert all(sp.diff(q, tt) == 0 for q in ratios)  # constant along the edge
     assert {sp.simplify(q * q) for q in ratios} == {K[0] ** 2, H[0] ** 2}
     _vanishes_only_under(jumps, r, T[(0, 0)])
 
@@ -176,8 +206,7 @@ def test_recursion_follows_from_5_6_7():
     s10 = sp.solve(sp.Eq(residual_6(1, 1), 0), SX[1, 1])[0]
     eq7 = residual_7(0, 0).subs({SY[1, 1]: s01, SX[1, 1]: s10})
     twist = sp.solve(sp.Eq(eq7, 0), T[(1, 1)])[0]
-    theorem = (3 * (F[1, 1] - F[0, 1] + F[0, 0] - F[1, 0]) / (H[0] * K[0])
-               - T[(0, 0)] - T[(1, 0)] / 2 - T[(0, 1)] / 2)
+    theorem = 3 * (F[1, 1] - F[0, 1] + F[0, 0] - F[1, 0]) / (H[0] * K[0]) - T[(0, 0)] - T[(1, 0)] / 2 - T[(0, 1)] / 2
     assert sp.simplify(twist - theorem) == 0
 
 
@@ -185,12 +214,20 @@ def test_bernstein_matrix_reproduces_the_monomials():
     from math import factorial
 
     from trispline_core.scheme.patches import BB_INDICES, BERNSTEIN
+
     s_, t_ = sp.symbols("s t")
     lam = (1 - t_, t_ - s_, s_)
     for col, (a, b) in enumerate(MONOMIAL_POWERS):
         ords = BERNSTEIN[:, col]
-        bb = sum(sp.nsimplify(o) * factorial(3) / (factorial(p) * factorial(q) * factorial(r))
-                 * lam[0] ** p * lam[1] ** q * lam[2] ** r for o, (p, q, r) in zip(ords, BB_INDICES))
+        bb = sum(
+            sp.nsimplify(o)
+            * factorial(3)
+            / (factorial(p) * factorial(q) * factorial(r))
+            * lam[0] ** p
+            * lam[1] ** q
+            * lam[2] ** r
+            for o, (p, q, r) in zip(ords, BB_INDICES)
+        )
         assert sp.expand(bb - s_**a * t_**b) == 0
     assert np.isfinite(BERNSTEIN).all()
 
@@ -199,12 +236,23 @@ def test_bernstein_matrix_reproduces_the_monomials():
 def test_compiled_evaluation_formulas_are_the_patch_derivatives(ns, nt):
     """The numba kernel's hand-written basis derivatives, run on sympy symbols."""
     from trispline_core.evaluator import kernels as _kernels
+
     s_, t_ = sp.symbols("s t")
     d = sp.symbols("F0 F1 F2 A0 A1 A2 B0 B1 B2 C")
-    literal = patch_I(s_, t_, {(0, 0): d[0], (0, 1): d[1], (1, 1): d[2]},
-                      {(0, 0): d[3], (0, 1): d[4], (1, 1): d[5]},
-                      {(0, 0): d[6], (0, 1): d[7], (1, 1): d[8]}, d[9], 1, 1)
-    want = sp.diff(literal, s_, ns, t_, nt) if ns and nt else (
-        sp.diff(literal, s_, ns) if ns else (sp.diff(literal, t_, nt) if nt else literal))
+    literal = patch_I(
+        s_,
+        t_,
+        {(0, 0): d[0], (0, 1): d[1], (1, 1): d[2]},
+        {(0, 0): d[3], (0, 1): d[4], (1, 1): d[5]},
+        {(0, 0): d[6], (0, 1): d[7], (1, 1): d[8]},
+        d[9],
+        1,
+        1,
+    )
+    want = (
+        sp.diff(literal, s_, ns, t_, nt)
+        if ns and nt
+        else (sp.diff(literal, s_, ns) if ns else (sp.diff(literal, t_, nt) if nt else literal))
+    )
     got = _kernels._derivative.py_func(ns, nt, s_, t_, 1, 1, *d)
     assert sp.expand(got - want) == 0

@@ -15,8 +15,12 @@ def _case(rng, m, n, scale=1.0):
     x = random_axis(rng, m, start=rng.uniform(-5, 5), span=rng.uniform(0.5, 3))
     y = random_axis(rng, n, start=rng.uniform(-5, 5), span=rng.uniform(0.5, 3))
     z = scale * rng.normal(size=(m + 1, n + 1))
-    b = dict(sx_bottom=rng.normal(size=m + 1), sxy_bottom=rng.normal(size=m + 1),
-             sy_left=rng.normal(size=n + 1), sxy_left=rng.normal(size=n + 1))
+    b = dict(
+        sx_bottom=rng.normal(size=m + 1),
+        sxy_bottom=rng.normal(size=m + 1),
+        sy_left=rng.normal(size=n + 1),
+        sxy_left=rng.normal(size=n + 1),
+    )
     b["sxy_left"][0] = b["sxy_bottom"][0]
     return x, y, z, b
 
@@ -58,8 +62,12 @@ def test_conditions_5_6_7_hold_on_the_parameters(rng):
     sx, sy, t = s.sx, s.sy, s.sxy
     r5 = 2 * (sy[1:-1, :-1] - sy[:-2, :-1]) / h[:-1, None] - t[1:-1, :-1] - t[:-2, :-1]
     r6 = 2 * (sx[:-1, 1:-1] - sx[:-1, :-2]) / k[None, :-1] - t[:-1, :-2] - t[:-1, 1:-1]
-    r7 = (3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / np.outer(h, k)
-          + (sx[1:, :-1] - sx[1:, 1:]) / k[None, :] + (sy[:-1, 1:] - sy[1:, 1:]) / h[:, None] - t[:-1, :-1])
+    r7 = (
+        3 * (z[1:, 1:] - z[:-1, 1:] + z[:-1, :-1] - z[1:, :-1]) / np.outer(h, k)
+        + (sx[1:, :-1] - sx[1:, 1:]) / k[None, :]
+        + (sy[:-1, 1:] - sy[1:, 1:]) / h[:, None]
+        - t[:-1, :-1]
+    )
     scale = np.abs(t).max()
     for r in (r5, r6, r7):
         assert np.abs(r).max() <= 1e-11 * scale
@@ -80,13 +88,16 @@ def test_marginal_stability_is_real(rng):
 # The marching kernel as it was before it was fused into one pass per grid line (kept verbatim,
 # compiled here without the disk cache): the fast path must give its numbers bit for bit.
 
+
 def _frozen_march_columns():
     import numba as nb
 
     @nb.njit(inline="always", error_model="numpy")
     def _twist(z, sxy, i, j, h, k):
-        return (((3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k)
-                  - sxy[i - 1, j - 1]) - 0.5 * sxy[i - 1, j]) - 0.5 * sxy[i, j - 1])
+        return (
+            (3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k) - sxy[i - 1, j - 1])
+            - 0.5 * sxy[i - 1, j]
+        ) - 0.5 * sxy[i, j - 1]
 
     @nb.njit(error_model="numpy")
     def march_columns(x, y, z, sx, sy, sxy):
@@ -106,11 +117,13 @@ def _frozen_march_columns():
     return march_columns
 
 
-@pytest.mark.parametrize("m,n,scale", [(1, 1, 1.0), (1, 9, 1e-3), (7, 1, 1e3), (13, 8, 1.0),
-                                       (120, 97, 1e-6), (40, 300, 1e6)])
+@pytest.mark.parametrize(
+    "m,n,scale", [(1, 1, 1.0), (1, 9, 1e-3), (7, 1, 1e3), (13, 8, 1.0), (120, 97, 1e-6), (40, 300, 1e6)]
+)
 @pytest.mark.parametrize("order", ["columns", "rows"])
 def test_march_is_bit_identical_to_the_saved_reference_kernel(rng, m, n, scale, order):
     from trispline_core.scheme.recursion import _start
+
     x, y, z, b = _case(rng, m, n, scale)
     args = (b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"])
     want = _start(x, y, *args)
@@ -118,11 +131,12 @@ def test_march_is_bit_identical_to_the_saved_reference_kernel(rng, m, n, scale, 
     got = march(x, y, z, *args, order=order)
     for g, w in zip(got, want):
         np.testing.assert_array_equal(g, w)
-        assert np.array_equal(g.view(np.uint64), w.view(np.uint64))     # bits, not just values (±0)
+        assert np.array_equal(g.view(np.uint64), w.view(np.uint64))  # bits, not just values (±0)
 
 
 def test_march_reports_non_finite_parameters(rng):
     from trispline_core.scheme.recursion import _march
+
     x, y, z, b = _case(rng, 6, 5)
     args = (b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"])
     for order in ("columns", "rows"):
@@ -134,12 +148,13 @@ def test_march_reports_non_finite_parameters(rng):
                 assert _march(x, y, zz, *args, order)[3] is False
         huge = np.full_like(z, 1e308)
         huge[::2] *= -1
-        assert _march(x, y, huge, *args, order)[3] is False          # overflow inside the march
+        assert _march(x, y, huge, *args, order)[3] is False  # overflow inside the march
 
 
 def test_a_non_finite_fit_still_names_the_array(rng):
     """The kernel's finiteness flag replaces the check's passes, not its message."""
     from trispline_core.fitting import functions as F
+
     x, y, z, b = _case(rng, 6, 5)
     z = z.copy()
     z[2, 3] = np.nan

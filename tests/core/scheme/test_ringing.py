@@ -60,7 +60,7 @@ def test_overshoot_is_zero_for_reproduced_polynomials_and_constants():
     x = np.linspace(-1.0, 2.0, 9)
     y = np.linspace(0.0, 1.0, 6)
     X, Y = x[:, None], y[None, :]
-    for z in (0 * X + 0 * Y + 3.0, 1 + 2 * X - Y + 0 * Y, (X + 1) ** 2 + Y ** 2):   # extrema on nodes
+    for z in (0 * X + 0 * Y + 3.0, 1 + 2 * X - Y + 0 * Y, (X + 1) ** 2 + Y**2):  # extrema on nodes
         assert _silent(x, y, z).overshoot() <= 1e-12
 
 
@@ -76,12 +76,14 @@ def test_silent_on_smooth_data(case, n, rng):
     x = np.linspace(0.0, 3.0, n)
     y = np.linspace(-1.0, 1.0, n + 6)
     X, Y = x[:, None], y[None, :]
-    z = {"sincos": lambda: np.sin(2 * X) * np.cos(3 * Y),
-         "sincos-fast": lambda: np.sin(5 * X) * np.cos(6 * Y),
-         "cubic": lambda: 1 + X - 2 * Y + X * X * Y - 0.5 * Y ** 3 + X ** 3,
-         "quartic": lambda: X ** 4 - Y ** 4 + X * X * Y * Y,
-         "gauss": lambda: np.exp(-4 * ((X - 1.5) ** 2 + Y ** 2))}.get(case)
-    if z is None:                                    # Franke on a nonuniform grid
+    z = {
+        "sincos": lambda: np.sin(2 * X) * np.cos(3 * Y),
+        "sincos-fast": lambda: np.sin(5 * X) * np.cos(6 * Y),
+        "cubic": lambda: 1 + X - 2 * Y + X * X * Y - 0.5 * Y**3 + X**3,
+        "quartic": lambda: X**4 - Y**4 + X * X * Y * Y,
+        "gauss": lambda: np.exp(-4 * ((X - 1.5) ** 2 + Y**2)),
+    }.get(case)
+    if z is None:  # Franke on a nonuniform grid
         x, y = random_axis(rng, n - 1), random_axis(rng, n + 5)
         z = lambda: franke(x[:, None], y[None, :])
     assert _silent(x, y, z()).overshoot() < RINGING_THRESHOLD
@@ -100,7 +102,7 @@ def test_warns_on_ringing_data_and_names_the_remedy(data):
         s = TriSpline(x, y, z)
     assert len(caught) == 1
     w = caught[0]
-    assert w.filename == __file__                   # points at the user's TriSpline(...) call
+    assert w.filename == __file__  # points at the user's TriSpline(...) call
     assert s.overshoot() > RINGING_THRESHOLD
     assert f"{s.overshoot():.1%}" in str(w.message)
     assert ADVICE in str(w.message)
@@ -109,7 +111,7 @@ def test_warns_on_ringing_data_and_names_the_remedy(data):
 def test_noisy_franke_65_rings_by_far_more_than_the_threshold():
     with pytest.warns(RecursionRingingWarning):
         s = TriSpline(*_franke(65, 0.01))
-    assert s.overshoot() > 5 * RINGING_THRESHOLD          # measured 53 %
+    assert s.overshoot() > 5 * RINGING_THRESHOLD  # measured 53 %
     assert _sampled_overshoot(s) > 5 * RINGING_THRESHOLD
 
 
@@ -183,21 +185,31 @@ def _grids():
     """Recursion fits that ring and that do not, uniform and uneven, tall and wide."""
     rng = np.random.default_rng(7)
     g = np.linspace(0.0, 1.0, 201)
-    out = {"franke-201": (g, g, franke(g[:, None], g[None, :])),
-           "franke-17": _franke(17), "franke-33-1%": _franke(33, 0.01), "franke-65-0.3%": _franke(65, 0.003),
-           "franke-129-1%": _franke(129, 0.01)}
+    out = {
+        "franke-201": (g, g, franke(g[:, None], g[None, :])),
+        "franke-17": _franke(17),
+        "franke-33-1%": _franke(33, 0.01),
+        "franke-65-0.3%": _franke(65, 0.003),
+        "franke-129-1%": _franke(129, 0.01),
+    }
     x, y = np.linspace(0, 3, 40), np.linspace(-1, 1, 23)
-    out["sin5cos6-17"] = (np.linspace(0, 3, 17), np.linspace(-1, 1, 17),
-                          np.sin(5 * np.linspace(0, 3, 17))[:, None] * np.cos(6 * np.linspace(-1, 1, 17))[None, :])
-    out["sin-y-plateau"] = (x, y, 0 * x[:, None] + np.sin(np.pi * y / 2)[None, :])     # max along a whole side
+    out["sin5cos6-17"] = (
+        np.linspace(0, 3, 17),
+        np.linspace(-1, 1, 17),
+        np.sin(5 * np.linspace(0, 3, 17))[:, None] * np.cos(6 * np.linspace(-1, 1, 17))[None, :],
+    )
+    out["sin-y-plateau"] = (x, y, 0 * x[:, None] + np.sin(np.pi * y / 2)[None, :])  # max along a whole side
     out["cubic"] = (x, y, 1 + x[:, None] - 2 * y[None, :] + x[:, None] ** 3)
     out["constant"] = (x, y, np.full((40, 23), 2.5))
     xu, yu = random_axis(rng, 30, start=-5.0, span=2.0), random_axis(rng, 51, start=1e3, span=7.0)
     out["uneven-franke"] = (xu, yu, 1e4 * franke((xu[:, None] + 5) / 2, (yu[None, :] - 1e3) / 7))
     out["random-12x5"] = (np.linspace(0, 1, 12), np.linspace(0, 2, 5), rng.normal(size=(12, 5)))
     out["random-3x3"] = (np.linspace(0, 1, 3), np.linspace(0, 1, 3), rng.normal(size=(3, 3)))
-    out["tall"] = (np.linspace(0, 1, 300), np.linspace(0, 1, 4), franke(np.linspace(0, 1, 300)[:, None],
-                                                                         np.linspace(0, 1, 4)[None, :]))
+    out["tall"] = (
+        np.linspace(0, 1, 300),
+        np.linspace(0, 1, 4),
+        franke(np.linspace(0, 1, 300)[:, None], np.linspace(0, 1, 4)[None, :]),
+    )
     return out
 
 
@@ -215,14 +227,21 @@ def test_overshoot_is_bit_identical_to_the_full_pass(name):
     assert overshoot(*params) == _old_overshoot(*params)
     b = s.bezier_ordinates()
     lo, hi = surface_range(*params)
-    assert (lo, hi) == _full_range(*params, _r._ORDINATES)              # the full pass, parallel
+    assert (lo, hi) == _full_range(*params, _r._ORDINATES)  # the full pass, parallel
     assert lo == pytest.approx(b.min(), rel=1e-13, abs=1e-300) and hi == pytest.approx(b.max(), rel=1e-13)
     # other data ranges (the smoothing fits' and the part's use): inside, around, shifted, one-sided
     zmin, zmax = float(np.min(z)), float(np.max(z))
     span = max(zmax - zmin, 1.0)
-    for data in ([zmin + 0.3 * span, zmax - 0.3 * span], [zmin - span, zmax + span], [zmin + 0.1 * span, zmax + 1],
-                 [lo, hi], [lo, zmax], [zmin, hi], [np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf)],
-                 [zmin, np.nan, zmax]):
+    for data in (
+        [zmin + 0.3 * span, zmax - 0.3 * span],
+        [zmin - span, zmax + span],
+        [zmin + 0.1 * span, zmax + 1],
+        [lo, hi],
+        [lo, zmax],
+        [zmin, hi],
+        [np.nextafter(lo, np.inf), np.nextafter(hi, -np.inf)],
+        [zmin, np.nan, zmax],
+    ):
         data = np.array(data)
         assert overshoot(*params, data=data) == _old_overshoot(*params, data=data), data
 
@@ -235,13 +254,13 @@ def test_the_pruned_extremes_equal_the_full_ones_beyond_any_thresholds(rng):
     for q in np.linspace(0.0, 1.0, 41):
         t = lo + q * (hi - lo)
         plo, phi = _r._range_pruned(*args, _r._ORDINATES, t, t, _r._A_B, _r._C, _r._SLACK)
-        assert plo == lo and phi == hi                  # both extremes lie beyond t (or on it)
+        assert plo == lo and phi == hi  # both extremes lie beyond t (or on it)
         plo, phi = _r._range_pruned(*args, _r._ORDINATES, lo, hi, _r._A_B, _r._C, _r._SLACK)
         assert plo >= lo and phi <= hi
 
 
 def _cell_ordinate_ranges(s):
-    b = s.bezier_ordinates()                       # (m, n, 2, 10)
+    b = s.bezier_ordinates()  # (m, n, 2, 10)
     return b.min(axis=(2, 3)), b.max(axis=(2, 3))
 
 
@@ -262,15 +281,29 @@ def test_the_cheap_bound_holds_on_every_cell(seed):
         tlo = np.quantile(cmin, q)
         thi = np.quantile(cmax, 1 - q)
         need = (cmin < tlo) | (cmax > thi)
-        marks = np.array([[_r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, _r._A_B, _r._C, _r._SLACK)
-                           for j in range(n - 1)] for i in range(m - 1)])
+        marks = np.array(
+            [
+                [
+                    _r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, _r._A_B, _r._C, _r._SLACK)
+                    for j in range(n - 1)
+                ]
+                for i in range(m - 1)
+            ]
+        )
         assert marks[need].all()
         counts = _r._rows_to_check(*args, tlo, thi, _r._A_B, _r._C, _r._SLACK)
         assert np.array_equal(counts, marks.sum(axis=1))
-        tight = np.array([[_r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, 0.5 * _r._A_B, 0.0, 0.0)
-                           for j in range(n - 1)] for i in range(m - 1)])
+        tight = np.array(
+            [
+                [
+                    _r._cell_may_cross(*args[2:], i, j, h[i], k[j], tlo, thi, 0.5 * _r._A_B, 0.0, 0.0)
+                    for j in range(n - 1)
+                ]
+                for i in range(m - 1)
+            ]
+        )
         caught_tight |= not tight[need].all()
-    assert caught_tight                             # the check can fail
+    assert caught_tight  # the check can fail
 
 
 def test_the_cheap_bound_sends_nan_cells_to_the_exact_pass():
@@ -281,7 +314,7 @@ def test_the_cheap_bound_sends_nan_cells_to_the_exact_pass():
         bad = [arr.copy() for arr in args]
         bad[a][i, j] = np.nan
         counts = _r._rows_to_check(*bad, -1e300, 1e300, _r._A_B, _r._C, _r._SLACK)
-        cell_row = min(i, 4) if a != 5 else i       # sxy[i, j] belongs to cell (i, j) only
+        cell_row = min(i, 4) if a != 5 else i  # sxy[i, j] belongs to cell (i, j) only
         assert counts[cell_row] >= 1
         assert overshoot(*bad) == _old_overshoot(*bad)
 
@@ -336,8 +369,8 @@ def test_four_threads_fit_at_once_under_workqueue():
     import os
     import subprocess
     import sys
+
     env = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2")
-    done = subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True,
-                          timeout=600)
+    done = subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.startswith("workqueue")
