@@ -128,7 +128,8 @@ def _guard_numba_caching():
     decoration time for ``cache=True`` when no folder is writable; this wraps
     ``Dispatcher.enable_caching`` (numba's only entry for ``cache=True``) for functions of
     trispline_core and trispline_cad (its STEP compaction kernels) only; every other
-    library's functions get numba's own behaviour, error included.  tests/core/test_install.py fails if numba changes this.
+    library's functions get numba's own behaviour, error included.
+    tests/core/test_install.py fails if numba changes this.
     """
     from numba.core.dispatcher import Dispatcher
 
