@@ -56,7 +56,8 @@ def points(box, n, seed):
 
 def trispline(x, y, z, box, sigma):
     s, report = smooth_scattered(x, y, z)
-    return (lambda a, b: s(a, b)), f"{s.cells[0]}×{s.cells[1]} cells, λ={report.smoothing:.3g}"
+    # hold-out points may lie a hair outside the fitting points' box, which is the spline grid
+    return (lambda a, b: s(a, b, extrapolate=True)), f"{s.cells[0]}×{s.cells[1]} cells, λ={report.smoothing:.3g}"
 
 
 def clough_tocher(x, y, z, box, sigma):
