@@ -127,7 +127,7 @@ def _guard_numba_caching():
     numba raises ``RuntimeError: cannot cache function ...: no locator available`` at
     decoration time for ``cache=True`` when no folder is writable; this wraps
     ``Dispatcher.enable_caching`` (numba's only entry for ``cache=True``) for functions of
-    trispline_core and trispline_cad (its STEP compaction kernels) only; every other
+    this project's packages only (the core, and the CAD plugin's STEP compaction); every other
     library's functions get numba's own behaviour, error included.
     tests/core/test_install.py fails if numba changes this.
     """
@@ -142,7 +142,7 @@ def _guard_numba_caching():
             original(self)
         except RuntimeError as exc:
             module = getattr(self.py_func, "__module__", None) or ""
-            if "no locator" not in str(exc) or not module.startswith((__name__, "trispline_cad")):
+            if "no locator" not in str(exc) or not module.startswith("trispline"):  # this project's packages
                 raise
             global _CACHE_NOTE_SHOWN
             if not _CACHE_NOTE_SHOWN:
