@@ -212,18 +212,6 @@ def interpolate(
     x, y, z = _axes_and_values(x, y, z, _VOIDS_NEED_SMOOTHING)
     why = "method='auto': options only the global method takes" if method == "auto" else ""
     closed = periodic is not None and slopes is None and solver in ("auto", "direct")
-    if closed and np.all(np.atleast_1d(periodic)) and np.size(periodic) == 2 and not (is_uniform(x) and is_uniform(y)):
-        return _closed_least_squares(
-            x,
-            y,
-            z,
-            periodic,
-            solver,
-            tol,
-            why,
-            "closed both ways on unevenly spaced nodes, the C¹ conditions leave "
-            f"m + n − 3 = {len(x) + len(y) - 5} linear conditions on the node values",
-        )
     try:
         return _global(x, y, z, None, None, slopes, periodic, solver, tol, why=why)
     except ConstraintError as exc:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError, UnsupportedSlopesError
+from ..errors import ConstraintError, ConvergenceError, UnsupportedSlopesError
 from .cg import SolverInfo, fit_iterative
 from .direct import fit_direct
 from .energy import QUADRATIC_FLOOR, fill_twists, quadratic_part, twists_from_7
@@ -219,16 +219,6 @@ def refusal(solver: str, p: Problem) -> str | None:
             "uneven spacing: resample it to evenly spaced nodes (the local solver then takes any size), or "
             "use a coarser grid"
         )
-    if all(p.periodic) and p.interpolates and not p.uniform:
-        m, n = len(p.x) - 1, len(p.y) - 1
-        return (
-            "a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on evenly spaced "
-            "nodes only: on uneven ones the C¹ conditions leave "
-            f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured as a rank "
-            "deficit), which data rarely meet; give evenly spaced parameters (e.g. grid_parameters(points, "
-            "'uniform')), or fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across "
-            "both seams"
-        )
     return None
 
 
@@ -297,6 +287,17 @@ def _direct_interpolation(p: Problem, start: float) -> Solution:
     its minimiser (the iterative solve's)."""
     x, y = p.x, p.y
     m, n = len(x) - 1, len(y) - 1
+    if all(p.periodic) and not p.uniform:
+        # a ConstraintError, like a solve that misses its C¹ rows: interpolate() fits such grids in the
+        # least-squares sense instead (functions._closed_least_squares), before any factorisation here
+        raise ConstraintError(
+            "a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on evenly spaced "
+            "nodes only: on uneven ones the C¹ conditions leave "
+            f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured as a rank "
+            "deficit), which data rarely meet; give evenly spaced parameters (e.g. grid_parameters(points, "
+            "'uniform')), or fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across "
+            "both seams"
+        )
     h = k = float(np.sqrt((x[-1] - x[0]) / m * (y[-1] - y[0]) / n))
     sol = fit_direct(
         (x - x[0]) / h,
