@@ -38,7 +38,15 @@ class SingularSystemError(FitError):
 
 class ConstraintError(FitError):
     """A solution misses the constraints it was solved for (the C¹ conditions, prescribed
-    slopes or seam midpoints) beyond their tolerance: the options over-determine the space."""
+    slopes or seam midpoints) beyond their tolerance: the options over-determine the space.
+
+    ``cause`` is the short reason (a clause, without the advice of the message), for a caller
+    that reports it inside a message of its own; it defaults to the message.
+    """
+
+    def __init__(self, message: str, *, cause: str | None = None):
+        super().__init__(message)
+        self.cause = message if cause is None else cause
 
 
 class UnsupportedSlopesError(FitError):

@@ -464,12 +464,13 @@ def _check_c1_met(A, b, qt, rows: int, data_scale: float) -> None:
     system has no C¹ solution of the data's size."""
     err = np.abs((A @ qt - b)[:rows])
     if rows and (not np.all(np.isfinite(qt)) or float(err.max()) > C1_TOL * data_scale):
+        cause = f"the C¹ conditions are missed by {float(err.max()) / data_scale:.2g} of the data's size"
         raise ConstraintError(
-            f"the global fit has no usable C¹ solution here: the C¹ conditions are missed by "
-            f"{float(err.max()) / data_scale:.2g} of the data's size; these values and slopes "
+            f"the global fit has no usable C¹ solution here: {cause}; these values and slopes "
             "over-determine the space, or a closed grid meets a resonance of the C¹ conditions "
             "(which also makes the recursion ring): fit with smoothing (e.g. smoothing=1e-6, exactly "
-            "C¹), or prescribe fewer slopes"
+            "C¹), or prescribe fewer slopes",
+            cause=cause,
         )
 
 

@@ -217,7 +217,7 @@ def interpolate(
     except ConstraintError as exc:
         if not (closed and np.any(np.atleast_1d(periodic))):
             raise
-        return _closed_least_squares(x, y, z, periodic, solver, tol, why, exc.args[0].split(";")[0].split(": ")[-1])
+        return _closed_least_squares(x, y, z, periodic, solver, tol, why, exc.cause)
 
 
 #: The unit-free λ of the least-squares fit that replaces interpolation on a closed grid without

@@ -290,13 +290,15 @@ def _direct_interpolation(p: Problem, start: float) -> Solution:
     if all(p.periodic) and not p.uniform:
         # a ConstraintError, like a solve that misses its C¹ rows: interpolate() fits such grids in the
         # least-squares sense instead (functions._closed_least_squares), before any factorisation here
+        cause = (
+            f"on uneven nodes the C¹ conditions leave m + n − 3 = {m + n - 3} linear conditions on the node "
+            "values themselves (measured as a rank deficit), which data rarely meet"
+        )
         raise ConstraintError(
             "a grid closed in both directions (periodic=(True, True)) has a C¹ interpolant on evenly spaced "
-            "nodes only: on uneven ones the C¹ conditions leave "
-            f"m + n − 3 = {m + n - 3} linear conditions on the node values themselves (measured as a rank "
-            "deficit), which data rarely meet; give evenly spaced parameters (e.g. grid_parameters(points, "
-            "'uniform')), or fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across "
-            "both seams"
+            f"nodes only: {cause}; give evenly spaced parameters (e.g. grid_parameters(points, 'uniform')), or "
+            "fit in the least-squares sense with smoothing=1e-6, which is exactly C¹ across both seams",
+            cause=cause,
         )
     h = k = float(np.sqrt((x[-1] - x[0]) / m * (y[-1] - y[0]) / n))
     sol = fit_direct(

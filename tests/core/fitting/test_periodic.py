@@ -81,6 +81,8 @@ def _check_closed_least_squares(s, report, a, c, P, periodic):
     from trispline_core.fitting.functions import CLOSED_LEAST_SQUARES_SMOOTHING
 
     assert report.method == "smoothing" and "no exact C¹ interpolant" in report.fallback
+    # the cause (ConstraintError.cause) without the solver's own advice, which this fit has followed
+    assert "smoothing=1e-6" not in report.fallback and "prescribe fewer slopes" not in report.fallback
     t, _ = smooth(a, c, P, periodic=periodic, smoothing=CLOSED_LEAST_SQUARES_SMOOTHING)
     np.testing.assert_array_equal(s.z, t.z)
     for closed, along_x in zip(periodic, (True, False)):
