@@ -50,12 +50,25 @@ from .gram import gram_kernel
 from .march import march_adjoint, march_kernel
 from .seeds import SX, SY, TW, Seeds
 
-__all__ = ["NullSpace", "SolverInfo", "fit_iterative", "TOL", "MAXITER", "INNER", "INNER_TOL"]
+__all__ = ["NullSpace", "SolverInfo", "fit_iterative", "TOL", "default_tol", "MAXITER", "INNER", "INNER_TOL"]
 
 #: Default relative residual of the reduced normal equations at which CG stops (on 64²
 #: cells, Franke + 1 % noise, the surface then agrees with the direct solve to 3e-7 of
 #: the data range; 1e-6: 1.6e-6, 1e-8: 1.4e-8).
 TOL = 1e-7
+
+
+def default_tol(cells: int) -> float:
+    """The stopping tolerance when the caller gives none: :data:`TOL`, tightened to
+    ``0.5 / cells³`` (``cells`` the most along an axis) from about 160 cells on.
+
+    The space's own error falls like h³, and a fixed tolerance would cap the accuracy of a
+    large grid far above it: interpolating a sphere cap (z = √(2.25 − x² − y²) on
+    [−0.7, 0.7]², largest error at 10⁵ random points) on 1001² nodes, TOL gives 9.3e-9
+    against the space's 1.45e-10 (reached at 1e-9, +40 % iterations), on 401² 7.4e-9
+    against 2.6e-9 (this default: 2.4e-9, +23 %); on 200² TOL already reaches the space's 2.7e-8.
+    """
+    return min(TOL, 0.5 / float(max(cells, 1)) ** 3)
 #: Hard cap on (outer) conjugate-gradient iterations.
 MAXITER = 1000
 #: Inner Gram-CG: at most this many steps per outer iteration (the preconditioner) ...

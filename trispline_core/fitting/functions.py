@@ -136,7 +136,9 @@ def interpolate(
     solver : {'auto', 'direct', 'iterative'}, optional (global)
         See :mod:`trispline_core.fitting.solvers` (the decision table and the size limits).
     tol : float, optional (global, iterative solver)
-        Relative residual at which the conjugate gradients stop (default 1e-7).
+        Relative residual at which the conjugate gradients stop (default 1e-7, tightened to
+        0.5/cells³ on grids of more than about 160 cells per axis, so that it does not cap the
+        accuracy above the space's own error: :func:`trispline_core.fitting.cg.default_tol`).
 
     Returns
     -------

@@ -362,9 +362,9 @@ def _local(p: Problem, start: float) -> Solution:
 def _iterative(p: Problem, start: float) -> Solution:
     """Interpolation by the matrix-free null-space solve (:func:`.cg.fit_iterative`), component by
     component for vector data (the same march and operator for each)."""
-    from .cg import TOL
+    from .cg import default_tol
 
-    tol = TOL if p.tol is None else p.tol
+    tol = default_tol(max(len(p.x), len(p.y)) - 1) if p.tol is None else p.tol
     if not p.vector:
         return _iterative_scalar(p.x, p.y, p.data, p.smoothing, tol, p.given)
     fits = [

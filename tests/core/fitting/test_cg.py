@@ -274,3 +274,23 @@ def test_tol_and_slope_callables_are_checked_on_every_path():
         r"\(5,\) \(values at the side's nodes\), got shape \(3,\)",
     ):
         interpolate(x, y, z, method="global", slopes={"sx_left": lambda t: np.zeros(3)})
+
+
+@pytest.mark.slow
+def test_default_tolerance_does_not_cap_accuracy_above_the_space():
+    """On 400² cells the old fixed tolerance (1e-7) stopped CG at 2.9× the space's own error
+    (7.4e-9 against 2.6e-9, a sphere cap); the default now scales with the grid (issue 24 item 4)."""
+    from trispline_core.fitting.cg import TOL, default_tol
+
+    x = y = np.linspace(-0.7, 0.7, 401)
+    cap = lambda a, b: np.sqrt(2.25 - a**2 - b**2)  # noqa: E731
+    z = cap(x[:, None], y[None, :])
+    rng = np.random.default_rng(0)
+    a, b = rng.uniform(-0.7, 0.7, 50_000), rng.uniform(-0.7, 0.7, 50_000)
+    errors = {}
+    for tol in (None, 1e-11):
+        s, report = interpolate(x, y, z, method="global", solver="iterative", tol=tol)
+        errors[tol] = np.abs(s(a, b) - cap(a, b)).max()
+    assert report.solver == "iterative"
+    assert errors[None] <= 1.2 * errors[1e-11]
+    assert default_tol(400) < TOL and default_tol(100) == TOL
