@@ -64,11 +64,31 @@ def _step_bytes(shape) -> int:
         return os.path.getsize(path)
 
 
-def _brep(spline, base, mode, tolerance):
+def _brep(spline, base, mode, tolerance, faces="triangle"):
     from trispline_cad.brep import make_brep
 
-    out = make_brep(spline, base, mode, tolerance) if mode == "bspline" else make_brep(spline, base, mode)
-    return out[0] if isinstance(out, tuple) else out
+    if mode == "bspline":
+        return make_brep(spline, base, mode, tolerance)
+    return make_brep(spline, base, mode, faces=faces)
+
+
+def _exact_row(spline, base, faces) -> str:
+    """STEP size, CPU seconds to build and write it, and CPU seconds of a hole through the middle
+    (a cylinder of a fifth of the x extent, OCC's boolean)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+
+    t = time.process_time()
+    solid = _brep(spline, base, "exact", None, faces=faces)
+    size = _step_bytes(solid)
+    write = time.process_time() - t
+    x0, x1, y0, y1 = spline.bounds
+    axis = gp_Ax2(gp_Pnt((x0 + x1) / 2, (y0 + y1) / 2, base - 1.0), gp_Dir(0, 0, 1))
+    tool = BRepPrimAPI_MakeCylinder(axis, 0.1 * (x1 - x0), float(spline.z.max() - base) + 2.0).Shape()
+    t = time.process_time()
+    BRepAlgoAPI_Cut(solid, tool).Shape()
+    return f"{size / 1e6:.1f} MB, {write:.1f} s, hole {time.process_time() - t:.1f} s"
 
 
 def fitpack_face(r):
@@ -115,6 +135,8 @@ def compact(step: bool, datasets) -> dict:
         "FITPACK (s) | RMS | DOF ratio | time ratio |"
     )
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    f = np.linspace(0, 1, 41)
+    approximate(f, f, np.add.outer(f, f**3), rms=1e-3)  # numba's kernels compiled (or loaded) before timing
     for name, (x, y, z) in datasets.items():
         span = float(np.ptp(z))
         for frac in (0.005, 0.01, 0.02):
@@ -132,8 +154,16 @@ def compact(step: bool, datasets) -> dict:
             )
     if step:
         print("\n### STEP files (solid down to 5 % below the lowest node; B-spline within a tenth of the tolerance)\n")
-        print("| data | RMS target | exact faces | exact STEP | B-spline STEP | B-spline faces | FITPACK face STEP |")
-        print("|---|---|---:|---:|---:|---:|---:|")
+        print(
+            "Exact faces one per triangle (`faces='triangle'`, the default) and one per cell (`faces='cell'`):"
+            " file size, seconds of CPU to build the solid and write it, and of a hole through its middle"
+            " (a cylinder of a fifth of the x extent, `BRepAlgoAPI_Cut`).\n"
+        )
+        print(
+            "| data | RMS target | exact faces | exact STEP | exact faces per cell | exact STEP (cell) | "
+            "B-spline STEP | B-spline faces | FITPACK face STEP |"
+        )
+        print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
         for (name, frac), row in rows.items():
             if frac == 0.005:
                 continue
@@ -141,16 +171,19 @@ def compact(step: bool, datasets) -> dict:
             x, y, z = datasets[name]
             base = float(z.min() - 0.05 * np.ptp(z))
             m, n = s.cells
-            exact = "–"
-            if 2 * m * n <= 20_000:
-                exact = f"{_step_bytes(_brep(s, base, 'exact', None)) / 1e6:.1f} MB"
+            exact = cells = "–"
+            if 2 * m * n <= 30_000:
+                exact = _exact_row(s, base, "triangle")
+            if m * n <= 30_000:
+                cells = _exact_row(s, base, "cell")
             solid = _brep(s, base, "bspline", 0.1 * frac * float(np.ptp(z)))
             from trispline_cad.cli import _face_count
 
             bs = f"{_step_bytes(solid) / 1e6:.2f} MB"
             fp = f"{_step_bytes(fitpack_face(row['fitpack'])) / 1e6:.2f} MB"
             print(
-                f"| {name} | {100 * frac:g} % | {2 * m * n:,} | {exact} | {bs} | {_face_count(solid)} | {fp} |",
+                f"| {name} | {100 * frac:g} % | {2 * m * n:,} | {exact} | {m * n:,} | {cells} | {bs} | "
+                f"{_face_count(solid)} | {fp} |",
                 flush=True,
             )
     return rows

@@ -57,6 +57,7 @@ if TYPE_CHECKING:
 _FIT_METHODS = ("auto", "recursion", "global")  # trispline_core.FIT_METHODS
 _RINGING_THRESHOLD = 0.05  # trispline_core.RINGING_THRESHOLD
 _SURFACES = ("auto", "exact", "bspline")  # trispline_cad.brep.SURFACES
+_FACES = ("triangle", "cell")  # trispline_cad.brep.exact.FACES
 _AUTO_EXACT_FACES = 5_000  # trispline_cad.brep.AUTO_EXACT_FACES
 _FIT_SHARE = 0.8  # trispline_cad.parts.FIT_SHARE
 
@@ -445,6 +446,13 @@ def build_parser() -> argparse.ArgumentParser:
         "beyond; the summary says which), 'exact' (one trimmed Bézier face per triangle) or "
         "'bspline' (B-spline faces within --tolerance)",
     )
+    build.add_argument(
+        "--faces",
+        choices=_FACES,
+        default="triangle",
+        help="exact B-rep: one trimmed Bézier face per triangle ('triangle', default) or one trimmed "
+        "B-spline face per cell ('cell': half the faces, the same surface)",
+    )
     build.add_argument("--mode", dest="renamed_mode", help=argparse.SUPPRESS)  # refused with the new name
     build.add_argument("--samples", type=int, metavar="N", help="mesh outputs: sub-intervals per cell edge (default 2)")
     build.add_argument(
@@ -624,6 +632,7 @@ def _spline(args, progress: _Progress, mesh: bool = False) -> tuple[TriSpline, F
                 surface=getattr(args, "surface", None) or "auto",
                 smoothing=args.smoothing,
                 mesh=mesh,
+                faces=getattr(args, "faces", "triangle"),
             )
         else:
             voids = int(np.isnan(z).any(axis=2).sum() if z.ndim == 3 else np.isnan(z).sum())
@@ -650,6 +659,7 @@ def _spline(args, progress: _Progress, mesh: bool = False) -> tuple[TriSpline, F
                     smoothing=args.smoothing,
                     curvature=args.curvature,
                     mesh=mesh,
+                    faces=getattr(args, "faces", "triangle"),
                 )
             if any(issubclass(w.category, RecursionRingingWarning) for w in caught) and not args.quiet:
                 print(
@@ -703,15 +713,15 @@ def _deviation_text(plan: Plan, shape) -> str:
     )
 
 
-def _make_brep(spline: TriSpline, base, surface: str, tolerance, check=None):
+def _make_brep(spline: TriSpline, base, surface: str, tolerance, check=None, faces: str = "triangle"):
     """The OCC shape (:func:`trispline_cad.brep.make_brep`) and a description of it."""
     from . import brep
     from .brep.exact import check_exact_size
 
     if surface == "exact":
-        check_exact_size(spline, _TOO_MANY_FACES)
+        check_exact_size(spline, _TOO_MANY_FACES, faces)
     shape = brep.make_brep(
-        spline, base, surface, brep.DEFAULT_TOLERANCE if tolerance is None else tolerance, check=check
+        spline, base, surface, brep.DEFAULT_TOLERANCE if tolerance is None else tolerance, check=check, faces=faces
     )
     if surface == "exact":
         return shape, "exact " + ("shell" if base is None else "solid")
@@ -781,7 +791,7 @@ def _build(args) -> int:
             if not mesh:
                 surface = plan.surface
                 with progress.stage(f"building {surface} B-rep"):
-                    obj, kind = _make_brep(spline, args.base, surface, plan.bspline_tolerance, plan.check)
+                    obj, kind = _make_brep(spline, args.base, surface, plan.bspline_tolerance, plan.check, args.faces)
                 what = f"{kind}, {_face_count(obj)} faces"
                 if (args.surface or "auto") == "auto":
                     what += f" (--surface auto: {plan.surface_why})"
@@ -843,6 +853,7 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     given += [("--flip-y", True)] if args.flip_y else []
     given += [(f"--surface {args.surface}", True)] if args.surface == "bspline" else []
     given += [("--method recursion", True)] if args.method == "recursion" else []
+    given += [("--faces cell", True)] if args.faces == "cell" else []
     if given:
         extra = " (close it in both directions, --periodic uv, for a solid)" if given[0][0] == "--base" else ""
         raise ValueError(

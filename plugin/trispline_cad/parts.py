@@ -78,6 +78,8 @@ class Plan:
     tolerance at the data (the faces are then the coarsest that do)."""
     footprint: object = None
     """Scattered points: their ``(x, y)`` (what a preview draws)."""
+    faces: str = "triangle"
+    """Exact faces: ``'triangle'`` (one per triangle) or ``'cell'`` (one per cell)."""
 
     def summary(self) -> str:
         m, n = self.spline.cells
@@ -145,10 +147,11 @@ def _check_grid(grid):
     raise ValueError(f"`grid` cells must be two integers >= 2, or ('x', r) with r >= 1; got {grid!r}")
 
 
-def _surface_for(cells: tuple[int, int], surface: str) -> tuple[str, str]:
+def _surface_for(cells: tuple[int, int], surface: str, faces: str = "triangle") -> tuple[str, str]:
     from .brep import AUTO_EXACT_FACES
+    from .brep.exact import exact_faces
 
-    faces = 2 * cells[0] * cells[1]
+    faces = exact_faces(cells, faces)
     if surface != "auto":
         return surface, "as asked"
     if faces <= AUTO_EXACT_FACES:
@@ -178,21 +181,25 @@ def plan_grid_part(
     smoothing: str | float | None = None,
     curvature: float = 0.0,
     mesh: bool = False,
+    faces: str = "triangle",
 ) -> Plan:
     """The spline of gridded data ``z[i, j]`` at ``(x[i], y[j])`` for a part within ``tolerance``
-    (see the module docstring); ``mesh``: the part will be a mesh (the data grid then serves)."""
+    (see the module docstring); ``mesh``: the part will be a mesh (the data grid then serves);
+    ``faces``: the exact faces' layout (``'triangle'`` or ``'cell'``, half as many faces)."""
     from trispline_core import approximate, fit, smooth
     from trispline_core.fitting.knots import uniform
 
     from .brep import AUTO_EXACT_FACES, MAX_EXACT_FACES, check_surface
+    from .brep.exact import check_faces, exact_faces
 
     surface = check_surface(surface)
+    faces = check_faces(faces)
     grid = _check_grid(grid)
     zz = np.asarray(z, dtype=float)
     span = float(np.nanmax(zz) - np.nanmin(zz)) if np.isfinite(zz).any() else 0.0
     T = parse_tolerance(tolerance, span)
     m, n = len(x) - 1, len(y) - 1
-    data_faces = 2 * m * n
+    data_faces = exact_faces((m, n), faces)
     if grid == "auto":
         if mesh or data_faces <= AUTO_EXACT_FACES or method == "recursion":
             grid = "data"
@@ -231,7 +238,7 @@ def plan_grid_part(
             )
         norm_kw = _norms(norm, share * T)
         lam = {} if smoothing in (None, "auto") else {"smoothing": smoothing}
-        max_cells = MAX_EXACT_FACES // 2 if surface == "exact" else None
+        max_cells = MAX_EXACT_FACES // (exact_faces((1, 1), faces)) if surface == "exact" else None
         spline, report = approximate(x, y, z, max_cells=max_cells, **norm_kw, **lam)
         grid_why = (
             (why + "; " if why else "") + f"the coarsest evenly spaced grid within {norm.upper()} "
@@ -251,13 +258,13 @@ def plan_grid_part(
             x, y, z, knots=knots, smoothing="auto" if smoothing is None else smoothing, curvature=curvature
         )
         chosen, grid_why = "cells", f"{grid[0]}×{grid[1]} cells, as asked"
-    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface)
+    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface, faces)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck
 
         check = DataCheck(np.asarray(x, dtype=float), np.asarray(y, dtype=float), zz, norm, T, grid=True)
-    return Plan(spline, report, chosen, grid_why, surf, surf_why, T, norm, T, check=check)
+    return Plan(spline, report, chosen, grid_why, surf, surf_why, T, norm, T, check=check, faces=faces)
 
 
 def _smooth_within(x, y, z, norm: str, T: float, lam_gcv: float, curvature: float):
@@ -293,14 +300,18 @@ def plan_scattered_part(
     surface: str = "auto",
     smoothing: str | float | None = None,
     mesh: bool = False,
+    faces: str = "triangle",
 ) -> Plan:
-    """The spline of scattered points ``(x_k, y_k, z_k)`` for a part within ``tolerance``."""
+    """The spline of scattered points ``(x_k, y_k, z_k)`` for a part within ``tolerance``
+    (``faces`` as for :func:`plan_grid_part`)."""
     from trispline_core import approximate_scattered, smooth_scattered
     from trispline_core.fitting.scattered import bounding_box, default_knots
 
     from .brep import MAX_EXACT_FACES, check_surface
+    from .brep.exact import check_faces, exact_faces
 
     surface = check_surface(surface)
+    faces = check_faces(faces)
     grid = _check_grid(grid)
     if grid == "data" or (isinstance(grid, tuple) and grid[0] == "x"):
         raise ValueError("scattered points have no data grid: give grid 'auto', 'compact' or cells (m, n)")
@@ -314,7 +325,7 @@ def plan_scattered_part(
         chosen, why = "cells", f"{grid[0]}×{grid[1]} cells, as asked"
     else:
         m, n = default_knots(bounding_box(x, y), len(x))
-        budget = m * n if surface != "exact" else min(m * n, MAX_EXACT_FACES // 2)
+        budget = m * n if surface != "exact" else min(m * n, MAX_EXACT_FACES // exact_faces((1, 1), faces))
         lam = {} if smoothing in (None, "auto") else {"smoothing": smoothing}
         try:
             spline, report = approximate_scattered(x, y, z, max_cells=budget, **_norms(norm, share * T), **lam)
@@ -330,13 +341,13 @@ def plan_scattered_part(
                 f"about 4 points per cell instead"
             )
             notes.append(str(exc))
-    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface)
+    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface, faces)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck
 
         check = DataCheck(np.asarray(x, dtype=float), np.asarray(y, dtype=float), zz, norm, T)
-    return Plan(spline, report, chosen, why, surf, surf_why, T, norm, T, notes, check, (x, y))
+    return Plan(spline, report, chosen, why, surf, surf_why, T, norm, T, notes, check, (x, y), faces=faces)
 
 
 def make_part(
@@ -353,12 +364,14 @@ def make_part(
     smoothing: str | float | None = None,
     curvature: float = 0.0,
     scattered: bool = False,
+    faces: str = "triangle",
 ) -> Any:
     """The OCC part of the data within ``tolerance``: a solid down to ``base`` if given, else the surface.
 
     Gridded data ``z[i, j]`` at ``(x[i], y[j])``, or with ``scattered=True`` points
     ``(x_k, y_k, z_k)``.  The spline grid, the fit and the surface (exact or B-spline) are
-    chosen as the module docstring says.  Returns the shape of
+    chosen as the module docstring says; ``faces='cell'`` lays the exact faces out one per cell
+    (half as many: the 344×403 DEM at RMS 1 % of its range is 14,435 faces instead of 28,865).  Returns the shape of
     :func:`~trispline_cad.brep.make_brep` (with its ``deviation``), with one attribute more,
     ``plan`` (:class:`Plan`: the spline, its report, and why each choice was made).
 
@@ -371,7 +384,7 @@ def make_part(
 
     if scattered:
         plan = plan_scattered_part(
-            x, y, z, tolerance=tolerance, norm=norm, grid=grid, surface=surface, smoothing=smoothing
+            x, y, z, tolerance=tolerance, norm=norm, grid=grid, surface=surface, smoothing=smoothing, faces=faces
         )
     else:
         plan = plan_grid_part(
@@ -385,7 +398,8 @@ def make_part(
             method=method,
             smoothing=smoothing,
             curvature=curvature,
+            faces=faces,
         )
-    shape = make_brep(plan.spline, base, plan.surface, plan.bspline_tolerance, check=plan.check)
+    shape = make_brep(plan.spline, base, plan.surface, plan.bspline_tolerance, check=plan.check, faces=faces)
     shape.plan = plan
     return shape

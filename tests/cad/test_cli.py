@@ -93,6 +93,20 @@ def test_build_step_solid(capsys, grid, out):
     assert sorted(os.listdir(out)) == ["s.step"]
 
 
+def test_build_step_solid_with_a_face_per_cell(capsys, grid, out):
+    """--faces cell: the same exact solid with one face per cell (30 + 5 instead of 60 + 5)."""
+    rc = main(["build", str(grid), "--output", str(out / "c.step"), "--base", "0", "--faces", "cell"])
+    assert rc == 0
+    assert "c.step: exact solid, 35 faces" in capsys.readouterr().out
+    shape = read_step(out / "c.step")
+    assert solids(shape) == 1 and is_valid(shape)
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props, 1e-10)
+    assert props.Mass() == pytest.approx(exact_volume(grid, 0.0), rel=1e-9)
+    line = fails(capsys, ["build", grid, "-o", out / "d.step", "--faces", "cells"], out)
+    assert "--faces" in line and "'cell'" in line
+
+
 def test_build_brep_shell_without_base(capsys, grid, out):
     assert main(["build", str(grid), "-o", str(out / "s.brep"), "--quiet"]) == 0
     assert capsys.readouterr().out == ""
@@ -782,6 +796,7 @@ def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
     for extra, message in (
         (["--base", "0"], "--base does not apply to a grid of 3-D points"),
         (["--surface", "bspline"], "--surface bspline does not apply"),
+        (["--faces", "cell"], "--faces cell does not apply"),
         (["--periodic", "v"], "periodic along v needs the last node column to repeat the first"),
     ):
         assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2

@@ -79,6 +79,21 @@ def test_a_dem_gets_a_compact_grid_within_the_tolerance_at_every_node():
     assert plan.report.max_deviation == pytest.approx(residual.max(), rel=1e-9)
 
 
+def test_an_exact_dem_part_with_a_face_per_cell_is_valid_within_the_tolerance_at_the_data():
+    """faces='cell' (issue 21): the exact part of the DEM (every 2nd node) within RMS 2 % has one face per
+    cell, half the triangles' count, and the planner counts its faces so (auto: exact from 5000 cells down)."""
+    x, y, z = dem(2)
+    solid = make_part(x, y, z, base=float(z.min()) - 20.0, tolerance="2%", surface="exact", faces="cell")
+    plan = solid.plan
+    m, n = plan.spline.cells
+    assert BRepCheck_Analyzer(solid).IsValid() and plan.faces == "cell"
+    assert faces(solid) == m * n + 5
+    residual = plan.spline.grid(x, y) - z
+    assert np.sqrt(np.mean(residual**2)) <= 0.02 * float(np.ptp(z))
+    auto = plan_grid_part(x, y, z, tolerance="2%", faces="cell")
+    assert auto.surface == ("exact" if m * n <= AUTO_EXACT_FACES else "bspline"), auto.surface_why
+
+
 def test_the_default_part_of_a_dem_is_a_valid_solid_within_the_tolerance_at_the_data():
     x, y, z = dem(2)
     solid = make_part(x, y, z, base=float(z.min()) - 20.0)

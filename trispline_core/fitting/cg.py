@@ -69,6 +69,8 @@ def default_tol(cells: int) -> float:
     against 2.6e-9 (this default: 2.4e-9, +23 %); on 200² TOL already reaches the space's 2.7e-8.
     """
     return min(TOL, 0.5 / float(max(cells, 1)) ** 3)
+
+
 #: Hard cap on (outer) conjugate-gradient iterations.
 MAXITER = 1000
 #: Inner Gram-CG: at most this many steps per outer iteration (the preconditioner) ...

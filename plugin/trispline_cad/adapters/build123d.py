@@ -60,6 +60,8 @@ class TriSplineSolid(BasePartObject):
         attribute ``surface`` says which was built.
     tolerance : float, optional
         Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
+    faces : {'triangle', 'cell'}, optional
+        Exact faces one per triangle (default) or one per cell (half as many, the same surface).
     rotation : RotationLike, optional
         Angles to rotate about the axes, as for ``Box``.
     align : Align or tuple of 3 Align, optional
@@ -92,6 +94,7 @@ class TriSplineSolid(BasePartObject):
         base: float,
         surface: str = "auto",
         tolerance: float = DEFAULT_TOLERANCE,
+        faces: str = "triangle",
         rotation: RotationLike = (0, 0, 0),
         align: Align | tuple[Align, Align, Align] | None = None,
         mode: Mode = Mode.ADD,
@@ -106,8 +109,8 @@ class TriSplineSolid(BasePartObject):
                 f"got {mode!r}; the exact/B-spline choice is `surface`"
             )
         spline = resolve_spline(x, y, z, spline_options, "TriSplineSolid")
-        surface, _ = choose_surface(spline, surface)
-        topods = make_brep(spline, base, surface, tolerance)
+        surface, _ = choose_surface(spline, surface, faces)
+        topods = make_brep(spline, base, surface, tolerance, faces=faces)
         self.spline = spline
         self.base = base
         self.surface = surface
@@ -122,6 +125,7 @@ def build123d_trispline_surface(
     *,
     surface: str = "auto",
     tolerance: float = DEFAULT_TOLERANCE,
+    faces: str = "triangle",
     **spline_options: Any,
 ) -> Shell:
     """The C¹ triangular-spline surface as a build123d ``Shell`` (exact faces, or B-spline faces of a few
@@ -141,6 +145,8 @@ def build123d_trispline_surface(
         the boolean mode.)
     tolerance : float, optional
         Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
+    faces : {'triangle', 'cell'}, optional
+        Exact faces one per triangle (default) or one per cell (half as many).
     **spline_options
         Passed to :func:`trispline_core.fit` (``method``, ``smoothing`` …).
 
@@ -154,7 +160,7 @@ def build123d_trispline_surface(
     surface = check_surface(surface, "surface")
     tolerance = check_tolerance(tolerance)
     spline: TriSpline = resolve_spline(x, y, z, spline_options, "build123d_trispline_surface")
-    topods = make_brep(spline, None, surface, tolerance)
+    topods = make_brep(spline, None, surface, tolerance, faces=faces)
     shell = Shell(topods)
     shell.deviation = topods.deviation
     return shell

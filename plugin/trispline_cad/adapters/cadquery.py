@@ -51,6 +51,7 @@ def trispline(
     base: float | None = None,
     surface: str = "auto",
     tolerance: float = DEFAULT_TOLERANCE,
+    faces: str = "triangle",
     combine=True,
     clean: bool = True,
     **spline_options,
@@ -80,6 +81,9 @@ def trispline(
         B-spline beyond (:func:`~trispline_cad.brep.choose_surface`).
     tolerance : float, optional
         Maximum deviation of the B-spline surface (``surface='bspline'``, or ``'auto'`` on big grids).
+    faces : {'triangle', 'cell'}, optional
+        Exact faces one per triangle (default) or one per cell: half as many, the same
+        surface (:func:`~trispline_cad.brep.exact.make_solid`).
     combine : bool or {'a', 's', 'cut'}, optional
         For solids, as in ``Workplane.box``: True/``'a'`` fuses the results with
         the context solid (and each other), ``'s'``/``'cut'`` cuts them from it
@@ -112,7 +116,7 @@ def trispline(
     if not any(combine is c or (isinstance(combine, str) and combine == c) for c in COMBINE_MODES):
         raise ValueError(f"unknown `combine` {combine!r}; choose one of " + ", ".join(repr(c) for c in COMBINE_MODES))
     spline = resolve_spline(x, y, z, spline_options, "Workplane.trispline")
-    topods = make_brep(spline, base, surface, tolerance)
+    topods = make_brep(spline, base, surface, tolerance, faces=faces)
 
     shape: cq.Shape = cq.Shell(topods) if base is None else cq.Solid(topods)
     points = len(self.objects) or 1  # eachpoint places one copy per object, or one at the origin

@@ -73,8 +73,8 @@ __all__ = [
 SURFACES = ("auto", "exact", "bspline")
 """How the surface becomes OCC geometry: the values of ``surface=`` (``--surface`` on the command line).
 
-* ``"exact"`` — one trimmed bicubic Bézier face per triangle: the spline itself
-  (:func:`make_shell` / :func:`make_solid`);
+* ``"exact"`` — the spline itself: one trimmed bicubic Bézier face per triangle, or with
+  ``faces="cell"`` one trimmed B-spline face per cell (:func:`make_shell` / :func:`make_solid`);
 * ``"bspline"`` — B-spline faces approximating the spline within ``tolerance``,
   the deviation measured (the shape's ``deviation``; :func:`make_bspline_shell` /
   :func:`make_bspline_solid`): fewer faces, faster booleans;
@@ -90,19 +90,18 @@ SURFACES = ("auto", "exact", "bspline")
 AUTO_EXACT_FACES = 5_000
 
 
-def choose_surface(spline: TriSpline, surface: str = "auto") -> tuple[str, str]:
+def choose_surface(spline: TriSpline, surface: str = "auto", faces: str = "triangle") -> tuple[str, str]:
     """``(surface, reason)``: the surface ``surface`` stands for on ``spline``, and why.
 
     ``'exact'`` and ``'bspline'`` stand for themselves; ``'auto'`` is ``'exact'`` up to
-    :data:`AUTO_EXACT_FACES` faces and ``'bspline'`` beyond.
+    :data:`AUTO_EXACT_FACES` faces (counted as ``faces`` lays them out) and ``'bspline'`` beyond.
     """
     surface = check_surface(surface)
     if surface != "auto":
         return surface, "as asked"
     from . import exact
 
-    m, n = spline.cells
-    faces = 2 * m * n
+    faces = exact.exact_faces(spline.cells, faces)
     limit = min(AUTO_EXACT_FACES, exact.MAX_EXACT_FACES)  # never a surface that would be refused
     if faces <= limit:
         return "exact", f"{faces} faces <= {limit}"
@@ -126,6 +125,7 @@ def make_brep(
     tolerance: float = DEFAULT_TOLERANCE,
     *,
     check: DataCheck | None = None,
+    faces: str = "triangle",
 ) -> MeasuredShell | MeasuredSolid:
     """The OCC shape of the height field ``spline``: a solid down to ``z = base`` if given, else the surface.
 
@@ -145,6 +145,9 @@ def make_brep(
     check : DataCheck, optional
         B-spline faces: the coarsest that keep the part within a tolerance of the *data*
         (:class:`~trispline_cad.brep.bspline.DataCheck`; what :func:`trispline_cad.parts.make_part` asks).
+    faces : {'triangle', 'cell'}, optional
+        Exact faces: one per triangle (default) or one per cell, half as many
+        (:func:`~trispline_cad.brep.exact.make_solid`).
 
     Returns
     -------
@@ -157,9 +160,9 @@ def make_brep(
     """
     surface = check_surface(surface)
     check_height_field(spline, "make_brep")
-    surface, _ = choose_surface(spline, surface)
+    surface, _ = choose_surface(spline, surface, faces)
     if surface == "exact":
-        return make_shell(spline) if base is None else make_solid(spline, base)
+        return make_shell(spline, faces=faces) if base is None else make_solid(spline, base, faces=faces)
     if base is None:
         return make_bspline_shell(spline, tolerance, check=check)
     return make_bspline_solid(spline, base, tolerance, check=check)

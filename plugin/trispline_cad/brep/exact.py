@@ -1,9 +1,14 @@
 """Exact mode: the spline itself as trimmed bicubic Bézier faces, a shell and a solid.
 
-Every triangle of every cell becomes one face: the triangle's cubic written
-exactly as a bicubic ``Geom_BezierSurface`` over the cell parameter square
-``[0, 1]²`` (``u`` along x, ``v`` along y), trimmed by the triangle's three
-edges.  The topology is shared: one ``TopoDS_Vertex`` per grid node and one
+Every triangle of every cell becomes one face (``faces="triangle"``, the default): the
+triangle's cubic written exactly as a bicubic ``Geom_BezierSurface`` over the cell
+parameter square ``[0, 1]²`` (``u`` along x, ``v`` along y), trimmed by the triangle's
+three edges.  Or every cell becomes one face (``faces="cell"``, half the faces): in the
+cell's diagonal coordinates ``s = u − v``, ``t = u + v`` the cell's two cubics are the two
+halves ``s <= 0`` and ``s >= 0`` of one bicubic ``Geom_BSplineSurface`` on ``[−1, 1] × [0, 2]``
+with a double knot at ``s = 0`` (C¹ there, as the spline is across its diagonal), trimmed
+by the cell's four edges; x and y are linear in ``(s, t)``, so the surface is the spline
+itself (to rounding).  The topology is shared: one ``TopoDS_Vertex`` per grid node and one
 ``TopoDS_Edge`` per grid edge (horizontal, vertical, diagonal), carrying the
 exact restriction of the surface (a cubic ``Geom_BezierCurve``) and, for
 each adjacent face, a degree-1 ``Geom2d_BezierCurve`` on ``[0, 1]`` in that
@@ -16,7 +21,7 @@ growth); :func:`make_solid` adds the walls and base.
 from __future__ import annotations
 
 import numpy as np
-from OCP.Geom import Geom_BezierSurface
+from OCP.Geom import Geom_BezierSurface, Geom_BSplineSurface
 from OCP.Geom2d import Geom2d_BezierCurve
 from OCP.GeomAbs import GeomAbs_G1
 from OCP.gp import gp_Pnt
@@ -28,7 +33,18 @@ from trispline_core.evaluator.geometry import edge_control_points, patch_control
 
 from ..shapes import ShapeLike, occ_shape
 from ..splines import check_height_field
-from ._builder import FW, RV, Brep, Curve, bezier_curve, bezier_curve2d, close_with_walls, gc_paused
+from ._builder import (
+    FW,
+    RV,
+    Brep,
+    Curve,
+    bezier_curve,
+    bezier_curve2d,
+    close_with_walls,
+    gc_paused,
+    int_array,
+    real_array,
+)
 from ._validation import check_base, check_spline
 from .measured import MeasuredShell, MeasuredSolid, measured
 
@@ -41,6 +57,11 @@ __all__ = [
     "grid_topology",
     "add_faces",
     "MAX_EXACT_FACES",
+    "FACES",
+    "check_faces",
+    "exact_faces",
+    "add_cell_faces",
+    "cell_control_points",
 ]
 
 #: Largest number of faces (``2 m n``, two triangles per cell) an exact B-rep may have.
@@ -49,6 +70,11 @@ __all__ = [
 #: :func:`make_bspline_solid` or a mesh for larger grids.
 MAX_EXACT_FACES = 200_000
 
+#: The exact faces' layouts (``faces=``): one trimmed Bézier face per triangle, or one trimmed
+#: B-spline face per cell (half the faces and a third fewer edges; STEP bytes about the same,
+#: booleans faster: ``benchmarks/bench_compact.py --step``).
+FACES = ("triangle", "cell")
+
 #: How :func:`check_exact_size` words a refusal for callers of the Python API.
 _TOO_MANY_FACES = (
     "`spline` has {m}×{n} cells, i.e. {faces} exact faces, more than "
@@ -56,15 +82,29 @@ _TOO_MANY_FACES = (
 )
 
 
-def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES) -> None:
+def check_faces(value, name: str = "faces") -> str:
+    """``value`` if it is one of :data:`FACES`, else ValueError naming ``name``."""
+    if not isinstance(value, str) or value not in FACES:
+        raise ValueError(f"unknown `{name}` {value!r}; choose one of " + ", ".join(repr(f) for f in FACES))
+    return value
+
+
+def exact_faces(cells: tuple[int, int], faces: str = "triangle") -> int:
+    """How many faces the exact surface of a grid of ``cells`` has: ``2 m n`` triangles or ``m n`` cells."""
+    m, n = cells
+    return (2 if check_faces(faces) == "triangle" else 1) * m * n
+
+
+def check_exact_size(spline: TriSpline, message: str = _TOO_MANY_FACES, faces: str = "triangle") -> None:
     """ValueError if an exact B-rep of ``spline`` would have more than :data:`MAX_EXACT_FACES` faces.
 
     ``message`` is formatted with ``m``, ``n`` (cells), ``faces`` and ``limit``,
     so that the command line can word the same refusal in terms of its options.
     """
     m, n = spline.cells
-    if 2 * m * n > MAX_EXACT_FACES:
-        raise ValueError(message.format(m=m, n=n, faces=2 * m * n, limit=MAX_EXACT_FACES))
+    count = exact_faces((m, n), faces)
+    if count > MAX_EXACT_FACES:
+        raise ValueError(message.format(m=m, n=n, faces=count, limit=MAX_EXACT_FACES))
 
 
 # ---------------------------------------------------------------------------- exact surface
@@ -84,21 +124,26 @@ def _unit_pcurves() -> dict[str, Geom2d_BezierCurve]:
     }
 
 
-def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None):
-    """Add the 2 m n exact faces to ``shell``; return the boundary for the walls.
+def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict | None = None, faces: str = "triangle"):
+    """Add the exact faces to ``shell`` (``2 m n`` triangles, or ``m n`` cells with
+    ``faces='cell'``); return the boundary for the walls.
 
     Boundary: ``(corner vertices, corner points, sides)`` where ``sides[k]`` lists
     ``(edge, along, Curve)`` from corner k to corner k+1 (corners counter-clockwise
     from ``(x_0, y_0)``), ``along`` telling whether the edge runs that way.
     ``grid``, if given, receives the topology: vertices ``V[i][j]``, edges
     ``H[i][j]``, ``Ve[i][j]``, ``D[i][j]``, faces ``F[i][j][tri]``, node points and
-    the edge poles.
+    the edge poles (with ``faces='cell'``, ``D`` is None and ``F[i][j]`` the cell's face).
     """
     m, n = spline.cells
     horiz, vert, diag = edge_control_points(spline)
     nodes = np.stack(np.broadcast_arrays(spline.x[:, None], spline.y[None, :], spline.z), axis=-1).tolist()
-    V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag)
-    F = add_faces(brep, shell, patch_control_points(spline), H, Ve, D)
+    if check_faces(faces) == "cell":
+        V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, None)
+        F = add_cell_faces(brep, shell, cell_control_points(spline), H, Ve)
+    else:
+        V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag)
+        F = add_faces(brep, shell, patch_control_points(spline), H, Ve, D)
     if grid is not None:
         grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
     corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
@@ -116,14 +161,15 @@ def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bo
     """The shared vertices and edges of the triangulated grid: ``(V, H, Ve, D)``.
 
     ``nodes[i][j]`` the node points, ``horiz, vert, diag`` the edges' control points
-    (:func:`~trispline_core.evaluator.geometry.edge_control_points`).  ``V[i][j]`` for
+    (:func:`~trispline_core.evaluator.geometry.edge_control_points`; ``diag`` None: no
+    diagonal edges, ``D`` None, for one face per cell).  ``V[i][j]`` for
     ``i <= m, j <= n``; ``H[i][j]`` from node ``(i, j)`` to ``(i+1, j)``, ``Ve[i][j]`` to
     ``(i, j+1)``, ``D[i][j]`` to ``(i+1, j+1)``.
     A closed direction's last row (column) of vertices and edges *is* its first one
     (the same objects), so the seam is shared.
     """
     pu, pv = periodic
-    m, n = len(diag), len(diag[0])
+    m, n = len(horiz), len(vert[0])
     V = [[None] * (n + 1) for _ in range(m + 1)]
     for i in range(m if pu else m + 1):
         for j in range(n if pv else n + 1):
@@ -133,7 +179,8 @@ def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bo
             V[i][n] = V[i][0]
     if pu:
         V[m] = V[0]
-    hl, vl, dl = horiz.tolist(), vert.tolist(), diag.tolist()
+    hl, vl = horiz.tolist(), vert.tolist()
+    dl = None if diag is None else diag.tolist()
     H = [[None] * (n + 1) for _ in range(m)]
     for i in range(m):
         for j in range(n if pv else n + 1):
@@ -146,6 +193,8 @@ def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bo
             Ve[i][j] = brep.edge(bezier_curve(vl[i][j]), V[i][j], V[i][j + 1], 0.0, 1.0)
     if pu:
         Ve[m] = Ve[0]
+    if diag is None:  # one face per cell: no diagonal edges
+        return V, H, Ve, None
     D = [[None] * n for _ in range(m)]
     for i in range(m):
         for j in range(n):
@@ -197,14 +246,107 @@ def add_faces(
     return F
 
 
+_T = np.arange(4) / 3.0
+
+
+def _bernstein(t: np.ndarray) -> np.ndarray:
+    """The cubic Bernstein polynomials at ``t``: shape ``t.shape + (4,)``."""
+    t = np.asarray(t, dtype=float)[..., None]
+    k = np.arange(4)
+    return np.array([1.0, 3.0, 3.0, 1.0]) * t**k * (1.0 - t) ** (3 - k)
+
+
+#: Greville abscissae of the cell faces' knots: s on (−1⁴, 0², 1⁴), t on (0⁴, 2⁴).
+_S_GREVILLE = np.array([-1.0, -2.0 / 3.0, -1.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
+_T_GREVILLE = 2.0 * _T
+
+
+def cell_control_points(spline: TriSpline) -> np.ndarray:
+    """Each cell's two cubics as one C¹ bicubic B-spline net in space, ``(m, n, 6, 4, 3)``.
+
+    Parameters ``s = u − v`` on knots ``(−1, −1, −1, −1, 0, 0, 1, 1, 1, 1)`` and ``t = u + v``
+    on ``(0, 0, 0, 0, 2, 2, 2, 2)``, ``(u, v)`` the cell's unit square: the half ``s <= 0`` is
+    triangle I (``v >= u``), ``s >= 0`` triangle II.  Each half's cubic is a bicubic in
+    ``(s, t)`` (a cubic of ``(u, v)`` stays a cubic under a linear change of variables); its
+    Bézier net follows from its values at the 4 × 4 points ``(s, t)`` of the thirds (exact
+    for a bicubic), and the two nets share the column ``s = 0`` (the diagonal) and meet C¹
+    there, so the junction pole is the mean of its neighbours and drops out (a double knot).
+    x and y are linear in ``(s, t)``: their poles are their values at the Greville abscissae.
+    """
+    c = spline.bicubic_control_points()  # (m, n, 2, 4, 4): z poles over (u, v) in [0, 1]²
+    inverse = np.linalg.inv(_bernstein(_T))  # values at the thirds -> Bézier poles
+    halves = []
+    for tri, (s0, s1) in ((0, (-1.0, 0.0)), (1, (0.0, 1.0))):
+        S, Tt = np.meshgrid(s0 + (s1 - s0) * _T, 2.0 * _T, indexing="ij")
+        bu, bv = _bernstein((S + Tt) / 2.0), _bernstein((Tt - S) / 2.0)
+        values = np.einsum("abp,abq,mnpq->mnab", bu, bv, c[:, :, tri])
+        halves.append(np.einsum("ia,mnab,jb->mnij", inverse, values, inverse))
+    z = np.concatenate([halves[0][:, :, :3], halves[1][:, :, 1:]], axis=2)  # (m, n, 6, 4)
+    S, Tt = np.meshgrid(_S_GREVILLE, _T_GREVILLE, indexing="ij")
+    u, v = (S + Tt) / 2.0, (Tt - S) / 2.0
+    x, y = spline.x, spline.y
+    xs = x[:-1, None, None, None] + np.diff(x)[:, None, None, None] * u
+    ys = y[None, :-1, None, None] + np.diff(y)[None, :, None, None] * v
+    return np.stack(np.broadcast_arrays(xs, ys, z), axis=-1)
+
+
+def add_cell_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve) -> list:
+    """Add one trimmed bicubic B-spline face per cell to ``shell``; return ``F[i][j]``.
+
+    ``poles`` the nets ``(m, n, 6, 4, 3)`` of :func:`cell_control_points`, ``H, Ve`` the edges
+    of :func:`grid_topology`; the cell's edges run in ``(s, t)`` from (0, 0) to (1, 1) (bottom),
+    (1, 1) to (0, 2) (right), (−1, 1) to (0, 2) (top) and (0, 0) to (−1, 1) (left).  Interior
+    edges are marked G1 between their two faces.
+    """
+    m, n = poles.shape[:2]
+    pc = {
+        "bottom": bezier_curve2d([(0, 0), (1, 1)]),
+        "right": bezier_curve2d([(1, 1), (0, 2)]),
+        "top": bezier_curve2d([(-1, 1), (0, 2)]),
+        "left": bezier_curve2d([(0, 0), (-1, 1)]),
+    }
+    uk, um = real_array([-1.0, 0.0, 1.0]), int_array([4, 2, 4])
+    vk, vm = real_array([0.0, 2.0]), int_array([4, 4])
+    nets = poles.tolist()
+    b = brep.b
+    F = [[None] * n for _ in range(m)]
+    for i in range(m):
+        for j in range(n):
+            net = nets[i][j]
+            arr = TColgp_Array2OfPnt(1, 6, 1, 4)
+            for p in range(6):
+                row = net[p]
+                for q in range(4):
+                    arr.SetValue(p + 1, q + 1, gp_Pnt(*row[q]))
+            surface = Geom_BSplineSurface(arr, uk, vk, um, vm, 3, 3)
+            loop = (
+                (H[i][j], FW, pc["bottom"]),
+                (Ve[i + 1][j], FW, pc["right"]),
+                (H[i][j + 1], RV, pc["top"]),
+                (Ve[i][j], RV, pc["left"]),
+            )
+            F[i][j] = brep.face(surface, loop)
+            b.Add(shell, F[i][j])
+    for i in range(m):
+        for j in range(n):
+            if j > 0:
+                b.Continuity(H[i][j], F[i][j], F[i][j - 1], GeomAbs_G1)
+            if i > 0:
+                b.Continuity(Ve[i][j], F[i][j], F[i - 1][j], GeomAbs_G1)
+    return F
+
+
 # ---------------------------------------------------------------------------- public: exact
-def make_shell(spline: TriSpline) -> MeasuredShell:
+def make_shell(spline: TriSpline, *, faces: str = "triangle") -> MeasuredShell:
     """Exact C¹ OCC shell of ``spline``: one trimmed bicubic Bézier face per triangle.
 
     Parameters
     ----------
     spline : TriSpline
-        At most ``MAX_EXACT_FACES / 2`` cells.
+        At most ``MAX_EXACT_FACES / 2`` cells (``MAX_EXACT_FACES`` with ``faces='cell'``).
+    faces : {'triangle', 'cell'}, optional
+        One face per triangle (default), or one per cell (:func:`cell_control_points`):
+        half the faces, no diagonal edges, the same surface.
 
     Returns
     -------
@@ -242,26 +384,31 @@ def make_shell(spline: TriSpline) -> MeasuredShell:
     """
     check_height_field(spline, "make_shell")
     check_spline(spline)
-    check_exact_size(spline)
+    check_exact_size(spline, faces=check_faces(faces))
     brep = Brep()
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
-        build_exact(spline, brep, shell)
+        build_exact(spline, brep, shell, faces=faces)
     shell.Closed(False)
     return measured(shell, None)
 
 
-def make_solid(spline: TriSpline, base: float) -> MeasuredSolid:
+def make_solid(spline: TriSpline, base: float, *, faces: str = "triangle") -> MeasuredSolid:
     """Exact OCC solid under ``spline`` down to the plane ``z = base``.
 
     Parameters
     ----------
     spline : TriSpline
-        At most ``MAX_EXACT_FACES / 2`` cells.
+        At most ``MAX_EXACT_FACES / 2`` cells (``MAX_EXACT_FACES`` with ``faces='cell'``).
     base : float
         Height of the flat bottom; must lie strictly below the surface minimum
         (decided exactly, by Bernstein–Bézier subdivision).
+    faces : {'triangle', 'cell'}, optional
+        As for :func:`make_shell`.  With ``'cell'``, OCC's default volume integration
+        (``BRepGProp.VolumeProperties_s`` without a tolerance, what CadQuery's ``Volume()``
+        calls) is off by about 1e-7 relative on the trimmed B-spline faces; with a
+        tolerance (``VolumeProperties_s(solid, props, 1e-9)``) it is exact.
 
     Returns
     -------
@@ -295,13 +442,13 @@ def make_solid(spline: TriSpline, base: float) -> MeasuredSolid:
     """
     check_height_field(spline, "make_solid")
     check_spline(spline)
-    check_exact_size(spline)
+    check_exact_size(spline, faces=check_faces(faces))
     base = check_base(spline, base)
     brep = Brep()
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
-        boundary = build_exact(spline, brep, shell)
+        boundary = build_exact(spline, brep, shell, faces=faces)
         return measured(close_with_walls(brep, shell, base, *boundary), None)
 
 

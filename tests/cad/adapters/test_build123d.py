@@ -154,3 +154,17 @@ def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     verts = np.array([tuple(v) for v in solid.vertices()])
     assert np.linalg.norm(torus.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1).max() < 1e-9
     assert abs(solid.volume - 2 * np.pi**2 * 3) < 0.05 * solid.volume
+
+
+def test_faces_per_cell_through_the_builder_and_the_surface():
+    """faces='cell': half the exact faces, the same solid (volume) and the same surface."""
+    x, y, z = dome_grid()
+    s = TriSpline(x, y, z)
+    with BuildPart() as bp:
+        Box(20, 20, 5, align=(Align.CENTER, Align.CENTER, Align.MAX))
+        obj = TriSplineSolid(x, y, z, base=0, faces="cell")
+    solid = one_valid_solid(bp.part)
+    assert solid.volume == pytest.approx(2000 + cap_volume(s, 0), rel=1e-6)
+    assert obj.surface == "exact"
+    shell = build123d_trispline_surface(s, surface="exact", faces="cell")
+    assert len(shell.faces()) == 4 * 5 and shell.is_valid

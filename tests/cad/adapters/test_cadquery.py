@@ -227,3 +227,13 @@ def test_context_solid_is_what_combine_fuses_with():
     assert context_solid(box.faces(">Z").workplane()).Volume() == pytest.approx(8.0)  # found among the parents
     with pytest.raises(ValueError):
         cq.Workplane().findSolid()
+
+
+def test_faces_per_cell_on_the_workplane():
+    x, y, z = dome_grid()
+    s = TriSpline(x, y, z)
+    triangles = cq.Workplane().trispline(s, base=0, surface="exact")
+    cells = cq.Workplane().trispline(s, base=0, surface="exact", faces="cell")
+    assert len(triangles.faces().vals()) == 2 * 4 * 5 + 5 and len(cells.faces().vals()) == 4 * 5 + 5
+    assert cells.val().isValid()
+    assert cells.val().Volume() == pytest.approx(cap_volume(s, 0), rel=1e-6)
