@@ -37,7 +37,12 @@ _p1, _p2, _p3, _p4, _p5, _p6, _p7, _p8, _p9, _p10 = _phi
 
 @dataclass(frozen=True)
 class SplineGrid:
-    """Evenly spaced knots: ``m × n`` cells of size ``h × k`` from ``(x0, y0)``."""
+    """Evenly spaced knots: ``m × n`` cells of size ``h × k`` from ``(x0, y0)`` to ``(x1, y1)``.
+
+    ``x1``, ``y1`` (default ``x0 + h m``, ``y0 + k n``) are the last knots exactly as given
+    (:meth:`from_axes` keeps the axes' own ends, so that a spline fitted on knots that end at the
+    data's last node contains that node, whatever ``x0 + h m`` rounds to).
+    """
 
     x0: float
     y0: float
@@ -45,22 +50,25 @@ class SplineGrid:
     k: float
     m: int
     n: int
+    x1: float | None = None
+    y1: float | None = None
 
     @classmethod
     def from_axes(cls, x: np.ndarray, y: np.ndarray) -> SplineGrid:
         m, n = len(x) - 1, len(y) - 1
-        return cls(float(x[0]), float(y[0]), (float(x[-1]) - float(x[0])) / m, (float(y[-1]) - float(y[0])) / n, m, n)
+        x0, x1, y0, y1 = float(x[0]), float(x[-1]), float(y[0]), float(y[-1])
+        return cls(x0, y0, (x1 - x0) / m, (y1 - y0) / n, m, n, x1, y1)
 
     @property
     def x(self) -> np.ndarray:
         x = self.x0 + self.h * np.arange(self.m + 1.0)
-        x[-1] = self.x0 + self.h * self.m
+        x[-1] = self.x0 + self.h * self.m if self.x1 is None else self.x1
         return x
 
     @property
     def y(self) -> np.ndarray:
         y = self.y0 + self.k * np.arange(self.n + 1.0)
-        y[-1] = self.y0 + self.k * self.n
+        y[-1] = self.y0 + self.k * self.n if self.y1 is None else self.y1
         return y
 
     @property

@@ -197,3 +197,20 @@ def test_knots_must_cover_the_data():
         smooth(X, Y, np.zeros((31, 21)), knots=0)
     with pytest.raises(ValueError, match=r"`slopes` needs the data grid as the spline grid"):
         smooth(X, Y, np.zeros((31, 21)), knots=2, slopes=dict(sx_left=np.zeros(21)))
+
+
+def test_a_spline_on_its_own_knots_contains_the_data_it_was_fitted_to():
+    """x = 0, 0.1, …, 0.9 on 3 cells: h = 0.3 and x0 + 3 h = 0.8999999999999999 < 0.9, so a grid
+    rebuilt from its step lost the data's last node, and ``s.grid(x, y)`` at the data raised."""
+    from trispline_core import approximate
+
+    x = np.arange(10) * 0.1
+    y = np.arange(7) * 0.1
+    grid = SplineGrid.from_axes(np.array([0.0, 0.3, 0.6, 0.9]), y[::2])
+    assert grid.x[-1] == 0.9 and grid.h * 3 != 0.9
+    z = np.add.outer(x**2, y) + 0.01 * np.sin(7 * np.add.outer(x, y))
+    s, _ = smooth(x, y, z, knots=(np.array([0.0, 0.3, 0.6, 0.9]), y[::2]), smoothing=1e-6)
+    assert s.x[-1] == x[-1]
+    assert np.isfinite(s.grid(x, y)).all()  # every data node inside the spline's grid
+    s, _ = approximate(x, y, z, rms=0.05)
+    assert s.x[-1] == x[-1] and s.y[-1] == y[-1]
