@@ -299,27 +299,83 @@ def voids() -> dict:
     return out
 
 
-def picture(path: str, spline, x, y, z) -> None:
+def uneven(rounds: int = 4) -> None:
+    """Would uneven grid lines (FITPACK-style) help on the DEM?  The roughness profile of each axis
+    (mean squared third differences over tenths of it), then the 1 % grid's lines moved to
+    equidistribute its residual (density ∝ (residual / h⁷)^(1/7) per interval, the L² optimum of a
+    third-order space), refitted ``rounds`` times on the same number of cells."""
+    from trispline_core.fitting.functions import _least_squares, _points_of_grid
+
+    x, y, z = dem()
+    print("\n## Uneven grid lines on the DEM\n")
+    for axis, name in ((0, "x"), (1, "y")):
+        d3 = np.mean(np.diff(z, 3, axis=axis) ** 2, axis=1 - axis)
+        tenth = len(d3) // 10
+        blocks = d3[: 10 * tenth].reshape(10, tenth).mean(axis=1)
+        print(f"roughness along {name} by tenths (relative to the mean): {np.round(blocks / blocks.mean(), 2)}")
+    xp, yp, zp, wp = _points_of_grid(x, y, z, None)
+    s, report = approximate(x, y, z, rms=0.01 * float(np.ptp(z)))
+    X, Y = s.x, s.y
+
+    def moved(t, data, r2):
+        cells = len(t) - 1
+        idx = np.clip(np.searchsorted(t, data, side="right") - 1, 0, cells - 1)
+        h = np.diff(t)
+        rho = (np.bincount(idx, weights=r2, minlength=cells) / h**7 + 1e-300) ** (1 / 7)
+        F = np.r_[0.0, np.cumsum(rho * h)]
+        return np.interp(np.linspace(0, 1, cells + 1), F / F[-1], t)
+
+    print(f"\nevenly spaced {s.cells[0]}×{s.cells[1]} cells: RMS {report.rms:.3f}")
+    for k in range(rounds):
+        r2 = np.where(np.isfinite(report.residuals), report.residuals, 0.0) ** 2
+        X, Y = moved(X, x, r2.sum(axis=1)), moved(Y, y, r2.sum(axis=0))
+        _, report = _least_squares(X, Y, xp, yp, zp, wp, 1e-6, "auto", None, why="", values_shape=z.shape)
+        hx, hy = np.diff(X), np.diff(Y)
+        print(
+            f"round {k + 1}: RMS {report.rms:.3f} (steps vary by {hx.max() / hx.min():.2f}× in x, "
+            f"{hy.max() / hy.min():.2f}× in y)"
+        )
+
+
+def picture(path: str, x, y, z) -> None:
+    """Two panels: the spline grid chosen within RMS 2 % of the range over the DEM, and the
+    residual of the fit within 1 % (where the grid spends its cells), reduced to a palette."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from PIL import Image
 
-    fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=110)
-    ax.imshow(z.T, origin="lower", extent=(x[0], x[-1], y[0], y[-1]), cmap="terrain", aspect="equal")
-    for xi in spline.x:
-        ax.axvline(xi, color="k", lw=0.25, alpha=0.6)
-    for yj in spline.y:
-        ax.axhline(yj, color="k", lw=0.25, alpha=0.6)
-    m, n = spline.cells
-    ax.set_title(
-        f"spline grid within RMS 1 % of the range: {m}×{n} cells\n(data: {z.shape[0]}×{z.shape[1]} nodes)", fontsize=9
-    )
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    span = float(np.ptp(z))
+    coarse, _ = approximate(x, y, z, rms=0.02 * span)
+    fine, report = approximate(x, y, z, rms=0.01 * span)
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 4.4), dpi=90)
+    extent = (x[0] / 1e3, x[-1] / 1e3, y[0] / 1e3, y[-1] / 1e3)
+    ax = axes[0]
+    ax.imshow(z.T, origin="lower", extent=extent, cmap="terrain", aspect="equal")
+    for xi in coarse.x:
+        ax.axvline(xi / 1e3, color="k", lw=0.3, alpha=0.55)
+    for yj in coarse.y:
+        ax.axhline(yj / 1e3, color="k", lw=0.3, alpha=0.55)
+    m, n = coarse.cells
+    ax.set_title(f"RMS 2 % of the range: {m}×{n} cells, {m * n:,} exact faces per cell", fontsize=9)
+    ax = axes[1]
+    res = fine.grid(x, y) - z
+    lim = float(np.percentile(np.abs(res), 99))
+    im = ax.imshow(res.T, origin="lower", extent=extent, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="equal")
+    m, n = fine.cells
+    ax.set_title(f"RMS 1 %: {m}×{n} cells; spline − data (RMS {report.rms:.1f} m)", fontsize=9)
+    fig.colorbar(im, ax=ax, shrink=0.8, label="m")
+    for ax in axes:
+        ax.set_xlabel("x (km)")
+    axes[0].set_ylabel(f"y (km); data {z.shape[0]}×{z.shape[1]} nodes")
     fig.tight_layout()
     fig.savefig(path)
-    print(f"\n{path}: the chosen grid over the DEM")
+    plt.close(fig)
+    with Image.open(path) as image:
+        rgb = image.convert("RGB")
+    rgb.quantize(colors=48, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    print(f"\n{path}: the chosen grids over the DEM ({os.path.getsize(path) / 1024:.0f} KiB)")
 
 
 def main(argv=None) -> int:
@@ -329,22 +385,23 @@ def main(argv=None) -> int:
     parser.add_argument("--holdout", action="store_true")
     parser.add_argument("--voids", action="store_true")
     parser.add_argument("--picture", metavar="PNG")
+    parser.add_argument("--uneven", action="store_true", help="uneven grid lines on the DEM (FITPACK-style)")
     args = parser.parse_args(argv)
-    every = not (args.compact or args.holdout or args.voids)
+    every = not (args.compact or args.holdout or args.voids or args.uneven)
     print(f"# bench_compact ({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores)")
     x, y, z = dem()
     f = np.linspace(0, 1, 201)
     datasets = {"DEM 344×403": (x, y, z), "Franke 201²": (f, f, franke(f[:, None], f[None, :]))}
     if every or args.compact:
-        rows = compact(args.step or every, datasets)
-        if args.picture:
-            picture(args.picture, rows[("DEM 344×403", 0.01)]["spline"], x, y, z)
-    elif args.picture:
-        picture(args.picture, approximate(x, y, z, rms=0.01 * float(np.ptp(z)))[0], x, y, z)
+        compact(args.step or every, datasets)
+    if args.picture:
+        picture(args.picture, x, y, z)
     if every or args.holdout:
         holdout()
     if every or args.voids:
         voids()
+    if every or args.uneven:
+        uneven()
     return 0
 
 

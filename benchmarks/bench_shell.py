@@ -1,6 +1,7 @@
 """Hollowing trispline parts: the frameworks' own shell/offset against the plugin's (issue 24, item 3).
 
-Run: ``python benchmarks/bench_shell.py [--cases dome dem] [--surfaces exact bspline] [--methods cq b123d plugin]``
+Run: ``python benchmarks/bench_shell.py [--cases dome dem] [--surfaces exact exact-cell bspline]
+[--methods cq b123d plugin]``
 
 Parts (each untrimmed, and trimmed by a vertical prism), bottom opened, wall ``t``:
 
@@ -9,7 +10,8 @@ Parts (each untrimmed, and trimmed by a vertical prism), bottom opened, wall ``t
 * ``dem``: the packaged DEM plaque ``trispline_cad/data/demo_grid.npz`` (24 × 16 cells,
   100 × 60 mm, heights 6.6–24.6), base 3, ``t = 1.5``; trimmed by a cylinder of radius 25.
 
-for the exact surface (trimmed Bézier patches) and the B-spline one (``surface='bspline'``),
+for the exact surface (trimmed Bézier patches; ``exact-cell``: one trimmed B-spline face per cell,
+``faces='cell'``) and the B-spline one (``surface='bspline'``),
 with
 
 * ``cq``: CadQuery ``part.faces("<Z").shell(-t)`` (OCC ``MakeThickSolidByJoin``, arc joins);
@@ -100,7 +102,10 @@ def run(case: str, surface: str, trimmed: bool, method: str, spec: dict) -> dict
     import trispline_cad
 
     spline, base, t, trim = spec["spline"], spec["base"], spec["t"], spec["trim"] if trimmed else None
-    part = cq.Workplane().trispline(spline, base=base, surface=surface)
+    if surface == "exact-cell":  # exact faces one per cell
+        part = cq.Workplane().trispline(spline, base=base, surface="exact", faces="cell")
+    else:
+        part = cq.Workplane().trispline(spline, base=base, surface=surface)
     if trim is not None:
         part = part.intersect(_tool(cq, trim, base - 10))
     part_volume = part.val().Volume()
@@ -143,7 +148,9 @@ def run(case: str, surface: str, trimmed: bool, method: str, spec: dict) -> dict
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="+", default=["dome", "dem"], choices=["dome", "dem"])
-    parser.add_argument("--surfaces", nargs="+", default=["exact", "bspline"], choices=["exact", "bspline"])
+    parser.add_argument(
+        "--surfaces", nargs="+", default=["exact", "exact-cell", "bspline"], choices=["exact", "exact-cell", "bspline"]
+    )
     parser.add_argument("--methods", nargs="+", default=["cq", "b123d", "plugin"], choices=["cq", "b123d", "plugin"])
     parser.add_argument("--trims", nargs="+", default=["no", "yes"], choices=["no", "yes"])
     args = parser.parse_args(argv)
