@@ -143,6 +143,17 @@ def test_check_solid_catches_cadquerys_shell_and_its_advice_works(dome, trimmed,
     trispline_cad.check_solid(fixed, "trishell(-2)", shelled_from=trimmed, thickness=T)
 
 
+def test_the_frameworks_own_shell_of_cell_faces_passes_the_check(dome, trimmed_hollow):
+    """The advice's other branch: the same trimmed dome built with one face per cell (faces='cell');
+    CadQuery's own shell of it is valid, hollow, survives STEP and has the plugin's volume (the triangle
+    faces' shell is invalid: the test above)."""
+    assert "faces='cell'" in trispline_cad.brep._validation.SHELL_ADVICE
+    part = cq.Workplane().trispline(dome, base=BASE, surface="exact", faces="cell").intersect(_ellipse())
+    shelled = part.faces("<Z").shell(-T)
+    trispline_cad.check_solid(shelled, "shell(-2)", shelled_from=part, thickness=T)
+    assert shelled.val().Volume() == pytest.approx(trimmed_hollow.val().Volume(), rel=2e-4)
+
+
 def test_check_solid_finds_a_missing_cavity_and_a_bad_step_volume(trimmed):
     # the part itself as the "shell": valid, but nothing was removed
     with pytest.raises(ValueError, match=r"not hollow: .* 1\.000 of the original.*trishell"):

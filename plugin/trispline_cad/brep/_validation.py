@@ -97,7 +97,9 @@ SHELL_ADVICE = (
     "trispline parts wrong; hollow them with the plugin instead: in CadQuery "
     '`part.faces("<Z").trishell(-t)` on the Workplane chain that called .trispline(...), in build123d '
     "`build123d_trishell(part, -t, spline=..., base=...)` (trispline_cad), or "
-    "trispline_cad.brep.hollow.hollow(spline, t, base, part)"
+    "trispline_cad.brep.hollow.hollow(spline, t, base, part); or build the part with one exact face per "
+    "cell (faces='cell', e.g. .trispline(..., faces='cell')), on which OCC's own offset was right in "
+    "every case measured (docs/shell_offset.md)"
 )
 
 
