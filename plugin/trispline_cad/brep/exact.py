@@ -437,7 +437,10 @@ def make_solid(spline: TriSpline, base: float, *, faces: str = "triangle") -> Me
     ("command not done") for radii below about 0.2 of the corner cell and
     returns an invalid solid, without error, from about 0.8 of it (measured,
     ``tests/cad/brep/test_exact_fillets.py``).  On a vertical wall edge only with
-    a radius small next to the corner cell.  Check OCC's results with
+    a radius small next to the corner cell.  With ``faces='cell'`` no diagonal ends at a
+    corner and those chains fillet validly at every radius measured (0.1–0.8 of the cell);
+    OCC's own ``shell``/offset is then right on trimmed parts too (``docs/shell_offset.md``).
+    Check OCC's results with
     :func:`._validation.check_solid`.
     """
     check_height_field(spline, "make_solid")
