@@ -30,10 +30,10 @@ from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
-from .knots import is_uniform_axis, resolve_knots, search, uniform
+from .knots import coarsest_grid, is_uniform_axis, resolve_knots
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
-from .report import FitReport, round_up
+from .report import FitReport
 from .smoothing import _filled, gcv_lambda, is_uniform
 from .solvers import DIRECT_SMOOTHING_MAX_NODES, solve
 from .uneven_knots import UnevenSystem, gcv_uneven, solve_uneven
@@ -1128,33 +1128,11 @@ def approximate(
     top_m = max(2, min(cells_data[0], int(np.sqrt(budget / aspect))))
     top_n = max(2, min(cells_data[1], int(budget // top_m)))
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
-    fits: dict[tuple[int, int], tuple] = {}
 
-    def measure(m, n):
-        X, Y = uniform(x[0], x[-1], m), uniform(y[0], y[-1], n)
-        fitted = _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, why="", values_shape=z.shape)
-        fits[(m, n)] = fitted
-        report = fitted[1]
-        return max(
-            report.rms / targets["rms"] if targets["rms"] else 0.0,
-            report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0,
-        )
+    def fit_on(X, Y):
+        return _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, why="", values_shape=z.shape)
 
-    m, n, value, tried = search(measure, 1.0, (top_m, top_n), aspect, start=max(2, min(8, top_m)))
-    spline, report = fits[(m, n)]
-    asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
-    if value > 1.0:
-        reach = [
-            f"RMS {round_up(report.rms)}" if targets["rms"] else "",
-            f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
-        ]
-        raise ValueError(
-            f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
-            f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the data; choose a "
-            "tolerance at or above that, or allow more cells (max_cells)"
-        )
-    why = (
-        f"the coarsest evenly spaced spline grid within {asked} at the data: {m}×{n} cells "
-        f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)"
-    )
+    box = (x[0], x[-1], y[0], y[-1])
+    start = max(2, min(8, top_m))
+    spline, report, why = coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "data", start)
     return spline, _replace(report, why=why)

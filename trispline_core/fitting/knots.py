@@ -11,7 +11,8 @@ Why evenly spaced grids for the search, and not FITPACK's lines inserted where t
 residuals are large: on evenly spaced knots the fit has a locally supported basis and a
 fast solve (:mod:`.least_squares`), and on measured data the evenly spaced grid already
 needs no more coefficients than FITPACK's adaptive one at the same RMS
-(``benchmarks/bench_compact.py`` prints both side by side).
+(``benchmarks/bench_compact.py`` prints both side by side; ``--uneven`` moves the lines
+to equidistribute the residual, FITPACK-style: 1.1 % lower RMS on the real DEM).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from .._validation import as_axis
 
-__all__ = ["resolve_knots", "refine", "uniform", "is_uniform_axis", "search", "KNOT_RTOL"]
+__all__ = ["resolve_knots", "refine", "uniform", "is_uniform_axis", "search", "coarsest_grid", "KNOT_RTOL"]
 
 #: Relative gap (of the data's extent) by which knots may fall short of covering the data.
 KNOT_RTOL = 1e-12
@@ -150,3 +151,55 @@ def search(
             lo = guess
     m, n = cells(hi)
     return m, n, tried[(m, n)], [(k[0], k[1], v) for k, v in tried.items()]
+
+
+def coarsest_grid(
+    fit_on: Callable[[np.ndarray, np.ndarray], tuple],
+    targets: dict,
+    box: tuple[float, float, float, float],
+    cells_max: tuple[int, int],
+    aspect: float,
+    budget: int,
+    where: str,
+    start: int = 8,
+):
+    """The coarsest evenly spaced grid over ``box = (x0, x1, y0, y1)`` whose fit meets ``targets``:
+    ``(spline, report, why)``, what :func:`~trispline_core.approximate` (``where='data'``) and
+    :func:`~trispline_core.approximate_scattered` (``where='points'``) share.
+
+    ``fit_on(X, Y)`` fits on the knots ``X × Y`` and returns ``(spline, report)`` with the report's
+    ``rms`` and ``max_deviation`` at the data; ``targets`` maps ``'rms'`` and ``'max_deviation'``
+    to a tolerance or None (at least one given); ``cells_max``, ``aspect`` and ``start`` are
+    :func:`search`'s.  A tolerance the finest allowed grid misses raises ValueError naming the
+    deviation it reaches (a tolerance at or above it is then met: the same grid's fit).
+    """
+    from .report import round_up
+
+    fits: dict[tuple[int, int], tuple] = {}
+
+    def measure(m: int, n: int) -> float:
+        fits[(m, n)] = fit_on(uniform(box[0], box[1], m), uniform(box[2], box[3], n))
+        report = fits[(m, n)][1]
+        return max(
+            report.rms / targets["rms"] if targets["rms"] else 0.0,
+            report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0,
+        )
+
+    m, n, value, tried = search(measure, 1.0, cells_max, aspect, start=start)
+    spline, report = fits[(m, n)]
+    asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
+    if value > 1.0:
+        reach = [
+            f"RMS {round_up(report.rms)}" if targets["rms"] else "",
+            f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
+        ]
+        raise ValueError(
+            f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
+            f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the {where}; choose a "
+            "tolerance at or above that, or allow more cells (max_cells)"
+        )
+    why = (
+        f"the coarsest evenly spaced spline grid within {asked} at the {where}: {m}×{n} cells "
+        f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)"
+    )
+    return spline, report, why

@@ -16,12 +16,14 @@ beyond a chunk at a time (numpy input: the arrays themselves).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .._types import ArrayLike, Knots, Smoothing, Weights
 from ..evaluator.spline import TriSpline
 from .data_term import DataTerm, SplineGrid
-from .report import FitReport, round_up
+from .report import FitReport
 
 __all__ = [
     "smooth_scattered",
@@ -440,7 +442,7 @@ def approximate_scattered(
     import time
 
     from .functions import _check_cells, _check_tolerance
-    from .knots import search, uniform
+    from .knots import coarsest_grid
 
     start = time.perf_counter()
     targets = {"rms": _check_tolerance(rms, "rms"), "max_deviation": _check_tolerance(max_deviation, "max_deviation")}
@@ -458,37 +460,12 @@ def approximate_scattered(
     aspect = (box[3] - box[2]) / max(box[1] - box[0], 1e-300)
     top_m = max(2, int(np.sqrt(budget / aspect)))
     top_n = max(2, int(budget // top_m))
-    fits = {}
 
-    def measure(m, n):
-        X, Y = uniform(box[0], box[1], m), uniform(box[2], box[3], n)
-        fits[(m, n)] = _fit(x, y, z, w, X, Y, float(smoothing), solver, tol, why="", start=start)
-        report = fits[(m, n)][1]
-        return max(
-            report.rms / targets["rms"] if targets["rms"] else 0.0,
-            report.max_deviation / targets["max_deviation"] if targets["max_deviation"] else 0.0,
-        )
+    def fit_on(X, Y):
+        return _fit(x, y, z, w, X, Y, float(smoothing), solver, tol, why="", start=start)
 
-    m, n, value, tried = search(measure, 1.0, (top_m, top_n), aspect)
-    spline, report = fits[(m, n)]
-    asked = " and ".join(f"{'RMS' if k == 'rms' else 'max'} {v:.4g}" for k, v in targets.items() if v)
-    if value > 1.0:
-        reach = [
-            f"RMS {round_up(report.rms)}" if targets["rms"] else "",
-            f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
-        ]
-        raise ValueError(
-            f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
-            f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the points; choose a "
-            "tolerance at or above that, or allow more cells (max_cells)"
-        )
-    from dataclasses import replace
-
-    why = (
-        f"the coarsest evenly spaced spline grid within {asked} at the points: {m}×{n} cells "
-        f"({len(tried)} grid{'s' * (len(tried) > 1)} tried)"
-    )
-    return spline, replace(report, why=why, seconds=time.perf_counter() - start)
+    spline, report, why = coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "points")
+    return spline, dataclasses.replace(report, why=why, seconds=time.perf_counter() - start)
 
 
 #: Spline grids beyond this many node elements choose λ by GCV on tiles of themselves.
