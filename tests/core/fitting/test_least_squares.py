@@ -214,3 +214,20 @@ def test_a_spline_on_its_own_knots_contains_the_data_it_was_fitted_to():
     assert np.isfinite(s.grid(x, y)).all()  # every data node inside the spline's grid
     s, _ = approximate(x, y, z, rms=0.05)
     assert s.x[-1] == x[-1] and s.y[-1] == y[-1]
+
+
+@pytest.mark.parametrize("norm", ["rms", "max_deviation"])
+def test_approximate_refuses_an_unreachable_tolerance_with_advice_that_works(norm):
+    """approximate(): the finest allowed grid misses the tolerance -> the message names the deviation it
+    reaches; asking for that deviation then succeeds on the same budget (the same grid's fit)."""
+    from trispline_core import approximate
+
+    x, y = np.linspace(0, 2, 41), np.linspace(0, 1, 31)
+    rng = np.random.default_rng(5)
+    z = np.sin(3 * x)[:, None] * np.cos(2 * y)[None, :] + 0.01 * rng.standard_normal((41, 31))
+    with pytest.raises(ValueError, match=r"cannot be met within 40 cells.*at the data; choose a tolerance") as info:
+        approximate(x, y, z, max_cells=40, **{norm: 1e-5})
+    word = "RMS " if norm == "rms" else "max "
+    reached = float(str(info.value).split("deviates by ")[1].split(word)[1].split(" ")[0])
+    s, report = approximate(x, y, z, max_cells=40, **{norm: reached})
+    assert getattr(report, norm) <= reached and s.cells[0] * s.cells[1] <= 40
