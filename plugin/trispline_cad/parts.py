@@ -9,7 +9,7 @@ grow with the spline's cells, not the data's, so the spline grid is chosen for t
   GCV smoothing where it rings; beyond the tolerance, the largest λ within it on the same grid);
   else the coarsest evenly spaced grid whose fit meets the tolerance at the data
   (:func:`trispline_core.approximate`).  Scattered points: that
-  coarsest grid, or the smoothing fit on about 4 points per cell where the tolerance is
+  coarsest grid, or the smoothing fit on about 2 points per cell where the tolerance is
   out of reach (noise above it), with a note;
 * ``"data"``, ``"compact"`` (the coarsest grid; an unreachable tolerance is refused with the
   deviation reached), ``(m, n)`` cells, or ``("x", r)``: the data grid refined r times.
@@ -305,7 +305,7 @@ def plan_scattered_part(
     """The spline of scattered points ``(x_k, y_k, z_k)`` for a part within ``tolerance``
     (``faces`` as for :func:`plan_grid_part`)."""
     from trispline_core import approximate_scattered, smooth_scattered
-    from trispline_core.fitting.scattered import bounding_box, default_knots
+    from trispline_core.fitting.scattered import POINTS_PER_CELL, bounding_box, default_knots
 
     from .brep import MAX_EXACT_FACES, check_surface
     from .brep.exact import check_faces, exact_faces
@@ -338,7 +338,7 @@ def plan_scattered_part(
             chosen = "smoothing"
             why = (
                 f"the tolerance is out of reach within {budget:,} cells (noise above it?): the smoothing fit on "
-                f"about 4 points per cell instead"
+                f"about {POINTS_PER_CELL:g} points per cell instead"
             )
             notes.append(str(exc))
     surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface, faces)
