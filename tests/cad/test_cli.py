@@ -563,6 +563,7 @@ def test_the_clis_copies_of_core_constants_agree():
     assert cli._RINGING_THRESHOLD == trispline_core.RINGING_THRESHOLD
     assert cli._SURFACES == tuple(brep.SURFACES)
     assert cli._AUTO_EXACT_FACES == brep.AUTO_EXACT_FACES
+    assert cli._FACES == tuple(brep.exact.FACES)
 
 
 def test_help_and_argument_errors_import_neither_numba_nor_occ():
