@@ -9,7 +9,7 @@ grow with the spline's cells, not the data's, so the spline grid is chosen for t
   GCV smoothing where it rings; beyond the tolerance, the largest λ within it on the same grid);
   else the coarsest evenly spaced grid whose fit meets the tolerance at the data
   (:func:`trispline_core.approximate`).  Scattered points: that
-  coarsest grid, or the smoothing fit on about 2 points per cell where the tolerance is
+  coarsest grid, or the smoothing fit on about 4 points per cell where the tolerance is
   out of reach (noise above it), with a note;
 * ``"data"``, ``"compact"`` (the coarsest grid; an unreachable tolerance is refused with the
   deviation reached), ``(m, n)`` cells, or ``("x", r)``: the data grid refined r times.

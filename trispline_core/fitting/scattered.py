@@ -46,11 +46,12 @@ __all__ = [
 #: Points handled at a time (temporaries of a few tens of bytes per point).
 CHUNK = 1_000_000
 #: The default spline grid holds about this many points per cell (evenly spaced, square cells).
-#: Measured (``benchmarks/bench_scattered.py``; hold-out RMS of the GCV fit): on 20 000 noisy points
-#: of the real DEM 4 points per cell give 19.5 m (1.10× GMT ``surface``), 2 give 16.1 m (0.90×), 1
-#: gives 14.5 m in 2.5× the time; on 10⁶ points 2 per cell give the same DEM error as 4 and a third
-#: of the error on noisy Franke (1.8e-4 against 5.4e-4), in 10 s against 6.9 s.
-POINTS_PER_CELL = 2.0
+#: Measured (``benchmarks/bench_scattered.py``, hold-out RMS of the GCV fit): 2 points per cell would
+#: be more accurate on rough data (20 000 noisy DEM points: 16.1 m against 19.5 m, GMT ``surface``
+#: 17.8 m; 10⁶ noisy Franke points: a third of the error), but on 10⁶ noise-free Franke points its
+#: 707² grid (about 13 % of the cells empty, against 2 % at 4 per cell) did not converge at GCV's
+#: small λ (ConvergenceError after 230 s), where 4 per cell fits to 1e-8 in 10 s.
+POINTS_PER_CELL = 4.0
 #: ... and at most this many cells (memory: about 0.7 KB per cell for the normal equations).
 MAX_DEFAULT_CELLS = 1_000_000
 
