@@ -13,7 +13,8 @@ with ``s = N σ²`` (true σ) where FITPACK copes (up to 20 000 points); GMT ``s
 on a grid of about one point per cell, read by bilinear interpolation) when the ``gmt`` command is
 present.  Ratios are to the best peer (RMS) and to the fastest peer (time).
 
-Run: ``python benchmarks/bench_scattered.py`` (``--sizes 20000`` for a quick run).
+Run: ``python benchmarks/bench_scattered.py`` (``--sizes 20000`` for a quick run; ``--plot PNG`` also draws the
+DEM case as error maps).
 """
 
 from __future__ import annotations
@@ -143,11 +144,63 @@ def run(sizes) -> None:
                     )
 
 
+def picture(path: str, n: int = 20_000, noise: float = 0.01) -> None:
+    """The DEM case as maps: the points, and the error of trispline, Clough–Tocher and GMT ``surface``
+    on a 200² grid (same colour scale), reduced to a palette."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    name, box, truth, span = next(surfaces())
+    x, y = points(box, n, n)
+    z = truth(x, y) + noise * span * np.random.default_rng(7).standard_normal(n)
+    gx, gy = np.linspace(box[0], box[1], 200), np.linspace(box[2], box[3], 200)
+    GX, GY = np.meshgrid(gx, gy, indexing="ij")
+    exact = truth(GX.ravel(), GY.ravel()).reshape(GX.shape)
+    maps = {}
+    for label, method in (
+        ("trispline smooth_scattered", trispline),
+        ("scipy Clough–Tocher", clough_tocher),
+        ("GMT surface -T0.25", gmt if have_gmt() else None),
+    ):
+        if method is None:
+            continue
+        ev, _ = method(x, y, z, box, noise * span)
+        err = np.asarray(ev(GX.ravel(), GY.ravel()), dtype=float).reshape(GX.shape) - exact
+        maps[label] = err
+    lim = float(np.nanpercentile(np.abs(np.concatenate([e.ravel() for e in maps.values()])), 99))
+    extent = (box[0] / 1e3, box[1] / 1e3, box[2] / 1e3, box[3] / 1e3)
+    fig, axes = plt.subplots(1, 1 + len(maps), figsize=(3.3 * (1 + len(maps)), 3.6), dpi=90)
+    axes[0].imshow(exact.T, origin="lower", extent=extent, cmap="terrain", aspect="equal")
+    axes[0].plot(x[:4000] / 1e3, y[:4000] / 1e3, ",", color="k", alpha=0.5)
+    axes[0].set_title(f"DEM, {n:,} points ({noise:.0%} noise;\n4,000 drawn)", fontsize=8)
+    for ax, (label, err) in zip(axes[1:], maps.items()):
+        im = ax.imshow(err.T, origin="lower", extent=extent, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="equal")
+        ax.set_title(f"{label}\nerror, RMS {np.sqrt(np.nanmean(err**2)):.1f} m", fontsize=8)
+    for ax in axes:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(im, ax=list(axes[1:]), shrink=0.8, label="m")
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+    with Image.open(path) as image:
+        rgb = image.convert("RGB")
+    rgb.quantize(colors=48, method=Image.Quantize.MEDIANCUT).save(path, optimize=True)
+    print(f"{path}: the DEM's points and the errors ({os.path.getsize(path) / 1024:.0f} KiB)")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[20_000, 1_000_000])
+    parser.add_argument("--sizes", type=int, nargs="+", help="point counts (default 20000 1000000; none with --plot)")
+    parser.add_argument("--plot", metavar="PNG", help="draw the DEM case as error maps (20 000 noisy points)")
     args = parser.parse_args(argv)
-    run(args.sizes)
+    if args.plot:
+        picture(args.plot)
+    sizes = args.sizes if args.sizes is not None else ([] if args.plot else [20_000, 1_000_000])
+    if sizes:
+        run(sizes)
     return 0
 
 
