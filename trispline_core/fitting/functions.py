@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from .._types import Boundary, Knots, Periodic, Slopes, Smoothing, Weights
 from .._validation import as_axis, check_choice, check_fitted, check_scale, values_and_max
-from ..errors import ClosedGridWarning, ConstraintError, ConvergenceError
+from ..errors import ClosedGridWarning, ConstraintError
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
@@ -34,7 +34,7 @@ from .knots import coarsest_grid, is_uniform_axis, resolve_knots
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
-from .smoothing import AUTO_MAXITER, AUTO_RAISES, _filled, gcv_lambda, is_uniform
+from .smoothing import _filled, gcv_lambda, is_uniform
 from .solvers import DIRECT_SMOOTHING_MAX_NODES, solve
 from .uneven_knots import UnevenSystem, gcv_uneven, solve_uneven
 
@@ -661,17 +661,7 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
         in_voids = VOID_CURVATURE
         if points is not None and np.isfinite(lam) and term.void_cells().any():
             in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature)
-        if smoothing == "auto":
-            sol, raised = _solve_raising(term, lam, solver, tol, in_voids, curvature)
-            if raised != lam:
-                raise_note = (
-                    f"GCV's λ = {lam:.3g} did not converge within {AUTO_MAXITER} iterations (cells without "
-                    f"data at a small λ): λ raised to {raised:.3g}"
-                )
-                note = f"{note}; {raise_note}" if note else raise_note
-                lam = raised
-        else:
-            sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
+        sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
     else:
         xp, yp, zp, wn = points
         nodes = len(X) * len(Y)
@@ -693,33 +683,6 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
         sol = solve_uneven(system, lam)
     check_fitted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy)
     return TriSpline._trusted(sol.x, sol.y, sol.z, sol.sx, sol.sy, sol.sxy), lam, gcv, sol.info, note
-
-
-def _solve_raising(term: DataTerm, lam: float, solver, tol, void_curvature, curvature):
-    """``(fit, λ used)`` of ``smoothing='auto'`` on a spline grid of its own: GCV's λ, raised tenfold
-    (at most :data:`~.smoothing.AUTO_RAISES` times) while the solve does not converge within
-    :data:`~.smoothing.AUTO_MAXITER` iterations, as on the data grid (:func:`.smoothing.fit_smoothing`):
-    on noise-free data GCV's λ is small, and cells without data are then held by little but λ."""
-    for attempt in range(AUTO_RAISES + 1):
-        try:
-            fit = solve_least_squares(
-                term,
-                lam,
-                solver=solver,
-                tol=tol,
-                maxiter=AUTO_MAXITER,
-                void_curvature=void_curvature,
-                curvature=curvature,
-            )
-            return fit, lam
-        except ConvergenceError as exc:
-            if attempt == AUTO_RAISES:
-                raise ConvergenceError(
-                    f"{exc}; with smoothing='auto', GCV's λ was raised tenfold {AUTO_RAISES} times: give a "
-                    "coarser spline grid (knots) or smoothing=λ"
-                ) from None
-            lam *= 10.0
-    raise AssertionError("unreachable")
 
 
 #: Blocks of data held out to choose the curvature term of the voids, at most this many.

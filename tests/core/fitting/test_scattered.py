@@ -140,38 +140,3 @@ def test_dask_arrays_give_the_in_memory_fit():
         np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-12)
     assert rb.rms == pytest.approx(ra.rms, rel=1e-12) and rb.max_deviation == pytest.approx(ra.max_deviation)
     np.testing.assert_allclose(np.asarray(rb.residuals), ra.residuals, rtol=0, atol=1e-12)
-
-
-def test_auto_raises_lambda_when_the_solve_does_not_converge(monkeypatch):
-    """smoothing='auto' on a grid of its own: a solve that does not converge at GCV's λ (noise-free data,
-    cells without points) is retried with λ tenfold, as on the data grid, and the report says so; when
-    no λ converges the error says what to do.  (10⁶ noise-free Franke points on 707² cells failed after
-    230 s before.)"""
-    import trispline_core.fitting.functions as functions
-    from trispline_core import ConvergenceError
-
-    z = smooth_field(XP, YP)
-    _, plain = smooth_scattered(XP, YP, z)
-    real = functions.solve_least_squares
-    calls = []
-
-    def stalls_below(threshold):
-        def solve(term, lam, **kw):
-            calls.append((lam, kw.get("maxiter")))
-            if lam < threshold:
-                raise ConvergenceError("the least-squares solve did not converge (test)")
-            return real(term, lam, **kw)
-
-        return solve
-
-    monkeypatch.setattr(functions, "solve_least_squares", stalls_below(plain.smoothing * 50))
-    s, report = smooth_scattered(XP, YP, z)
-    assert report.smoothing == pytest.approx(plain.smoothing * 100, rel=1e-12)
-    assert "did not converge within 800 iterations" in report.why and "λ raised to" in report.why
-    assert [c[1] for c in calls] == [800, 800, 800]
-    monkeypatch.setattr(functions, "solve_least_squares", stalls_below(np.inf))
-    with pytest.raises(ConvergenceError, match="raised tenfold 3 times: give a coarser spline grid"):
-        smooth_scattered(XP, YP, z)
-    monkeypatch.setattr(functions, "solve_least_squares", stalls_below(1.0))
-    with pytest.raises(ConvergenceError, match=r"\(test\)$"):  # a λ given is never changed
-        smooth_scattered(XP, YP, z, smoothing=1e-3)
