@@ -147,21 +147,6 @@ def _check_grid(grid):
     raise ValueError(f"`grid` cells must be two integers >= 2, or ('x', r) with r >= 1; got {grid!r}")
 
 
-def _surface_for(cells: tuple[int, int], surface: str, faces: str = "triangle") -> tuple[str, str]:
-    from .brep import AUTO_EXACT_FACES
-    from .brep.exact import exact_faces
-
-    faces = exact_faces(cells, faces)
-    if surface != "auto":
-        return surface, "as asked"
-    if faces <= AUTO_EXACT_FACES:
-        return "exact", f"{faces} faces <= {AUTO_EXACT_FACES}"
-    return "bspline", (
-        f"{faces:,} exact faces would be more than {AUTO_EXACT_FACES} (slow booleans, large STEP): "
-        "B-spline faces within the tolerance instead"
-    )
-
-
 def _norms(norm: str, value: float) -> dict:
     if norm not in ("rms", "max"):
         raise ValueError(f"unknown `norm` {norm!r}; give 'rms' (root mean square at the data) or 'max'")
@@ -189,7 +174,7 @@ def plan_grid_part(
     from trispline_core import approximate, fit, smooth
     from trispline_core.fitting.knots import uniform
 
-    from .brep import AUTO_EXACT_FACES, MAX_EXACT_FACES, check_surface
+    from .brep import AUTO_EXACT_FACES, MAX_EXACT_FACES, check_surface, choose_surface
     from .brep.exact import check_faces, exact_faces
 
     surface = check_surface(surface)
@@ -258,7 +243,7 @@ def plan_grid_part(
             x, y, z, knots=knots, smoothing="auto" if smoothing is None else smoothing, curvature=curvature
         )
         chosen, grid_why = "cells", f"{grid[0]}×{grid[1]} cells, as asked"
-    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface, faces)
+    surf, surf_why = ("mesh", "") if mesh else choose_surface(spline, surface, faces)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck
@@ -307,7 +292,7 @@ def plan_scattered_part(
     from trispline_core import approximate_scattered, smooth_scattered
     from trispline_core.fitting.scattered import POINTS_PER_CELL, bounding_box, default_knots
 
-    from .brep import MAX_EXACT_FACES, check_surface
+    from .brep import MAX_EXACT_FACES, check_surface, choose_surface
     from .brep.exact import check_faces, exact_faces
 
     surface = check_surface(surface)
@@ -341,7 +326,7 @@ def plan_scattered_part(
                 f"about {POINTS_PER_CELL:g} points per cell instead"
             )
             notes.append(str(exc))
-    surf, surf_why = ("mesh", "") if mesh else _surface_for(spline.cells, surface, faces)
+    surf, surf_why = ("mesh", "") if mesh else choose_surface(spline, surface, faces)
     check = None
     if surf == "bspline":
         from .brep.bspline import DataCheck

@@ -106,7 +106,7 @@ def choose_surface(spline: TriSpline, surface: str = "auto", faces: str = "trian
     if faces <= limit:
         return "exact", f"{faces} faces <= {limit}"
     return "bspline", (
-        f"{faces} exact faces would be more than {limit} (slow booleans, large STEP): "
+        f"{faces:,} exact faces would be more than {limit} (slow booleans, large STEP): "
         "B-spline faces within the tolerance instead"
     )
 
