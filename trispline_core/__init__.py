@@ -14,6 +14,7 @@ are its API, and nothing private is imported across folders):
 
 * ``__init__.py``             — the public API (this list)
 * ``_validation.py``          — input checks (public as :func:`check_axis`, :func:`check_values`)
+* ``compiled.py``             — numba's ``njit`` with this project's disk-cache policy (no patching)
 * ``errors.py``               — :class:`FitError` and its kinds (what the solvers' fallbacks catch),
   :class:`RecursionRingingWarning`
 
@@ -63,103 +64,6 @@ operator, and ``periodic=`` closes directions (the global method and smoothing).
 
 import os as _os
 
-
-def _writable(path):
-    """Can this process create ``path`` (if missing) and write a file in it?"""
-    import tempfile
-
-    try:
-        _os.makedirs(path, mode=0o700, exist_ok=True)
-        tempfile.TemporaryFile(dir=path).close()
-        return True
-    except OSError:
-        return False
-
-
-def _private_dir(path):
-    """``path`` exists (or is created), is ours, is no symlink and nobody else may write it.
-
-    A shared temporary folder must not serve a cache that another user planted: numba's
-    cache index is a pickle.
-    """
-    import stat
-
-    try:
-        _os.makedirs(path, mode=0o700, exist_ok=True)
-        st = _os.lstat(path)
-    except OSError:
-        return False
-    return (
-        stat.S_ISDIR(st.st_mode)
-        and st.st_uid == _os.getuid()
-        and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
-        and _writable(path)
-    )
-
-
-def _numba_cache_dir():
-    """Where numba should cache the kernels when the installed package cannot be written.
-
-    None: numba's own choice works (``NUMBA_CACHE_DIR`` is set, or every package folder's
-    ``__pycache__`` is writable), or no folder is writable (then the kernels compile
-    uncached, see :func:`_guard_numba_caching`).
-    """
-    if _os.environ.get("NUMBA_CACHE_DIR"):
-        return None
-    here = _os.path.dirname(_os.path.abspath(__file__))
-    if all(_writable(_os.path.join(here, sub, "__pycache__")) for sub in ("", "scheme", "evaluator", "fitting")):
-        return None
-    import tempfile
-
-    home = _os.environ.get("XDG_CACHE_HOME") or _os.path.join(_os.path.expanduser("~"), ".cache")
-    if _os.path.isabs(home) and _writable(_os.path.join(home, "trispline")):
-        return _os.path.join(home, "trispline")
-    try:
-        shared = _os.path.join(tempfile.gettempdir(), f"trispline-numba-{_os.getuid()}")
-    except (OSError, AttributeError):  # no usable temporary folder; no getuid (Windows)
-        return None
-    return shared if _private_dir(shared) else None
-
-
-def _guard_numba_caching():
-    """Kernels of this package compile uncached (one note per process) when numba finds no cache folder.
-
-    numba raises ``RuntimeError: cannot cache function ...: no locator available`` at
-    decoration time for ``cache=True`` when no folder is writable; this wraps
-    ``Dispatcher.enable_caching`` (numba's only entry for ``cache=True``) for functions of
-    this project's packages only (the core, and the CAD plugin's STEP compaction); every other
-    library's functions get numba's own behaviour, error included.
-    tests/core/test_install.py fails if numba changes this.
-    """
-    from numba.core.dispatcher import Dispatcher
-
-    original = Dispatcher.enable_caching
-    if getattr(original, "_trispline_guard", False):
-        return
-
-    def enable_caching(self):
-        try:
-            original(self)
-        except RuntimeError as exc:
-            module = getattr(self.py_func, "__module__", None) or ""
-            if "no locator" not in str(exc) or not module.startswith("trispline"):  # this project's packages
-                raise
-            global _CACHE_NOTE_SHOWN
-            if not _CACHE_NOTE_SHOWN:
-                _CACHE_NOTE_SHOWN = True
-                import warnings
-
-                warnings.warn(
-                    "trispline: no writable folder for numba's cache (set NUMBA_CACHE_DIR to one); "
-                    "the kernels are compiled afresh in this process",
-                    RuntimeWarning,
-                    stacklevel=1,
-                )
-
-    enable_caching._trispline_guard = True
-    Dispatcher.enable_caching = enable_caching
-
-
 #: The threading layers numba tries, in this order, unless the user chose (see
 #: :func:`_choose_threading_layer`): OpenMP, else the built-in workqueue (always
 #: available, so TBB, listed last because numba wants all three, is never reached).
@@ -195,16 +99,7 @@ def _choose_threading_layer():
     config.THREADING_LAYER_PRIORITY = list(_THREADING_LAYER_PRIORITY)
 
 
-_CACHE_NOTE_SHOWN = False
-_dir = _numba_cache_dir()
-if _dir is not None:
-    _os.environ["NUMBA_CACHE_DIR"] = _dir
-    import numba.core.config as _numba_config
-
-    _numba_config.reload_config()  # numba may have been imported before us
-_guard_numba_caching()
-_choose_threading_layer()  # after any reload_config, which would undo it
-del _dir
+_choose_threading_layer()
 
 from ._validation import as_axis as check_axis  # noqa: E402
 from ._validation import as_values as check_values  # noqa: E402

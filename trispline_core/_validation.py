@@ -8,9 +8,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
+
+from .compiled import njit
 
 __all__ = [
     "as_axis",
@@ -47,7 +48,7 @@ _EXPONENT = np.uint64(0x7FF0000000000000)  # all exponent bits: inf (no mantissa
 _MAGNITUDE = np.uint64(0x7FFFFFFFFFFFFFFF)  # everything but the sign bit
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _scan_bits(bits):
     """One pass over float64 values seen as ``uint64`` bits: the bits of the largest finite
     ``|value|`` (0 if none), and whether any value is NaN or infinite.
@@ -67,7 +68,7 @@ def _scan_bits(bits):
     return best, nan, inf
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _copy_scan_bits(src, dst):
     """:func:`_scan_bits` of ``src`` while copying it into ``dst`` (one pass instead of two)."""
     best = np.uint64(0)

@@ -27,8 +27,9 @@ import os
 import pathlib
 import re
 
-import numba as nb
 import numpy as np
+
+from trispline_core.compiled import njit
 
 __all__ = ["compact_step", "compact_step_bytes", "load_kernels", "MERGEABLE"]
 
@@ -224,7 +225,7 @@ for _i, _n in enumerate(_NAMES):
 _QUOTE, _HASH, _SEMI, _EQ, _OPEN = ord("'"), ord("#"), ord(";"), ord("="), ord("(")
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
     """Entities of ``data`` (holding ``hashes`` '#'): (status, norm, idents, starts, ends, kinds, ref_first,
     ref_pos, ref_len, ref_val, count, refs, norm length).  kinds: 0 not mergeable, 1 mergeable, 2 a complex
@@ -387,7 +388,7 @@ def _scan(data, hashes, ws, cls, typechar, names, name_lengths):
     )
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _put_int(out, o, value):
     """Write ``value`` (≥ 0) in decimal at ``out[o:]``; return the new end."""
     digits = 1
@@ -401,7 +402,7 @@ def _put_int(out, o, value):
     return o + digits
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _body(out, o, norm, s, e, r0, r1, ref_pos, ref_len, ref_val, canon, index):
     """Write the body ``norm[s:e]`` with its references replaced by their representatives."""
     p = s
@@ -421,7 +422,7 @@ def _body(out, o, norm, s, e, r0, r1, ref_pos, ref_len, ref_val, canon, index):
     return o
 
 
-@nb.njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True)
 def _merge(norm, idents, starts, ends, kinds, ref_first, ref_pos, ref_len, ref_val, count, refs, size):
     """The compacted DATA section (status, bytes, length); status < 0: a dangling or repeated number."""
     top = 0

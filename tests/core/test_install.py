@@ -1,7 +1,7 @@
 """A shared, read-only install: an unprivileged user with no home folder imports and evaluates.
 
 numba's ``cache=True`` raises ``cannot cache function ...: no locator available`` when neither
-the package's ``__pycache__`` nor the user's cache folder is writable; trispline_core/__init__.py
+the package's ``__pycache__`` nor the user's cache folder is writable; trispline_core/compiled.py
 points numba at a private temporary folder, and compiles uncached (one note) when there is none.
 The test installs the package non-editable into a folder nobody may write and runs as ``nobody``.
 """
@@ -141,21 +141,3 @@ def test_readonly_install_refuses_a_cache_folder_planted_by_another_user(readonl
     assert float(out.stdout.strip()) == 1.0
     assert out.stderr.count(NOTE) == 1
     assert not any(planted.iterdir())
-
-
-def test_the_cache_guard_wraps_numbas_only_entry_for_cache_true():
-    """numba's ``cache=True`` goes through ``Dispatcher.enable_caching``; if numba renames it, this fails."""
-    import numba
-    from numba.core.dispatcher import Dispatcher
-
-    import trispline_core  # noqa: F401  (installs the guard)
-
-    assert getattr(Dispatcher.enable_caching, "_trispline_guard", False)
-    calls = []
-    original = Dispatcher.enable_caching
-    try:
-        Dispatcher.enable_caching = lambda self: calls.append(self)
-        numba.njit(cache=True)(lambda x: x)
-    finally:
-        Dispatcher.enable_caching = original
-    assert len(calls) == 1

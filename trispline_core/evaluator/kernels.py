@@ -22,6 +22,8 @@ import threading
 import numba as nb
 import numpy as np
 
+from ..compiled import njit
+
 __all__ = [
     "evaluate",
     "evaluate_grid",
@@ -37,7 +39,7 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 # --------------------------------------------------------------------------- evaluation
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _locate(nodes, q, uniform):
     """Index c of the cell holding ``q``: the largest c with ``nodes[c] <= q``, clamped
     to the first/last cell (a point on a node line belongs to the cell on its right)."""
@@ -63,7 +65,7 @@ def _locate(nodes, q, uniform):
     return lo
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _local(x, y, z, sx, sy, sxy, i, j, xq, yq):
     """Local data of the triangle holding (xq, yq) in cell (i, j).
 
@@ -113,7 +115,7 @@ def _local(x, y, z, sx, sy, sxy, i, j, xq, yq):
     )
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _derivative(ns, nt, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C):
     """∂^(ns+nt) P / ∂s^ns ∂t^nt, divided by hs^ns ht^nt (so: a derivative in x, y).
 
@@ -184,7 +186,7 @@ def _derivative(ns, nt, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C):
     )
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _value_at(x, y, z, sx, sy, sxy, i, j, xp, yp, nu_x, nu_y):
     s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(x, y, z, sx, sy, sxy, i, j, xp, yp)
     if first:
@@ -192,7 +194,7 @@ def _value_at(x, y, z, sx, sy, sxy, i, j, xp, yp, nu_x, nu_y):
     return _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _evaluate_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
     """``out[p] = ∂^(nu_x+nu_y) S / ∂x^nu_x ∂y^nu_y`` at ``(xq[p], yq[p])``.
 
@@ -208,7 +210,7 @@ def _evaluate_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
         out[p] = _value_at(x, y, z, sx, sy, sxy, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp, nu_x, nu_y)
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def _axis_cells(nodes, q, uniform):
     """Cell index (−1 for NaN) and local coordinate of every query on one axis."""
     cell = np.empty(q.shape[0], dtype=np.int64)
@@ -224,7 +226,7 @@ def _axis_cells(nodes, q, uniform):
     return cell, local
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _evaluate_grid_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, out):
     """``out[a, b]`` = the derivative at ``(xq[a], yq[b])``; cells located once per axis."""
     ic, uq = _axis_cells(x, xq, ux)
@@ -284,7 +286,7 @@ def _evaluate_grid_parallel(x, y, z, sx, sy, sxy, xq, yq, nu_x, nu_y, ux, uy, ou
                 )
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
     """``out[0] = S``, ``out[1] = ∂S/∂x``, ``out[2] = ∂S/∂y`` in one pass."""
     for p in nb.prange(xq.shape[0]):
@@ -317,7 +319,7 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
 # expressions on the same numbers, so the same results bit for bit.
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def _pack_into(z, sx, sy, sxy, p):
     for i in range(z.shape[0]):
         for j in range(z.shape[1]):
@@ -338,7 +340,7 @@ def pack_parameters(z, sx, sy, sxy) -> np.ndarray:
     return p
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _local_packed(x, y, p, i, j, xq, yq):
     """:func:`_local` reading the packed parameters ``p``."""
     h = x[i + 1] - x[i]
@@ -355,7 +357,7 @@ def _local_packed(x, y, p, i, j, xq, yq):
     return (v, u, k, h, False, a[0], c[0], d[0], k * a[2], k * c[2], k * d[2], h * a[1], h * c[1], h * d[1], C)
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
     """:func:`_evaluate_parallel` on the packed parameters ``p``."""
     for q in nb.prange(xq.shape[0]):
@@ -373,7 +375,7 @@ def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
             out[q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
     """:func:`_evaluate_with_gradient_parallel` on the packed parameters ``p``."""
     for q in nb.prange(xq.shape[0]):

@@ -25,13 +25,14 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ..compiled import njit
 from ..scheme.basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
 
 __all__ = ["DataTerm", "point_coefficients", "SplineGrid"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
-_phi = [nb.njit(inline="always", **_JIT)(f) for f in (phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10)]
+_phi = [njit(inline="always", **_JIT)(f) for f in (phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10)]
 _p1, _p2, _p3, _p4, _p5, _p6, _p7, _p8, _p9, _p10 = _phi
 
 
@@ -76,7 +77,7 @@ class SplineGrid:
         return self.m + 2, self.n + 2
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _coefficients(s, t, G):
     """``G[a, b]``: the value at local ``(s, t)`` of node element ``(i + a, j + b)`` (3 × 3)."""
     # node parameters' coefficients per node (P, Q) of the cell: value, h S10, k S01; and the twist
@@ -125,7 +126,7 @@ def _coefficients(s, t, G):
     G[0, 1] -= tw
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def _locate(u, v, m, n, out_i, out_j, out_s, out_t):
     for p in range(u.shape[0]):
         i = int(np.floor(u[p]))
@@ -142,7 +143,7 @@ def _locate(u, v, m, n, out_i, out_j, out_s, out_t):
 _ON_SIDE = 1e-9
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _accumulate(u, v, z, w, m, n, D, r, C, Mbb, Mbz, szz, sw, cells, nthreads):
     """Add the points' sums into per-thread buffers (first axis) of every output."""
     npts = u.shape[0]

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..compiled import njit
 from ..scheme.patches import MONOMIALS, fill_local_data
 from .energy import BETA
 
@@ -31,7 +32,7 @@ _MONO = np.ascontiguousarray(MONOMIALS)
 _FOLD = dict(_JIT, fastmath={"nnan", "ninf", "nsz"})
 
 
-@nb.njit(parallel=True, **_FOLD)
+@njit(parallel=True, **_FOLD)
 def _coefficients(x, y, z, sx, sy, t, c):
     """Monomial coefficients ``c[i, j, tri, :]`` of every triangle (see :mod:`trispline_core.scheme.patches`)."""
     m = x.shape[0] - 1
@@ -50,7 +51,7 @@ def _coefficients(x, y, z, sx, sy, t, c):
                     c[i, j, tri, r] = acc
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _hessian(c, i, j, tri, s, t, h, k):
     """``(Sxx, Sxy, Syy)`` of one triangle at local (s, t)."""
     pss = 2 * c[i, j, tri, 3] + 6 * c[i, j, tri, 6] * s + 2 * c[i, j, tri, 7] * t
@@ -61,7 +62,7 @@ def _hessian(c, i, j, tri, s, t, h, k):
     return ptt / (h * h), pst / (h * k), pss / (k * k)
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _hessian_adjoint(g, i, j, tri, s, t, h, k, wxx, wxy, wyy):
     """Add the gradient of ``wxx Sxx + wxy Sxy + wyy Syy`` (one triangle at (s, t)) to ``g``."""
     if tri == 0:
@@ -78,26 +79,26 @@ def _hessian_adjoint(g, i, j, tri, s, t, h, k, wxx, wxy, wyy):
     g[i, j, tri, 9] += 6 * ftt * t
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _snn(c, i, j, tri, s, t, h, k):
     """``S_nn`` across the diagonal, ``(k² Sxx − 2 h k Sxy + h² Syy) / (h² + k²)``."""
     sxx, sxy, syy = _hessian(c, i, j, tri, s, t, h, k)
     return (k * k * sxx - 2 * h * k * sxy + h * h * syy) / (h * h + k * k)
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _snn_adjoint(g, i, j, tri, s, t, h, k, w):
     f = w / (h * h + k * k)
     _hessian_adjoint(g, i, j, tri, s, t, h, k, f * k * k, -2 * f * h * k, f * h * h)
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _pair(a0, a1):
     """Half-gradient weights ``(w0, w1)`` of an edge term from its end jumps (see below)."""
     return BETA * (2 * a0 + a1) / 6, BETA * (a0 + 2 * a1) / 6
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _edge_weights(x, y, c, w):
     """Half-gradient weights of every edge term, ``w[i, j, 0:6]`` (read-only on ``c``).
 
@@ -141,7 +142,7 @@ def _edge_weights(x, y, c, w):
                 w[i, j, 5] = 0.0
 
 
-@nb.njit(parallel=True, **_FOLD)
+@njit(parallel=True, **_FOLD)
 def _coefficient_gradient(x, y, c, w, g):
     """``g = ∂(E/2)/∂d`` for the local data d of every triangle: first ``∂(E/2)/∂c`` for the
     monomial coefficients c, from the triangle's own terms and the edge weights ``w``,
@@ -202,7 +203,7 @@ def _coefficient_gradient(x, y, c, w, g):
                     g[i, j, tri, r] = acc
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _gather(x, y, g, gz, gsx, gsy, gt):
     """Node gradients from the local-data gradients ``g``, summed over the triangles
     around each node (a gather, so no write conflicts)."""

@@ -24,9 +24,9 @@ whole solve).
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ..compiled import njit
 from .march import left_column, steps
 from .seeds import SX, SY
 
@@ -36,7 +36,7 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 _FAST = dict(_JIT, fastmath=True)
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _g_seed(i, kind, fj, col_ptr, col_idx, q, sx, sy, t):
     for p in range(col_ptr[i], col_ptr[i + 1]):
         a = col_idx[p]
@@ -48,7 +48,7 @@ def _g_seed(i, kind, fj, col_ptr, col_idx, q, sx, sy, t):
             t[i, fj[a]] = q[a]
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _g_bottom(i, h, chain_bottom, sy, t):
     if chain_bottom:
         t[i, 0] = 2.0 * (sy[i, 0] - sy[i - 1, 0]) / h - t[i - 1, 0]
@@ -56,7 +56,7 @@ def _g_bottom(i, h, chain_bottom, sy, t):
         sy[i, 0] = sy[i - 1, 0] + 0.5 * h * (t[i - 1, 0] + t[i, 0])
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _g_row(i, j, hh, kj, sx, sy, t, prev, acc):
     """Twist, (5) and (6) at interior node (i, j); returns the chains' new values."""
     tw = (-t[i - 1, j - 1] - 0.5 * t[i - 1, j]) - 0.5 * prev
@@ -67,7 +67,7 @@ def _g_row(i, j, hh, kj, sx, sy, t, prev, acc):
     return tw, acc
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _g_top(i, h, kn, n, swap, sx, sy, t):
     r = sx[i, n - 1] / kn + sy[i - 1, n] / h - t[i - 1, n - 1]
     if swap:
@@ -76,7 +76,7 @@ def _g_top(i, h, kn, n, swap, sx, sy, t):
         sx[i, n] = kn * (r - sy[i, n] / h)
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _r_weigh(i, m, n, wx, wy, wtx, wty, sx, sy, t, gx, gy, gt):
     for j in range(n + 1):
         gx[j] = wx[i] * sx[i, j]
@@ -86,7 +86,7 @@ def _r_weigh(i, m, n, wx, wy, wtx, wty, sx, sy, t, gx, gy, gt):
             gt[j] += wtx[i] * wty[j] * t[i, j]
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _r_top(h, kn, n, swap, gx, gy, gyp, gtp):
     if swap:
         gr = h * gy[n]
@@ -99,7 +99,7 @@ def _r_top(h, kn, n, swap, gx, gy, gyp, gtp):
     gtp[n - 1] -= gr
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _r_row(j, hh, kj, gx, gy, gt, gyp, gtp, state):
     """Reverse of (6), (5) and the twist chain at row j of one column (descending j).
 
@@ -121,7 +121,7 @@ def _r_row(j, hh, kj, gx, gy, gt, gyp, gtp, state):
     return acc, -0.5 * base - 0.5 * carry, c, -gtw
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _r_bottom(h, chain_bottom, gx, gy, gt, gyp, gtp, state):
     acc, carry, cnext, pend = state
     gtp[0] += pend
@@ -139,7 +139,7 @@ def _r_bottom(h, chain_bottom, gx, gy, gt, gyp, gtp, state):
         gt[0] += 0.5 * h * g
 
 
-@nb.njit(inline="always", **_FAST)
+@njit(inline="always", **_FAST)
 def _r_extract(i, kind, fj, col_ptr, col_idx, gx, gy, gt, out):
     for p in range(col_ptr[i], col_ptr[i + 1]):
         a = col_idx[p]
@@ -154,7 +154,7 @@ def _r_extract(i, kind, fj, col_ptr, col_idx, gx, gy, gt, out):
         gt[j] = 0.0
 
 
-@nb.njit(**_FAST)
+@njit(**_FAST)
 def gram_kernel(x, y, kind, fi, fj, col_ptr, col_idx, q, rules, weights, sx, sy, t, out):
     """``out = Bᵀ W B q`` (W = diag(wx_i, wy_j, wtx_i wty_j) on sx, sy and the cell
     twists) in one march and one reverse sweep.

@@ -31,6 +31,7 @@ import scipy.fft as fft
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from ..compiled import njit
 from ..errors import ConvergenceError, FitError
 from .cg import SolverInfo
 from .data_term import DataTerm, SplineGrid
@@ -168,7 +169,7 @@ def _data_matrix(D: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(M * N, M * N))
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _apply(g, D, table, ca, cb, lam, out):
     """``out = D ⊛ g + λ E g`` (data stencil per element, energy stencil table by position class)."""
     M, N = g.shape

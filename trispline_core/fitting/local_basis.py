@@ -40,6 +40,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..compiled import njit
+
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
@@ -78,7 +80,7 @@ class LocalBasis:
         return out
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def to_parameters(g, right, top, rx, ry, z, sx, sy, t):
     mp1, np1 = z.shape
     m, n = mp1 - 1, np1 - 1
@@ -101,7 +103,7 @@ def to_parameters(g, right, top, rx, ry, z, sx, sy, t):
         sy[i, n] += top[i]
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def from_gradients(gz, gsx, gsy, gt, og, oright, otop, orx, ory):
     mp1, np1 = gz.shape
     m, n = mp1 - 1, np1 - 1

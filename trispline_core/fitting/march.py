@@ -37,15 +37,16 @@ Prescribed side derivatives change the seeds and three rules of the march
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
+
+from ..compiled import njit
 
 __all__ = ["march_kernel", "march_adjoint", "steps", "left_column"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def steps(y):
     """``k[j] = y[j] − y[j−1]`` for j ≥ 1 (``k[0]`` unused)."""
     n = y.shape[0] - 1
@@ -55,7 +56,7 @@ def steps(y):
     return k
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def left_column(chain_left, k, sx, t):
     """The march's column 0: S10 up by (6) from the twists, or (S10 given on the left
     side) the twists from S10."""
@@ -66,13 +67,13 @@ def left_column(chain_left, k, sx, t):
             sx[0, j] = sx[0, j - 1] + 0.5 * k[j] * (t[0, j - 1] + t[0, j])
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _source(z, i, j, h, kj):
     """The data's term ``3 Δf / (h k)`` of the twist of cell (i−1, j−1)."""
     return 3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * kj)
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def march_kernel(x, y, z, sx, sy, t, rules, source=True):
     """Fill the dependent node parameters in place (the seeds already set).
 
@@ -131,7 +132,7 @@ def march_kernel(x, y, z, sx, sy, t, rules, source=True):
             sx[i, n] = k[n] * (r - sy[i, n] / h)
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def march_adjoint(x, y, gsx, gsy, gt, rules):
     """Transpose of the homogeneous march (z = 0), in place.
 

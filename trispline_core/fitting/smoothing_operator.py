@@ -24,6 +24,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
+from ..compiled import njit
 from .energy_kernels import energy_apply
 from .local_basis import LocalBasis
 
@@ -155,7 +156,7 @@ def classes(size: int) -> np.ndarray:
     return np.where(a < MARGIN, a, np.where(a >= size - MARGIN, a - (size - _SMALL), MARGIN))
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _data_part(wz, a, b, M, N):
     """``(Zᵀ W z)`` at node element ``(a, b)``: it is corner (p, q) of node (a − p, b − q)."""
     d = 0.0
@@ -171,7 +172,7 @@ def _data_part(wz, a, b, M, N):
     return d
 
 
-@nb.njit(parallel=True, **_JIT)
+@njit(parallel=True, **_JIT)
 def _apply(g, table, ca, cb, lam, w, wz, out):
     M, N = g.shape
     r = (table.shape[2] - 1) // 2

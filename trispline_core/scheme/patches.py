@@ -29,9 +29,9 @@ from __future__ import annotations
 
 from math import comb, factorial
 
-import numba as nb
 import numpy as np
 
+from ..compiled import njit
 from .basis import phi1, phi2, phi3, phi4, phi5, phi6, phi7, phi8, phi9, phi10
 
 __all__ = [
@@ -159,7 +159,7 @@ def local_data(x, y, z, sx, sy, sxy) -> np.ndarray:
     return d
 
 
-@nb.njit(inline="always", cache=True, nogil=True)
+@njit(inline="always", cache=True, nogil=True)
 def fill_local_data(z, sx, sy, sxy, i, j, h, k, tri, d):
     """:func:`local_data` of one triangle (``tri`` 0 = I, 1 = II) of cell ``(i, j)``,
     written into ``d`` (10,), for the compiled loops that walk the triangles."""

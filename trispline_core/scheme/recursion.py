@@ -20,10 +20,10 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numba as nb
 import numpy as np
 
 from .._validation import check_choice
+from ..compiled import njit
 from .boundary import resolve_boundary
 
 __all__ = ["fit_recursion", "march", "march_reference", "march_columns", "march_rows", "ORDERS"]
@@ -36,7 +36,7 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy")
 # --------------------------------------------------------------------------- compiled kernels
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _twist(z, sxy, i, j, h, k):
     """Theorem, first line: S11(i, j) from the three twists behind it.
 
@@ -51,7 +51,7 @@ def _twist(z, sxy, i, j, h, k):
     ) - 0.5 * sxy[i, j - 1]
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _row_finite(a, i):
     """Whether every entry of row ``i`` of ``a`` is finite (one vectorised pass over the row)."""
     ok = True
@@ -60,7 +60,7 @@ def _row_finite(a, i):
     return ok
 
 
-@nb.njit(inline="always", **_JIT)
+@njit(inline="always", **_JIT)
 def _all_finite(a):
     ok = True
     for i in range(a.shape[0]):
@@ -68,7 +68,7 @@ def _all_finite(a):
     return ok
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def march_columns(x, y, z, sx, sy, sxy):
     """March column by column (x = x_1, x_2, …), filling sx, sy, sxy in place.
 
@@ -121,7 +121,7 @@ def march_columns(x, y, z, sx, sy, sxy):
     return finite & _row_finite(sx, m)
 
 
-@nb.njit(**_JIT)
+@njit(**_JIT)
 def march_rows(x, y, z, sx, sy, sxy):
     """March row by row (y = y_1, y_2, …); the same arithmetic as :func:`march_columns`
     (the same expressions on the same operands), so the same numbers, bit for bit.

@@ -31,6 +31,7 @@ import warnings
 import numba as nb
 import numpy as np
 
+from ..compiled import njit
 from ..errors import RecursionRingingWarning
 from ..evaluator.kernels import serialised
 from .patches import BERNSTEIN, MONOMIALS, fill_local_data
@@ -65,17 +66,17 @@ _C = float(np.abs(_ORDINATES[:, 9]).max())
 _SLACK = 1e-12
 
 
-@nb.njit(inline="always", cache=True, nogil=True)
+@njit(inline="always", cache=True, nogil=True)
 def _min(a, b):
     return a if a < b else b
 
 
-@nb.njit(inline="always", cache=True, nogil=True)
+@njit(inline="always", cache=True, nogil=True)
 def _max(a, b):
     return a if a > b else b
 
 
-@nb.njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack):
     """Per cell row ``i``: how many of its cells may have ordinates below ``tlo`` or above ``thi``.
 
@@ -120,7 +121,7 @@ def _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack):
     return count
 
 
-@nb.njit(inline="always", cache=True, nogil=True)
+@njit(inline="always", cache=True, nogil=True)
 def _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
     """The cheap bound of :func:`_rows_to_check` for one cell (True: compute its ordinates)."""
     f00, f01, f10, f11 = z[i, j], z[i, j + 1], z[i + 1, j], z[i + 1, j + 1]
@@ -148,7 +149,7 @@ def _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
     return chk != chk or not (fmin - e >= tlo and fmax + e <= thi)
 
 
-@nb.njit(cache=True, nogil=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
     """``(lo, hi)``: the extreme Bézier ordinates of the triangles that may reach below
     ``tlo`` or above ``thi``; ``(inf, -inf)`` if none may.
