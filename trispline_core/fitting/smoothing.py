@@ -333,6 +333,12 @@ def gcv_lambda(d: np.ndarray, lo: float = -6.0, hi: float = 16.0, refinement: in
     influence of frequency Ω is ``μ = Q/(Q + λ)`` with ``Q = Σ_k q̂²(ω_k)/ê(ω_k)`` (r = 1:
     the formula above).  ``curvature`` adds the curvature energy to the energy's symbol, as
     :func:`~trispline_core.smooth` does with ``curvature=``.
+
+    Node weights do not enter the model (the fit uses them): the influence of a node of
+    weight w at frequency Ω would be ``w q̂²/(w q̂² + λ ê)``, and binning the weights into
+    the trace and the masked spectra into the residual was measured worse against the true
+    surface (11× the best λ's error on 151² nodes, weights over e^±4) than the unweighted
+    model, whose λ is within 10 % of the best (tests/core/fitting/test_gcv.py).
     """
     M, N = d.shape[:2]
     window = np.outer(np.hanning(M), np.hanning(N))

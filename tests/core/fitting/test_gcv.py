@@ -139,3 +139,35 @@ def test_local_gcv_is_close_to_the_minimiser_of_the_exact_score():
     lam = report.smoothing
     _, values = scan(x, x, z, None, np.log10(lam) - 1.0, np.log10(lam) + 1.5, 0.25, solver="direct")
     assert score(x, x, z, lam, None, solver="direct") <= 1.25 * values.min()
+
+
+def test_local_gcv_with_weights_is_near_the_best_lambda_for_the_true_surface():
+    """Uniform grids with weights over a factor ~1000 and noise σ/√w: the Fourier model chooses λ from
+    the data alone (the weights enter the fit, not the model; binning them into the model's trace and
+    residual was tried and measured worse: 11× the best error on 151² nodes), and the fit's error against
+    the true surface is within 10 % of the best λ of a half-decade scan (measured 2.2 %).  The weights
+    matter: the same λ without them is 5.7× worse."""
+    n = 101
+    x = np.linspace(0.0, 1.0, n)
+    rng = np.random.default_rng(11)
+
+    def truth(a, b):
+        return np.sin(5 * a)[:, None] * np.cos(4 * b)[None, :] + 0.5 * np.exp(
+            -((a[:, None] - 0.6) ** 2 + (b[None, :] - 0.4) ** 2) * 20
+        )
+
+    w = np.exp(2.0 * rng.standard_normal((n, n)))
+    w /= w.mean()
+    z = truth(x, x) + 0.05 / np.sqrt(w) * rng.standard_normal((n, n))
+    xe = np.linspace(0.0, 1.0, 301)
+
+    def error(lam, weights):
+        s, _ = smooth(x, x, z, smoothing=lam, weights=weights)
+        return float(np.sqrt(np.mean((s.grid(xe, xe) - truth(xe, xe)) ** 2)))
+
+    _, report = smooth(x, x, z, smoothing="auto", weights=w)
+    assert report.solver == "local" and report.smoothing_by == "gcv"
+    lam = report.smoothing
+    best = min(error(lam * 10.0**g, w) for g in np.arange(-2.0, 2.01, 0.5))
+    assert error(lam, w) <= 1.10 * best
+    assert error(lam, None) > 2.0 * error(lam, w)
