@@ -184,3 +184,42 @@ def test_build123d_trishell_matches_and_is_valid(dome, trimmed_hollow, tmp_path)
         build123d_trishell(part, -T)
     with pytest.raises(ValueError, match="outward shells are not supported"):
         build123d_trishell(ts, T)
+
+
+# ---------------------------------------------------------------------------- a circular outline
+def test_the_inset_of_a_circular_footprint_stays_a_circle_with_its_exact_area():
+    """The 2-D inset of a disc is a circle; converting it to a rational B-spline (as offset curves of other
+    outlines must be, for STEP) made OCC's GProp miss its area by 0.16 % and trishell refuse a right result."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from trispline_cad.brep.hollow import _inset
+
+    disc = cq.Workplane().circle(25.0).extrude(1.0).faces("<Z").val().wrapped
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(_inset(disc, 1.5), props)
+    assert abs(props.Mass()) == pytest.approx(np.pi * 23.5**2, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_trishell_of_the_circle_trimmed_dem_plaque(tmp_path):
+    """The packaged DEM plaque cut by a cylinder of radius 25 (docs/shell_offset.md's `dem` part): trishell
+    used to refuse it (its volume check saw the inset circle's B-spline area); now it is valid, hollow, has
+    the quadrature's volume (to the midpoint rule's error at the circular rim, ~3e-4) and passes check_solid."""
+    import pathlib
+
+    data = np.load(pathlib.Path(trispline_cad.__file__).parent / "data" / "demo_grid.npz")
+    dem = TriSpline(data["x"], data["y"], data["z"])
+    base, t, cx, cy, r = 3.0, 1.5, 50.0, 30.0, 25.0
+    tool = cq.Workplane().workplane(offset=base - 10).center(cx, cy).circle(r).extrude(200)
+    part = cq.Workplane().trispline(dem, base=base, surface="exact").intersect(tool)
+    hollow = part.faces("<Z").trishell(-t)
+    solid = hollow.val()
+    assert solid.isValid()
+    x0, x1, y0, y1 = dem.bounds
+    gx, gy = np.linspace(x0, x1, 2001), np.linspace(y0, y1, 1201)
+    X, Y = np.meshgrid((gx[1:] + gx[:-1]) / 2, (gy[1:] + gy[:-1]) / 2, indexing="ij")
+    keep = np.hypot(X - cx, Y - cy) < r - t
+    cavity = float(np.maximum(offset_heights(dem, t, X[keep], Y[keep]) - base, 0.0).sum()) * (gx[1] - gx[0]) ** 2
+    assert solid.Volume() == pytest.approx(part.val().Volume() - cavity, rel=5e-4)  # measured 2.4e-4
+    trispline_cad.check_solid(hollow, "trishell(-1.5)", shelled_from=part, thickness=t)
+    assert_survives_step(solid.wrapped, tmp_path / "plaque.step")

@@ -30,12 +30,13 @@ from OCP.BRepGProp import BRepGProp
 from OCP.BRepLib import BRepLib
 from OCP.BRepOffsetAPI import BRepOffsetAPI_MakeOffset
 from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+from OCP.Geom import Geom_OffsetCurve, Geom_TrimmedCurve
 from OCP.GeomAbs import GeomAbs_Arc, GeomAbs_Plane
 from OCP.GeomAdaptor import GeomAdaptor_Surface
 from OCP.gp import gp_Trsf, gp_Vec
 from OCP.GProp import GProp_GProps
 from OCP.ShapeFix import ShapeFix_Face
-from OCP.TopAbs import TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SOLID, TopAbs_WIRE
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 
@@ -147,8 +148,26 @@ def _inset(face, thickness: float):
     fix.Perform()
     inset = fix.Face()
     BRepLib.BuildCurves3d_s(inset)
-    # OCC's STEP writer drops Geom_OffsetCurve edges: convert them to B-splines first
+    if not _has_offset_curves(inset):  # lines and circles (an inset rectangle or circle) stay exact
+        return inset
+    # OCC's STEP writer drops Geom_OffsetCurve edges: convert them to B-splines first.  Only then:
+    # GProp integrates planar faces bounded by rational B-splines poorly (the inset circle of the
+    # circle-trimmed DEM plaque as a B-spline: area 1732.16 for π·23.5² = 1734.94), and the
+    # volume checks below would refuse a right result
     return BRepBuilderAPI_NurbsConvert(inset, True).Shape()
+
+
+def _has_offset_curves(face) -> bool:
+    """Does an edge of ``face`` lie on a ``Geom_OffsetCurve`` (or a trimmed one)?"""
+    exp = TopExp_Explorer(face, TopAbs_EDGE)
+    while exp.More():
+        curve = BRep_Tool.Curve_s(TopoDS.Edge_s(exp.Current()), 0.0, 1.0)
+        while curve is not None and isinstance(curve, Geom_TrimmedCurve):
+            curve = curve.BasisCurve()
+        if curve is None or isinstance(curve, Geom_OffsetCurve):
+            return True
+        exp.Next()
+    return False
 
 
 def hollow(
