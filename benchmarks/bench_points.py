@@ -1,6 +1,6 @@
 """Surfaces through 3-D point grids: trispline next to CadQuery's and OCC's B-spline surfaces.
 
-Run: ``python benchmarks/bench_points.py [--plot docs/img/points.png]``
+Run: ``python benchmarks/bench_points.py [--plot docs/img/points.png] [--closed 153]``
 
 Three analytic surfaces, sampled on nonuniform grids of points:
 
@@ -21,6 +21,13 @@ largest angle between the normals of two faces along a shared edge, and across t
 tube's seam, where the peers' surface meets itself), deviation from the true surface
 (on a 10× finer parameter lattice: exact for torus and tube, the distance to 10⁶ samples
 of the true wing), faces, build time and STEP size.  Ratios are to trispline.
+
+``--closed N`` adds the speed of closed grids at size (issue 23 item 4): a torus of N × N
+points closed both ways and the tube of N × N points closed around, fitted with
+``interpolate(u, v, P, method="global", periodic=...)`` next to scipy's per-coordinate
+bicubic (``RectBivariateSpline`` on the same parameters, three coordinates, not closed),
+then the exact solid (torus) or shell (tube) built and its STEP file written, each timed
+after a warm-up fit (numba compiled).
 """
 
 from __future__ import annotations
@@ -296,9 +303,63 @@ def plot(results, path):
     print(f"wrote {path}")
 
 
+def closed_speed(n: int) -> None:
+    """Fit, build and write closed grids of ``n × n`` points; print seconds and ratios."""
+    from scipy.interpolate import RectBivariateSpline
+    from trispline_cad.brep.points import make_point_shell, make_point_solid
+    from trispline_cad.files import export
+
+    from trispline_core import interpolate
+
+    def grid(kind, size):
+        a = np.linspace(0, 2 * np.pi, size)
+        A, C = np.meshgrid(a, a, indexing="ij")
+        if kind == "torus":
+            P, periodic = torus(A, C), (True, True)
+            P[-1], P[:, -1] = P[0], P[:, 0]
+        else:
+            P, periodic = tube(A / (2 * np.pi), C), (False, True)
+            P[:, -1] = P[:, 0]
+        return P, periodic
+
+    for kind in ("torus", "tube"):  # warm-up: compile the kernels
+        P, periodic = grid(kind, 9)
+        interpolate(*grid_parameters(P), P, method="global", periodic=periodic)
+    print(f"\nclosed grids of {n} × {n} points (seconds; ratio = trispline / scipy)")
+    print(
+        f"{'surface':8s} {'closed':>6s} {'fit':>8s} {'scipy':>8s} {'ratio':>7s} {'solver':>7s} "
+        f"{'build':>7s} {'write':>7s} {'STEP MB':>8s}"
+    )
+    for kind in ("torus", "tube"):
+        P, periodic = grid(kind, n)
+        u, v = grid_parameters(P)
+        start = time.perf_counter()
+        s, report = interpolate(u, v, P, method="global", periodic=periodic)
+        fit = time.perf_counter() - start
+        start = time.perf_counter()
+        for c in range(3):
+            RectBivariateSpline(u, v, P[..., c], kx=3, ky=3, s=0)
+        peer = time.perf_counter() - start
+        start = time.perf_counter()
+        shape = make_point_solid(s) if all(periodic) else make_point_shell(s)
+        build = time.perf_counter() - start
+        with tempfile.TemporaryDirectory() as folder:
+            path = os.path.join(folder, f"{kind}.step")
+            start = time.perf_counter()
+            export(shape, path)
+            write = time.perf_counter() - start
+            size = os.path.getsize(path)
+        closed = "uv" if all(periodic) else "v"
+        print(
+            f"{kind:8s} {closed:>6s} {fit:8.2f} {peer:8.3f} {fit / peer:7.0f} {report.solver:>7s} "
+            f"{build:7.2f} {write:7.2f} {size / 1e6:8.1f}"
+        )
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--plot", help="write a picture of the three trispline surfaces to this PNG")
+    parser.add_argument("--closed", type=int, metavar="N", help="also time closed grids of N × N points (e.g. 153)")
     args = parser.parse_args(argv)
     from OCP.Message import Message, Message_Gravity
 
@@ -329,6 +390,8 @@ def main(argv=None):
     )
     if args.plot:
         plot(results, args.plot)
+    if args.closed:
+        closed_speed(args.closed)
 
 
 if __name__ == "__main__":
