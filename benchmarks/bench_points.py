@@ -26,8 +26,9 @@ of the true wing), faces, build time and STEP size.  Ratios are to trispline.
 points closed both ways and the tube of N × N points closed around, fitted with
 ``interpolate(u, v, P, method="global", periodic=...)`` next to scipy's per-coordinate
 bicubic (``RectBivariateSpline`` on the same parameters, three coordinates, not closed),
-then the exact solid (torus) or shell (tube) built and its STEP file written, each timed
-after a warm-up fit (numba compiled).
+then the exact solid (torus) or shell (tube) built with one face per triangle and with one
+per cell (``faces="cell"``) and its STEP file written, each timed after a warm-up fit
+(numba compiled).
 """
 
 from __future__ import annotations
@@ -328,7 +329,7 @@ def closed_speed(n: int) -> None:
     print(f"\nclosed grids of {n} × {n} points (seconds; ratio = trispline / scipy)")
     print(
         f"{'surface':8s} {'closed':>6s} {'fit':>8s} {'scipy':>8s} {'ratio':>7s} {'solver':>7s} "
-        f"{'build':>7s} {'write':>7s} {'STEP MB':>8s}"
+        f"{'faces':>8s} {'build':>7s} {'write':>7s} {'STEP MB':>8s}"
     )
     for kind in ("torus", "tube"):
         P, periodic = grid(kind, n)
@@ -340,20 +341,21 @@ def closed_speed(n: int) -> None:
         for c in range(3):
             RectBivariateSpline(u, v, P[..., c], kx=3, ky=3, s=0)
         peer = time.perf_counter() - start
-        start = time.perf_counter()
-        shape = make_point_solid(s) if all(periodic) else make_point_shell(s)
-        build = time.perf_counter() - start
-        with tempfile.TemporaryDirectory() as folder:
-            path = os.path.join(folder, f"{kind}.step")
-            start = time.perf_counter()
-            export(shape, path)
-            write = time.perf_counter() - start
-            size = os.path.getsize(path)
         closed = "uv" if all(periodic) else "v"
-        print(
-            f"{kind:8s} {closed:>6s} {fit:8.2f} {peer:8.3f} {fit / peer:7.0f} {report.solver:>7s} "
-            f"{build:7.2f} {write:7.2f} {size / 1e6:8.1f}"
-        )
+        for faces in ("triangle", "cell"):
+            start = time.perf_counter()
+            shape = make_point_solid(s, faces=faces) if all(periodic) else make_point_shell(s, faces=faces)
+            build = time.perf_counter() - start
+            with tempfile.TemporaryDirectory() as folder:
+                path = os.path.join(folder, f"{kind}.step")
+                start = time.perf_counter()
+                export(shape, path)
+                write = time.perf_counter() - start
+                size = os.path.getsize(path)
+            print(
+                f"{kind:8s} {closed:>6s} {fit:8.2f} {peer:8.3f} {fit / peer:7.0f} {report.solver:>7s} "
+                f"{faces:>8s} {build:7.2f} {write:7.2f} {size / 1e6:8.1f}"
+            )
 
 
 def main(argv=None):

@@ -853,7 +853,6 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
     given += [("--flip-y", True)] if args.flip_y else []
     given += [(f"--surface {args.surface}", True)] if args.surface == "bspline" else []
     given += [("--method recursion", True)] if args.method == "recursion" else []
-    given += [("--faces cell", True)] if args.faces == "cell" else []
     if given:
         extra = " (close it in both directions, --periodic uv, for a solid)" if given[0][0] == "--base" else ""
         raise ValueError(
@@ -881,7 +880,8 @@ def _build_points(args, output: pathlib.Path, suffix: str, preview) -> int:
                     warnings.simplefilter("ignore", ClosedGridWarning)  # said below, in the summary
                     spline, report = fit(u, v, points, method="global", periodic=periodic, smoothing=args.smoothing)
             with progress.stage("building exact B-rep"):
-                shape = make_point_solid(spline) if all(periodic) else make_point_shell(spline)
+                build = make_point_solid if all(periodic) else make_point_shell
+                shape = build(spline, faces=args.faces)
             what = f"exact {'solid' if all(periodic) else 'shell'}, {_face_count(shape)} faces"
             if all(periodic):
                 what += f", volume {_volume(shape):.9g}"

@@ -757,6 +757,11 @@ def test_build_points_writes_the_exact_surface_through_them(tmp_path, capsys):
     np.savez(torus, points=T)
     assert cli.main(["build", str(torus), "-o", str(tmp_path / "torus.stl"), "--periodic", "uv"]) == 0
     assert "exact solid, 192 faces, volume" in capsys.readouterr().out
+    # one face per cell: half the faces, the same solid
+    cells = tmp_path / "torus_cells.step"
+    assert cli.main(["build", str(torus), "-o", str(cells), "--periodic", "uv", "--faces", "cell"]) == 0
+    assert "exact solid, 96 faces, volume" in capsys.readouterr().out
+    assert BRepCheck_Analyzer(read_step(cells)).IsValid()
 
 
 def test_build_points_on_an_uneven_closed_grid_fits_and_says_how_far_it_is(tmp_path, capsys):
@@ -797,7 +802,6 @@ def test_build_points_refuses_what_does_not_apply(tmp_path, capsys):
     for extra, message in (
         (["--base", "0"], "--base does not apply to a grid of 3-D points"),
         (["--surface", "bspline"], "--surface bspline does not apply"),
-        (["--faces", "cell"], "--faces cell does not apply"),
         (["--periodic", "v"], "periodic along v needs the last node column to repeat the first"),
     ):
         assert cli.main(["build", str(path), "-o", str(out)] + extra) == 2

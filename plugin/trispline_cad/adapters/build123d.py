@@ -167,14 +167,20 @@ def build123d_trispline_surface(
 
 
 def build123d_trisurface(
-    points: ArrayLike, *, kind: str | None = None, periodic: tuple[bool, bool] = (False, False), **spline_options: Any
+    points: ArrayLike,
+    *,
+    kind: str | None = None,
+    periodic: tuple[bool, bool] = (False, False),
+    faces: str = "triangle",
+    **spline_options: Any,
 ) -> Shell | Solid:
     """The exact C¹ surface through a grid of 3-D points as a build123d ``Shell``
     (a ``Solid`` when closed in both directions).
 
     Parameters are those of ``cq.Workplane.trisurface``: ``points`` of shape
     ``(m+1, n+1, 3)`` (or a ready vector spline), ``kind`` of parameters,
-    ``periodic`` closed directions, ``spline_options`` for ``TriSpline``.  The shell
+    ``periodic`` closed directions, ``faces`` one exact face per triangle or per cell,
+    ``spline_options`` for ``TriSpline``.  The shell
     works in ``BuildPart`` like any surface: ``thicken(shell.faces(), 1)`` or
     ``offset(...)`` make a wall of it, ``add(solid)`` a closed body.
 
@@ -185,8 +191,8 @@ def build123d_trisurface(
         points, kind, tuple(periodic) if not isinstance(periodic, bool) else (periodic, periodic), spline_options
     )
     if all(spline.periodic):
-        return Solid(make_point_solid(spline))
-    return Shell(make_point_shell(spline))
+        return Solid(make_point_solid(spline, faces=faces))
+    return Shell(make_point_shell(spline, faces=faces))
 
 
 def build123d_trishell(

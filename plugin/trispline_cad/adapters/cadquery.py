@@ -156,7 +156,13 @@ def context_solid(workplane: cq.Workplane) -> cq.Shape | None:
 
 
 def trisurface(
-    self: cq.Workplane, points, *, kind: str | None = None, periodic=(False, False), **spline_options
+    self: cq.Workplane,
+    points,
+    *,
+    kind: str | None = None,
+    periodic=(False, False),
+    faces: str = "triangle",
+    **spline_options,
 ) -> cq.Workplane:
     """The exact C¹ surface through a grid of 3-D points, at each point on the stack.
 
@@ -176,6 +182,9 @@ def trisurface(
     periodic : (bool, bool), optional
         Close the surface along the first / second index (C¹ across the seam, the seam
         edges shared).  Closed in both directions, the result is a solid.
+    faces : {'triangle', 'cell'}, optional
+        One exact face per triangle (default), or one per cell (half the faces, no
+        diagonal edges, the same surface), as in ``Workplane.trispline``.
     **spline_options
         Passed to :func:`trispline_core.fit` with ``method="global"`` (``smoothing``,
         ``weights`` …).
@@ -183,7 +192,7 @@ def trisurface(
     Returns
     -------
     cadquery.Workplane
-        A ``cq.Shell`` (one face per triangle) per point on the stack, or a
+        A ``cq.Shell`` (one face per triangle, or per cell) per point on the stack, or a
         ``cq.Solid`` for a surface closed in both directions.
 
     Examples
@@ -196,7 +205,10 @@ def trisurface(
     spline = resolve_point_spline(
         points, kind, tuple(periodic) if not isinstance(periodic, bool) else (periodic, periodic), spline_options
     )
-    shape: cq.Shape = cq.Solid(make_point_solid(spline)) if all(spline.periodic) else cq.Shell(make_point_shell(spline))
+    if all(spline.periodic):
+        shape: cq.Shape = cq.Solid(make_point_solid(spline, faces=faces))
+    else:
+        shape = cq.Shell(make_point_shell(spline, faces=faces))
     return self.eachpoint(lambda loc: shape.moved(loc), True, False, False)
 
 

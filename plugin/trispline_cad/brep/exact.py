@@ -272,16 +272,23 @@ def cell_control_points(spline: TriSpline) -> np.ndarray:
     for a bicubic), and the two nets share the column ``s = 0`` (the diagonal) and meet C¹
     there, so the junction pole is the mean of its neighbours and drops out (a double knot).
     x and y are linear in ``(s, t)``: their poles are their values at the Greville abscissae.
+    A surface through 3-D points (a vector spline of 3 components) has all three components
+    cubic, and each is treated as z is here.
     """
-    c = spline.bicubic_control_points()  # (m, n, 2, 4, 4): z poles over (u, v) in [0, 1]²
+    c = spline.bicubic_control_points()  # (m, n, 2, 4, 4[, 3]): poles over (u, v) in [0, 1]²
+    if c.ndim == 5:
+        c = c[..., None]
     inverse = np.linalg.inv(_bernstein(_T))  # values at the thirds -> Bézier poles
     halves = []
     for tri, (s0, s1) in ((0, (-1.0, 0.0)), (1, (0.0, 1.0))):
         S, Tt = np.meshgrid(s0 + (s1 - s0) * _T, 2.0 * _T, indexing="ij")
         bu, bv = _bernstein((S + Tt) / 2.0), _bernstein((Tt - S) / 2.0)
-        values = np.einsum("abp,abq,mnpq->mnab", bu, bv, c[:, :, tri])
-        halves.append(np.einsum("ia,mnab,jb->mnij", inverse, values, inverse))
-    z = np.concatenate([halves[0][:, :, :3], halves[1][:, :, 1:]], axis=2)  # (m, n, 6, 4)
+        values = np.einsum("abp,abq,mnpqc->mnabc", bu, bv, c[:, :, tri])
+        halves.append(np.einsum("ia,mnabc,jb->mnijc", inverse, values, inverse))
+    poles = np.concatenate([halves[0][:, :, :3], halves[1][:, :, 1:]], axis=2)  # (m, n, 6, 4, components)
+    if poles.shape[-1] == 3:  # 3-D points: every coordinate is a cubic
+        return poles
+    z = poles[..., 0]
     S, Tt = np.meshgrid(_S_GREVILLE, _T_GREVILLE, indexing="ij")
     u, v = (S + Tt) / 2.0, (Tt - S) / 2.0
     x, y = spline.x, spline.y
@@ -290,13 +297,15 @@ def cell_control_points(spline: TriSpline) -> np.ndarray:
     return np.stack(np.broadcast_arrays(xs, ys, z), axis=-1)
 
 
-def add_cell_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve) -> list:
+def add_cell_faces(
+    brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve, periodic: tuple[bool, bool] = (False, False)
+) -> list:
     """Add one trimmed bicubic B-spline face per cell to ``shell``; return ``F[i][j]``.
 
     ``poles`` the nets ``(m, n, 6, 4, 3)`` of :func:`cell_control_points`, ``H, Ve`` the edges
     of :func:`grid_topology`; the cell's edges run in ``(s, t)`` from (0, 0) to (1, 1) (bottom),
     (1, 1) to (0, 2) (right), (−1, 1) to (0, 2) (top) and (0, 0) to (−1, 1) (left).  Interior
-    edges are marked G1 between their two faces.
+    edges, and the seam of a closed direction, are marked G1 between their two faces.
     """
     m, n = poles.shape[:2]
     pc = {
@@ -327,11 +336,12 @@ def add_cell_faces(brep: Brep, shell: TopoDS_Shell, poles: np.ndarray, H, Ve) ->
             )
             F[i][j] = brep.face(surface, loop)
             b.Add(shell, F[i][j])
+    pu, pv = periodic
     for i in range(m):
         for j in range(n):
-            if j > 0:
+            if j > 0 or pv:
                 b.Continuity(H[i][j], F[i][j], F[i][j - 1], GeomAbs_G1)
-            if i > 0:
+            if i > 0 or pu:
                 b.Continuity(Ve[i][j], F[i][j], F[i - 1][j], GeomAbs_G1)
     return F
 

@@ -5,7 +5,10 @@ is a map ``(u, v) -> (x, y, z)`` whose three components are the paper's C¹ cubi
 on the same triangulated parameter grid.  Each triangle is therefore one cubic
 triangle in space, written exactly as a bicubic ``Geom_BezierSurface`` over its
 cell square with 3-D poles (:meth:`TriSpline.bicubic_control_points`) and trimmed
-by its three edges, like the height fields of :mod:`.exact`.  Vertices and edges
+by its three edges, like the height fields of :mod:`.exact`; with ``faces="cell"`` each
+cell's two cubics are one trimmed bicubic B-spline face instead
+(:func:`~.exact.cell_control_points`: half the faces, no diagonal edges, the same
+surface).  Vertices and edges
 are shared; with ``periodic=`` the seam's vertices and edges are shared too (no
 free edges there) and every interior and seam edge is marked G1.
 
@@ -28,19 +31,29 @@ from trispline_core.evaluator.geometry import edge_ordinates
 
 from ..splines import check_point_spline
 from ._builder import Brep, gc_paused
-from .exact import MAX_EXACT_FACES, add_faces, grid_topology
+from .exact import (
+    MAX_EXACT_FACES,
+    add_cell_faces,
+    add_faces,
+    cell_control_points,
+    check_faces,
+    exact_faces,
+    grid_topology,
+)
 from .measured import MeasuredShell, MeasuredSolid, measured
 
 __all__ = ["make_point_shell", "make_point_solid"]
 
 
-def _check_point_spline(spline, builder: str) -> TriSpline:
+def _check_point_spline(spline, builder: str, faces: str = "triangle") -> TriSpline:
     check_point_spline(spline, builder)
     m, n = spline.cells
-    if 2 * m * n > MAX_EXACT_FACES:
+    count = exact_faces((m, n), faces)
+    if count > MAX_EXACT_FACES:
+        advice = "" if faces == "cell" else "faces='cell' (half the faces) or "
         raise ValueError(
-            f"`spline` has {m}×{n} cells, i.e. {2 * m * n} exact faces, more than "
-            f"MAX_EXACT_FACES = {MAX_EXACT_FACES}: use fewer points (e.g. points[::2, ::2])"
+            f"`spline` has {m}×{n} cells, i.e. {count} exact faces, more than "
+            f"MAX_EXACT_FACES = {MAX_EXACT_FACES}: use {advice}fewer points (e.g. points[::2, ::2])"
         )
     return spline
 
@@ -74,16 +87,21 @@ def _check_no_pole(spline: TriSpline, horiz, vert) -> None:
             )
 
 
-def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell) -> None:
-    """The faces of :func:`exact.add_faces` on the shared vertices and edges of
-    :func:`exact.grid_topology`, with 3-D poles and the seams of closed directions."""
+def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, faces: str = "triangle") -> None:
+    """The faces of :func:`exact.add_faces` (or :func:`exact.add_cell_faces`) on the shared
+    vertices and edges of :func:`exact.grid_topology`, with 3-D poles and the seams of closed
+    directions."""
     horiz, vert, diag = edge_ordinates(spline.bezier_ordinates())
     _check_no_pole(spline, horiz, vert)
+    if faces == "cell":
+        _, H, Ve, _ = grid_topology(brep, spline.z.tolist(), horiz, vert, None, spline.periodic)
+        add_cell_faces(brep, shell, cell_control_points(spline), H, Ve, spline.periodic)
+        return
     _, H, Ve, D = grid_topology(brep, spline.z.tolist(), horiz, vert, diag, spline.periodic)
     add_faces(brep, shell, spline.bicubic_control_points(), H, Ve, D, spline.periodic)
 
 
-def make_point_shell(spline: TriSpline) -> MeasuredShell:
+def make_point_shell(spline: TriSpline, *, faces: str = "triangle") -> MeasuredShell:
     """Exact OCC shell of a surface through 3-D points: one trimmed bicubic Bézier face per triangle.
 
     Parameters
@@ -92,11 +110,14 @@ def make_point_shell(spline: TriSpline) -> MeasuredShell:
         Values of 3 components, ``interpolate(u, v, points, method="global", ...)``
         (``u, v`` e.g. from :func:`trispline_core.grid_parameters`); with
         ``periodic=`` the closed directions' seams are shared edges.
+    faces : {'triangle', 'cell'}, optional
+        One face per triangle (default), or one trimmed B-spline face per cell: half the
+        faces, no diagonal edges, the same surface.
 
     Returns
     -------
     MeasuredShell
-        A ``TopoDS_Shell`` (``deviation`` None: exact faces) of ``2 m n`` faces;
+        A ``TopoDS_Shell`` (``deviation`` None: exact faces) of ``2 m n`` faces (``m n`` cells);
         vertices and edges shared, interior and seam edges marked G1; closed when
         both directions are (its solid is :func:`make_point_solid`).
 
@@ -106,31 +127,33 @@ def make_point_shell(spline: TriSpline) -> MeasuredShell:
         A row of equal points (a pole: edges of zero length), too many cells, or
         a height field (scalar values: :func:`~.exact.make_shell` builds those).
     """
-    _check_point_spline(spline, "make_point_shell")
+    faces = check_faces(faces)
+    _check_point_spline(spline, "make_point_shell", faces)
     brep = Brep()
     shell = TopoDS_Shell()
     brep.b.MakeShell(shell)
     with gc_paused():
-        _build(spline, brep, shell)
+        _build(spline, brep, shell, faces)
     shell.Closed(all(spline.periodic))
     return measured(shell, None)
 
 
-def make_point_solid(spline: TriSpline) -> MeasuredSolid:
+def make_point_solid(spline: TriSpline, *, faces: str = "triangle") -> MeasuredSolid:
     """The solid bounded by a surface closed in both directions (a torus-like shell), outward-facing.
 
     Returns a ``TopoDS_Solid`` (``deviation`` None); its exact volume is
-    :func:`~trispline_core.evaluator.geometry.enclosed_volume` ``(spline)``.  Raises
-    ValueError unless ``spline.periodic == (True, True)``.
+    :func:`~trispline_core.evaluator.geometry.enclosed_volume` ``(spline)``.  ``faces`` as in
+    :func:`make_point_shell`.  Raises ValueError unless ``spline.periodic == (True, True)``.
     """
-    _check_point_spline(spline, "make_point_solid")
+    faces = check_faces(faces)
+    _check_point_spline(spline, "make_point_solid", faces)
     if not all(spline.periodic):
         raise ValueError(
             f"a solid needs a surface closed in both directions; this one has "
             f"periodic={spline.periodic}: fit it with periodic=(True, True), or use "
             "make_point_shell for an open surface (and thicken it in your CAD tool)"
         )
-    shell = make_point_shell(spline)
+    shell = make_point_shell(spline, faces=faces)
     solid = TopoDS_Solid()
     b = BRep_Builder()
     b.MakeSolid(solid)

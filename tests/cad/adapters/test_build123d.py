@@ -154,6 +154,9 @@ def test_trisurface_is_a_shell_that_thickens_and_a_closed_torus_is_a_solid():
     verts = np.array([tuple(v) for v in solid.vertices()])
     assert np.linalg.norm(torus.reshape(-1, 1, 3) - verts[None], axis=-1).min(axis=1).max() < 1e-9
     assert abs(solid.volume - 2 * np.pi**2 * 3) < 0.05 * solid.volume
+    cells = build123d_trisurface(torus, periodic=(True, True), faces="cell")
+    assert isinstance(cells, Solid) and cells.is_valid and len(cells.faces()) == 12 * 8
+    assert cells.volume == pytest.approx(solid.volume, rel=1e-6)
 
 
 def test_faces_per_cell_through_the_builder_and_the_surface():

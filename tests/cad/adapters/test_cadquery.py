@@ -196,6 +196,9 @@ def test_trisurface_puts_the_exact_surface_through_points_on_the_stack():
     assert d.max() < 1e-9
     with pytest.raises(ValueError, match=r"`points` must have shape \(m\+1, n\+1, 3\)"):
         cq.Workplane().trisurface(tube[..., :2])
+    cells = cq.Workplane().trisurface(tube, periodic=(False, True), faces="cell").val()
+    assert isinstance(cells, cq.Shell) and cells.isValid() and len(cells.Faces()) == 6 * 12
+    assert cells.Area() == pytest.approx(shells[0].Area(), rel=1e-6)
 
 
 def test_the_adapter_uses_no_private_cadquery_api():

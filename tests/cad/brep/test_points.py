@@ -140,6 +140,52 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     assert _worst_normal_angle(solid)[0] < 1e-6
 
 
+def test_point_surfaces_with_one_face_per_cell_are_the_same_surface_with_half_the_faces(tmp_path):
+    """faces='cell' on 3-D points: the torus solid closed both ways and the tube closed around, each
+    cell one trimmed B-spline face (all three coordinates cubic); valid, seams shared (no free edges on
+    the torus), G1 across every edge and seam, the surface the spline's at random points of both halves
+    of the cells, the torus's exact volume, and a STEP file that re-reads valid."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+    from trispline_cad.files import export, read_step
+
+    from trispline_core.evaluator.geometry import enclosed_volume
+
+    P = torus_points(12, 9, 2 * np.pi, 2 * np.pi, jitter=0.0)
+    P[-1], P[:, -1] = P[0], P[:, 0]
+    u, v = grid_parameters(P, "uniform")
+    s = interpolate(u, v, P, method="global", periodic=(True, True))[0]
+    solid = make_point_solid(s, faces="cell")
+    assert BRepCheck_Analyzer(solid).IsValid()
+    assert _count(solid, TopAbs_FACE) == 12 * 9 and _free_edges(solid) == 0
+    angle, shared = _worst_normal_angle(solid)
+    assert shared == 2 * 12 * 9 and angle < 1e-6  # every edge, seams included, between two faces
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(solid, props, 1e-9)
+    assert props.Mass() == pytest.approx(abs(enclosed_volume(s)), rel=1e-9)
+    triangles = make_point_solid(s)
+    rng = np.random.default_rng(3)
+    for uq, vq in rng.uniform(0, 1, (12, 2)):
+        q = s(uq, vq)
+        dist = BRepExtrema_DistShapeShape(solid, BRepBuilderAPI_MakeVertex(gp_Pnt(*map(float, q))).Vertex())
+        assert dist.Value() < 1e-9 * R
+    export(solid, tmp_path / "torus.step")
+    assert BRepCheck_Analyzer(read_step(tmp_path / "torus.step")).IsValid()
+    assert _count(triangles, TopAbs_FACE) == 2 * _count(solid, TopAbs_FACE)
+    m, n = 8, 16
+    a, b = np.meshgrid(np.linspace(0, 1, m + 1), np.linspace(0, 2 * np.pi, n + 1), indexing="ij")
+    T = np.stack([np.cos(b) * (1 + 0.3 * a), np.sin(b) * (1 + 0.3 * a), 4 * a], axis=-1)
+    T[:, -1] = T[:, 0]
+    tube = make_point_shell(
+        interpolate(*grid_parameters(T), T, method="global", periodic=(False, True))[0], faces="cell"
+    )
+    assert BRepCheck_Analyzer(tube).IsValid()
+    assert _free_edges(tube) == 2 * n and _worst_normal_angle(tube)[0] < 1e-6
+    with pytest.raises(ValueError, match="unknown `faces` 'cells'"):
+        make_point_shell(s, faces="cells")
+
+
 def test_every_height_field_builder_refuses_point_splines_and_names_the_point_builders():
     """One rule: a vector spline is never handed over silently, whichever builder gets it."""
     import trispline_cad
