@@ -22,12 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 from OCP.BRep import BRep_Builder
-from OCP.BRepGProp import BRepGProp
-from OCP.GProp import GProp_GProps
 from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
 from trispline_core import TriSpline
-from trispline_core.evaluator.geometry import edge_ordinates
+from trispline_core.evaluator.geometry import edge_ordinates, enclosed_volume
 
 from ..splines import check_point_spline
 from ._builder import Brep, gc_paused
@@ -158,9 +156,9 @@ def make_point_solid(spline: TriSpline, *, faces: str = "triangle") -> MeasuredS
     b = BRep_Builder()
     b.MakeSolid(solid)
     b.Add(solid, shell)
-    props = GProp_GProps()
-    BRepGProp.VolumeProperties_s(solid, props)
-    if props.Mass() < 0:  # faces point inwards: turn the shell round
+    # the faces' normals are S_u × S_v (cell faces: S_s × S_t = ½ S_u × S_v), whose sign the exact
+    # enclosed volume gives without OCC's quadrature of every face (a quarter of the build)
+    if enclosed_volume(spline) < 0:  # faces point inwards: turn the shell round
         solid = TopoDS_Solid()
         b.MakeSolid(solid)
         b.Add(solid, shell.Reversed())

@@ -232,3 +232,17 @@ def test_errors_name_the_fix():
     uc, vc = grid_parameters(cone)
     with pytest.raises(ValueError, match=r"points\[:, 0\] are all one point \(a pole"):
         make_point_shell(interpolate(uc, vc, cone, method="global")[0])
+
+
+@pytest.mark.parametrize("faces", ["triangle", "cell"])
+def test_the_torus_solid_faces_outwards_whichever_way_its_points_run(faces):
+    """The shell is turned round from the sign of the exact enclosed volume (no OCC quadrature)."""
+    P = torus_points(12, 9, 2 * np.pi, 2 * np.pi, jitter=0.0)
+    P[-1], P[:, -1] = P[0], P[:, 0]
+    volumes = []
+    for points in (P, P[::-1].copy(), P[:, ::-1].copy()):
+        s = interpolate(*grid_parameters(points, "uniform"), points, method="global", periodic=(True, True))[0]
+        props = GProp_GProps()
+        BRepGProp.VolumeProperties_s(make_point_solid(s, faces=faces), props)
+        volumes.append(props.Mass())
+    assert min(volumes) > 0 and np.ptp(volumes) < 1e-9 * volumes[0]
