@@ -30,6 +30,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from ..errors import ConstraintError, SingularSystemError
+from . import circulant
 from .energy import Layout, c1_rows, energy_rows, fill_twists, node_spacing, quadratic_part, seam_rows, twist_map
 from .gcv import choose_by_gcv
 from .ordering import saddle_point_order
@@ -291,16 +292,26 @@ def fit_direct(
             )
         return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
-    def attempt(A, b):
+    def attempt(A, b, fft=False):
         """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
         solve that misses its rows (diagonal pivots on ill-conditioned constraints: very
-        uneven steps with prescribed slopes) is repeated with COLAMD and partial pivoting."""
+        uneven steps with prescribed slopes) is repeated with COLAMD and partial pivoting.
+        ``fft``: interpolation on a grid closed both ways, without other rows, is tried by
+        :func:`.circulant.interpolating_solve` first (None, or missing its rows: factorise)."""
         An, bn = _normalise_rows(A, b)
         orders = [order] + (["colamd"] if order == "nested" else [])
+        if fft and interpolate:
+            orders = ["fft"] + orders
         for r, how in enumerate(orders):
             try:
                 options = dict(factor, order=how)
-                if interpolate:
+                if how == "fft":
+                    s = circulant.interpolating_solve(G, An, bn, d, shape)
+                    if s is None:
+                        continue
+                    qt = np.concatenate([d, s])
+                    lam, gcv = (None if smoothing is None else 0.0), None
+                elif interpolate:
                     qt = np.concatenate([d, _interpolating_solve(G, An, bn, d, N, shape, options)])
                     lam, gcv = (None if smoothing is None else 0.0), None
                 else:
@@ -334,7 +345,7 @@ def fit_direct(
                     pass
             if not kept:
                 result = None
-    q, lam, gcv = result if result is not None else attempt(A, b)
+    q, lam, gcv = result if result is not None else attempt(A, b, fft=all(lay.periodic) and not labels)
     return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)
 
 
