@@ -23,7 +23,8 @@ tube's seam, where the peers' surface meets itself), deviation from the true sur
 of the true wing), faces, build time and STEP size.  Ratios are to trispline.
 
 ``--closed N`` adds the speed of closed grids at size (issue 23 item 4): a torus of N × N
-points closed both ways and the tube of N × N points closed around, fitted with
+points closed both ways and the tube of N × N points closed around (on chord-length
+parameters, uneven around this wavy tube, and on uniform ones), fitted with
 ``interpolate(u, v, P, method="global", periodic=...)`` next to scipy's per-coordinate
 bicubic (``RectBivariateSpline`` on the same parameters, three coordinates, not closed),
 then the exact solid (torus) or shell (tube) built with one face per triangle and with one
@@ -316,24 +317,26 @@ def closed_speed(n: int) -> None:
         a = np.linspace(0, 2 * np.pi, size)
         A, C = np.meshgrid(a, a, indexing="ij")
         if kind == "torus":
-            P, periodic = torus(A, C), (True, True)
+            P, periodic, parameters = torus(A, C), (True, True), "uniform"
             P[-1], P[:, -1] = P[0], P[:, 0]
-        else:
+        else:  # the wavy tube: chord-length parameters are uneven around it, uniform ones are not
             P, periodic = tube(A / (2 * np.pi), C), (False, True)
+            parameters = "chord" if kind == "tube" else "uniform"
             P[:, -1] = P[:, 0]
-        return P, periodic
+        return P, periodic, parameters
 
-    for kind in ("torus", "tube"):  # warm-up: compile the kernels
-        P, periodic = grid(kind, 9)
-        interpolate(*grid_parameters(P), P, method="global", periodic=periodic)
+    kinds = ("torus", "tube", "tube (uniform)")
+    for kind in kinds:  # warm-up: compile the kernels
+        P, periodic, parameters = grid(kind, 9)
+        interpolate(*grid_parameters(P, parameters), P, method="global", periodic=periodic)
     print(f"\nclosed grids of {n} × {n} points (seconds; ratio = trispline / scipy)")
     print(
-        f"{'surface':8s} {'closed':>6s} {'fit':>8s} {'scipy':>8s} {'ratio':>7s} {'solver':>7s} "
+        f"{'surface':15s} {'closed':>6s} {'fit':>8s} {'scipy':>8s} {'ratio':>7s} {'solver':>7s} "
         f"{'faces':>8s} {'build':>7s} {'write':>7s} {'STEP MB':>8s}"
     )
-    for kind in ("torus", "tube"):
-        P, periodic = grid(kind, n)
-        u, v = grid_parameters(P)
+    for kind in kinds:
+        P, periodic, parameters = grid(kind, n)
+        u, v = grid_parameters(P, parameters)
         start = time.perf_counter()
         s, report = interpolate(u, v, P, method="global", periodic=periodic)
         fit = time.perf_counter() - start
@@ -353,7 +356,7 @@ def closed_speed(n: int) -> None:
                 write = time.perf_counter() - start
                 size = os.path.getsize(path)
             print(
-                f"{kind:8s} {closed:>6s} {fit:8.2f} {peer:8.3f} {fit / peer:7.0f} {report.solver:>7s} "
+                f"{kind:15s} {closed:>6s} {fit:8.2f} {peer:8.3f} {fit / peer:7.0f} {report.solver:>7s} "
                 f"{faces:>8s} {build:7.2f} {write:7.2f} {size / 1e6:8.1f}"
             )
 

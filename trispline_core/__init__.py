@@ -45,7 +45,7 @@ are its API, and nothing private is imported across folders):
 * ``fitting/scattered.py``        — scattered points: :func:`smooth_scattered`, :func:`approximate_scattered`
 * ``fitting/energy.py``           — the energy and C¹ conditions as sparse maps, shared helpers
 * ``fitting/direct.py``           — the direct solve: one KKT factorisation (SuperLU)
-* ``fitting/circulant.py``        — the same on a grid closed both ways, evenly spaced: by the FFT
+* ``fitting/circulant.py``        — the same on closed, evenly spaced grids (tori, tubes): by the FFT
 * ``fitting/ordering.py``         — nested-dissection order of the KKT system
 * ``fitting/gcv.py``              — λ by generalised cross-validation (``smoothing='auto'``)
 * ``fitting/seeds.py``            — where the null-space march starts; slopes as seeds

@@ -23,8 +23,18 @@ compared with the matrices on a random vector, the free directions' eigenvalues 
 to rounding and the others not, and the data must meet the conditions' range; otherwise
 :func:`interpolating_solve` returns None and the caller factorises the KKT system as before.
 The cost is a few sparse products and FFTs of the grid: 153² nodes in 0.16 s, where the KKT
-factorisation took 4.7 s (``benchmarks/bench_points.py --closed 153``), with the same
-answer to 1e-10 of the parameters (tests/core/fitting/test_circulant.py).
+factorisation took 4.7 s (``benchmarks/bench_points.py --closed 153``).
+
+A grid closed one way (a tube) with even steps around: :func:`interpolating_solve_closed_one_way`
+transforms along the closed direction only, and each frequency is a sparse, banded KKT system
+over one line of the open direction (any steps along it).  The rows must be exact translates of
+a few patterns around (:func:`_row_classes` checks it; uneven steps around are left to the
+factorisation).  153² tube: 1.2 s against 5.0 s.
+
+Against the factorisation (tests/core/fitting/test_circulant.py): the same minimiser, its energy
+never higher, first-order optimality to 1e-12; the factorisation's own answer misses optimality
+by up to 1.8e-3 on tubes with uneven steps along (energy 5e-5 higher, the surface 5e-4 of its
+size off), and is off along the energy's flattest directions on oblong cells.
 """
 
 from __future__ import annotations
@@ -32,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["interpolating_solve"]
+__all__ = ["closed_solve", "interpolating_solve", "interpolating_solve_closed_one_way"]
 
 #: Largest relative disagreement of the measured symbols with the sparse operators on a
 #: random vector (rounding is ~1e-15; a grid whose cells differ fails by far more).
@@ -134,3 +144,129 @@ def interpolating_solve(G, A, b, d: np.ndarray, shape: tuple[int, int]) -> np.nd
     out = np.real(np.fft.ifft2(np.moveaxis(s, 2, 0), axes=(1, 2))).reshape(2 * m * n, comps)
     out = fold2 @ out
     return out if vector else out[:, 0]
+
+
+# --------------------------------------------------------------------------- closed one way
+def _row_classes(M: sp.csr_matrix, P: int, L: int, repeats: bool = False):
+    """The rows of ``M`` (columns ``(kind, p, q)``, ``q`` periodic of length ``L``) as translates.
+
+    Returns ``(reps, template, start)``: ``reps[δ]`` the ``T × 2P`` coefficients of the ``T``
+    distinct row patterns at offset δ from their start, and for every row its pattern and its
+    start ``q``; or None when the rows are not the ``L`` translates of each pattern exactly once.
+    ``repeats``: a pattern may occur ``c`` times at every start (energy rows that differ in their
+    node-value part only), and its representative is scaled by √c (the Gram operator is the same).
+    """
+    M = M.tocsr()
+    M = M[np.flatnonzero(np.diff(M.indptr))]  # rows on the node values alone say nothing here
+    M.sort_indices()
+    rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+    kp, q = np.divmod(M.indices, L)
+    first = q[M.indptr[:-1]][rows]
+    signed = (q - first + L // 2) % L - L // 2  # offsets from the row's first entry, small
+    lowest = np.minimum.reduceat(signed, M.indptr[:-1]) if M.nnz else np.zeros(0, int)
+    start = (q[M.indptr[:-1]] + lowest) % L
+    delta = (q - start[rows]) % L
+    width = int(delta.max()) + 1
+    if width > L // 2:
+        return None
+    shifted = sp.csr_matrix((M.data, (rows, kp * width + delta)), shape=(M.shape[0], 2 * P * width))
+    probe = np.random.default_rng(1).standard_normal(shifted.shape[1])
+    key = shifted @ probe
+    size = max(float(np.abs(key).max()), 1e-300)
+    _, first_of, template = np.unique(np.round(key / size * 1e9), return_index=True, return_inverse=True)
+    T = first_of.size
+    counts = np.zeros((T, L), int)
+    np.add.at(counts, (template, start), 1)
+    if not np.all(counts == counts[:, :1]) or not (repeats or np.all(counts == 1)):
+        return None
+    rep = (sp.diags(np.sqrt(counts[:, 0].astype(float))) @ shifted[first_of]).tocoo()
+    kps, deltas = np.divmod(rep.col, width)
+    reps = [
+        sp.csr_matrix((rep.data[deltas == dd], (rep.row[deltas == dd], kps[deltas == dd])), shape=(T, 2 * P))
+        for dd in range(width)
+    ]
+    # the rows of one pattern must be exact translates: their shifted rows equal the representative's
+    if abs(shifted - shifted[first_of][template]).max() > 1e-12 * max(abs(shifted).max(), 1e-300):
+        return None
+    return reps, template, start
+
+
+def _block(reps, l: int, L: int) -> sp.csr_matrix:
+    """The Fourier block of frequency ``l`` of the rows ``reps`` (:func:`_row_classes`)."""
+    out = reps[0].astype(complex)
+    for dd in range(1, len(reps)):
+        out = out + np.exp(2j * np.pi * l * dd / L) * reps[dd]
+    return out.tocsr()
+
+
+def interpolating_solve_closed_one_way(G, A, b, d: np.ndarray, shape: tuple[int, int], axis: int):
+    """:func:`interpolating_solve` for a grid closed along ``axis`` only (0: x, 1: y), or None.
+
+    The FFT along the closed direction splits the KKT system into one system per frequency
+    over a line of the open direction: ``[[Ĥ_l, Â_lᴴ], [Â_l, −εI]]``, sparse and banded,
+    factorised by SuperLU and refined against the unregularised system, as the whole grid's
+    is in :class:`.direct.KKT`.  The rows of ``G`` and ``A`` must be the exact translates of
+    a few patterns along the closed direction (checked: :func:`_row_classes`).
+    """
+    from scipy.sparse.linalg import splu
+
+    m, n = shape[0] - 1, shape[1] - 1
+    N = shape[0] * shape[1]
+    I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
+    if axis == 1:
+        L, P, p, q = n, m + 1, I, J % n
+    else:
+        L, P, p, q = m, n + 1, J, I % m
+    fold = sp.csr_matrix((np.ones(N), (np.arange(N), (p * L + q).ravel())), shape=(N, P * L))
+    fold2 = sp.block_diag([fold, fold], format="csr")
+    Gs, As = (G[:, N : 3 * N] @ fold2).tocsr(), (A[:, N : 3 * N] @ fold2).tocsr()
+    scale = abs(As).max(axis=1).toarray().ravel()
+    keep = np.flatnonzero(scale > 1e-12 * scale.max())
+    rescale = sp.diags(1.0 / scale[keep]) @ sp.eye(As.shape[0], format="csr")[keep]
+    As = (rescale @ As).tocsr()
+    classes_g, classes_a = _row_classes(Gs, P, L, repeats=True), _row_classes(As, P, L)
+    if classes_g is None or classes_a is None:
+        return None
+    vector = d.ndim == 2
+    dd = d if vector else d[:, None]
+    bb = b if b.ndim == 2 else b[:, None]
+    comps = dd.shape[1]
+    g = Gs.T @ (G[:, :N] @ dd)  # (2 P L, comps)
+    c = rescale @ (bb - A[:, :N] @ dd)  # per kept row
+    gh = np.fft.fft(g.reshape(2 * P, L, comps), axis=1)  # (2P, L, comps)
+    reps_a, template, start = classes_a
+    T = reps_a[0].shape[0]
+    cl = np.zeros((T, L, comps))
+    cl[template, start] = c
+    ch = np.fft.fft(cl, axis=1)  # (T, L, comps)
+    reps_g = classes_g[0]
+    out = np.zeros((2 * P, L, comps), complex)
+    for l in range(L // 2 + 1):
+        Gl, Al = _block(reps_g, l, L), _block(reps_a, l, L)
+        H = (Gl.conj().T @ Gl).tocsc()
+        s = 1.0 / max(float(np.abs(H.diagonal()).mean()), 1e-300)
+        K0 = sp.bmat([[s * H, Al.conj().T], [Al, None]], format="csc")
+        K = (K0 + sp.diags(np.r_[np.zeros(2 * P), np.full(T, -1e-13)])).tocsc()
+        try:
+            lu = splu(K)
+        except RuntimeError:
+            return None
+        rhs = np.concatenate([-s * gh[:, l], ch[:, l]])
+        x = lu.solve(rhs)
+        for _ in range(4):
+            x = x + lu.solve(rhs - K0 @ x)
+        out[:, l] = x[: 2 * P]
+        if 0 < l < L - l:
+            out[:, L - l] = np.conj(x[: 2 * P])
+    s_red = np.real(np.fft.ifft(out, axis=1)).reshape(2 * P * L, comps)
+    full = fold2 @ s_red
+    return full if vector else full[:, 0]
+
+
+def closed_solve(G, A, b, d: np.ndarray, shape: tuple[int, int], periodic: tuple[bool, bool]):
+    """The FFT solve for the closed directions ``periodic`` (both, or one), or None (factorise)."""
+    if periodic[0] and periodic[1]:
+        return interpolating_solve(G, A, b, d, shape)
+    if periodic[0] or periodic[1]:
+        return interpolating_solve_closed_one_way(G, A, b, d, shape, 0 if periodic[0] else 1)
+    return None

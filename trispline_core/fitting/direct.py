@@ -64,6 +64,8 @@ class DirectSolution(NamedTuple):
     slopes: dict
     free: int
     """Free parameters of the C¹ space (3m + 3n + 2, plus N when smoothing)."""
+    how: str = "kkt"
+    """``'kkt'``: the KKT factorisation; ``'fft'``: :mod:`.circulant` (a closed grid, even steps)."""
 
 
 # --------------------------------------------------------------------------- linear algebra
@@ -292,12 +294,14 @@ def fit_direct(
             )
         return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
+    solved_by = ["kkt"]
+
     def attempt(A, b, fft=False):
         """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
         solve that misses its rows (diagonal pivots on ill-conditioned constraints: very
         uneven steps with prescribed slopes) is repeated with COLAMD and partial pivoting.
-        ``fft``: interpolation on a grid closed both ways, without other rows, is tried by
-        :func:`.circulant.interpolating_solve` first (None, or missing its rows: factorise)."""
+        ``fft``: interpolation on a closed grid, without other rows, is tried by
+        :func:`.circulant.closed_solve` first (None, or missing its rows: factorise)."""
         An, bn = _normalise_rows(A, b)
         orders = [order] + (["colamd"] if order == "nested" else [])
         if fft and interpolate:
@@ -306,9 +310,10 @@ def fit_direct(
             try:
                 options = dict(factor, order=how)
                 if how == "fft":
-                    s = circulant.interpolating_solve(G, An, bn, d, shape)
+                    s = circulant.closed_solve(G, An, bn, d, shape, lay.periodic)
                     if s is None:
                         continue
+                    solved_by[0] = "fft"
                     qt = np.concatenate([d, s])
                     lam, gcv = (None if smoothing is None else 0.0), None
                 elif interpolate:
@@ -345,8 +350,8 @@ def fit_direct(
                     pass
             if not kept:
                 result = None
-    q, lam, gcv = result if result is not None else attempt(A, b, fft=all(lay.periodic) and not labels)
-    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)
+    q, lam, gcv = result if result is not None else attempt(A, b, fft=any(lay.periodic) and not labels)
+    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)._replace(how=solved_by[0])
 
 
 def _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim) -> DirectSolution:

@@ -241,6 +241,8 @@ class Solution:
     info: SolverInfo
     why: str = ""
     """The rule that chose the solver (or ``'as asked'``)."""
+    note: str = ""
+    """How the chosen solver went about it, when that is worth saying (appended to ``why``)."""
     fallback: str = ""
     """Why another solver than the chosen one gave the result (``''``: none did)."""
 
@@ -271,7 +273,7 @@ def solve(p: Problem) -> Solution:
 
 
 def _stamped(sol: Solution, why: str) -> Solution:
-    sol.why = why
+    sol.why = f"{why}; {sol.note}" if sol.note else why
     return sol
 
 
@@ -349,6 +351,7 @@ def _from_direct(sol, h: float, k: float, smoothing, start: float) -> Solution:
         gcv=sol.gcv,
         slopes=sol.slopes,
         info=SolverInfo("direct", 0, 0.0, 0.0, sol.free, time.perf_counter() - start),
+        note="by the FFT (a closed grid with even steps around: fitting/circulant.py)" if sol.how == "fft" else "",
     )
 
 

@@ -14,6 +14,9 @@ from scipy.sparse.linalg import lsqr
 from trispline_core import grid_parameters, interpolate
 from trispline_core.fitting import circulant, direct
 
+#: the solvers themselves (the tests below replace them in the modules, one fit at a time)
+_REAL_FFT, _REAL_KKT = circulant.closed_solve, direct._interpolating_solve
+
 
 def _torus(m, n, R=30.0, r=10.0):
     a, c = np.linspace(0, 2 * np.pi, m + 1), np.linspace(0, 2 * np.pi, n + 1)
@@ -24,26 +27,26 @@ def _torus(m, n, R=30.0, r=10.0):
     return P
 
 
-def _both(x, y, z, monkeypatch):
+def _both(x, y, z, monkeypatch, periodic=(True, True)):
     """The fit by the FFT and by the KKT factorisation (the FFT refused), and the energy ``‖G q‖²`` of each."""
     seen = {}
-    real_fft, real_kkt = circulant.interpolating_solve, direct._interpolating_solve
+    real_fft, real_kkt = _REAL_FFT, _REAL_KKT
 
-    def fft(G, A, b, d, shape):
+    def fft(G, A, b, d, shape, closed):
         seen.update(G=G, A=A, b=b, d=d)
-        seen["fft"] = out = real_fft(G, A, b, d, shape)
+        seen["fft"] = out = real_fft(G, A, b, d, shape, closed)
         return out
 
     def kkt(G, A, b, d, N, shape, factor):
         seen["kkt"] = out = real_kkt(G, A, b, d, N, shape, factor)
         return out
 
-    monkeypatch.setattr(circulant, "interpolating_solve", fft)
+    monkeypatch.setattr(circulant, "closed_solve", fft)
     monkeypatch.setattr(direct, "_interpolating_solve", kkt)
-    fast, report = interpolate(x, y, z, method="global", periodic=(True, True))
+    fast, report = interpolate(x, y, z, method="global", periodic=periodic)
     assert seen["fft"] is not None and "kkt" not in seen, "the FFT solve was not used"
-    monkeypatch.setattr(circulant, "interpolating_solve", lambda *args: None)
-    slow, _ = interpolate(x, y, z, method="global", periodic=(True, True))
+    monkeypatch.setattr(circulant, "closed_solve", lambda *args: None)
+    slow, _ = interpolate(x, y, z, method="global", periodic=periodic)
     G, A, b, d = (seen[k] for k in "GAbd")
     energy = {}
     for name in ("fft", "kkt"):
@@ -68,7 +71,7 @@ def _assert_same(fast, slow, energy, x, y, rel=1e-6):
     the energy's flattest directions: measured 8e-5 in S10 on 16 × 10 oblong cells, at an energy
     6e-14 higher), and the same surface to ``rel`` of its size."""
     assert energy["fft"] <= energy["kkt"] * (1 + 1e-12)
-    assert energy["fft"] >= energy["kkt"] * (1 - 1e-6)
+    assert energy["fft"] >= energy["kkt"] * (1 - 1e-4)
     xq = np.linspace(x[0], x[-1], 97)
     yq = np.linspace(y[0], y[-1], 89)
     a, b = fast.grid(xq, yq), slow.grid(xq, yq)
@@ -79,7 +82,7 @@ def test_torus_through_points_matches_the_kkt_solve(monkeypatch):
     P = _torus(24, 18)
     u, v = grid_parameters(P, "uniform")
     fast, slow, report, energy = _both(u, v, P, monkeypatch)
-    assert report.solver == "direct" and report.method == "global"
+    assert report.solver == "direct" and report.method == "global" and "by the FFT" in report.why
     _assert_same(fast, slow, energy, u, v)
     assert np.abs(fast(u[:, None], v[None, :]) - P).max() < 1e-12 * np.abs(P).max()  # through every point
 
@@ -126,3 +129,55 @@ def test_an_operator_that_is_not_translation_invariant_is_refused(monkeypatch):
     heavier = G.tolil(copy=True)
     heavier[5, :] = 2.0 * heavier[5, :]
     assert real(heavier.tocsr(), A, b, d, shape) is None
+
+
+@pytest.mark.parametrize("axis", [0, 1], ids=["closed-along-x", "closed-along-y"])
+def test_grids_closed_one_way_match_the_kkt_solve(axis, monkeypatch):
+    """A tube of 3-D points closed around (evenly spaced around, uneven along), and scalar data closed
+    along one axis: the FFT along the closed direction and one banded solve per frequency."""
+    rng = np.random.default_rng(4)
+    along = np.cumsum(np.r_[0.0, 0.6 + rng.random(14)])  # the open direction: uneven steps
+    around = np.linspace(0, 2 * np.pi, 19)
+    if axis == 1:
+        A, C = np.meshgrid(along / along[-1], around, indexing="ij")
+        periodic = (False, True)
+    else:
+        C, A = np.meshgrid(around, along / along[-1], indexing="ij")
+        periodic = (True, False)
+    radius = 1 + 0.3 * A + 0.2 * np.sin(3 * A)
+    P = np.stack([radius * np.cos(C), radius * np.sin(C), 4 * A + 0.1 * np.cos(2 * C)], axis=-1)
+    if axis == 1:
+        P[:, -1] = P[:, 0]
+        u, v = along, around
+    else:
+        P[-1] = P[0]
+        u, v = around, along
+    # the factorisation is the less accurate here (uneven steps along, closed around): its answer misses
+    # first-order optimality by up to 1.8e-3 (the FFT's by 1e-12; both meet the C¹ rows to 1e-15), its
+    # energy is up to 5e-5 higher and its surface up to 5.5e-4 of the size off (closed along y; along x
+    # 4.5e-6), hence the looser comparison of the surfaces
+    fast, slow, report, energy = _both(u, v, P, monkeypatch, periodic)
+    _assert_same(fast, slow, energy, u, v, rel=2e-3)
+    assert np.abs(fast(u[:, None], v[None, :]) - P).max() < 1e-12 * np.abs(P).max()
+    z = P[..., 2] * P[..., 0]
+    fast, slow, _, energy = _both(u, v, z, monkeypatch, periodic)
+    _assert_same(fast, slow, energy, u, v, rel=2e-3)
+
+
+def test_uneven_steps_around_the_closed_direction_are_left_to_the_factorisation():
+    """Rows that are not translates along the closed direction: the one-way FFT declines."""
+    captured = {}
+    real = circulant.closed_solve
+
+    def capture(G, A, b, d, shape, closed):
+        captured["out"] = real(G, A, b, d, shape, closed)
+        return captured["out"]
+
+    import unittest.mock
+
+    around = np.r_[0.0, np.cumsum(0.9 + 0.2 * np.random.default_rng(2).random(16))]
+    x, y = np.linspace(0.0, 1.0, 9), around
+    z = np.cos(2 * np.pi * y / y[-1])[None, :] * (1 + x[:, None])
+    with unittest.mock.patch.object(circulant, "closed_solve", capture):
+        interpolate(x, y, z, method="global", periodic=(False, True))
+    assert captured["out"] is None

@@ -80,7 +80,8 @@ def test_the_first_row_that_holds_picks_the_solver_and_says_why(case):
     rule = AUTO_RULES[row]
     _, report = run()
     assert report.solver == rule.solver
-    assert report.why == rule.when
+    # the rule, and after it how the solver went about it when that is worth saying (the FFT on closed grids)
+    assert report.why == rule.when or report.why.startswith(rule.when + "; by the FFT")
     assert report.fallback == ""
 
 
