@@ -283,8 +283,8 @@ def cell_control_points(spline: TriSpline) -> np.ndarray:
     for tri, (s0, s1) in ((0, (-1.0, 0.0)), (1, (0.0, 1.0))):
         S, Tt = np.meshgrid(s0 + (s1 - s0) * _T, 2.0 * _T, indexing="ij")
         bu, bv = _bernstein((S + Tt) / 2.0), _bernstein((Tt - S) / 2.0)
-        values = np.einsum("abp,abq,mnpqc->mnabc", bu, bv, c[:, :, tri])
-        halves.append(np.einsum("ia,mnabc,jb->mnijc", inverse, values, inverse))
+        values = np.einsum("abp,abq,mnpqc->mnabc", bu, bv, c[:, :, tri], optimize=True)
+        halves.append(np.einsum("ia,mnabc,jb->mnijc", inverse, values, inverse, optimize=True))
     poles = np.concatenate([halves[0][:, :, :3], halves[1][:, :, 1:]], axis=2)  # (m, n, 6, 4, components)
     if poles.shape[-1] == 3:  # 3-D points: every coordinate is a cubic
         return poles
