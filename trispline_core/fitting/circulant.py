@@ -61,6 +61,25 @@ def _fold(m: int, n: int) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(rows.size), (rows, ((I % m) * n + (J % n)).ravel())), shape=(rows.size, m * n))
 
 
+def _folded(G, A, fold: sp.csr_matrix):
+    """``(fold2, G_s, A_s, rescale)``: the energy and C¹ rows on the distinct nodes' ``(h S10, k S01)``.
+
+    ``fold`` maps the distinct nodes to all nodes (``fold2`` does it for both unknowns).  The C¹
+    rows are normalised again to their largest coefficient once folded (a seam row's coefficients
+    at a node and at its repeated copy are one coefficient now, as in the interior rows; without
+    this the seam rows of oblong cells are scaled otherwise, and the rows are no translates), and
+    the rows tying a repeated node to its first copy, which fold to zero or to rounding, are
+    dropped; ``rescale`` does both to a right-hand side.
+    """
+    N = fold.shape[0]
+    fold2 = sp.block_diag([fold, fold], format="csr")
+    Gs, As = (G[:, N : 3 * N] @ fold2).tocsr(), (A[:, N : 3 * N] @ fold2).tocsr()
+    scale = abs(As).max(axis=1).toarray().ravel()
+    keep = np.flatnonzero(scale > 1e-12 * scale.max())
+    rescale = sp.diags(1.0 / scale[keep]) @ sp.eye(As.shape[0], format="csr")[keep]
+    return fold2, Gs, (rescale @ As).tocsr(), rescale
+
+
 def _symbol(M: sp.csr_matrix, m: int, n: int) -> np.ndarray:
     """The symbol ``(m, n, 2, 2)`` of ``Mᵀ M`` on the unknowns ``(2, m, n)``: its response to a
     unit vector at node (0, 0) of each kind, transformed."""
@@ -96,17 +115,7 @@ def interpolating_solve(G, A, b, d: np.ndarray, shape: tuple[int, int]) -> np.nd
     """
     m, n = shape[0] - 1, shape[1] - 1
     N = shape[0] * shape[1]
-    fold = _fold(m, n)
-    fold2 = sp.block_diag([fold, fold], format="csr")
-    Gs, As = (G[:, N : 3 * N] @ fold2).tocsr(), (A[:, N : 3 * N] @ fold2).tocsr()
-    # the rows again normalised to their largest coefficient once folded: a seam row's coefficients
-    # at a node and at its repeated copy are one coefficient now, as in the interior rows (without
-    # this the seam rows of oblong cells are scaled otherwise, and Q is not circulant)
-    # (the rows tying a repeated node to its first copy fold to zero, or to rounding: dropped)
-    scale = abs(As).max(axis=1).toarray().ravel()
-    keep = np.flatnonzero(scale > 1e-12 * scale.max())
-    scale = sp.diags(1.0 / scale[keep]) @ sp.eye(As.shape[0], format="csr")[keep]
-    As = (scale @ As).tocsr()
+    fold2, Gs, As, rescale = _folded(G, A, _fold(m, n))
     H, Q = _symbol(Gs, m, n), _symbol(As, m, n)
     if not (_is_circulant(Gs, H, m, n) and _is_circulant(As, Q, m, n)):
         return None
@@ -115,7 +124,7 @@ def interpolating_solve(G, A, b, d: np.ndarray, shape: tuple[int, int]) -> np.nd
     comps = dd.shape[1]
     g = Gs.T @ (G[:, :N] @ dd)
     bb = b if b.ndim == 2 else b[:, None]
-    r = As.T @ (scale @ (bb - A[:, :N] @ dd))
+    r = As.T @ (rescale @ (bb - A[:, :N] @ dd))
     gh = np.moveaxis(np.fft.fft2(g.reshape(2, m, n, comps), axes=(1, 2)), 0, 2)  # (m, n, 2, comps)
     rh = np.moveaxis(np.fft.fft2(r.reshape(2, m, n, comps), axes=(1, 2)), 0, 2)
     lam, V = np.linalg.eigh(Q)  # ascending eigenvalues, eigenvectors in the columns
@@ -218,12 +227,7 @@ def interpolating_solve_closed_one_way(G, A, b, d: np.ndarray, shape: tuple[int,
     else:
         L, P, p, q = m, n + 1, J, I % m
     fold = sp.csr_matrix((np.ones(N), (np.arange(N), (p * L + q).ravel())), shape=(N, P * L))
-    fold2 = sp.block_diag([fold, fold], format="csr")
-    Gs, As = (G[:, N : 3 * N] @ fold2).tocsr(), (A[:, N : 3 * N] @ fold2).tocsr()
-    scale = abs(As).max(axis=1).toarray().ravel()
-    keep = np.flatnonzero(scale > 1e-12 * scale.max())
-    rescale = sp.diags(1.0 / scale[keep]) @ sp.eye(As.shape[0], format="csr")[keep]
-    As = (rescale @ As).tocsr()
+    fold2, Gs, As, rescale = _folded(G, A, fold)
     classes_g, classes_a = _row_classes(Gs, P, L, repeats=True), _row_classes(As, P, L)
     if classes_g is None or classes_a is None:
         return None
