@@ -31,10 +31,10 @@ over one line of the open direction (any steps along it).  The rows must be exac
 a few patterns around (:func:`_row_classes` checks it; uneven steps around are left to the
 factorisation).  153² tube: 1.2 s against 5.0 s.
 
-Against the factorisation (tests/core/fitting/test_circulant.py): the same minimiser, its energy
-never higher, first-order optimality to 1e-12; the factorisation's own answer misses optimality
-by up to 1.8e-3 on tubes with uneven steps along (energy 5e-5 higher, the surface 5e-4 of its
-size off), and is off along the energy's flattest directions on oblong cells.
+Against the factorisation (tests/core/fitting/test_circulant.py): the same energy to 1e-12, the
+same surface to 1e-13 of its size, first-order optimality to 1e-12.  (The comparison found the
+factorisation's refinement stopping too early on tubes with uneven steps along: optimality 1.8e-3,
+the surface 5e-4 of its size off; :meth:`.direct.KKT.solve` now refines while it converges.)
 """
 
 from __future__ import annotations

@@ -45,7 +45,8 @@ KKT_ORDERS = ("nested", "colamd")
 SLOPE_TOL = 1e-9
 
 _EPS = 1e-13  # multiplier-block regularisation (relative, after scaling)
-_REFINE = 4  # steps of iterative refinement against the unregularised KKT matrix
+_REFINE = 4  # steps of iterative refinement against the unregularised KKT matrix, at least ...
+_REFINE_MAX = 60  # ... and at most, while the correction shrinks (KKT.solve)
 _PIVOT_THRESH = 0.0  # SuperLU takes the (nonzero) diagonal pivot of the nested-dissection order
 #: What makes a solve be retried (COLAMD after the nested order; fewer seam sides): the system or its
 #: constraints failed, nothing else (a bug raising ValueError propagates).
@@ -137,9 +138,25 @@ class KKT:
         return out
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """``K⁻¹ rhs`` by the factors and iterative refinement against the unregularised ``K``, column
+        by column (so that a vector fit is its components' fits bit for bit): at least
+        :data:`_REFINE` steps, then on while the correction at least halves at each step and is above
+        rounding, at most :data:`_REFINE_MAX` (on a tube of 15 × 19 points closed around with uneven
+        steps along, four steps left first-order optimality at 1.8e-3 and 27 reach 1e-12, the
+        correction shrinking 3× per step; on the 153² wavy tube four steps leave 7e-8 and the
+        correction shrinks by 0.8 per step, where going on would double the fit's time)."""
+        if rhs.ndim == 2:
+            return np.stack([self.solve(np.ascontiguousarray(rhs[:, c])) for c in range(rhs.shape[1])], axis=1)
         sol = self.solve_once(rhs)
-        for _ in range(_REFINE):
-            sol = sol + self.solve_once(rhs - self.K @ sol)
+        previous = np.inf
+        for step in range(_REFINE_MAX):
+            correction = self.solve_once(rhs - self.K @ sol)
+            sol = sol + correction
+            # the unknowns' part: the multipliers of dependent rows wander in their null space, harmlessly
+            size = float(np.abs(correction[: self.nv]).max())
+            if step + 1 >= _REFINE and (size <= 1e-13 * float(np.abs(sol[: self.nv]).max()) or size >= 0.5 * previous):
+                break
+            previous = size
         return sol
 
 

@@ -66,12 +66,13 @@ def _both(x, y, z, monkeypatch, periodic=(True, True)):
     return fast, slow, report, energy
 
 
-def _assert_same(fast, slow, energy, x, y, rel=1e-6):
-    """The same minimiser: the FFT's energy no higher than the factorisation's (which is off along
-    the energy's flattest directions: measured 8e-5 in S10 on 16 × 10 oblong cells, at an energy
-    6e-14 higher), and the same surface to ``rel`` of its size."""
+def _assert_same(fast, slow, energy, x, y, rel=1e-9):
+    """The same minimiser: the same energy to 1e-12 and the same surface to ``rel`` of its size
+    (measured: 1e-15 to 2.5e-13).  Before the factorisation's refinement went on while it converges
+    (direct.KKT.solve), its answer was the one off: 1.7e-4 of the size on a tube with uneven steps
+    along, 3e-5 on cells of aspect 4, 8e-5 in S10 along the energy's flattest direction."""
     assert energy["fft"] <= energy["kkt"] * (1 + 1e-12)
-    assert energy["fft"] >= energy["kkt"] * (1 - 1e-4)
+    assert energy["fft"] >= energy["kkt"] * (1 - 1e-12)
     xq = np.linspace(x[0], x[-1], 97)
     yq = np.linspace(y[0], y[-1], 89)
     a, b = fast.grid(xq, yq), slow.grid(xq, yq)
@@ -88,20 +89,20 @@ def test_torus_through_points_matches_the_kkt_solve(monkeypatch):
 
 
 @pytest.mark.parametrize(
-    "m, n, hx, hy, rel",
+    "m, n, hx, hy",
     [
-        (16, 10, 0.7, 1.9, 1e-6),  # measured 1.2e-8
-        (30, 21, 1.0, 1.0, 1e-6),  # 3 divides m and n: the free modes at ±2π/3 (measured 5e-12)
-        (9, 14, 2.0, 0.5, 1e-4),  # cells of aspect 4: the factorisation's energy is 1.3e-9 higher, its surface 3e-5 off
+        (16, 10, 0.7, 1.9),
+        (30, 21, 1.0, 1.0),  # 3 divides m and n: the free modes at ±2π/3
+        (9, 14, 2.0, 0.5),  # cells of aspect 4
     ],
 )
-def test_scalar_data_on_oblong_cells_match_the_kkt_solve(m, n, hx, hy, rel, monkeypatch):
+def test_scalar_data_on_oblong_cells_match_the_kkt_solve(m, n, hx, hy, monkeypatch):
     x, y = hx * np.arange(m + 1.0), hy * np.arange(n + 1.0)
     X, Y = np.meshgrid(2 * np.pi * x / x[-1], 2 * np.pi * y / y[-1], indexing="ij")
     z = np.sin(X) * np.cos(2 * Y) + 0.4 * np.cos(3 * X + Y) + 0.1 * np.sin(X) ** 2
     z[-1], z[:, -1] = z[0], z[:, 0]
     fast, slow, _, energy = _both(x, y, z, monkeypatch)
-    _assert_same(fast, slow, energy, x, y, rel)
+    _assert_same(fast, slow, energy, x, y)
     # C¹ across both seams: the derivatives at the last row/column are the first's
     assert np.abs(fast.sx[-1] - fast.sx[0]).max() < 1e-12 and np.abs(fast.sy[:, -1] - fast.sy[:, 0]).max() < 1e-12
 
@@ -152,16 +153,12 @@ def test_grids_closed_one_way_match_the_kkt_solve(axis, monkeypatch):
     else:
         P[-1] = P[0]
         u, v = around, along
-    # the factorisation is the less accurate here (uneven steps along, closed around): its answer misses
-    # first-order optimality by up to 1.8e-3 (the FFT's by 1e-12; both meet the C¹ rows to 1e-15), its
-    # energy is up to 5e-5 higher and its surface up to 5.5e-4 of the size off (closed along y; along x
-    # 4.5e-6), hence the looser comparison of the surfaces
     fast, slow, report, energy = _both(u, v, P, monkeypatch, periodic)
-    _assert_same(fast, slow, energy, u, v, rel=2e-3)
+    _assert_same(fast, slow, energy, u, v)
     assert np.abs(fast(u[:, None], v[None, :]) - P).max() < 1e-12 * np.abs(P).max()
     z = P[..., 2] * P[..., 0]
     fast, slow, _, energy = _both(u, v, z, monkeypatch, periodic)
-    _assert_same(fast, slow, energy, u, v, rel=2e-3)
+    _assert_same(fast, slow, energy, u, v)
 
 
 def test_uneven_steps_around_the_closed_direction_are_left_to_the_factorisation():
@@ -181,3 +178,31 @@ def test_uneven_steps_around_the_closed_direction_are_left_to_the_factorisation(
     with unittest.mock.patch.object(circulant, "closed_solve", capture):
         interpolate(x, y, z, method="global", periodic=(False, True))
     assert captured["out"] is None
+
+
+def test_the_factorisation_refines_until_its_answer_is_the_minimiser(monkeypatch):
+    """The KKT solve's refinement goes on while it converges: on a tube closed around with uneven steps
+    along, four fixed steps left first-order optimality at 1.8e-3 (the energy 5e-5 too high); now 1e-12."""
+    seen = {}
+
+    def kkt(G, A, b, d, N, shape, factor):
+        seen.update(G=G, A=A, d=d)
+        seen["s"] = out = _REAL_KKT(G, A, b, d, N, shape, factor)
+        return out
+
+    monkeypatch.setattr(circulant, "closed_solve", lambda *args: None)
+    monkeypatch.setattr(direct, "_interpolating_solve", kkt)
+    rng = np.random.default_rng(4)
+    along = np.cumsum(np.r_[0.0, 0.6 + rng.random(14)])
+    around = np.linspace(0, 2 * np.pi, 19)
+    A, C = np.meshgrid(along / along[-1], around, indexing="ij")
+    radius = 1 + 0.3 * A + 0.2 * np.sin(3 * A)
+    z = (4 * A + 0.1 * np.cos(2 * C)) * radius * np.cos(C)
+    z[:, -1] = z[:, 0]
+    interpolate(along, around, z, method="global", periodic=(False, True))
+    G, A, d = seen["G"], seen["A"], seen["d"]
+    N = d.shape[0]
+    grad = G[:, N : 3 * N].T @ (G @ np.concatenate([d, seen["s"]]))
+    At = A[:, N : 3 * N].T.tocsr()
+    mu = lsqr(At, grad, atol=1e-15, btol=1e-15, iter_lim=50000)[0]
+    assert np.linalg.norm(At @ mu - grad) <= 1e-9 * np.linalg.norm(grad)
