@@ -262,16 +262,64 @@ def null_basis(m: int, n: int) -> np.ndarray:
     the quadratics, whose control points ``g(a, b)`` are the quadratics of ``(a, b)`` (a biquadratic
     tensor spline reproduces them, and the value's twelfth of the mixed difference only adds a
     constant).  E of every column is zero to rounding (``tests/core/fitting/test_extreme.py``)."""
-    a, b = np.meshgrid(np.arange(m + 2.0) - (m + 1) / 2, np.arange(n + 2.0) - (n + 1) / 2, indexing="ij")
-    a, b = a / max(1.0, (m + 1) / 2), b / max(1.0, (n + 1) / 2)
-    cols = np.stack([np.ones_like(a), a, b, a * a, a * b, b * b], axis=-1).reshape(-1, 6)
-    return np.linalg.qr(cols)[0]
+    return np.linalg.qr(_quadratic_columns(*_centred(m, n)))[0]
+
+
+def _centred(m: int, n: int):
+    """The control points' indices ``(a, b)`` on the ``(m+2) × (n+2)`` grid, centred and scaled to [−1, 1]."""
+    return (
+        (np.arange(m + 2.0) - (m + 1) / 2) / max(1.0, (m + 1) / 2),
+        (np.arange(n + 2.0) - (n + 1) / 2) / max(1.0, (n + 1) / 2),
+    )
+
+
+def _quadratic_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``1, a, b, a², a b, b²`` on the grid of ``a × b``, one column each."""
+    A, B = np.meshgrid(a, b, indexing="ij")
+    return np.stack([np.ones_like(A), A, B, A * A, A * B, B * B], axis=-1).reshape(-1, 6)
+
+
+class Quadratics:
+    """The energy's null space of :func:`null_basis` with its products done separably.
+
+    ``V = C R⁻¹`` (``C`` the six quadratic columns on the ``(m+2) × (n+2)`` grid of control
+    points, ``R`` from their QR), so ``Vᵀ v = R⁻ᵀ Cᵀ v`` needs the six moments of ``v`` (two
+    sums over its rows and columns and one bilinear form) and ``V a`` is a quadratic evaluated
+    on the grid: two passes over ``v`` instead of the six-column products with the dense ``V``
+    (48 MB at 1001²), which took a fifth of each deflated CG iteration."""
+
+    def __init__(self, m: int, n: int):
+        self.shape = (m + 2, n + 2)
+        self.a, self.b = _centred(m, n)
+        self.V, R = np.linalg.qr(_quadratic_columns(self.a, self.b))  # null_basis(m, n) and its R
+        self.Rinv = np.linalg.inv(R)
+
+    def coefficients(self, v: np.ndarray) -> np.ndarray:
+        """``Vᵀ v``."""
+        a, b = self.a, self.b
+        g = v.reshape(self.shape)
+        rows, cols = g.sum(axis=1), g.sum(axis=0)
+        moments = np.array([rows.sum(), a @ rows, b @ cols, (a * a) @ rows, a @ (g @ b), (b * b) @ cols])
+        return self.Rinv.T @ moments
+
+    def expand(self, coefficients: np.ndarray) -> np.ndarray:
+        """``V coefficients``."""
+        c = self.Rinv @ coefficients
+        a, b = self.a, self.b
+        out = np.multiply.outer(c[4] * a, b)
+        out += (c[0] + c[1] * a + c[3] * a * a)[:, None]
+        out += (c[2] * b + c[5] * b * b)[None, :]
+        return out.ravel()
+
+    def project(self, v: np.ndarray) -> np.ndarray:
+        """``v − V Vᵀ v``."""
+        return v - self.expand(self.coefficients(v))
 
 
 def deflated_pcg(op, rhs, prec, basis, data_images, tol, maxiter):
     """``K c = rhs`` by PCG with the energy's null space split off exactly: ``(c, iterations, residual)``.
 
-    ``K = Zᵀ W Z + λ Bᵀ H B`` and ``basis`` (orthonormal, :func:`null_basis`) spans the null
+    ``K = Zᵀ W Z + λ Bᵀ H B`` and ``basis`` (:class:`Quadratics`: orthonormal, :func:`null_basis`) spans the null
     space of ``Bᵀ H B``, so ``K basis = Zᵀ W Z basis = data_images`` exactly, with no λ in it.
     With ``c = basis a + y``, ``y ⊥ basis``, ``a`` is eliminated (a 6 × 6 system of the data
     alone) and CG runs on the Schur complement in ``y``, projected, where ``λ Bᵀ H B`` is
@@ -280,21 +328,19 @@ def deflated_pcg(op, rhs, prec, basis, data_images, tol, maxiter):
     λ ≈ 1e10 on small grids, 1e14 on big ones).  ``op`` is never applied to a vector of the
     null space, so λ's rounding is relative to the part that λ acts on.
     """
-    V, KV = basis, data_images
-    G = V.T @ KV
+    KV = data_images
+    G = np.stack([basis.coefficients(KV[:, j]) for j in range(KV.shape[1])], axis=1)
     G = 0.5 * (G + G.T)
     Gi = np.linalg.pinv(G, rcond=1e-13, hermitian=True)
-
-    def project(v):
-        return v - V @ (V.T @ v)
+    project = basis.project
 
     def apply(y):
         return project(op(y) - KV @ (Gi @ (KV.T @ y)))
 
-    b = project(rhs - KV @ (Gi @ (V.T @ rhs)))
+    b = project(rhs - KV @ (Gi @ basis.coefficients(rhs)))
     y, it, res = pcg(apply, b, lambda r: project(prec(project(r))), tol, maxiter)
-    a = Gi @ (V.T @ rhs - KV.T @ y)
-    return V @ a + y, it, res
+    a = Gi @ (basis.coefficients(rhs) - KV.T @ y)
+    return basis.expand(a) + y, it, res
 
 
 #: Smallest λ of the local solver: below it the fit is the interpolant to rounding, which
@@ -504,10 +550,10 @@ def _solve(m: int, n: int, w: np.ndarray, r: np.ndarray, lam: float, auto: bool,
         prec = Preconditioner(m, n, w, lam, coarse_levels(lam, m, n), deflated)
         maxiter = AUTO_MAXITER if auto else MAXITER
         if deflated:
-            V = null_basis(m, n)
+            space = Quadratics(m, n)
             Z = value_map(m, n)
-            KV = np.stack([op.rhs((Z @ V[:, j]).reshape(m + 1, n + 1)) for j in range(V.shape[1])], axis=1)
-            c, it, res = deflated_pcg(op, op.rhs(r), prec, V, KV, tol, maxiter)
+            KV = np.stack([op.rhs((Z @ space.V[:, j]).reshape(m + 1, n + 1)) for j in range(6)], axis=1)
+            c, it, res = deflated_pcg(op, op.rhs(r), prec, space, KV, tol, maxiter)
         else:
             c, it, res = pcg(op, op.rhs(r), prec, tol, maxiter)
         if res <= tol:

@@ -295,3 +295,19 @@ def test_a_grid_uneven_by_1e_minus_4_is_not_treated_as_uniform():
         assert report.solver == "direct"
         np.testing.assert_allclose(s.grid(x, y), z, rtol=0, atol=1e-11)
         np.testing.assert_allclose(s.sx, 2 + 6 * X + Y, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("m, n", [(5, 3), (30, 21)])
+def test_the_separable_null_space_products_are_the_dense_ones(m, n):
+    """fitting.smoothing.Quadratics: Vᵀ v from six moments and V a as a quadratic on the grid, against
+    the dense orthonormal basis of null_basis (the deflated solve projects with them every iteration)."""
+    from trispline_core.fitting.smoothing import Quadratics, null_basis
+
+    q = Quadratics(m, n)
+    V = null_basis(m, n)
+    v = np.random.default_rng(m).standard_normal((m + 2) * (n + 2))
+    a = np.random.default_rng(n).standard_normal(6)
+    assert np.allclose(q.V, V, rtol=0, atol=1e-15)
+    assert np.allclose(q.coefficients(v), V.T @ v, rtol=0, atol=1e-12)
+    assert np.allclose(q.expand(a), V @ a, rtol=0, atol=1e-13)
+    assert np.allclose(q.project(v), v - V @ (V.T @ v), rtol=0, atol=1e-12)
