@@ -100,7 +100,17 @@ def test_solid_step_brep_and_mesh_round_trips(tmp_path_factory, s):
     assert count(step, TopAbs_SOLID) == 1 and is_valid(step)
     assert volume(step) == pytest.approx(vol, rel=1e-5)
     span = np.ptp(bbox(solid).reshape(2, 3), axis=0).max()
-    np.testing.assert_allclose(bbox(step), bbox(solid), rtol=0, atol=1e-6 * span)
+    # the same vertices (nodes and the base's corners), each within the shapes' tolerance.  The boxes
+    # are not compared: OCC's optimal box of a trimmed Bézier or B-spline face is neither tight nor
+    # always enclosing (seed 1142, 1 × 4 cells: 0.6981 for the exact faces, 0.6894 for the re-read
+    # ones, the surface's top 0.6894; another spline's box top 31.62 below its surface's 31.78), so it
+    # made this test fail at random; the volumes above compare the geometry
+    from scipy.spatial import cKDTree
+
+    slack = 1e-6 * span + 2e-7  # the STEP file's tolerance is 1e-7, absolute
+    a, b = vertices(step), vertices(solid)
+    assert len(a) == len(b)
+    assert cKDTree(b).query(a)[0].max() <= slack and cKDTree(a).query(b)[0].max() <= slack
 
     brep = read_brep(export(solid, tmp / "s.brep"))
     assert is_valid(brep)
