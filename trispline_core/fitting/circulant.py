@@ -54,11 +54,10 @@ _FREE_RTOL = 1e-9
 _FIXED_RTOL = 1e-13
 
 
-def _fold(m: int, n: int) -> sp.csr_matrix:
-    """``(m+1)(n+1) × m n``: each node of the closed grid from its distinct node (indices mod m, n)."""
-    I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
-    rows = np.arange((m + 1) * (n + 1))
-    return sp.csr_matrix((np.ones(rows.size), (rows, ((I % m) * n + (J % n)).ravel())), shape=(rows.size, m * n))
+def _fold(distinct: np.ndarray, size: int) -> sp.csr_matrix:
+    """``N × size``: each node of the closed grid from its distinct node, ``distinct`` (one index per node)."""
+    rows = np.arange(distinct.size)
+    return sp.csr_matrix((np.ones(rows.size), (rows, distinct.ravel())), shape=(rows.size, size))
 
 
 def _folded(G, A, fold: sp.csr_matrix):
@@ -115,7 +114,8 @@ def interpolating_solve(G, A, b, d: np.ndarray, shape: tuple[int, int]) -> np.nd
     """
     m, n = shape[0] - 1, shape[1] - 1
     N = shape[0] * shape[1]
-    fold2, Gs, As, rescale = _folded(G, A, _fold(m, n))
+    I, J = np.meshgrid(np.arange(m + 1), np.arange(n + 1), indexing="ij")
+    fold2, Gs, As, rescale = _folded(G, A, _fold((I % m) * n + J % n, m * n))
     H, Q = _symbol(Gs, m, n), _symbol(As, m, n)
     if not (_is_circulant(Gs, H, m, n) and _is_circulant(As, Q, m, n)):
         return None
@@ -212,12 +212,13 @@ def interpolating_solve_closed_one_way(G, A, b, d: np.ndarray, shape: tuple[int,
     """:func:`interpolating_solve` for a grid closed along ``axis`` only (0: x, 1: y), or None.
 
     The FFT along the closed direction splits the KKT system into one system per frequency
-    over a line of the open direction: ``[[Ĥ_l, Â_lᴴ], [Â_l, −εI]]``, sparse and banded,
-    factorised by SuperLU and refined against the unregularised system, as the whole grid's
-    is in :class:`.direct.KKT`.  The rows of ``G`` and ``A`` must be the exact translates of
-    a few patterns along the closed direction (checked: :func:`_row_classes`).
+    over a line of the open direction: ``[[Ĥ_l, Â_lᴴ], [Â_l, 0]]``, sparse and banded, each
+    factorised and refined by :class:`.direct.KKT`, as the whole grid's is.  The rows of ``G``
+    and ``A`` must be the exact translates of a few patterns along the closed direction
+    (checked: :func:`_row_classes`).
     """
-    from scipy.sparse.linalg import splu
+    from ..errors import SingularSystemError
+    from .direct import KKT  # direct imports this module
 
     m, n = shape[0] - 1, shape[1] - 1
     N = shape[0] * shape[1]
@@ -226,8 +227,7 @@ def interpolating_solve_closed_one_way(G, A, b, d: np.ndarray, shape: tuple[int,
         L, P, p, q = n, m + 1, I, J % n
     else:
         L, P, p, q = m, n + 1, J, I % m
-    fold = sp.csr_matrix((np.ones(N), (np.arange(N), (p * L + q).ravel())), shape=(N, P * L))
-    fold2, Gs, As, rescale = _folded(G, A, fold)
+    fold2, Gs, As, rescale = _folded(G, A, _fold(p * L + q, P * L))
     classes_g, classes_a = _row_classes(Gs, P, L, repeats=True), _row_classes(As, P, L)
     if classes_g is None or classes_a is None:
         return None
@@ -247,18 +247,13 @@ def interpolating_solve_closed_one_way(G, A, b, d: np.ndarray, shape: tuple[int,
     out = np.zeros((2 * P, L, comps), complex)
     for l in range(L // 2 + 1):
         Gl, Al = _block(reps_g, l, L), _block(reps_a, l, L)
-        H = (Gl.conj().T @ Gl).tocsc()
+        H = (Gl.conj().T @ Gl).tocsr()
         s = 1.0 / max(float(np.abs(H.diagonal()).mean()), 1e-300)
-        K0 = sp.bmat([[s * H, Al.conj().T], [Al, None]], format="csc")
-        K = (K0 + sp.diags(np.r_[np.zeros(2 * P), np.full(T, -1e-13)])).tocsc()
         try:
-            lu = splu(K)
-        except RuntimeError:
+            kkt = KKT(s * H, Al)
+        except SingularSystemError:
             return None
-        rhs = np.concatenate([-s * gh[:, l], ch[:, l]])
-        x = lu.solve(rhs)
-        for _ in range(4):
-            x = x + lu.solve(rhs - K0 @ x)
+        x = kkt.solve(np.concatenate([-s * gh[:, l], ch[:, l]]))
         out[:, l] = x[: 2 * P]
         if 0 < l < L - l:
             out[:, L - l] = np.conj(x[: 2 * P])

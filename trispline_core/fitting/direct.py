@@ -99,7 +99,7 @@ class KKT:
         if order not in KKT_ORDERS:
             raise ValueError(f"unknown KKT `order` {order!r}; allowed: " + ", ".join(map(repr, KKT_ORDERS)))
         self.nv, self.nc = H.shape[0], A.shape[0]
-        K = sp.bmat([[H, A.T], [A, None]], format="csc")
+        K = sp.bmat([[H, A.conj().T], [A, None]], format="csc")  # Hermitian for the FFT's complex blocks
         reg = sp.diags(np.r_[np.zeros(self.nv), np.full(self.nc, -_EPS)], format="csc")
         self.K = K
         self.perm = None
@@ -311,10 +311,8 @@ def fit_direct(
             )
         return _solution(q0, T, m, n, N, shape, x, y, float("inf"), None, used, free_dim)
 
-    solved_by = ["kkt"]
-
     def attempt(A, b, fft=False):
-        """``(q, λ, gcv)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
+        """``(q, λ, gcv, how)`` of the system ``A, b`` (C¹ rows first), checked.  A nested-dissection
         solve that misses its rows (diagonal pivots on ill-conditioned constraints: very
         uneven steps with prescribed slopes) is repeated with COLAMD and partial pivoting.
         ``fft``: interpolation on a closed grid, without other rows, is tried by
@@ -326,22 +324,21 @@ def fit_direct(
         for r, how in enumerate(orders):
             try:
                 options = dict(factor, order=how)
-                if how == "fft":
-                    s = circulant.closed_solve(G, An, bn, d, shape, lay.periodic)
-                    if s is None:
-                        continue
-                    solved_by[0] = "fft"
+                if interpolate:
+                    if how == "fft":
+                        s = circulant.closed_solve(G, An, bn, d, shape, lay.periodic)
+                        if s is None:
+                            continue
+                    else:
+                        s = _interpolating_solve(G, An, bn, d, N, shape, options)
                     qt = np.concatenate([d, s])
-                    lam, gcv = (None if smoothing is None else 0.0), None
-                elif interpolate:
-                    qt = np.concatenate([d, _interpolating_solve(G, An, bn, d, N, shape, options)])
                     lam, gcv = (None if smoothing is None else 0.0), None
                 else:
                     qt, lam, gcv = _smoothing_solve(G, An, bn, d, x, y, smoothing, options, w)
                 q = D @ qt + q0
                 _check_slopes_met(C, c, labels, q)
                 _check_c1_met(An, bn, qt, c1_count, data_scale)
-                return q, lam, gcv
+                return q, lam, gcv, "fft" if how == "fft" else "kkt"
             except _RETRY:
                 if r == len(orders) - 1:
                     raise
@@ -367,8 +364,8 @@ def fit_direct(
                     pass
             if not kept:
                 result = None
-    q, lam, gcv = result if result is not None else attempt(A, b, fft=any(lay.periodic) and not labels)
-    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)._replace(how=solved_by[0])
+    q, lam, gcv, how = result if result is not None else attempt(A, b, fft=any(lay.periodic) and not labels)
+    return _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim)._replace(how=how)
 
 
 def _solution(q, T, m, n, N, shape, x, y, lam, gcv, used, free_dim) -> DirectSolution:
