@@ -337,9 +337,10 @@ def deflated_pcg(op, rhs, prec, basis, data_images, tol, maxiter):
     def apply(y):
         return project(op(y) - KV @ (Gi @ (KV.T @ y)))
 
-    b = project(rhs - KV @ (Gi @ basis.coefficients(rhs)))
+    rhs_null = basis.coefficients(rhs)
+    b = project(rhs - KV @ (Gi @ rhs_null))
     y, it, res = pcg(apply, b, lambda r: project(prec(project(r))), tol, maxiter)
-    a = Gi @ (basis.coefficients(rhs) - KV.T @ y)
+    a = Gi @ (rhs_null - KV.T @ y)
     return basis.expand(a) + y, it, res
 
 
