@@ -61,6 +61,7 @@ __all__ = [
     "check_faces",
     "exact_faces",
     "add_cell_faces",
+    "add_surface_faces",
     "cell_control_points",
 ]
 
@@ -138,12 +139,7 @@ def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict |
     m, n = spline.cells
     horiz, vert, diag = edge_control_points(spline)
     nodes = np.stack(np.broadcast_arrays(spline.x[:, None], spline.y[None, :], spline.z), axis=-1).tolist()
-    if check_faces(faces) == "cell":
-        V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, None)
-        F = add_cell_faces(brep, shell, cell_control_points(spline), H, Ve)
-    else:
-        V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag)
-        F = add_faces(brep, shell, patch_control_points(spline), H, Ve, D)
+    V, H, Ve, D, F = add_surface_faces(brep, shell, spline, nodes, horiz, vert, diag, faces)
     if grid is not None:
         grid.update(V=V, H=H, Ve=Ve, D=D, F=F, nodes=nodes, horiz=horiz, vert=vert)
     corners_v = [V[0][0], V[m][0], V[m][n], V[0][n]]
@@ -155,6 +151,29 @@ def build_exact(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, grid: dict |
         [(Ve[0][j], False, Curve(vert[0, j])) for j in range(n - 1, -1, -1)],
     ]
     return corners_v, corners_p, sides
+
+
+def add_surface_faces(
+    brep: Brep,
+    shell: TopoDS_Shell,
+    spline: TriSpline,
+    nodes: list,
+    horiz,
+    vert,
+    diag,
+    faces: str = "triangle",
+    periodic: tuple[bool, bool] = (False, False),
+):
+    """The shared vertices and edges of :func:`grid_topology` and the exact faces on them, added to
+    ``shell``: ``(V, H, Ve, D, F)``.  One face per triangle (:func:`add_faces`; a height field's
+    poles from its x and y, a surface through 3-D points' its own) or per cell
+    (:func:`add_cell_faces`, ``D`` None)."""
+    if check_faces(faces) == "cell":
+        V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, None, periodic)
+        return V, H, Ve, D, add_cell_faces(brep, shell, cell_control_points(spline), H, Ve, periodic)
+    V, H, Ve, D = grid_topology(brep, nodes, horiz, vert, diag, periodic)
+    poles = spline.bicubic_control_points() if spline.value_shape == (3,) else patch_control_points(spline)
+    return V, H, Ve, D, add_faces(brep, shell, poles, H, Ve, D, periodic)
 
 
 def grid_topology(brep: Brep, nodes: list, horiz, vert, diag, periodic: tuple[bool, bool] = (False, False)):

@@ -29,15 +29,7 @@ from trispline_core.evaluator.geometry import edge_ordinates, enclosed_volume
 
 from ..splines import check_point_spline
 from ._builder import Brep, gc_paused
-from .exact import (
-    MAX_EXACT_FACES,
-    add_cell_faces,
-    add_faces,
-    cell_control_points,
-    check_faces,
-    exact_faces,
-    grid_topology,
-)
+from .exact import MAX_EXACT_FACES, add_surface_faces, check_faces, exact_faces
 from .measured import MeasuredShell, MeasuredSolid, measured
 
 __all__ = ["make_point_shell", "make_point_solid"]
@@ -86,17 +78,10 @@ def _check_no_pole(spline: TriSpline, horiz, vert) -> None:
 
 
 def _build(spline: TriSpline, brep: Brep, shell: TopoDS_Shell, faces: str = "triangle") -> None:
-    """The faces of :func:`exact.add_faces` (or :func:`exact.add_cell_faces`) on the shared
-    vertices and edges of :func:`exact.grid_topology`, with 3-D poles and the seams of closed
-    directions."""
+    """The faces of :func:`exact.add_surface_faces` with 3-D poles and the seams of closed directions."""
     horiz, vert, diag = edge_ordinates(spline.bezier_ordinates())
     _check_no_pole(spline, horiz, vert)
-    if faces == "cell":
-        _, H, Ve, _ = grid_topology(brep, spline.z.tolist(), horiz, vert, None, spline.periodic)
-        add_cell_faces(brep, shell, cell_control_points(spline), H, Ve, spline.periodic)
-        return
-    _, H, Ve, D = grid_topology(brep, spline.z.tolist(), horiz, vert, diag, spline.periodic)
-    add_faces(brep, shell, spline.bicubic_control_points(), H, Ve, D, spline.periodic)
+    add_surface_faces(brep, shell, spline, spline.z.tolist(), horiz, vert, diag, faces, spline.periodic)
 
 
 def make_point_shell(spline: TriSpline, *, faces: str = "triangle") -> MeasuredShell:

@@ -140,6 +140,22 @@ def test_closed_torus_is_a_valid_solid_with_its_exact_volume(jitter, options):
     assert _worst_normal_angle(solid)[0] < 1e-6
 
 
+def _g1_marked(shape) -> tuple[int, int]:
+    """``(edges between two faces, those marked G1 between them)`` (``BRep_Builder.Continuity``)."""
+    from OCP.GeomAbs import GeomAbs_G1
+
+    emap = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, emap)
+    shared = marked = 0
+    for k in range(1, emap.Extent() + 1):
+        faces = [TopoDS.Face_s(f) for f in emap.FindFromIndex(k)]
+        if len(faces) != 2:
+            continue
+        shared += 1
+        marked += BRep_Tool.Continuity_s(TopoDS.Edge_s(emap.FindKey(k)), faces[0], faces[1]) == GeomAbs_G1
+    return shared, marked
+
+
 def test_point_surfaces_with_one_face_per_cell_are_the_same_surface_with_half_the_faces(tmp_path):
     """faces='cell' on 3-D points: the torus solid closed both ways and the tube closed around, each
     cell one trimmed B-spline face (all three coordinates cubic); valid, seams shared (no free edges on
@@ -161,6 +177,7 @@ def test_point_surfaces_with_one_face_per_cell_are_the_same_surface_with_half_th
     assert _count(solid, TopAbs_FACE) == 12 * 9 and _free_edges(solid) == 0
     angle, shared = _worst_normal_angle(solid)
     assert shared == 2 * 12 * 9 and angle < 1e-6  # every edge, seams included, between two faces
+    assert _g1_marked(solid) == (shared, shared)  # and marked G1, the seams' edges too
     props = GProp_GProps()
     BRepGProp.VolumeProperties_s(solid, props, 1e-9)
     assert props.Mass() == pytest.approx(abs(enclosed_volume(s)), rel=1e-9)
