@@ -595,8 +595,8 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
     model = None
     if smoothing == "auto" and refinement is not None and is_uniform(x) and is_uniform(y):
 
-        def model():
-            return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid, curvature)
+        def model(fill=None):
+            return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid, curvature, fill)
 
     return _least_squares(
         grid[0],
@@ -615,19 +615,31 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
     )
 
 
-def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0) -> tuple[float, float]:
+def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0, fill=None) -> tuple[float, float]:
     """λ (for the weights of :func:`_least_squares`) and score of the Fourier GCV model on data
-    ``z`` with node weights ``w`` (0 at voids, filled by the nearest node for the model), the
-    spline grid being the data grid refined ``r`` times."""
+    ``z`` with node weights ``w``, the spline grid being the data grid refined ``r`` times.
+
+    The model needs a value at every node.  The voids (``w = 0``) take the value of ``fill``
+    there (a spline fitted at a first λ, see :func:`solve_on_knots`), or, without it, their
+    nearest node's.  The nearest node's value is a step the model takes for noise or for detail
+    (λ five times too large on 5 % random voids of the DEM, 3.29 m RMS in the voids against
+    3.04 m at the refilled λ; ``benchmarks/bench_compact.py --voids``); the spline's is smooth.
+    """
     m, n = len(x) - 1, len(y) - 1
     N = (m + 1) * (n + 1)
     u, v = np.arange(m + 1.0), np.arange(n + 1.0)
     comps = [z] if z.ndim == 2 else [z[..., c] for c in range(z.shape[2])]
+    filled = None if fill is None else fill.grid(x, y)
+    if filled is not None and filled.ndim == 2:
+        filled = filled[..., None]
     parts = []
-    for f in comps:
+    for c, f in enumerate(comps):
         d = np.where(w > 0, f, 0.0)
         z0 = quadratic_part(u, v, d, w)[:N].reshape(m + 1, n + 1)
-        parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
+        if filled is None:
+            parts.append(_filled(np.where(w > 0, d - z0, 0.0), w))
+        else:
+            parts.append(np.where(w > 0, d, filled[..., c]) - z0)
     lam, score, _ = gcv_lambda(
         parts[0] if len(parts) == 1 else np.stack(parts, axis=-1), refinement=r, curvature=curvature
     )
@@ -641,8 +653,9 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
 
     Evenly spaced knots solve ``term`` (a :class:`.data_term.DataTerm`, weights normalised to
     sum to the spline's nodes); unevenly spaced ones the KKT system of ``points = (xp, yp, zp, wn)``
-    (:mod:`.uneven_knots`).  ``smoothing='auto'``: λ from ``gcv_model()`` when given, else by GCV
-    of the fit itself.
+    (:mod:`.uneven_knots`).  ``smoothing='auto'``: λ from ``gcv_model()`` when given (with voids
+    among the points, twice: ``gcv_model(spline)`` again on the data filled by the fit at the
+    first λ), else by GCV of the fit itself.
     """
     if solver not in ("auto", "direct", "iterative"):
         raise ValueError(
@@ -652,10 +665,14 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
     tol = TOL if tol is None else tol
     note = ""
     if term is not None:
-        if smoothing == "auto":
-            lam, gcv = (
-                gcv_model() if gcv_model else gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
-            )
+        if smoothing == "auto" and gcv_model:
+            lam, gcv = gcv_model()
+            if points is not None and np.any(points[3] <= 0):
+                # voids: the model once more, on the data with the voids filled by the fit at its first λ
+                first = solve_least_squares(term, lam, solver=solver, tol=tol, curvature=curvature)
+                lam, gcv = gcv_model(TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy))
+        elif smoothing == "auto":
+            lam, gcv = gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
         else:
             lam = float(smoothing)
         in_voids = VOID_CURVATURE

@@ -186,6 +186,35 @@ def test_the_curvature_of_the_voids_is_chosen_by_held_out_blocks(kind, expect):
     assert np.sqrt(np.mean((s.z - z)[hole] ** 2)) < np.sqrt(np.mean((other.z - z)[hole] ** 2))
 
 
+def _waves(seed: int, n: int = 81):
+    """A smooth field of 60 random plane waves (amplitude ~ 1/|k|^1.5) and 5 % random void nodes."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(0, 1, n)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    z = np.zeros_like(X)
+    for _ in range(60):
+        k = rng.uniform(1, 25, 2) * rng.choice([-1, 1], 2)
+        z += np.sin(2 * np.pi * (k[0] * X + k[1] * Y) + rng.uniform(0, 6.3)) / np.hypot(*k) ** 1.5
+    return x, z, rng.uniform(size=z.shape) < 0.05
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_gcv_with_random_voids_chooses_a_lambda_that_fills_them_well(seed):
+    """GCV's model needs a value at every node; the voids' nearest neighbour's is a step the model
+    takes for detail, and chose λ 10–25× too large here (fill errors 1.7–3.9× the best λ's).  Filled
+    by the fit at a first λ, the model's λ fills the voids within 1.5× the best of a scan."""
+    x, z, hole = _waves(seed)
+    zv = np.where(hole, np.nan, z)
+
+    def error(s):
+        return float(np.sqrt(np.mean((s.grid(x, x) - z)[hole] ** 2)))
+
+    s, report = smooth(x, x, zv)
+    assert report.smoothing_by == "gcv" and report.voids == hole.sum()
+    best = min(error(smooth(x, x, zv, smoothing=lam)[0]) for lam in 10.0 ** np.arange(-7, 0.1, 0.5))
+    assert error(s) < 1.5 * best
+
+
 def test_knots_must_cover_the_data():
     with pytest.raises(ValueError, match=r"`knots\[0\]` = \[0\.5 … 3\.0\] must cover the data's x range"):
         smooth(X, Y, np.zeros((31, 21)), knots=(np.linspace(0.5, 3, 5), Y))
