@@ -12,7 +12,8 @@
    csaps (``pip install trispline[bench]``), GMT ``surface`` (when the ``gmt`` command is there).
 3. ``--voids``: the DEM with a 40 × 40 block of NaN (632 m of relief inside) and with 5 % random void
    nodes: RMS in the voids for trispline (curvature in the voids chosen by held-out blocks, and
-   without the term), Clough–Tocher, GMT ``surface`` (tension 0 and 0.35).
+   without the term; on the data grid and on a spline grid twice as fine), Clough–Tocher, GMT
+   ``surface`` (tension 0 and 0.35).
 
 ``--picture PATH`` draws the chosen grid at 1 % over the DEM.  Prints markdown tables; ratios are
 to the peer named in each table.  Run: ``python benchmarks/bench_compact.py`` (all, about 10 min
@@ -265,6 +266,11 @@ def voids() -> dict:
         (s, report), sec = timed(smooth, x, y, zv)
         results.setdefault("trispline smooth (GCV; curvature in the voids by held-out blocks)", {})[label] = (
             rms((s.grid(x, y) - z)[hole]),
+            sec,
+        )
+        (s2, _), sec = timed(smooth, x, y, zv, knots=2)
+        results.setdefault("trispline smooth, knots=2 (a spline grid twice as fine; GCV)", {})[label] = (
+            rms((s2.grid(x, y) - z)[hole]),
             sec,
         )
         grid = SplineGrid.from_axes(x, y)

@@ -31,7 +31,7 @@ from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
 from .knots import coarsest_grid, is_uniform_axis, resolve_knots
-from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, solve_least_squares
+from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, shared_energy, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
 from .smoothing import _filled, gcv_lambda, is_uniform
@@ -665,20 +665,21 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
     tol = TOL if tol is None else tol
     note = ""
     if term is not None:
-        if smoothing == "auto" and gcv_model:
-            lam, gcv = gcv_model()
-            if points is not None and np.any(points[3] <= 0):
-                # voids: the model once more, on the data with the voids filled by the fit at its first λ
-                first = solve_least_squares(term, lam, solver=solver, tol=tol, curvature=curvature)
-                lam, gcv = gcv_model(TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy))
-        elif smoothing == "auto":
-            lam, gcv = gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
-        else:
-            lam = float(smoothing)
-        in_voids = VOID_CURVATURE
-        if points is not None and np.isfinite(lam) and term.void_cells().any():
-            in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature)
-        sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
+        with shared_energy():  # the solves below share one energy matrix
+            if smoothing == "auto" and gcv_model:
+                lam, gcv = gcv_model()
+                if points is not None and np.any(points[3] <= 0):
+                    # voids: the model once more, on the data with the voids filled by the fit at its first λ
+                    first = solve_least_squares(term, lam, solver=solver, tol=tol, curvature=curvature)
+                    lam, gcv = gcv_model(TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy))
+            elif smoothing == "auto":
+                lam, gcv = gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
+            else:
+                lam = float(smoothing)
+            in_voids = VOID_CURVATURE
+            if points is not None and np.isfinite(lam) and term.void_cells().any():
+                in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature)
+            sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
     else:
         xp, yp, zp, wn = points
         nodes = len(X) * len(Y)

@@ -15,23 +15,23 @@ vanishes on it), so quadratics are reproduced to rounding.  The normal equations
 (``D``, ``r``, ``C`` the data term's stencil sums, ``a`` the quadratic) are solved by a
 sparse factorisation in nested-dissection order up to :data:`DIRECT_MAX_ELEMENTS` node
 elements, and by conjugate gradients beyond, preconditioned with the DCT of the interior
-operator plus a Galerkin coarse-grid correction (:class:`Preconditioner`), which follows
-the data wherever they are (dense, sparse or absent).
+operator plus a Galerkin coarse-grid correction and an exact solve where data are missing
+(:class:`Preconditioner`), which follows the data wherever they are (dense, sparse or absent).
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 import scipy.fft as fft
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from ..compiled import njit
 from ..errors import ConvergenceError, FitError
 from .cg import SolverInfo
 from .data_term import DataTerm, SplineGrid
@@ -39,7 +39,7 @@ from .energy import fill_twists, twists_from_7
 from .local_basis import LocalBasis
 from .ordering import nested_dissection
 from .smoothing import _chaikin, _fast_length, dct_symbol, interior_stencils
-from .smoothing_operator import MARGIN, RADIUS, Operator, classes, curvature_table, energy_matrix, energy_table
+from .smoothing_operator import MARGIN, RADIUS, Operator, curvature_table, energy_matrix, energy_table
 
 __all__ = [
     "LeastSquaresFit",
@@ -53,7 +53,6 @@ __all__ = [
     "PROBES",
 ]
 
-_JIT = dict(cache=True, nogil=True, error_model="numpy")
 
 #: Up to this many node elements the normal equations are factorised (SuperLU, nested
 #: dissection); beyond, preconditioned CG.  ``benchmarks/bench_compact.py`` measures both.
@@ -134,8 +133,37 @@ def _table(curvature: float) -> np.ndarray:
     return energy_table() if curvature == 0 else energy_table() + curvature * curvature_table()
 
 
+_SHARED = threading.local()
+
+
+@contextmanager
+def shared_energy():
+    """Within it, :func:`_energy` builds the energy of each spline grid once: the solves of one
+    fit (GCV, the refill of the voids, held-out blocks, the fit) share it.  Outside, nothing is
+    kept (the matrix of a big grid is large)."""
+    outer = getattr(_SHARED, "cache", None)
+    if outer is None:
+        _SHARED.cache = {}
+    try:
+        yield
+    finally:
+        if outer is None:
+            _SHARED.cache = None
+
+
 def _energy(m: int, n: int, curvature: float = 0.0) -> sp.csr_matrix:
-    """The energy's Hessian ``E + curvature · E2`` on the node elements (grid units), sparse."""
+    """The energy's Hessian ``E + curvature · E2`` on the node elements (grid units), sparse
+    (shared within :func:`shared_energy`)."""
+    cache = getattr(_SHARED, "cache", None)
+    if cache is None:
+        return _build_energy(m, n, curvature)
+    key = (m, n, float(curvature))
+    if key not in cache:
+        cache[key] = _build_energy(m, n, curvature)
+    return cache[key]
+
+
+def _build_energy(m: int, n: int, curvature: float) -> sp.csr_matrix:
     if min(m, n) + 2 >= 2 * MARGIN + 1:
         return energy_matrix(m, n, _table(curvature))
     if curvature:
@@ -169,45 +197,30 @@ def _data_matrix(D: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(M * N, M * N))
 
 
-@njit(parallel=True, **_JIT)
-def _apply(g, D, table, ca, cb, lam, out):
-    """``out = D ⊛ g + λ E g`` (data stencil per element, energy stencil table by position class)."""
-    M, N = g.shape
-    r = (table.shape[2] - 1) // 2
-    for a in nb.prange(M):
-        ia = ca[a]
-        for b in range(N):
-            ib = cb[b]
-            acc = 0.0
-            for p in range(-r, r + 1):
-                aa = a + p
-                if aa < 0 or aa >= M:
-                    continue
-                for q in range(-r, r + 1):
-                    bb = b + q
-                    if bb < 0 or bb >= N:
-                        continue
-                    acc += table[ia, ib, p + r, q + r] * g[aa, bb]
-            dat = 0.0
-            for p in range(-2, 3):
-                aa = a + p
-                if aa < 0 or aa >= M:
-                    continue
-                for q in range(-2, 3):
-                    bb = b + q
-                    if bb < 0 or bb >= N:
-                        continue
-                    dat += D[a, b, 2 + p, 2 + q] * g[aa, bb]
-            out[a, b] = lam * acc + dat
+#: Node elements whose data weight is below this fraction of the median element's are *weak*
+#: (in or beside a void); with :data:`WEAK_MARGIN` elements around them they are solved exactly
+#: inside the preconditioner (:class:`Preconditioner`).
+WEAK_FRACTION = 0.25
+#: Elements added around the weak ones, each way (the energy stencil's radius and one more).
+WEAK_MARGIN = RADIUS + 1
+#: The exact solve on the weak elements is built up to this many of them (beyond, it is left out).
+WEAK_MAX_ELEMENTS = 60_000
 
 
 class Preconditioner:
-    """DCT-II of the interior operator plus a Galerkin coarse-grid correction (additive).
+    """DCT-II of the interior operator, a Galerkin coarse-grid correction and an exact solve
+    on the weak elements (additive).
 
     The DCT diagonalises the part of the mean interior stencil (data and energy) that is
     even in both axes; the coarse problem ``Pᵀ K P`` (``P`` the node elements' refinement
     by Chaikin's rule, ``2**levels`` times) carries what the mean misses: boundary layers,
-    and data that are dense in one place and absent in another.
+    and data that are dense in one place and absent in another.  Where the data are absent
+    (a void) the operator is λ·energy alone, which the mean data term overstates by orders of
+    magnitude; there ``K`` restricted to the weak elements and a margin around them is
+    factorised and its solve added (one-level additive Schwarz).  On the DEM with a 40 × 40
+    void this takes CG from 202 iterations to 42 at λ = 1e-3, and from no convergence in 3 000
+    to 291 at λ = 1e-6, about what the grid takes without the void
+    (``python benchmarks/bench_compact.py --voids`` times the whole fit).
     """
 
     def __init__(
@@ -247,6 +260,7 @@ class Preconditioner:
             self.cshape = (mc + 2, nc + 2)
             self.coarse = c
         self._buf = np.zeros(self.pad, dtype=np.float32)
+        self.weak, self.weak_lu = _weak_solve(K, D)
 
     def __call__(self, r: np.ndarray) -> np.ndarray:
         M, N = self.shape
@@ -260,7 +274,35 @@ class Preconditioner:
             sol = np.empty_like(rc)
             sol[self.perm] = self.lu.solve(rc[self.perm])
             out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
+        if self.weak_lu is not None:
+            out[self.weak] += self.weak_lu(r[self.weak])
         return out
+
+
+def _weak_solve(K: sp.csr_matrix, D: np.ndarray):
+    """``(indices, solve)`` of ``K`` restricted to the weak node elements and their margin (see
+    :class:`Preconditioner`), or ``(None, None)`` when there are none or too many."""
+    from scipy.ndimage import binary_dilation
+
+    d = D[:, :, 2, 2]
+    weak = d < WEAK_FRACTION * float(np.median(d))
+    if not weak.any():
+        return None, None
+    weak = binary_dilation(weak, iterations=WEAK_MARGIN)
+    S = np.flatnonzero(weak.ravel())
+    if S.size > WEAK_MAX_ELEMENTS:
+        return None, None
+    Ks = K[S][:, S].tocsr()
+    A, B = np.unravel_index(S, d.shape)
+    perm = nested_dissection(Ks.indptr, Ks.indices, np.c_[A, B].astype(float))
+    lu = splu(Ks[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+
+    def solve(r):
+        out = np.empty_like(r)
+        out[perm] = lu.solve(r[perm])
+        return out
+
+    return S, solve
 
 
 def _pcg(apply, b, prec, tol, maxiter):
@@ -371,16 +413,8 @@ def solve_least_squares(
                 g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
             res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
         else:
-            table = _table(curvature)
-            ca, cb = classes(M), classes(N)
-            out = np.empty((M, N))
-
-            def apply(v):
-                _apply(v.reshape(M, N), D, table, ca, cb, lam, out)
-                return out.ravel() + lam * (Ev @ v) if Ev is not None else out.ravel().copy()
-
             prec = Preconditioner(K, D, lam, m, n, levels=2, curvature=curvature)
-            g, it, res = _pcg(apply, rhs / scale, prec, tol, maxiter)
+            g, it, res = _pcg(K.dot, rhs / scale, prec, tol, maxiter)
             g *= scale
             if res > tol:
                 raise ConvergenceError(

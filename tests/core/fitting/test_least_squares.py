@@ -215,6 +215,21 @@ def test_gcv_with_random_voids_chooses_a_lambda_that_fills_them_well(seed):
     assert error(s) < 1.5 * best
 
 
+@pytest.mark.parametrize("lam, most", [(1e-6, 1000), (1e-3, 100)])
+def test_a_wide_void_does_not_stall_the_iterative_solve(lam, most):
+    """In a void the operator is λ·energy alone, which the preconditioner's mean data term
+    overstates; the exact solve on the weak elements puts it right.  Without it this case takes
+    216 iterations at λ = 1e-3 and does not converge in 3 000 at λ = 1e-6."""
+    n = 121
+    x = np.linspace(0, 1, n)
+    zv = _rough(n, 1)
+    zv[40:75, 50:85] = np.nan
+    s, report = smooth(x, x, zv, smoothing=lam, solver="iterative")
+    assert report.solver == "iterative" and report.iterations <= most
+    d, _ = smooth(x, x, zv, smoothing=lam, solver="direct")
+    assert np.abs(s.z - d.z).max() < 1e-6 * np.ptp(d.z)
+
+
 def test_knots_must_cover_the_data():
     with pytest.raises(ValueError, match=r"`knots\[0\]` = \[0\.5 … 3\.0\] must cover the data's x range"):
         smooth(X, Y, np.zeros((31, 21)), knots=(np.linspace(0.5, 3, 5), Y))
