@@ -205,8 +205,10 @@ def holdout() -> dict:
     )
     fits = {}
     fits["trispline, data grid (GCV)"] = timed(lambda: smooth(xs, ys, zs)[0].grid)
-    fits["trispline, knots=2, curvature=10 (GCV)"] = timed(lambda: smooth(xs, ys, zs, knots=2, curvature=10)[0].grid)
-    fits["trispline, knots=3, curvature=30 (GCV)"] = timed(lambda: smooth(xs, ys, zs, knots=3, curvature=30)[0].grid)
+    for r, c in ((2, 30), (3, 6)):
+        fits[f"trispline, knots={r}, curvature={c} (GCV)"] = timed(
+            lambda r=r, c=c: smooth(xs, ys, zs, knots=r, curvature=c)[0].grid
+        )
     fits["scipy RectBivariateSpline s=0 (bicubic)"] = timed(lambda: RectBivariateSpline(xs, ys, zs))
     try:
         from csaps import NdGridCubicSmoothingSpline

@@ -392,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         metavar="C",
         help="weight of the curvature energy beside the third-derivative one on a spline grid of its "
-        "own (e.g. --grid x3 --curvature 30 on terrain)",
+        "own (e.g. --grid x3 --curvature 6 on terrain)",
     )
     points = fit.add_argument_group("scattered points (.xyz, .txt, .las, .laz; .csv/.npy/.npz of x, y, z columns)")
     points.add_argument(

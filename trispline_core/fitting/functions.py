@@ -24,13 +24,14 @@ from numpy.typing import ArrayLike
 
 from .._types import Boundary, Knots, Periodic, Slopes, Smoothing, Weights
 from .._validation import as_axis, check_choice, check_fitted, check_scale, values_and_max
-from ..errors import ClosedGridWarning, ConstraintError
+from ..errors import ClosedGridWarning, ConstraintError, ConvergenceError
 from ..evaluator.spline import TriSpline
 from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
 from .knots import coarsest_grid, is_uniform_axis, resolve_knots
+from .least_squares import MAXITER as LS_MAXITER
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, shared_energy, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
 from .report import FitReport
@@ -474,7 +475,7 @@ def smooth(
         Weight of the curvature (thin-plate) energy ``∫∫ Sxx² + 2 Sxy² + Syy²`` beside E, in grid
         units of the spline grid (default 0: E alone, which vanishes on quadratics, so smoothing
         reproduces them; with curvature > 0 only planes are reproduced).  With a refined spline
-        grid on measured terrain it predicts between the data better (``knots=3, curvature=30``:
+        grid on measured terrain it predicts between the data better (``knots=3, curvature=6``:
         ``benchmarks/bench_compact.py`` measures the DEM hold-out); needs evenly spaced knots.
     solver : {'auto', 'direct', 'local'}, optional
         ``'local'`` smooths evenly spaced grids over the locally supported basis of
@@ -665,21 +666,41 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
     tol = TOL if tol is None else tol
     note = ""
     if term is not None:
+        auto = smoothing == "auto"
         with shared_energy():  # the solves below share one energy matrix
-            if smoothing == "auto" and gcv_model:
+            if auto and gcv_model:
                 lam, gcv = gcv_model()
-                if points is not None and np.any(points[3] <= 0):
-                    # voids: the model once more, on the data with the voids filled by the fit at its first λ
-                    first = solve_least_squares(term, lam, solver=solver, tol=tol, curvature=curvature)
-                    lam, gcv = gcv_model(TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy))
-            elif smoothing == "auto":
+            elif auto:
                 lam, gcv = gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
             else:
                 lam = float(smoothing)
-            in_voids = VOID_CURVATURE
-            if points is not None and np.isfinite(lam) and term.void_cells().any():
-                in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature)
-            sol = solve_least_squares(term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature)
+            floor = 0.0  # after a solve that did not converge: the λ to try next, at least
+            for attempt in range(LS_AUTO_RAISES + 1 if auto else 1):
+                maxiter = LS_MAXITER // (LS_AUTO_RAISES + 1) if auto else LS_MAXITER
+                try:
+                    if auto and gcv_model and points is not None and np.any(points[3] <= 0):
+                        # voids: the model once more, on the data with the voids filled by the fit at its first λ
+                        first = solve_least_squares(
+                            term, lam, solver=solver, tol=tol, curvature=curvature, maxiter=maxiter
+                        )
+                        lam, gcv = gcv_model(
+                            TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy)
+                        )
+                        lam = max(lam, floor)
+                    in_voids = VOID_CURVATURE
+                    if points is not None and np.isfinite(lam) and term.void_cells().any():
+                        in_voids, note = void_curvature_by_cv(term, points, lam, solver, tol, curvature, maxiter)
+                    sol = solve_least_squares(
+                        term, lam, solver=solver, tol=tol, void_curvature=in_voids, curvature=curvature, maxiter=maxiter
+                    )
+                    break
+                except ConvergenceError:
+                    if not auto or attempt == LS_AUTO_RAISES:
+                        raise
+                    lam = floor = 10.0 * lam  # GCV's flat bottom (interpolation) converges slowly
+            if attempt:
+                raised = f"λ raised tenfold {attempt} time{'s' if attempt > 1 else ''}: CG did not converge at GCV's λ"
+                note = f"{note}; {raised}" if note else raised
     else:
         xp, yp, zp, wn = points
         nodes = len(X) * len(Y)
@@ -705,10 +726,17 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
 
 #: Blocks of data held out to choose the curvature term of the voids, at most this many.
 CV_BLOCKS = 3
+#: ``smoothing='auto'`` on a spline grid of its own: when the iterative solve at GCV's λ does not
+#: converge within a third of :data:`.least_squares.MAXITER` iterations, λ is raised tenfold, at
+#: most LS_AUTO_RAISES times (so the iterations in all stay within MAXITER).  GCV's λ at the
+#: bottom of its range means interpolation, which converges slowest: on the DEM's hold-out with
+#: ``knots=3, curvature=5``, λ = 1e-6 did not converge in 3 000 iterations, while 1e-4 takes about
+#: 500 and predicts the held-out nodes the same to 1e-4 relative.
+LS_AUTO_RAISES = 2
 
 
 def void_curvature_by_cv(
-    term: DataTerm, points, lam: float, solver: str, tol, curvature: float = 0.0
+    term: DataTerm, points, lam: float, solver: str, tol, curvature: float = 0.0, maxiter: int = LS_MAXITER
 ) -> tuple[float, str]:
     """The weight of the curvature term in the voids (0 or :data:`.least_squares.VOID_CURVATURE`)
     that predicts held-out data best: up to :data:`CV_BLOCKS` blocks of the size of the largest
@@ -756,7 +784,13 @@ def void_curvature_by_cv(
     errors = {}
     for weight in (0.0, VOID_CURVATURE):
         fit = solve_least_squares(
-            train, lam, solver=solver, tol=TOL if tol is None else tol, void_curvature=weight, curvature=curvature
+            train,
+            lam,
+            solver=solver,
+            tol=TOL if tol is None else tol,
+            void_curvature=weight,
+            curvature=curvature,
+            maxiter=maxiter,
         )
         s = TriSpline._trusted(fit.x, fit.y, fit.z, fit.sx, fit.sy, fit.sxy)
         pred = s(xp[held], yp[held], extrapolate=True).reshape(int(held.sum()), -1)

@@ -230,6 +230,41 @@ def test_a_wide_void_does_not_stall_the_iterative_solve(lam, most):
     assert np.abs(s.z - d.z).max() < 1e-6 * np.ptp(d.z)
 
 
+@pytest.mark.parametrize("raises", [1, 2, 3])
+def test_auto_raises_lambda_tenfold_when_the_solve_does_not_converge(monkeypatch, raises):
+    """GCV's λ at the bottom of its range (interpolation) can be too slow for CG; 'auto' then
+    takes 10λ, then 100λ, says so in the report's why, and keeps the iterations in all within
+    MAXITER; after that the error propagates.  A solve that does not converge below a λ is
+    simulated (CG's convergence is what is tested elsewhere)."""
+    from trispline_core import ConvergenceError
+    from trispline_core.fitting import functions
+
+    x = np.linspace(0, 1, 41)
+    z = _rough(41, 2)
+    _, plain = smooth(x, x, z, knots=2)
+    real = functions.solve_least_squares
+    budgets = []
+
+    def slow_below(term, lam, **kw):
+        budgets.append(kw["maxiter"])
+        if lam < plain.smoothing * 10**raises * (1 - 1e-9):
+            raise ConvergenceError("did not converge (simulated)")
+        return real(term, lam, **kw)
+
+    monkeypatch.setattr(functions, "solve_least_squares", slow_below)
+    if raises > functions.LS_AUTO_RAISES:
+        with pytest.raises(ConvergenceError, match="simulated"):
+            smooth(x, x, z, knots=2)
+        assert sum(budgets) <= functions.LS_MAXITER
+        return
+    s, report = smooth(x, x, z, knots=2)
+    assert report.smoothing == pytest.approx(plain.smoothing * 10**raises, rel=1e-12)
+    assert f"λ raised tenfold {raises} time" in report.why
+    assert sum(budgets) <= functions.LS_MAXITER
+    d, _ = smooth(x, x, z, knots=2, smoothing=report.smoothing)
+    assert np.array_equal(s.z, d.z)
+
+
 def test_knots_must_cover_the_data():
     with pytest.raises(ValueError, match=r"`knots\[0\]` = \[0\.5 … 3\.0\] must cover the data's x range"):
         smooth(X, Y, np.zeros((31, 21)), knots=(np.linspace(0.5, 3, 5), Y))
