@@ -13,7 +13,8 @@
 3. ``--voids``: the DEM with a 40 × 40 block of NaN (632 m of relief inside) and with 5 % random void
    nodes: RMS in the voids for trispline (curvature in the voids chosen by held-out blocks, and
    without the term; on the data grid and on a spline grid twice as fine), Clough–Tocher, GMT
-   ``surface`` (tension 0 and 0.35).
+   ``surface`` (tension 0 and 0.35); then the time of the same fits against the grid without voids,
+   for GCV's λ and λ = 1e-6, 1e-3.
 
 ``--picture PATH`` draws the chosen grid at 1 % over the DEM.  Prints markdown tables; ratios are
 to the peer named in each table.  Run: ``python benchmarks/bench_compact.py`` (all, about 10 min
@@ -238,7 +239,7 @@ def holdout() -> dict:
         out[name] = (err, sec)
     ref = out["scipy RectBivariateSpline s=0 (bicubic)"][0]
     for name, (err, sec) in out.items():
-        print(f"| {name} | {err:.3f} | {err / ref:.3f} | {sec:.1f} |")
+        print(f"| {name} | {err:.4f} | {err / ref:.4f} | {sec:.1f} |")
     return out
 
 
@@ -305,6 +306,36 @@ def voids() -> dict:
     print("\n(ratios to the best peer)")
     out.update(results)
     return out
+
+
+def void_pace(lams=("auto", 1e-6, 1e-3)) -> None:
+    """The time of ``smooth`` on the DEM with the voids of :func:`voids` against the same grid without
+    voids, for GCV's λ and given ones (issue 23: within 2×, no ConvergenceError for λ >= 1e-6)."""
+    from trispline_core import ConvergenceError
+
+    x, y, z = dem()
+    random = np.random.default_rng(0).uniform(size=z.shape) < 0.05
+    block = np.zeros(z.shape, bool)
+    block[150:190, 180:220] = True
+    smooth(x[:40], y[:40], z[:40, :40])  # compile / load the kernels
+    print("\n## Voids at pace: smooth on the DEM, seconds (CG iterations), ratio to the grid without voids\n")
+    print("| smoothing | no voids | 40×40 block | ratio | 5 % random | ratio |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for lam in lams:
+        cells = []
+        base = None
+        for hole in (np.zeros(z.shape, bool), block, random):
+            t0 = time.perf_counter()
+            try:
+                _, report = smooth(x, y, np.where(hole, np.nan, z), smoothing=lam)
+                sec = time.perf_counter() - t0
+                base = sec if base is None else base
+                cells.append(f"{sec:.2f} ({report.iterations})")
+                if hole.any():
+                    cells.append(f"{sec / base:.1f}")
+            except ConvergenceError:
+                cells += [f"ConvergenceError after {time.perf_counter() - t0:.0f} s", "–"]
+        print(f"| {lam} | " + " | ".join(cells) + " |")
 
 
 def uneven(rounds: int = 4) -> None:
@@ -408,6 +439,7 @@ def main(argv=None) -> int:
         holdout()
     if every or args.voids:
         voids()
+        void_pace()
     if every or args.uneven:
         uneven()
     return 0
