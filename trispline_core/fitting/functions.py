@@ -593,11 +593,13 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
     (1: the data grid itself), ``smoothing='auto'`` takes λ from the Fourier model of GCV
     (:func:`.smoothing.gcv_lambda`, a few FFTs) instead of probing the fit."""
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
-    model = None
+    model = refill = None
     if smoothing == "auto" and refinement is not None and is_uniform(x) and is_uniform(y):
 
         def model(fill=None):
             return _model_lambda(x, y, z, wp.reshape(z.shape[:2]), refinement, grid, curvature, fill)
+
+        refill = model
 
     return _least_squares(
         grid[0],
@@ -612,6 +614,7 @@ def _least_squares_grid(x, y, z, w, grid, smoothing, solver, tol, *, why, refine
         why=why,
         values_shape=z.shape,
         gcv_model=model,
+        gcv_refill=refill,
         curvature=curvature,
     )
 
@@ -649,14 +652,16 @@ def _model_lambda(x, y, z, w, r: int, grid, curvature: float = 0.0, fill=None) -
     return lam * nodes / (np.count_nonzero(w) * r * r), score
 
 
-def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None, curvature: float = 0.0):
+def solve_on_knots(
+    X, Y, term: DataTerm | None, points, smoothing, solver, tol, gcv_model=None, curvature: float = 0.0, gcv_refill=None
+):
     """``(spline, λ, gcv score, SolverInfo)`` of the least-squares fit on knots ``X × Y``.
 
     Evenly spaced knots solve ``term`` (a :class:`.data_term.DataTerm`, weights normalised to
     sum to the spline's nodes); unevenly spaced ones the KKT system of ``points = (xp, yp, zp, wn)``
-    (:mod:`.uneven_knots`).  ``smoothing='auto'``: λ from ``gcv_model()`` when given (with voids
-    among the points, twice: ``gcv_model(spline)`` again on the data filled by the fit at the
-    first λ), else by GCV of the fit itself.
+    (:mod:`.uneven_knots`).  ``smoothing='auto'``: λ from ``gcv_model()`` when given, else by GCV
+    of the fit itself; with voids among the points and ``gcv_refill`` given, λ is then
+    ``gcv_refill(spline)``, the model again on the data filled by the fit at the first λ.
     """
     if solver not in ("auto", "direct", "iterative"):
         raise ValueError(
@@ -678,12 +683,12 @@ def solve_on_knots(X, Y, term: DataTerm | None, points, smoothing, solver, tol, 
             for attempt in range(LS_AUTO_RAISES + 1 if auto else 1):
                 maxiter = LS_MAXITER // (LS_AUTO_RAISES + 1) if auto else LS_MAXITER
                 try:
-                    if auto and gcv_model and points is not None and np.any(points[3] <= 0):
+                    if auto and gcv_refill and points is not None and np.any(points[3] <= 0):
                         # voids: the model once more, on the data with the voids filled by the fit at its first λ
                         first = solve_least_squares(
                             term, lam, solver=solver, tol=tol, curvature=curvature, maxiter=maxiter
                         )
-                        lam, gcv = gcv_model(
+                        lam, gcv = gcv_refill(
                             TriSpline._trusted(first.x, first.y, first.z, first.sx, first.sy, first.sxy)
                         )
                         lam = max(lam, floor)
@@ -856,6 +861,7 @@ def _least_squares(
     fallback: str = "",
     gcv_model=None,
     curvature: float = 0.0,
+    gcv_refill=None,
 ) -> tuple[TriSpline, FitReport]:
     """The least-squares fit on the spline grid ``X × Y`` to points ``(xp, yp)`` in memory with
     values ``zp`` (N, d) and weights ``wp`` (0 at voids); ``values_shape`` the data's shape (for the
@@ -871,7 +877,7 @@ def _least_squares(
     if is_uniform_axis(X) and is_uniform_axis(Y):
         term = DataTerm(SplineGrid.from_axes(X, Y), dims).add(xp, yp, zp, wn)
     spline, lam, gcv, info, note = solve_on_knots(
-        X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model, curvature
+        X, Y, term, (xp, yp, zp, wn), smoothing, solver, tol, gcv_model, curvature, gcv_refill
     )
     why = f"{why}; {note}" if note else why
     fitted = spline(xp, yp, extrapolate=True)

@@ -140,3 +140,17 @@ def test_dask_arrays_give_the_in_memory_fit():
         np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-12)
     assert rb.rms == pytest.approx(ra.rms, rel=1e-12) and rb.max_deviation == pytest.approx(ra.max_deviation)
     np.testing.assert_allclose(np.asarray(rb.residuals), ra.residuals, rtol=0, atol=1e-12)
+
+
+def test_nan_values_on_a_grid_whose_lambda_comes_from_tiles():
+    """Points with NaN values weigh nothing, also when GCV runs on tiles of a big spline grid (which
+    once called the tiles' λ as the voids' refill model and raised TypeError): the same fit as
+    without those points."""
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(0, 1, 20000), rng.uniform(0, 1, 20000)
+    z = np.sin(3 * x) * np.cos(2 * y)
+    z[:50] = np.nan
+    s, report = smooth_scattered(x, y, z, knots=(200, 200))
+    assert "tiles" in report.why
+    plain, _ = smooth_scattered(x[50:], y[50:], z[50:], knots=(200, 200))
+    assert np.array_equal(s.z, plain.z)
