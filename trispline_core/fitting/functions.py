@@ -681,7 +681,8 @@ def solve_on_knots(
                 lam = float(smoothing)
             floor = 0.0  # after a solve that did not converge: the λ to try next, at least
             for attempt in range(LS_AUTO_RAISES + 1 if auto else 1):
-                maxiter = LS_MAXITER // (LS_AUTO_RAISES + 1) if auto else LS_MAXITER
+                # 'auto': half of MAXITER at GCV's λ, the other half shared by the raised ones
+                maxiter = LS_MAXITER if not auto else LS_MAXITER // (2 if attempt == 0 else 2 * LS_AUTO_RAISES)
                 try:
                     if auto and gcv_refill and points is not None and np.any(points[3] <= 0):
                         # voids: the model once more, on the data with the voids filled by the fit at its first λ
@@ -732,11 +733,12 @@ def solve_on_knots(
 #: Blocks of data held out to choose the curvature term of the voids, at most this many.
 CV_BLOCKS = 3
 #: ``smoothing='auto'`` on a spline grid of its own: when the iterative solve at GCV's λ does not
-#: converge within a third of :data:`.least_squares.MAXITER` iterations, λ is raised tenfold, at
-#: most LS_AUTO_RAISES times (so the iterations in all stay within MAXITER).  GCV's λ at the
-#: bottom of its range means interpolation, which converges slowest: on the DEM's hold-out with
-#: ``knots=3, curvature=5``, λ = 1e-6 did not converge in 3 000 iterations, while 1e-4 takes about
-#: 500 and predicts the held-out nodes the same to 1e-4 relative.
+#: converge within half of :data:`.least_squares.MAXITER` iterations, λ is raised tenfold, at most
+#: LS_AUTO_RAISES times, each try with an equal share of the other half (so the iterations in
+#: all stay within MAXITER).  GCV's λ at the bottom of its range means interpolation, which
+#: converges slowest: on the DEM's hold-out with ``knots=3, curvature=5``, λ = 1e-6 did not
+#: converge in 3 000 iterations, while 1e-4 takes about 550 and predicts the held-out nodes the
+#: same to 1e-4 relative.
 LS_AUTO_RAISES = 2
 
 
