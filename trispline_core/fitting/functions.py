@@ -30,7 +30,7 @@ from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
-from .knots import coarsest_grid, is_uniform_axis, resolve_knots
+from .knots import ToleranceError, coarsest_grid, is_uniform_axis, resolve_knots
 from .least_squares import MAXITER as LS_MAXITER
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, shared_energy, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
@@ -47,6 +47,7 @@ __all__ = [
     "INTERPOLATION_METHODS",
     "FIT_METHODS",
     "APPROXIMATE_SMOOTHING",
+    "APPROXIMATE_VOID_SMOOTHING",
 ]
 
 #: Values of ``method`` for :func:`interpolate`.
@@ -1089,6 +1090,13 @@ def _point_quadratic(xp, yp, zp, wp, X, Y):
 #: λ of :func:`approximate` (grid units of the spline grid): small, so that the fit is the
 #: least-squares one where there are data and the energy only fills cells without any.
 APPROXIMATE_SMOOTHING = 1e-6
+#: λ of :func:`approximate` by default when the data have voids (NaN or zero weights).  At 1e-6
+#: the fit follows the data next to a void so closely that its slopes there are the data's noise,
+#: and the energy carries them across the void: a 40 × 40 block of the DEM at RMS 1 % filled at
+#: 302 m RMS, from −514 m to 1072 m (data 236–1076 m), so that ``make_part`` refused its own base;
+#: at 1e-3, 51 m within 244–1072 m, one more spline cell per axis (Franke's function with a 40 × 40
+#: hole: 0.0146 against 0.0135 at RMS 1 %, 0.0016 against 0.0047 at 0.2 %).
+APPROXIMATE_VOID_SMOOTHING = 1e-3
 
 
 def _check_tolerance(value, name: str) -> float | None:
@@ -1119,7 +1127,7 @@ def approximate(
     max_deviation: float | None = None,
     weights: Weights = None,
     max_cells: int | None = None,
-    smoothing: float = APPROXIMATE_SMOOTHING,
+    smoothing: float | None = None,
     solver: str = "auto",
     tol: float | None = None,
 ) -> tuple[TriSpline, FitReport]:
@@ -1149,7 +1157,9 @@ def approximate(
         The most cells the spline grid may have (default: the data grid's).  A tolerance that
         the finest allowed grid misses raises ValueError naming the deviation it reaches.
     smoothing : float, optional
-        λ of the fits (grid units of the spline grid); default 1e-6.
+        λ of the fits (grid units of the spline grid); default :data:`APPROXIMATE_SMOOTHING`
+        (1e-6), or :data:`APPROXIMATE_VOID_SMOOTHING` (1e-3) when the data have voids (NaN or
+        zero weights), which the energy fills from the fit around them.
     solver : {'auto', 'direct', 'iterative'}, optional
         The least-squares solve (:mod:`trispline_core.fitting.least_squares`).
 
@@ -1176,6 +1186,13 @@ def approximate(
             "approximate() needs a tolerance: `rms` and/or `max_deviation` (deviations at the data, in the units of z)"
         )
     x, y, z = _axes_and_values(x, y, z, "allow")
+    given = smoothing is not None
+    if not given:
+        bad = ~np.isfinite(z)
+        voids = bool((bad.any(axis=2) if bad.ndim == 3 else bad).any())
+        w = check_weights(weights, z, APPROXIMATE_SMOOTHING)
+        voids = voids or (w is not None and not bool(np.all(w > 0)))
+        smoothing = APPROXIMATE_VOID_SMOOTHING if voids else APPROXIMATE_SMOOTHING
     smoothing = check_smoothing(smoothing)
     if smoothing in (None, "auto") or smoothing <= 0:
         raise ValueError(
@@ -1189,10 +1206,24 @@ def approximate(
     top_n = max(2, min(cells_data[1], int(budget // top_m)))
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
 
-    def fit_on(X, Y):
-        return _least_squares(X, Y, xp, yp, zp, wp, smoothing, solver, tol, why="", values_shape=z.shape)
+    def search(lam):
+        def fit_on(X, Y):
+            return _least_squares(X, Y, xp, yp, zp, wp, lam, solver, tol, why="", values_shape=z.shape)
+
+        return coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "data", start)
 
     box = (x[0], x[-1], y[0], y[-1])
     start = max(2, min(8, top_m))
-    spline, report, why = coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "data", start)
+    if given or smoothing != APPROXIMATE_VOID_SMOOTHING:
+        spline, report, why = search(smoothing)
+    else:
+        try:
+            spline, report, why = search(smoothing)
+            why = f"{why}; λ = {smoothing:g} (the default with voids)"
+        except ToleranceError:  # out of reach at that λ: the least squares proper, as without voids
+            spline, report, why = search(APPROXIMATE_SMOOTHING)
+            why = (
+                f"{why}; λ = {APPROXIMATE_SMOOTHING:g} (the default with voids, "
+                f"{APPROXIMATE_VOID_SMOOTHING:g}, does not reach the tolerance)"
+            )
     return spline, _replace(report, why=why)

@@ -153,6 +153,10 @@ def search(
     return m, n, tried[(m, n)], [(k[0], k[1], v) for k, v in tried.items()]
 
 
+class ToleranceError(ValueError):
+    """The tolerance of :func:`coarsest_grid` is out of reach within the cells allowed."""
+
+
 def coarsest_grid(
     fit_on: Callable[[np.ndarray, np.ndarray], tuple],
     targets: dict,
@@ -171,7 +175,8 @@ def coarsest_grid(
     ``rms`` and ``max_deviation`` at the data; ``targets`` maps ``'rms'`` and ``'max_deviation'``
     to a tolerance or None (at least one given); ``cells_max``, ``aspect`` and ``start`` are
     :func:`search`'s.  A tolerance the finest allowed grid misses raises ValueError naming the
-    deviation it reaches (a tolerance at or above it is then met: the same grid's fit).
+    deviation it reaches (a tolerance at or above it is then met: the same grid's fit), as
+    :class:`ToleranceError`.
     """
     from .report import round_up
 
@@ -193,7 +198,7 @@ def coarsest_grid(
             f"RMS {round_up(report.rms)}" if targets["rms"] else "",
             f"max {round_up(report.max_deviation)}" if targets["max_deviation"] else "",
         ]
-        raise ValueError(
+        raise ToleranceError(
             f"the tolerance {asked} cannot be met within {budget} cells: the finest allowed spline grid, "
             f"{m}×{n} cells, deviates by {' and '.join(r for r in reach if r)} at the {where}; choose a "
             "tolerance at or above that, or allow more cells (max_cells)"

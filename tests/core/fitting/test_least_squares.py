@@ -310,3 +310,28 @@ def test_approximate_refuses_an_unreachable_tolerance_with_advice_that_works(nor
     reached = float(str(info.value).split("deviates by ")[1].split(word)[1].split(" ")[0])
     s, report = approximate(x, y, z, max_cells=40, **{norm: reached})
     assert getattr(report, norm) <= reached and s.cells[0] * s.cells[1] <= 40
+
+
+def test_approximate_fills_a_wide_void_within_the_data_range_by_default():
+    """At λ = 1e-6 the fit follows the data beside a void so closely that their noise becomes its
+    slopes, and the energy carries them across: here a fill from −2.75 to 4.69 for data in
+    −0.49…0.51.  With voids the default λ is 1e-3; where that misses the tolerance, 1e-6 again
+    (the tolerance is met either way, and the why says which)."""
+    from trispline_core import approximate
+    from trispline_core.fitting.functions import APPROXIMATE_SMOOTHING, APPROXIMATE_VOID_SMOOTHING
+
+    n = 121
+    x = np.linspace(0, 1, n)
+    z = _rough(n, 1)
+    hole = np.zeros(z.shape, bool)
+    hole[40:70, 40:70] = True
+    zv = np.where(hole, np.nan, z)
+    lo, hi = np.nanmin(zv), np.nanmax(zv)
+    s, report = approximate(x, x, zv, rms=0.03)
+    g = s.grid(x, x)
+    assert "λ = 0.001 (the default with voids)" in report.why and report.rms <= 0.03
+    assert lo - 0.1 * (hi - lo) < g.min() and g.max() < hi + 0.1 * (hi - lo)
+    old, _ = approximate(x, x, zv, rms=0.03, smoothing=APPROXIMATE_SMOOTHING)
+    assert np.ptp(old.grid(x, x)) > 3 * (hi - lo)  # what the default guards against
+    tight, report = approximate(x, x, zv, rms=0.01)
+    assert report.rms <= 0.01 and f"default with voids, {APPROXIMATE_VOID_SMOOTHING:g}, does not reach" in report.why
