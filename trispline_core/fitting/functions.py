@@ -30,7 +30,7 @@ from ..scheme import ringing as _ringing
 from ..scheme.recursion import fit_recursion
 from .data_term import DataTerm, SplineGrid
 from .energy import quadratic_part
-from .knots import ToleranceError, coarsest_grid, is_uniform_axis, resolve_knots
+from .knots import ToleranceError, coarsest_grid, has_wide_gap, is_uniform_axis, resolve_knots
 from .least_squares import MAXITER as LS_MAXITER
 from .least_squares import TOL, VOID_CURVATURE, gcv_least_squares, shared_energy, solve_least_squares
 from .problem import check_smoothing, check_weights, make_problem, seam_angles
@@ -1090,12 +1090,14 @@ def _point_quadratic(xp, yp, zp, wp, X, Y):
 #: λ of :func:`approximate` (grid units of the spline grid): small, so that the fit is the
 #: least-squares one where there are data and the energy only fills cells without any.
 APPROXIMATE_SMOOTHING = 1e-6
-#: λ of :func:`approximate` by default when the data have voids (NaN or zero weights).  At 1e-6
-#: the fit follows the data next to a void so closely that its slopes there are the data's noise,
-#: and the energy carries them across the void: a 40 × 40 block of the DEM at RMS 1 % filled at
-#: 302 m RMS, from −514 m to 1072 m (data 236–1076 m), so that ``make_part`` refused its own base;
-#: at 1e-3, 51 m within 244–1072 m, one more spline cell per axis (Franke's function with a 40 × 40
-#: hole: 0.0146 against 0.0135 at RMS 1 %, 0.0016 against 0.0047 at 0.2 %).
+#: λ of :func:`approximate` and :func:`~trispline_core.approximate_scattered` by default on spline
+#: grids where the data leave a gap of 3 × 3 cells or more (:func:`.knots.has_wide_gap`).  At 1e-6
+#: the fit next to a gap follows the data so closely that its slopes there are the data's noise,
+#: and the energy carries them across: a 40 × 40 block of the DEM at RMS 1 % filled at 302 m RMS,
+#: from −514 m to 1072 m (data 236–1076 m), so that ``make_part`` refused its own base; at 1e-3,
+#: 51 m within 244–1072 m, one more spline cell per axis; a disc without points among 50 000 of
+#: the DEM's, 910 m from −1056 m to 1154 m against 115 m within 248–1070 m.  Where 1e-3 misses the
+#: tolerance, 1e-6 everywhere (and the report's why says so).
 APPROXIMATE_VOID_SMOOTHING = 1e-3
 
 
@@ -1116,6 +1118,29 @@ def _check_cells(max_cells, cells_data: tuple[int, int]) -> int:
     if isinstance(max_cells, (bool, np.bool_)) or not isinstance(max_cells, (int, np.integer)) or max_cells < 4:
         raise ValueError(f"`max_cells` must be an integer >= 4 (the most cells of the spline grid), got {max_cells!r}")
     return int(max_cells)
+
+
+def _search_with_gaps(search, given: bool, report_lam):
+    """``search(gaps)`` of :func:`approximate` and :func:`~.scattered.approximate_scattered`: with
+    the default λ, grids with wide gaps take :data:`APPROXIMATE_VOID_SMOOTHING`; where that
+    misses the tolerance, :data:`APPROXIMATE_SMOOTHING` everywhere.  ``(spline, report, why)``."""
+    if given:
+        return search(False)
+    try:
+        spline, report, why = search(True)
+    except ToleranceError:  # out of reach with the gaps' λ: least squares proper everywhere
+        spline, report, why = search(False)
+        return (
+            spline,
+            report,
+            (
+                f"{why}; λ = {APPROXIMATE_SMOOTHING:g} (the default for gaps, {APPROXIMATE_VOID_SMOOTHING:g}, "
+                "does not reach the tolerance)"
+            ),
+        )
+    if report_lam(report) == APPROXIMATE_VOID_SMOOTHING:
+        why = f"{why}; λ = {APPROXIMATE_VOID_SMOOTHING:g} (the default where the data leave gaps of 3×3 cells)"
+    return spline, report, why
 
 
 def approximate(
@@ -1158,8 +1183,8 @@ def approximate(
         the finest allowed grid misses raises ValueError naming the deviation it reaches.
     smoothing : float, optional
         λ of the fits (grid units of the spline grid); default :data:`APPROXIMATE_SMOOTHING`
-        (1e-6), or :data:`APPROXIMATE_VOID_SMOOTHING` (1e-3) when the data have voids (NaN or
-        zero weights), which the energy fills from the fit around them.
+        (1e-6), and :data:`APPROXIMATE_VOID_SMOOTHING` (1e-3) on grids where voids (NaN or zero
+        weights) leave a gap of 3 × 3 cells or more, which the energy fills from the fit around.
     solver : {'auto', 'direct', 'iterative'}, optional
         The least-squares solve (:mod:`trispline_core.fitting.least_squares`).
 
@@ -1187,12 +1212,7 @@ def approximate(
         )
     x, y, z = _axes_and_values(x, y, z, "allow")
     given = smoothing is not None
-    if not given:
-        bad = ~np.isfinite(z)
-        voids = bool((bad.any(axis=2) if bad.ndim == 3 else bad).any())
-        w = check_weights(weights, z, APPROXIMATE_SMOOTHING)
-        voids = voids or (w is not None and not bool(np.all(w > 0)))
-        smoothing = APPROXIMATE_VOID_SMOOTHING if voids else APPROXIMATE_SMOOTHING
+    smoothing = APPROXIMATE_SMOOTHING if not given else smoothing
     smoothing = check_smoothing(smoothing)
     if smoothing in (None, "auto") or smoothing <= 0:
         raise ValueError(
@@ -1206,24 +1226,18 @@ def approximate(
     top_n = max(2, min(cells_data[1], int(budget // top_m)))
     xp, yp, zp, wp = _points_of_grid(x, y, z, w)
 
-    def search(lam):
+    kept = wp > 0
+
+    def search(gaps: bool):
         def fit_on(X, Y):
+            lam = smoothing
+            if gaps and has_wide_gap(xp[kept], yp[kept], X, Y):
+                lam = APPROXIMATE_VOID_SMOOTHING
             return _least_squares(X, Y, xp, yp, zp, wp, lam, solver, tol, why="", values_shape=z.shape)
 
         return coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "data", start)
 
     box = (x[0], x[-1], y[0], y[-1])
     start = max(2, min(8, top_m))
-    if given or smoothing != APPROXIMATE_VOID_SMOOTHING:
-        spline, report, why = search(smoothing)
-    else:
-        try:
-            spline, report, why = search(smoothing)
-            why = f"{why}; λ = {smoothing:g} (the default with voids)"
-        except ToleranceError:  # out of reach at that λ: the least squares proper, as without voids
-            spline, report, why = search(APPROXIMATE_SMOOTHING)
-            why = (
-                f"{why}; λ = {APPROXIMATE_SMOOTHING:g} (the default with voids, "
-                f"{APPROXIMATE_VOID_SMOOTHING:g}, does not reach the tolerance)"
-            )
+    spline, report, why = _search_with_gaps(search, given, report_lam=lambda r: r.smoothing)
     return spline, _replace(report, why=why)

@@ -153,6 +153,16 @@ def search(
     return m, n, tried[(m, n)], [(k[0], k[1], v) for k, v in tried.items()]
 
 
+def has_wide_gap(xp: np.ndarray, yp: np.ndarray, X: np.ndarray, Y: np.ndarray) -> bool:
+    """Whether the points ``(xp, yp)`` leave a gap of at least 3 × 3 cells of the grid ``X × Y``
+    (an empty cell whose eight neighbours are empty too; outside the grid counts as empty, so a
+    corner of the bounding box without points is a gap)."""
+    from scipy.ndimage import binary_erosion
+
+    counts, _, _ = np.histogram2d(xp, yp, bins=[X, Y])
+    return bool(binary_erosion(counts == 0, structure=np.ones((3, 3), bool), border_value=1).any())
+
+
 class ToleranceError(ValueError):
     """The tolerance of :func:`coarsest_grid` is out of reach within the cells allowed."""
 

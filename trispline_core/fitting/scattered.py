@@ -424,7 +424,7 @@ def approximate_scattered(
     max_deviation: float | None = None,
     weights: Weights = None,
     max_cells: int | None = None,
-    smoothing: float = 1e-6,
+    smoothing: float | None = None,
     solver: str = "auto",
     tol: float | None = None,
 ) -> tuple[TriSpline, FitReport]:
@@ -432,9 +432,11 @@ def approximate_scattered(
 
     :func:`~trispline_core.approximate` for scattered points: the spline grid grows until
     the deviation at the points meets ``rms`` and/or ``max_deviation`` (units of z), at most
-    ``max_cells`` cells (default: one per point); λ = ``smoothing`` only fills cells without
-    points.  Returns ``(spline, report)``; a tolerance the finest allowed grid misses raises
-    ValueError naming the deviation it reaches.
+    ``max_cells`` cells (default: one per point); λ = ``smoothing`` fills cells without
+    points (default 1e-6, and 1e-3 on grids where the points leave a gap of 3 × 3 cells or
+    more: :data:`~trispline_core.fitting.functions.APPROXIMATE_VOID_SMOOTHING`).  Returns
+    ``(spline, report)``; a tolerance the finest allowed grid misses raises ValueError naming
+    the deviation it reaches.
 
     >>> import numpy as np
     >>> from trispline_core import approximate_scattered
@@ -446,8 +448,14 @@ def approximate_scattered(
     """
     import time
 
-    from .functions import _check_cells, _check_tolerance
-    from .knots import coarsest_grid
+    from .functions import (
+        APPROXIMATE_SMOOTHING,
+        APPROXIMATE_VOID_SMOOTHING,
+        _check_cells,
+        _check_tolerance,
+        _search_with_gaps,
+    )
+    from .knots import coarsest_grid, has_wide_gap
 
     start = time.perf_counter()
     targets = {"rms": _check_tolerance(rms, "rms"), "max_deviation": _check_tolerance(max_deviation, "max_deviation")}
@@ -456,6 +464,9 @@ def approximate_scattered(
             "approximate_scattered() needs a tolerance: `rms` and/or `max_deviation` (deviations at the "
             "points, in the units of z)"
         )
+    given = smoothing is not None
+    if not given:
+        smoothing = APPROXIMATE_SMOOTHING
     if not (isinstance(smoothing, float | int) and not isinstance(smoothing, bool) and smoothing > 0):
         raise ValueError(f"`smoothing` of approximate_scattered() must be a λ > 0, got {smoothing!r}")
     x, y, z, w = check_points(x, y, z, weights)
@@ -466,10 +477,16 @@ def approximate_scattered(
     top_m = max(2, int(np.sqrt(budget / aspect)))
     top_n = max(2, int(budget // top_m))
 
-    def fit_on(X, Y):
-        return _fit(x, y, z, w, X, Y, float(smoothing), solver, tol, why="", start=start)
+    def search(gaps: bool):
+        def fit_on(X, Y):
+            lam = float(smoothing)
+            if gaps and not is_dask(x) and has_wide_gap(x, y, X, Y):
+                lam = APPROXIMATE_VOID_SMOOTHING
+            return _fit(x, y, z, w, X, Y, lam, solver, tol, why="", start=start)
 
-    spline, report, why = coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "points")
+        return coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "points")
+
+    spline, report, why = _search_with_gaps(search, given, report_lam=lambda r: r.smoothing)
     return spline, dataclasses.replace(report, why=why, seconds=time.perf_counter() - start)
 
 

@@ -329,9 +329,9 @@ def test_approximate_fills_a_wide_void_within_the_data_range_by_default():
     lo, hi = np.nanmin(zv), np.nanmax(zv)
     s, report = approximate(x, x, zv, rms=0.03)
     g = s.grid(x, x)
-    assert "λ = 0.001 (the default with voids)" in report.why and report.rms <= 0.03
+    assert "λ = 0.001 (the default where the data leave gaps" in report.why and report.rms <= 0.03
     assert lo - 0.1 * (hi - lo) < g.min() and g.max() < hi + 0.1 * (hi - lo)
     old, _ = approximate(x, x, zv, rms=0.03, smoothing=APPROXIMATE_SMOOTHING)
     assert np.ptp(old.grid(x, x)) > 3 * (hi - lo)  # what the default guards against
     tight, report = approximate(x, x, zv, rms=0.01)
-    assert report.rms <= 0.01 and f"default with voids, {APPROXIMATE_VOID_SMOOTHING:g}, does not reach" in report.why
+    assert report.rms <= 0.01 and f"the default for gaps, {APPROXIMATE_VOID_SMOOTHING:g}, does not reach" in report.why

@@ -154,3 +154,32 @@ def test_nan_values_on_a_grid_whose_lambda_comes_from_tiles():
     assert "tiles" in report.why
     plain, _ = smooth_scattered(x[50:], y[50:], z[50:], knots=(200, 200))
     assert np.array_equal(s.z, plain.z)
+
+
+def test_approximate_scattered_fills_a_gap_within_the_data_range_by_default():
+    """A disc without points: at λ = 1e-6 the fill spans −1.18…1.70 for data in −0.43…0.48 (the
+    fit's noise beside the gap carried across it); the default takes 1e-3 on grids with such gaps."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    g = np.linspace(0, 1, 121)
+    rng = np.random.default_rng(0)
+    field = np.fft.ifft2(
+        np.where(
+            (f := np.hypot(*np.meshgrid(np.fft.fftfreq(121), np.fft.fftfreq(121), indexing="ij"))) > 0,
+            1.0 / np.maximum(f, 1e-12) ** 1.2,
+            0.0,
+        )
+        * np.exp(2j * np.pi * rng.uniform(size=(121, 121)))
+    ).real
+    sample = RegularGridInterpolator((g, g), field / np.ptp(field))
+    x, y = rng.uniform(0, 1, (2, 20000))
+    keep = np.hypot(x - 0.5, y - 0.45) > 0.15
+    x, y = x[keep], y[keep]
+    z = sample(np.c_[x, y])
+    s, report = approximate_scattered(x, y, z, rms=0.03)
+    assert report.rms <= 0.03 and "λ = 0.001 (the default where the data leave gaps" in report.why
+    span = np.ptp(z)
+    v = s.grid(g, g, extrapolate=True)
+    assert z.min() - 0.1 * span < v.min() and v.max() < z.max() + 0.1 * span
+    old, _ = approximate_scattered(x, y, z, rms=0.03, smoothing=1e-6)
+    assert np.ptp(old.grid(g, g, extrapolate=True)) > 2 * span  # what the default guards against
