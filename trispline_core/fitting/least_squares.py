@@ -295,7 +295,12 @@ def _weak_solve(K: sp.csr_matrix, D: np.ndarray):
     Ks = K[S][:, S].tocsr()
     A, B = np.unravel_index(S, d.shape)
     perm = nested_dissection(Ks.indptr, Ks.indices, np.c_[A, B].astype(float))
-    lu = splu(Ks[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+    try:
+        lu = splu(
+            Ks[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
+        )
+    except RuntimeError:  # singular (λ = 0 where there are no data): CG without it says so
+        return None, None
 
     def solve(r):
         out = np.empty_like(r)
@@ -363,6 +368,13 @@ def _quadratic_parameters(grid: SplineGrid, a: np.ndarray):
     return z, su, sv
 
 
+def _singular(exc: RuntimeError) -> FitError:
+    return FitError(
+        f"the least-squares system is singular ({exc}): the data leave part of the spline "
+        "grid undetermined and λ = 0; give smoothing > 0"
+    )
+
+
 def solve_least_squares(
     term: DataTerm,
     lam: float,
@@ -404,16 +416,16 @@ def solve_least_squares(
                     options=dict(SymmetricMode=True),
                 )
             except RuntimeError as exc:
-                raise FitError(
-                    f"the least-squares system is singular ({exc}): the data leave part of the spline "
-                    "grid undetermined and λ = 0; give smoothing > 0"
-                ) from None
+                raise _singular(exc) from None
             g[perm] = lu.solve(np.ascontiguousarray(rhs[perm]))
             for _ in range(2):  # iterative refinement
                 g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
             res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
         else:
-            prec = Preconditioner(K, D, lam, m, n, levels=2, curvature=curvature)
+            try:
+                prec = Preconditioner(K, D, lam, m, n, levels=2, curvature=curvature)
+            except RuntimeError as exc:  # the coarse problem's factorisation
+                raise _singular(exc) from None
             g, it, res = _pcg(K.dot, rhs / scale, prec, tol, maxiter)
             g *= scale
             if res > tol:

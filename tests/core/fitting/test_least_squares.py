@@ -335,3 +335,19 @@ def test_approximate_fills_a_wide_void_within_the_data_range_by_default():
     assert np.ptp(old.grid(x, x)) > 3 * (hi - lo)  # what the default guards against
     tight, report = approximate(x, x, zv, rms=0.01)
     assert report.rms <= 0.01 and f"the default for gaps, {APPROXIMATE_VOID_SMOOTHING:g}, does not reach" in report.why
+
+
+@pytest.mark.parametrize("solver", ["direct", "iterative"])
+def test_lambda_zero_with_a_void_is_refused_by_both_solvers_and_the_advice_works(solver):
+    """λ = 0 leaves the cells of a void undetermined: the direct factorisation and the iterative
+    solve's coarse one both say so as FitError (the coarse one raised SuperLU's RuntimeError)."""
+    from trispline_core import FitError
+
+    x = np.linspace(0, 1, 61)
+    zv = np.add.outer(np.sin(3 * x), x)
+    zv[20:40, 20:40] = np.nan
+    knots = (np.linspace(0, 1, 81), np.linspace(0, 1, 81))
+    with pytest.raises(FitError, match=r"λ = 0; give smoothing > 0"):
+        smooth(x, x, zv, smoothing=0.0, knots=knots, solver=solver)
+    s, report = smooth(x, x, zv, smoothing=1e-3, knots=knots, solver=solver)
+    assert report.voids == 400 and np.isfinite(s.z).all()
