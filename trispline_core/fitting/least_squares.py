@@ -30,14 +30,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft as fft
 import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from ..errors import ConvergenceError, FitError
 from .cg import SolverInfo
 from .data_term import DataTerm, SplineGrid
 from .energy import fill_twists, twists_from_7
 from .local_basis import LocalBasis
-from .ordering import nested_dissection
+from .ordering import grid_points, nested_dissection, spd_solver
 from .smoothing import _chaikin, _fast_length, dct_symbol, interior_stencils
 from .smoothing_operator import MARGIN, RADIUS, Operator, curvature_table, energy_matrix, energy_table
 
@@ -247,14 +246,7 @@ class Preconditioner:
             Px, Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
             P = sp.kron(Px, Py, format="csr")
             Kc = (P.T @ K @ P).tocsr()
-            A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
-            self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            self.lu = splu(
-                Kc[self.perm][:, self.perm].tocsc(),
-                permc_spec="NATURAL",
-                diag_pivot_thresh=0.0,
-                options=dict(SymmetricMode=True),
-            )
+            self.coarse_solve = spd_solver(Kc, nested_dissection(Kc.indptr, Kc.indices, grid_points(mc + 2, nc + 2)))
             self.Px, self.Py = Px, Py
             self.PxT, self.PyT = Px.T.tocsr(), Py.T.tocsr()
             self.cshape = (mc + 2, nc + 2)
@@ -271,8 +263,7 @@ class Preconditioner:
         out = fft.idctn(spec, norm="ortho", workers=-1)[:M, :N].astype(np.float64).ravel()
         if self.coarse:
             rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()
-            sol = np.empty_like(rc)
-            sol[self.perm] = self.lu.solve(rc[self.perm])
+            sol = self.coarse_solve(rc)
             out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
         if self.weak_lu is not None:
             out[self.weak] += self.weak_lu(r[self.weak])
@@ -294,20 +285,10 @@ def _weak_solve(K: sp.csr_matrix, D: np.ndarray):
         return None, None
     Ks = K[S][:, S].tocsr()
     A, B = np.unravel_index(S, d.shape)
-    perm = nested_dissection(Ks.indptr, Ks.indices, np.c_[A, B].astype(float))
     try:
-        lu = splu(
-            Ks[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
-        )
+        return S, spd_solver(Ks, nested_dissection(Ks.indptr, Ks.indices, np.c_[A, B].astype(float)))
     except RuntimeError:  # singular (λ = 0 where there are no data): CG without it says so
         return None, None
-
-    def solve(r):
-        out = np.empty_like(r)
-        out[perm] = lu.solve(r[perm])
-        return out
-
-    return S, solve
 
 
 def _pcg(apply, b, prec, tol, maxiter):
@@ -406,20 +387,13 @@ def solve_least_squares(
     if scale > 0 and np.isfinite(lam):  # λ = ∞: the least-squares quadratic alone
         K = (Dm + lam * E).tocsr()
         if which == "direct":
-            A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
-            perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
             try:
-                lu = splu(
-                    K[perm][:, perm].tocsc(),
-                    permc_spec="NATURAL",
-                    diag_pivot_thresh=0.0,
-                    options=dict(SymmetricMode=True),
-                )
+                solve = spd_solver(K, nested_dissection(K.indptr, K.indices, grid_points(M, N)))
             except RuntimeError as exc:
                 raise _singular(exc) from None
-            g[perm] = lu.solve(np.ascontiguousarray(rhs[perm]))
+            g = solve(rhs)
             for _ in range(2):  # iterative refinement
-                g[perm] += lu.solve(np.ascontiguousarray((rhs - K @ g)[perm]))
+                g += solve(rhs - K @ g)
             res = float(np.linalg.norm(rhs - K @ g) / max(np.linalg.norm(rhs), 1e-300))
         else:
             try:
@@ -555,22 +529,14 @@ def gcv_least_squares(
         rng = np.random.default_rng(0)
         probes = rng.choice([-1.0, 1.0], size=(size, PROBES))
         Dp = Dm @ probes
-        A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
         perm = None
 
         def score(loglam):
             nonlocal perm
             K = (Dm + 10.0**loglam * E).tocsr()
             if perm is None:
-                perm = nested_dissection(K.indptr, K.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            lu = splu(
-                K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True)
-            )
-
-            def inv(b):
-                out = np.empty_like(b)
-                out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
-                return out
+                perm = nested_dissection(K.indptr, K.indices, grid_points(M, N))
+            inv = spd_solver(K, perm)
 
             g = inv(rhs)
             rss = rem - 2 * float(np.sum(g * rhs)) + float(np.sum(g * (Dm @ g)))

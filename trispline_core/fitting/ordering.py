@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LEAF_SIZE", "nested_dissection", "saddle_point_order", "grid_order"]
+__all__ = ["LEAF_SIZE", "nested_dissection", "saddle_point_order", "grid_order", "grid_points", "spd_solver"]
 
 #: Domains with at most this many vertices are not cut further.
 LEAF_SIZE = 64
@@ -136,6 +136,29 @@ def nested_dissection(
     # post-order: compare digit strings level by level, 0 < 1 < 2 (2 = "the separator of this domain")
     keys = [np.arange(n)] + digits[::-1]
     return np.lexsort(keys).astype(np.int64)
+
+
+def grid_points(M: int, N: int) -> np.ndarray:
+    """The points of the unknowns of an ``M × N`` grid, one per unknown in row-major order (for
+    :func:`nested_dissection`)."""
+    A, B = np.meshgrid(np.arange(M), np.arange(N), indexing="ij")
+    return np.c_[A.ravel(), B.ravel()].astype(float)
+
+
+def spd_solver(K, perm: np.ndarray):
+    """``solve(b) = K⁻¹ b`` for a symmetric positive definite sparse ``K``, factorised by SuperLU in
+    the order ``perm`` (:func:`nested_dissection`) with diagonal pivots (``SymmetricMode``).
+    Raises SuperLU's RuntimeError when ``K`` is singular."""
+    from scipy.sparse.linalg import splu
+
+    lu = splu(K[perm][:, perm].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+
+    def solve(b: np.ndarray) -> np.ndarray:
+        out = np.empty_like(b)
+        out[perm] = lu.solve(np.ascontiguousarray(b[perm]))
+        return out
+
+    return solve
 
 
 def saddle_point_order(

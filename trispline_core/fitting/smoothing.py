@@ -38,13 +38,12 @@ import scipy.fft as fft
 import scipy.sparse as sp
 from scipy.ndimage import uniform_filter
 from scipy.optimize import minimize_scalar
-from scipy.sparse.linalg import splu
 
 from ..errors import ConvergenceError
 from .cg import SolverInfo
 from .energy import QUADRATIC_FLOOR, fill_twists, quadratic_part, twists_from_7
 from .local_basis import LocalBasis
-from .ordering import nested_dissection
+from .ordering import grid_points, nested_dissection, spd_solver
 from .smoothing_operator import MARGIN, RADIUS, Operator, StencilOperator, energy_matrix, energy_table, value_map
 
 __all__ = ["fit_smoothing", "is_uniform", "gcv_lambda", "TOL", "MAXITER", "COARSE_LEVELS", "MIN_SMOOTHING"]
@@ -202,14 +201,7 @@ class Preconditioner:
                 data_weight = max(data_weight, DEFLATED_DATA_FLOOR * lam * c**-4)
             Kc = (data_weight * (Zc.T @ sp.diags(wc.ravel()) @ Zc) + lam * c**-4 * energy_matrix(mc, nc)).tocsr()
             # SPD: nested dissection of the coarse grid (:mod:`.ordering`), diagonal pivots
-            A, B = np.meshgrid(np.arange(mc + 2), np.arange(nc + 2), indexing="ij")
-            self.perm = nested_dissection(Kc.indptr, Kc.indices, np.c_[A.ravel(), B.ravel()].astype(float))
-            self.lu = splu(
-                Kc[self.perm][:, self.perm].tocsc(),
-                permc_spec="NATURAL",
-                diag_pivot_thresh=0.0,
-                options=dict(SymmetricMode=True),
-            )
+            self.coarse_solve = spd_solver(Kc, nested_dissection(Kc.indptr, Kc.indices, grid_points(mc + 2, nc + 2)))
             self.Px, self.Py = _chaikin(mc, levels, M), _chaikin(nc, levels, N)
             self.PxT, self.PyT = self.Px.T.tocsr(), self.Py.T.tocsr()
             self.cshape = (mc + 2, nc + 2)
@@ -225,8 +217,7 @@ class Preconditioner:
         out = fft.idctn(spec, norm="ortho", workers=-1)[:M, :N].astype(np.float64).ravel()
         if self.coarse:
             rc = (self.PyT @ (self.PxT @ r.reshape(M, N)).T).T.ravel()  # Pᵀ r, one axis at a time
-            sol = np.empty_like(rc)
-            sol[self.perm] = self.lu.solve(rc[self.perm])
+            sol = self.coarse_solve(rc)
             out += (self.Py @ (self.Px @ sol.reshape(self.cshape)).T).T.ravel()
         return out
 
