@@ -680,12 +680,13 @@ def solve_on_knots(
                 lam, gcv = gcv_least_squares(term, solver=solver, tol=tol, curvature=curvature)
             else:
                 lam = float(smoothing)
+            refill = auto and gcv_refill is not None and points is not None and bool(np.any(points[3] <= 0))
             floor = 0.0  # after a solve that did not converge: the λ to try next, at least
             for attempt in range(LS_AUTO_RAISES + 1 if auto else 1):
                 # 'auto': half of MAXITER at GCV's λ, the other half shared by the raised ones
                 maxiter = LS_MAXITER if not auto else LS_MAXITER // (2 if attempt == 0 else 2 * LS_AUTO_RAISES)
                 try:
-                    if auto and gcv_refill and points is not None and np.any(points[3] <= 0):
+                    if refill:
                         # voids: the model once more, on the data with the voids filled by the fit at its first λ
                         first = solve_least_squares(
                             term, lam, solver=solver, tol=tol, curvature=curvature, maxiter=maxiter
@@ -1120,7 +1121,7 @@ def _check_cells(max_cells, cells_data: tuple[int, int]) -> int:
     return int(max_cells)
 
 
-def _search_with_gaps(search, given: bool, report_lam):
+def _search_with_gaps(search, given: bool):
     """``search(gaps)`` of :func:`approximate` and :func:`~.scattered.approximate_scattered`: with
     the default λ, grids with wide gaps take :data:`APPROXIMATE_VOID_SMOOTHING`; where that
     misses the tolerance, :data:`APPROXIMATE_SMOOTHING` everywhere.  ``(spline, report, why)``."""
@@ -1138,7 +1139,7 @@ def _search_with_gaps(search, given: bool, report_lam):
                 "does not reach the tolerance)"
             ),
         )
-    if report_lam(report) == APPROXIMATE_VOID_SMOOTHING:
+    if report.smoothing == APPROXIMATE_VOID_SMOOTHING:
         why = f"{why}; λ = {APPROXIMATE_VOID_SMOOTHING:g} (the default where the data leave gaps of 3×3 cells)"
     return spline, report, why
 
@@ -1239,5 +1240,5 @@ def approximate(
 
     box = (x[0], x[-1], y[0], y[-1])
     start = max(2, min(8, top_m))
-    spline, report, why = _search_with_gaps(search, given, report_lam=lambda r: r.smoothing)
+    spline, report, why = _search_with_gaps(search, given)
     return spline, _replace(report, why=why)

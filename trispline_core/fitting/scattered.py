@@ -486,7 +486,7 @@ def approximate_scattered(
 
         return coarsest_grid(fit_on, targets, box, (top_m, top_n), aspect, budget, "points")
 
-    spline, report, why = _search_with_gaps(search, given, report_lam=lambda r: r.smoothing)
+    spline, report, why = _search_with_gaps(search, given)
     return spline, dataclasses.replace(report, why=why, seconds=time.perf_counter() - start)
 
 
