@@ -264,7 +264,8 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
     """The paper's recursion (vector values: the same recursion for each component)."""
     start = time.perf_counter()
     if z.ndim == 2:
-        order, used, sx, sy, sxy, finite = fit_recursion(x, y, z, boundary=boundary, order=order)
+        order, used, sx, sy, sxy, finite, stats = fit_recursion(x, y, z, boundary=boundary, order=order)
+        stats = [stats]
     else:
         dims = z.shape[2]
         fits = [
@@ -277,17 +278,18 @@ def _recursion(x, y, z, boundary, order, *, warn: bool) -> tuple[TriSpline, FitR
         used = {key: np.stack([f[1][key] for f in fits], axis=-1) for key in fits[0][1]}
         sx, sy, sxy = (np.stack([f[a] for f in fits], axis=-1) for a in (2, 3, 4))
         finite = all(f[5] for f in fits)
+        stats = [f[6] for f in fits]
     if not finite:  # the kernels saw a non-finite parameter (a NaN or inf z makes one too)
         check_fitted(x, y, z, sx, sy, sxy)
     spline = TriSpline._trusted(x, y, z, sx, sy, sxy)
     seconds = time.perf_counter() - start
     overshoot = 0.0
     stacklevel = _user_stacklevel() if warn else 0
-    for part in spline._parts:
+    for part, rows in zip(spline._parts, stats):  # the march's row statistics spare a pass
         if warn:
-            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stacklevel=stacklevel))
+            overshoot = max(overshoot, _ringing.warn_if_ringing(x, y, *part, stats=rows, stacklevel=stacklevel))
         else:
-            overshoot = max(overshoot, _ringing.overshoot(x, y, *part))
+            overshoot = max(overshoot, _ringing.overshoot(x, y, *part, stats=rows))
     report = FitReport(
         method="recursion",
         solver="recursion",

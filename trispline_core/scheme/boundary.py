@@ -46,10 +46,20 @@ def _derivative_at_nodes(t: np.ndarray, values: np.ndarray) -> np.ndarray:
 
 
 def _normal_derivative(t: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """d/dt at t[0] of the spline through the first rows (axis 0 is t)."""
+    """d/dt at t[0] of the spline through the first rows (axis 0 is t).
+
+    That derivative is a fixed combination of the first q rows: its q weights come from the
+    spline through the unit vectors, then the rows are combined elementwise (one banded
+    solve with a right-hand side per column would start OpenBLAS's threads, which keep
+    spinning on the other core while the recursion runs).
+    """
     q = min(len(t), _WINDOW)
     degree = min(_DEGREE, q - 1)
-    return make_interp_spline(t[:q], rows[:q], k=degree)(t[0], 1)
+    weights = make_interp_spline(t[:q], np.eye(q), k=degree)(t[0], 1)
+    out = weights[0] * rows[0]
+    for r in range(1, q):
+        out = out + weights[r] * rows[r]
+    return out
 
 
 def estimate_boundary(x, y, z) -> dict[str, np.ndarray]:

@@ -16,7 +16,10 @@ within its four node values' range widened by ``2/3 max(h|S10|, k|S01|) + hk|S11
 (:func:`_rows_to_check`, a few operations per cell, no ordinates).  On smooth data
 that leaves a handful of cells near the data's extremes; the number reported is
 bit-identical to the full pass's (the same sums, in the same order, on every cell
-that can matter).
+that can matter).  After the recursion, the march's per-row statistics (the range
+of z and the largest |S10|, |S01|, |S11| of each node row, :data:`.recursion.ROW_STATS`)
+give the same bound a cell row at a time (:func:`rows_from_stats`, O(rows)): no pass
+over the four arrays, and only the rows it flags see the bound cell by cell.
 
 The bound is an upper bound of the true overshoot (the control net lies
 outside the surface by O(h²) of the second derivatives), exact at the nodes
@@ -36,7 +39,15 @@ from ..errors import RecursionRingingWarning
 from ..evaluator.kernels import serialised
 from .patches import BERNSTEIN, MONOMIALS, fill_local_data
 
-__all__ = ["surface_range", "overshoot", "warn_if_ringing", "RINGING_THRESHOLD", "RINGING_ADVICE"]
+__all__ = [
+    "surface_range",
+    "overshoot",
+    "warn_if_ringing",
+    "row_bounds",
+    "rows_from_stats",
+    "RINGING_THRESHOLD",
+    "RINGING_ADVICE",
+]
 
 #: Overshoot (fraction of the data range, Bézier bound) above which a recursion fit
 #: warns and ``trispline build --method auto`` falls back to smoothing.  Chosen by
@@ -150,21 +161,24 @@ def _cell_may_cross(z, sx, sy, sxy, i, j, h, k, tlo, thi, a_b, c_coef, slack):
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
+def _range_kernel(x, y, z, sx, sy, sxy, L, rows, tlo, thi, a_b, c_coef, slack):
     """``(lo, hi)``: the extreme Bézier ordinates of the triangles that may reach below
     ``tlo`` or above ``thi``; ``(inf, -inf)`` if none may.
 
-    The cheap bound (:func:`_rows_to_check`) picks the cell rows, then the cells, that need
-    their ordinates; those are computed exactly as the full pass computes them (the same
-    operations in the same order: ``b = Σ_q L[r, q] d[q]``), so the extremes found are
-    bit-identical to the full pass's wherever they lie beyond the thresholds.
-    ``tlo = inf, thi = -inf`` is the full pass.
+    The cheap bound picks the cell rows, then the cells, that need their ordinates:
+    the rows are those where ``rows`` is nonzero (from :func:`rows_from_stats`), or, for
+    an empty ``rows``, those :func:`_rows_to_check` counts.  The ordinates are computed
+    exactly as the full pass computes them (the same operations in the same order:
+    ``b = Σ_q L[r, q] d[q]``), so the extremes found are bit-identical to the full pass's
+    wherever they lie beyond the thresholds.  ``tlo = inf, thi = -inf`` is the full pass.
     """
     m = x.shape[0] - 1
     n = y.shape[0] - 1
     full = not (tlo <= thi)
     if full:
         count = np.ones(m, np.int64)
+    elif rows.shape[0] == m:
+        count = rows
     else:
         count = _rows_to_check(x, y, z, sx, sy, sxy, tlo, thi, a_b, c_coef, slack)
     row_lo = np.full(m, np.inf)
@@ -201,11 +215,47 @@ def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack):
     return lo, hi
 
 
-_range_launch = serialised(_range_pruned)
+_range_launch = serialised(_range_kernel)
+
+#: ``rows`` for :func:`_range_kernel` when there are no row statistics: its own cheap bound.
+_NO_ROWS = np.zeros(0, np.int64)
+
+
+def _range_pruned(x, y, z, sx, sy, sxy, L, tlo, thi, a_b, c_coef, slack, rows=_NO_ROWS):
+    """:func:`_range_kernel` (contiguous float64 arrays), launched safely from any thread."""
+    return _range_launch(x, y, z, sx, sy, sxy, L, rows, tlo, thi, a_b, c_coef, slack)
 
 
 def _contiguous(arrays):
     return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
+
+
+def row_bounds(x, y, stats) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` per cell row: the cheap bound of :func:`_cell_may_cross`, taken over the
+    whole row, from the march's statistics (:data:`.recursion.ROW_STATS`); every ordinate of
+    the row's triangles lies in ``[lo, hi]``.
+
+    Every operand of the cell bound is replaced by its extreme over the row: the range of z
+    over the two node rows, the largest |S10|, |S01| over them and |S11| over the lower one,
+    the longest step ``k``.  Every operation of that bound is monotone in those operands (and
+    rounding is monotone), so ``lo`` is at most, and ``hi`` at least, the bound of each cell.
+    """
+    zlo, zhi, a, b, c = stats
+    h = np.diff(x)
+    kmax = float(np.diff(y).max())
+    fmin = np.minimum(zlo[:-1], zlo[1:])
+    fmax = np.maximum(zhi[:-1], zhi[1:])
+    e = _A_B * np.maximum(h * np.maximum(a[:-1], a[1:]), kmax * np.maximum(b[:-1], b[1:])) + _C * (h * kmax * c[:-1])
+    e = e + _SLACK * (np.maximum(np.abs(fmin), np.abs(fmax)) + e)
+    return fmin - e, fmax + e
+
+
+def rows_from_stats(x, y, stats, tlo: float, thi: float) -> np.ndarray:
+    """Per cell row, 1 where :func:`row_bounds` may leave ``[tlo, thi]`` (int64, length m):
+    the rows marked contain every cell :func:`_rows_to_check` counts, and
+    :func:`_range_kernel` checks each cell of them."""
+    lo, hi = row_bounds(x, y, stats)
+    return ((lo < tlo) | (hi > thi)).astype(np.int64)
 
 
 def surface_range(x, y, z, sx, sy, sxy) -> tuple[float, float]:
@@ -215,23 +265,30 @@ def surface_range(x, y, z, sx, sy, sxy) -> tuple[float, float]:
     :meth:`TriSpline.bezier_ordinates` without building that array (every triangle's
     ordinates, one parallel compiled pass).
     """
-    lo, hi = _range_launch(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, np.inf, -np.inf, _A_B, _C, _SLACK)
+    lo, hi = _range_pruned(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, np.inf, -np.inf, _A_B, _C, _SLACK)
     return float(lo), float(hi)
 
 
-def overshoot(x, y, z, sx, sy, sxy, data=None) -> float:
+def overshoot(x, y, z, sx, sy, sxy, data=None, stats=None) -> float:
     """How far the surface leaves the range of ``data`` (default ``z``), as a fraction of that range.
 
     ``max(min(data) − min S, max S − max(data), 0) / ptp(data)`` with min S and
     max S bounded by :func:`surface_range` (so this is an upper bound of the
     true overshoot; 0 means the surface stays inside the data's range).  NaN in
-    ``data`` is ignored; constant data give 0 or ``inf``.
+    ``data`` is ignored; constant data give 0 or ``inf``.  ``stats``: the march's
+    row statistics of these (finite) parameters (:data:`.recursion.ROW_STATS`), which
+    spare a pass over the arrays; used only with ``data=None``.
     """
-    data = z if data is None else data
-    dmin, dmax = float(np.nanmin(data)), float(np.nanmax(data))
+    if data is None and stats is not None:
+        dmin, dmax = float(stats[0].min()), float(stats[1].max())
+        rows = rows_from_stats(x, y, stats, dmin, dmax)
+    else:
+        data = z if data is None else data
+        dmin, dmax = float(np.nanmin(data)), float(np.nanmax(data))
+        rows = _NO_ROWS
     # Only ordinates beyond [dmin, dmax] change the result: the compiled pass computes
     # them exactly where a cheap bound says they may lie (bit-identical to the full pass).
-    lo, hi = _range_launch(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, dmin, dmax, _A_B, _C, _SLACK)
+    lo, hi = _range_pruned(*_contiguous((x, y, z, sx, sy, sxy)), _ORDINATES, dmin, dmax, _A_B, _C, _SLACK, rows)
     lo, hi = float(lo), float(hi)
     excess = max(dmin - lo, hi - dmax, 0.0)
     span = dmax - dmin
@@ -240,9 +297,10 @@ def overshoot(x, y, z, sx, sy, sxy, data=None) -> float:
     return 0.0 if excess <= 1e-12 * max(abs(dmax), 1e-300) else math.inf
 
 
-def warn_if_ringing(x, y, z, sx, sy, sxy, *, stacklevel: int = 2) -> float:
-    """The overshoot of a recursion fit; warns (:class:`RecursionRingingWarning`) above the threshold."""
-    value = overshoot(x, y, z, sx, sy, sxy)
+def warn_if_ringing(x, y, z, sx, sy, sxy, *, stats=None, stacklevel: int = 2) -> float:
+    """The overshoot of a recursion fit; warns (:class:`RecursionRingingWarning`) above the threshold.
+    ``stats``: the march's row statistics (see :func:`overshoot`)."""
+    value = overshoot(x, y, z, sx, sy, sxy, stats=stats)
     if value > RINGING_THRESHOLD:
         warnings.warn(
             f"the recursion's surface overshoots the data range by {value:.1%} (more than "

@@ -163,3 +163,38 @@ def test_a_non_finite_fit_still_names_the_array(rng):
     z = np.where(np.arange(6 + 1)[:, None] % 2, -1.0, 1.0) * np.full((7, 6), 1e308)
     with pytest.raises(ValueError, match=r"\(`sx` is not finite\)|\(`sy` is not finite\)|\(`sxy` is not finite\)"):
         F._recursion(x, y, z, b, None, warn=False)
+
+
+@pytest.mark.parametrize("m,n", [(1, 1), (1, 7), (6, 1), (9, 13), (40, 300)])
+@pytest.mark.parametrize("order", ["columns", "rows"])
+def test_the_march_row_statistics_are_the_rows_extremes(rng, m, n, order):
+    """The statistics the march folds in (for the ringing check) equal numpy's reductions
+    of the finished arrays, row by row, exactly: each is a min, max or largest magnitude."""
+    from trispline_core.scheme.recursion import ROW_STATS, _march
+
+    x, y, z, b = _case(rng, m, n, scale=10.0 ** rng.uniform(-3, 3))
+    sx, sy, sxy, finite, stats = _march(x, y, z, b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"], order)
+    assert finite is True and stats.shape == (len(ROW_STATS), m + 1)
+    want = (z.min(axis=1), z.max(axis=1), np.abs(sx).max(axis=1), np.abs(sy).max(axis=1), np.abs(sxy).max(axis=1))
+    for name, got, expected in zip(ROW_STATS, stats, want):
+        np.testing.assert_array_equal(got, expected, err_msg=name)
+
+
+def test_the_march_reports_non_finite_boundary_data_in_any_row(rng):
+    """A non-finite value in any parameter row, the first and last included, clears the flag
+    (the flag comes from the rows' largest magnitudes, found on the floats' bits)."""
+    from trispline_core.scheme.recursion import _march
+
+    m, n = 6, 5
+    x, y, z, b = _case(rng, m, n)
+    for key, size in (("sx_bottom", m + 1), ("sxy_bottom", m + 1), ("sy_left", n + 1), ("sxy_left", n + 1)):
+        for where in (0, size // 2, size - 1):
+            if (key, where) == ("sxy_bottom", 0):
+                continue  # the corner twist is sxy_left[0] (they must agree)
+            for bad in (np.inf, -np.inf, np.nan):
+                data = {k: v.copy() for k, v in b.items()}
+                data[key][where] = bad
+                for order in ("columns", "rows"):
+                    args = (data["sx_bottom"], data["sxy_bottom"], data["sy_left"], data["sxy_left"])
+                    assert _march(x, y, z, *args, order)[3] is False, (key, where, bad, order)
+    assert _march(x, y, z, b["sx_bottom"], b["sxy_bottom"], b["sy_left"], b["sxy_left"], "columns")[3] is True

@@ -374,3 +374,72 @@ def test_four_threads_fit_at_once_under_workqueue():
     done = subprocess.run([sys.executable, "-c", _THREADS_SCRIPT], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.startswith("workqueue")
+
+
+def _row_marks(s, tlo, thi, stats=None):
+    from trispline_core.scheme.recursion import node_row_stats
+
+    args = _r._contiguous((s.x, s.y, s.z, s.sx, s.sy, s.sxy))
+    if stats is None:
+        stats = np.empty((5, len(s.x)))
+        assert node_row_stats(*args[2:], stats)
+    return _r.rows_from_stats(s.x, s.y, stats, tlo, thi), _r._rows_to_check(*args, tlo, thi, _r._A_B, _r._C, _r._SLACK)
+
+
+@pytest.mark.parametrize("name", list(_grids()))
+def test_the_row_bound_from_the_march_statistics_marks_every_row_the_cell_bound_counts(name):
+    """The recursion's ringing check visits the rows :func:`rows_from_stats` marks; it must
+    mark every row with a cell the cell-by-cell bound counts, at any thresholds."""
+    s = _fit(*_grids()[name])
+    b = s.bezier_ordinates()
+    lo, hi, zmin, zmax = float(b.min()), float(b.max()), float(s.z.min()), float(s.z.max())
+    for tlo, thi in [(zmin, zmax), (lo, hi), (0.5 * (zmin + zmax), 0.5 * (zmin + zmax))] + [
+        (lo + q * (hi - lo), hi - q * (hi - lo)) for q in (0.01, 0.1, 0.3)
+    ]:
+        marks, counts = _row_marks(s, tlo, thi)
+        assert np.all(marks[counts > 0] == 1), (tlo, thi)
+
+
+def test_a_row_bound_made_too_tight_misses_rows():
+    """The check above can fail: with the derivative statistics halved, rows the cell bound
+    counts go unmarked on a ringing fit."""
+    s = _fit(*_franke(65, 0.003))
+    from trispline_core.scheme.recursion import node_row_stats
+
+    stats = np.empty((5, len(s.x)))
+    node_row_stats(*_r._contiguous((s.z, s.sx, s.sy, s.sxy)), stats)
+    stats[2:] *= 0.5
+    b = s.bezier_ordinates()
+    missed = False
+    for q in (0.01, 0.05, 0.1, 0.2):
+        tlo, thi = b.min() + q * np.ptp(b), b.max() - q * np.ptp(b)
+        marks, counts = _row_marks(s, tlo, thi, stats)
+        missed |= bool(np.any(marks[counts > 0] == 0))
+    assert missed
+
+
+def _cell_bounds(s):
+    """The cheap bound of every cell, as ``_cell_may_cross`` computes it, in numpy: (lo, hi)."""
+    z, a, b, c = s.z, s.sx, s.sy, s.sxy
+    h, k = np.diff(s.x)[:, None], np.diff(s.y)[None, :]
+    corners = lambda v: (v[:-1, :-1], v[:-1, 1:], v[1:, :-1], v[1:, 1:])  # noqa: E731
+    fmin = np.minimum.reduce(corners(z))
+    fmax = np.maximum.reduce(corners(z))
+    e = _r._A_B * np.maximum(h * np.maximum.reduce(np.abs(corners(a))), k * np.maximum.reduce(np.abs(corners(b))))
+    e = e + _r._C * np.abs(h * k * c[:-1, :-1])
+    e = e + _r._SLACK * (np.maximum(np.abs(fmin), np.abs(fmax)) + e)
+    return fmin - e, fmax + e
+
+
+@pytest.mark.parametrize("name", list(_grids()))
+def test_the_row_bound_contains_the_bound_of_each_of_its_cells(name):
+    from trispline_core.scheme.recursion import node_row_stats
+
+    s = _fit(*_grids()[name])
+    stats = np.empty((5, len(s.x)))
+    node_row_stats(*_r._contiguous((s.z, s.sx, s.sy, s.sxy)), stats)
+    lo, hi = _r.row_bounds(s.x, s.y, stats)
+    clo, chi = _cell_bounds(s)
+    assert np.all(lo <= clo.min(axis=1)) and np.all(hi >= chi.max(axis=1))
+    b = s.bezier_ordinates()
+    assert np.all(lo <= b.min(axis=(1, 2, 3))) and np.all(hi >= b.max(axis=(1, 2, 3)))
