@@ -21,6 +21,9 @@ import threading
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ..compiled import njit
 
@@ -357,47 +360,119 @@ def _local_packed(x, y, p, i, j, xq, yq):
     return (v, u, k, h, False, a[0], c[0], d[0], k * a[2], k * c[2], k * d[2], h * a[1], h * c[1], h * d[1], C)
 
 
+# Scattered points fall in cells all over the grid: each point's four nodes are a cache miss
+# (about 100 ns), and one point's arithmetic is too long for the processor to reach the next
+# points' loads on its own.  The packed kernels therefore locate each point _AHEAD points
+# before they evaluate it and prefetch its nodes, so the misses of _AHEAD points overlap;
+# the located cells wait in a small ring.  The numbers are the same, bit for bit.
+
+#: Points per parallel chunk of the packed kernels ...
+_CHUNK = 4096
+#: ... and how many points ahead each chunk locates cells and prefetches their nodes
+#: (measured on 10^6 points of a 1001² grid: 4, 8, 12, 32 points ahead, 8 the fastest).
+_AHEAD = 8
+
+
+@intrinsic
+def _prefetch(typingctx, arr, i, j):
+    """Hint the processor to load ``arr[i, j]`` into cache (``llvm.prefetch``: read, keep)."""
+    sig = types.void(arr, i, j)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1], args[2], zero], wraparound=False)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0i8")
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@njit(inline="always", **_JIT)
+def _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j):
+    """Locate point ``r``'s cell into the ring (``-1``: a non-finite point) and prefetch its nodes."""
+    xp = xq[r]
+    yp = yq[r]
+    slot = r % _AHEAD
+    if not (np.isfinite(xp) and np.isfinite(yp)):
+        ring_i[slot] = -1
+        return
+    i = _locate(x, xp, ux)
+    j = _locate(y, yp, uy)
+    ring_i[slot] = i
+    ring_j[slot] = j
+    _prefetch(p, i, j)
+    _prefetch(p, i, j + 1)
+    _prefetch(p, i + 1, j)
+    _prefetch(p, i + 1, j + 1)
+
+
 @njit(parallel=True, **_JIT)
 def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
-    """:func:`_evaluate_parallel` on the packed parameters ``p``."""
-    for q in nb.prange(xq.shape[0]):
-        xp = xq[q]
-        yp = yq[q]
-        if not (np.isfinite(xp) and np.isfinite(yp)):
-            out[q] = np.nan
-            continue
-        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
-            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp
-        )
-        if first:
-            out[q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        else:
-            out[q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    """:func:`_evaluate_parallel` on the packed parameters ``p`` (cells located and their
+    nodes prefetched :data:`_AHEAD` points ahead)."""
+    size = xq.shape[0]
+    for chunk in nb.prange((size + _CHUNK - 1) // _CHUNK):
+        lo = chunk * _CHUNK
+        hi = min(lo + _CHUNK, size)
+        ring_i = np.empty(_AHEAD, np.intp)
+        ring_j = np.empty(_AHEAD, np.intp)
+        for r in range(lo, min(lo + _AHEAD, hi)):
+            _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j)
+        for q in range(lo, hi):
+            slot = q % _AHEAD
+            i = ring_i[slot]
+            j = ring_j[slot]
+            if q + _AHEAD < hi:
+                _locate_ahead(x, y, p, xq, yq, q + _AHEAD, ux, uy, ring_i, ring_j)
+            if i < 0:
+                out[q] = np.nan
+                continue
+            s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
+            if first:
+                out[q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+            else:
+                out[q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
 
 
 @njit(parallel=True, **_JIT)
 def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
-    """:func:`_evaluate_with_gradient_parallel` on the packed parameters ``p``."""
-    for q in nb.prange(xq.shape[0]):
-        xp = xq[q]
-        yp = yq[q]
-        if not (np.isfinite(xp) and np.isfinite(yp)):
-            out[0, q] = np.nan
-            out[1, q] = np.nan
-            out[2, q] = np.nan
-            continue
-        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(
-            x, y, p, _locate(x, xp, ux), _locate(y, yp, uy), xp, yp
-        )
-        out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        if first:
-            out[1, q] = ds
-            out[2, q] = dt
-        else:
-            out[1, q] = dt
-            out[2, q] = ds
+    """:func:`_evaluate_with_gradient_parallel` on the packed parameters ``p`` (prefetched
+    as in :func:`_evaluate_packed_parallel`)."""
+    size = xq.shape[0]
+    for chunk in nb.prange((size + _CHUNK - 1) // _CHUNK):
+        lo = chunk * _CHUNK
+        hi = min(lo + _CHUNK, size)
+        ring_i = np.empty(_AHEAD, np.intp)
+        ring_j = np.empty(_AHEAD, np.intp)
+        for r in range(lo, min(lo + _AHEAD, hi)):
+            _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j)
+        for q in range(lo, hi):
+            slot = q % _AHEAD
+            i = ring_i[slot]
+            j = ring_j[slot]
+            if q + _AHEAD < hi:
+                _locate_ahead(x, y, p, xq, yq, q + _AHEAD, ux, uy, ring_i, ring_j)
+            if i < 0:
+                out[0, q] = np.nan
+                out[1, q] = np.nan
+                out[2, q] = np.nan
+                continue
+            s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
+            out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+            ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+            dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+            if first:
+                out[1, q] = ds
+                out[2, q] = dt
+            else:
+                out[1, q] = dt
+                out[2, q] = ds
 
 
 # --------------------------------------------------------------------------- thread safety

@@ -149,3 +149,25 @@ def test_the_parameters_are_read_only_so_no_cache_goes_stale():
                 getattr(spline, name)[0, 0] = 1.0
     z[0, 0] = 2.0  # the caller's array is untouched
     assert s.z[0, 0] != 2.0
+
+
+@pytest.mark.parametrize("count", [0, 1, 7, 8, 9, 4095, 4096, 4097, 2 * 4096 + 11])
+def test_packed_kernels_at_chunk_and_prefetch_edges(rng, count):
+    """The packed kernels run in chunks and locate cells some points ahead (the ring of
+    prefetched cells): every count around those lengths gives the separate arrays' bits."""
+    s = _spline(rng, False, None, m=40, n=30)
+    xq, yq = _points(rng, s, max(count, 700))
+    xq, yq = (
+        np.ascontiguousarray(xq[-count:] if count else xq[:0]),
+        np.ascontiguousarray(yq[-count:] if count else yq[:0]),
+    )
+    xq[: min(count, 3)] = np.nan  # non-finite points at the start of the first chunk, too
+    (p,) = s._packed()
+    ux, uy = s._uniform
+    for nu in ((0, 0), (1, 0), (0, 2)):
+        out = np.empty(count)
+        K.evaluate_packed(s.x, s.y, p, xq, yq, nu[0], nu[1], ux, uy, out)
+        _same_bits(out, _old_values(s, xq, yq, nu))
+    out = np.empty((3, count))
+    K.evaluate_with_gradient_packed(s.x, s.y, p, xq, yq, ux, uy, out)
+    _same_bits(out, _old_gradient(s, xq, yq))
