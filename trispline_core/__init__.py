@@ -15,6 +15,7 @@ are its API, and nothing private is imported across folders):
 * ``__init__.py``             — the public API (this list)
 * ``_validation.py``          — input checks (public as :func:`check_axis`, :func:`check_values`)
 * ``compiled.py``             — numba's ``njit`` with this project's disk-cache policy (no patching)
+* ``_blas.py``                — one BLAS thread while a public fitting function runs (threadpoolctl)
 * ``errors.py``               — :class:`FitError` and its kinds (what the solvers' fallbacks catch),
   :class:`RecursionRingingWarning`
 

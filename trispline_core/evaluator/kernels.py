@@ -368,8 +368,8 @@ def _local_packed(x, y, p, i, j, xq, yq):
 
 #: Points per parallel chunk of the packed kernels ...
 _CHUNK = 4096
-#: ... and how many points ahead each chunk locates cells and prefetches their nodes
-#: (measured on 10^6 points of a 1001² grid: 4, 8, 12, 32 points ahead, 8 the fastest).
+#: ... and how many points ahead each chunk locates cells and prefetches their nodes (chosen
+#: by measurement, docs/measurements.md "Speed of the core").
 _AHEAD = 8
 
 

@@ -22,6 +22,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._blas import one_blas_thread
 from .._types import Boundary, Knots, Periodic, Slopes, Smoothing, Weights
 from .._validation import as_axis, check_choice, check_fitted, check_scale, values_and_max
 from ..errors import ClosedGridWarning, ConstraintError, ConvergenceError
@@ -71,6 +72,7 @@ def _axes_and_values(x, y, z, voids: str):
 # --------------------------------------------------------------------------- interpolate
 
 
+@one_blas_thread
 def interpolate(
     x: ArrayLike,
     y: ArrayLike,
@@ -426,6 +428,7 @@ def _is_infinite(smoothing) -> bool:
 # --------------------------------------------------------------------------- smooth
 
 
+@one_blas_thread
 def smooth(
     x: ArrayLike,
     y: ArrayLike,
@@ -913,6 +916,7 @@ def _least_squares(
 # --------------------------------------------------------------------------- fit: the policy
 
 
+@one_blas_thread
 def fit(
     x: ArrayLike,
     y: ArrayLike,
@@ -1146,6 +1150,7 @@ def _search_with_gaps(search, given: bool):
     return spline, report, why
 
 
+@one_blas_thread
 def approximate(
     x: ArrayLike,
     y: ArrayLike,

@@ -20,6 +20,7 @@ import dataclasses
 
 import numpy as np
 
+from .._blas import one_blas_thread
 from .._types import ArrayLike, Knots, Smoothing, Weights
 from ..evaluator.spline import TriSpline
 from .data_term import DataTerm, SplineGrid
@@ -342,6 +343,7 @@ def _residuals(x, y, z, w, spline):
     )
 
 
+@one_blas_thread
 def smooth_scattered(
     x: ArrayLike,
     y: ArrayLike,
@@ -415,6 +417,7 @@ def smooth_scattered(
     return _fit(x, y, z, w, X, Y, smoothing, solver, tol, why=why, start=start)
 
 
+@one_blas_thread
 def approximate_scattered(
     x: ArrayLike,
     y: ArrayLike,

@@ -62,21 +62,27 @@ COARSE_LEVELS = 3
 
 def coarse_levels(lam: float, m: int = 0, n: int = 0) -> int:
     """Halvings for the coarse correction: its spacing ``2**L`` at most the smoothing length
-    ``λ^(1/6)`` (cells), and no finer than needed to keep the coarse grid within
-    :data:`COARSE_MAX_NODES` (its factorisation).  Measured on 1001² nodes: at λ = 3e4
-    L = 2 takes 52 CG iterations, L = 3 87, none 250; at λ = 6.6e6 L = 2 57 (2.6 s to
-    factorise), L = 3 96 (0.4 s).  At λ ≤ 10 the correction only hurts (its checkerboard
+    ``λ^(1/6)`` (cells), and no finer than keeps the coarse grid within
+    :data:`COARSE_MAX_NODES` and :data:`COARSE_FRACTION` of the grid's node elements.
+
+    A finer coarse grid takes fewer iterations but costs its factorisation and a solve per
+    iteration; once the fine operator was cheap (four node elements summed at once), the
+    coarser grids within those limits won at every size measured (docs/measurements.md,
+    "Smoothing on even grids"). At λ ≤ 10 the correction only hurts (its checkerboard
     modes, which leave the data untouched, are barely penalised and come back amplified:
     1185 iterations instead of 29 at λ = 1.5e-3 on a DEM)."""
     length = max(lam, 1e-300) ** (1 / 6)
     levels = int(min(COARSE_LEVELS, max(0, np.floor(np.log2(length)))))
-    while levels > 1 and (m // 2 ** (levels - 1) + 2) * (n // 2 ** (levels - 1) + 2) <= COARSE_MAX_NODES:
+    limit = min(COARSE_MAX_NODES, COARSE_FRACTION * (m + 2) * (n + 2))
+    while levels > 1 and (m // 2 ** (levels - 1) + 2) * (n // 2 ** (levels - 1) + 2) <= limit:
         levels -= 1  # a finer coarse grid still factorises quickly: fewer iterations
     return levels
 
 
-#: Largest coarse grid (node elements) that :func:`coarse_levels` prefers to a coarser one.
-COARSE_MAX_NODES = 70_000
+#: Largest coarse grid (node elements) that :func:`coarse_levels` prefers to a coarser one ...
+COARSE_MAX_NODES = 20_000
+#: ... and its largest share of the fine grid's node elements.
+COARSE_FRACTION = 1 / 12
 
 
 #: From this λ on the solve deflates the energy's null space (:func:`deflated_pcg`).

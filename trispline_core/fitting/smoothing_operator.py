@@ -172,37 +172,84 @@ def _data_part(wz, a, b, M, N):
     return d
 
 
+@njit(inline="always", **_JIT)
+def _edge_node(g, table, ia, ib, a, b, r, M, N, lam, wz):
+    """``(K g)`` at a node element within :data:`MARGIN` of a side: its row of the table,
+    neighbours outside the grid left out."""
+    acc = 0.0
+    for p in range(-r, r + 1):
+        aa = a + p
+        if aa < 0 or aa >= M:
+            continue
+        for q in range(-r, r + 1):
+            bb = b + q
+            if bb < 0 or bb >= N:
+                continue
+            acc += table[ia, ib, p + r, q + r] * g[aa, bb]
+    return lam * acc + _data_part(wz, a, b, M, N)
+
+
+@njit(inline="always", **_JIT)
+def _interior(lam, acc, wz, a, b):
+    """``(K g)`` at an interior node element from its energy sum ``acc`` (no bounds to check;
+    the data part's two terms added one after the other, as the edge rows' rule adds them)."""
+    return lam * acc + (wz[a, b] + wz[a - 1, b - 1]) / 3.0 + (wz[a - 1, b] + wz[a, b - 1]) / 6.0
+
+
 @njit(parallel=True, **_JIT)
 def _apply(g, table, ca, cb, lam, w, wz, out):
+    """``out = K g`` by the stencil table.
+
+    In the interior, four neighbouring node elements are summed at once: four independent
+    chains of the same 49 products in the same order (each sum's rounding is the single
+    node's, so the bits are the one-at-a-time loop's), which the processor overlaps where
+    one chain would wait on its own additions (docs/measurements.md has the times).
+    """
     M, N = g.shape
     r = (table.shape[2] - 1) // 2
     inner = table.shape[0] // 2
+    width = 2 * r + 1
     for i in nb.prange(M - 1):
         for j in range(N - 1):
             wz[i, j] = w[i, j] * ((g[i, j] + g[i + 1, j + 1]) / 3.0 + (g[i + 1, j] + g[i, j + 1]) / 6.0)
     st = table[inner, inner]
     for a in nb.prange(M):
         ia = ca[a]
-        edge_row = a < inner or a >= M - inner
-        for b in range(N):
-            ib = cb[b]
+        if a < inner or a >= M - inner:
+            for b in range(N):
+                out[a, b] = _edge_node(g, table, ia, cb[b], a, b, r, M, N, lam, wz)
+            continue
+        for b in range(inner):
+            out[a, b] = _edge_node(g, table, ia, cb[b], a, b, r, M, N, lam, wz)
+        for b in range(N - inner, N):
+            out[a, b] = _edge_node(g, table, ia, cb[b], a, b, r, M, N, lam, wz)
+        b = inner
+        while b + 4 <= N - inner:  # the interior stencil, four node elements at a time
+            acc0 = 0.0
+            acc1 = 0.0
+            acc2 = 0.0
+            acc3 = 0.0
+            for p in range(width):
+                row = g[a + p - r]
+                for q in range(width):
+                    c = st[p, q]
+                    o = b + q - r
+                    acc0 += c * row[o]
+                    acc1 += c * row[o + 1]
+                    acc2 += c * row[o + 2]
+                    acc3 += c * row[o + 3]
+            out[a, b] = _interior(lam, acc0, wz, a, b)
+            out[a, b + 1] = _interior(lam, acc1, wz, a, b + 1)
+            out[a, b + 2] = _interior(lam, acc2, wz, a, b + 2)
+            out[a, b + 3] = _interior(lam, acc3, wz, a, b + 3)
+            b += 4
+        while b < N - inner:
             acc = 0.0
-            if edge_row or b < inner or b >= N - inner:
-                for p in range(-r, r + 1):
-                    aa = a + p
-                    if aa < 0 or aa >= M:
-                        continue
-                    for q in range(-r, r + 1):
-                        bb = b + q
-                        if bb < 0 or bb >= N:
-                            continue
-                        acc += table[ia, ib, p + r, q + r] * g[aa, bb]
-                out[a, b] = lam * acc + _data_part(wz, a, b, M, N)
-            else:  # the interior stencil, no bounds to check
-                for p in range(2 * r + 1):
-                    for q in range(2 * r + 1):
-                        acc += st[p, q] * g[a + p - r, b + q - r]
-                out[a, b] = lam * acc + (wz[a, b] + wz[a - 1, b - 1]) / 3.0 + (wz[a - 1, b] + wz[a, b - 1]) / 6.0
+            for p in range(width):
+                for q in range(width):
+                    acc += st[p, q] * g[a + p - r, b + q - r]
+            out[a, b] = _interior(lam, acc, wz, a, b)
+            b += 1
 
 
 class StencilOperator:
