@@ -412,10 +412,33 @@ def _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j):
     _prefetch(p, i + 1, j + 1)
 
 
+@njit(inline="always", **_JIT)
+def _packed_point(x, y, p, xq, yq, q, i, j, nu_x, nu_y, gradient, out):
+    """Point ``q`` in cell ``(i, j)``: ``out[0, q]`` the derivative ``(nu_x, nu_y)``, or with
+    ``gradient`` the value and both slopes in ``out[0:3, q]``."""
+    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
+    if not gradient:
+        if first:
+            out[0, q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        else:
+            out[0, q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+        return
+    out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    if first:
+        out[1, q] = ds
+        out[2, q] = dt
+    else:
+        out[1, q] = dt
+        out[2, q] = ds
+
+
 @njit(parallel=True, **_JIT)
-def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
-    """:func:`_evaluate_parallel` on the packed parameters ``p`` (cells located and their
-    nodes prefetched :data:`_AHEAD` points ahead)."""
+def _evaluate_packed_rows(x, y, p, xq, yq, nu_x, nu_y, ux, uy, gradient, out):
+    """:func:`_evaluate_parallel` (``out`` of one row) or, with ``gradient``,
+    :func:`_evaluate_with_gradient_parallel` (three rows) on the packed parameters ``p``:
+    cells located and their nodes prefetched :data:`_AHEAD` points ahead."""
     size = xq.shape[0]
     for chunk in nb.prange((size + _CHUNK - 1) // _CHUNK):
         lo = chunk * _CHUNK
@@ -431,48 +454,10 @@ def _evaluate_packed_parallel(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
             if q + _AHEAD < hi:
                 _locate_ahead(x, y, p, xq, yq, q + _AHEAD, ux, uy, ring_i, ring_j)
             if i < 0:
-                out[q] = np.nan
+                for row in range(out.shape[0]):
+                    out[row, q] = np.nan
                 continue
-            s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
-            if first:
-                out[q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-            else:
-                out[q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-
-
-@njit(parallel=True, **_JIT)
-def _evaluate_with_gradient_packed_parallel(x, y, p, xq, yq, ux, uy, out):
-    """:func:`_evaluate_with_gradient_parallel` on the packed parameters ``p`` (prefetched
-    as in :func:`_evaluate_packed_parallel`)."""
-    size = xq.shape[0]
-    for chunk in nb.prange((size + _CHUNK - 1) // _CHUNK):
-        lo = chunk * _CHUNK
-        hi = min(lo + _CHUNK, size)
-        ring_i = np.empty(_AHEAD, np.intp)
-        ring_j = np.empty(_AHEAD, np.intp)
-        for r in range(lo, min(lo + _AHEAD, hi)):
-            _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j)
-        for q in range(lo, hi):
-            slot = q % _AHEAD
-            i = ring_i[slot]
-            j = ring_j[slot]
-            if q + _AHEAD < hi:
-                _locate_ahead(x, y, p, xq, yq, q + _AHEAD, ux, uy, ring_i, ring_j)
-            if i < 0:
-                out[0, q] = np.nan
-                out[1, q] = np.nan
-                out[2, q] = np.nan
-                continue
-            s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
-            out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-            ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-            dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-            if first:
-                out[1, q] = ds
-                out[2, q] = dt
-            else:
-                out[1, q] = dt
-                out[2, q] = ds
+            _packed_point(x, y, p, xq, yq, q, i, j, nu_x, nu_y, gradient, out)
 
 
 # --------------------------------------------------------------------------- thread safety
@@ -511,5 +496,14 @@ def serialised(kernel):
 evaluate = serialised(_evaluate_parallel)
 evaluate_grid = serialised(_evaluate_grid_parallel)
 evaluate_with_gradient = serialised(_evaluate_with_gradient_parallel)
-evaluate_packed = serialised(_evaluate_packed_parallel)
-evaluate_with_gradient_packed = serialised(_evaluate_with_gradient_packed_parallel)
+_packed_launch = serialised(_evaluate_packed_rows)
+
+
+def evaluate_packed(x, y, p, xq, yq, nu_x, nu_y, ux, uy, out):
+    """``out[q]`` = the derivative ``(nu_x, nu_y)`` at point q, from the packed parameters ``p``."""
+    _packed_launch(x, y, p, xq, yq, nu_x, nu_y, ux, uy, False, out[np.newaxis])  # a view, whatever its strides
+
+
+def evaluate_with_gradient_packed(x, y, p, xq, yq, ux, uy, out):
+    """``out[:, q]`` = value, ∂/∂x, ∂/∂y at point q (``out`` is ``(3, len(xq))``), from ``p``."""
+    _packed_launch(x, y, p, xq, yq, 0, 0, ux, uy, True, out)
