@@ -190,6 +190,21 @@ def _derivative(ns, nt, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C):
 
 
 @njit(inline="always", **_JIT)
+def _store_value_gradient(out, q, local):
+    """``out[0:3, q]`` = value, ∂/∂x, ∂/∂y of the patch given by ``local`` (:func:`_local`'s tuple)."""
+    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = local
+    out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    if first:
+        out[1, q] = ds
+        out[2, q] = dt
+    else:
+        out[1, q] = dt
+        out[2, q] = ds
+
+
+@njit(inline="always", **_JIT)
 def _value_at(x, y, z, sx, sy, sxy, i, j, xp, yp, nu_x, nu_y):
     s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(x, y, z, sx, sy, sxy, i, j, xp, yp)
     if first:
@@ -302,16 +317,7 @@ def _evaluate_with_gradient_parallel(x, y, z, sx, sy, sxy, xq, yq, ux, uy, out):
             continue
         i = _locate(x, xp, ux)
         j = _locate(y, yp, uy)
-        s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local(x, y, z, sx, sy, sxy, i, j, xp, yp)
-        out[0, p] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        if first:
-            out[1, p] = ds
-            out[2, p] = dt
-        else:
-            out[1, p] = dt
-            out[2, p] = ds
+        _store_value_gradient(out, p, _local(x, y, z, sx, sy, sxy, i, j, xp, yp))
 
 
 # --------------------------------------------------------------------------- packed node parameters
@@ -416,22 +422,15 @@ def _locate_ahead(x, y, p, xq, yq, r, ux, uy, ring_i, ring_j):
 def _packed_point(x, y, p, xq, yq, q, i, j, nu_x, nu_y, gradient, out):
     """Point ``q`` in cell ``(i, j)``: ``out[0, q]`` the derivative ``(nu_x, nu_y)``, or with
     ``gradient`` the value and both slopes in ``out[0:3, q]``."""
-    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = _local_packed(x, y, p, i, j, xq[q], yq[q])
-    if not gradient:
-        if first:
-            out[0, q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-        else:
-            out[0, q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    local = _local_packed(x, y, p, i, j, xq[q], yq[q])
+    if gradient:
+        _store_value_gradient(out, q, local)
         return
-    out[0, q] = _derivative(0, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-    ds = _derivative(1, 0, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
-    dt = _derivative(0, 1, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
+    s, t, hs, ht, first, F0, F1, F2, A0, A1, A2, B0, B1, B2, C = local
     if first:
-        out[1, q] = ds
-        out[2, q] = dt
+        out[0, q] = _derivative(nu_x, nu_y, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
     else:
-        out[1, q] = dt
-        out[2, q] = ds
+        out[0, q] = _derivative(nu_y, nu_x, s, t, hs, ht, F0, F1, F2, A0, A1, A2, B0, B1, B2, C)
 
 
 @njit(parallel=True, **_JIT)
