@@ -9,7 +9,7 @@ while on the other cores, the cores where numba's parallel kernels and SuperLU
 run.  :func:`one_blas_thread` therefore runs each public fitting function with
 one BLAS thread and gives the caller's setting back when it returns; numba's
 threads (and OpenMP's) are left as they are.  docs/measurements.md ("Smoothing
-at 1001²") has the times with and without it.
+on even grids") has the times with and without it.
 
 The limit is process-wide (BLAS libraries have no per-thread setting): a fit
 running in one thread limits BLAS calls another thread makes meanwhile, and the

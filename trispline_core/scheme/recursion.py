@@ -27,7 +27,8 @@ from typing import Literal
 
 import numpy as np
 
-from .._validation import check_choice
+from .._validation import _EXPONENT as _INF  # the bits of inf: ±inf and NaN have `bits & _MAGNITUDE` >= it
+from .._validation import _MAGNITUDE, check_choice  # all bits but the sign: magnitudes ordered as integers
 from ..compiled import njit
 from .boundary import resolve_boundary
 
@@ -57,12 +58,6 @@ def _twist(z, sxy, i, j, h, k):
         (3.0 * (z[i, j] - z[i - 1, j] + z[i - 1, j - 1] - z[i, j - 1]) / (h * k) - sxy[i - 1, j - 1])
         - 0.5 * sxy[i - 1, j]
     ) - 0.5 * sxy[i, j - 1]
-
-
-#: Bits of a float64 without its sign, and those of inf: ``bits & _MAGNITUDE`` orders the
-#: magnitudes of floats as integers, and is at least ``_INF`` exactly for ±inf and NaN.
-_MAGNITUDE = np.uint64(0x7FFFFFFFFFFFFFFF)
-_INF = np.uint64(0x7FF0000000000000)
 
 
 @njit(inline="always", **_JIT)
